@@ -1,0 +1,73 @@
+"""Exceptions of nlhinf.
+
+Each one subclasses the builtin it refines, so ``except ValueError`` still catches a bad
+argument and ``except ArithmeticError`` still catches a failed synthesis or a diverged run.
+"""
+
+from __future__ import annotations
+
+
+class ParameterError(ValueError):
+    """An argument broke a rule: its shape, finiteness, sign or range.
+
+    The message names the argument, its value and the rule.
+    """
+
+    def __init__(self, name: str, value, rule: str):
+        self.name = name
+        self.value = value
+        self.rule = rule
+        super().__init__(f"{name}={_short(value)}: {rule}")
+
+
+class SynthesisError(ArithmeticError):
+    """The H∞ synthesis has no valid answer for the requested data."""
+
+
+class InfeasibleProblemError(SynthesisError):
+    """No γ > 0 satisfies the conditions C1/C2: γ* = ∞.
+
+    Attributes
+    ----------
+    modes : list of complex
+        Eigenvalues of the uncontrollable (or undetectable) modes.
+    """
+
+    def __init__(self, message: str, modes=()):
+        self.modes = list(modes)
+        super().__init__(message)
+
+
+class GammaTooSmallError(SynthesisError):
+    """A design was asked for at a γ where C1 or C2 fails (γ ≤ γ*)."""
+
+    def __init__(self, message: str, gamma: float, condition: str, gamma_star: float | None = None):
+        self.gamma = gamma
+        self.condition = condition
+        self.gamma_star = gamma_star
+        super().__init__(message)
+
+
+class DivergenceError(ArithmeticError):
+    """A simulation left the finite (or bounded) region; it was stopped.
+
+    Attributes
+    ----------
+    time : float
+        Time [s] of the first offending state.
+    component : str
+        Label of the first offending state component.
+    last_state : numpy.ndarray
+        The last state that was finite and within the bound.
+    """
+
+    def __init__(self, message: str, time: float, component: str, last_state):
+        self.time = time
+        self.component = component
+        self.last_state = last_state
+        super().__init__(message)
+
+
+def _short(value) -> str:
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
