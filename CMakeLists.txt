@@ -1,0 +1,73 @@
+cmake_minimum_required(VERSION 3.18)
+if(SKBUILD_PROJECT_NAME)
+  project(${SKBUILD_PROJECT_NAME} VERSION ${SKBUILD_PROJECT_VERSION} LANGUAGES CXX)
+else()
+  project(nlhinf VERSION 0.1.0 LANGUAGES CXX)  # plain CMake: C++ tests, benchmarks, examples
+endif()
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# Under scikit-build-core the extension is what we build; with plain CMake it is opt-in and lands
+# in python/nlhinf/ so that a source checkout can be used in place (developers).
+if(SKBUILD_PROJECT_NAME)
+  set(_nlhinf_python_default ON)
+else()
+  set(_nlhinf_python_default OFF)
+endif()
+option(NLHINF_PYTHON "Build the Python extension nlhinf._core" ${_nlhinf_python_default})
+option(NLHINF_BENCH "Build the C++ benchmark and example programs" ON)
+option(NLHINF_TESTS "Build the C++ tests (ctest)" ON)
+option(NLHINF_NATIVE "Optimise for this machine's CPU (-march=native); off for portable wheels" OFF)
+option(NLHINF_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+find_package(Eigen3 3.4 QUIET CONFIG)
+if(NOT Eigen3_FOUND)
+  message(FATAL_ERROR
+    "nlhinf needs Eigen 3.4 (CMake package Eigen3, CONFIG mode) and did not find it.\n"
+    "On Debian/Ubuntu install it with:  sudo apt-get install libeigen3-dev\n"
+    "or point CMake at another copy with -DEigen3_DIR=/path/to/share/eigen3/cmake")
+endif()
+
+# The header-only core, usable from any C++ program: target nlhinf::core.
+add_library(nlhinf_core INTERFACE)
+add_library(nlhinf::core ALIAS nlhinf_core)
+target_include_directories(nlhinf_core INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include)
+target_link_libraries(nlhinf_core INTERFACE Eigen3::Eigen)
+target_compile_features(nlhinf_core INTERFACE cxx_std_17)
+# Release flags (see bench/RESULTS.md): -O3 with Eigen's asserts off; no -ffast-math, so results
+# stay IEEE-exact and the parity tests against numpy stay meaningful.
+target_compile_options(nlhinf_core INTERFACE $<$<CONFIG:Release>:-O3>)
+target_compile_definitions(nlhinf_core INTERFACE $<$<CONFIG:Release>:EIGEN_NO_DEBUG>)
+if(NLHINF_NATIVE)
+  target_compile_options(nlhinf_core INTERFACE -march=native)
+endif()
+if(NLHINF_SANITIZE)
+  target_compile_options(nlhinf_core INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  target_link_options(nlhinf_core INTERFACE -fsanitize=address,undefined)
+endif()
+
+if(NLHINF_PYTHON)
+  find_package(Python REQUIRED COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 CONFIG REQUIRED)
+  python_add_library(_core MODULE cpp/src/bindings.cpp WITH_SOABI)
+  target_link_libraries(_core PRIVATE nlhinf::core pybind11::headers)
+  if(SKBUILD_PROJECT_NAME)
+    install(TARGETS _core DESTINATION nlhinf)
+  else()
+    set_target_properties(_core PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/python/nlhinf)
+  endif()
+endif()
+
+if(NLHINF_BENCH AND NOT SKBUILD_PROJECT_NAME AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
+  add_subdirectory(bench)
+endif()
+
+if(NLHINF_TESTS AND NOT SKBUILD_PROJECT_NAME AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tests/cpp/CMakeLists.txt)
+  enable_testing()
+  add_subdirectory(tests/cpp)
+endif()
