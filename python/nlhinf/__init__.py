@@ -1,11 +1,20 @@
-"""nlhinf: nonlinear H∞ output-feedback regulators for manipulators with Dahl friction."""
+"""nlhinf: nonlinear H∞ output-feedback regulators for manipulators with Dahl friction.
+
+The synthesis (linearization, Riccati equations (13)–(14), γ-iteration) runs on scipy; the
+regulator (33)–(34) and the closed-loop simulation run in the C++ core ``nlhinf._core``.
+"""
 
 from .errors import (DivergenceError, GammaTooSmallError, InfeasibleProblemError,
                      ParameterError, SynthesisError)
 from .params import PAPER_Q_DESIRED, ArmParams, FrictionParams, PlantParams
+from .regulator import Regulator
+from .simulation import SimulationResult, simulate
+
+__version__ = "0.1.0"
 
 __all__ = [
     "ArmParams", "FrictionParams", "PlantParams", "PAPER_Q_DESIRED",
+    "Regulator", "simulate", "SimulationResult",
     "ParameterError", "SynthesisError", "InfeasibleProblemError", "GammaTooSmallError",
     "DivergenceError",
 ]
