@@ -1,0 +1,174 @@
+"""The L2-gain claim (3), checked honestly (formulation §9).
+
+Two views:
+- linear: the H∞ norm of the linearized closed loop w → z (plant + observer-controller), on the
+  synthesis model (with the Dahl leak, what γ bounds) and on the true linearization (no leak,
+  the regulator's own linearization). The true one has n poles at s = 0 (the conserved Dahl
+  quantity F − σ1 e integrates w2), so its norm from w2 is infinite; from (w0, w1) it is finite
+  and computed on the invariant subspace where that mode is absent.
+- nonlinear: the C++ closed loop started at the equilibrium x = 0, ξ = 0 (q = q_d) and driven by
+  finite-energy disturbances; the ratio √(∫|z|²/∫|w|²) over the run is compared with γ.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import optimize, signal
+
+from .params import PlantParams
+from .regulator import Regulator
+from .simulation import simulate
+
+
+@dataclass(frozen=True)
+class LinearLoop:
+    """ẋ = A x + B w, z = C x of the linearized closed loop with states (x, ξ)."""
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+
+
+def linear_closed_loop(design, literal: bool = False) -> LinearLoop:
+    """The linearized closed loop (x, ξ) from w = (w0, w1, w2) to z = [u; ρ e].
+
+    Parameters
+    ----------
+    design : Design
+        A synthesis result.
+    literal : bool
+        Use the leak-free A1 (the true plant's and the regulator's linearization) instead of
+        the synthesis model.
+    """
+    m = design.model
+    A = np.array(m.A1_literal if literal else m.A1)
+    P, Z, g = design.P, design.Z, design.gamma
+    L = Z @ m.C2.T
+    obs = A + (m.B1 @ m.B1.T / g**2 - m.B2 @ m.B2.T) @ P - L @ m.C2
+    A_cl = np.block([[A, -m.B2 @ m.B2.T @ P], [L @ m.C2, obs]])
+    B_cl = np.vstack([m.B1, L @ m.D21])
+    C_cl = np.hstack([m.C1, -m.D12 @ m.B2.T @ P])
+    return LinearLoop(A_cl, B_cl, C_cl)
+
+
+def without_conserved_dahl_mode(loop: LinearLoop, design, inputs) -> LinearLoop:
+    """Restrict the literal loop to ker ℓ, ℓ = [−σ1, 0, I, 0]: the A-invariant subspace that holds
+    every response to inputs ℓ annihilates (w0, w1); exact for those inputs."""
+    n = design.model.dof
+    sigma1 = np.array(design.plant.friction.sigma1)
+    ell = np.zeros((n, loop.A.shape[0]))
+    ell[:, :n] = -np.diag(sigma1)
+    ell[:, 2 * n:3 * n] = np.eye(n)
+    B = loop.B[:, inputs]
+    if np.max(np.abs(ell @ B)) > 1e-12 or np.max(np.abs(ell @ loop.A)) > 1e-9 * np.linalg.norm(loop.A):
+        raise ValueError("inputs: they drive the conserved Dahl quantity; the restriction would not be exact")
+    _, _, vt = np.linalg.svd(ell)
+    V = vt[n:].T  # orthonormal basis of ker ℓ
+    return LinearLoop(V.T @ loop.A @ V, V.T @ B, loop.C @ V)
+
+
+@dataclass(frozen=True)
+class HinfNorm:
+    """‖G‖∞ with the frequency [rad/s] and input direction where it is reached."""
+
+    value: float
+    frequency: float
+    direction: np.ndarray
+    stable: bool
+
+
+def hinf_norm(loop: LinearLoop, inputs=None, w_min: float = 1e-4, w_max: float = 1e4, points: int = 1500) -> HinfNorm:
+    """H∞ norm of C (sI − A)⁻¹ B by a log-frequency sweep refined by a bounded 1-D search.
+
+    Returns value = inf (stable = False) if A is not Hurwitz. The sweep is checked against
+    SLICOT's ab13dd in the tests.
+    """
+    B = loop.B if inputs is None else loop.B[:, inputs]
+    eig = np.linalg.eigvals(loop.A)
+    if np.max(eig.real) >= -1e-9 * max(1.0, np.max(np.abs(eig))):
+        return HinfNorm(float("inf"), 0.0, np.zeros(B.shape[1]), False)
+    eye = np.eye(loop.A.shape[0])
+
+    def gain(w):
+        G = loop.C @ np.linalg.solve(1j * w * eye - loop.A, B)
+        return np.linalg.svd(G, compute_uv=False)[0]
+
+    freqs = np.concatenate([[0.0], np.logspace(np.log10(w_min), np.log10(w_max), points)])
+    # also sample at the lightly damped modes' natural frequencies, where peaks sit
+    freqs = np.sort(np.concatenate([freqs, np.abs(eig.imag[eig.imag > 0])]))
+    gains = np.array([gain(w) for w in freqs])
+    k = int(np.argmax(gains))
+    best_w, best = freqs[k], gains[k]
+    if 0 < k < len(freqs) - 1 and freqs[k - 1] > 0:
+        res = optimize.minimize_scalar(lambda lw: -gain(np.exp(lw)), bounds=(np.log(freqs[k - 1]), np.log(freqs[k + 1])),
+                                       method="bounded", options={"xatol": 1e-10})
+        if -res.fun > best:
+            best_w, best = float(np.exp(res.x)), float(-res.fun)
+    G = loop.C @ np.linalg.solve(1j * best_w * eye - loop.A, B)
+    _, _, vh = np.linalg.svd(G)
+    return HinfNorm(float(best), float(best_w), vh[0].conj(), True)
+
+
+def peak_of_true_loop(design) -> HinfNorm:
+    """Peak of the true linearization from (w0, w1), the channels where it is finite; the
+    direction is padded with zeros for w2 (6 entries)."""
+    n = design.model.dof
+    inputs = slice(0, 2 * n)
+    reduced = without_conserved_dahl_mode(linear_closed_loop(design, literal=True), design, inputs)
+    peak = hinf_norm(reduced)
+    return HinfNorm(peak.value, peak.frequency, np.concatenate([peak.direction, np.zeros(n)]), peak.stable)
+
+
+# ------------------------------------------------------------------------- nonlinear experiment
+
+@dataclass(frozen=True)
+class Experiment:
+    name: str
+    ratio: float
+    energy_w: float
+    energy_z: float
+    horizon: float
+
+
+def disturbance_set(dt: float, steps: int, peak_frequency: float, direction, amplitude: float, seed: int) -> dict:
+    """Finite-energy disturbances (rows held over each step): pulses on each channel group,
+    a sinusoid at the peak frequency in the worst direction, and band-limited noise."""
+    t = np.arange(steps) * dt
+    on = t < min(2.0, t[-1] / 4) if steps else t
+    out = {}
+    for name, cols in (("pulse w0", slice(0, 2)), ("pulse w1", slice(2, 4)), ("pulse w2", slice(4, 6)),
+                       ("pulse all", slice(0, 6))):
+        w = np.zeros((steps, 6))
+        w[on, cols] = amplitude
+        out[name] = w
+    window = t < min(20 * 2 * np.pi / max(peak_frequency, 1e-3), t[-1] / 2)
+    d = np.real(np.asarray(direction))
+    d = d / (np.linalg.norm(d) or 1.0)
+    out[f"sinusoid {peak_frequency:.3g} rad/s"] = amplitude * np.outer(np.sin(peak_frequency * t) * window, d) * np.sqrt(6)
+    rng = np.random.default_rng(seed)
+    cutoff = min(0.9, max(1e-4, 4 * peak_frequency * dt / np.pi))  # normalized to Nyquist
+    b, a = signal.butter(4, cutoff)
+    noise = signal.lfilter(b, a, rng.standard_normal((steps, 6)), axis=0)
+    noise *= amplitude / (np.std(noise) or 1.0)
+    out[f"band-limited noise (seed {seed})"] = noise * window[:, None]
+    return out
+
+
+def empirical_l2(design, plant: PlantParams | None = None, *, horizon: float = 60.0, dt: float = 1e-3,
+                 amplitude: float = 0.05, seed: int = 0, peak: HinfNorm | None = None) -> list[Experiment]:
+    """√(∫|z|²/∫|w|²) of the nonlinear C++ loop from the equilibrium (q = q_d, ξ = 0) for the
+    disturbances of :func:`disturbance_set`."""
+    plant = design.plant if plant is None else plant
+    reg = Regulator(design)
+    steps = int(round(horizon / dt))
+    if peak is None:
+        peak = peak_of_true_loop(design)
+    out = []
+    for name, w in disturbance_set(dt, steps, peak.frequency, peak.direction, amplitude, seed).items():
+        run = simulate(plant, reg, horizon=horizon, dt=dt, q0=np.asarray(design.q_d), disturbance=w)
+        ez = float(np.sum(run.z[:-1] ** 2) * dt)
+        ew = float(np.sum(w ** 2) * dt)
+        out.append(Experiment(name, float(np.sqrt(ez / ew)), ew, ez, horizon))
+    return out

@@ -1,0 +1,72 @@
+"""Step-response and energy measures of a closed-loop run (for the study's report)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .simulation import SimulationResult
+
+
+def settling_time(t, q, q_d, q0, band: float = 0.02):
+    """Per joint: the first time after which |q − q_d| stays within band·|q_d − q0|.
+
+    Returns a list with a float [s] per joint, or None where the joint is outside the band at
+    the end of the run ("not settled within T").
+    """
+    out = []
+    for i in range(q.shape[1]):
+        tol = band * max(abs(q_d[i] - q0[i]), 1e-12)
+        outside = np.abs(q[:, i] - q_d[i]) > tol
+        if outside[-1]:
+            out.append(None)
+        elif not outside.any():
+            out.append(0.0)
+        else:
+            out.append(float(t[np.nonzero(outside)[0][-1] + 1]))
+    return out
+
+
+def overshoot(q, q_d, q0):
+    """Per joint: the largest excursion past q_d in the direction of the step, in % of the step."""
+    out = []
+    for i in range(q.shape[1]):
+        step = q_d[i] - q0[i]
+        if step == 0:
+            out.append(0.0)
+            continue
+        past = (q[:, i] - q_d[i]) * np.sign(step)
+        out.append(float(max(0.0, past.max()) / abs(step) * 100.0))
+    return out
+
+
+def l2_ratio(z, w, dt):
+    """√(∫|z|²dt / ∫|w|²dt) with the held-sample (rectangle) rule; inf if w ≡ 0."""
+    zz = float(np.sum(np.asarray(z)[:-1] ** 2) * dt)
+    ww = float(np.sum(np.asarray(w)[:-1] ** 2) * dt)
+    return float(np.sqrt(zz / ww)) if ww > 0 else float("inf")
+
+
+def summarize(result: SimulationResult, q0) -> dict:
+    """The report's numbers for one run (plain floats and lists, JSON-ready)."""
+    q0 = np.asarray(q0, dtype=float)
+    settle = settling_time(result.t, result.q, result.q_d, q0)
+    horizon = float(result.t[-1])
+    return {
+        "final_q": result.q[-1].tolist(),
+        "final_error": (result.q[-1] - result.q_d).tolist(),
+        "max_abs_final_error": float(np.max(np.abs(result.q[-1] - result.q_d))),
+        "settling_time_2pct": settle,
+        "settling_text": [f"{s:.2f} s" if s is not None else f"not settled within {horizon:g} s" for s in settle],
+        "overshoot_pct": overshoot(result.q, result.q_d, q0),
+        "peak_abs_u": np.max(np.abs(result.u), axis=0).tolist(),
+        "peak_abs_tau": np.max(np.abs(result.tau), axis=0).tolist(),
+        "final_Fd": result.Fd[-1].tolist(),
+        "final_F_hat": result.F_hat[-1].tolist(),
+        "energy_ratio": _finite_or_none(l2_ratio(result.z, result.w, result.dt)),  # None: w ≡ 0
+        "energy_ratio_initial_condition": "from q(0) = " + str(q0.tolist()) + ", q_d = " + str(result.q_d.tolist())
+        + (" (includes the initial-condition response: not the L2 gain of (3))" if np.any(q0 != result.q_d) else ""),
+    }
+
+
+def _finite_or_none(value: float):
+    return value if np.isfinite(value) else None
