@@ -11,6 +11,11 @@ cmake -S . -B build/cpp -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build build/cpp
 (cd build/cpp && ctest --output-on-failure)
 
+echo "== C++ tests under AddressSanitizer + UndefinedBehaviorSanitizer"
+cmake -S . -B build/cpp-sanitize -G Ninja -DCMAKE_BUILD_TYPE=Debug -DNLHINF_SANITIZE=ON -DNLHINF_BENCH=OFF >/dev/null
+cmake --build build/cpp-sanitize
+(cd build/cpp-sanitize && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure)
+
 echo "== Python tests"
 # Run from tests/ against the installed package, not the source tree.
 "$VENV/bin/python" -m pytest -q -p no:cacheprovider tests

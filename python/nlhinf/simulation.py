@@ -157,12 +157,16 @@ def simulate(plant: PlantParams, regulator: Regulator, *, horizon: float = 20.0,
     q0 = np.zeros(n) if q0 is None else check.vector(q0, "q0", n)
     v0 = np.zeros(n) if v0 is None else check.vector(v0, "v0", n)
     Fd0 = np.zeros(n) if Fd0 is None else check.vector(Fd0, "Fd0", n)
+    xi0 = None if xi0 is None else check.vector(xi0, "xi0", 3 * n)
     x0 = np.concatenate([q0 - q_d, v0, Fd0])
+    state_bound = check.positive(state_bound, "state_bound")
+    for name, value in (("q0", q0 - q_d), ("v0", v0), ("Fd0", Fd0), ("xi0", xi0)):
+        if value is not None and np.max(np.abs(value)) > state_bound:
+            raise ParameterError(name, value, f"must lie within state_bound={state_bound:g} (as q0 - q_d for q0)")
     w = disturbance_samples(disturbance, steps, dt, 3 * n)
     core_reg = regulator._core.copy()
-    core_reg.reset(None if xi0 is None else check.vector(xi0, "xi0", 3 * n))
-    raw = _core_simulate(core_plant(plant), core_reg, x0, dt, steps, control_every, w,
-                         check.positive(state_bound, "state_bound"))
+    core_reg.reset(xi0)
+    raw = _core_simulate(core_plant(plant), core_reg, x0, dt, steps, control_every, w, state_bound)
     w_rows = np.broadcast_to(np.zeros(3 * n) if w is None else w, (steps, 3 * n))
     w_rows = np.vstack([w_rows, w_rows[-1:] if steps else np.zeros((1, 3 * n))])
     return SimulationResult(t=raw["t"], q=raw["x"][:, :n] + q_d, v=raw["x"][:, n:2 * n], Fd=raw["x"][:, 2 * n:],
