@@ -68,6 +68,26 @@ class DivergenceError(ArithmeticError):
         super().__init__(message)
 
 
+class GammaRangeError(SynthesisError):
+    """The conditions C1/C2 still fail at the top of the γ range that was searched.
+
+    Attributes
+    ----------
+    gamma_range : tuple of float
+        The (lower, upper) ends of the searched range.
+    condition : str
+        The condition that failed at the upper end ("C1" or "C2").
+    history : list
+        Every γ tried, as :class:`nlhinf.synthesis.GammaTrial` records.
+    """
+
+    def __init__(self, message: str, gamma_range, condition: str, history=()):
+        self.gamma_range = tuple(gamma_range)
+        self.condition = condition
+        self.history = list(history)
+        super().__init__(message)
+
+
 def _short(value) -> str:
     text = repr(value)
     return text if len(text) <= 80 else text[:77] + "..."
