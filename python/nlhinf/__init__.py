@@ -4,17 +4,22 @@ The synthesis (linearization, Riccati equations (13)–(14), γ-iteration) runs 
 regulator (33)–(34) and the closed-loop simulation run in the C++ core ``nlhinf._core``.
 """
 
-from .errors import (DivergenceError, GammaTooSmallError, InfeasibleProblemError,
+from .errors import (DivergenceError, GammaRangeError, GammaTooSmallError, InfeasibleProblemError,
                      ParameterError, SynthesisError)
 from .params import PAPER_Q_DESIRED, ArmParams, FrictionParams, PlantParams
 from .regulator import Regulator
+from .scenario import Scenario, ScenarioError, load_scenario, paper_case
 from .simulation import SimulationResult, simulate
+from .linearization import LinearModel, linearize
+from .synthesis import Design, GammaSearch, gamma_iteration, residuals_of, synthesize
 
 __version__ = "0.1.0"
 
 __all__ = [
     "ArmParams", "FrictionParams", "PlantParams", "PAPER_Q_DESIRED",
     "Regulator", "simulate", "SimulationResult",
-    "ParameterError", "SynthesisError", "InfeasibleProblemError", "GammaTooSmallError",
+    "linearize", "LinearModel", "synthesize", "Design", "gamma_iteration", "GammaSearch", "residuals_of",
+    "Scenario", "ScenarioError", "load_scenario", "paper_case",
+    "ParameterError", "SynthesisError", "InfeasibleProblemError", "GammaTooSmallError", "GammaRangeError",
     "DivergenceError",
 ]
