@@ -48,10 +48,23 @@ def sym_eigs(M):
 
 # ------------------------------------------------------------------------------ linearization
 
+def _cpp_rhs_module(plant):
+    """The C++ plant rhs with the reference's call signature (for the finite-difference test)."""
+    from types import SimpleNamespace
+
+    from nlhinf import reference
+    from nlhinf.core import core_plant
+
+    cpp = core_plant(plant)
+    return SimpleNamespace(gravity=reference.gravity,
+                           plant_rhs=lambda _plant, q_d, x, tau, w: cpp.rhs(q_d, x, tau, w))
+
+
+@pytest.mark.parametrize("implementation", ["python", "c++"])
 @pytest.mark.parametrize("plant", [PAPER, OTHER], ids=["paper", "other-arm"])
 @pytest.mark.parametrize("q_d", [QD, np.array([-1.2, 2.0])], ids=["paper-qd", "other-qd"])
-def test_linearization_matches_finite_differences_of_reference_rhs(plant, q_d):
-    ref = pytest.importorskip("nlhinf.reference")
+def test_linearization_matches_finite_differences_of_reference_rhs(plant, q_d, implementation):
+    ref = pytest.importorskip("nlhinf.reference") if implementation == "python" else _cpp_rhs_module(plant)
     model = linearize(plant, q_d, rho=RHO, v_bar=0.0)
     tau0 = ref.gravity(plant.arm, q_d)            # τ = G(q_d) + u, formulation (27)
     x0, w0 = np.zeros(6), np.zeros(6)
@@ -502,3 +515,20 @@ def test_riccati_solvers_check_their_arguments():
         solve_observer_are([[1.0]], [[1.0]], [[1.0]], [[1.0]], [[1.0]], 2.0, -0.5)
     with pytest.raises(ParameterError, match="^P"):
         solve_observer_are(np.eye(2), np.eye(2), np.eye(2), np.eye(2), [[1.0, 2.0], [0.0, 1.0]], 2.0, 0.0)
+
+
+def test_regulator_takes_a_design_and_its_matrices(paper_design):
+    """Hand-off to the C++ regulator: the design's P, Z, γ, q_d, ρ and nominal plant arrive intact."""
+    import nlhinf
+
+    reg = nlhinf.Regulator(paper_design)
+    np.testing.assert_array_equal(reg.P, paper_design.P)
+    np.testing.assert_array_equal(reg.Z, paper_design.Z)
+    assert reg.gamma == paper_design.gamma and reg.rho == paper_design.rho
+    np.testing.assert_array_equal(reg.q_d, np.asarray(paper_design.q_d))
+    # the linear part of u = −g2(ξ)ᵀPξ at small ξ is the design's state-feedback gain −B2ᵀP
+    xi = 1e-7 * np.arange(1, 7)
+    np.testing.assert_allclose(reg.control(xi), paper_design.state_feedback_gain @ xi, rtol=1e-5)
+    P, Z = paper_design
+    with pytest.raises(ValueError, match="P"):
+        nlhinf.Regulator(paper_design, P=P + np.triu(np.ones_like(P), 1))
