@@ -5,8 +5,8 @@ The synthesis model is the linearization with the third block row of A1 replaced
 typical joint speed v̄). With v̄ = 0 it is the literal linearization of the paper, whose Dahl
 states carry the conserved quantity F − σ1 e (formulation §4).
 
-Everything here is analytic: M(q_d) and ∂G/∂q(q_d) are written out from the arm
-coefficients of :class:`~nlhinf.params.ArmParams`; no finite differences.
+Everything here is analytic: M(q_d) and ∂G/∂q(q_d) come from the numpy model of the arm
+(:mod:`nlhinf.reference`); no finite differences.
 """
 
 from __future__ import annotations
@@ -16,46 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _validate as check
-from .params import ArmParams, PlantParams
-
-
-def inertia(arm: ArmParams, q) -> np.ndarray:
-    """M(q) of the 2-DOF arm (formulation §1).
-
-    Parameters
-    ----------
-    arm : ArmParams
-        Arm coefficients.
-    q : array_like, shape (2,)
-        Joint positions [rad].
-
-    Returns
-    -------
-    numpy.ndarray, shape (2, 2)
-        The symmetric positive definite inertia matrix.
-    """
-    c2 = np.cos(q[1])
-    m12 = arm.m12 + arm.b * c2
-    return np.array([[arm.m11 + 2.0 * arm.b * c2, m12], [m12, arm.m22]])
-
-
-def gravity_jacobian(arm: ArmParams, q) -> np.ndarray:
-    """K(q) = ∂G/∂q of the 2-DOF arm, G = [g1 sin q1 + g2 sin(q1+q2), g2 sin(q1+q2)].
-
-    Parameters
-    ----------
-    arm : ArmParams
-        Arm coefficients.
-    q : array_like, shape (2,)
-        Joint positions [rad].
-
-    Returns
-    -------
-    numpy.ndarray, shape (2, 2)
-        The (symmetric) gravity stiffness matrix.
-    """
-    c12 = arm.g2 * np.cos(q[0] + q[1])
-    return np.array([[arm.g1 * np.cos(q[0]) + c12, c12], [c12, c12]])
+from .params import PlantParams
+from .reference import gravity_jacobian, mass_matrix
 
 
 def _readonly(a) -> np.ndarray:
@@ -166,7 +128,7 @@ def linearize(plant: PlantParams, q_d, rho: float = 1.45, v_bar=0.05) -> LinearM
     fv = np.diag(fr.fv)
     sigma1 = np.diag(fr.sigma1)
     leak = np.asarray(fr.sigma1) * v_bar_vec / np.asarray(fr.fc)
-    m_inv = np.linalg.inv(inertia(plant.arm, q_d))
+    m_inv = np.linalg.inv(mass_matrix(plant.arm, q_d))
     k_d = gravity_jacobian(plant.arm, q_d)
 
     zero = np.zeros((n, n))
