@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Set-up shared by the README's two commands: Debian's Eigen 3.4, then a virtual environment
-# (.venv, or $NLHINF_VENV) with nlhinf and its test dependencies built from this checkout.
+# (.venv, or $NLHINF_VENV) with nlhinf built from this checkout. Argument: the pip extras to add
+# ("test" for the test suite; none for the study).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
@@ -17,5 +18,7 @@ if [ ! -x "$VENV/bin/python" ]; then
   echo "== creating the virtual environment $VENV"
   python3 -m venv "$VENV"
 fi
-echo "== building and installing nlhinf into $VENV"
-"$VENV/bin/python" -m pip install -q --disable-pip-version-check ".[test]"
+TARGET="."
+if [ -n "${1:-}" ]; then TARGET=".[$1]"; fi
+echo "== building and installing nlhinf$([ -n "${1:-}" ] && echo " with [$1]") into $VENV"
+"$VENV/bin/python" -m pip install -q --disable-pip-version-check "$TARGET"

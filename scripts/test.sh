@@ -2,7 +2,7 @@
 # The whole test suite: set up everything, then the C++ tests (ctest) and the pytest suites.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
-bash scripts/bootstrap.sh
+bash scripts/bootstrap.sh test
 VENV="${NLHINF_VENV:-.venv}"
 
 echo "== C++ tests (plain CMake build, no Python)"
