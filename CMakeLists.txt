@@ -33,11 +33,13 @@ if(NOT Eigen3_FOUND)
     "or point CMake at another copy with -DEigen3_DIR=/path/to/share/eigen3/cmake")
 endif()
 
+find_package(Threads REQUIRED)  # std::thread in batch.hpp (needed before glibc 2.34)
+
 # The header-only core, usable from any C++ program: target nlhinf::core.
 add_library(nlhinf_core INTERFACE)
 add_library(nlhinf::core ALIAS nlhinf_core)
 target_include_directories(nlhinf_core INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include)
-target_link_libraries(nlhinf_core INTERFACE Eigen3::Eigen)
+target_link_libraries(nlhinf_core INTERFACE Eigen3::Eigen Threads::Threads)
 target_compile_features(nlhinf_core INTERFACE cxx_std_17)
 # Release flags (see bench/RESULTS.md): -O3 with Eigen's asserts off; no -ffast-math, so results
 # stay IEEE-exact and the parity tests against numpy stay meaningful.

@@ -256,4 +256,86 @@ PYBIND11_MODULE(_core, m) {
         py::arg("control_every") = 1, py::arg("disturbance") = py::none(), py::arg("state_bound") = 1e6,
         "Sampled-data closed loop from x0 and the regulator's current state; returns a dict of arrays "
         "t, x, xi, u, tau, z with steps + 1 rows.");
+
+  // Batch (issue #5): N runs of the closed loop, each its own plant, x0 and disturbance, one regulator
+  // design; run on `threads` std::threads (0: all cores) with the GIL released. A diverged run is
+  // reported in its entry of "errors" (message, time, component, last_state) and its rows after the
+  // last finite sample are NaN; the other runs are unaffected.
+  m.def("simulate_batch", [](py::sequence plants, const RegulatorT& reg, py::handle x0, double dt, std::int64_t steps,
+                             int control_every, py::object disturbances, double state_bound, int threads) {
+          SimulationOptions opt;
+          opt.dt = positive_arg(dt, "dt");
+          if (steps < 0) throw py::value_error("steps=" + std::to_string(steps) + ": must be >= 0");
+          if (control_every < 1) throw py::value_error("control_every=" + std::to_string(control_every) + ": must be >= 1");
+          if (threads < 0) throw py::value_error("threads=" + std::to_string(threads) + ": must be >= 0 (0: all cores)");
+          opt.steps = steps;
+          opt.control_every = control_every;
+          opt.state_bound = positive_arg(state_bound, "state_bound");
+          const py::ssize_t runs = static_cast<py::ssize_t>(py::len(plants));
+          if (runs < 1) throw py::value_error("plants: must hold at least one TwoLinkPlant");
+          const DoubleArray x0s = checked_array(x0, "x0", runs, nx, "(runs, 6) = (" + std::to_string(runs) + ", 6)");
+          py::list ws = disturbances.is_none() ? py::list() : py::list(disturbances);
+          if (!disturbances.is_none() && static_cast<py::ssize_t>(ws.size()) != runs)
+            throw py::value_error("disturbances: must be None or one entry per run (" + std::to_string(runs) + "), got " +
+                                  std::to_string(ws.size()));
+          std::vector<BatchRun<Arm>> batch(static_cast<std::size_t>(runs));
+          std::vector<DoubleArray> keep;  // checked disturbance arrays, alive until the runs end
+          for (py::ssize_t i = 0; i < runs; ++i) {
+            const std::string idx = "[" + std::to_string(i) + "]";
+            try {
+              batch[i].plant = plants[i].cast<PlantT>();
+            } catch (const py::cast_error&) {
+              throw py::type_error("plants" + idx + ": must be a TwoLinkPlant");
+            }
+            batch[i].x0 = Eigen::Map<const PlantT::State>(x0s.data() + i * nx);
+            if (disturbances.is_none() || ws[i].is_none()) continue;
+            if (i > 0 && ws[i].is(ws[i - 1])) {  // the same object for several runs: checked once
+              batch[i].disturbance = batch[i - 1].disturbance;
+              continue;
+            }
+            py::array probe = py::array::ensure(ws[i]);
+            const bool constant = probe && probe.ndim() == 1;
+            const std::string name = "disturbances" + idx;
+            keep.push_back(constant ? checked_array(ws[i], name.c_str(), nw, -1, "(6,) or (steps, 6)")
+                                    : checked_array(ws[i], name.c_str(), steps, nw, "(6,) or (steps, 6)"));
+            batch[i].disturbance = DisturbanceSignal{keep.back().data(), constant ? 1 : steps};
+          }
+          const py::ssize_t rows = steps + 1;
+          auto slab = [&](py::ssize_t cols) { return py::array_t<double>({runs, rows, cols}); };
+          py::array_t<double> x = slab(nx), xi = slab(nx), u = slab(n), tau = slab(n), z = slab(2 * n);
+          const BatchOutput out{x.mutable_data(), xi.mutable_data(), u.mutable_data(), tau.mutable_data(), z.mutable_data()};
+          const RegulatorT design = reg;  // a private copy: Python may not touch it while the GIL is released
+          std::vector<RunStatus> status;
+          {
+            py::gil_scoped_release release;
+            status = simulate_batch(batch, design, opt, out, threads);
+          }
+          py::array_t<double> t(rows);
+          for (py::ssize_t k = 0; k < rows; ++k) t.mutable_data()[k] = static_cast<double>(k) * dt;
+          py::array_t<bool> diverged(runs);
+          py::array_t<std::int64_t> filled(runs);
+          py::list errors;
+          for (py::ssize_t i = 0; i < runs; ++i) {
+            const RunStatus& s = status[static_cast<std::size_t>(i)];
+            diverged.mutable_data()[i] = s.diverged;
+            filled.mutable_data()[i] = s.rows;
+            if (!s.diverged) {
+              errors.append(py::none());
+              continue;
+            }
+            py::array_t<double> last(static_cast<py::ssize_t>(s.last_state.size()));
+            std::copy(s.last_state.begin(), s.last_state.end(), last.mutable_data());
+            errors.append(py::make_tuple(s.message, s.time, s.component, last));
+          }
+          py::dict d;
+          d["t"] = t; d["x"] = x; d["xi"] = xi; d["u"] = u; d["tau"] = tau; d["z"] = z;
+          d["diverged"] = diverged; d["rows"] = filled; d["errors"] = errors;
+          d["threads"] = batch_threads(static_cast<std::size_t>(runs), threads);
+          return d;
+        }, py::arg("plants"), py::arg("regulator"), py::arg("x0"), py::arg("dt"), py::arg("steps"),
+        py::arg("control_every") = 1, py::arg("disturbances") = py::none(), py::arg("state_bound") = 1e6,
+        py::arg("threads") = 0,
+        "N closed-loop runs (plants[i], x0[i], disturbances[i]) from the regulator's current state on `threads` "
+        "threads (0: all cores), GIL released; dict of t (steps+1,), x, xi, u, tau, z (runs, steps+1, .), "
+        "diverged, rows, errors (None or (message, time, component, last_state) per run), threads.");
 }

@@ -1,6 +1,6 @@
 """Type stub of the compiled C++ core (cpp/src/bindings.cpp)."""
 
-from typing import Optional
+from typing import Any, Optional, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -46,3 +46,6 @@ def closed_loop_rhs(plant: TwoLinkPlant, regulator: TwoLinkRegulator, X: ArrayLi
 def simulate(plant: TwoLinkPlant, regulator: TwoLinkRegulator, x0: ArrayLike, dt: float, steps: int,
              control_every: int = 1, disturbance: Optional[ArrayLike] = None,
              state_bound: float = 1e6) -> dict[str, np.ndarray]: ...
+def simulate_batch(plants: Sequence[TwoLinkPlant], regulator: TwoLinkRegulator, x0: ArrayLike, dt: float, steps: int,
+                   control_every: int = 1, disturbances: Optional[Sequence[Optional[ArrayLike]]] = None,
+                   state_bound: float = 1e6, threads: int = 0) -> dict[str, Any]: ...

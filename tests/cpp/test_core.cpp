@@ -8,29 +8,13 @@
 #include <string>
 
 #include "nlhinf/nlhinf.hpp"
+#include "harness.hpp"
 
-// Every heap allocation in this program goes through here, so a region can be checked for none.
-static std::atomic<long> g_allocations{0};
-void* operator new(std::size_t size) {
-  ++g_allocations;
-  if (void* p = std::malloc(size ? size : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace {
 
-int g_passed = 0, g_failed = 0;
-
-void expect(bool ok, const std::string& what) {
-  if (ok) {
-    ++g_passed;
-  } else {
-    ++g_failed;
-    std::printf("FAILED: %s\n", what.c_str());
-  }
-}
+using test::expect;
+using test::spd;
 
 using namespace nlhinf;
 using PlantT = Plant<TwoLinkArm>;
@@ -40,13 +24,6 @@ PlantT paper_plant() {
   PlantT p;
   p.friction = paper_friction();
   return p;
-}
-
-// A symmetric positive definite 6×6 matrix (diagonally dominant) for tests before synthesis.
-Mat<6> spd(double diag, double off) {
-  Mat<6> A = Mat<6>::Constant(off);
-  A.diagonal().setConstant(diag);
-  return A;
 }
 
 void test_mass_is_spd_and_christoffel() {
@@ -158,6 +135,5 @@ int main() {
   test_regulator_equilibrium();
   test_no_heap_allocation_in_hot_path();
   test_divergence_is_reported();
-  std::printf("%d passed, %d failed\n", g_passed, g_failed);
-  return g_failed == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+  return test::finish();
 }

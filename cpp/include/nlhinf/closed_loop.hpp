@@ -27,13 +27,14 @@ struct ClosedLoop {
                   const Disturbance& w, State& dX) {
     const typename PlantT::State x = X.template head<nx>();
     const typename PlantT::State xi = X.template tail<nx>();
-    const typename PlantT::JointVec u = reg.control(xi);
     const typename PlantT::JointVec y =
         reg.target() + x.template head<n>() + w.template head<n>();
+    typename PlantT::JointVec u;
     typename PlantT::State dx, dxi;
+    reg.rhs(xi, y, dxi, &u);  // ξ̇ and u(ξ) from one M⁻¹(q̂)
     plant.rhs(reg.target(), x, reg.torque(u), w, dx);
-    reg.rhs(xi, y, dxi);
-    dX << dx, dxi;
+    dX.template head<nx>() = dx;
+    dX.template tail<nx>() = dxi;
   }
 };
 

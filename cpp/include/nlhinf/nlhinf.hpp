@@ -1,6 +1,7 @@
 // nlhinf C++ core: include this one header to use the whole core without Python.
 #pragma once
 
+#include "nlhinf/batch.hpp"
 #include "nlhinf/closed_loop.hpp"
 #include "nlhinf/dahl_friction.hpp"
 #include "nlhinf/divergence.hpp"

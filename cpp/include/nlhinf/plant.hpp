@@ -29,6 +29,13 @@ struct Plant {
   // ẋ for absolute torque tau (n×1) at target q_d (n×1), state x (3n×1), disturbance w (3n×1).
   void rhs(const JointVec& q_d, const State& x, const JointVec& tau, const Disturbance& w,
            State& dx) const {
+    JointMat Minv;
+    rhs(q_d, x, tau, w, dx, Minv);
+  }
+
+  // As rhs(), and also returns M⁻¹(q_d + e) (the regulator reuses it).
+  void rhs(const JointVec& q_d, const State& x, const JointVec& tau, const Disturbance& w,
+           State& dx, JointMat& Minv) const {
     const auto e = x.template segment<n>(0);
     const auto v = x.template segment<n>(n);
     const auto F = x.template segment<n>(2 * n);
@@ -36,7 +43,8 @@ struct Plant {
     const JointVec rhs_torque = tau + w.template segment<n>(n) - arm.coriolis(q, v) * v -
                                 arm.gravity(q) - friction.torque(v, F);
     dx.template segment<n>(0) = v;
-    dx.template segment<n>(n).noalias() = arm.mass(q).inverse() * rhs_torque;  // fixed-size closed-form inverse
+    Minv = arm.mass(q).inverse();  // fixed-size closed-form inverse
+    dx.template segment<n>(n).noalias() = Minv * rhs_torque;
     dx.template segment<n>(2 * n) = friction.rate(v, F, w.template segment<n>(2 * n));
   }
 

@@ -34,15 +34,17 @@ class Regulator {
         xi_(State::Zero()) {}
 
   // ξ̇ for measurement y (absolute joint position, n×1), written into dxi (33).
-  void rhs(const State& xi, const JointVec& y, State& dxi) const {
-    static const typename PlantT::Disturbance no_disturbance = PlantT::Disturbance::Zero();
-    nominal_.rhs(q_d_, xi, gravity_at_target_, no_disturbance, dxi);  // f1(ξ) + f2(ξ)
-    const JointVec q_hat = q_d_ + xi.template segment<n>(0);
-    const JointMat Minv = nominal_.arm.mass(q_hat).inverse();
+  void rhs(const State& xi, const JointVec& y, State& dxi) const { rhs(xi, y, dxi, nullptr); }
+
+  // As rhs(); when u is given, also writes u(ξ) = −M⁻¹ (Pξ)_v of (34) (same bits as control()).
+  void rhs(const State& xi, const JointVec& y, State& dxi, JointVec* u) const {
+    JointMat Minv;
+    nominal_.rhs(q_d_, xi, gravity_at_target_, no_disturbance_, dxi, Minv);  // f1(ξ) + f2(ξ), M⁻¹(q_d + ê)
     State s;
     s.noalias() = P_ * xi;
     JointVec Minv_sv;
     Minv_sv.noalias() = Minv * s.template segment<n>(n);
+    if (u != nullptr) *u = -Minv_sv;
     dxi.template segment<n>(n).noalias() += (inv_gamma2_ - 1.0) * (Minv * Minv_sv);
     dxi.template segment<n>(2 * n) += inv_gamma2_ * s.template segment<n>(2 * n);
     const JointVec innovation = y - q_d_ - xi.template segment<n>(0);  // y − q_d − h2(ξ)
@@ -50,17 +52,23 @@ class Regulator {
   }
 
   // u = −g2(ξ)ᵀ P ξ = −M⁻¹(q_d + ê) (Pξ)_v  (34).
+  // Written exactly as in rhs() so that rhs(…, &u) yields the same bits.
   JointVec control(const State& xi) const {
     const JointVec q_hat = q_d_ + xi.template segment<n>(0);
-    const JointVec s_v = P_.template middleRows<n>(n) * xi;
-    return nominal_.arm.mass(q_hat).inverse() * s_v * -1.0;
+    const JointMat Minv = nominal_.arm.mass(q_hat).inverse();
+    State s;
+    s.noalias() = P_ * xi;
+    JointVec Minv_sv;
+    Minv_sv.noalias() = Minv * s.template segment<n>(n);
+    return -Minv_sv;
   }
 
   // Sampled-data step at a sample instant t_k: returns u_k = u(ξ_k), the control to hold on
   // [t_k, t_k + dt), then advances ξ to t_k + dt by one RK4 step with y held.
   JointVec step(const JointVec& y, double dt) {
-    const JointVec u = control(xi_);
-    rk4_.step([this, &y](const State& s, State& ds) { rhs(s, y, ds); }, xi_, dt);
+    JointVec u;
+    JointVec* first = &u;  // the first RK4 stage is evaluated at ξ_k: it yields u(ξ_k) too
+    rk4_.step([this, &y, &first](const State& s, State& ds) { rhs(s, y, ds, first); first = nullptr; }, xi_, dt);
     return u;
   }
 
@@ -83,6 +91,7 @@ class Regulator {
   JointVec q_d_, gravity_at_target_;
   State xi_;
   Rk4<nx> rk4_;
+  typename PlantT::Disturbance no_disturbance_ = PlantT::Disturbance::Zero();
 };
 
 }  // namespace nlhinf
