@@ -197,3 +197,54 @@ def test_concurrent_simulations_match_serial():
     for a, b in zip(serial, threaded):
         assert np.array_equal(a, b)
     assert np.array_equal(reg.state, np.zeros(6)), "simulate must not touch the caller's regulator"
+
+
+# Random arrays of random shapes and dtypes, finite or not: every entry point either accepts
+# them (right shape, real, finite) and returns finite numbers, or raises ValueError/TypeError.
+from hypothesis.extra import numpy as hnp  # noqa: E402
+
+any_array = hnp.arrays(
+    dtype=st.sampled_from([np.float64, np.float32, np.int64, np.int32, np.complex128, np.bool_]),
+    shape=hnp.array_shapes(min_dims=0, max_dims=3, min_side=0, max_side=7),
+    elements=None,
+)
+
+
+def _is_valid(a, shape):
+    return (a.shape == shape and a.dtype.kind in "fiub"
+            and bool(np.all(np.isfinite(a.astype(np.float64, casting="unsafe")))))
+
+
+@settings(max_examples=150, deadline=None)
+@given(any_array, st.booleans())
+def test_random_arrays_never_crash_the_core(a, fortran):
+    a = np.asfortranarray(a) if fortran else a
+    cpp = core_plant(nlhinf.PlantParams())
+    reg = nlhinf.Regulator(P=np.eye(6), Z=np.eye(6), gamma=10.0, q_d=Q_D)
+    for call, shape in ((lambda: cpp.mass(a), (2,)), (lambda: cpp.rhs(Q_D, a, np.zeros(2), np.zeros(6)), (6,)),
+                        (lambda: reg.step(a, 1e-3), (2,)), (lambda: reg.rhs(a, Q_D), (6,))):
+        try:
+            out = call()
+        except (ValueError, TypeError) as exc:
+            assert not _is_valid(a, shape) or "exceeds" in str(exc)
+            continue
+        assert _is_valid(a, shape), f"accepted an invalid array {a!r}"
+        if np.max(np.abs(a.astype(float))) < 1e6:
+            assert np.all(np.isfinite(out))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.one_of(st.floats(), st.integers(-10**6, 10**6), st.none(), st.text(max_size=3)),
+       st.sampled_from(["horizon", "dt", "state_bound"]))
+def test_random_scalars_to_simulate_are_clean(value, name):
+    reg = nlhinf.Regulator(P=np.eye(6), Z=np.eye(6), gamma=10.0, q_d=Q_D)
+    kwargs = {"horizon": 0.01, "dt": 1e-3, "state_bound": 1e6}
+    kwargs[name] = value
+    try:
+        run = nlhinf.simulate(nlhinf.PlantParams(), reg, **kwargs)
+    except nlhinf.DivergenceError:
+        return
+    except (ValueError, TypeError) as exc:
+        assert name in str(exc)
+        return
+    assert np.all(np.isfinite(run.x))

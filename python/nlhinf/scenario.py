@@ -24,6 +24,7 @@ import numpy as np
 
 from .errors import ParameterError
 from .params import PAPER_Q_DESIRED, ArmParams, FrictionParams, PlantParams
+from .simulation import MAX_STEPS
 
 try:  # Python ≥ 3.11
     import tomllib
@@ -181,8 +182,8 @@ def scenario_from_dict(data: dict, name: str = "scenario") -> Scenario:
     steps = scenario.horizon / scenario.dt
     if abs(steps - round(steps)) > 1e-9 * max(1.0, steps) or round(steps) < 1:
         raise ScenarioError(f"[simulation] horizon: must be a whole multiple of dt={scenario.dt:g}, got {scenario.horizon!r}")
-    if round(steps) > 50_000_000:
-        raise ScenarioError(f"[simulation] dt: horizon/dt = {round(steps)} steps is more than 5e7")
+    if round(steps) > MAX_STEPS:
+        raise ScenarioError(f"[simulation] horizon: horizon/dt = {round(steps)} steps is more than {MAX_STEPS:.0e}")
     return scenario
 
 

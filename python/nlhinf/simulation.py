@@ -180,11 +180,20 @@ def _core_simulate(*args):
     return _core.simulate(*args)
 
 
+#: Most plant steps one run may take: every step keeps a row of samples (about 400 bytes with
+#: the Python copies), so 1e7 steps is about 4 GB.
+MAX_STEPS = 10_000_000
+
+
 def steps_for(horizon, dt) -> int:
-    """Number of plant steps in horizon, which must be a whole multiple of dt."""
+    """Number of plant steps in horizon, which must be a whole multiple of dt (≤ MAX_STEPS)."""
     horizon = check.positive(horizon, "horizon")
     dt = check.positive(dt, "dt")
-    steps = int(round(horizon / dt))
+    ratio = horizon / dt
+    if ratio > MAX_STEPS:
+        raise ParameterError("horizon", horizon, f"horizon/dt = {ratio:.3g} steps exceeds the limit of {MAX_STEPS:.0e} "
+                                                 "(every step is stored); use a larger dt or a shorter horizon")
+    steps = int(round(ratio))
     if steps < 1 or abs(steps * dt - horizon) > 1e-9 * max(1.0, horizon):
         raise ParameterError("horizon", horizon, f"must be a whole multiple of dt={dt:g}")
     return steps
