@@ -12,13 +12,13 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "nlhinf/batch.hpp"
 #include "nlhinf/nlhinf.hpp"
+#include "design_file.hpp"
 
 namespace {
 
@@ -124,15 +124,7 @@ int main(int argc, char** argv) {
   PlantT plant;
   plant.friction = paper_friction();
   Mat<6> P = spd(3.0, 0.1), Z = spd(2.0, 0.2);
-  if (design != nullptr) {
-    std::ifstream in(design);
-    for (int i = 0; i < 36; ++i) in >> P(i / 6, i % 6);
-    for (int i = 0; i < 36; ++i) in >> Z(i / 6, i % 6);
-    if (!in) {
-      std::fprintf(stderr, "could not read 72 numbers (P then Z) from %s\n", design);
-      return 1;
-    }
-  }
+  if (design != nullptr && !read_design(design, P, Z)) return 1;
   const Vec2 q_d(0.1, 0.3);
   const double gamma = 350.0, rho = 1.45, dt = 1e-3;
   RegulatorT reg(plant, P, Z, gamma, q_d, rho);

@@ -4,9 +4,9 @@
 // `nlhinf synthesize --format txt`; without a file a placeholder SPD pair is used so the
 // program still shows the API.
 #include <cstdio>
-#include <fstream>
 
 #include "nlhinf/nlhinf.hpp"
+#include "design_file.hpp"
 
 int main(int argc, char** argv) {
   using namespace nlhinf;
@@ -15,15 +15,7 @@ int main(int argc, char** argv) {
   plant.friction = paper_friction();  // fv = diag(1, 1.2), σ1 = I, FC = diag(5, 1)
 
   Mat<6> P = 2.0 * Mat<6>::Identity(), Z = Mat<6>::Identity();
-  if (argc > 1) {
-    std::ifstream in(argv[1]);
-    for (int i = 0; i < 36; ++i) in >> P(i / 6, i % 6);
-    for (int i = 0; i < 36; ++i) in >> Z(i / 6, i % 6);
-    if (!in) {
-      std::fprintf(stderr, "could not read 72 numbers (P then Z) from %s\n", argv[1]);
-      return 1;
-    }
-  }
+  if (argc > 1 && !read_design(argv[1], P, Z)) return 1;
   const Vec2 q_d(0.1, 0.3);
   Regulator<TwoLinkArm> reg(plant, P, Z, /*gamma=*/350.0, q_d, /*rho=*/1.45);
 

@@ -21,7 +21,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
 #include <thread>
 #include <vector>
 
@@ -30,6 +29,7 @@
 #include <sys/prctl.h>
 
 #include "nlhinf/nlhinf.hpp"
+#include "design_file.hpp"
 
 int main(int argc, char** argv) {
   using namespace nlhinf;
@@ -52,15 +52,7 @@ int main(int argc, char** argv) {
   PlantT plant;
   plant.friction = paper_friction();
   Mat<6> P = 2.0 * Mat<6>::Identity(), Z = Mat<6>::Identity();
-  if (design != nullptr) {
-    std::ifstream in(design);
-    for (int i = 0; i < 36; ++i) in >> P(i / 6, i % 6);
-    for (int i = 0; i < 36; ++i) in >> Z(i / 6, i % 6);
-    if (!in) {
-      std::fprintf(stderr, "could not read 72 numbers (P then Z) from %s\n", design);
-      return 1;
-    }
-  }
+  if (design != nullptr && !read_design(design, P, Z)) return 1;
   const Vec2 q_d(0.1, 0.3);
   Regulator<TwoLinkArm> reg(plant, P, Z, /*gamma=*/350.0, q_d, /*rho=*/1.45);
 
