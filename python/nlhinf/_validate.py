@@ -37,6 +37,13 @@ def nonnegative(value, name: str) -> float:
     return value
 
 
+def positive_int(value, name: str) -> int:
+    """An integer ≥ 1 (bool refused)."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ParameterError(name, value, "must be an integer >= 1")
+    return int(value)
+
+
 def array(value, name: str, shape: tuple[int, ...]) -> np.ndarray:
     """A finite float64 array of exactly this shape (a copy, C-ordered)."""
     if isinstance(value, (str, bytes)):

@@ -176,9 +176,7 @@ def simulate_batch(plants, regulator: Regulator, *, horizon: float = 20.0, dt: f
     runs = len(plants)
     n = plants[0].dof
     steps = steps_for(horizon, dt)
-    if isinstance(control_every, bool) or not isinstance(control_every, (int, np.integer)) or control_every < 1:
-        raise ParameterError("control_every", control_every, "must be an integer >= 1")
-    control_every = int(control_every)
+    control_every = check.positive_int(control_every, "control_every")
     state_bound = check.positive(state_bound, "state_bound")
     if threads is None:
         threads = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)

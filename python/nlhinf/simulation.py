@@ -149,9 +149,7 @@ def simulate(plant: PlantParams, regulator: Regulator, *, horizon: float = 20.0,
     if not isinstance(regulator, Regulator):
         raise TypeError(f"regulator={regulator!r}: must be a Regulator")
     steps = steps_for(horizon, dt)
-    if isinstance(control_every, bool) or not isinstance(control_every, (int, np.integer)) or control_every < 1:
-        raise ParameterError("control_every", control_every, "must be an integer >= 1")
-    control_every = int(control_every)
+    control_every = check.positive_int(control_every, "control_every")
     q_d = regulator.q_d
     n = plant.dof
     q0 = np.zeros(n) if q0 is None else check.vector(q0, "q0", n)
