@@ -82,6 +82,10 @@ class StudyResult:
         fig.tight_layout()
         return fig
 
+    def plot(self):
+        """Figure 1 as a matplotlib Figure (same as :meth:`figure`)."""
+        return self.figure()
+
     def write(self, out_dir) -> list[Path]:
         """Write figure1.png, caseN.npz/.csv, summary.json and report.md into out_dir.
 
