@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ._files import staged_output, write_text_atomic
 from .errors import ParameterError, SynthesisError
 from .progress import Progress
 from .scenario import ScenarioError
@@ -70,7 +71,7 @@ def _synthesize(args) -> int:
             "state_feedback_gain": design.state_feedback_gain.tolist(), "observer_gain": design.observer_gain.tolist(),
         }, indent=2) + "\n"
     if args.out:
-        _atomic_write(Path(args.out), text)
+        write_text_atomic(args.out, text)
     else:
         sys.stdout.write(text)
     return 0
@@ -94,16 +95,11 @@ def _simulate(args) -> int:
         case = run_case(design, scenario)
     out = Path(args.out)
     r = case.result
-    import tempfile, os, shutil  # noqa: E401
-
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=".nlhinf-", dir=out.parent))
-    try:
+    with staged_output(out) as tmp:
         np.savez_compressed(tmp / "trajectory.npz", t=r.t, q=r.q, v=r.v, Fd=r.Fd, xi=r.xi, u=r.u, tau=r.tau, z=r.z, w=r.w,
                             q_d=r.q_d)
         r.to_csv(tmp / "trajectory.csv")
         (tmp / "summary.json").write_text(json.dumps({"scenario": scenario.name, **case.summary}, indent=2) + "\n")
-        names = ["trajectory.npz", "trajectory.csv", "summary.json"]
         if args.plot:
             import matplotlib
 
@@ -114,26 +110,9 @@ def _simulate(args) -> int:
             axes[0].figure.tight_layout()
             axes[0].figure.savefig(tmp / "trajectory.png", dpi=110)
             plt.close(axes[0].figure)
-            names.append("trajectory.png")
-        out.mkdir(parents=True, exist_ok=True)
-        for name in names:
-            os.replace(tmp / name, out / name)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
     print(f"{scenario.name}: max|q - q_d| at {scenario.horizon:g} s = {case.summary['max_abs_final_error']:.4g} rad; "
           f"settling {', '.join(case.summary['settling_text'])}; wrote {out}/")
     return 0
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    import os
-    import tempfile
-
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".nlhinf-", dir=path.parent)
-    with os.fdopen(fd, "w") as fh:
-        fh.write(text)
-    os.replace(tmp, path)
 
 
 def build_parser() -> argparse.ArgumentParser:

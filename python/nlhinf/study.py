@@ -4,15 +4,13 @@
 from __future__ import annotations
 
 import json
-import os
-import shutil
-import tempfile
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from . import l2gain, paper_values
+from ._files import staged_output
 from .errors import InfeasibleProblemError
 from .metrics import summarize
 from .progress import Progress
@@ -92,11 +90,8 @@ class StudyResult:
         Files are first written to a temporary folder beside out_dir, then moved into place,
         so an error leaves no half-written file.
         """
-        out = Path(out_dir)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=".nlhinf-", dir=out.parent))
-        try:
-            names = []
+        names = []
+        with staged_output(out_dir) as tmp:
             fig = self.figure()
             fig.savefig(tmp / "figure1.png", dpi=110)
             import matplotlib.pyplot as plt
@@ -112,12 +107,7 @@ class StudyResult:
             (tmp / "summary.json").write_text(json.dumps(self.summary(), indent=2) + "\n")
             (tmp / "report.md").write_text(report_markdown(self))
             names += ["summary.json", "report.md"]
-            out.mkdir(parents=True, exist_ok=True)
-            for name in names:
-                os.replace(tmp / name, out / name)
-            return [out / name for name in names]
-        finally:
-            shutil.rmtree(tmp, ignore_errors=True)
+        return [Path(out_dir) / name for name in names]
 
 
 def _complex_list(values) -> list:
