@@ -96,8 +96,7 @@ def _simulate(args) -> int:
     out = Path(args.out)
     r = case.result
     with staged_output(out) as tmp:
-        np.savez_compressed(tmp / "trajectory.npz", t=r.t, q=r.q, v=r.v, Fd=r.Fd, xi=r.xi, u=r.u, tau=r.tau, z=r.z, w=r.w,
-                            q_d=r.q_d)
+        r.to_npz(tmp / "trajectory.npz")
         r.to_csv(tmp / "trajectory.csv")
         (tmp / "summary.json").write_text(json.dumps({"scenario": scenario.name, **case.summary}, indent=2) + "\n")
         if args.plot:

@@ -89,6 +89,11 @@ class SimulationResult:
             writer.writerow(cols.keys())
             writer.writerows(np.column_stack(list(cols.values())).tolist())
 
+    def to_npz(self, path) -> None:
+        """Write every signal as arrays of a compressed .npz (t, q, v, Fd, xi, u, tau, z, w, q_d)."""
+        np.savez_compressed(path, t=self.t, q=self.q, v=self.v, Fd=self.Fd, xi=self.xi, u=self.u, tau=self.tau,
+                            z=self.z, w=self.w, q_d=self.q_d)
+
     def energy_ratio(self) -> float:
         """√(∫|z|²dt / ∫|w|²dt) over the run (rectangle rule on the held samples).
 

@@ -100,8 +100,7 @@ class StudyResult:
             names.append("figure1.png")
             for k, case in enumerate(self.cases, start=1):
                 r = case.result
-                np.savez_compressed(tmp / f"case{k}.npz", t=r.t, q=r.q, v=r.v, Fd=r.Fd, xi=r.xi, u=r.u,
-                                    tau=r.tau, z=r.z, w=r.w, q_d=r.q_d)
+                r.to_npz(tmp / f"case{k}.npz")
                 r.to_csv(tmp / f"case{k}.csv")
                 names += [f"case{k}.npz", f"case{k}.csv"]
             (tmp / "summary.json").write_text(json.dumps(self.summary(), indent=2) + "\n")
