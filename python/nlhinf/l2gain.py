@@ -20,6 +20,7 @@ from scipy import optimize, signal
 from .params import PlantParams
 from .regulator import Regulator
 from .simulation import simulate
+from .synthesis import closed_loop_matrix
 
 
 @dataclass(frozen=True)
@@ -44,11 +45,9 @@ def linear_closed_loop(design, literal: bool = False) -> LinearLoop:
     """
     m = design.model
     A = np.array(m.A1_literal if literal else m.A1)
-    P, Z, g = design.P, design.Z, design.gamma
-    L = Z @ m.C2.T
-    obs = A + (m.B1 @ m.B1.T / g**2 - m.B2 @ m.B2.T) @ P - L @ m.C2
-    A_cl = np.block([[A, -m.B2 @ m.B2.T @ P], [L @ m.C2, obs]])
-    B_cl = np.vstack([m.B1, L @ m.D21])
+    P, Z = design.P, design.Z
+    A_cl = closed_loop_matrix(A, m.B1, m.B2, m.C2, P, Z, design.gamma)
+    B_cl = np.vstack([m.B1, Z @ m.C2.T @ m.D21])
     C_cl = np.hstack([m.C1, -m.D12 @ m.B2.T @ P])
     return LinearLoop(A_cl, B_cl, C_cl)
 

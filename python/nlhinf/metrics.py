@@ -39,13 +39,6 @@ def overshoot(q, q_d, q0):
     return out
 
 
-def l2_ratio(z, w, dt):
-    """√(∫|z|²dt / ∫|w|²dt) with the held-sample (rectangle) rule; inf if w ≡ 0."""
-    zz = float(np.sum(np.asarray(z)[:-1] ** 2) * dt)
-    ww = float(np.sum(np.asarray(w)[:-1] ** 2) * dt)
-    return float(np.sqrt(zz / ww)) if ww > 0 else float("inf")
-
-
 def summarize(result: SimulationResult, q0) -> dict:
     """The report's numbers for one run (plain floats and lists, JSON-ready)."""
     q0 = np.asarray(q0, dtype=float)
@@ -62,7 +55,7 @@ def summarize(result: SimulationResult, q0) -> dict:
         "peak_abs_tau": np.max(np.abs(result.tau), axis=0).tolist(),
         "final_Fd": result.Fd[-1].tolist(),
         "final_F_hat": result.F_hat[-1].tolist(),
-        "energy_ratio": _finite_or_none(l2_ratio(result.z, result.w, result.dt)),  # None: w ≡ 0
+        "energy_ratio": _finite_or_none(result.energy_ratio()),  # None: w ≡ 0
         "energy_ratio_initial_condition": "from q(0) = " + str(q0.tolist()) + ", q_d = " + str(result.q_d.tolist())
         + (" (includes the initial-condition response: not the L2 gain of (3))" if np.any(q0 != result.q_d) else ""),
     }

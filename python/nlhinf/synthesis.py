@@ -502,7 +502,7 @@ def gamma_iteration(plant: PlantParams, q_d, rho: float, eps: float, v_bar=0.05,
 
 # ---------------------------------------------------------------------------------- the design
 
-def _closed_loop(A, B1, B2, C2, P, Z, gamma) -> np.ndarray:
+def closed_loop_matrix(A, B1, B2, C2, P, Z, gamma) -> np.ndarray:
     """Plant ẋ = A x + B2 u, y = C2 x with ξ̇ = Aξ + (γ⁻²B1B1ᵀ − B2B2ᵀ)Pξ + ZC2ᵀ(y − C2ξ), u = −B2ᵀPξ."""
     L = Z @ C2.T
     obs = A + (B1 @ B1.T / gamma**2 - B2 @ B2.T) @ P - L @ C2
@@ -643,8 +643,8 @@ def _design(model: LinearModel, plant, gamma: float, eps: float) -> Design:
     P, Z = s13.X, s14.X
     for a in (P, Z):
         a.setflags(write=False)
-    cl = np.linalg.eigvals(_closed_loop(A, B1, B2, C2, P, Z, gamma))
-    cl_lit = np.linalg.eigvals(_closed_loop(model.A1_literal, B1, B2, C2, P, Z, gamma))
+    cl = np.linalg.eigvals(closed_loop_matrix(A, B1, B2, C2, P, Z, gamma))
+    cl_lit = np.linalg.eigvals(closed_loop_matrix(model.A1_literal, B1, B2, C2, P, Z, gamma))
     conditioning = dict(
         cond_P=s13.cond_X, cond_Z=s14.cond_X, cond_U1_P=s13.cond_U1, cond_U1_Z=s14.cond_U1,
         axis_gap_P=s13.axis_gap, axis_gap_Z=s14.axis_gap,
