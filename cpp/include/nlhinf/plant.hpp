@@ -1,69 +1,168 @@
-// The manipulator with friction in the deviation coordinates of formulation §2.
+// The manipulator with friction in the deviation coordinates of formulation §2:
+// Plant<Arm, Friction>, written once for any arm and friction model.
 //
-// State x = (e, v, F) ∈ R³ⁿ with e = q − q_d, v = q̇, F = Fd; disturbance w = (w0, w1, w2).
+// State x = (e, v, s) ∈ R³ⁿ with e = q − q_d, v = q̇ and s the friction state (Fd for Dahl,
+// the bristle deflection z for LuGre); disturbance w = (w0, w1, w2).
 //   ė = v
-//   v̇ = M⁻¹(q)[τ + w1 − C(q, v) v − G(q) − fv v − F],   q = q_d + e      (22),(23),(25)
-//   Ḟ = σ1 v − σ1 diag|v| FC⁻¹ F + w2                                   (26)
-// With τ = G(q_d) + u (27) this is §2's v̇ = M⁻¹[u + w1 − Cv − (G(q) − G(q_d)) − fv v − F].
-// w0 only corrupts the measurement y = q + w0 (29) and does not enter here.
+//   v̇ = M⁻¹(q)[τ + w1 − C(q, v) v − G(q) − F(v, s, ṡ)],   q = q_d + e      (22),(23),(25)
+//   ṡ = friction rate (+ w2)                                                 (26)
+// With τ = G(q_d) + u (27) this is §2's v̇ = M⁻¹[u + w1 − Cv − (G(q) − G(q_d)) − F]. w0 only
+// corrupts the measurement y = q + w0 (29) and does not enter here. The applied torque is
+// limited to |τ_i| ≤ torque_limit_i (saturate()); the limit is +inf unless given.
+//
+// In the control-affine form (1): g2 = [0; M⁻¹; 0] and g1 = [[0, 0, 0], [0, M⁻¹, −M⁻¹D], [0, 0, I]]
+// for (w0, w1, w2) with D = ∂F/∂w2 (zero for Dahl, σ1 for LuGre).
 #pragma once
 
-#include "nlhinf/dahl_friction.hpp"
+#include <limits>
+#include <string>
+#include <utility>
+
+#include "nlhinf/check.hpp"
+#include "nlhinf/sim/rk4.hpp"
 #include "nlhinf/types.hpp"
 
 namespace nlhinf {
 
-template <class Arm>
-struct Plant {
-  static constexpr int n = Arm::dof;   // joints
-  static constexpr int nx = 3 * n;     // states (e, v, F)
-  static constexpr int nw = 3 * n;     // disturbances (w0, w1, w2)
-  using JointVec = Vec<n>;
-  using JointMat = Mat<n>;
+template <class ArmT, class FrictionT>
+class Plant {
+ public:
+  using Arm = ArmT;
+  using Friction = FrictionT;
+  static constexpr int dof = ArmT::dof;
+  static_assert(FrictionT::dof == dof, "arm and friction need the same joint count");
+  static constexpr int nx = times(3, dof);  // (e, v, s)
+  static constexpr int nw = times(3, dof);  // (w0, w1, w2)
+  using JointVec = Vec<dof>;
+  using JointMat = Mat<dof>;
   using State = Vec<nx>;
   using Disturbance = Vec<nw>;
 
-  Arm arm;
-  DahlFriction<n> friction;
-
-  // ẋ for absolute torque tau (n×1) at target q_d (n×1), state x (3n×1), disturbance w (3n×1).
-  void rhs(const JointVec& q_d, const State& x, const JointVec& tau, const Disturbance& w,
-           State& dx) const {
+  // Everything a step writes: the arm's data, M⁻¹ of the last rhs (the regulator reuses it),
+  // the friction's rate and torque, and the integrator's stages.
+  struct Data {
+    typename ArmT::Data arm;
+    JointVec q, rhs_torque, s_dot, F, v0, s0;
     JointMat Minv;
-    rhs(q_d, x, tau, w, dx, Minv);
+    Eigen::LLT<JointMat> llt;  // used when n is not small and fixed
+    Rk4<nx> rk4;
+    explicit Data(const Plant& p)
+        : arm(p.arm_.createData()), q(p.nv()), rhs_torque(p.nv()), s_dot(p.nv()), F(p.nv()), v0(p.nv()),
+          s0(p.nv()), Minv(p.nv(), p.nv()), llt(p.nv()), rk4(3 * p.nv()) {}
+  };
+
+  // torque_limit: |τ_i| ≤ torque_limit_i [N m], each > 0 (+inf: none, the default).
+  Plant(ArmT arm, FrictionT friction)
+      : arm_(std::move(arm)), friction_(std::move(friction)), torque_limit_(no_limit(arm_.nv())) {
+    validate();
+  }
+  Plant(ArmT arm, FrictionT friction, const JointVec& torque_limit)
+      : arm_(std::move(arm)), friction_(std::move(friction)), torque_limit_(torque_limit) {
+    validate();
   }
 
-  // As rhs(), and also returns M⁻¹(q_d + e) (the regulator reuses it).
-  void rhs(const JointVec& q_d, const State& x, const JointVec& tau, const Disturbance& w,
-           State& dx, JointMat& Minv) const {
-    const auto e = x.template segment<n>(0);
-    const auto v = x.template segment<n>(n);
-    const auto F = x.template segment<n>(2 * n);
-    const JointVec q = q_d + e;
-    const JointVec rhs_torque = tau + w.template segment<n>(n) - arm.coriolis(q, v) * v -
-                                arm.gravity(q) - friction.torque(v, F);
-    dx.template segment<n>(0) = v;
-    Minv = arm.mass(q).inverse();  // fixed-size closed-form inverse
-    dx.template segment<n>(n).noalias() = Minv * rhs_torque;
-    dx.template segment<n>(2 * n) = friction.rate(v, F, w.template segment<n>(2 * n));
+  int nv() const { return arm_.nv(); }
+  int state_size() const { return 3 * nv(); }
+  Data createData() const { return Data(*this); }
+
+  const ArmT& arm() const { return arm_; }
+  const FrictionT& friction() const { return friction_; }
+  const JointVec& torque_limit() const { return torque_limit_; }
+
+  // ẋ for the absolute torque tau (n) at target q_d (n), state x (3n), disturbance w (3n), into
+  // dx (3n); leaves M⁻¹(q_d + e) in d.Minv.
+  template <class X, class DX>
+  void rhs(Data& d, const JointVec& q_d, const Eigen::MatrixBase<X>& x, const JointVec& tau, const Disturbance& w,
+           Eigen::MatrixBase<DX>& dx) const {
+    const int n = nv();
+    const auto e = x.template segment<dof>(0, n);
+    const auto v = x.template segment<dof>(n, n);
+    const auto s = x.template segment<dof>(2 * n, n);
+    d.q.noalias() = q_d + e;
+    friction_.evaluate(v, s, w.template segment<dof>(2 * n, n), d.s_dot, d.F);
+    d.rhs_torque = tau + w.template segment<dof>(n, n);
+    d.rhs_torque -= arm_.bias(d.arm, d.q, v);
+    d.rhs_torque -= d.F;
+    invert_mass(d, arm_.mass(d.arm, d.q));
+    dx.template segment<dof>(0, n) = v;
+    dx.template segment<dof>(n, n).noalias() = d.Minv * d.rhs_torque;
+    dx.template segment<dof>(2 * n, n) = d.s_dot;
   }
 
-  State rhs(const JointVec& q_d, const State& x, const JointVec& tau, const Disturbance& w) const {
-    State dx;
-    rhs(q_d, x, tau, w, dx);
-    return dx;
+  // Advances x by one step dt with tau and w held: classic RK4, or for a stiff friction model
+  // RK4 on (e, v) with the friction state at every stage (and at the end) from the friction's
+  // exact exponential update from s_k (v linear from v_k to the stage's v).
+  void step(Data& d, const JointVec& q_d, State& x, const JointVec& tau, const Disturbance& w, double dt) const {
+    if constexpr (!FrictionT::stiff) {
+      d.rk4.step([&](const State& s, State& ds) { rhs(d, q_d, s, tau, w, ds); }, x, dt);
+    } else {
+      const int n = nv();
+      auto& k = d.rk4;
+      d.v0 = x.template segment<dof>(n, n);
+      d.s0 = x.template segment<dof>(2 * n, n);
+      const auto w2 = w.template segment<dof>(2 * n, n);
+      auto stage = [&](double c, State& out) {  // rhs at the stage (e, v) of k.stage, time c·dt
+        auto s = k.stage.template segment<dof>(2 * n, n);
+        s = d.s0;
+        if (c > 0.0) friction_.advance(d.v0, k.stage.template segment<dof>(n, n), w2, c * dt, s);
+        rhs(d, q_d, k.stage, tau, w, out);
+      };
+      auto ev = [n](State& a) { return a.template head<times(2, dof)>(2 * n); };
+      k.stage = x;
+      stage(0.0, k.k1);
+      ev(k.stage) = ev(x) + (0.5 * dt) * ev(k.k1);
+      stage(0.5, k.k2);
+      ev(k.stage) = ev(x) + (0.5 * dt) * ev(k.k2);
+      stage(0.5, k.k3);
+      ev(k.stage) = ev(x) + dt * ev(k.k3);
+      stage(1.0, k.k4);
+      ev(x) += (dt / 6.0) * (ev(k.k1) + 2.0 * ev(k.k2) + 2.0 * ev(k.k3) + ev(k.k4));
+      auto s = x.template segment<dof>(2 * n, n);
+      s = d.s0;
+      friction_.advance(d.v0, x.template segment<dof>(n, n), w2, dt, s);
+    }
   }
 
-  // Mechanical energy T + U plus the Dahl spring's Σ F_i²/(2σ1_i): never increases when
-  // τ = 0 and w = 0 (a storage function of the unforced plant).
-  double stored_energy(const JointVec& q_d, const State& x) const {
-    const auto e = x.template segment<n>(0);
-    const auto v = x.template segment<n>(n);
-    const auto F = x.template segment<n>(2 * n);
-    const JointVec q = q_d + e;
-    return 0.5 * v.dot(arm.mass(q) * v) + arm.potential_energy(q) +
-           0.5 * F.cwiseAbs2().cwiseQuotient(friction.sigma1).sum();
+  // The applied torque: tau clipped to ±torque_limit.
+  template <class T>
+  void saturate(Eigen::MatrixBase<T>& tau) const {
+    tau = tau.cwiseMax(-torque_limit_).cwiseMin(torque_limit_);
   }
+
+  // Kinetic + potential energy plus the friction state's storage: never increases when τ = 0,
+  // w = 0 (for LuGre while σ1|v| ≤ 4 g(v)).
+  double stored_energy(Data& d, const JointVec& q_d, const State& x) const {
+    const int n = nv();
+    const auto v = x.template segment<dof>(n, n);
+    d.q.noalias() = q_d + x.template segment<dof>(0, n);
+    return 0.5 * v.dot(arm_.mass(d.arm, d.q) * v) + arm_.potential_energy(d.arm, d.q) +
+           friction_.stored_energy(x.template segment<dof>(2 * n, n));
+  }
+
+ private:
+  void validate() const {
+    if (friction_.nv() != arm_.nv())
+      check::fail("friction", std::to_string(friction_.nv()) + " joints",
+                  "must have as many joints as the arm (" + std::to_string(arm_.nv()) + ")");
+    check::size(torque_limit_, arm_.nv(), 1, "torque_limit");
+    check::limits(torque_limit_, "torque_limit");
+  }
+
+  static JointVec no_limit(int n) { return JointVec::Constant(n, std::numeric_limits<double>::infinity()); }
+
+  void invert_mass(Data& d, const JointMat& M) const {
+    if constexpr (dof != Dynamic && dof <= 4) {
+      d.Minv = M.inverse();  // fixed-size closed form
+    } else {
+      d.llt.compute(M);
+      d.Minv.setIdentity();
+      d.llt.solveInPlace(d.Minv);
+    }
+  }
+
+  ArmT arm_;
+  FrictionT friction_;
+  JointVec torque_limit_;
 };
 
 }  // namespace nlhinf

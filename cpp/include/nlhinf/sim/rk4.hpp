@@ -1,4 +1,5 @@
-// Classic fixed-step fourth-order Runge–Kutta with preallocated stages.
+// Classic fixed-step fourth-order Runge–Kutta with its stages preallocated (a data object: make
+// it once, reuse it every step; nothing is allocated in step()).
 #pragma once
 
 #include "nlhinf/types.hpp"
@@ -9,6 +10,8 @@ template <int NX>
 struct Rk4 {
   using State = Vec<NX>;
   State k1, k2, k3, k4, stage;
+
+  explicit Rk4(int nx = NX == Dynamic ? 0 : NX) : k1(nx), k2(nx), k3(nx), k4(nx), stage(nx) {}
 
   // Advances x by dt for the autonomous rhs f(x, dx) (inputs held over the step).
   template <class Rhs>

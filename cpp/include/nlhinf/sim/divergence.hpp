@@ -20,7 +20,7 @@ class DivergenceError : public std::runtime_error {
   double time() const { return time_; }
   const std::string& component() const { return component_; }
   double value() const { return value_; }
-  // The last state that was finite and within the bound: (x, ξ) of the plant and regulator.
+  // The last state that was finite and within the bound: the plant's x, then the controller's.
   const std::vector<double>& last_state() const { return last_state_; }
 
  private:
@@ -36,18 +36,12 @@ class DivergenceError : public std::runtime_error {
   std::vector<double> last_state_;
 };
 
-// Label of component i of the closed-loop state (x, ξ) = (e, v, F, ê, v̂, F̂), 1-based joints.
-inline std::string closed_loop_label(int i, int n) {
-  static const char* blocks[] = {"e", "v", "F", "xi_e", "xi_v", "xi_F"};
-  return std::string(blocks[i / n]) + std::to_string(i % n + 1);
-}
-
 // Index of the first component that is not finite or exceeds bound in magnitude, or −1.
 template <class Derived>
 int first_out_of_bounds(const Eigen::MatrixBase<Derived>& s, double bound) {
-  for (int i = 0; i < s.size(); ++i) {
+  for (Eigen::Index i = 0; i < s.size(); ++i) {
     const double value = s[i];
-    if (!(std::abs(value) <= bound)) return i;  // also catches NaN
+    if (!(std::abs(value) <= bound)) return static_cast<int>(i);  // also catches NaN
   }
   return -1;
 }
