@@ -1,0 +1,22 @@
+// The concrete models the Python module offers, and the functions the binding translation units
+// share: one place to add an arm, a friction model or a controller.
+#pragma once
+
+#include "convert.hpp"
+
+namespace nlhinf_py {
+
+using TwoLinkDahl = nlhinf::Plant<nlhinf::TwoLinkArm, nlhinf::DahlFriction<2>>;
+using TwoLinkLuGre = nlhinf::Plant<nlhinf::TwoLinkArm, nlhinf::LuGreFriction<2>>;
+using DahlN = nlhinf::DahlFriction<nlhinf::Dynamic>;
+using LuGreN = nlhinf::LuGreFriction<nlhinf::Dynamic>;
+
+void bind_models(py::module_& m);
+void bind_controllers(py::module_& m);
+void bind_simulation(py::module_& m);
+
+// The controller behind a Python controller object of 2 joints, model shared (TypeError if it
+// is not one), and the name of its class for messages.
+nlhinf::AnyController<2> any_controller_2(py::handle controller, const std::string& name);
+
+}  // namespace nlhinf_py
