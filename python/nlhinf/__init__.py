@@ -1,26 +1,39 @@
-"""nlhinf: nonlinear H∞ output-feedback regulators for manipulators with Dahl friction.
+"""nlhinf: nonlinear H∞ output-feedback regulators for manipulators with dynamic friction.
 
-The synthesis (linearization, Riccati equations (13)–(14), γ-iteration) runs on scipy; the
-regulator (33)–(34) and the closed-loop simulation run in the C++ core ``nlhinf._core``.
+The pieces, each in its own subpackage:
+
+- :mod:`nlhinf.models`: arms (:class:`TwoLinkArm`), friction models (:class:`DahlFriction`,
+  :class:`LuGreFriction`) and the :class:`Plant` they make;
+- :mod:`nlhinf.design`: the synthesis :class:`Problem`, its linearization, the Riccati equations
+  (13)–(14), γ-iteration and the verified :class:`Design` (scipy);
+- :mod:`nlhinf.control`: controllers backed by the C++ core (:class:`HinfRegulator` (33)–(34),
+  :class:`PDGravity`), each a real-time ``step(y, dt) -> τ``;
+- :mod:`nlhinf.sim`: the C++ closed loop for one run or a batch, :class:`SimulationResult`;
+- :mod:`nlhinf.analysis` and :mod:`nlhinf.study`: metrics, the L2-gain check, scenarios, the
+  paper's reproduction.
 """
 
-from .errors import (DivergenceError, GammaRangeError, GammaTooSmallError, InfeasibleProblemError,
-                     ParameterError, SynthesisError)
-from .params import PAPER_Q_DESIRED, ArmParams, FrictionParams, PlantParams
-from .regulator import Regulator
-from .scenario import Scenario, ScenarioError, load_scenario, paper_case
-from .simulation import SimulationResult, simulate
-from .batch import BatchResult, simulate_batch
-from .linearization import LinearModel, linearize
-from .synthesis import Design, GammaSearch, gamma_iteration, residuals_of, synthesize
+from importlib.metadata import PackageNotFoundError, version
 
-__version__ = "0.1.0"
+from .control import Controller, HinfRegulator, PDGravity
+from .design import Design, GammaSearch, LinearModel, Problem, gamma_iteration, linearize, residuals_of, synthesize
+from .errors import (ControllerFault, DivergenceError, GammaRangeError, GammaTooSmallError, InfeasibleProblemError,
+                     ParameterError, SynthesisError)
+from .models import PAPER_Q_DESIRED, DahlFriction, LuGreFriction, Plant, TwoLinkArm
+from .sim import SimulationResult, simulate, simulate_batch
+from .study.scenario import Scenario, ScenarioError, load_scenario, paper_case
+
+try:
+    __version__ = version("nlhinf")
+except PackageNotFoundError:  # a source tree used in place
+    __version__ = "0+unknown"
 
 __all__ = [
-    "ArmParams", "FrictionParams", "PlantParams", "PAPER_Q_DESIRED",
-    "Regulator", "simulate", "SimulationResult", "simulate_batch", "BatchResult",
-    "linearize", "LinearModel", "synthesize", "Design", "gamma_iteration", "GammaSearch", "residuals_of",
+    "TwoLinkArm", "DahlFriction", "LuGreFriction", "Plant", "PAPER_Q_DESIRED",
+    "Problem", "LinearModel", "linearize", "Design", "GammaSearch", "gamma_iteration", "synthesize", "residuals_of",
+    "Controller", "HinfRegulator", "PDGravity",
+    "SimulationResult", "simulate", "simulate_batch",
     "Scenario", "ScenarioError", "load_scenario", "paper_case",
     "ParameterError", "SynthesisError", "InfeasibleProblemError", "GammaTooSmallError", "GammaRangeError",
-    "DivergenceError",
+    "DivergenceError", "ControllerFault",
 ]

@@ -1,4 +1,10 @@
-"""Argument checks shared by the public entry points: one place for the rules and messages."""
+"""Checks of the arguments that only the Python layer sees (synthesis, simulation options).
+
+The value rules of models and controllers live in the C++ core (``cpp/include/nlhinf/check.hpp``)
+and reach Python as :class:`~nlhinf.ParameterError`; nothing here repeats them. What this module
+adds is strict typing at the Python boundary: real numbers only (bool, complex, str and object
+values are refused with the argument's name, never silently converted) and shapes.
+"""
 
 from __future__ import annotations
 
@@ -7,17 +13,23 @@ import numbers
 
 import numpy as np
 
-from .errors import ParameterError
+from .errors import ParameterError, _short
+
+
+def _type_name(value) -> str:
+    return type(value).__name__
 
 
 def real_scalar(value, name: str) -> float:
-    """A finite real number (bool is refused: it is almost always a mistake)."""
-    if isinstance(value, bool) or not isinstance(value, (numbers.Real, np.floating, np.integer)):
-        if isinstance(value, np.ndarray) and value.shape == () and np.issubdtype(value.dtype, np.number):
-            value = value.item()
-        else:
-            raise TypeError(f"{name}={value!r}: must be a real number, got {type(value).__name__}")
-    value = float(value)
+    """A finite real number (bool and complex are refused: they are almost always a mistake)."""
+    if isinstance(value, np.ndarray) and value.shape == () and value.dtype.kind in "fiu":
+        value = value.item()
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (numbers.Real, np.floating, np.integer)):
+        raise TypeError(f"{name}={_short(value)}: must be a real number, got {_type_name(value)}")
+    try:
+        value = float(value)
+    except OverflowError:  # a Python int beyond float range
+        raise ParameterError(name, value, "must be finite") from None
     if not math.isfinite(value):
         raise ParameterError(name, value, "must be finite")
     return value
@@ -37,23 +49,37 @@ def nonnegative(value, name: str) -> float:
     return value
 
 
+def integer(value, name: str, minimum: int | None = None, maximum: int | None = None) -> int:
+    """An integer (bool refused) within [minimum, maximum]."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (numbers.Integral, np.integer)):
+        raise TypeError(f"{name}={_short(value)}: must be an integer, got {_type_name(value)}")
+    value = int(value)
+    if (minimum is not None and value < minimum) or (maximum is not None and value > maximum):
+        rule = (f"must be an integer >= {minimum}" if maximum is None else
+                f"must be an integer in [{minimum}, {maximum}]" if minimum is not None else f"must be <= {maximum}")
+        raise ParameterError(name, value, rule)
+    return value
+
+
 def positive_int(value, name: str) -> int:
     """An integer ≥ 1 (bool refused)."""
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-        raise ParameterError(name, value, "must be an integer >= 1")
-    return int(value)
+    return integer(value, name, minimum=1)
 
 
-def array(value, name: str, shape: tuple[int, ...]) -> np.ndarray:
-    """A finite float64 array of exactly this shape (a copy, C-ordered)."""
-    if isinstance(value, (str, bytes)):
-        raise TypeError(f"{name}={value!r}: must be a numeric array of shape {shape}")
-    try:
-        arr = np.array(value, dtype=np.float64, order="C")
-    except (TypeError, ValueError) as exc:
-        raise TypeError(f"{name}: must be a numeric array of shape {shape} ({exc})") from None
-    if arr.shape != shape:
-        raise ParameterError(name, value, f"must have shape {shape}, got {arr.shape}")
+def array(value, name: str, shape: tuple[int, ...] | None = None) -> np.ndarray:
+    """A finite float64 array (a C-ordered copy) of this shape (None: any), from real numbers only."""
+    if isinstance(value, (str, bytes)) or value is None:
+        raise TypeError(f"{name}={_short(value)}: must be a real numeric array" + (f" of shape {shape}" if shape else ""))
+    arr = np.asarray(value) if not isinstance(value, np.ndarray) else value
+    if arr.dtype.kind not in "fiu":
+        if arr.dtype.kind == "O":  # a ragged or mixed list: say so, not numpy's message
+            raise TypeError(f"{name}: must be a real numeric array" + (f" of shape {shape}" if shape else "")
+                            + " (got a ragged or non-numeric sequence)")
+        extra = " (complex values are refused rather than losing their imaginary part)" if arr.dtype.kind == "c" else ""
+        raise TypeError(f"{name}: must be a real numeric array, got dtype {arr.dtype}{extra}")
+    arr = np.array(arr, dtype=np.float64, order="C")
+    if shape is not None and arr.shape != tuple(shape):
+        raise ParameterError(name, f"<array of shape {arr.shape}>", f"must have shape {tuple(shape)}, got {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise ParameterError(name, value, "must be finite (no NaN or inf)")
     return arr
@@ -61,13 +87,6 @@ def array(value, name: str, shape: tuple[int, ...]) -> np.ndarray:
 
 def vector(value, name: str, size: int) -> np.ndarray:
     return array(value, name, (size,))
-
-
-def positive_vector(value, name: str, size: int) -> np.ndarray:
-    arr = vector(value, name, size)
-    if np.any(arr <= 0.0):
-        raise ParameterError(name, value, "every entry must be > 0")
-    return arr
 
 
 def nonnegative_vector(value, name: str, size: int) -> np.ndarray:
@@ -79,7 +98,7 @@ def nonnegative_vector(value, name: str, size: int) -> np.ndarray:
 
 def symmetric_matrix(value, name: str, size: int, rtol: float = 1e-10) -> np.ndarray:
     arr = array(value, name, (size, size))
-    scale = max(1.0, float(np.max(np.abs(arr))))
-    if np.max(np.abs(arr - arr.T)) > rtol * scale:
+    scale = max(1.0, float(np.max(np.abs(arr)))) if arr.size else 1.0
+    if arr.size and np.max(np.abs(arr - arr.T)) > rtol * scale:
         raise ParameterError(name, "<matrix>", f"must be symmetric (|A - A^T| <= {rtol:g} max|A|)")
     return arr

@@ -15,11 +15,11 @@ import numpy as np
 from ._files import staged_output, write_text_atomic
 from .errors import ParameterError, SynthesisError
 from .progress import Progress
-from .scenario import ScenarioError
+from .study.scenario import ScenarioError
 
 
 def _reproduce(args) -> int:
-    from .study import reproduce
+    from .study.paper import reproduce
 
     with Progress(6) as progress:
         study = reproduce(args.out, horizon=args.horizon, dt=args.dt, variation=args.variation, seed=args.seed,
@@ -44,16 +44,18 @@ def _reproduce(args) -> int:
 
 
 def _design_from_args(args):
-    from .scenario import Scenario, load_scenario
-    from .synthesis import gamma_iteration, synthesize
+    from .design.problem import Problem
+    from .models.plant import Plant
+    from .study.scenario import load_scenario
 
-    plant = (load_scenario(args.plant).plant if args.plant else Scenario().plant)
-    design = synthesize(plant, args.q_d, args.rho, args.gamma, args.eps, args.v_bar)
+    plant = load_scenario(args.plant).plant if args.plant else Plant()
+    problem = Problem(plant, args.q_d, rho=args.rho, eps=args.eps, v_bar=args.v_bar)
+    design = problem.synthesize(args.gamma)
     search = None
     if not args.no_gamma_star:
         with Progress(1) as progress:
             progress.step("γ-iteration")
-            search = gamma_iteration(plant, args.q_d, args.rho, args.eps, args.v_bar, rtol=args.rtol)
+            search = problem.gamma_iteration(rtol=args.rtol)
     return design, search
 
 
@@ -80,19 +82,18 @@ def _synthesize(args) -> int:
 def _simulate(args) -> int:
     from dataclasses import replace
 
-    from .scenario import load_scenario, paper_case
-    from .study import run_case
-    from .synthesis import synthesize
+    from .study.paper import run_case
+    from .study.scenario import load_scenario, paper_case
 
     scenario = load_scenario(args.scenario) if args.scenario else paper_case(args.case)
     overrides = {k: v for k, v in (("horizon", args.horizon), ("dt", args.dt)) if v is not None}
     if overrides:
         scenario = replace(scenario, **overrides)
     with Progress(2) as progress:
-        progress.step("design")
-        design = synthesize(scenario.plant, scenario.q_d, scenario.rho, scenario.gamma, scenario.eps, scenario.v_bar)
+        progress.step("design" if scenario.controller == "hinf" else "controller")
+        controller = scenario.make_controller()
         progress.step(f"simulating {scenario.horizon:g} s")
-        case = run_case(design, scenario)
+        case = run_case(scenario, controller)
     out = Path(args.out)
     r = case.result
     with staged_output(out) as tmp:
@@ -151,8 +152,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("simulate", help="run a scenario from a TOML file (default: the paper's case)",
                        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
                        description="Design at the scenario's [design] values and simulate it in C++. Keys: see "
-                                   "nlhinf.scenario (tables robot, friction, design, target, initial, disturbance, "
-                                   "variation, simulation).")
+                                   "nlhinf.study.scenario (tables robot, friction, controller, design, target, "
+                                   "initial, disturbance, variation, simulation).")
     p.add_argument("scenario", nargs="?", help="scenario TOML file")
     p.add_argument("--case", type=int, choices=[1, 2], default=1, help="built-in paper case when no file is given")
     p.add_argument("--horizon", type=float, help="override the horizon [s]")

@@ -68,6 +68,13 @@ class DivergenceError(ArithmeticError):
         super().__init__(message)
 
 
+class ControllerFault(ArithmeticError):
+    """A real-time controller step was refused or undone: the measurement was not finite or
+    beyond the controller's ``state_bound``, or the step would have produced a non-finite torque
+    or a state beyond the bound. The controller's state is what it was before the call, so the
+    caller can stop the motors, reset the controller or try the next sample."""
+
+
 class GammaRangeError(SynthesisError):
     """The conditions C1/C2 still fail at the top of the γ range that was searched.
 
@@ -88,6 +95,17 @@ class GammaRangeError(SynthesisError):
         super().__init__(message)
 
 
+class Shown(str):
+    """A value already written for a message (by the C++ core): shown as it is, not repr'd."""
+
+    def __repr__(self) -> str:
+        return str(self)
+
+
 def _short(value) -> str:
-    text = repr(value)
+    """repr(value), at most 80 characters: a message never echoes a huge value whole."""
+    try:
+        text = repr(value)
+    except Exception:  # noqa: BLE001 - a broken __repr__ must not hide the real error
+        text = f"<{type(value).__name__}>"
     return text if len(text) <= 80 else text[:77] + "..."

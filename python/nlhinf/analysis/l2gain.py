@@ -17,10 +17,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import optimize, signal
 
-from .params import PlantParams
-from .regulator import Regulator
-from .simulation import simulate
-from .synthesis import closed_loop_matrix
+from ..control.hinf import HinfRegulator
+from ..design.hinf import closed_loop_matrix
+from ..models.plant import Plant
+from ..sim.simulate import simulate
 
 
 @dataclass(frozen=True)
@@ -45,18 +45,19 @@ def linear_closed_loop(design, literal: bool = False) -> LinearLoop:
     """
     m = design.model
     A = np.array(m.A1_literal if literal else m.A1)
+    B1 = np.array(m.B1_literal if literal else m.B1)
     P, Z = design.P, design.Z
-    A_cl = closed_loop_matrix(A, m.B1, m.B2, m.C2, P, Z, design.gamma)
-    B_cl = np.vstack([m.B1, Z @ m.C2.T @ m.D21])
+    A_cl = closed_loop_matrix(A, B1, m.B2, m.C2, P, Z, design.gamma)
+    B_cl = np.vstack([B1, Z @ m.C2.T @ m.D21])
     C_cl = np.hstack([m.C1, -m.D12 @ m.B2.T @ P])
     return LinearLoop(A_cl, B_cl, C_cl)
 
 
 def without_conserved_dahl_mode(loop: LinearLoop, design, inputs) -> LinearLoop:
-    """Restrict the literal loop to ker ℓ, ℓ = [−σ1, 0, I, 0]: the A-invariant subspace that holds
-    every response to inputs ℓ annihilates (w0, w1); exact for those inputs."""
+    """Restrict the literal loop to ker ℓ, ℓ = [−k, 0, I, 0] (k = ∂ṡ/∂v, σ1 for Dahl): the
+    A-invariant subspace that holds every response to inputs ℓ annihilates (w0, w1); exact for those inputs."""
     n = design.model.dof
-    sigma1 = np.array(design.plant.friction.sigma1)
+    sigma1 = np.array(design.model.friction_rate_v)
     ell = np.zeros((n, loop.A.shape[0]))
     ell[:, :n] = -np.diag(sigma1)
     ell[:, 2 * n:3 * n] = np.eye(n)
@@ -135,32 +136,34 @@ def disturbance_set(dt: float, steps: int, peak_frequency: float, direction, amp
     """Finite-energy disturbances (rows held over each step): pulses on each channel group,
     a sinusoid at the peak frequency in the worst direction, and band-limited noise."""
     t = np.arange(steps) * dt
+    nw = len(direction)
+    n = nw // 3
     on = t < min(2.0, t[-1] / 4) if steps else t
     out = {}
-    for name, cols in (("pulse w0", slice(0, 2)), ("pulse w1", slice(2, 4)), ("pulse w2", slice(4, 6)),
-                       ("pulse all", slice(0, 6))):
-        w = np.zeros((steps, 6))
+    for name, cols in (("pulse w0", slice(0, n)), ("pulse w1", slice(n, 2 * n)), ("pulse w2", slice(2 * n, 3 * n)),
+                       ("pulse all", slice(0, nw))):
+        w = np.zeros((steps, nw))
         w[on, cols] = amplitude
         out[name] = w
     window = t < min(20 * 2 * np.pi / max(peak_frequency, 1e-3), t[-1] / 2)
     d = np.real(np.asarray(direction))
     d = d / (np.linalg.norm(d) or 1.0)
-    out[f"sinusoid {peak_frequency:.3g} rad/s"] = amplitude * np.outer(np.sin(peak_frequency * t) * window, d) * np.sqrt(6)
+    out[f"sinusoid {peak_frequency:.3g} rad/s"] = amplitude * np.outer(np.sin(peak_frequency * t) * window, d) * np.sqrt(nw)
     rng = np.random.default_rng(seed)
     cutoff = min(0.9, max(1e-4, 4 * peak_frequency * dt / np.pi))  # normalized to Nyquist
     b, a = signal.butter(4, cutoff)
-    noise = signal.lfilter(b, a, rng.standard_normal((steps, 6)), axis=0)
+    noise = signal.lfilter(b, a, rng.standard_normal((steps, nw)), axis=0)
     noise *= amplitude / (np.std(noise) or 1.0)
     out[f"band-limited noise (seed {seed})"] = noise * window[:, None]
     return out
 
 
-def empirical_l2(design, plant: PlantParams | None = None, *, horizon: float = 60.0, dt: float = 1e-3,
+def empirical_l2(design, plant: Plant | None = None, *, horizon: float = 60.0, dt: float = 1e-3,
                  amplitude: float = 0.05, seed: int = 0, peak: HinfNorm | None = None) -> list[Experiment]:
     """√(∫|z|²/∫|w|²) of the nonlinear C++ loop from the equilibrium (q = q_d, ξ = 0) for the
     disturbances of :func:`disturbance_set`."""
     plant = design.plant if plant is None else plant
-    reg = Regulator(design)
+    reg = HinfRegulator(design)
     steps = int(round(horizon / dt))
     if peak is None:
         peak = peak_of_true_loop(design)

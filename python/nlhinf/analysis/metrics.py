@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .simulation import SimulationResult
+from ..sim.result import SimulationResult
 
 
 def settling_time(t, q, q_d, q0, band: float = 0.02):
@@ -39,9 +39,18 @@ def overshoot(q, q_d, q0):
     return out
 
 
-def summarize(result: SimulationResult, q0) -> dict:
-    """The report's numbers for one run (plain floats and lists, JSON-ready)."""
+def summarize(result: SimulationResult, q0, rho: float | None = None) -> dict:
+    """The report's numbers for one run (plain floats and lists, JSON-ready).
+
+    The energy ratio uses z = [u; ρ e] with ``rho`` (default: the design's); it is None when
+    w ≡ 0 or when neither gives a ρ.
+    """
     q0 = np.asarray(q0, dtype=float)
+    try:
+        f_hat = result.F_hat[-1].tolist()
+    except AttributeError:  # the controller has no friction estimate
+        f_hat = None
+    ratio = result.energy_ratio(rho) if (rho is not None or result.rho is not None) else float("inf")
     settle = settling_time(result.t, result.q, result.q_d, q0)
     horizon = float(result.t[-1])
     return {
@@ -53,9 +62,9 @@ def summarize(result: SimulationResult, q0) -> dict:
         "overshoot_pct": overshoot(result.q, result.q_d, q0),
         "peak_abs_u": np.max(np.abs(result.u), axis=0).tolist(),
         "peak_abs_tau": np.max(np.abs(result.tau), axis=0).tolist(),
-        "final_Fd": result.Fd[-1].tolist(),
-        "final_F_hat": result.F_hat[-1].tolist(),
-        "energy_ratio": _finite_or_none(result.energy_ratio()),  # None: w ≡ 0
+        "final_Fd": result.s[-1].tolist(),
+        "final_F_hat": f_hat,
+        "energy_ratio": _finite_or_none(ratio),  # None: w ≡ 0
         "energy_ratio_initial_condition": "from q(0) = " + str(q0.tolist()) + ", q_d = " + str(result.q_d.tolist())
         + (" (includes the initial-condition response: not the L2 gain of (3))" if np.any(q0 != result.q_d) else ""),
     }

@@ -39,7 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from . import _validate as check
+from .. import _validate as check
 
 #: Eigenvalues of H with |Re λ| ≤ AXIS_TOL·‖H‖ count as on the imaginary axis.
 AXIS_TOL = 1e-11

@@ -1,35 +1,53 @@
 """Simulation scenarios: the paper's two cases built in, others read from TOML files.
 
-A scenario file has these tables, every key optional (the paper's case 1 fills the gaps):
+A scenario file has these tables, every key optional (the paper's case 1 fills the gaps); n is
+the arm's joint count (2 for the built-in arm):
 
     [robot]        m11, m12, m22, b, g1, g2          arm coefficients (floats)
-    [friction]     fv, sigma1, fc                    per-joint lists of 2 floats
-    [design]       rho, gamma, eps, v_bar            the synthesis weights
-    [target]       q_d                               [rad], list of 2 floats
-    [initial]      q, v, Fd, xi                      lists (2, 2, 2, 6)
-    [disturbance]  w0, w1, w2                        constant per-joint lists of 2 floats
-    [variation]    kind ("none", "+5%", "-5%", "random"), seed (int), fraction (float in [0, 1))
+                   torque_limit                      a float or n floats [N m] (|τ_i| ≤ limit)
+    [friction]     model = "dahl" (default) or "lugre"
+                   dahl:  fv, sigma1, fc             lists of n floats
+                   lugre: sigma0, sigma1, sigma2, fc, fs, vs
+    [controller]   type = "hinf" (default) or "pd_gravity"
+                   pd_gravity: kp, kd (floats or n floats), tf (float or n floats, default 0.01)
+    [design]       rho, gamma, eps, v_bar            the H∞ synthesis weights
+    [target]       q_d                               [rad], n floats
+    [initial]      q, v, s (friction state; Fd is accepted for Dahl), xi (the controller state)
+    [disturbance]  w0, w1, w2                        constant, n floats each
+    [variation]    kind ("none", "+5%", "-5%", "random"), seed (int ≥ 0), fraction (float in [0, 1))
     [simulation]   horizon, dt (s, > 0), control_every (int ≥ 1), state_bound (> 0)
 
-Any unknown table or key, wrong type or out-of-range value raises :class:`ScenarioError`
-naming the key, before anything runs.
+The file is checked before anything runs: unknown tables or keys, wrong types, and values the
+models refuse raise :class:`ScenarioError` naming ``[table] key``. The value rules are the
+models' own (the C++ core's checks); this module only reads types and routes the messages.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
 
 import numpy as np
 
-from .errors import ParameterError
-from .params import PAPER_Q_DESIRED, ArmParams, FrictionParams, PlantParams
-from .simulation import MAX_STEPS
+from ..control.base import Controller
+from ..control.hinf import HinfRegulator
+from ..control.pd_gravity import PDGravity
+from ..design.hinf import checked_gamma
+from ..design.problem import Problem
+from ..errors import ParameterError, _short
+from ..models.arm import TwoLinkArm
+from ..models.friction import DahlFriction, LuGreFriction
+from ..models.plant import PAPER_Q_DESIRED, Plant
+from ..sim.disturbance import steps_for
 
 try:  # Python ≥ 3.11
     import tomllib
 except ModuleNotFoundError:  # pragma: no cover - Python 3.10
     import tomli as tomllib
+
+#: A scenario file larger than this is refused before it is parsed.
+MAX_FILE_BYTES = 1_000_000
 
 
 class ScenarioError(ValueError):
@@ -41,16 +59,20 @@ class Scenario:
     """Everything one closed-loop run needs (formulation §8)."""
 
     name: str = "paper case 1"
-    plant: PlantParams = field(default_factory=PlantParams)
+    plant: Plant = field(default_factory=Plant)
+    controller: str = "hinf"          # "hinf" (designed from rho, gamma, eps, v_bar) or "pd_gravity"
     rho: float = 1.45
     gamma: float = 350.0
     eps: float = 0.8
     v_bar: float = 0.05
+    kp: tuple | None = None            # pd_gravity gains
+    kd: tuple | None = None
+    tf: tuple | float = 0.01
     q_d: tuple = PAPER_Q_DESIRED
     q0: tuple = (0.0, 0.0)
     v0: tuple = (0.0, 0.0)
-    Fd0: tuple = (0.0, 0.0)
-    xi0: tuple = (0.0,) * 6
+    s0: tuple = (0.0, 0.0)
+    xi0: tuple | None = None          # controller state at t = 0 (None: its reset)
     disturbance: tuple = (0.0,) * 6   # (w0, w1, w2), constant
     variation: str = "none"           # applied to the true plant only; the controller stays nominal
     seed: int = 0
@@ -60,11 +82,22 @@ class Scenario:
     control_every: int = 1
     state_bound: float = 1e6
 
-    def true_plant(self) -> PlantParams:
+    def problem(self) -> Problem:
+        """The H∞ problem of the [design] table on the nominal plant."""
+        return Problem(self.plant, self.q_d, rho=self.rho, eps=self.eps, v_bar=self.v_bar)
+
+    def true_plant(self) -> Plant:
         """The simulated plant: the nominal one with the scenario's parameter variation."""
         if self.variation == "none":
             return self.plant
         return self.plant.varied(self.variation, seed=self.seed, fraction=self.fraction)
+
+    def make_controller(self, design=None) -> Controller:
+        """The scenario's controller on the nominal plant (the H∞ one from ``design`` if given,
+        else synthesized at the scenario's γ)."""
+        if self.controller == "pd_gravity":
+            return PDGravity(self.plant, self.q_d, kp=self.kp, kd=self.kd, tf=self.tf)
+        return HinfRegulator(design if design is not None else self.problem().synthesize(self.gamma))
 
 
 def paper_case(number: int) -> Scenario:
@@ -78,113 +111,185 @@ def paper_case(number: int) -> Scenario:
 
 # ------------------------------------------------------------------------------ TOML reading
 
-_FLOAT, _INT, _STR = "a number", "an integer", "a string"
+def _where(table: str, key: str) -> str:
+    return f"[{table}] {key}"
 
 
-def _number(table: str, key: str, value, *, positive=False, nonnegative=False, below=None) -> float:
-    where = f"[{table}] {key}"
+def _number(table: str, key: str, value) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ScenarioError(f"{where}: expected {_FLOAT}, got {type(value).__name__} {value!r}")
-    value = float(value)
+        raise ScenarioError(f"{_where(table, key)}: expected a number, got {type(value).__name__} {_short(value)}")
+    try:
+        value = float(value)
+    except OverflowError:
+        raise ScenarioError(f"{_where(table, key)}: must be finite, got {_short(value)}") from None
     if not math.isfinite(value):
-        raise ScenarioError(f"{where}: must be finite, got {value!r}")
-    if positive and value <= 0:
-        raise ScenarioError(f"{where}: must be > 0, got {value!r}")
-    if nonnegative and value < 0:
-        raise ScenarioError(f"{where}: must be >= 0, got {value!r}")
-    if below is not None and value >= below:
-        raise ScenarioError(f"{where}: must be < {below}, got {value!r}")
+        raise ScenarioError(f"{_where(table, key)}: must be finite, got {value!r}")
     return value
 
 
-def _integer(table: str, key: str, value, *, minimum=None) -> int:
-    where = f"[{table}] {key}"
+def _integer(table: str, key: str, value, minimum: int, maximum: int) -> int:
     if isinstance(value, bool) or not isinstance(value, int):
-        raise ScenarioError(f"{where}: expected {_INT}, got {type(value).__name__} {value!r}")
-    if minimum is not None and value < minimum:
-        raise ScenarioError(f"{where}: must be >= {minimum}, got {value!r}")
+        raise ScenarioError(f"{_where(table, key)}: expected an integer, got {type(value).__name__} {_short(value)}")
+    if not minimum <= value <= maximum:
+        raise ScenarioError(f"{_where(table, key)}: must be an integer in [{minimum}, {maximum}], got {_short(value)}")
     return value
 
 
-def _numbers(table: str, key: str, value, size: int, **rule) -> tuple:
-    where = f"[{table}] {key}"
+def _numbers(table: str, key: str, value, size: int) -> tuple:
     if not isinstance(value, list) or len(value) != size:
-        raise ScenarioError(f"{where}: expected a list of {size} numbers, got {value!r}")
-    return tuple(_number(table, f"{key}[{i}]", v, **rule) for i, v in enumerate(value))
+        raise ScenarioError(f"{_where(table, key)}: expected a list of {size} numbers, got {_short(value)}")
+    return tuple(_number(table, f"{key}[{i}]", v) for i, v in enumerate(value))
 
 
-_SCHEMA = {
-    "robot": {f.name: "float" for f in fields(ArmParams)},
-    "friction": {"fv": "vec2>=0", "sigma1": "vec2>0", "fc": "vec2>0"},
-    "design": {"rho": "float>0", "gamma": "float>0", "eps": "float>=0", "v_bar": "float>=0"},
-    "target": {"q_d": "vec2"},
-    "initial": {"q": "vec2", "v": "vec2", "Fd": "vec2", "xi": "vec6"},
-    "disturbance": {"w0": "vec2", "w1": "vec2", "w2": "vec2"},
-    "variation": {"kind": "kind", "seed": "int>=0", "fraction": "fraction"},
-    "simulation": {"horizon": "float>0", "dt": "float>0", "control_every": "int>=1", "state_bound": "float>0"},
+def _number_or_numbers(table: str, key: str, value, size: int):
+    return _numbers(table, key, value, size) if isinstance(value, list) else _number(table, key, value)
+
+
+def _choice(table: str, key: str, value, choices: tuple) -> str:
+    if value not in choices:
+        raise ScenarioError(f"{_where(table, key)}: expected one of {', '.join(map(repr, choices))}, got {_short(value)}")
+    return value
+
+
+_FRICTION_KEYS = {"dahl": ("fv", "sigma1", "fc"), "lugre": ("sigma0", "sigma1", "sigma2", "fc", "fs", "vs")}
+_TABLES = {
+    "robot": tuple(f.name for f in fields(TwoLinkArm)) + ("torque_limit",),
+    "friction": ("model",) + tuple(dict.fromkeys(_FRICTION_KEYS["dahl"] + _FRICTION_KEYS["lugre"])),
+    "controller": ("type", "kp", "kd", "tf"),
+    "design": ("rho", "gamma", "eps", "v_bar"),
+    "target": ("q_d",),
+    "initial": ("q", "v", "s", "Fd", "xi"),
+    "disturbance": ("w0", "w1", "w2"),
+    "variation": ("kind", "seed", "fraction"),
+    "simulation": ("horizon", "dt", "control_every", "state_bound"),
 }
 _KINDS = ("none", "+5%", "-5%", "random")
 
 
-def _read(table: str, key: str, value, rule: str):
-    if rule == "float":
-        return _number(table, key, value)
-    if rule.startswith("float"):
-        return _number(table, key, value, positive=rule == "float>0", nonnegative=rule == "float>=0")
-    if rule.startswith("vec"):
-        size = int(rule[3])
-        return _numbers(table, key, value, size, positive=rule.endswith(">0"), nonnegative=rule.endswith(">=0"))
-    if rule.startswith("int"):
-        return _integer(table, key, value, minimum=int(rule.split(">=")[1]))
-    if rule == "fraction":
-        return _number(table, key, value, nonnegative=True, below=1.0)
-    if rule == "kind":
-        if value not in _KINDS:
-            raise ScenarioError(f"[{table}] {key}: expected one of {', '.join(map(repr, _KINDS))}, got {value!r}")
-        return value
-    raise AssertionError(rule)
+def _rerouted(table: str, exc: ParameterError, key_of=None) -> ScenarioError:
+    """A model's ParameterError as a ScenarioError naming the file's key."""
+    key = key_of(exc.name) if key_of else exc.name
+    return ScenarioError(f"{_where(table, key)}: {exc.rule}, got {_short(exc.value)}")
 
 
 def scenario_from_dict(data: dict, name: str = "scenario") -> Scenario:
     """A Scenario from the tables of a parsed TOML document (see the module docstring)."""
     if not isinstance(data, dict):
         raise ScenarioError(f"scenario: expected tables, got {type(data).__name__}")
-    values: dict[str, dict] = {}
     for table, content in data.items():
-        if table not in _SCHEMA:
-            raise ScenarioError(f"[{table}]: unknown table; expected one of {', '.join(_SCHEMA)}")
+        if table not in _TABLES:
+            raise ScenarioError(f"[{_short(table)}]: unknown table; expected one of {', '.join(_TABLES)}")
         if not isinstance(content, dict):
             raise ScenarioError(f"{table}: expected a table [{table}], got {type(content).__name__}")
-        values[table] = {}
-        for key, value in content.items():
-            if key not in _SCHEMA[table]:
-                raise ScenarioError(f"[{table}] {key}: unknown key; expected one of {', '.join(_SCHEMA[table])}")
-            values[table][key] = _read(table, key, value, _SCHEMA[table][key])
+        for key in content:
+            if key not in _TABLES[table]:
+                raise ScenarioError(f"{_where(table, _short(key))}: unknown key; expected one of {', '.join(_TABLES[table])}")
+    get = lambda table: data.get(table, {})  # noqa: E731
 
-    base = Scenario(name=name)
+    # the plant: the models check their own values
+    robot, fr = get("robot"), get("friction")
     try:
-        arm = replace(ArmParams(), **values.get("robot", {}))
-        fr = values.get("friction", {})
-        friction = FrictionParams(**{k: fr.get(k, getattr(FrictionParams(), k)) for k in ("fv", "sigma1", "fc")})
-        plant = PlantParams(arm, friction)
+        arm = TwoLinkArm(**{k: _number("robot", k, v) for k, v in robot.items() if k != "torque_limit"})
     except ParameterError as exc:
-        raise ScenarioError(f"[robot]/[friction]: {exc}") from None
-    design, target, init = values.get("design", {}), values.get("target", {}), values.get("initial", {})
-    dist, var, sim = values.get("disturbance", {}), values.get("variation", {}), values.get("simulation", {})
-    scenario = replace(
-        base, plant=plant, **design,
-        q_d=target.get("q_d", base.q_d),
-        q0=init.get("q", base.q0), v0=init.get("v", base.v0), Fd0=init.get("Fd", base.Fd0),
-        xi0=init.get("xi", base.xi0),
-        disturbance=tuple(dist.get("w0", (0.0, 0.0))) + tuple(dist.get("w1", (0.0, 0.0))) + tuple(dist.get("w2", (0.0, 0.0))),
-        variation=var.get("kind", base.variation), seed=var.get("seed", base.seed),
-        fraction=var.get("fraction", base.fraction), **sim)
-    steps = scenario.horizon / scenario.dt
-    if abs(steps - round(steps)) > 1e-9 * max(1.0, steps) or round(steps) < 1:
-        raise ScenarioError(f"[simulation] horizon: must be a whole multiple of dt={scenario.dt:g}, got {scenario.horizon!r}")
-    if round(steps) > MAX_STEPS:
-        raise ScenarioError(f"[simulation] horizon: horizon/dt = {round(steps)} steps is more than {MAX_STEPS:.0e}")
+        raise _rerouted("robot", exc) from None
+    n = arm.dof
+    model = _choice("friction", "model", fr.get("model", "dahl"), tuple(_FRICTION_KEYS))
+    for key in fr:
+        if key != "model" and key not in _FRICTION_KEYS[model]:
+            raise ScenarioError(f"{_where('friction', key)}: not a parameter of the {model} model; expected one of "
+                                f"{', '.join(_FRICTION_KEYS[model])}")
+    values = {k: _numbers("friction", k, v, n) for k, v in fr.items() if k != "model"}
+    try:
+        friction = (DahlFriction if model == "dahl" else LuGreFriction)(**values)
+    except ParameterError as exc:
+        raise _rerouted("friction", exc) from None
+    limit = robot.get("torque_limit")
+    try:
+        plant = Plant(arm, friction, None if limit is None else _number_or_numbers("robot", "torque_limit", limit, n))
+    except ParameterError as exc:
+        raise _rerouted("robot", exc) from None
+
+    base = Scenario(name=name, plant=plant, q0=(0.0,) * n, v0=(0.0,) * n, s0=(0.0,) * n, disturbance=(0.0,) * 3 * n)
+    changes: dict = {}
+    design = get("design")
+    for key in ("rho", "gamma", "eps", "v_bar"):
+        if key in design:
+            changes[key] = _number("design", key, design[key])
+    target = get("target")
+    if "q_d" in target:
+        changes["q_d"] = _numbers("target", "q_d", target["q_d"], n)
+
+    ctrl = get("controller")
+    changes["controller"] = _choice("controller", "type", ctrl.get("type", "hinf"), ("hinf", "pd_gravity"))
+    if changes["controller"] == "pd_gravity":
+        for key in ("kp", "kd"):
+            if key not in ctrl:
+                raise ScenarioError(f"{_where('controller', key)}: required for type = \"pd_gravity\"")
+        for key in ("kp", "kd", "tf"):
+            if key in ctrl:
+                changes[key] = _number_or_numbers("controller", key, ctrl[key], n)
+    else:
+        for key in ("kp", "kd", "tf"):
+            if key in ctrl:
+                raise ScenarioError(f"{_where('controller', key)}: only for type = \"pd_gravity\"")
+
+    init = get("initial")
+    if "s" in init and "Fd" in init:
+        raise ScenarioError("[initial] Fd: give the friction state once, as s (Fd is its Dahl name)")
+    for key, attr in (("q", "q0"), ("v", "v0"), ("s", "s0"), ("Fd", "s0")):
+        if key in init:
+            changes[attr] = _numbers("initial", key, init[key], n)
+    if "Fd" in init and model != "dahl":
+        raise ScenarioError("[initial] Fd: the Dahl state; this plant's friction state is z: use s")
+    dist = get("disturbance")
+    changes["disturbance"] = sum((_numbers("disturbance", k, dist[k], n) if k in dist else (0.0,) * n
+                                  for k in ("w0", "w1", "w2")), ())
+    var = get("variation")
+    if "kind" in var:
+        changes["variation"] = _choice("variation", "kind", var["kind"], _KINDS)
+    if "seed" in var:
+        changes["seed"] = _integer("variation", "seed", var["seed"], 0, 2**63 - 1)
+    if "fraction" in var:
+        changes["fraction"] = _number("variation", "fraction", var["fraction"])
+    sim = get("simulation")
+    for key in ("horizon", "dt", "state_bound"):
+        if key in sim:
+            changes[key] = _number("simulation", key, sim[key])
+    if "control_every" in sim:
+        changes["control_every"] = _integer("simulation", "control_every", sim["control_every"], 1, 2**31 - 1)
+    scenario = replace(base, **changes)
+    state_size = _check_values(scenario)
+    if "xi" in init:
+        scenario = replace(scenario, xi0=_numbers("initial", "xi", init["xi"], state_size))
     return scenario
+
+
+def _check_values(s: Scenario) -> int:
+    """The value rules of the other tables, by building what they describe (nothing is designed
+    or run). Returns the size of the controller state."""
+    try:
+        steps_for(s.horizon, s.dt)
+    except ParameterError as exc:
+        raise _rerouted("simulation", exc) from None
+    if not s.state_bound > 0:
+        raise ScenarioError(f"[simulation] state_bound: must be > 0, got {s.state_bound!r}")
+    if not 0.0 <= s.fraction < 1.0:
+        raise ScenarioError(f"[variation] fraction: must be in [0, 1), got {s.fraction!r}")
+    try:
+        s.true_plant()
+    except ParameterError as exc:
+        raise _rerouted("variation", exc) from None
+    if s.controller == "pd_gravity":
+        try:
+            return len(s.make_controller().state_labels)
+        except ParameterError as exc:
+            raise _rerouted("target" if exc.name == "q_d" else "controller", exc) from None
+    try:
+        s.problem()
+        checked_gamma(s.gamma)
+    except ParameterError as exc:
+        raise _rerouted("target" if exc.name == "q_d" else "design", exc) from None
+    return 3 * s.plant.dof
 
 
 def load_scenario(path) -> Scenario:
@@ -193,31 +298,51 @@ def load_scenario(path) -> Scenario:
     Raises
     ------
     ScenarioError
-        The file is not valid TOML, or a key is unknown, of the wrong type or out of range.
+        The file cannot be read, is too large, is not valid UTF-8 TOML, or a key is unknown, of
+        the wrong type or out of range.
     """
+    p = Path(path)
     try:
-        with open(path, "rb") as fh:
+        size = p.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise ScenarioError(f"{_short(str(path))}: {size} bytes is more than a scenario file may have "
+                                f"({MAX_FILE_BYTES} bytes)")
+        with open(p, "rb") as fh:
             data = tomllib.load(fh)
     except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{path}: not valid TOML ({exc})") from None
+        raise ScenarioError(f"{_short(str(path))}: not valid TOML ({_short(str(exc))})") from None
+    except UnicodeDecodeError:
+        raise ScenarioError(f"{_short(str(path))}: not valid TOML (not UTF-8 text)") from None
+    except RecursionError:
+        raise ScenarioError(f"{_short(str(path))}: not valid TOML (nested too deeply)") from None
+    except IsADirectoryError:
+        raise ScenarioError(f"{_short(str(path))}: is a directory, not a scenario file") from None
     except OSError as exc:
-        raise ScenarioError(f"{path}: cannot be read ({exc.strerror})") from None
+        raise ScenarioError(f"{_short(str(path))}: cannot be read ({exc.strerror})") from None
     return scenario_from_dict(data, name=str(path))
 
 
 def scenario_to_toml(s: Scenario) -> str:
     """The scenario as a TOML document that :func:`load_scenario` reads back."""
     def vec(v):
-        return "[" + ", ".join(repr(float(x)) for x in v) + "]"
-    arm = s.plant.arm
+        return "[" + ", ".join(repr(float(x)) for x in np.atleast_1d(v)) + "]"
+    arm, friction = s.plant.arm, s.plant.friction
+    n = s.plant.dof
     lines = ["[robot]"] + [f"{f.name} = {getattr(arm, f.name)!r}" for f in fields(arm)]
-    lines += ["", "[friction]", f"fv = {vec(s.plant.friction.fv)}", f"sigma1 = {vec(s.plant.friction.sigma1)}",
-              f"fc = {vec(s.plant.friction.fc)}"]
+    if s.plant.torque_limit is not None:
+        lines.append(f"torque_limit = {vec(s.plant.torque_limit)}")
+    model = "dahl" if isinstance(friction, DahlFriction) else "lugre"
+    lines += ["", "[friction]", f'model = "{model}"'] + [f"{k} = {vec(getattr(friction, k))}" for k in _FRICTION_KEYS[model]]
+    lines += ["", "[controller]", f'type = "{s.controller}"']
+    if s.controller == "pd_gravity":
+        lines += [f"kp = {vec(s.kp)}", f"kd = {vec(s.kd)}", f"tf = {vec(s.tf)}"]
     lines += ["", "[design]", f"rho = {s.rho!r}", f"gamma = {s.gamma!r}", f"eps = {s.eps!r}", f"v_bar = {s.v_bar!r}"]
     lines += ["", "[target]", f"q_d = {vec(s.q_d)}"]
-    lines += ["", "[initial]", f"q = {vec(s.q0)}", f"v = {vec(s.v0)}", f"Fd = {vec(s.Fd0)}", f"xi = {vec(s.xi0)}"]
+    lines += ["", "[initial]", f"q = {vec(s.q0)}", f"v = {vec(s.v0)}", f"s = {vec(s.s0)}"]
+    if s.xi0 is not None:
+        lines.append(f"xi = {vec(s.xi0)}")
     w = s.disturbance
-    lines += ["", "[disturbance]", f"w0 = {vec(w[0:2])}", f"w1 = {vec(w[2:4])}", f"w2 = {vec(w[4:6])}"]
+    lines += ["", "[disturbance]", f"w0 = {vec(w[0:n])}", f"w1 = {vec(w[n:2 * n])}", f"w2 = {vec(w[2 * n:3 * n])}"]
     lines += ["", "[variation]", f'kind = "{s.variation}"', f"seed = {s.seed}", f"fraction = {s.fraction!r}"]
     lines += ["", "[simulation]", f"horizon = {s.horizon!r}", f"dt = {s.dt!r}", f"control_every = {s.control_every}",
               f"state_bound = {s.state_bound!r}"]

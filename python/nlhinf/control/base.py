@@ -1,0 +1,110 @@
+"""The Python face every controller shares: a real-time ``step(y, dt) -> τ`` backed by the C++
+core, and what the simulator needs (the C++ object, the model it was built on).
+
+A controller is output feedback from the measured absolute joint positions ``y = q + w0``. Its
+C++ object (``controller._core``) is a model shared by copies and simulations plus its own state;
+the first ``step`` after construction or :meth:`Controller.reset` starts it at that ``y`` (so a
+derivative filter starts without a kick). ``step`` never returns a non-finite torque: a bad
+measurement or a step that would leave the state bound raises
+:class:`~nlhinf.ControllerFault` with the state left as it was.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..models.plant import Plant
+
+
+class Controller:
+    """Base of the controllers (:class:`HinfRegulator`, :class:`PDGravity`).
+
+    Attributes
+    ----------
+    model : Plant
+        The plant model the controller was built on.
+    """
+
+    #: Weight ρ of z = [u; ρ e] when the controller comes from an H∞ design (None otherwise).
+    rho: float | None = None
+
+    def __init__(self, core, model: Plant):
+        self._core = core
+        self.model = model
+
+    def step(self, y, dt) -> np.ndarray:
+        """The torque τ to hold for ``dt``, then the state advanced by ``dt``.
+
+        Parameters
+        ----------
+        y : array_like, shape (n,)
+            Measured absolute joint position q + w0 [rad], held over the step.
+        dt : float
+            Controller period [s], > 0.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n,)
+            The absolute joint torque [N m] to apply until the next sample.
+
+        Raises
+        ------
+        ControllerFault
+            y not finite or beyond ``state_bound``, or the step would give a non-finite torque
+            or a state beyond ``state_bound``; the state is unchanged.
+        ParameterError, TypeError
+            y of the wrong shape or type, dt not > 0.
+        """
+        return self._core.step(y, dt)
+
+    def reset(self, y0=None) -> None:
+        """Back to the initial state, at ``y0`` now or at the next step's ``y`` (``y0=None``)."""
+        self._core.reset(y0)
+
+    def set_state(self, state) -> None:
+        """Set the controller state (``state_size`` entries, see :attr:`state_labels`)."""
+        self._core.set_state(state)
+
+    def copy(self):
+        """An independent controller: the same design, a copy of the current state."""
+        twin = object.__new__(type(self))
+        twin.__dict__.update(self.__dict__)
+        twin._core = self._core.copy()
+        return twin
+
+    @property
+    def state(self) -> np.ndarray:
+        """The controller state."""
+        return self._core.state
+
+    @property
+    def state_labels(self) -> list:
+        """Names of the state components (e.g. ``xi_e1`` … for the H∞ regulator)."""
+        return self._core.state_labels
+
+    @property
+    def state_bound(self) -> float:
+        """Bound on |y| and on every state component checked by :meth:`step` (default 1e6)."""
+        return self._core.state_bound
+
+    @state_bound.setter
+    def state_bound(self, value) -> None:
+        self._core.state_bound = value
+
+    @property
+    def q_d(self) -> np.ndarray:
+        """The set point [rad]."""
+        return self._core.q_d
+
+    @property
+    def equilibrium_torque(self) -> np.ndarray:
+        """τ that holds q_d in the controller's model (G(q_d)); the recorded u is τ − this."""
+        return self._core.equilibrium_torque
+
+
+def core_class(model: Plant, suffix: str, *, with_friction: bool = True):
+    """The C++ class of a controller for this model's arm (and friction)."""
+    from .. import _core
+
+    name = model.arm.core_key + (model.friction.core_key if with_friction else "") + suffix
+    return getattr(_core, name)

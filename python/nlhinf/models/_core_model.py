@@ -1,0 +1,33 @@
+"""The habit shared by the model dataclasses: each holds its C++ twin, made (and so validated by
+the core's own rules) when the dataclass is made, and rebuilt after unpickling."""
+
+from __future__ import annotations
+
+from dataclasses import fields
+
+
+class CoreBacked:
+    """Mixin for frozen dataclasses whose ``_make_core()`` builds the C++ object.
+
+    The dataclass fields are the values the C++ object accepted, read back from it, so the
+    Python and C++ sides cannot disagree.
+    """
+
+    def _attach_core(self) -> None:
+        object.__setattr__(self, "_core", self._make_core())
+
+    def _make_core(self):  # pragma: no cover - every subclass defines it
+        raise NotImplementedError
+
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        state.pop("_core", None)
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._attach_core()
+
+    def values(self) -> dict:
+        """The fields by name."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}

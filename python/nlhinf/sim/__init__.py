@@ -1,0 +1,6 @@
+"""Simulation: the C++ closed loop for one run or a batch, and its one result type."""
+
+from .result import SimulationResult
+from .simulate import simulate, simulate_batch
+
+__all__ = ["SimulationResult", "simulate", "simulate_batch"]

@@ -1,0 +1,229 @@
+"""Closed-loop simulation of a plant and any controller in the C++ core: one run or a batch.
+
+Both run the same C++ loop (``cpp/include/nlhinf/sim/simulate.hpp``): RK4 plant steps of dt (the
+split exponential step for stiff friction), the controller every ``control_every`` steps with its
+torque held, clipped to the plant's limits. A batch runs on C++ threads with the GIL released;
+run i is bit-identical to :func:`simulate` with the same arguments, whatever the thread count.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from .. import _core
+from .. import _validate as check
+from ..control.base import Controller
+from ..errors import DivergenceError, ParameterError
+from ..models.plant import Plant
+from .disturbance import disturbance_samples, held_rows, steps_for
+from .result import SimulationResult
+
+
+def _controller(controller) -> Controller:
+    if not isinstance(controller, Controller):
+        raise TypeError(f"controller={controller!r}: must be a controller (HinfRegulator, PDGravity, ...)")
+    return controller
+
+
+def _initial(plant: Plant, q_d, q0, v0, s0, state_bound):
+    n = plant.dof
+    q0 = np.zeros(n) if q0 is None else check.vector(q0, "q0", n)
+    v0 = np.zeros(n) if v0 is None else check.vector(v0, "v0", n)
+    s0 = np.zeros(n) if s0 is None else check.vector(s0, "s0", n)
+    x0 = np.concatenate([q0 - q_d, v0, s0])
+    for name, value in (("q0", q0 - q_d), ("v0", v0), ("s0", s0)):
+        if np.max(np.abs(value)) > state_bound:
+            raise ParameterError(name, value, f"must lie within state_bound={state_bound:g} (as q0 - q_d for q0)")
+    return x0
+
+
+def _labels(plant: Plant, controller: Controller) -> dict:
+    return dict(joint_names=tuple(plant.joint_names), friction_state=plant.friction.state_name,
+                controller_labels=tuple(controller.state_labels), rho=controller.rho)
+
+
+def _state0(controller, state0, state_bound):
+    if state0 is None:
+        return None
+    s = check.vector(state0, "controller_state0", len(controller.state_labels))
+    if np.max(np.abs(s), initial=0.0) > state_bound:
+        raise ParameterError("controller_state0", s, f"must lie within state_bound={state_bound:g}")
+    return s
+
+
+def simulate(plant: Plant, controller: Controller, *, horizon: float = 20.0, dt: float = 1e-3,
+             control_every: int = 1, q0=None, v0=None, s0=None, controller_state0=None, disturbance=None,
+             state_bound: float = 1e6) -> SimulationResult:
+    """Simulate the sampled-data closed loop in C++ (zero-order-held torque).
+
+    Parameters
+    ----------
+    plant : Plant
+        The true plant.
+    controller : Controller
+        Any controller (:class:`~nlhinf.HinfRegulator`, :class:`~nlhinf.PDGravity`, ...). It is not
+        changed: the run uses a fresh copy started at the first measurement.
+    horizon, dt : float
+        Simulated time and plant step [s], > 0; horizon a whole multiple of dt (≤ 1e7 steps).
+    control_every : int
+        Controller period in plant steps, ≥ 1.
+    q0, v0, s0 : array_like, shape (n,), optional
+        Initial absolute position [rad], velocity [rad/s] and friction state (Dahl: Fd; LuGre: z);
+        default 0.
+    controller_state0 : array_like, optional
+        The controller's initial state (default: its reset at the first measurement).
+    disturbance : None, array_like (3n,), array_like (steps, 3n), or callable
+        w = (w0, w1, w2): none, constant, one row per plant step, or a function of t returning
+        (3n,), sampled at t_k and held over each step.
+    state_bound : float
+        The run stops with :class:`~nlhinf.DivergenceError` when any state leaves ±state_bound.
+
+    Returns
+    -------
+    SimulationResult
+
+    Raises
+    ------
+    TypeError, ParameterError
+        A bad argument (the message names it).
+    DivergenceError
+        The state became non-finite or exceeded ``state_bound``; says when and which component.
+    """
+    if not isinstance(plant, Plant):
+        raise TypeError(f"plant={plant!r}: must be a Plant")
+    controller = _controller(controller)
+    if controller.model.dof != plant.dof:
+        raise ParameterError("controller", controller, f"is for {controller.model.dof} joints, the plant has {plant.dof}")
+    steps = steps_for(horizon, dt)
+    control_every = check.integer(control_every, "control_every", minimum=1, maximum=2**31 - 1)
+    state_bound = check.positive(state_bound, "state_bound")
+    q_d = controller.q_d
+    x0 = _initial(plant, q_d, q0, v0, s0, state_bound)
+    nw = 3 * plant.dof
+    w = disturbance_samples(disturbance, steps, dt, nw)
+    raw = _core.simulate(plant._core, controller._core, x0, dt, steps, control_every, w, state_bound,
+                         _state0(controller, controller_state0, state_bound))
+    return SimulationResult(t=raw["t"], x=raw["x"], controller_state=raw["c"], u=raw["u"], tau=raw["tau"],
+                            w=held_rows(w, steps, nw), q_d=q_d, dt=float(dt), control_every=control_every,
+                            plants=[plant], **_labels(plant, controller))
+
+
+def simulate_batch(plants, controller: Controller, *, horizon: float = 20.0, dt: float = 1e-3,
+                   control_every: int = 1, q0=None, v0=None, s0=None, controller_state0=None, disturbances=None,
+                   state_bound: float = 1e6, threads: int | None = None) -> SimulationResult:
+    """Simulate N sampled-data closed loops in C++ on several threads (same algorithm as simulate).
+
+    Parameters
+    ----------
+    plants : sequence of Plant
+        The true plant of each run (N ≥ 1 runs, all of the same arm and friction model), e.g.
+        ``[nominal.varied("random", seed=s) for s in range(100)]``.
+    controller : Controller
+        The controller shared by all runs; each run starts a fresh copy (the controller itself is
+        not changed).
+    horizon, dt, control_every, state_bound
+        As for :func:`nlhinf.simulate`.
+    q0, v0, s0 : None, array_like (n,) or array_like (N, n)
+        Initial absolute position [rad], velocity, friction state: default 0, one for all runs,
+        or one row per run.
+    controller_state0 : None, array_like (nc,) or (N, nc)
+        The controller's initial state (default: its reset at each run's first measurement).
+    disturbances : None, array_like, callable, or list
+        w = (w0, w1, w2). None: no disturbance; a (3n,) array, a (steps, 3n) array or a callable
+        of t: the same for every run; a list or tuple (or an (N, steps, 3n) array): one entry per
+        run, each None, (3n,), (steps, 3n) or a callable.
+    threads : int, optional
+        Worker threads (≥ 1); default: every core this process may use; never more than N.
+
+    Returns
+    -------
+    SimulationResult
+        With a run axis; ``diverged``, ``rows`` and ``errors`` per run. A run that diverges does
+        not stop the others: its rows after the last finite sample are NaN and ``result[i]``
+        raises its DivergenceError (``raise_if_diverged()`` raises the first).
+
+    Raises
+    ------
+    TypeError, ParameterError
+        A bad argument (the message names it, e.g. ``disturbances[3]``).
+    """
+    if isinstance(plants, (Plant, str, bytes)) or not hasattr(plants, "__len__"):
+        raise TypeError(f"plants={plants!r}: must be a sequence (list) of Plant, one per run")
+    plants = list(plants)
+    if not plants:
+        raise ParameterError("plants", plants, "must hold at least one Plant")
+    for i, p in enumerate(plants):
+        if not isinstance(p, Plant):
+            raise TypeError(f"plants[{i}]={p!r}: must be a Plant")
+        if type(p.arm) is not type(plants[0].arm) or type(p.friction) is not type(plants[0].friction):
+            raise TypeError(f"plants[{i}]: must have the arm and friction model of plants[0] "
+                            f"({type(plants[0].arm).__name__}, {type(plants[0].friction).__name__})")
+    controller = _controller(controller)
+    runs, n = len(plants), plants[0].dof
+    steps = steps_for(horizon, dt)
+    control_every = check.integer(control_every, "control_every", minimum=1, maximum=2**31 - 1)
+    state_bound = check.positive(state_bound, "state_bound")
+    if threads is None:
+        threads = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    else:
+        threads = check.integer(threads, "threads", minimum=1, maximum=4096)
+    threads = int(min(threads, runs))
+
+    q_d = controller.q_d
+    q0, v0, s0 = (_per_run(a, name, runs, n) for a, name in ((q0, "q0"), (v0, "v0"), (s0, "s0")))
+    x0 = np.ascontiguousarray(np.concatenate([q0 - q_d, v0, s0], axis=1))
+    if np.max(np.abs(x0)) > state_bound:
+        raise ParameterError("q0/v0/s0", "<initial states>", f"must lie within state_bound={state_bound:g}")
+    nc = len(controller.state_labels)
+    c0 = None
+    if controller_state0 is not None:
+        c0 = _per_run(controller_state0, "controller_state0", runs, nc)
+        if np.max(np.abs(c0), initial=0.0) > state_bound:
+            raise ParameterError("controller_state0", "<states>", f"must lie within state_bound={state_bound:g}")
+    nw = 3 * n
+    w = _disturbances(disturbances, runs, steps, dt, nw)
+
+    raw = _core.simulate_batch([p._core for p in plants], controller._core, x0, dt, steps, control_every, w,
+                               state_bound, threads, c0)
+    errors = []
+    for i, err in enumerate(raw["errors"]):
+        if err is None:
+            errors.append(None)
+            continue
+        message, time, component, last_state = err
+        exc = DivergenceError(f"run {i}: {message}", time, component, last_state)
+        exc.run = i
+        errors.append(exc)
+    if all(wi is w[0] for wi in w):  # one disturbance for all runs: a view, not runs copies
+        w_rows = np.broadcast_to(held_rows(w[0], steps, nw), (runs, steps + 1, nw))
+    else:
+        w_rows = np.stack([held_rows(wi, steps, nw) for wi in w])
+    return SimulationResult(t=raw["t"], x=raw["x"], controller_state=raw["c"], u=raw["u"], tau=raw["tau"], w=w_rows,
+                            q_d=q_d, dt=float(dt), control_every=control_every, batch=True,
+                            diverged=raw["diverged"], rows=raw["rows"], errors=errors, plants=plants,
+                            threads=int(raw["threads"]), **_labels(plants[0], controller))
+
+
+def _per_run(value, name: str, runs: int, n: int) -> np.ndarray:
+    """None (zeros), one (n,) vector for all runs, or (runs, n): as a (runs, n) float array."""
+    if value is None:
+        return np.zeros((runs, n))
+    if np.ndim(value) == 1:
+        return np.tile(check.vector(value, name, n), (runs, 1))
+    return check.array(value, name, (runs, n))
+
+
+def _disturbances(disturbances, runs: int, steps: int, dt: float, nw: int) -> list:
+    """One checked entry per run (None, (nw,) or (steps, nw)); a shared entry is the same object."""
+    if disturbances is None:
+        return [None] * runs
+    per_run = isinstance(disturbances, (list, tuple)) or (
+        isinstance(disturbances, np.ndarray) and disturbances.ndim == 3)
+    if not per_run:
+        return [disturbance_samples(disturbances, steps, dt, nw, "disturbances")] * runs
+    if len(disturbances) != runs:
+        raise ParameterError("disturbances", f"<{len(disturbances)} entries>",
+                             f"a list needs one entry per run ({runs}); pass an array for one shared disturbance")
+    return [disturbance_samples(d, steps, dt, nw, f"disturbances[{i}]") for i, d in enumerate(disturbances)]

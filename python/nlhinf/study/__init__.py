@@ -1,0 +1,1 @@
+"""The studies: scenarios, the paper's reproduction, its report and plots."""
