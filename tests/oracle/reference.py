@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .params import ArmParams, FrictionParams, PlantParams
+
 
 __all__ = [
     "mass_matrix", "coriolis_matrix", "gravity", "gravity_jacobian",
