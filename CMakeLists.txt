@@ -2,7 +2,18 @@ cmake_minimum_required(VERSION 3.18)
 if(SKBUILD_PROJECT_NAME)
   project(${SKBUILD_PROJECT_NAME} VERSION ${SKBUILD_PROJECT_VERSION} LANGUAGES CXX)
 else()
-  project(nlhinf VERSION 0.1.0 LANGUAGES CXX)  # plain CMake: C++ tests, benchmarks, examples
+  # The version is written once, in pyproject.toml.
+  file(STRINGS "${CMAKE_CURRENT_SOURCE_DIR}/pyproject.toml" _nlhinf_version_line REGEX "^version = ")
+  string(REGEX REPLACE "^version = \"([0-9.]+)\".*" "\\1" _nlhinf_version "${_nlhinf_version_line}")
+  project(nlhinf VERSION ${_nlhinf_version} LANGUAGES CXX)  # plain CMake: C++ tests, benchmarks, examples
+endif()
+
+# A project that adds nlhinf with add_subdirectory gets the library alone: tests, benchmarks and
+# examples are built only when nlhinf is the top-level project.
+if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR AND NOT SKBUILD_PROJECT_NAME)
+  set(_nlhinf_top_level ON)
+else()
+  set(_nlhinf_top_level OFF)
 endif()
 
 set(CMAKE_CXX_STANDARD 17)
@@ -20,8 +31,8 @@ else()
   set(_nlhinf_python_default OFF)
 endif()
 option(NLHINF_PYTHON "Build the Python extension nlhinf._core" ${_nlhinf_python_default})
-option(NLHINF_BENCH "Build the C++ benchmark and example programs" ON)
-option(NLHINF_TESTS "Build the C++ tests (ctest)" ON)
+option(NLHINF_BENCH "Build the C++ benchmarks and example programs" ${_nlhinf_top_level})
+option(NLHINF_TESTS "Build the C++ tests (ctest, GoogleTest)" ${_nlhinf_top_level})
 option(NLHINF_NATIVE "Optimise for this machine's CPU (-march=native); off for portable wheels" OFF)
 option(NLHINF_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
@@ -66,11 +77,11 @@ if(NLHINF_PYTHON)
   endif()
 endif()
 
-if(NLHINF_BENCH AND NOT SKBUILD_PROJECT_NAME AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
+if(NLHINF_BENCH)
   add_subdirectory(bench)
 endif()
 
-if(NLHINF_TESTS AND NOT SKBUILD_PROJECT_NAME AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tests/cpp/CMakeLists.txt)
+if(NLHINF_TESTS)
   enable_testing()
   add_subdirectory(tests/cpp)
 endif()

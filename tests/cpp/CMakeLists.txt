@@ -1,13 +1,21 @@
-# C++ tests of the header-only core, run by ctest (and under sanitizers with -DNLHINF_SANITIZE=ON).
-add_executable(test_core test_core.cpp)
-target_link_libraries(test_core PRIVATE nlhinf::core)
-# Eigen's own malloc guard needs its asserts: keep them on in this test whatever the build type.
-target_compile_definitions(test_core PRIVATE EIGEN_RUNTIME_NO_MALLOC)
-target_compile_options(test_core PRIVATE -UEIGEN_NO_DEBUG)
-add_test(NAME test_core COMMAND test_core)
-
-# The batch of nlhinf/batch.hpp (issue #5): bit-identity with single runs, per-run divergence, allocations.
+# C++ tests of the header-only core on GoogleTest, run by ctest (and under sanitizers with
+# -DNLHINF_SANITIZE=ON). They use the core without Python.
+find_package(GTest CONFIG QUIET)
+if(NOT GTest_FOUND)
+  find_package(GTest QUIET)
+endif()
+if(NOT GTest_FOUND)
+  message(FATAL_ERROR "The C++ tests need GoogleTest: sudo apt-get install libgtest-dev "
+                      "(or configure with -DNLHINF_TESTS=OFF)")
+endif()
 find_package(Threads REQUIRED)
-add_executable(test_batch test_batch.cpp)
-target_link_libraries(test_batch PRIVATE nlhinf::core Threads::Threads)
-add_test(NAME test_batch COMMAND test_batch)
+include(GoogleTest)
+
+foreach(name test_models test_controllers test_simulation)
+  add_executable(${name} ${name}.cpp allocation_counter.cpp)
+  target_link_libraries(${name} PRIVATE nlhinf::core GTest::gtest GTest::gtest_main Threads::Threads)
+  # Eigen's own malloc guard needs its asserts: keep them on in the tests whatever the build type.
+  target_compile_definitions(${name} PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+  target_compile_options(${name} PRIVATE -UEIGEN_NO_DEBUG -Wall -Wextra)
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST)
+endforeach()

@@ -43,12 +43,14 @@ class Plant {
   struct Data {
     typename ArmT::Data arm;
     JointVec q, rhs_torque, s_dot, F, v0, s0;
+    Eigen::Matrix<bool, dof, 1> exponential;  // joints whose friction state takes the exponential update
     JointMat Minv;
     Eigen::LLT<JointMat> llt;  // used when n is not small and fixed
     Rk4<nx> rk4;
     explicit Data(const Plant& p)
         : arm(p.arm_.createData()), q(p.nv()), rhs_torque(p.nv()), s_dot(p.nv()), F(p.nv()), v0(p.nv()),
-          s0(p.nv()), Minv(p.nv(), p.nv()), llt(p.nv()), rk4(3 * p.nv()) {}
+          s0(p.nv()), exponential(p.nv()), Minv(p.nv(), p.nv()), llt(JointMat::Identity(p.nv(), p.nv())),
+          rk4(3 * p.nv()) {}  // (llt computed once so that a copy of Data copies initialized members)
   };
 
   // torque_limit: |τ_i| ≤ torque_limit_i [N m], each > 0 (+inf: none, the default).
@@ -90,8 +92,14 @@ class Plant {
   }
 
   // Advances x by one step dt with tau and w held: classic RK4, or for a stiff friction model
-  // RK4 on (e, v) with the friction state at every stage (and at the end) from the friction's
-  // exact exponential update from s_k (v linear from v_k to the stage's v).
+  // RK4 in which the friction state of each joint that slides fast (decay rate a·dt above
+  // kExplicitDecay at the step's start, where explicit RK4 would be inaccurate and soon unstable)
+  // is taken at every stage, and at the end, from the friction's exact exponential update from
+  // s_k (v linear from v_k to the stage's v). Such a joint's damping torque D ż (LuGre: σ1 ż)
+  // changes within a fraction of the step at breakaway, so RK4's four samples of it miss its
+  // impulse: the step replaces their quadrature by the exact integral D Δs. Joints that stick or
+  // slide slowly keep plain RK4, which resolves the stiff bristle oscillation (ω = √(σ0/M),
+  // ω·dt ≲ 0.5 at 1 ms) to fourth order.
   void step(Data& d, const JointVec& q_d, State& x, const JointVec& tau, const Disturbance& w, double dt) const {
     if constexpr (!FrictionT::stiff) {
       d.rk4.step([&](const State& s, State& ds) { rhs(d, q_d, s, tau, w, ds); }, x, dt);
@@ -100,28 +108,45 @@ class Plant {
       auto& k = d.rk4;
       d.v0 = x.template segment<dof>(n, n);
       d.s0 = x.template segment<dof>(2 * n, n);
+      for (int i = 0; i < n; ++i) d.exponential[i] = friction_.decay_at(i, d.v0[i]) * dt > kExplicitDecay;
       const auto w2 = w.template segment<dof>(2 * n, n);
-      auto stage = [&](double c, State& out) {  // rhs at the stage (e, v) of k.stage, time c·dt
-        auto s = k.stage.template segment<dof>(2 * n, n);
-        s = d.s0;
-        if (c > 0.0) friction_.advance(d.v0, k.stage.template segment<dof>(n, n), w2, c * dt, s);
+      // k.stage = x + c·dt·k_prev (all of it), then the fast joints' friction state replaced
+      auto stage = [&](double c, const State& k_prev, State& out) {
+        k.stage.noalias() = x + (c * dt) * k_prev;
+        for (int i = 0; i < n; ++i)
+          if (d.exponential[i]) k.stage[2 * n + i] = friction_.advance_at(i, d.v0[i], k.stage[n + i], w2[i], c * dt, d.s0[i]);
         rhs(d, q_d, k.stage, tau, w, out);
       };
-      auto ev = [n](State& a) { return a.template head<times(2, dof)>(2 * n); };
-      k.stage = x;
-      stage(0.0, k.k1);
-      ev(k.stage) = ev(x) + (0.5 * dt) * ev(k.k1);
-      stage(0.5, k.k2);
-      ev(k.stage) = ev(x) + (0.5 * dt) * ev(k.k2);
-      stage(0.5, k.k3);
-      ev(k.stage) = ev(x) + dt * ev(k.k3);
-      stage(1.0, k.k4);
-      ev(x) += (dt / 6.0) * (ev(k.k1) + 2.0 * ev(k.k2) + 2.0 * ev(k.k3) + ev(k.k4));
-      auto s = x.template segment<dof>(2 * n, n);
-      s = d.s0;
-      friction_.advance(d.v0, x.template segment<dof>(n, n), w2, dt, s);
+      rhs(d, q_d, x, tau, w, k.k1);
+      stage(0.5, k.k1, k.k2);
+      stage(0.5, k.k2, k.k3);
+      stage(1.0, k.k3, k.k4);
+      x += (dt / 6.0) * (k.k1 + 2.0 * k.k2 + 2.0 * k.k3 + k.k4);
+      bool corrected = false;
+      for (int i = 0; i < n; ++i) {
+        d.F[i] = 0.0;
+        if (!d.exponential[i]) continue;
+        const double z_end = friction_.advance_at(i, d.v0[i], x[n + i], w2[i], dt, d.s0[i]);
+        // RK4 integrated the torque D ż of a fast joint from ż at four stages; its exact integral
+        // is D Δz. Put the difference back into the velocity (the bristle damping impulse).
+        if constexpr (FrictionT::w2_enters_torque) {
+          d.F[i] = friction_.w2_torque()[i] * (x[2 * n + i] - z_end);
+          corrected = corrected || d.F[i] != 0.0;
+        }
+        x[2 * n + i] = z_end;
+      }
+      if (corrected) {
+        d.q.noalias() = q_d + x.template segment<dof>(0, n);
+        invert_mass(d, arm_.mass(d.arm, d.q));
+        x.template segment<dof>(n, n).noalias() += d.Minv * d.F;
+      }
     }
   }
+
+  // Above this decay rate · dt a friction state is advanced by the exponential update. RK4's
+  // real stability limit is 2.79; a joint accelerating within the step raises a, hence the
+  // margin. (Measured on a stick–slip run: 1.0 is about as accurate as 2.0; 0.25 is worse.)
+  static constexpr double kExplicitDecay = 1.0;
 
   // The applied torque: tau clipped to ±torque_limit.
   template <class T>

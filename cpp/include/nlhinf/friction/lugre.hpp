@@ -7,9 +7,13 @@
 // Realistic bristles are stiff (σ0 up to 1e5 N m/rad): the decay rate a = σ0|v|/g(v) reaches
 // 1e4–1e5 1/s while sliding, far beyond what explicit RK4 at dt = 1 ms can follow. So the
 // state is advanced by advance(), the exact solution of ż = v(t) − a z + w2 over the step with
-// v(t) linear between the step's end points and a frozen at their mid-point velocity (the
+// v(t) linear between the step's end points and a frozen at the end point's velocity (the
 // exponential update MuJoCo uses for its bristle state, here with a linear rather than constant
-// v): stable for any a, and exact in the limits a → 0 (trapezoid) and a → ∞ (z → v/a).
+// v): stable for any a, exact in the limits a → 0 (trapezoid) and a → ∞ (z → v/a), and
+// consistent with the rate ż = v − a(v) z evaluated at the end, which is what keeps the σ1 ż
+// term of F small in steady sliding (freezing a at the mid-point makes that term O(σ1 Δv)).
+// Across velocity reversals and stick–slip transitions (the kink of |v|) any fixed step is only
+// first order: bench/RESULTS.md and the tests give the measured error against a fine step.
 //
 // Passivity: with storage σ0 z²/2, F·v ≥ d/dt(σ0 z²/2) whenever σ1|v| ≤ 4 g(v) (write v = ż + a z
 // in F·v; the quadratic form in (z, ż) is positive semidefinite exactly then).
@@ -72,30 +76,34 @@ class LuGreFriction {
     return sigma0_[i] * std::abs(v) / (fc_[i] + (fs_[i] - fc_[i]) * std::exp(-r * r));
   }
 
-  // z after a time h from z (in place), with v linear from v0 to v1 and w2 held.
+  // z after a time h from z (in place), with v linear from v0 to v1, w2 held and the decay rate
+  // frozen at a(v1).
   template <class V0, class V1, class W, class Z>
   void advance(const Eigen::MatrixBase<V0>& v0, const Eigen::MatrixBase<V1>& v1, const Eigen::MatrixBase<W>& w2, double h,
                Eigen::MatrixBase<Z>& z) const {
-    for (Eigen::Index i = 0; i < z.size(); ++i) {
-      const double x = decay_at(i, 0.5 * (v0[i] + v1[i])) * h;
-      double phi1, phi2;  // φ1(x) = (1 − e^{−x})/x, φ2(x) = (1 − φ1)/x
-      if (x < 0.1) {      // series: cancellation-free, truncation below 3e-15
-        phi1 = 0.0;
-        phi2 = 0.0;
-        double term = 1.0, fact1 = 1.0, fact2 = 2.0;
-        for (int k = 0; k < 8; ++k) {
-          phi1 += term / fact1;
-          phi2 += term / fact2;
-          term *= -x;
-          fact1 *= k + 2;
-          fact2 *= k + 3;
-        }
-      } else {
-        phi1 = -std::expm1(-x) / x;
-        phi2 = (1.0 - phi1) / x;
+    for (Eigen::Index i = 0; i < z.size(); ++i) z[i] = advance_at(i, v0[i], v1[i], w2[i], h, z[i]);
+  }
+
+  // advance() for joint i alone.
+  double advance_at(Eigen::Index i, double v0, double v1, double w2, double h, double z) const {
+    const double x = decay_at(i, v1) * h;
+    double phi1, phi2;  // φ1(x) = (1 − e^{−x})/x, φ2(x) = (1 − φ1)/x
+    if (x < 0.1) {      // series: cancellation-free, truncation below 3e-15
+      phi1 = 0.0;
+      phi2 = 0.0;
+      double term = 1.0, fact1 = 1.0, fact2 = 2.0;
+      for (int k = 0; k < 8; ++k) {
+        phi1 += term / fact1;
+        phi2 += term / fact2;
+        term *= -x;
+        fact1 *= k + 2;
+        fact2 *= k + 3;
       }
-      z[i] = std::exp(-x) * z[i] + h * phi1 * (v0[i] + w2[i]) + h * phi2 * (v1[i] - v0[i]);
+    } else {
+      phi1 = -std::expm1(-x) / x;
+      phi2 = (1.0 - phi1) / x;
     }
+    return std::exp(-x) * z + h * phi1 * (v0 + w2) + h * phi2 * (v1 - v0);
   }
 
   // Λ = a(v̄) = σ0 v̄ / g(v̄): ż ≈ v − Λ z + w2, F ≈ (σ1 + σ2) v + (σ0 − σ1Λ) z + σ1 w2.
