@@ -31,15 +31,18 @@ DisturbanceSignal disturbance_arg(py::handle w, const std::string& name, std::in
 template <class P>
 py::dict simulate_one(const P& plant, py::handle controller, py::handle x0, py::handle dt, py::handle steps,
                       py::handle control_every, py::handle disturbance, py::handle state_bound, py::handle state0) {
-          constexpr int nx = P::nx;
+          constexpr int nx = P::nx;  // (Dynamic for run-time joints: the sizes below are the plant's)
           const SimulationOptions opt = options(dt, steps, control_every, state_bound);
-          const AnyController<2> ctrl = any_controller_2(controller, "controller");
-          const typename P::State x = vec_arg<nx>(x0, "x0");
+          const AnyController<P::dof> ctrl = any_controller<P::dof>(controller, "controller");
+          const int n = plant.nv();
+          const typename P::State x = vec_arg<nx>(x0, "x0", 3 * n);
           DoubleArray w_keep;
-          const DisturbanceSignal w = disturbance_arg(disturbance, "disturbance", opt.steps, P::nw, w_keep);
+          const DisturbanceSignal w = disturbance_arg(disturbance, "disturbance", opt.steps, 3 * n, w_keep);
           auto cd = ctrl.createData();
-          Vec2 y0 = ctrl.target() + x.template head<2>();
-          if (w.data != nullptr) y0 += Eigen::Map<const Vec2>(w.data);
+          if (ctrl.nv() != n) raise_parameter_error("controller", std::to_string(ctrl.nv()) + " joints",
+                                                   "must have as many joints as the plant (" + std::to_string(n) + ")");
+          typename P::JointVec y0 = ctrl.target() + x.template head<P::dof>(n);
+          if (w.data != nullptr) y0 += Eigen::Map<const typename P::JointVec>(w.data, n);
           ctrl.reset(cd, y0);
           if (!state0.is_none()) ctrl.set_state(cd, vec_arg<Dynamic>(state0, "controller_state0", ctrl.state_size()));
           Trajectory<P> tr;
@@ -64,12 +67,12 @@ template <class P>
 py::dict simulate_many(py::sequence plants, py::handle controller, py::handle x0, py::handle dt, py::handle steps,
                        py::handle control_every, py::object disturbances, py::handle state_bound, py::handle threads,
                        py::handle state0) {
-          constexpr int nx = P::nx;
           const SimulationOptions opt = options(dt, steps, control_every, state_bound);
           const int nthreads = static_cast<int>(int_arg(threads, "threads", 0, 4096));
-          const AnyController<2> ctrl = any_controller_2(controller, "controller");
+          const AnyController<P::dof> ctrl = any_controller<P::dof>(controller, "controller");
           const py::ssize_t runs = static_cast<py::ssize_t>(py::len(plants));
           if (runs < 1) raise_parameter_error("plants", "[]", "must hold at least one plant");
+          const int n = ctrl.nv(), nx = 3 * n;
           const DoubleArray x0s = checked_array(x0, "x0", runs, nx);
           py::list ws = disturbances.is_none() ? py::list() : py::list(disturbances);
           if (!disturbances.is_none() && static_cast<py::ssize_t>(ws.size()) != runs)
@@ -89,18 +92,21 @@ py::dict simulate_many(py::sequence plants, py::handle controller, py::handle x0
                                    " like plants[0]");
             plant_refs.append(p);
             batch[i].plant = &p.cast<const P&>();
-            batch[i].x0 = Eigen::Map<const typename P::State>(x0s.data() + i * nx);
+            if (batch[i].plant->nv() != n)
+              raise_parameter_error("plants" + idx, std::to_string(batch[i].plant->nv()) + " joints",
+                                    "must have as many joints as the controller (" + std::to_string(n) + ")");
+            batch[i].x0 = Eigen::Map<const typename P::State>(x0s.data() + i * nx, nx);
             if (c0) batch[i].controller_state0 = c0.data() + i * nc;
             if (disturbances.is_none()) continue;
             if (i > 0 && ws[i].is(ws[i - 1])) {  // the same object for several runs: checked once
               batch[i].disturbance = batch[i - 1].disturbance;
               continue;
             }
-            batch[i].disturbance = disturbance_arg(ws[i], "disturbances" + idx, opt.steps, P::nw, keep[i]);
+            batch[i].disturbance = disturbance_arg(ws[i], "disturbances" + idx, opt.steps, 3 * n, keep[i]);
           }
           const py::ssize_t rows = opt.steps + 1;
           auto slab = [&](py::ssize_t cols) { return py::array_t<double>({runs, rows, cols}); };
-          py::array_t<double> x = slab(nx), c = slab(nc), u = slab(2), tau = slab(2);
+          py::array_t<double> x = slab(nx), c = slab(nc), u = slab(n), tau = slab(n);
           const BatchOutput out{x.mutable_data(), c.mutable_data(), u.mutable_data(), tau.mutable_data()};
           std::vector<RunStatus> status;
           {

@@ -15,8 +15,9 @@ void bind_models(py::module_& m);
 void bind_controllers(py::module_& m);
 void bind_simulation(py::module_& m);
 
-// The controller behind a Python controller object of 2 joints, model shared (TypeError if it
-// is not one), and the name of its class for messages.
-nlhinf::AnyController<2> any_controller_2(py::handle controller, const std::string& name);
+// The controller behind a Python controller object of N joints (N = Dynamic for run-time
+// joints), model shared; a TypeError naming the argument if it is not one.
+template <int N>
+nlhinf::AnyController<N> any_controller(py::handle controller, const std::string& name);
 
 }  // namespace nlhinf_py
