@@ -335,7 +335,10 @@ def scenario_to_toml(s: Scenario) -> str:
     lines += ["", "[friction]", f'model = "{model}"'] + [f"{k} = {vec(getattr(friction, k))}" for k in _FRICTION_KEYS[model]]
     lines += ["", "[controller]", f'type = "{s.controller}"']
     if s.controller == "pd_gravity":
-        lines += [f"kp = {vec(s.kp)}", f"kd = {vec(s.kd)}", f"tf = {vec(s.tf)}"]
+        # a gain given as one float stays one float (a 1-list would not read back for n joints)
+        def gain(v):
+            return repr(float(v)) if np.ndim(v) == 0 else vec(v)
+        lines += [f"kp = {gain(s.kp)}", f"kd = {gain(s.kd)}", f"tf = {gain(s.tf)}"]
     lines += ["", "[design]", f"rho = {s.rho!r}", f"gamma = {s.gamma!r}", f"eps = {s.eps!r}", f"v_bar = {s.v_bar!r}"]
     lines += ["", "[target]", f"q_d = {vec(s.q_d)}"]
     lines += ["", "[initial]", f"q = {vec(s.q0)}", f"v = {vec(s.v0)}", f"s = {vec(s.s0)}"]
