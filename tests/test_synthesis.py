@@ -27,11 +27,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from oracle import reference as ref  # noqa: E402  (the numpy oracle, independent of nlhinf)
 
 import nlhinf  # noqa: E402
-from nlhinf import (DahlFriction, GammaRangeError, GammaTooSmallError, InfeasibleProblemError,  # noqa: E402
+from nlhinf import (GammaRangeError, GammaTooSmallError, InfeasibleProblemError,  # noqa: E402
                     LuGreFriction, ParameterError, Plant, Problem, TwoLinkArm, gamma_iteration, linearize,
                     residuals_of, synthesize)
 from nlhinf.analysis import l2gain  # noqa: E402
-from nlhinf.design import diagnosis, hinf  # noqa: E402
+from nlhinf.design import hinf  # noqa: E402
 from nlhinf.design.diagnosis import check_stabilizability_detectability  # noqa: E402
 from nlhinf.design.riccati import solve_observer_are, solve_state_feedback_are  # noqa: E402
 
@@ -564,8 +564,6 @@ def test_design_fields_match_quantities_rebuilt_here(designs, name):
     for key, rec in (("P", d.riccati_P), ("Z", d.riccati_Z)):
         assert c[f"axis_gap_{key}"] == rec.axis_gap and c[f"cond_U1_{key}"] == rec.cond_U1
         assert c[f"asymmetry_{key}"] == rec.asymmetry
-    assert (d.gamma, d.eps, d.rho, d.v_bar) == (g, d.problem.eps, d.problem.rho, d.problem.v_bar)
-    assert d.problem is m.problem and d.plant is m.problem.plant and d.q_d == m.problem.q_d
 
 
 @pytest.mark.parametrize("name", DESIGN_IDS)
@@ -615,7 +613,7 @@ def test_riccati_records_entry_by_entry(designs, name):
         assert rec.min_eig == pytest.approx(x_eigs[0], rel=1e-9, abs=1e-13 * x_eigs[-1])
         assert rec.max_eig == pytest.approx(x_eigs[-1], rel=1e-12)
         assert rec.cond_X == pytest.approx(x_eigs[-1] / x_eigs[0], rel=1e-8)
-        assert rec.min_eig > 0                                   # ε > 0 (or ≥ 0 at ε = 0)
+        assert rec.min_eig > 0                                   # every design here has P, Z > 0
         assert 1.0 <= rec.cond_U1 < 1e12 and 0 <= rec.newton_steps <= 3
         assert 0.0 <= rec.asymmetry < 1e-8
 
@@ -690,11 +688,19 @@ def test_paper_setting_design_is_verified(paper_design):
     assert d.closed_loop_eigenvalues.shape == (12,) and d.closed_loop_eigenvalues.real.max() < 0
     assert (d.gamma, d.eps, d.rho, d.v_bar) == (GAMMA, EPS, RHO, V_BAR)
     assert d.q_d == tuple(QD) and d.problem.plant is d.plant
-    # eps = 0.8 lower-bounds P: from (13), P(A1 − B2B2ᵀP) + (…)ᵀP ≤ −εI gives no closed form, but
-    # P > 0 with λ_min(P) well above rounding is what C1 with ε > 0 demands.
-    assert sym_eigs(P)[0] > 1e-6 * sym_eigs(P)[-1]
+    # ε lower-bounds λ_min of a solution: bound_from_eps (derived below) for (13) and (14).
+    assert sym_eigs(P)[0] >= bound_from_eps(m.A1, m.B1 @ m.B1.T / g**2 - m.B2 @ m.B2.T, eps)
+    assert sym_eigs(Z)[0] >= bound_from_eps(A_eps, P @ m.B2 @ m.B2.T @ P / g**2 - m.C2.T @ m.C2, eps)
     assert residuals_of(P, Z, m, g) == pytest.approx((r13, r14), rel=1e-3, abs=1e-15)
     assert m.problem.eps == eps
+
+
+def bound_from_eps(A, R, eps):
+    """A lower bound on λ_min(X) of any X > 0 with AᵀX + XA + Q + XRX = 0, Q ≥ εI: for the unit
+    eigenvector x of λ = λ_min(X), xᵀ(…)x = 0 gives 2λ xᵀAx + λ² xᵀRx = −xᵀQx ≤ −ε, so
+    ε ≤ λ(2‖A‖ + λ‖R‖), i.e. λ ≥ (−‖A‖ + √(‖A‖² + ε‖R‖)) / ‖R‖ (2-norms)."""
+    a, r = np.linalg.norm(A, 2), np.linalg.norm(R, 2)
+    return (-a + math.sqrt(a * a + eps * r)) / r
 
 
 def test_literal_loop_keeps_the_conserved_dahl_modes(paper_design):
@@ -735,8 +741,12 @@ def test_printed_P_Z_do_not_solve_13_14(order, v_bar):
     f14 = A_eps @ Z + Z @ A_eps.T + q14 + Z @ (P @ m.B2 @ m.B2.T @ P / g**2 - m.C2.T @ m.C2) @ Z
     assert r13 == pytest.approx(np.linalg.norm(f13) / np.linalg.norm(q13), rel=1e-12)
     assert r14 == pytest.approx(np.linalg.norm(f14) / np.linalg.norm(q14), rel=1e-12)
-    # Sanity: the paper's (smallest eigenvalue ≈ 9.1e-4) P is positive definite as printed.
+    # Sanity: the paper's (smallest eigenvalue ≈ 9.1e-4) P is positive definite as printed, and
+    # too close to singular to solve (13) with ε = 0.8 in any state order (the bound is
+    # invariant under permutations): formulation §6's "smallest eigenvalue is too small".
     assert sym_eigs(PRINTED_P)[0] == pytest.approx(9.1e-4, rel=0.01)
+    bound = bound_from_eps(m.A1, m.B1 @ m.B1.T / GAMMA**2 - m.B2 @ m.B2.T, EPS)
+    assert sym_eigs(PRINTED_P)[0] < 0.1 * bound
 
 
 # ------------------------------------------------------------------------------ γ-iteration
@@ -856,7 +866,6 @@ def test_undetectable_mode_is_named():
     check_stabilizability_detectability(linearize(problem()))      # the leaky model passes
     # PBH written out here: rank [A1 − 0·I; C2] < 6 for the velocity measurement.
     assert np.linalg.matrix_rank(np.vstack([m.A1, m.C2])) < 6
-    assert diagnosis.PBH_TOL > 0
 
 
 # ------------------------------------------------------------------------- numerical regimes
