@@ -1,16 +1,23 @@
 #!/usr/bin/env bash
-# Set-up shared by the README's two commands: Debian's Eigen 3.4, then a virtual environment
+# Set-up shared by the README's two commands: Debian's packages, then a virtual environment
 # (.venv, or $NLHINF_VENV) with nlhinf built from this checkout. Argument: the pip extras to add
-# ("test" for the test suite; none for the study).
+# ("test" for the test suite, which also brings the C++ test and benchmark frameworks; none for
+# the study, which needs Eigen only).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
-if ! dpkg-query -W -f='${Status}' libeigen3-dev 2>/dev/null | grep -q "install ok installed"; then
-  echo "== installing Debian's libeigen3-dev (Eigen 3.4)"
+debs=(libeigen3-dev)  # Eigen 3.4, the core's one C++ dependency
+if [ "${1:-}" = "test" ]; then debs+=(libgtest-dev libbenchmark-dev); fi
+missing=()
+for deb in "${debs[@]}"; do
+  dpkg-query -W -f='${Status}' "$deb" 2>/dev/null | grep -q "install ok installed" || missing+=("$deb")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "== installing Debian's ${missing[*]}"
   SUDO=""
   if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
   $SUDO apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq libeigen3-dev >/dev/null
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${missing[@]}" >/dev/null
 fi
 
 VENV="${NLHINF_VENV:-.venv}"
