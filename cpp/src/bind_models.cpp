@@ -150,7 +150,7 @@ void bind_models(py::module_& m) {
                        check::positive(real_arg(h, "h"), "h"), zz);
              return to_numpy(zz);
            }, py::arg("v0"), py::arg("v1"), py::arg("w2"), py::arg("h"), py::arg("z"),
-           "z after time h (exact exponential update, v linear from v0 to v1).");
+           "z after time h of a step whose velocity goes from v0 to v1 (exponential update at the mid-point velocity).");
   friction_methods<LuGreN>(lugre);
 
   bind_plant<TwoLinkDahl, DahlN>(m, "TwoLinkDahlPlant", "The 2-DOF arm with viscous + Dahl friction (plant.hpp).");

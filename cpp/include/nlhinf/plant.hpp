@@ -91,7 +91,7 @@ class Plant {
 
   // Advances x by one step dt with tau and w held: classic RK4, or for a stiff friction model
   // RK4 on (e, v) with the friction state at every stage (and at the end) from the friction's
-  // exact exponential update from s_k (v linear from v_k to the stage's v).
+  // exponential update from s_k (at the mid-point velocity of v_k and the stage's v).
   void step(Data& d, const JointVec& q_d, State& x, const JointVec& tau, const Disturbance& w, double dt) const {
     if constexpr (!FrictionT::stiff) {
       d.rk4.step([&](const State& s, State& ds) { rhs(d, q_d, s, tau, w, ds); }, x, dt);

@@ -82,8 +82,8 @@ class LuGreFriction(_Friction):
 
     ``ż = q̇ − σ0 |q̇| z / g(q̇) + w2``, ``g(v) = FC + (FS − FC) exp(−(v/vs)²)``,
     ``F = σ0 z + σ1 ż + σ2 q̇``. Realistic bristles (σ0 up to 1e5) are stiff: the plant advances z
-    with the exact exponential update over each step (see ``cpp/include/nlhinf/friction/lugre.hpp``),
-    stable and accurate at dt = 1 ms.
+    with an exponential update at each step's mid-point velocity (see
+    ``cpp/include/nlhinf/friction/lugre.hpp``), stable and accurate at dt = 1 ms.
 
     Parameters
     ----------
@@ -118,5 +118,6 @@ class LuGreFriction(_Friction):
                                    fs=self.fs, vs=self.vs)
 
     def advance(self, v0, v1, w2, h, z) -> np.ndarray:
-        """z after a time h: the exact exponential update with v linear from v0 to v1."""
+        """z after a time h of a step whose velocity goes from v0 to v1: the exponential update at
+        the mid-point velocity (see ``cpp/include/nlhinf/friction/lugre.hpp``)."""
         return self._core.advance(v0, v1, w2, h, z)

@@ -6,10 +6,17 @@
 //
 // Realistic bristles are stiff (σ0 up to 1e5 N m/rad): the decay rate a = σ0|v|/g(v) reaches
 // 1e4–1e5 1/s while sliding, far beyond what explicit RK4 at dt = 1 ms can follow. So the
-// state is advanced by advance(), the exact solution of ż = v(t) − a z + w2 over the step with
-// v(t) linear between the step's end points and a frozen at their mid-point velocity (the
-// exponential update MuJoCo uses for its bristle state, here with a linear rather than constant
-// v): stable for any a, and exact in the limits a → 0 (trapezoid) and a → ∞ (z → v/a).
+// state is advanced by advance(): with v̄ the mid-point velocity of the step and a = a(v̄)
+// frozen,
+//   z ← e^{−x} z + h φ1(x) (v̄ + w2),   x = a h,   φ1(x) = (1 − e^{−x})/x,
+// the exact solution of ż = v̄ − a z + w2 (the exponential update MuJoCo uses for its bristle
+// state). It is stable for any a, and exact for the bristle equation itself (w2 = 0) whenever v
+// moves linearly without changing sign and g is constant (|v| ≫ vs): then ż = |v|(sign v −
+// σ0 z/g) is linear with constant coefficients in the distance travelled, ∫|v| dt = h|v̄|.
+// Limits: a → 0 gives z + h(v̄ + w2) (trapezoid); a → ∞ gives (v̄ + w2)/a(v̄) = sign(v̄) g(v̄)/σ0
+// + w2/a (the quasi-static deflection). Holding v̄ matters: a linear v(t) with the decay frozen
+// would tend to v1/a(v̄) instead, off by v̇h/(2v) while the joint accelerates (a first-order
+// error in the bristle force).
 //
 // Passivity: with storage σ0 z²/2, F·v ≥ d/dt(σ0 z²/2) whenever σ1|v| ≤ 4 g(v) (write v = ż + a z
 // in F·v; the quadratic form in (z, ż) is positive semidefinite exactly then).
@@ -72,29 +79,16 @@ class LuGreFriction {
     return sigma0_[i] * std::abs(v) / (fc_[i] + (fs_[i] - fc_[i]) * std::exp(-r * r));
   }
 
-  // z after a time h from z (in place), with v linear from v0 to v1 and w2 held.
+  // z after a time h from z (in place), for a step whose velocity goes from v0 to v1, w2 held
+  // (see the top of this file).
   template <class V0, class V1, class W, class Z>
   void advance(const Eigen::MatrixBase<V0>& v0, const Eigen::MatrixBase<V1>& v1, const Eigen::MatrixBase<W>& w2, double h,
                Eigen::MatrixBase<Z>& z) const {
     for (Eigen::Index i = 0; i < z.size(); ++i) {
-      const double x = decay_at(i, 0.5 * (v0[i] + v1[i])) * h;
-      double phi1, phi2;  // φ1(x) = (1 − e^{−x})/x, φ2(x) = (1 − φ1)/x
-      if (x < 0.1) {      // series: cancellation-free, truncation below 3e-15
-        phi1 = 0.0;
-        phi2 = 0.0;
-        double term = 1.0, fact1 = 1.0, fact2 = 2.0;
-        for (int k = 0; k < 8; ++k) {
-          phi1 += term / fact1;
-          phi2 += term / fact2;
-          term *= -x;
-          fact1 *= k + 2;
-          fact2 *= k + 3;
-        }
-      } else {
-        phi1 = -std::expm1(-x) / x;
-        phi2 = (1.0 - phi1) / x;
-      }
-      z[i] = std::exp(-x) * z[i] + h * phi1 * (v0[i] + w2[i]) + h * phi2 * (v1[i] - v0[i]);
+      const double v_mid = 0.5 * (v0[i] + v1[i]);
+      const double x = decay_at(i, v_mid) * h;
+      const double phi1 = x > 0.0 ? -std::expm1(-x) / x : 1.0;  // (1 − e^{−x})/x, accurate for small x too
+      z[i] = std::exp(-x) * z[i] + h * phi1 * (v_mid + w2[i]);
     }
   }
 
