@@ -1,4 +1,9 @@
-"""Shared fixtures: the paper's plant and a stand-in SPD design until synthesis is used."""
+"""Shared fixtures and helpers: the paper's plant, a LuGre plant, stand-in SPD designs, the
+relative-agreement measure of the parity tests.
+
+The oracle lives in tests/oracle (``from oracle import reference as ref``); it is importable
+because pytest puts this directory on sys.path for the conftest (rootdir-relative imports).
+"""
 
 import numpy as np
 import pytest
@@ -6,6 +11,18 @@ import pytest
 import nlhinf
 
 Q_D = np.array(nlhinf.PAPER_Q_DESIRED)
+
+#: Parity tolerance C++ ↔ oracle: both implement the same algorithm, so only round-off differs.
+RTOL = 1e-12
+
+
+def close(a, b, rtol=RTOL) -> bool:
+    """Relative agreement: max |a − b| ≤ rtol · max(1, max |b|), b the oracle's values."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if a.shape != b.shape:
+        return False
+    scale = max(1.0, float(np.max(np.abs(b), initial=0.0)))
+    return float(np.max(np.abs(a - b), initial=0.0)) <= rtol * scale
 
 
 def spd_matrix(seed: int, size: int = 6, scale: float = 1.0) -> np.ndarray:
@@ -15,9 +32,20 @@ def spd_matrix(seed: int, size: int = 6, scale: float = 1.0) -> np.ndarray:
     return scale * (A @ A.T / size + np.eye(size))
 
 
+def lugre_plant(**friction) -> nlhinf.Plant:
+    """The paper's arm with LuGre friction (the package's defaults unless given)."""
+    return nlhinf.Plant(friction=nlhinf.LuGreFriction(**friction))
+
+
+#: A LuGre model soft enough for an observer stepped at 1 ms (σ0 = 100, so the decay rate
+#: σ0|v|/g(v) stays near 1e2 1/s): the nominal model of the LuGre H∞ regulators in the tests.
+SOFT_LUGRE = dict(sigma0=(100.0, 80.0), sigma1=(10.0, 8.0), sigma2=(1.0, 1.2), fc=(5.0, 1.0), fs=(6.0, 1.5),
+                  vs=(0.1, 0.1))
+
+
 @pytest.fixture
 def plant():
-    return nlhinf.PlantParams()
+    return nlhinf.Plant()
 
 
 @pytest.fixture

@@ -1,0 +1,1 @@
+"""The independent plain-numpy oracle of the tests (never imports nlhinf)."""
