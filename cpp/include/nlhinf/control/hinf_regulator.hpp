@@ -56,7 +56,8 @@ class HinfRegulator {
     check::symmetric(Z_, "Z");
     check::size(q_d_, nominal_.nv(), 1, "q_d");
     check::finite_entries(q_d_, "q_d");
-    if (!(inv_gamma2_ > 0.0)) check::fail("gamma", check::show(gamma), "must be at most 1e150 (γ⁻² underflows)");
+    if (!(gamma >= 1e-150 && gamma <= 1e150))
+      check::fail("gamma", check::show(gamma), "must be in [1e-150, 1e150] (γ² and γ⁻² must be representable)");
     auto arm_data = nominal_.arm().createData();
     tau_eq_ = nominal_.arm().gravity(arm_data, q_d_);
   }
