@@ -135,6 +135,23 @@ def test_regulator_lugre_d_term_matters():
                                atol=1e-12)
 
 
+@pytest.mark.parametrize("true_plant, nominal", [(DAHL_PLANTS[0].varied("+5%"), DAHL_PLANTS[0]),
+                                                 (LUGRE_PLANTS[0], DAHL_PLANTS[0]),
+                                                 (LUGRE_PLANTS[2].varied("-5%"), LUGRE_PLANTS[2])],
+                         ids=["dahl-on-dahl", "dahl-design-on-lugre", "lugre-on-lugre"])
+def test_closed_loop_rhs_parity(true_plant, nominal):
+    # The continuous closed loop (plant + regulator, τ = G_nominal(q_d) + u(ξ), y = q + w0) composed
+    # from the core's plant rhs and regulator rhs/control, against the oracle's closed_loop_rhs.
+    P, Z = spd_matrix(1, scale=3.0), spd_matrix(2, scale=2.0)
+    reg = nlhinf.HinfRegulator.from_matrices(nominal, Q_D, P, Z, 350.0)
+    for q, v, s, w in SAMPLES:
+        x = np.concatenate([q - Q_D, v, friction_state(true_plant, s)])
+        xi = np.concatenate([0.5 * (q - Q_D), 0.9 * v, 1.1 * friction_state(nominal, s)])
+        tau = reg.equilibrium_torque + reg.control(xi)
+        got = np.concatenate([true_plant.rhs(Q_D, x, tau, w), reg.rhs(xi, q + w[:2])])
+        assert close(got, ref.closed_loop_rhs(true_plant, nominal, Q_D, P, Z, 350.0, np.concatenate([x, xi]), w))
+
+
 @pytest.mark.parametrize("plant", [DAHL_PLANTS[0], LUGRE_PLANTS[0]], ids=["dahl", "lugre"])
 def test_pd_gravity_step_parity(plant):
     kp, kd, tf, limit = np.array([120.0, 40.0]), np.array([2.0, 0.4]), np.array([0.05, 0.1]), np.array([15.0, 4.0])
@@ -213,8 +230,7 @@ def test_closed_loop_trajectory_parity_20s(long_loops, name):
     assert close(got.controller_state, want["c"])  # ξ of a Dahl nominal or the PD filter state y_f
     assert close(got.u, want["u"])
     assert close(got.tau, want["tau"])
-    if got.rho is not None:
-        assert close(got.z, want["z"])
+    assert close(got.performance_output(1.45), want["z"])  # z = [u; ρ e] (28)
     # the loop really moved: parity of a trajectory that stays put would prove little
     assert np.max(np.abs(got.v)) > 1e-3
     if name.startswith("pd"):
