@@ -35,9 +35,10 @@ def friction_state(plant, s):
 
 
 def z_close(a, b, rtol=RTOL):
-    """Relative agreement of quantities of any size (the LuGre z): |a − b| ≤ rtol · max |b|."""
-    a, b = np.asarray(a), np.asarray(b)
-    return float(np.max(np.abs(a - b))) <= rtol * float(np.max(np.abs(b)))
+    """Relative agreement of quantities of any size (the LuGre z, small rates and energies):
+    max |a − b| ≤ rtol · max |b|."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    return a.shape == b.shape and float(np.max(np.abs(a - b))) <= rtol * float(np.max(np.abs(b)))
 
 
 @pytest.mark.parametrize("plant", PLANTS, ids=IDS)
@@ -52,9 +53,9 @@ def test_arm_and_friction_parity(plant):
         assert close(arm.gravity_jacobian(q), ref.gravity_jacobian(arm, q))
         assert close(arm.potential_energy(q), ref.potential_energy(arm, q))
         s_dot, F = fr.evaluate(v, s, w[4:])
-        assert close(F, ref.friction_torque(fr, v, s, w[4:]))
-        assert close(s_dot, ref.friction_rate(fr, v, s, w[4:]))
-        assert close(fr.stored_energy(s), ref.friction_storage(fr, s))
+        assert z_close(F, ref.friction_torque(fr, v, s, w[4:]))
+        assert z_close(s_dot, ref.friction_rate(fr, v, s, w[4:]))
+        assert z_close(fr.stored_energy(s), ref.friction_storage(fr, s))  # LuGre: ~1e-4 J
         assert close(plant.stored_energy(Q_D, np.concatenate([q - Q_D, v, s])),
                      ref.storage(plant, Q_D, np.concatenate([q - Q_D, v, s])))
 
