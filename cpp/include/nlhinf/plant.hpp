@@ -95,7 +95,7 @@ class Plant {
   // RK4 in which the friction state of each joint that slides fast (decay rate a·dt above
   // kExplicitDecay at the step's start, where explicit RK4 would be inaccurate and soon unstable)
   // is taken at every stage, and at the end, from the friction's exact exponential update from
-  // s_k (v linear from v_k to the stage's v). Such a joint's damping torque D ż (LuGre: σ1 ż)
+  // s_k over the stage (from v_k to the stage's v). Such a joint's damping torque D ż (LuGre: σ1 ż)
   // changes within a fraction of the step at breakaway, so RK4's four samples of it miss its
   // impulse: the step replaces their quadrature by the exact integral D Δs. Joints that stick or
   // slide slowly keep plain RK4, which resolves the stiff bristle oscillation (ω = √(σ0/M),
