@@ -1,4 +1,6 @@
 // Arms, friction models and plants, constructed by keyword (parameters cross by name).
+#include <algorithm>
+
 #include "bound_types.hpp"
 
 namespace nlhinf_py {
@@ -14,6 +16,33 @@ F friction_as(const DahlN& f) {
 template <class F>
 F friction_as(const LuGreN& f) {
   return F(f.sigma0(), f.sigma1(), f.sigma2(), f.fc(), f.fs(), f.vs());
+}
+
+// The joint count of a friction model given per joint: every argument must have the same
+// length. If they do not, the message names the argument whose length differs from most of the
+// others (the first one on a tie) and lists every length.
+int joint_count(std::initializer_list<std::pair<py::handle, const char*>> args) {
+  std::vector<py::ssize_t> lengths;
+  for (const auto& [h, name] : args) lengths.push_back(real_array(h, name, -1, -1).shape(0));
+  auto votes = [&](py::ssize_t len) { return std::count(lengths.begin(), lengths.end(), len); };
+  py::ssize_t common = lengths[0];
+  for (py::ssize_t len : lengths)
+    if (votes(len) > votes(common)) common = len;
+  std::size_t odd = 0;
+  while (odd < lengths.size() && lengths[odd] == common) ++odd;
+  if (odd == lengths.size()) {
+    if (common < 1) raise_parameter_error(args.begin()->second, "[]", "needs one entry per joint (at least one)");
+    return static_cast<int>(common);
+  }
+  std::string all;
+  std::size_t i = 0;
+  for (const auto& [h, name] : args) {
+    if (i > 0) all += ", ";
+    all += std::string(name) + " " + std::to_string(lengths[i]);
+    ++i;
+  }
+  raise_parameter_error((args.begin() + odd)->second, "<" + std::to_string(lengths[odd]) + " entries>",
+                        "every parameter needs one entry per joint, the same number (got " + all + ")");
 }
 
 template <class F>
@@ -78,6 +107,9 @@ template <class P, class FN>
 void bind_plant(py::module_& m, const char* name, const char* doc) {
   py::class_<P> cls(m, name, doc);
   cls.def(py::init([](const TwoLinkArm& arm, const FN& friction, py::object torque_limit) {
+            if (friction.nv() != P::dof)  // before friction_as reads P::dof entries of it
+              raise_parameter_error("friction", "<" + std::to_string(friction.nv()) + " joints>",
+                                    "must have as many joints as the arm (" + std::to_string(P::dof) + ")");
             const Vec2 limit = torque_limit.is_none() ? Vec2::Constant(std::numeric_limits<double>::infinity()).eval()
                                                       : vec_arg<2>(torque_limit, "torque_limit", 2, true);
             return P(arm, friction_as<typename P::Friction>(friction), limit);
@@ -120,8 +152,7 @@ void bind_models(py::module_& m) {
 
   py::class_<DahlN> dahl(m, "DahlFriction", "Viscous + Dahl friction per joint (paper (23)-(26)).");
   dahl.def(py::init([](py::handle fv, py::handle sigma1, py::handle fc) {
-             const DoubleArray a = checked_array(fv, "fv", -1, -1);
-             const int n = static_cast<int>(a.shape(0));
+             const int n = joint_count({{fv, "fv"}, {sigma1, "sigma1"}, {fc, "fc"}});
              return DahlN(vec_arg<Dynamic>(fv, "fv", n), vec_arg<Dynamic>(sigma1, "sigma1", n), vec_arg<Dynamic>(fc, "fc", n));
            }), py::kw_only(), py::arg("fv"), py::arg("sigma1"), py::arg("fc"))
       .def_property_readonly("fv", [](const DahlN& f) { return to_numpy(f.fv()); })
@@ -131,8 +162,8 @@ void bind_models(py::module_& m) {
 
   py::class_<LuGreN> lugre(m, "LuGreFriction", "LuGre friction per joint (Canudas de Wit et al. 1995).");
   lugre.def(py::init([](py::handle sigma0, py::handle sigma1, py::handle sigma2, py::handle fc, py::handle fs, py::handle vs) {
-              const DoubleArray a = checked_array(sigma0, "sigma0", -1, -1);
-              const int n = static_cast<int>(a.shape(0));
+              const int n = joint_count({{sigma0, "sigma0"}, {sigma1, "sigma1"}, {sigma2, "sigma2"}, {fc, "fc"},
+                                         {fs, "fs"}, {vs, "vs"}});
               return LuGreN(vec_arg<Dynamic>(sigma0, "sigma0", n), vec_arg<Dynamic>(sigma1, "sigma1", n),
                             vec_arg<Dynamic>(sigma2, "sigma2", n), vec_arg<Dynamic>(fc, "fc", n), vec_arg<Dynamic>(fs, "fs", n),
                             vec_arg<Dynamic>(vs, "vs", n));

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <sstream>
 
+#include <unistd.h>
+
 namespace nlhinf_py {
 
 std::string shape_text(const py::array& a) {
@@ -35,6 +37,15 @@ std::string short_repr(py::handle h) {
 }
 
 DoubleArray checked_array(py::handle h, const std::string& name, py::ssize_t rows, py::ssize_t cols, bool allow_inf) {
+  DoubleArray a = real_array(h, name, rows, cols);
+  const double* p = a.data();
+  for (py::ssize_t i = 0; i < a.size(); ++i)
+    if (!std::isfinite(p[i]) && !(allow_inf && p[i] > 0.0))
+      raise_parameter_error(name, "<array>", allow_inf ? "must not contain NaN or -inf" : "must be finite (no NaN or inf)");
+  return a;
+}
+
+DoubleArray real_array(py::handle h, const std::string& name, py::ssize_t rows, py::ssize_t cols) {
   const std::string expected = expected_shape(rows, cols);
   if (h.is_none() || py::isinstance<py::str>(h) || py::isinstance<py::bytes>(h) || PyBool_Check(h.ptr()))
     throw py::type_error(name + ": must be a real numeric array of shape " + expected + ", got " +
@@ -57,11 +68,19 @@ DoubleArray checked_array(py::handle h, const std::string& name, py::ssize_t row
     PyErr_Clear();
     throw py::type_error(name + ": cannot be converted to float64");
   }
-  const double* p = a.data();
-  for (py::ssize_t i = 0; i < a.size(); ++i)
-    if (!std::isfinite(p[i]) && !(allow_inf && p[i] > 0.0))
-      raise_parameter_error(name, "<array>", allow_inf ? "must not contain NaN or -inf" : "must be finite (no NaN or inf)");
   return a;
+}
+
+void check_memory(double bytes, const std::string& name, const std::string& value, const std::string& what) {
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+  if (pages <= 0 || page <= 0) return;  // unknown: let the allocation decide
+  const double memory = static_cast<double>(pages) * static_cast<double>(page);
+  if (!(bytes <= memory)) {
+    std::ostringstream os;
+    os.precision(3);
+    os << what << " would need " << bytes / 1e9 << " GB, more than this machine's memory (" << memory / 1e9 << " GB)";
+    raise_parameter_error(name, value, os.str());
+  }
 }
 
 double real_arg(py::handle h, const std::string& name) {

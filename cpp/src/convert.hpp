@@ -29,6 +29,13 @@ std::string shape_text(const py::array& a);
 // allow_inf: +inf entries pass (limits, where inf means none); NaN and −inf never do.
 DoubleArray checked_array(py::handle h, const std::string& name, py::ssize_t rows, py::ssize_t cols,
                           bool allow_inf = false);
+// The same type and shape checks without the finiteness check: for a real-time measurement,
+// whose non-finite entries are the checked step's to refuse (as a ControllerFault).
+DoubleArray real_array(py::handle h, const std::string& name, py::ssize_t rows, py::ssize_t cols);
+
+// Refuses (ParameterError naming `name`) a result of `bytes` bytes that this machine's physical
+// memory cannot hold, before anything is allocated: a clear error instead of the OOM killer.
+void check_memory(double bytes, const std::string& name, const std::string& value, const std::string& what);
 
 // A real number (int or float, numpy scalars too); bool and everything else is a TypeError.
 double real_arg(py::handle h, const std::string& name);
