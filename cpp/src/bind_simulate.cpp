@@ -25,7 +25,19 @@ DisturbanceSignal disturbance_arg(py::handle w, const std::string& name, std::in
   if (!probe) PyErr_Clear();
   const bool constant = probe && probe.ndim() == 1;
   keep = checked_array(w, name, constant ? nw : steps, constant ? -1 : nw);
+  if (!constant && steps == 0) return {};  // no rows: nothing is applied (and nothing may be read)
   return {keep.data(), constant ? 1 : steps};
+}
+
+// Bytes of the samples of `runs` runs (C++ rows plus the numpy copies), with `workers` C++
+// trajectories, checked against the machine's memory before anything is allocated.
+void check_trajectory_memory(std::int64_t steps, std::int64_t runs, std::int64_t workers, int nx, int nc, int n) {
+  const double row = 8.0 * (1 + nx + nc + 2 * n);
+  const double rows = static_cast<double>(steps) + 1.0;
+  const double bytes = rows * row * (static_cast<double>(workers) + static_cast<double>(runs));
+  check_memory(bytes, "steps", std::to_string(steps),
+               "the samples of " + std::to_string(runs) + (runs == 1 ? " run" : " runs") + " of " +
+                   std::to_string(steps) + " steps");
 }
 
 template <class P>
@@ -45,6 +57,7 @@ py::dict simulate_one(const P& plant, py::handle controller, py::handle x0, py::
           if (w.data != nullptr) y0 += Eigen::Map<const typename P::JointVec>(w.data, n);
           ctrl.reset(cd, y0);
           if (!state0.is_none()) ctrl.set_state(cd, vec_arg<Dynamic>(state0, "controller_state0", ctrl.state_size()));
+          check_trajectory_memory(opt.steps, 1, 1, nx, ctrl.state_size(), plant.nv());
           Trajectory<P> tr;
           tr.resize(opt.steps, plant.nv(), ctrl.state_size());
           auto pd = plant.createData();
@@ -74,6 +87,8 @@ py::dict simulate_many(py::sequence plants, py::handle controller, py::handle x0
           if (runs < 1) raise_parameter_error("plants", "[]", "must hold at least one plant");
           const int n = ctrl.nv(), nx = 3 * n;
           const DoubleArray x0s = checked_array(x0, "x0", runs, nx);
+          check_trajectory_memory(opt.steps, runs, batch_threads(static_cast<std::size_t>(runs), nthreads), nx,
+                                  ctrl.state_size(), P::dof);
           py::list ws = disturbances.is_none() ? py::list() : py::list(disturbances);
           if (!disturbances.is_none() && static_cast<py::ssize_t>(ws.size()) != runs)
             raise_parameter_error("disturbances", "<" + std::to_string(ws.size()) + " entries>",
