@@ -4,6 +4,7 @@
 // bind_controller<C>() and adds the controller's own constructor and properties.
 #pragma once
 
+#include <cmath>
 #include <functional>
 #include <optional>
 #include <vector>
@@ -19,6 +20,16 @@ using Recognizer = std::function<std::optional<nlhinf::AnyController<N>>(py::han
 template <int N>
 std::vector<Recognizer<N>>& controller_registry();
 
+// A state or measurement given to a controller from outside must lie within its checked step's
+// bound, or every later step would be refused.
+template <class V>
+void within_bound(const V& v, const char* name, double bound) {
+  for (Eigen::Index i = 0; i < v.size(); ++i)
+    if (!(std::abs(v[i]) <= bound))
+      raise_parameter_error(name, nlhinf::check::show(v), "every entry must lie within state_bound = " +
+                                                              nlhinf::check::show(bound));
+}
+
 template <class C>
 py::class_<Live<C>> bind_controller(py::module_& m, const char* name, const char* doc) {
   using L = Live<C>;
@@ -29,16 +40,20 @@ py::class_<Live<C>> bind_controller(py::module_& m, const char* name, const char
   });
   py::class_<L> cls(m, name, doc);
   cls.def("step", [](L& c, py::handle y, py::handle dt) {
+        // y: type and shape here; a non-finite or out-of-bound y is checked_step's to refuse, as a
+        // ControllerFault (what a real-time loop catches), not a ParameterError.
         const int nv = c.model->nv();
-        const nlhinf::Vec<n> yv = vec_arg<n>(y, "y", nv);
+        const DoubleArray ya = real_array(y, "y", nv, -1);
+        const nlhinf::Vec<n> yv = Eigen::Map<const nlhinf::Vec<n>>(ya.data(), nv);
         const double h = nlhinf::check::positive(real_arg(dt, "dt"), "dt");
-        if (!c.started) {
-          c.model->reset(c.data, yv);
-          c.started = true;
-        }
+        const bool first = !c.started;
+        if (first) c.model->reset(c.data, yv);
         try {
-          return to_numpy(nlhinf::checked_step(*c.model, c.data, c.saved, yv, h, c.state_bound));
+          const auto& tau = nlhinf::checked_step(*c.model, c.data, c.saved, yv, h, c.state_bound);
+          c.started = true;
+          return to_numpy(tau);
         } catch (const nlhinf::ControllerFault& e) {
+          if (first) c.model->reset(c.data, c.model->target());  // a refused first step does not start it
           py::object cls = py::module_::import("nlhinf.errors").attr("ControllerFault");
           PyErr_SetString(cls.ptr(), e.what());
           throw py::error_already_set();
@@ -54,14 +69,18 @@ py::class_<Live<C>> bind_controller(py::module_& m, const char* name, const char
           c.started = false;
           c.model->reset(c.data, c.model->target());
         } else {
-          c.model->reset(c.data, vec_arg<n>(y0, "y0", c.model->nv()));
+          const nlhinf::Vec<n> y = vec_arg<n>(y0, "y0", c.model->nv());
+          within_bound(y, "y0", c.state_bound);
+          c.model->reset(c.data, y);
           c.started = true;
         }
       }, py::arg("y0") = py::none(), "Back to the initial state (at y0, or at the next step's y).")
       .def("set_state", [](L& c, py::handle s) {
-        c.model->set_state(c.data, vec_arg<nlhinf::Dynamic>(s, "state", c.model->state_size()));
+        const Eigen::VectorXd state = vec_arg<nlhinf::Dynamic>(s, "state", c.model->state_size());
+        within_bound(state, "state", c.state_bound);
+        c.model->set_state(c.data, state);
         c.started = true;
-      }, py::arg("state"))
+      }, py::arg("state"), "Set the state (state_size entries, each within ±state_bound).")
       .def_property_readonly("state", [](const L& c) { return to_numpy(c.model->state(c.data)); })
       .def_property_readonly("started", [](const L& c) { return c.started; })
       .def_property_readonly("state_labels", [](const L& c) {
