@@ -15,7 +15,38 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import ParameterError, Shown
 from .problem import Problem
+
+#: Largest magnitude of an entry of the synthesis model: beyond it the Riccati equations and the
+#: PBH test (products and squares of entries) overflow in floating point. Physical plants are far
+#: below it (LuGre's stiff bristles give entries near 1e5).
+MODEL_MAX = 1e50
+
+#: Where each block of A1 / B1 comes from, for the message of an unrepresentable model.
+_ORIGIN = {("A1", "v", "e"): "M(q_d)⁻¹ ∂G/∂q: the arm's coefficients",
+           ("A1", "v", "v"): "M(q_d)⁻¹ times the friction's viscous term",
+           ("A1", "v", "s"): "M(q_d)⁻¹ times the friction's ∂F/∂s",
+           ("A1", "s", "v"): "the friction's ∂ṡ/∂v",
+           ("A1", "s", "s"): "the friction's leak Λ at v_bar",
+           ("B1", "v", "w"): "M(q_d)⁻¹ and the friction's ∂F/∂w2",
+           ("B2", "v", "u"): "M(q_d)⁻¹: the arm's coefficients"}
+
+
+def _representable(problem: Problem, blocks: dict, n: int) -> None:
+    """ParameterError naming the plant if an entry of the synthesis model is not finite or larger
+    in magnitude than MODEL_MAX (extreme but finite coefficients, e.g. fc = 1e-300)."""
+    for name, a in blocks.items():
+        bad = ~np.isfinite(a) | (np.abs(np.nan_to_num(a, nan=np.inf)) > MODEL_MAX)
+        if not bad.any():
+            continue
+        i, j = (int(k) for k in np.argwhere(bad)[0])
+        row = "evs"[i // n]
+        col = "evs"[j // n] if name.startswith("A1") else "w" if name.startswith("B1") else "u"
+        origin = _ORIGIN.get((name.replace("_literal", ""), row, col), "the plant's coefficients")
+        raise ParameterError("plant", Shown(f"<synthesis model entry {name}[{i}, {j}] = {a[i, j]:.3g}>"),
+                             f"the linearization at q_d must have finite entries of magnitude <= {MODEL_MAX:g} "
+                             f"(this one is {origin}); check the plant's coefficients, q_d and v_bar")
 
 
 def _readonly(a) -> np.ndarray:
@@ -115,16 +146,26 @@ def linearize(problem: Problem) -> LinearModel:
     ------
     TypeError
         If ``problem`` is not a Problem.
+    ParameterError
+        Naming ``plant`` if an entry of the model is not finite or beyond :data:`MODEL_MAX` in
+        magnitude (extreme coefficients: the synthesis would overflow).
     """
     if not isinstance(problem, Problem):
         raise TypeError(f"problem={problem!r}: must be a Problem")
     n = problem.dof
     plant, q_d = problem.plant, np.array(problem.q_d)
-    m_inv = np.linalg.inv(plant.arm.mass(q_d))
-    k_d = plant.arm.gravity_jacobian(q_d)
-    at_v_bar = plant.friction.linear_blocks(problem.v_bar_vector)
-    a1, b1 = _blocks(n, m_inv, k_d, at_v_bar)
-    a_lit, b1_lit = _blocks(n, m_inv, k_d, plant.friction.linear_blocks(np.zeros(n)))
+    mass = plant.arm.mass(q_d)
+    with np.errstate(all="ignore"):  # extreme coefficients overflow: checked below, named
+        try:
+            m_inv = np.linalg.inv(mass) if np.all(np.isfinite(mass)) else np.full((n, n), np.inf)
+        except np.linalg.LinAlgError:  # positive definite, yet singular in floating point
+            m_inv = np.full((n, n), np.inf)
+        k_d = plant.arm.gravity_jacobian(q_d)
+        at_v_bar = plant.friction.linear_blocks(problem.v_bar_vector)
+        a1, b1 = _blocks(n, m_inv, k_d, at_v_bar)
+        a_lit, b1_lit = _blocks(n, m_inv, k_d, plant.friction.linear_blocks(np.zeros(n)))
+    _representable(problem, {"B2": np.vstack([np.zeros((n, n)), m_inv, np.zeros((n, n))]), "A1": a1, "B1": b1,
+                             "A1_literal": a_lit, "B1_literal": b1_lit}, n)
 
     zero, eye = np.zeros((n, n)), np.eye(n)
     b2 = np.vstack([zero, m_inv, zero])
