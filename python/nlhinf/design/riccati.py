@@ -217,6 +217,11 @@ def solve_game_are(A, Bw, Bu, Q, gamma: float, *, definite: bool, equation: str 
         If γ ≤ 0 or not finite, or a matrix is not finite or has the wrong shape.
     """
     gamma = check.positive(gamma, "gamma")
+    with np.errstate(all="ignore"):  # overflow at extreme data: checked and reported as a reason
+        return _solve_game_are(A, Bw, Bu, Q, gamma, definite, equation, condition, name)
+
+
+def _solve_game_are(A, Bw, Bu, Q, gamma, definite, equation, condition, name) -> RiccatiSolution:
     A = np.atleast_2d(np.asarray(A, dtype=np.float64))
     n = A.shape[0]
     A = check.array(A, "A", (n, n))
@@ -230,6 +235,18 @@ def solve_game_are(A, Bw, Bu, Q, gamma: float, *, definite: bool, equation: str 
     H = np.block([[A, R], [-Q, -A.T]])
     nan = math.nan
 
+    def unrepresentable():  # γ⁻²BwBwᵀ or the scaling overflowed: no LAPACK call on inf
+        return RiccatiSolution(equation, condition, False,
+                               f"{condition}: the Hamiltonian of {equation} is not representable in floating point "
+                               f"at γ = {gamma:.3g} (its entries overflow)", None, residual=nan, scaled_residual=nan,
+                               asymmetry=nan, min_eig=nan, max_eig=nan, closed_loop=None,
+                               closed_loop_eigenvalues=np.array([], dtype=complex),
+                               hamiltonian_eigenvalues=np.array([], dtype=complex), axis_gap=nan, cond_U1=math.inf,
+                               newton_steps=0)
+
+    if not np.all(np.isfinite(H)):
+        return unrepresentable()
+
     # Symplectic diagonal scaling x = T x̃ (powers of 2, so exact): H̃ = diag(T⁻¹, T) H diag(T, T⁻¹)
     # is the Hamiltonian of Ã = T⁻¹AT, R̃ = T⁻¹RT⁻¹, Q̃ = TQT, and X = T⁻¹ X̃ T⁻¹. T is the
     # geometric mean of the two halves of LAPACK's (non-symplectic) balancing of H.
@@ -239,6 +256,8 @@ def solve_game_are(A, Bw, Bu, Q, gamma: float, *, definite: bool, equation: str 
     Rt = R / t[:, None] / t[None, :]
     Qt = Q * t[:, None] * t[None, :]
     Ht = np.block([[At, Rt], [-Qt, -At.T]])
+    if not np.all(np.isfinite(Ht)):
+        return unrepresentable()
     h_norm = max(np.linalg.norm(Ht, 1), np.finfo(float).tiny)
     ham_eigs = np.linalg.eigvals(Ht)  # similar to H
     gap = float(np.min(np.abs(ham_eigs.real)) / h_norm)
@@ -279,6 +298,8 @@ def solve_game_are(A, Bw, Bu, Q, gamma: float, *, definite: bool, equation: str 
     X, steps = _newton(A, R, Q, Xt / t[:, None] / t[None, :], _rel_residual)
     steps += steps_t
 
+    if not np.all(np.isfinite(X)):
+        return fail(f"{name} is not finite", cond_U1=cond_u1, newton_steps=steps)
     acl = A + R @ X
     cl_eigs = np.linalg.eigvals(acl)
     x_eigs = np.linalg.eigvalsh(X)
