@@ -170,9 +170,9 @@ def _newton(A, R, Q, X, measure):
         if res < 1e-16:
             break
         acl = A + R @ X
-        if np.max(np.linalg.eigvals(acl).real) >= 0.0:
-            break
-        try:
+        try:  # an overflowing acl or a failed solve ends the refinement (X is verified after it)
+            if np.max(np.linalg.eigvals(acl).real) >= 0.0:
+                break
             delta = sla.solve_continuous_lyapunov(acl.T, -riccati_residual(A, R, Q, X))
         except (np.linalg.LinAlgError, ValueError):
             break
@@ -275,7 +275,11 @@ def _solve_game_are(A, Bw, Bu, Q, gamma, definite, equation, condition, name) ->
                     f"(min |Re λ| / ‖H‖ = {gap:.2e}); no stabilizing {name} exists")
 
     # Ordered real Schur form of the scaled H̃: the stable block first.
-    _, V, sdim = sla.schur(Ht, output="real", sort="lhp")
+    try:
+        _, V, sdim = sla.schur(Ht, output="real", sort="lhp")
+    except (np.linalg.LinAlgError, ValueError) as exc:  # reordering failed: eigenvalues at the axis
+        return fail(f"the ordered Schur form of the Hamiltonian of {equation} failed ({exc}; "
+                    f"min |Re λ| / ‖H‖ = {gap:.2e}): eigenvalues at the imaginary axis to working precision")
     if sdim != n:
         return fail(f"the Hamiltonian of {equation} has {sdim} stable eigenvalues, not {n} "
                     f"(min |Re λ| / ‖H‖ = {gap:.2e}); no stabilizing {name} exists")
