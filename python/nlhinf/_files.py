@@ -1,39 +1,392 @@
-"""Writing result files so that an error leaves nothing half-written."""
+"""Writing result files all or nothing.
+
+A command that writes several files either leaves every one of them or none, and never touches
+a file it did not mean to write:
+
+- the files are staged in a hidden temporary folder inside the output folder (so the final
+  moves are renames within one file system), then moved in one by one;
+- if a move fails, or SIGTERM/SIGINT arrives at any point before the last move, the files
+  already moved are taken out again and any file that ``replace=True`` displaced is put back;
+- a file of the same name is replaced only with ``replace=True`` (the CLI's ``--force``), a
+  folder of the same name never; an output path that is a file or a dangling symbolic link is
+  refused before anything is written (:class:`OutputError`).
+
+While files are staged, SIGTERM (and SIGINT, if Python's own handler is in place) is turned into
+an exception so the clean-up runs: SIGINT raises KeyboardInterrupt as usual, SIGTERM raises
+:class:`Terminated`, a ``SystemExit`` with code 143, so a program that does not catch it still
+ends quietly with the status of a process killed by SIGTERM.
+"""
 
 from __future__ import annotations
 
+import errno
 import os
 import shutil
+import signal
+import stat
 import tempfile
+import threading
+import time
 from contextlib import contextmanager
 from pathlib import Path
 
+from .errors import _short
+
+#: Prefix of the temporary folders and files (hidden; removed on success and on failure).
+TEMP_PREFIX = ".nlhinf-"
+
+#: Test hook: ``NLHINF_TEST_PAUSE=<stage|commit>:<folder>`` makes the writer create
+#: ``<folder>/paused`` when all files are staged ("stage") or after the first file was moved in
+#: ("commit"), then wait (at most 60 s) until ``<folder>/resume`` exists, so a test can send a
+#: signal or change the output folder at a known point.
+PAUSE_ENV = "NLHINF_TEST_PAUSE"
+
+
+class OutputError(OSError):
+    """An output path cannot be used as asked: the message names the path and why (exists and
+    is not a folder, a dangling symbolic link, a file of the same name and no ``replace``, a
+    folder of the same name, permission denied, ...). Nothing was written."""
+
+    def __str__(self) -> str:
+        return str(self.strerror)
+
+
+class Terminated(SystemExit):
+    """SIGTERM arrived while output was being written; raised once nothing is left behind.
+
+    A ``SystemExit`` (code 128 + the signal number): uncaught, the program ends quietly with the
+    status a shell reports for a process killed by that signal.
+    """
+
+    def __init__(self, signum: int):
+        self.signum = signum
+        super().__init__(128 + signum)
+
+    def __str__(self) -> str:
+        return f"terminated by {signal.Signals(self.signum).name}"
+
+
+def _shown(path) -> str:
+    return _short(str(path))
+
+
+# ------------------------------------------------------------------------------- signals
+
+class _SignalGuard:
+    """SIGINT/SIGTERM as exceptions while files are staged; held back (``deferred``) while files
+    are moved or cleaned up, and raised afterwards. Only the main thread can install handlers;
+    a handler the program installed itself (or SIG_IGN) is left alone."""
+
+    def __init__(self):
+        self.previous: dict = {}
+        self.deferred = False
+        self.pending: int | None = None
+
+    def __enter__(self):
+        if threading.current_thread() is not threading.main_thread():
+            return self
+        for sig, ours in ((signal.SIGTERM, (signal.SIG_DFL,)), (signal.SIGINT, (signal.SIG_DFL, signal.default_int_handler))):
+            try:
+                old = signal.getsignal(sig)
+                if old in ours:
+                    signal.signal(sig, self._handle)
+                    self.previous[sig] = old
+            except (ValueError, OSError):  # not the main interpreter, or an unusual platform
+                pass
+        return self
+
+    def __exit__(self, *exc):
+        for sig, old in self.previous.items():
+            signal.signal(sig, old)
+        self.previous.clear()
+        return False
+
+    def _handle(self, signum, frame):
+        if self.deferred:
+            if self.pending is None:
+                self.pending = signum
+            return
+        raise self.exception(signum)
+
+    @staticmethod
+    def exception(signum: int) -> BaseException:
+        return KeyboardInterrupt() if signum == signal.SIGINT else Terminated(signum)
+
+    def raise_pending(self) -> None:
+        if self.pending is not None:
+            signum, self.pending = self.pending, None
+            raise self.exception(signum)
+
+
+def _pause(where: str, detail: str = "") -> None:
+    """The test hook (see PAUSE_ENV): nothing unless the variable names this point."""
+    spec = os.environ.get(PAUSE_ENV, "")
+    point, _, folder = spec.partition(":")
+    if point != where or not folder:
+        return
+    Path(folder, "paused").write_text(detail)
+    deadline = time.monotonic() + 60.0
+    while not Path(folder, "resume").exists() and time.monotonic() < deadline:
+        time.sleep(0.01)
+
+
+# ------------------------------------------------------------------------------- checks
+
+def _is_real_dir(path: Path) -> bool:
+    """A folder itself (not a symbolic link to one)."""
+    try:
+        return stat.S_ISDIR(os.lstat(path).st_mode)
+    except OSError:
+        return False
+
+
+def check_output_dir(out_dir, names=(), replace: bool = False) -> list[str]:
+    """Raise :class:`OutputError` if files ``names`` cannot be written into the folder
+    ``out_dir`` as asked (it need not exist); return the names that exist there (which
+    ``replace=True`` would replace). Called before long work, so a refusal comes at once; the
+    writer checks again when it moves the files in."""
+    out = Path(out_dir)
+    try:
+        if out.is_symlink() and not out.exists():
+            raise OutputError(errno.ENOENT, f"{_shown(out)}: is a symbolic link to {_shown(os.readlink(out))}, "
+                                            "which does not exist")
+        if out.exists() and not out.is_dir():
+            raise OutputError(errno.ENOTDIR, f"{_shown(out)}: exists and is not a folder")
+        for ancestor in out.parents:
+            if ancestor.exists() or ancestor.is_symlink():
+                if not ancestor.is_dir():
+                    raise OutputError(errno.ENOTDIR, f"{_shown(out)}: {_shown(ancestor)} is not a folder")
+                break
+        if not out.is_dir():
+            return []
+        for name in names:
+            _check_target(out / name, replace)
+        return [name for name in names if os.path.lexists(out / name)]
+    except OutputError:
+        raise
+    except OSError as exc:  # e.g. a name too long, a loop of symbolic links
+        raise _as_output_error(exc, out, "use it as the output folder") from None
+
+
+def check_output_file(path) -> None:
+    """Raise :class:`OutputError` if the file ``path`` cannot be written by
+    :func:`write_text_atomic` (a folder, a dangling symbolic link, a parent that is a file)."""
+    p = Path(path)
+    try:
+        if p.is_symlink() and not p.exists():
+            raise OutputError(errno.ENOENT, f"{_shown(p)}: is a symbolic link to {_shown(os.readlink(p))}, "
+                                            "which does not exist")
+        if p.is_dir():
+            raise OutputError(errno.EISDIR, f"{_shown(p)}: is a folder, not a file")
+    except OutputError:
+        raise
+    except OSError as exc:
+        raise _as_output_error(exc, p, "use it as the output file") from None
+    check_output_dir(p.parent)
+
+
+def _check_target(target: Path, replace: bool) -> None:
+    if not os.path.lexists(target):
+        return
+    if _is_real_dir(target):
+        raise OutputError(errno.EISDIR, f"{_shown(target)}: exists and is a folder; it is not replaced")
+    if not replace:
+        raise OutputError(errno.EEXIST, f"{_shown(target)}: exists; not replaced without --force")
+
+
+def _as_output_error(exc: OSError, path, doing: str) -> OutputError:
+    reason = exc.strerror or type(exc).__name__
+    return OutputError(exc.errno or errno.EIO, f"{_shown(path)}: cannot {doing} ({reason.lower()})")
+
+
+def _make_dirs(out: Path) -> list[Path]:
+    """Create out and its missing parents; return the folders created, outermost first."""
+    try:
+        return _make_missing_dirs(out)
+    except OutputError:
+        raise
+    except OSError as exc:
+        raise _as_output_error(exc, out, "use it as the output folder") from None
+
+
+def _make_missing_dirs(out: Path) -> list[Path]:
+    missing = []
+    p = out
+    while not p.exists():
+        if p.is_symlink():
+            raise OutputError(errno.ENOENT, f"{_shown(p)}: is a symbolic link to {_shown(os.readlink(p))}, "
+                                            "which does not exist")
+        missing.append(p)
+        if p.parent == p:
+            break
+        p = p.parent
+    created = []
+    try:
+        for d in reversed(missing):
+            os.mkdir(d)
+            created.append(d)
+    except OSError as exc:
+        _remove_dirs(created)
+        raise _as_output_error(exc, d, "create the folder") from None
+    if not out.is_dir():
+        raise OutputError(errno.ENOTDIR, f"{_shown(out)}: exists and is not a folder")
+    return created
+
+
+def _remove_dirs(created: list[Path]) -> None:
+    for d in reversed(created):
+        try:
+            os.rmdir(d)  # only if empty: never anything of the user's
+        except OSError:
+            pass
+
+
+# ------------------------------------------------------------------------------- moving
+
+def _move(src: Path, dst: Path, replace: bool) -> None:
+    """Move one staged entry to dst. Without ``replace`` it never overwrites: a hard link then
+    unlink fails atomically if dst appeared meanwhile (rename on file systems without links)."""
+    if replace or src.is_dir():
+        if not replace and os.path.lexists(dst):
+            raise FileExistsError(errno.EEXIST, "exists", str(dst))
+        os.replace(src, dst)
+        return
+    try:
+        os.link(src, dst, follow_symlinks=False)
+    except FileExistsError:
+        raise
+    except OSError as exc:
+        if exc.errno not in (errno.EPERM, errno.ENOTSUP, errno.EOPNOTSUPP, errno.EXDEV, errno.EMLINK, errno.ENOSYS):
+            raise
+        if os.path.lexists(dst):
+            raise FileExistsError(errno.EEXIST, "exists", str(dst)) from None
+        os.replace(src, dst)
+        return
+    os.unlink(src)
+
+
+def _commit(tmp: Path, out: Path, replace: bool, guard: _SignalGuard) -> None:
+    """Move every staged entry of tmp into out; on any failure or a held-back signal, undo."""
+    entries = sorted(p for p in tmp.iterdir() if p.name != ".displaced")
+    displaced_dir = tmp / ".displaced"
+    moved: list = []  # (our file at the target or None, the original it displaced or None, the target)
+    try:
+        for k, src in enumerate(entries):
+            guard.raise_pending()
+            dst = out / src.name
+            _check_target(dst, replace)  # again: it may have appeared since the first check
+            backup = None
+            if os.path.lexists(dst):
+                displaced_dir.mkdir(exist_ok=True)
+                backup = displaced_dir / src.name
+                os.replace(dst, backup)
+                moved.append((None, backup, dst))  # restore the original if the move below fails
+            try:
+                _move(src, dst, replace)
+            except FileExistsError:
+                raise OutputError(errno.EEXIST, f"{_shown(dst)}: appeared while the files were written; "
+                                                "not replaced") from None
+            except OSError as exc:
+                raise _as_output_error(exc, dst, "move the file into place") from None
+            if backup is not None:
+                moved.pop()
+            moved.append((dst, backup, dst))
+            if k == 0:
+                _pause("commit", str(tmp))
+        guard.raise_pending()
+    except BaseException:
+        _roll_back(moved)
+        raise
+
+
+def _roll_back(moved) -> None:
+    """Take our files out again and put displaced originals back (best effort, last first)."""
+    for ours, backup, target in reversed(moved):
+        try:
+            if ours is not None and os.path.lexists(ours):
+                if _is_real_dir(ours):
+                    shutil.rmtree(ours)
+                else:
+                    os.unlink(ours)
+            if backup is not None:
+                os.replace(backup, target)
+        except OSError:
+            pass
+
 
 @contextmanager
-def staged_output(out_dir):
-    """``with staged_output(out) as tmp:`` write files into tmp; on success every file in tmp is
-    moved into out (created if needed), on an exception nothing reaches out."""
+def staged_output(out_dir, *, names=(), replace: bool = True):
+    """``with staged_output(out) as tmp:`` write files into tmp; when the block ends they are
+    moved into out (created if needed), all of them or, on any error or signal, none.
+
+    Parameters
+    ----------
+    out_dir : path
+        The output folder.
+    names : iterable of str
+        The files the block will write, checked before it runs (a refusal then costs nothing);
+        every file is checked again when it is moved in.
+    replace : bool
+        Replace files of the same name in out (the originals come back if the output as a whole
+        fails). A folder of the same name is never replaced.
+
+    Raises
+    ------
+    OutputError
+        The output folder cannot be used or a target exists (see the module docstring).
+    Terminated, KeyboardInterrupt
+        SIGTERM / SIGINT arrived; nothing was left behind.
+    """
     out = Path(out_dir)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=".nlhinf-", dir=out.parent))
-    try:
-        yield tmp
-        out.mkdir(parents=True, exist_ok=True)
-        for item in sorted(tmp.iterdir()):
-            os.replace(item, out / item.name)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+    check_output_dir(out, names, replace)
+    with _SignalGuard() as guard:
+        created = _make_dirs(out)
+        try:
+            tmp = Path(tempfile.mkdtemp(prefix=TEMP_PREFIX + "staging-", dir=out))
+        except OSError as exc:
+            _remove_dirs(created)
+            raise _as_output_error(exc, out, "write into the folder") from None
+        try:
+            yield tmp
+            _pause("stage", str(tmp))
+            guard.deferred = True
+            _commit(tmp, out, replace, guard)
+        except BaseException:
+            guard.deferred = True
+            shutil.rmtree(tmp, ignore_errors=True)
+            _remove_dirs(created)
+            raise
+        shutil.rmtree(tmp, ignore_errors=True)  # empty, or the displaced originals
+    guard.raise_pending()  # a signal during the final clean-up: the files are complete
 
 
 def write_text_atomic(path, text: str) -> None:
-    """Write one text file via a temporary file in the same folder and a rename."""
+    """Write one text file via a temporary file in the same folder and a rename (replacing a
+    file of that name; a symbolic link is written through). Nothing is left on an error or a
+    signal; the folder is created if needed."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".nlhinf-", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    check_output_file(path)
+    if path.is_symlink():
+        path = Path(os.path.realpath(path))
+    with _SignalGuard() as guard:
+        created = _make_dirs(path.parent)
+        tmp = None
+        try:
+            try:
+                fd, tmp = tempfile.mkstemp(prefix=TEMP_PREFIX, dir=path.parent)
+            except OSError as exc:
+                raise _as_output_error(exc, path.parent, "write into the folder") from None
+            try:
+                with os.fdopen(fd, "w", encoding="utf-8") as fh:
+                    fh.write(text)
+                guard.deferred = True
+                os.replace(tmp, path)
+            except OSError as exc:
+                raise _as_output_error(exc, path, "write the file") from None
+        except BaseException:
+            guard.deferred = True
+            if tmp is not None:
+                Path(tmp).unlink(missing_ok=True)
+            _remove_dirs(created)
+            raise
+    guard.raise_pending()
