@@ -30,7 +30,6 @@ import time
 from contextlib import contextmanager
 from pathlib import Path
 
-from .errors import _short
 
 #: Prefix of the temporary folders and files (hidden; removed on success and on failure).
 TEMP_PREFIX = ".nlhinf-"
@@ -67,7 +66,9 @@ class Terminated(SystemExit):
 
 
 def _shown(path) -> str:
-    return _short(str(path))
+    """A path for a message: quoted, its end kept if it is long (the end names the file)."""
+    text = repr(str(path))
+    return text if len(text) <= 80 else text[0] + "..." + text[-76:]
 
 
 # ------------------------------------------------------------------------------- signals
@@ -118,15 +119,16 @@ class _SignalGuard:
             raise self.exception(signum)
 
 
-def _pause(where: str, detail: str = "") -> None:
-    """The test hook (see PAUSE_ENV): nothing unless the variable names this point."""
+def _pause(where: str, detail: str = "", until=None) -> None:
+    """The test hook (see PAUSE_ENV): nothing unless the variable names this point. The pause
+    also ends when ``until()`` becomes true (a held-back signal arrived)."""
     spec = os.environ.get(PAUSE_ENV, "")
     point, _, folder = spec.partition(":")
     if point != where or not folder:
         return
     Path(folder, "paused").write_text(detail)
     deadline = time.monotonic() + 60.0
-    while not Path(folder, "resume").exists() and time.monotonic() < deadline:
+    while not Path(folder, "resume").exists() and time.monotonic() < deadline and not (until and until()):
         time.sleep(0.01)
 
 
@@ -286,13 +288,13 @@ def _commit(tmp: Path, out: Path, replace: bool, guard: _SignalGuard) -> None:
             except FileExistsError:
                 raise OutputError(errno.EEXIST, f"{_shown(dst)}: appeared while the files were written; "
                                                 "not replaced") from None
-            except OSError as exc:
-                raise _as_output_error(exc, dst, "move the file into place") from None
+            except OSError as exc:  # e.g. a full disk: the run failed, the input was fine
+                raise OSError(exc.errno, f"cannot move the file into place ({exc.strerror or exc})", str(dst)) from None
             if backup is not None:
                 moved.pop()
             moved.append((dst, backup, dst))
             if k == 0:
-                _pause("commit", str(tmp))
+                _pause("commit", str(tmp), until=lambda: guard.pending is not None)
         guard.raise_pending()
     except BaseException:
         _roll_back(moved)
@@ -347,7 +349,17 @@ def staged_output(out_dir, *, names=(), replace: bool = True):
             _remove_dirs(created)
             raise _as_output_error(exc, out, "write into the folder") from None
         try:
-            yield tmp
+            try:
+                yield tmp
+            except OSError as exc:  # name the file the user will look for, not its staged copy
+                if exc.filename is None or not str(exc.filename).startswith(str(tmp) + os.sep):
+                    raise
+                final = out / Path(exc.filename).relative_to(tmp)
+                try:
+                    renamed = type(exc)(exc.errno, exc.strerror or str(exc), str(final))
+                except Exception:  # noqa: BLE001 - an OSError subclass of another signature
+                    raise exc from None
+                raise renamed from exc
             _pause("stage", str(tmp))
             guard.deferred = True
             _commit(tmp, out, replace, guard)

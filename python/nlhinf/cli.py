@@ -276,12 +276,12 @@ OPTION_NAMES = {
 
 
 def build_parser() -> argparse.ArgumentParser:
-    common = argparse.ArgumentParser(add_help=False)
-    common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
-                        help="show the Python traceback of an error (for a bug report)")
+    debug_help = "show the Python traceback of an error (for a bug report)"
     parser = _Parser(prog="nlhinf", description=__doc__.splitlines()[0],
-                     formatter_class=argparse.ArgumentDefaultsHelpFormatter, parents=[common])
-    parser.set_defaults(debug=False)
+                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument("--debug", action="store_true", help=debug_help)
+    common = argparse.ArgumentParser(add_help=False)  # --debug after the command too, not resetting it
+    common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=debug_help)
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     fmt = argparse.ArgumentDefaultsHelpFormatter
     force_help = "replace files of the same name in --out (otherwise they are refused)"
@@ -361,7 +361,8 @@ def _classify(exc: BaseException, command: str) -> tuple[int, str]:
     if isinstance(exc, MemoryError):
         return EXIT_FAILED, "out of memory (use a shorter horizon or a larger dt)"
     if isinstance(exc, OSError):
-        where = f"{_short(str(exc.filename))}: " if getattr(exc, "filename", None) else ""
+        name = str(exc.filename) if getattr(exc, "filename", None) else ""
+        where = f"{name if len(name) <= 80 else '...' + name[-77:]}: " if name else ""
         return EXIT_FAILED, f"{where}{(exc.strerror or str(exc) or type(exc).__name__)}"
     return EXIT_FAILED, (f"internal error ({type(exc).__name__}: {_short(str(exc))}); this is a bug: "
                          f"re-run with --debug and report the traceback")
@@ -372,8 +373,10 @@ def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     prog, debug = "nlhinf", "--debug" in argv
     try:
-        args = build_parser().parse_args(argv)
+        args, extra = build_parser().parse_known_args(argv)
         prog, debug = f"nlhinf {args.command}", args.debug
+        if extra:  # reported by the command's name, like its other argument errors
+            raise _Refused(prog, f"unrecognized arguments: {_short(' '.join(extra))} (see {prog} --help)")
         with warnings.catch_warnings():
             if not debug:  # a library warning is one line, not a source excerpt
                 warnings.showwarning = _warning_line(prog)
