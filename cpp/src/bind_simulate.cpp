@@ -29,6 +29,17 @@ DisturbanceSignal disturbance_arg(py::handle w, const std::string& name, std::in
   return {keep.data(), constant ? 1 : steps};
 }
 
+// plants[i], with an IndexError (a sequence whose len() lies) as a TypeError naming plants.
+py::object plant_at(py::sequence plants, py::ssize_t i) {
+  try {
+    return plants[i];
+  } catch (py::error_already_set& e) {
+    if (!e.matches(PyExc_IndexError)) throw;
+    throw py::type_error("plants: len(plants) = " + std::to_string(py::len(plants)) + " but plants[" + std::to_string(i) +
+                         "] raised IndexError: must be a list of plants");
+  }
+}
+
 // Bytes of the samples of `runs` runs (C++ rows plus the numpy copies), with `workers` C++
 // trajectories, checked against the machine's memory before anything is allocated.
 void check_trajectory_memory(std::int64_t steps, std::int64_t runs, std::int64_t workers, int nx, int nc, int n) {
@@ -86,32 +97,47 @@ py::dict simulate_many(py::sequence plants, py::handle controller, py::handle x0
           const py::ssize_t runs = static_cast<py::ssize_t>(py::len(plants));
           if (runs < 1) raise_parameter_error("plants", "[]", "must hold at least one plant");
           const int n = ctrl.nv(), nx = 3 * n;
-          const DoubleArray x0s = checked_array(x0, "x0", runs, nx);
           check_trajectory_memory(opt.steps, runs, batch_threads(static_cast<std::size_t>(runs), nthreads), nx,
-                                  ctrl.state_size(), P::dof);
+                                  ctrl.state_size(), n);
+          py::list plant_refs;  // the plants first: a wrong one is named before the arrays sized by their count
+          for (py::ssize_t i = 0; i < runs; ++i) {
+            const std::string idx = "[" + std::to_string(i) + "]";
+            py::object p = plant_at(plants, i);
+            if (!py::isinstance<P>(p))
+              throw py::type_error("plants" + idx + ": must be a " + std::string(py::str(py::type::of<P>().attr("__name__"))) +
+                                   " like plants[0]");
+            const int joints = p.cast<const P&>().nv();
+            if (joints != n)
+              raise_parameter_error("plants" + idx, std::to_string(joints) + " joints",
+                                    "must have as many joints as the controller (" + std::to_string(n) + ")");
+            plant_refs.append(p);
+          }
+          {  // one row per plant: say so when the counts differ (before the shape message)
+            py::array probe = py::array::ensure(x0);
+            if (!probe) PyErr_Clear();
+            if (probe && probe.ndim() == 2 && probe.shape(0) != runs)
+              raise_parameter_error("x0", "<array of shape " + shape_text(probe) + ">",
+                                    "needs one row per plant: " + std::to_string(runs) + " plants, " +
+                                        std::to_string(probe.shape(0)) + " rows");
+          }
+          const DoubleArray x0s = checked_array(x0, "x0", runs, nx);
           py::list ws = disturbances.is_none() ? py::list() : py::list(disturbances);
           if (!disturbances.is_none() && static_cast<py::ssize_t>(ws.size()) != runs)
             raise_parameter_error("disturbances", "<" + std::to_string(ws.size()) + " entries>",
                                   "must be None or one entry per run (" + std::to_string(runs) + ")");
           const int nc = ctrl.state_size();
+          // A default DoubleArray is an empty array, not a null handle: whether there is an initial
+          // state is kept apart (reading c0.data() of the empty one read past its buffer).
+          const bool has_c0 = !state0.is_none();
           DoubleArray c0;
-          if (!state0.is_none()) c0 = checked_array(state0, "controller_state0", runs, nc);
+          if (has_c0) c0 = checked_array(state0, "controller_state0", runs, nc);
           std::vector<BatchRun<P>> batch(static_cast<std::size_t>(runs));
           std::vector<DoubleArray> keep(static_cast<std::size_t>(runs));  // checked arrays, alive until the runs end
-          py::list plant_refs;
           for (py::ssize_t i = 0; i < runs; ++i) {
             const std::string idx = "[" + std::to_string(i) + "]";
-            py::object p = plants[i];
-            if (!py::isinstance<P>(p))
-              throw py::type_error("plants" + idx + ": must be a " + std::string(py::str(py::type::of<P>().attr("__name__"))) +
-                                   " like plants[0]");
-            plant_refs.append(p);
-            batch[i].plant = &p.cast<const P&>();
-            if (batch[i].plant->nv() != n)
-              raise_parameter_error("plants" + idx, std::to_string(batch[i].plant->nv()) + " joints",
-                                    "must have as many joints as the controller (" + std::to_string(n) + ")");
+            batch[i].plant = &plant_refs[static_cast<std::size_t>(i)].cast<const P&>();
             batch[i].x0 = Eigen::Map<const typename P::State>(x0s.data() + i * nx, nx);
-            if (c0) batch[i].controller_state0 = c0.data() + i * nc;
+            if (has_c0) batch[i].controller_state0 = c0.data() + i * nc;
             if (disturbances.is_none()) continue;
             if (i > 0 && ws[i].is(ws[i - 1])) {  // the same object for several runs: checked once
               batch[i].disturbance = batch[i - 1].disturbance;
@@ -179,7 +205,7 @@ void bind_simulation(py::module_& m) {
                              py::handle control_every, py::object disturbances, py::handle state_bound, py::handle threads,
                              py::handle state0) {
           if (py::len(plants) < 1) raise_parameter_error("plants", "[]", "must hold at least one plant");
-          py::object first = plants[0];
+          py::object first = plant_at(plants, 0);
           if (py::isinstance<TwoLinkDahl>(first))
             return simulate_many<TwoLinkDahl>(plants, controller, x0, dt, steps, control_every, disturbances, state_bound,
                                               threads, state0);
