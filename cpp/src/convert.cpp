@@ -63,7 +63,16 @@ DoubleArray real_array(py::handle h, const std::string& name, py::ssize_t rows, 
   const bool ok = cols < 0 ? (raw.ndim() == 1 && (rows < 0 || raw.shape(0) == rows))
                            : (raw.ndim() == 2 && (rows < 0 || raw.shape(0) == rows) && raw.shape(1) == cols);
   if (!ok) raise_parameter_error(name, "<array of shape " + shape_text(raw) + ">", "must have shape " + expected + ", got " + shape_text(raw));
-  DoubleArray a = DoubleArray::ensure(raw);
+  DoubleArray a;
+  if (raw.dtype().is(py::dtype::of<double>())) {
+    a = DoubleArray::ensure(raw);
+  } else {  // a cast (e.g. long double beyond float64's range): no numpy warning out of it, inf is checked
+    py::object errstate = py::module_::import("numpy").attr("errstate")(py::arg("all") = "ignore");
+    errstate.attr("__enter__")();
+    a = DoubleArray::ensure(raw);
+    if (!a) PyErr_Clear();
+    errstate.attr("__exit__")(py::none(), py::none(), py::none());
+  }
   if (!a) {
     PyErr_Clear();
     throw py::type_error(name + ": cannot be converted to float64");
