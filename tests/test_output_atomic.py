@@ -202,6 +202,21 @@ def test_synthesize_out_file(tmp_path, capsys):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["dangling.json", "link.json", "real.json"]
 
 
+def test_a_device_or_fifo_is_never_replaced(tmp_path, capsys):
+    """``synthesize --out /dev/null`` as root would have renamed a file over the device node."""
+    fifo = tmp_path / "design.json"
+    os.mkfifo(fifo)
+    code, _, err = run(capsys, "synthesize", "--no-gamma-star", "--out", fifo)
+    assert code == 2 and "not a regular file" in err
+    out = tmp_path / "o"
+    out.mkdir()
+    os.mkfifo(out / "summary.json")
+    code, _, err = run(capsys, "simulate", "--horizon", "0.02", "--out", out, "--force")
+    assert code == 2 and "summary.json" in err and "not a regular file" in err
+    assert sorted(p.name for p in tmp_path.rglob("*")) == ["design.json", "o", "summary.json"]
+    assert all(p.is_fifo() for p in (fifo, out / "summary.json"))
+
+
 # ----------------------------------------------------------------- signals (subprocesses)
 
 def _start(tmp_path, where, *argv):

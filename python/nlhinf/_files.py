@@ -180,6 +180,9 @@ def check_output_file(path) -> None:
                                             "which does not exist")
         if p.is_dir():
             raise OutputError(errno.EISDIR, f"{_shown(p)}: is a folder, not a file")
+        if _is_special(p):  # /dev/null, a FIFO: a rename would replace the node itself
+            raise OutputError(errno.EEXIST, f"{_shown(p)}: is not a regular file (without --out the output goes "
+                                            "to standard output)")
     except OutputError:
         raise
     except OSError as exc:
@@ -187,11 +190,22 @@ def check_output_file(path) -> None:
     check_output_dir(p.parent)
 
 
+def _is_special(path: Path) -> bool:
+    """A device, FIFO or socket (through symbolic links): never replaced by a file."""
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        return False
+    return not (stat.S_ISREG(mode) or stat.S_ISDIR(mode))
+
+
 def _check_target(target: Path, replace: bool) -> None:
     if not os.path.lexists(target):
         return
     if _is_real_dir(target):
         raise OutputError(errno.EISDIR, f"{_shown(target)}: exists and is a folder; it is not replaced")
+    if _is_special(target):
+        raise OutputError(errno.EEXIST, f"{_shown(target)}: exists and is not a regular file; it is not replaced")
     if not replace:
         raise OutputError(errno.EEXIST, f"{_shown(target)}: exists; not replaced without --force")
 
