@@ -66,11 +66,24 @@ def positive_int(value, name: str) -> int:
     return integer(value, name, minimum=1)
 
 
+def ndim(value) -> int:
+    """np.ndim(value), or -1 for what numpy cannot make an array of (a ragged list): then
+    :func:`array` says what is wrong, naming the argument, instead of numpy."""
+    try:
+        return int(np.ndim(value))
+    except (ValueError, TypeError, OverflowError, RecursionError):
+        return -1
+
+
 def array(value, name: str, shape: tuple[int, ...] | None = None) -> np.ndarray:
     """A finite float64 array (a C-ordered copy) of this shape (None: any), from real numbers only."""
     if isinstance(value, (str, bytes)) or value is None:
         raise TypeError(f"{name}={_short(value)}: must be a real numeric array" + (f" of shape {shape}" if shape else ""))
-    arr = np.asarray(value) if not isinstance(value, np.ndarray) else value
+    try:
+        arr = np.asarray(value) if not isinstance(value, np.ndarray) else value
+    except (ValueError, TypeError, OverflowError, RecursionError):  # ragged, or an object numpy refuses
+        raise TypeError(f"{name}: must be a real numeric array" + (f" of shape {shape}" if shape else "")
+                        + " (got a ragged or non-numeric sequence)") from None
     if arr.dtype.kind not in "fiu":
         if arr.dtype.kind == "O":  # a ragged or mixed list: say so, not numpy's message
             raise TypeError(f"{name}: must be a real numeric array" + (f" of shape {shape}" if shape else "")

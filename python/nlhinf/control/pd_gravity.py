@@ -11,7 +11,7 @@ from .base import Controller, core_class
 
 def per_joint(value, name: str, n: int):
     """A scalar for every joint or an array of n (the core checks the values)."""
-    if np.ndim(value) == 0 and not isinstance(value, (str, bytes)) and value is not None:
+    if check.ndim(value) == 0 and not isinstance(value, (str, bytes)) and value is not None:
         return np.full(n, check.real_scalar(value, name))
     return value
 

@@ -61,7 +61,7 @@ class Problem:
             raise ParameterError("rho", rho, f"must be <= {WEIGHT_MAX:g} (ρ² must be representable)")
         object.__setattr__(self, "rho", rho)
         object.__setattr__(self, "eps", check.nonnegative(self.eps, "eps"))
-        if np.ndim(self.v_bar) == 0:
+        if check.ndim(self.v_bar) == 0:
             v_bar = check.nonnegative(self.v_bar, "v_bar")
             if v_bar > WEIGHT_MAX:
                 raise ParameterError("v_bar", v_bar, f"must be <= {WEIGHT_MAX:g}")

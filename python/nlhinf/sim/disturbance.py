@@ -42,7 +42,7 @@ def disturbance_samples(disturbance, steps: int, dt: float, nw: int, name: str =
             except (ParameterError, TypeError) as exc:
                 raise type(exc)(f"{name}(t={tk:g}): {exc}") from None
         return np.array(rows) if steps else np.zeros((0, nw))
-    if np.ndim(disturbance) == 1:
+    if check.ndim(disturbance) == 1:
         return check.vector(disturbance, name, nw)
     return check.array(disturbance, name, (steps, nw))
 

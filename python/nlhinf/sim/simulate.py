@@ -210,7 +210,7 @@ def _per_run(value, name: str, runs: int, n: int) -> np.ndarray:
     """None (zeros), one (n,) vector for all runs, or (runs, n): as a (runs, n) float array."""
     if value is None:
         return np.zeros((runs, n))
-    if np.ndim(value) == 1:
+    if check.ndim(value) == 1:
         return np.tile(check.vector(value, name, n), (runs, 1))
     return check.array(value, name, (runs, n))
 
