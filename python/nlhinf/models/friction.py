@@ -13,6 +13,7 @@ from typing import ClassVar
 import numpy as np
 
 from .. import _core
+from .. import _validate as check
 from ._core_model import CoreBacked
 
 
@@ -37,8 +38,9 @@ class _Friction(CoreBacked):
         ``ṡ ≈ rate_v·v + rate_s·s + w2`` and ``F ≈ torque_v·v + torque_s·s + torque_w2·w2``;
         ``rate_s = −Λ``, the describing-function leak. ``v_bar`` is a float or one per joint, ≥ 0.
         """
-        v_bar = np.broadcast_to(np.asarray(v_bar, dtype=float) if np.ndim(v_bar) == 0 else v_bar, (self.dof,))
-        return self._core.linear_blocks(np.array(v_bar))
+        if check.ndim(v_bar) == 0:  # one speed for every joint: a real number (not bool, not complex)
+            v_bar = np.full(self.dof, check.real_scalar(v_bar, "v_bar"))
+        return self._core.linear_blocks(v_bar)
 
     def stored_energy(self, s) -> float:
         """The storage of the friction state (Dahl: Σ s²/2σ1; LuGre: Σ σ0 z²/2)."""
