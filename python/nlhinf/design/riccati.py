@@ -144,8 +144,13 @@ def riccati_residual(A, R, Q, X) -> np.ndarray:
     numpy.ndarray, shape (n, n)
         F(X) (zero at a solution).
     """
-    A, R, Q, X = (np.asarray(m, dtype=np.float64) for m in (A, R, Q, X))
+    A, R, Q, X = (_matrix(m, name) for m, name in ((A, "A"), (R, "R"), (Q, "Q"), (X, "X")))
     return A.T @ X + X @ A + Q + X @ R @ X
+
+
+def _matrix(value, name: str) -> np.ndarray:
+    """A finite real float64 matrix (complex, bool and object values refused, by name)."""
+    return np.atleast_2d(check.array(value, name))
 
 
 def _rel_residual(A, R, Q, X) -> float:
@@ -222,11 +227,11 @@ def solve_game_are(A, Bw, Bu, Q, gamma: float, *, definite: bool, equation: str 
 
 
 def _solve_game_are(A, Bw, Bu, Q, gamma, definite, equation, condition, name) -> RiccatiSolution:
-    A = np.atleast_2d(np.asarray(A, dtype=np.float64))
+    A = _matrix(A, "A")
     n = A.shape[0]
     A = check.array(A, "A", (n, n))
-    Bw = np.atleast_2d(np.asarray(Bw, dtype=np.float64))
-    Bu = np.atleast_2d(np.asarray(Bu, dtype=np.float64))
+    Bw = _matrix(Bw, "Bw")
+    Bu = _matrix(Bu, "Bu")
     Bw = check.array(Bw, "Bw", (n, Bw.shape[-1]))
     Bu = check.array(Bu, "Bu", (n, Bu.shape[-1]))
     Q = check.symmetric_matrix(Q, "Q", n)
@@ -365,10 +370,11 @@ def solve_state_feedback_are(A1, B1, B2, C1, gamma: float, eps: float) -> Riccat
     """
     gamma = check.positive(gamma, "gamma")
     eps = check.nonnegative(eps, "eps")
-    A1 = np.atleast_2d(np.asarray(A1, dtype=np.float64))
-    C1 = np.atleast_2d(np.asarray(C1, dtype=np.float64))
-    Q = C1.T @ C1 + eps * np.eye(A1.shape[0])
-    return solve_game_are(A1, np.atleast_2d(B1), np.atleast_2d(B2), Q, gamma, definite=eps > 0.0,
+    A1 = _matrix(A1, "A1")
+    C1 = _matrix(C1, "C1")
+    with np.errstate(all="ignore"):  # an overflowing Q is refused by name in solve_game_are
+        Q = C1.T @ C1 + eps * np.eye(A1.shape[0])
+    return solve_game_are(A1, _matrix(B1, "B1"), _matrix(B2, "B2"), Q, gamma, definite=eps > 0.0,
                           equation="(13)", condition="C1", name="P")
 
 
@@ -402,14 +408,15 @@ def solve_observer_are(A1, B1, B2, C2, P, gamma: float, eps: float) -> RiccatiSo
     """
     gamma = check.positive(gamma, "gamma")
     eps = check.nonnegative(eps, "eps")
-    A1 = np.atleast_2d(np.asarray(A1, dtype=np.float64))
+    A1 = _matrix(A1, "A1")
     n = A1.shape[0]
-    B1 = np.atleast_2d(np.asarray(B1, dtype=np.float64))
-    B2 = np.atleast_2d(np.asarray(B2, dtype=np.float64))
-    C2 = np.atleast_2d(np.asarray(C2, dtype=np.float64))
+    B1 = _matrix(B1, "B1")
+    B2 = _matrix(B2, "B2")
+    C2 = _matrix(C2, "C2")
     P = check.symmetric_matrix(P, "P", n)
-    a_eps = A1 + B1 @ B1.T @ P / gamma**2
-    Q = B1 @ B1.T + eps * np.eye(n)
+    with np.errstate(all="ignore"):  # overflow: a Hamiltonian that is not representable, reported so
+        a_eps = A1 + B1 @ B1.T @ P / gamma**2
+        Q = B1 @ B1.T + eps * np.eye(n)
     sol = solve_game_are(a_eps.T, P @ B2, C2.T, Q, gamma, definite=eps > 0.0,
                          equation="(14)", condition="C2", name="Z")
     if sol.closed_loop is None:
