@@ -217,6 +217,33 @@ def test_a_device_or_fifo_is_never_replaced(tmp_path, capsys):
     assert all(p.is_fifo() for p in (fifo, out / "summary.json"))
 
 
+def test_output_files_have_the_permissions_of_new_files(tmp_path, capsys):
+    """Not mkstemp's 0600: a design or a result is as readable as any file the user creates."""
+    mask = os.umask(0o022)
+    try:
+        assert run(capsys, "synthesize", "--no-gamma-star", "--out", tmp_path / "d.json")[0] == 0
+        assert run(capsys, "simulate", "--horizon", "0.02", "--out", tmp_path / "o")[0] == 0
+    finally:
+        os.umask(mask)
+    for path in (tmp_path / "d.json", tmp_path / "o" / "summary.json", tmp_path / "o" / "trajectory.npz"):
+        assert path.stat().st_mode & 0o777 == 0o644
+    assert (tmp_path / "o").stat().st_mode & 0o777 == 0o755
+
+
+def test_a_failing_write_of_one_file_leaves_nothing(tmp_path, capsys, monkeypatch):
+    (tmp_path / "d.json").write_text("the old design\n")
+
+    def full_disk(src, dst):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(files.os, "replace", full_disk)
+    code, _, err = run(capsys, "synthesize", "--no-gamma-star", "--out", tmp_path / "sub" / "d.json")
+    assert code == 1 and "no space left" in err.lower() and "d.json" in err
+    code, _, err = run(capsys, "synthesize", "--no-gamma-star", "--out", tmp_path / "d.json")
+    assert code == 1
+    assert listing(tmp_path) == {"d.json": b"the old design\n"}
+
+
 # ----------------------------------------------------------------- signals (subprocesses)
 
 def _start(tmp_path, where, *argv):

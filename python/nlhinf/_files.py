@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import errno
 import os
+import secrets
 import shutil
 import signal
 import stat
@@ -386,6 +387,18 @@ def staged_output(out_dir, *, names=(), replace: bool = True):
     guard.raise_pending()  # a signal during the final clean-up: the files are complete
 
 
+def _create_temp_file(folder: Path):
+    """A new hidden file in folder, (fd, path), with the permissions of any new file (the umask
+    applies: mkstemp's 0600 would make the result private)."""
+    for _ in range(100):
+        name = folder / f"{TEMP_PREFIX}{secrets.token_hex(8)}.tmp"
+        try:
+            return os.open(name, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666), str(name)
+        except FileExistsError:
+            continue
+    raise FileExistsError(errno.EEXIST, "no free temporary name", str(folder))
+
+
 def write_text_atomic(path, text: str) -> None:
     """Write one text file via a temporary file in the same folder and a rename (replacing a
     file of that name; a symbolic link is written through). Nothing is left on an error or a
@@ -399,7 +412,7 @@ def write_text_atomic(path, text: str) -> None:
         tmp = None
         try:
             try:
-                fd, tmp = tempfile.mkstemp(prefix=TEMP_PREFIX, dir=path.parent)
+                fd, tmp = _create_temp_file(path.parent)
             except OSError as exc:
                 raise _as_output_error(exc, path.parent, "write into the folder") from None
             try:
@@ -407,8 +420,8 @@ def write_text_atomic(path, text: str) -> None:
                     fh.write(text)
                 guard.deferred = True
                 os.replace(tmp, path)
-            except OSError as exc:
-                raise _as_output_error(exc, path, "write the file") from None
+            except OSError as exc:  # e.g. a full disk: the run failed, the path was fine
+                raise OSError(exc.errno, f"cannot write the file ({exc.strerror or exc})", str(path)) from None
         except BaseException:
             guard.deferred = True
             if tmp is not None:
