@@ -8,8 +8,8 @@ a file it did not mean to write:
 - if a move fails, or SIGTERM/SIGINT arrives at any point before the last move, the files
   already moved are taken out again and any file that ``replace=True`` displaced is put back;
 - a file of the same name is replaced only with ``replace=True`` (the CLI's ``--force``), a
-  folder of the same name never; an output path that is a file or a dangling symbolic link is
-  refused before anything is written (:class:`OutputError`).
+  folder, device or FIFO of the same name never; an output path that is a file or a dangling
+  symbolic link is refused before anything is written (:class:`OutputError`).
 
 While files are staged, SIGTERM (and SIGINT, if Python's own handler is in place) is turned into
 an exception so the clean-up runs: SIGINT raises KeyboardInterrupt as usual, SIGTERM raises
