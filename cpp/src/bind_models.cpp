@@ -107,9 +107,9 @@ template <class P, class FN>
 void bind_plant(py::module_& m, const char* name, const char* doc) {
   py::class_<P> cls(m, name, doc);
   cls.def(py::init([](const TwoLinkArm& arm, const FN& friction, py::object torque_limit) {
-            if (friction.nv() != P::dof)  // before friction_as reads P::dof entries of it
+            if (friction.nv() != arm.nv())  // before friction_as reads the arm's joint count of entries
               raise_parameter_error("friction", "<" + std::to_string(friction.nv()) + " joints>",
-                                    "must have as many joints as the arm (" + std::to_string(P::dof) + ")");
+                                    "must have as many joints as the arm (" + std::to_string(arm.nv()) + ")");
             const Vec2 limit = torque_limit.is_none() ? Vec2::Constant(std::numeric_limits<double>::infinity()).eval()
                                                       : vec_arg<2>(torque_limit, "torque_limit", 2, true);
             return P(arm, friction_as<typename P::Friction>(friction), limit);

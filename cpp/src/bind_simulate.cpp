@@ -68,7 +68,7 @@ py::dict simulate_one(const P& plant, py::handle controller, py::handle x0, py::
           if (w.data != nullptr) y0 += Eigen::Map<const typename P::JointVec>(w.data, n);
           ctrl.reset(cd, y0);
           if (!state0.is_none()) ctrl.set_state(cd, vec_arg<Dynamic>(state0, "controller_state0", ctrl.state_size()));
-          check_trajectory_memory(opt.steps, 1, 1, nx, ctrl.state_size(), plant.nv());
+          check_trajectory_memory(opt.steps, 1, 1, 3 * n, ctrl.state_size(), n);  // (nx is Dynamic for run-time joints)
           Trajectory<P> tr;
           tr.resize(opt.steps, plant.nv(), ctrl.state_size());
           auto pd = plant.createData();
