@@ -51,14 +51,15 @@ def scenario(tmp_path, text: str, name="s.toml") -> Path:
 
 # ----------------------------------------------------------------- the list (class 1)
 
+
 def test_diverging_run_is_exit_1_naming_time_and_state(tmp_path, capsys):
     path = scenario(tmp_path, "[initial]\nq = [100.0, -100.0]\n")
     code, out, err = run(capsys, "simulate", path, "--out", tmp_path / "o")
     assert code == 1
     line = one_error_line(err, "simulate")
     assert "diverged" in line
-    assert re.search(r"t = \d+(\.\d+)? s", line), line                        # when
-    assert re.search(r"state (e|v|F|xi_\w)\w*\d = ", line), line             # which state component
+    assert re.search(r"t = \d+(\.\d+)? s", line), line  # when
+    assert re.search(r"state (e|v|F|xi_\w)\w*\d = ", line), line  # which state component
     assert re.search(r"last state within the bound: e1 = \S+, e2 = ", line)  # and where it was
     nothing_written(tmp_path, keep=["s.toml"])
 
@@ -111,13 +112,16 @@ def test_permission_denied_while_creating_the_folder_is_refused(tmp_path, capsys
     nothing_written(tmp_path)
 
 
-@pytest.mark.parametrize("content, words", [
-    (bytes(range(256)) * 8, "not valid TOML"),
-    (b"a = " + b"[" * 100_000 + b"]" * 100_000, "not valid TOML"),
-    (b"x = " + b"{y = " * 3000 + b"1" + b"}" * 3000, "not valid TOML"),
-    (b"[target]\nq_d = " + b"[" * 60 + b"0.1" + b"]" * 60 + b"\n", "[target] q_d"),
-    (b"[" + b"a." * 5000 + b"a]\n", "unknown table"),
-])
+@pytest.mark.parametrize(
+    "content, words",
+    [
+        (bytes(range(256)) * 8, "not valid TOML"),
+        (b"a = " + b"[" * 100_000 + b"]" * 100_000, "not valid TOML"),
+        (b"x = " + b"{y = " * 3000 + b"1" + b"}" * 3000, "not valid TOML"),
+        (b"[target]\nq_d = " + b"[" * 60 + b"0.1" + b"]" * 60 + b"\n", "[target] q_d"),
+        (b"[" + b"a." * 5000 + b"a]\n", "unknown table"),
+    ],
+)
 def test_binary_or_deeply_nested_scenario_is_refused(tmp_path, capsys, content, words):
     path = tmp_path / "s.toml"
     path.write_bytes(content)
@@ -128,21 +132,24 @@ def test_binary_or_deeply_nested_scenario_is_refused(tmp_path, capsys, content, 
     nothing_written(tmp_path, keep=["s.toml"])
 
 
-@pytest.mark.parametrize("text, words", [
-    ("[simulation]\ndt = 1e-320\n", ["[simulation]", "dt"]),
-    ("[simulation]\nhorizon = 1e308\n", ["[simulation] horizon"]),
-    ("[simulation]\ncontrol_every = 2147483648\n", ["[simulation] control_every", "2147483648"]),
-    ("[simulation]\ncontrol_every = 99999999999999999999999\n", ["[simulation] control_every"]),
-    ("[simulation]\nhorizon = inf\n", ["[simulation] horizon", "finite"]),
-    ("[simulation]\ndt = nan\n", ["[simulation] dt", "finite"]),
-    ("[simulation]\ndt = 1979-05-27T07:32:00Z\n", ["[simulation] dt", "number"]),
-    ("[design]\ngamma = 1e300\n", ["[design] gamma"]),
-    ("[design]\nrho = 1e300\n", ["[design] rho"]),
-    ("[friction]\nfv = [1.0, 2.0, 3.0]\n", ["[friction] fv"]),
-    ("[friction]\nfc = [1e-300, 1.0]\n", ["plant"]),
-    ("[variation]\nkind = \"random\"\nseed = -1\n", ["[variation] seed"]),
-    ("[initial]\nq = [true, 0.0]\n", ["[initial] q[0]", "number"]),
-])
+@pytest.mark.parametrize(
+    "text, words",
+    [
+        ("[simulation]\ndt = 1e-320\n", ["[simulation]", "dt"]),
+        ("[simulation]\nhorizon = 1e308\n", ["[simulation] horizon"]),
+        ("[simulation]\ncontrol_every = 2147483648\n", ["[simulation] control_every", "2147483648"]),
+        ("[simulation]\ncontrol_every = 99999999999999999999999\n", ["[simulation] control_every"]),
+        ("[simulation]\nhorizon = inf\n", ["[simulation] horizon", "finite"]),
+        ("[simulation]\ndt = nan\n", ["[simulation] dt", "finite"]),
+        ("[simulation]\ndt = 1979-05-27T07:32:00Z\n", ["[simulation] dt", "number"]),
+        ("[design]\ngamma = 1e300\n", ["[design] gamma"]),
+        ("[design]\nrho = 1e300\n", ["[design] rho"]),
+        ("[friction]\nfv = [1.0, 2.0, 3.0]\n", ["[friction] fv"]),
+        ("[friction]\nfc = [1e-300, 1.0]\n", ["plant"]),
+        ('[variation]\nkind = "random"\nseed = -1\n', ["[variation] seed"]),
+        ("[initial]\nq = [true, 0.0]\n", ["[initial] q[0]", "number"]),
+    ],
+)
 def test_extreme_scenario_values_are_refused_by_name(tmp_path, capsys, text, words):
     path = scenario(tmp_path, text)
     code, _, err = run(capsys, "simulate", path, "--out", tmp_path / "o")
@@ -153,24 +160,27 @@ def test_extreme_scenario_values_are_refused_by_name(tmp_path, capsys, text, wor
     nothing_written(tmp_path, keep=["s.toml"])
 
 
-@pytest.mark.parametrize("argv, words", [
-    (["simulate", "--dt", "1e-320"], ["--dt"]),
-    (["simulate", "--horizon", "1e308"], ["--horizon"]),
-    (["simulate", "--horizon", "nan"], ["--horizon", "finite"]),
-    (["simulate", "--horizon", "0.0105", "--dt", "0.001"], ["--horizon", "multiple"]),
-    (["synthesize", "--gamma", "1e300", "--no-gamma-star"], ["--gamma"]),
-    (["synthesize", "--gamma", "1e-300", "--no-gamma-star"], ["--gamma"]),
-    (["synthesize", "--rho", "1e300", "--no-gamma-star"], ["--rho"]),
-    (["synthesize", "--rtol", "2"], ["--rtol"]),
-    (["synthesize", "--gamma", "20", "--no-gamma-star"], ["γ"]),
-    (["synthesize", "--v-bar", "0", "--no-gamma-star"], ["v_bar"]),
-    (["reproduce", "--variation", "random", "--seed", "-1"], ["--seed"]),
-    (["reproduce", "--seed", "-1"], ["--seed"]),
-    (["reproduce", "--dt", "1e-5"], ["--dt"]),
-    (["reproduce", "--seed", "1.5"], ["--seed", "integer"]),
-    (["simulate", "--case", "3"], ["--case"]),
-    (["simulate", "--bogus"], ["--bogus"]),
-])
+@pytest.mark.parametrize(
+    "argv, words",
+    [
+        (["simulate", "--dt", "1e-320"], ["--dt"]),
+        (["simulate", "--horizon", "1e308"], ["--horizon"]),
+        (["simulate", "--horizon", "nan"], ["--horizon", "finite"]),
+        (["simulate", "--horizon", "0.0105", "--dt", "0.001"], ["--horizon", "multiple"]),
+        (["synthesize", "--gamma", "1e300", "--no-gamma-star"], ["--gamma"]),
+        (["synthesize", "--gamma", "1e-300", "--no-gamma-star"], ["--gamma"]),
+        (["synthesize", "--rho", "1e300", "--no-gamma-star"], ["--rho"]),
+        (["synthesize", "--rtol", "2"], ["--rtol"]),
+        (["synthesize", "--gamma", "20", "--no-gamma-star"], ["γ"]),
+        (["synthesize", "--v-bar", "0", "--no-gamma-star"], ["v_bar"]),
+        (["reproduce", "--variation", "random", "--seed", "-1"], ["--seed"]),
+        (["reproduce", "--seed", "-1"], ["--seed"]),
+        (["reproduce", "--dt", "1e-5"], ["--dt"]),
+        (["reproduce", "--seed", "1.5"], ["--seed", "integer"]),
+        (["simulate", "--case", "3"], ["--case"]),
+        (["simulate", "--bogus"], ["--bogus"]),
+    ],
+)
 def test_extreme_arguments_are_refused_by_name(tmp_path, capsys, argv, words):
     out = ["--out", str(tmp_path / "o")] if argv[0] != "synthesize" else []
     code, _, err = run(capsys, *argv, *out)
@@ -201,9 +211,13 @@ def test_a_huge_value_is_quoted_short(tmp_path, capsys):
     code, _, err = run(capsys, "simulate", path, "--out", tmp_path / "o")
     assert code == 2 and "[robot] m11" in one_error_line(err, "simulate") and len(err) < 400
 
-    for argv in (["simulate", "--horizon", "9" * 100_000], ["simulate", "--dt", "x" * 100_000],
-                 ["simulate", "--out", "o" * 100_000], ["simulate", "--variation-typo", "y" * 100_000],
-                 ["reproduce", "--variation", "z" * 100_000]):
+    for argv in (
+        ["simulate", "--horizon", "9" * 100_000],
+        ["simulate", "--dt", "x" * 100_000],
+        ["simulate", "--out", "o" * 100_000],
+        ["simulate", "--variation-typo", "y" * 100_000],
+        ["reproduce", "--variation", "z" * 100_000],
+    ):
         code, _, err = run(capsys, *argv)
         assert code == 2
         one_error_line(err, argv[0])
@@ -228,6 +242,7 @@ def test_missing_scenario_file_and_a_folder_as_scenario(tmp_path, capsys):
 
 
 # ----------------------------------------------------------------- the handler itself
+
 
 def test_an_unexpected_exception_is_one_line_unless_debug(tmp_path, capsys, monkeypatch):
     def bug(args):
@@ -257,7 +272,7 @@ def test_a_library_warning_is_one_line(tmp_path, capsys, monkeypatch):
     import warnings
 
     def noisy(args):
-        warnings.warn("something\nspread over lines", RuntimeWarning)
+        warnings.warn("something\nspread over lines", RuntimeWarning, stacklevel=2)
         return 0
 
     monkeypatch.setattr(cli, "_synthesize", noisy)
@@ -276,9 +291,16 @@ def test_help_still_exits_0(capsys):
 
 # ----------------------------------------------------------------- the real command line
 
+
 def _cli(*argv, cwd, **env):
-    return subprocess.run([sys.executable, "-m", "nlhinf.cli", *map(str, argv)], cwd=cwd, capture_output=True,
-                          text=True, timeout=120, env={**os.environ, "PYTHONPATH": PYTHONPATH, **env})
+    return subprocess.run(
+        [sys.executable, "-m", "nlhinf.cli", *map(str, argv)],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={**os.environ, "PYTHONPATH": PYTHONPATH, **env},
+    )
 
 
 def test_subprocess_divergence_and_refusal_have_no_traceback(tmp_path):
@@ -298,9 +320,15 @@ def test_subprocess_closed_stdout_is_quiet(tmp_path):
     read, write = os.pipe()
     os.close(read)
     try:
-        p = subprocess.run([sys.executable, "-m", "nlhinf.cli", "synthesize", "--no-gamma-star"], stdout=write,
-                           stderr=subprocess.PIPE, text=True, timeout=120, cwd=tmp_path,
-                           env={**os.environ, "PYTHONPATH": PYTHONPATH})
+        p = subprocess.run(
+            [sys.executable, "-m", "nlhinf.cli", "synthesize", "--no-gamma-star"],
+            stdout=write,
+            stderr=subprocess.PIPE,
+            text=True,
+            timeout=120,
+            cwd=tmp_path,
+            env={**os.environ, "PYTHONPATH": PYTHONPATH},
+        )
     finally:
         os.close(write)
     assert p.returncode == 1 and p.stderr == ""

@@ -51,9 +51,18 @@ def refused_by_name(exc: BaseException, *names: str) -> None:
 
 finite = st.floats(allow_nan=False, allow_infinity=False)
 hostile_scalar = st.one_of(
-    st.floats(), finite.map(lambda x: x * 1e300), st.sampled_from([5e-324, 1e-320, 1e-300, -0.0, 1.7976931348623157e308]),
-    st.integers(-2**70, 2**70), st.sampled_from([2**31, 2**63, 10**400]), st.booleans(), st.complex_numbers(),
-    st.none(), st.text(max_size=5), st.binary(max_size=3), st.just(object()), st.just([]),
+    st.floats(),
+    finite.map(lambda x: x * 1e300),
+    st.sampled_from([5e-324, 1e-320, 1e-300, -0.0, 1.7976931348623157e308]),
+    st.integers(-(2**70), 2**70),
+    st.sampled_from([2**31, 2**63, 10**400]),
+    st.booleans(),
+    st.complex_numbers(),
+    st.none(),
+    st.text(max_size=5),
+    st.binary(max_size=3),
+    st.just(object()),
+    st.just([]),
     st.sampled_from([np.float32(1.5), np.int64(3), np.bool_(True), np.complex128(1), np.float16(2.0)]),
 )
 array_dtypes = st.sampled_from([np.float64, np.float32, np.int64, np.uint8, np.bool_, np.complex128, np.float16])
@@ -63,8 +72,12 @@ def hostile_array(size: int):
     """Arrays of any dtype and shape near (size,), lists, and scalars, with extreme values."""
     shapes = st.sampled_from([(size,), (size,), (0,), (1,), (size + 1,), (size, 1), (1, size), ()])
     arrays = hnp.arrays(array_dtypes, shapes, elements=None)
-    return st.one_of(arrays, st.lists(hostile_scalar, min_size=0, max_size=size + 1), hostile_scalar,
-                     st.lists(finite, min_size=size, max_size=size).map(np.array))
+    return st.one_of(
+        arrays,
+        st.lists(hostile_scalar, min_size=0, max_size=size + 1),
+        hostile_scalar,
+        st.lists(finite, min_size=size, max_size=size).map(np.array),
+    )
 
 
 def plain_floats(value, size):
@@ -112,8 +125,10 @@ LUGRE_FIELDS = ["sigma0", "sigma1", "sigma2", "fc", "fs", "vs"]
 
 
 @SETTINGS
-@given(st.sampled_from([(DahlFriction, f) for f in DAHL_FIELDS] + [(LuGreFriction, f) for f in LUGRE_FIELDS]),
-       hostile_array(2))
+@given(
+    st.sampled_from([(DahlFriction, f) for f in DAHL_FIELDS] + [(LuGreFriction, f) for f in LUGRE_FIELDS]),
+    hostile_array(2),
+)
 def test_friction_fields(model_field, value):
     model, name = model_field
     try:
@@ -130,8 +145,11 @@ def test_friction_fields(model_field, value):
 
 def test_friction_lengths_blame_the_odd_one():
     """The issue: FrictionParams(fv=[1, 2, 3]) blamed sigma1."""
-    for kwargs, culprit in (({"fv": [1.0, 2.0, 3.0]}, "fv"), ({"sigma1": [1.0]}, "sigma1"),
-                            ({"fc": [1.0, 1.0, 1.0, 1.0]}, "fc")):
+    for kwargs, culprit in (
+        ({"fv": [1.0, 2.0, 3.0]}, "fv"),
+        ({"sigma1": [1.0]}, "sigma1"),
+        ({"fc": [1.0, 1.0, 1.0, 1.0]}, "fc"),
+    ):
         with pytest.raises(ParameterError) as info:
             DahlFriction(**kwargs)
         assert info.value.name == culprit and "one entry per joint" in str(info.value)
@@ -166,6 +184,7 @@ def test_random_variation_seed_is_named(seed):
 
 # ----------------------------------------------------------------- synthesis
 
+
 @settings(max_examples=int(40 * SCALE), deadline=None)
 @given(st.sampled_from(["rho", "eps", "v_bar", "q_d", "gamma"]), st.one_of(hostile_scalar, hostile_array(2)))
 def test_problem_and_synthesis(name, value):
@@ -183,14 +202,17 @@ def test_problem_and_synthesis(name, value):
     assert design.residual_P < 1e-8 and design.residual_Z < 1e-8
 
 
-@pytest.mark.parametrize("plant, words", [
-    (lambda: Plant(friction=DahlFriction(fc=(1e-300, 1.0))), "plant"),
-    (lambda: Plant(friction=DahlFriction(fc=(5e-324, 1.0))), "plant"),
-    (lambda: Plant(friction=DahlFriction(sigma1=(1e300, 1e300))), "plant"),
-    (lambda: Plant(friction=LuGreFriction(sigma0=(1e300, 1e300))), "plant"),
-    (lambda: Plant(arm=TwoLinkArm(g2=1.7e308)), "plant"),
-    (lambda: Plant(friction=DahlFriction(fv=(1.7e308, 1.7e308))), "plant"),
-])
+@pytest.mark.parametrize(
+    "plant, words",
+    [
+        (lambda: Plant(friction=DahlFriction(fc=(1e-300, 1.0))), "plant"),
+        (lambda: Plant(friction=DahlFriction(fc=(5e-324, 1.0))), "plant"),
+        (lambda: Plant(friction=DahlFriction(sigma1=(1e300, 1e300))), "plant"),
+        (lambda: Plant(friction=LuGreFriction(sigma0=(1e300, 1e300))), "plant"),
+        (lambda: Plant(arm=TwoLinkArm(g2=1.7e308)), "plant"),
+        (lambda: Plant(friction=DahlFriction(fv=(1.7e308, 1.7e308))), "plant"),
+    ],
+)
 def test_extreme_plants_are_refused_by_name(plant, words):
     """The issue: extreme but finite values gave numpy's 'array must not contain infs or NaNs',
     an OverflowError or an error naming an internal Q=array([[inf…."""
@@ -200,10 +222,18 @@ def test_extreme_plants_are_refused_by_name(plant, words):
     assert "magnitude" in str(info.value)
 
 
-@pytest.mark.parametrize("kwargs, gamma, name", [
-    ({}, 1e-300, "gamma"), ({}, 1e300, "gamma"), ({}, math.inf, "gamma"), ({"rho": 1e300}, 350.0, "rho"),
-    ({"v_bar": 1e300}, 350.0, "v_bar"), ({"eps": -1e-300}, 350.0, "eps"), ({"q_d": (1e300, 0.0)}, 350.0, None),
-])
+@pytest.mark.parametrize(
+    "kwargs, gamma, name",
+    [
+        ({}, 1e-300, "gamma"),
+        ({}, 1e300, "gamma"),
+        ({}, math.inf, "gamma"),
+        ({"rho": 1e300}, 350.0, "rho"),
+        ({"v_bar": 1e300}, 350.0, "v_bar"),
+        ({"eps": -1e-300}, 350.0, "eps"),
+        ({"q_d": (1e300, 0.0)}, 350.0, None),
+    ],
+)
 def test_extreme_weights_are_refused_by_name(kwargs, gamma, name):
     try:
         Problem(Plant(), **{"q_d": (0.1, 0.3), **kwargs}).synthesize(gamma)
@@ -242,25 +272,39 @@ def test_to_pandas_without_pandas_says_what_to_install(regulator, monkeypatch):
 
 # ----------------------------------------------------------------- strict types (class 4)
 
-@pytest.mark.parametrize("make, name", [
-    (lambda d, a: nlhinf.HinfRegulator.from_matrices(Plant(), (0.1, 0.3), a(d.P), d.Z, 350.0), "P"),
-    (lambda d, a: nlhinf.HinfRegulator.from_matrices(Plant(), (0.1, 0.3), d.P, a(d.Z), 350.0), "Z"),
-    (lambda d, a: Problem(Plant(), a(np.array([0.1, 0.3]))), "q_d"),
-    (lambda d, a: nlhinf.simulate(Plant(), nlhinf.HinfRegulator(d), horizon=0.01, q0=a(np.zeros(2))), "q0"),
-    (lambda d, a: nlhinf.simulate(Plant(), nlhinf.HinfRegulator(d), horizon=0.01, v0=a(np.zeros(2))), "v0"),
-    (lambda d, a: nlhinf.simulate(Plant(), nlhinf.HinfRegulator(d), horizon=0.01,
-                                  disturbance=a(np.full(6, 0.1))), "disturbance"),
-    (lambda d, a: nlhinf.simulate(Plant(), nlhinf.HinfRegulator(d), horizon=0.01,
-                                  controller_state0=a(np.zeros(6))), "controller_state0"),
-    (lambda d, a: DahlFriction(fv=a(np.array([1.0, 1.2]))), "fv"),
-    (lambda d, a: LuGreFriction(sigma0=a(np.array([1e5, 1e5]))), "sigma0"),
-    (lambda d, a: Plant(torque_limit=a(np.array([50.0, 50.0]))), "torque_limit"),
-    (lambda d, a: nlhinf.PDGravity(Plant(), (0.1, 0.3), kp=a(np.array([50.0, 50.0])), kd=10.0), "kp"),
-    (lambda d, a: nlhinf.HinfRegulator(d).step(a(np.array([0.1, 0.3])), 1e-3), "y"),
-])
-@pytest.mark.parametrize("convert", [lambda x: x.astype(complex), lambda x: x + 0j * 1e-30,
-                                     lambda x: x.astype(bool), lambda x: x.astype(object)],
-                         ids=["complex", "complex-tiny-imaginary", "bool", "object"])
+
+@pytest.mark.parametrize(
+    "make, name",
+    [
+        (lambda d, a: nlhinf.HinfRegulator.from_matrices(Plant(), (0.1, 0.3), a(d.P), d.Z, 350.0), "P"),
+        (lambda d, a: nlhinf.HinfRegulator.from_matrices(Plant(), (0.1, 0.3), d.P, a(d.Z), 350.0), "Z"),
+        (lambda d, a: Problem(Plant(), a(np.array([0.1, 0.3]))), "q_d"),
+        (lambda d, a: nlhinf.simulate(Plant(), nlhinf.HinfRegulator(d), horizon=0.01, q0=a(np.zeros(2))), "q0"),
+        (lambda d, a: nlhinf.simulate(Plant(), nlhinf.HinfRegulator(d), horizon=0.01, v0=a(np.zeros(2))), "v0"),
+        (
+            lambda d, a: nlhinf.simulate(
+                Plant(), nlhinf.HinfRegulator(d), horizon=0.01, disturbance=a(np.full(6, 0.1))
+            ),
+            "disturbance",
+        ),
+        (
+            lambda d, a: nlhinf.simulate(
+                Plant(), nlhinf.HinfRegulator(d), horizon=0.01, controller_state0=a(np.zeros(6))
+            ),
+            "controller_state0",
+        ),
+        (lambda d, a: DahlFriction(fv=a(np.array([1.0, 1.2]))), "fv"),
+        (lambda d, a: LuGreFriction(sigma0=a(np.array([1e5, 1e5]))), "sigma0"),
+        (lambda d, a: Plant(torque_limit=a(np.array([50.0, 50.0]))), "torque_limit"),
+        (lambda d, a: nlhinf.PDGravity(Plant(), (0.1, 0.3), kp=a(np.array([50.0, 50.0])), kd=10.0), "kp"),
+        (lambda d, a: nlhinf.HinfRegulator(d).step(a(np.array([0.1, 0.3])), 1e-3), "y"),
+    ],
+)
+@pytest.mark.parametrize(
+    "convert",
+    [lambda x: x.astype(complex), lambda x: x + 0j * 1e-30, lambda x: x.astype(bool), lambda x: x.astype(object)],
+    ids=["complex", "complex-tiny-imaginary", "bool", "object"],
+)
 def test_complex_bool_and_object_arrays_are_refused_by_name(design, make, name, convert):
     """The issue: complex arrays lost their imaginary part with only a warning, bool arrays
     counted as 0/1."""
@@ -280,12 +324,22 @@ def test_step_dt_must_be_a_real_number(regulator, dt):
     assert np.array_equal(c.state, before)
 
 
-@pytest.mark.parametrize("kwargs, name", [
-    ({"dt": "a"}, "dt"), ({"dt": None}, "dt"), ({"dt": True}, "dt"), ({"control_every": 2**31}, "control_every"),
-    ({"control_every": True}, "control_every"), ({"control_every": 2.0}, "control_every"),
-    ({"horizon": 1e308}, "horizon"), ({"dt": 1e-320}, "horizon"), ({"state_bound": 0.0}, "state_bound"),
-    ({"state_bound": math.nan}, "state_bound"), ({"horizon": 10**400}, "horizon"),
-])
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        ({"dt": "a"}, "dt"),
+        ({"dt": None}, "dt"),
+        ({"dt": True}, "dt"),
+        ({"control_every": 2**31}, "control_every"),
+        ({"control_every": True}, "control_every"),
+        ({"control_every": 2.0}, "control_every"),
+        ({"horizon": 1e308}, "horizon"),
+        ({"dt": 1e-320}, "horizon"),
+        ({"state_bound": 0.0}, "state_bound"),
+        ({"state_bound": math.nan}, "state_bound"),
+        ({"horizon": 10**400}, "horizon"),
+    ],
+)
 def test_simulation_options_are_named(regulator, kwargs, name):
     with pytest.raises((TypeError, ParameterError)) as info:
         nlhinf.simulate(Plant(), regulator, **{"horizon": 0.01, **kwargs})
@@ -294,10 +348,14 @@ def test_simulation_options_are_named(regulator, kwargs, name):
 
 # ----------------------------------------------------------------- simulation
 
+
 @settings(max_examples=int(50 * SCALE), deadline=None)
-@given(st.sampled_from(["horizon", "dt", "control_every", "state_bound", "q0", "v0", "s0", "controller_state0",
-                        "disturbance"]),
-       st.one_of(hostile_scalar, hostile_array(2), hostile_array(6), st.floats(1e-4, 0.05)))
+@given(
+    st.sampled_from(
+        ["horizon", "dt", "control_every", "state_bound", "q0", "v0", "s0", "controller_state0", "disturbance"]
+    ),
+    st.one_of(hostile_scalar, hostile_array(2), hostile_array(6), st.floats(1e-4, 0.05)),
+)
 def test_simulate(regulator, name, value):
     kwargs = {"horizon": 0.02, "dt": 1e-3, name: value}
     try:

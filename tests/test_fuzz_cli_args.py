@@ -26,8 +26,9 @@ import nlhinf.study.paper as paper
 from nlhinf.cli import main
 
 SCALE = float(os.environ.get("NLHINF_FUZZ_SCALE", "1"))
-FUZZ = settings(max_examples=int(120 * SCALE), deadline=None,
-                suppress_health_check=[HealthCheck.function_scoped_fixture])
+FUZZ = settings(
+    max_examples=int(120 * SCALE), deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
 
 
 class ReachedWork(BaseException):
@@ -50,17 +51,75 @@ def no_long_work(monkeypatch):
     monkeypatch.setattr(paper, "run_case", short_run)
 
 
-FIXTURES = {"f.txt": "a file\n", "good.toml": "[simulation]\nhorizon = 0.01\n", "bad.toml": "[robot]\nm11 = 'x'\n",
-            "div.toml": "[initial]\nq = [100.0, -100.0]\n[simulation]\nhorizon = 20.0\n",
-            "d/trajectory.npz": "the user's file\n", "d/notes.txt": "notes\n"}
+FIXTURES = {
+    "f.txt": "a file\n",
+    "good.toml": "[simulation]\nhorizon = 0.01\n",
+    "bad.toml": "[robot]\nm11 = 'x'\n",
+    "div.toml": "[initial]\nq = [100.0, -100.0]\n[simulation]\nhorizon = 20.0\n",
+    "d/trajectory.npz": "the user's file\n",
+    "d/notes.txt": "notes\n",
+}
 
-HOSTILE_PATHS = st.sampled_from(["f.txt", "d", "link", "missing.toml", "bad.toml", "div.toml", ".", "", "\x00",
-                                 "x" * 300, "f.txt/below", "d/trajectory.npz", "o/../f.txt"])
+HOSTILE_PATHS = st.sampled_from(
+    [
+        "f.txt",
+        "d",
+        "link",
+        "missing.toml",
+        "bad.toml",
+        "div.toml",
+        ".",
+        "",
+        "\x00",
+        "x" * 300,
+        "f.txt/below",
+        "d/trajectory.npz",
+        "o/../f.txt",
+    ]
+)
 NUMBERS = st.one_of(
-    st.sampled_from(["0", "1", "-1", "1e-320", "5e-324", "1e308", "1e309", "nan", "-nan", "inf", "-inf", "0x10",
-                     "1_000", " 1", "1.5", "350", "20", "1e-100", "1e100", "2147483648", "9" * 400, "0.01", "0.001",
-                     "1e-4", "+5%", "-5%", "random", "json", "txt", "1", "2", "3", "--force", "-h"]),
-    st.floats().map(repr), st.integers(-2**70, 2**70).map(str), st.text(max_size=6))
+    st.sampled_from(
+        [
+            "0",
+            "1",
+            "-1",
+            "1e-320",
+            "5e-324",
+            "1e308",
+            "1e309",
+            "nan",
+            "-nan",
+            "inf",
+            "-inf",
+            "0x10",
+            "1_000",
+            " 1",
+            "1.5",
+            "350",
+            "20",
+            "1e-100",
+            "1e100",
+            "2147483648",
+            "9" * 400,
+            "0.01",
+            "0.001",
+            "1e-4",
+            "+5%",
+            "-5%",
+            "random",
+            "json",
+            "txt",
+            "1",
+            "2",
+            "3",
+            "--force",
+            "-h",
+        ]
+    ),
+    st.floats().map(repr),
+    st.integers(-(2**70), 2**70).map(str),
+    st.text(max_size=6),
+)
 
 
 def option(*plausible, hostile=NUMBERS, nargs=1):
@@ -70,16 +129,35 @@ def option(*plausible, hostile=NUMBERS, nargs=1):
 FLAG = (None, None, 0)
 OUT = option("o", "o2", "o/sub/dir", hostile=HOSTILE_PATHS)
 OPTIONS = {
-    "simulate": {"--case": option("1", "2"), "--horizon": option("0.01", "0.02", "0.005"),
-                 "--dt": option("0.001", "0.0005", "0.002"), "--out": OUT, "--force": FLAG, "--plot": FLAG,
-                 "": option("good.toml", hostile=HOSTILE_PATHS)},
-    "synthesize": {"--rho": option("1.45", "2"), "--gamma": option("350", "500", "90"), "--eps": option("0.8", "0"),
-                   "--v-bar": option("0.05", "0.2"), "--q-d": option("0.1", "0.3", "-0.2", nargs=2),
-                   "--plant": option("good.toml", hostile=HOSTILE_PATHS), "--rtol": option("1e-4", "1e-3"),
-                   "--no-gamma-star": FLAG, "--format": option("json", "txt"), "--out": option("o.json", "o/d.txt",
-                                                                                               hostile=HOSTILE_PATHS)},
-    "reproduce": {"--out": OUT, "--force": FLAG, "--horizon": option("0.01", "20"), "--dt": option("0.001"),
-                  "--variation": option("+5%", "-5%", "random"), "--seed": option("0", "7")},
+    "simulate": {
+        "--case": option("1", "2"),
+        "--horizon": option("0.01", "0.02", "0.005"),
+        "--dt": option("0.001", "0.0005", "0.002"),
+        "--out": OUT,
+        "--force": FLAG,
+        "--plot": FLAG,
+        "": option("good.toml", hostile=HOSTILE_PATHS),
+    },
+    "synthesize": {
+        "--rho": option("1.45", "2"),
+        "--gamma": option("350", "500", "90"),
+        "--eps": option("0.8", "0"),
+        "--v-bar": option("0.05", "0.2"),
+        "--q-d": option("0.1", "0.3", "-0.2", nargs=2),
+        "--plant": option("good.toml", hostile=HOSTILE_PATHS),
+        "--rtol": option("1e-4", "1e-3"),
+        "--no-gamma-star": FLAG,
+        "--format": option("json", "txt"),
+        "--out": option("o.json", "o/d.txt", hostile=HOSTILE_PATHS),
+    },
+    "reproduce": {
+        "--out": OUT,
+        "--force": FLAG,
+        "--horizon": option("0.01", "20"),
+        "--dt": option("0.001"),
+        "--variation": option("+5%", "-5%", "random"),
+        "--seed": option("0", "7"),
+    },
 }
 
 
@@ -106,8 +184,11 @@ def argv(draw):
 
 def listing(folder: Path) -> dict:
     """Every file below folder with its content, but the fresh output folders (o..., x...)."""
-    return {str(p.relative_to(folder)): p.read_bytes() if p.is_file() else None
-            for p in sorted(folder.rglob("*")) if not str(p.relative_to(folder)).startswith(("o", "x", "results"))}
+    return {
+        str(p.relative_to(folder)): p.read_bytes() if p.is_file() else None
+        for p in sorted(folder.rglob("*"))
+        if not str(p.relative_to(folder)).startswith(("o", "x", "results"))
+    }
 
 
 def target_of(args):
@@ -184,8 +265,9 @@ def test_generated_argument_vectors(capsys, no_long_work, args):
                 assert code in ("help", "work"), f"exit {code}: {err}"
             after, replaced = listing(tmp), replaceable(args) if code == 0 else set()
             # the user's files are untouched whatever happened; a success may only write its output
-            assert {k: v for k, v in after.items() if k in before and k not in replaced} == \
-                {k: v for k, v in before.items() if k not in replaced}
+            assert {k: v for k, v in after.items() if k in before and k not in replaced} == {
+                k: v for k, v in before.items() if k not in replaced
+            }
             if code != 0:
                 assert after == before
                 assert not [p for p in tmp.rglob(".nlhinf-*")]

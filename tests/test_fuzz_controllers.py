@@ -122,10 +122,17 @@ def test_dt_and_shape_errors_leave_the_state(design):
     c = make("hinf", design)
     works(c)
     before = c.state.copy()
-    for y, dt, error in (((0.1, 0.3), 0.0, ParameterError), ((0.1, 0.3), -1e-3, ParameterError),
-                         ((0.1, 0.3), math.nan, ParameterError), ((0.1, 0.3), True, TypeError),
-                         ((0.1, 0.3, 0.0), 1e-3, ParameterError), ((0.1 + 0j, 0.3), 1e-3, TypeError),
-                         ([True, False], 1e-3, TypeError), ("ab", 1e-3, TypeError), (None, 1e-3, TypeError)):
+    for y, dt, error in (
+        ((0.1, 0.3), 0.0, ParameterError),
+        ((0.1, 0.3), -1e-3, ParameterError),
+        ((0.1, 0.3), math.nan, ParameterError),
+        ((0.1, 0.3), True, TypeError),
+        ((0.1, 0.3, 0.0), 1e-3, ParameterError),
+        ((0.1 + 0j, 0.3), 1e-3, TypeError),
+        ([True, False], 1e-3, TypeError),
+        ("ab", 1e-3, TypeError),
+        (None, 1e-3, TypeError),
+    ):
         with pytest.raises(error):
             c.step(y, dt)
         assert np.array_equal(c.state, before)
@@ -137,13 +144,17 @@ measurement = st.one_of(
     st.tuples(st.floats(), st.floats()).map(np.array),
     st.sampled_from([(1e300, 1e300), (1e7, 0.0), (5e5, -5e5), (math.nan, 0.0), (0.0, -math.inf)]).map(np.array),
 )
-period = st.one_of(st.just(1e-3), st.floats(1e-6, 0.1), st.sampled_from([0.0, -1e-3, math.nan, math.inf, 1e300,
-                                                                          5e-324, True]))
+period = st.one_of(
+    st.just(1e-3), st.floats(1e-6, 0.1), st.sampled_from([0.0, -1e-3, math.nan, math.inf, 1e300, 5e-324, True])
+)
 
 
 @settings(max_examples=int(60 * SCALE), deadline=None)
-@given(st.sampled_from(KINDS + ["hinf-lugre"]), st.lists(st.tuples(measurement, period), min_size=1, max_size=25),
-       st.sampled_from([1e6, 1e3, 1e300]))
+@given(
+    st.sampled_from(KINDS + ["hinf-lugre"]),
+    st.lists(st.tuples(measurement, period), min_size=1, max_size=25),
+    st.sampled_from([1e6, 1e3, 1e300]),
+)
 def test_any_sequence_of_measurements(design, kind, calls, bound):
     """Whatever arrives: a finite torque, or a refusal that changes nothing (checked against a
     twin given only the accepted calls), and the next good measurement still works."""

@@ -28,8 +28,13 @@ CHILD = Path(__file__).parent / "data" / "fuzz" / "hostile_core_calls.py"
 
 def run_child(tmp_path, seed, count):
     log = tmp_path / f"calls-{seed}.log"
-    proc = subprocess.run([sys.executable, str(CHILD), str(seed), str(count), str(log)], capture_output=True,
-                          text=True, timeout=300, env={**os.environ, "PYTHONPATH": PYTHONPATH})
+    proc = subprocess.run(
+        [sys.executable, str(CHILD), str(seed), str(count), str(log)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={**os.environ, "PYTHONPATH": PYTHONPATH},
+    )
     if proc.returncode < 0:
         last = log.read_text().splitlines()[-1:] if log.exists() else ["(no log)"]
         pytest.fail(f"the core crashed ({signal.Signals(-proc.returncode).name}) at: {last[0]}")

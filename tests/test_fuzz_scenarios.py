@@ -27,11 +27,14 @@ from hypothesis.errors import InvalidArgument
 from nlhinf.cli import main
 
 SCALE = float(os.environ.get("NLHINF_FUZZ_SCALE", "1"))
-FUZZ = settings(max_examples=int(70 * SCALE), deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+FUZZ = settings(
+    max_examples=int(70 * SCALE), deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
 OUTPUT = ["summary.json", "trajectory.csv", "trajectory.npz"]
 
 
 # ----------------------------------------------------------------- a small TOML writer
+
 
 def toml(value) -> str:
     if isinstance(value, bool):
@@ -52,11 +55,14 @@ def toml(value) -> str:
 
 
 def document(tables: dict) -> str:
-    return "".join(f"[{name}]\n" + "".join(f"{key} = {toml(v)}\n" for key, v in keys.items()) + "\n"
-                   for name, keys in tables.items())
+    return "".join(
+        f"[{name}]\n" + "".join(f"{key} = {toml(v)}\n" for key, v in keys.items()) + "\n"
+        for name, keys in tables.items()
+    )
 
 
 # ----------------------------------------------------------------- values
+
 
 def around(x, low=0.5, high=2.0):
     return st.floats(x * low, x * high)
@@ -67,36 +73,91 @@ def pair(elements):
 
 
 hostile_scalar = st.one_of(
-    st.floats(), st.sampled_from([5e-324, 1e-320, 1e-300, 1e300, 1.7976931348623157e308, -0.0, -1.0, 0.0]),
-    st.integers(-2**70, 2**70), st.sampled_from([2**31, 2**63 - 1, -2**63]), st.booleans(), st.text(max_size=8),
-    st.just("x" * 5000), st.datetimes(), st.dates(), st.times(),
+    st.floats(),
+    st.sampled_from([5e-324, 1e-320, 1e-300, 1e300, 1.7976931348623157e308, -0.0, -1.0, 0.0]),
+    st.integers(-(2**70), 2**70),
+    st.sampled_from([2**31, 2**63 - 1, -(2**63)]),
+    st.booleans(),
+    st.text(max_size=8),
+    st.just("x" * 5000),
+    st.datetimes(),
+    st.dates(),
+    st.times(),
 )
-hostile = st.recursive(hostile_scalar, lambda inner: st.lists(inner, max_size=4)
-                       | st.dictionaries(st.text(min_size=1, max_size=3), inner, max_size=2), max_leaves=8)
+hostile = st.recursive(
+    hostile_scalar,
+    lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(min_size=1, max_size=3), inner, max_size=2),
+    max_leaves=8,
+)
 
 PLAUSIBLE = {
-    "robot": {"m11": around(8.77, 0.9, 1.5), "m12": around(0.76), "m22": around(0.62, 0.9, 2.0), "b": around(0.51),
-              "g1": around(74.48), "g2": around(6.174), "torque_limit": st.one_of(st.floats(5, 200), pair(st.floats(5, 200)))},
-    "friction": {"model": st.sampled_from(["dahl", "lugre"]), "fv": pair(st.floats(0, 2)), "sigma1": pair(st.floats(0.5, 2)),
-                 "fc": pair(st.floats(0.5, 6)), "sigma0": pair(st.floats(1e3, 1e5)), "sigma2": pair(st.floats(0, 2)),
-                 "fs": pair(st.floats(6, 8)), "vs": pair(st.floats(0.005, 0.1))},
-    "controller": {"type": st.sampled_from(["hinf", "pd_gravity"]), "kp": st.one_of(st.floats(0, 200), pair(st.floats(0, 200))),
-                   "kd": st.floats(0, 50), "tf": st.floats(0.001, 0.1)},
-    "design": {"rho": st.floats(0.5, 3), "gamma": st.floats(150, 1000), "eps": st.floats(0, 2), "v_bar": st.floats(0.02, 0.5)},
+    "robot": {
+        "m11": around(8.77, 0.9, 1.5),
+        "m12": around(0.76),
+        "m22": around(0.62, 0.9, 2.0),
+        "b": around(0.51),
+        "g1": around(74.48),
+        "g2": around(6.174),
+        "torque_limit": st.one_of(st.floats(5, 200), pair(st.floats(5, 200))),
+    },
+    "friction": {
+        "model": st.sampled_from(["dahl", "lugre"]),
+        "fv": pair(st.floats(0, 2)),
+        "sigma1": pair(st.floats(0.5, 2)),
+        "fc": pair(st.floats(0.5, 6)),
+        "sigma0": pair(st.floats(1e3, 1e5)),
+        "sigma2": pair(st.floats(0, 2)),
+        "fs": pair(st.floats(6, 8)),
+        "vs": pair(st.floats(0.005, 0.1)),
+    },
+    "controller": {
+        "type": st.sampled_from(["hinf", "pd_gravity"]),
+        "kp": st.one_of(st.floats(0, 200), pair(st.floats(0, 200))),
+        "kd": st.floats(0, 50),
+        "tf": st.floats(0.001, 0.1),
+    },
+    "design": {
+        "rho": st.floats(0.5, 3),
+        "gamma": st.floats(150, 1000),
+        "eps": st.floats(0, 2),
+        "v_bar": st.floats(0.02, 0.5),
+    },
     "target": {"q_d": pair(st.floats(-1, 1))},
-    "initial": {"q": pair(st.floats(-1, 1)), "v": pair(st.floats(-1, 1)), "s": pair(st.floats(-1, 1)),
-                "Fd": pair(st.floats(-1, 1)), "xi": st.lists(st.floats(-0.1, 0.1), min_size=6, max_size=6)},
-    "disturbance": {"w0": pair(st.floats(-0.2, 0.2)), "w1": pair(st.floats(-0.2, 0.2)), "w2": pair(st.floats(-0.2, 0.2))},
-    "variation": {"kind": st.sampled_from(["none", "+5%", "-5%", "random"]), "seed": st.integers(0, 1000),
-                  "fraction": st.floats(0, 0.2)},
-    "simulation": {"horizon": st.sampled_from([0.005, 0.01, 0.02, 0.05]), "dt": st.sampled_from([1e-3, 5e-4, 2e-3]),
-                   "control_every": st.integers(1, 5), "state_bound": st.floats(10, 1e6)},
+    "initial": {
+        "q": pair(st.floats(-1, 1)),
+        "v": pair(st.floats(-1, 1)),
+        "s": pair(st.floats(-1, 1)),
+        "Fd": pair(st.floats(-1, 1)),
+        "xi": st.lists(st.floats(-0.1, 0.1), min_size=6, max_size=6),
+    },
+    "disturbance": {
+        "w0": pair(st.floats(-0.2, 0.2)),
+        "w1": pair(st.floats(-0.2, 0.2)),
+        "w2": pair(st.floats(-0.2, 0.2)),
+    },
+    "variation": {
+        "kind": st.sampled_from(["none", "+5%", "-5%", "random"]),
+        "seed": st.integers(0, 1000),
+        "fraction": st.floats(0, 0.2),
+    },
+    "simulation": {
+        "horizon": st.sampled_from([0.005, 0.01, 0.02, 0.05]),
+        "dt": st.sampled_from([1e-3, 5e-4, 2e-3]),
+        "control_every": st.integers(1, 5),
+        "state_bound": st.floats(10, 1e6),
+    },
 }
 # Hostile values of the step count are kept to those that are refused or quick to run.
-HOSTILE = {("simulation", "horizon"): st.one_of(st.sampled_from([math.nan, math.inf, -1.0, 0.0, 1e308, 5e-324, 0.0105,
-                                                                 "20", True, [0.01], 1e-320]), st.floats(1e-3, 20.0)),
-           ("simulation", "dt"): st.one_of(st.sampled_from([math.nan, math.inf, 0.0, -1e-3, 1e-320, 1e308, 3e-3, True,
-                                                            "1e-3", 2**63 - 1]), st.floats(1e-5, 1.0))}
+HOSTILE = {
+    ("simulation", "horizon"): st.one_of(
+        st.sampled_from([math.nan, math.inf, -1.0, 0.0, 1e308, 5e-324, 0.0105, "20", True, [0.01], 1e-320]),
+        st.floats(1e-3, 20.0),
+    ),
+    ("simulation", "dt"): st.one_of(
+        st.sampled_from([math.nan, math.inf, 0.0, -1e-3, 1e-320, 1e308, 3e-3, True, "1e-3", 2**63 - 1]),
+        st.floats(1e-5, 1.0),
+    ),
+}
 
 
 @st.composite
@@ -116,6 +177,7 @@ def scenario_tables(draw):
 
 
 # ----------------------------------------------------------------- the rule
+
 
 def note(text):
     """hypothesis.event inside a generated example (its statistics), nothing outside one."""
@@ -162,9 +224,14 @@ def test_generated_scenarios(capsys, tables):
 
 
 @FUZZ
-@given(st.one_of(st.binary(max_size=300),
-                 st.tuples(scenario_tables(), st.integers(0, 400), st.binary(min_size=1, max_size=8)).map(
-                     lambda t: (lambda d: d[:t[1]] + t[2] + d[t[1]:])(document(t[0]).encode()))))
+@given(
+    st.one_of(
+        st.binary(max_size=300),
+        st.tuples(scenario_tables(), st.integers(0, 400), st.binary(min_size=1, max_size=8)).map(
+            lambda t: (lambda d: d[: t[1]] + t[2] + d[t[1] :])(document(t[0]).encode())
+        ),
+    )
+)
 def test_raw_and_mutated_documents(capsys, content):
     check_run(capsys, content)
 

@@ -60,6 +60,7 @@ def complete_simulate_output(out: Path):
 
 # ----------------------------------------------------------------- refusing to replace
 
+
 def test_same_name_files_are_refused_without_force_and_replaced_with_it(tmp_path, capsys):
     out = user_folder(tmp_path)
     before = listing(tmp_path)
@@ -96,6 +97,7 @@ def test_a_folder_of_the_same_name_is_never_replaced(tmp_path, capsys):
 
 
 # ----------------------------------------------------------------- failures while writing
+
 
 @pytest.mark.parametrize("force", [False, True])
 def test_a_failing_move_takes_back_the_files_moved_before_it(tmp_path, capsys, monkeypatch, force):
@@ -194,9 +196,11 @@ def test_synthesize_out_file(tmp_path, capsys):
     code, _, _ = run(capsys, "synthesize", "--no-gamma-star", "--out", link)
     assert code == 0 and link.is_symlink() and json.loads(target.read_text())["gamma"] == 350.0
     (tmp_path / "dangling.json").symlink_to(tmp_path / "missing" / "x.json")
-    for path, culprit, words in ((tmp_path / "dangling.json", "dangling.json", "symbolic link"),
-                                 (tmp_path, str(tmp_path), "is a folder"),
-                                 (tmp_path / "real.json" / "sub.json", "real.json", "not a folder")):
+    for path, culprit, words in (
+        (tmp_path / "dangling.json", "dangling.json", "symbolic link"),
+        (tmp_path, str(tmp_path), "is a folder"),
+        (tmp_path / "real.json" / "sub.json", "real.json", "not a folder"),
+    ):
         code, _, err = run(capsys, "synthesize", "--no-gamma-star", "--out", path)
         assert code == 2 and f"{culprit}'" in err and words in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["dangling.json", "link.json", "real.json"]
@@ -246,12 +250,19 @@ def test_a_failing_write_of_one_file_leaves_nothing(tmp_path, capsys, monkeypatc
 
 # ----------------------------------------------------------------- signals (subprocesses)
 
+
 def _start(tmp_path, where, *argv):
     hook = tmp_path / "hook"
     hook.mkdir()
     env = {**os.environ, "PYTHONPATH": PYTHONPATH, files.PAUSE_ENV: f"{where}:{hook}"}
-    proc = subprocess.Popen([sys.executable, "-m", "nlhinf.cli", *map(str, argv)], cwd=tmp_path, env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "nlhinf.cli", *map(str, argv)],
+        cwd=tmp_path,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     deadline = time.monotonic() + 120
     while not (hook / "paused").exists():
         if proc.poll() is not None or time.monotonic() > deadline:

@@ -31,7 +31,6 @@ import time
 from contextlib import contextmanager
 from pathlib import Path
 
-
 #: Prefix of the temporary folders and files (hidden; removed on success and on failure).
 TEMP_PREFIX = ".nlhinf-"
 
@@ -74,6 +73,7 @@ def _shown(path) -> str:
 
 # ------------------------------------------------------------------------------- signals
 
+
 class _SignalGuard:
     """SIGINT/SIGTERM as exceptions while files are staged; held back (``deferred``) while files
     are moved or cleaned up, and raised afterwards. Only the main thread can install handlers;
@@ -87,7 +87,10 @@ class _SignalGuard:
     def __enter__(self):
         if threading.current_thread() is not threading.main_thread():
             return self
-        for sig, ours in ((signal.SIGTERM, (signal.SIG_DFL,)), (signal.SIGINT, (signal.SIG_DFL, signal.default_int_handler))):
+        for sig, ours in (
+            (signal.SIGTERM, (signal.SIG_DFL,)),
+            (signal.SIGINT, (signal.SIG_DFL, signal.default_int_handler)),
+        ):
             try:
                 old = signal.getsignal(sig)
                 if old in ours:
@@ -135,6 +138,7 @@ def _pause(where: str, detail: str = "", until=None) -> None:
 
 # ------------------------------------------------------------------------------- checks
 
+
 def _is_real_dir(path: Path) -> bool:
     """A folder itself (not a symbolic link to one)."""
     try:
@@ -151,8 +155,9 @@ def check_output_dir(out_dir, names=(), replace: bool = False) -> list[str]:
     out = Path(out_dir)
     try:
         if out.is_symlink() and not out.exists():
-            raise OutputError(errno.ENOENT, f"{_shown(out)}: is a symbolic link to {_shown(os.readlink(out))}, "
-                                            "which does not exist")
+            raise OutputError(
+                errno.ENOENT, f"{_shown(out)}: is a symbolic link to {_shown(os.readlink(out))}, which does not exist"
+            )
         if out.exists() and not out.is_dir():
             raise OutputError(errno.ENOTDIR, f"{_shown(out)}: exists and is not a folder")
         for ancestor in out.parents:
@@ -177,13 +182,15 @@ def check_output_file(path) -> None:
     p = Path(path)
     try:
         if p.is_symlink() and not p.exists():
-            raise OutputError(errno.ENOENT, f"{_shown(p)}: is a symbolic link to {_shown(os.readlink(p))}, "
-                                            "which does not exist")
+            raise OutputError(
+                errno.ENOENT, f"{_shown(p)}: is a symbolic link to {_shown(os.readlink(p))}, which does not exist"
+            )
         if p.is_dir():
             raise OutputError(errno.EISDIR, f"{_shown(p)}: is a folder, not a file")
         if _is_special(p):  # /dev/null, a FIFO: a rename would replace the node itself
-            raise OutputError(errno.EEXIST, f"{_shown(p)}: is not a regular file (without --out the output goes "
-                                            "to standard output)")
+            raise OutputError(
+                errno.EEXIST, f"{_shown(p)}: is not a regular file (without --out the output goes to standard output)"
+            )
     except OutputError:
         raise
     except OSError as exc:
@@ -231,8 +238,9 @@ def _make_missing_dirs(out: Path) -> list[Path]:
     p = out
     while not p.exists():
         if p.is_symlink():
-            raise OutputError(errno.ENOENT, f"{_shown(p)}: is a symbolic link to {_shown(os.readlink(p))}, "
-                                            "which does not exist")
+            raise OutputError(
+                errno.ENOENT, f"{_shown(p)}: is a symbolic link to {_shown(os.readlink(p))}, which does not exist"
+            )
         missing.append(p)
         if p.parent == p:
             break
@@ -259,6 +267,7 @@ def _remove_dirs(created: list[Path]) -> None:
 
 
 # ------------------------------------------------------------------------------- moving
+
 
 def _move(src: Path, dst: Path, replace: bool) -> None:
     """Move one staged entry to dst. Without ``replace`` it never overwrites: a hard link then
@@ -301,8 +310,9 @@ def _commit(tmp: Path, out: Path, replace: bool, guard: _SignalGuard) -> None:
             try:
                 _move(src, dst, replace)
             except FileExistsError:
-                raise OutputError(errno.EEXIST, f"{_shown(dst)}: appeared while the files were written; "
-                                                "not replaced") from None
+                raise OutputError(
+                    errno.EEXIST, f"{_shown(dst)}: appeared while the files were written; not replaced"
+                ) from None
             except OSError as exc:  # e.g. a full disk: the run failed, the input was fine
                 raise OSError(exc.errno, f"cannot move the file into place ({exc.strerror or exc})", str(dst)) from None
             if backup is not None:

@@ -28,14 +28,21 @@ import os
 import sys
 import warnings
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 
 from . import _validate as check
 from ._files import OutputError, Terminated, check_output_dir, check_output_file, staged_output, write_text_atomic
-from .errors import (ControllerFault, DivergenceError, GammaRangeError, GammaTooSmallError, InfeasibleProblemError,
-                     ParameterError, SynthesisError, _short)
+from .errors import (
+    ControllerFault,
+    DivergenceError,
+    GammaRangeError,
+    GammaTooSmallError,
+    InfeasibleProblemError,
+    ParameterError,
+    SynthesisError,
+    _short,
+)
 from .progress import Progress
 from .study.scenario import ScenarioError
 
@@ -68,6 +75,7 @@ class _Parser(argparse.ArgumentParser):
 
 # --------------------------------------------------------------------------- argument types
 
+
 def _number(text: str) -> float:
     try:
         value = float(text)
@@ -95,6 +103,7 @@ def _path(text: str) -> str:
 
 # --------------------------------------------------------------------------- output helpers
 
+
 def _say(text: str = "") -> None:
     """Print to stdout, also when it cannot encode every character (γ on an ASCII terminal)."""
     try:
@@ -112,7 +121,7 @@ def _one_line(message: str) -> str:
         words.append(word if len(word) <= 100 else word[:77] + "...")
     text = " ".join(words)
     text = "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
-    return text if len(text) <= MESSAGE_MAX else text[:MESSAGE_MAX - 3] + "..."
+    return text if len(text) <= MESSAGE_MAX else text[: MESSAGE_MAX - 3] + "..."
 
 
 def _error(prog: str, message: str) -> None:
@@ -129,6 +138,7 @@ def _warning_line(prog: str):
             sys.stderr.write(f"{prog}: warning: {_one_line(f'{category.__name__}: {message}')}\n")
         except (OSError, ValueError, AttributeError):
             pass
+
     return show
 
 
@@ -150,6 +160,7 @@ class _OptionNames:
 
 # --------------------------------------------------------------------------- commands
 
+
 def _reproduce(args) -> int:
     from .models.plant import Plant
     from .sim.disturbance import steps_for
@@ -161,32 +172,48 @@ def _reproduce(args) -> int:
     try:
         steps_for(4 * L2_HORIZON, args.dt)
     except ParameterError as exc:
-        raise ParameterError("dt", args.dt, f"the L2-gain experiment runs {4 * L2_HORIZON:g} s at this step: "
-                                            f"{exc.rule}") from None
+        raise ParameterError(
+            "dt", args.dt, f"the L2-gain experiment runs {4 * L2_HORIZON:g} s at this step: {exc.rule}"
+        ) from None
     if args.variation == "random":
         Plant().varied("random", seed=args.seed)
     replaced = check_output_dir(args.out, REPRODUCE_FILES, replace=args.force)
     with Progress(6) as progress:
-        study = reproduce(None, horizon=args.horizon, dt=args.dt, variation=args.variation, seed=args.seed,
-                          l2_horizon=L2_HORIZON, progress=progress)
+        study = reproduce(
+            None,
+            horizon=args.horizon,
+            dt=args.dt,
+            variation=args.variation,
+            seed=args.seed,
+            l2_horizon=L2_HORIZON,
+            progress=progress,
+        )
         progress.step("writing files")
         with staged_output(args.out, names=REPRODUCE_FILES, replace=args.force) as tmp:
             study.write(tmp)
     s = study.summary()
-    _say(f"γ* = {s['gamma_star']:.6g} (paper: ≃ 100)   design γ = {s['design']['gamma']:g}, ε = {s['design']['eps']:g}, "
-         f"ρ = {s['design']['rho']:g}, v̄ = {s['design']['v_bar']}")
-    _say(f"residuals (13) {s['design']['residual_13']:.1e}  (14) {s['design']['residual_14']:.1e};  printed P/Z: "
-         f"(13) {s['paper_comparison']['min_residual_13']:.3g}  (14) {s['paper_comparison']['min_residual_14']:.3g} "
-         "(do not reproduce)")
+    _say(
+        f"γ* = {s['gamma_star']:.6g} (paper: ≃ 100)   design γ = {s['design']['gamma']:g}, ε = {s['design']['eps']:g}, "
+        f"ρ = {s['design']['rho']:g}, v̄ = {s['design']['v_bar']}"
+    )
+    _say(
+        f"residuals (13) {s['design']['residual_13']:.1e}  (14) {s['design']['residual_14']:.1e};  printed P/Z: "
+        f"(13) {s['paper_comparison']['min_residual_13']:.3g}  (14) {s['paper_comparison']['min_residual_14']:.3g} "
+        "(do not reproduce)"
+    )
     _say(f"{'case':<14}{'max|q-q_d| end':>16}{'settled (2%)':>16}{'peak|u|':>10}{'peak|tau|':>11}{'energy ratio':>14}")
     for name, c in s["cases"].items():
         settled = "yes" if all(t is not None for t in c["settling_time_2pct"]) else "no"
         ratio = c["energy_ratio"]
-        _say(f"{name:<14}{c['max_abs_final_error']:>16.4g}{settled:>16}{max(c['peak_abs_u']):>10.4g}"
-             f"{max(c['peak_abs_tau']):>11.4g}{'— (w = 0)' if ratio is None else f'{ratio:.4g}':>14}")
+        _say(
+            f"{name:<14}{c['max_abs_final_error']:>16.4g}{settled:>16}{max(c['peak_abs_u']):>10.4g}"
+            f"{max(c['peak_abs_tau']):>11.4g}{'— (w = 0)' if ratio is None else f'{ratio:.4g}':>14}"
+        )
     l2 = s["l2_gain"]
-    _say(f"L2 from equilibrium: worst ratio {l2['worst_ratio']:.4g} ({l2['worst_experiment']}) vs γ = {l2['gamma']:g}; "
-         f"linear H∞ norm (synthesis model) {l2['hinf_norm_synthesis_model']:.4g}")
+    _say(
+        f"L2 from equilibrium: worst ratio {l2['worst_ratio']:.4g} ({l2['worst_experiment']}) vs γ = {l2['gamma']:g}; "
+        f"linear H∞ norm (synthesis model) {l2['hinf_norm_synthesis_model']:.4g}"
+    )
     _say(_wrote(args.out, REPRODUCE_FILES, replaced))
     return EXIT_OK
 
@@ -209,14 +236,28 @@ def _synthesize(args) -> int:
     if args.format == "txt":  # 72 numbers, P then Z row by row: read by bench/closed_loop_example
         text = "\n".join(" ".join(f"{v:.17g}" for v in row) for row in np.vstack([design.P, design.Z])) + "\n"
     else:
-        text = json.dumps({
-            "gamma": design.gamma, "eps": design.eps, "rho": design.rho, "v_bar": design.v_bar, "q_d": list(design.q_d),
-            "gamma_star": None if search is None else search.gamma_star,
-            "state_labels": list(design.model.state_labels),
-            "P": design.P.tolist(), "Z": design.Z.tolist(),
-            "residual_13": design.residual_P, "residual_14": design.residual_Z,
-            "state_feedback_gain": design.state_feedback_gain.tolist(), "observer_gain": design.observer_gain.tolist(),
-        }, indent=2, allow_nan=False) + "\n"
+        text = (
+            json.dumps(
+                {
+                    "gamma": design.gamma,
+                    "eps": design.eps,
+                    "rho": design.rho,
+                    "v_bar": design.v_bar,
+                    "q_d": list(design.q_d),
+                    "gamma_star": None if search is None else search.gamma_star,
+                    "state_labels": list(design.model.state_labels),
+                    "P": design.P.tolist(),
+                    "Z": design.Z.tolist(),
+                    "residual_13": design.residual_P,
+                    "residual_14": design.residual_Z,
+                    "state_feedback_gain": design.state_feedback_gain.tolist(),
+                    "observer_gain": design.observer_gain.tolist(),
+                },
+                indent=2,
+                allow_nan=False,
+            )
+            + "\n"
+        )
     if args.out:
         write_text_atomic(args.out, text)
     else:
@@ -261,48 +302,64 @@ def _simulate(args) -> int:
             axes[0].figure.tight_layout()
             axes[0].figure.savefig(tmp / "trajectory.png", dpi=110)
             plt.close(axes[0].figure)
-    _say(f"{scenario.name}: max|q - q_d| at {scenario.horizon:g} s = {case.summary['max_abs_final_error']:.4g} rad; "
-         f"settling {', '.join(case.summary['settling_text'])}")
+    _say(
+        f"{scenario.name}: max|q - q_d| at {scenario.horizon:g} s = {case.summary['max_abs_final_error']:.4g} rad; "
+        f"settling {', '.join(case.summary['settling_text'])}"
+    )
     _say(_wrote(args.out, names, replaced))
     return EXIT_OK
 
 
 OPTION_NAMES = {
     "reproduce": _OptionNames({"horizon": "--horizon", "dt": "--dt", "seed": "--seed", "variation": "--variation"}),
-    "synthesize": _OptionNames({"rho": "--rho", "gamma": "--gamma", "eps": "--eps", "v_bar": "--v-bar",
-                                "q_d": "--q-d", "rtol": "--rtol"}),
+    "synthesize": _OptionNames(
+        {"rho": "--rho", "gamma": "--gamma", "eps": "--eps", "v_bar": "--v-bar", "q_d": "--q-d", "rtol": "--rtol"}
+    ),
     "simulate": _OptionNames({}),
 }
 
 
 def build_parser() -> argparse.ArgumentParser:
     debug_help = "show the Python traceback of an error (for a bug report)"
-    parser = _Parser(prog="nlhinf", description=__doc__.splitlines()[0],
-                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser = _Parser(
+        prog="nlhinf", description=__doc__.splitlines()[0], formatter_class=argparse.ArgumentDefaultsHelpFormatter
+    )
     parser.add_argument("--debug", action="store_true", help=debug_help)
-    common = argparse.ArgumentParser(add_help=False)  # --debug after the command too, not resetting it
+    common = _Parser(add_help=False)  # --debug after the command too, not resetting it
     common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=debug_help)
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     fmt = argparse.ArgumentDefaultsHelpFormatter
     force_help = "replace files of the same name in --out (otherwise they are refused)"
 
-    p = sub.add_parser("reproduce", help="the paper's study: γ*, design at γ = 350, cases 1 and 2, Figure 1, report",
-                       formatter_class=fmt, parents=[common],
-                       description="Run the γ-iteration at ρ = 1.45, ε = 0.8, design at γ = 350, simulate the "
-                                   "paper's two cases in C++, the L2-gain experiment, and write figure1.png, "
-                                   "case1/2.npz/.csv, summary.json and report.md.")
+    p = sub.add_parser(
+        "reproduce",
+        help="the paper's study: γ*, design at γ = 350, cases 1 and 2, Figure 1, report",
+        formatter_class=fmt,
+        parents=[common],
+        description="Run the γ-iteration at ρ = 1.45, ε = 0.8, design at γ = 350, simulate the "
+        "paper's two cases in C++, the L2-gain experiment, and write figure1.png, "
+        "case1/2.npz/.csv, summary.json and report.md.",
+    )
     p.add_argument("--out", type=_path, default="results/paper", help="output folder")
     p.add_argument("--force", action="store_true", help=force_help)
     p.add_argument("--horizon", type=_number, default=20.0, help="simulated time of each case [s]")
     p.add_argument("--dt", type=_number, default=1e-3, help="plant step [s]")
-    p.add_argument("--variation", choices=["+5%", "-5%", "random"], default="+5%",
-                   help="parameter variation of case 2 (the paper gives no sign)")
+    p.add_argument(
+        "--variation",
+        choices=["+5%", "-5%", "random"],
+        default="+5%",
+        help="parameter variation of case 2 (the paper gives no sign)",
+    )
     p.add_argument("--seed", type=_integer, default=0, help="seed (>= 0) of a random variation and of the L2 noise")
     p.set_defaults(func=_reproduce)
 
-    p = sub.add_parser("synthesize", help="a design (P, Z) for given ρ, γ, ε, v̄, q_d as JSON (or txt)",
-                       formatter_class=fmt, parents=[common],
-                       description="Solve (13)-(14) at one γ, check C1/C2, and also find γ* by bisection.")
+    p = sub.add_parser(
+        "synthesize",
+        help="a design (P, Z) for given ρ, γ, ε, v̄, q_d as JSON (or txt)",
+        formatter_class=fmt,
+        parents=[common],
+        description="Solve (13)-(14) at one γ, check C1/C2, and also find γ* by bisection.",
+    )
     p.add_argument("--rho", type=_number, default=1.45, help="position weight ρ > 0")
     p.add_argument("--gamma", type=_number, default=350.0, help="attenuation level γ > γ*")
     p.add_argument("--eps", type=_number, default=0.8, help="ε ≥ 0 of (13)-(14)")
@@ -311,16 +368,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plant", type=_path, metavar="TOML", help="take [robot] and [friction] from this scenario file")
     p.add_argument("--rtol", type=_number, default=1e-4, help="relative tolerance of γ*")
     p.add_argument("--no-gamma-star", action="store_true", help="skip the γ-iteration")
-    p.add_argument("--format", choices=["json", "txt"], default="json",
-                   help="txt: the 72 numbers of P and Z for bench/closed_loop_example")
+    p.add_argument(
+        "--format",
+        choices=["json", "txt"],
+        default="json",
+        help="txt: the 72 numbers of P and Z for bench/closed_loop_example",
+    )
     p.add_argument("--out", type=_path, metavar="FILE", help="write here (replacing it) instead of standard output")
     p.set_defaults(func=_synthesize)
 
-    p = sub.add_parser("simulate", help="run a scenario from a TOML file (default: the paper's case)",
-                       formatter_class=fmt, parents=[common],
-                       description="Design at the scenario's [design] values and simulate it in C++. Keys: see "
-                                   "nlhinf.study.scenario (tables robot, friction, controller, design, target, "
-                                   "initial, disturbance, variation, simulation).")
+    p = sub.add_parser(
+        "simulate",
+        help="run a scenario from a TOML file (default: the paper's case)",
+        formatter_class=fmt,
+        parents=[common],
+        description="Design at the scenario's [design] values and simulate it in C++. Keys: see "
+        "nlhinf.study.scenario (tables robot, friction, controller, design, target, "
+        "initial, disturbance, variation, simulation).",
+    )
     p.add_argument("scenario", nargs="?", type=_path, help="scenario TOML file")
     p.add_argument("--case", type=_integer, choices=[1, 2], default=1, help="built-in paper case when no file is given")
     p.add_argument("--horizon", type=_number, help="override the horizon [s]")
@@ -333,6 +398,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 # --------------------------------------------------------------------------- the one handler
+
 
 def _divergence(exc: DivergenceError) -> str:
     text = str(exc)
@@ -364,8 +430,10 @@ def _classify(exc: BaseException, command: str) -> tuple[int, str]:
         name = str(exc.filename) if getattr(exc, "filename", None) else ""
         where = f"{name if len(name) <= 80 else '...' + name[-77:]}: " if name else ""
         return EXIT_FAILED, f"{where}{(exc.strerror or str(exc) or type(exc).__name__)}"
-    return EXIT_FAILED, (f"internal error ({type(exc).__name__}: {_short(str(exc))}); this is a bug: "
-                         f"re-run with --debug and report the traceback")
+    return EXIT_FAILED, (
+        f"internal error ({type(exc).__name__}: {_short(str(exc))}); this is a bug: "
+        f"re-run with --debug and report the traceback"
+    )
 
 
 def main(argv=None) -> int:
@@ -389,7 +457,7 @@ def main(argv=None) -> int:
             raise
         return EXIT_INTERRUPTED
     except Terminated as exc:
-        return exc.code
+        return 128 + exc.signum
     except SystemExit:  # --help, --version: argparse's own exit
         raise
     except BrokenPipeError:  # the reader of our output went away: nothing to say to it

@@ -69,11 +69,52 @@ class LyingLength:
         raise IndexError(i)
 
 
-SCALARS = [None, True, False, 0, -1, 1, 2**31 - 1, 2**31, 2**63 - 1, 2**63, 2**64, -2**63 - 1, 10**400, 0.0, -0.0,
-           5e-324, 1e-320, 1e-300, 1e300, 1.7976931348623157e308, math.inf, -math.inf, math.nan, 1j, 1 + 0j, "1",
-           "a" * 1000, b"1", np.float32(1.5), np.int8(-1), np.bool_(True), np.uint64(2**64 - 1),
-           np.longdouble("1e4000"), np.complex64(1), np.float16(65504), object(), [], [1.0], {}, BadFloat(),
-           BigIndex(), (1,), np.array(2.0), np.array([3.0])]
+SCALARS = [
+    None,
+    True,
+    False,
+    0,
+    -1,
+    1,
+    2**31 - 1,
+    2**31,
+    2**63 - 1,
+    2**63,
+    2**64,
+    -(2**63) - 1,
+    10**400,
+    0.0,
+    -0.0,
+    5e-324,
+    1e-320,
+    1e-300,
+    1e300,
+    1.7976931348623157e308,
+    math.inf,
+    -math.inf,
+    math.nan,
+    1j,
+    1 + 0j,
+    "1",
+    "a" * 1000,
+    b"1",
+    np.float32(1.5),
+    np.int8(-1),
+    np.bool_(True),
+    np.uint64(2**64 - 1),
+    np.longdouble("1e4000"),
+    np.complex64(1),
+    np.float16(65504),
+    object(),
+    [],
+    [1.0],
+    {},
+    BadFloat(),
+    BigIndex(),
+    (1,),
+    np.array(2.0),
+    np.array([3.0]),
+]
 
 
 def hostile_array(size, rows=None):
@@ -138,8 +179,9 @@ def hostile_array(size, rows=None):
 
 arm = _core.TwoLinkArm(m11=8.77, m12=0.76, m22=0.62, b=0.51, g1=74.48, g2=6.174)
 dahl = _core.DahlFriction(fv=[1.0, 1.2], sigma1=[1.0, 1.0], fc=[5.0, 1.0])
-lugre = _core.LuGreFriction(sigma0=[1e5, 1e5], sigma1=[316.0, 316.0], sigma2=[1.0, 1.2], fc=[5.0, 1.0],
-                            fs=[6.0, 1.5], vs=[0.01, 0.01])
+lugre = _core.LuGreFriction(
+    sigma0=[1e5, 1e5], sigma1=[316.0, 316.0], sigma2=[1.0, 1.2], fc=[5.0, 1.0], fs=[6.0, 1.5], vs=[0.01, 0.01]
+)
 plant_d = _core.TwoLinkDahlPlant(arm=arm, friction=dahl)
 plant_l = _core.TwoLinkLuGrePlant(arm=arm, friction=lugre)
 EYE = np.eye(6)
@@ -164,9 +206,29 @@ ARR6 = (lambda: V6.copy(), lambda: hostile_array(6))
 MAT6 = (lambda: EYE.copy(), lambda: hostile_array(6, 6))
 SCALAR_DT = (lambda: 1e-3, lambda: pick(SCALARS))
 POS = (lambda: 1.0, lambda: pick(SCALARS))
-STEPS = (lambda: int(rng.integers(0, 30)), lambda: pick(
-    [-1, 2**31, 2**31 + 1, 2**62, 2**63 - 1, 2**63, 2**64, -2**63, 1.5, "3", True, None, np.int64(-5), BigIndex(),
-     np.uint64(2**64 - 1), 1e10]))
+STEPS = (
+    lambda: int(rng.integers(0, 30)),
+    lambda: pick(
+        [
+            -1,
+            2**31,
+            2**31 + 1,
+            2**62,
+            2**63 - 1,
+            2**63,
+            2**64,
+            -(2**63),
+            1.5,
+            "3",
+            True,
+            None,
+            np.int64(-5),
+            BigIndex(),
+            np.uint64(2**64 - 1),
+            1e10,
+        ]
+    ),
+)
 EVERY = (lambda: int(rng.integers(1, 4)), lambda: pick([0, -1, 2**31, 2**31 - 1, 2**63, True, 1.0, "1", None]))
 PLANT = (lambda: plant_d, lambda: pick([plant_l, None, arm, dahl, "plant", 1.0, regulator()]))
 CONTROLLER = (lambda: regulator(), lambda: pick([None, plant_d, arm, "reg", regulator(plant_l), pd()]))
@@ -177,14 +239,31 @@ def per_joint(n=2):
 
 
 def disturbance(steps):
-    return pick([None, np.zeros(6), np.zeros((steps, 6)), np.zeros((steps + 1, 6)), np.zeros((0, 6)),
-                       np.zeros((6, 1)), np.full((steps, 6), np.nan), np.zeros((steps, 6), dtype=complex),
-                 [[0.0] * 6] * steps, np.zeros((1, steps, 6)), "w"])
+    return pick(
+        [
+            None,
+            np.zeros(6),
+            np.zeros((steps, 6)),
+            np.zeros((steps + 1, 6)),
+            np.zeros((0, 6)),
+            np.zeros((6, 1)),
+            np.full((steps, 6), np.nan),
+            np.zeros((steps, 6), dtype=complex),
+            [[0.0] * 6] * steps,
+            np.zeros((1, steps, 6)),
+            "w",
+        ]
+    )
 
 
 CALLS = {
-    "TwoLinkArm": (_core.TwoLinkArm, {k: (lambda v=v: v, lambda: pick(SCALARS)) for k, v in
-                                      dict(m11=8.77, m12=0.76, m22=0.62, b=0.51, g1=74.48, g2=6.174).items()}),
+    "TwoLinkArm": (
+        _core.TwoLinkArm,
+        {
+            k: (lambda v=v: v, lambda: pick(SCALARS))
+            for k, v in dict(m11=8.77, m12=0.76, m22=0.62, b=0.51, g1=74.48, g2=6.174).items()
+        },
+    ),
     "arm.mass": (arm.mass, {"q": ARR2}),
     "arm.coriolis": (arm.coriolis, {"q": ARR2, "v": ARR2}),
     "arm.bias": (arm.bias, {"q": ARR2, "v": ARR2}),
@@ -192,38 +271,85 @@ CALLS = {
     "arm.gravity_jacobian": (arm.gravity_jacobian, {"q": ARR2}),
     "arm.potential_energy": (arm.potential_energy, {"q": ARR2}),
     "DahlFriction": (_core.DahlFriction, {"fv": per_joint(), "sigma1": per_joint(), "fc": per_joint()}),
-    "LuGreFriction": (_core.LuGreFriction, {"sigma0": per_joint(), "sigma1": per_joint(), "sigma2": per_joint(),
-                                            "fc": per_joint(), "fs": (lambda: np.full(2, 2.0), lambda: hostile_array(2)),
-                                            "vs": per_joint()}),
+    "LuGreFriction": (
+        _core.LuGreFriction,
+        {
+            "sigma0": per_joint(),
+            "sigma1": per_joint(),
+            "sigma2": per_joint(),
+            "fc": per_joint(),
+            "fs": (lambda: np.full(2, 2.0), lambda: hostile_array(2)),
+            "vs": per_joint(),
+        },
+    ),
     "dahl.evaluate": (dahl.evaluate, {"v": ARR2, "s": ARR2, "w2": ARR2}),
     "lugre.evaluate": (lugre.evaluate, {"v": ARR2, "s": ARR2, "w2": ARR2}),
     "dahl.linear_blocks": (dahl.linear_blocks, {"v_bar": (lambda: np.full(2, 0.05), lambda: hostile_array(2))}),
     "lugre.linear_blocks": (lugre.linear_blocks, {"v_bar": (lambda: np.full(2, 0.05), lambda: hostile_array(2))}),
     "dahl.stored_energy": (dahl.stored_energy, {"s": ARR2}),
     "lugre.advance": (lugre.advance, {"v0": ARR2, "v1": ARR2, "w2": ARR2, "h": SCALAR_DT, "z": ARR2}),
-    "TwoLinkDahlPlant": (_core.TwoLinkDahlPlant, {
-        "arm": (lambda: arm, lambda: pick([None, dahl, 1.0, "arm"])),
-        "friction": (lambda: dahl, lambda: pick(
-            [None, lugre, arm, _core.DahlFriction(fv=[1.0], sigma1=[1.0], fc=[1.0]),
-             _core.DahlFriction(fv=[1.0] * 3, sigma1=[1.0] * 3, fc=[1.0] * 3)])),
-        "torque_limit": (lambda: None, lambda: hostile_array(2))}),
-    "TwoLinkLuGrePlant": (_core.TwoLinkLuGrePlant, {
-        "arm": (lambda: arm, lambda: pick([None, lugre, 1.0])),
-        "friction": (lambda: lugre, lambda: pick(
-            [None, dahl, _core.LuGreFriction(sigma0=[1.0], sigma1=[1.0], sigma2=[1.0], fc=[1.0], fs=[1.0], vs=[1.0])])),
-        "torque_limit": (lambda: None, lambda: hostile_array(2))}),
+    "TwoLinkDahlPlant": (
+        _core.TwoLinkDahlPlant,
+        {
+            "arm": (lambda: arm, lambda: pick([None, dahl, 1.0, "arm"])),
+            "friction": (
+                lambda: dahl,
+                lambda: pick(
+                    [
+                        None,
+                        lugre,
+                        arm,
+                        _core.DahlFriction(fv=[1.0], sigma1=[1.0], fc=[1.0]),
+                        _core.DahlFriction(fv=[1.0] * 3, sigma1=[1.0] * 3, fc=[1.0] * 3),
+                    ]
+                ),
+            ),
+            "torque_limit": (lambda: None, lambda: hostile_array(2)),
+        },
+    ),
+    "TwoLinkLuGrePlant": (
+        _core.TwoLinkLuGrePlant,
+        {
+            "arm": (lambda: arm, lambda: pick([None, lugre, 1.0])),
+            "friction": (
+                lambda: lugre,
+                lambda: pick(
+                    [
+                        None,
+                        dahl,
+                        _core.LuGreFriction(sigma0=[1.0], sigma1=[1.0], sigma2=[1.0], fc=[1.0], fs=[1.0], vs=[1.0]),
+                    ]
+                ),
+            ),
+            "torque_limit": (lambda: None, lambda: hostile_array(2)),
+        },
+    ),
     "plant.rhs": (plant_d.rhs, {"q_d": ARR2, "x": ARR6, "tau": ARR2, "w": ARR6}),
     "plant_l.rhs": (plant_l.rhs, {"q_d": ARR2, "x": ARR6, "tau": ARR2, "w": ARR6}),
     "plant.step": (plant_d.step, {"q_d": ARR2, "x": ARR6, "tau": ARR2, "w": ARR6, "dt": SCALAR_DT}),
     "plant_l.step": (plant_l.step, {"q_d": ARR2, "x": ARR6, "tau": ARR2, "w": ARR6, "dt": SCALAR_DT}),
     "plant.stored_energy": (plant_d.stored_energy, {"q_d": ARR2, "x": ARR6}),
-    "HinfRegulator": (_core.TwoLinkDahlHinfRegulator, {
-        "nominal": (lambda: plant_d, lambda: pick([None, plant_l, arm, 1.0])),
-        "P": MAT6, "Z": MAT6, "gamma": (lambda: 10.0, lambda: pick(SCALARS)), "q_d": ARR2}),
-    "PDGravity": (_core.TwoLinkPDGravity, {
-        "arm": (lambda: arm, lambda: pick([None, plant_d, 1.0])), "q_d": ARR2, "kp": per_joint(),
-        "kd": per_joint(), "tf": (lambda: np.full(2, 0.01), lambda: hostile_array(2)),
-        "torque_limit": (lambda: None, lambda: hostile_array(2))}),
+    "HinfRegulator": (
+        _core.TwoLinkDahlHinfRegulator,
+        {
+            "nominal": (lambda: plant_d, lambda: pick([None, plant_l, arm, 1.0])),
+            "P": MAT6,
+            "Z": MAT6,
+            "gamma": (lambda: 10.0, lambda: pick(SCALARS)),
+            "q_d": ARR2,
+        },
+    ),
+    "PDGravity": (
+        _core.TwoLinkPDGravity,
+        {
+            "arm": (lambda: arm, lambda: pick([None, plant_d, 1.0])),
+            "q_d": ARR2,
+            "kp": per_joint(),
+            "kd": per_joint(),
+            "tf": (lambda: np.full(2, 0.01), lambda: hostile_array(2)),
+            "torque_limit": (lambda: None, lambda: hostile_array(2)),
+        },
+    ),
 }
 
 ALLOWED = (TypeError, ValueError, ArithmeticError, MemoryError)
@@ -288,9 +414,16 @@ def random_call():
 
 
 def simulate_call():
-    spec = {"plant": PLANT, "controller": CONTROLLER, "x0": ARR6, "dt": SCALAR_DT, "steps": STEPS,
-            "control_every": EVERY, "state_bound": (lambda: 1e6, lambda: pick(SCALARS)),
-            "controller_state0": (lambda: None, lambda: hostile_array(6))}
+    spec = {
+        "plant": PLANT,
+        "controller": CONTROLLER,
+        "x0": ARR6,
+        "dt": SCALAR_DT,
+        "steps": STEPS,
+        "control_every": EVERY,
+        "state_bound": (lambda: 1e6, lambda: pick(SCALARS)),
+        "controller_state0": (lambda: None, lambda: hostile_array(6)),
+    }
     hostile = sample(list(spec) + ["disturbance"], 2)
     kwargs = {k: (bad() if k in hostile else good()) for k, (good, bad) in spec.items()}
     steps = kwargs["steps"] if type(kwargs["steps"]) is int and 0 <= kwargs["steps"] < 100 else 5
@@ -300,19 +433,30 @@ def simulate_call():
 
 def batch_call():
     runs = int(rng.integers(1, 4))
-    spec = {"plants": (lambda: [plant_d] * runs, lambda: pick(
-                [[], [plant_d, plant_l], [None], "ab", [plant_d] * (runs + 1), (plant_d,) * runs, LyingLength()])),
-            "controller": CONTROLLER,
-            "x0": (lambda: np.zeros((runs, 6)), lambda: hostile_array(6, runs)),
-            "dt": SCALAR_DT, "steps": STEPS, "control_every": EVERY,
-            "state_bound": (lambda: 1e6, lambda: pick(SCALARS)),
-            "threads": (lambda: int(rng.integers(0, 3)), lambda: pick([-1, 4097, 2**63, True, 1.5, None])),
-            "controller_state0": (lambda: None, lambda: hostile_array(6, runs))}
+    spec = {
+        "plants": (
+            lambda: [plant_d] * runs,
+            lambda: pick(
+                [[], [plant_d, plant_l], [None], "ab", [plant_d] * (runs + 1), (plant_d,) * runs, LyingLength()]
+            ),
+        ),
+        "controller": CONTROLLER,
+        "x0": (lambda: np.zeros((runs, 6)), lambda: hostile_array(6, runs)),
+        "dt": SCALAR_DT,
+        "steps": STEPS,
+        "control_every": EVERY,
+        "state_bound": (lambda: 1e6, lambda: pick(SCALARS)),
+        "threads": (lambda: int(rng.integers(0, 3)), lambda: pick([-1, 4097, 2**63, True, 1.5, None])),
+        "controller_state0": (lambda: None, lambda: hostile_array(6, runs)),
+    }
     hostile = sample(list(spec) + ["disturbances"], 2)
     kwargs = {k: (bad() if k in hostile else good()) for k, (good, bad) in spec.items()}
     steps = kwargs["steps"] if type(kwargs["steps"]) is int and 0 <= kwargs["steps"] < 100 else 5
-    kwargs["disturbances"] = (pick([[disturbance(steps)] * runs, [None] * (runs + 1), "w", disturbance(steps)])
-                              if "disturbances" in hostile else None)
+    kwargs["disturbances"] = (
+        pick([[disturbance(steps)] * runs, [None] * (runs + 1), "w", disturbance(steps)])
+        if "disturbances" in hostile
+        else None
+    )
     check("simulate_batch", _core.simulate_batch, kwargs, hostile, finite_result=True)
 
 
@@ -325,8 +469,10 @@ def controller_calls():
         before = c.state.copy()
         if what < 3:
             hostile = sample(["y", "dt"], 2)
-            kwargs = {"y": hostile_array(2) if "y" in hostile else Q_D + rng.normal(size=2) * 10.0 ** rng.integers(-3, 8),
-                      "dt": pick(SCALARS) if "dt" in hostile else 1e-3}
+            kwargs = {
+                "y": hostile_array(2) if "y" in hostile else Q_D + rng.normal(size=2) * 10.0 ** rng.integers(-3, 8),
+                "dt": pick(SCALARS) if "dt" in hostile else 1e-3,
+            }
             out = check("controller.step", c.step, kwargs, hostile, finite_result=True)
             if out is None and not np.array_equal(c.state, before, equal_nan=True):
                 violations.append("controller.step: a refused step changed the state")
@@ -335,8 +481,12 @@ def controller_calls():
         elif what == 4:
             check("controller.reset", c.reset, {"y0": pick([None, Q_D, hostile_array(2)])}, {"y0"})
         else:
-            check("controller.state_bound", lambda state_bound: setattr(c, "state_bound", state_bound),
-                  {"state_bound": pick(SCALARS)}, {"state_bound"})
+            check(
+                "controller.state_bound",
+                lambda state_bound: setattr(c, "state_bound", state_bound),
+                {"state_bound": pick(SCALARS)},
+                {"state_bound"},
+            )
         c.state_bound = 1e6
     check("controller.step (after)", c.step, {"y": Q_D, "dt": 1e-3}, set(), finite_result=True)
 
@@ -346,22 +496,44 @@ def known_crashers():
     reg = regulator()
     empty = _core.DahlFriction.__new__(_core.DahlFriction)  # not initialized: pybind11 must refuse it
     cases = [
-        ("simulate steps=2**63-1", _core.simulate, dict(plant=plant_d, controller=reg, x0=V6, dt=1e-3, steps=2**63 - 1)),
-        ("simulate control_every=2**31", _core.simulate,
-         dict(plant=plant_d, controller=reg, x0=V6, dt=1e-3, steps=10, control_every=2**31)),
+        (
+            "simulate steps=2**63-1",
+            _core.simulate,
+            dict(plant=plant_d, controller=reg, x0=V6, dt=1e-3, steps=2**63 - 1),
+        ),
+        (
+            "simulate control_every=2**31",
+            _core.simulate,
+            dict(plant=plant_d, controller=reg, x0=V6, dt=1e-3, steps=10, control_every=2**31),
+        ),
         ("simulate dt=1e-320", _core.simulate, dict(plant=plant_d, controller=reg, x0=V6, dt=1e-320, steps=10)),
         ("simulate dt='a'", _core.simulate, dict(plant=plant_d, controller=reg, x0=V6, dt="a", steps=10)),
         ("simulate dt=None", _core.simulate, dict(plant=plant_d, controller=reg, x0=V6, dt=None, steps=10)),
-        ("simulate 0-row disturbance", _core.simulate,
-         dict(plant=plant_d, controller=reg, x0=V6, dt=1e-3, steps=0, disturbance=np.zeros((0, 6)))),
-        ("batch 0-row disturbance", _core.simulate_batch,
-         dict(plants=[plant_d], controller=reg, x0=np.zeros((1, 6)), dt=1e-3, steps=0,
-              disturbances=[np.zeros((0, 6))])),
-        ("Dahl plant of 3 joints", _core.TwoLinkDahlPlant,
-         dict(arm=arm, friction=_core.DahlFriction(fv=[1.0] * 3, sigma1=[1.0] * 3, fc=[1.0] * 3))),
-        ("LuGre plant of 1 joint", _core.TwoLinkLuGrePlant,
-         dict(arm=arm, friction=_core.LuGreFriction(sigma0=[1.0], sigma1=[1.0], sigma2=[1.0], fc=[1.0], fs=[1.0],
-                                                    vs=[1.0]))),
+        (
+            "simulate 0-row disturbance",
+            _core.simulate,
+            dict(plant=plant_d, controller=reg, x0=V6, dt=1e-3, steps=0, disturbance=np.zeros((0, 6))),
+        ),
+        (
+            "batch 0-row disturbance",
+            _core.simulate_batch,
+            dict(
+                plants=[plant_d], controller=reg, x0=np.zeros((1, 6)), dt=1e-3, steps=0, disturbances=[np.zeros((0, 6))]
+            ),
+        ),
+        (
+            "Dahl plant of 3 joints",
+            _core.TwoLinkDahlPlant,
+            dict(arm=arm, friction=_core.DahlFriction(fv=[1.0] * 3, sigma1=[1.0] * 3, fc=[1.0] * 3)),
+        ),
+        (
+            "LuGre plant of 1 joint",
+            _core.TwoLinkLuGrePlant,
+            dict(
+                arm=arm,
+                friction=_core.LuGreFriction(sigma0=[1.0], sigma1=[1.0], sigma2=[1.0], fc=[1.0], fs=[1.0], vs=[1.0]),
+            ),
+        ),
         ("DahlFriction of 0 joints", _core.DahlFriction, dict(fv=[], sigma1=[], fc=[])),
         ("plant of an uninitialized friction", _core.TwoLinkDahlPlant, dict(arm=arm, friction=empty)),
         ("step y=(1e300, 1e300)", reg.step, dict(y=np.array([1e300, 1e300]), dt=1e-3)),
@@ -373,10 +545,15 @@ def known_crashers():
         check(name, fn, kwargs, hostile, finite_result=True)
     # more than this machine's memory (up to 2**38 bytes, 256 GB): refused by name before anything is allocated
     memory = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    too_big = [("simulate steps=2**31", _core.simulate, dict(plant=plant_d, controller=reg, x0=V6, dt=1e-3, steps=2**31)),
-               ("simulate steps=2**28", _core.simulate, dict(plant=plant_d, controller=reg, x0=V6, dt=1e-3, steps=2**28)),
-               ("batch steps=2**26 x 64 runs", _core.simulate_batch,
-                dict(plants=[plant_d] * 64, controller=reg, x0=np.zeros((64, 6)), dt=1e-3, steps=2**26))]
+    too_big = [
+        ("simulate steps=2**31", _core.simulate, dict(plant=plant_d, controller=reg, x0=V6, dt=1e-3, steps=2**31)),
+        ("simulate steps=2**28", _core.simulate, dict(plant=plant_d, controller=reg, x0=V6, dt=1e-3, steps=2**28)),
+        (
+            "batch steps=2**26 x 64 runs",
+            _core.simulate_batch,
+            dict(plants=[plant_d] * 64, controller=reg, x0=np.zeros((64, 6)), dt=1e-3, steps=2**26),
+        ),
+    ]
     for name, fn, kwargs in too_big if memory < 2**38 else []:
         try:
             fn(**kwargs)
