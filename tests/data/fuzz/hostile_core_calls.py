@@ -27,7 +27,8 @@ np.seterr(all="ignore")  # making hostile values (1e308 * x) is not what is chec
 try:  # a safety net: a regression of the memory check fails with MemoryError, not the OOM killer
     import resource
 
-    resource.setrlimit(resource.RLIMIT_AS, (16 << 30, resource.getrlimit(resource.RLIMIT_AS)[1]))
+    if "asan" not in os.environ.get("LD_PRELOAD", ""):  # AddressSanitizer reserves terabytes of address space
+        resource.setrlimit(resource.RLIMIT_AS, (16 << 30, resource.getrlimit(resource.RLIMIT_AS)[1]))
 except (ImportError, ValueError, OSError):
     pass
 rng = np.random.default_rng(0 if seed == "known" else int(seed))
