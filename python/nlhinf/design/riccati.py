@@ -144,8 +144,13 @@ def riccati_residual(A, R, Q, X) -> np.ndarray:
     numpy.ndarray, shape (n, n)
         F(X) (zero at a solution).
     """
-    A, R, Q, X = (np.asarray(m, dtype=np.float64) for m in (A, R, Q, X))
+    A, R, Q, X = (_matrix(m, name) for m, name in ((A, "A"), (R, "R"), (Q, "Q"), (X, "X")))
     return A.T @ X + X @ A + Q + X @ R @ X
+
+
+def _matrix(value, name: str) -> np.ndarray:
+    """A finite real float64 matrix (complex, bool and object values refused, by name)."""
+    return np.atleast_2d(check.array(value, name))
 
 
 def _rel_residual(A, R, Q, X) -> float:
@@ -170,9 +175,9 @@ def _newton(A, R, Q, X, measure):
         if res < 1e-16:
             break
         acl = A + R @ X
-        if np.max(np.linalg.eigvals(acl).real) >= 0.0:
-            break
-        try:
+        try:  # an overflowing acl or a failed solve ends the refinement (X is verified after it)
+            if np.max(np.linalg.eigvals(acl).real) >= 0.0:
+                break
             delta = sla.solve_continuous_lyapunov(acl.T, -riccati_residual(A, R, Q, X))
         except (np.linalg.LinAlgError, ValueError):
             break
@@ -217,11 +222,16 @@ def solve_game_are(A, Bw, Bu, Q, gamma: float, *, definite: bool, equation: str 
         If γ ≤ 0 or not finite, or a matrix is not finite or has the wrong shape.
     """
     gamma = check.positive(gamma, "gamma")
-    A = np.atleast_2d(np.asarray(A, dtype=np.float64))
+    with np.errstate(all="ignore"):  # overflow at extreme data: checked and reported as a reason
+        return _solve_game_are(A, Bw, Bu, Q, gamma, definite, equation, condition, name)
+
+
+def _solve_game_are(A, Bw, Bu, Q, gamma, definite, equation, condition, name) -> RiccatiSolution:
+    A = _matrix(A, "A")
     n = A.shape[0]
     A = check.array(A, "A", (n, n))
-    Bw = np.atleast_2d(np.asarray(Bw, dtype=np.float64))
-    Bu = np.atleast_2d(np.asarray(Bu, dtype=np.float64))
+    Bw = _matrix(Bw, "Bw")
+    Bu = _matrix(Bu, "Bu")
     Bw = check.array(Bw, "Bw", (n, Bw.shape[-1]))
     Bu = check.array(Bu, "Bu", (n, Bu.shape[-1]))
     Q = check.symmetric_matrix(Q, "Q", n)
@@ -229,6 +239,18 @@ def solve_game_are(A, Bw, Bu, Q, gamma: float, *, definite: bool, equation: str 
     R = 0.5 * (R + R.T)
     H = np.block([[A, R], [-Q, -A.T]])
     nan = math.nan
+
+    def unrepresentable():  # γ⁻²BwBwᵀ or the scaling overflowed: no LAPACK call on inf
+        return RiccatiSolution(equation, condition, False,
+                               f"{condition}: the Hamiltonian of {equation} is not representable in floating point "
+                               f"at γ = {gamma:.3g} (its entries overflow)", None, residual=nan, scaled_residual=nan,
+                               asymmetry=nan, min_eig=nan, max_eig=nan, closed_loop=None,
+                               closed_loop_eigenvalues=np.array([], dtype=complex),
+                               hamiltonian_eigenvalues=np.array([], dtype=complex), axis_gap=nan, cond_U1=math.inf,
+                               newton_steps=0)
+
+    if not np.all(np.isfinite(H)):
+        return unrepresentable()
 
     # Symplectic diagonal scaling x = T x̃ (powers of 2, so exact): H̃ = diag(T⁻¹, T) H diag(T, T⁻¹)
     # is the Hamiltonian of Ã = T⁻¹AT, R̃ = T⁻¹RT⁻¹, Q̃ = TQT, and X = T⁻¹ X̃ T⁻¹. T is the
@@ -239,6 +261,8 @@ def solve_game_are(A, Bw, Bu, Q, gamma: float, *, definite: bool, equation: str 
     Rt = R / t[:, None] / t[None, :]
     Qt = Q * t[:, None] * t[None, :]
     Ht = np.block([[At, Rt], [-Qt, -At.T]])
+    if not np.all(np.isfinite(Ht)):
+        return unrepresentable()
     h_norm = max(np.linalg.norm(Ht, 1), np.finfo(float).tiny)
     ham_eigs = np.linalg.eigvals(Ht)  # similar to H
     gap = float(np.min(np.abs(ham_eigs.real)) / h_norm)
@@ -256,7 +280,11 @@ def solve_game_are(A, Bw, Bu, Q, gamma: float, *, definite: bool, equation: str 
                     f"(min |Re λ| / ‖H‖ = {gap:.2e}); no stabilizing {name} exists")
 
     # Ordered real Schur form of the scaled H̃: the stable block first.
-    _, V, sdim = sla.schur(Ht, output="real", sort="lhp")
+    try:
+        _, V, sdim = sla.schur(Ht, output="real", sort="lhp")
+    except (np.linalg.LinAlgError, ValueError) as exc:  # reordering failed: eigenvalues at the axis
+        return fail(f"the ordered Schur form of the Hamiltonian of {equation} failed ({exc}; "
+                    f"min |Re λ| / ‖H‖ = {gap:.2e}): eigenvalues at the imaginary axis to working precision")
     if sdim != n:
         return fail(f"the Hamiltonian of {equation} has {sdim} stable eigenvalues, not {n} "
                     f"(min |Re λ| / ‖H‖ = {gap:.2e}); no stabilizing {name} exists")
@@ -279,6 +307,8 @@ def solve_game_are(A, Bw, Bu, Q, gamma: float, *, definite: bool, equation: str 
     X, steps = _newton(A, R, Q, Xt / t[:, None] / t[None, :], _rel_residual)
     steps += steps_t
 
+    if not np.all(np.isfinite(X)):
+        return fail(f"{name} is not finite", cond_U1=cond_u1, newton_steps=steps)
     acl = A + R @ X
     cl_eigs = np.linalg.eigvals(acl)
     x_eigs = np.linalg.eigvalsh(X)
@@ -340,10 +370,11 @@ def solve_state_feedback_are(A1, B1, B2, C1, gamma: float, eps: float) -> Riccat
     """
     gamma = check.positive(gamma, "gamma")
     eps = check.nonnegative(eps, "eps")
-    A1 = np.atleast_2d(np.asarray(A1, dtype=np.float64))
-    C1 = np.atleast_2d(np.asarray(C1, dtype=np.float64))
-    Q = C1.T @ C1 + eps * np.eye(A1.shape[0])
-    return solve_game_are(A1, np.atleast_2d(B1), np.atleast_2d(B2), Q, gamma, definite=eps > 0.0,
+    A1 = _matrix(A1, "A1")
+    C1 = _matrix(C1, "C1")
+    with np.errstate(all="ignore"):  # an overflowing Q is refused by name in solve_game_are
+        Q = C1.T @ C1 + eps * np.eye(A1.shape[0])
+    return solve_game_are(A1, _matrix(B1, "B1"), _matrix(B2, "B2"), Q, gamma, definite=eps > 0.0,
                           equation="(13)", condition="C1", name="P")
 
 
@@ -377,14 +408,15 @@ def solve_observer_are(A1, B1, B2, C2, P, gamma: float, eps: float) -> RiccatiSo
     """
     gamma = check.positive(gamma, "gamma")
     eps = check.nonnegative(eps, "eps")
-    A1 = np.atleast_2d(np.asarray(A1, dtype=np.float64))
+    A1 = _matrix(A1, "A1")
     n = A1.shape[0]
-    B1 = np.atleast_2d(np.asarray(B1, dtype=np.float64))
-    B2 = np.atleast_2d(np.asarray(B2, dtype=np.float64))
-    C2 = np.atleast_2d(np.asarray(C2, dtype=np.float64))
+    B1 = _matrix(B1, "B1")
+    B2 = _matrix(B2, "B2")
+    C2 = _matrix(C2, "C2")
     P = check.symmetric_matrix(P, "P", n)
-    a_eps = A1 + B1 @ B1.T @ P / gamma**2
-    Q = B1 @ B1.T + eps * np.eye(n)
+    with np.errstate(all="ignore"):  # overflow: a Hamiltonian that is not representable, reported so
+        a_eps = A1 + B1 @ B1.T @ P / gamma**2
+        Q = B1 @ B1.T + eps * np.eye(n)
     sol = solve_game_are(a_eps.T, P @ B2, C2.T, Q, gamma, definite=eps > 0.0,
                          equation="(14)", condition="C2", name="Z")
     if sol.closed_loop is None:
