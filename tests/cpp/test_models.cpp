@@ -201,15 +201,19 @@ TEST(LuGreFriction, ExponentialUpdateIsExactForConstantVelocity) {
   }
 }
 
-TEST(LuGreFriction, ExponentialUpdateWithLinearVelocityMatchesAFineIntegration) {
-  // ż = v(t) − a z + w2, v linear from v0 to v1 over h, a frozen at a(v1): integrate that
-  // linear ODE with 1e5 tiny RK4 steps and compare.
-  const LuGreFriction<1> f(Vec<1>::Constant(2e3), Vec<1>::Zero(), Vec<1>::Zero(), Vec<1>::Constant(1.0),
+TEST(LuGreFriction, ExponentialUpdateIsExactWhileAJointSlidesWithLinearVelocity) {
+  // With FS = FC (g constant) and w2 = 0, ż = |v|(sign v − σ0 z / FC) is linear with constant
+  // coefficients in the distance travelled, so for v(t) linear without a sign change the
+  // update at the mid-point velocity is exact. Reference: the true ODE (a(v(t)) varying) by
+  // 1e5 tiny RK4 steps.
+  const LuGreFriction<1> f(Vec<1>::Constant(2e3), Vec<1>::Zero(), Vec<1>::Zero(), Vec<1>::Constant(1.5),
                            Vec<1>::Constant(1.5), Vec<1>::Constant(0.05));
-  for (const auto& [v0, v1] : {std::pair{0.0, 1e-4}, {0.2, -0.1}, {1.0, 1.5}, {-0.3, -0.29}}) {
-    const double h = 1e-3, vm = v1;
-    const double a = 2e3 * std::abs(vm) / (1.0 + 0.5 * std::exp(-(vm / 0.05) * (vm / 0.05)));
-    auto rate = [&](double t, double z) { return v0 + (v1 - v0) * t / h - a * z + 0.02; };
+  for (const auto& [v0, v1] : {std::pair{1e-4, 2e-3}, {0.2, 0.1}, {1.0, 1.5}, {-0.3, -0.29}}) {
+    const double h = 1e-3;
+    auto rate = [&](double t, double z) {
+      const double v = v0 + (v1 - v0) * t / h;
+      return v - 2e3 * std::abs(v) / 1.5 * z;
+    };
     double z = -4e-4;
     const int substeps = 100000;
     const double k = h / substeps;
@@ -220,19 +224,19 @@ TEST(LuGreFriction, ExponentialUpdateWithLinearVelocityMatchesAFineIntegration) 
       z += k / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
     }
     Vec<1> zu = Vec<1>::Constant(-4e-4);
-    f.advance(Vec<1>::Constant(v0), Vec<1>::Constant(v1), Vec<1>::Constant(0.02), h, zu);
-    EXPECT_NEAR(zu[0], z, 1e-13 + 1e-10 * std::abs(z)) << "v0 = " << v0 << ", v1 = " << v1;
+    f.advance(Vec<1>::Constant(v0), Vec<1>::Constant(v1), Vec<1>::Zero(), h, zu);
+    EXPECT_NEAR(zu[0], z, 1e-14 + 1e-10 * std::abs(z)) << "v0 = " << v0 << ", v1 = " << v1;
   }
 }
 
 TEST(LuGreFriction, ExponentialUpdateLimits) {
   const Vec<1> zero = Vec<1>::Zero();
-  // a → 0 (v = 0 at the end, where a is frozen): the trapezoid z + h (v0 + v1)/2 + h w2.
+  // a → 0 (the mid-point velocity is 0): z + h ((v0 + v1)/2 + w2).
   const LuGreFriction<1> f(Vec<1>::Constant(1e5), zero, zero, Vec<1>::Constant(1.0), Vec<1>::Constant(1.0),
                            Vec<1>::Constant(0.01));
   Vec<1> z = Vec<1>::Constant(1e-5);
-  f.advance(Vec<1>::Constant(0.3), Vec<1>::Constant(0.0), Vec<1>::Constant(0.1), 1e-3, z);
-  EXPECT_NEAR(z[0], 1e-5 + 1e-3 * 0.15 + 1e-3 * 0.1, 1e-18);
+  f.advance(Vec<1>::Constant(-0.3), Vec<1>::Constant(0.3), Vec<1>::Constant(0.1), 1e-3, z);
+  EXPECT_NEAR(z[0], 1e-5 + 1e-3 * 0.1, 1e-18);
   // a → ∞ (a h = 1e5): z → v/a (the steady deflection), whatever z was.
   z = Vec<1>::Constant(0.5);
   f.advance(Vec<1>::Constant(1.0), Vec<1>::Constant(1.0), zero, 1.0, z);
