@@ -1,7 +1,8 @@
 """Diagnosis before any Riccati equation: is the synthesis model stabilizable and detectable?
 
-A PBH test of (A1, B2) and (C2, A1): an uncontrollable or undetectable mode on or right of the
-imaginary axis makes every γ fail (γ* = ∞). It is reported at once as
+A PBH test of (A1, B2) and (C2, A1) of the synthesis model, the augmented one (with σ) under
+integral action: an uncontrollable or undetectable mode on or right of the imaginary axis makes
+every γ fail (γ* = ∞). It is reported at once as
 :class:`~nlhinf.errors.InfeasibleProblemError` naming the modes — for the literal friction plant
 (v̄ = 0) the conserved quantity (Dahl: F − σ1(q − q_d)) and the remedy v̄ > 0 (formulation §4).
 """
@@ -57,7 +58,7 @@ def _conserved_friction_joints(model: LinearModel) -> list[int]:
     scale = max(np.linalg.norm(model.A1, 2), 1.0)
     for i in range(n):
         sigma = model.friction_rate_v[i]
-        ell = np.zeros(3 * n)
+        ell = np.zeros(model.nx)  # (e, v, s) and, with integral action, a zero σ block
         ell[i] = -sigma
         ell[2 * n + i] = 1.0
         if (np.linalg.norm(ell @ model.A1) <= PBH_TOL * scale * np.linalg.norm(ell)

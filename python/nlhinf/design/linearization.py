@@ -7,6 +7,24 @@ linearization of the paper, whose friction states carry a conserved quantity (fo
 
 Everything here is analytic: M(q_d) and ∂G/∂q(q_d) come from the arm (the C++ core), the friction
 blocks from the friction model; no finite differences.
+
+The general (weighted) problem (formulation §10, :class:`~nlhinf.design.weights.Weights`) is brought
+into the standard form of (13)–(14) (assumption A3) by scaling, so the same Riccati machinery
+applies unchanged:
+
+- the synthesis state is x = (e, v, s) or, with integral action, x = (e, v, s, σ) with σ̇ = e
+  (the model integrates the true error; no disturbance enters σ̇);
+- w = (w0, w1, w2) or (w0, w1, w2, w3) of unit size: B1 = g1 · diag(W_n, W_d, W_f) (the w0
+  columns are zero: w0 enters only y), and zero columns for w3;
+- ũ = W_u u: B2 = g2 W_u⁻¹, so that z = C1 x + D12 ũ with D12 = [I; 0] and D12ᵀC1 = 0;
+  C1 = [0; W_e E; W_v V; W_i Σ] (the W_v rows only when some W_v > 0, the W_i rows only with
+  integral action);
+- the measurement scaled by W_n⁻¹, ỹ = W_n⁻¹(y − q_d) = W_n⁻¹ e + w0, and with integral action
+  also δ⁻¹(σ + δ w3) = δ⁻¹σ + w3: C2 = [W_n⁻¹ E; δ⁻¹ Σ], D21 = [I 0 0 0; 0 0 0 I], so
+  D21 D21ᵀ = I and B1 D21ᵀ = 0.
+
+With the paper's weights (W_u = 1, W_e = ρ, W_v = W_i = 0, W_n = W_d = W_f = 1) every matrix is
+the paper's, bit for bit.
 """
 
 from __future__ import annotations
@@ -16,6 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .problem import Problem
+from .weights import JointWeights
 
 
 def _readonly(a) -> np.ndarray:
@@ -28,17 +47,23 @@ def _readonly(a) -> np.ndarray:
 class LinearModel:
     """The linear plant (7) used for synthesis, with labels.
 
-    ``ẋ = A1 x + B1 w + B2 u``, ``z = C1 x + D12 u``, ``y − q_d = C2 x + D21 w``, x = (e, v, s),
-    w = (w0, w1, w2). The arrays are read-only.
+    ``ẋ = A1 x + B1 w + B2 ũ``, ``z = C1 x + D12 ũ``, ``ỹ = C2 x + D21 w``, x = (e, v, s) (with
+    integral action (e, v, s, σ)), w = (w0, w1, w2) (with integral action also w3), in the
+    standard form of the module docstring: ũ = W_u u, ỹ the scaled measurement. With the
+    paper's weights ũ = u and ỹ = y − q_d. The arrays are read-only.
 
     Attributes
     ----------
     problem : Problem
-        The problem linearized (plant, q_d, ρ, ε, v̄).
+        The problem linearized (plant, q_d, weights, ε, v̄).
     A1, B1, B2, C1, C2, D12, D21 : numpy.ndarray
-        The matrices of (8), A1 with the synthesis leak of §5.
+        The matrices of (8) in standard form, A1 with the synthesis leak of §5.
     A1_literal, B1_literal : numpy.ndarray
         A1 and B1 without the leak (the literal linearization of the paper, §3).
+    weights : JointWeights
+        The weights per joint.
+    integral : bool
+        Whether x carries the integrator σ (the last n states).
     leak : numpy.ndarray, shape (n,)
         Λ [1/s], the diagonal of −∂ṡ/∂s at v̄.
     friction_rate_v : numpy.ndarray, shape (n,)
@@ -59,6 +84,8 @@ class LinearModel:
     B1_literal: np.ndarray
     leak: np.ndarray
     friction_rate_v: np.ndarray
+    weights: JointWeights
+    integral: bool
     state_labels: tuple
     disturbance_labels: tuple
     input_labels: tuple
@@ -72,8 +99,18 @@ class LinearModel:
 
     @property
     def nx(self) -> int:
-        """Number of states, 3n."""
+        """Number of states, 3n (4n with integral action)."""
         return self.A1.shape[0]
+
+    @property
+    def plant_states(self) -> slice:
+        """The plant's states (e, v, s) within x: the first 3n."""
+        return slice(0, 3 * self.dof)
+
+    @property
+    def B2_physical(self) -> np.ndarray:
+        """g2 at the linearization, the input matrix of the physical u (= B2 W_u)."""
+        return self.B2 * self.weights.u[None, :]
 
     @property
     def q_d(self) -> tuple:
@@ -120,6 +157,7 @@ def linearize(problem: Problem) -> LinearModel:
         raise TypeError(f"problem={problem!r}: must be a Problem")
     n = problem.dof
     plant, q_d = problem.plant, np.array(problem.q_d)
+    wt = problem.joint_weights
     m_inv = np.linalg.inv(plant.arm.mass(q_d))
     k_d = plant.arm.gravity_jacobian(q_d)
     at_v_bar = plant.friction.linear_blocks(problem.v_bar_vector)
@@ -128,21 +166,59 @@ def linearize(problem: Problem) -> LinearModel:
 
     zero, eye = np.zeros((n, n)), np.eye(n)
     b2 = np.vstack([zero, m_inv, zero])
-    c1 = np.block([[zero, zero, zero], [problem.rho * eye, zero, zero]])
-    d12 = np.vstack([eye, zero])
-    c2 = np.hstack([eye, zero, zero])
+    # Disturbance weights as column scalings (exact for unit weights): B1 = g1 diag(W_n, W_d, W_f).
+    w_in = np.concatenate([wt.noise, wt.torque, wt.friction])
+    b1, b1_lit = b1 * w_in[None, :], b1_lit * w_in[None, :]
+    b2 = b2 / wt.u[None, :]                       # ũ = W_u u
+    c1_rows = [np.hstack([zero, zero, zero]), np.hstack([np.diag(wt.e), zero, zero])]
+    if wt.velocity_rows:
+        c1_rows.append(np.hstack([zero, np.diag(wt.v), zero]))
+    c1 = np.vstack(c1_rows)
+    c2 = np.hstack([np.diag(1.0 / wt.noise), zero, zero])   # ỹ = W_n⁻¹(y − q_d)
     d21 = np.hstack([eye, zero, zero])
 
     j = range(1, n + 1)
     s = plant.friction.state_name
+    states = [f"{b}{i}" for b in ("e", "v", s) for i in j]
+    disturbances = [f"w{k}_{i}" for k in (0, 1, 2) for i in j]
+    outputs = [f"z_u{i}" for i in j] + [f"z_e{i}" for i in j] + ([f"z_v{i}" for i in j] if wt.velocity_rows else [])
+    measurements = [f"y{i}" for i in j]
+    if wt.integral:
+        # x = (e, v, s, σ), σ̇ = e; w3 measures σ as σ + δ w3; z gains W_i σ.
+        a1, a_lit = _augment(a1, n), _augment(a_lit, n)
+        b1, b1_lit = _pad(b1, n), _pad(b1_lit, n)
+        b2 = np.vstack([b2, zero])
+        c1 = np.vstack([np.hstack([c1, np.zeros((c1.shape[0], n))]), np.hstack([zero, zero, zero, np.diag(wt.i)])])
+        c2 = np.block([[c2, zero], [zero, zero, zero, eye / wt.delta]])
+        d21 = np.block([[d21, zero], [zero, zero, zero, eye]])
+        states += [f"sigma{i}" for i in j]
+        disturbances += [f"w3_{i}" for i in j]
+        outputs += [f"z_i{i}" for i in j]
+        measurements += [f"sigma{i}" for i in j]
+    d12 = np.vstack([eye, np.zeros((c1.shape[0] - n, n))])
+
     return LinearModel(
         problem=problem,
         A1=_readonly(a1), B1=_readonly(b1), B2=_readonly(b2), C1=_readonly(c1), C2=_readonly(c2),
         D12=_readonly(d12), D21=_readonly(d21), A1_literal=_readonly(a_lit), B1_literal=_readonly(b1_lit),
         leak=_readonly(-at_v_bar["rate_s"]), friction_rate_v=_readonly(at_v_bar["rate_v"]),
-        state_labels=tuple(f"{b}{i}" for b in ("e", "v", s) for i in j),
-        disturbance_labels=tuple(f"w{k}_{i}" for k in (0, 1, 2) for i in j),
-        input_labels=tuple(f"u{i}" for i in j),
-        output_labels=tuple(f"z_u{i}" for i in j) + tuple(f"z_e{i}" for i in j),
-        measurement_labels=tuple(f"y{i}" for i in j),
+        weights=wt, integral=wt.integral,
+        state_labels=tuple(states), disturbance_labels=tuple(disturbances),
+        input_labels=tuple(f"u{i}" for i in j), output_labels=tuple(outputs),
+        measurement_labels=tuple(measurements),
     )
+
+
+def _augment(a: np.ndarray, n: int) -> np.ndarray:
+    """A of (e, v, s) → A of (e, v, s, σ) with σ̇ = e."""
+    out = np.zeros((4 * n, 4 * n))
+    out[:3 * n, :3 * n] = a
+    out[3 * n:, :n] = np.eye(n)
+    return out
+
+
+def _pad(b: np.ndarray, n: int) -> np.ndarray:
+    """B1 of (w0, w1, w2) → B1 of (w0, w1, w2, w3) with a zero σ row and zero w3 columns."""
+    out = np.zeros((4 * n, 4 * n))
+    out[:3 * n, :3 * n] = b
+    return out

@@ -1,8 +1,9 @@
 """The synthesis problem: one object that designs, regulators and reports refer to.
 
 A :class:`Problem` holds the plant the design is for, the target q_d and the weights of the
-paper's H∞ problem: ρ in z = [u; ρ (q − q_d)] (28), ε of (13)–(14) and the joint speed v̄ of the
-describing-function leak that makes the problem well posed (formulation §5).
+H∞ problem: ρ in the paper's z = [u; ρ (q − q_d)] (28) or, in general, the :class:`Weights` on
+both sides (formulation §10), ε of (13)–(14) and the joint speed v̄ of the describing-function
+leak that makes the problem well posed (formulation §5).
 """
 
 from __future__ import annotations
@@ -14,6 +15,10 @@ import numpy as np
 from .. import _validate as check
 from ..errors import ParameterError
 from ..models.plant import PAPER_Q_DESIRED, Plant
+from .weights import JointWeights, Weights
+
+#: ρ of the paper's study (1.45): the default error weight.
+PAPER_RHO = 1.45
 
 #: Largest accepted ρ and v̄: beyond it ρ² (in C1ᵀC1) or the leak are not representable sensibly.
 WEIGHT_MAX = 1e100
@@ -30,12 +35,30 @@ class Problem:
     q_d : array_like, shape (n,)
         Target joint positions [rad], finite.
     rho : float, optional
-        Weight of the position error in z = [u; ρ e]; in (0, 1e100]. Default 1.45 (the paper's).
+        Weight of the position error in z = [u; ρ e]; in (0, 1e100]. Default 1.45 (the paper's),
+        unless ``weights.e`` is given (then leave rho out: the error weight is given once).
     eps : float, optional
         ε ≥ 0 of (13)–(14). Default 0.8 (the paper's).
     v_bar : float or array_like of shape (n,), optional
         Joint speed [rad/s] of the describing-function leak Λ of the friction model, ≥ 0.
         Default 0.05. 0 is the literal paper, for which no γ works (formulation §4).
+    weights : Weights, optional
+        The general problem's weights (performance output, disturbance inputs, integral action;
+        formulation §10). Default: the paper's, ``Weights()`` with W_e = ρ.
+
+    Attributes
+    ----------
+    rho : float or None
+        The error weight when it is one number for every joint (ρ of the paper), else None.
+    joint_weights : JointWeights
+        The weights per joint, W_e resolved.
+
+    Raises
+    ------
+    ParameterError
+        A value out of range, a weight of the wrong length, or ρ given twice (rho and weights.e).
+    TypeError
+        plant not a Plant, weights not a Weights.
 
     Examples
     --------
@@ -47,19 +70,31 @@ class Problem:
 
     plant: Plant
     q_d: tuple
-    rho: float = 1.45
+    rho: float | None = None
     eps: float = 0.8
     v_bar: float | tuple = 0.05
+    weights: Weights | None = None
 
     def __post_init__(self):
         if not isinstance(self.plant, Plant):
             raise TypeError(f"plant={self.plant!r}: must be a Plant")
         n = self.plant.dof
         object.__setattr__(self, "q_d", tuple(check.vector(self.q_d, "q_d", n).tolist()))
-        rho = check.positive(self.rho, "rho")
-        if rho > WEIGHT_MAX:
-            raise ParameterError("rho", rho, f"must be <= {WEIGHT_MAX:g} (ρ² must be representable)")
+        weights = Weights() if self.weights is None else self.weights
+        if not isinstance(weights, Weights):
+            raise TypeError(f"weights={weights!r}: must be a Weights (nlhinf.Weights)")
+        if self.rho is not None or weights.e is None:
+            rho = PAPER_RHO if self.rho is None else check.positive(self.rho, "rho")
+            if rho > WEIGHT_MAX:
+                raise ParameterError("rho", rho, f"must be <= {WEIGHT_MAX:g} (ρ² must be representable)")
+            if weights.e is not None:
+                raise ParameterError("rho", rho, "the error weight is given twice: give rho or weights.e, not both")
+        joint = weights.resolve(n, rho if weights.e is None else None)
+        if weights.e is not None:
+            rho = float(joint.e[0]) if np.all(joint.e == joint.e[0]) and joint.e[0] > 0.0 else None
         object.__setattr__(self, "rho", rho)
+        object.__setattr__(self, "weights", weights)
+        object.__setattr__(self, "joint_weights", joint)
         object.__setattr__(self, "eps", check.nonnegative(self.eps, "eps"))
         if np.ndim(self.v_bar) == 0:
             v_bar = check.nonnegative(self.v_bar, "v_bar")
@@ -103,6 +138,23 @@ class Problem:
 
         return synthesize(self, gamma)
 
+    @property
+    def paper_form(self) -> bool:
+        """The paper's problem: z = [u; ρ e], unit disturbance weights, no integrator."""
+        return self.joint_weights.paper_form
+
+    @property
+    def integral(self) -> bool:
+        """Integral action (some W_i > 0): the synthesis state carries σ = ∫(q − q_d) dt."""
+        return self.joint_weights.integral
+
+    def with_weights(self, weights: Weights) -> "Problem":
+        """The same plant, target, ε and v̄ with other weights."""
+        return Problem(self.plant, self.q_d, eps=self.eps, v_bar=self.v_bar, weights=weights,
+                       rho=None if weights.e is not None else self.rho)
+
     def __repr__(self) -> str:
+        rho = "None" if self.rho is None else f"{self.rho:g}"
+        extra = "" if self.paper_form else f", weights={self.joint_weights!r}"
         return (f"Problem(plant={type(self.plant.arm).__name__}+{type(self.plant.friction).__name__}, q_d={self.q_d}, "
-                f"rho={self.rho:g}, eps={self.eps:g}, v_bar={self.v_bar})")
+                f"rho={rho}, eps={self.eps:g}, v_bar={self.v_bar}{extra})")
