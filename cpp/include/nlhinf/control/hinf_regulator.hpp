@@ -1,24 +1,63 @@
-// The nonlinear H∞ observer-based output feedback (paper (33)–(34), formulation §7): a controller
+// The nonlinear H∞ observer-based output feedback (paper (33)–(34), formulation §7), generalized
+// to the weighted problem with integral action (formulation §10): a controller
 // (control/controller.hpp) built on a nominal Plant<Arm, Friction>.
 //
-//   ξ̇ = f1(ξ) + f2(ξ) + [γ⁻² g1(ξ)g1(ξ)ᵀ − g2(ξ)g2(ξ)ᵀ] P ξ + Z C2ᵀ (y − q_d − h2(ξ))   (33)
-//   u  = −g2(ξ)ᵀ P ξ,      τ = G(q_d) + u                                             (34),(27)
+// The weighted problem in the form (1) of the paper. Per-joint diagonal weights: W_u (control),
+// W_e, W_v, W_i (error, velocity, integral; they shape P only), W_n (sensor noise), W_d (torque
+// disturbance), W_f (friction disturbance). With integral action the state is x = (e, v, s, σ),
+// σ̇ = e; w = (w0, w1, w2[, w3]) of unit size; ũ = W_u u:
 //
-// ξ = (ê, v̂, ŝ). The observer carries the full nonlinear nominal model, friction included:
-// f1 + f2 is the nominal plant's rhs at τ = G(q_d), w = 0, and g1, g2 are the plant's (see
-// plant.hpp). With s = Pξ split as (s_e, s_v, s_s) and D = ∂F/∂w2:
-//   γ⁻² g1g1ᵀ s − g2g2ᵀ s = [0 ; M⁻¹((γ⁻² − 1) M⁻¹ s_v − γ⁻² D w) ; γ⁻² w],  w = s_s − D M⁻¹ s_v
-//   u = −M⁻¹ s_v.
-// With Dahl friction D = 0, which is the paper's g1.
+//   ẋ = f1(x) + f2(x) + g̃1(x) w + g̃2(x) ũ,   g̃1 = g1 · diag(W_n, W_d, W_f[, δ]) (w0, w3 columns 0),
+//                                              g̃2 = g2 W_u⁻¹                                   (1)
+//   z = h1(x) + k12 ũ,   h1 = [0; W_e e; W_v v; W_i σ],  k12 = [I; 0]                         (28)
+//   ỹ = h̃2(x) + k21 w,   ỹ = [W_n⁻¹(y − q_d); δ⁻¹ σ_meas],  h̃2 = [W_n⁻¹ e; δ⁻¹ σ],
+//                        k21 = [I 0 0 0; 0 0 0 I]                                             (29)
 //
-// ξ advances by RK4 at the controller period with y held. A stiff friction model in the
-// controller's own model (LuGre with realistic σ0) makes the observer stiff too: keep such a
-// controller's period well below 2.8/Λ or design it on a Dahl model (formulation §5).
+// A3 holds as in the paper (h1ᵀk12 = 0, k12ᵀk12 = I, k21 g̃1ᵀ = 0 because the w0 and w3 columns
+// of g̃1 are zero, k21 k21ᵀ = I), so (13)–(14) on the linearization (A1, B̃1 = g̃1(0), B̃2 = g̃2(0),
+// C1 = ∂h1, C̃2 = ∂h̃2) give P and Z, and the paper's regulator (33)–(34) reads, with these
+// substitutions,
+//
+//   ξ̇ = f1(ξ) + f2(ξ) + [γ⁻² g̃1 g̃1ᵀ − g̃2 g̃2ᵀ](ξ) P ξ + Z C̃2ᵀ (ỹ − h̃2(ξ))                   (33)
+//   ũ = −g̃2(ξ)ᵀ P ξ,   i.e.   u = W_u⁻¹ ũ = −W_u⁻² g2(ξ)ᵀ P ξ,   τ = G(q_d) + u             (34),(27)
+//
+// Since g̃2 g̃2ᵀ P ξ = −g2 u, the −g̃2g̃2ᵀPξ term is g2 times the control: the observer is driven by
+// the torque. What this class adds to (33)–(34), each outside the H∞ argument of the paper:
+//
+// 1. Exact integrator (δ → 0). The regulator integrates the measured error exactly, σ̇ = y − q_d,
+//    and uses this σ in place of its estimate σ̂: the δ⁻¹(σ − σ̂) innovation is then zero and only
+//    the y-columns of Z C̃2ᵀ remain, L = Z[:3n, :n] W_n⁻², on y − q_d − ê. ξ = (ê, v̂, ŝ, σ).
+// 2. Applied torque. The observer is driven by the torque actually applied,
+//      ξ̇_(e,v,s) = f1 + f2 at τ = G(q_d)  +  g2 (τ_a − G(q_d))  +  γ⁻² g̃1 g̃1ᵀ P ξ  +  L (y − q_d − ê),
+//    τ_a = sat(τ_c) with τ_c = G(q_d) + u (+ F(v̂, ŝ) with friction compensation) and sat the
+//    clip to ±torque_limit. Unsaturated and uncompensated, τ_a − G(q_d) = u and this is (33).
+// 3. Friction compensation (optional): τ_c = G(q_d) + u + F(v̂, ŝ), the nominal model's friction
+//    torque at the estimate (w2 = 0). No H∞ bound is claimed for it.
+// 4. Anti-windup by conditional integration: σ_j stops integrating while the torque is clipped
+//    (τ_c,i ≠ τ_a,i) on a joint i that integrating σ_j would drive further past its limit,
+//    i.e. (τ_c,i − τ_a,i)·(∂u_i/∂σ_j)·(y_j − q_d,j) > 0 with ∂u/∂σ = −W_u⁻² M⁻¹(q_d + ê) P_vσ
+//    (exact: u is linear in σ). It has no parameter to tune, never changes the loop while no
+//    joint saturates, and keeps σ constant for as long as the torque sits at a limit that the
+//    error pushes against (back-calculation would need a gain and still lets σ move).
+//
+// With Dahl friction (D = ∂F/∂w2 = 0) and s = Pξ split as (s_e, s_v, s_s[, s_σ]), a = M⁻¹ s_v:
+//   γ⁻² g̃1g̃1ᵀ s = [0; γ⁻² M⁻¹ W_d² a; γ⁻² W_f² s_s; 0],   u = −W_u⁻² a.
+// With LuGre (D = σ1): w = s_s − D a and γ⁻² g̃1g̃1ᵀ s = [0; γ⁻² M⁻¹(W_d² a − D W_f² w); γ⁻² W_f² w; 0].
+// The paper's design is W_u = W_n = W_d = W_f = 1, no integrator, no limit, no compensation: then
+// every operation is the one of (33)–(34) as before this generalization (the same bits).
+//
+// ξ advances by RK4 at the controller period with y held; u, τ_c, τ_a and the integration
+// mask are evaluated at every stage (the continuous-time controller, discretized). The torque
+// returned by step() is τ_a at ξ_k. A stiff friction model in the controller's own model (LuGre
+// with realistic σ0) makes the observer stiff too: keep such a controller's period well below
+// 2.8/Λ or design it on a Dahl model (formulation §5).
 #pragma once
+
+#include <limits>
+#include <string>
 
 #include "nlhinf/control/controller.hpp"
 #include "nlhinf/plant.hpp"
-#include "nlhinf/sim/rk4.hpp"
 
 namespace nlhinf {
 
@@ -27,92 +66,211 @@ class HinfRegulator {
  public:
   using Nominal = PlantT;
   static constexpr int dof = PlantT::dof;
-  static constexpr int nx = PlantT::nx;
+  static constexpr int nx = PlantT::nx;           // plant states (e, v, s): 3n
+  static constexpr int max_nx = times(4, dof);    // with the integrator: 4n
   using JointVec = typename PlantT::JointVec;
-  using State = typename PlantT::State;
-  using Gain = Mat<nx>;
+  using JointMat = typename PlantT::JointMat;
+  using PlantState = typename PlantT::State;
+  // The regulator state ξ = (ê, v̂, ŝ) or (ê, v̂, ŝ, σ): 3n or 4n entries, stored inline (no heap)
+  // for a fixed joint count.
+  using State = Eigen::Matrix<double, Dynamic, 1, Eigen::ColMajor, max_nx, 1>;
+  using Gain = Eigen::Matrix<double, Dynamic, Dynamic, Eigen::ColMajor, max_nx, max_nx>;
+  using Injection = Eigen::Matrix<double, nx, dof>;  // 3n × n
 
-  struct Data {
-    State xi, s;
-    JointVec tau, Minv_sv, innovation, w;
-    typename PlantT::Data plant;
-    typename PlantT::Disturbance no_disturbance;
-    Rk4<nx> rk4;
-    explicit Data(const HinfRegulator& r)
-        : xi(State::Zero(r.state_size())), s(r.state_size()), tau(r.nv()), Minv_sv(r.nv()), innovation(r.nv()),
-          w(r.nv()), plant(r.nominal_.createData()),
-          no_disturbance(PlantT::Disturbance::Zero(r.state_size())), rk4(r.state_size()) {}
+  enum class InitialEstimate { zero, measurement };
+
+  // What the regulator needs beyond P, Z, γ and q_d: the input-side weights (the output-side
+  // ones, W_e, W_v, W_i, only shape P), the actuator limits and the options.
+  struct Options {
+    JointVec u_weight, noise_weight, torque_weight, friction_weight;  // W_u > 0, W_n > 0, W_d ≥ 0, W_f ≥ 0
+    JointVec torque_limit;                                             // > 0, inf: none
+    InitialEstimate initial_estimate = InitialEstimate::zero;
+    bool friction_compensation = false;
+    bool anti_windup = true;
+    // The paper's: unit weights, no limit, ξ(0) = 0, no compensation.
+    static Options paper(int n) {
+      Options o;
+      o.u_weight = o.noise_weight = o.torque_weight = o.friction_weight = JointVec::Ones(n);
+      o.torque_limit = JointVec::Constant(n, std::numeric_limits<double>::infinity());
+      return o;
+    }
   };
 
-  // nominal: the controller's model; P, Z: 3n×3n symmetric solutions of (13)/(14); gamma > 0;
-  // q_d: target (n). Throws ArgumentError naming the argument.
+  struct Data {
+    State xi, k1, k2, k3, k4, stage;
+    PlantState s;  // (Pξ)_(e,v,s)
+    JointVec tau, tau_c, tau_a, u, du, a, innovation, w, err, excess;  // tau: step()'s result; the rest scratch
+    JointMat K;
+    typename PlantT::Data plant;
+    typename PlantT::Disturbance no_disturbance;
+    explicit Data(const HinfRegulator& r)
+        : xi(State::Zero(r.state_size())), k1(r.state_size()), k2(r.state_size()), k3(r.state_size()),
+          k4(r.state_size()), stage(r.state_size()), s(r.plant_states()), tau(r.nv()), tau_c(r.nv()),
+          tau_a(r.nv()), u(r.nv()), du(r.nv()), a(r.nv()), innovation(r.nv()), w(r.nv()), err(r.nv()),
+          excess(r.nv()), K(r.nv(), r.nv()), plant(r.nominal_.createData()),
+          no_disturbance(PlantT::Disturbance::Zero(r.plant_states())) {}
+  };
+
+  // The paper's regulator. nominal: the controller's model; P, Z: 3n×3n symmetric solutions of
+  // (13)/(14); gamma > 0; q_d: target (n). Throws ArgumentError naming the argument.
   HinfRegulator(PlantT nominal, const Gain& P, const Gain& Z, double gamma, const JointVec& q_d)
+      : HinfRegulator(std::move(nominal), P, Z, gamma, q_d, Options::paper(q_d.size())) {}
+
+  // The general regulator: P, Z of 3n×3n, or 4n×4n with integral action (state order e, v, s, σ).
+  HinfRegulator(PlantT nominal, const Gain& P, const Gain& Z, double gamma, const JointVec& q_d, const Options& o)
       : nominal_(std::move(nominal)), P_(P), Z_(Z), gamma_(check::positive(gamma, "gamma")),
-        inv_gamma2_(1.0 / (gamma * gamma)), q_d_(q_d) {
-    const int n3 = nominal_.state_size();
-    check::size(P_, n3, n3, "P");
-    check::size(Z_, n3, n3, "Z");
+        inv_gamma2_(1.0 / (gamma * gamma)), q_d_(q_d), options_(o) {
+    const int n = nominal_.nv(), n3 = 3 * n;
+    check::size(q_d_, n, 1, "q_d");
+    check::finite_entries(q_d_, "q_d");
+    if (P_.rows() != n3 && P_.rows() != 4 * n)
+      check::fail("P", "<" + std::to_string(P_.rows()) + "x" + std::to_string(P_.cols()) + " matrix>",
+                  "must be 3n x 3n, or 4n x 4n with integral action (n = " + std::to_string(n) + ")");
+    check::size(P_, P_.rows(), P_.rows(), "P");
+    check::size(Z_, P_.rows(), P_.rows(), "Z");
     check::symmetric(P_, "P");
     check::symmetric(Z_, "Z");
-    check::size(q_d_, nominal_.nv(), 1, "q_d");
-    check::finite_entries(q_d_, "q_d");
     if (!(inv_gamma2_ > 0.0)) check::fail("gamma", check::show(gamma), "must be at most 1e150 (γ⁻² underflows)");
+    check::size(o.u_weight, n, 1, "u_weight");
+    check::size(o.noise_weight, n, 1, "noise_weight");
+    check::size(o.torque_weight, n, 1, "torque_weight");
+    check::size(o.friction_weight, n, 1, "friction_weight");
+    check::size(o.torque_limit, n, 1, "torque_limit");
+    check::positive_entries(o.u_weight, "u_weight");
+    check::positive_entries(o.noise_weight, "noise_weight");
+    check::nonnegative_entries(o.torque_weight, "torque_weight");
+    check::nonnegative_entries(o.friction_weight, "friction_weight");
+    check::limits(o.torque_limit, "torque_limit");
+    integral_ = P_.rows() == 4 * n;
+    u_gain_ = o.u_weight.cwiseAbs2().cwiseInverse();
+    worst_v_ = inv_gamma2_ * o.torque_weight.cwiseAbs2();
+    worst_s_ = inv_gamma2_ * o.friction_weight.cwiseAbs2();
+    check::finite_entries(u_gain_, "u_weight");
+    check::finite_entries(worst_v_, "torque_weight");
+    check::finite_entries(worst_s_, "friction_weight");
+    uniform_ = (worst_v_.array() == worst_v_[0]).all() && (u_gain_.array() == u_gain_[0]).all();
+    P_pp_ = P_.topLeftCorner(n3, n3);
+    L_ = Z_.topLeftCorner(n3, n) * o.noise_weight.cwiseAbs2().cwiseInverse().asDiagonal();  // Z C̃2ᵀ W_n⁻¹, y-columns
+    check::finite_entries(L_, "noise_weight");
+    if (integral_) {
+      P_ps_ = P_.topRightCorner(n3, n);
+      P_vs_ = P_.block(n, n3, n, n);
+    } else {
+      P_ps_ = Injection::Zero(n3, n);
+      P_vs_ = JointMat::Zero(n, n);
+    }
     auto arm_data = nominal_.arm().createData();
     tau_eq_ = nominal_.arm().gravity(arm_data, q_d_);
   }
 
   int nv() const { return nominal_.nv(); }
-  int state_size() const { return nominal_.state_size(); }
-  std::string state_label(int i) const { return block_label("xi_", {"e", "v", PlantT::Friction::state_name}, nv(), i); }
+  int plant_states() const { return nominal_.state_size(); }
+  int state_size() const { return integral_ ? 4 * nv() : 3 * nv(); }
+  std::string state_label(int i) const {
+    if (i >= 3 * nv()) return "xi_sigma" + std::to_string(i - 3 * nv() + 1);
+    return block_label("xi_", {"e", "v", PlantT::Friction::state_name}, nv(), i);
+  }
   Data createData() const { return Data(*this); }
   const JointVec& target() const { return q_d_; }
   const JointVec& equilibrium_torque() const { return tau_eq_; }
 
-  // ξ̇ of (33) for the measured absolute position y (n), into dxi (3n); also writes u(ξ) of (34)
-  // into *u when given (the same bits as control()).
-  template <class DX>
-  void rhs(Data& d, const State& xi, const JointVec& y, Eigen::MatrixBase<DX>& dxi, JointVec* u = nullptr) const {
-    const int n = nv();
-    nominal_.rhs(d.plant, q_d_, xi, tau_eq_, d.no_disturbance, dxi);  // f1(ξ) + f2(ξ), leaves M⁻¹(q_d + ê)
+  // ξ̇ for the measured absolute position y (n), into dxi (state_size()); also writes the applied
+  // torque τ_a(ξ) into *tau when given (what step() returns).
+  void rhs(Data& d, const State& xi, const JointVec& y, State& dxi, JointVec* tau = nullptr) const {
+    const int n = nv(), n3 = 3 * n;
+    const Eigen::Map<const PlantState> xp(xi.data(), n3);
+    Eigen::Map<PlantState> dxp(dxi.data(), n3);
+    nominal_.rhs(d.plant, q_d_, xp, tau_eq_, d.no_disturbance, dxp);  // f1 + f2 at τ = G(q_d); M⁻¹(q_d + ê), F(v̂, ŝ)
     const auto& Minv = d.plant.Minv;
-    d.s.noalias() = P_ * xi;
-    d.Minv_sv.noalias() = Minv * d.s.template segment<dof>(n, n);
-    if (u != nullptr) *u = -d.Minv_sv;
-    auto dv = dxi.template segment<dof>(n, n);
-    auto ds = dxi.template segment<dof>(2 * n, n);
+    d.s.noalias() = P_pp_ * xp;
+    if (integral_) d.s.noalias() += P_ps_ * Eigen::Map<const JointVec>(xi.data() + n3, n);
+    d.a.noalias() = Minv * d.s.template segment<dof>(n, n);
+    d.u = -u_gain_.cwiseProduct(d.a);  // (34): u = −W_u⁻² M⁻¹ (Pξ)_v
+    // The commanded and the applied torque; du = τ_a − G(q_d) − u (zero unless compensating or clipping).
+    d.tau_c = tau_eq_ + d.u;
+    if (options_.friction_compensation) d.tau_c += d.plant.F;
+    d.tau_a = d.tau_c.cwiseMax(-options_.torque_limit).cwiseMin(options_.torque_limit);
+    d.excess = d.tau_c - d.tau_a;
+    const bool clipped = (d.excess.array() != 0.0).any();
+    if (tau != nullptr) *tau = d.tau_a;
+    auto dv = dxp.template segment<dof>(n, n);
+    auto ds = dxp.template segment<dof>(2 * n, n);
     if constexpr (!PlantT::Friction::w2_enters_torque) {
-      dv.noalias() += (inv_gamma2_ - 1.0) * (Minv * d.Minv_sv);
-      ds += inv_gamma2_ * d.s.template segment<dof>(2 * n, n);
+      if (uniform_) {
+        dv.noalias() += (worst_v_[0] - u_gain_[0]) * (Minv * d.a);  // [γ⁻²W_d² − W_u⁻²] M⁻¹M⁻¹ s_v
+      } else {
+        d.w = (worst_v_ - u_gain_).cwiseProduct(d.a);
+        dv.noalias() += Minv * d.w;
+      }
+      ds += worst_s_.cwiseProduct(d.s.template segment<dof>(2 * n, n));
     } else {
       const auto& D = nominal_.friction().w2_torque();
-      d.w = d.s.template segment<dof>(2 * n, n) - D.cwiseProduct(d.Minv_sv);
-      d.innovation = (inv_gamma2_ - 1.0) * d.Minv_sv - inv_gamma2_ * D.cwiseProduct(d.w);  // scratch
+      d.w = d.s.template segment<dof>(2 * n, n) - D.cwiseProduct(d.a);
+      d.innovation = (worst_v_ - u_gain_).cwiseProduct(d.a) - worst_s_.cwiseProduct(D.cwiseProduct(d.w));  // scratch
       dv.noalias() += Minv * d.innovation;
-      ds += inv_gamma2_ * d.w;
+      ds += worst_s_.cwiseProduct(d.w);
     }
-    d.innovation = y - q_d_ - xi.template segment<dof>(0, n);  // y − q_d − h2(ξ)
-    dxi.noalias() += Z_.leftCols(n) * d.innovation;             // Z C2ᵀ (…), C2 = [I 0 0]
+    if (options_.friction_compensation || clipped) {
+      d.du = -d.excess;
+      if (options_.friction_compensation) d.du += d.plant.F;
+      dv.noalias() += Minv * d.du;  // g2 (τ_a − G(q_d) − u): the observer sees the applied torque
+    }
+    d.innovation = y - q_d_ - xp.template segment<dof>(0, n);  // y − q_d − h2(ξ)
+    dxp.noalias() += L_ * d.innovation;                        // Z C̃2ᵀ (ỹ − h̃2(ξ)), y-columns
+    if (integral_) {
+      auto dsigma = dxi.template segment<dof>(n3, n);
+      d.err = y - q_d_;
+      dsigma = d.err;
+      if (clipped && options_.anti_windup) {
+        d.K.noalias() = Minv * P_vs_;  // −∂u/∂σ up to the positive factor W_u⁻² per row
+        for (int j = 0; j < n; ++j) {
+          bool freeze = false;
+          for (int i = 0; i < n && !freeze; ++i)
+            freeze = d.excess[i] != 0.0 && d.excess[i] * (-u_gain_[i] * d.K(i, j)) * d.err[j] > 0.0;
+          if (freeze) dsigma[j] = 0.0;
+        }
+      }
+    }
   }
 
-  // u = −g2(ξ)ᵀ P ξ = −M⁻¹(q_d + ê) (Pξ)_v  (34).
+  // u = −W_u⁻² g2(ξ)ᵀ P ξ = −W_u⁻² M⁻¹(q_d + ê) (Pξ)_v (34): the H∞ law, before friction
+  // compensation and the torque limit.
   JointVec control(Data& d, const State& xi) const {
+    check_controller_state(xi, state_size(), "xi");
     State dxi(state_size());
-    JointVec u(nv());
-    rhs(d, xi, q_d_, dxi, &u);
-    return u;
+    rhs(d, xi, q_d_, dxi);
+    return d.u;
   }
 
-  // τ_k = G(q_d) + u(ξ_k), the torque to hold on [t_k, t_k + dt); then ξ advances to t_k + dt by
-  // one RK4 step with y held. u comes from the first RK4 stage (evaluated at ξ_k).
+  // τ_a(ξ): the absolute torque the regulator applies at ξ (compensated, clipped).
+  JointVec torque(Data& d, const State& xi) const {
+    check_controller_state(xi, state_size(), "xi");
+    State dxi(state_size());
+    JointVec t(nv());
+    rhs(d, xi, q_d_, dxi, &t);
+    return t;
+  }
+
+  // τ_k = τ_a(ξ_k), the torque to hold on [t_k, t_k + dt); then ξ advances to t_k + dt by one
+  // RK4 step with y held (the stages of Rk4, sim/rk4.hpp).
   const JointVec& step(Data& d, const JointVec& y, double dt) const {
-    JointVec* first = &d.tau;
-    d.rk4.step([&](const State& s, State& ds) { rhs(d, s, y, ds, first); first = nullptr; }, d.xi, dt);
-    d.tau += tau_eq_;
+    rhs(d, d.xi, y, d.k1, &d.tau);
+    d.stage.noalias() = d.xi + (0.5 * dt) * d.k1;
+    rhs(d, d.stage, y, d.k2);
+    d.stage.noalias() = d.xi + (0.5 * dt) * d.k2;
+    rhs(d, d.stage, y, d.k3);
+    d.stage.noalias() = d.xi + dt * d.k3;
+    rhs(d, d.stage, y, d.k4);
+    d.xi += (dt / 6.0) * (d.k1 + 2.0 * d.k2 + 2.0 * d.k3 + d.k4);
     return d.tau;
   }
 
-  // ξ(0) = 0 (the paper's choice, formulation §7), whatever y0.
-  void reset(Data& d, const JointVec& /*y0*/) const { d.xi.setZero(); }
+  // ξ(0) = 0 (the paper's choice, formulation §7), or ê(0) = y0 − q_d with v̂ = ŝ = σ = 0
+  // (InitialEstimate::measurement).
+  void reset(Data& d, const JointVec& y0) const {
+    d.xi.setZero();
+    if (options_.initial_estimate == InitialEstimate::measurement) d.xi.head(nv()) = y0 - q_d_;
+  }
   const State& state(const Data& d) const { return d.xi; }
   void set_state(Data& d, const Eigen::Ref<const Eigen::VectorXd>& xi) const {
     check_controller_state(xi, state_size(), "xi0");
@@ -123,12 +281,22 @@ class HinfRegulator {
   const Gain& P() const { return P_; }
   const Gain& Z() const { return Z_; }
   double gamma() const { return gamma_; }
+  bool integral() const { return integral_; }
+  const Options& options() const { return options_; }
+  // L = Z[:3n, :n] W_n⁻²: the observer gain on y − q_d − ê.
+  const Injection& observer_gain() const { return L_; }
 
  private:
   PlantT nominal_;
   Gain P_, Z_;
   double gamma_, inv_gamma2_;
   JointVec q_d_, tau_eq_;
+  Options options_;
+  bool integral_ = false, uniform_ = true;
+  JointVec u_gain_, worst_v_, worst_s_;  // W_u⁻², γ⁻²W_d², γ⁻²W_f²
+  Mat<nx> P_pp_;
+  Injection P_ps_, L_;
+  JointMat P_vs_;
 };
 
 }  // namespace nlhinf
