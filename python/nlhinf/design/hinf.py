@@ -56,16 +56,18 @@ class Design:
     ----------
     model : LinearModel
         The synthesis model (with the leak); ``model.problem`` is the problem.
-    P, Z : numpy.ndarray, shape (3n, 3n)
+    P, Z : numpy.ndarray, shape (3n, 3n) (4n × 4n with integral action)
         Solutions of (13) and (14), state order ``model.state_labels``.
     gamma : float
         γ.
     residual_P, residual_Z : float
         ‖lhs‖_F / ‖Q‖_F of (13) and (14).
-    state_feedback_gain : numpy.ndarray, shape (n, 3n)
-        −B2ᵀP (u = −B2ᵀP ξ at the linearization).
-    observer_gain : numpy.ndarray, shape (3n, n)
-        Z C2ᵀ.
+    state_feedback_gain : numpy.ndarray, shape (n, 3n) (n × 4n with integral action)
+        −W_u⁻¹ B2ᵀP with the standard-form B2 = g2 W_u⁻¹: u = −W_u⁻² g2ᵀP ξ at the linearization
+        (−B2ᵀP for the paper's weights).
+    observer_gain : numpy.ndarray, shape (3n, n) (4n × 2n with integral action)
+        Z C2ᵀ, on the scaled measurement ỹ − C2 ξ of the standard form (y − q_d − ê for the
+        paper's weights).
     closed_loop_eigenvalues : numpy.ndarray, shape (6n,)
         Eigenvalues of the synthesis model in feedback with the linearized observer-controller
         (states x, ξ).
@@ -73,6 +75,10 @@ class Design:
         The same with the leak-free A1 in plant and observer (the linearization of the true
         regulator loop, formulation §7): it keeps n eigenvalues at 0, the conserved friction
         quantity (Dahl: F − σ1 e).
+    implemented_eigenvalues : numpy.ndarray
+        Eigenvalues of the synthesis model in feedback with the regulator as implemented (its
+        exact integrator in place of the estimate; :mod:`nlhinf.design.closed_loop`). Without
+        integral action they are ``closed_loop_eigenvalues``.
     c1_eigenvalues, c2_eigenvalues : numpy.ndarray, shape (3n,)
         Eigenvalues of the matrices that C1 and C2 require to be Hurwitz.
     conditioning : dict
@@ -94,6 +100,7 @@ class Design:
     observer_gain: np.ndarray
     closed_loop_eigenvalues: np.ndarray
     closed_loop_eigenvalues_literal: np.ndarray
+    implemented_eigenvalues: np.ndarray
     c1_eigenvalues: np.ndarray
     c2_eigenvalues: np.ndarray
     conditioning: dict
@@ -107,6 +114,31 @@ class Design:
     @property
     def problem(self) -> Problem:
         return self.model.problem
+
+    @property
+    def weights(self):
+        """The problem's weights per joint (:class:`~nlhinf.design.weights.JointWeights`)."""
+        return self.model.weights
+
+    @property
+    def integral(self) -> bool:
+        return self.model.integral
+
+    def implemented_closed_loop(self, literal: bool = False):
+        """The linear plant with the regulator as implemented (exact integrator);
+        see :func:`nlhinf.design.closed_loop.implemented_closed_loop`."""
+        from .closed_loop import implemented_closed_loop
+
+        return implemented_closed_loop(self, literal)
+
+    @property
+    def regulator_speed(self) -> float:
+        """Largest |λ| [1/s] of the regulator as implemented, linearized at ξ = 0 (synthesis
+        model): its RK4 step at the controller period T is stable only for about
+        T · regulator_speed < 2.8 (RK4's real-axis limit); keep it below ~2."""
+        from .closed_loop import linear_regulator
+
+        return float(np.max(np.abs(np.linalg.eigvals(linear_regulator(self).A))))
 
     @property
     def plant(self):
@@ -446,6 +478,17 @@ def _design(model: LinearModel, gamma: float) -> Design:
         a.setflags(write=False)
     cl = np.linalg.eigvals(closed_loop_matrix(A, B1, B2, C2, P, Z, gamma))
     cl_lit = np.linalg.eigvals(closed_loop_matrix(model.A1_literal, model.B1_literal, B2, C2, P, Z, gamma))
+    implemented = cl
+    if model.integral:
+        from .closed_loop import _implemented_matrix
+
+        implemented = np.linalg.eigvals(_implemented_matrix(model, P, Z, gamma))
+        scale = max(1.0, float(np.max(np.abs(implemented))))
+        if np.max(implemented.real) >= -1e-9 * scale:
+            raise SynthesisError(
+                f"γ = {gamma:.6g}: the design passes C1 and C2, but the regulator as implemented (the exact "
+                f"integral in place of its estimate, the δ → 0 limit) does not stabilize the synthesis model "
+                f"(max Re λ = {np.max(implemented.real):.3e}). Choose a smaller weights.delta or another γ.")
     conditioning = dict(
         cond_P=s13.cond_X, cond_Z=s14.cond_X, cond_U1_P=s13.cond_U1, cond_U1_Z=s14.cond_U1,
         axis_gap_P=s13.axis_gap, axis_gap_Z=s14.axis_gap,
@@ -453,7 +496,7 @@ def _design(model: LinearModel, gamma: float) -> Design:
         asymmetry_P=s13.asymmetry, asymmetry_Z=s14.asymmetry)
     return Design(
         model=model, P=P, Z=Z, gamma=gamma, residual_P=s13.residual, residual_Z=s14.residual,
-        state_feedback_gain=-B2.T @ P, observer_gain=Z @ C2.T,
-        closed_loop_eigenvalues=cl, closed_loop_eigenvalues_literal=cl_lit,
+        state_feedback_gain=-(B2.T @ P) / model.weights.u[:, None], observer_gain=Z @ C2.T,
+        closed_loop_eigenvalues=cl, closed_loop_eigenvalues_literal=cl_lit, implemented_eigenvalues=implemented,
         c1_eigenvalues=s13.closed_loop_eigenvalues, c2_eigenvalues=s14.closed_loop_eigenvalues,
         conditioning=conditioning, riccati_P=s13, riccati_Z=s14)
