@@ -4,8 +4,9 @@ The pieces, each in its own subpackage:
 
 - :mod:`nlhinf.models`: arms (:class:`TwoLinkArm`), friction models (:class:`DahlFriction`,
   :class:`LuGreFriction`) and the :class:`Plant` they make;
-- :mod:`nlhinf.design`: the synthesis :class:`Problem`, its linearization, the Riccati equations
-  (13)–(14), γ-iteration and the verified :class:`Design` (scipy);
+- :mod:`nlhinf.design`: the synthesis :class:`Problem` and its :class:`Weights`, its linearization,
+  the Riccati equations (13)–(14), γ-iteration and the verified :class:`Design` (scipy);
+  :func:`weighted_design` / :func:`weighted_regulator` for tuners;
 - :mod:`nlhinf.control`: controllers backed by the C++ core (:class:`HinfRegulator` (33)–(34),
   :class:`PDGravity`), each a real-time ``step(y, dt) -> τ``;
 - :mod:`nlhinf.sim`: the C++ closed loop for one run or a batch, :class:`SimulationResult`;
@@ -16,9 +17,10 @@ The pieces, each in its own subpackage:
 from importlib.metadata import PackageNotFoundError, version
 
 from .control import Controller, HinfRegulator, PDGravity
-from .design import Design, GammaSearch, LinearModel, Problem, gamma_iteration, linearize, residuals_of, synthesize
+from .design import (Design, GammaSearch, LinearModel, Problem, Weights, gamma_iteration, linearize, residuals_of,
+                     synthesize, weighted_design, weighted_regulator)
 from .errors import (ControllerFault, DivergenceError, GammaRangeError, GammaTooSmallError, InfeasibleProblemError,
-                     ParameterError, SynthesisError)
+                     ParameterError, RegulatorTooFastError, SynthesisError)
 from .models import PAPER_Q_DESIRED, DahlFriction, LuGreFriction, Plant, TwoLinkArm
 from .sim import SimulationResult, simulate, simulate_batch
 from .study.scenario import Scenario, ScenarioError, load_scenario, paper_case
@@ -30,10 +32,11 @@ except PackageNotFoundError:  # a source tree used in place
 
 __all__ = [
     "TwoLinkArm", "DahlFriction", "LuGreFriction", "Plant", "PAPER_Q_DESIRED",
-    "Problem", "LinearModel", "linearize", "Design", "GammaSearch", "gamma_iteration", "synthesize", "residuals_of",
+    "Problem", "Weights", "LinearModel", "linearize", "Design", "GammaSearch", "gamma_iteration", "synthesize",
+    "residuals_of", "weighted_design", "weighted_regulator",
     "Controller", "HinfRegulator", "PDGravity",
     "SimulationResult", "simulate", "simulate_batch",
     "Scenario", "ScenarioError", "load_scenario", "paper_case",
     "ParameterError", "SynthesisError", "InfeasibleProblemError", "GammaTooSmallError", "GammaRangeError",
-    "DivergenceError", "ControllerFault",
+    "DivergenceError", "ControllerFault", "RegulatorTooFastError",
 ]

@@ -48,6 +48,27 @@ class GammaTooSmallError(SynthesisError):
         super().__init__(message)
 
 
+class RegulatorTooFastError(SynthesisError):
+    """A design's regulator has a mode too fast for its RK4 step at the controller period: its
+    state would blow up in the first steps (typically a very small sensor-noise weight W_n).
+
+    Attributes
+    ----------
+    speed : float
+        Largest |λ| [1/s] of the regulator linearized at ξ = 0.
+    period : float
+        The controller period [s] checked.
+    limit : float
+        The largest accepted speed·period.
+    """
+
+    def __init__(self, message: str, speed: float, period: float, limit: float):
+        self.speed = speed
+        self.period = period
+        self.limit = limit
+        super().__init__(message)
+
+
 class DivergenceError(ArithmeticError):
     """A simulation left the finite (or bounded) region; it was stopped.
 

@@ -1,0 +1,157 @@
+"""A weighted H∞ design from a handful of numbers: the entry point for tuners.
+
+:func:`weighted_design` builds the :class:`~nlhinf.Problem` with :class:`~nlhinf.Weights` from a
+parameter mapping or vector, finds γ* and returns the verified design at γ = gamma_factor·γ*;
+:func:`weighted_regulator` wraps it in an :class:`~nlhinf.HinfRegulator` (initial estimate at
+the measurement, the plant's torque limits). :data:`PARAMETERS` names the tunable numbers,
+:data:`BOUNDS` gives ranges in which the paper's arm gives stable, well-posed designs at a 1 ms
+controller period, and :data:`DEFAULT_PARAMETERS` is a hand-tuned starting point for the paper's
+arm with |τ_i| ≤ 40 N m (see the values' comment for what it reaches).
+
+Which combinations fail, and how:
+
+- v_bar = 0 (no friction leak): :class:`~nlhinf.InfeasibleProblemError` at once (formulation §4);
+- W_n very small against W_d (noise ≲ 3e-4 with torque ≈ 1): the observer becomes too fast for
+  RK4 at the controller period: :class:`~nlhinf.errors.RegulatorTooFastError` here (instead of a
+  DivergenceError in the first simulated steps);
+- W_e, W_i or 1/W_u so large that γ* leaves [1e-8, 1e8]: :class:`~nlhinf.GammaRangeError`;
+- gamma_factor < 1 (γ below γ*): refused (ParameterError);
+- the exact-integrator regulator not stabilizing the synthesis model: SynthesisError (not seen
+  for δ ≤ 1e-2 within :data:`BOUNDS`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+from .. import _validate as check
+from ..errors import ParameterError, RegulatorTooFastError
+from ..models.plant import Plant
+from .hinf import Design, gamma_iteration
+from .problem import Problem
+from .weights import Weights
+
+#: The tunable numbers, in the order of a parameter vector.
+PARAMETERS = ("u", "e", "v", "i", "noise", "torque", "friction", "gamma_factor")
+
+#: Sensible ranges (natural units; search them in log scale, except v, which may be 0).
+BOUNDS = {
+    "u": (3e-3, 0.3),            # W_u: smaller → more gain (and more time at the torque limit)
+    "e": (5.0, 300.0),           # W_e [1/rad]
+    "v": (0.0, 10.0),            # W_v [s/rad]: 0 is fine; large values slow the response
+    "i": (1.0, 300.0),           # W_i [1/(rad s)]: the integral's weight; too small → slow offset removal
+    "noise": (5e-4, 3e-2),       # W_n [rad]: below ~5e-4 the observer outruns RK4 at 1 ms
+    "torque": (0.1, 10.0),       # W_d [N m]
+    "friction": (0.01, 3.0),     # W_f
+    "gamma_factor": (1.05, 5.0),  # γ / γ*: close to 1 is near-singular (large P, Z)
+}
+
+#: Hand-tuned for the paper's arm, q_d = (0.1, 0.3), |τ_i| ≤ 40 N m, 1 ms controller period,
+#: initial estimate at the measurement, no friction compensation (numbers in the module's
+#: report, tests/test_weighted_hinf.py checks the case-1 and case-2 targets).
+DEFAULT_PARAMETERS = {
+    "u": 0.0147, "e": 46.2, "v": 0.0, "i": 33.9, "noise": 1.6e-3, "torque": 1.77, "friction": 0.274,
+    "gamma_factor": 3.0,
+}
+
+#: Largest accepted (controller period)·(regulator speed): RK4's real-axis stability limit is 2.79.
+RK4_SPEED_LIMIT = 2.0
+
+
+def parameters(params=None) -> dict:
+    """The full parameter mapping: DEFAULT_PARAMETERS updated by ``params`` (a mapping with keys
+    from PARAMETERS, or a sequence of len(PARAMETERS) numbers in that order)."""
+    out = dict(DEFAULT_PARAMETERS)
+    if params is None:
+        return out
+    if isinstance(params, Mapping):
+        unknown = set(params) - set(PARAMETERS)
+        if unknown:
+            raise ParameterError("params", dict(params), f"unknown key(s) {sorted(unknown)}; known: {PARAMETERS}")
+        out.update(params)
+    else:
+        vec = check.array(params, "params")
+        if vec.shape != (len(PARAMETERS),):
+            raise ParameterError("params", params, f"must be a mapping or a vector of {len(PARAMETERS)} numbers "
+                                 f"in the order {PARAMETERS}")
+        out.update(zip(PARAMETERS, vec.tolist()))
+    return out
+
+
+def weighted_design(plant_or_problem, q_d=None, params=None, *, eps: float | None = None,
+                    v_bar=None, period: float | None = 1e-3, rtol: float = 1e-4) -> Design:
+    """The verified weighted design at γ = gamma_factor·γ*.
+
+    Parameters
+    ----------
+    plant_or_problem : Plant or Problem
+        The plant to design for (with q_d), or a Problem whose plant, q_d, ε and v̄ are used
+        (its weights are replaced).
+    q_d : array_like (n,), optional
+        The target; required with a Plant, must be omitted with a Problem.
+    params : mapping or sequence, optional
+        See :func:`parameters`; missing keys take :data:`DEFAULT_PARAMETERS`.
+    eps, v_bar : optional
+        ε and v̄ (defaults: the problem's, else 0.8 and 0.05).
+    period : float or None
+        Controller period [s] the regulator will run at (default 1 ms): refuses a design whose
+        regulator is too fast for RK4 at it (RegulatorTooFastError). None: no check.
+    rtol : float
+        Relative tolerance of γ*.
+
+    Returns
+    -------
+    Design
+
+    Raises
+    ------
+    ParameterError, TypeError
+        A bad parameter (named).
+    InfeasibleProblemError, GammaRangeError, SynthesisError, RegulatorTooFastError
+        See the module docstring.
+    """
+    p = parameters(params)
+    factor = check.real_scalar(p["gamma_factor"], "params.gamma_factor")
+    if not factor >= 1.0 + 1e-3:
+        raise ParameterError("params.gamma_factor", factor, "must be >= 1.001 (γ above γ*)")
+    weights = Weights(**{k: p[k] for k in PARAMETERS if k != "gamma_factor"})
+    if isinstance(plant_or_problem, Problem):
+        if q_d is not None:
+            raise ParameterError("q_d", q_d, "give it with a Plant, not with a Problem (whose q_d is used)")
+        base = plant_or_problem
+        problem = Problem(base.plant, base.q_d, eps=base.eps if eps is None else eps,
+                          v_bar=base.v_bar if v_bar is None else v_bar, weights=weights)
+    elif isinstance(plant_or_problem, Plant):
+        if q_d is None:
+            raise ParameterError("q_d", None, "is required with a Plant")
+        problem = Problem(plant_or_problem, q_d, eps=0.8 if eps is None else eps,
+                          v_bar=0.05 if v_bar is None else v_bar, weights=weights)
+    else:
+        raise TypeError(f"plant_or_problem={plant_or_problem!r}: must be a Plant or a Problem")
+    search = gamma_iteration(problem, rtol=rtol)
+    design = search.design(factor * search.gamma_star)
+    if period is not None:
+        period = check.positive(period, "period")
+        speed = design.regulator_speed
+        if speed * period > RK4_SPEED_LIMIT:
+            raise RegulatorTooFastError(
+                f"the regulator's fastest mode, |λ| = {speed:.4g} 1/s, is too fast for its RK4 step at the "
+                f"controller period {period:g} s (|λ|·T = {speed * period:.3g} > {RK4_SPEED_LIMIT:g}): raise "
+                "params.noise (W_n), lower params.torque/params.friction, or shorten the period",
+                speed, period, RK4_SPEED_LIMIT)
+    return design
+
+
+def weighted_regulator(plant_or_problem, q_d=None, params=None, *, initial_estimate: str = "measurement",
+                       friction_compensation: bool = False, torque_limit=None, **design_options):
+    """:func:`weighted_design` wrapped in an :class:`~nlhinf.HinfRegulator` (initial estimate at
+    the measurement by default; torque_limit None: the plant's)."""
+    from ..control.hinf import HinfRegulator
+
+    design = weighted_design(plant_or_problem, q_d, params, **design_options)
+    return HinfRegulator(design, initial_estimate=initial_estimate, friction_compensation=friction_compensation,
+                         torque_limit=torque_limit)
+
+
+__all__ = ["PARAMETERS", "BOUNDS", "DEFAULT_PARAMETERS", "RK4_SPEED_LIMIT", "parameters", "weighted_design",
+           "weighted_regulator"]
