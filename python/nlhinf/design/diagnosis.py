@@ -20,26 +20,45 @@ PBH_TOL = 1e-9
 AXIS_TOL = 1e-9
 
 
+#: Eigenvalues closer than this (relative to max(1, ‖A‖₂)) are one multiple eigenvalue for the PBH
+#: test (a defective one, e.g. the Dahl modes chained to the integrators, is computed only to
+#: about √eps).
+CLUSTER_TOL = 1e-6
+
+
 def _rank_deficient_modes(A: np.ndarray, B: np.ndarray, *, dual: bool) -> list[tuple[complex, np.ndarray]]:
     """Not-stable eigenvalues λ of A at which [A − λI, B] (or [A − λI; B] if dual) loses rank.
 
-    Returns (λ, vector) pairs: the left null vector of [A − λI, B], or the right null vector
+    A multiple eigenvalue is tested once, and as many modes are reported as the rank drops.
+    Returns (λ, vector) pairs: the left null vectors of [A − λI, B], or the right null vectors
     of [A − λI; C].
     """
     n = A.shape[0]
     a_norm = np.linalg.norm(A, 2)
     scale = max(np.linalg.norm(np.vstack([A, B]) if dual else np.hstack([A, B]), 2),
                 np.finfo(float).tiny)
+    candidates = [lam for lam in np.linalg.eigvals(A)
+                  if not (lam.real < -AXIS_TOL * max(1.0, a_norm) or lam.imag < 0.0)]
+    clusters: list[list[complex]] = []
+    for lam in candidates:
+        for c in clusters:
+            if abs(lam - c[0]) <= CLUSTER_TOL * max(1.0, a_norm):
+                c.append(lam)
+                break
+        else:
+            clusters.append([lam])
     out = []
-    for lam in np.linalg.eigvals(A):
-        if lam.real < -AXIS_TOL * max(1.0, a_norm) or (lam.imag < 0.0):
-            continue  # stable, or the conjugate of one already tested
+    for c in clusters:
+        lam = complex(np.mean(c))
+        if abs(lam.imag) <= CLUSTER_TOL * max(1.0, a_norm):
+            lam = complex(lam.real, 0.0)
         M = A - lam * np.eye(n)
         M = np.vstack([M, B]) if dual else np.hstack([M, B])
         u, s, vh = np.linalg.svd(M)
-        if s[n - 1] <= PBH_TOL * scale:
-            vec = vh[n - 1].conj() if dual else u[:, n - 1].conj()
-            out.append((complex(lam), vec))
+        deficient = int(np.sum(s[:n] <= PBH_TOL * scale))
+        for k in range(n - deficient, n):
+            vec = vh[k].conj() if dual else u[:, k].conj()
+            out.append((lam, vec))
     return out
 
 
