@@ -413,12 +413,16 @@ def test_tuned_default_meets_the_case_targets(tuned):
 
 
 def test_tuned_default_is_stable_on_random_plants(tuned):
-    # 40 plants ±20 % (the report's 200 are run by scripts); stable: no divergence and |e(20 s)| < 1e-3.
+    # 40 plants ±20 % (the report's 200 are run by scripts): no divergence, |e(20 s)| < 1e-5 and,
+    # measured for these plants, 2 % settling within 1.5 s.
     reg = nlhinf.HinfRegulator(tuned, initial_estimate="measurement")
     plants = [LIMITED.varied("random", seed=s, fraction=0.2) for s in range(40)]
     batch = nlhinf.simulate_batch(plants, reg, horizon=20.0)
     assert not np.any(batch.diverged)
-    assert np.max(np.abs(batch.x[:, -1, :2])) < 1e-3
+    assert np.max(np.abs(batch.x[:, -1, :2])) < 1e-5
+    for k in range(len(plants)):
+        ts = settling_time(batch.t, batch.x[k, :, :2] + QD, QD, np.zeros(2))
+        assert all(s is not None and s <= 1.5 for s in ts)
 
 
 # ----------------------------------------------------------------------- weighted_design API

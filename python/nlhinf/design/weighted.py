@@ -34,24 +34,34 @@ from .weights import Weights
 #: The tunable numbers, in the order of a parameter vector.
 PARAMETERS = ("u", "e", "v", "i", "noise", "torque", "friction", "gamma_factor")
 
-#: Sensible ranges (natural units; search them in log scale, except v, which may be 0).
+#: Sensible ranges (natural units; search them in log scale, except v, which may be 0). What
+#: each does on the paper's arm, measured by halving and doubling one of DEFAULT_PARAMETERS:
 BOUNDS = {
-    "u": (3e-3, 0.3),            # W_u: smaller → more gain (and more time at the torque limit)
-    "e": (5.0, 300.0),           # W_e [1/rad]
-    "v": (0.0, 10.0),            # W_v [s/rad]: 0 is fine; large values slow the response
-    "i": (1.0, 300.0),           # W_i [1/(rad s)]: the integral's weight; too small → slow offset removal
-    "noise": (5e-4, 3e-2),       # W_n [rad]: below ~5e-4 the observer outruns RK4 at 1 ms
-    "torque": (0.1, 10.0),       # W_d [N m]
-    "friction": (0.01, 3.0),     # W_f
-    "gamma_factor": (1.05, 5.0),  # γ / γ*: close to 1 is near-singular (large P, Z)
+    "u": (1e-3, 0.3),             # W_u: smaller → more gain, longer at the torque limit, faster
+                                  #   regulator (×0.5: 9.5 % overshoot, |λ|·T 1.8); larger → slower
+    "e": (5.0, 300.0),            # W_e [1/rad]: ×2 → joint 1 overshoots 31 %; ×0.5 → settles in 2 s
+    "v": (0.0, 10.0),             # W_v [s/rad]: damping; ×0.5 → 11 % overshoot, ×2 → 1.6 s
+    "i": (1.0, 300.0),            # W_i [1/(rad s)]: ×0.5 → faster step but 2.7e-5 rad left at 20 s;
+                                  #   ×2 → 1 s settling; sets how fast offsets (w1, ±20 % gravity) go
+    "noise": (5e-4, 3e-2),        # W_n [rad]: observer speed; too small → RegulatorTooFastError at 1 ms
+    "torque": (0.1, 10.0),        # W_d [N m]: hardly changes the response here
+    "friction": (0.01, 1000.0),   # W_f: the friction estimate's speed; γ* ≈ 89·W_f. Below ~10 the
+                                  #   Dahl ramp of case 2 and plant errors are removed slowly (W_f =
+                                  #   0.11: 1.1e-3 rad in case 2, ±20 % settling median 1.2 s); above
+                                  #   ~100 little changes; sensor noise reaches τ more (×1.5–3 rms)
+    "gamma_factor": (1.05, 5.0),  # γ / γ*: hardly changes the response; near 1 is near-singular
 }
 
-#: Hand-tuned for the paper's arm, q_d = (0.1, 0.3), |τ_i| ≤ 40 N m, 1 ms controller period,
-#: initial estimate at the measurement, no friction compensation (numbers in the module's
-#: report, tests/test_weighted_hinf.py checks the case-1 and case-2 targets).
+#: Tuned by hand (with small scripted scans) for the paper's arm, q_d = (0.1, 0.3), |τ_i| ≤ 40 N m,
+#: 1 ms controller period, initial estimate at the measurement, no friction compensation.
+#: Measured: case 1 settles (2 %) in 0.438 / 0.257 s with 3.0 / 1.7 % overshoot, final error
+#: 4.9e-7 rad, |τ| at the limit for 0.32 s; case 2 (w = 0.1, +5 % plant) |q − q_d + w0| = 1.7e-5
+#: rad at 20 s; 200 plants ±20 %: none diverges, settling ≤ 0.99 s (median 0.53 s), overshoot
+#: ≤ 10.5 % (199 of 200 ≤ 10 %), |e(20 s)| ≤ 6e-7 rad. tests/test_weighted_hinf.py checks the
+#: case targets and 40 of the plants.
 DEFAULT_PARAMETERS = {
-    "u": 0.0147, "e": 46.2, "v": 0.0, "i": 33.9, "noise": 1.6e-3, "torque": 1.77, "friction": 0.274,
-    "gamma_factor": 3.0,
+    "u": 0.0033, "e": 21.0, "v": 1.0, "i": 10.0, "noise": 1.5e-3, "torque": 0.2, "friction": 300.0,
+    "gamma_factor": 2.0,
 }
 
 #: Largest accepted (controller period)·(regulator speed): RK4's real-axis stability limit is 2.79.

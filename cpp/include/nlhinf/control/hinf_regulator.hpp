@@ -97,7 +97,7 @@ class HinfRegulator {
   };
 
   struct Data {
-    State xi, k1, k2, k3, k4, stage;
+    State xi, k1, k2, k3, k4, stage, arg, out;
     PlantState s;  // (Pξ)_(e,v,s)
     JointVec tau, tau_c, tau_a, u, du, a, innovation, w, err, excess;  // tau: step()'s result; the rest scratch
     JointMat K;
@@ -105,7 +105,7 @@ class HinfRegulator {
     typename PlantT::Disturbance no_disturbance;
     explicit Data(const HinfRegulator& r)
         : xi(State::Zero(r.state_size())), k1(r.state_size()), k2(r.state_size()), k3(r.state_size()),
-          k4(r.state_size()), stage(r.state_size()), s(r.plant_states()), tau(r.nv()), tau_c(r.nv()),
+          k4(r.state_size()), stage(r.state_size()), arg(r.state_size()), out(r.state_size()), s(r.plant_states()), tau(r.nv()), tau_c(r.nv()),
           tau_a(r.nv()), u(r.nv()), du(r.nv()), a(r.nv()), innovation(r.nv()), w(r.nv()), err(r.nv()),
           excess(r.nv()), K(r.nv(), r.nv()), plant(r.nominal_.createData()),
           no_disturbance(PlantT::Disturbance::Zero(r.plant_states())) {}
@@ -174,9 +174,72 @@ class HinfRegulator {
   const JointVec& target() const { return q_d_; }
   const JointVec& equilibrium_torque() const { return tau_eq_; }
 
-  // ξ̇ for the measured absolute position y (n), into dxi (state_size()); also writes the applied
-  // torque τ_a(ξ) into *tau when given (what step() returns).
-  void rhs(Data& d, const State& xi, const JointVec& y, State& dxi, JointVec* tau = nullptr) const {
+  // ξ̇ for the measured absolute position y (n), into dxi (state_size() entries); also writes
+  // u(ξ) of (34) into *u when given (the same bits as control()).
+  template <class X, class DX>
+  void rhs(Data& d, const Eigen::MatrixBase<X>& xi, const JointVec& y, Eigen::MatrixBase<DX>& dxi,
+           JointVec* u = nullptr) const {
+    check::size(xi, state_size(), 1, "xi");
+    d.arg = xi;
+    eval(d, d.arg, y, d.out);
+    dxi = d.out;
+    if (u != nullptr) *u = d.u;
+  }
+
+  // u = −W_u⁻² g2(ξ)ᵀ P ξ = −W_u⁻² M⁻¹(q_d + ê) (Pξ)_v (34): the H∞ law, before friction
+  // compensation and the torque limit.
+  JointVec control(Data& d, const State& xi) const {
+    check_controller_state(xi, state_size(), "xi");
+    eval(d, xi, q_d_, d.out);
+    return d.u;
+  }
+
+  // τ_a(ξ): the absolute torque the regulator applies at ξ (compensated, clipped).
+  JointVec torque(Data& d, const State& xi) const {
+    check_controller_state(xi, state_size(), "xi");
+    eval(d, xi, q_d_, d.out);
+    return d.tau_a;
+  }
+
+  // τ_k = τ_a(ξ_k), the torque to hold on [t_k, t_k + dt); then ξ advances to t_k + dt by one
+  // RK4 step with y held (the stages of Rk4, sim/rk4.hpp).
+  const JointVec& step(Data& d, const JointVec& y, double dt) const {
+    eval(d, d.xi, y, d.k1);
+    d.tau = d.tau_a;
+    d.stage.noalias() = d.xi + (0.5 * dt) * d.k1;
+    eval(d, d.stage, y, d.k2);
+    d.stage.noalias() = d.xi + (0.5 * dt) * d.k2;
+    eval(d, d.stage, y, d.k3);
+    d.stage.noalias() = d.xi + dt * d.k3;
+    eval(d, d.stage, y, d.k4);
+    d.xi += (dt / 6.0) * (d.k1 + 2.0 * d.k2 + 2.0 * d.k3 + d.k4);
+    return d.tau;
+  }
+
+  // ξ(0) = 0 (the paper's choice, formulation §7), or ê(0) = y0 − q_d with v̂ = ŝ = σ = 0
+  // (InitialEstimate::measurement).
+  void reset(Data& d, const JointVec& y0) const {
+    d.xi.setZero();
+    if (options_.initial_estimate == InitialEstimate::measurement) d.xi.head(nv()) = y0 - q_d_;
+  }
+  const State& state(const Data& d) const { return d.xi; }
+  void set_state(Data& d, const Eigen::Ref<const Eigen::VectorXd>& xi) const {
+    check_controller_state(xi, state_size(), "xi0");
+    d.xi = xi;
+  }
+
+  const PlantT& nominal() const { return nominal_; }
+  const Gain& P() const { return P_; }
+  const Gain& Z() const { return Z_; }
+  double gamma() const { return gamma_; }
+  bool integral() const { return integral_; }
+  const Options& options() const { return options_; }
+  // L = Z[:3n, :n] W_n⁻²: the observer gain on y − q_d − ê.
+  const Injection& observer_gain() const { return L_; }
+
+ private:
+  // ξ̇ at ξ into dxi; leaves the law u in d.u and the applied torque τ_a in d.tau_a.
+  void eval(Data& d, const State& xi, const JointVec& y, State& dxi) const {
     const int n = nv(), n3 = 3 * n;
     const Eigen::Map<const PlantState> xp(xi.data(), n3);
     Eigen::Map<PlantState> dxp(dxi.data(), n3);
@@ -192,7 +255,6 @@ class HinfRegulator {
     d.tau_a = d.tau_c.cwiseMax(-options_.torque_limit).cwiseMin(options_.torque_limit);
     d.excess = d.tau_c - d.tau_a;
     const bool clipped = (d.excess.array() != 0.0).any();
-    if (tau != nullptr) *tau = d.tau_a;
     auto dv = dxp.template segment<dof>(n, n);
     auto ds = dxp.template segment<dof>(2 * n, n);
     if constexpr (!PlantT::Friction::w2_enters_torque) {
@@ -233,60 +295,6 @@ class HinfRegulator {
     }
   }
 
-  // u = −W_u⁻² g2(ξ)ᵀ P ξ = −W_u⁻² M⁻¹(q_d + ê) (Pξ)_v (34): the H∞ law, before friction
-  // compensation and the torque limit.
-  JointVec control(Data& d, const State& xi) const {
-    check_controller_state(xi, state_size(), "xi");
-    State dxi(state_size());
-    rhs(d, xi, q_d_, dxi);
-    return d.u;
-  }
-
-  // τ_a(ξ): the absolute torque the regulator applies at ξ (compensated, clipped).
-  JointVec torque(Data& d, const State& xi) const {
-    check_controller_state(xi, state_size(), "xi");
-    State dxi(state_size());
-    JointVec t(nv());
-    rhs(d, xi, q_d_, dxi, &t);
-    return t;
-  }
-
-  // τ_k = τ_a(ξ_k), the torque to hold on [t_k, t_k + dt); then ξ advances to t_k + dt by one
-  // RK4 step with y held (the stages of Rk4, sim/rk4.hpp).
-  const JointVec& step(Data& d, const JointVec& y, double dt) const {
-    rhs(d, d.xi, y, d.k1, &d.tau);
-    d.stage.noalias() = d.xi + (0.5 * dt) * d.k1;
-    rhs(d, d.stage, y, d.k2);
-    d.stage.noalias() = d.xi + (0.5 * dt) * d.k2;
-    rhs(d, d.stage, y, d.k3);
-    d.stage.noalias() = d.xi + dt * d.k3;
-    rhs(d, d.stage, y, d.k4);
-    d.xi += (dt / 6.0) * (d.k1 + 2.0 * d.k2 + 2.0 * d.k3 + d.k4);
-    return d.tau;
-  }
-
-  // ξ(0) = 0 (the paper's choice, formulation §7), or ê(0) = y0 − q_d with v̂ = ŝ = σ = 0
-  // (InitialEstimate::measurement).
-  void reset(Data& d, const JointVec& y0) const {
-    d.xi.setZero();
-    if (options_.initial_estimate == InitialEstimate::measurement) d.xi.head(nv()) = y0 - q_d_;
-  }
-  const State& state(const Data& d) const { return d.xi; }
-  void set_state(Data& d, const Eigen::Ref<const Eigen::VectorXd>& xi) const {
-    check_controller_state(xi, state_size(), "xi0");
-    d.xi = xi;
-  }
-
-  const PlantT& nominal() const { return nominal_; }
-  const Gain& P() const { return P_; }
-  const Gain& Z() const { return Z_; }
-  double gamma() const { return gamma_; }
-  bool integral() const { return integral_; }
-  const Options& options() const { return options_; }
-  // L = Z[:3n, :n] W_n⁻²: the observer gain on y − q_d − ê.
-  const Injection& observer_gain() const { return L_; }
-
- private:
   PlantT nominal_;
   Gain P_, Z_;
   double gamma_, inv_gamma2_;
