@@ -171,6 +171,13 @@ def test_delta_barely_moves_gamma_star():
     assert max(gs) / min(gs) - 1 < 1e-3
 
 
+def test_diagnosis_does_not_depend_on_how_the_measurement_is_scaled():
+    # δ = 1e-8 makes C2's σ-rows 1e8 times its y-rows: still detectable (a scaling of outputs).
+    gs = [nlhinf.Problem(LIMITED, QD, weights=nlhinf.Weights(i=1.0, delta=d)).gamma_iteration().gamma_star
+          for d in (1e-2, 1e-8)]
+    assert gs[1] == pytest.approx(gs[0], rel=1e-3)
+
+
 def test_diagnosis_covers_the_augmented_model():
     pr = nlhinf.Problem(LIMITED, QD, v_bar=0.0, weights=W)
     with pytest.raises(nlhinf.InfeasibleProblemError, match=r"F1 − σ1_1·\(q1 − q_d,1\)") as err:

@@ -62,6 +62,12 @@ def _rank_deficient_modes(A: np.ndarray, B: np.ndarray, *, dual: bool) -> list[t
     return out
 
 
+def _unit(M: np.ndarray, axis: int) -> np.ndarray:
+    """M with its nonzero columns (axis=0) or rows (axis=1) scaled to unit 2-norm."""
+    norms = np.linalg.norm(M, axis=axis, keepdims=True)
+    return M / np.where(norms > 0.0, norms, 1.0)
+
+
 def _describe(vec: np.ndarray, labels) -> str:
     vec = vec / vec[np.argmax(np.abs(vec))]
     terms = [f"{c.real:+.3g}·{lab}" if abs(c.imag) < 1e-12 else f"({c:.3g})·{lab}"
@@ -107,8 +113,11 @@ def check_stabilizability_detectability(model: LinearModel) -> None:
         plant (v̄ = 0) also the conserved quantity F_i − σ1_i·(q_i − q_d,i) and the remedy
         v_bar > 0. Its ``modes`` attribute lists the eigenvalues.
     """
-    unc = _rank_deficient_modes(model.A1, model.B2, dual=False)
-    und = _rank_deficient_modes(model.A1, model.C2, dual=True)
+    # Controllability and detectability do not depend on how inputs and outputs are scaled:
+    # test with unit-norm columns of B2 and rows of C2, so that a weight (1/W_n, 1/δ, 1/W_u) does
+    # not set the rank tolerance.
+    unc = _rank_deficient_modes(model.A1, _unit(model.B2, axis=0), dual=False)
+    und = _rank_deficient_modes(model.A1, _unit(model.C2, axis=1), dual=True)
     if not unc and not und:
         return
     lines = ["No γ > 0 satisfies C1 and C2 (γ* = ∞): the synthesis model is not "
