@@ -478,3 +478,43 @@ def test_a_regulator_too_fast_for_its_period_is_refused_not_simulated_into_diver
     assert fine.regulator_speed * 1e-4 <= 2.0
     with pytest.raises(nlhinf.InfeasibleProblemError):
         nlhinf.weighted_design(LIMITED, QD, v_bar=0.0)
+
+
+def test_weighted_regulator_on_a_lugre_model_uses_its_g1_by_hand():
+    # LuGre: ∂F/∂w2 = σ1 ≠ 0, g1 = [[0,0,0],[0,M⁻¹,−M⁻¹σ1],[0,0,I]]. ξ̇ = f(ξ, τ_a) + γ⁻² g̃1g̃1ᵀPξ
+    # + Z[:6,:2] W_n⁻² (y − q_d − ê) (+ σ̇ = y − q_d), with f the nominal plant's rhs, g1 built here.
+    plant = nlhinf.Plant(friction=nlhinf.LuGreFriction(sigma0=(50.0, 80.0), sigma1=(2.0, 3.0), sigma2=(0.5, 0.7),
+                                                       fc=(5.0, 1.0), fs=(6.0, 1.5), vs=(0.1, 0.1)),
+                         torque_limit=40.0)
+    rng = np.random.default_rng(11)
+    A = rng.normal(size=(8, 8))
+    P, Z = A @ A.T + 8 * np.eye(8), 0.5 * (A + A.T) @ (A + A.T) + np.eye(8)
+    wu, wn, wd, wf, g = np.array([0.5, 0.2]), np.array([0.1, 0.3]), np.array([2.0, 0.5]), np.array([0.3, 1.5]), 7.0
+    reg = nlhinf.HinfRegulator.from_matrices(plant, QD, P, Z, g, u_weight=wu, noise_weight=wn, torque_weight=wd,
+                                             friction_weight=wf, torque_limit=3.0, friction_compensation=True)
+    D = np.array([2.0, 3.0])
+    for _ in range(20):
+        xi = rng.normal(size=8) * 0.1
+        y = QD + 0.05 * rng.normal(size=2)
+        M = plant.arm.mass(QD + xi[:2])
+        Minv = np.linalg.inv(M)
+        s = P @ xi
+        u = -np.linalg.solve(M, s[2:4]) / wu**2
+        _, F = plant.friction.evaluate(xi[2:4], xi[4:6], np.zeros(2))
+        tau_c = plant.arm.gravity(QD) + u + F
+        tau_a = np.clip(tau_c, -3.0, 3.0)
+        g1 = np.zeros((8, 8))
+        g1[2:4, 2:4] = Minv * wd[None, :]
+        g1[2:4, 4:6] = -Minv @ np.diag(D) * wf[None, :]
+        g1[4:6, 4:6] = np.diag(wf)
+        want = np.zeros(8)
+        want[:6] = (plant.rhs(QD, xi[:6], tau_a, np.zeros(6)) + (g1 @ g1.T @ s)[:6] / g**2
+                    + Z[:6, :2] / wn[None, :] ** 2 @ (y - QD - xi[:2]))
+        want[6:] = y - QD
+        excess = tau_c - tau_a
+        du = -np.linalg.solve(M, P[2:4, 6:8]) / wu[:, None] ** 2
+        for j in range(2):
+            if any(excess[i] != 0 and excess[i] * du[i, j] * want[6 + j] > 0 for i in range(2)):
+                want[6 + j] = 0.0
+        np.testing.assert_allclose(reg.rhs(xi, y), want, rtol=1e-11, atol=1e-11 * np.abs(want).max())
+        np.testing.assert_allclose(reg.torque(xi), tau_a, rtol=1e-13)
