@@ -105,8 +105,8 @@ class HinfRegulator {
     typename PlantT::Disturbance no_disturbance;
     explicit Data(const HinfRegulator& r)
         : xi(State::Zero(r.state_size())), k1(r.state_size()), k2(r.state_size()), k3(r.state_size()),
-          k4(r.state_size()), stage(r.state_size()), arg(r.state_size()), out(r.state_size()), s(r.plant_states()), tau(r.nv()), tau_c(r.nv()),
-          tau_a(r.nv()), u(r.nv()), du(r.nv()), a(r.nv()), innovation(r.nv()), w(r.nv()), err(r.nv()),
+          k4(r.state_size()), stage(r.state_size()), arg(r.state_size()), out(r.state_size()),
+          s(r.plant_states()), tau(r.nv()), tau_c(r.nv()), tau_a(r.nv()), u(r.nv()), du(r.nv()), a(r.nv()), innovation(r.nv()), w(r.nv()), err(r.nv()),
           excess(r.nv()), K(r.nv(), r.nv()), plant(r.nominal_.createData()),
           no_disturbance(PlantT::Disturbance::Zero(r.plant_states())) {}
   };
@@ -117,6 +117,8 @@ class HinfRegulator {
       : HinfRegulator(std::move(nominal), P, Z, gamma, q_d, Options::paper(q_d.size())) {}
 
   // The general regulator: P, Z of 3n×3n, or 4n×4n with integral action (state order e, v, s, σ).
+  // (Gain holds at most 4n×4n for a fixed n: a larger matrix cannot even be converted to it; the
+  // Python binding checks the shape first.)
   HinfRegulator(PlantT nominal, const Gain& P, const Gain& Z, double gamma, const JointVec& q_d, const Options& o)
       : nominal_(std::move(nominal)), P_(P), Z_(Z), gamma_(check::positive(gamma, "gamma")),
         inv_gamma2_(1.0 / (gamma * gamma)), q_d_(q_d), options_(o) {
