@@ -1,7 +1,8 @@
 """Diagnosis before any Riccati equation: is the synthesis model stabilizable and detectable?
 
-A PBH test of (A1, B2) and (C2, A1): an uncontrollable or undetectable mode on or right of the
-imaginary axis makes every γ fail (γ* = ∞). It is reported at once as
+A PBH test of (A1, B2) and (C2, A1) of the synthesis model, the augmented one (with σ) under
+integral action: an uncontrollable or undetectable mode on or right of the imaginary axis makes
+every γ fail (γ* = ∞). It is reported at once as
 :class:`~nlhinf.errors.InfeasibleProblemError` naming the modes — for the literal friction plant
 (v̄ = 0) the conserved quantity (Dahl: F − σ1(q − q_d)) and the remedy v̄ > 0 (formulation §4).
 """
@@ -19,27 +20,52 @@ PBH_TOL = 1e-9
 AXIS_TOL = 1e-9
 
 
+#: Eigenvalues closer than this (relative to max(1, ‖A‖₂)) are one multiple eigenvalue for the PBH
+#: test (a defective one, e.g. the Dahl modes chained to the integrators, is computed only to
+#: about √eps).
+CLUSTER_TOL = 1e-6
+
+
 def _rank_deficient_modes(A: np.ndarray, B: np.ndarray, *, dual: bool) -> list[tuple[complex, np.ndarray]]:
     """Not-stable eigenvalues λ of A at which [A − λI, B] (or [A − λI; B] if dual) loses rank.
 
-    Returns (λ, vector) pairs: the left null vector of [A − λI, B], or the right null vector
+    A multiple eigenvalue is tested once, and as many modes are reported as the rank drops.
+    Returns (λ, vector) pairs: the left null vectors of [A − λI, B], or the right null vectors
     of [A − λI; C].
     """
     n = A.shape[0]
     a_norm = np.linalg.norm(A, 2)
     scale = max(np.linalg.norm(np.vstack([A, B]) if dual else np.hstack([A, B]), 2),
                 np.finfo(float).tiny)
+    candidates = [lam for lam in np.linalg.eigvals(A)
+                  if not (lam.real < -AXIS_TOL * max(1.0, a_norm) or lam.imag < 0.0)]
+    clusters: list[list[complex]] = []
+    for lam in candidates:
+        for c in clusters:
+            if abs(lam - c[0]) <= CLUSTER_TOL * max(1.0, a_norm):
+                c.append(lam)
+                break
+        else:
+            clusters.append([lam])
     out = []
-    for lam in np.linalg.eigvals(A):
-        if lam.real < -AXIS_TOL * max(1.0, a_norm) or (lam.imag < 0.0):
-            continue  # stable, or the conjugate of one already tested
+    for c in clusters:
+        lam = complex(np.mean(c))
+        if abs(lam.imag) <= CLUSTER_TOL * max(1.0, a_norm):
+            lam = complex(lam.real, 0.0)
         M = A - lam * np.eye(n)
         M = np.vstack([M, B]) if dual else np.hstack([M, B])
         u, s, vh = np.linalg.svd(M)
-        if s[n - 1] <= PBH_TOL * scale:
-            vec = vh[n - 1].conj() if dual else u[:, n - 1].conj()
-            out.append((complex(lam), vec))
+        deficient = int(np.sum(s[:n] <= PBH_TOL * scale))
+        for k in range(n - deficient, n):
+            vec = vh[k].conj() if dual else u[:, k].conj()
+            out.append((lam, vec))
     return out
+
+
+def _unit(M: np.ndarray, axis: int) -> np.ndarray:
+    """M with its nonzero columns (axis=0) or rows (axis=1) scaled to unit 2-norm."""
+    norms = np.linalg.norm(M, axis=axis, keepdims=True)
+    return M / np.where(norms > 0.0, norms, 1.0)
 
 
 def _describe(vec: np.ndarray, labels) -> str:
@@ -57,7 +83,7 @@ def _conserved_friction_joints(model: LinearModel) -> list[int]:
     scale = max(np.linalg.norm(model.A1, 2), 1.0)
     for i in range(n):
         sigma = model.friction_rate_v[i]
-        ell = np.zeros(3 * n)
+        ell = np.zeros(model.nx)  # (e, v, s) and, with integral action, a zero σ block
         ell[i] = -sigma
         ell[2 * n + i] = 1.0
         if (np.linalg.norm(ell @ model.A1) <= PBH_TOL * scale * np.linalg.norm(ell)
@@ -87,8 +113,11 @@ def check_stabilizability_detectability(model: LinearModel) -> None:
         plant (v̄ = 0) also the conserved quantity F_i − σ1_i·(q_i − q_d,i) and the remedy
         v_bar > 0. Its ``modes`` attribute lists the eigenvalues.
     """
-    unc = _rank_deficient_modes(model.A1, model.B2, dual=False)
-    und = _rank_deficient_modes(model.A1, model.C2, dual=True)
+    # Controllability and detectability do not depend on how inputs and outputs are scaled:
+    # test with unit-norm columns of B2 and rows of C2, so that a weight (1/W_n, 1/δ, 1/W_u) does
+    # not set the rank tolerance.
+    unc = _rank_deficient_modes(model.A1, _unit(model.B2, axis=0), dual=False)
+    und = _rank_deficient_modes(model.A1, _unit(model.C2, axis=1), dual=True)
     if not unc and not und:
         return
     lines = ["No γ > 0 satisfies C1 and C2 (γ* = ∞): the synthesis model is not "
