@@ -240,17 +240,19 @@ def test_advance_limits():
     z0, w2 = np.array([3e-5, -2e-5]), np.array([1e-4, -3e-4])
     v0, v1 = np.array([0.02, -0.5]), np.array([0.04, -0.3])
     v_mid = 0.5 * (v0 + v1)
-    # a → 0 (σ0 → 0): the trapezoid z + h (v0 + v1)/2 + h w2 (error O(x) ~ 1e-12 relative here)
+    # (w2 is a friction force rate: z sees w2/σ0)
+    # a → 0 (σ0 → 0): the trapezoid z + h (v0 + v1)/2 + h w2/σ0 (error O(x) ~ 1e-12 relative here)
     soft = nlhinf.LuGreFriction(sigma0=(1e-12, 1e-12))
-    np.testing.assert_allclose(soft.advance(v0, v1, w2, h, z0), z0 + h * v_mid + h * w2, rtol=1e-11)
-    # a = 0 exactly at a mid-point velocity 0 (a reversal symmetric in the step): z + h w2
-    np.testing.assert_allclose(DEFAULT.advance(v0, -v0, w2, h, z0), z0 + h * w2, rtol=1e-15)
-    # a → ∞ (σ0 = 1e12, x ~ 1e10): the quasi-static deflection (v̄ + w2)/a(v̄) = sign(v̄) g(v̄)/σ0 + w2/a
+    np.testing.assert_allclose(soft.advance(v0, v1, w2, h, z0), z0 + h * v_mid + h * w2 / 1e-12, rtol=1e-11)
+    # a = 0 exactly at a mid-point velocity 0 (a reversal symmetric in the step): z + h w2/σ0
+    sigma0 = np.array(DEFAULT.sigma0)
+    np.testing.assert_allclose(DEFAULT.advance(v0, -v0, w2, h, z0), z0 + h * w2 / sigma0, rtol=1e-15)
+    # a → ∞ (σ0 = 1e12, x ~ 1e10): the quasi-static deflection (v̄ + w2/σ0)/a(v̄) = sign(v̄) g(v̄)/σ0 + w2/(σ0 a)
     stiff = nlhinf.LuGreFriction(sigma0=(1e12, 1e12))
     a = lugre.decay(stiff, v_mid)
-    expected = np.sign(v_mid) * lugre.stribeck(stiff, v_mid) / 1e12 + w2 / a
+    expected = np.sign(v_mid) * lugre.stribeck(stiff, v_mid) / 1e12 + w2 / 1e12 / a
     np.testing.assert_allclose(stiff.advance(v0, v1, w2, h, z0), expected, rtol=1e-12)
-    np.testing.assert_allclose(stiff.advance(v0, v1, w2, h, z0), (v_mid + w2) / a, rtol=1e-12)
+    np.testing.assert_allclose(stiff.advance(v0, v1, w2, h, z0), (v_mid + w2 / 1e12) / a, rtol=1e-12)
 
 
 def test_advance_is_exact_for_sliding_and_stays_within_the_bristle_bound():

@@ -240,11 +240,11 @@ def test_lugre_by_hand_any_number_of_joints():
     np.testing.assert_allclose(lugre.stribeck(fr, v), g, rtol=1e-15)
     a = np.array([100.0 * 0.1 / g[0], 200.0 * 2.0 / 2.0, 0.0])
     np.testing.assert_allclose(lugre.decay(fr, v), a, rtol=1e-15)
-    z_dot = v - a * z + w2
+    z_dot = v - a * z + w2 / np.array([100.0, 200.0, 50.0])  # w2 a force rate: ż gets w2/σ0
     np.testing.assert_allclose(ref.friction_rate(fr, v, z, w2), z_dot, rtol=1e-15)
     F = np.array([100.0, 200.0, 50.0]) * z + np.array([2.0, 1.0, 0.0]) * z_dot + np.array([0.5, 0.0, 1.0]) * v
     np.testing.assert_allclose(ref.friction_torque(fr, v, z, w2), F, rtol=1e-15)
-    np.testing.assert_array_equal(ref.friction_w2_torque(fr), [2.0, 1.0, 0.0])
+    np.testing.assert_array_equal(ref.friction_w2_torque(fr), [2.0 / 100.0, 1.0 / 200.0, 0.0])  # σ1/σ0
     assert ref.friction_storage(fr, z) == pytest.approx(0.5 * (100 * 1e-6 + 200 * 4e-6 + 50 * 16e-6), rel=1e-15)
 
 
@@ -277,7 +277,7 @@ def test_lugre_phi1_series_and_closed_form_agree():
 
 
 def test_lugre_update_solves_its_frozen_ode_exactly():
-    # advance() is the exact solution of ż = v̄ − a(v̄) z + w2 over h (v̄ the mid-point velocity):
+    # advance() is the exact solution of ż = v̄ − a(v̄) z + w2/σ0 over h (v̄ the mid-point velocity):
     # compare with scipy at tight tolerances, over decays x = a h from 1e-3 to 30.
     fr = LUGRE_PASSIVE
     z0, w2 = np.array([2e-3, -1e-3]), np.array([0.05, -0.02])
@@ -285,7 +285,8 @@ def test_lugre_update_solves_its_frozen_ode_exactly():
                       (np.array([1.0, -2.0]), np.array([1.5, -1.0]), 1e-2), (np.array([0.2, 0.4]), np.array([0.3, 0.1]), 0.05)):
         vm = 0.5 * (v0 + v1)
         a = lugre.decay(fr, vm)
-        sol = solve_ivp(lambda t, z: vm - a * z + w2, (0, h), z0, method="DOP853", rtol=1e-13, atol=1e-16)
+        sigma0 = np.array(fr.sigma0)
+        sol = solve_ivp(lambda t, z: vm - a * z + w2 / sigma0, (0, h), z0, method="DOP853", rtol=1e-13, atol=1e-16)
         np.testing.assert_allclose(lugre.advance(fr, v0, v1, w2, h, z0), sol.y[:, -1], rtol=1e-10)
 
 
@@ -372,8 +373,14 @@ def test_plant_rhs_matches_form_1(kind):
         np.testing.assert_allclose(g1, g1_fd, atol=1e-12)
         np.testing.assert_allclose(g2, g2_fd, atol=1e-12)
         Minv = np.linalg.inv(ref.mass_matrix(plant.arm, QD + x[0:2]))
-        D = np.diag(plant.friction.sigma1) if kind == "lugre" else np.zeros((2, 2))
+        # D = ∂F/∂w2 = σ1/σ0 and B = ∂ż/∂w2 = 1/σ0 for LuGre (w2 a force rate); 0 and I for Dahl
+        if kind == "lugre":
+            D = np.diag(np.array(plant.friction.sigma1) / np.array(plant.friction.sigma0))
+            B = np.diag(1.0 / np.array(plant.friction.sigma0))
+        else:
+            D, B = np.zeros((2, 2)), np.eye(2)
         np.testing.assert_allclose(g1[2:4, 4:6], -Minv @ D, atol=1e-15)
+        np.testing.assert_allclose(g1[4:6, 4:6], B, atol=1e-15)
         if kind == "dahl":
             np.testing.assert_allclose(g1, dahl_gamma_matrices(plant.arm, QD + x[0:2])[0], atol=1e-15)
             expected = f1_plus_f2(plant, QD, x) + g1 @ w + g2 @ u

@@ -124,8 +124,9 @@ def test_regulator_rhs_control_and_step_parity(nominal, gamma, P, Z):
 
 
 def test_regulator_lugre_d_term_matters():
-    # For a LuGre nominal model the w2 column of g1 reaches v̇ through −M⁻¹σ1: the oracle's rhs
-    # with that block differs from one without it (so the parity above pins the D term).
+    # For a LuGre nominal model the w2 column of g1 reaches v̇ through −M⁻¹σ1/σ0: the oracle's rhs
+    # with that block differs from one without it (so the parity above pins the D term). The soft
+    # model's σ1/σ0 = 0.15, 0.2 makes it of order 0.01 here (0.04 measured), well above rounding.
     nominal = lugre_plant(**SOFT_LUGRE)
     P, Z = spd_matrix(1, scale=3.0), spd_matrix(2, scale=2.0)
     xi = np.concatenate([[0.05, -0.1], [0.3, -0.2], [1e-3, -2e-3]])
@@ -135,7 +136,7 @@ def test_regulator_lugre_d_term_matters():
     s = P @ xi
     with_d = (1.1 ** -2) * g1 @ g1.T @ s
     without_d = (1.1 ** -2) * g1_dahl_like @ g1_dahl_like.T @ s
-    assert np.max(np.abs(with_d - without_d)) > 1.0
+    assert np.max(np.abs(with_d - without_d)) > 1e-2
     np.testing.assert_allclose(ref.regulator_worst_case(nominal, Q_D, P, 1.1, xi), with_d - g2 @ g2.T @ s, rtol=1e-12,
                                atol=1e-12)
 

@@ -494,8 +494,9 @@ def test_random_arrays_never_crash_the_core(a, fortran):
         except (ValueError, TypeError):
             assert not _is_valid(a, shape)
             continue
-        except nlhinf.ControllerFault:
-            assert _is_valid(a, shape) and np.max(np.abs(a.astype(float))) > 1e6
+        except nlhinf.ControllerFault:  # a measurement of the right shape that is not finite or beyond the bound
+            assert a.shape == shape and a.dtype.kind in "fiu"
+            assert not np.all(np.isfinite(a.astype(float))) or np.max(np.abs(a.astype(float))) > 1e6
             continue
         assert _is_valid(a, shape), f"accepted an invalid array {a!r}"
         if np.max(np.abs(a.astype(float))) < 1e6:

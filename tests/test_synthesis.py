@@ -223,8 +223,9 @@ def test_friction_columns_of_synthesis_A1_are_the_rhs_jacobian_at_v_bar(plant):
 
 
 def test_lugre_linearization_matches_finite_differences_of_cpp_rhs():
-    # ż = v − σ0|v|z/g(v) + w2, F = σ0 z + σ1 ż + σ2 v (lugre.hpp): at rest the |v| term is
-    # O(|v||z|), so the literal Jacobian is that of ż = v + w2, F = σ0 z + σ1(v + w2) + σ2 v.
+    # ż = v − σ0|v|z/g(v) + w2/σ0, F = σ0 z + σ1 ż + σ2 v (lugre.hpp; w2 a force rate): at rest
+    # the |v| term is O(|v||z|), so the literal Jacobian is that of ż = v + w2/σ0,
+    # F = σ0 z + σ1(v + w2/σ0) + σ2 v.
     for plant in (LUGRE, LUGRE_SOFT):
         fr = plant.friction
         model = linearize(problem(plant, v_bar=0.0))
@@ -243,7 +244,7 @@ def test_lugre_linearization_matches_finite_differences_of_cpp_rhs():
         K = ref.gravity_jacobian(plant.arm, QD)
         Z2, I2 = np.zeros((2, 2)), np.eye(2)
         A_hand = np.block([[Z2, I2, Z2], [-Mi @ K, -Mi @ np.diag(s1 + s2), -Mi @ np.diag(s0)], [Z2, I2, Z2]])
-        B1_hand = np.block([[Z2, Z2, Z2], [Z2, Mi, -Mi @ np.diag(s1)], [Z2, Z2, I2]])
+        B1_hand = np.block([[Z2, Z2, Z2], [Z2, Mi, -Mi @ np.diag(s1 / s0)], [Z2, Z2, np.diag(1.0 / s0)]])
         np.testing.assert_allclose(model.A1_literal, A_hand, rtol=1e-12, atol=1e-12 * np.abs(A_hand).max())
         np.testing.assert_allclose(model.B1_literal, B1_hand, rtol=1e-12, atol=1e-15)
         assert model.state_labels == ("e1", "e2", "v1", "v2", "z1", "z2")

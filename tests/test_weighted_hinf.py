@@ -492,7 +492,8 @@ def test_weighted_regulator_on_a_lugre_model_uses_its_g1_by_hand():
     wu, wn, wd, wf, g = np.array([0.5, 0.2]), np.array([0.1, 0.3]), np.array([2.0, 0.5]), np.array([0.3, 1.5]), 7.0
     reg = nlhinf.HinfRegulator.from_matrices(plant, QD, P, Z, g, u_weight=wu, noise_weight=wn, torque_weight=wd,
                                              friction_weight=wf, torque_limit=3.0, friction_compensation=True)
-    D = np.array([2.0, 3.0])
+    D = np.array([2.0, 3.0]) / np.array([50.0, 80.0])  # ∂F/∂w2 = σ1/σ0 (w2 a force rate)
+    B = 1.0 / np.array([50.0, 80.0])                  # ∂ż/∂w2 = 1/σ0
     for _ in range(20):
         xi = rng.normal(size=8) * 0.1
         y = QD + 0.05 * rng.normal(size=2)
@@ -506,7 +507,7 @@ def test_weighted_regulator_on_a_lugre_model_uses_its_g1_by_hand():
         g1 = np.zeros((8, 8))
         g1[2:4, 2:4] = Minv * wd[None, :]
         g1[2:4, 4:6] = -Minv @ np.diag(D) * wf[None, :]
-        g1[4:6, 4:6] = np.diag(wf)
+        g1[4:6, 4:6] = np.diag(B * wf)
         want = np.zeros(8)
         want[:6] = (plant.rhs(QD, xi[:6], tau_a, np.zeros(6)) + (g1 @ g1.T @ s)[:6] / g**2
                     + Z[:6, :2] / wn[None, :] ** 2 @ (y - QD - xi[:2]))

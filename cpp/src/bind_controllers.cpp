@@ -44,10 +44,11 @@ void bind_hinf(py::module_& m, const char* name) {
   auto cls = bind_controller<C>(m, name,
                                 "Observer-based nonlinear H-infinity output feedback (33)-(34), weighted, with optional "
                                 "integral action, friction compensation and torque limits with anti-windup.");
-  cls.def(py::init([](const P& nominal, py::handle P_, py::handle Z, py::handle gamma, py::handle q_d, py::object u_weight,
+  cls.def(py::init([](py::handle nominal_arg, py::handle P_, py::handle Z, py::handle gamma, py::handle q_d, py::object u_weight,
                       py::object noise_weight, py::object torque_weight, py::object friction_weight,
                       py::object torque_limit, py::handle initial_estimate, py::handle friction_compensation,
                       py::handle anti_windup) {
+        const P& nominal = object_arg<P>(nominal_arg, "nominal");
         const int nv = nominal.nv();
         auto o = C::Options::paper(nv);
         auto weight = [&](py::object h, const char* what, Vec<n>& out) {
@@ -132,7 +133,8 @@ void bind_controllers(py::module_& m) {
 
   using PD = PdGravity<TwoLinkArm>;
   auto pd = bind_controller<PD>(m, "TwoLinkPDGravity", "PD + gravity compensation from the measured position.");
-  pd.def(py::init([](const TwoLinkArm& arm, py::handle q_d, py::handle kp, py::handle kd, py::handle tf, py::object limit) {
+  pd.def(py::init([](py::handle arm_arg, py::handle q_d, py::handle kp, py::handle kd, py::handle tf, py::object limit) {
+       const TwoLinkArm& arm = object_arg<TwoLinkArm>(arm_arg, "arm");
        const Vec2 lim = limit.is_none() ? Vec2::Constant(std::numeric_limits<double>::infinity()).eval()
                                         : vec_arg<2>(limit, "torque_limit", 2, true);
        return Live<PD>(std::make_shared<const PD>(arm, vec_arg<2>(q_d, "q_d"), vec_arg<2>(kp, "kp"), vec_arg<2>(kd, "kd"),

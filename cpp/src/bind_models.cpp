@@ -53,6 +53,7 @@ py::dict blocks_dict(const LinearBlocks<F::dof>& b) {
   d["torque_v"] = to_numpy(b.torque_v);
   d["torque_s"] = to_numpy(b.torque_s);
   d["torque_w2"] = to_numpy(b.torque_w2);
+  d["rate_w2"] = to_numpy(b.rate_w2);
   return d;
 }
 

@@ -45,6 +45,16 @@ std::int64_t int_arg(py::handle h, const std::string& name, std::int64_t lo, std
 [[noreturn]] void raise_parameter_error(const std::string& name, const std::string& value, const std::string& rule);
 [[noreturn]] void raise_divergence(const nlhinf::DivergenceError& err);
 
+// An argument that must be an object of a bound C++ class T (a plant, an arm): a TypeError naming
+// the argument otherwise (pybind11's own message would list the whole signature).
+template <class T>
+const T& object_arg(py::handle h, const std::string& name) {
+  if (!py::isinstance<T>(h))
+    throw py::type_error(name + ": must be a " + std::string(py::str(py::type::of<T>().attr("__name__"))) + ", got " +
+                         std::string(py::str(py::type::handle_of(h).attr("__name__"))));
+  return h.cast<const T&>();
+}
+
 template <int R>
 nlhinf::Vec<R> vec_arg(py::handle h, const std::string& name, int size = R, bool allow_inf = false) {
   DoubleArray a = checked_array(h, name, size, -1, allow_inf);

@@ -115,8 +115,9 @@ TEST(HinfRegulator, WorstCaseTermCarriesGammaToTheMinusTwo) {
 }
 
 TEST(HinfRegulator, LuGreModelUsesItsInputMapsG1AndG2) {
-  // Same check with LuGre friction in the model: g1 has −M⁻¹σ1 in the w2 column (w2 enters F
-  // through σ1 ż), so the worst-case term is g1 w* with w* = γ⁻² g1ᵀ P ξ written out here.
+  // Same check with LuGre friction in the model: w2 is a force rate, ż gets w2/σ0, so g1 has
+  // 1/σ0 in the ż row and −M⁻¹σ1/σ0 in the v̇ row of the w2 column; the worst-case term is g1 w*
+  // with w* = γ⁻² g1ᵀ P ξ written out here.
   const LuGrePlant plant = soft_lugre_plant();
   const Mat<6> P = spd(3.0, 0.4);
   const double gamma = 1.5;
@@ -133,14 +134,14 @@ TEST(HinfRegulator, LuGreModelUsesItsInputMapsG1AndG2) {
   plant.rhs(pd, kTarget, xi, plant.arm().gravity(ad, kTarget) + u, LuGrePlant::Disturbance::Zero(), f);
   const Vec<6> s = P * xi;
   const Mat2 Minv = plant.arm().mass(ad, kTarget + xi.head<2>()).inverse();
-  const Mat2 D = Vec2(3.0, 2.0).asDiagonal();  // σ1
-  Mat<6> g1 = Mat<6>::Zero();                  // columns w0, w1, w2
+  const Mat2 D = Vec2(3.0 / 20.0, 2.0 / 10.0).asDiagonal();  // σ1/σ0
+  Mat<6> g1 = Mat<6>::Zero();                                // columns w0, w1, w2
   g1.block<2, 2>(2, 2) = Minv;
   g1.block<2, 2>(2, 4) = -Minv * D;
-  g1.block<2, 2>(4, 4) = Mat2::Identity();
+  g1.block<2, 2>(4, 4) = Vec2(1.0 / 20.0, 1.0 / 10.0).asDiagonal();
   const Vec<6> w_star = g1.transpose() * s / (gamma * gamma);
   EXPECT_LT((dxi - f - g1 * w_star).cwiseAbs().maxCoeff(), 1e-12);
-  EXPECT_GT((g1 * w_star).norm(), 0.1);
+  EXPECT_GT((g1 * w_star).norm(), 0.01);
 }
 
 TEST(HinfRegulator, RefusesBadArgumentsNamingThem) {

@@ -152,7 +152,7 @@ TEST(LuGreFriction, RateAndTorqueAtAWorkedState) {
   const double zd1 = 1.0 - 100.0 * 1.0 / g1 * 0.01;
   EXPECT_NEAR(z_dot[0], zd1, 1e-14);
   EXPECT_NEAR(F[0], 100.0 * 0.01 + 2.0 * zd1 + 0.5 * 1.0, 1e-13);
-  const double zd2 = -0.25 - 50.0 * 0.25 / 2.0 * -0.02 + 0.3;  // FS = FC: g = 2
+  const double zd2 = -0.25 - 50.0 * 0.25 / 2.0 * -0.02 + 0.3 / 50.0;  // FS = FC: g = 2; w2/σ0
   EXPECT_NEAR(z_dot[1], zd2, 1e-14);
   EXPECT_NEAR(F[1], 50.0 * -0.02 + 0.0 + 0.1 * -0.25, 1e-13);
   const auto b = f.linear_blocks(Vec2(0.1, 0.0));  // Λ = σ0 v̄ / g(v̄)
@@ -161,7 +161,8 @@ TEST(LuGreFriction, RateAndTorqueAtAWorkedState) {
   EXPECT_EQ(b.rate_s[1], 0.0);
   EXPECT_NEAR(b.torque_s[0], 100.0 - 2.0 * leak, 1e-12);
   EXPECT_EQ(b.torque_v, Vec2(2.5, 0.1));
-  EXPECT_EQ(b.torque_w2, Vec2(2.0, 0.0));
+  EXPECT_EQ(b.torque_w2, Vec2(2.0 / 100.0, 0.0));  // σ1/σ0
+  EXPECT_EQ(b.rate_w2, Vec2(1.0 / 100.0, 1.0 / 50.0));  // 1/σ0
 }
 
 TEST(LuGreFriction, RefusesBadCoefficientsNamingThem) {
@@ -180,7 +181,7 @@ TEST(LuGreFriction, RefusesBadCoefficientsNamingThem) {
   EXPECT_EQ(name_of([&] { LuGreFriction<2>(one, one, one, one, one, Vec2(0.0, 1.0)); }), "vs");
 }
 
-// z after h from the closed form of ż = v − a z + w2 with v constant: e^{−ah} z + (1 − e^{−ah})(v + w2)/a
+// z after h from the closed form of ż = v − a z + r with v, r constant: e^{−ah} z + (1 − e^{−ah})(v + r)/a
 // (1 − e^{−ah} written with expm1 so that it stays accurate for small a·h).
 double constant_v_solution(double a, double z, double v, double w2, double h) {
   return std::exp(-a * h) * z - std::expm1(-a * h) * (v + w2) / a;
@@ -195,7 +196,7 @@ TEST(LuGreFriction, ExponentialUpdateIsExactForConstantVelocity) {
       const double a = 1e5 * std::abs(v) / g;
       Vec<1> z = Vec<1>::Constant(3e-5);
       f.advance(Vec<1>::Constant(v), Vec<1>::Constant(v), Vec<1>::Constant(0.01), h, z);
-      EXPECT_NEAR(z[0], constant_v_solution(a, 3e-5, v, 0.01, h), 1e-14 + 1e-12 * std::abs(z[0]))
+      EXPECT_NEAR(z[0], constant_v_solution(a, 3e-5, v, 0.01 / 1e5, h), 1e-14 + 1e-12 * std::abs(z[0]))  // w2/σ0
           << "v = " << v << ", h = " << h << ", a h = " << a * h;
     }
   }
@@ -231,12 +232,12 @@ TEST(LuGreFriction, ExponentialUpdateIsExactWhileAJointSlidesWithLinearVelocity)
 
 TEST(LuGreFriction, ExponentialUpdateLimits) {
   const Vec<1> zero = Vec<1>::Zero();
-  // a → 0 (the mid-point velocity is 0): z + h ((v0 + v1)/2 + w2).
+  // a → 0 (the mid-point velocity is 0): z + h ((v0 + v1)/2 + w2/σ0).
   const LuGreFriction<1> f(Vec<1>::Constant(1e5), zero, zero, Vec<1>::Constant(1.0), Vec<1>::Constant(1.0),
                            Vec<1>::Constant(0.01));
   Vec<1> z = Vec<1>::Constant(1e-5);
   f.advance(Vec<1>::Constant(-0.3), Vec<1>::Constant(0.3), Vec<1>::Constant(0.1), 1e-3, z);
-  EXPECT_NEAR(z[0], 1e-5 + 1e-3 * 0.1, 1e-18);
+  EXPECT_NEAR(z[0], 1e-5 + 1e-3 * 0.1 / 1e5, 1e-18);
   // a → ∞ (a h = 1e5): z → v/a (the steady deflection), whatever z was.
   z = Vec<1>::Constant(0.5);
   f.advance(Vec<1>::Constant(1.0), Vec<1>::Constant(1.0), zero, 1.0, z);

@@ -3,7 +3,8 @@
 
 Per joint, bristle deflection z:
 
-    ż = v − σ0 |v| z / g(v) + w2,      g(v) = FC + (FS − FC) exp(−(v/vs)²)     (Stribeck curve)
+    ż = v − σ0 |v| z / g(v) + w2/σ0,   g(v) = FC + (FS − FC) exp(−(v/vs)²)     (Stribeck curve)
+    (w2 a friction force rate [N m/s], as for Dahl: σ0 ż gets w2)
     F = σ0 z + σ1 ż + σ2 v
 
 The exponential update (:func:`advance`) over a time h of a step whose velocity goes from v0 to
@@ -55,9 +56,9 @@ def decay(friction, v) -> np.ndarray:
 
 
 def bristle_rate(friction, v, z, w2) -> np.ndarray:
-    """ż = v − σ0 |v| z / g(v) + w2."""
+    """ż = v − σ0 |v| z / g(v) + w2/σ0 (w2 a friction force rate [N m/s], as for Dahl)."""
     v, z, w2 = (np.asarray(a, dtype=float) for a in (v, z, w2))
-    return v - decay(friction, v) * z + w2
+    return v - decay(friction, v) * z + w2 / params(friction)[0]
 
 
 def torque(friction, v, z, w2) -> np.ndarray:
@@ -68,8 +69,13 @@ def torque(friction, v, z, w2) -> np.ndarray:
 
 
 def w2_torque(friction) -> np.ndarray:
-    """D = ∂F/∂w2 = σ1 (through σ1 ż)."""
-    return params(friction)[1].copy()
+    """D = ∂F/∂w2 = σ1/σ0 (through σ1 ż)."""
+    return params(friction)[1] / params(friction)[0]
+
+
+def w2_rate(friction) -> np.ndarray:
+    """B = ∂ż/∂w2 = 1/σ0."""
+    return 1.0 / params(friction)[0]
 
 
 def storage(friction, z) -> float:
@@ -99,7 +105,7 @@ def phi1(x: float) -> float:
 
 def advance(friction, v0, v1, w2, h, z) -> np.ndarray:
     """z after a time h from z for a step whose velocity goes from v0 to v1 (w2 held): the
-    exact solution of ż = v̄ − a(v̄) z + w2 with v̄ = (v0 + v1)/2 (see the module docstring)."""
+    exact solution of ż = v̄ − a(v̄) z + w2/σ0 with v̄ = (v0 + v1)/2 (see the module docstring)."""
     v0, v1, w2, z = (np.asarray(a, dtype=float) for a in (v0, v1, w2, z))
     h = float(h)
     v_mid = 0.5 * (v0 + v1)
@@ -107,5 +113,5 @@ def advance(friction, v0, v1, w2, h, z) -> np.ndarray:
     out = np.empty_like(z)
     for i in range(z.size):
         x = a[i] * h
-        out[i] = math.exp(-x) * z[i] + h * phi1(x) * (v_mid[i] + w2[i])
+        out[i] = math.exp(-x) * z[i] + h * phi1(x) * (v_mid[i] + w2[i] / params(friction)[0][i])
     return out

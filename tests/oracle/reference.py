@@ -310,9 +310,10 @@ def plant_rhs(plant, q_d, x, tau, w) -> np.ndarray:
 def input_matrices(plant, q_d, x):
     """g1 (3n × 3n, columns for w0, w1, w2) and g2 (3n × n) of the form (1) at x.
 
-    ``g1 = [[0, 0, 0], [0, M⁻¹, −M⁻¹ D], [0, 0, I]]`` and ``g2 = [0; M⁻¹; 0]`` with ``M = M(q_d + e)``
-    and ``D = diag(∂F/∂w2)`` (formulation §2 for Dahl, where D = 0; for LuGre w2 reaches the
-    torque balance through σ1 ż, hence the −M⁻¹σ1 block). The plant rhs is affine in (τ, w):
+    ``g1 = [[0, 0, 0], [0, M⁻¹, −M⁻¹ D], [0, 0, B]]`` and ``g2 = [0; M⁻¹; 0]`` with ``M = M(q_d + e)``,
+    ``D = diag(∂F/∂w2)`` and ``B = diag(∂ṡ/∂w2)`` (formulation §2 for Dahl, where D = 0 and B = I;
+    for LuGre w2 is a force rate, ż gets w2/σ0 and reaches the torque balance through σ1 ż:
+    B = 1/σ0, D = σ1/σ0). The plant rhs is affine in (τ, w):
     ``rhs(x, G(q_d) + u, w) = rhs(x, G(q_d), 0) + g1 w + g2 u``.
     """
     n = N_JOINTS
@@ -323,7 +324,7 @@ def input_matrices(plant, q_d, x):
     g1 = np.zeros((3 * n, 3 * n))
     g1[n:2 * n, n:2 * n] = Minv
     g1[n:2 * n, 2 * n:3 * n] = -Minv @ D
-    g1[2 * n:3 * n, 2 * n:3 * n] = np.eye(n)
+    g1[2 * n:3 * n, 2 * n:3 * n] = np.diag(lugre.w2_rate(plant.friction)) if is_lugre(plant.friction) else np.eye(n)
     g2 = np.zeros((3 * n, n))
     g2[n:2 * n, :] = Minv
     return g1, g2

@@ -10,8 +10,9 @@
 // corrupts the measurement y = q + w0 (29) and does not enter here. The applied torque is
 // limited to |τ_i| ≤ torque_limit_i (saturate()); the limit is +inf unless given.
 //
-// In the control-affine form (1): g2 = [0; M⁻¹; 0] and g1 = [[0, 0, 0], [0, M⁻¹, −M⁻¹D], [0, 0, I]]
-// for (w0, w1, w2) with D = ∂F/∂w2 (zero for Dahl, σ1 for LuGre).
+// In the control-affine form (1): g2 = [0; M⁻¹; 0] and g1 = [[0, 0, 0], [0, M⁻¹, −M⁻¹D], [0, 0, B]]
+// for (w0, w1, w2) with D = ∂F/∂w2 and B = ∂ṡ/∂w2 (Dahl: D = 0, B = I, the paper's; LuGre:
+// D = σ1/σ0, B = 1/σ0, w2 being a force rate for both).
 #pragma once
 
 #include <limits>
@@ -130,7 +131,7 @@ class Plant {
         // RK4 integrated the torque D ż of a fast joint from ż at four stages; its exact integral
         // is D Δz. Put the difference back into the velocity (the bristle damping impulse).
         if constexpr (FrictionT::w2_enters_torque) {
-          d.F[i] = friction_.w2_torque()[i] * (x[2 * n + i] - z_end);
+          d.F[i] = friction_.damping()[i] * (x[2 * n + i] - z_end);
           corrected = corrected || d.F[i] != 0.0;
         }
         x[2 * n + i] = z_end;

@@ -162,7 +162,8 @@ def _blocks(n, m_inv, k_d, fr):
     a = np.block([[zero, eye, zero],
                   [-m_inv @ k_d, -m_inv @ np.diag(fr["torque_v"]), -m_inv @ np.diag(fr["torque_s"])],
                   [zero, np.diag(fr["rate_v"]), np.diag(fr["rate_s"])]])
-    b1 = np.block([[zero, zero, zero], [zero, m_inv, -m_inv @ np.diag(fr["torque_w2"])], [zero, zero, eye]])
+    b1 = np.block([[zero, zero, zero], [zero, m_inv, -m_inv @ np.diag(fr["torque_w2"])],
+                   [zero, zero, np.diag(fr["rate_w2"])]])
     return a, b1
 
 

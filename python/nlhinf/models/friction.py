@@ -35,7 +35,7 @@ class _Friction(CoreBacked):
     def linear_blocks(self, v_bar) -> dict:
         """Diagonals of the linearization at rest with the leak at v̄ (formulation §5).
 
-        ``ṡ ≈ rate_v·v + rate_s·s + w2`` and ``F ≈ torque_v·v + torque_s·s + torque_w2·w2``;
+        ``ṡ ≈ rate_v·v + rate_s·s + rate_w2·w2`` and ``F ≈ torque_v·v + torque_s·s + torque_w2·w2``;
         ``rate_s = −Λ``, the describing-function leak. ``v_bar`` is a float or one per joint, ≥ 0.
         """
         if check.ndim(v_bar) == 0:  # one speed for every joint: a real number (not bool, not complex)
@@ -82,8 +82,8 @@ class DahlFriction(_Friction):
 class LuGreFriction(_Friction):
     """LuGre friction per joint (Canudas de Wit, Olsson, Åström, Lischinsky 1995).
 
-    ``ż = q̇ − σ0 |q̇| z / g(q̇) + w2``, ``g(v) = FC + (FS − FC) exp(−(v/vs)²)``,
-    ``F = σ0 z + σ1 ż + σ2 q̇``. Realistic bristles (σ0 up to 1e5) are stiff: the plant advances z
+    ``ż = q̇ − σ0 |q̇| z / g(q̇) + w2/σ0``, ``g(v) = FC + (FS − FC) exp(−(v/vs)²)``,
+    ``F = σ0 z + σ1 ż + σ2 q̇``. The disturbance w2 is a friction force rate [N m/s], as for Dahl. Realistic bristles (σ0 up to 1e5) are stiff: the plant advances z
     with an exponential update at each step's mid-point velocity (see
     ``cpp/include/nlhinf/friction/lugre.hpp``), stable and accurate at dt = 1 ms.
 

@@ -42,7 +42,8 @@
 //
 // With Dahl friction (D = ∂F/∂w2 = 0) and s = Pξ split as (s_e, s_v, s_s[, s_σ]), a = M⁻¹ s_v:
 //   γ⁻² g̃1g̃1ᵀ s = [0; γ⁻² M⁻¹ W_d² a; γ⁻² W_f² s_s; 0],   u = −W_u⁻² a.
-// With LuGre (D = σ1): w = s_s − D a and γ⁻² g̃1g̃1ᵀ s = [0; γ⁻² M⁻¹(W_d² a − D W_f² w); γ⁻² W_f² w; 0].
+// With LuGre (D = ∂F/∂w2 = σ1/σ0, B = ∂ż/∂w2 = 1/σ0): w = B s_s − D a and
+//   γ⁻² g̃1g̃1ᵀ s = [0; γ⁻² M⁻¹(W_d² a − D W_f² w); γ⁻² B W_f² w; 0].
 // The paper's design is W_u = W_n = W_d = W_f = 1, no integrator, no limit, no compensation: then
 // every operation is the one of (33)–(34) as before this generalization (the same bits).
 //
@@ -270,10 +271,11 @@ class HinfRegulator {
       ds += worst_s_.cwiseProduct(d.s.template segment<dof>(2 * n, n));
     } else {
       const auto& D = nominal_.friction().w2_torque();
-      d.w = d.s.template segment<dof>(2 * n, n) - D.cwiseProduct(d.a);
+      const auto& B = nominal_.friction().w2_rate();
+      d.w = B.cwiseProduct(d.s.template segment<dof>(2 * n, n)) - D.cwiseProduct(d.a);
       d.innovation = (worst_v_ - u_gain_).cwiseProduct(d.a) - worst_s_.cwiseProduct(D.cwiseProduct(d.w));  // scratch
       dv.noalias() += Minv * d.innovation;
-      ds += worst_s_.cwiseProduct(d.w);
+      ds += worst_s_.cwiseProduct(B.cwiseProduct(d.w));
     }
     if (options_.friction_compensation || clipped) {
       d.du = -d.excess;

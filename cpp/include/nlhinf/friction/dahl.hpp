@@ -9,7 +9,10 @@
 //   static constexpr bool stiff;       true: the state is advanced by advance() (exact exponential
 //                                      update), not by the plant's RK4
 //   static constexpr bool w2_enters_torque;   false when ∂F/∂w2 = 0 (then g1 is the paper's);
-//                                      when true, const JointVec& w2_torque() const gives ∂F/∂w2
+//                                      when true, w2_torque() gives ∂F/∂w2 and w2_rate() ∂ṡ/∂w2
+//   (stiff models also: damping() = ∂F/∂ṡ, and advance_at / decay_at, see friction/lugre.hpp)
+// The disturbance w2 has the units of a friction force rate [N m/s] for every model: it is the
+// paper's w2 for Dahl, and a model whose state is not a force scales it (LuGre: ż gets w2/σ0).
 //   static constexpr const char* state_name;  label of the state ("F" for Dahl's Fd)
 //   int nv() const;
 //   void evaluate(v, s, w2, s_dot, F) const;   ṡ and the total friction torque F
@@ -26,11 +29,11 @@
 namespace nlhinf {
 
 // Diagonal blocks of a friction model linearized at v = 0, s = 0 with the describing-function
-// leak at v̄ (formulation §5): ṡ ≈ rate_v v + rate_s s + w2, F ≈ torque_v v + torque_s s +
-// torque_w2 w2. rate_s = −Λ.
+// leak at v̄ (formulation §5): ṡ ≈ rate_v v + rate_s s + rate_w2 w2, F ≈ torque_v v + torque_s s
+// + torque_w2 w2. rate_s = −Λ.
 template <int N>
 struct LinearBlocks {
-  Vec<N> rate_v, rate_s, torque_v, torque_s, torque_w2;
+  Vec<N> rate_v, rate_s, torque_v, torque_s, torque_w2, rate_w2;
 };
 
 template <int N>
@@ -65,7 +68,8 @@ class DahlFriction {
     check::size(v_bar, fv_.size(), 1, "v_bar");
     check::nonnegative_entries(v_bar, "v_bar");
     const JointVec zero = JointVec::Zero(fv_.size());
-    return {sigma1_, -sigma1_.cwiseProduct(v_bar).cwiseQuotient(fc_), fv_, JointVec::Ones(fv_.size()), zero};
+    const JointVec one = JointVec::Ones(fv_.size());
+    return {sigma1_, -sigma1_.cwiseProduct(v_bar).cwiseQuotient(fc_), fv_, one, zero, one};
   }
 
   // Σ s²/(2σ1): the Dahl "spring"; with it T + U never grows when τ = 0, w = 0.

@@ -1,8 +1,11 @@
 // LuGre friction (Canudas de Wit, Olsson, Åström, Lischinsky 1995) per joint: the second
 // friction model. Bristle deflection z (one state per joint):
 //
-//   ż = q̇ − σ0 |q̇| z / g(q̇) + w2,    g(v) = FC + (FS − FC) exp(−(v/vs)²)   (Stribeck curve)
+//   ż = q̇ − σ0 |q̇| z / g(q̇) + w2/σ0,    g(v) = FC + (FS − FC) exp(−(v/vs)²)   (Stribeck curve)
 //   F = σ0 z + σ1 ż + σ2 q̇
+//
+// w2 is a friction force rate [N m/s] as for Dahl (σ0 ż gets w2): one disturbance means the same
+// for both models.
 //
 // Realistic bristles are stiff (σ0 up to 1e5 N m/rad): the decay rate a = σ0|v|/g(v) reaches
 // 1e4–1e5 1/s while sliding, far beyond what explicit RK4 at dt = 1 ms can follow. So the
@@ -43,7 +46,8 @@ class LuGreFriction {
   // viscous [N m s/rad], 0 < fc ≤ fs Coulomb and static levels [N m], vs > 0 Stribeck speed [rad/s].
   LuGreFriction(const JointVec& sigma0, const JointVec& sigma1, const JointVec& sigma2, const JointVec& fc,
                 const JointVec& fs, const JointVec& vs)
-      : sigma0_(sigma0), sigma1_(sigma1), sigma2_(sigma2), fc_(fc), fs_(fs), vs_(vs) {
+      : sigma0_(sigma0), sigma1_(sigma1), sigma2_(sigma2), fc_(fc), fs_(fs), vs_(vs), w2_rate_(sigma0.cwiseInverse()),
+        w2_torque_(sigma1.cwiseQuotient(sigma0)) {
     const Eigen::Index n = sigma0_.size();
     for (const auto& [a, name] : {std::pair{&sigma1_, "sigma1"}, {&sigma2_, "sigma2"}, {&fc_, "fc"}, {&fs_, "fs"}, {&vs_, "vs"}})
       check::size(*a, n, 1, name);
@@ -70,7 +74,7 @@ class LuGreFriction {
   void evaluate(const Eigen::MatrixBase<V>& v, const Eigen::MatrixBase<Z>& z, const Eigen::MatrixBase<W>& w2,
                 JointVec& z_dot, JointVec& F) const {
     for (Eigen::Index i = 0; i < z.size(); ++i) {
-      z_dot[i] = v[i] - decay_at(i, v[i]) * z[i] + w2[i];
+      z_dot[i] = v[i] - decay_at(i, v[i]) * z[i] + w2[i] / sigma0_[i];
       F[i] = sigma0_[i] * z[i] + sigma1_[i] * z_dot[i] + sigma2_[i] * v[i];
     }
   }
@@ -94,21 +98,24 @@ class LuGreFriction {
     const double v_mid = 0.5 * (v0 + v1);
     const double x = decay_at(i, v_mid) * h;
     const double phi1 = x > 0.0 ? -std::expm1(-x) / x : 1.0;  // (1 − e^{−x})/x, accurate for small x too
-    return std::exp(-x) * z + h * phi1 * (v_mid + w2);
+    return std::exp(-x) * z + h * phi1 * (v_mid + w2 / sigma0_[i]);
   }
 
-  // Λ = a(v̄) = σ0 v̄ / g(v̄): ż ≈ v − Λ z + w2, F ≈ (σ1 + σ2) v + (σ0 − σ1Λ) z + σ1 w2.
+  // Λ = a(v̄) = σ0 v̄ / g(v̄): ż ≈ v − Λ z + w2/σ0, F ≈ (σ1 + σ2) v + (σ0 − σ1Λ) z + (σ1/σ0) w2.
   LinearBlocks<N> linear_blocks(const JointVec& v_bar) const {
     check::size(v_bar, sigma0_.size(), 1, "v_bar");
     check::nonnegative_entries(v_bar, "v_bar");
     const JointVec leak = decay(v_bar);
-    return {JointVec::Ones(sigma0_.size()), -leak, sigma1_ + sigma2_, sigma0_ - sigma1_.cwiseProduct(leak), sigma1_};
+    return {JointVec::Ones(sigma0_.size()), -leak, sigma1_ + sigma2_, sigma0_ - sigma1_.cwiseProduct(leak), w2_torque_,
+            w2_rate_};
   }
 
   // Σ σ0 z²/2, the bristles' elastic energy.
   double stored_energy(const JointVec& z) const { return 0.5 * sigma0_.dot(z.cwiseAbs2()); }
 
-  const JointVec& w2_torque() const { return sigma1_; }  // ∂F/∂w2
+  const JointVec& w2_torque() const { return w2_torque_; }  // ∂F/∂w2 = σ1/σ0
+  const JointVec& w2_rate() const { return w2_rate_; }      // ∂ż/∂w2 = 1/σ0
+  const JointVec& damping() const { return sigma1_; }       // ∂F/∂ż = σ1
   const JointVec& sigma0() const { return sigma0_; }
   const JointVec& sigma1() const { return sigma1_; }
   const JointVec& sigma2() const { return sigma2_; }
@@ -117,7 +124,7 @@ class LuGreFriction {
   const JointVec& vs() const { return vs_; }
 
  private:
-  JointVec sigma0_, sigma1_, sigma2_, fc_, fs_, vs_;
+  JointVec sigma0_, sigma1_, sigma2_, fc_, fs_, vs_, w2_rate_, w2_torque_;
 };
 
 }  // namespace nlhinf
