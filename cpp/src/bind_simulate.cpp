@@ -79,8 +79,10 @@ py::dict simulate_many(py::sequence plants, py::handle controller, py::handle x0
             raise_parameter_error("disturbances", "<" + std::to_string(ws.size()) + " entries>",
                                   "must be None or one entry per run (" + std::to_string(runs) + ")");
           const int nc = ctrl.state_size();
+          // (a default-constructed array_t is an empty array, not a null handle: test the argument)
+          const bool given_state0 = !state0.is_none();
           DoubleArray c0;
-          if (!state0.is_none()) c0 = checked_array(state0, "controller_state0", runs, nc);
+          if (given_state0) c0 = checked_array(state0, "controller_state0", runs, nc);
           std::vector<BatchRun<P>> batch(static_cast<std::size_t>(runs));
           std::vector<DoubleArray> keep(static_cast<std::size_t>(runs));  // checked arrays, alive until the runs end
           py::list plant_refs;
@@ -96,7 +98,7 @@ py::dict simulate_many(py::sequence plants, py::handle controller, py::handle x0
               raise_parameter_error("plants" + idx, std::to_string(batch[i].plant->nv()) + " joints",
                                     "must have as many joints as the controller (" + std::to_string(n) + ")");
             batch[i].x0 = Eigen::Map<const typename P::State>(x0s.data() + i * nx, nx);
-            if (c0) batch[i].controller_state0 = c0.data() + i * nc;
+            if (given_state0) batch[i].controller_state0 = c0.data() + i * nc;
             if (disturbances.is_none()) continue;
             if (i > 0 && ws[i].is(ws[i - 1])) {  // the same object for several runs: checked once
               batch[i].disturbance = batch[i - 1].disturbance;
