@@ -68,7 +68,7 @@ if(NLHINF_PYTHON)
   find_package(Python REQUIRED COMPONENTS Interpreter Development.Module)
   find_package(pybind11 CONFIG REQUIRED)
   python_add_library(_core MODULE cpp/src/module.cpp cpp/src/convert.cpp cpp/src/bind_models.cpp
-                    cpp/src/bind_controllers.cpp cpp/src/bind_simulate.cpp WITH_SOABI)
+                    cpp/src/bind_controllers.cpp cpp/src/bind_baselines.cpp cpp/src/bind_simulate.cpp WITH_SOABI)
   target_link_libraries(_core PRIVATE nlhinf::core pybind11::headers)
   if(SKBUILD_PROJECT_NAME)
     install(TARGETS _core DESTINATION nlhinf)

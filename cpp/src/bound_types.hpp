@@ -13,6 +13,7 @@ using LuGreN = nlhinf::LuGreFriction<nlhinf::Dynamic>;
 
 void bind_models(py::module_& m);
 void bind_controllers(py::module_& m);
+void bind_baselines(py::module_& m);
 void bind_simulation(py::module_& m);
 
 // The controller behind a Python controller object of N joints (N = Dynamic for run-time

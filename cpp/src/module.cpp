@@ -17,5 +17,6 @@ PYBIND11_MODULE(_core, m) {
   });
   nlhinf_py::bind_models(m);
   nlhinf_py::bind_controllers(m);
+  nlhinf_py::bind_baselines(m);
   nlhinf_py::bind_simulation(m);
 }

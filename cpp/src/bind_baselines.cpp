@@ -1,0 +1,122 @@
+// The baseline controllers of issue #10 (PID with anti-windup, friction observer + PD + gravity):
+// each gets the common controller face from bind_controller<C>() and its own constructor and
+// properties here.
+#include <limits>
+#include <string>
+
+#include "bind_controller.hpp"
+
+namespace nlhinf_py {
+
+using namespace nlhinf;
+
+namespace {
+
+template <int N>
+Vec<N> limit_arg(py::handle h, const std::string& name, int n) {
+  if (h.is_none()) return Vec<N>::Constant(n, std::numeric_limits<double>::infinity());
+  return vec_arg<N>(h, name, n, true);
+}
+
+std::string str_arg(py::handle h, const std::string& name) {
+  if (!py::isinstance<py::str>(h))
+    throw py::type_error(name + ": must be a str, got " + std::string(py::str(py::type::handle_of(h).attr("__name__"))));
+  return h.cast<std::string>();
+}
+
+AntiWindup anti_windup_arg(py::handle h) {
+  const std::string s = str_arg(h, "anti_windup");
+  if (s == "back_calculation") return AntiWindup::back_calculation;
+  if (s == "conditional") return AntiWindup::conditional;
+  if (s == "none") return AntiWindup::none;
+  raise_parameter_error("anti_windup", "'" + s.substr(0, 40) + "'", "must be 'back_calculation', 'conditional' or 'none'");
+}
+
+GravityCompensation gravity_arg(py::handle h) {
+  const std::string s = str_arg(h, "gravity");
+  if (s == "measured") return GravityCompensation::measured;
+  if (s == "target") return GravityCompensation::target;
+  if (s == "none") return GravityCompensation::none;
+  raise_parameter_error("gravity", "'" + s.substr(0, 40) + "'", "must be 'measured' (G(y)), 'target' (G(q_d)) or 'none'");
+}
+
+const char* name_of(AntiWindup a) {
+  switch (a) {
+    case AntiWindup::back_calculation: return "back_calculation";
+    case AntiWindup::conditional: return "conditional";
+    default: return "none";
+  }
+}
+
+const char* name_of(GravityCompensation g) {
+  switch (g) {
+    case GravityCompensation::measured: return "measured";
+    case GravityCompensation::target: return "target";
+    default: return "none";
+  }
+}
+
+template <class Arm>
+void bind_pid(py::module_& m, const char* name) {
+  using C = Pid<Arm>;
+  using L = Live<C>;
+  constexpr int n = C::dof;
+  auto cls = bind_controller<C>(m, name, "PID with anti-windup and optional gravity compensation from the measured position.");
+  cls.def(py::init([](const Arm& arm, py::handle q_d, py::handle kp, py::handle ki, py::handle kd, py::handle tf,
+                      py::handle limit, py::handle anti_windup, py::handle tt, py::handle gravity) {
+        const int nv = arm.nv();
+        return L(std::make_shared<const C>(arm, vec_arg<n>(q_d, "q_d", nv), vec_arg<n>(kp, "kp", nv), vec_arg<n>(ki, "ki", nv),
+                                           vec_arg<n>(kd, "kd", nv), vec_arg<n>(tf, "tf", nv),
+                                           limit_arg<n>(limit, "torque_limit", nv), anti_windup_arg(anti_windup),
+                                           limit_arg<n>(tt, "tt", nv), gravity_arg(gravity)));
+      }), py::kw_only(), py::arg("arm"), py::arg("q_d"), py::arg("kp"), py::arg("ki"), py::arg("kd"), py::arg("tf"),
+      py::arg("torque_limit") = py::none(), py::arg("anti_windup") = "back_calculation", py::arg("tt") = py::none(),
+      py::arg("gravity") = "measured")
+      .def_property_readonly("kp", [](const L& c) { return to_numpy(c.model->kp()); })
+      .def_property_readonly("ki", [](const L& c) { return to_numpy(c.model->ki()); })
+      .def_property_readonly("kd", [](const L& c) { return to_numpy(c.model->kd()); })
+      .def_property_readonly("tf", [](const L& c) { return to_numpy(c.model->tf()); })
+      .def_property_readonly("tt", [](const L& c) { return to_numpy(c.model->tt()); })
+      .def_property_readonly("torque_limit", [](const L& c) { return to_numpy(c.model->torque_limit()); })
+      .def_property_readonly("anti_windup", [](const L& c) { return name_of(c.model->anti_windup()); })
+      .def_property_readonly("gravity", [](const L& c) { return name_of(c.model->gravity()); });
+}
+
+template <class P>
+void bind_friction_observer(py::module_& m, const char* name) {
+  using C = FrictionObserverPd<P>;
+  using L = Live<C>;
+  constexpr int n = C::dof;
+  auto cls = bind_controller<C>(m, name, "Friction observer (the nominal friction model driven by the estimated velocity) "
+                                         "with F-hat fed forward, plus PD + gravity compensation.");
+  cls.def(py::init([](const P& nominal, py::handle q_d, py::handle kp, py::handle kd, py::handle tf, py::handle ko,
+                      py::handle limit) {
+        const int nv = nominal.nv();
+        return L(std::make_shared<const C>(nominal, vec_arg<n>(q_d, "q_d", nv), vec_arg<n>(kp, "kp", nv),
+                                           vec_arg<n>(kd, "kd", nv), vec_arg<n>(tf, "tf", nv), vec_arg<n>(ko, "ko", nv),
+                                           limit_arg<n>(limit, "torque_limit", nv)));
+      }), py::kw_only(), py::arg("nominal"), py::arg("q_d"), py::arg("kp"), py::arg("kd"), py::arg("tf"), py::arg("ko"),
+      py::arg("torque_limit") = py::none())
+      .def("estimate", [](L& c, py::handle state, py::handle y) {
+        const int nv = c.model->nv();
+        typename C::State s = vec_arg<times(2, n)>(state, "state", 2 * nv);
+        typename C::JointVec v(nv), F(nv);
+        c.model->estimate(c.data, s, vec_arg<n>(y, "y", nv), v, F);
+        return py::make_tuple(to_numpy(v), to_numpy(F));
+      }, py::arg("state"), py::arg("y"), "(v_hat, F_hat) the controller uses at measurement y from the state (y_f, s_hat).")
+      .def_property_readonly("kp", [](const L& c) { return to_numpy(c.model->kp()); })
+      .def_property_readonly("kd", [](const L& c) { return to_numpy(c.model->kd()); })
+      .def_property_readonly("tf", [](const L& c) { return to_numpy(c.model->tf()); })
+      .def_property_readonly("ko", [](const L& c) { return to_numpy(c.model->ko()); })
+      .def_property_readonly("torque_limit", [](const L& c) { return to_numpy(c.model->torque_limit()); });
+}
+
+}  // namespace
+
+void bind_baselines(py::module_& m) {
+  bind_pid<TwoLinkArm>(m, "TwoLinkPID");
+  bind_friction_observer<TwoLinkDahl>(m, "TwoLinkDahlFrictionObserverPD");
+  bind_friction_observer<TwoLinkLuGre>(m, "TwoLinkLuGreFrictionObserverPD");
+}
+
+}  // namespace nlhinf_py
