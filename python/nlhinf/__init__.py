@@ -7,7 +7,7 @@ The pieces, each in its own subpackage:
 - :mod:`nlhinf.design`: the synthesis :class:`Problem`, its linearization, the Riccati equations
   (13)–(14), γ-iteration and the verified :class:`Design` (scipy);
 - :mod:`nlhinf.control`: controllers backed by the C++ core (:class:`HinfRegulator` (33)–(34),
-  :class:`PDGravity`), each a real-time ``step(y, dt) -> τ``;
+  :class:`PDGravity`, :class:`PID`, :class:`FrictionObserverPD`), each a real-time ``step(y, dt) -> τ``;
 - :mod:`nlhinf.sim`: the C++ closed loop for one run or a batch, :class:`SimulationResult`;
 - :mod:`nlhinf.analysis` and :mod:`nlhinf.study`: metrics, the L2-gain check, scenarios, the
   paper's reproduction.
@@ -15,7 +15,7 @@ The pieces, each in its own subpackage:
 
 from importlib.metadata import PackageNotFoundError, version
 
-from .control import Controller, HinfRegulator, PDGravity
+from .control import PID, Controller, FrictionObserverPD, HinfRegulator, PDGravity
 from .design import Design, GammaSearch, LinearModel, Problem, gamma_iteration, linearize, residuals_of, synthesize
 from .errors import (ControllerFault, DivergenceError, GammaRangeError, GammaTooSmallError, InfeasibleProblemError,
                      ParameterError, SynthesisError)
@@ -31,7 +31,7 @@ except PackageNotFoundError:  # a source tree used in place
 __all__ = [
     "TwoLinkArm", "DahlFriction", "LuGreFriction", "Plant", "PAPER_Q_DESIRED",
     "Problem", "LinearModel", "linearize", "Design", "GammaSearch", "gamma_iteration", "synthesize", "residuals_of",
-    "Controller", "HinfRegulator", "PDGravity",
+    "Controller", "HinfRegulator", "PDGravity", "PID", "FrictionObserverPD",
     "SimulationResult", "simulate", "simulate_batch",
     "Scenario", "ScenarioError", "load_scenario", "paper_case",
     "ParameterError", "SynthesisError", "InfeasibleProblemError", "GammaTooSmallError", "GammaRangeError",

@@ -1,0 +1,104 @@
+"""Friction-observer compensation + PD + gravity (Canudas de Wit et al. 1995 style), from y only."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..models.plant import Plant
+from .base import Controller, core_class
+from .pd_gravity import per_joint
+
+
+class FrictionObserverPD(Controller):
+    """PD + gravity with the friction estimated by an observer and fed forward
+    (C++: ``cpp/include/nlhinf/control/friction_observer.hpp``).
+
+    The observer is the model's own friction (Dahl or LuGre) driven by the estimated velocity
+    v̂ (the filtered derivative ``s/(T_f s + 1)`` of y, started at y(0)) with Canudas de Wit's
+    correction ``b = −K_o (y − q_d)``:
+
+    ``ŝ' = friction rate(v̂, ŝ) + b``,  ``F̂ = friction torque(v̂, ŝ, ŝ')``,
+    ``τ = clip(G(y) + Kp (q_d − y) − Kd v̂ + F̂, ±torque_limit)``.
+
+    For Dahl ŝ is F̂d [N m] and F̂ = fv v̂ + F̂d; for LuGre ŝ is ẑ [rad] and F̂ = σ0 ẑ + σ1 ŝ' + σ2 v̂.
+    At rest the correction integrates the measured error into F̂, so ``ko > 0`` gives integral
+    action; ``ko = 0`` is the open observer. Between samples ŝ advances by the exact exponential
+    update with v̂ held (stable for stiff LuGre bristles). ŝ(0) = 0.
+
+    Parameters
+    ----------
+    model : Plant
+        The nominal plant: its arm gives G, its friction model is the observer.
+    q_d : array_like, shape (n,)
+        Set point [rad].
+    kp, kd : float or array_like of shape (n,)
+        Proportional [N m/rad] and derivative [N m s/rad] gains, ≥ 0.
+    tf : float or array_like of shape (n,)
+        Time constant of the derivative filter [s], > 0. Default 0.01.
+    ko : float or array_like of shape (n,)
+        Observer correction gain, ≥ 0 (Dahl: N m/(rad s); LuGre: 1/s). Default 0.
+    torque_limit : None, float or array_like of shape (n,)
+        |τ_i| ≤ limit_i [N m] (inf: none). Default: the model's torque limit.
+
+    Raises
+    ------
+    ParameterError
+        A gain < 0, tf not > 0 or a bad limit (the message names it).
+    TypeError
+        model not a Plant, or a non-numeric argument.
+
+    Examples
+    --------
+    >>> import nlhinf
+    >>> plant = nlhinf.Plant(torque_limit=40.0)
+    >>> fo = nlhinf.FrictionObserverPD(plant, (0.1, 0.3), kp=(900, 60), kd=(90, 6), ko=50.0)
+    >>> tau = fo.step(y=(0.0, 0.0), dt=1e-3)
+    """
+
+    def __init__(self, model: Plant, q_d, kp, kd, tf=0.01, ko=0.0, torque_limit=None):
+        if not isinstance(model, Plant):
+            raise TypeError(f"model={model!r}: must be a Plant")
+        n = model.dof
+        limit = model.limits if torque_limit is None else per_joint(torque_limit, "torque_limit", n)
+        core = core_class(model, "FrictionObserverPD")(
+            nominal=model._core, q_d=q_d, kp=per_joint(kp, "kp", n), kd=per_joint(kd, "kd", n),
+            tf=per_joint(tf, "tf", n), ko=per_joint(ko, "ko", n), torque_limit=limit)
+        super().__init__(core, model)
+
+    def estimate(self, state=None, y=None):
+        """(v̂, F̂): the velocity and friction torque estimates the controller uses at y.
+
+        Parameters
+        ----------
+        state : array_like, shape (2n,), optional
+            (y_f, ŝ); default: the current state.
+        y : array_like, shape (n,), optional
+            Measured position; default: the filter state y_f (then v̂ = 0).
+        """
+        state = self.state if state is None else state
+        y = np.asarray(state, dtype=float)[:self.model.dof] if y is None else y
+        return self._core.estimate(state, y)
+
+    @property
+    def kp(self) -> np.ndarray:
+        return self._core.kp
+
+    @property
+    def kd(self) -> np.ndarray:
+        return self._core.kd
+
+    @property
+    def tf(self) -> np.ndarray:
+        return self._core.tf
+
+    @property
+    def ko(self) -> np.ndarray:
+        return self._core.ko
+
+    @property
+    def torque_limit(self) -> np.ndarray:
+        return self._core.torque_limit
+
+    def __repr__(self) -> str:
+        return (f"FrictionObserverPD(kp={self.kp.tolist()}, kd={self.kd.tolist()}, tf={self.tf.tolist()}, "
+                f"ko={self.ko.tolist()}, friction={type(self.model.friction).__name__}, q_d={self.q_d.tolist()})")

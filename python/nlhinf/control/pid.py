@@ -1,0 +1,115 @@
+"""PID with anti-windup from the measured position: the industrial baseline (issue #10)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..models.plant import Plant
+from .base import Controller, core_class
+from .pd_gravity import per_joint
+
+
+class PID(Controller):
+    """PID with a filtered derivative, a torque limit with anti-windup and optional gravity
+    compensation, from y only (C++: ``cpp/include/nlhinf/control/pid.hpp``).
+
+    ``τ_u = g(y) + Kp (q_d − y) + I − Kd v̂``, ``τ = clip(τ_u, ±torque_limit)``, where v̂ is the
+    filtered derivative ``s/(T_f s + 1)`` of y (its state starts at y(0): no derivative kick) and
+    I the integral term [N m] of the measured error ``q_d − y``, advanced once per controller
+    period h:
+
+    - ``"back_calculation"``: ``I ← I + h Ki e + (1 − exp(−h/tt)) (τ − τ_u)``;
+    - ``"conditional"``: ``I ← I + h Ki e`` except while the joint is saturated and integrating
+      would push it further into the limit;
+    - ``"none"``: ``I ← I + h Ki e`` (winds up).
+
+    With a constant sensor bias w0 the joint settles at ``q_d − w0``: the floor of any output
+    feedback.
+
+    Parameters
+    ----------
+    model : Plant
+        The plant model (its arm gives G).
+    q_d : array_like, shape (n,)
+        Set point [rad].
+    kp, ki, kd : float or array_like of shape (n,)
+        Proportional [N m/rad], integral [N m/(rad s)] and derivative [N m s/rad] gains, ≥ 0.
+    tf : float or array_like of shape (n,)
+        Time constant of the derivative filter [s], > 0. Default 0.01.
+    torque_limit : None, float or array_like of shape (n,)
+        |τ_i| ≤ limit_i [N m] (inf: none). Default: the model's torque limit.
+    anti_windup : {"back_calculation", "conditional", "none"}
+        How the integrator is kept bounded at the torque limit. Default back-calculation.
+    tt : None, float or array_like of shape (n,)
+        Tracking time constant of back-calculation [s], > 0 (inf: off). Default 0.1.
+    gravity : {"measured", "target", "none"}
+        Gravity compensation G(y), the constant G(q_d), or none (the integrator then has to
+        supply the holding torque). Default "measured".
+
+    Raises
+    ------
+    ParameterError
+        A gain < 0, tf or tt not > 0, a bad limit, or an unknown anti_windup/gravity name.
+    TypeError
+        model not a Plant, or a non-numeric argument.
+
+    Examples
+    --------
+    >>> import nlhinf
+    >>> plant = nlhinf.Plant(torque_limit=40.0)
+    >>> pid = nlhinf.PID(plant, (0.1, 0.3), kp=(900, 60), ki=(3000, 200), kd=(90, 6))
+    >>> tau = pid.step(y=(0.0, 0.0), dt=1e-3)
+    """
+
+    def __init__(self, model: Plant, q_d, kp, ki, kd, tf=0.01, torque_limit=None, anti_windup: str = "back_calculation",
+                 tt=0.1, gravity: str = "measured"):
+        if not isinstance(model, Plant):
+            raise TypeError(f"model={model!r}: must be a Plant")
+        n = model.dof
+        limit = model.limits if torque_limit is None else per_joint(torque_limit, "torque_limit", n)
+        core = core_class(model, "PID", with_friction=False)(
+            arm=model.arm._core, q_d=q_d, kp=per_joint(kp, "kp", n), ki=per_joint(ki, "ki", n),
+            kd=per_joint(kd, "kd", n), tf=per_joint(tf, "tf", n), torque_limit=limit, anti_windup=anti_windup,
+            tt=per_joint(np.inf if tt is None else tt, "tt", n), gravity=gravity)
+        super().__init__(core, model)
+
+    @property
+    def kp(self) -> np.ndarray:
+        return self._core.kp
+
+    @property
+    def ki(self) -> np.ndarray:
+        return self._core.ki
+
+    @property
+    def kd(self) -> np.ndarray:
+        return self._core.kd
+
+    @property
+    def tf(self) -> np.ndarray:
+        return self._core.tf
+
+    @property
+    def tt(self) -> np.ndarray:
+        return self._core.tt
+
+    @property
+    def torque_limit(self) -> np.ndarray:
+        return self._core.torque_limit
+
+    @property
+    def anti_windup(self) -> str:
+        return self._core.anti_windup
+
+    @property
+    def gravity(self) -> str:
+        return self._core.gravity
+
+    @property
+    def integral(self) -> np.ndarray:
+        """The integral term I [N m] (the last n state entries)."""
+        return self.state[self.model.dof:]
+
+    def __repr__(self) -> str:
+        return (f"PID(kp={self.kp.tolist()}, ki={self.ki.tolist()}, kd={self.kd.tolist()}, tf={self.tf.tolist()}, "
+                f"anti_windup={self.anti_windup!r}, gravity={self.gravity!r}, q_d={self.q_d.tolist()})")
