@@ -97,13 +97,15 @@ void bind_friction_observer(py::module_& m, const char* name) {
                                            limit_arg<n>(limit, "torque_limit", nv)));
       }), py::kw_only(), py::arg("nominal"), py::arg("q_d"), py::arg("kp"), py::arg("kd"), py::arg("tf"), py::arg("ko"),
       py::arg("torque_limit") = py::none())
-      .def("estimate", [](L& c, py::handle state, py::handle y) {
+      .def("estimate", [](L& c, py::handle state, py::handle y, py::handle dt) {
         const int nv = c.model->nv();
         typename C::State s = vec_arg<times(2, n)>(state, "state", 2 * nv);
+        const double h = check::positive(real_arg(dt, "dt"), "dt");
         typename C::JointVec v(nv), F(nv);
-        c.model->estimate(c.data, s, vec_arg<n>(y, "y", nv), v, F);
+        c.model->estimate(c.data, s, vec_arg<n>(y, "y", nv), h, v, F);
         return py::make_tuple(to_numpy(v), to_numpy(F));
-      }, py::arg("state"), py::arg("y"), "(v_hat, F_hat) the controller uses at measurement y from the state (y_f, s_hat).")
+      }, py::arg("state"), py::arg("y"), py::arg("dt"),
+      "(v_hat, F_hat) the controller uses at measurement y from the state (y_f, s_hat), period dt.")
       .def_property_readonly("kp", [](const L& c) { return to_numpy(c.model->kp()); })
       .def_property_readonly("kd", [](const L& c) { return to_numpy(c.model->kd()); })
       .def_property_readonly("tf", [](const L& c) { return to_numpy(c.model->tf()); })

@@ -7,6 +7,7 @@ import numpy as np
 from ..models.plant import Plant
 from .base import Controller, core_class
 from .pd_gravity import per_joint
+from .pid import per_joint_limit
 
 
 class FrictionObserverPD(Controller):
@@ -14,7 +15,8 @@ class FrictionObserverPD(Controller):
     (C++: ``cpp/include/nlhinf/control/friction_observer.hpp``).
 
     The observer is the model's own friction (Dahl or LuGre) driven by the estimated velocity
-    v̂ (the filtered derivative ``s/(T_f s + 1)`` of y, started at y(0)) with Canudas de Wit's
+    v̂ (a filtered derivative of y, ``v̂ = (y − y_f)(1 − e^{−h/T_f})/h`` with the lag state y_f
+    started at y(0): no kick, and exact for a ramp) with Canudas de Wit's
     correction ``b = −K_o (y − q_d)``:
 
     ``ŝ' = friction rate(v̂, ŝ) + b``,  ``F̂ = friction torque(v̂, ŝ, ŝ')``,
@@ -59,25 +61,28 @@ class FrictionObserverPD(Controller):
         if not isinstance(model, Plant):
             raise TypeError(f"model={model!r}: must be a Plant")
         n = model.dof
-        limit = model.limits if torque_limit is None else per_joint(torque_limit, "torque_limit", n)
+        limit = model.limits if torque_limit is None else per_joint_limit(torque_limit, "torque_limit", n)
         core = core_class(model, "FrictionObserverPD")(
             nominal=model._core, q_d=q_d, kp=per_joint(kp, "kp", n), kd=per_joint(kd, "kd", n),
             tf=per_joint(tf, "tf", n), ko=per_joint(ko, "ko", n), torque_limit=limit)
         super().__init__(core, model)
 
-    def estimate(self, state=None, y=None):
+    def estimate(self, state=None, y=None, dt=1e-3):
         """(v̂, F̂): the velocity and friction torque estimates the controller uses at y.
 
         Parameters
         ----------
         state : array_like, shape (2n,), optional
-            (y_f, ŝ); default: the current state.
+            (y_f, ŝ); default: the current state. For a run, a row of
+            ``result.controller_state``: the estimate applied from that sample on.
         y : array_like, shape (n,), optional
             Measured position; default: the filter state y_f (then v̂ = 0).
+        dt : float
+            Controller period [s], > 0 (v̂ = (y − y_f)(1 − e^{−dt/T_f})/dt).
         """
         state = self.state if state is None else state
         y = np.asarray(state, dtype=float)[:self.model.dof] if y is None else y
-        return self._core.estimate(state, y)
+        return self._core.estimate(state, y, dt)
 
     @property
     def kp(self) -> np.ndarray:

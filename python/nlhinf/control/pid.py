@@ -9,14 +9,23 @@ from .base import Controller, core_class
 from .pd_gravity import per_joint
 
 
+def per_joint_limit(value, name: str, n: int):
+    """Like per_joint for a limit-like argument: a scalar (inf allowed: no limit) for every joint
+    or an array of n; the core checks the values (> 0, NaN refused)."""
+    if isinstance(value, (float, np.floating)) and np.isinf(value):
+        return np.full(n, float(value))
+    return per_joint(value, name, n)
+
+
 class PID(Controller):
     """PID with a filtered derivative, a torque limit with anti-windup and optional gravity
     compensation, from y only (C++: ``cpp/include/nlhinf/control/pid.hpp``).
 
-    ``τ_u = g(y) + Kp (q_d − y) + I − Kd v̂``, ``τ = clip(τ_u, ±torque_limit)``, where v̂ is the
-    filtered derivative ``s/(T_f s + 1)`` of y (its state starts at y(0): no derivative kick) and
-    I the integral term [N m] of the measured error ``q_d − y``, advanced once per controller
-    period h:
+    ``τ_u = g(y) + Kp (q_d − y) + I − Kd v̂``, ``τ = clip(τ_u, ±torque_limit)``, where v̂ is a
+    filtered derivative of y, ``v̂ = (y − y_f)(1 − e^{−h/T_f})/h`` with the lag
+    ``y_f ← y + (y_f − y) e^{−h/T_f}`` (the filtered backward difference: → ``s/(T_f s + 1)`` for
+    small h/T_f, exact for a ramp; y_f starts at y(0): no derivative kick), and I the integral term
+    [N m] of the measured error ``q_d − y``, advanced once per controller period h:
 
     - ``"back_calculation"``: ``I ← I + h Ki e + (1 − exp(−h/tt)) (τ − τ_u)``;
     - ``"conditional"``: ``I ← I + h Ki e`` except while the joint is saturated and integrating
@@ -66,11 +75,11 @@ class PID(Controller):
         if not isinstance(model, Plant):
             raise TypeError(f"model={model!r}: must be a Plant")
         n = model.dof
-        limit = model.limits if torque_limit is None else per_joint(torque_limit, "torque_limit", n)
+        limit = model.limits if torque_limit is None else per_joint_limit(torque_limit, "torque_limit", n)
         core = core_class(model, "PID", with_friction=False)(
             arm=model.arm._core, q_d=q_d, kp=per_joint(kp, "kp", n), ki=per_joint(ki, "ki", n),
             kd=per_joint(kd, "kd", n), tf=per_joint(tf, "tf", n), torque_limit=limit, anti_windup=anti_windup,
-            tt=per_joint(np.inf if tt is None else tt, "tt", n), gravity=gravity)
+            tt=per_joint_limit(np.inf if tt is None else tt, "tt", n), gravity=gravity)
         super().__init__(core, model)
 
     @property

@@ -2,7 +2,7 @@
 // Canudas de Wit, Olsson, Åström & Lischinsky (1995): a controller (control/controller.hpp)
 // built on a nominal Plant<Arm, Friction>, whose friction model (Dahl or LuGre) is the observer.
 //
-//   v̂   = (y − y_f)/T_f                      filtered derivative, y_f(0) = y(0) (no kick)
+//   v̂   = (y − y_f)(1 − e^{−h/T_f})/h         filtered derivative (control/filtered_derivative.hpp), y_f(0) = y(0)
 //   ŝ'  = friction rate at (v̂, ŝ) + b,       b = −K_o (y − q_d)
 //         Dahl:  ŝ' = σ1 v̂ − σ1 |v̂| ŝ / FC + b          (ŝ = F̂d [N m])
 //         LuGre: ŝ' = v̂ − σ0 |v̂| ŝ / g(v̂) + b            (ŝ = ẑ [rad])
@@ -110,7 +110,7 @@ class FrictionObserverPd {
     const int n = nv();
     const auto& f = nominal_.friction();
     for (int i = 0; i < n; ++i) {
-      d.v_hat[i] = filtered_derivative::rate(y[i], d.s[i], tf_[i]);
+      d.v_hat[i] = filtered_derivative::rate(y[i], d.s[i], tf_[i], h);
       d.b[i] = -ko_[i] * (y[i] - q_d_[i]);
     }
     d.s_hat = d.s.tail(n);
@@ -131,12 +131,12 @@ class FrictionObserverPd {
     d.s = s;
   }
 
-  // F̂ and v̂ the controller would use at the measurement y from its state s (2n), without
-  // stepping: for analysis (the F̂ a run applied is this at each recorded state).
-  void estimate(Data& d, const State& s, const JointVec& y, JointVec& v_hat, JointVec& F_hat) const {
+  // F̂ and v̂ the controller uses at the measurement y from its state s (2n) with period h,
+  // without stepping: for analysis (the F̂ a run applied is this at each recorded state).
+  void estimate(Data& d, const State& s, const JointVec& y, double h, JointVec& v_hat, JointVec& F_hat) const {
     const int n = nv();
     for (int i = 0; i < n; ++i) {
-      v_hat[i] = filtered_derivative::rate(y[i], s[i], tf_[i]);
+      v_hat[i] = filtered_derivative::rate(y[i], s[i], tf_[i], h);
       d.b[i] = -ko_[i] * (y[i] - q_d_[i]);
     }
     d.s_hat = s.tail(n);

@@ -2,7 +2,7 @@
 // and the industrial baseline for a manipulator joint.
 //
 //   τ_u = g(y) + Kp (q_d − y) + I − Kd v̂,      τ = clip(τ_u, ±torque_limit)
-//   v̂  = (y − y_f)/T_f   (filtered derivative, control/filtered_derivative.hpp; y_f(0) = y(0))
+//   v̂  = (y − y_f)(1 − e^{−h/T_f})/h   (filtered derivative, control/filtered_derivative.hpp; y_f(0) = y(0))
 //   I   = the integral term [N m]: per controller period h (y held, sampled at the period's start)
 //         none:              I ← I + h Ki e
 //         back_calculation:  I ← I + h Ki e + (1 − e^{−h/T_t}) (τ − τ_u)
@@ -91,7 +91,7 @@ class Pid {
       double& y_f = d.s[i];
       double& I = d.s[n + i];
       const double e = q_d_[i] - y[i];
-      const double v_hat = filtered_derivative::rate(y[i], y_f, tf_[i]);
+      const double v_hat = filtered_derivative::rate(y[i], y_f, tf_[i], h);
       const double tau_u = d.g[i] + kp_[i] * e + I - kd_[i] * v_hat;
       const double tau = std::min(std::max(tau_u, -limit_[i]), limit_[i]);
       d.tau[i] = tau;
