@@ -11,7 +11,7 @@ endif()
 find_package(Threads REQUIRED)
 include(GoogleTest)
 
-foreach(name test_models test_controllers test_simulation)
+foreach(name test_models test_controllers test_simulation test_baselines)
   add_executable(${name} ${name}.cpp allocation_counter.cpp)
   target_link_libraries(${name} PRIVATE nlhinf::core GTest::gtest GTest::gtest_main Threads::Threads)
   # Eigen's own malloc guard needs its asserts: keep them on in the tests whatever the build type.
