@@ -72,3 +72,98 @@ def summarize(result: SimulationResult, q0, rho: float | None = None) -> dict:
 
 def _finite_or_none(value: float):
     return value if np.isfinite(value) else None
+
+
+# ------------------------------------------------------------------ step responses against a reachable target
+
+def reachable_target(q_d, w0) -> np.ndarray:
+    """Where an output feedback can put the joints under a constant sensor bias w0: q_d − w0.
+
+    Any controller that drives the measured y = q + w0 to q_d leaves q − q_d = −w0 (issue #10):
+    that is the floor of the final error, whatever the design.
+    """
+    return np.asarray(q_d, dtype=float) - np.asarray(w0, dtype=float)
+
+
+def response_metrics(result: SimulationResult, q0, *, band: float = 0.02, rest_fraction: float = 0.1,
+                     min_step: float = 1e-3) -> dict:
+    """Step-response measures of one run or a batch, per run and joint, against the reachable
+    target r = q_d − w0 (w0: the sensor bias at the end of each run).
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A single run or a batch (diverged runs give inf/NaN measures and ``diverged`` True).
+    q0 : array_like, shape (n,) or (runs, n)
+        Initial positions [rad]: the commanded step is q_d − q0.
+    band : float
+        Settling band as a fraction of the commanded step |q_d − q0| (at least ``min_step``), in (0, 1).
+    rest_fraction : float
+        The last fraction of the horizon over which ``tail_speed`` is taken, in (0, 1].
+    min_step : float
+        Smallest step [rad] used to scale the band and the overshoot (a joint that is not
+        commanded to move is held to band·min_step).
+
+    Returns
+    -------
+    dict of numpy.ndarray, each (runs, n) unless noted (runs = 1 for a single run)
+        ``target`` r; ``step`` |q_d − q0| (≥ min_step); ``settling_time`` [s]: the first time after
+        which |q − r| ≤ band·step holds to the end (inf: not settled); ``overshoot_pct``: the largest
+        excursion past r in the direction of the step, in % of the step; ``final_error`` |q(T) − r|
+        [rad]; ``final_offset`` q(T) − q_d (signed) [rad]; ``floor`` |w0| (the final error relative to
+        q_d that no output feedback avoids);
+        ``iae`` ∫|q − r| dt [rad s]; ``peak_tau`` max |τ| [N m]; ``tail_speed`` max |v| over the
+        last ``rest_fraction`` of the run [rad/s]; ``diverged`` (runs,) bool.
+    """
+    from .. import _validate as check
+
+    band = check.positive(band, "band")
+    if band >= 1.0:
+        from ..errors import ParameterError
+
+        raise ParameterError("band", band, "must be < 1 (a fraction of the step)")
+    rest_fraction = check.positive(rest_fraction, "rest_fraction")
+    min_step = check.positive(min_step, "min_step")
+    batch = result.batch
+    x = result.x if batch else result.x[None]
+    tau = result.tau if batch else result.tau[None]
+    w = result.w if batch else result.w[None]
+    runs, rows, nx = x.shape
+    n = nx // 3
+    q0 = np.broadcast_to(np.asarray(q0, dtype=float), (runs, n))
+    q_d = np.asarray(result.q_d, dtype=float)
+    w0 = w[:, -1, :n]
+    target = q_d - w0
+    signed = q_d - q0
+    step = np.maximum(np.abs(signed), min_step)
+    direction = np.where(signed >= 0, 1.0, -1.0)
+    diverged = np.asarray(result.diverged, dtype=bool).copy() if batch else np.zeros(1, dtype=bool)
+    err = x[:, :, :n] + w0[:, None, :]  # q − r = (q − q_d) + w0
+    diverged |= ~np.isfinite(err[:, -1, :]).all(axis=1)
+    abs_err = np.abs(err)
+    with np.errstate(invalid="ignore"):
+        outside = ~(abs_err <= band * step[:, None, :])  # NaN counts as outside
+    t = result.t
+    last_out = rows - 1 - np.argmax(outside[:, ::-1, :], axis=1)
+    any_out = outside[:, -1, :] | outside.any(axis=1)
+    settle = np.where(~any_out, 0.0, np.where(last_out >= rows - 1, np.inf, t[np.minimum(last_out + 1, rows - 1)]))
+    dt = result.dt
+    tail = max(1, int(round(rest_fraction * (rows - 1))))
+    with np.errstate(invalid="ignore"):
+        past = np.max(err * direction[:, None, :], axis=1)
+        out = {
+            "target": target,
+            "step": step,
+            "settling_time": settle,
+            "overshoot_pct": np.maximum(past, 0.0) / step * 100.0,
+            "final_error": abs_err[:, -1, :],
+            "final_offset": x[:, -1, :n].copy(),
+            "floor": np.abs(w0),
+            "iae": np.sum(abs_err[:, :-1, :], axis=1) * dt,
+            "peak_tau": np.max(np.abs(tau), axis=1),
+            "tail_speed": np.max(np.abs(x[:, -tail:, n:2 * n]), axis=1),
+            "diverged": diverged,
+        }
+    for key in ("overshoot_pct", "final_error", "iae", "peak_tau", "tail_speed", "settling_time"):
+        out[key] = np.where(diverged[:, None], np.inf, out[key])
+    return out
