@@ -1,0 +1,469 @@
+"""What a design must achieve: the tuning spec (issue #10), read from TOML or built in Python.
+
+A spec names the nominal plant and its actuator limit, the step (q0 → q_d), the set of true
+plants (the nominal one and parameter corners, optionally seeded random variations) crossed
+with a set of cases (constant disturbances w = (w0, w1, w2)), the simulation settings, the
+requirements every run must meet, and the tuner's budget. Every controller family is tuned
+against the same spec by the same optimizer with the same budget (:func:`nlhinf.tune`).
+
+A spec file has these tables, every key optional (the built-in default, :func:`default_spec`,
+fills the gaps; ``nlhinf tune --print-spec`` prints it):
+
+    name = "..."
+    [requirements]  settling_time [s], overshoot [%], peak_torque [N m], final_error [rad]: upper
+                    limits, each > 0; band (settling band, fraction of the step, in (0, 1));
+                    rest_speed [rad/s] (a run is stable when it stays bounded and its max |v| over
+                    the last 10 % of the horizon is at most this); noise_torque [N m] (rms torque
+                    from white sensor noise of noise_rms [rad] over noise_horizon [s] from
+                    equilibrium on the nominal plant; 0 = not required)
+    [plant]         scenario = "file.toml" ([robot]/[friction] of a scenario file, relative to
+                    the spec file); torque_limit = float or n floats (the actuator limit the
+                    controllers are built with and clip to; default: [requirements] peak_torque
+                    when given, else the default spec's 40 N m)
+    [target]        q_d, q0: n floats [rad]
+    [plants]        corners (fraction ≥ 0: nominal, every coefficient ±corners, and arm ±/friction ∓;
+                    0: nominal only), random (count ≥ 0 of seeded random plants), fraction (their
+                    size, in [0, 1)), seed (int ≥ 0)
+    [[case]]        name, w = 3n floats (constant disturbance); at least one case
+    [simulation]    horizon, dt [s] (> 0, horizon a multiple of dt), control_every (int ≥ 1)
+    [tuner]         budget (closed-loop evaluations per family, int ≥ 1), seed (int ≥ 0),
+                    families (names, see nlhinf.tuning.families)
+
+All requirements are measured on the nonlinear closed loop of every (plant, case) run, against
+the reachable target q_d − w0 (w0 the case's sensor bias: no output feedback gets closer to q_d,
+see :func:`nlhinf.analysis.metrics.reachable_target`). During tuning the true plants carry no
+torque limit of their own, so ``peak_torque`` sees the torque each controller asks for: the
+baselines clip their torque to the actuator limit (with anti-windup), a design without a limit
+must keep its own torque within it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, fields, replace
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ParameterError, _short
+from ..models.plant import PAPER_Q_DESIRED, Plant
+from ..sim.disturbance import steps_for
+from ..study.scenario import ScenarioError, load_scenario
+
+try:  # Python ≥ 3.11
+    import tomllib
+except ModuleNotFoundError:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
+#: A spec file larger than this is refused before it is parsed.
+MAX_FILE_BYTES = 1_000_000
+#: At most this many random plants (each costs one closed-loop run per case and evaluation).
+MAX_RANDOM_PLANTS = 10_000
+
+
+class SpecError(ScenarioError):
+    """A tuning spec (file or object) is malformed: the message names ``[table] key`` and what
+    was expected. A ValueError (via ScenarioError)."""
+
+
+@dataclass(frozen=True)
+class Requirements:
+    """Upper limits every run of the spec must meet.
+
+    Attributes
+    ----------
+    settling_time : float
+        [s] the 2 % (``band``) settling time around q_d − w0, worst joint.
+    overshoot : float
+        [%] of the commanded step, past q_d − w0.
+    peak_torque : float
+        [N m] peak |τ| the controller asks for.
+    final_error : float
+        [rad] |q(T) − (q_d − w0)| at the end of the horizon.
+    band : float
+        The settling band as a fraction of the step |q_d − q0|.
+    rest_speed : float
+        [rad/s] a run is stable when bounded and max |v| over the last 10 % is at most this.
+    noise_torque : float
+        [N m] rms of u = τ − G(q_d) (worst joint) caused by white sensor noise of ``noise_rms``
+        on y, from equilibrium on the nominal plant over ``noise_horizon``; 0: not required.
+    noise_rms : float
+        [rad] rms of that sensor noise (an encoder's scale is 1e-4…1e-2 rad, formulation §10).
+    noise_horizon : float
+        [s] length of the noise run.
+    """
+
+    settling_time: float = 1.2
+    overshoot: float = 5.0
+    peak_torque: float = 40.0
+    final_error: float = 3e-3
+    band: float = 0.02
+    rest_speed: float = 0.01
+    noise_torque: float = 0.0
+    noise_rms: float = 1e-4
+    noise_horizon: float = 2.0
+
+    #: The requirements with an upper limit, in report order ("stable" follows them).
+    LIMITED = ("settling_time", "overshoot", "peak_torque", "final_error", "noise_torque")
+
+    def active(self) -> tuple:
+        """The limited requirements in use (noise_torque only when > 0)."""
+        return tuple(k for k in self.LIMITED if k != "noise_torque" or self.noise_torque > 0)
+
+
+@dataclass(frozen=True)
+class Case:
+    """One disturbance set-up: a name and a constant w = (w0, w1, w2) (3n floats)."""
+
+    name: str
+    w: tuple
+
+    @property
+    def disturbance(self):
+        """The disturbance argument of the simulator (None when w ≡ 0)."""
+        return None if not any(self.w) else np.array(self.w, dtype=float)
+
+
+@dataclass(frozen=True)
+class Spec:
+    """A tuning spec (see the module docstring). Build it with :func:`load_spec`,
+    :func:`default_spec`, or directly (then call :meth:`checked`)."""
+
+    name: str = "default"
+    plant: Plant = field(default_factory=lambda: Plant(torque_limit=40.0))
+    q_d: tuple = PAPER_Q_DESIRED
+    q0: tuple = (0.0, 0.0)
+    requirements: Requirements = field(default_factory=Requirements)
+    corners: float = 0.05
+    random: int = 0
+    fraction: float = 0.05
+    seed: int = 0
+    cases: tuple = (Case("case 1", (0.0,) * 6), Case("case 2", (0.1,) * 6))
+    horizon: float = 6.0
+    dt: float = 1e-3
+    control_every: int = 1
+    budget: int = 600
+    tuner_seed: int = 0
+    families: tuple = ("pd_gravity", "pid", "friction_observer", "hinf_paper")
+
+    # --- derived --------------------------------------------------------------------------
+    @property
+    def torque_limit(self) -> np.ndarray:
+        """The actuator limit [N m] per joint (the nominal plant's)."""
+        return self.plant.limits
+
+    def true_plants(self) -> list[tuple[str, Plant]]:
+        """(name, plant) of every true plant, without a torque limit of their own (see the module docstring)."""
+        base = replace(self.plant, torque_limit=None)
+        out = [("nominal", base)]
+        c = self.corners
+        if c > 0:
+            names = list(base.coefficients())
+            pct = f"{100 * c:g}%"
+
+            def split(arm, friction):
+                return {k: (arm if k.startswith("arm.") else friction) for k in names}
+
+            out += [(f"+{pct}", base.scaled(1 + c)), (f"-{pct}", base.scaled(1 - c)),
+                    (f"arm +{pct}, friction -{pct}", base.scaled(split(1 + c, 1 - c))),
+                    (f"arm -{pct}, friction +{pct}", base.scaled(split(1 - c, 1 + c)))]
+        for k in range(self.random):
+            out.append((f"random {self.seed + k} (±{100 * self.fraction:g}%)",
+                        base.varied("random", seed=self.seed + k, fraction=self.fraction)))
+        return out
+
+    def runs(self) -> list[tuple[str, Plant, Case]]:
+        """(label, true plant, case) of every closed-loop run an evaluation makes."""
+        return [(f"{pname} / {case.name}", p, case) for pname, p in self.true_plants() for case in self.cases]
+
+    def checked(self) -> "Spec":
+        """This spec with every value checked (SpecError naming ``[table] key`` otherwise)."""
+        n = self.plant.dof if isinstance(self.plant, Plant) else None
+        if n is None:
+            raise SpecError(f"[plant]: expected a Plant, got {type(self.plant).__name__}")
+        r = self.requirements
+        for key in ("settling_time", "overshoot", "peak_torque", "final_error", "rest_speed", "noise_rms",
+                    "noise_horizon"):
+            _positive("requirements", key, getattr(r, key))
+        if not (_number("requirements", "noise_torque", r.noise_torque) >= 0 and math.isfinite(r.noise_torque)):
+            raise SpecError(f"[requirements] noise_torque: expected a finite number >= 0 (0: not required), "
+                            f"got {_short(r.noise_torque)}")
+        try:
+            steps_for(r.noise_horizon, self.dt)
+        except ParameterError as exc:
+            raise SpecError(f"[requirements] noise_horizon: {exc.rule}") from None
+        if not 0 < r.band < 1:
+            raise SpecError(f"[requirements] band: expected a fraction in (0, 1), got {_short(r.band)}")
+        _vector("target", "q_d", self.q_d, n)
+        _vector("target", "q0", self.q0, n)
+        if not (_number("plants", "corners", self.corners) >= 0 and self.corners < 1):
+            raise SpecError(f"[plants] corners: expected a fraction in [0, 1), got {_short(self.corners)}")
+        _integer("plants", "random", self.random, 0, MAX_RANDOM_PLANTS)
+        if not (_number("plants", "fraction", self.fraction) >= 0 and self.fraction < 1):
+            raise SpecError(f"[plants] fraction: expected a fraction in [0, 1), got {_short(self.fraction)}")
+        _integer("plants", "seed", self.seed, 0, 2**63 - 1)
+        if not self.cases:
+            raise SpecError("[[case]]: expected at least one case")
+        for i, case in enumerate(self.cases):
+            if not isinstance(case, Case):
+                raise SpecError(f"[[case]] #{i + 1}: expected a Case, got {type(case).__name__}")
+            _vector("case", f"w (case {case.name!r})", case.w, 3 * n)
+        _positive("simulation", "horizon", self.horizon)
+        _positive("simulation", "dt", self.dt)
+        try:
+            steps_for(self.horizon, self.dt)
+        except ParameterError as exc:
+            raise SpecError(f"[simulation] horizon: {exc.rule}") from None
+        _integer("simulation", "control_every", self.control_every, 1, 10**6)
+        _integer("tuner", "budget", self.budget, 1, 10**7)
+        _integer("tuner", "seed", self.tuner_seed, 0, 2**32 - 1)
+        from .families import FAMILIES
+
+        if not self.families:
+            raise SpecError("[tuner] families: expected at least one family")
+        for name in self.families:
+            if name not in FAMILIES:
+                raise SpecError(f"[tuner] families: unknown family {_short(name)}; known: {sorted(FAMILIES)}")
+        try:
+            limits = self.plant.limits
+            if not np.all(np.isfinite(limits)):
+                raise SpecError("[plant] torque_limit: the nominal plant needs a finite actuator limit "
+                                "(the baselines clip to it)")
+            self.true_plants()  # the variations the models refuse raise here
+        except ParameterError as exc:
+            raise SpecError(f"[plants]: a plant variation is refused by the models: {exc}") from None
+        return self
+
+    def to_dict(self) -> dict:
+        """A JSON/TOML-ready description (the nominal plant as its coefficients)."""
+        return {
+            "name": self.name,
+            "requirements": asdict(self.requirements),
+            "plant": {"coefficients": self.plant.coefficients(), "friction_model": type(self.plant.friction).__name__,
+                      "torque_limit": self.plant.limits.tolist()},
+            "target": {"q_d": list(self.q_d), "q0": list(self.q0)},
+            "plants": {"corners": self.corners, "random": self.random, "fraction": self.fraction, "seed": self.seed,
+                       "names": [name for name, _ in self.true_plants()]},
+            "cases": [{"name": c.name, "w": list(c.w)} for c in self.cases],
+            "simulation": {"horizon": self.horizon, "dt": self.dt, "control_every": self.control_every},
+            "tuner": {"budget": self.budget, "seed": self.tuner_seed, "families": list(self.families)},
+        }
+
+
+def default_spec() -> Spec:
+    """The built-in spec (``nlhinf/tuning/default_spec.toml``): issue #10's numbers.
+
+    Settle the paper's step (q0 = 0 → q_d = (0.1, 0.3)) in 1.2 s with at most 5 % overshoot (what a
+    hand-tuned PID did for case 1), end within 3 mrad of the sensor-bias floor q_d − w0 (what
+    another hand-tuned set held in case 2), ask at most 40 N m, and stay stable — on the nominal
+    plant and the ±5 % corners, each without disturbance (case 1) and with every component of w
+    equal to 0.1 (case 2).
+    """
+    global _DEFAULT
+    if _DEFAULT is None:
+        _DEFAULT = load_spec(Path(__file__).with_name("default_spec.toml"), defaults=Spec())
+    return _DEFAULT
+
+
+_DEFAULT: Spec | None = None
+
+
+# ------------------------------------------------------------------------------ TOML
+
+_KEYS = {
+    "requirements": {f.name for f in fields(Requirements)},
+    "plant": {"scenario", "torque_limit"},
+    "target": {"q_d", "q0"},
+    "plants": {"corners", "random", "fraction", "seed"},
+    "simulation": {"horizon", "dt", "control_every"},
+    "tuner": {"budget", "seed", "families"},
+}
+
+
+def load_spec(path, defaults: Spec | None = None) -> Spec:
+    """Read and check a spec file (see the module docstring); missing keys take the values of
+    ``defaults`` (default: :func:`default_spec`).
+
+    Raises
+    ------
+    SpecError
+        The file is missing, unreadable, too large, not TOML, or has an unknown table or key, a
+        value of the wrong type, or a value the rules or the models refuse; the message names
+        ``[table] key``.
+    """
+    path = Path(path)
+    try:
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise SpecError(f"{path}: the file has {size} bytes, more than a spec may ({MAX_FILE_BYTES})")
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise SpecError(f"{path}: no such spec file") from None
+    except IsADirectoryError:
+        raise SpecError(f"{path}: is a folder, not a spec file") from None
+    except OSError as exc:
+        raise SpecError(f"{path}: cannot read the spec file ({exc.strerror or exc})") from None
+    try:
+        data = tomllib.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError:
+        raise SpecError(f"{path}: not UTF-8 text") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise SpecError(f"{path}: not valid TOML ({exc})") from None
+    return spec_from_dict(data, base=path.parent, where=str(path), defaults=defaults)
+
+
+def spec_from_dict(data: dict, base=None, where: str = "spec", defaults: Spec | None = None) -> Spec:
+    """A checked spec from the parsed TOML tables (paths relative to ``base``; missing keys from
+    ``defaults``, by default :func:`default_spec`)."""
+    known = set(_KEYS) | {"name", "case"}
+    for key in data:
+        if key not in known:
+            raise SpecError(f"{where}: unknown table or key {_short(key)}; known: {sorted(known)}")
+    for table, keys in _KEYS.items():
+        if table in data:
+            if not isinstance(data[table], dict):
+                raise SpecError(f"[{table}]: expected a table, got {type(data[table]).__name__}")
+            for key in data[table]:
+                if key not in keys:
+                    raise SpecError(f"[{table}] {_short(key)}: unknown key; known: {sorted(keys)}")
+    spec = default_spec() if defaults is None else defaults
+    kw = {}
+    if "name" in data:
+        if not isinstance(data["name"], str):
+            raise SpecError(f"name: expected a string, got {type(data['name']).__name__}")
+        kw["name"] = data["name"]
+    req = data.get("requirements", {})
+    kw["requirements"] = replace(spec.requirements, **{k: _number("requirements", k, v) for k, v in req.items()})
+
+    plant_t = data.get("plant", {})
+    plant = replace(spec.plant, torque_limit=None)
+    if "scenario" in plant_t:
+        ref = plant_t["scenario"]
+        if not isinstance(ref, str):
+            raise SpecError(f"[plant] scenario: expected a file name (string), got {type(ref).__name__}")
+        path = Path(ref) if base is None or Path(ref).is_absolute() else Path(base) / ref
+        try:
+            plant = load_scenario(path).plant
+        except ScenarioError as exc:
+            raise SpecError(f"[plant] scenario: {exc}") from None
+    if "torque_limit" in plant_t:
+        limit = plant_t["torque_limit"]
+        limit = _number("plant", "torque_limit", limit) if not isinstance(limit, list) else tuple(
+            _number("plant", "torque_limit", v) for v in limit)
+    elif "peak_torque" in req:  # no actuator given: the torque the spec allows
+        limit = kw["requirements"].peak_torque
+    else:
+        limit = tuple(spec.plant.limits.tolist())
+    try:
+        kw["plant"] = replace(plant, torque_limit=limit)
+    except (ParameterError, TypeError) as exc:
+        raise SpecError(f"[plant] torque_limit: {exc}") from None
+    n = kw["plant"].dof
+
+    for key, value in data.get("target", {}).items():
+        kw[key] = tuple(_vector("target", key, value, n))
+    plants_t = data.get("plants", {})
+    if "corners" in plants_t:
+        kw["corners"] = _number("plants", "corners", plants_t["corners"])
+    if "fraction" in plants_t:
+        kw["fraction"] = _number("plants", "fraction", plants_t["fraction"])
+    for key in ("random", "seed"):
+        if key in plants_t:
+            kw[key] = _integer("plants", key, plants_t[key], 0, MAX_RANDOM_PLANTS if key == "random" else 2**63 - 1)
+    if "case" in data:
+        cases = data["case"]
+        if not isinstance(cases, list) or not all(isinstance(c, dict) for c in cases):
+            raise SpecError("[[case]]: expected an array of tables ([[case]] blocks with name and w)")
+        out = []
+        for i, c in enumerate(cases):
+            for key in c:
+                if key not in ("name", "w"):
+                    raise SpecError(f"[[case]] #{i + 1} {_short(key)}: unknown key; known: ['name', 'w']")
+            name = c.get("name", f"case {i + 1}")
+            if not isinstance(name, str):
+                raise SpecError(f"[[case]] #{i + 1} name: expected a string, got {type(name).__name__}")
+            w = c.get("w", [0.0] * 3 * n)
+            out.append(Case(name, tuple(_vector("case", f"w (case {name!r})", w, 3 * n))))
+        kw["cases"] = tuple(out)
+    sim = data.get("simulation", {})
+    for key in ("horizon", "dt"):
+        if key in sim:
+            kw[key] = _number("simulation", key, sim[key])
+    if "control_every" in sim:
+        kw["control_every"] = _integer("simulation", "control_every", sim["control_every"], 1, 10**6)
+    tuner = data.get("tuner", {})
+    if "budget" in tuner:
+        kw["budget"] = _integer("tuner", "budget", tuner["budget"], 1, 10**7)
+    if "seed" in tuner:
+        kw["tuner_seed"] = _integer("tuner", "seed", tuner["seed"], 0, 2**32 - 1)
+    if "families" in tuner:
+        fams = tuner["families"]
+        if not isinstance(fams, list) or not all(isinstance(f, str) for f in fams):
+            raise SpecError("[tuner] families: expected a list of family names (strings)")
+        kw["families"] = tuple(fams)
+    return replace(spec, **kw).checked()
+
+
+def spec_to_toml(spec: Spec) -> str:
+    """The TOML text of a spec (a nominal plant other than the paper's is written as a comment:
+    give it through ``[plant] scenario``)."""
+    r = spec.requirements
+    lines = [f"name = {_toml(spec.name)}", "", "[requirements]"]
+    lines += [f"{f.name} = {_toml(getattr(r, f.name))}" for f in fields(Requirements)]
+    lines += ["", "[plant]"]
+    if spec.plant.arm != Plant().arm or spec.plant.friction != Plant().friction:
+        lines.append("# the nominal plant is not the paper's: give it as scenario = \"file.toml\"")
+    lines += [f"torque_limit = {_toml(list(spec.plant.limits))}", "", "[target]",
+              f"q_d = {_toml(list(spec.q_d))}", f"q0 = {_toml(list(spec.q0))}", "", "[plants]",
+              f"corners = {_toml(spec.corners)}", f"random = {spec.random}", f"fraction = {_toml(spec.fraction)}",
+              f"seed = {spec.seed}", ""]
+    for c in spec.cases:
+        lines += ["[[case]]", f"name = {_toml(c.name)}", f"w = {_toml(list(c.w))}", ""]
+    lines += ["[simulation]", f"horizon = {_toml(spec.horizon)}", f"dt = {_toml(spec.dt)}",
+              f"control_every = {spec.control_every}", "", "[tuner]", f"budget = {spec.budget}",
+              f"seed = {spec.tuner_seed}", f"families = {_toml(list(spec.families))}", ""]
+    return "\n".join(lines)
+
+
+def _toml(value) -> str:
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml(v) for v in value) + "]"
+    value = float(value)
+    return repr(value) if math.isfinite(value) else ("inf" if value > 0 else "-inf")
+
+
+def _number(table: str, key: str, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise SpecError(f"[{table}] {key}: expected a number, got {type(value).__name__} {_short(value)}")
+    value = float(value)
+    if math.isnan(value):
+        raise SpecError(f"[{table}] {key}: expected a number, got nan")
+    return value
+
+
+def _positive(table: str, key: str, value) -> float:
+    value = _number(table, key, value)
+    if not (value > 0 and math.isfinite(value)):
+        raise SpecError(f"[{table}] {key}: expected a finite number > 0, got {_short(value)}")
+    return value
+
+
+def _integer(table: str, key: str, value, lo: int, hi: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise SpecError(f"[{table}] {key}: expected an integer, got {type(value).__name__} {_short(value)}")
+    if not lo <= int(value) <= hi:
+        raise SpecError(f"[{table}] {key}: expected an integer in [{lo}, {hi}], got {value}")
+    return int(value)
+
+
+def _vector(table: str, key: str, value, n: int) -> list:
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__"):
+        raise SpecError(f"[{table}] {key}: expected a list of {n} numbers, got {type(value).__name__} {_short(value)}")
+    if len(value) != n:
+        raise SpecError(f"[{table}] {key}: expected {n} numbers, got {len(value)}")
+    out = [_number(table, key, v) for v in value]
+    if not all(math.isfinite(v) for v in out):
+        raise SpecError(f"[{table}] {key}: expected finite numbers, got {_short(out)}")
+    return out

@@ -1,0 +1,403 @@
+"""Design to a spec: search a controller family's parameters for the spec's requirements on the
+nonlinear closed loop over all of the spec's (plant, case) runs (issue #10).
+
+The search, the same for every family:
+
+- **Evaluation.** A candidate is built on the nominal plant and run on every (true plant, case)
+  of the spec at once with :func:`nlhinf.simulate_batch` (C++ threads). Per run,
+  :func:`nlhinf.analysis.metrics.response_metrics` gives the settling time, the overshoot, the
+  peak |τ| and the final error against the reachable target q_d − w0; a run is *stable* when it
+  did not diverge and its max |v| over the last 10 % of the horizon is at most ``rest_speed``. A
+  requirement's value is its worst over the stable runs and both joints.
+- **Margins.** Each limited requirement has the relative margin ``m = 1 − value/limit`` (≥ 0:
+  met). A run that has not settled at the horizon T counts, for the margin only, as settling at
+  ``T·(1 + final error/band)`` so that the optimizer still sees progress. Stability's margin is 1
+  when every run is stable, else minus the fraction of unstable runs. The spec is met when every
+  margin is ≥ 0.
+- **Sensor noise** (when the spec asks for it, ``noise_torque`` > 0): one more run on the nominal
+  plant from equilibrium (q = q_d, the controller at rest: :func:`equilibrium_state`) with white
+  sensor noise of ``noise_rms`` on y; the value is the rms of u = τ − G(q_d), worst joint.
+- **Performance and constraints.** Settling time, overshoot and final error are *performance*
+  requirements: a larger margin is a better design. Peak torque, sensor noise and stability are
+  *constraints*:
+  they count only when violated (a controller that clips its torque at the actuator limit sits at
+  margin 0 by design, and being further below the limit is not rewarded). The *binding*
+  requirement is the most violated one, or, when all are met, the performance requirement with
+  the smallest margin.
+- **Objective** (minimized): ``100·(unstable fraction) − min(c(m_perf), c(m_con) where < 0)
+  − 0.01·mean c(m_perf)`` with ``c(m) = m`` for m ≥ −1 and ``−1 − ln(−m)`` below (a gentle
+  compression of large violations). A candidate whose build fails (e.g. no H∞ solution) scores 1000.
+- **Optimizer.** scipy's differential evolution (strategy best1bin, population 5 × the number of
+  parameters, mutation (0.5, 1), recombination 0.7, Latin-hypercube start, no polishing, seeded)
+  on the family's unit box, stopped after exactly ``budget`` closed-loop evaluations. The best
+  candidate ever evaluated is returned.
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+import time
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from .. import _validate as check
+from ..analysis.metrics import response_metrics
+from ..design.problem import Problem
+from ..errors import DivergenceError, ParameterError, SynthesisError
+from ..models.plant import Plant
+from ..sim.simulate import simulate_batch
+from .families import DesignContext, Family, get_family
+from .spec import Requirements, Spec, SpecError, default_spec, load_spec
+
+#: Objective of a candidate whose controller cannot be built.
+FAILED = 1000.0
+#: The state bound of the tuner's runs: a run beyond it is unstable (and stops early).
+STATE_BOUND = 1e4
+#: Differential evolution's population per searched parameter (scipy's popsize).
+POPSIZE = 5
+PERFORMANCE = ("settling_time", "overshoot", "final_error")
+CONSTRAINTS = ("peak_torque", "noise_torque", "stable")
+
+
+def equilibrium_state(controller) -> np.ndarray:
+    """The controller's state at rest at q_d: filter states y_f = q_d, everything else (ξ, I, ŝ) 0."""
+    q_d = controller.q_d
+    return np.array([q_d[int(lab[3:]) - 1] if lab.startswith("y_f") else 0.0 for lab in controller.state_labels])
+
+
+@dataclass
+class Evaluation:
+    """One candidate against the spec.
+
+    Attributes
+    ----------
+    params : dict
+        The family's parameters.
+    values : dict
+        Worst value of each requirement over the stable runs (inf: never met, e.g. not settled;
+        ``stable``: the number of stable runs).
+    margins : dict
+        Relative margin of each requirement (≥ 0: met), see the module docstring.
+    worst_run : dict
+        For each limited requirement, the run (``plant / case``) where its worst value occurs.
+    objective : float
+        What the optimizer minimizes.
+    error : str or None
+        Why the controller could not be built (then every margin is −inf).
+    """
+
+    params: dict
+    values: dict = field(default_factory=dict)
+    margins: dict = field(default_factory=dict)
+    worst_run: dict = field(default_factory=dict)
+    objective: float = FAILED
+    error: str | None = None
+    runs: int = 0
+    requirements: tuple = Requirements().active() + ("stable",)
+
+    @property
+    def meets_spec(self) -> bool:
+        return self.error is None and all(self.margins.get(k, -math.inf) >= 0 for k in self.requirements)
+
+    @property
+    def binding(self) -> str:
+        """The most violated requirement, or (spec met) the performance requirement with the
+        smallest margin: the one that limits the design."""
+        if self.error is not None:
+            return "build"
+        violated = self.violated
+        return violated[0] if violated else min(PERFORMANCE, key=lambda k: self.margins[k])
+
+    @property
+    def violated(self) -> list:
+        """The requirements not met, worst first."""
+        return sorted((k for k in self.requirements if self.margins.get(k, -math.inf) < 0),
+                      key=lambda k: self.margins.get(k, -math.inf))
+
+    def to_dict(self) -> dict:
+        return {"params": self.params, "values": {k: _json(v) for k, v in self.values.items()},
+                "margins": {k: _json(v) for k, v in self.margins.items()}, "worst_run": self.worst_run,
+                "binding": self.binding, "meets_spec": self.meets_spec, "violated": self.violated,
+                "objective": _json(self.objective), "error": self.error}
+
+
+@dataclass
+class TuneResult:
+    """The best design a family reached for a spec (see :func:`tune`).
+
+    Attributes
+    ----------
+    family : Family
+    spec : Spec
+    best : Evaluation
+        The best candidate's evaluation (its margins, binding requirement, worst runs).
+    controller : Controller
+        The best candidate, built on the nominal plant (with the actuator limit).
+    gains : dict
+        Its gains, JSON-ready.
+    evaluations : int
+        Closed-loop evaluations made (the budget).
+    failed : int
+        Candidates whose controller could not be built.
+    history : list of float
+        Best objective after each evaluation.
+    seconds : float
+        Wall time of the search.
+    """
+
+    family: Family
+    spec: Spec
+    best: Evaluation
+    controller: object
+    gains: dict
+    evaluations: int
+    failed: int
+    history: list
+    seconds: float
+
+    @property
+    def meets_spec(self) -> bool:
+        return self.best.meets_spec
+
+    @property
+    def binding(self) -> str:
+        return self.best.binding
+
+    @property
+    def margins(self) -> dict:
+        return self.best.margins
+
+    def to_dict(self) -> dict:
+        """JSON-ready: the family, the best parameters and gains, values, margins, the binding
+        requirement, and how the search ran."""
+        return {"family": self.family.name, "label": self.family.label, **self.best.to_dict(), "gains": self.gains,
+                "evaluations": self.evaluations, "failed_candidates": self.failed, "budget": self.spec.budget,
+                "seed": self.spec.tuner_seed, "seconds": round(self.seconds, 2)}
+
+    def summary(self) -> str:
+        """A few plain lines: met or not, the binding requirement, every margin."""
+        b = self.best
+        head = (f"{self.family.label}: {'meets the spec' if b.meets_spec else 'does NOT meet the spec'}; "
+                f"binding requirement: {b.binding}")
+        if b.error:
+            return head + f" ({b.error})"
+        lines = [head]
+        r = self.spec.requirements
+        for k in r.active():
+            lines.append(f"  {k:<14} {_fmt(b.values[k]):>10} (limit {getattr(r, k):g})  margin {b.margins[k]:+.3f}"
+                         f"  worst: {b.worst_run.get(k, '-')}")
+        lines.append(f"  {'stable':<14} {int(b.values['stable'])}/{b.runs} runs  margin {b.margins['stable']:+.3f}")
+        return "\n".join(lines)
+
+
+def _fmt(v) -> str:
+    return "never" if not math.isfinite(v) else f"{v:.4g}"
+
+
+def _json(v):
+    v = float(v)
+    return v if math.isfinite(v) else None
+
+
+class _RunSet:
+    """The spec's runs, ready for simulate_batch."""
+
+    def __init__(self, spec: Spec):
+        runs = spec.runs()
+        self.labels = [label for label, _, _ in runs]
+        self.plants = [p for _, p, _ in runs]
+        shared = {c.name: c.disturbance for c in spec.cases}
+        self.disturbances = [shared[c.name] for _, _, c in runs]
+        self.spec = spec
+        self._noise = None
+
+    def __len__(self):
+        return len(self.plants)
+
+    def evaluate(self, controller, params: dict) -> Evaluation:
+        s = self.spec
+        r = s.requirements
+        active = r.active()
+        result = simulate_batch(self.plants, controller, horizon=s.horizon, dt=s.dt, control_every=s.control_every,
+                                q0=np.asarray(s.q0), disturbances=self.disturbances, state_bound=STATE_BOUND)
+        m = response_metrics(result, s.q0, band=r.band)
+        stable = ~m["diverged"] & np.all(m["tail_speed"] <= r.rest_speed, axis=1)
+        n_runs = len(self.plants)
+        ev = Evaluation(params, runs=n_runs, requirements=active + ("stable",))
+        per_run = {"settling_time": m["settling_time"], "overshoot": m["overshoot_pct"], "peak_torque": m["peak_tau"],
+                   "final_error": m["final_error"]}
+        band = r.band * m["step"]
+        graded = np.where(np.isfinite(m["settling_time"]), m["settling_time"],
+                          s.horizon * (1.0 + m["final_error"] / band))
+        for key, arr in per_run.items():
+            limit = getattr(r, key)
+            if not stable.any():
+                ev.values[key], ev.margins[key] = math.inf, -math.inf
+                continue
+            worst = np.max(arr, axis=1)
+            worst[~stable] = -math.inf
+            i = int(np.argmax(worst))
+            ev.values[key] = float(worst[i])
+            ev.worst_run[key] = self.labels[i]
+            value = float(np.max(np.where(stable[:, None], graded, -math.inf))) if key == "settling_time" else ev.values[key]
+            ev.margins[key] = 1.0 - value / limit
+        if "noise_torque" in active:
+            ev.values["noise_torque"] = self.noise_torque(controller)
+            ev.margins["noise_torque"] = 1.0 - ev.values["noise_torque"] / r.noise_torque
+            ev.worst_run["noise_torque"] = f"nominal / sensor noise {r.noise_rms:g} rad rms"
+        unstable = float(np.mean(~stable))
+        ev.values["stable"] = float(np.sum(stable))
+        ev.margins["stable"] = 1.0 if unstable == 0 else -unstable
+        perf = np.array([_compress(ev.margins[k]) for k in PERFORMANCE])
+        worst = min(perf.min(), *(_compress(ev.margins[k]) for k in CONSTRAINTS if k in ev.margins and ev.margins[k] < 0),
+                    math.inf)
+        ev.objective = float(100.0 * unstable - worst - 0.01 * np.mean(perf))
+        return ev
+
+    def noise_torque(self, controller) -> float:
+        """rms of u (worst joint) from white sensor noise on the nominal plant, from equilibrium."""
+        s, r = self.spec, self.spec.requirements
+        if self._noise is None:
+            steps = int(round(r.noise_horizon / s.dt))
+            n = s.plant.dof
+            w = np.zeros((steps, 3 * n))
+            w[:, :n] = r.noise_rms * np.random.default_rng(s.tuner_seed).standard_normal((steps, n))
+            self._noise = w
+        res = simulate_batch([self.plants[0]], controller, horizon=r.noise_horizon, dt=s.dt,
+                             control_every=s.control_every, q0=np.asarray(s.q_d), disturbances=[self._noise],
+                             controller_state0=equilibrium_state(controller), state_bound=STATE_BOUND)
+        if res.diverged[0]:
+            return math.inf
+        return float(np.max(np.sqrt(np.mean(res.u[0, :-1] ** 2, axis=0))))
+
+
+def _compress(m: float) -> float:
+    if m >= -1.0:
+        return m
+    return -1.0 - math.log(min(-m, 1e300))
+
+
+def _resolve(problem_or_plant, spec) -> Spec:
+    if spec is None:
+        spec = default_spec()
+    elif isinstance(spec, (str, Path)):
+        spec = load_spec(spec)
+    elif not isinstance(spec, Spec):
+        raise TypeError(f"spec={spec!r}: must be a Spec, a spec file path or None (the default spec)")
+    if problem_or_plant is None:
+        return spec.checked()
+    if isinstance(problem_or_plant, Problem):
+        plant, q_d = problem_or_plant.plant, tuple(problem_or_plant.q_d)
+    elif isinstance(problem_or_plant, Plant):
+        plant, q_d = problem_or_plant, spec.q_d
+    else:
+        raise TypeError(f"problem_or_plant={problem_or_plant!r}: must be a Problem, a Plant or None (the spec's plant)")
+    if plant.torque_limit is None:  # keep the spec's actuator limit
+        plant = replace(plant, torque_limit=tuple(spec.plant.limits.tolist()))
+    return replace(spec, plant=plant, q_d=q_d).checked()
+
+
+def tune(problem_or_plant=None, spec=None, family="pid", *, budget: int | None = None, seed: int | None = None,
+         progress=None) -> TuneResult:
+    """Design a controller of ``family`` to ``spec`` (see the module docstring for the method).
+
+    Parameters
+    ----------
+    problem_or_plant : Problem, Plant or None
+        The nominal plant to design for (a Problem also gives q_d; a Plant without a torque limit
+        gets the spec's actuator limit). None: the spec's plant.
+    spec : Spec, path or None
+        The requirements, plants, cases and budget; None: :func:`~nlhinf.tuning.default_spec`.
+    family : str or Family
+        ``"pd_gravity"``, ``"pid"``, ``"friction_observer"``, ``"hinf_paper"`` or any registered
+        family (:func:`nlhinf.tuning.register_family`).
+    budget, seed : int, optional
+        Override the spec's number of closed-loop evaluations (≥ 1) and the optimizer's seed.
+    progress : callable, optional
+        Called as ``progress(done, budget, best_objective)`` after each evaluation.
+
+    Returns
+    -------
+    TuneResult
+        The best design, its gains and margins, and the binding requirement (``meets_spec``
+        False when the spec cannot be met within the budget: ``best.violated`` lists what fails).
+
+    Raises
+    ------
+    SpecError, ParameterError, TypeError
+        A bad spec, family or argument (the message names it).
+
+    Examples
+    --------
+    >>> import nlhinf
+    >>> result = nlhinf.tune(nlhinf.Plant(), family="pid", budget=40)   # doctest: +SKIP
+    >>> result.meets_spec, result.binding, result.gains["kp"]           # doctest: +SKIP
+    """
+    from scipy.optimize import differential_evolution
+
+    spec = _resolve(problem_or_plant, spec)
+    fam = get_family(family)
+    if budget is not None:
+        spec = replace(spec, budget=check.integer(budget, "budget", minimum=1, maximum=10**7))
+    if seed is not None:
+        spec = replace(spec, tuner_seed=check.integer(seed, "seed", minimum=0, maximum=2**32 - 1))
+    if progress is not None and not callable(progress):
+        raise TypeError(f"progress={progress!r}: must be callable or None")
+    ctx = DesignContext(spec.plant, tuple(spec.q_d))
+    runs = _RunSet(spec)
+    archive: list[Evaluation] = []
+    history: list[float] = []
+    failed = 0
+    start = time.perf_counter()
+
+    def objective(u):
+        nonlocal failed
+        if len(archive) >= spec.budget:
+            return FAILED * 10  # past the budget: not simulated, never selected
+        params = fam.params_at(u)
+        try:
+            controller = fam.make(params, ctx)
+            ev = runs.evaluate(controller, params)
+        except (SynthesisError, ParameterError, DivergenceError, np.linalg.LinAlgError) as exc:
+            failed += 1
+            active = spec.requirements.active()
+            ev = Evaluation(params, error=f"{type(exc).__name__}: {exc}", runs=len(runs),
+                            requirements=active + ("stable",), margins={k: -math.inf for k in active + ("stable",)},
+                            values={**{k: math.inf for k in active}, "stable": 0.0})
+        archive.append(ev)
+        history.append(min(history[-1], ev.objective) if history else ev.objective)
+        if progress is not None:
+            progress(len(archive), spec.budget, history[-1])
+        return ev.objective
+
+    pop = POPSIZE * fam.dim
+    maxiter = max(0, math.ceil(spec.budget / pop) - 1)
+    seed_kw = "rng" if "rng" in inspect.signature(differential_evolution).parameters else "seed"
+    differential_evolution(objective, [(0.0, 1.0)] * fam.dim, strategy="best1bin", popsize=POPSIZE, maxiter=maxiter,
+                           tol=0.0, atol=0.0, mutation=(0.5, 1.0), recombination=0.7, init="latinhypercube",
+                           polish=False, updating="deferred", **{seed_kw: spec.tuner_seed})
+    while len(archive) < spec.budget:  # DE stopped early (a converged population): spend the rest at random
+        objective(np.random.default_rng(spec.tuner_seed + len(archive)).uniform(size=fam.dim))
+    best = min(archive, key=lambda e: e.objective)
+    if best.error is not None:
+        raise SpecError(f"family {fam.name!r}: no candidate of {spec.budget} could be built; last error: {best.error}")
+    controller = fam.make(best.params, ctx)
+    return TuneResult(fam, spec, best, controller, fam.gains(best.params, controller), len(archive), failed, history,
+                      time.perf_counter() - start)
+
+
+def evaluate(controller, spec=None, params: dict | None = None) -> Evaluation:
+    """The spec's requirements for one given controller (no search): its values, margins and
+    binding requirement, exactly as :func:`tune` scores a candidate."""
+    spec = _resolve(None, spec)
+    return _RunSet(spec).evaluate(controller, params or {})
+
+
+def build(family, params: dict, spec=None):
+    """The controller of ``family`` at ``params`` on the spec's nominal plant (e.g. from a file
+    written by ``nlhinf tune``)."""
+    spec = _resolve(None, spec)
+    return get_family(family).make(params, DesignContext(spec.plant, tuple(spec.q_d)))
