@@ -1,0 +1,63 @@
+"""``nlhinf compare``: the paper's design, the tuned H∞ design and the tuned baselines on the
+paper's cases, a Monte Carlo, the L2 gain from equilibrium and sensor noise (nlhinf.study.compare);
+writes comparison.md, comparison.json, cases.png and monte_carlo.png, all or nothing."""
+
+from __future__ import annotations
+
+import argparse
+
+from ..errors import ParameterError
+from ..progress import Progress
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "compare", help="the H∞ designs against tuned PID, PD + gravity and friction observer, honestly",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        description="Run the paper's design, the tuned H-infinity design and the tuned baselines on case 1, "
+                    "case 2 (+5 %% and -5 %%), a seeded Monte Carlo of plants with every coefficient random in "
+                    "+-20 %%, the L2 gain from equilibrium and sensor noise. The tuned parameters come from the "
+                    "committed nlhinf/tuning/tuned_default.json (written by nlhinf tune --out) unless --tuned or "
+                    "--retune is given.")
+    p.add_argument("--out", default="results/compare", help="output folder")
+    p.add_argument("--tuned", metavar="FILE", help="tuned designs written by nlhinf tune --out (default: the committed ones)")
+    p.add_argument("--retune", action="store_true", help="tune the four families now with the default spec (slow)")
+    p.add_argument("--budget", type=int, help="tuning budget with --retune (default: the spec's)")
+    p.add_argument("--mc", type=int, default=200, help="Monte Carlo plants")
+    p.add_argument("--mc-fraction", type=float, default=0.2, help="Monte Carlo coefficient spread (0.2: +-20 %%)")
+    p.add_argument("--seed", type=int, default=0, help="first Monte Carlo seed; seed of the L2 and sensor noise")
+    p.add_argument("--horizon", type=float, default=20.0, help="length of the case runs [s]")
+    p.add_argument("--mc-horizon", type=float, default=10.0, help="length of the Monte Carlo runs [s]")
+    p.add_argument("--l2-horizon", type=float, default=30.0, help="length of the L2 runs [s]")
+    p.add_argument("--dt", type=float, default=1e-3, help="plant step [s]")
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args) -> int:
+    from ..study.compare import compare
+
+    if args.tuned and args.retune:
+        raise ParameterError("--tuned", args.tuned, "give either --tuned FILE or --retune, not both")
+    with Progress(7) as progress:
+        try:
+            result = compare(None, tuned=args.tuned, retune=args.retune, budget=args.budget, mc=args.mc,
+                             mc_fraction=args.mc_fraction, seed=args.seed, horizon=args.horizon,
+                             mc_horizon=args.mc_horizon, l2_horizon=args.l2_horizon, dt=args.dt, progress=progress)
+            progress.step("writing files")
+            result.write(args.out)
+        except OSError as exc:
+            raise ParameterError("--out", args.out, f"cannot write the results ({exc.strerror or exc})") from None
+    from ..study.compare_report import conclusions
+
+    print(f"{'settling time':<34}{'case 1':>12}{'case 2 +5%':>12}{'case 2 -5%':>12}{'MC at rest':>11}{'L2 worst':>10}"
+          f"{'noise rms u':>12}")
+    for c in result.contenders:
+        row = [result.cases[name][c.key]["settling_time"] for name in result.cases]
+        cells = "".join(f"{('%.3g s' % v) if v != float('inf') else 'no settle':>12}" for v in row)
+        print(f"{c.label:<34}{cells}{result.monte_carlo[c.key]['at_rest_fraction']:>11.3f}"
+              f"{result.l2[c.key]['worst']:>10.4g}{result.noise[c.key]:>12.3g}")
+    for line in conclusions(result):
+        print("- " + line)
+    print(f"wrote {args.out}/comparison.md, comparison.json, cases.png, cases_first_2s.png, monte_carlo.png")
+    return 0
