@@ -1,0 +1,383 @@
+"""``nlhinf compare``: the paper's H∞ design, the tuned H∞ design and the tuned baselines (PID,
+PD + gravity, friction observer + PD) side by side, honestly (issue #10).
+
+Every contender but the paper's design was tuned to the same spec by the same optimizer with the
+same budget (:mod:`nlhinf.tuning`); by default their parameters come from the committed file
+``nlhinf/tuning/tuned_default.json`` that ``nlhinf tune --out`` wrote for the default spec (so the
+comparison is reproducible without re-tuning; ``retune=True`` tunes on the fly instead). Each
+contender then runs, on the paper's plant with its 40 N m actuator limit:
+
+- **the cases**: case 1 (nominal, no disturbance) and case 2 (every component of w = 0.1, plant
+  +5 % and −5 %), from q(0) = 0 to q_d = (0.1, 0.3) over 20 s;
+- **a Monte Carlo** of 200 plants with every coefficient drawn in ±20 %
+  (``Plant.varied("random", seed, fraction=0.2)``, seeds counted up from ``seed``; a draw the
+  models refuse — M(q) not positive definite — is skipped and recorded), the case-1 step;
+- **the L2 gain from equilibrium** (formulation §9): start at q = q_d with the controller at its
+  equilibrium state (ξ = 0; a filter state y_f = q_d, no integral), finite-energy disturbances
+  (pulses on w0, w1, w2 and all, sinusoids, band-limited noise; amplitude 0.05), the ratio
+  √(∫|z|²/∫|w|²) with one z = [u; ρ e], ρ = 1.45 (the paper's), u = τ − G(q_d), for every
+  controller;
+- **sensor-noise sensitivity**: the rms torque (τ − G(q_d)) caused by white sensor noise of the
+  spec's ``noise_rms`` (1e-4 rad, an encoder's scale, formulation §10) from equilibrium over
+  ``noise_horizon`` (2 s), as the spec's ``noise_torque`` requirement measures it.
+
+Metrics are :func:`nlhinf.analysis.metrics.response_metrics` against the reachable target
+q_d − w0: with the constant sensor bias w0 = 0.1 rad of case 2, no output feedback gets the
+joints closer to q_d than w0 (the floor).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from .._files import staged_output
+from ..analysis.metrics import response_metrics
+from ..control.hinf import HinfRegulator
+from ..design.problem import Problem
+from ..errors import ParameterError
+from ..models.plant import Plant
+from ..progress import Progress
+from ..sim.simulate import simulate_batch
+from ..tuning.families import DesignContext, get_family
+from ..tuning.record import DEFAULT_TUNED, load_tuned
+from ..tuning.spec import SpecError, default_spec
+from ..tuning.tune import equilibrium_state, evaluate, tune
+
+#: The contenders in report order: (key, label). "paper" is the paper's design at γ = 350.
+CONTENDERS = (("paper", "H∞, the paper's design (γ = 350)"), ("hinf_paper", "H∞ tuned (paper's weights)"),
+              ("pid", "PID tuned"), ("pd_gravity", "PD + gravity tuned"),
+              ("friction_observer", "friction observer + PD tuned"))
+HINF_KEYS = ("paper", "hinf_paper")
+RHO = 1.45            # the common z = [u; ρ e]
+L2_AMPLITUDE = 0.05   # as the paper study's L2 experiment
+MC_CHUNK = 50         # Monte Carlo runs per batch (memory)
+
+
+@dataclass
+class Contender:
+    key: str
+    label: str
+    controller: object
+    origin: str
+    gains: dict
+    verdict: dict = field(default_factory=dict)
+
+
+@dataclass
+class ComparisonResult:
+    """Everything :func:`compare` computed; :meth:`write` saves it (comparison.md/.json, figures)."""
+
+    contenders: list
+    cases: dict            # case name -> {key: metrics dict}
+    trajectories: dict     # case name -> {key: single-run SimulationResult}
+    monte_carlo: dict      # key -> per-run metric arrays and summary
+    l2: dict               # key -> {"experiments": {...}, "worst": ..., "worst_experiment": ...}
+    noise: dict            # key -> rms torque
+    settings: dict
+    provenance: dict
+
+    def summary(self) -> dict:
+        """JSON-ready numbers (comparison.json)."""
+        def clean(v):
+            if isinstance(v, dict):
+                return {k: clean(x) for k, x in v.items()}
+            if isinstance(v, (list, tuple)):
+                return [clean(x) for x in v]
+            if isinstance(v, np.ndarray):
+                return clean(v.tolist())
+            if isinstance(v, (float, np.floating)):
+                return float(v) if math.isfinite(v) else None
+            if isinstance(v, (np.integer,)):
+                return int(v)
+            if isinstance(v, np.bool_):
+                return bool(v)
+            return v
+
+        mc = {k: {kk: vv for kk, vv in v.items() if kk != "runs"} | {"runs": v["runs"]} for k, v in self.monte_carlo.items()}
+        return clean({
+            "settings": self.settings,
+            "provenance": self.provenance,
+            "contenders": {c.key: {"label": c.label, "origin": c.origin, "gains": c.gains, "spec": c.verdict}
+                           for c in self.contenders},
+            "cases": self.cases,
+            "monte_carlo": mc,
+            "l2_from_equilibrium": self.l2,
+            "sensor_noise_rms_torque": self.noise,
+        })
+
+    def write(self, out_dir) -> list[Path]:
+        """comparison.md, comparison.json, cases.png, cases_first_2s.png and monte_carlo.png into out_dir,
+        all or nothing."""
+        from .compare_report import cases_figure, markdown, monte_carlo_figure
+
+        import matplotlib
+
+        matplotlib.use("Agg", force=False)
+        import matplotlib.pyplot as plt
+
+        names = ["comparison.md", "comparison.json", "cases.png", "cases_first_2s.png", "monte_carlo.png"]
+        with staged_output(out_dir) as tmp:
+            (tmp / "comparison.json").write_text(json.dumps(self.summary(), indent=2) + "\n")
+            (tmp / "comparison.md").write_text(markdown(self))
+            for name, make in (("cases.png", cases_figure), ("cases_first_2s.png", lambda r: cases_figure(r, t_max=2.0)),
+                               ("monte_carlo.png", monte_carlo_figure)):
+                fig = make(self)
+                fig.savefig(tmp / name, dpi=110)
+                plt.close(fig)
+        return [Path(out_dir) / n for n in names]
+
+
+# ------------------------------------------------------------------------------ the contenders
+
+def _paper_plant_check(spec):
+    paper = Plant()
+    if spec.plant.arm != paper.arm or spec.plant.friction != paper.friction:
+        raise SpecError("compare runs the paper's cases on the paper's plant; the tuned designs are for another "
+                        "nominal plant (tune them with the paper's [robot]/[friction])")
+
+
+def contenders(tuned=None, *, retune: bool = False, budget: int | None = None, progress=None):
+    """The five contenders and the spec they were tuned to.
+
+    Parameters
+    ----------
+    tuned : path, optional
+        A tuned-designs file written by ``nlhinf tune --out`` (default: the committed
+        ``nlhinf/tuning/tuned_default.json``). Ignored with ``retune``.
+    retune : bool
+        Tune the four families now with the default spec (slow: about as long as ``nlhinf tune``).
+    budget : int, optional
+        The tuning budget when retuning (default: the spec's).
+    """
+    if retune:
+        spec = default_spec()
+        results = {}
+        for key, _ in CONTENDERS[1:]:
+            if progress is not None:
+                progress(f"tuning {key}")
+            results[key] = tune(None, spec, key, budget=budget)
+        params = {k: r.best.params for k, r in results.items()}
+        verdicts = {k: _verdict(r.best.to_dict()) for k, r in results.items()}
+        origin = f"tuned now (default spec, budget {results['pid'].evaluations}, seed {spec.tuner_seed})"
+        provenance = {"tuned": "on the fly (--retune)", "budget": results["pid"].evaluations, "seed": spec.tuner_seed}
+    else:
+        path = DEFAULT_TUNED if tuned is None else Path(tuned)
+        spec, params, record = load_tuned(path)
+        missing = [k for k, _ in CONTENDERS[1:] if k not in params]
+        if missing:
+            raise SpecError(f"{path}: no tuned design for {missing} (tune them with nlhinf tune --out)")
+        verdicts = {k: _verdict(record["families"][k]) for k in params}
+        origin = f"tuned ({path.name}: {record.get('produced_by', '?')}, {record.get('date_utc', '?')})"
+        provenance = {"tuned": str(path), "produced_by": record.get("produced_by"), "date_utc": record.get("date_utc"),
+                      "versions": record.get("versions"), "budget": record["spec"]["tuner"]["budget"],
+                      "seed": record["spec"]["tuner"]["seed"], "optimizer": record.get("optimizer")}
+    _paper_plant_check(spec)
+    ctx = DesignContext(spec.plant, tuple(spec.q_d))
+    out = []
+    paper_design = Problem(spec.plant, spec.q_d).synthesize(350.0)
+    paper = HinfRegulator(paper_design)
+    out.append(Contender("paper", CONTENDERS[0][1], paper,
+                         "Problem.paper(): ρ = 1.45, ε = 0.8, v̄ = 0.05 rad/s, γ = 350 (not tuned)",
+                         {"rho": 1.45, "eps": 0.8, "v_bar": 0.05, "gamma": 350.0},
+                         _verdict(evaluate(paper, spec).to_dict())))
+    for key, label in CONTENDERS[1:]:
+        fam = get_family(key)
+        ctrl = fam.make(params[key], ctx)
+        out.append(Contender(key, label, ctrl, origin, fam.gains(params[key], ctrl), verdicts[key]))
+    return out, spec, provenance
+
+
+def _verdict(entry: dict) -> dict:
+    return {"meets_spec": entry["meets_spec"], "binding": entry["binding"], "violated": entry["violated"],
+            "margins": entry["margins"], "values": entry["values"]}
+
+
+# ------------------------------------------------------------------------------ the experiments
+
+def _case_runs(spec):
+    base = spec.plant
+    w = np.full(3 * base.dof, 0.1)
+    return [("case 1", base, None), ("case 2 (+5 %)", base.varied("+5%"), w), ("case 2 (−5 %)", base.varied("-5%"), w)]
+
+
+def _metrics_row(m, i, rest_speed) -> dict:
+    bounded = not m["diverged"][i]
+    at_rest = bounded and bool(np.all(m["tail_speed"][i] <= rest_speed))
+    return {"settling_time": float(np.max(m["settling_time"][i])), "settling_per_joint": m["settling_time"][i].tolist(),
+            "overshoot_pct": float(np.max(m["overshoot_pct"][i])), "iae": float(np.sum(m["iae"][i])),
+            "final_error": float(np.max(m["final_error"][i])), "final_error_per_joint": m["final_error"][i].tolist(),
+            "final_to_q_d": np.abs(m["final_offset"][i]).tolist(), "floor": m["floor"][i].tolist(), "peak_tau": float(np.max(m["peak_tau"][i])), "bounded": bounded,
+            "at_rest": at_rest, "stable": at_rest, "diverged": bool(m["diverged"][i])}
+
+
+def monte_carlo_plants(base: Plant, count: int, seed: int, fraction: float = 0.2):
+    """``count`` plants ``base.varied("random", s, fraction)`` for s = seed, seed + 1, …, skipping
+    draws the models refuse; returns (plants, seeds used, seeds skipped)."""
+    plants, used, skipped = [], [], []
+    s = seed
+    while len(plants) < count:
+        if s - seed > 20 * count + 100:
+            raise ParameterError("fraction", fraction, "the models refuse almost every random draw of this size")
+        try:
+            plants.append(base.varied("random", seed=s, fraction=fraction))
+            used.append(s)
+        except ParameterError:
+            skipped.append(s)
+        s += 1
+    return plants, used, skipped
+
+
+def l2_disturbances(dt: float, steps: int, n: int, amplitude: float, seed: int) -> dict:
+    """Finite-energy disturbances of the L2 experiment (rows held over each step): 2 s pulses on
+    w0, w1, w2 and on all of w, sinusoids at 0.5, 2 and 8 rad/s along (1, …, 1)/√(3n) for the
+    first half of the run, and band-limited noise (4th-order Butterworth, 5 Hz) for the first half."""
+    from scipy import signal
+
+    nw = 3 * n
+    t = np.arange(steps) * dt
+    on = t < min(2.0, max(t[-1], dt) / 4) if steps else t
+    half = t < t[-1] / 2 if steps else t
+    out = {}
+    for name, cols in (("pulse w0", slice(0, n)), ("pulse w1", slice(n, 2 * n)), ("pulse w2", slice(2 * n, nw)),
+                       ("pulse all", slice(0, nw))):
+        w = np.zeros((steps, nw))
+        w[on, cols] = amplitude
+        out[name] = w
+    d = np.ones(nw) / np.sqrt(nw)
+    for f in (0.5, 2.0, 8.0):
+        out[f"sinusoid {f:g} rad/s"] = amplitude * np.sqrt(nw) * np.outer(np.sin(f * t) * half, d)
+    rng = np.random.default_rng(seed)
+    b, a = signal.butter(4, min(0.9, 2 * 5.0 * dt))
+    noise = signal.lfilter(b, a, rng.standard_normal((steps, nw)), axis=0)
+    noise *= amplitude / (np.std(noise) or 1.0)
+    out[f"band-limited noise (seed {seed})"] = noise * half[:, None]
+    return out
+
+
+def compare(out_dir=None, *, tuned=None, retune: bool = False, budget: int | None = None, mc: int = 200,
+            mc_fraction: float = 0.2, seed: int = 0, horizon: float = 20.0, mc_horizon: float = 10.0,
+            l2_horizon: float = 30.0, dt: float = 1e-3, progress: Progress | None = None) -> ComparisonResult:
+    """Run the comparison (see the module docstring); write the files if ``out_dir`` is given.
+
+    Parameters
+    ----------
+    out_dir : path, optional
+        Where to write comparison.md, comparison.json, cases.png and monte_carlo.png.
+    tuned, retune, budget
+        Where the tuned parameters come from (see :func:`contenders`).
+    mc : int
+        Monte Carlo plants (≥ 1). mc_fraction: their coefficient spread, in (0, 1).
+    seed : int
+        First seed of the Monte Carlo plants and the seed of the L2 and sensor noise (≥ 0).
+    horizon, mc_horizon, l2_horizon, dt : float
+        Lengths of the case, Monte Carlo and L2 runs and the plant step [s].
+    progress : Progress, optional
+        Receives one step per stage.
+    """
+    from .. import _validate as check
+
+    mc = check.integer(mc, "mc", minimum=1, maximum=100_000)
+    seed = check.integer(seed, "seed", minimum=0, maximum=2**32 - 1)
+    mc_fraction = check.positive(mc_fraction, "mc_fraction")
+    if mc_fraction >= 1:
+        raise ParameterError("mc_fraction", mc_fraction, "must be < 1")
+    for name, value in (("horizon", horizon), ("mc_horizon", mc_horizon), ("l2_horizon", l2_horizon)):
+        check.positive(value, name)
+        from ..sim.disturbance import steps_for
+
+        steps_for(value, dt)
+    progress = progress or Progress(7, enabled=False)
+
+    def note(what):
+        progress.step(what)
+
+    note("designs (tuned parameters)" if not retune else "tuning (this takes a while)")
+    people, spec, provenance = contenders(tuned, retune=retune, budget=budget)
+    rest = spec.requirements.rest_speed
+    band = spec.requirements.band
+    q0 = np.asarray(spec.q0, dtype=float)
+    limited = spec.plant  # the actuator limit is part of every true plant here
+
+    note("cases 1 and 2 (±5 %)")
+    case_runs = _case_runs(spec)
+    cases = {name: {} for name, _, _ in case_runs}
+    trajectories = {name: {} for name, _, _ in case_runs}
+    for c in people:
+        res = simulate_batch([p for _, p, _ in case_runs], c.controller, horizon=horizon, dt=dt, q0=q0,
+                             disturbances=[w for _, _, w in case_runs])
+        m = response_metrics(res, q0, band=band)
+        for i, (name, _, _) in enumerate(case_runs):
+            cases[name][c.key] = _metrics_row(m, i, rest)
+            trajectories[name][c.key] = res[i] if not res.diverged[i] else None
+
+    note(f"Monte Carlo: {mc} plants, every coefficient ±{100 * mc_fraction:g} %")
+    plants, used, skipped = monte_carlo_plants(limited, mc, seed, mc_fraction)
+    monte = {}
+    for c in people:
+        rows = []
+        for start in range(0, mc, MC_CHUNK):
+            res = simulate_batch(plants[start:start + MC_CHUNK], c.controller, horizon=mc_horizon, dt=dt, q0=q0)
+            m = response_metrics(res, q0, band=band)
+            rows += [_metrics_row(m, i, rest) for i in range(res.runs)]
+        arr = {k: np.array([r[k] for r in rows], dtype=float) for k in
+               ("settling_time", "overshoot_pct", "final_error", "iae", "peak_tau")}
+        bounded = np.array([r["bounded"] for r in rows])
+        at_rest = np.array([r["at_rest"] for r in rows])
+        settled = np.isfinite(arr["settling_time"])
+        q = lambda a, p: float(np.quantile(a, p, method="higher"))  # noqa: E731  (inf-safe: no interpolation)
+        monte[c.key] = {
+            "runs": {k: v.tolist() for k, v in arr.items()} | {"bounded": bounded.tolist(), "at_rest": at_rest.tolist()},
+            "bounded_fraction": float(np.mean(bounded)), "at_rest_fraction": float(np.mean(at_rest)),
+            "settled_fraction": float(np.mean(settled)),
+            "diverged": int(sum(r["diverged"] for r in rows)),
+            "settling_median": q(arr["settling_time"], 0.5), "settling_p95": q(arr["settling_time"], 0.95),
+            "overshoot_median": q(arr["overshoot_pct"], 0.5), "overshoot_p95": q(arr["overshoot_pct"], 0.95),
+            "final_error_median": q(arr["final_error"], 0.5), "final_error_p95": q(arr["final_error"], 0.95),
+            "peak_tau_max": float(np.max(arr["peak_tau"])),
+        }
+
+    note("L2 gain from equilibrium")
+    n = limited.dof
+    steps = int(round(l2_horizon / dt))
+    dist = l2_disturbances(dt, steps, n, L2_AMPLITUDE, seed)
+    l2 = {}
+    for c in people:
+        res = simulate_batch([limited] * len(dist), c.controller, horizon=l2_horizon, dt=dt, q0=np.asarray(spec.q_d),
+                             disturbances=list(dist.values()), controller_state0=equilibrium_state(c.controller))
+        ratios = {}
+        for i, name in enumerate(dist):
+            if res.diverged[i]:
+                ratios[name] = math.inf
+                continue
+            r = res[i]
+            ratios[name] = float(r.energy_ratio(RHO))
+        worst = max(ratios, key=ratios.get)
+        l2[c.key] = {"experiments": ratios, "worst": ratios[worst], "worst_experiment": worst}
+
+    noise_rms = spec.requirements.noise_rms
+    note(f"sensor noise {noise_rms:g} rad rms")
+    noise_steps = int(round(min(spec.requirements.noise_horizon, l2_horizon) / dt))
+    w = np.zeros((noise_steps, 3 * n))
+    w[:, :n] = noise_rms * np.random.default_rng(seed + 1).standard_normal((noise_steps, n))
+    noise = {}
+    for c in people:
+        res = simulate_batch([limited], c.controller, horizon=noise_steps * dt, dt=dt, q0=np.asarray(spec.q_d),
+                             disturbances=[w], controller_state0=equilibrium_state(c.controller))
+        noise[c.key] = math.inf if res.diverged[0] else float(np.sqrt(np.mean(res.u[0, :-1] ** 2, axis=0)).max())
+
+    settings = {"horizon": horizon, "mc_horizon": mc_horizon, "l2_horizon": l2_horizon, "dt": dt, "mc": mc,
+                "mc_fraction": mc_fraction, "seed": seed, "mc_seeds_used": [used[0], used[-1]],
+                "mc_seeds_skipped": skipped, "torque_limit": limited.limits.tolist(), "rho": RHO,
+                "l2_amplitude": L2_AMPLITUDE, "noise_rms": noise_rms,
+                "noise_horizon": noise_steps * dt, "q_d": list(spec.q_d), "q0": list(spec.q0),
+                "band": band, "rest_speed": rest, "spec": spec.to_dict()}
+    result = ComparisonResult(people, cases, trajectories, monte, l2, noise, settings, provenance)
+    if out_dir is not None:
+        note("writing files")
+        result.write(out_dir)
+    return result

@@ -1,0 +1,252 @@
+"""The comparison's report (comparison.md) and figures (cases.png, monte_carlo.png).
+
+The conclusions are computed from the numbers, never written in advance: each sentence states
+who is best on a measure and, for the H∞ designs, where they lose and to whom.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .compare import HINF_KEYS
+
+_REQ_TEXT = {"settling_time": "settling time", "overshoot": "overshoot", "peak_torque": "peak torque",
+             "final_error": "final error", "stable": "stability", "build": "no design"}
+
+
+def _s(v, unit="s", digits=3) -> str:
+    if v is None or not math.isfinite(v):
+        return "not settled" if unit == "s" else "∞"
+    return f"{v:.{digits}g}{(' ' + unit) if unit else ''}"
+
+
+def _mrad(v) -> str:
+    return "∞" if v is None or not math.isfinite(v) else f"{1e3 * v:.3g}"
+
+
+def _label(result, key) -> str:
+    return next(c.label for c in result.contenders if c.key == key)
+
+
+def _best(values: dict, lower=True):
+    finite = {k: v for k, v in values.items() if v is not None and math.isfinite(v)}
+    if not finite:
+        return None
+    return (min if lower else max)(finite, key=finite.get)
+
+
+def conclusions(result) -> list[str]:
+    """Plain sentences from the numbers, including where the H∞ designs lose."""
+    out = []
+    keys = [c.key for c in result.contenders]
+    meets = [c.label for c in result.contenders if c.verdict.get("meets_spec")]
+    misses = [f"{c.label} (binding: {_REQ_TEXT.get(c.verdict.get('binding'), c.verdict.get('binding'))})"
+              for c in result.contenders if not c.verdict.get("meets_spec")]
+    out.append(("Meet the spec: " + (", ".join(meets) if meets else "none") + ". Miss it: "
+                + (", ".join(misses) if misses else "none") + "."))
+    measures = []
+    for case, rows in result.cases.items():
+        measures.append((f"settling in {case}", {k: rows[k]["settling_time"] for k in keys}, True, "s"))
+        measures.append((f"overshoot in {case}", {k: rows[k]["overshoot_pct"] for k in keys}, True, "%"))
+        measures.append((f"final error to q_d − w0 in {case}", {k: rows[k]["final_error"] for k in keys}, True, "rad"))
+    mc = result.monte_carlo
+    measures.append(("Monte Carlo bounded fraction", {k: mc[k]["bounded_fraction"] for k in keys}, False, ""))
+    measures.append(("Monte Carlo at-rest fraction", {k: mc[k]["at_rest_fraction"] for k in keys}, False, ""))
+    measures.append(("Monte Carlo 95th-percentile settling", {k: mc[k]["settling_p95"] for k in keys}, True, "s"))
+    measures.append(("worst L2 ratio from equilibrium", {k: result.l2[k]["worst"] for k in keys}, True, ""))
+    measures.append(("rms torque from sensor noise", {k: result.noise[k] for k in keys}, True, "N m"))
+    for name, values, lower, unit in measures:
+        best = _best(values, lower)
+        if best is None:
+            out.append(f"{name}: no contender has a finite value.")
+            continue
+        text = f"Best {name}: {_label(result, best)} ({_fmt(values[best], unit)})."
+        losses = [k for k in HINF_KEYS if k in values and k != best]
+        if losses:
+            text += " H∞ designs: " + "; ".join(f"{_label(result, k)} {_fmt(values[k], unit)}" for k in losses) + "."
+        out.append(text)
+    lose = []
+    for name, values, lower, unit in measures:
+        best = _best(values, lower)
+        if best is None:
+            continue
+        for k in HINF_KEYS:
+            v = values.get(k)
+            worse = v is None or not math.isfinite(v) or (v > values[best] if lower else v < values[best])
+            if k != best and worse and best not in HINF_KEYS:
+                lose.append(name)
+                break
+    if lose:
+        out.append("Where the H∞ designs lose (a baseline is better than both): " + "; ".join(lose) + ".")
+    win = [name for name, values, lower, _ in measures if _best(values, lower) in HINF_KEYS]
+    out.append("Where an H∞ design is best: " + ("; ".join(win) if win else "nowhere") + ".")
+    return out
+
+
+def _fmt(v, unit) -> str:
+    if v is None or not math.isfinite(v):
+        return "∞ / not reached"
+    if unit == "rad":
+        return f"{1e3 * v:.3g} mrad"
+    if unit == "":
+        return f"{v:.4g}"
+    return f"{v:.3g} {unit}"
+
+
+def markdown(result) -> str:
+    """comparison.md."""
+    s = result.settings
+    prov = result.provenance
+    lines = ["# nlhinf compare — the H∞ designs against tuned baselines (issue #10)", ""]
+    lines += [f"Plant: the paper's arm with Dahl friction, actuator limit {s['torque_limit']} N m; step q0 = {s['q0']} → "
+              f"q_d = {s['q_d']} rad; plant step {s['dt']:g} s, controller every step. Metrics against the reachable "
+              "target q_d − w0: with the constant sensor bias w0 no output feedback gets closer to q_d (the floor, "
+              "0.1 rad in case 2). Settling: 2 % of the commanded step.", ""]
+    if prov.get("tuned", "").startswith("on the fly"):
+        lines.append(f"Tuned designs: tuned on the fly (`nlhinf compare --retune`), budget {prov['budget']}, seed {prov['seed']}.")
+    else:
+        lines.append(f"Tuned designs: read from `{prov['tuned']}`, produced by `{prov.get('produced_by')}` on "
+                     f"{prov.get('date_utc')} (budget {prov.get('budget')} closed-loop evaluations per family, seed "
+                     f"{prov.get('seed')}, same optimizer and spec for every family). Re-tune with `nlhinf tune --out FILE` "
+                     "and compare with `nlhinf compare --tuned FILE`, or `nlhinf compare --retune`.")
+    lines += ["", "## Contenders", "", "| contender | origin | parameters / gains | tuning spec |", "|---|---|---|---|"]
+    for c in result.contenders:
+        v = c.verdict
+        spec_txt = ("meets it" if v.get("meets_spec") else "misses it") + f"; binding: {_REQ_TEXT.get(v.get('binding'), v.get('binding'))}"
+        lines.append(f"| {c.label} | {c.origin} | {_gains(c.gains)} | {spec_txt} |")
+    lines += ["", f"## Cases ({s['horizon']:g} s; at rest: bounded and max abs(v) over the last 10 % at most "
+              f"{s['rest_speed']:g} rad/s)", ""]
+    for case, rows in result.cases.items():
+        lines += [f"### {case}", "", "| contender | settling | overshoot [%] | IAE [rad s] | final error to q_d − w0 [mrad] "
+                  "| final q − q_d [rad] (floor) | peak abs(τ) [N m] | at rest |", "|---|---|---|---|---|---|---|---|"]
+        for c in result.contenders:
+            r = rows[c.key]
+            lines.append(f"| {c.label} | {_s(r['settling_time'])} | {_num(r['overshoot_pct'])} | {_num(r['iae'])} | "
+                         f"{_mrad(r['final_error'])} | {_floor_text(r)} | {_num(r['peak_tau'])} | "
+                         f"{'yes' if r['at_rest'] else ('no' if r['bounded'] else 'diverged')} |")
+        lines.append("")
+    mc = result.monte_carlo
+    lines += [f"## Monte Carlo: {s['mc']} plants, every coefficient ±{100 * s['mc_fraction']:g} %, case-1 step, "
+              f"{s['mc_horizon']:g} s", "",
+              f"(seeds {s['mc_seeds_used'][0]}…{s['mc_seeds_used'][1]}"
+              + (f"; skipped, refused by the models: {s['mc_seeds_skipped']}" if s["mc_seeds_skipped"] else "") + ")", "",
+              "Bounded: the run never left the state bound (it did not diverge). At rest: bounded and max abs(v) over "
+              f"the last 10 % of the run at most {s['rest_speed']:g} rad/s (the spec's 'stable'). Settled: inside the 2 % "
+              "band at the end.", "",
+              "| contender | bounded | at rest | settled | settling median / p95 | overshoot median / p95 [%] | "
+              "final error median / p95 [mrad] | max peak abs(τ) [N m] |", "|---|---|---|---|---|---|---|---|"]
+    for c in result.contenders:
+        m = mc[c.key]
+        lines.append(f"| {c.label} | {m['bounded_fraction']:.3f} | {m['at_rest_fraction']:.3f} | {m['settled_fraction']:.3f} | "
+                     f"{_s(m['settling_median'])} / {_s(m['settling_p95'])} | {_num(m['overshoot_median'])} / "
+                     f"{_num(m['overshoot_p95'])} | {_mrad(m['final_error_median'])} / {_mrad(m['final_error_p95'])} | "
+                     f"{_num(m['peak_tau_max'])} |")
+    lines += ["", f"## L2 gain from equilibrium and sensor noise", "",
+              f"Start at q = q_d with the controller at rest (ξ = 0; filter states at q_d); finite-energy disturbances of "
+              f"amplitude {s['l2_amplitude']:g} over {s['l2_horizon']:g} s; ratio √(∫|z|²/∫|w|²) with the same "
+              f"z = [u; ρ e], ρ = {s['rho']:g}, u = τ − G(q_d), for every controller (formulation §9). Sensor noise: "
+              f"white, {s['noise_rms']:g} rad rms on y, {s['noise_horizon']:g} s from equilibrium on the nominal plant; rms of u "
+              "(worst joint), as the spec's noise_torque. The actuator "
+              "limit applies throughout.", "",
+              "| contender | worst L2 ratio | worst experiment | rms u from sensor noise [N m] |", "|---|---|---|---|"]
+    for c in result.contenders:
+        l2 = result.l2[c.key]
+        lines.append(f"| {c.label} | {_num(l2['worst'])} | {l2['worst_experiment']} | {_num(result.noise[c.key])} |")
+    lines += ["", "## Conclusions", ""] + [f"- {t}" for t in conclusions(result)]
+    lines += ["", "Figures: `cases.png` (trajectories overlaid per case), `monte_carlo.png` (distributions per "
+              "controller). Numbers: `comparison.json`.", ""]
+    return "\n".join(lines)
+
+
+def _floor_text(r) -> str:
+    return ", ".join(f"{e:.4g}" for e in r["final_to_q_d"]) + " (" + ", ".join(f"{f:g}" for f in r["floor"]) + ")"
+
+
+def _num(v, digits=3) -> str:
+    return "∞" if v is None or not math.isfinite(v) else f"{v:.{digits}g}"
+
+
+def _gains(g: dict) -> str:
+    def f(v):
+        if isinstance(v, list):
+            return "(" + ", ".join(f"{x:.3g}" for x in v) + ")"
+        if isinstance(v, float):
+            return f"{v:.3g}"
+        return str(v)
+
+    return ", ".join(f"{k} = {f(v)}" for k, v in g.items())
+
+
+# ------------------------------------------------------------------------------ figures
+
+def cases_figure(result, t_max=None):
+    """Trajectories overlaid per case: columns the cases; rows q1, q2 (with q_d − w0), τ1, τ2
+    (the first t_max seconds when given)."""
+    import matplotlib.pyplot as plt
+
+    names = list(result.trajectories)
+    fig, axes = plt.subplots(4, len(names), figsize=(5 * len(names), 10), sharex=True, squeeze=False)
+    for j, case in enumerate(names):
+        for k, c in enumerate(result.contenders):
+            r = result.trajectories[case].get(c.key)
+            if r is None:
+                continue
+            keep = slice(None) if t_max is None else r.t <= t_max
+            for i in range(2):
+                axes[i, j].plot(r.t[keep], r.q[keep, i], color=f"C{k}", lw=1.0, label=c.label)
+                axes[2 + i, j].plot(r.t[keep], r.tau[keep, i], color=f"C{k}", lw=0.8, label=c.label)
+        target = result.cases[case][result.contenders[0].key]
+        for i in range(2):
+            q_d = result.settings["q_d"][i]
+            floor = target["floor"][i]
+            axes[i, j].axhline(q_d, color="k", ls="--", lw=0.7)
+            if floor:
+                axes[i, j].axhline(q_d - floor, color="0.4", ls=":", lw=0.9)
+            axes[i, j].set_ylabel(f"q{i + 1} [rad]")
+            axes[2 + i, j].set_ylabel(f"τ{i + 1} [N m]")
+        axes[0, j].set_title(case + (" (dashed q_d, dotted q_d − w0)" if any(target["floor"]) else " (dashed q_d)"),
+                             fontsize=10)
+        axes[-1, j].set_xlabel("t [s]")
+        for ax in axes[:, j]:
+            ax.grid(True, alpha=0.3)
+    axes[0, 0].legend(fontsize=7, loc="best")
+    fig.tight_layout()
+    return fig
+
+
+def monte_carlo_figure(result):
+    """Distributions per controller over the Monte Carlo plants: settling, overshoot, final error, peak τ."""
+    import matplotlib.pyplot as plt
+
+    panels = (("settling_time", "settling time [s] (not settled: at the top)", False),
+              ("overshoot_pct", "overshoot [%]", False), ("final_error", "final error to q_d [rad]", True),
+              ("peak_tau", "peak abs(τ) [N m]", False))
+    fig, axes = plt.subplots(1, len(panels), figsize=(18, 4.8))
+    labels = [c.label.replace(" (", "\n(").replace(" tuned", "\ntuned") for c in result.contenders]
+    for ax, (key, title, log) in zip(axes, panels):
+        data = []
+        for c in result.contenders:
+            v = np.array(result.monte_carlo[c.key]["runs"][key], dtype=float)
+            data.append(v)
+        finite = np.concatenate([d[np.isfinite(d)] for d in data]) if data else np.array([1.0])
+        top = float(np.max(finite)) * (3 if log else 1.1) if finite.size else 1.0
+        shown = [np.where(np.isfinite(d), d, top) for d in data]
+        if log:
+            shown = [np.maximum(d, 1e-9) for d in shown]
+        ax.boxplot(shown, showfliers=True)
+        ax.set_xticks(range(1, len(labels) + 1), labels, fontsize=7)
+        if log:
+            ax.set_yscale("log")
+        ax.set_title(title, fontsize=10)
+        ax.grid(True, alpha=0.3)
+        for i, d in enumerate(data):
+            bad = int(np.sum(~np.isfinite(d)))
+            if bad:
+                ax.annotate(f"{bad} ∞", (i + 1, top), ha="center", va="bottom", fontsize=7, color="C3")
+    mc = result.settings
+    fig.suptitle(f"Monte Carlo: {mc['mc']} plants, every coefficient ±{100 * mc['mc_fraction']:g} %, "
+                 f"case-1 step, {mc['mc_horizon']:g} s", fontsize=11)
+    fig.tight_layout()
+    return fig
