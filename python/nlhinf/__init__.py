@@ -10,7 +10,8 @@ The pieces, each in its own subpackage:
   :class:`PDGravity`, :class:`PID`, :class:`FrictionObserverPD`), each a real-time ``step(y, dt) -> τ``;
 - :mod:`nlhinf.sim`: the C++ closed loop for one run or a batch, :class:`SimulationResult`;
 - :mod:`nlhinf.analysis` and :mod:`nlhinf.study`: metrics, the L2-gain check, scenarios, the
-  paper's reproduction.
+  paper's reproduction, the comparison with tuned baselines (:mod:`nlhinf.study.compare`);
+- :mod:`nlhinf.tuning`: design to a spec (:func:`tune`), the same search for every controller family.
 """
 
 from importlib.metadata import PackageNotFoundError, version
@@ -22,6 +23,7 @@ from .errors import (ControllerFault, DivergenceError, GammaRangeError, GammaToo
 from .models import PAPER_Q_DESIRED, DahlFriction, LuGreFriction, Plant, TwoLinkArm
 from .sim import SimulationResult, simulate, simulate_batch
 from .study.scenario import Scenario, ScenarioError, load_scenario, paper_case
+from .tuning import Spec, SpecError, TuneResult, default_spec, load_spec, tune
 
 try:
     __version__ = version("nlhinf")
@@ -34,6 +36,7 @@ __all__ = [
     "Controller", "HinfRegulator", "PDGravity", "PID", "FrictionObserverPD",
     "SimulationResult", "simulate", "simulate_batch",
     "Scenario", "ScenarioError", "load_scenario", "paper_case",
+    "tune", "TuneResult", "Spec", "SpecError", "default_spec", "load_spec",
     "ParameterError", "SynthesisError", "InfeasibleProblemError", "GammaTooSmallError", "GammaRangeError",
     "DivergenceError", "ControllerFault",
 ]

@@ -12,7 +12,9 @@ joint, the gains place the poles of the joint's linearized loop on its inertia M
                    (s + α)(s² + 2ζω s + ω²)                Kp = M (ω² + 2ζωα),  Kd = M (α + 2ζω),
                                                            Ki = M α ω²
 
-with the derivative filter's T_f a parameter too. The H∞ family of the paper (``hinf_paper``)
+with the derivative filter's T_f a parameter too. ω, ζ and T_f are searched on log scales, α/ω
+on [0, 1] linearly, so that α = 0 (no integral action: PD + gravity, or the open observer) is in
+the PID and friction-observer families. The H∞ family of the paper (``hinf_paper``)
 searches its weights: ρ of z = [u; ρ e], ε of (13)–(14), the leak speed v̄ and γ/γ* (γ* from
 γ-iteration at each candidate).
 
@@ -159,7 +161,8 @@ def modal_gains(ctx: DesignContext, omega: float, zeta: float, alpha: float = 0.
 
 _OMEGA = Parameter("omega", 2.0, 80.0, unit="rad/s", doc="closed-loop natural frequency per joint")
 _ZETA = Parameter("zeta", 0.3, 3.0, doc="damping ratio")
-_ALPHA = Parameter("alpha_ratio", 1e-3, 2.0, doc="integral pole α as a fraction of ω")
+_ALPHA = Parameter("alpha_ratio", 0.0, 1.0, log=False,
+                   doc="integral pole α as a fraction of ω (0: no integral action, so PD is in the family)")
 _TF = Parameter("tf", 5e-4, 0.03, unit="s", doc="time constant of the derivative filter")
 
 
@@ -174,7 +177,8 @@ def _build_pd(p, ctx):
 
 def _build_pid(p, ctx):
     g = modal_gains(ctx, p["omega"], p["zeta"], p["alpha_ratio"] * p["omega"])
-    tt = np.sqrt(g["kd"] / g["ki"])  # Åström–Hägglund: T_t = √(T_i T_d) = √(Kd/Ki)
+    # Åström–Hägglund: T_t = √(T_i T_d) = √(Kd/Ki); no integral (Ki = 0): no back-calculation (inf)
+    tt = np.sqrt(np.divide(g["kd"], g["ki"], out=np.full_like(g["kd"], np.inf), where=g["ki"] > 0))
     return PID(ctx.plant, ctx.q_d, kp=g["kp"], ki=g["ki"], kd=g["kd"], tf=p["tf"], torque_limit=ctx.torque_limit,
                anti_windup="back_calculation", tt=tt, gravity="measured")
 

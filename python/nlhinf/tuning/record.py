@@ -43,8 +43,9 @@ def tuned_record(results, command: str) -> dict:
         "date_utc": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
         "versions": {"nlhinf": __version__, "numpy": numpy.__version__, "scipy": scipy.__version__,
                      "python": sys.version.split()[0], "platform": platform.platform()},
-        "optimizer": "scipy.optimize.differential_evolution: best1bin, population 5 x dim, mutation (0.5, 1), "
-                     "recombination 0.7, latin hypercube init, no polish; exactly `budget` closed-loop evaluations",
+        "optimizer": "scipy.optimize.differential_evolution (best1bin, population 5 x dim, mutation (0.5, 1), "
+                     "recombination 0.7, latin hypercube init, no polish) for 70 % of the budget, then Nelder-Mead "
+                     "from the best point; exactly `budget` closed-loop evaluations per family, on the unit box",
         "seconds_total": round(sum(r.seconds for r in results), 2),
         "spec_toml": spec_to_toml(spec),
         "spec": spec.to_dict(),

@@ -27,10 +27,13 @@ The search, the same for every family:
 - **Objective** (minimized): ``100·(unstable fraction) − min(c(m_perf), c(m_con) where < 0)
   − 0.01·mean c(m_perf)`` with ``c(m) = m`` for m ≥ −1 and ``−1 − ln(−m)`` below (a gentle
   compression of large violations). A candidate whose build fails (e.g. no H∞ solution) scores 1000.
-- **Optimizer.** scipy's differential evolution (strategy best1bin, population 5 × the number of
-  parameters, mutation (0.5, 1), recombination 0.7, Latin-hypercube start, no polishing, seeded)
-  on the family's unit box, stopped after exactly ``budget`` closed-loop evaluations. The best
-  candidate ever evaluated is returned.
+- **Optimizer.** On the family's unit box (log-scaled parameters): scipy's differential evolution
+  (strategy best1bin, population 5 × the number of parameters, mutation (0.5, 1), recombination
+  0.7, Latin-hypercube start, no polishing, seeded) for 70 % of the budget, then scipy's
+  Nelder–Mead from the best point so far (initial simplex of edge 0.05, restarted with a doubled
+  edge when a run brings no improvement) for the rest: exactly ``budget`` distinct closed-loop
+  evaluations (a point evaluated before is not evaluated again). The best candidate ever
+  evaluated is returned.
 """
 
 from __future__ import annotations
@@ -58,6 +61,10 @@ FAILED = 1000.0
 STATE_BOUND = 1e4
 #: Differential evolution's population per searched parameter (scipy's popsize).
 POPSIZE = 5
+#: The last fraction of the budget goes to a Nelder–Mead refinement from the best point so far.
+LOCAL_FRACTION = 0.3
+#: Edge of Nelder–Mead's initial simplex in the unit box.
+SIMPLEX = 0.05
 PERFORMANCE = ("settling_time", "overshoot", "final_error")
 CONSTRAINTS = ("peak_torque", "noise_torque", "stable")
 
@@ -336,7 +343,7 @@ def tune(problem_or_plant=None, spec=None, family="pid", *, budget: int | None =
     >>> result = nlhinf.tune(nlhinf.Plant(), family="pid", budget=40)   # doctest: +SKIP
     >>> result.meets_spec, result.binding, result.gains["kp"]           # doctest: +SKIP
     """
-    from scipy.optimize import differential_evolution
+    from scipy.optimize import differential_evolution, minimize
 
     spec = _resolve(problem_or_plant, spec)
     fam = get_family(family)
@@ -353,8 +360,13 @@ def tune(problem_or_plant=None, spec=None, family="pid", *, budget: int | None =
     failed = 0
     start = time.perf_counter()
 
+    seen: dict = {}
+
     def objective(u):
         nonlocal failed
+        key = tuple(np.round(np.asarray(u, dtype=float), 12))
+        if key in seen:  # the same point again (Nelder–Mead at the box's edge): not a new evaluation
+            return seen[key]
         if len(archive) >= spec.budget:
             return FAILED * 10  # past the budget: not simulated, never selected
         params = fam.params_at(u)
@@ -368,18 +380,45 @@ def tune(problem_or_plant=None, spec=None, family="pid", *, budget: int | None =
                             requirements=active + ("stable",), margins={k: -math.inf for k in active + ("stable",)},
                             values={**{k: math.inf for k in active}, "stable": 0.0})
         archive.append(ev)
+        seen[key] = ev.objective
         history.append(min(history[-1], ev.objective) if history else ev.objective)
         if progress is not None:
             progress(len(archive), spec.budget, history[-1])
         return ev.objective
 
     pop = POPSIZE * fam.dim
-    maxiter = max(0, math.ceil(spec.budget / pop) - 1)
+    global_budget = max(1, int(round((1.0 - LOCAL_FRACTION) * spec.budget)))
+    maxiter = max(0, math.ceil(global_budget / pop) - 1)
     seed_kw = "rng" if "rng" in inspect.signature(differential_evolution).parameters else "seed"
-    differential_evolution(objective, [(0.0, 1.0)] * fam.dim, strategy="best1bin", popsize=POPSIZE, maxiter=maxiter,
-                           tol=0.0, atol=0.0, mutation=(0.5, 1.0), recombination=0.7, init="latinhypercube",
-                           polish=False, updating="deferred", **{seed_kw: spec.tuner_seed})
-    while len(archive) < spec.budget:  # DE stopped early (a converged population): spend the rest at random
+    stop_at = min(global_budget, spec.budget)
+
+    def global_objective(u):
+        return objective(u) if len(archive) < stop_at else FAILED * 10
+
+    differential_evolution(global_objective, [(0.0, 1.0)] * fam.dim, strategy="best1bin", popsize=POPSIZE,
+                           maxiter=maxiter, tol=0.0, atol=0.0, mutation=(0.5, 1.0), recombination=0.7,
+                           init="latinhypercube", polish=False, updating="deferred", **{seed_kw: spec.tuner_seed})
+
+    def local_objective(u):
+        u = np.clip(u, 0.0, 1.0)
+        return objective(u)
+
+    edge = SIMPLEX
+    while len(archive) < spec.budget:  # Nelder–Mead from the best point (restarted, wider, if it converges)
+        best_i = min(range(len(archive)), key=lambda i: archive[i].objective)
+        x0 = np.array([p.unit_of(archive[best_i].params[p.name]) for p in fam.parameters])
+        simplex = np.vstack([x0] + [np.clip(x0 + edge * np.eye(fam.dim)[i] * (1 if x0[i] < 0.5 else -1), 0, 1)
+                                    for i in range(fam.dim)])
+        before, best_before = len(archive), history[-1]
+        edge = min(0.5, 2 * edge)
+        minimize(local_objective, x0, method="Nelder-Mead",
+                 options={"maxfev": spec.budget - len(archive), "initial_simplex": simplex, "xatol": 1e-4,
+                          "fatol": 1e-6})
+        if len(archive) == before:
+            break
+        if history[-1] < best_before:
+            edge = SIMPLEX
+    while len(archive) < spec.budget:  # (only if Nelder–Mead could not move at all)
         objective(np.random.default_rng(spec.tuner_seed + len(archive)).uniform(size=fam.dim))
     best = min(archive, key=lambda e: e.objective)
     if best.error is not None:
