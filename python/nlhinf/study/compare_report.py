@@ -12,6 +12,9 @@ import numpy as np
 
 from .compare import HINF_KEYS
 
+#: Short names for figure axes.
+SHORT = {"paper": "H∞ paper\n(γ = 350)", "hinf_paper": "H∞ tuned", "pid": "PID", "pd_gravity": "PD + G",
+         "friction_observer": "friction obs.\n+ PD"}
 _REQ_TEXT = {"settling_time": "settling time", "overshoot": "overshoot", "peak_torque": "peak torque",
              "final_error": "final error", "stable": "stability", "build": "no design"}
 
@@ -57,31 +60,36 @@ def conclusions(result) -> list[str]:
     measures.append(("Monte Carlo 95th-percentile settling", {k: mc[k]["settling_p95"] for k in keys}, True, "s"))
     measures.append(("worst L2 ratio from equilibrium", {k: result.l2[k]["worst"] for k in keys}, True, ""))
     measures.append(("rms torque from sensor noise", {k: result.noise[k] for k in keys}, True, "N m"))
+    wins, losses = [], []
     for name, values, lower, unit in measures:
         best = _best(values, lower)
         if best is None:
             out.append(f"{name}: no contender has a finite value.")
             continue
-        text = f"Best {name}: {_label(result, best)} ({_fmt(values[best], unit)})."
-        losses = [k for k in HINF_KEYS if k in values and k != best]
-        if losses:
-            text += " H∞ designs: " + "; ".join(f"{_label(result, k)} {_fmt(values[k], unit)}" for k in losses) + "."
-        out.append(text)
-    lose = []
-    for name, values, lower, unit in measures:
-        best = _best(values, lower)
-        if best is None:
+        tied = [k for k in keys if values.get(k) == values[best]]
+        if len(tied) == len(keys):
+            out.append(f"{name}: all contenders equal ({_fmt(values[best], unit)}).")
             continue
-        for k in HINF_KEYS:
-            v = values.get(k)
-            worse = v is None or not math.isfinite(v) or (v > values[best] if lower else v < values[best])
-            if k != best and worse and best not in HINF_KEYS:
-                lose.append(name)
-                break
-    if lose:
-        out.append("Where the H∞ designs lose (a baseline is better than both): " + "; ".join(lose) + ".")
-    win = [name for name, values, lower, _ in measures if _best(values, lower) in HINF_KEYS]
-    out.append("Where an H∞ design is best: " + ("; ".join(win) if win else "nowhere") + ".")
+        who = ", ".join(_label(result, k) for k in tied)
+        text = f"Best {name}: {who} ({_fmt(values[best], unit)})."
+        others = [k for k in HINF_KEYS if k in values and k not in tied]
+        if others:
+            text += " H∞ designs: " + "; ".join(f"{_label(result, k)} {_fmt(values[k], unit)}" for k in others) + "."
+        out.append(text)
+        if any(k in HINF_KEYS for k in tied):
+            wins.append(name + (" (tied)" if len(tied) > 1 else ""))
+        else:
+            losses.append(name)
+    case1 = result.cases.get("case 1", {})
+    for name in ("worst L2 ratio from equilibrium", "rms torque from sensor noise"):
+        values = next(v for n, v, _, _ in measures if n == name)
+        best = _best(values)
+        if best is not None and best in case1 and not math.isfinite(case1[best]["settling_time"]):
+            out.append(f"Caution on {name}: {_label(result, best)} is best there because it hardly acts (peak abs(τ) "
+                       f"{case1[best]['peak_tau']:.3g} N m in case 1, mostly G(q_d)) — it does not settle case 1 at all.")
+    if losses:
+        out.append("Where the H∞ designs lose (a baseline is better than both): " + "; ".join(losses) + ".")
+    out.append("Where an H∞ design is best: " + ("; ".join(wins) if wins else "nowhere") + ".")
     return out
 
 
@@ -154,6 +162,12 @@ def markdown(result) -> str:
     for c in result.contenders:
         l2 = result.l2[c.key]
         lines.append(f"| {c.label} | {_num(l2['worst'])} | {l2['worst_experiment']} | {_num(result.noise[c.key])} |")
+    experiments = list(result.l2[result.contenders[0].key]["experiments"])
+    lines += ["", "Every L2 experiment (ratio √(∫|z|²/∫|w|²)):", "",
+              "| experiment | " + " | ".join(SHORT.get(c.key, c.key).replace("\n", " ") for c in result.contenders) + " |",
+              "|---|" + "---|" * len(result.contenders)]
+    for e in experiments:
+        lines.append(f"| {e} | " + " | ".join(_num(result.l2[c.key]["experiments"][e]) for c in result.contenders) + " |")
     lines += ["", "## Conclusions", ""] + [f"- {t}" for t in conclusions(result)]
     lines += ["", "Figures: `cases.png` (trajectories overlaid per case), `monte_carlo.png` (distributions per "
               "controller). Numbers: `comparison.json`.", ""]
@@ -221,11 +235,11 @@ def monte_carlo_figure(result):
     import matplotlib.pyplot as plt
 
     panels = (("settling_time", "settling time [s] (not settled: at the top)", False),
-              ("overshoot_pct", "overshoot [%]", False), ("final_error", "final error to q_d [rad]", True),
+              ("overshoot_pct", "overshoot [%]", False), ("final_error", "final error to q_d [rad] (below 1e-9 shown at 1e-9)", True),
               ("peak_tau", "peak abs(τ) [N m]", False))
-    fig, axes = plt.subplots(1, len(panels), figsize=(18, 4.8))
-    labels = [c.label.replace(" (", "\n(").replace(" tuned", "\ntuned") for c in result.contenders]
-    for ax, (key, title, log) in zip(axes, panels):
+    fig, axes = plt.subplots(2, 2, figsize=(12, 8))
+    labels = [SHORT.get(c.key, c.key) for c in result.contenders]
+    for ax, (key, title, log) in zip(axes.ravel(), panels):
         data = []
         for c in result.contenders:
             v = np.array(result.monte_carlo[c.key]["runs"][key], dtype=float)
@@ -236,7 +250,7 @@ def monte_carlo_figure(result):
         if log:
             shown = [np.maximum(d, 1e-9) for d in shown]
         ax.boxplot(shown, showfliers=True)
-        ax.set_xticks(range(1, len(labels) + 1), labels, fontsize=7)
+        ax.set_xticks(range(1, len(labels) + 1), labels, fontsize=8)
         if log:
             ax.set_yscale("log")
         ax.set_title(title, fontsize=10)
