@@ -177,3 +177,27 @@ def test_spec_toml_of_the_record_reads_back(tuned_file, tmp_path):
     (tmp_path / "s.toml").write_text(record["spec_toml"])
     assert load_spec(tmp_path / "s.toml") == spec
     assert spec_to_toml(spec) == record["spec_toml"]
+
+
+def test_retune_runs_the_same_tuner(tmp_path):
+    result = cmp.compare(retune=True, budget=3, **FAST)
+    assert result.provenance["tuned"].startswith("on the fly") and result.provenance["budget"] == 3
+    assert [c.key for c in result.contenders] == [k for k, _ in cmp.CONTENDERS]
+
+
+def test_bad_python_arguments_are_named():
+    with pytest.raises(TypeError, match="tuned"):
+        cmp.compare(tuned=123, **FAST)
+    with pytest.raises(TypeError, match="mc"):
+        cmp.compare(mc=True)
+    with pytest.raises(nlhinf.ParameterError, match="dt"):
+        cmp.compare(dt=0.0)
+    from nlhinf.analysis.metrics import response_metrics
+
+    run = nlhinf.simulate(nlhinf.Plant(), nlhinf.PDGravity(nlhinf.Plant(), (0.1, 0.3), kp=10.0, kd=1.0), horizon=0.01)
+    with pytest.raises(nlhinf.ParameterError, match="q0"):
+        response_metrics(run, (0.0, 0.0, 0.0))
+    with pytest.raises(nlhinf.ParameterError, match="band"):
+        response_metrics(run, (0.0, 0.0), band=1.5)
+    with pytest.raises(TypeError, match="result"):
+        response_metrics("run", (0.0, 0.0))

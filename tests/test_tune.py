@@ -282,3 +282,10 @@ def test_cli_tune_bad_spec_file(tmp_path, capsys):
     assert main(["tune", str(bad)]) == 2
     err = capsys.readouterr().err
     assert "[requirements] settling_time" in err and "Traceback" not in err
+
+
+def test_cli_tune_output_that_cannot_be_written(tmp_path, capsys):
+    spec_file = write(tmp_path, spec_to_toml(replace(small_spec(), budget=2)))
+    assert main(["tune", str(spec_file), "--out", str(tmp_path)]) == 2  # a folder, not a file
+    err = capsys.readouterr().err
+    assert "--out" in err and "Traceback" not in err

@@ -116,11 +116,12 @@ def response_metrics(result: SimulationResult, q0, *, band: float = 0.02, rest_f
         last ``rest_fraction`` of the run [rad/s]; ``diverged`` (runs,) bool.
     """
     from .. import _validate as check
+    from ..errors import ParameterError
 
+    if not isinstance(result, SimulationResult):
+        raise TypeError(f"result={result!r}: must be a SimulationResult (nlhinf.simulate or simulate_batch)")
     band = check.positive(band, "band")
     if band >= 1.0:
-        from ..errors import ParameterError
-
         raise ParameterError("band", band, "must be < 1 (a fraction of the step)")
     rest_fraction = check.positive(rest_fraction, "rest_fraction")
     min_step = check.positive(min_step, "min_step")
@@ -130,7 +131,10 @@ def response_metrics(result: SimulationResult, q0, *, band: float = 0.02, rest_f
     w = result.w if batch else result.w[None]
     runs, rows, nx = x.shape
     n = nx // 3
-    q0 = np.broadcast_to(np.asarray(q0, dtype=float), (runs, n))
+    q0 = check.array(q0, "q0")
+    if q0.shape not in ((n,), (runs, n)):
+        raise ParameterError("q0", q0, f"must have shape ({n},) or ({runs}, {n})")
+    q0 = np.broadcast_to(q0, (runs, n))
     q_d = np.asarray(result.q_d, dtype=float)
     w0 = w[:, -1, :n]
     target = q_d - w0

@@ -166,6 +166,8 @@ def contenders(tuned=None, *, retune: bool = False, budget: int | None = None, p
         origin = f"tuned now (default spec, budget {results['pid'].evaluations}, seed {spec.tuner_seed})"
         provenance = {"tuned": "on the fly (--retune)", "budget": results["pid"].evaluations, "seed": spec.tuner_seed}
     else:
+        if tuned is not None and not isinstance(tuned, (str, Path)):
+            raise TypeError(f"tuned={tuned!r}: must be the path of a tuned-designs file or None (the committed one)")
         path = DEFAULT_TUNED if tuned is None else Path(tuned)
         spec, params, record = load_tuned(path)
         missing = [k for k, _ in CONTENDERS[1:] if k not in params]
