@@ -8,15 +8,16 @@ The pieces, each in its own subpackage:
   the Riccati equations (13)–(14), γ-iteration and the verified :class:`Design` (scipy);
   :func:`weighted_design` / :func:`weighted_regulator` for tuners;
 - :mod:`nlhinf.control`: controllers backed by the C++ core (:class:`HinfRegulator` (33)–(34),
-  :class:`PDGravity`), each a real-time ``step(y, dt) -> τ``;
+  :class:`PDGravity`, :class:`PID`, :class:`FrictionObserverPD`), each a real-time ``step(y, dt) -> τ``;
 - :mod:`nlhinf.sim`: the C++ closed loop for one run or a batch, :class:`SimulationResult`;
 - :mod:`nlhinf.analysis` and :mod:`nlhinf.study`: metrics, the L2-gain check, scenarios, the
-  paper's reproduction.
+  paper's reproduction, the comparison with tuned baselines (:mod:`nlhinf.study.compare`);
+- :mod:`nlhinf.tuning`: design to a spec (:func:`tune`), the same search for every controller family.
 """
 
 from importlib.metadata import PackageNotFoundError, version
 
-from .control import Controller, HinfRegulator, PDGravity
+from .control import PID, Controller, FrictionObserverPD, HinfRegulator, PDGravity
 from .design import (Design, GammaSearch, LinearModel, Problem, Weights, gamma_iteration, linearize, residuals_of,
                      synthesize, weighted_design, weighted_regulator)
 from .errors import (ControllerFault, DivergenceError, GammaRangeError, GammaTooSmallError, InfeasibleProblemError,
@@ -24,6 +25,7 @@ from .errors import (ControllerFault, DivergenceError, GammaRangeError, GammaToo
 from .models import PAPER_Q_DESIRED, DahlFriction, LuGreFriction, Plant, TwoLinkArm
 from .sim import SimulationResult, simulate, simulate_batch
 from .study.scenario import Scenario, ScenarioError, load_scenario, paper_case
+from .tuning import Spec, SpecError, TuneResult, default_spec, load_spec, tune
 
 try:
     __version__ = version("nlhinf")
@@ -34,9 +36,10 @@ __all__ = [
     "TwoLinkArm", "DahlFriction", "LuGreFriction", "Plant", "PAPER_Q_DESIRED",
     "Problem", "Weights", "LinearModel", "linearize", "Design", "GammaSearch", "gamma_iteration", "synthesize",
     "residuals_of", "weighted_design", "weighted_regulator",
-    "Controller", "HinfRegulator", "PDGravity",
+    "Controller", "HinfRegulator", "PDGravity", "PID", "FrictionObserverPD",
     "SimulationResult", "simulate", "simulate_batch",
     "Scenario", "ScenarioError", "load_scenario", "paper_case",
+    "tune", "TuneResult", "Spec", "SpecError", "default_spec", "load_spec",
     "ParameterError", "SynthesisError", "InfeasibleProblemError", "GammaTooSmallError", "GammaRangeError",
     "DivergenceError", "ControllerFault", "RegulatorTooFastError",
 ]

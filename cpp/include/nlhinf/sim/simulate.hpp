@@ -78,8 +78,9 @@ std::string plant_state_label(int i, int n) {
 
 // Runs the closed loop from the plant state x0 and the controller's current data (reset it with
 // the first measurement before, see Controller::reset). out must be resized to opt.steps with
-// the controller's state size beforehand: no allocation happens here. Throws DivergenceError
-// when a plant or controller state leaves [−state_bound, state_bound] or is not finite.
+// the controller's state size beforehand: no allocation happens here. Throws ArgumentError if
+// the initial states are not within ±state_bound, and DivergenceError when a plant or controller
+// state leaves [−state_bound, state_bound] or is not finite.
 template <class PlantT, class ControllerT>
 void simulate_into(const PlantT& plant, typename PlantT::Data& pd, const ControllerT& ctrl,
                    typename ControllerT::Data& cd, const typename PlantT::State& x0, const SimulationOptions& opt,
@@ -91,6 +92,14 @@ void simulate_into(const PlantT& plant, typename PlantT::Data& pd, const Control
   const int nx = plant.state_size();
   const int nc = ctrl.state_size();
   const std::int64_t nw = 3 * n;
+
+  // The run starts inside the region it is held to (states finite and within ±state_bound).
+  if (const int i = first_out_of_bounds(x0, opt.state_bound); i >= 0)
+    check::fail("x0", plant_state_label<PlantT>(i, n) + " = " + check::show(x0[i]),
+                "the initial plant state must be finite and within state_bound = " + check::show(opt.state_bound));
+  if (const int i = first_out_of_bounds(ctrl.state(cd), opt.state_bound); i >= 0)
+    check::fail("controller_state0", ctrl.state_label(i) + " = " + check::show(ctrl.state(cd)[i]),
+                "the initial controller state must be finite and within state_bound = " + check::show(opt.state_bound));
 
   const double dt = opt.dt;
   const double tc = opt.control_every * dt;
