@@ -62,8 +62,9 @@ void bind_pid(py::module_& m, const char* name) {
   using L = Live<C>;
   constexpr int n = C::dof;
   auto cls = bind_controller<C>(m, name, "PID with anti-windup and optional gravity compensation from the measured position.");
-  cls.def(py::init([](const Arm& arm, py::handle q_d, py::handle kp, py::handle ki, py::handle kd, py::handle tf,
+  cls.def(py::init([](py::handle arm_arg, py::handle q_d, py::handle kp, py::handle ki, py::handle kd, py::handle tf,
                       py::handle limit, py::handle anti_windup, py::handle tt, py::handle gravity) {
+        const Arm& arm = object_arg<Arm>(arm_arg, "arm");
         const int nv = arm.nv();
         return L(std::make_shared<const C>(arm, vec_arg<n>(q_d, "q_d", nv), vec_arg<n>(kp, "kp", nv), vec_arg<n>(ki, "ki", nv),
                                            vec_arg<n>(kd, "kd", nv), vec_arg<n>(tf, "tf", nv),
@@ -89,8 +90,9 @@ void bind_friction_observer(py::module_& m, const char* name) {
   constexpr int n = C::dof;
   auto cls = bind_controller<C>(m, name, "Friction observer (the nominal friction model driven by the estimated velocity) "
                                          "with F-hat fed forward, plus PD + gravity compensation.");
-  cls.def(py::init([](const P& nominal, py::handle q_d, py::handle kp, py::handle kd, py::handle tf, py::handle ko,
+  cls.def(py::init([](py::handle nominal_arg, py::handle q_d, py::handle kp, py::handle kd, py::handle tf, py::handle ko,
                       py::handle limit) {
+        const P& nominal = object_arg<P>(nominal_arg, "nominal");
         const int nv = nominal.nv();
         return L(std::make_shared<const C>(nominal, vec_arg<n>(q_d, "q_d", nv), vec_arg<n>(kp, "kp", nv),
                                            vec_arg<n>(kd, "kd", nv), vec_arg<n>(tf, "tf", nv), vec_arg<n>(ko, "ko", nv),

@@ -107,7 +107,9 @@ void plant_methods(Cls& cls) {
 template <class P, class FN>
 void bind_plant(py::module_& m, const char* name, const char* doc) {
   py::class_<P> cls(m, name, doc);
-  cls.def(py::init([](const TwoLinkArm& arm, const FN& friction, py::object torque_limit) {
+  cls.def(py::init([](py::handle arm_arg, py::handle friction_arg, py::object torque_limit) {
+            const TwoLinkArm& arm = object_arg<TwoLinkArm>(arm_arg, "arm");
+            const FN& friction = object_arg<FN>(friction_arg, "friction");
             if (friction.nv() != arm.nv())  // before friction_as reads the arm's joint count of entries
               raise_parameter_error("friction", "<" + std::to_string(friction.nv()) + " joints>",
                                     "must have as many joints as the arm (" + std::to_string(arm.nv()) + ")");
