@@ -1,0 +1,318 @@
+"""Running a campaign on Dask: the cluster, the chunk tasks, results written as they arrive.
+
+:func:`run_campaign` checks the campaign and designs its controller, opens the output folder
+(new, or ``resume=True`` to finish an interrupted one), connects to a Dask cluster — an
+embedded :class:`dask.distributed.LocalCluster` (one single-threaded worker process per core, or
+``workers``) or the existing scheduler at ``scheduler`` — and submits one task per missing
+chunk (:func:`nlhinf.analysis.campaign.engine.monte_carlo_chunk`). Dask's scheduler places the
+tasks, and re-runs those of a worker that dies; this client writes each chunk's Parquet file
+the moment its result arrives, so a campaign killed at any point keeps every finished chunk
+and ``resume`` recomputes only the rest. Results do not depend on the workers, the chunk size
+or the order of completion: run i's values come from its own seed, and each run is simulated
+alone.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import uuid
+from contextlib import contextmanager
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+from ... import _validate as check
+from ...errors import _short
+from .engine import evaluate, monte_carlo_chunk
+from .progress import CampaignProgress
+from .spec import Campaign, CampaignPlan, _plan
+from .store import CampaignStore
+
+
+class CampaignRunError(RuntimeError):
+    """The campaign could not run to its end: the cluster is unreachable, has no worker, runs
+    another nlhinf version, or a chunk failed. The chunks already written stay on disk."""
+
+
+@dataclass
+class CampaignResult:
+    """A finished campaign: its folder, plan, summary (the dict of summary.json) and the
+    worst-case search result (None when none was asked)."""
+
+    out: Path
+    plan: CampaignPlan
+    summary: dict
+    worst_case: object = None
+    computed_chunks: int = 0
+
+    def table(self, columns=None):
+        """Every run as one pyarrow Table sorted by run (``columns``: a subset)."""
+        return CampaignStore(self.out, self.plan).table(columns)
+
+    def to_pandas(self):
+        """The runs as a pandas DataFrame (pandas is optional)."""
+        return self.table().to_pandas()
+
+
+def _cores() -> int:
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
+def _worker_probe():
+    from importlib.metadata import PackageNotFoundError, version
+
+    import nlhinf
+
+    try:
+        v = version("nlhinf")
+    except PackageNotFoundError:
+        v = "0+unknown"
+    return {"version": v, "path": os.path.dirname(nlhinf.__file__)}
+
+
+@contextmanager
+def dask_client(scheduler: str | None = None, workers: int | None = None, timeout: float = 60.0):
+    """A dask.distributed Client: on an embedded LocalCluster (``scheduler=None``; ``workers``
+    single-threaded worker processes, default one per core) or on the scheduler at that address
+    (waiting for ``workers`` workers, default at least one)."""
+    try:
+        from dask.distributed import Client, LocalCluster
+    except ImportError:
+        raise CampaignRunError(
+            'campaigns need dask.distributed and pyarrow: pip install "nlhinf[campaign]" '
+            '(or pip install "dask[distributed]" pyarrow)'
+        ) from None
+    if scheduler is None:
+        n = workers or _cores()
+        try:
+            cluster = LocalCluster(
+                n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=logging.ERROR
+            )
+        except Exception as exc:  # noqa: BLE001 - whatever stops the cluster from starting, say it in one line
+            raise CampaignRunError(f"the local Dask cluster did not start: {type(exc).__name__}: {exc}") from None
+        try:
+            client = Client(cluster)
+            try:
+                yield client
+            finally:
+                client.close()
+        finally:
+            cluster.close()
+        return
+    try:
+        client = Client(scheduler, timeout=f"{timeout:g}s")
+    except (OSError, TimeoutError) as exc:
+        raise CampaignRunError(f"--scheduler {_short(scheduler)}: cannot connect ({_short(str(exc))})") from None
+    except ValueError as exc:
+        raise CampaignRunError(
+            f"--scheduler {_short(scheduler)}: not a scheduler address ({_short(str(exc))})"
+        ) from None
+    try:
+        try:
+            client.wait_for_workers(workers or 1, timeout=timeout)
+        except TimeoutError:
+            have = len(client.scheduler_info().get("workers", {}))
+            raise CampaignRunError(
+                f"--scheduler {_short(scheduler)}: {have} worker(s) connected within {timeout:g} s, "
+                f"{workers or 1} needed"
+            ) from None
+        yield client
+    finally:
+        client.close()
+
+
+def _check_workers(client) -> None:
+    """Every worker must import the same nlhinf as this process."""
+    here = _worker_probe()["version"]
+    try:
+        info = client.run(_worker_probe)
+    except Exception as exc:  # noqa: BLE001 - a worker that cannot import nlhinf raises anything
+        raise CampaignRunError(
+            f"the Dask workers cannot run nlhinf: {type(exc).__name__}: {_short(str(exc))} "
+            "(install nlhinf on every worker)"
+        ) from None
+    for addr, w in info.items():
+        if w["version"] != here:
+            raise CampaignRunError(
+                f"worker {addr} has nlhinf {w['version']}, this process {here}: install the same "
+                "version on every worker"
+            )
+
+
+class DaskEvaluator:
+    """Evaluates given points (the worst-case search) as chunk tasks on the cluster."""
+
+    def __init__(self, client, plan: CampaignPlan):
+        self.client = client
+        self.plan = plan
+
+    def __call__(self, runs, seeds, given) -> dict:
+        from .worst_case import concat_columns
+
+        step = self.plan.chunk_runs
+        futures = [
+            self.client.submit(
+                _evaluate_columns, self.plan, runs[a : a + step], seeds[a : a + step], given[a : a + step], pure=False
+            )
+            for a in range(0, len(runs), step)
+        ]
+        parts = self.client.gather(futures)
+        return concat_columns(parts)
+
+
+def _evaluate_columns(plan, runs, seeds, given):
+    return evaluate(plan, runs, seeds, given)["columns"]
+
+
+def run_campaign(
+    campaign: Campaign,
+    out,
+    *,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    resume: bool = False,
+    chunk_runs: int | None = None,
+    worst_case: bool = True,
+    progress: CampaignProgress | bool | None = None,
+    source_text: str | None = None,
+    client=None,
+    on_chunk=None,
+) -> CampaignResult:
+    """Run (or, with ``resume``, finish) a campaign into the folder ``out``.
+
+    Parameters
+    ----------
+    campaign : Campaign
+        What to run (:func:`load_campaign` reads one from TOML).
+    out : path
+        Output folder: new or empty, or (``resume=True``) the folder of the same campaign.
+    scheduler : str, optional
+        Address of an existing Dask scheduler (``tcp://host:8786``); default: an embedded
+        LocalCluster with ``workers`` single-threaded worker processes (default: one per core).
+    workers : int, optional
+        Workers of the embedded cluster, or the workers to wait for on the existing one.
+    resume : bool
+        Finish an interrupted campaign: only missing chunks are computed.
+    chunk_runs : int, optional
+        Runs per chunk (overrides the campaign's; a resumed campaign keeps its own).
+    worst_case : bool
+        Run the worst-case search when the campaign has ``worst_case`` options.
+    progress : CampaignProgress, bool or None
+        A progress line (None: on a terminal only; False: none).
+    source_text : str, optional
+        The campaign file's text, kept as ``out/campaign.toml``.
+    client : dask.distributed.Client, optional
+        Use this client (and its cluster) instead of making one.
+    on_chunk : callable, optional
+        ``on_chunk(index, path)`` after each chunk file is written (for tests and dashboards).
+
+    Raises
+    ------
+    CampaignError
+        A bad campaign or folder (nothing is written); ParameterError/TypeError for bad arguments.
+    CampaignRunError
+        The cluster failed; the chunks already written stay and ``resume`` finishes them.
+    """
+    if not isinstance(campaign, Campaign):
+        raise TypeError(f"campaign={campaign!r}: must be a Campaign (nlhinf.load_campaign or nlhinf.Campaign)")
+    if scheduler is not None and not isinstance(scheduler, str):
+        raise TypeError(f"scheduler={scheduler!r}: must be an address string like 'tcp://127.0.0.1:8786'")
+    if workers is not None:
+        workers = check.integer(workers, "workers", minimum=1, maximum=4096)
+    if chunk_runs is not None:
+        chunk_runs = check.integer(chunk_runs, "chunk_runs", minimum=1, maximum=100_000)
+        campaign = replace(campaign, chunk_runs=chunk_runs)
+    out = Path(out)
+    n_guess = workers or (_cores() if scheduler is None and client is None else None)
+    plan = _plan(campaign, workers=n_guess)
+    if resume:
+        store = CampaignStore.open_for_resume(out, plan, chunk_runs_given=campaign.chunk_runs is not None)
+        plan = store.plan
+    else:
+        CampaignStore.check_new(out)
+        store = None
+    if progress is None or progress is True:
+        progress = CampaignProgress(plan.runs, enabled=None if progress is None else True)
+    elif progress is False:
+        progress = CampaignProgress(plan.runs, enabled=False)
+
+    want_search = worst_case and plan.worst_case is not None
+    computed = 0
+    search = None
+
+    def work(cl):
+        nonlocal store, computed, search
+        _check_workers(cl)
+        if store is None:
+            store = CampaignStore.create(out, plan, source_text)
+        missing = store.missing()
+        progress.done = progress.start_done = plan.runs - sum(
+            plan.chunk_range(i)[1] - plan.chunk_range(i)[0] for i in missing
+        )
+        computed = _run_chunks(cl, plan, store, missing, progress, on_chunk)
+        if want_search:
+            from .worst_case import worst_case_search
+
+            progress.note("worst-case search: first generation")
+            search = worst_case_search(plan, store.table(), evaluator=DaskEvaluator(cl, plan), progress=progress)
+
+    try:
+        if store is not None and not store.missing() and not want_search:
+            pass  # a finished campaign: only the summary is made again
+        elif client is not None:
+            work(client)
+        else:
+            with dask_client(scheduler, workers) as cl:
+                work(cl)
+        progress.note("campaign: summary")
+        from .summary import write_summary
+
+        summary = write_summary(out, plan, store, search)
+    finally:
+        progress.close()
+    return CampaignResult(out=out, plan=plan, summary=summary, worst_case=search, computed_chunks=computed)
+
+
+def _run_chunks(client, plan: CampaignPlan, store: CampaignStore, missing: list, progress, on_chunk) -> int:
+    """Submit the missing chunks, write each as it completes; returns how many were written."""
+    from dask.distributed import as_completed
+
+    if not missing:
+        return 0
+    token = uuid.uuid4().hex[:8]
+    futures, meta = [], {}
+    for i in missing:
+        start, stop = plan.chunk_range(i)
+        fut = client.submit(
+            monte_carlo_chunk,
+            plan,
+            start,
+            stop,
+            key=f"nlhinf-campaign-{plan.digest[:12]}-{token}-{i}",
+            pure=False,
+            priority=-i,
+        )
+        futures.append(fut)
+        meta[fut.key] = (i, stop - start)
+    written = 0
+    try:
+        for fut, result in as_completed(futures, with_results=True, raise_errors=False):
+            i, count = meta[fut.key]
+            if fut.status != "finished":
+                exc = result if isinstance(result, BaseException) else fut.exception()
+                first, last = plan.chunk_range(i)
+                raise CampaignRunError(
+                    f"chunk {i} (runs {first}..{last - 1}) failed: {type(exc).__name__}: "
+                    f"{_short(str(exc))}; the finished chunks are on disk: fix the cause and resume"
+                )
+            path = store.write_chunk(i, result)
+            written += 1
+            fut.release()
+            progress.update(count)
+            if on_chunk is not None:
+                on_chunk(i, path)
+    finally:
+        for fut in futures:
+            if not fut.done():
+                fut.cancel()
+    return written
