@@ -26,6 +26,7 @@ from .models import PAPER_Q_DESIRED, DahlFriction, LuGreFriction, Plant, TwoLink
 from .sim import SimulationResult, simulate, simulate_batch
 from .study.scenario import Scenario, ScenarioError, load_scenario, paper_case
 from .tuning import Spec, SpecError, TuneResult, default_spec, load_spec, tune
+from .analysis.campaign import Campaign, CampaignError, Uncertain, load_campaign  # noqa: I001 - needs .study first
 
 try:
     __version__ = version("nlhinf")
@@ -40,6 +41,7 @@ __all__ = [
     "SimulationResult", "simulate", "simulate_batch",
     "Scenario", "ScenarioError", "load_scenario", "paper_case",
     "tune", "TuneResult", "Spec", "SpecError", "default_spec", "load_spec",
+    "Campaign", "CampaignError", "Uncertain", "load_campaign",
     "ParameterError", "SynthesisError", "InfeasibleProblemError", "GammaTooSmallError", "GammaRangeError",
     "DivergenceError", "ControllerFault", "RegulatorTooFastError",
 ]

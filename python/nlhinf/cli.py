@@ -395,10 +395,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", action="store_true", help="also write trajectory.png")
     p.set_defaults(func=_simulate)
 
-    from .commands import compare, tune
+    from .commands import campaign, compare, tune
 
     tune.add_parser(sub)
     compare.add_parser(sub)
+    campaign.add_parser(sub)
     return parser
 
 

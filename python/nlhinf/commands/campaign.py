@@ -1,0 +1,74 @@
+"""``nlhinf campaign``: a robustness campaign from a TOML file, on an embedded or existing Dask cluster."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "campaign",
+        help="a robustness campaign: Monte Carlo over uncertain parameters on Dask, summary, worst case",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        description="Run the campaign of a TOML file (see nlhinf.analysis.campaign.spec): one Parquet file per "
+        "finished chunk in DIR/chunks, then summary.md/.json and figures. Without --scheduler an embedded "
+        "Dask LocalCluster runs the chunks (one worker process per core); --resume finishes a campaign "
+        "that was stopped, computing only the missing chunks.",
+    )
+    p.add_argument("spec", help="campaign TOML file")
+    p.add_argument(
+        "--out", required=True, metavar="DIR", help="output folder (new or empty; with --resume: the campaign's folder)"
+    )
+    p.add_argument("--scheduler", metavar="ADDRESS", help="address of an existing Dask scheduler (tcp://host:8786)")
+    p.add_argument(
+        "--workers",
+        type=int,
+        metavar="N",
+        help="workers of the embedded cluster (default: one per core), or workers to wait for with --scheduler",
+    )
+    p.add_argument("--resume", action="store_true", help="finish the campaign in DIR (same campaign file)")
+    p.add_argument("--chunk-runs", type=int, metavar="N", help="runs per chunk (default: the file's, or automatic)")
+    p.add_argument("--no-worst-case", action="store_true", help="skip the [worst_case] search")
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args) -> int:
+    from ..analysis.campaign.runner import CampaignRunError, run_campaign
+    from ..analysis.campaign.spec import load_campaign
+
+    campaign = load_campaign(args.spec)  # CampaignError (a ScenarioError): exit 2, nothing written
+    text = Path(args.spec).read_text(encoding="utf-8")
+    try:
+        result = run_campaign(
+            campaign,
+            args.out,
+            scheduler=args.scheduler,
+            workers=args.workers,
+            resume=args.resume,
+            chunk_runs=args.chunk_runs,
+            worst_case=not args.no_worst_case,
+            source_text=text,
+        )
+    except CampaignRunError as exc:
+        print(f"nlhinf campaign: error: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(
+            f"nlhinf campaign: interrupted; the finished chunks are in {args.out}/chunks: finish with --resume",
+            file=sys.stderr,
+        )
+        return 130
+    s = result.summary
+    f = s["failure"]
+    line = f"{s['campaign']}: {s['runs']} runs, {s['diverged_runs']} diverged"
+    if f["probability"] is not None:
+        lo, hi = f["ci95"]
+        line += f", failure probability {f['probability']:.4g} (95 % CI [{lo:.4g}, {hi:.4g}])"
+    if s.get("worst_case"):
+        wc = s["worst_case"]
+        line += f"; worst case {wc['metric']} = {'diverged' if wc['diverged'] else wc['value']}"
+    print(line + f"; wrote {args.out}/summary.md")
+    return 0
