@@ -62,6 +62,7 @@ def run(args) -> int:
         )
         return 130
     s = result.summary
+    assert s is not None  # run_campaign summarizes by default
     f = s["failure"]
     line = f"{s['campaign']}: {s['runs']} runs, {s['diverged_runs']} diverged"
     if f["probability"] is not None:

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ...errors import _short
-from .uncertainty import CampaignError, Knob, _finite
+from .uncertainty import CampaignError, Knob, _finite, _name
 
 CHANNELS = ("w0", "w1", "w2")
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
@@ -253,7 +253,7 @@ def disturbance_from_toml(table, where: str) -> Disturbance:
     for key in table:
         if key not in allowed:
             raise CampaignError(
-                f"{where} {_short(key)}: unknown key for kind = {kind!r}; expected one of {', '.join(allowed)}"
+                f"{where} {_name(key)}: unknown key for kind = {kind!r}; expected one of {', '.join(allowed)}"
             )
     for key in ("amplitude",) + _EXTRA_KEYS[kind]:
         if key not in table:

@@ -27,6 +27,7 @@ from .engine import evaluate, monte_carlo_chunk
 from .progress import CampaignProgress
 from .spec import Campaign, CampaignPlan, _plan
 from .store import CampaignStore
+from .uncertainty import _name
 
 
 class CampaignRunError(RuntimeError):
@@ -41,7 +42,7 @@ class CampaignResult:
 
     out: Path
     plan: CampaignPlan
-    summary: dict
+    summary: dict | None
     worst_case: object = None
     computed_chunks: int = 0
 
@@ -86,7 +87,7 @@ def dask_client(scheduler: str | None = None, workers: int | None = None, timeou
         n = workers or _cores()
         try:
             cluster = LocalCluster(
-                n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=logging.ERROR
+                n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=logging.ERROR
             )
         except Exception as exc:  # noqa: BLE001 - whatever stops the cluster from starting, say it in one line
             raise CampaignRunError(f"the local Dask cluster did not start: {type(exc).__name__}: {exc}") from None
@@ -102,10 +103,10 @@ def dask_client(scheduler: str | None = None, workers: int | None = None, timeou
     try:
         client = Client(scheduler, timeout=f"{timeout:g}s")
     except (OSError, TimeoutError) as exc:
-        raise CampaignRunError(f"--scheduler {_short(scheduler)}: cannot connect ({_short(str(exc))})") from None
+        raise CampaignRunError(f"--scheduler {_name(scheduler)}: cannot connect ({_short(str(exc))})") from None
     except ValueError as exc:
         raise CampaignRunError(
-            f"--scheduler {_short(scheduler)}: not a scheduler address ({_short(str(exc))})"
+            f"--scheduler {_name(scheduler)}: not a scheduler address ({_short(str(exc))})"
         ) from None
     try:
         try:
@@ -113,7 +114,7 @@ def dask_client(scheduler: str | None = None, workers: int | None = None, timeou
         except TimeoutError:
             have = len(client.scheduler_info().get("workers", {}))
             raise CampaignRunError(
-                f"--scheduler {_short(scheduler)}: {have} worker(s) connected within {timeout:g} s, "
+                f"--scheduler {_name(scheduler)}: {have} worker(s) connected within {timeout:g} s, "
                 f"{workers or 1} needed"
             ) from None
         yield client
@@ -177,6 +178,8 @@ def run_campaign(
     source_text: str | None = None,
     client=None,
     on_chunk=None,
+    summarize: bool = True,
+    connect_timeout: float = 30.0,
 ) -> CampaignResult:
     """Run (or, with ``resume``, finish) a campaign into the folder ``out``.
 
@@ -205,6 +208,11 @@ def run_campaign(
         Use this client (and its cluster) instead of making one.
     on_chunk : callable, optional
         ``on_chunk(index, path)`` after each chunk file is written (for tests and dashboards).
+    connect_timeout : float
+        Seconds to wait for an existing scheduler and its workers.
+    summarize : bool
+        Write the summary (summary.md/.json, figures) at the end; ``result.summary`` is None
+        without it.
 
     Raises
     ------
@@ -262,12 +270,14 @@ def run_campaign(
         elif client is not None:
             work(client)
         else:
-            with dask_client(scheduler, workers) as cl:
+            with dask_client(scheduler, workers, timeout=connect_timeout) as cl:
                 work(cl)
-        progress.note("campaign: summary")
-        from .summary import write_summary
+        summary = None
+        if summarize:
+            progress.note("campaign: summary")
+            from .summary import write_summary
 
-        summary = write_summary(out, plan, store, search)
+            summary = write_summary(out, plan, store, search)
     finally:
         progress.close()
     return CampaignResult(out=out, plan=plan, summary=summary, worst_case=search, computed_chunks=computed)

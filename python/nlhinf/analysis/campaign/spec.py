@@ -44,7 +44,7 @@ from ...study.scenario import MAX_FILE_BYTES, Scenario, ScenarioError, scenario_
 from .controllers import CONTROLLERS, controller_kind
 from .disturbances import Disturbance, disturbance_from_toml
 from .metrics import metric_names
-from .uncertainty import _SPEC_KEYS, CampaignError, Knob, Uncertain, _finite, uncertain_from_toml
+from .uncertainty import _SPEC_KEYS, CampaignError, Knob, Uncertain, _finite, _name, uncertain_from_toml
 
 try:  # Python ≥ 3.11
     import tomllib
@@ -252,7 +252,7 @@ def _flatten(table: dict, prefix: str = "") -> dict:
     out: dict = {}
     for key, value in table.items():
         name = f"{prefix}{key}"
-        if isinstance(value, dict) and value and not all(k in _SPEC_KEYS for k in value):
+        if isinstance(value, dict) and value and not any(k in _SPEC_KEYS for k in value):
             out.update(_flatten(value, name + "."))
         else:
             out[name] = value
@@ -290,7 +290,7 @@ def campaign_from_dict(data: dict, name: str = "campaign") -> Campaign:
             raise CampaignError(f"[{table}]: not a campaign table; {hint}")
         if table not in _TABLES and table not in _SCENARIO_TABLES:
             raise CampaignError(
-                f"[{_short(table)}]: unknown table; expected one of {', '.join(list(_TABLES) + list(_SCENARIO_TABLES))}"
+                f"[{_name(table)}]: unknown table; expected one of {', '.join(list(_TABLES) + list(_SCENARIO_TABLES))}"
             )
         if table == "disturbances":
             if not isinstance(content, list):
@@ -302,7 +302,7 @@ def campaign_from_dict(data: dict, name: str = "campaign") -> Campaign:
         if allowed is not None:
             for key in content:
                 if key not in allowed:
-                    raise CampaignError(f"[{table}] {_short(key)}: unknown key; expected one of {', '.join(allowed)}")
+                    raise CampaignError(f"[{table}] {_name(key)}: unknown key; expected one of {', '.join(allowed)}")
     try:
         scenario = scenario_from_dict({t: data[t] for t in _SCENARIO_TABLES if t in data}, name=name)
     except ScenarioError as exc:
@@ -326,7 +326,7 @@ def campaign_from_dict(data: dict, name: str = "campaign") -> Campaign:
     for key in ctrl:
         if key not in kind.keys:
             raise CampaignError(
-                f"[controller] {_short(key)}: unknown key for type = {kind.name!r}; "
+                f"[controller] {_name(key)}: unknown key for type = {kind.name!r}; "
                 + (f"expected one of type, {', '.join(kind.keys)}" if kind.keys else "expected type only")
             )
     kwargs["controller"] = kind.name
@@ -345,7 +345,7 @@ def campaign_from_dict(data: dict, name: str = "campaign") -> Campaign:
     names = metric_names(n)
     fail = data.get("failure", {})
     kwargs["failure"] = {
-        _metric_name(f"[failure] {_short(k)}", k, names): _finite(v, f"[failure] {k}") for k, v in fail.items()
+        _metric_name(f"[failure] {_name(k)}", k, names): _finite(v, f"[failure] {k}") for k, v in fail.items()
     }
     summ = data.get("summary", {})
     if "worst" in summ:
@@ -428,7 +428,7 @@ def check(c: Campaign) -> tuple[list[Knob], dict]:
         raise TypeError(f"controller_params={c.controller_params!r}: must be a dict of [controller] keys")
     for key in c.controller_params:
         if key not in kind.keys:
-            raise CampaignError(f"[controller] {_short(key)}: unknown key for type = {kind.name!r}")
+            raise CampaignError(f"[controller] {_name(key)}: unknown key for type = {kind.name!r}")
     if not isinstance(c.name, str):
         raise CampaignError(f"[campaign] name: expected a string, got {_short(c.name)}")
     _integer("[campaign] runs", c.runs, 1, MAX_RUNS)
@@ -447,7 +447,7 @@ def check(c: Campaign) -> tuple[list[Knob], dict]:
     if not isinstance(c.failure, dict):
         raise TypeError(f"failure={c.failure!r}: must be a dict of metric name -> limit")
     for key, limit in c.failure.items():
-        _metric_name(f"[failure] {_short(key)}", key, names)
+        _metric_name(f"[failure] {_name(key)}", key, names)
         if _finite(limit, f"[failure] {key}") < 0:
             raise CampaignError(f"[failure] {key}: a limit must be >= 0, got {limit!r}")
     _integer("[summary] worst", c.worst, 0, 100)
@@ -459,7 +459,7 @@ def check(c: Campaign) -> tuple[list[Knob], dict]:
     universe = knob_universe(s.plant)
     chosen: dict[str, tuple[int, str]] = {}
     for key, decl in c.parameters.items():
-        where = f"[uncertain] {_short(key)}"
+        where = f"[uncertain] {_name(key)}"
         if not isinstance(decl, Uncertain):
             raise TypeError(f"{where}: must be an Uncertain (nlhinf.Uncertain.percent(5), ...), got {_short(decl)}")
         decl.check(where)

@@ -38,6 +38,13 @@ _DISTRIBUTIONS = ("uniform", "normal")
 _SPEC_KEYS = ("pct", "range", "dist", "sigma_pct", "sigma")
 
 
+def _name(key) -> str:
+    """A table or key as written when it is a short plain name, else quoted and shortened."""
+    if isinstance(key, str) and 0 < len(key) <= 60 and key.isprintable() and not any(c in key for c in " \"'"):
+        return key
+    return _short(key)
+
+
 def _finite(value, where: str) -> float:
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (numbers.Real, np.floating, np.integer)):
         raise CampaignError(f"{where}: expected a number, got {type(value).__name__} {_short(value)}")
@@ -176,7 +183,7 @@ def uncertain_from_toml(value, where: str) -> Uncertain:
         )
     for key in value:
         if key not in _SPEC_KEYS:
-            raise CampaignError(f"{where} {_short(key)}: unknown key; expected one of {', '.join(_SPEC_KEYS)}")
+            raise CampaignError(f"{where} {_name(key)}: unknown key; expected one of {', '.join(_SPEC_KEYS)}")
     kwargs: dict = {}
     if "range" in value:
         rng = value["range"]

@@ -1,0 +1,303 @@
+"""Campaigns on a real dask.distributed LocalCluster (worker processes): the results do not depend
+on the workers or the chunk size, survive a killed worker and a killed client, and resume.
+
+One 2-worker cluster is shared by the module; campaigns are small (short horizons, tens of runs).
+No test asserts a time.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+import nlhinf
+from nlhinf.analysis.campaign import Uncertain, run_campaign
+from nlhinf.analysis.campaign.engine import evaluate, monte_carlo_chunk
+from nlhinf.analysis.campaign.store import CampaignStore
+
+distributed = pytest.importorskip("dask.distributed")
+
+SPEC = """
+[campaign]
+name = "test campaign"
+runs = {runs}
+seed = 3
+chunk_runs = {chunk}
+
+[simulation]
+horizon = {horizon}
+
+[uncertain]
+"*" = "±5%"
+"initial.q" = {{ range = [-0.05, 0.05] }}
+
+[[disturbances]]
+kind = "sinusoid"
+channel = "w1"
+amplitude = [0.0, 0.5]
+frequency = [0.2, 5.0]
+
+[[disturbances]]
+kind = "noise"
+channel = "w0"
+joints = [1]
+amplitude = [0.0, 0.002]
+band = [1.0, 40.0]
+
+[failure]
+final_error = 0.05
+
+[summary]
+worst = 2
+"""
+
+
+def spec(tmp_path, runs=24, chunk=5, horizon=1.0, name="c.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(SPEC.format(runs=runs, chunk=chunk, horizon=horizon))
+    return path
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=logging.CRITICAL
+    ) as c:
+        yield c
+
+
+@pytest.fixture(scope="module")
+def client(cluster):
+    with distributed.Client(cluster) as cl:
+        yield cl
+
+
+def columns(table) -> dict:
+    return {name: table.column(name).to_numpy(zero_copy_only=False) for name in table.column_names}
+
+
+def assert_same_table(a, b):
+    assert a.column_names == b.column_names and a.num_rows == b.num_rows
+    ca, cb = columns(a), columns(b)
+    for name in a.column_names:
+        if ca[name].dtype.kind == "f":
+            assert np.array_equal(ca[name], cb[name], equal_nan=True), name  # bit for bit (NaN = NaN)
+        else:
+            assert list(ca[name]) == list(cb[name]), name
+
+
+def chunk_files(out: Path) -> list[str]:
+    return sorted(p.name for p in (out / "chunks").iterdir())
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory, client):
+    """An uninterrupted campaign (chunks of 5 on the 2-worker cluster), with its summary."""
+    tmp = tmp_path_factory.mktemp("reference")
+    path = spec(tmp)
+    result = run_campaign(
+        nlhinf.load_campaign(path), tmp / "out", client=client, progress=False, source_text=path.read_text()
+    )
+    return result
+
+
+def test_reference_campaign_holds_every_run_once_and_its_summary(reference):
+    table = reference.table()
+    assert list(columns(table)["run"]) == list(range(24))
+    assert chunk_files(reference.out) == [f"chunk-{i:08d}.parquet" for i in range(5)]  # 24 runs in chunks of 5
+    s = json.loads((reference.out / "summary.json").read_text())
+    assert s["runs"] == 24 and s["failure"]["valid_runs"] == 24
+    k = int(columns(table)["failed"].sum())
+    assert s["failure"]["failed"] == k and s["failure"]["probability"] == pytest.approx(k / 24, rel=1e-15)
+    assert [w["reproduced"] for w in s["worst_runs"]] == [True, True]
+    for name in ("summary.md", "histograms.png", "envelope.png", "worst_run.png", "worst_runs.npz", "campaign.toml"):
+        assert (reference.out / name).is_file(), name
+    # the envelope bounds every run: the worst runs' trajectories lie inside it
+    env = CampaignStore(reference.out, reference.plan).envelope()
+    traj = np.load(reference.out / "worst_runs.npz")
+    run = s["worst_runs"][0]["run"]
+    e = traj[f"run{run}.q"] - traj[f"run{run}.q_d"]
+    edges = np.searchsorted(traj[f"run{run}.t"], env["t"])
+    tol = 1e-15  # e here is (e + q_d) - q_d of the stored q: a rounding away from the simulator's e
+    for b in range(len(edges)):
+        rows = slice(edges[b], edges[b + 1] if b + 1 < len(edges) else None)
+        assert np.all(e[rows].min(axis=0) >= env["e_min"][:, b] - tol)
+        assert np.all(e[rows].max(axis=0) <= env["e_max"][:, b] + tol)
+
+
+def test_same_parquet_content_for_another_chunk_size_and_in_process(tmp_path, client, reference):
+    path = spec(tmp_path, chunk=7)
+    other = run_campaign(nlhinf.load_campaign(path), tmp_path / "out", client=client, progress=False, summarize=False)
+    assert chunk_files(other.out) == [f"chunk-{i:08d}.parquet" for i in range(4)]
+    assert_same_table(reference.table(), other.table())
+    # and the same as evaluating every run here, in one chunk, without Dask
+    local = monte_carlo_chunk(reference.plan, 0, 24)["columns"]
+    for name in reference.table().column_names:
+        a, b = columns(reference.table())[name], np.asarray(local[name])
+        assert np.array_equal(a, b, equal_nan=True) if a.dtype.kind == "f" else list(a) == list(b), name
+
+
+def test_same_parquet_content_with_one_worker_on_an_embedded_cluster(tmp_path, reference):
+    path = spec(tmp_path, chunk=4)
+    one = run_campaign(nlhinf.load_campaign(path), tmp_path / "out", workers=1, progress=False, summarize=False)
+    assert_same_table(reference.table(), one.table())
+
+
+def test_a_worker_killed_mid_campaign_loses_and_duplicates_nothing(tmp_path, client, reference):
+    path = spec(tmp_path, chunk=2, horizon=1.0)  # 12 chunks
+    pids = client.run(os.getpid)
+    killed = []
+
+    def kill_one_worker(index, path):
+        if not killed:
+            pid = next(iter(pids.values()))
+            os.kill(pid, signal.SIGKILL)  # a process this test's cluster started
+            killed.append(pid)
+
+    result = run_campaign(
+        nlhinf.load_campaign(path),
+        tmp_path / "out",
+        client=client,
+        progress=False,
+        summarize=False,
+        on_chunk=kill_one_worker,
+    )
+    assert killed and result.computed_chunks == 12
+    assert chunk_files(result.out) == [f"chunk-{i:08d}.parquet" for i in range(12)]
+    assert_same_table(reference.table(), result.table())
+    client.wait_for_workers(2, timeout=60)  # the nanny restarts the worker for the next tests
+
+
+def test_resume_after_killing_the_client_process_equals_an_uninterrupted_run(tmp_path, cluster, client, reference):
+    # the same runs in many small chunks of a longer horizon, so the kill lands mid-campaign
+    long_spec = spec(tmp_path, runs=24, chunk=1, horizon=1.0)
+    out = tmp_path / "out"
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join(
+            filter(None, [str(Path(nlhinf.__file__).parents[1]), os.environ.get("PYTHONPATH")])
+        ),
+    }
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "nlhinf.cli",
+            "campaign",
+            str(long_spec),
+            "--out",
+            str(out),
+            "--scheduler",
+            cluster.scheduler_address,
+            "--no-worst-case",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        env=env,
+    )
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if (out / "chunks").is_dir() and any(p.name.startswith("chunk-") for p in (out / "chunks").iterdir()):
+            break
+        time.sleep(0.002)
+    os.kill(proc.pid, signal.SIGKILL)  # the client process this test started
+    proc.wait(timeout=60)
+    proc.stderr.close()
+    done = chunk_files(out)
+    visible = [n for n in done if n.startswith("chunk-")]
+    assert 1 <= len(visible) < 24, f"the kill did not land mid-campaign ({len(visible)} of 24 chunks)"
+    for name in visible:  # every visible chunk is whole
+        assert pq.read_metadata(out / "chunks" / name).num_rows == 1
+    assert not (out / "summary.json").exists()
+    resumed = run_campaign(
+        nlhinf.load_campaign(long_spec), out, client=client, resume=True, progress=False, worst_case=False
+    )
+    assert resumed.computed_chunks == 24 - len(visible)
+    assert chunk_files(out) == [f"chunk-{i:08d}.parquet" for i in range(24)]  # no temp file left
+    assert_same_table(reference.table(), resumed.table())
+    ref = json.loads((reference.out / "summary.json").read_text())
+    again = json.loads((out / "summary.json").read_text())
+    for key in ("failure", "metrics", "worst_runs", "valid_runs", "diverged_runs"):
+        assert again[key] == ref[key], key
+
+
+def test_resume_refuses_another_campaign_and_a_second_start(tmp_path, client, reference):
+    other = spec(tmp_path, runs=25)
+    with pytest.raises(nlhinf.CampaignError, match=r"different campaign \(runs differs\)"):
+        run_campaign(nlhinf.load_campaign(other), reference.out, client=client, resume=True, progress=False)
+    with pytest.raises(nlhinf.CampaignError, match="holds a campaign already"):
+        run_campaign(nlhinf.load_campaign(other), reference.out, client=client, progress=False)
+
+
+def test_a_finished_campaign_resumes_to_the_same_summary_without_a_cluster(tmp_path, reference):
+    import shutil
+
+    out = tmp_path / "copy"
+    shutil.copytree(reference.out, out)
+    (out / "summary.json").unlink()
+    again = run_campaign(
+        nlhinf.load_campaign(out / "campaign.toml"), out, resume=True, progress=False, scheduler="tcp://127.0.0.1:1"
+    )  # never contacted: nothing is missing
+    assert again.computed_chunks == 0
+    ref = json.loads((reference.out / "summary.json").read_text())
+    assert json.loads((out / "summary.json").read_text())["failure"] == ref["failure"]
+
+
+def test_a_chunk_that_fails_while_written_leaves_no_file(tmp_path, reference, monkeypatch):
+    store = CampaignStore(tmp_path, reference.plan)
+    store.chunk_dir.mkdir()
+    chunk = monte_carlo_chunk(reference.plan, 0, 5)
+
+    def broken(self, table, *args, **kwargs):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(pq.ParquetWriter, "write_table", broken)
+    with pytest.raises(OSError, match="disk full"):
+        store.write_chunk(0, chunk)
+    assert list(store.chunk_dir.iterdir()) == []
+
+
+def test_worst_case_search_through_the_cluster_is_at_least_the_campaign_worst(tmp_path, client):
+    campaign = nlhinf.Campaign(
+        runs=16,
+        seed=5,
+        chunk_runs=4,
+        parameters={"arm.m11": Uncertain.percent(10), "friction.fc": Uncertain.percent(20)},
+        scenario=nlhinf.Scenario(horizon=1.0),
+        worst_case=nlhinf.analysis.campaign.WorstCaseOptions(metric="iae", population=6, generations=2, seeded_from=3),
+    )
+    result = run_campaign(campaign, tmp_path / "out", client=client, progress=False)
+    wc = result.worst_case
+    cols = columns(result.table())
+    assert wc.campaign_worst == np.max(cols["iae"])
+    assert wc.value >= wc.campaign_worst  # the campaign's worst run is in the first population
+    assert 6 <= wc.evaluations <= 6 * 3 and wc.evaluations % 6 == 0 and len(wc.seeded_runs) == 3
+    # the reported point, simulated again here, has the reported value
+    plan = result.plan
+    again = evaluate(plan, np.array([0]), np.array([wc.seed]), np.array([[wc.parameters[k] for k in plan.knob_names]]))
+    assert again["columns"]["iae"][0] == wc.value
+    for name in ("worst_case.png", "worst_case.npz"):
+        assert (tmp_path / "out" / name).is_file()
+    assert json.loads((tmp_path / "out" / "summary.json").read_text())["worst_case"]["value"] == wc.value
+
+
+def test_an_unreachable_scheduler_is_a_named_error_and_writes_nothing(tmp_path):
+    from nlhinf.analysis.campaign.runner import CampaignRunError, dask_client
+
+    with pytest.raises(CampaignRunError, match=r"--scheduler tcp://127.0.0.1:9: cannot connect"):
+        with dask_client("tcp://127.0.0.1:9", timeout=1.0):
+            pass
+    campaign = nlhinf.load_campaign(spec(tmp_path, runs=2))
+    with pytest.raises(CampaignRunError, match="cannot connect"):
+        run_campaign(campaign, tmp_path / "out", scheduler="tcp://127.0.0.1:9", progress=False, connect_timeout=1.0)
+    assert not (tmp_path / "out").exists()
