@@ -146,6 +146,7 @@ class DaskEvaluator:
     def __init__(self, client, plan: CampaignPlan):
         self.client = client
         self.plan = plan
+        self.plan_ref = plan_future(client, plan, uuid.uuid4().hex[:8])
 
     def __call__(self, runs, seeds, given) -> dict:
         from .worst_case import concat_columns
@@ -153,12 +154,28 @@ class DaskEvaluator:
         step = self.plan.chunk_runs
         futures = [
             self.client.submit(
-                _evaluate_columns, self.plan, runs[a : a + step], seeds[a : a + step], given[a : a + step], pure=False
+                _evaluate_columns,
+                self.plan_ref,
+                runs[a : a + step],
+                seeds[a : a + step],
+                given[a : a + step],
+                pure=False,
             )
             for a in range(0, len(runs), step)
         ]
         parts = self.client.gather(futures)
         return concat_columns(parts)
+
+
+def _the_plan(plan):
+    return plan
+
+
+def plan_future(client, plan: CampaignPlan, token: str):
+    """The plan as the result of a task: the scheduler keeps it once (not in every chunk task),
+    each worker fetches it once, and a worker that dies takes nothing with it that cannot be
+    recomputed (unlike scattered data)."""
+    return client.submit(_the_plan, plan, key=f"nlhinf-plan-{plan.digest[:12]}-{token}", pure=False)
 
 
 def _evaluate_columns(plan, runs, seeds, given):
@@ -290,12 +307,13 @@ def _run_chunks(client, plan: CampaignPlan, store: CampaignStore, missing: list,
     if not missing:
         return 0
     token = uuid.uuid4().hex[:8]
+    plan_ref = plan_future(client, plan, token)
     futures, meta = [], {}
     for i in missing:
         start, stop = plan.chunk_range(i)
         fut = client.submit(
             monte_carlo_chunk,
-            plan,
+            plan_ref,
             start,
             stop,
             key=f"nlhinf-campaign-{plan.digest[:12]}-{token}-{i}",

@@ -605,12 +605,24 @@ def plant_with(nominal: Plant, values: dict) -> Plant:
     return replace(nominal, arm=arm, friction=friction)
 
 
-def auto_chunk_runs(runs: int, steps: int, dof: int, workers: int | None = None) -> int:
-    """Runs per chunk: at most ~48 MB of samples per chunk in a worker (the batch keeps every
-    step of every run of the chunk), at most 256, and at least 4 chunks per worker when there
-    are enough runs (so a slow or lost worker delays little)."""
-    per_run = (steps + 1) * (3 * dof + 3 * dof + 2 * dof + 3 * dof) * 8  # x, controller, u + tau, w
-    size = max(1, min(256, int(48e6 // per_run)))
+#: Samples one chunk may hold in a worker (bytes): the batch keeps every step of every run.
+CHUNK_BYTES = 48e6
+
+
+def auto_chunk_runs(
+    runs: int,
+    steps: int,
+    dof: int,
+    workers: int | None = None,
+    controller_states: int | None = None,
+    tables: bool = True,
+) -> int:
+    """Runs per chunk: at most CHUNK_BYTES of samples per chunk in a worker (x, controller
+    state, u, τ and, for time-varying disturbances, w per step), at most 256, and at least 4
+    chunks per worker when there are enough runs (so a slow or lost worker delays little)."""
+    nc = 3 * dof if controller_states is None else controller_states
+    per_run = (steps + 1) * (3 * dof + nc + 2 * dof + (3 * dof if tables else 0)) * 8
+    size = max(1, min(256, int(CHUNK_BYTES // per_run)))
     if workers:
         size = max(1, min(size, -(-runs // (4 * workers))))
     return min(size, runs)
@@ -623,7 +635,12 @@ def _plan(c: Campaign, workers: int | None = None) -> CampaignPlan:
     design = {"rho": s.rho, "gamma": s.gamma, "eps": s.eps, "v_bar": s.v_bar}
     recipe = kind.prepare(s.plant, s.q_d, dict(c.controller_params), design)
     steps = int(round(s.horizon / s.dt))
-    chunk = c.chunk_runs or auto_chunk_runs(c.runs, steps, s.plant.dof, workers)
+    if c.chunk_runs:
+        chunk = c.chunk_runs
+    else:
+        states = len(kind.build(recipe).state_labels)
+        tables = any(not d.constant() for d in c.disturbances)
+        chunk = auto_chunk_runs(c.runs, steps, s.plant.dof, workers, states, tables)
     rho = float(c.rho if c.rho is not None else s.rho)
     return CampaignPlan(
         name=c.name,
