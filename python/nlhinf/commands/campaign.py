@@ -55,6 +55,10 @@ def run(args) -> int:
     except CampaignRunError as exc:
         print(f"nlhinf campaign: error: {exc}", file=sys.stderr)
         return 1
+    except OSError as exc:  # the output folder cannot be written (permissions, disk full)
+        where = f" {exc.filename}" if getattr(exc, "filename", None) else ""
+        print(f"nlhinf campaign: error: cannot write{where}: {exc.strerror or exc}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print(
             f"nlhinf campaign: interrupted; the finished chunks are in {args.out}/chunks: finish with --resume",

@@ -41,6 +41,12 @@ class CampaignProgress:
         self.t0 = clock()
         self._last = -1e300
 
+    def start(self, done: int) -> None:
+        """The runs already done (a resumed campaign) and the clock of the rate: now."""
+        self.done = self.start_done = int(done)
+        self.t0 = self.clock()
+        self.update(0)
+
     def line(self) -> str:
         elapsed = self.clock() - self.t0
         new = self.done - self.start_done

@@ -271,9 +271,7 @@ def run_campaign(
         if store is None:
             store = CampaignStore.create(out, plan, source_text)
         missing = store.missing()
-        progress.done = progress.start_done = plan.runs - sum(
-            plan.chunk_range(i)[1] - plan.chunk_range(i)[0] for i in missing
-        )
+        progress.start(plan.runs - sum(plan.chunk_range(i)[1] - plan.chunk_range(i)[0] for i in missing))
         computed = _run_chunks(cl, plan, store, missing, progress, on_chunk)
         if want_search:
             from .worst_case import worst_case_search
@@ -339,6 +337,13 @@ def _run_chunks(client, plan: CampaignPlan, store: CampaignStore, missing: list,
             progress.update(count)
             if on_chunk is not None:
                 on_chunk(i, path)
+    except (CampaignRunError, OSError, KeyboardInterrupt):
+        raise
+    except Exception as exc:  # noqa: BLE001 - the scheduler went away, a comm broke: one line, and resume
+        raise CampaignRunError(
+            f"the Dask cluster failed after {written} of {len(missing)} chunks: {type(exc).__name__}: "
+            f"{_short(str(exc))}; the finished chunks are on disk: resume"
+        ) from None
     finally:
         for fut in futures:
             if not fut.done():
