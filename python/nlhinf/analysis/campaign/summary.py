@@ -343,13 +343,17 @@ def write_figures(
     traj = trajectories.get(worst_run) if worst_run is not None else None
     if envelope is not None and np.any(np.isfinite(envelope["e_min"])):
         n = plan.dof
-        fig, axes = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True)
-        t = envelope["t"]
+        fig, axes = plt.subplots(2, 1, figsize=(11, 6.5), sharex=True)
+        t = np.append(envelope["t"], plan.horizon)  # bin starts, then the end of the last bin
+
+        def edge(v):
+            return np.append(v, v[-1])
+
         for i in range(n):
             axes[0].fill_between(
                 t,
-                envelope["e_min"][i] + plan.q_d[i],
-                envelope["e_max"][i] + plan.q_d[i],
+                edge(envelope["e_min"][i] + plan.q_d[i]),
+                edge(envelope["e_max"][i] + plan.q_d[i]),
                 step="post",
                 color=f"C{i}",
                 alpha=0.25,
@@ -358,8 +362,8 @@ def write_figures(
             axes[0].axhline(plan.q_d[i], color=f"C{i}", ls="--", lw=0.8)
             axes[1].fill_between(
                 t,
-                envelope["tau_min"][i],
-                envelope["tau_max"][i],
+                edge(envelope["tau_min"][i]),
+                edge(envelope["tau_max"][i]),
                 step="post",
                 color=f"C{i}",
                 alpha=0.25,
@@ -373,8 +377,12 @@ def write_figures(
         axes[1].set_xlabel("t [s]")
         for ax in axes:
             ax.grid(True, alpha=0.3)
-            ax.legend(fontsize=7, loc="best")
-        axes[0].set_title(f"{summary['campaign']}: envelope of the runs that did not diverge", fontsize=10)
+            ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
+        axes[0].set_title(
+            f"{summary['campaign']}\nmin–max envelope of the {int(ok.sum())} runs that did not diverge, "
+            "and the worst run",
+            fontsize=10,
+        )
         fig.tight_layout()
         fig.savefig(tmp / "envelope.png", dpi=100)
         plt.close(fig)
