@@ -139,7 +139,7 @@ def batch_inputs(plan, chunk_runs: int):
             plant, q, v, s, w = run_inputs(plan, values, rng)
             plants.append(plant)
             q0.append(q)
-            twin.reset(q + w[: plan.dof])
+            twin.reset(plan.q_d + (q - plan.q_d) + w[: plan.dof])  # y(0) as the simulator forms it
             c0.append(twin.state)
             ws.append(w)
         chunks.append((plants, np.array(q0), np.array(c0), ws[0]))  # the same constant w for every run
@@ -207,28 +207,21 @@ def main():
         client.close()
         cluster.close()
 
-    # memory: a whole campaign of memory_runs through the embedded cluster, summary included
-    mem_campaign = paper_campaign(args.memory_runs, args.memory_horizon)
-    mem = Sampler()
-    with mem, CpuShare(mem) as cm:
-        t0 = time.perf_counter()
-        mres = run_campaign(mem_campaign, work / "memory", workers=args.workers, progress=False)
-        t_mem = time.perf_counter() - t0
-    load1 = os.getloadavg()
-
+    load_mid = os.getloadavg()
     batch_rate = args.runs / (0.5 * (t_b1 + t_b2))
     camp_rate = args.runs / t_c
     ratio = camp_rate / batch_rate
     gib = 2**30
     minutes = args.memory_runs / camp_rate / 60
     f = summary["failure"]
-    print(f"""
+    print(
+        f"""
 ## Campaigns (`bench/bench_campaign.py`, issue #12)
 
 Measured on {time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())}: {platform.processor() or platform.machine()}, \
 {psutil.cpu_count()} cores; nlhinf {nlhinf.__version__}, numpy {np.__version__}, \
 dask {__import__("dask").__version__}, pyarrow {__import__("pyarrow").__version__}.
-Load average {load0[0]:.2f} before, {load1[0]:.2f} after; other processes used \
+Load average {load0[0]:.2f} before, {load_mid[0]:.2f} after; other processes used \
 {b1.others:.2f} / {cc.others:.2f} / {b2.others:.2f} cores during batch / campaign / batch \
 (the 2-core machine is shared: both figures drop alike, the ratio gets noisy).
 
@@ -249,12 +242,25 @@ before the clock starts, no metrics, no files.
 Failure probability (final |e| > 0.01 rad at 20 s): {f["failed"]}/{f["valid_runs"]} = {f["probability"]:.4g},
 95 % CI [{f["ci95"][0]:.4g}, {f["ci95"][1]:.4g}]. Peak RSS (client + workers + nannies) during this part:
 {peak_throughput / gib:.2f} GiB (the batch's inputs for all {args.runs} runs are held by this process here).
+""",
+        flush=True,
+    )
 
+    # memory: a whole campaign of memory_runs through the embedded cluster, summary included
+    mem_campaign = paper_campaign(args.memory_runs, args.memory_horizon)
+    mem = Sampler()
+    with mem, CpuShare(mem) as cm:
+        t0 = time.perf_counter()
+        mres = run_campaign(mem_campaign, work / "memory", workers=args.workers, progress=False)
+        t_mem = time.perf_counter() - t0
+    load1 = os.getloadavg()
+
+    print(f"""
 Memory: {args.memory_runs} runs of {args.memory_horizon:g} s (not 20 s: ~{minutes:.0f} min at the rate above),
 {mres.plan.chunks} chunks of {mres.plan.chunk_runs} (the same per-chunk memory budget), embedded cluster started
 inside, summary included: {t_mem:.1f} s ({args.memory_runs / t_mem:.0f} runs/s), **peak RSS of client + workers +
 nannies {mem.peak / gib:.2f} GiB** (target ≤ 1 GiB: {"met" if mem.peak <= gib else "NOT met"}); other processes used
-{cm.others:.2f} cores meanwhile.
+{cm.others:.2f} cores meanwhile (load average {load1[0]:.2f} at the end).
 """)
     shutil.rmtree(work, ignore_errors=True)
 

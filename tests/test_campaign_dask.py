@@ -179,8 +179,11 @@ def test_a_worker_killed_mid_campaign_loses_and_duplicates_nothing(tmp_path, cli
 
 
 def test_resume_after_killing_the_client_process_equals_an_uninterrupted_run(tmp_path, cluster, client, reference):
-    # the same runs in many small chunks of a longer horizon, so the kill lands mid-campaign
-    long_spec = spec(tmp_path, runs=24, chunk=1, horizon=1.0)
+    # 60 chunks of one run each, so that the kill lands mid-campaign
+    path = spec(tmp_path, runs=60, chunk=1, horizon=1.0)
+    full = run_campaign(
+        nlhinf.load_campaign(path), tmp_path / "full", client=client, progress=False, source_text=path.read_text()
+    )
     out = tmp_path / "out"
     env = {
         **os.environ,
@@ -194,15 +197,14 @@ def test_resume_after_killing_the_client_process_equals_an_uninterrupted_run(tmp
             "-m",
             "nlhinf.cli",
             "campaign",
-            str(long_spec),
+            str(path),
             "--out",
             str(out),
             "--scheduler",
             cluster.scheduler_address,
-            "--no-worst-case",
         ],
         stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
         env=env,
     )
     deadline = time.monotonic() + 120
@@ -212,23 +214,22 @@ def test_resume_after_killing_the_client_process_equals_an_uninterrupted_run(tmp
         time.sleep(0.002)
     os.kill(proc.pid, signal.SIGKILL)  # the client process this test started
     proc.wait(timeout=60)
-    proc.stderr.close()
-    done = chunk_files(out)
-    visible = [n for n in done if n.startswith("chunk-")]
-    assert 1 <= len(visible) < 24, f"the kill did not land mid-campaign ({len(visible)} of 24 chunks)"
+    visible = [n for n in chunk_files(out) if n.startswith("chunk-")]
+    assert 1 <= len(visible) < 60, f"the kill did not land mid-campaign ({len(visible)} of 60 chunks)"
     for name in visible:  # every visible chunk is whole
         assert pq.read_metadata(out / "chunks" / name).num_rows == 1
     assert not (out / "summary.json").exists()
     resumed = run_campaign(
-        nlhinf.load_campaign(long_spec), out, client=client, resume=True, progress=False, worst_case=False
+        nlhinf.load_campaign(path), out, client=client, resume=True, progress=False, source_text=path.read_text()
     )
-    assert resumed.computed_chunks == 24 - len(visible)
-    assert chunk_files(out) == [f"chunk-{i:08d}.parquet" for i in range(24)]  # no temp file left
-    assert_same_table(reference.table(), resumed.table())
-    ref = json.loads((reference.out / "summary.json").read_text())
-    again = json.loads((out / "summary.json").read_text())
-    for key in ("failure", "metrics", "worst_runs", "valid_runs", "diverged_runs"):
-        assert again[key] == ref[key], key
+    assert resumed.computed_chunks == 60 - len(visible)
+    assert chunk_files(out) == [f"chunk-{i:08d}.parquet" for i in range(60)]  # no temporary file left
+    assert_same_table(full.table(), resumed.table())
+    assert json.loads((out / "summary.json").read_text()) == json.loads(
+        (tmp_path / "full" / "summary.json").read_text()
+    )
+    # and its first 24 runs are the 24 runs of the reference campaign (same seed, other chunking)
+    assert_same_table(reference.table(), resumed.table().slice(0, 24))
 
 
 def test_resume_refuses_another_campaign_and_a_second_start(tmp_path, client, reference):
@@ -301,3 +302,34 @@ def test_an_unreachable_scheduler_is_a_named_error_and_writes_nothing(tmp_path):
     with pytest.raises(CampaignRunError, match="cannot connect"):
         run_campaign(campaign, tmp_path / "out", scheduler="tcp://127.0.0.1:9", progress=False, connect_timeout=1.0)
     assert not (tmp_path / "out").exists()
+
+
+def test_a_controller_registered_only_here_runs_on_the_workers(tmp_path, client):
+    from nlhinf.analysis.campaign import CONTROLLERS, ControllerKind, register_controller
+
+    def build(recipe):  # a closure: it travels with the plan (cloudpickle), the workers need no registry entry
+        return nlhinf.PDGravity(recipe["plant"], recipe["q_d"], kp=recipe["gain"], kd=recipe["gain"] / 10)
+
+    register_controller(
+        ControllerKind(
+            "test_pd",
+            ("gain",),
+            lambda table, n: {"gain": float(table.get("gain", 50.0))},
+            lambda nominal, q_d, params, design: {"plant": nominal, "q_d": tuple(q_d), **params},
+            build,
+        )
+    )
+    try:
+        campaign = nlhinf.Campaign(
+            controller="test_pd",
+            controller_params={"gain": 80.0},
+            runs=6,
+            chunk_runs=3,
+            parameters={"arm.m11": Uncertain.percent(5)},
+            scenario=nlhinf.Scenario(horizon=0.5),
+        )
+        result = run_campaign(campaign, tmp_path / "out", client=client, progress=False, summarize=False)
+        local = monte_carlo_chunk(result.plan, 0, 6)["columns"]
+        assert np.array_equal(columns(result.table())["iae"], local["iae"])
+    finally:
+        del CONTROLLERS["test_pd"]

@@ -406,3 +406,65 @@ def test_cli_refuses_a_folder_that_holds_another_campaign_or_files(tmp_path):
     assert proc.returncode == 2 and "nothing to resume" in proc.stderr
     assert not (tmp_path / "none").exists()
     assert Path(out / "campaign.json").read_text() == "{}"
+
+
+def test_a_pd_gravity_campaign_runs_like_simulate_with_the_same_controller(tmp_path):
+    path = tmp_path / "pd.toml"
+    path.write_text(
+        textwrap.dedent("""
+        [campaign]
+        runs = 3
+        [controller]
+        type = "pd_gravity"
+        kp = [200.0, 100.0]
+        kd = 20.0
+        [simulation]
+        horizon = 1.0
+        [uncertain]
+        "*" = "±5%"
+        "initial.q" = { range = [-0.05, 0.05] }
+        [[disturbances]]
+        kind = "sinusoid"
+        channel = "w0"
+        amplitude = [0.0, 0.001]
+        frequency = [1.0, 10.0]
+    """)
+    )
+    plan = load_campaign(path).plan()
+    out = monte_carlo_chunk(plan, 0, 3)["columns"]
+    pd = nlhinf.PDGravity(nlhinf.Plant(), (0.1, 0.3), kp=(200.0, 100.0), kd=20.0)
+    for i in range(3):
+        values, rng = run_values(plan, int(out["seed"][i]))
+        plant, q0, v0, s0, w = run_inputs(plan, values, rng)
+        r = nlhinf.simulate(plant, pd, horizon=1.0, q0=q0, disturbance=w)
+        # the single-run simulator starts the PD filter at y(0) itself: the same run, bit for bit
+        assert out["final_error"][i] == np.max(np.abs(r.x[-1, :2]))
+        assert out["peak_tau"][i] == np.max(np.abs(r.tau))
+
+
+def test_a_registered_controller_type_is_available_to_campaign_files(tmp_path):
+    from nlhinf.analysis.campaign import CONTROLLERS, ControllerKind, register_controller
+
+    def parse(table, n):
+        return {"gain": float(table.get("gain", 50.0))}
+
+    def prepare(nominal, q_d, params, design):
+        return {"plant": nominal, "q_d": tuple(q_d), **params}
+
+    def build(recipe):
+        return nlhinf.PDGravity(recipe["plant"], recipe["q_d"], kp=recipe["gain"], kd=recipe["gain"] / 10)
+
+    register_controller(ControllerKind("stiff_pd", ("gain",), parse, prepare, build))
+    try:
+        path = tmp_path / "c.toml"
+        path.write_text(
+            '[campaign]\nruns = 2\n[controller]\ntype = "stiff_pd"\ngain = 80.0\n[simulation]\nhorizon = 0.5\n'
+        )
+        plan = load_campaign(path).plan()
+        cols = monte_carlo_chunk(plan, 0, 2)["columns"]
+        r = nlhinf.simulate(nlhinf.Plant(), nlhinf.PDGravity(nlhinf.Plant(), (0.1, 0.3), kp=80.0, kd=8.0), horizon=0.5)
+        assert cols["iae"][0] == cols["iae"][1] == pytest.approx(float(np.sum(np.abs(r.x[:-1, :2]))) * 1e-3, rel=1e-12)
+        with pytest.raises(CampaignError, match=r"\[controller\] kp: unknown key for type = 'stiff_pd'"):
+            campaign_from_dict({"controller": {"type": "stiff_pd", "kp": 1.0}})
+    finally:
+        del CONTROLLERS["stiff_pd"]

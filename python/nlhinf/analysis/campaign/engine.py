@@ -20,7 +20,6 @@ import numpy as np
 from ...control.base import Controller
 from ...errors import ParameterError
 from ...sim.simulate import simulate_batch
-from .controllers import CONTROLLERS
 from .disturbances import disturbance_table
 from .metrics import failed, metric_names, nan_metrics, run_metrics
 from .spec import CampaignPlan, plant_with
@@ -38,7 +37,7 @@ def controller_for(plan: CampaignPlan) -> Controller:
     with _LOCK:
         ctrl = _CONTROLLERS.get(plan.digest)
         if ctrl is None:
-            ctrl = CONTROLLERS[plan.controller].build(plan.recipe)
+            ctrl = plan.builder(plan.recipe)
             _CONTROLLERS[plan.digest] = ctrl
         return ctrl
 
@@ -115,11 +114,15 @@ def evaluate(plan: CampaignPlan, runs, seeds, given=None, *, threads: int = 1, k
     if plants:
         ctrl = controller_for(plan)
         Q0, V0, S0 = np.array(q0s), np.array(v0s), np.array(s0s)
-        # the controller's state at its reset from each run's first measurement, given explicitly
+        # each run's controller state at its reset from its first measurement, given explicitly: the same
+        # state the batch's own reset gives (and independent of how the binding treats a missing state)
         twin = ctrl.copy()
         C0 = np.empty((len(plants), len(ctrl.state_labels)))
         for j in range(len(plants)):
-            y0 = Q0[j] + (0.0 if ws[j] is None else (ws[j][:n] if ws[j].ndim == 1 else ws[j][0, :n]))
+            # the first measurement exactly as the simulator forms it: q_d + (q0 - q_d) + w0(0)
+            y0 = plan.q_d + (Q0[j] - plan.q_d)
+            if ws[j] is not None:
+                y0 = y0 + (ws[j][:n] if ws[j].ndim == 1 else ws[j][0, :n])
             twin.reset(y0)
             C0[j] = twin.state
         result = simulate_batch(

@@ -87,7 +87,7 @@ def dask_client(scheduler: str | None = None, workers: int | None = None, timeou
         n = workers or _cores()
         try:
             cluster = LocalCluster(
-                n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=logging.ERROR
+                n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=logging.CRITICAL
             )
         except Exception as exc:  # noqa: BLE001 - whatever stops the cluster from starting, say it in one line
             raise CampaignRunError(f"the local Dask cluster did not start: {type(exc).__name__}: {exc}") from None

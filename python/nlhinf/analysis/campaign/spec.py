@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+from collections.abc import Callable
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
@@ -186,6 +187,7 @@ class CampaignPlan:
     controller: str
     controller_params: dict
     recipe: dict
+    builder: Callable[[dict], Any]  # the kind's build(recipe): travels with the plan to the workers
     knobs: tuple
     disturbances: tuple
     disturbance_labels: tuple
@@ -411,6 +413,11 @@ def check(c: Campaign) -> tuple[list[Knob], dict]:
     if not isinstance(c.scenario, Scenario):
         raise TypeError(f"scenario={c.scenario!r}: must be a Scenario (nlhinf.Scenario or a scenario file)")
     s = c.scenario
+    if s.controller != "hinf" and s.controller != c.controller:
+        raise CampaignError(
+            f"scenario controller={s.controller!r}: a campaign's controller is its own: give "
+            f"Campaign(controller={s.controller!r}, controller_params={{...}}) (the file's [controller] table)"
+        )
     if s.variation != "none":
         raise CampaignError(
             f"scenario variation={s.variation!r}: a campaign varies the plant through [uncertain]; "
@@ -660,6 +667,7 @@ def _plan(c: Campaign, workers: int | None = None) -> CampaignPlan:
         controller=c.controller,
         controller_params=dict(c.controller_params),
         recipe=recipe,
+        builder=kind.build,
         knobs=tuple(knobs),
         disturbances=tuple(c.disturbances),
         disturbance_labels=tuple(d.label(k) for k, d in enumerate(c.disturbances)),
