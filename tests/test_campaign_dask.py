@@ -333,3 +333,34 @@ def test_a_controller_registered_only_here_runs_on_the_workers(tmp_path, client)
         assert np.array_equal(columns(result.table())["iae"], local["iae"])
     finally:
         del CONTROLLERS["test_pd"]
+
+
+def test_a_chunk_that_fails_on_a_worker_is_one_named_error_and_keeps_the_folder_resumable(tmp_path, client):
+    from nlhinf.analysis.campaign import CONTROLLERS, ControllerKind, register_controller
+    from nlhinf.analysis.campaign.runner import CampaignRunError
+
+    here = os.getpid()
+
+    def build(recipe):  # builds here (the plan checks it), fails in the worker processes
+        if os.getpid() != here:
+            raise RuntimeError("no controller on this worker")
+        return nlhinf.PDGravity(recipe["plant"], recipe["q_d"], kp=50.0, kd=5.0)
+
+    register_controller(
+        ControllerKind(
+            "broken_on_workers",
+            (),
+            lambda table, n: {},
+            lambda nominal, q_d, params, design: {"plant": nominal, "q_d": tuple(q_d)},
+            build,
+        )
+    )
+    try:
+        campaign = nlhinf.Campaign(
+            controller="broken_on_workers", runs=4, chunk_runs=2, scenario=nlhinf.Scenario(horizon=0.2)
+        )
+        with pytest.raises(CampaignRunError, match=r"chunk \d \(runs \d\.\.\d\) failed: RuntimeError: no controller"):
+            run_campaign(campaign, tmp_path / "out", client=client, progress=False)
+        assert (tmp_path / "out" / "campaign.json").is_file() and chunk_files(tmp_path / "out") == []
+    finally:
+        del CONTROLLERS["broken_on_workers"]

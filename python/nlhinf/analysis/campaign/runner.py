@@ -22,7 +22,6 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ... import _validate as check
-from ...errors import _short
 from .engine import evaluate, monte_carlo_chunk
 from .progress import CampaignProgress
 from .spec import Campaign, CampaignPlan, _plan
@@ -53,6 +52,12 @@ class CampaignResult:
     def to_pandas(self):
         """The runs as a pandas DataFrame (pandas is optional)."""
         return self.table().to_pandas()
+
+
+def _brief(exc) -> str:
+    """An exception's message on one line, at most 200 characters."""
+    text = " ".join(str(exc).split())
+    return text if len(text) <= 200 else text[:197] + "..."
 
 
 def _cores() -> int:
@@ -103,11 +108,9 @@ def dask_client(scheduler: str | None = None, workers: int | None = None, timeou
     try:
         client = Client(scheduler, timeout=f"{timeout:g}s")
     except (OSError, TimeoutError) as exc:
-        raise CampaignRunError(f"--scheduler {_name(scheduler)}: cannot connect ({_short(str(exc))})") from None
+        raise CampaignRunError(f"--scheduler {_name(scheduler)}: cannot connect ({_brief(exc)})") from None
     except ValueError as exc:
-        raise CampaignRunError(
-            f"--scheduler {_name(scheduler)}: not a scheduler address ({_short(str(exc))})"
-        ) from None
+        raise CampaignRunError(f"--scheduler {_name(scheduler)}: not a scheduler address ({_brief(exc)})") from None
     try:
         try:
             client.wait_for_workers(workers or 1, timeout=timeout)
@@ -129,8 +132,7 @@ def _check_workers(client) -> None:
         info = client.run(_worker_probe)
     except Exception as exc:  # noqa: BLE001 - a worker that cannot import nlhinf raises anything
         raise CampaignRunError(
-            f"the Dask workers cannot run nlhinf: {type(exc).__name__}: {_short(str(exc))} "
-            "(install nlhinf on every worker)"
+            f"the Dask workers cannot run nlhinf: {type(exc).__name__}: {_brief(exc)} (install nlhinf on every worker)"
         ) from None
     for addr, w in info.items():
         if w["version"] != here:
@@ -322,15 +324,18 @@ def _run_chunks(client, plan: CampaignPlan, store: CampaignStore, missing: list,
         meta[fut.key] = (i, stop - start)
     written = 0
     try:
-        for fut, result in as_completed(futures, with_results=True, raise_errors=False):
+        for fut in as_completed(futures):
             i, count = meta[fut.key]
-            if fut.status != "finished":
-                exc = result if isinstance(result, BaseException) else fut.exception()
-                first, last = plan.chunk_range(i)
+            first, last = plan.chunk_range(i)
+            try:
+                # fetched here, not by as_completed: if the worker holding the result dies before it
+                # arrives, the scheduler computes the chunk again and result() waits for it
+                result = fut.result()
+            except Exception as exc:  # noqa: BLE001 - the task's own error (or a cancellation), named
                 raise CampaignRunError(
                     f"chunk {i} (runs {first}..{last - 1}) failed: {type(exc).__name__}: "
-                    f"{_short(str(exc))}; the finished chunks are on disk: fix the cause and resume"
-                )
+                    f"{_brief(exc)}; the finished chunks are on disk: fix the cause and resume"
+                ) from None
             path = store.write_chunk(i, result)
             written += 1
             fut.release()
@@ -342,7 +347,7 @@ def _run_chunks(client, plan: CampaignPlan, store: CampaignStore, missing: list,
     except Exception as exc:  # noqa: BLE001 - the scheduler went away, a comm broke: one line, and resume
         raise CampaignRunError(
             f"the Dask cluster failed after {written} of {len(missing)} chunks: {type(exc).__name__}: "
-            f"{_short(str(exc))}; the finished chunks are on disk: resume"
+            f"{_brief(exc)}; the finished chunks are on disk: resume"
         ) from None
     finally:
         for fut in futures:
