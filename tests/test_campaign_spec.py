@@ -468,3 +468,31 @@ def test_a_registered_controller_type_is_available_to_campaign_files(tmp_path):
             campaign_from_dict({"controller": {"type": "stiff_pd", "kp": 1.0}})
     finally:
         del CONTROLLERS["stiff_pd"]
+
+
+def test_a_lugre_plant_campaign_names_its_own_coefficients(tmp_path):
+    path = tmp_path / "lugre.toml"
+    path.write_text(
+        textwrap.dedent("""
+        [campaign]
+        runs = 2
+        [friction]
+        model = "lugre"
+        [controller]
+        type = "pd_gravity"
+        kp = 100.0
+        kd = 10.0
+        [simulation]
+        horizon = 0.2
+        [uncertain]
+        "friction.sigma0" = "±10%"
+        "friction.fs[1]" = { range = [1.2, 1.8] }
+    """)
+    )
+    plan = load_campaign(path).plan()
+    assert plan.knob_names == ["friction.sigma0[0]", "friction.sigma0[1]", "friction.fs[1]"]
+    cols = monte_carlo_chunk(plan, 0, 2)["columns"]
+    assert np.all((cols["friction.fs[1]"] >= 1.2) & (cols["friction.fs[1]"] <= 1.8))
+    assert not cols["diverged"].any() and np.all(np.isfinite(cols["iae"]))
+    with pytest.raises(CampaignError, match=r"\[uncertain\] friction.fv: unknown name"):
+        campaign_from_dict({"friction": {"model": "lugre"}, "uncertain": {"friction.fv": "±5%"}})
