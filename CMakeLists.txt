@@ -35,6 +35,7 @@ option(NLHINF_BENCH "Build the C++ benchmarks and example programs" ${_nlhinf_to
 option(NLHINF_TESTS "Build the C++ tests (ctest, GoogleTest)" ${_nlhinf_top_level})
 option(NLHINF_NATIVE "Optimise for this machine's CPU (-march=native); off for portable wheels" OFF)
 option(NLHINF_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(NLHINF_PINOCCHIO "Build the URDF part: arms from URDF files with Pinocchio (module nlhinf._urdf); see cmake/pinocchio.cmake" OFF)
 
 find_package(Eigen3 3.4 QUIET CONFIG)
 if(NOT Eigen3_FOUND)
@@ -75,6 +76,10 @@ if(NLHINF_PYTHON)
   else()
     set_target_properties(_core PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/python/nlhinf)
   endif()
+endif()
+
+if(NLHINF_PINOCCHIO)
+  include(cmake/pinocchio.cmake)
 endif()
 
 if(NLHINF_BENCH)

@@ -1,0 +1,263 @@
+// The Python module nlhinf._urdf: arms from URDF files with Pinocchio's dynamics
+// (arm/pinocchio.hpp), their plants with Dahl and LuGre friction, the H∞ regulator and PD +
+// gravity on them, and the closed loop and the batch — the same C++ code as nlhinf._core's
+// 2-DOF arm, instantiated once for a run-time joint count.
+//
+// Everything that includes Pinocchio is in this one translation unit (each such unit takes
+// about a minute and a half to compile). The friction models are nlhinf._core's classes
+// (pybind11 shares registered types between modules); nlhinf._core is imported first.
+#include "../bind_controller.hpp"
+#include "../bind_simulate.hpp"
+#include "nlhinf/arm/pinocchio_urdf.hpp"
+
+namespace nlhinf_py {
+
+using Arm = nlhinf::PinocchioArm;
+using UrdfDahl = nlhinf::Plant<Arm, DahlN>;
+using UrdfLuGre = nlhinf::Plant<Arm, LuGreN>;
+using VecX = Eigen::VectorXd;
+
+// The registry of this module's controllers (nlhinf._core has its own for its plants).
+template <int N>
+std::vector<Recognizer<N>>& controller_registry() {
+  static std::vector<Recognizer<N>> r;
+  return r;
+}
+template std::vector<Recognizer<Dynamic>>& controller_registry<Dynamic>();
+
+template <int N>
+AnyController<N> any_controller(py::handle controller, const std::string& name) {
+  for (const auto& recognize : controller_registry<N>())
+    if (auto c = recognize(controller)) return *c;
+  throw py::type_error(name + ": must be a controller of nlhinf._urdf for a URDF arm's plant (UrdfDahlHinfRegulator, "
+                       "UrdfLuGreHinfRegulator, UrdfPDGravity), got " +
+                       std::string(py::str(py::type::handle_of(controller).attr("__name__"))));
+}
+template AnyController<Dynamic> any_controller<Dynamic>(py::handle, const std::string&);
+
+namespace {
+
+std::string str_arg(py::handle h, const std::string& name) {
+  if (!py::isinstance<py::str>(h))
+    throw py::type_error(name + ": must be a str, got " + std::string(py::str(py::type::handle_of(h).attr("__name__"))));
+  return h.cast<std::string>();
+}
+
+std::vector<std::string> names_arg(py::handle h, const std::string& name) {
+  if (py::isinstance<py::str>(h) || !py::isinstance<py::sequence>(h))
+    throw py::type_error(name + ": must be a list of joint names (str)");
+  std::vector<std::string> out;
+  py::sequence seq = py::reinterpret_borrow<py::sequence>(h);
+  for (std::size_t i = 0; i < seq.size(); ++i) out.push_back(str_arg(seq[i], name + "[" + std::to_string(i) + "]"));
+  return out;
+}
+
+std::vector<std::pair<std::string, double>> locked_arg(py::handle h) {
+  if (py::isinstance<py::str>(h) || !py::isinstance<py::sequence>(h))
+    throw py::type_error("locked: must be a list of (joint name, position) pairs");
+  std::vector<std::pair<std::string, double>> out;
+  py::sequence seq = py::reinterpret_borrow<py::sequence>(h);
+  for (std::size_t i = 0; i < seq.size(); ++i) {
+    const std::string idx = "locked[" + std::to_string(i) + "]";
+    py::object item = seq[i];
+    if (py::isinstance<py::str>(item) || !py::isinstance<py::sequence>(item) || py::len(item) != 2)
+      throw py::type_error(idx + ": must be a (joint name, position) pair");
+    const std::string joint = str_arg(item[py::int_(0)], idx + "[0]");
+    out.emplace_back(joint, real_arg(item[py::int_(1)], "locked[" + joint + "]"));
+  }
+  return out;
+}
+
+VecX limit_arg(py::object limit, int n) {
+  return limit.is_none() ? VecX::Constant(n, std::numeric_limits<double>::infinity()).eval()
+                         : vec_arg<Dynamic>(limit, "torque_limit", n, true);
+}
+
+template <class P, class FN>
+void bind_plant(py::module_& m, const char* name, const char* doc) {
+  py::class_<P> cls(m, name, doc);
+  cls.def(py::init([](const Arm& arm, const FN& friction, py::object torque_limit) {
+            return P(arm, friction, limit_arg(torque_limit, arm.nv()));
+          }), py::arg("arm"), py::arg("friction"), py::arg("torque_limit") = py::none())
+      .def_property_readonly("arm", &P::arm)
+      .def_property_readonly("dof", &P::nv)
+      .def_property_readonly("torque_limit", [](const P& p) { return to_numpy(p.torque_limit()); })
+      .def("rhs", [](const P& p, py::handle q_d, py::handle x, py::handle tau, py::handle w) {
+             const int n = p.nv();
+             auto d = p.createData();
+             VecX dx(3 * n);
+             p.rhs(d, vec_arg<Dynamic>(q_d, "q_d", n), vec_arg<Dynamic>(x, "x", 3 * n), vec_arg<Dynamic>(tau, "tau", n),
+                   vec_arg<Dynamic>(w, "w", 3 * n), dx);
+             return to_numpy(dx);
+           }, py::arg("q_d"), py::arg("x"), py::arg("tau"), py::arg("w"),
+           "State rate of x = (e, v, s) for the absolute torque tau and w = (w0, w1, w2).")
+      .def("step", [](const P& p, py::handle q_d, py::handle x, py::handle tau, py::handle w, py::handle dt) {
+             const int n = p.nv();
+             auto d = p.createData();
+             VecX s = vec_arg<Dynamic>(x, "x", 3 * n);
+             const VecX qd = vec_arg<Dynamic>(q_d, "q_d", n), t = vec_arg<Dynamic>(tau, "tau", n),
+                        wv = vec_arg<Dynamic>(w, "w", 3 * n);
+             p.step(d, qd, s, t, wv, check::positive(real_arg(dt, "dt"), "dt"));
+             return to_numpy(s);
+           }, py::arg("q_d"), py::arg("x"), py::arg("tau"), py::arg("w"), py::arg("dt"),
+           "x after one plant step of dt (RK4; split exponential step for stiff friction).")
+      .def("stored_energy", [](const P& p, py::handle q_d, py::handle x) {
+             auto d = p.createData();
+             return p.stored_energy(d, vec_arg<Dynamic>(q_d, "q_d", p.nv()), vec_arg<Dynamic>(x, "x", 3 * p.nv()));
+           }, py::arg("q_d"), py::arg("x"));
+}
+
+template <class P>
+void bind_hinf(py::module_& m, const char* name) {
+  using C = HinfRegulator<P>;
+  using L = Live<C>;
+  auto cls = bind_controller<C>(m, name, "Observer-based nonlinear H-infinity output feedback (33)-(34) on a URDF arm.");
+  cls.def(py::init([](const P& nominal, py::handle P_, py::handle Z, py::handle gamma, py::handle q_d) {
+        const int n = nominal.nv();
+        return L(std::make_shared<const C>(nominal, mat_arg<Dynamic>(P_, "P", 3 * n), mat_arg<Dynamic>(Z, "Z", 3 * n),
+                                           real_arg(gamma, "gamma"), vec_arg<Dynamic>(q_d, "q_d", n)));
+      }), py::kw_only(), py::arg("nominal"), py::arg("P"), py::arg("Z"), py::arg("gamma"), py::arg("q_d"))
+      .def("rhs", [](L& c, py::handle xi, py::handle y) {
+        const int n = c.model->nv();
+        VecX d(3 * n);
+        c.model->rhs(c.data, vec_arg<Dynamic>(xi, "xi", 3 * n), vec_arg<Dynamic>(y, "y", n), d);
+        return to_numpy(d);
+      }, py::arg("xi"), py::arg("y"), "Regulator state rate (33) for the measured absolute position y.")
+      .def("control", [](L& c, py::handle xi) {
+        return to_numpy(c.model->control(c.data, vec_arg<Dynamic>(xi, "xi", c.model->state_size())));
+      }, py::arg("xi"), "u = -g2(xi)^T P xi (34).")
+      .def_property_readonly("P", [](const L& c) { return to_numpy(c.model->P()); })
+      .def_property_readonly("Z", [](const L& c) { return to_numpy(c.model->Z()); })
+      .def_property_readonly("gamma", [](const L& c) { return c.model->gamma(); });
+}
+
+void bind_arm(py::module_& m) {
+  py::class_<Arm>(m, "UrdfArm", "A fixed-base arm read from a URDF file; dynamics by Pinocchio (arm/pinocchio.hpp).")
+      .def(py::init([](py::handle path, py::handle joints, py::handle locked, py::handle gravity, py::object scale) {
+             const std::string p = str_arg(path, "path");
+             const auto j = names_arg(joints, "joints");
+             const auto l = locked_arg(locked);
+             const Eigen::Vector3d g = vec_arg<3>(gravity, "gravity");
+             VecX s;
+             if (!scale.is_none()) s = vec_arg<Dynamic>(scale, "inertia_scale", static_cast<int>(checked_array(scale, "inertia_scale", -1, -1).shape(0)));
+             py::gil_scoped_release release;
+             return Arm::from_urdf(p, j, l, g, s);
+           }), py::kw_only(), py::arg("path"), py::arg("joints"), py::arg("locked"), py::arg("gravity"),
+           py::arg("inertia_scale") = py::none())
+      .def_property_readonly("dof", &Arm::nv)
+      .def_property_readonly("joint_names", &Arm::joint_names)
+      .def_property_readonly("continuous", [](const Arm& a) {
+             std::vector<bool> c;
+             for (int i = 0; i < a.nv(); ++i) c.push_back(a.continuous(i));
+             return c;
+           })
+      .def_property_readonly("lower_limit", [](const Arm& a) { return to_numpy(a.lower_limit()); })
+      .def_property_readonly("upper_limit", [](const Arm& a) { return to_numpy(a.upper_limit()); })
+      .def_property_readonly("effort_limit", [](const Arm& a) { return to_numpy(a.effort_limit()); })
+      .def_property_readonly("velocity_limit", [](const Arm& a) { return to_numpy(a.velocity_limit()); })
+      .def_property_readonly("damping", [](const Arm& a) { return to_numpy(a.damping()); })
+      .def_property_readonly("coulomb_friction", [](const Arm& a) { return to_numpy(a.coulomb_friction()); })
+      .def_property_readonly("gravity_vector", [](const Arm& a) { return to_numpy(a.gravity_vector()); })
+      .def_property_readonly("body_masses", [](const Arm& a) {
+             VecX out(a.nv());
+             for (int i = 0; i < a.nv(); ++i) out[i] = a.body_mass(i);
+             return to_numpy(out);
+           })
+      .def("mass", [](const Arm& a, py::handle q) { auto d = a.createData(); return to_numpy(a.mass(d, vec_arg<Dynamic>(q, "q", a.nv()))); },
+           py::arg("q"))
+      .def("coriolis", [](const Arm& a, py::handle q, py::handle v) {
+             auto d = a.createData();
+             return to_numpy(a.coriolis(d, vec_arg<Dynamic>(q, "q", a.nv()), vec_arg<Dynamic>(v, "v", a.nv())));
+           }, py::arg("q"), py::arg("v"))
+      .def("gravity", [](const Arm& a, py::handle q) { auto d = a.createData(); return to_numpy(a.gravity(d, vec_arg<Dynamic>(q, "q", a.nv()))); },
+           py::arg("q"))
+      .def("bias", [](const Arm& a, py::handle q, py::handle v) {
+             auto d = a.createData();
+             return to_numpy(a.bias(d, vec_arg<Dynamic>(q, "q", a.nv()), vec_arg<Dynamic>(v, "v", a.nv())));
+           }, py::arg("q"), py::arg("v"), "C(q, v) v + G(q).")
+      .def("gravity_jacobian", [](const Arm& a, py::handle q) {
+             auto d = a.createData();
+             return to_numpy(a.gravity_jacobian(d, vec_arg<Dynamic>(q, "q", a.nv())));
+           }, py::arg("q"))
+      .def("potential_energy", [](const Arm& a, py::handle q) {
+             auto d = a.createData();
+             return a.potential_energy(d, vec_arg<Dynamic>(q, "q", a.nv()));
+           }, py::arg("q"));
+}
+
+[[noreturn]] void not_a_plant(py::handle p, const std::string& name) {
+  throw py::type_error(name + ": must be a plant of nlhinf._urdf (UrdfDahlPlant, UrdfLuGrePlant), got " +
+                       std::string(py::str(py::type::handle_of(p).attr("__name__"))));
+}
+
+void bind_urdf_simulation(py::module_& m) {
+  m.def("simulate", [](py::handle plant, py::handle controller, py::handle x0, py::handle dt, py::handle steps,
+                       py::handle control_every, py::handle disturbance, py::handle state_bound, py::handle state0) {
+          if (py::isinstance<UrdfDahl>(plant))
+            return simulate_one(plant.cast<const UrdfDahl&>(), controller, x0, dt, steps, control_every, disturbance,
+                                state_bound, state0);
+          if (py::isinstance<UrdfLuGre>(plant))
+            return simulate_one(plant.cast<const UrdfLuGre&>(), controller, x0, dt, steps, control_every, disturbance,
+                                state_bound, state0);
+          not_a_plant(plant, "plant");
+        }, py::arg("plant"), py::arg("controller"), py::arg("x0"), py::arg("dt"), py::arg("steps"),
+        py::arg("control_every") = 1, py::arg("disturbance") = py::none(), py::arg("state_bound") = 1e6,
+        py::arg("controller_state0") = py::none(), "As nlhinf._core.simulate, for a URDF arm's plant.");
+  m.def("simulate_batch", [](py::sequence plants, py::handle controller, py::handle x0, py::handle dt, py::handle steps,
+                             py::handle control_every, py::object disturbances, py::handle state_bound, py::handle threads,
+                             py::handle state0) {
+          if (py::len(plants) < 1) raise_parameter_error("plants", "[]", "must hold at least one plant");
+          py::object first = plants[0];
+          if (py::isinstance<UrdfDahl>(first))
+            return simulate_many<UrdfDahl>(plants, controller, x0, dt, steps, control_every, disturbances, state_bound,
+                                           threads, state0);
+          if (py::isinstance<UrdfLuGre>(first))
+            return simulate_many<UrdfLuGre>(plants, controller, x0, dt, steps, control_every, disturbances, state_bound,
+                                            threads, state0);
+          not_a_plant(first, "plants[0]");
+        }, py::arg("plants"), py::arg("controller"), py::arg("x0"), py::arg("dt"), py::arg("steps"),
+        py::arg("control_every") = 1, py::arg("disturbances") = py::none(), py::arg("state_bound") = 1e6,
+        py::arg("threads") = 0, py::arg("controller_state0") = py::none(),
+        "As nlhinf._core.simulate_batch, for a URDF arm's plants.");
+}
+
+}  // namespace
+
+}  // namespace nlhinf_py
+
+PYBIND11_MODULE(_urdf, m) {
+  namespace py = pybind11;
+  using namespace nlhinf_py;
+  py::module_::import("nlhinf._core");  // the friction classes
+  m.doc() = "nlhinf with Pinocchio: arms from URDF files, their plants, controllers and the closed loop";
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const nlhinf::ArgumentError& e) {
+      try {
+        raise_parameter_error(e.name(), e.value(), e.rule());
+      } catch (py::error_already_set& err) {
+        err.restore();
+      }
+    }
+  });
+  bind_arm(m);
+  bind_plant<UrdfDahl, DahlN>(m, "UrdfDahlPlant", "A URDF arm with viscous + Dahl friction per joint (plant.hpp).");
+  bind_plant<UrdfLuGre, LuGreN>(m, "UrdfLuGrePlant", "A URDF arm with LuGre friction per joint (plant.hpp).");
+  bind_hinf<UrdfDahl>(m, "UrdfDahlHinfRegulator");
+  bind_hinf<UrdfLuGre>(m, "UrdfLuGreHinfRegulator");
+  using PD = PdGravity<Arm>;
+  auto pd = bind_controller<PD>(m, "UrdfPDGravity", "PD + gravity compensation from the measured position (URDF arm).");
+  pd.def(py::init([](const Arm& arm, py::handle q_d, py::handle kp, py::handle kd, py::handle tf, py::object limit) {
+       const int n = arm.nv();
+       return Live<PD>(std::make_shared<const PD>(arm, vec_arg<Dynamic>(q_d, "q_d", n), vec_arg<Dynamic>(kp, "kp", n),
+                                                  vec_arg<Dynamic>(kd, "kd", n), vec_arg<Dynamic>(tf, "tf", n),
+                                                  limit_arg(limit, n)));
+     }), py::kw_only(), py::arg("arm"), py::arg("q_d"), py::arg("kp"), py::arg("kd"), py::arg("tf"),
+     py::arg("torque_limit") = py::none())
+      .def_property_readonly("kp", [](const Live<PD>& c) { return to_numpy(c.model->kp()); })
+      .def_property_readonly("kd", [](const Live<PD>& c) { return to_numpy(c.model->kd()); })
+      .def_property_readonly("tf", [](const Live<PD>& c) { return to_numpy(c.model->tf()); })
+      .def_property_readonly("torque_limit", [](const Live<PD>& c) { return to_numpy(c.model->torque_limit()); });
+  bind_urdf_simulation(m);
+}
