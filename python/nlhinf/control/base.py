@@ -106,5 +106,6 @@ def core_class(model: Plant, suffix: str, *, with_friction: bool = True):
     """The C++ class of a controller for this model's arm (and friction)."""
     from .. import _core
 
+    module = getattr(model.arm, "core_module", None) or _core  # nlhinf._urdf for a URDF arm
     name = model.arm.core_key + (model.friction.core_key if with_friction else "") + suffix
-    return getattr(_core, name)
+    return getattr(module, name)

@@ -18,7 +18,9 @@ from ..errors import ParameterError
 from ._core_model import CoreBacked
 from .arm import TwoLinkArm
 from .friction import DahlFriction, LuGreFriction
+from .urdf import UrdfArm, finite_or_none
 
+_ARMS = (TwoLinkArm, UrdfArm)
 _FRICTIONS = (DahlFriction, LuGreFriction)
 
 
@@ -28,12 +30,13 @@ class Plant(CoreBacked):
 
     Parameters
     ----------
-    arm : TwoLinkArm
+    arm : TwoLinkArm or UrdfArm
         The rigid-body dynamics.
     friction : DahlFriction or LuGreFriction
         Per-joint friction with as many joints as the arm.
     torque_limit : None, float or array_like of shape (n,)
-        |τ_i| ≤ torque_limit_i [N m], each > 0 (inf: none). None: no limit. Applied to every
+        |τ_i| ≤ torque_limit_i [N m], each > 0 (inf: none). None: no limit, except for a
+        :class:`UrdfArm`, whose URDF effort limits are the default. Applied to every
         controller's torque in simulation.
 
     Raises
@@ -49,8 +52,8 @@ class Plant(CoreBacked):
     torque_limit: tuple | None = None
 
     def __post_init__(self):
-        if not isinstance(self.arm, TwoLinkArm):
-            raise TypeError(f"arm={self.arm!r}: must be an arm model (TwoLinkArm)")
+        if not isinstance(self.arm, _ARMS):
+            raise TypeError(f"arm={self.arm!r}: must be an arm model (TwoLinkArm, UrdfArm)")
         if not isinstance(self.friction, _FRICTIONS):
             raise TypeError(f"friction={self.friction!r}: must be a friction model (DahlFriction, LuGreFriction)")
         if self.friction.dof != self.arm.dof:
@@ -58,12 +61,15 @@ class Plant(CoreBacked):
                                  f"must have as many joints as the arm ({self.arm.dof})")
         if isinstance(self.torque_limit, (int, float, np.floating, np.integer)) and not isinstance(self.torque_limit, bool):
             object.__setattr__(self, "torque_limit", (self.torque_limit,) * self.arm.dof)
+        if self.torque_limit is None and isinstance(self.arm, UrdfArm):  # the URDF's <limit effort>
+            object.__setattr__(self, "torque_limit", finite_or_none(self.arm.effort_limit))
         self._attach_core()  # the core checks the limits (shape, > 0, inf allowed)
         if self.torque_limit is not None:
             object.__setattr__(self, "torque_limit", tuple(self._core.torque_limit.tolist()))
 
     def _make_core(self):
-        core_class = getattr(_core, f"{self.arm.core_key}{self.friction.core_key}Plant")
+        module = getattr(self.arm, "core_module", None) or _core  # nlhinf._urdf for a URDF arm
+        core_class = getattr(module, f"{self.arm.core_key}{self.friction.core_key}Plant")
         return core_class(arm=self.arm._core, friction=self.friction._core, torque_limit=self.torque_limit)
 
     @property
@@ -96,7 +102,10 @@ class Plant(CoreBacked):
     # --- parameter variations -----------------------------------------------------------
     def coefficients(self) -> dict[str, float]:
         """Every plant coefficient by name (``arm.m11`` … ``friction.fc[1]``); limits are not coefficients."""
-        out = {f"arm.{f.name}": getattr(self.arm, f.name) for f in fields(self.arm)}
+        if isinstance(self.arm, UrdfArm):
+            out = self.arm.coefficients()  # one inertia scale per joint body
+        else:
+            out = {f"arm.{f.name}": getattr(self.arm, f.name) for f in fields(self.arm)}
         for f in fields(self.friction):
             for i, value in enumerate(getattr(self.friction, f.name)):
                 out[f"friction.{f.name}[{i}]"] = value
@@ -125,7 +134,10 @@ class Plant(CoreBacked):
         else:
             f = check.positive(factors, "factors")
             table = dict.fromkeys(names, f)
-        arm = replace(self.arm, **{f.name: getattr(self.arm, f.name) * table[f"arm.{f.name}"] for f in fields(self.arm)})
+        if isinstance(self.arm, UrdfArm):
+            arm = self.arm.with_coefficients({k: v * table[k] for k, v in self.arm.coefficients().items()})
+        else:
+            arm = replace(self.arm, **{f.name: getattr(self.arm, f.name) * table[f"arm.{f.name}"] for f in fields(self.arm)})
         friction = replace(self.friction, **{
             f.name: tuple(v * table[f"friction.{f.name}[{i}]"] for i, v in enumerate(getattr(self.friction, f.name)))
             for f in fields(self.friction)})

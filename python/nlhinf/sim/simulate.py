@@ -21,6 +21,11 @@ from .disturbance import disturbance_samples, held_rows, steps_for
 from .result import SimulationResult
 
 
+def _module(plant: Plant):
+    """The extension module that runs this plant's closed loop (nlhinf._urdf for a URDF arm)."""
+    return getattr(plant.arm, "core_module", None) or _core
+
+
 def _controller(controller) -> Controller:
     if not isinstance(controller, Controller):
         raise TypeError(f"controller={controller!r}: must be a controller (HinfRegulator, PDGravity, ...)")
@@ -103,7 +108,7 @@ def simulate(plant: Plant, controller: Controller, *, horizon: float = 20.0, dt:
     x0 = _initial(plant, q_d, q0, v0, s0, state_bound)
     nw = 3 * plant.dof
     w = disturbance_samples(disturbance, steps, dt, nw)
-    raw = _core.simulate(plant._core, controller._core, x0, dt, steps, control_every, w, state_bound,
+    raw = _module(plant).simulate(plant._core, controller._core, x0, dt, steps, control_every, w, state_bound,
                          _state0(controller, controller_state0, state_bound))
     return SimulationResult(t=raw["t"], x=raw["x"], controller_state=raw["c"], u=raw["u"], tau=raw["tau"],
                             w=held_rows(w, steps, nw), q_d=q_d, dt=float(dt), control_every=control_every,
@@ -185,7 +190,7 @@ def simulate_batch(plants, controller: Controller, *, horizon: float = 20.0, dt:
     nw = 3 * n
     w = _disturbances(disturbances, runs, steps, dt, nw)
 
-    raw = _core.simulate_batch([p._core for p in plants], controller._core, x0, dt, steps, control_every, w,
+    raw = _module(plants[0]).simulate_batch([p._core for p in plants], controller._core, x0, dt, steps, control_every, w,
                                state_bound, threads, c0)
     errors = []
     for i, err in enumerate(raw["errors"]):

@@ -17,6 +17,10 @@ the arm's joint count (2 for the built-in arm):
     [variation]    kind ("none", "+5%", "-5%", "random"), seed (int ≥ 0), fraction (float in [0, 1))
     [simulation]   horizon, dt (s, > 0), control_every (int ≥ 1), state_bound (> 0)
 
+A URDF arm replaces the coefficients by ``[robot] urdf = "arm.urdf"`` (with ``joints``,
+``locked``, ``gravity``): see :mod:`nlhinf.study.urdf_scenario` for its keys, per-joint friction
+tables ``[friction.<joint>]`` and per-joint values by joint name.
+
 The file is checked before anything runs: unknown tables or keys, wrong types, and values the
 models refuse raise :class:`ScenarioError` naming ``[table] key``. The value rules are the
 models' own (the C++ core's checks); this module only reads types and routes the messages.
@@ -39,7 +43,9 @@ from ..errors import ParameterError, _short
 from ..models.arm import TwoLinkArm
 from ..models.friction import DahlFriction, LuGreFriction
 from ..models.plant import PAPER_Q_DESIRED, Plant
+from ..models.urdf import UrdfArm
 from ..sim.disturbance import steps_for
+from . import urdf_scenario
 
 try:  # Python ≥ 3.11
     import tomllib
@@ -153,7 +159,7 @@ def _choice(table: str, key: str, value, choices: tuple) -> str:
 
 _FRICTION_KEYS = {"dahl": ("fv", "sigma1", "fc"), "lugre": ("sigma0", "sigma1", "sigma2", "fc", "fs", "vs")}
 _TABLES = {
-    "robot": tuple(f.name for f in fields(TwoLinkArm)) + ("torque_limit",),
+    "robot": tuple(f.name for f in fields(TwoLinkArm)) + ("torque_limit",) + urdf_scenario.ROBOT_KEYS[:-1],
     "friction": ("model",) + tuple(dict.fromkeys(_FRICTION_KEYS["dahl"] + _FRICTION_KEYS["lugre"])),
     "controller": ("type", "kp", "kd", "tf"),
     "design": ("rho", "gamma", "eps", "v_bar"),
@@ -172,8 +178,9 @@ def _rerouted(table: str, exc: ParameterError, key_of=None) -> ScenarioError:
     return ScenarioError(f"{_where(table, key)}: {exc.rule}, got {_short(exc.value)}")
 
 
-def scenario_from_dict(data: dict, name: str = "scenario") -> Scenario:
-    """A Scenario from the tables of a parsed TOML document (see the module docstring)."""
+def scenario_from_dict(data: dict, name: str = "scenario", base_dir=None) -> Scenario:
+    """A Scenario from the tables of a parsed TOML document (see the module docstring); a
+    relative ``[robot] urdf`` path is relative to ``base_dir`` (default: the working folder)."""
     if not isinstance(data, dict):
         raise ScenarioError(f"scenario: expected tables, got {type(data).__name__}")
     for table, content in data.items():
@@ -182,42 +189,47 @@ def scenario_from_dict(data: dict, name: str = "scenario") -> Scenario:
         if not isinstance(content, dict):
             raise ScenarioError(f"{table}: expected a table [{table}], got {type(content).__name__}")
         for key in content:
+            if table == "friction" and isinstance(content[key], dict) and "urdf" in data.get("robot", {}):
+                continue  # [friction.<joint>] of a URDF arm, checked with the arm
             if key not in _TABLES[table]:
                 raise ScenarioError(f"{_where(table, _short(key))}: unknown key; expected one of {', '.join(_TABLES[table])}")
     get = lambda table: data.get(table, {})  # noqa: E731
 
     # the plant: the models check their own values
     robot, fr = get("robot"), get("friction")
-    try:
-        arm = TwoLinkArm(**{k: _number("robot", k, v) for k, v in robot.items() if k != "torque_limit"})
-    except ParameterError as exc:
-        raise _rerouted("robot", exc) from None
-    n = arm.dof
-    model = _choice("friction", "model", fr.get("model", "dahl"), tuple(_FRICTION_KEYS))
-    for key in fr:
-        if key != "model" and key not in _FRICTION_KEYS[model]:
-            raise ScenarioError(f"{_where('friction', key)}: not a parameter of the {model} model; expected one of "
-                                f"{', '.join(_FRICTION_KEYS[model])}")
-    values = {k: _numbers("friction", k, v, n) for k, v in fr.items() if k != "model"}
-    try:
-        friction = (DahlFriction if model == "dahl" else LuGreFriction)(**values)
-    except ParameterError as exc:
-        raise _rerouted("friction", exc) from None
-    limit = robot.get("torque_limit")
-    try:
-        plant = Plant(arm, friction, None if limit is None else _number_or_numbers("robot", "torque_limit", limit, n))
-    except ParameterError as exc:
-        raise _rerouted("robot", exc) from None
+    urdf = "urdf" in robot
+    if urdf:  # an arm from a URDF file: per-joint values may be tables by joint name
+        plant = urdf_scenario.urdf_plant(robot, fr, base_dir)
+        n, names = plant.dof, plant.joint_names
+        model = fr.get("model", "dahl")
+    else:
+        plant, model = _builtin_plant(robot, fr)
+        n, names = plant.dof, None
+
+    def per_joint(table, key, value, default=None):  # n floats (URDF arm: or a table by joint name)
+        if urdf:
+            return urdf_scenario.joint_values(_where(table, key), value, names, default=default)
+        return _numbers(table, key, value, n)
+
+    def one_or_per_joint(table, key, value):
+        if urdf:
+            return urdf_scenario.joint_values_or_number(_where(table, key), value, names)
+        return _number_or_numbers(table, key, value, n)
 
     base = Scenario(name=name, plant=plant, q0=(0.0,) * n, v0=(0.0,) * n, s0=(0.0,) * n, disturbance=(0.0,) * 3 * n)
     changes: dict = {}
     design = get("design")
-    for key in ("rho", "gamma", "eps", "v_bar"):
+    for key in ("rho", "gamma", "eps"):
         if key in design:
             changes[key] = _number("design", key, design[key])
+    if "v_bar" in design:
+        changes["v_bar"] = one_or_per_joint("design", "v_bar", design["v_bar"]) if urdf else \
+            _number("design", "v_bar", design["v_bar"])
     target = get("target")
     if "q_d" in target:
-        changes["q_d"] = _numbers("target", "q_d", target["q_d"], n)
+        changes["q_d"] = per_joint("target", "q_d", target["q_d"])
+    elif urdf:
+        raise ScenarioError(f"[target] q_d: required for a URDF arm ({n} joints: {', '.join(names)})")
 
     ctrl = get("controller")
     changes["controller"] = _choice("controller", "type", ctrl.get("type", "hinf"), ("hinf", "pd_gravity"))
@@ -227,7 +239,7 @@ def scenario_from_dict(data: dict, name: str = "scenario") -> Scenario:
                 raise ScenarioError(f"{_where('controller', key)}: required for type = \"pd_gravity\"")
         for key in ("kp", "kd", "tf"):
             if key in ctrl:
-                changes[key] = _number_or_numbers("controller", key, ctrl[key], n)
+                changes[key] = one_or_per_joint("controller", key, ctrl[key])
     else:
         for key in ("kp", "kd", "tf"):
             if key in ctrl:
@@ -238,11 +250,11 @@ def scenario_from_dict(data: dict, name: str = "scenario") -> Scenario:
         raise ScenarioError("[initial] Fd: give the friction state once, as s (Fd is its Dahl name)")
     for key, attr in (("q", "q0"), ("v", "v0"), ("s", "s0"), ("Fd", "s0")):
         if key in init:
-            changes[attr] = _numbers("initial", key, init[key], n)
+            changes[attr] = per_joint("initial", key, init[key], default=0.0)
     if "Fd" in init and model != "dahl":
         raise ScenarioError("[initial] Fd: the Dahl state; this plant's friction state is z: use s")
     dist = get("disturbance")
-    changes["disturbance"] = sum((_numbers("disturbance", k, dist[k], n) if k in dist else (0.0,) * n
+    changes["disturbance"] = sum((per_joint("disturbance", k, dist[k], default=0.0) if k in dist else (0.0,) * n
                                   for k in ("w0", "w1", "w2")), ())
     var = get("variation")
     if "kind" in var:
@@ -262,6 +274,33 @@ def scenario_from_dict(data: dict, name: str = "scenario") -> Scenario:
     if "xi" in init:
         scenario = replace(scenario, xi0=_numbers("initial", "xi", init["xi"], state_size))
     return scenario
+
+
+def _builtin_plant(robot: dict, fr: dict):
+    """The plant of the built-in 2-DOF arm's [robot] and [friction] tables, and the friction model name."""
+    for key in robot:
+        if key in urdf_scenario.ROBOT_KEYS and key != "torque_limit":
+            raise ScenarioError(f"{_where('robot', key)}: only for a URDF arm (give [robot] urdf = \"<file>\")")
+    try:
+        arm = TwoLinkArm(**{k: _number("robot", k, v) for k, v in robot.items() if k != "torque_limit"})
+    except ParameterError as exc:
+        raise _rerouted("robot", exc) from None
+    n = arm.dof
+    model = _choice("friction", "model", fr.get("model", "dahl"), tuple(_FRICTION_KEYS))
+    for key in fr:
+        if key != "model" and key not in _FRICTION_KEYS[model]:
+            raise ScenarioError(f"{_where('friction', key)}: not a parameter of the {model} model; expected one of "
+                                f"{', '.join(_FRICTION_KEYS[model])}")
+    values = {k: _numbers("friction", k, v, n) for k, v in fr.items() if k != "model"}
+    try:
+        friction = (DahlFriction if model == "dahl" else LuGreFriction)(**values)
+    except ParameterError as exc:
+        raise _rerouted("friction", exc) from None
+    limit = robot.get("torque_limit")
+    try:
+        return Plant(arm, friction, None if limit is None else _number_or_numbers("robot", "torque_limit", limit, n)), model
+    except ParameterError as exc:
+        raise _rerouted("robot", exc) from None
 
 
 def _check_values(s: Scenario) -> int:
@@ -319,7 +358,7 @@ def load_scenario(path) -> Scenario:
         raise ScenarioError(f"{_short(str(path))}: is a directory, not a scenario file") from None
     except OSError as exc:
         raise ScenarioError(f"{_short(str(path))}: cannot be read ({exc.strerror})") from None
-    return scenario_from_dict(data, name=str(path))
+    return scenario_from_dict(data, name=str(path), base_dir=p.parent)
 
 
 def scenario_to_toml(s: Scenario) -> str:
@@ -328,8 +367,11 @@ def scenario_to_toml(s: Scenario) -> str:
         return "[" + ", ".join(repr(float(x)) for x in np.atleast_1d(v)) + "]"
     arm, friction = s.plant.arm, s.plant.friction
     n = s.plant.dof
-    lines = ["[robot]"] + [f"{f.name} = {getattr(arm, f.name)!r}" for f in fields(arm)]
-    if s.plant.torque_limit is not None:
+    if isinstance(arm, UrdfArm):
+        lines = urdf_scenario.robot_toml(s.plant)
+    else:
+        lines = ["[robot]"] + [f"{f.name} = {getattr(arm, f.name)!r}" for f in fields(arm)]
+    if s.plant.torque_limit is not None and not isinstance(arm, UrdfArm):
         lines.append(f"torque_limit = {vec(s.plant.torque_limit)}")
     model = "dahl" if isinstance(friction, DahlFriction) else "lugre"
     lines += ["", "[friction]", f'model = "{model}"'] + [f"{k} = {vec(getattr(friction, k))}" for k in _FRICTION_KEYS[model]]
@@ -339,7 +381,8 @@ def scenario_to_toml(s: Scenario) -> str:
         def gain(v):
             return repr(float(v)) if np.ndim(v) == 0 else vec(v)
         lines += [f"kp = {gain(s.kp)}", f"kd = {gain(s.kd)}", f"tf = {gain(s.tf)}"]
-    lines += ["", "[design]", f"rho = {s.rho!r}", f"gamma = {s.gamma!r}", f"eps = {s.eps!r}", f"v_bar = {s.v_bar!r}"]
+    v_bar = vec(s.v_bar) if np.ndim(s.v_bar) else repr(s.v_bar)
+    lines += ["", "[design]", f"rho = {s.rho!r}", f"gamma = {s.gamma!r}", f"eps = {s.eps!r}", f"v_bar = {v_bar}"]
     lines += ["", "[target]", f"q_d = {vec(s.q_d)}"]
     lines += ["", "[initial]", f"q = {vec(s.q0)}", f"v = {vec(s.v0)}", f"s = {vec(s.s0)}"]
     if s.xi0 is not None:
