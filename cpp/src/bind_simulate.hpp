@@ -98,7 +98,7 @@ py::dict simulate_many(py::sequence plants, py::handle controller, py::handle x0
               raise_parameter_error("plants" + idx, std::to_string(batch[i].plant->nv()) + " joints",
                                     "must have as many joints as the controller (" + std::to_string(n) + ")");
             batch[i].x0 = Eigen::Map<const typename P::State>(x0s.data() + i * nx, nx);
-            if (c0) batch[i].controller_state0 = c0.data() + i * nc;
+            if (!state0.is_none()) batch[i].controller_state0 = c0.data() + i * nc;  // (a default array_t is not null)
             if (disturbances.is_none()) continue;
             if (i > 0 && ws[i].is(ws[i - 1])) {  // the same object for several runs: checked once
               batch[i].disturbance = batch[i - 1].disturbance;

@@ -2,7 +2,8 @@
 
 The pieces, each in its own subpackage:
 
-- :mod:`nlhinf.models`: arms (:class:`TwoLinkArm`), friction models (:class:`DahlFriction`,
+- :mod:`nlhinf.models`: arms (:class:`TwoLinkArm`; :class:`UrdfArm` from a URDF file, with the
+  optional Pinocchio part), friction models (:class:`DahlFriction`,
   :class:`LuGreFriction`) and the :class:`Plant` they make;
 - :mod:`nlhinf.design`: the synthesis :class:`Problem`, its linearization, the Riccati equations
   (13)–(14), γ-iteration and the verified :class:`Design` (scipy);
@@ -20,7 +21,9 @@ from .design import Design, GammaSearch, LinearModel, Problem, gamma_iteration, 
 from .errors import (ControllerFault, DivergenceError, GammaRangeError, GammaTooSmallError, InfeasibleProblemError,
                      ParameterError, SynthesisError)
 from .models import PAPER_Q_DESIRED, DahlFriction, LuGreFriction, Plant, TwoLinkArm
+from .models.urdf import UrdfArm, UrdfSupportError
 from .sim import SimulationResult, simulate, simulate_batch
+from .sim.limits import JointLimitError
 from .study.scenario import Scenario, ScenarioError, load_scenario, paper_case
 
 try:
@@ -29,7 +32,7 @@ except PackageNotFoundError:  # a source tree used in place
     __version__ = "0+unknown"
 
 __all__ = [
-    "TwoLinkArm", "DahlFriction", "LuGreFriction", "Plant", "PAPER_Q_DESIRED",
+    "TwoLinkArm", "UrdfArm", "UrdfSupportError", "JointLimitError", "DahlFriction", "LuGreFriction", "Plant", "PAPER_Q_DESIRED",
     "Problem", "LinearModel", "linearize", "Design", "GammaSearch", "gamma_iteration", "synthesize", "residuals_of",
     "Controller", "HinfRegulator", "PDGravity",
     "SimulationResult", "simulate", "simulate_batch",

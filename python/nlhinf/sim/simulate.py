@@ -17,6 +17,7 @@ from .. import _validate as check
 from ..control.base import Controller
 from ..errors import DivergenceError, ParameterError
 from ..models.plant import Plant
+from . import limits
 from .disturbance import disturbance_samples, held_rows, steps_for
 from .result import SimulationResult
 
@@ -60,7 +61,7 @@ def _state0(controller, state0, state_bound):
 
 def simulate(plant: Plant, controller: Controller, *, horizon: float = 20.0, dt: float = 1e-3,
              control_every: int = 1, q0=None, v0=None, s0=None, controller_state0=None, disturbance=None,
-             state_bound: float = 1e6) -> SimulationResult:
+             state_bound: float = 1e6, joint_limits: str = "raise") -> SimulationResult:
     """Simulate the sampled-data closed loop in C++ (zero-order-held torque).
 
     Parameters
@@ -84,6 +85,9 @@ def simulate(plant: Plant, controller: Controller, *, horizon: float = 20.0, dt:
         (3n,), sampled at t_k and held over each step.
     state_bound : float
         The run stops with :class:`~nlhinf.DivergenceError` when any state leaves ±state_bound.
+    joint_limits : {"raise", "ignore"}
+        For an arm with joint limits (:class:`~nlhinf.UrdfArm`): "raise" (default) refuses a start
+        outside them and raises :class:`~nlhinf.JointLimitError` when the run leaves them.
 
     Returns
     -------
@@ -95,6 +99,8 @@ def simulate(plant: Plant, controller: Controller, *, horizon: float = 20.0, dt:
         A bad argument (the message names it).
     DivergenceError
         The state became non-finite or exceeded ``state_bound``; says when and which component.
+    JointLimitError
+        A joint left its position range or exceeded its velocity limit (the run is in ``.result``).
     """
     if not isinstance(plant, Plant):
         raise TypeError(f"plant={plant!r}: must be a Plant")
@@ -106,13 +112,19 @@ def simulate(plant: Plant, controller: Controller, *, horizon: float = 20.0, dt:
     state_bound = check.positive(state_bound, "state_bound")
     q_d = controller.q_d
     x0 = _initial(plant, q_d, q0, v0, s0, state_bound)
+    check_limits = limits.check_mode(joint_limits) == "raise" and limits.has_limits(plant)
+    if check_limits:
+        limits.check_initial(plant, x0[:plant.dof] + q_d, x0[plant.dof:2 * plant.dof])
     nw = 3 * plant.dof
     w = disturbance_samples(disturbance, steps, dt, nw)
     raw = _module(plant).simulate(plant._core, controller._core, x0, dt, steps, control_every, w, state_bound,
                          _state0(controller, controller_state0, state_bound))
-    return SimulationResult(t=raw["t"], x=raw["x"], controller_state=raw["c"], u=raw["u"], tau=raw["tau"],
-                            w=held_rows(w, steps, nw), q_d=q_d, dt=float(dt), control_every=control_every,
-                            plants=[plant], **_labels(plant, controller))
+    result = SimulationResult(t=raw["t"], x=raw["x"], controller_state=raw["c"], u=raw["u"], tau=raw["tau"],
+                              w=held_rows(w, steps, nw), q_d=q_d, dt=float(dt), control_every=control_every,
+                              plants=[plant], **_labels(plant, controller))
+    if check_limits:
+        limits.raise_if_violated(plant.arm, result)
+    return result
 
 
 def simulate_batch(plants, controller: Controller, *, horizon: float = 20.0, dt: float = 1e-3,
@@ -205,10 +217,13 @@ def simulate_batch(plants, controller: Controller, *, horizon: float = 20.0, dt:
         w_rows = np.broadcast_to(held_rows(w[0], steps, nw), (runs, steps + 1, nw))
     else:
         w_rows = np.stack([held_rows(wi, steps, nw) for wi in w])
-    return SimulationResult(t=raw["t"], x=raw["x"], controller_state=raw["c"], u=raw["u"], tau=raw["tau"], w=w_rows,
-                            q_d=q_d, dt=float(dt), control_every=control_every, batch=True,
-                            diverged=raw["diverged"], rows=raw["rows"], errors=errors, plants=plants,
-                            threads=int(raw["threads"]), **_labels(plants[0], controller))
+    result = SimulationResult(t=raw["t"], x=raw["x"], controller_state=raw["c"], u=raw["u"], tau=raw["tau"], w=w_rows,
+                              q_d=q_d, dt=float(dt), control_every=control_every, batch=True,
+                              diverged=raw["diverged"], rows=raw["rows"], errors=errors, plants=plants,
+                              threads=int(raw["threads"]), **_labels(plants[0], controller))
+    if limits.has_limits(plants[0]):  # reported per run, not raised: one run must not hide the others
+        result.meta["joint_limit_violations"] = limits.batch_violations(result)
+    return result
 
 
 def _per_run(value, name: str, runs: int, n: int) -> np.ndarray:

@@ -84,7 +84,7 @@ def urdf_plant(robot: dict, friction: dict, base_dir=None) -> Plant:
     """The plant of a ``[robot] urdf`` scenario: the arm, its friction per joint, its limits."""
     for key in robot:
         if key not in ROBOT_KEYS:
-            raise _error(f"[robot] {_short(key)}", f"not a key of a URDF robot; expected one of {', '.join(ROBOT_KEYS)} "
+            raise _error(f"[robot] {key[:60]}", f"not a key of a URDF robot; expected one of {', '.join(ROBOT_KEYS)} "
                                                    "(m11 … g2 are the built-in arm's)")
     path = robot["urdf"]
     if not isinstance(path, str):
@@ -124,16 +124,16 @@ def urdf_plant(robot: dict, friction: dict, base_dir=None) -> Plant:
             continue
         if isinstance(value, dict):  # [friction.<joint>]
             if key not in names:
-                raise _error(f"[friction.{_short(key)}]", f"no such joint; the arm's joints: {', '.join(names)}")
+                raise _error(f"[friction.{key[:60]}]", f"no such joint; the arm's joints: {', '.join(names)}")
             i = names.index(key)
             for k, v in value.items():
                 if k not in keys:
-                    raise _error(f"[friction.{key}] {_short(k)}", f"not a parameter of the {model} model; expected one "
+                    raise _error(f"[friction.{key}] {k[:60]}", f"not a parameter of the {model} model; expected one "
                                                                   f"of {', '.join(keys)}")
                 values[k][i] = _number(f"[friction.{key}] {k}", v)
             continue
         if key not in keys:
-            raise _error(f"[friction] {_short(key)}", f"not a parameter of the {model} model nor a joint of the arm; "
+            raise _error(f"[friction] {key[:60]}", f"not a parameter of the {model} model nor a joint of the arm; "
                                                       f"expected one of {', '.join(keys)} or a table [friction.<joint>]")
         per_joint = joint_values_or_number(f"[friction] {key}", value, names)
         if isinstance(per_joint, float):
