@@ -1,13 +1,16 @@
 #!/usr/bin/env bash
 # Set-up shared by the README's two commands: Debian's packages, then a virtual environment
-# (.venv, or $NLHINF_VENV) with nlhinf built from this checkout. Argument: the pip extras to add
-# ("test" for the test suite, which also brings the C++ test and benchmark frameworks; none for
-# the study, which needs Eigen only).
+# (.venv, or $NLHINF_VENV) with nlhinf built from this checkout. Argument: the pip extras to add,
+# comma-separated ("test" for the test suite, which also brings the C++ test and benchmark
+# frameworks; "urdf" for the URDF part with Pinocchio; none for the study, which needs Eigen
+# only). "urdf" first installs Pinocchio from PyPI (pin, with the urdfdom headers) into the
+# environment and builds nlhinf against it (no build isolation, so the build sees it) with the
+# module nlhinf._urdf.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
 debs=(libeigen3-dev)  # Eigen 3.4, the core's one C++ dependency
-if [ "${1:-}" = "test" ]; then debs+=(libgtest-dev libbenchmark-dev); fi
+if [[ ",${1:-}," == *",test,"* ]]; then debs+=(libgtest-dev libbenchmark-dev); fi
 missing=()
 for deb in "${debs[@]}"; do
   dpkg-query -W -f='${Status}' "$deb" 2>/dev/null | grep -q "install ok installed" || missing+=("$deb")
@@ -27,5 +30,12 @@ if [ ! -x "$VENV/bin/python" ]; then
 fi
 TARGET="."
 if [ -n "${1:-}" ]; then TARGET=".[$1]"; fi
+PIP=("$VENV/bin/python" -m pip install -q --disable-pip-version-check)
+BUILD=()
+if [[ ",${1:-}," == *",urdf,"* ]]; then
+  echo "== installing Pinocchio (pin, urdfdom headers) and the build tools into $VENV"
+  "${PIP[@]}" pin "cmeel-urdfdom[build]" example-robot-data "scikit-build-core>=0.10" "pybind11>=2.12" cmake ninja
+  BUILD=(--no-build-isolation --config-settings=cmake.define.NLHINF_PINOCCHIO=ON)
+fi
 echo "== building and installing nlhinf$([ -n "${1:-}" ] && echo " with [$1]") into $VENV"
-"$VENV/bin/python" -m pip install -q --disable-pip-version-check "$TARGET"
+"${PIP[@]}" "${BUILD[@]}" "$TARGET"

@@ -3,7 +3,7 @@
 # under AddressSanitizer + UndefinedBehaviorSanitizer) and the pytest suites.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
-bash scripts/bootstrap.sh test
+bash scripts/bootstrap.sh test,urdf  # urdf: Pinocchio and nlhinf._urdf, so the URDF path is tested too
 VENV="${NLHINF_VENV:-.venv}"
 export PATH="$PWD/$VENV/bin:$PATH"  # cmake, ninja, ruff and mypy come with the test extras
 
@@ -13,7 +13,7 @@ ruff format --check python tests bench
 mypy
 
 echo "== C++ tests (plain CMake build, no Python; benchmarks and examples are built too)"
-cmake -S . -B build/cpp -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
+cmake -S . -B build/cpp -G Ninja -DCMAKE_BUILD_TYPE=Release -DNLHINF_PINOCCHIO=ON >/dev/null
 cmake --build build/cpp
 (cd build/cpp && ctest --output-on-failure)
 
@@ -24,4 +24,5 @@ cmake --build build/cpp-sanitize
 
 echo "== Python tests"
 # Run from tests/ against the installed package, not the source tree.
-"$VENV/bin/python" -m pytest -q -p no:cacheprovider tests
+# NLHINF_REQUIRE_URDF=1: the URDF tests fail instead of skipping if nlhinf._urdf is missing.
+NLHINF_REQUIRE_URDF=1 "$VENV/bin/python" -m pytest -q -p no:cacheprovider tests

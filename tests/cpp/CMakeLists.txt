@@ -19,3 +19,18 @@ foreach(name test_models test_controllers test_simulation)
   target_compile_options(${name} PRIVATE -UEIGEN_NO_DEBUG -Wall -Wextra)
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST)
 endforeach()
+
+# The URDF arm (Pinocchio), with -DNLHINF_PINOCCHIO=ON: allocation checks of its plant, controller
+# and closed-loop steps (cmake/pinocchio.cmake finds Pinocchio; the UR5 comes from example-robot-data).
+if(NLHINF_PINOCCHIO)
+  add_executable(test_urdf test_urdf.cpp allocation_counter.cpp)
+  target_link_libraries(test_urdf PRIVATE nlhinf::pinocchio GTest::gtest GTest::gtest_main Threads::Threads)
+  set(_nlhinf_ur5 "${_nlhinf_cmeel_prefix}/share/example-robot-data/robots/ur_description/urdf/ur5_robot.urdf")
+  if(NOT EXISTS "${_nlhinf_ur5}")
+    set(_nlhinf_ur5 "")
+  endif()
+  target_compile_definitions(test_urdf PRIVATE NLHINF_TEST_DATA="${PROJECT_SOURCE_DIR}/tests/data"
+                                               NLHINF_UR5_URDF="${_nlhinf_ur5}")
+  target_compile_options(test_urdf PRIVATE -Wall -Wextra)
+  gtest_discover_tests(test_urdf DISCOVERY_MODE PRE_TEST)
+endif()
