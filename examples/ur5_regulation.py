@@ -18,9 +18,11 @@ import numpy as np
 import nlhinf
 
 Q_D = (0.4, -0.6, 0.8, -0.5, 0.4, 0.3)  # [rad], shoulder_pan … wrist_3
-FRICTION = nlhinf.DahlFriction(fv=[2.0, 2.0, 1.5, 0.5, 0.5, 0.5],        # N m s/rad
-                               sigma1=[50.0, 50.0, 50.0, 20.0, 20.0, 20.0],  # N m/rad
-                               fc=[5.0, 5.0, 3.0, 1.0, 1.0, 1.0])            # N m
+FRICTION = nlhinf.DahlFriction(
+    fv=[2.0, 2.0, 1.5, 0.5, 0.5, 0.5],  # N m s/rad
+    sigma1=[50.0, 50.0, 50.0, 20.0, 20.0, 20.0],  # N m/rad
+    fc=[5.0, 5.0, 3.0, 1.0, 1.0, 1.0],
+)  # N m
 
 
 def main(argv=None) -> int:
@@ -30,14 +32,16 @@ def main(argv=None) -> int:
     parser.add_argument("--horizon", type=float, default=20.0)
     args = parser.parse_args(argv)
 
-    arm = nlhinf.UrdfArm.example("ur5")                 # effort limits 150/28 N m from the URDF
+    arm = nlhinf.UrdfArm.example("ur5")  # effort limits 150/28 N m from the URDF
     plant = nlhinf.Plant(arm, FRICTION)
     problem = nlhinf.Problem(plant, Q_D, rho=200.0, eps=0.8, v_bar=0.5)
     search = problem.gamma_iteration()
     gamma = round(1.5 * search.gamma_star)
     design = problem.synthesize(gamma)
-    print(f"γ* = {search.gamma_star:.4g}; design at γ = {gamma}: residuals (13) {design.residual_P:.1e}, "
-          f"(14) {design.residual_Z:.1e}; slowest closed-loop eigenvalue {design.closed_loop_eigenvalues.real.max():.3g}")
+    print(
+        f"γ* = {search.gamma_star:.4g}; design at γ = {gamma}: residuals (13) {design.residual_P:.1e}, "
+        f"(14) {design.residual_Z:.1e}; slowest closed-loop eigenvalue {design.closed_loop_eigenvalues.real.max():.3g}"
+    )
     run = nlhinf.simulate(plant, nlhinf.HinfRegulator(design), horizon=args.horizon, dt=1e-3)  # from q = 0
     err = np.abs(run.e)
     for t in (1.0, 2.0, 5.0, args.horizon):
@@ -53,8 +57,10 @@ def main(argv=None) -> int:
     run.plot(axes=axes)
     for ax in axes:
         ax.legend(fontsize=6, loc="upper right", ncol=2)
-    axes[0].set_title(f"UR5 from q = 0 to q_d, Dahl friction on every joint; H∞ output feedback, "
-                      f"γ = {gamma}, ρ = 200, v̄ = 0.5", fontsize=9)
+    axes[0].set_title(
+        f"UR5 from q = 0 to q_d, Dahl friction on every joint; H∞ output feedback, γ = {gamma}, ρ = 200, v̄ = 0.5",
+        fontsize=9,
+    )
     fig.tight_layout()
     fig.savefig(args.out, dpi=100)
     print(f"wrote {args.out}")

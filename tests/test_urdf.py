@@ -32,9 +32,10 @@ def _available() -> bool:
         return False
 
 
-needs_urdf = pytest.mark.skipif(not _available() and os.environ.get("NLHINF_REQUIRE_URDF") != "1",
-                                reason="nlhinf was built without its URDF part (nlhinf._urdf) or example-robot-data "
-                                       "is missing")
+needs_urdf = pytest.mark.skipif(
+    not _available() and os.environ.get("NLHINF_REQUIRE_URDF") != "1",
+    reason="nlhinf was built without its URDF part (nlhinf._urdf) or example-robot-data is missing",
+)
 
 DATA = Path(__file__).parent / "data"
 TWO_LINK = DATA / "two_link_arm.urdf"
@@ -44,10 +45,18 @@ G = 9.81
 # I inertias about the joint axis through the centres of mass):
 M1, LC1, I1, L1 = 8.0, 0.25, 0.2, 0.5
 M2, LC2, I2 = 2.5, 0.2, 0.05
-HAND = dict(m11=I1 + M1 * LC1**2 + I2 + M2 * (L1**2 + LC2**2), m12=I2 + M2 * LC2**2, m22=I2 + M2 * LC2**2,
-            b=M2 * L1 * LC2, g1=(M1 * LC1 + M2 * L1) * G, g2=M2 * LC2 * G)
+HAND = dict(
+    m11=I1 + M1 * LC1**2 + I2 + M2 * (L1**2 + LC2**2),
+    m12=I2 + M2 * LC2**2,
+    m22=I2 + M2 * LC2**2,
+    b=M2 * L1 * LC2,
+    g1=(M1 * LC1 + M2 * L1) * G,
+    g2=M2 * LC2 * G,
+)
 
-UR5_FRICTION = dict(fv=[2.0, 2.0, 1.5, 0.5, 0.5, 0.5], sigma1=[50.0] * 3 + [20.0] * 3, fc=[5.0, 5.0, 3.0, 1.0, 1.0, 1.0])
+UR5_FRICTION = dict(
+    fv=[2.0, 2.0, 1.5, 0.5, 0.5, 0.5], sigma1=[50.0] * 3 + [20.0] * 3, fc=[5.0, 5.0, 3.0, 1.0, 1.0, 1.0]
+)
 UR5_Q_D = (0.4, -0.6, 0.8, -0.5, 0.4, 0.3)
 PANDA_READY = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
 PANDA_Q_D = tuple(PANDA_READY + np.array([0.3, 0.2, -0.2, 0.3, 0.3, -0.2, 0.3]))
@@ -71,6 +80,7 @@ def rand_states(rng, arm, count):
 
 # ------------------------------------------------------------------ without the optional part
 
+
 def test_missing_extra_says_how_to_install(monkeypatch):
     monkeypatch.setitem(sys.modules, "nlhinf._urdf", None)  # as if nlhinf was built without it
     with pytest.raises(UrdfSupportError) as info:
@@ -83,6 +93,7 @@ def test_missing_extra_says_how_to_install(monkeypatch):
 
 
 # ------------------------------------------------------------ the 2-link URDF vs TwoLinkArm
+
 
 @needs_urdf
 def test_two_link_urdf_matches_the_hand_written_arm():
@@ -124,6 +135,7 @@ def test_two_link_closed_loop_matches_over_20_s():
 
 # ------------------------------------------------------ against Pinocchio's Python bindings
 
+
 @needs_urdf
 @pytest.mark.parametrize("name", ["ur5", "panda"])
 def test_matches_pinocchio_python(name):
@@ -150,10 +162,13 @@ def test_matches_pinocchio_python(name):
         np.testing.assert_allclose(arm.gravity(q), g, rtol=0, atol=1e-12 * np.max(np.abs(g)))
         dg = pin.computeGeneralizedGravityDerivatives(model, data, q)
         np.testing.assert_allclose(arm.gravity_jacobian(q), dg, rtol=0, atol=1e-12 * max(1.0, np.max(np.abs(dg))))
-        assert arm.potential_energy(q) == pytest.approx(pin.computePotentialEnergy(model, data, q), rel=1e-12, abs=1e-12)
+        assert arm.potential_energy(q) == pytest.approx(
+            pin.computePotentialEnergy(model, data, q), rel=1e-12, abs=1e-12
+        )
 
 
 # --------------------------------------------------------------------------------- physics
+
 
 def _mdot(arm, q, v, h=1e-6):
     return (arm.mass(q + h * v) - arm.mass(q - h * v)) / (2 * h)
@@ -174,8 +189,9 @@ def test_skew_symmetry_gradients_and_power_balance(name, tmp_path):
         N = Md - 2.0 * arm.coriolis(q, v)
         assert np.max(np.abs(N + N.T)) <= 1e-7 * max(1.0, np.max(np.abs(Md)))
         eye = np.eye(n)
-        grad_U = np.array([(arm.potential_energy(q + h * eye[i]) - arm.potential_energy(q - h * eye[i])) / (2 * h)
-                           for i in range(n)])
+        grad_U = np.array(
+            [(arm.potential_energy(q + h * eye[i]) - arm.potential_energy(q - h * eye[i])) / (2 * h) for i in range(n)]
+        )
         np.testing.assert_allclose(arm.gravity(q), grad_U, rtol=0, atol=1e-6 * max(1.0, np.max(np.abs(grad_U))))
         dG = np.column_stack([(arm.gravity(q + h * eye[i]) - arm.gravity(q - h * eye[i])) / (2 * h) for i in range(n)])
         np.testing.assert_allclose(arm.gravity_jacobian(q), dG, rtol=0, atol=1e-6 * max(1.0, np.max(np.abs(dG))))
@@ -183,7 +199,7 @@ def test_skew_symmetry_gradients_and_power_balance(name, tmp_path):
         s = rng.uniform(-1, 1, n)
         tau = rng.uniform(-5, 5, n)
         x = np.concatenate([q, v, s])
-        vdot = plant.rhs(np.zeros(n), x, tau, np.zeros(3 * n))[n:2 * n]
+        vdot = plant.rhs(np.zeros(n), x, tau, np.zeros(3 * n))[n : 2 * n]
         dE = v @ arm.mass(q) @ vdot + 0.5 * v @ Md @ v + arm.gravity(q) @ v
         F = 0.7 * v + s
         assert dE == pytest.approx(v @ (tau - F), abs=1e-6 * max(1.0, abs(v @ tau)))
@@ -209,6 +225,7 @@ def test_energy_never_increases_without_torque():
 
 
 # ------------------------------------------------------------ synthesis and closed loop, n > 2
+
 
 @needs_urdf
 def test_ur5_synthesis_and_regulation():
@@ -289,6 +306,7 @@ def test_pd_gravity_on_a_urdf_arm_holds_the_arm():
 
 # ------------------------------------------------------------------------ limits from the URDF
 
+
 def _urdf_limits(path, names):
     root = ET.parse(path).getroot()
     out = {}
@@ -305,8 +323,12 @@ def test_limits_are_the_files(name):
     """Limits read by Pinocchio equal the numbers in the file (read here with ElementTree)."""
     arm = ur5() if name == "ur5" else panda()
     lim = _urdf_limits(arm.path, arm.joint_names)
-    for key, got in (("lower", arm.lower_limit), ("upper", arm.upper_limit), ("effort", arm.effort_limit),
-                     ("velocity", arm.velocity_limit)):
+    for key, got in (
+        ("lower", arm.lower_limit),
+        ("upper", arm.upper_limit),
+        ("effort", arm.effort_limit),
+        ("velocity", arm.velocity_limit),
+    ):
         np.testing.assert_array_equal(got, [entry[key] for entry in lim])
 
 
@@ -330,6 +352,7 @@ def test_a_run_that_leaves_the_joint_limits_raises():
 
 # ----------------------------------------------------------------------------------- errors
 
+
 def _write(tmp_path, name, body):
     path = tmp_path / name
     path.write_text(f'<?xml version="1.0"?>\n<robot name="t">\n{body}\n</robot>\n')
@@ -339,18 +362,29 @@ def _write(tmp_path, name, body):
 def _link(name, mass=1.0, inertia=0.01, com="0 0 -0.2"):
     if mass is None:
         return f'<link name="{name}"/>'
-    return (f'<link name="{name}"><inertial><origin xyz="{com}"/><mass value="{mass}"/>'
-            f'<inertia ixx="{inertia}" ixy="0" ixz="0" iyy="{inertia}" iyz="0" izz="{inertia}"/></inertial></link>')
+    return (
+        f'<link name="{name}"><inertial><origin xyz="{com}"/><mass value="{mass}"/>'
+        f'<inertia ixx="{inertia}" ixy="0" ixz="0" iyy="{inertia}" iyz="0" izz="{inertia}"/></inertial></link>'
+    )
 
 
 def _joint(name, parent, child, kind="revolute", extra='<limit lower="-2" upper="2" effort="10" velocity="3"/>'):
-    return (f'<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
-            f'<origin xyz="0 0 -0.4"/><axis xyz="0 1 0"/>{extra}</joint>')
+    return (
+        f'<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
+        f'<origin xyz="0 0 -0.4"/><axis xyz="0 1 0"/>{extra}</joint>'
+    )
 
 
 def _continuous_arm(tmp_path):
-    body = "\n".join([_link("base", None), _link("a"), _link("b"),
-                      _joint("j1", "base", "a"), _joint("j2", "a", "b", kind="continuous", extra="")])
+    body = "\n".join(
+        [
+            _link("base", None),
+            _link("a"),
+            _link("b"),
+            _joint("j1", "base", "a"),
+            _joint("j2", "a", "b", kind="continuous", extra=""),
+        ]
+    )
     return UrdfArm.from_urdf(_write(tmp_path, "continuous.urdf", body))
 
 
@@ -359,8 +393,15 @@ def test_a_continuous_joint_is_an_angle(tmp_path):
     """A continuous joint (Pinocchio's (cos θ, sin θ)) has coordinate θ: the dynamics equal the
     same arm with a revolute joint, and its limits are ±inf."""
     cont = _continuous_arm(tmp_path)
-    body = "\n".join([_link("base", None), _link("a"), _link("b"), _joint("j1", "base", "a"),
-                      _joint("j2", "a", "b", extra='<limit lower="-100" upper="100" effort="10" velocity="3"/>')])
+    body = "\n".join(
+        [
+            _link("base", None),
+            _link("a"),
+            _link("b"),
+            _joint("j1", "base", "a"),
+            _joint("j2", "a", "b", extra='<limit lower="-100" upper="100" effort="10" velocity="3"/>'),
+        ]
+    )
     rev = UrdfArm.from_urdf(_write(tmp_path, "revolute.urdf", body))
     assert cont.lower_limit[1] == -math.inf and cont.upper_limit[1] == math.inf
     rng = np.random.default_rng(1)
@@ -392,15 +433,30 @@ def test_bad_inputs_are_named(tmp_path):
     assert "no such joint" in raises("locked", path=TWO_LINK, locked={"wrist": 0.0})
     assert "no joint" in raises("joints", path=TWO_LINK, locked={"shoulder": 0.0, "elbow": 0.0})
     assert raises("gravity", path=TWO_LINK, gravity=(0.0, -9.81))
-    floating = _write(tmp_path, "floating.urdf", "\n".join([_link("base", None), _link("a"), _link("b"),
-                                                             _joint("free", "base", "a", kind="floating", extra=""),
-                                                             _joint("j", "a", "b")]))
+    floating = _write(
+        tmp_path,
+        "floating.urdf",
+        "\n".join(
+            [
+                _link("base", None),
+                _link("a"),
+                _link("b"),
+                _joint("free", "base", "a", kind="floating", extra=""),
+                _joint("j", "a", "b"),
+            ]
+        ),
+    )
     message = raises("joints", path=floating)
     assert "free" in message and "revolute, continuous or prismatic" in message
     # locking the floating joint at its neutral configuration leaves a valid 1-joint arm
     assert UrdfArm.from_urdf(floating, joints=["j"]).dof == 1
-    massless = _write(tmp_path, "massless.urdf", "\n".join([_link("base", None), _link("a"), _link("tip", None),
-                                                             _joint("j1", "base", "a"), _joint("j2", "a", "tip")]))
+    massless = _write(
+        tmp_path,
+        "massless.urdf",
+        "\n".join(
+            [_link("base", None), _link("a"), _link("tip", None), _joint("j1", "base", "a"), _joint("j2", "a", "tip")]
+        ),
+    )
     assert "not positive definite" in raises("arm", path=massless)
     with pytest.raises(TypeError):
         UrdfArm.from_urdf(3)
@@ -455,8 +511,13 @@ rho = 200.0
 gamma = 380.0
 v_bar = 0.5
 
-[target]
-q_d = { shoulder_pan_joint = 0.4, shoulder_lift_joint = -0.6, elbow_joint = 0.8, wrist_1_joint = -0.5, wrist_2_joint = 0.4, wrist_3_joint = 0.3 }
+[target.q_d]
+shoulder_pan_joint = 0.4
+shoulder_lift_joint = -0.6
+elbow_joint = 0.8
+wrist_1_joint = -0.5
+wrist_2_joint = 0.4
+wrist_3_joint = 0.3
 
 [initial]
 q = { elbow_joint = 0.1 }
@@ -476,7 +537,8 @@ def test_scenario_with_a_urdf_robot(tmp_path):
     assert s.q_d == UR5_Q_D and s.q0 == (0.0, 0.0, 0.1, 0.0, 0.0, 0.0)
     assert s.plant.torque_limit == (150.0, 150.0, 150.0, 28.0, 28.0, 28.0)
     again = nlhinf.study.scenario.scenario_from_dict(
-        __import__("tomllib").loads(nlhinf.study.scenario.scenario_to_toml(s)))
+        __import__("tomllib").loads(nlhinf.study.scenario.scenario_to_toml(s))
+    )
     assert again.plant.arm.path == s.plant.arm.path and again.plant.friction == s.plant.friction
     assert again.q_d == s.q_d and again.plant.torque_limit == s.plant.torque_limit
 
@@ -489,15 +551,18 @@ def test_scenario_with_a_urdf_robot(tmp_path):
 
 
 @needs_urdf
-@pytest.mark.parametrize("change, message", [
-    ('[friction.wrist_9_joint]\nfv = 1.0', "[friction.wrist_9_joint]"),
-    ('[friction.wrist_1_joint]\nsigma0 = 1.0', "not a parameter of the dahl model"),
-    ('', None),
-])
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        ("[friction.wrist_9_joint]\nfv = 1.0", "[friction.wrist_9_joint]"),
+        ("[friction.wrist_1_joint]\nsigma0 = 1.0", "not a parameter of the dahl model"),
+        ("", None),
+    ],
+)
 def test_scenario_errors_name_the_key(tmp_path, change, message):
     text = UR5_SCENARIO + "\n" + change
     if message is None:  # q_d is required for a URDF arm
-        text = text.replace("[target]\nq_d", "[target]\n# q_d")
+        text = text[: text.index("[target.q_d]")] + text[text.index("[initial]") :]
         message = "[target] q_d: required"
     path = tmp_path / "bad.toml"
     path.write_text(text)
@@ -510,8 +575,9 @@ def test_scenario_errors_name_the_key(tmp_path, change, message):
 def test_scenario_relative_urdf_path_and_bad_robot_keys(tmp_path):
     (tmp_path / "arm.urdf").write_text(TWO_LINK.read_text())
     path = tmp_path / "two.toml"
-    path.write_text('[robot]\nurdf = "arm.urdf"\n\n[friction]\nfv = 1.0\nsigma1 = 1.0\nfc = 1.0\n\n'
-                    '[target]\nq_d = [0.1, 0.3]\n')
+    path.write_text(
+        '[robot]\nurdf = "arm.urdf"\n\n[friction]\nfv = 1.0\nsigma1 = 1.0\nfc = 1.0\n\n[target]\nq_d = [0.1, 0.3]\n'
+    )
     assert nlhinf.load_scenario(path).plant.arm.joint_names == ("shoulder", "elbow")
     path.write_text('[robot]\nurdf = "arm.urdf"\nm11 = 3.0\n\n[target]\nq_d = [0.1, 0.3]\n')
     with pytest.raises(nlhinf.ScenarioError, match=r"\[robot\] m11"):

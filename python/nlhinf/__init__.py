@@ -32,7 +32,8 @@ except PackageNotFoundError:  # a source tree used in place
     __version__ = "0+unknown"
 
 __all__ = [
-    "TwoLinkArm", "UrdfArm", "UrdfSupportError", "JointLimitError", "DahlFriction", "LuGreFriction", "Plant", "PAPER_Q_DESIRED",
+    "TwoLinkArm", "UrdfArm", "UrdfSupportError", "JointLimitError",
+    "DahlFriction", "LuGreFriction", "Plant", "PAPER_Q_DESIRED",
     "Problem", "LinearModel", "linearize", "Design", "GammaSearch", "gamma_iteration", "synthesize", "residuals_of",
     "Controller", "HinfRegulator", "PDGravity",
     "SimulationResult", "simulate", "simulate_batch",

@@ -47,7 +47,7 @@ class Plant(CoreBacked):
         If the joint counts differ or a limit is not > 0.
     """
 
-    arm: TwoLinkArm = field(default_factory=TwoLinkArm)
+    arm: TwoLinkArm | UrdfArm = field(default_factory=TwoLinkArm)
     friction: DahlFriction | LuGreFriction = field(default_factory=DahlFriction)
     torque_limit: tuple | None = None
 
@@ -134,10 +134,12 @@ class Plant(CoreBacked):
         else:
             f = check.positive(factors, "factors")
             table = dict.fromkeys(names, f)
+        arm: TwoLinkArm | UrdfArm
         if isinstance(self.arm, UrdfArm):
             arm = self.arm.with_coefficients({k: v * table[k] for k, v in self.arm.coefficients().items()})
         else:
-            arm = replace(self.arm, **{f.name: getattr(self.arm, f.name) * table[f"arm.{f.name}"] for f in fields(self.arm)})
+            arm = replace(self.arm, **{f.name: getattr(self.arm, f.name) * table[f"arm.{f.name}"]
+                                       for f in fields(self.arm)})
         friction = replace(self.friction, **{
             f.name: tuple(v * table[f"friction.{f.name}[{i}]"] for i, v in enumerate(getattr(self.friction, f.name)))
             for f in fields(self.friction)})

@@ -17,7 +17,7 @@ import math
 import os
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -28,8 +28,9 @@ from ._core_model import CoreBacked
 #: How to get the optional URDF part, for error messages.
 INSTALL_HINT = (
     "install Pinocchio and rebuild nlhinf with its URDF part: in a checkout run `bash scripts/bootstrap.sh urdf` "
-    "(or `pip install pin \"cmeel-urdfdom[build]\" scikit-build-core pybind11 cmake ninja` and then "
-    "`pip install --no-build-isolation -C cmake.define.NLHINF_PINOCCHIO=ON \".[urdf]\"`)")
+    '(or `pip install pin "cmeel-urdfdom[build]" scikit-build-core pybind11 cmake ninja` and then '
+    '`pip install --no-build-isolation -C cmake.define.NLHINF_PINOCCHIO=ON ".[urdf]"`)'
+)
 
 #: Prefix of a path inside the example-robot-data package (``pip install example-robot-data``).
 EXAMPLE_PREFIX = "example-robot-data:"
@@ -56,7 +57,8 @@ def urdf_module():
         raise UrdfSupportError(
             "URDF arms need nlhinf's optional Pinocchio part (the module nlhinf._urdf), which "
             + ("this installation was built without" if missing else f"cannot be loaded here ({_short(reason)})")
-            + f": {INSTALL_HINT}.") from None
+            + f": {INSTALL_HINT}."
+        ) from None
 
 
 def example_robot_path(name_or_path: str) -> str:
@@ -68,12 +70,17 @@ def example_robot_path(name_or_path: str) -> str:
     try:
         root = Path(str(distribution("example-robot-data").locate_file("cmeel.prefix/share/example-robot-data/robots")))
     except PackageNotFoundError:
-        raise UrdfSupportError(f"path={EXAMPLE_PREFIX}{name_or_path}: the example robots come from the package "
-                               "example-robot-data, which is not installed: pip install example-robot-data") from None
+        raise UrdfSupportError(
+            f"path={EXAMPLE_PREFIX}{name_or_path}: the example robots come from the package "
+            "example-robot-data, which is not installed: pip install example-robot-data"
+        ) from None
     target = root / rel
     if not target.is_file():
-        raise ParameterError("path", f"{EXAMPLE_PREFIX}{name_or_path}",
-                             f"no such file in example-robot-data ({root}); short names: {', '.join(EXAMPLE_ROBOTS)}")
+        raise ParameterError(
+            "path",
+            f"{EXAMPLE_PREFIX}{name_or_path}",
+            f"no such file in example-robot-data ({root}); short names: {', '.join(EXAMPLE_ROBOTS)}",
+        )
     return str(target)
 
 
@@ -83,9 +90,11 @@ def resolve_urdf_path(path, base_dir=None) -> str:
     if isinstance(path, Path):
         path = str(path)
     if not isinstance(path, str):
-        raise TypeError(f"path={_short(path)}: must be a str or os.PathLike naming a URDF file, got {type(path).__name__}")
+        raise TypeError(
+            f"path={_short(path)}: must be a str or os.PathLike naming a URDF file, got {type(path).__name__}"
+        )
     if path.startswith(EXAMPLE_PREFIX):
-        return example_robot_path(path[len(EXAMPLE_PREFIX):])
+        return example_robot_path(path[len(EXAMPLE_PREFIX) :])
     p = Path(os.path.expanduser(path))
     if not p.is_absolute():
         p = Path(base_dir or os.getcwd()) / p
@@ -167,6 +176,7 @@ class UrdfArm(CoreBacked):
     """
 
     core_key: ClassVar[str] = "Urdf"
+    _core: ClassVar[Any]  # the C++ arm (set per instance by CoreBacked._attach_core)
     path: str
     joints: tuple | None = None
     gravity_vector: tuple = (0.0, 0.0, -9.81)
@@ -187,7 +197,9 @@ class UrdfArm(CoreBacked):
         object.__setattr__(self, "locked", _locked_pairs(self.locked))
         object.__setattr__(self, "gravity_vector", tuple(check.vector(self.gravity_vector, "gravity", 3).tolist()))
         if self.inertia_scale is not None:
-            object.__setattr__(self, "inertia_scale", tuple(check.array(self.inertia_scale, "inertia_scale").ravel().tolist()))
+            object.__setattr__(
+                self, "inertia_scale", tuple(check.array(self.inertia_scale, "inertia_scale").ravel().tolist())
+            )
         self._attach_core()
         core = self._core
         object.__setattr__(self, "joints", tuple(core.joint_names))
@@ -195,17 +207,21 @@ class UrdfArm(CoreBacked):
             object.__setattr__(self, "inertia_scale", None)
 
     def _make_core(self):
-        return urdf_module().UrdfArm(path=self.path, joints=list(self.joints or ()), locked=list(self.locked),
-                                     gravity=self.gravity_vector,
-                                     inertia_scale=None if self.inertia_scale is None else np.array(self.inertia_scale))
+        return urdf_module().UrdfArm(
+            path=self.path,
+            joints=list(self.joints or ()),
+            locked=list(self.locked),
+            gravity=self.gravity_vector,
+            inertia_scale=None if self.inertia_scale is None else np.array(self.inertia_scale),
+        )
 
     @classmethod
-    def from_urdf(cls, path, joints=None, gravity=(0.0, 0.0, -9.81), locked=None, inertia_scale=None) -> "UrdfArm":
+    def from_urdf(cls, path, joints=None, gravity=(0.0, 0.0, -9.81), locked=None, inertia_scale=None) -> UrdfArm:
         """The arm of a URDF file; see the class for the arguments."""
         return cls(path, joints=joints, gravity_vector=gravity, locked=locked, inertia_scale=inertia_scale)
 
     @classmethod
-    def example(cls, name: str, **kwargs) -> "UrdfArm":
+    def example(cls, name: str, **kwargs) -> UrdfArm:
         """An arm of the example-robot-data package: ``"ur5"`` (6 joints) or ``"panda"`` (7 joints,
         the fingers locked at 0)."""
         if name == "panda":
@@ -226,7 +242,7 @@ class UrdfArm(CoreBacked):
     @property
     def joint_names(self) -> tuple:
         """The arm joints' names, in the order of q."""
-        return self.joints
+        return self.joints or ()
 
     @property
     def lower_limit(self) -> np.ndarray:
@@ -287,16 +303,16 @@ class UrdfArm(CoreBacked):
     def coefficients(self) -> dict[str, float]:
         """The arm's variable coefficients: one inertia scale per joint body (1 = as in the URDF)."""
         scale = self.inertia_scale or (1.0,) * self.dof
-        return {f"arm.inertia_scale[{j}]": s for j, s in zip(self.joints, scale)}
+        return {f"arm.inertia_scale[{j}]": s for j, s in zip(self.joint_names, scale)}
 
-    def with_coefficients(self, values: dict) -> "UrdfArm":
+    def with_coefficients(self, values: dict) -> UrdfArm:
         """This arm with the coefficients of :meth:`coefficients` set to ``values`` (by name)."""
-        scale = tuple(float(values[f"arm.inertia_scale[{j}]"]) for j in self.joints)
+        scale = tuple(float(values[f"arm.inertia_scale[{j}]"]) for j in self.joint_names)
         return replace(self, inertia_scale=scale)
 
     def __repr__(self) -> str:
         extra = "" if not self.locked else f", locked={dict(self.locked)}"
-        return f"UrdfArm({Path(self.path).name!r}, joints={list(self.joints)}{extra})"
+        return f"UrdfArm({Path(self.path).name!r}, joints={list(self.joint_names)}{extra})"
 
 
 def finite_or_none(values) -> tuple | None:

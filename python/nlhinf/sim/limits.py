@@ -53,11 +53,19 @@ def check_initial(plant, q0, v0) -> None:
     lo, hi, vmax = arm.lower_limit, arm.upper_limit, arm.velocity_limit
     for i, name in enumerate(arm.joint_names):
         if not lo[i] <= q0[i] <= hi[i]:
-            raise ParameterError("q0", q0.tolist(), f"joint {name!r} at {q0[i]:.6g} is outside its limits "
-                                                    f"[{lo[i]:.6g}, {hi[i]:.6g}] (or pass joint_limits=\"ignore\")")
+            raise ParameterError(
+                "q0",
+                q0.tolist(),
+                f"joint {name!r} at {q0[i]:.6g} is outside its limits "
+                f'[{lo[i]:.6g}, {hi[i]:.6g}] (or pass joint_limits="ignore")',
+            )
         if abs(v0[i]) > vmax[i]:
-            raise ParameterError("v0", v0.tolist(), f"joint {name!r} at {v0[i]:.6g} exceeds its velocity limit "
-                                                    f"{vmax[i]:.6g} (or pass joint_limits=\"ignore\")")
+            raise ParameterError(
+                "v0",
+                v0.tolist(),
+                f"joint {name!r} at {v0[i]:.6g} exceeds its velocity limit "
+                f'{vmax[i]:.6g} (or pass joint_limits="ignore")',
+            )
 
 
 def first_violation(arm, t, q, v, rows=None):
@@ -84,9 +92,16 @@ def raise_if_violated(arm, result) -> None:
         return
     time, joint, kind, value, limit = found
     what = "left its position range at" if kind == "position" else "exceeded its velocity limit at"
-    raise JointLimitError(f"joint {joint!r} {what} t = {time:.6g} s: {kind} {value:.6g} beyond the URDF limit "
-                          f"{limit:.6g} (the run is in .result; pass joint_limits=\"ignore\" to skip this check)",
-                          time, joint, kind, value, limit, result)
+    raise JointLimitError(
+        f"joint {joint!r} {what} t = {time:.6g} s: {kind} {value:.6g} beyond the URDF limit "
+        f'{limit:.6g} (the run is in .result; pass joint_limits="ignore" to skip this check)',
+        time,
+        joint,
+        kind,
+        value,
+        limit,
+        result,
+    )
 
 
 def batch_violations(result) -> list:

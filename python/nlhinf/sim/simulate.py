@@ -202,8 +202,8 @@ def simulate_batch(plants, controller: Controller, *, horizon: float = 20.0, dt:
     nw = 3 * n
     w = _disturbances(disturbances, runs, steps, dt, nw)
 
-    raw = _module(plants[0]).simulate_batch([p._core for p in plants], controller._core, x0, dt, steps, control_every, w,
-                               state_bound, threads, c0)
+    raw = _module(plants[0]).simulate_batch([p._core for p in plants], controller._core, x0, dt, steps,
+                                            control_every, w, state_bound, threads, c0)
     errors = []
     for i, err in enumerate(raw["errors"]):
         if err is None:

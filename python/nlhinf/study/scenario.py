@@ -297,8 +297,9 @@ def _builtin_plant(robot: dict, fr: dict):
     except ParameterError as exc:
         raise _rerouted("friction", exc) from None
     limit = robot.get("torque_limit")
+    limit = None if limit is None else _number_or_numbers("robot", "torque_limit", limit, n)
     try:
-        return Plant(arm, friction, None if limit is None else _number_or_numbers("robot", "torque_limit", limit, n)), model
+        return Plant(arm, friction, limit), model
     except ParameterError as exc:
         raise _rerouted("robot", exc) from None
 

@@ -24,6 +24,7 @@ Every per-joint key of the other tables ([target] q_d, [initial] q/v/s, [disturb
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 from ..errors import ParameterError, _short
 from ..models.friction import DahlFriction, LuGreFriction
@@ -66,11 +67,15 @@ def joint_values(where: str, value, names: tuple, *, default: float | None = Non
         return tuple(out)
     if isinstance(value, list):
         if len(value) != n:
-            raise _error(where, f"expected a list of {n} numbers (one per joint: {', '.join(names)}) or a table by "
-                                f"joint name, got {_short(value)}")
+            raise _error(
+                where,
+                f"expected a list of {n} numbers (one per joint: {', '.join(names)}) or a table by "
+                f"joint name, got {_short(value)}",
+            )
         return tuple(_number(f"{where}[{i}]", v) for i, v in enumerate(value))
-    raise _error(where, f"expected a list of {n} numbers or a table by joint name, got {type(value).__name__} "
-                        f"{_short(value)}")
+    raise _error(
+        where, f"expected a list of {n} numbers or a table by joint name, got {type(value).__name__} {_short(value)}"
+    )
 
 
 def joint_values_or_number(where: str, value, names: tuple):
@@ -84,8 +89,10 @@ def urdf_plant(robot: dict, friction: dict, base_dir=None) -> Plant:
     """The plant of a ``[robot] urdf`` scenario: the arm, its friction per joint, its limits."""
     for key in robot:
         if key not in ROBOT_KEYS:
-            raise _error(f"[robot] {key[:60]}", f"not a key of a URDF robot; expected one of {', '.join(ROBOT_KEYS)} "
-                                                   "(m11 … g2 are the built-in arm's)")
+            raise _error(
+                f"[robot] {key[:60]}",
+                f"not a key of a URDF robot; expected one of {', '.join(ROBOT_KEYS)} (m11 … g2 are the built-in arm's)",
+            )
     path = robot["urdf"]
     if not isinstance(path, str):
         raise _error("[robot] urdf", f"expected a path (string), got {type(path).__name__} {_short(path)}")
@@ -109,8 +116,9 @@ def urdf_plant(robot: dict, friction: dict, base_dir=None) -> Plant:
     except UrdfSupportError as exc:
         raise _error("[robot] urdf", str(exc)) from None
     except ParameterError as exc:
-        key = {"path": "urdf", "gravity": "gravity"}.get(exc.name, "locked" if exc.name.startswith("locked") else
-                                                         "joints" if exc.name == "joints" else "urdf")
+        key = {"path": "urdf", "gravity": "gravity"}.get(
+            exc.name, "locked" if exc.name.startswith("locked") else "joints" if exc.name == "joints" else "urdf"
+        )
         raise _error(f"[robot] {key}", f"{exc.rule}, got {_short(exc.value)}") from None
     names = arm.joint_names
 
@@ -128,13 +136,18 @@ def urdf_plant(robot: dict, friction: dict, base_dir=None) -> Plant:
             i = names.index(key)
             for k, v in value.items():
                 if k not in keys:
-                    raise _error(f"[friction.{key}] {k[:60]}", f"not a parameter of the {model} model; expected one "
-                                                                  f"of {', '.join(keys)}")
+                    raise _error(
+                        f"[friction.{key}] {k[:60]}",
+                        f"not a parameter of the {model} model; expected one of {', '.join(keys)}",
+                    )
                 values[k][i] = _number(f"[friction.{key}] {k}", v)
             continue
         if key not in keys:
-            raise _error(f"[friction] {key[:60]}", f"not a parameter of the {model} model nor a joint of the arm; "
-                                                      f"expected one of {', '.join(keys)} or a table [friction.<joint>]")
+            raise _error(
+                f"[friction] {key[:60]}",
+                f"not a parameter of the {model} model nor a joint of the arm; "
+                f"expected one of {', '.join(keys)} or a table [friction.<joint>]",
+            )
         per_joint = joint_values_or_number(f"[friction] {key}", value, names)
         if isinstance(per_joint, float):
             per_joint = (per_joint,) * len(names)
@@ -144,13 +157,16 @@ def urdf_plant(robot: dict, friction: dict, base_dir=None) -> Plant:
     for k in keys:
         for i, v in enumerate(values[k]):
             if v is None:
-                raise _error(f"[friction] {k}", f"missing for joint {names[i]!r}: give {k} = <float> for every joint, a "
-                                                f"list of {len(names)}, or [friction.{names[i]}] {k}")
+                raise _error(
+                    f"[friction] {k}",
+                    f"missing for joint {names[i]!r}: give {k} = <float> for every joint, a "
+                    f"list of {len(names)}, or [friction.{names[i]}] {k}",
+                )
     try:
         fr = (DahlFriction if model == "dahl" else LuGreFriction)(**{k: tuple(v) for k, v in values.items()})
     except ParameterError as exc:
         raise _error(f"[friction] {exc.name}", f"{exc.rule}, got {_short(exc.value)}") from None
-    limit = robot.get("torque_limit")
+    limit: Any = robot.get("torque_limit")
     if limit == "none":
         limit = float("inf")
     elif isinstance(limit, dict):
@@ -166,20 +182,28 @@ def urdf_plant(robot: dict, friction: dict, base_dir=None) -> Plant:
 def robot_toml(plant: Plant) -> list[str]:
     """The [robot] lines of a URDF plant (for scenario_to_toml)."""
     arm = plant.arm
+    assert isinstance(arm, UrdfArm)
 
     def vec(v):
         return "[" + ", ".join(repr(float(x)) for x in v) + "]"
 
-    lines = ["[robot]", f"urdf = {_toml_str(arm.path)}", "joints = [" + ", ".join(_toml_str(j) for j in arm.joints) + "]",
-             f"gravity = {vec(arm.gravity_vector)}"]
+    lines = [
+        "[robot]",
+        f"urdf = {_toml_str(arm.path)}",
+        "joints = [" + ", ".join(_toml_str(j) for j in arm.joint_names) + "]",
+        f"gravity = {vec(arm.gravity_vector)}",
+    ]
     if arm.locked:
         lines.append("locked = { " + ", ".join(f"{_toml_str(k)} = {float(v)!r}" for k, v in arm.locked) + " }")
     limit = plant.limits
     if all(v == float("inf") for v in limit):
         lines.append('torque_limit = "none"')
     elif any(v == float("inf") for v in limit):
-        lines.append("torque_limit = { " + ", ".join(f"{_toml_str(j)} = {float(v)!r}" for j, v in zip(arm.joints, limit)
-                                                    if v != float("inf")) + " }")
+        lines.append(
+            "torque_limit = { "
+            + ", ".join(f"{_toml_str(j)} = {float(v)!r}" for j, v in zip(arm.joint_names, limit) if v != float("inf"))
+            + " }"
+        )
     else:
         lines.append(f"torque_limit = {vec(limit)}")
     return lines
