@@ -588,3 +588,26 @@ def test_scenario_relative_urdf_path_and_bad_robot_keys(tmp_path):
     path.write_text('[robot]\njoints = ["a"]\n')
     with pytest.raises(nlhinf.ScenarioError, match=r"\[robot\] joints: only for a URDF arm"):
         nlhinf.load_scenario(path)
+
+
+@needs_urdf
+def test_lugre_friction_on_a_urdf_arm():
+    """LuGre friction per joint on the UR5, the regulator designed on the Dahl model (the stiff
+    bristles stay out of the observer, formulation §5): 1 s at a 0.1 ms plant step (the UR5's
+    light wrist makes σ1/M of the bristle damping stiff for a 1 ms explicit step), controller at
+    1 kHz; the run stays bounded and moves towards q_d."""
+    n = 6
+    lugre = nlhinf.LuGreFriction(
+        sigma0=[1e4] * n,
+        sigma1=[100.0] * n,
+        sigma2=UR5_FRICTION["fv"],
+        fc=UR5_FRICTION["fc"],
+        fs=[1.2 * f for f in UR5_FRICTION["fc"]],
+        vs=[0.05] * n,
+    )
+    true = nlhinf.Plant(ur5(), lugre)
+    nominal = nlhinf.Plant(ur5(), nlhinf.DahlFriction(**UR5_FRICTION))
+    reg = nlhinf.HinfRegulator(nlhinf.Problem(nominal, UR5_Q_D, rho=200.0, v_bar=0.5).synthesize(377.0))
+    run = nlhinf.simulate(true, reg, horizon=1.0, dt=1e-4, control_every=10)
+    assert run.friction_state == "z" and run.labels()["s"][0] == "z[shoulder_pan_joint]"
+    assert np.max(np.abs(run.e[-1])) < 0.6 * np.max(np.abs(run.e[0]))
