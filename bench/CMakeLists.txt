@@ -11,7 +11,8 @@ target_link_libraries(bench_core PRIVATE nlhinf::core Threads::Threads)
 add_executable(realtime_loop realtime_loop.cpp)
 target_link_libraries(realtime_loop PRIVATE nlhinf::core)
 
-# The URDF arm's closed-loop step next to Pinocchio's aba (-DNLHINF_PINOCCHIO=ON), and its 1 kHz loop.
+# The URDF arm's closed-loop step next to Pinocchio's aba (-DNLHINF_PINOCCHIO=ON), and its 1 kHz
+# loop (bench_urdf --realtime): one program, as each Pinocchio translation unit is slow to compile.
 if(NLHINF_PINOCCHIO)
   set(_nlhinf_ur5 "${_nlhinf_cmeel_prefix}/share/example-robot-data/robots/ur_description/urdf/ur5_robot.urdf")
   if(NOT EXISTS "${_nlhinf_ur5}")
@@ -20,7 +21,4 @@ if(NLHINF_PINOCCHIO)
   add_executable(bench_urdf bench_urdf.cpp)
   target_link_libraries(bench_urdf PRIVATE nlhinf::pinocchio)
   target_compile_definitions(bench_urdf PRIVATE NLHINF_UR5_URDF="${_nlhinf_ur5}")
-  add_executable(realtime_urdf realtime_urdf.cpp)
-  target_link_libraries(realtime_urdf PRIVATE nlhinf::pinocchio)
-  target_compile_definitions(realtime_urdf PRIVATE NLHINF_UR5_URDF="${_nlhinf_ur5}")
 endif()

@@ -6,7 +6,7 @@ target q_d by the nonlinear H∞ output feedback, with Dahl friction on every jo
 Needs nlhinf's URDF part (``bash scripts/bootstrap.sh urdf``) and example-robot-data. Writes the
 figure (joint positions against q_d, friction states with the observer's estimates, torques) and
 prints the design and the run's numbers. --design-out writes the design for the C++ 1 kHz loop
-(build/cpp/bench/realtime_urdf --design FILE).
+(build/cpp/bench/bench_urdf --realtime --design FILE).
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ FRICTION = nlhinf.DahlFriction(
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="docs/ur5_regulation.png", help="the figure (PNG)")
-    parser.add_argument("--design-out", help="write n, γ, q_d, P, Z for bench/realtime_urdf")
+    parser.add_argument("--design-out", help="write n, γ, q_d, P, Z for build/cpp/bench/bench_urdf --realtime")
     parser.add_argument("--horizon", type=float, default=20.0)
     args = parser.parse_args(argv)
 

@@ -37,8 +37,12 @@ class Plant {
   using JointMat = Mat<dof>;
   using State = Vec<nx>;
   using Disturbance = Vec<nw>;
+  // M⁻¹ in closed form (small fixed sizes), or M's Cholesky factor and solves (run-time sizes,
+  // e.g. URDF arms: two triangular solves per product are cheaper than forming M⁻¹).
+  static constexpr bool closed_form_inverse = dof != Dynamic && dof <= 4;
 
-  // Everything a step writes: the arm's data, M⁻¹ of the last rhs (the regulator reuses it),
+  // Everything a step writes: the arm's data, M⁻¹ (or for run-time sizes its Cholesky factor) of
+  // the last rhs (the regulator reuses it, see solve_mass),
   // the friction's rate and torque, and the integrator's stages.
   struct Data {
     typename ArmT::Data arm;
@@ -72,7 +76,8 @@ class Plant {
   const JointVec& torque_limit() const { return torque_limit_; }
 
   // ẋ for the absolute torque tau (n) at target q_d (n), state x (3n), disturbance w (3n), into
-  // dx (3n); leaves M⁻¹(q_d + e) in d.Minv.
+  // dx (3n); leaves M⁻¹(q_d + e) in d.Minv (run-time sizes: its Cholesky factor in d.llt; use
+  // solve_mass for M⁻¹ b).
   template <class X, class DX>
   void rhs(Data& d, const JointVec& q_d, const Eigen::MatrixBase<X>& x, const JointVec& tau, const Disturbance& w,
            Eigen::MatrixBase<DX>& dx) const {
@@ -87,7 +92,8 @@ class Plant {
     d.rhs_torque -= d.F;
     invert_mass(d, arm_.mass(d.arm, d.q));
     dx.template segment<dof>(0, n) = v;
-    dx.template segment<dof>(n, n).noalias() = d.Minv * d.rhs_torque;
+    auto dv = dx.template segment<dof>(n, n);
+    solve_mass(d, d.rhs_torque, dv);
     dx.template segment<dof>(2 * n, n) = d.s_dot;
   }
 
@@ -138,9 +144,29 @@ class Plant {
       if (corrected) {
         d.q.noalias() = q_d + x.template segment<dof>(0, n);
         invert_mass(d, arm_.mass(d.arm, d.q));
-        x.template segment<dof>(n, n).noalias() += d.Minv * d.F;
+        if constexpr (closed_form_inverse) {
+          x.template segment<dof>(n, n).noalias() += d.Minv * d.F;
+        } else {
+          d.llt.solveInPlace(d.F);
+          x.template segment<dof>(n, n) += d.F;
+        }
       }
     }
+  }
+
+  // x = M⁻¹ b for the M of the last rhs (or step correction). x must not alias b.
+  template <class B, class X>
+  void solve_mass(Data& d, const Eigen::MatrixBase<B>& b, Eigen::MatrixBase<X>& x) const {
+    if constexpr (closed_form_inverse) {
+      x.noalias() = d.Minv * b;
+    } else {
+      x = b;
+      d.llt.solveInPlace(x);
+    }
+  }
+  template <class B, class X>
+  void solve_mass(Data& d, const Eigen::MatrixBase<B>& b, Eigen::MatrixBase<X>&& x) const {
+    solve_mass(d, b, x);
   }
 
   // Above this decay rate · dt a friction state is advanced by the exponential update. RK4's
@@ -176,12 +202,10 @@ class Plant {
   static JointVec no_limit(int n) { return JointVec::Constant(n, std::numeric_limits<double>::infinity()); }
 
   void invert_mass(Data& d, const JointMat& M) const {
-    if constexpr (dof != Dynamic && dof <= 4) {
+    if constexpr (closed_form_inverse) {
       d.Minv = M.inverse();  // fixed-size closed form
     } else {
-      d.llt.compute(M);
-      d.Minv.setIdentity();
-      d.llt.solveInPlace(d.Minv);
+      d.llt.compute(M);  // M⁻¹ b by solve_mass
     }
   }
 

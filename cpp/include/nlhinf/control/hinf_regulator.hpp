@@ -34,13 +34,13 @@ class HinfRegulator {
 
   struct Data {
     State xi, s;
-    JointVec tau, Minv_sv, innovation, w;
+    JointVec tau, Minv_sv, innovation, w, scratch;
     typename PlantT::Data plant;
     typename PlantT::Disturbance no_disturbance;
     Rk4<nx> rk4;
     explicit Data(const HinfRegulator& r)
         : xi(State::Zero(r.state_size())), s(r.state_size()), tau(r.nv()), Minv_sv(r.nv()), innovation(r.nv()),
-          w(r.nv()), plant(r.nominal_.createData()),
+          w(r.nv()), scratch(r.nv()), plant(r.nominal_.createData()),
           no_disturbance(PlantT::Disturbance::Zero(r.state_size())), rk4(r.state_size()) {}
   };
 
@@ -74,21 +74,38 @@ class HinfRegulator {
   void rhs(Data& d, const State& xi, const JointVec& y, Eigen::MatrixBase<DX>& dxi, JointVec* u = nullptr) const {
     const int n = nv();
     nominal_.rhs(d.plant, q_d_, xi, tau_eq_, d.no_disturbance, dxi);  // f1(ξ) + f2(ξ), leaves M⁻¹(q_d + ê)
-    const auto& Minv = d.plant.Minv;
     d.s.noalias() = P_ * xi;
-    d.Minv_sv.noalias() = Minv * d.s.template segment<dof>(n, n);
-    if (u != nullptr) *u = -d.Minv_sv;
     auto dv = dxi.template segment<dof>(n, n);
     auto ds = dxi.template segment<dof>(2 * n, n);
-    if constexpr (!PlantT::Friction::w2_enters_torque) {
-      dv.noalias() += (inv_gamma2_ - 1.0) * (Minv * d.Minv_sv);
-      ds += inv_gamma2_ * d.s.template segment<dof>(2 * n, n);
-    } else {
-      const auto& D = nominal_.friction().w2_torque();
-      d.w = d.s.template segment<dof>(2 * n, n) - D.cwiseProduct(d.Minv_sv);
-      d.innovation = (inv_gamma2_ - 1.0) * d.Minv_sv - inv_gamma2_ * D.cwiseProduct(d.w);  // scratch
-      dv.noalias() += Minv * d.innovation;
-      ds += inv_gamma2_ * d.w;
+    if constexpr (PlantT::closed_form_inverse) {
+      const auto& Minv = d.plant.Minv;
+      d.Minv_sv.noalias() = Minv * d.s.template segment<dof>(n, n);
+      if (u != nullptr) *u = -d.Minv_sv;
+      if constexpr (!PlantT::Friction::w2_enters_torque) {
+        dv.noalias() += (inv_gamma2_ - 1.0) * (Minv * d.Minv_sv);
+        ds += inv_gamma2_ * d.s.template segment<dof>(2 * n, n);
+      } else {
+        const auto& D = nominal_.friction().w2_torque();
+        d.w = d.s.template segment<dof>(2 * n, n) - D.cwiseProduct(d.Minv_sv);
+        d.innovation = (inv_gamma2_ - 1.0) * d.Minv_sv - inv_gamma2_ * D.cwiseProduct(d.w);  // scratch
+        dv.noalias() += Minv * d.innovation;
+        ds += inv_gamma2_ * d.w;
+      }
+    } else {  // run-time sizes: M⁻¹ b by Cholesky solves (the same terms)
+      nominal_.solve_mass(d.plant, d.s.template segment<dof>(n, n), d.Minv_sv);
+      if (u != nullptr) *u = -d.Minv_sv;
+      if constexpr (!PlantT::Friction::w2_enters_torque) {
+        nominal_.solve_mass(d.plant, d.Minv_sv, d.scratch);  // M⁻¹ M⁻¹ s_v
+        dv += (inv_gamma2_ - 1.0) * d.scratch;
+        ds += inv_gamma2_ * d.s.template segment<dof>(2 * n, n);
+      } else {
+        const auto& D = nominal_.friction().w2_torque();
+        d.w = d.s.template segment<dof>(2 * n, n) - D.cwiseProduct(d.Minv_sv);
+        d.scratch = (inv_gamma2_ - 1.0) * d.Minv_sv - inv_gamma2_ * D.cwiseProduct(d.w);
+        nominal_.solve_mass(d.plant, d.scratch, d.innovation);
+        dv += d.innovation;
+        ds += inv_gamma2_ * d.w;
+      }
     }
     d.innovation = y - q_d_ - xi.template segment<dof>(0, n);  // y − q_d − h2(ξ)
     dxi.noalias() += Z_.leftCols(n) * d.innovation;             // Z C2ᵀ (…), C2 = [I 0 0]

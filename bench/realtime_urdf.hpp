@@ -2,7 +2,9 @@
 // (or any URDF), Pinocchio's dynamics in the C++ core, the H∞ regulator (or PD + gravity) stepped
 // once per tick against a simulated arm standing in for the robot.
 //
-//   realtime_urdf [--seconds 2] [--rate 1000] [--design ur5_design.txt] [--urdf arm.urdf]
+//   bench_urdf --realtime [--seconds 2] [--rate 1000] [--design ur5_design.txt] [--urdf arm.urdf]
+//
+// (a mode of bench_urdf, so that one Pinocchio translation unit fewer is compiled)
 //
 // The design file (written by examples/ur5_regulation.py --design-out FILE) holds, separated by
 // white space: n, γ, q_d (n numbers), P (3n × 3n, row by row), Z (3n × 3n); the plant's Dahl
@@ -12,6 +14,8 @@
 // apply τ (here: one RK4 step of the simulated arm), sleep_until(t_{k+1}). Nothing in the loop
 // allocates, locks or does I/O (the controller and plant data are made before it). It reports the
 // wake-up latency, the compute time of the controller step and of the whole tick, and overruns.
+#pragma once
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -27,7 +31,7 @@
 #include "nlhinf/arm/pinocchio_urdf.hpp"
 #include "nlhinf/nlhinf.hpp"
 
-namespace {
+namespace realtime {
 
 using namespace nlhinf;
 using Arm = PinocchioArm;
@@ -63,20 +67,19 @@ double percentile(std::vector<double> v, double p) {
   return v[static_cast<std::size_t>(p * static_cast<double>(v.size() - 1))];
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+inline int main(int argc, char** argv) {
   using Clock = std::chrono::steady_clock;
   double seconds = 2.0, rate = 1000.0;
   const char* design_path = nullptr;
   std::string urdf = NLHINF_UR5_URDF;
   for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--realtime") == 0) continue;
     if (std::strcmp(argv[i], "--seconds") == 0 && i + 1 < argc) seconds = std::atof(argv[++i]);
     else if (std::strcmp(argv[i], "--rate") == 0 && i + 1 < argc) rate = std::atof(argv[++i]);
     else if (std::strcmp(argv[i], "--design") == 0 && i + 1 < argc) design_path = argv[++i];
     else if (std::strcmp(argv[i], "--urdf") == 0 && i + 1 < argc) urdf = argv[++i];
     else {
-      std::fprintf(stderr, "usage: realtime_urdf [--seconds S] [--rate HZ] [--design FILE] [--urdf FILE]\n");
+      std::fprintf(stderr, "usage: bench_urdf --realtime [--seconds S] [--rate HZ] [--design FILE] [--urdf FILE]\n");
       return 2;
     }
   }
@@ -151,7 +154,9 @@ int main(int argc, char** argv) {
     std::printf("overruns: %ld;  max |q - q_d| at the end: %.4g rad\n", overruns, x.head(n).cwiseAbs().maxCoeff());
     return 0;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "realtime_urdf: %s\n", e.what());
+    std::fprintf(stderr, "bench_urdf --realtime: %s\n", e.what());
     return 1;
   }
 }
+
+}  // namespace realtime
