@@ -63,10 +63,10 @@ int main(int argc, char** argv) {
   const Eigen::VectorXd ones = Eigen::VectorXd::Ones(n);
   const P plant(arm, Dahl(2.0 * ones, 50.0 * ones, 5.0 * ones));
   const Eigen::VectorXd q_d = Eigen::VectorXd::LinSpaced(n, 0.4, -0.3);
-  // A regulator of the right shape: any symmetric P, Z (the step's cost does not depend on them).
-  Eigen::MatrixXd A = Eigen::MatrixXd::Random(3 * n, 3 * n);
-  const Eigen::MatrixXd Pm = A * A.transpose() + Eigen::MatrixXd::Identity(3 * n, 3 * n);
-  const HinfRegulator<P> reg(plant, Pm, 0.1 * Pm, 100.0, q_d);
+  // A regulator of the right shape with small gains, so that the loop below stays finite and away
+  // from denormals (the step's cost does not depend on P, Z otherwise).
+  const Eigen::MatrixXd Pm = 0.1 * Eigen::MatrixXd::Identity(3 * n, 3 * n);
+  const HinfRegulator<P> reg(plant, Pm, Pm, 100.0, q_d);
 
   const pinocchio::Model& model = arm.model();
   pinocchio::Data data(model);
@@ -87,12 +87,16 @@ int main(int argc, char** argv) {
   auto rd = reg.createData();
   Eigen::VectorXd y = q_d;
   const double reg_step = median_ns([&] { g_sink += reg.step(rd, y, 1e-6)[0]; }, calls, repeats);
-  // the closed-loop step as the simulator runs it: controller, then plant (1 kHz)
-  reg.reset(rd, q_d);
-  x.setZero();
-  x.head(n).setConstant(-0.1);
-  Eigen::VectorXd u(n);
+  // the closed-loop step as the simulator runs it: controller, then plant (1 kHz), from a state
+  // set back every 1000 steps (1 s) so the arm keeps moving and stays finite
+  Eigen::VectorXd x_start = Eigen::VectorXd::Zero(3 * n), u(n);
+  x_start.head(n).setConstant(-0.1);
+  long k = 0;
   const double loop = median_ns([&] {
+    if (k++ % 1000 == 0) {
+      x = x_start;
+      reg.reset(rd, q_d);
+    }
     y = q_d + x.head(n);
     u = reg.step(rd, y, 1e-3);
     plant.saturate(u);

@@ -9,7 +9,6 @@ namespace nlhinf_py {
 
 using namespace nlhinf;
 
-
 inline SimulationOptions options(py::handle dt, py::handle steps, py::handle control_every, py::handle state_bound) {
   SimulationOptions opt;
   opt.dt = real_arg(dt, "dt");
