@@ -100,7 +100,7 @@ class HinfRegulator {
   struct Data {
     State xi, k1, k2, k3, k4, stage, arg, out;
     PlantState s;  // (Pξ)_(e,v,s)
-    JointVec tau, tau_c, tau_a, u, du, a, innovation, w, err, excess;  // tau: step()'s result; the rest scratch
+    JointVec tau, tau_c, tau_a, u, du, a, innovation, w, err, excess, scratch;  // tau: step()'s result; the rest scratch
     JointMat K;
     typename PlantT::Data plant;
     typename PlantT::Disturbance no_disturbance;
@@ -108,7 +108,7 @@ class HinfRegulator {
         : xi(State::Zero(r.state_size())), k1(r.state_size()), k2(r.state_size()), k3(r.state_size()),
           k4(r.state_size()), stage(r.state_size()), arg(r.state_size()), out(r.state_size()),
           s(r.plant_states()), tau(r.nv()), tau_c(r.nv()), tau_a(r.nv()), u(r.nv()), du(r.nv()), a(r.nv()), innovation(r.nv()), w(r.nv()), err(r.nv()),
-          excess(r.nv()), K(r.nv(), r.nv()), plant(r.nominal_.createData()),
+          excess(r.nv()), scratch(r.nv()), K(r.nv(), r.nv()), plant(r.nominal_.createData()),
           no_disturbance(PlantT::Disturbance::Zero(r.plant_states())) {}
   };
 
@@ -248,10 +248,19 @@ class HinfRegulator {
     const Eigen::Map<const PlantState> xp(xi.data(), n3);
     Eigen::Map<PlantState> dxp(dxi.data(), n3);
     nominal_.rhs(d.plant, q_d_, xp, tau_eq_, d.no_disturbance, dxp);  // f1 + f2 at τ = G(q_d); M⁻¹(q_d + ê), F(v̂, ŝ)
-    const auto& Minv = d.plant.Minv;
+    const auto& Minv = d.plant.Minv;  // (fixed small sizes; run-time sizes solve with M's factor instead)
+    // dv += M⁻¹ b
+    auto add_minv = [&](auto& dv_, const JointVec& b) {
+      if constexpr (PlantT::closed_form_inverse) {
+        dv_.noalias() += Minv * b;
+      } else {
+        nominal_.solve_mass(d.plant, b, d.scratch);
+        dv_ += d.scratch;
+      }
+    };
     d.s.noalias() = P_pp_ * xp;
     if (integral_) d.s.noalias() += P_ps_ * Eigen::Map<const JointVec>(xi.data() + n3, n);
-    d.a.noalias() = Minv * d.s.template segment<dof>(n, n);
+    nominal_.solve_mass(d.plant, d.s.template segment<dof>(n, n), d.a);
     d.u = -u_gain_.cwiseProduct(d.a);  // (34): u = −W_u⁻² M⁻¹ (Pξ)_v
     // The commanded and the applied torque; du = τ_a − G(q_d) − u (zero unless compensating or clipping).
     d.tau_c = tau_eq_ + d.u;
@@ -263,10 +272,15 @@ class HinfRegulator {
     auto ds = dxp.template segment<dof>(2 * n, n);
     if constexpr (!PlantT::Friction::w2_enters_torque) {
       if (uniform_) {
-        dv.noalias() += (worst_v_[0] - u_gain_[0]) * (Minv * d.a);  // [γ⁻²W_d² − W_u⁻²] M⁻¹M⁻¹ s_v
+        if constexpr (PlantT::closed_form_inverse) {
+          dv.noalias() += (worst_v_[0] - u_gain_[0]) * (Minv * d.a);  // [γ⁻²W_d² − W_u⁻²] M⁻¹M⁻¹ s_v
+        } else {
+          nominal_.solve_mass(d.plant, d.a, d.scratch);
+          dv += (worst_v_[0] - u_gain_[0]) * d.scratch;
+        }
       } else {
         d.w = (worst_v_ - u_gain_).cwiseProduct(d.a);
-        dv.noalias() += Minv * d.w;
+        add_minv(dv, d.w);
       }
       ds += worst_s_.cwiseProduct(d.s.template segment<dof>(2 * n, n));
     } else {
@@ -274,13 +288,13 @@ class HinfRegulator {
       const auto& B = nominal_.friction().w2_rate();
       d.w = B.cwiseProduct(d.s.template segment<dof>(2 * n, n)) - D.cwiseProduct(d.a);
       d.innovation = (worst_v_ - u_gain_).cwiseProduct(d.a) - worst_s_.cwiseProduct(D.cwiseProduct(d.w));  // scratch
-      dv.noalias() += Minv * d.innovation;
+      add_minv(dv, d.innovation);
       ds += worst_s_.cwiseProduct(B.cwiseProduct(d.w));
     }
     if (options_.friction_compensation || clipped) {
       d.du = -d.excess;
       if (options_.friction_compensation) d.du += d.plant.F;
-      dv.noalias() += Minv * d.du;  // g2 (τ_a − G(q_d) − u): the observer sees the applied torque
+      add_minv(dv, d.du);  // g2 (τ_a − G(q_d) − u): the observer sees the applied torque
     }
     d.innovation = y - q_d_ - xp.template segment<dof>(0, n);  // y − q_d − h2(ξ)
     dxp.noalias() += L_ * d.innovation;                        // Z C̃2ᵀ (ỹ − h̃2(ξ)), y-columns
@@ -289,7 +303,12 @@ class HinfRegulator {
       d.err = y - q_d_;
       dsigma = d.err;
       if (clipped && options_.anti_windup) {
-        d.K.noalias() = Minv * P_vs_;  // −∂u/∂σ up to the positive factor W_u⁻² per row
+        if constexpr (PlantT::closed_form_inverse) {
+          d.K.noalias() = Minv * P_vs_;  // −∂u/∂σ up to the positive factor W_u⁻² per row
+        } else {
+          d.K = P_vs_;
+          d.plant.llt.solveInPlace(d.K);
+        }
         for (int j = 0; j < n; ++j) {
           bool freeze = false;
           for (int i = 0; i < n && !freeze; ++i)
