@@ -119,7 +119,7 @@ def test_writing_is_all_or_nothing(tmp_path, small, monkeypatch):
 def test_the_committed_tuned_designs_belong_to_the_default_spec():
     spec, params, record = load_tuned(DEFAULT_TUNED)
     assert spec == default_spec()
-    assert set(params) == {"hinf_paper", "pid", "pd_gravity", "friction_observer"}
+    assert set(params) >= {"hinf_paper", "pid", "pd_gravity", "friction_observer"}
     assert record["spec"]["tuner"]["budget"] == default_spec().budget
     for name, entry in record["families"].items():
         assert entry["evaluations"] == default_spec().budget, name

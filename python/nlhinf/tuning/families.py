@@ -18,7 +18,18 @@ the PID and friction-observer families. The H∞ family of the paper (``hinf_pap
 searches its weights: ρ of z = [u; ρ e], ε of (13)–(14), the leak speed v̄ and γ/γ* (γ* from
 γ-iteration at each candidate).
 
-Adding a family (e.g. the weighted H∞ design) is one definition::
+The weighted H∞ family (``hinf_weighted``, :func:`nlhinf.weighted_regulator`) searches the six
+weights that shape the response, in the ranges of :data:`nlhinf.design.weighted.BOUNDS`:
+W_u, W_e, W_i, W_n, W_f on log scales and W_v linearly on [0, 10] (so that W_v = 0, no velocity
+rows in z, is in the family). Two parameters are fixed because they barely change the closed
+loop (measured on the paper's arm: W_d from 0.1 to 1 changes τ by < 0.02 N m, γ/γ* from 1.2 to 5
+by < 0.015 N m over a 6 s case-2 run): W_d = 1 N m (the paper's unit weight) and γ = 2 γ*.
+The structure is the weighted design's own: ê(0) = y(0) − q_d (initial estimate at the
+measurement), the exact integrator with conditional-integration anti-windup, the actuator
+limit as the regulator's torque limit (its observer driven by the clipped torque), no friction
+compensation (outside the H∞ argument), ε = 0.8 and v̄ = 0.05 rad/s as in the paper.
+
+Adding a family is one definition::
 
     register_family(Family(
         name="hinf_weighted", label="weighted H∞",
@@ -216,6 +227,43 @@ def _describe_hinf(p, c):
     return {**_listed(p), "gamma": float(c.gamma), "gamma_star": float(c.gamma / p["gamma_ratio"])}
 
 
+#: What the weighted H∞ family does not search (see the module docstring).
+WEIGHTED_FIXED = {"torque": 1.0, "gamma_factor": 2.0, "initial_estimate": "measurement",
+                  "friction_compensation": False, "eps": 0.8, "v_bar": 0.05}
+#: γ-iteration tolerance of the weighted family's candidates (γ = 2 γ*: γ* need not be sharper).
+WEIGHTED_RTOL = 1e-3
+
+
+def _weighted_parameters():
+    from ..design.weighted import BOUNDS
+
+    docs = {"u": ("", "W_u: z_u = W_u u (smaller: more gain)"),
+            "e": ("1/rad", "W_e: z_e = W_e (q − q_d)"),
+            "v": ("s/rad", "W_v: z_v = W_v q̇ (damping; 0: no velocity rows), searched linearly"),
+            "i": ("1/(rad s)", "W_i: z_i = W_i ∫(q − q_d) dt (integral action)"),
+            "noise": ("rad", "W_n: y = q + W_n w0 (observer speed against noise)"),
+            "friction": ("", "W_f: friction-state disturbance W_f w2 (speed of the friction estimate)")}
+    return tuple(Parameter(k, *BOUNDS[k], log=(k != "v"), unit=docs[k][0], doc=docs[k][1]) for k in docs)
+
+
+def _build_weighted(p, ctx):
+    from ..design.weighted import weighted_regulator
+
+    f = WEIGHTED_FIXED
+    params = {**p, "torque": f["torque"], "gamma_factor": f["gamma_factor"]}
+    return weighted_regulator(ctx.plant, ctx.q_d, params, initial_estimate=f["initial_estimate"],
+                              friction_compensation=f["friction_compensation"], torque_limit=ctx.torque_limit,
+                              eps=f["eps"], v_bar=f["v_bar"], rtol=WEIGHTED_RTOL)
+
+
+def _describe_weighted(p, c):
+    d = c.design
+    return {**_listed(p), **{k: v for k, v in WEIGHTED_FIXED.items()}, "gamma": float(c.gamma),
+            "gamma_star": float(c.gamma / WEIGHTED_FIXED["gamma_factor"]),
+            "regulator_speed": float(d.regulator_speed), "torque_limit": c.torque_limit.tolist(),
+            "anti_windup": bool(c.anti_windup), "delta": float(d.model.weights.delta)}
+
+
 register_family(Family(
     name="pd_gravity", label="PD + gravity", parameters=(_OMEGA, _ZETA, _TF), build=_build_pd, describe=_describe_pd,
     doc="τ = G(y) + Kp(q_d − y) − Kd v̂, clipped to the actuator limit (nlhinf.PDGravity)."))
@@ -235,3 +283,8 @@ register_family(Family(
     build=_build_hinf, describe=_describe_hinf,
     doc="nlhinf.HinfRegulator of Problem(plant, q_d, ρ, ε, v̄) at γ = ratio·γ*: the paper's unit input "
         "weights, ξ(0) = 0, no torque limit of its own."))
+register_family(Family(
+    name="hinf_weighted", label="H∞ (weighted, integral action)", parameters=_weighted_parameters(),
+    build=_build_weighted, describe=_describe_weighted, fixed=dict(WEIGHTED_FIXED),
+    doc="nlhinf.weighted_regulator: weights W_u, W_e, W_v, W_i on z and W_n, W_f on w searched (W_d = 1, "
+        "γ = 2γ* fixed), integral action, ê(0) = y(0) − q_d, the actuator limit with anti-windup."))

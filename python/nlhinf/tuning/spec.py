@@ -144,7 +144,7 @@ class Spec:
     control_every: int = 1
     budget: int = 600
     tuner_seed: int = 0
-    families: tuple = ("pd_gravity", "pid", "friction_observer", "hinf_paper")
+    families: tuple = ("pd_gravity", "pid", "friction_observer", "hinf_paper", "hinf_weighted")
 
     # --- derived --------------------------------------------------------------------------
     @property

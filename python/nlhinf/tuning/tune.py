@@ -319,8 +319,8 @@ def tune(problem_or_plant=None, spec=None, family="pid", *, budget: int | None =
     spec : Spec, path or None
         The requirements, plants, cases and budget; None: :func:`~nlhinf.tuning.default_spec`.
     family : str or Family
-        ``"pd_gravity"``, ``"pid"``, ``"friction_observer"``, ``"hinf_paper"`` or any registered
-        family (:func:`nlhinf.tuning.register_family`).
+        ``"pd_gravity"``, ``"pid"``, ``"friction_observer"``, ``"hinf_paper"``,
+        ``"hinf_weighted"`` or any registered family (:func:`nlhinf.tuning.register_family`).
     budget, seed : int, optional
         Override the spec's number of closed-loop evaluations (≥ 1) and the optimizer's seed.
     progress : callable, optional
