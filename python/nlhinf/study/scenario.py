@@ -10,7 +10,22 @@ the arm's joint count (2 for the built-in arm):
                    lugre: sigma0, sigma1, sigma2, fc, fs, vs
     [controller]   type = "hinf" (default) or "pd_gravity"
                    pd_gravity: kp, kd (floats or n floats), tf (float or n floats, default 0.01)
-    [design]       rho, gamma, eps, v_bar            the H∞ synthesis weights
+                   hinf: initial_estimate = "zero" (default, the paper's ξ(0) = 0) or "measurement"
+                   (ê(0) = y(0) − q_d); friction_compensation = true/false (default false: add the
+                   observer's F(v̂, ŝ) to τ); anti_windup = true/false (default true: conditional
+                   integration while clipped)
+                   both: torque_limit = a float or n floats [N m] (> 0, inf: none) the controller
+                   clips to (default: [robot] torque_limit)
+    [design]       rho, gamma, eps, v_bar            the H∞ synthesis (ρ of z = [u; ρ e], γ, ε, v̄)
+                   gamma_factor                      instead of gamma: γ = gamma_factor·γ* (≥ 1.001;
+                                                     γ-iteration first)
+    [design.weights]  u, e, v, i, noise, torque, friction (floats or n floats), delta (float):
+                   the weighted design (formulation §10, nlhinf.Weights: W_u, W_e, W_v, W_i on z;
+                   W_n, W_d, W_f on w; δ); keys left out take Weights' defaults (the paper's), e
+                   left out is ρ. With weights and neither gamma nor gamma_factor, γ = 2γ*; the
+                   design is refused when its regulator is too fast for RK4 at the controller
+                   period dt·control_every (as nlhinf.weighted_design). Also written inline:
+                   weights = {u = 0.005, e = 70.0, ...}
     [target]       q_d                               [rad], n floats
     [initial]      q, v, s (friction state; Fd is accepted for Dahl), xi (the controller state)
     [disturbance]  w0, w1, w2                        constant, n floats each
@@ -35,7 +50,9 @@ from ..control.hinf import HinfRegulator
 from ..control.pd_gravity import PDGravity
 from ..design.hinf import checked_gamma
 from ..design.problem import Problem
-from ..errors import ParameterError, _short
+from ..design.weights import FIELDS as WEIGHT_FIELDS
+from ..design.weights import Weights
+from ..errors import ParameterError, RegulatorTooFastError, _short
 from ..models.arm import TwoLinkArm
 from ..models.friction import DahlFriction, LuGreFriction
 from ..models.plant import PAPER_Q_DESIRED, Plant
@@ -65,6 +82,12 @@ class Scenario:
     gamma: float = 350.0
     eps: float = 0.8
     v_bar: float = 0.05
+    weights: Weights | None = None    # the weighted design's weights (None: the paper's, W_e = ρ)
+    gamma_factor: float | None = None  # γ = gamma_factor·γ* instead of gamma
+    initial_estimate: str = "zero"    # hinf: "zero" (ξ(0) = 0) or "measurement"
+    friction_compensation: bool = False
+    anti_windup: bool = True
+    torque_limit: tuple | float | None = None  # the controller's limit (None: the plant's)
     kp: tuple | None = None            # pd_gravity gains
     kd: tuple | None = None
     tf: tuple | float = 0.01
@@ -83,8 +106,33 @@ class Scenario:
     state_bound: float = 1e6
 
     def problem(self) -> Problem:
-        """The H∞ problem of the [design] table on the nominal plant."""
-        return Problem(self.plant, self.q_d, rho=self.rho, eps=self.eps, v_bar=self.v_bar)
+        """The H∞ problem of the [design] table on the nominal plant (with its weights, if any;
+        W_e = ρ unless weights.e is given)."""
+        rho = None if self.weights is not None and self.weights.e is not None else self.rho
+        return Problem(self.plant, self.q_d, rho=rho, eps=self.eps, v_bar=self.v_bar, weights=self.weights)
+
+    def design(self):
+        """The verified H∞ design: at γ = gamma, or at γ = gamma_factor·γ* after γ-iteration. A
+        weighted design whose regulator is too fast for RK4 at the controller period is refused
+        (RegulatorTooFastError), as :func:`nlhinf.weighted_design` does."""
+        from ..design.weighted import RK4_SPEED_LIMIT
+
+        problem = self.problem()
+        if self.gamma_factor is None:
+            design = problem.synthesize(self.gamma)
+        else:
+            search = problem.gamma_iteration()
+            design = search.design(self.gamma_factor * search.gamma_star)
+        if self.weights is not None:
+            period = self.dt * self.control_every
+            speed = design.regulator_speed
+            if speed * period > RK4_SPEED_LIMIT:
+                raise RegulatorTooFastError(
+                    f"the regulator's fastest mode, |λ| = {speed:.4g} 1/s, is too fast for its RK4 step at the "
+                    f"controller period {period:g} s ([simulation] dt·control_every; |λ|·T = {speed * period:.3g} > "
+                    f"{RK4_SPEED_LIMIT:g}): raise [design.weights] noise, lower torque/friction, or shorten dt",
+                    speed, period, RK4_SPEED_LIMIT)
+        return design
 
     def true_plant(self) -> Plant:
         """The simulated plant: the nominal one with the scenario's parameter variation."""
@@ -96,8 +144,10 @@ class Scenario:
         """The scenario's controller on the nominal plant (the H∞ one from ``design`` if given,
         else synthesized at the scenario's γ)."""
         if self.controller == "pd_gravity":
-            return PDGravity(self.plant, self.q_d, kp=self.kp, kd=self.kd, tf=self.tf)
-        return HinfRegulator(design if design is not None else self.problem().synthesize(self.gamma))
+            return PDGravity(self.plant, self.q_d, kp=self.kp, kd=self.kd, tf=self.tf, torque_limit=self.torque_limit)
+        return HinfRegulator(design if design is not None else self.design(), initial_estimate=self.initial_estimate,
+                             friction_compensation=self.friction_compensation, torque_limit=self.torque_limit,
+                             anti_windup=self.anti_windup)
 
 
 def paper_case(number: int) -> Scenario:
@@ -145,6 +195,44 @@ def _number_or_numbers(table: str, key: str, value, size: int):
     return _numbers(table, key, value, size) if isinstance(value, list) else _number(table, key, value)
 
 
+def _boolean(table: str, key: str, value) -> bool:
+    if not isinstance(value, bool):
+        raise ScenarioError(f"{_where(table, key)}: expected true or false, got {type(value).__name__} {_short(value)}")
+    return value
+
+
+def _limit_value(table: str, key: str, value) -> float:
+    """A torque limit: a number > 0, inf meaning none."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ScenarioError(f"{_where(table, key)}: expected a number, got {type(value).__name__} {_short(value)}")
+    try:
+        value = float(value)
+    except OverflowError:
+        value = math.inf
+    if not value > 0:  # also nan
+        raise ScenarioError(f"{_where(table, key)}: must be > 0 (inf: no limit), got {_short(value)}")
+    return value
+
+
+def _weights(value, n: int) -> Weights:
+    """[design.weights] (a table) as Weights; errors name ``[design] weights.<key>``."""
+    where = "[design] weights"
+    if not isinstance(value, dict):
+        raise ScenarioError(f"{where}: expected a table of weights ({', '.join(WEIGHT_FIELDS + ('delta',))}), got "
+                            f"{type(value).__name__} {_short(value)}")
+    kw = {}
+    for key, v in value.items():
+        if key not in WEIGHT_FIELDS + ("delta",):
+            raise ScenarioError(f"{where}.{_short(key)}: unknown key; expected one of "
+                                f"{', '.join(WEIGHT_FIELDS + ('delta',))}")
+        name = f"weights.{key}"
+        kw[key] = _number("design", name, v) if key == "delta" else _number_or_numbers("design", name, v, n)
+    try:
+        return Weights(**kw)
+    except ParameterError as exc:
+        raise _rerouted("design", exc) from None
+
+
 def _choice(table: str, key: str, value, choices: tuple) -> str:
     if value not in choices:
         raise ScenarioError(f"{_where(table, key)}: expected one of {', '.join(map(repr, choices))}, got {_short(value)}")
@@ -155,8 +243,9 @@ _FRICTION_KEYS = {"dahl": ("fv", "sigma1", "fc"), "lugre": ("sigma0", "sigma1", 
 _TABLES = {
     "robot": tuple(f.name for f in fields(TwoLinkArm)) + ("torque_limit",),
     "friction": ("model",) + tuple(dict.fromkeys(_FRICTION_KEYS["dahl"] + _FRICTION_KEYS["lugre"])),
-    "controller": ("type", "kp", "kd", "tf"),
-    "design": ("rho", "gamma", "eps", "v_bar"),
+    "controller": ("type", "kp", "kd", "tf", "initial_estimate", "friction_compensation", "anti_windup",
+                   "torque_limit"),
+    "design": ("rho", "gamma", "gamma_factor", "eps", "v_bar", "weights"),
     "target": ("q_d",),
     "initial": ("q", "v", "s", "Fd", "xi"),
     "disturbance": ("w0", "w1", "w2"),
@@ -212,9 +301,22 @@ def scenario_from_dict(data: dict, name: str = "scenario") -> Scenario:
     base = Scenario(name=name, plant=plant, q0=(0.0,) * n, v0=(0.0,) * n, s0=(0.0,) * n, disturbance=(0.0,) * 3 * n)
     changes: dict = {}
     design = get("design")
-    for key in ("rho", "gamma", "eps", "v_bar"):
+    for key in ("rho", "gamma", "gamma_factor", "eps", "v_bar"):
         if key in design:
             changes[key] = _number("design", key, design[key])
+    if "gamma" in design and "gamma_factor" in design:
+        raise ScenarioError("[design] gamma_factor: give gamma (γ itself) or gamma_factor (γ = gamma_factor·γ*), "
+                            "not both")
+    if "gamma_factor" in design and not 1.001 <= changes["gamma_factor"] <= 1e6:
+        raise ScenarioError(f"[design] gamma_factor: must be in [1.001, 1e6] (γ above γ*), got "
+                            f"{_short(changes['gamma_factor'])}")
+    if "weights" in design:
+        changes["weights"] = _weights(design["weights"], n)
+        if "rho" in design and changes["weights"].e is not None:
+            raise ScenarioError("[design] weights.e: the error weight is given twice: give [design] rho or "
+                                "weights.e, not both")
+        if "gamma" not in design and "gamma_factor" not in design:
+            changes["gamma_factor"] = 2.0
     target = get("target")
     if "q_d" in target:
         changes["q_d"] = _numbers("target", "q_d", target["q_d"], n)
@@ -228,10 +330,29 @@ def scenario_from_dict(data: dict, name: str = "scenario") -> Scenario:
         for key in ("kp", "kd", "tf"):
             if key in ctrl:
                 changes[key] = _number_or_numbers("controller", key, ctrl[key], n)
+        for key in ("initial_estimate", "friction_compensation", "anti_windup"):
+            if key in ctrl:
+                raise ScenarioError(f"{_where('controller', key)}: only for type = \"hinf\"")
     else:
         for key in ("kp", "kd", "tf"):
             if key in ctrl:
                 raise ScenarioError(f"{_where('controller', key)}: only for type = \"pd_gravity\"")
+        if "initial_estimate" in ctrl:
+            changes["initial_estimate"] = _choice("controller", "initial_estimate", ctrl["initial_estimate"],
+                                                  ("zero", "measurement"))
+        for key in ("friction_compensation", "anti_windup"):
+            if key in ctrl:
+                changes[key] = _boolean("controller", key, ctrl[key])
+    if "torque_limit" in ctrl:
+        limit = ctrl["torque_limit"]
+        if isinstance(limit, list):
+            if len(limit) != n:
+                raise ScenarioError(f"[controller] torque_limit: expected a number or a list of {n} numbers, got "
+                                    f"{_short(limit)}")
+            changes["torque_limit"] = tuple(_limit_value("controller", f"torque_limit[{i}]", v)
+                                            for i, v in enumerate(limit))
+        else:
+            changes["torque_limit"] = _limit_value("controller", "torque_limit", limit)
 
     init = get("initial")
     if "s" in init and "Fd" in init:
@@ -285,11 +406,11 @@ def _check_values(s: Scenario) -> int:
         except ParameterError as exc:
             raise _rerouted("target" if exc.name == "q_d" else "controller", exc) from None
     try:
-        s.problem()
+        problem = s.problem()
         checked_gamma(s.gamma)
     except ParameterError as exc:
         raise _rerouted("target" if exc.name == "q_d" else "design", exc) from None
-    return 3 * s.plant.dof
+    return (4 if problem.joint_weights.integral else 3) * s.plant.dof
 
 
 def load_scenario(path) -> Scenario:
@@ -333,13 +454,30 @@ def scenario_to_toml(s: Scenario) -> str:
         lines.append(f"torque_limit = {vec(s.plant.torque_limit)}")
     model = "dahl" if isinstance(friction, DahlFriction) else "lugre"
     lines += ["", "[friction]", f'model = "{model}"'] + [f"{k} = {vec(getattr(friction, k))}" for k in _FRICTION_KEYS[model]]
+    # a value given as one float stays one float (a 1-list would not read back for n joints)
+    def gain(v):
+        return repr(float(v)) if np.ndim(v) == 0 else vec(v)
+
     lines += ["", "[controller]", f'type = "{s.controller}"']
     if s.controller == "pd_gravity":
-        # a gain given as one float stays one float (a 1-list would not read back for n joints)
-        def gain(v):
-            return repr(float(v)) if np.ndim(v) == 0 else vec(v)
         lines += [f"kp = {gain(s.kp)}", f"kd = {gain(s.kd)}", f"tf = {gain(s.tf)}"]
-    lines += ["", "[design]", f"rho = {s.rho!r}", f"gamma = {s.gamma!r}", f"eps = {s.eps!r}", f"v_bar = {s.v_bar!r}"]
+    else:
+        lines += [f'initial_estimate = "{s.initial_estimate}"',
+                  f"friction_compensation = {'true' if s.friction_compensation else 'false'}",
+                  f"anti_windup = {'true' if s.anti_windup else 'false'}"]
+    if s.torque_limit is not None:
+        lines.append(f"torque_limit = {gain(s.torque_limit)}")
+    lines += ["", "[design]"]
+    if s.weights is None or s.weights.e is None:
+        lines.append(f"rho = {s.rho!r}")
+    lines.append(f"gamma = {s.gamma!r}" if s.gamma_factor is None else f"gamma_factor = {s.gamma_factor!r}")
+    lines += [f"eps = {s.eps!r}", f"v_bar = {s.v_bar!r}"]
+    if s.weights is not None:
+        lines += ["", "[design.weights]"]
+        for key in WEIGHT_FIELDS + ("delta",):
+            value = getattr(s.weights, key)
+            if value is not None:
+                lines.append(f"{key} = {gain(value)}")
     lines += ["", "[target]", f"q_d = {vec(s.q_d)}"]
     lines += ["", "[initial]", f"q = {vec(s.q0)}", f"v = {vec(s.v0)}", f"s = {vec(s.s0)}"]
     if s.xi0 is not None:
