@@ -24,7 +24,8 @@ FAST = dict(mc=3, horizon=2.0, mc_horizon=1.0, l2_horizon=1.0)
 def tuned_file(tmp_path_factory):
     """Tuned designs of a quick version of the default spec (budget 6 per family)."""
     spec = replace(default_spec(), budget=6, horizon=2.0)
-    results = [tune(None, spec, name) for name in ("hinf_paper", "pid", "pd_gravity", "friction_observer")]
+    results = [tune(None, spec, name) for name in ("hinf_paper", "hinf_weighted", "pid", "pd_gravity",
+                                                   "friction_observer")]
     path = tmp_path_factory.mktemp("tuned") / "tuned.json"
     path.write_text(json.dumps(tuned_record(results, "test fixture")))
     return path
@@ -50,7 +51,8 @@ def test_compare_writes_its_files(tmp_path, small):
     md = (out / "comparison.md").read_text()
     for _, label in cmp.CONTENDERS:
         assert label in md
-    assert "## Conclusions" in md and "Where an H∞ design is best" in md
+    assert "## Conclusions" in md and "Where H∞ tuned (weighted, integral action) is best" in md
+    assert "## Issue #10's targets" in md and "## Computational cost" in md
     for name in ("cases.png", "cases_first_2s.png", "monte_carlo.png"):
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
@@ -119,7 +121,7 @@ def test_writing_is_all_or_nothing(tmp_path, small, monkeypatch):
 def test_the_committed_tuned_designs_belong_to_the_default_spec():
     spec, params, record = load_tuned(DEFAULT_TUNED)
     assert spec == default_spec()
-    assert set(params) >= {"hinf_paper", "pid", "pd_gravity", "friction_observer"}
+    assert set(params) == {"hinf_paper", "hinf_weighted", "pid", "pd_gravity", "friction_observer"}
     assert record["spec"]["tuner"]["budget"] == default_spec().budget
     for name, entry in record["families"].items():
         assert entry["evaluations"] == default_spec().budget, name
@@ -134,6 +136,87 @@ def test_the_committed_tuned_designs_belong_to_the_default_spec():
             assert (v is None and ev.margins[k] == -math.inf) or ev.margins[k] == pytest.approx(v, rel=1e-9, abs=1e-12)
 
 
+def _ours(result):
+    return next(c for c in result.contenders if c.key == cmp.OURS)
+
+
+def test_issue_targets_read_the_numbers(small):
+    targets = {t["target"]: t for t in cmp.issue_targets(small)}
+    assert len(targets) == 7
+    ours = {name: rows["hinf_weighted"] for name, rows in small.cases.items()}
+    c1 = ours["case 1"]
+    mc = small.monte_carlo
+    expect = {"case 1: 2 % settling time": (c1["settling_time"], 1.5),
+              "case 1: overshoot": (c1["overshoot_pct"], 10.0),
+              "case 1: final error abs(q − q_d)": (c1["final_error"], 1e-4),
+              "case 2 (+5 %): final abs(q − q_d + w0)": (ours["case 2 (+5 %)"]["final_error"], 5e-3),
+              "case 2 (−5 %): final abs(q − q_d + w0)": (ours["case 2 (−5 %)"]["final_error"], 5e-3),
+              "Monte Carlo: worst IAE no worse than the tuned PID's":
+                  (max(mc["hinf_weighted"]["runs"]["iae"]), max(mc["pid"]["runs"]["iae"]))}
+    for name, (value, limit) in expect.items():
+        t = targets[name]
+        assert t["value"] == value and t["limit"] == limit, name
+        assert t["met"] == (value <= limit), name
+        assert t["by"] == (None if t["met"] else value / limit), name
+    mc = targets["Monte Carlo ±20 %: stable runs"]
+    assert mc["value"] == small.monte_carlo["hinf_weighted"]["at_rest_fraction"] and mc["met"] == (mc["value"] == 1.0)
+    # the horizon of the small comparison (2 s) is not the targets' 20 s: the report says so
+    assert "measured at 2 s, not at the target's 20 s" in targets["case 1: overshoot"]["note"]
+    # case 1's final error, recomputed from a plain run of the same controller
+    run = nlhinf.simulate(default_spec().plant, _ours(small).controller, horizon=FAST["horizon"], q0=(0.0, 0.0))
+    assert targets["case 1: final error abs(q − q_d)"]["value"] == pytest.approx(np.max(np.abs(run.q[-1] - [0.1, 0.3])),
+                                                                                 rel=1e-9)
+
+
+def test_the_targets_statement_follows_the_numbers(small):
+    import copy
+
+    from nlhinf.study.compare_report import markdown
+
+    good = copy.copy(small)
+    good.cases = copy.deepcopy(small.cases)
+    good.monte_carlo = copy.deepcopy(small.monte_carlo)
+    good.settings = {**small.settings, "horizon": 20.0}
+    ours = good.cases["case 1"]["hinf_weighted"]
+    ours.update(settling_time=1.2, overshoot_pct=4.0, final_error=5e-5)
+    for name in ("case 2 (+5 %)", "case 2 (−5 %)"):
+        good.cases[name]["hinf_weighted"]["final_error"] = 1e-3
+    mc = good.monte_carlo["hinf_weighted"]
+    mc["at_rest_fraction"] = 1.0
+    mc["runs"]["iae"] = [0.5 * v for v in good.monte_carlo["pid"]["runs"]["iae"]]
+    assert all(t["met"] for t in good.targets())
+    assert all(t["note"] == "" for t in good.targets()[:5])
+    assert "**All 7 of issue #10's targets are met by H∞ tuned (weighted, integral action).**" in markdown(good)
+    ours["overshoot_pct"] = 12.0
+    mc["runs"]["iae"][1] = 2 * max(good.monte_carlo["pid"]["runs"]["iae"])
+    text = markdown(good)
+    assert "meets 5 of issue #10's 7 targets and misses 2:" in text
+    assert "case 1: overshoot 12 % against ≤ 10 % (1.2× the limit)" in text
+    assert "| case 1: overshoot | ≤ 10 % | 12 % | **no** |" in text
+    assert "Monte Carlo: worst IAE no worse than the tuned PID's" in text and "the spec has no IAE requirement" in text
+    assert "the spec requires ≤ 5 %" in text
+
+
+def test_cost_and_where_ours_loses_are_reported(small):
+    from nlhinf.study.compare_report import conclusions
+
+    assert set(small.cost) == {k for k, _ in cmp.CONTENDERS}
+    assert small.cost["hinf_weighted"]["states"] == 8 and small.cost["pd_gravity"]["states"] == 2
+    for k, c in small.cost.items():
+        assert c["design_seconds"] >= 0 and c["case_1_run_seconds"] > 0, k
+    lines = conclusions(small)
+    assert any(line.startswith("Where H∞ tuned (weighted, integral action) loses") for line in lines)
+    assert any(line.startswith("Against the best tuned baseline on each measure") for line in lines)
+    # the Monte Carlo's IAE up to 1 s uses the IAE's own rule: with 1 s runs it is the whole IAE
+    for k, m in small.monte_carlo.items():
+        np.testing.assert_allclose(m["runs"]["iae_first_second"], m["runs"]["iae"], rtol=1e-12, err_msg=k)
+    iae_note = next(t["note"] for t in small.targets() if "IAE" in t["target"])
+    assert "over the first 1 s ours is lower on" in iae_note
+    data = small.summary()
+    assert data["issue_10_targets"] == small.targets() or len(data["issue_10_targets"]) == 7
+    assert set(data["computational_cost"]) == set(small.cost)
+
+
 def test_cli_compare_writes_and_reports(tmp_path, tuned_file, capsys):
     out = tmp_path / "c"
     argv = ["compare", "--tuned", str(tuned_file), "--out", str(out), "--mc", "2", "--horizon", "1",
@@ -141,6 +224,7 @@ def test_cli_compare_writes_and_reports(tmp_path, tuned_file, capsys):
     assert main(argv) == 0
     text = capsys.readouterr().out
     assert "PID tuned" in text and "wrote" in text
+    assert "issue #10's targets for H∞ tuned (weighted, integral action):" in text
     assert (out / "comparison.md").exists() and (out / "comparison.json").exists()
 
 

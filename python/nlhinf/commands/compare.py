@@ -14,14 +14,15 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p = subparsers.add_parser(
         "compare", help="the H∞ designs against tuned PID, PD + gravity and friction observer, honestly",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
-        description="Run the paper's design, the tuned H-infinity design and the tuned baselines on case 1, "
+        description="Run the paper's design, the tuned H-infinity designs (paper's weights; weighted with integral "
+                    "action) and the tuned baselines on case 1, "
                     "case 2 (+5 %% and -5 %%), a seeded Monte Carlo of plants with every coefficient random in "
                     "+-20 %%, the L2 gain from equilibrium and sensor noise. The tuned parameters come from the "
                     "committed nlhinf/tuning/tuned_default.json (written by nlhinf tune --out) unless --tuned or "
                     "--retune is given.")
     p.add_argument("--out", default="results/compare", help="output folder")
     p.add_argument("--tuned", metavar="FILE", help="tuned designs written by nlhinf tune --out (default: the committed ones)")
-    p.add_argument("--retune", action="store_true", help="tune the four families now with the default spec (slow)")
+    p.add_argument("--retune", action="store_true", help="tune the five families now with the default spec (slow)")
     p.add_argument("--budget", type=int, help="tuning budget with --retune (default: the spec's)")
     p.add_argument("--mc", type=int, default=200, help="Monte Carlo plants")
     p.add_argument("--mc-fraction", type=float, default=0.2, help="Monte Carlo coefficient spread (0.2: +-20 %%)")
@@ -35,11 +36,11 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
-    from ..study.compare import compare
+    from ..study.compare import OURS, STAGES, compare
 
     if args.tuned and args.retune:
         raise ParameterError("--tuned", args.tuned, "give either --tuned FILE or --retune, not both")
-    with Progress(7) as progress:
+    with Progress(STAGES) as progress:
         try:
             result = compare(None, tuned=args.tuned, retune=args.retune, budget=args.budget, mc=args.mc,
                              mc_fraction=args.mc_fraction, seed=args.seed, horizon=args.horizon,
@@ -59,5 +60,11 @@ def run(args) -> int:
               f"{result.l2[c.key]['worst']:>10.4g}{result.noise[c.key]:>12.3g}")
     for line in conclusions(result):
         print("- " + line)
+    if any(c.key == OURS for c in result.contenders):
+        targets = result.targets()
+        missed = [t for t in targets if not t["met"]]
+        print(f"issue #10's targets for {next(c.label for c in result.contenders if c.key == OURS)}: "
+              f"{len(targets) - len(missed)} of {len(targets)} met" + ("" if not missed else "; missed: " + "; ".join(
+                  f"{t['target']} ({t['value']:.3g} against {t['limit']:.3g})" for t in missed)))
     print(f"wrote {args.out}/comparison.md, comparison.json, cases.png, cases_first_2s.png, monte_carlo.png")
     return 0

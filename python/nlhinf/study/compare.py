@@ -1,4 +1,4 @@
-"""``nlhinf compare``: the paper's H∞ design, the tuned H∞ design and the tuned baselines (PID,
+"""``nlhinf compare``: the paper's H∞ design, the tuned H∞ designs and the tuned baselines (PID,
 PD + gravity, friction observer + PD) side by side, honestly (issue #10).
 
 Every contender but the paper's design was tuned to the same spec by the same optimizer with the
@@ -21,15 +21,25 @@ contender then runs, on the paper's plant with its 40 N m actuator limit:
   spec's ``noise_rms`` (1e-4 rad, an encoder's scale, formulation §10) from equilibrium over
   ``noise_horizon`` (2 s), as the spec's ``noise_torque`` requirement measures it.
 
+- **computational cost**: the controller's state size, the time to design it (build it from its
+  parameters on the nominal plant: γ-iteration and two Riccati equations for the H∞ designs) and
+  the wall time of one 20 s case-1 closed loop in C++ (best of three, one thread; machine- and
+  load-dependent, reported, never asserted).
+
 Metrics are :func:`nlhinf.analysis.metrics.response_metrics` against the reachable target
 q_d − w0: with the constant sensor bias w0 = 0.1 rad of case 2, no output feedback gets the
 joints closer to q_d than w0 (the floor).
+
+:func:`issue_targets` states, from these numbers, whether the tuned weighted H∞ design
+(``hinf_weighted``) meets issue #10's targets (:data:`TARGETS`); the report says by how much a
+missed one is missed and what the tuning spec asked for instead.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -42,20 +52,30 @@ from ..design.problem import Problem
 from ..errors import ParameterError
 from ..models.plant import Plant
 from ..progress import Progress
+from ..sim.result import SimulationResult
 from ..sim.simulate import simulate_batch
 from ..tuning.families import DesignContext, get_family
 from ..tuning.record import DEFAULT_TUNED, load_tuned
 from ..tuning.spec import SpecError, default_spec
 from ..tuning.tune import equilibrium_state, evaluate, tune
 
-#: The contenders in report order: (key, label). "paper" is the paper's design at γ = 350.
+#: The contenders in report order: (key, label). "paper" is the paper's design at γ = 350; the
+#: others are tuned families (nlhinf.tuning.families) of the same names.
 CONTENDERS = (("paper", "H∞, the paper's design (γ = 350)"), ("hinf_paper", "H∞ tuned (paper's weights)"),
+              ("hinf_weighted", "H∞ tuned (weighted, integral action)"),
               ("pid", "PID tuned"), ("pd_gravity", "PD + gravity tuned"),
               ("friction_observer", "friction observer + PD tuned"))
-HINF_KEYS = ("paper", "hinf_paper")
+HINF_KEYS = ("paper", "hinf_paper", "hinf_weighted")
+#: Ours: the contender issue #10's targets are stated for.
+OURS = "hinf_weighted"
+#: Issue #10's targets for the tuned weighted H∞ design (see :func:`issue_targets`).
+TARGETS = {"settling_time": 1.5, "overshoot_pct": 10.0, "final_error_case_1": 1e-4, "final_error_case_2": 5e-3,
+           "mc_stable_fraction": 1.0, "target_horizon": 20.0}
 RHO = 1.45            # the common z = [u; ρ e]
 L2_AMPLITUDE = 0.05   # as the paper study's L2 experiment
 MC_CHUNK = 50         # Monte Carlo runs per batch (memory)
+IAE_SPLIT = 1.0       # [s] the Monte Carlo also records the IAE up to this time (transient vs tail)
+STAGES = 7            # progress steps of compare() with writing the files
 
 
 @dataclass
@@ -66,6 +86,7 @@ class Contender:
     origin: str
     gains: dict
     verdict: dict = field(default_factory=dict)
+    design_seconds: float = math.nan   # wall time to build it from its parameters
 
 
 @dataclass
@@ -80,6 +101,11 @@ class ComparisonResult:
     noise: dict            # key -> rms torque
     settings: dict
     provenance: dict
+    cost: dict = field(default_factory=dict)   # key -> state size, design and simulation seconds
+
+    def targets(self) -> list:
+        """Issue #10's targets for the tuned weighted design (:func:`issue_targets`)."""
+        return issue_targets(self)
 
     def summary(self) -> dict:
         """JSON-ready numbers (comparison.json)."""
@@ -108,6 +134,8 @@ class ComparisonResult:
             "monte_carlo": mc,
             "l2_from_equilibrium": self.l2,
             "sensor_noise_rms_torque": self.noise,
+            "computational_cost": self.cost,
+            "issue_10_targets": self.targets(),
         })
 
     def write(self, out_dir) -> list[Path]:
@@ -150,7 +178,7 @@ def contenders(tuned=None, *, retune: bool = False, budget: int | None = None, p
         A tuned-designs file written by ``nlhinf tune --out`` (default: the committed
         ``nlhinf/tuning/tuned_default.json``). Ignored with ``retune``.
     retune : bool
-        Tune the four families now with the default spec (slow: about as long as ``nlhinf tune``).
+        Tune the five families now with the default spec (slow: about as long as ``nlhinf tune``).
     budget : int, optional
         The tuning budget when retuning (default: the spec's).
     """
@@ -181,16 +209,20 @@ def contenders(tuned=None, *, retune: bool = False, budget: int | None = None, p
     _paper_plant_check(spec)
     ctx = DesignContext(spec.plant, tuple(spec.q_d))
     out = []
+    start = time.perf_counter()
     paper_design = Problem(spec.plant, spec.q_d).synthesize(350.0)
     paper = HinfRegulator(paper_design)
+    seconds = time.perf_counter() - start
     out.append(Contender("paper", CONTENDERS[0][1], paper,
                          "Problem.paper(): ρ = 1.45, ε = 0.8, v̄ = 0.05 rad/s, γ = 350 (not tuned)",
                          {"rho": 1.45, "eps": 0.8, "v_bar": 0.05, "gamma": 350.0},
-                         _verdict(evaluate(paper, spec).to_dict())))
+                         _verdict(evaluate(paper, spec).to_dict()), seconds))
     for key, label in CONTENDERS[1:]:
         fam = get_family(key)
+        start = time.perf_counter()
         ctrl = fam.make(params[key], ctx)
-        out.append(Contender(key, label, ctrl, origin, fam.gains(params[key], ctrl), verdicts[key]))
+        seconds = time.perf_counter() - start
+        out.append(Contender(key, label, ctrl, origin, fam.gains(params[key], ctrl), verdicts[key], seconds))
     return out, spec, provenance
 
 
@@ -293,7 +325,7 @@ def compare(out_dir=None, *, tuned=None, retune: bool = False, budget: int | Non
         from ..sim.disturbance import steps_for
 
         steps_for(value, dt)
-    progress = progress or Progress(7, enabled=False)
+    progress = progress or Progress(STAGES, enabled=False)
 
     def note(what):
         progress.step(what)
@@ -320,14 +352,19 @@ def compare(out_dir=None, *, tuned=None, retune: bool = False, budget: int | Non
     note(f"Monte Carlo: {mc} plants, every coefficient ±{100 * mc_fraction:g} %")
     plants, used, skipped = monte_carlo_plants(limited, mc, seed, mc_fraction)
     monte = {}
+    n = limited.dof
     for c in people:
         rows = []
         for start in range(0, mc, MC_CHUNK):
             res = simulate_batch(plants[start:start + MC_CHUNK], c.controller, horizon=mc_horizon, dt=dt, q0=q0)
             m = response_metrics(res, q0, band=band)
-            rows += [_metrics_row(m, i, rest) for i in range(res.runs)]
+            # the IAE up to IAE_SPLIT by the IAE's own rectangle rule (case-1 step: w0 = 0, so q − r = e)
+            early = min(int(round(IAE_SPLIT / dt)), res.x.shape[1] - 1)
+            head = np.sum(np.abs(res.x[:, :early, :n]), axis=(1, 2)) * dt
+            rows += [_metrics_row(m, i, rest) | {"iae_first_second": math.inf if res.diverged[i] else float(head[i])}
+                     for i in range(res.runs)]
         arr = {k: np.array([r[k] for r in rows], dtype=float) for k in
-               ("settling_time", "overshoot_pct", "final_error", "iae", "peak_tau")}
+               ("settling_time", "overshoot_pct", "final_error", "iae", "iae_first_second", "peak_tau")}
         bounded = np.array([r["bounded"] for r in rows])
         at_rest = np.array([r["at_rest"] for r in rows])
         settled = np.isfinite(arr["settling_time"])
@@ -372,14 +409,108 @@ def compare(out_dir=None, *, tuned=None, retune: bool = False, budget: int | Non
                              disturbances=[w], controller_state0=equilibrium_state(c.controller))
         noise[c.key] = math.inf if res.diverged[0] else float(np.sqrt(np.mean(res.u[0, :-1] ** 2, axis=0)).max())
 
+    note("computational cost")
+    cost = {}
+    case1 = case_runs[0]
+    for c in people:
+        best = math.inf
+        for _ in range(3):
+            start = time.perf_counter()
+            simulate_batch([case1[1]], c.controller, horizon=horizon, dt=dt, q0=q0, threads=1)
+            best = min(best, time.perf_counter() - start)
+        steps = int(round(horizon / dt))
+        cost[c.key] = {"states": len(c.controller.state_labels), "design_seconds": c.design_seconds,
+                       "case_1_run_seconds": best, "microseconds_per_step": 1e6 * best / steps}
+
     settings = {"horizon": horizon, "mc_horizon": mc_horizon, "l2_horizon": l2_horizon, "dt": dt, "mc": mc,
                 "mc_fraction": mc_fraction, "seed": seed, "mc_seeds_used": [used[0], used[-1]],
                 "mc_seeds_skipped": skipped, "torque_limit": limited.limits.tolist(), "rho": RHO,
                 "l2_amplitude": L2_AMPLITUDE, "noise_rms": noise_rms,
                 "noise_horizon": noise_steps * dt, "q_d": list(spec.q_d), "q0": list(spec.q0),
                 "band": band, "rest_speed": rest, "spec": spec.to_dict()}
-    result = ComparisonResult(people, cases, trajectories, monte, l2, noise, settings, provenance)
+    result = ComparisonResult(people, cases, trajectories, monte, l2, noise, settings, provenance, cost)
     if out_dir is not None:
         note("writing files")
         result.write(out_dir)
     return result
+
+
+# ------------------------------------------------------------------------------ issue #10's targets
+
+def issue_targets(result: ComparisonResult, key: str = OURS) -> list[dict]:
+    """Issue #10's targets for contender ``key`` (default: the tuned weighted H∞ design), from
+    the comparison's numbers.
+
+    The targets: case 1 settling (2 % band) ≤ 1.5 s, overshoot ≤ 10 %, final error ≤ 1e-4 rad;
+    case 2 (+5 % and −5 %) final |q − q_d + w0| ≤ 5e-3 rad; all at the end of a 20 s run (the
+    comparison's ``horizon``; another horizon is stated in ``note``). Monte Carlo (±20 %): every
+    run stable (bounded and at rest: the spec's definition), and the worst IAE no worse than the
+    tuned PID's on the same plants.
+
+    Returns
+    -------
+    list of dict
+        One per target: ``target`` (text), ``limit``, ``value``, ``met`` (bool), ``by`` (how far
+        past the limit, as value/limit for upper limits; None when met), ``unit`` and ``note``.
+    """
+    if key not in {c.key for c in result.contenders}:
+        raise ParameterError("key", key, f"not a contender; known: {[c.key for c in result.contenders]}")
+    t = TARGETS
+    horizon = result.settings["horizon"]
+    at = "" if horizon == t["target_horizon"] else (f"measured at {horizon:g} s, not at the target's "
+                                                     f"{t['target_horizon']:g} s")
+    out = []
+
+    def upper(target, value, limit, unit, note="", case=True):
+        value = math.inf if value is None else float(value)
+        met = bool(value <= limit)
+        out.append({"target": target, "limit": limit, "value": value, "met": met,
+                    "by": None if met else (value / limit if limit > 0 else math.inf), "unit": unit,
+                    "note": "; ".join(x for x in (note, at if case else "") if x)})
+
+    c1 = result.cases["case 1"][key]
+    upper("case 1: 2 % settling time", c1["settling_time"], t["settling_time"], "s")
+    upper("case 1: overshoot", c1["overshoot_pct"], t["overshoot_pct"], "%")
+    upper("case 1: final error abs(q − q_d)", c1["final_error"], t["final_error_case_1"], "rad")
+    for name in ("case 2 (+5 %)", "case 2 (−5 %)"):
+        upper(f"{name}: final abs(q − q_d + w0)", result.cases[name][key]["final_error"], t["final_error_case_2"],
+              "rad")
+    mc = result.monte_carlo[key]
+    n = len(mc["runs"]["at_rest"])
+    value = mc["at_rest_fraction"]
+    met = bool(value >= t["mc_stable_fraction"])
+    out.append({"target": f"Monte Carlo ±{100 * result.settings['mc_fraction']:g} %: stable runs", "limit": 1.0,
+                "value": value, "met": met, "by": None if met else n - int(round(value * n)), "unit": "fraction",
+                "note": (f"{n} plants, {result.settings['mc_horizon']:g} s; stable = bounded and max abs(v) over the "
+                         f"last 10 % at most {result.settings['rest_speed']:g} rad/s"
+                         + ("" if met else f"; {n - int(round(value * n))} runs not stable"))})
+    if "pid" in result.monte_carlo:
+        ours = np.array(mc["runs"]["iae"], dtype=float)
+        pid = np.array(result.monte_carlo["pid"]["runs"]["iae"], dtype=float)
+        worst, worst_pid = float(np.max(ours)), float(np.max(pid))
+        note = (f"IAE = Σ_joints ∫abs(q − q_d) dt over {result.settings['mc_horizon']:g} s; the limit is the "
+                f"tuned PID's worst ({worst_pid:.4g} rad s); ours is worse than the PID's on "
+                f"{int(np.sum(ours > pid))} of {len(ours)} plants")
+        if "iae_first_second" in mc["runs"] and "iae_first_second" in result.monte_carlo["pid"]["runs"]:
+            a = np.array(mc["runs"]["iae_first_second"], dtype=float)
+            b = np.array(result.monte_carlo["pid"]["runs"]["iae_first_second"], dtype=float)
+            note += (f"; over the first {IAE_SPLIT:g} s ours is lower on {int(np.sum(a < b))} of {len(a)} (worst "
+                     f"{np.max(a):.4g} against {np.max(b):.4g} rad s), after it ours adds up to {np.max(ours - a):.4g} "
+                     f"rad s and the PID {np.max(pid - b):.4g}")
+        upper("Monte Carlo: worst IAE no worse than the tuned PID's", worst, worst_pid, "rad s", note=note, case=False)
+    return out
+
+
+def tail_decay_rate(result: SimulationResult, start: float = 5.0) -> float | None:
+    """The measured rate λ [1/s] at which the largest joint error decays from ``start`` to the
+    end of a run, λ = ln(e(start)/e(T))/(T − start), e = max_joint abs(q − q_d + w0) (None if
+    the run is too short or the error is 0 or grows)."""
+    t = result.t
+    if t[-1] <= start + 1.0:
+        return None
+    k = int(np.searchsorted(t, start))
+    err = np.max(np.abs(result.e + result.w[:, :result.e.shape[1]]), axis=1)
+    a, b = float(err[k]), float(err[-1])
+    if not (a > 0 and b > 0 and b < a and math.isfinite(a)):
+        return None
+    return math.log(a / b) / (t[-1] - t[k])

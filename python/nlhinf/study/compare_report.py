@@ -10,10 +10,11 @@ import math
 
 import numpy as np
 
-from .compare import HINF_KEYS
+from .compare import HINF_KEYS, OURS, tail_decay_rate
 
 #: Short names for figure axes.
-SHORT = {"paper": "H∞ paper\n(γ = 350)", "hinf_paper": "H∞ tuned", "pid": "PID", "pd_gravity": "PD + G",
+SHORT = {"paper": "H∞ paper\n(γ = 350)", "hinf_paper": "H∞ tuned\n(paper's w.)",
+         "hinf_weighted": "H∞ tuned\n(weighted)", "pid": "PID", "pd_gravity": "PD + G",
          "friction_observer": "friction obs.\n+ PD"}
 _REQ_TEXT = {"settling_time": "settling time", "overshoot": "overshoot", "peak_torque": "peak torque",
              "final_error": "final error", "stable": "stability", "build": "no design"}
@@ -41,7 +42,8 @@ def _best(values: dict, lower=True):
 
 
 def conclusions(result) -> list[str]:
-    """Plain sentences from the numbers, including where the H∞ designs lose."""
+    """Plain sentences from the numbers: who is best on each measure, and where the tuned
+    weighted H∞ design (ours) loses, to whom and by how much."""
     out = []
     keys = [c.key for c in result.contenders]
     meets = [c.label for c in result.contenders if c.verdict.get("meets_spec")]
@@ -54,12 +56,19 @@ def conclusions(result) -> list[str]:
         measures.append((f"settling in {case}", {k: rows[k]["settling_time"] for k in keys}, True, "s"))
         measures.append((f"overshoot in {case}", {k: rows[k]["overshoot_pct"] for k in keys}, True, "%"))
         measures.append((f"final error to q_d − w0 in {case}", {k: rows[k]["final_error"] for k in keys}, True, "rad"))
+        measures.append((f"IAE in {case}", {k: rows[k]["iae"] for k in keys}, True, "rad s"))
     mc = result.monte_carlo
     measures.append(("Monte Carlo bounded fraction", {k: mc[k]["bounded_fraction"] for k in keys}, False, ""))
     measures.append(("Monte Carlo at-rest fraction", {k: mc[k]["at_rest_fraction"] for k in keys}, False, ""))
     measures.append(("Monte Carlo 95th-percentile settling", {k: mc[k]["settling_p95"] for k in keys}, True, "s"))
+    measures.append(("Monte Carlo worst IAE", {k: float(np.max(mc[k]["runs"]["iae"])) for k in keys}, True, "rad s"))
     measures.append(("worst L2 ratio from equilibrium", {k: result.l2[k]["worst"] for k in keys}, True, ""))
     measures.append(("rms torque from sensor noise", {k: result.noise[k] for k in keys}, True, "N m"))
+    if result.cost:
+        measures.append((f"closed-loop simulation time ({result.settings['horizon']:g} s case 1, C++)",
+                         {k: result.cost[k]["case_1_run_seconds"] for k in keys}, True, "s"))
+        measures.append(("design time", {k: result.cost[k]["design_seconds"] for k in keys}, True, "s"))
+    ours = OURS if OURS in keys else None
     wins, losses = [], []
     for name, values, lower, unit in measures:
         best = _best(values, lower)
@@ -76,10 +85,13 @@ def conclusions(result) -> list[str]:
         if others:
             text += " H∞ designs: " + "; ".join(f"{_label(result, k)} {_fmt(values[k], unit)}" for k in others) + "."
         out.append(text)
-        if any(k in HINF_KEYS for k in tied):
+        if ours is None:
+            continue
+        if ours in tied:
             wins.append(name + (" (tied)" if len(tied) > 1 else ""))
         else:
-            losses.append(name)
+            losses.append(f"{name}: {_fmt(values[ours], unit)} against {_fmt(values[best], unit)} "
+                          f"({_label(result, best)}){_ratio(values[ours], values[best], lower)}")
     case1 = result.cases.get("case 1", {})
     for name in ("worst L2 ratio from equilibrium", "rms torque from sensor noise"):
         values = next(v for n, v, _, _ in measures if n == name)
@@ -87,10 +99,35 @@ def conclusions(result) -> list[str]:
         if best is not None and best in case1 and not math.isfinite(case1[best]["settling_time"]):
             out.append(f"Caution on {name}: {_label(result, best)} is best there because it hardly acts (peak abs(τ) "
                        f"{case1[best]['peak_tau']:.3g} N m in case 1, mostly G(q_d)) — it does not settle case 1 at all.")
-    if losses:
-        out.append("Where the H∞ designs lose (a baseline is better than both): " + "; ".join(losses) + ".")
-    out.append("Where an H∞ design is best: " + ("; ".join(wins) if wins else "nowhere") + ".")
+    baselines = [k for k in ("pid", "pd_gravity", "friction_observer") if k in keys]
+    if ours is not None and baselines:
+        better, worse = [], []
+        for name, values, lower, unit in measures:
+            v = values.get(ours)
+            finite = [values[k] for k in baselines if values.get(k) is not None and math.isfinite(values[k])]
+            if v is None or not finite:
+                continue
+            best_b = min(finite) if lower else max(finite)
+            if (v < best_b) if lower else (v > best_b):
+                better.append(f"{name} ({_fmt(v, unit)} against {_fmt(best_b, unit)})")
+            elif v != best_b:
+                worse.append(f"{name} ({_fmt(v, unit)} against {_fmt(best_b, unit)})")
+        out.append(f"Against the best tuned baseline on each measure, {_label(result, ours)} is better on: "
+                   + ("; ".join(better) if better else "nothing") + "; worse on: "
+                   + ("; ".join(worse) if worse else "nothing") + ".")
+    if ours is not None:
+        label = _label(result, ours)
+        out.append(f"Where {label} loses (another contender is better): "
+                   + ("; ".join(losses) if losses else "nowhere") + ".")
+        out.append(f"Where {label} is best: " + ("; ".join(wins) if wins else "nowhere") + ".")
     return out
+
+
+def _ratio(ours, best, lower) -> str:
+    if ours is None or best is None or not (math.isfinite(ours) and math.isfinite(best)) or best == 0 or ours == 0:
+        return ""
+    r = ours / best if lower else best / ours
+    return f", {r:.3g}×"
 
 
 def _fmt(v, unit) -> str:
@@ -124,6 +161,7 @@ def markdown(result) -> str:
         v = c.verdict
         spec_txt = ("meets it" if v.get("meets_spec") else "misses it") + f"; binding: {_REQ_TEXT.get(v.get('binding'), v.get('binding'))}"
         lines.append(f"| {c.label} | {c.origin} | {_gains(c.gains)} | {spec_txt} |")
+    lines += ["", *targets_markdown(result)]
     lines += ["", f"## Cases ({s['horizon']:g} s; at rest: bounded and max abs(v) over the last 10 % at most "
               f"{s['rest_speed']:g} rad/s)", ""]
     for case, rows in result.cases.items():
@@ -168,10 +206,103 @@ def markdown(result) -> str:
               "|---|" + "---|" * len(result.contenders)]
     for e in experiments:
         lines.append(f"| {e} | " + " | ".join(_num(result.l2[c.key]["experiments"][e]) for c in result.contenders) + " |")
+    if result.cost:
+        lines += ["", "## Computational cost", "",
+                  "Design: the wall time to build the controller from its parameters on the nominal plant (the H∞ "
+                  "designs solve a γ-iteration and two Riccati equations; the baselines compute gains). Run: the wall "
+                  f"time of one {s['horizon']:g} s case-1 closed loop in C++ at dt = {s['dt']:g} s (plant and "
+                  "controller, one thread, best of three); it is the same plant for everyone, so the differences are "
+                  "the controllers'. Machine- and load-dependent: compare the columns, not the absolute numbers.", "",
+                  f"| contender | controller states | design [s] | {s['horizon']:g} s run [ms] | per step [µs] |",
+                  "|---|---|---|---|---|"]
+        for c in result.contenders:
+            k = result.cost[c.key]
+            lines.append(f"| {c.label} | {k['states']} | {_num(k['design_seconds'])} | "
+                         f"{_num(1e3 * k['case_1_run_seconds'])} | {_num(k['microseconds_per_step'])} |")
     lines += ["", "## Conclusions", ""] + [f"- {t}" for t in conclusions(result)]
     lines += ["", "Figures: `cases.png` (trajectories overlaid per case), `monte_carlo.png` (distributions per "
               "controller). Numbers: `comparison.json`.", ""]
     return "\n".join(lines)
+
+
+def _target_value(t) -> str:
+    v, unit = t["value"], t["unit"]
+    if v is None or not math.isfinite(v):
+        return "∞ / not reached"
+    if unit == "rad":
+        return f"{v:.3g} rad"
+    if unit == "fraction":
+        return f"{v:.3f}"
+    return f"{v:.3g} {unit}"
+
+
+def targets_markdown(result) -> list[str]:
+    """The section stating, from the numbers, whether the tuned weighted H∞ design meets issue #10's targets."""
+    if OURS not in {c.key for c in result.contenders}:
+        return []
+    targets = result.targets()
+    label = _label(result, OURS)
+    missed = [t for t in targets if not t["met"]]
+    lines = [f"## Issue #10's targets: {label}", ""]
+    if not missed:
+        lines.append(f"**All {len(targets)} of issue #10's targets are met by {label}.**")
+    else:
+        lines.append(f"**{label} meets {len(targets) - len(missed)} of issue #10's {len(targets)} targets and misses "
+                     f"{len(missed)}:** " + "; ".join(_missed_text(t) for t in missed) + ".")
+    lines += ["", "| target | limit | value | met |", "|---|---|---|---|"]
+    for t in targets:
+        limit = _target_value({"value": t["limit"], "unit": t["unit"]})
+        lines.append(f"| {t['target']} | {'≤ ' if t['unit'] != 'fraction' else ''}{limit} | {_target_value(t)} | "
+                     f"{'yes' if t['met'] else '**no**'} |")
+    notes = [f"{t['target']}: {t['note']}" for t in targets if t["note"]]
+    if notes:
+        lines += [""] + [f"- {n}" for n in notes]
+    why = _why_missed(result, missed)
+    if why:
+        lines += ["", "What the tuning spec asked for instead (every family was tuned to it, and only to it):", ""]
+        lines += [f"- {w}" for w in why]
+    return lines
+
+
+def _missed_text(t) -> str:
+    if t["unit"] == "fraction":
+        return f"{t['target']} {t['value']:.3f} ({t['by']} runs not stable)"
+    return f"{t['target']} {_target_value(t)} against ≤ {_target_value({'value': t['limit'], 'unit': t['unit']})} " \
+           f"({t['by']:.3g}× the limit)"
+
+
+def _why_missed(result, missed) -> list[str]:
+    """What the spec required where a target is missed (facts from the spec, not excuses)."""
+    spec = result.settings.get("spec", {})
+    req = spec.get("requirements", {})
+    horizon = spec.get("simulation", {}).get("horizon")
+    plants = spec.get("plants", {})
+    out = []
+    for t in missed:
+        name = t["target"]
+        if "final" in name:
+            text = (f"{name}: the spec requires a final error ≤ {req.get('final_error', float('nan')):g} rad at "
+                    f"{horizon:g} s on every run, not {t['limit']:g} rad at 20 s; the tuner maximizes the smallest "
+                    "performance margin, so it had no reason to drive the error further down.")
+            case = name.split(":")[0]
+            run = result.trajectories.get(case, {}).get(OURS)
+            rate = tail_decay_rate(run) if run is not None else None
+            if rate is not None:
+                text += (f" Measured: the error decays like e^(−λt) with λ = {rate:.3g} 1/s from 5 s on (time constant "
+                         f"{1 / rate:.3g} s) — a slow closed-loop mode.")
+            out.append(text)
+        elif "IAE" in name:
+            out.append(f"{name}: the spec has no IAE requirement, and its plants are the nominal one and ±"
+                       f"{100 * plants.get('corners', 0):g} % corners, not ±{100 * result.settings['mc_fraction']:g} % "
+                       "random plants.")
+        elif "stable" in name:
+            out.append(f"{name}: the spec's plants are the nominal one and ±{100 * plants.get('corners', 0):g} % "
+                       f"corners; the Monte Carlo draws ±{100 * result.settings['mc_fraction']:g} %.")
+        elif "settling" in name:
+            out.append(f"{name}: the spec requires ≤ {req.get('settling_time', float('nan')):g} s.")
+        elif "overshoot" in name:
+            out.append(f"{name}: the spec requires ≤ {req.get('overshoot', float('nan')):g} %.")
+    return out
 
 
 def _floor_text(r) -> str:
