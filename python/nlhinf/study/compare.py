@@ -23,7 +23,7 @@ contender then runs, on the paper's plant with its 40 N m actuator limit:
 
 - **computational cost**: the controller's state size, the time to design it (build it from its
   parameters on the nominal plant: γ-iteration and two Riccati equations for the H∞ designs) and
-  the wall time of one 20 s case-1 closed loop in C++ (best of three, one thread; machine- and
+  the wall time of one 20 s case-1 closed loop in C++ (best of five, one thread; machine- and
   load-dependent, reported, never asserted).
 
 Metrics are :func:`nlhinf.analysis.metrics.response_metrics` against the reachable target
@@ -414,7 +414,7 @@ def compare(out_dir=None, *, tuned=None, retune: bool = False, budget: int | Non
     case1 = case_runs[0]
     for c in people:
         best = math.inf
-        for _ in range(3):
+        for _ in range(5):
             start = time.perf_counter()
             simulate_batch([case1[1]], c.controller, horizon=horizon, dt=dt, q0=q0, threads=1)
             best = min(best, time.perf_counter() - start)

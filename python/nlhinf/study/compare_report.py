@@ -64,10 +64,9 @@ def conclusions(result) -> list[str]:
     measures.append(("Monte Carlo worst IAE", {k: float(np.max(mc[k]["runs"]["iae"])) for k in keys}, True, "rad s"))
     measures.append(("worst L2 ratio from equilibrium", {k: result.l2[k]["worst"] for k in keys}, True, ""))
     measures.append(("rms torque from sensor noise", {k: result.noise[k] for k in keys}, True, "N m"))
-    if result.cost:
-        measures.append((f"closed-loop simulation time ({result.settings['horizon']:g} s case 1, C++)",
-                         {k: result.cost[k]["case_1_run_seconds"] for k in keys}, True, "s"))
+    if result.cost:  # the run times are too load-dependent to rank (they stay in the table); design time is not
         measures.append(("design time", {k: result.cost[k]["design_seconds"] for k in keys}, True, "s"))
+        measures.append(("controller states", {k: result.cost[k]["states"] for k in keys}, True, ""))
     ours = OURS if OURS in keys else None
     wins, losses = [], []
     for name, values, lower, unit in measures:
@@ -211,7 +210,7 @@ def markdown(result) -> str:
                   "Design: the wall time to build the controller from its parameters on the nominal plant (the H∞ "
                   "designs solve a γ-iteration and two Riccati equations; the baselines compute gains). Run: the wall "
                   f"time of one {s['horizon']:g} s case-1 closed loop in C++ at dt = {s['dt']:g} s (plant and "
-                  "controller, one thread, best of three); it is the same plant for everyone, so the differences are "
+                  "controller, one thread, best of five); it is the same plant for everyone, so the differences are "
                   "the controllers'. Machine- and load-dependent: compare the columns, not the absolute numbers.", "",
                   f"| contender | controller states | design [s] | {s['horizon']:g} s run [ms] | per step [µs] |",
                   "|---|---|---|---|---|"]
