@@ -206,6 +206,10 @@ def test_cost_and_where_ours_loses_are_reported(small):
         assert c["design_seconds"] >= 0 and c["case_1_run_seconds"] > 0, k
     lines = conclusions(small)
     assert any(line.startswith("Where H∞ tuned (weighted, integral action) loses") for line in lines)
+    # the Monte Carlo distributions are ranked too, not only the 95th-percentile settling
+    for measure in ("Monte Carlo median settling", "Monte Carlo 95th-percentile overshoot",
+                    "Monte Carlo 95th-percentile final error"):
+        assert any(measure in line for line in lines), measure
     assert any(line.startswith("Against the best tuned baseline on each measure") for line in lines)
     # the Monte Carlo's IAE up to 1 s uses the IAE's own rule: with 1 s runs it is the whole IAE
     for k, m in small.monte_carlo.items():
@@ -215,6 +219,17 @@ def test_cost_and_where_ours_loses_are_reported(small):
     data = small.summary()
     assert data["issue_10_targets"] == small.targets() or len(data["issue_10_targets"]) == 7
     assert set(data["computational_cost"]) == set(small.cost)
+
+
+def test_a_loss_to_a_numerical_zero_is_not_given_a_ratio():
+    from nlhinf.study.compare_report import _ratio
+
+    # 0.16 mrad against a PID's 5e-17 rad of rounding: a ratio of 3e12 would say nothing
+    assert "numerical zero" in _ratio(1.6e-4, 5e-17, True, "rad") and "×" not in _ratio(1.6e-4, 5e-17, True, "rad")
+    assert _ratio(1.6e-4, 8e-5, True, "rad") == ", 2×"          # a real error keeps its ratio
+    assert _ratio(0.5, 0.25, True, "s") == ", 2×"
+    assert _ratio(1.25, 2.5e-6, True, "N m") == ", 5e+05×"       # only angles have a numerical zero
+    assert _ratio(0.5, 1.0, False, "") == ", 2×"                 # higher is better: best / ours
 
 
 def test_cli_compare_writes_and_reports(tmp_path, tuned_file, capsys):

@@ -60,7 +60,11 @@ def conclusions(result) -> list[str]:
     mc = result.monte_carlo
     measures.append(("Monte Carlo bounded fraction", {k: mc[k]["bounded_fraction"] for k in keys}, False, ""))
     measures.append(("Monte Carlo at-rest fraction", {k: mc[k]["at_rest_fraction"] for k in keys}, False, ""))
+    measures.append(("Monte Carlo median settling", {k: mc[k]["settling_median"] for k in keys}, True, "s"))
     measures.append(("Monte Carlo 95th-percentile settling", {k: mc[k]["settling_p95"] for k in keys}, True, "s"))
+    measures.append(("Monte Carlo 95th-percentile overshoot", {k: mc[k]["overshoot_p95"] for k in keys}, True, "%"))
+    measures.append(("Monte Carlo 95th-percentile final error", {k: mc[k]["final_error_p95"] for k in keys}, True,
+                     "rad"))
     measures.append(("Monte Carlo worst IAE", {k: float(np.max(mc[k]["runs"]["iae"])) for k in keys}, True, "rad s"))
     measures.append(("worst L2 ratio from equilibrium", {k: result.l2[k]["worst"] for k in keys}, True, ""))
     measures.append(("rms torque from sensor noise", {k: result.noise[k] for k in keys}, True, "N m"))
@@ -90,7 +94,7 @@ def conclusions(result) -> list[str]:
             wins.append(name + (" (tied)" if len(tied) > 1 else ""))
         else:
             losses.append(f"{name}: {_fmt(values[ours], unit)} against {_fmt(values[best], unit)} "
-                          f"({_label(result, best)}){_ratio(values[ours], values[best], lower)}")
+                          f"({_label(result, best)}){_ratio(values[ours], values[best], lower, unit)}")
     case1 = result.cases.get("case 1", {})
     for name in ("worst L2 ratio from equilibrium", "rms torque from sensor noise"):
         values = next(v for n, v, _, _ in measures if n == name)
@@ -122,8 +126,17 @@ def conclusions(result) -> list[str]:
     return out
 
 
-def _ratio(ours, best, lower) -> str:
-    if ours is None or best is None or not (math.isfinite(ours) and math.isfinite(best)) or best == 0 or ours == 0:
+#: An angle below this is rounding, not an error: a ratio to it says nothing (the states are ~0.1 rad,
+#: double precision resolves ~1e-17 rad, and no sensor resolves a nanoradian).
+NUMERICAL_ZERO_RAD = 1e-9
+
+
+def _ratio(ours, best, lower, unit="") -> str:
+    if ours is None or best is None or not (math.isfinite(ours) and math.isfinite(best)) or ours == 0:
+        return ""
+    if unit == "rad" and abs(best) < NUMERICAL_ZERO_RAD:
+        return ", which is at numerical zero (below 1 nrad): no meaningful ratio"
+    if best == 0:
         return ""
     r = ours / best if lower else best / ours
     return f", {r:.3g}×"
