@@ -24,8 +24,9 @@ FAST = dict(mc=3, horizon=2.0, mc_horizon=1.0, l2_horizon=1.0)
 def tuned_file(tmp_path_factory):
     """Tuned designs of a quick version of the default spec (budget 6 per family)."""
     spec = replace(default_spec(), budget=6, horizon=2.0)
-    results = [tune(None, spec, name) for name in ("hinf_paper", "hinf_weighted", "pid", "pd_gravity",
-                                                   "friction_observer")]
+    results = [
+        tune(None, spec, name) for name in ("hinf_paper", "hinf_weighted", "pid", "pd_gravity", "friction_observer")
+    ]
     path = tmp_path_factory.mktemp("tuned") / "tuned.json"
     path.write_text(json.dumps(tuned_record(results, "test fixture")))
     return path
@@ -40,8 +41,13 @@ def test_compare_writes_its_files(tmp_path, small):
     out = tmp_path / "cmp"
     written = small.write(out)
     assert sorted(p.name for p in written) == sorted(p.name for p in out.iterdir())
-    assert {p.name for p in out.iterdir()} == {"comparison.md", "comparison.json", "cases.png", "cases_first_2s.png",
-                                               "monte_carlo.png"}
+    assert {p.name for p in out.iterdir()} == {
+        "comparison.md",
+        "comparison.json",
+        "cases.png",
+        "cases_first_2s.png",
+        "monte_carlo.png",
+    }
     data = json.loads((out / "comparison.json").read_text())
     keys = [k for k, _ in cmp.CONTENDERS]
     assert list(data["contenders"]) == keys
@@ -60,8 +66,9 @@ def test_compare_writes_its_files(tmp_path, small):
 def test_a_case_settling_time_matches_a_plain_recomputation(small):
     spec = default_spec()
     for c in small.contenders:
-        run = nlhinf.simulate(spec.plant.varied("+5%"), c.controller, horizon=FAST["horizon"], q0=(0.0, 0.0),
-                              disturbance=np.full(6, 0.1))
+        run = nlhinf.simulate(
+            spec.plant.varied("+5%"), c.controller, horizon=FAST["horizon"], q0=(0.0, 0.0), disturbance=np.full(6, 0.1)
+        )
         target = np.array([0.1, 0.3]) - 0.1
         worst = 0.0
         for j, step in enumerate((0.1, 0.3)):
@@ -77,8 +84,14 @@ def test_an_l2_ratio_by_hand(small):
     c = next(c for c in small.contenders if c.key == "pd_gravity")
     dt, steps = 1e-3, int(FAST["l2_horizon"] / 1e-3)
     w = cmp.l2_disturbances(dt, steps, 2, cmp.L2_AMPLITUDE, 0)["pulse w1"]
-    run = nlhinf.simulate(default_spec().plant, c.controller, horizon=FAST["l2_horizon"], q0=(0.1, 0.3), disturbance=w,
-                          controller_state0=[0.1, 0.3])
+    run = nlhinf.simulate(
+        default_spec().plant,
+        c.controller,
+        horizon=FAST["l2_horizon"],
+        q0=(0.1, 0.3),
+        disturbance=w,
+        controller_state0=[0.1, 0.3],
+    )
     G = np.asarray(nlhinf.TwoLinkArm().gravity(np.array([0.1, 0.3])))
     z2 = np.sum((run.tau[:-1] - G) ** 2) + 1.45**2 * np.sum((run.q[:-1] - [0.1, 0.3]) ** 2)
     assert small.l2["pd_gravity"]["experiments"]["pulse w1"] == pytest.approx(math.sqrt(z2 / np.sum(w**2)), rel=1e-12)
@@ -87,8 +100,9 @@ def test_an_l2_ratio_by_hand(small):
 def test_the_equilibrium_state_is_an_equilibrium(small):
     plant = default_spec().plant
     for c in small.contenders:
-        run = nlhinf.simulate(plant, c.controller, horizon=0.5, q0=(0.1, 0.3),
-                              controller_state0=cmp.equilibrium_state(c.controller))
+        run = nlhinf.simulate(
+            plant, c.controller, horizon=0.5, q0=(0.1, 0.3), controller_state0=cmp.equilibrium_state(c.controller)
+        )
         assert np.max(np.abs(run.u)) < 1e-12, c.key
         assert np.max(np.abs(run.e)) < 1e-12, c.key
 
@@ -146,13 +160,17 @@ def test_issue_targets_read_the_numbers(small):
     ours = {name: rows["hinf_weighted"] for name, rows in small.cases.items()}
     c1 = ours["case 1"]
     mc = small.monte_carlo
-    expect = {"case 1: 2 % settling time": (c1["settling_time"], 1.5),
-              "case 1: overshoot": (c1["overshoot_pct"], 10.0),
-              "case 1: final error abs(q − q_d)": (c1["final_error"], 1e-4),
-              "case 2 (+5 %): final abs(q − q_d + w0)": (ours["case 2 (+5 %)"]["final_error"], 5e-3),
-              "case 2 (−5 %): final abs(q − q_d + w0)": (ours["case 2 (−5 %)"]["final_error"], 5e-3),
-              "Monte Carlo: worst IAE no worse than the tuned PID's":
-                  (max(mc["hinf_weighted"]["runs"]["iae"]), max(mc["pid"]["runs"]["iae"]))}
+    expect = {
+        "case 1: 2 % settling time": (c1["settling_time"], 1.5),
+        "case 1: overshoot": (c1["overshoot_pct"], 10.0),
+        "case 1: final error abs(q − q_d)": (c1["final_error"], 1e-4),
+        "case 2 (+5 %): final abs(q − q_d + w0)": (ours["case 2 (+5 %)"]["final_error"], 5e-3),
+        "case 2 (−5 %): final abs(q − q_d + w0)": (ours["case 2 (−5 %)"]["final_error"], 5e-3),
+        "Monte Carlo: worst IAE no worse than the tuned PID's": (
+            max(mc["hinf_weighted"]["runs"]["iae"]),
+            max(mc["pid"]["runs"]["iae"]),
+        ),
+    }
     for name, (value, limit) in expect.items():
         t = targets[name]
         assert t["value"] == value and t["limit"] == limit, name
@@ -164,8 +182,9 @@ def test_issue_targets_read_the_numbers(small):
     assert "measured at 2 s, not at the target's 20 s" in targets["case 1: overshoot"]["note"]
     # case 1's final error, recomputed from a plain run of the same controller
     run = nlhinf.simulate(default_spec().plant, _ours(small).controller, horizon=FAST["horizon"], q0=(0.0, 0.0))
-    assert targets["case 1: final error abs(q − q_d)"]["value"] == pytest.approx(np.max(np.abs(run.q[-1] - [0.1, 0.3])),
-                                                                                 rel=1e-9)
+    assert targets["case 1: final error abs(q − q_d)"]["value"] == pytest.approx(
+        np.max(np.abs(run.q[-1] - [0.1, 0.3])), rel=1e-9
+    )
 
 
 def test_the_targets_statement_follows_the_numbers(small):
@@ -207,8 +226,11 @@ def test_cost_and_where_ours_loses_are_reported(small):
     lines = conclusions(small)
     assert any(line.startswith("Where H∞ tuned (weighted, integral action) loses") for line in lines)
     # the Monte Carlo distributions are ranked too, not only the 95th-percentile settling
-    for measure in ("Monte Carlo median settling", "Monte Carlo 95th-percentile overshoot",
-                    "Monte Carlo 95th-percentile final error"):
+    for measure in (
+        "Monte Carlo median settling",
+        "Monte Carlo 95th-percentile overshoot",
+        "Monte Carlo 95th-percentile final error",
+    ):
         assert any(measure in line for line in lines), measure
     assert any(line.startswith("Against the best tuned baseline on each measure") for line in lines)
     # the Monte Carlo's IAE up to 1 s uses the IAE's own rule: with 1 s runs it is the whole IAE
@@ -226,16 +248,29 @@ def test_a_loss_to_a_numerical_zero_is_not_given_a_ratio():
 
     # 0.16 mrad against a PID's 5e-17 rad of rounding: a ratio of 3e12 would say nothing
     assert "numerical zero" in _ratio(1.6e-4, 5e-17, True, "rad") and "×" not in _ratio(1.6e-4, 5e-17, True, "rad")
-    assert _ratio(1.6e-4, 8e-5, True, "rad") == ", 2×"          # a real error keeps its ratio
+    assert _ratio(1.6e-4, 8e-5, True, "rad") == ", 2×"  # a real error keeps its ratio
     assert _ratio(0.5, 0.25, True, "s") == ", 2×"
-    assert _ratio(1.25, 2.5e-6, True, "N m") == ", 5e+05×"       # only angles have a numerical zero
-    assert _ratio(0.5, 1.0, False, "") == ", 2×"                 # higher is better: best / ours
+    assert _ratio(1.25, 2.5e-6, True, "N m") == ", 5e+05×"  # only angles have a numerical zero
+    assert _ratio(0.5, 1.0, False, "") == ", 2×"  # higher is better: best / ours
 
 
 def test_cli_compare_writes_and_reports(tmp_path, tuned_file, capsys):
     out = tmp_path / "c"
-    argv = ["compare", "--tuned", str(tuned_file), "--out", str(out), "--mc", "2", "--horizon", "1",
-            "--mc-horizon", "1", "--l2-horizon", "1"]
+    argv = [
+        "compare",
+        "--tuned",
+        str(tuned_file),
+        "--out",
+        str(out),
+        "--mc",
+        "2",
+        "--horizon",
+        "1",
+        "--mc-horizon",
+        "1",
+        "--l2-horizon",
+        "1",
+    ]
     assert main(argv) == 0
     text = capsys.readouterr().out
     assert "PID tuned" in text and "wrote" in text
@@ -243,15 +278,18 @@ def test_cli_compare_writes_and_reports(tmp_path, tuned_file, capsys):
     assert (out / "comparison.md").exists() and (out / "comparison.json").exists()
 
 
-@pytest.mark.parametrize("extra, where", [
-    (["--tuned", "MISSING"], "no such tuned-designs file"),
-    (["--tuned", "X", "--retune"], "--tuned"),
-    (["--mc", "0"], "mc"),
-    (["--horizon", "-1"], "horizon"),
-    (["--horizon", "1.0005"], "horizon"),
-    (["--mc-fraction", "1.5"], "mc_fraction"),
-    (["--seed", "-3"], "seed"),
-])
+@pytest.mark.parametrize(
+    "extra, where",
+    [
+        (["--tuned", "MISSING"], "no such tuned-designs file"),
+        (["--tuned", "X", "--retune"], "--tuned"),
+        (["--mc", "0"], "mc"),
+        (["--horizon", "-1"], "horizon"),
+        (["--horizon", "1.0005"], "horizon"),
+        (["--mc-fraction", "1.5"], "mc_fraction"),
+        (["--seed", "-3"], "seed"),
+    ],
+)
 def test_cli_compare_errors_are_one_line_and_leave_nothing(tmp_path, capsys, extra, where):
     extra = [str(tmp_path / e) if e in ("MISSING", "X") else e for e in extra]
     out = tmp_path / "never"
@@ -263,9 +301,11 @@ def test_cli_compare_errors_are_one_line_and_leave_nothing(tmp_path, capsys, ext
 
 def test_a_tuned_file_that_is_not_one(tmp_path, capsys):
     bad = tmp_path / "bad.json"
-    for text, where in (("{not json", "not JSON"), ('{"format": "other"}', "not a tuned-designs file"),
-                        ('{"format": "nlhinf-tuned/1", "spec_toml": "[tuner]\\nbudget = 0\\n", "families": {}}',
-                         "[tuner] budget")):
+    for text, where in (
+        ("{not json", "not JSON"),
+        ('{"format": "other"}', "not a tuned-designs file"),
+        ('{"format": "nlhinf-tuned/1", "spec_toml": "[tuner]\\nbudget = 0\\n", "families": {}}', "[tuner] budget"),
+    ):
         bad.write_text(text)
         assert main(["compare", "--tuned", str(bad), "--out", str(tmp_path / "o")]) == 2
         assert where in capsys.readouterr().err

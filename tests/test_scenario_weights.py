@@ -93,8 +93,11 @@ def test_per_joint_and_inline_weights_and_defaults(tmp_path):
     s = load_scenario(write(tmp_path, per_joint))
     assert s.weights.e == (21.0, 30.0) and s.weights.u == (0.0033, 0.004)
     np.testing.assert_array_equal(s.problem().joint_weights.e, [21.0, 30.0])
-    inline = ("[robot]\ntorque_limit = 40.0\n[design]\ngamma_factor = 2.0\nweights = {"
-              + ", ".join(f"{k} = {v!r}" for k, v in WEIGHTS.items()) + "}\n")
+    inline = (
+        "[robot]\ntorque_limit = 40.0\n[design]\ngamma_factor = 2.0\nweights = {"
+        + ", ".join(f"{k} = {v!r}" for k, v in WEIGHTS.items())
+        + "}\n"
+    )
     t = load_scenario(write(tmp_path, inline, "inline.toml"))
     assert t.weights == nlhinf.Weights(**WEIGHTS)
     # weights without gamma or gamma_factor: γ = 2 γ*; keys left out are the paper's, e left out is ρ
@@ -112,9 +115,10 @@ def test_per_joint_and_inline_weights_and_defaults(tmp_path):
 
 
 def test_controller_options_act(tmp_path):
-    text = WEIGHTED.replace('initial_estimate = "measurement"',
-                            'initial_estimate = "zero"\nfriction_compensation = true\nanti_windup = false\n'
-                            "torque_limit = [20.0, 10.0]")
+    text = WEIGHTED.replace(
+        'initial_estimate = "measurement"',
+        'initial_estimate = "zero"\nfriction_compensation = true\nanti_windup = false\ntorque_limit = [20.0, 10.0]',
+    )
     s = load_scenario(write(tmp_path, text))
     reg = s.make_controller()
     assert reg.initial_estimate == "zero" and reg.friction_compensation and not reg.anti_windup
@@ -124,11 +128,24 @@ def test_controller_options_act(tmp_path):
     assert np.max(np.abs(r.tau[:, 0])) == 20.0  # the step asks for more: it is clipped there
     np.testing.assert_array_equal(r.controller_state[0], np.zeros(8))
     # no limit at all (inf) in the controller, and a limit for PD + gravity
-    s = load_scenario(write(tmp_path, WEIGHTED.replace("[robot]\ntorque_limit = 40.0\n", "")
-                            .replace('type = "hinf"', 'type = "hinf"\ntorque_limit = inf'), "inf.toml"))
+    s = load_scenario(
+        write(
+            tmp_path,
+            WEIGHTED.replace("[robot]\ntorque_limit = 40.0\n", "").replace(
+                'type = "hinf"', 'type = "hinf"\ntorque_limit = inf'
+            ),
+            "inf.toml",
+        )
+    )
     assert s.torque_limit == math.inf and np.all(np.isinf(s.make_controller().torque_limit))
-    pd = load_scenario(write(tmp_path, '[controller]\ntype = "pd_gravity"\nkp = 500.0\nkd = 50.0\ntorque_limit = 7.5\n'
-                             "[simulation]\nhorizon = 0.2\n", "pd.toml"))
+    pd = load_scenario(
+        write(
+            tmp_path,
+            '[controller]\ntype = "pd_gravity"\nkp = 500.0\nkd = 50.0\ntorque_limit = 7.5\n'
+            "[simulation]\nhorizon = 0.2\n",
+            "pd.toml",
+        )
+    )
     r = run_case(pd).result
     assert np.max(np.abs(r.tau)) == 7.5
 
@@ -140,14 +157,19 @@ def test_integral_action_makes_the_controller_state_4n(tmp_path):
         load_scenario(write(tmp_path, WEIGHTED + "[initial]\nxi = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]\n", "six.toml"))
 
 
-@pytest.mark.parametrize("text", [
-    WEIGHTED,
-    WEIGHTED.replace("gamma_factor = 2.0", "gamma = 60000.0").replace("e = 21.0", "e = [21.0, 25.0]"),
-    WEIGHTED.replace('initial_estimate = "measurement"', 'friction_compensation = true\nanti_windup = false\n'
-                     "torque_limit = [30.0, inf]"),
-    "[design]\nrho = 2.0\ngamma_factor = 1.5\n[design.weights]\ni = 4.0\ndelta = 0.001\n",
-    '[controller]\ntype = "pd_gravity"\nkp = [500.0, 100.0]\nkd = 50.0\ntorque_limit = 9.0\n',
-])
+@pytest.mark.parametrize(
+    "text",
+    [
+        WEIGHTED,
+        WEIGHTED.replace("gamma_factor = 2.0", "gamma = 60000.0").replace("e = 21.0", "e = [21.0, 25.0]"),
+        WEIGHTED.replace(
+            'initial_estimate = "measurement"',
+            "friction_compensation = true\nanti_windup = false\ntorque_limit = [30.0, inf]",
+        ),
+        "[design]\nrho = 2.0\ngamma_factor = 1.5\n[design.weights]\ni = 4.0\ndelta = 0.001\n",
+        '[controller]\ntype = "pd_gravity"\nkp = [500.0, 100.0]\nkd = 50.0\ntorque_limit = 9.0\n',
+    ],
+)
 def test_round_trip(tmp_path, text):
     s = load_scenario(write(tmp_path, text))
     again = load_scenario(write(tmp_path, scenario_to_toml(s), "again.toml"))
@@ -155,30 +177,38 @@ def test_round_trip(tmp_path, text):
     assert scenario_to_toml(again) == scenario_to_toml(s)
 
 
-@pytest.mark.parametrize("text, words", [
-    ("[design.weights]\nnoise = -1.0\n", "[design] weights.noise: must be > 0"),
-    ("[design.weights]\nu = 0.0\n", "[design] weights.u: must be > 0"),
-    ("[design.weights]\ni = [1.0, -2.0]\n", "[design] weights.i: every entry must be >= 0"),
-    ("[design.weights]\ne = [1.0, 2.0, 3.0]\n", "[design] weights.e: expected a list of 2 numbers"),
-    ("[design.weights]\nfriction = \"lots\"\n", "[design] weights.friction: expected a number"),
-    ("[design.weights]\ndelta = 2.0\n", "[design] weights.delta: must be in (0, 1]"),
-    ("[design.weights]\ndelta = [0.01, 0.01]\n", "[design] weights.delta: expected a number"),
-    ("[design.weights]\nbogus = 1.0\n", "[design] weights.'bogus': unknown key"),
-    ("[design]\nweights = \"tuned\"\n", "[design] weights: expected a table of weights"),
-    ("[design]\nrho = 2.0\n[design.weights]\ne = 3.0\n", "[design] weights.e: the error weight is given twice"),
-    ("[design]\ngamma = 400.0\ngamma_factor = 2.0\n", "[design] gamma_factor: give gamma"),
-    ("[design]\ngamma_factor = 0.9\n", "[design] gamma_factor: must be in [1.001, 1e6]"),
-    ("[design]\ngamma_factor = true\n", "[design] gamma_factor: expected a number"),
-    ("[controller]\ninitial_estimate = \"guess\"\n", "[controller] initial_estimate: expected one of 'zero'"),
-    ("[controller]\nfriction_compensation = \"yes\"\n", "[controller] friction_compensation: expected true or false"),
-    ("[controller]\nanti_windup = 1\n", "[controller] anti_windup: expected true or false"),
-    ("[controller]\ntorque_limit = -1.0\n", "[controller] torque_limit: must be > 0"),
-    ("[controller]\ntorque_limit = nan\n", "[controller] torque_limit: must be > 0"),
-    ("[controller]\ntorque_limit = [1.0, 2.0, 3.0]\n", "[controller] torque_limit: expected a number or a list of 2"),
-    ("[controller]\ntorque_limit = [1.0, 0.0]\n", "[controller] torque_limit[1]: must be > 0"),
-    ("[controller]\ntype = \"pd_gravity\"\nkp = 1.0\nkd = 1.0\ninitial_estimate = \"zero\"\n",
-     "[controller] initial_estimate: only for type = \"hinf\""),
-])
+@pytest.mark.parametrize(
+    "text, words",
+    [
+        ("[design.weights]\nnoise = -1.0\n", "[design] weights.noise: must be > 0"),
+        ("[design.weights]\nu = 0.0\n", "[design] weights.u: must be > 0"),
+        ("[design.weights]\ni = [1.0, -2.0]\n", "[design] weights.i: every entry must be >= 0"),
+        ("[design.weights]\ne = [1.0, 2.0, 3.0]\n", "[design] weights.e: expected a list of 2 numbers"),
+        ('[design.weights]\nfriction = "lots"\n', "[design] weights.friction: expected a number"),
+        ("[design.weights]\ndelta = 2.0\n", "[design] weights.delta: must be in (0, 1]"),
+        ("[design.weights]\ndelta = [0.01, 0.01]\n", "[design] weights.delta: expected a number"),
+        ("[design.weights]\nbogus = 1.0\n", "[design] weights.'bogus': unknown key"),
+        ('[design]\nweights = "tuned"\n', "[design] weights: expected a table of weights"),
+        ("[design]\nrho = 2.0\n[design.weights]\ne = 3.0\n", "[design] weights.e: the error weight is given twice"),
+        ("[design]\ngamma = 400.0\ngamma_factor = 2.0\n", "[design] gamma_factor: give gamma"),
+        ("[design]\ngamma_factor = 0.9\n", "[design] gamma_factor: must be in [1.001, 1e6]"),
+        ("[design]\ngamma_factor = true\n", "[design] gamma_factor: expected a number"),
+        ('[controller]\ninitial_estimate = "guess"\n', "[controller] initial_estimate: expected one of 'zero'"),
+        ('[controller]\nfriction_compensation = "yes"\n', "[controller] friction_compensation: expected true or false"),
+        ("[controller]\nanti_windup = 1\n", "[controller] anti_windup: expected true or false"),
+        ("[controller]\ntorque_limit = -1.0\n", "[controller] torque_limit: must be > 0"),
+        ("[controller]\ntorque_limit = nan\n", "[controller] torque_limit: must be > 0"),
+        (
+            "[controller]\ntorque_limit = [1.0, 2.0, 3.0]\n",
+            "[controller] torque_limit: expected a number or a list of 2",
+        ),
+        ("[controller]\ntorque_limit = [1.0, 0.0]\n", "[controller] torque_limit[1]: must be > 0"),
+        (
+            '[controller]\ntype = "pd_gravity"\nkp = 1.0\nkd = 1.0\ninitial_estimate = "zero"\n',
+            '[controller] initial_estimate: only for type = "hinf"',
+        ),
+    ],
+)
 def test_bad_keys_are_named(tmp_path, capsys, text, words):
     path = write(tmp_path, text)
     with pytest.raises(ScenarioError) as info:

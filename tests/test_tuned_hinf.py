@@ -47,8 +47,11 @@ def test_a_point_builds_the_weighted_regulator_with_the_fixed_options():
     weights = nlhinf.Weights(**POINT, torque=1.0)
     star = nlhinf.gamma_iteration(nlhinf.Problem(plant, Q_D, weights=weights), rtol=1e-3).gamma_star
     assert ctrl.gamma == pytest.approx(2.0 * star, rel=1e-12)
-    ref = nlhinf.HinfRegulator(nlhinf.synthesize(nlhinf.Problem(plant, Q_D, weights=weights), 2.0 * star),
-                               initial_estimate="measurement", torque_limit=40.0)
+    ref = nlhinf.HinfRegulator(
+        nlhinf.synthesize(nlhinf.Problem(plant, Q_D, weights=weights), 2.0 * star),
+        initial_estimate="measurement",
+        torque_limit=40.0,
+    )
     np.testing.assert_allclose(ctrl.P, ref.P, rtol=1e-12, atol=0)
     np.testing.assert_allclose(ctrl.Z, ref.Z, rtol=1e-12, atol=0)
     assert ctrl.integral and ctrl.initial_estimate == "measurement" and ctrl.anti_windup
@@ -67,8 +70,14 @@ def test_a_point_too_fast_for_rk4_is_a_failed_candidate_not_an_error():
     # a one-parameter family around such points: every candidate fails, the tuner says so by name
     from nlhinf.tuning import FAMILIES, Family, Parameter, SpecError, register_family
 
-    register_family(Family("test_too_fast", "too fast", (Parameter("u", 1e-3, 1.1e-3),),
-                           build=lambda p, ctx: FAMILY.build({**fast, "u": p["u"]}, ctx)))
+    register_family(
+        Family(
+            "test_too_fast",
+            "too fast",
+            (Parameter("u", 1e-3, 1.1e-3),),
+            build=lambda p, ctx: FAMILY.build({**fast, "u": p["u"]}, ctx),
+        )
+    )
     try:
         with pytest.raises(SpecError, match="no candidate of 4 could be built.*RegulatorTooFastError"):
             tune(None, small_spec(), "test_too_fast", budget=4)
@@ -77,10 +86,16 @@ def test_a_point_too_fast_for_rk4_is_a_failed_candidate_not_an_error():
 
 
 def small_spec() -> Spec:
-    return Spec(name="test", plant=nlhinf.Plant(torque_limit=40.0),
-                requirements=Requirements(settling_time=2.0, overshoot=20.0, final_error=5e-3), corners=0.0,
-                cases=(Case("still", (0.0,) * 6), Case("biased", (0.1,) * 6)), horizon=2.0, budget=8,
-                families=("hinf_weighted",)).checked()
+    return Spec(
+        name="test",
+        plant=nlhinf.Plant(torque_limit=40.0),
+        requirements=Requirements(settling_time=2.0, overshoot=20.0, final_error=5e-3),
+        corners=0.0,
+        cases=(Case("still", (0.0,) * 6), Case("biased", (0.1,) * 6)),
+        horizon=2.0,
+        budget=8,
+        families=("hinf_weighted",),
+    ).checked()
 
 
 def test_it_is_searched_like_every_family():
@@ -121,7 +136,13 @@ def test_the_committed_weighted_design_meets_the_default_spec_by_plain_measureme
     steps = int(round(r.noise_horizon / spec.dt))
     w = np.zeros((steps, 6))
     w[:, :2] = r.noise_rms * np.random.default_rng(spec.tuner_seed).standard_normal((steps, 2))
-    run = nlhinf.simulate(replace(spec.plant, torque_limit=None), ctrl, horizon=r.noise_horizon, q0=Q_D,
-                          disturbance=w, controller_state0=np.zeros(8))
+    run = nlhinf.simulate(
+        replace(spec.plant, torque_limit=None),
+        ctrl,
+        horizon=r.noise_horizon,
+        q0=Q_D,
+        disturbance=w,
+        controller_state0=np.zeros(8),
+    )
     rms = float(np.max(np.sqrt(np.mean(run.u[:-1] ** 2, axis=0))))
     assert rms == pytest.approx(entry["values"]["noise_torque"], rel=1e-9) and rms <= r.noise_torque

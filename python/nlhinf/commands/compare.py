@@ -12,16 +12,20 @@ from ..progress import Progress
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     p = subparsers.add_parser(
-        "compare", help="the H∞ designs against tuned PID, PD + gravity and friction observer, honestly",
+        "compare",
+        help="the H∞ designs against tuned PID, PD + gravity and friction observer, honestly",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
         description="Run the paper's design, the tuned H-infinity designs (paper's weights; weighted with integral "
-                    "action) and the tuned baselines on case 1, "
-                    "case 2 (+5 %% and -5 %%), a seeded Monte Carlo of plants with every coefficient random in "
-                    "+-20 %%, the L2 gain from equilibrium and sensor noise. The tuned parameters come from the "
-                    "committed nlhinf/tuning/tuned_default.json (written by nlhinf tune --out) unless --tuned or "
-                    "--retune is given.")
+        "action) and the tuned baselines on case 1, "
+        "case 2 (+5 %% and -5 %%), a seeded Monte Carlo of plants with every coefficient random in "
+        "+-20 %%, the L2 gain from equilibrium and sensor noise. The tuned parameters come from the "
+        "committed nlhinf/tuning/tuned_default.json (written by nlhinf tune --out) unless --tuned or "
+        "--retune is given.",
+    )
     p.add_argument("--out", default="results/compare", help="output folder")
-    p.add_argument("--tuned", metavar="FILE", help="tuned designs written by nlhinf tune --out (default: the committed ones)")
+    p.add_argument(
+        "--tuned", metavar="FILE", help="tuned designs written by nlhinf tune --out (default: the committed ones)"
+    )
     p.add_argument("--retune", action="store_true", help="tune the five families now with the default spec (slow)")
     p.add_argument("--budget", type=int, help="tuning budget with --retune (default: the spec's)")
     p.add_argument("--mc", type=int, default=200, help="Monte Carlo plants")
@@ -42,29 +46,51 @@ def run(args) -> int:
         raise ParameterError("--tuned", args.tuned, "give either --tuned FILE or --retune, not both")
     with Progress(STAGES) as progress:
         try:
-            result = compare(None, tuned=args.tuned, retune=args.retune, budget=args.budget, mc=args.mc,
-                             mc_fraction=args.mc_fraction, seed=args.seed, horizon=args.horizon,
-                             mc_horizon=args.mc_horizon, l2_horizon=args.l2_horizon, dt=args.dt, progress=progress)
+            result = compare(
+                None,
+                tuned=args.tuned,
+                retune=args.retune,
+                budget=args.budget,
+                mc=args.mc,
+                mc_fraction=args.mc_fraction,
+                seed=args.seed,
+                horizon=args.horizon,
+                mc_horizon=args.mc_horizon,
+                l2_horizon=args.l2_horizon,
+                dt=args.dt,
+                progress=progress,
+            )
             progress.step("writing files")
             result.write(args.out)
         except OSError as exc:
             raise ParameterError("--out", args.out, f"cannot write the results ({exc.strerror or exc})") from None
     from ..study.compare_report import conclusions
 
-    print(f"{'settling time':<34}{'case 1':>12}{'case 2 +5%':>12}{'case 2 -5%':>12}{'MC at rest':>11}{'L2 worst':>10}"
-          f"{'noise rms u':>12}")
+    print(
+        f"{'settling time':<34}{'case 1':>12}{'case 2 +5%':>12}{'case 2 -5%':>12}{'MC at rest':>11}{'L2 worst':>10}"
+        f"{'noise rms u':>12}"
+    )
     for c in result.contenders:
         row = [result.cases[name][c.key]["settling_time"] for name in result.cases]
         cells = "".join(f"{('%.3g s' % v) if v != float('inf') else 'no settle':>12}" for v in row)
-        print(f"{c.label:<34}{cells}{result.monte_carlo[c.key]['at_rest_fraction']:>11.3f}"
-              f"{result.l2[c.key]['worst']:>10.4g}{result.noise[c.key]:>12.3g}")
+        print(
+            f"{c.label:<34}{cells}{result.monte_carlo[c.key]['at_rest_fraction']:>11.3f}"
+            f"{result.l2[c.key]['worst']:>10.4g}{result.noise[c.key]:>12.3g}"
+        )
     for line in conclusions(result):
         print("- " + line)
     if any(c.key == OURS for c in result.contenders):
         targets = result.targets()
         missed = [t for t in targets if not t["met"]]
-        print(f"issue #10's targets for {next(c.label for c in result.contenders if c.key == OURS)}: "
-              f"{len(targets) - len(missed)} of {len(targets)} met" + ("" if not missed else "; missed: " + "; ".join(
-                  f"{t['target']} ({t['value']:.3g} against {t['limit']:.3g})" for t in missed)))
+        print(
+            f"issue #10's targets for {next(c.label for c in result.contenders if c.key == OURS)}: "
+            f"{len(targets) - len(missed)} of {len(targets)} met"
+            + (
+                ""
+                if not missed
+                else "; missed: "
+                + "; ".join(f"{t['target']} ({t['value']:.3g} against {t['limit']:.3g})" for t in missed)
+            )
+        )
     print(f"wrote {args.out}/comparison.md, comparison.json, cases.png, cases_first_2s.png, monte_carlo.png")
     return 0

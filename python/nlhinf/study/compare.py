@@ -61,21 +61,31 @@ from ..tuning.tune import equilibrium_state, evaluate, tune
 
 #: The contenders in report order: (key, label). "paper" is the paper's design at γ = 350; the
 #: others are tuned families (nlhinf.tuning.families) of the same names.
-CONTENDERS = (("paper", "H∞, the paper's design (γ = 350)"), ("hinf_paper", "H∞ tuned (paper's weights)"),
-              ("hinf_weighted", "H∞ tuned (weighted, integral action)"),
-              ("pid", "PID tuned"), ("pd_gravity", "PD + gravity tuned"),
-              ("friction_observer", "friction observer + PD tuned"))
+CONTENDERS = (
+    ("paper", "H∞, the paper's design (γ = 350)"),
+    ("hinf_paper", "H∞ tuned (paper's weights)"),
+    ("hinf_weighted", "H∞ tuned (weighted, integral action)"),
+    ("pid", "PID tuned"),
+    ("pd_gravity", "PD + gravity tuned"),
+    ("friction_observer", "friction observer + PD tuned"),
+)
 HINF_KEYS = ("paper", "hinf_paper", "hinf_weighted")
 #: Ours: the contender issue #10's targets are stated for.
 OURS = "hinf_weighted"
 #: Issue #10's targets for the tuned weighted H∞ design (see :func:`issue_targets`).
-TARGETS = {"settling_time": 1.5, "overshoot_pct": 10.0, "final_error_case_1": 1e-4, "final_error_case_2": 5e-3,
-           "mc_stable_fraction": 1.0, "target_horizon": 20.0}
-RHO = 1.45            # the common z = [u; ρ e]
-L2_AMPLITUDE = 0.05   # as the paper study's L2 experiment
-MC_CHUNK = 50         # Monte Carlo runs per batch (memory)
-IAE_SPLIT = 1.0       # [s] the Monte Carlo also records the IAE up to this time (transient vs tail)
-STAGES = 7            # progress steps of compare() with writing the files
+TARGETS = {
+    "settling_time": 1.5,
+    "overshoot_pct": 10.0,
+    "final_error_case_1": 1e-4,
+    "final_error_case_2": 5e-3,
+    "mc_stable_fraction": 1.0,
+    "target_horizon": 20.0,
+}
+RHO = 1.45  # the common z = [u; ρ e]
+L2_AMPLITUDE = 0.05  # as the paper study's L2 experiment
+MC_CHUNK = 50  # Monte Carlo runs per batch (memory)
+IAE_SPLIT = 1.0  # [s] the Monte Carlo also records the IAE up to this time (transient vs tail)
+STAGES = 7  # progress steps of compare() with writing the files
 
 
 @dataclass
@@ -86,7 +96,7 @@ class Contender:
     origin: str
     gains: dict
     verdict: dict = field(default_factory=dict)
-    design_seconds: float = math.nan   # wall time to build it from its parameters
+    design_seconds: float = math.nan  # wall time to build it from its parameters
 
 
 @dataclass
@@ -94,14 +104,14 @@ class ComparisonResult:
     """Everything :func:`compare` computed; :meth:`write` saves it (comparison.md/.json, figures)."""
 
     contenders: list
-    cases: dict            # case name -> {key: metrics dict}
-    trajectories: dict     # case name -> {key: single-run SimulationResult}
-    monte_carlo: dict      # key -> per-run metric arrays and summary
-    l2: dict               # key -> {"experiments": {...}, "worst": ..., "worst_experiment": ...}
-    noise: dict            # key -> rms torque
+    cases: dict  # case name -> {key: metrics dict}
+    trajectories: dict  # case name -> {key: single-run SimulationResult}
+    monte_carlo: dict  # key -> per-run metric arrays and summary
+    l2: dict  # key -> {"experiments": {...}, "worst": ..., "worst_experiment": ...}
+    noise: dict  # key -> rms torque
     settings: dict
     provenance: dict
-    cost: dict = field(default_factory=dict)   # key -> state size, design and simulation seconds
+    cost: dict = field(default_factory=dict)  # key -> state size, design and simulation seconds
 
     def targets(self) -> list:
         """Issue #10's targets for the tuned weighted design (:func:`issue_targets`)."""
@@ -109,6 +119,7 @@ class ComparisonResult:
 
     def summary(self) -> dict:
         """JSON-ready numbers (comparison.json)."""
+
         def clean(v):
             if isinstance(v, dict):
                 return {k: clean(x) for k, x in v.items()}
@@ -124,19 +135,26 @@ class ComparisonResult:
                 return bool(v)
             return v
 
-        mc = {k: {kk: vv for kk, vv in v.items() if kk != "runs"} | {"runs": v["runs"]} for k, v in self.monte_carlo.items()}
-        return clean({
-            "settings": self.settings,
-            "provenance": self.provenance,
-            "contenders": {c.key: {"label": c.label, "origin": c.origin, "gains": c.gains, "spec": c.verdict}
-                           for c in self.contenders},
-            "cases": self.cases,
-            "monte_carlo": mc,
-            "l2_from_equilibrium": self.l2,
-            "sensor_noise_rms_torque": self.noise,
-            "computational_cost": self.cost,
-            "issue_10_targets": self.targets(),
-        })
+        mc = {
+            k: {kk: vv for kk, vv in v.items() if kk != "runs"} | {"runs": v["runs"]}
+            for k, v in self.monte_carlo.items()
+        }
+        return clean(
+            {
+                "settings": self.settings,
+                "provenance": self.provenance,
+                "contenders": {
+                    c.key: {"label": c.label, "origin": c.origin, "gains": c.gains, "spec": c.verdict}
+                    for c in self.contenders
+                },
+                "cases": self.cases,
+                "monte_carlo": mc,
+                "l2_from_equilibrium": self.l2,
+                "sensor_noise_rms_torque": self.noise,
+                "computational_cost": self.cost,
+                "issue_10_targets": self.targets(),
+            }
+        )
 
     def write(self, out_dir) -> list[Path]:
         """comparison.md, comparison.json, cases.png, cases_first_2s.png and monte_carlo.png into out_dir,
@@ -152,8 +170,11 @@ class ComparisonResult:
         with staged_output(out_dir) as tmp:
             (tmp / "comparison.json").write_text(json.dumps(self.summary(), indent=2) + "\n")
             (tmp / "comparison.md").write_text(markdown(self))
-            for name, make in (("cases.png", cases_figure), ("cases_first_2s.png", lambda r: cases_figure(r, t_max=2.0)),
-                               ("monte_carlo.png", monte_carlo_figure)):
+            for name, make in (
+                ("cases.png", cases_figure),
+                ("cases_first_2s.png", lambda r: cases_figure(r, t_max=2.0)),
+                ("monte_carlo.png", monte_carlo_figure),
+            ):
                 fig = make(self)
                 fig.savefig(tmp / name, dpi=110)
                 plt.close(fig)
@@ -162,11 +183,14 @@ class ComparisonResult:
 
 # ------------------------------------------------------------------------------ the contenders
 
+
 def _paper_plant_check(spec):
     paper = Plant()
     if spec.plant.arm != paper.arm or spec.plant.friction != paper.friction:
-        raise SpecError("compare runs the paper's cases on the paper's plant; the tuned designs are for another "
-                        "nominal plant (tune them with the paper's [robot]/[friction])")
+        raise SpecError(
+            "compare runs the paper's cases on the paper's plant; the tuned designs are for another "
+            "nominal plant (tune them with the paper's [robot]/[friction])"
+        )
 
 
 def contenders(tuned=None, *, retune: bool = False, budget: int | None = None, progress=None):
@@ -203,9 +227,15 @@ def contenders(tuned=None, *, retune: bool = False, budget: int | None = None, p
             raise SpecError(f"{path}: no tuned design for {missing} (tune them with nlhinf tune --out)")
         verdicts = {k: _verdict(record["families"][k]) for k in params}
         origin = f"tuned ({path.name}: {record.get('produced_by', '?')}, {record.get('date_utc', '?')})"
-        provenance = {"tuned": str(path), "produced_by": record.get("produced_by"), "date_utc": record.get("date_utc"),
-                      "versions": record.get("versions"), "budget": record["spec"]["tuner"]["budget"],
-                      "seed": record["spec"]["tuner"]["seed"], "optimizer": record.get("optimizer")}
+        provenance = {
+            "tuned": str(path),
+            "produced_by": record.get("produced_by"),
+            "date_utc": record.get("date_utc"),
+            "versions": record.get("versions"),
+            "budget": record["spec"]["tuner"]["budget"],
+            "seed": record["spec"]["tuner"]["seed"],
+            "optimizer": record.get("optimizer"),
+        }
     _paper_plant_check(spec)
     ctx = DesignContext(spec.plant, tuple(spec.q_d))
     out = []
@@ -213,10 +243,17 @@ def contenders(tuned=None, *, retune: bool = False, budget: int | None = None, p
     paper_design = Problem(spec.plant, spec.q_d).synthesize(350.0)
     paper = HinfRegulator(paper_design)
     seconds = time.perf_counter() - start
-    out.append(Contender("paper", CONTENDERS[0][1], paper,
-                         "Problem.paper(): ρ = 1.45, ε = 0.8, v̄ = 0.05 rad/s, γ = 350 (not tuned)",
-                         {"rho": 1.45, "eps": 0.8, "v_bar": 0.05, "gamma": 350.0},
-                         _verdict(evaluate(paper, spec).to_dict()), seconds))
+    out.append(
+        Contender(
+            "paper",
+            CONTENDERS[0][1],
+            paper,
+            "Problem.paper(): ρ = 1.45, ε = 0.8, v̄ = 0.05 rad/s, γ = 350 (not tuned)",
+            {"rho": 1.45, "eps": 0.8, "v_bar": 0.05, "gamma": 350.0},
+            _verdict(evaluate(paper, spec).to_dict()),
+            seconds,
+        )
+    )
     for key, label in CONTENDERS[1:]:
         fam = get_family(key)
         start = time.perf_counter()
@@ -227,11 +264,17 @@ def contenders(tuned=None, *, retune: bool = False, budget: int | None = None, p
 
 
 def _verdict(entry: dict) -> dict:
-    return {"meets_spec": entry["meets_spec"], "binding": entry["binding"], "violated": entry["violated"],
-            "margins": entry["margins"], "values": entry["values"]}
+    return {
+        "meets_spec": entry["meets_spec"],
+        "binding": entry["binding"],
+        "violated": entry["violated"],
+        "margins": entry["margins"],
+        "values": entry["values"],
+    }
 
 
 # ------------------------------------------------------------------------------ the experiments
+
 
 def _case_runs(spec):
     base = spec.plant
@@ -242,11 +285,21 @@ def _case_runs(spec):
 def _metrics_row(m, i, rest_speed) -> dict:
     bounded = not m["diverged"][i]
     at_rest = bounded and bool(np.all(m["tail_speed"][i] <= rest_speed))
-    return {"settling_time": float(np.max(m["settling_time"][i])), "settling_per_joint": m["settling_time"][i].tolist(),
-            "overshoot_pct": float(np.max(m["overshoot_pct"][i])), "iae": float(np.sum(m["iae"][i])),
-            "final_error": float(np.max(m["final_error"][i])), "final_error_per_joint": m["final_error"][i].tolist(),
-            "final_to_q_d": np.abs(m["final_offset"][i]).tolist(), "floor": m["floor"][i].tolist(), "peak_tau": float(np.max(m["peak_tau"][i])), "bounded": bounded,
-            "at_rest": at_rest, "stable": at_rest, "diverged": bool(m["diverged"][i])}
+    return {
+        "settling_time": float(np.max(m["settling_time"][i])),
+        "settling_per_joint": m["settling_time"][i].tolist(),
+        "overshoot_pct": float(np.max(m["overshoot_pct"][i])),
+        "iae": float(np.sum(m["iae"][i])),
+        "final_error": float(np.max(m["final_error"][i])),
+        "final_error_per_joint": m["final_error"][i].tolist(),
+        "final_to_q_d": np.abs(m["final_offset"][i]).tolist(),
+        "floor": m["floor"][i].tolist(),
+        "peak_tau": float(np.max(m["peak_tau"][i])),
+        "bounded": bounded,
+        "at_rest": at_rest,
+        "stable": at_rest,
+        "diverged": bool(m["diverged"][i]),
+    }
 
 
 def monte_carlo_plants(base: Plant, count: int, seed: int, fraction: float = 0.2):
@@ -277,8 +330,12 @@ def l2_disturbances(dt: float, steps: int, n: int, amplitude: float, seed: int) 
     on = t < min(2.0, max(t[-1], dt) / 4) if steps else t
     half = t < t[-1] / 2 if steps else t
     out = {}
-    for name, cols in (("pulse w0", slice(0, n)), ("pulse w1", slice(n, 2 * n)), ("pulse w2", slice(2 * n, nw)),
-                       ("pulse all", slice(0, nw))):
+    for name, cols in (
+        ("pulse w0", slice(0, n)),
+        ("pulse w1", slice(n, 2 * n)),
+        ("pulse w2", slice(2 * n, nw)),
+        ("pulse all", slice(0, nw)),
+    ):
         w = np.zeros((steps, nw))
         w[on, cols] = amplitude
         out[name] = w
@@ -293,9 +350,21 @@ def l2_disturbances(dt: float, steps: int, n: int, amplitude: float, seed: int) 
     return out
 
 
-def compare(out_dir=None, *, tuned=None, retune: bool = False, budget: int | None = None, mc: int = 200,
-            mc_fraction: float = 0.2, seed: int = 0, horizon: float = 20.0, mc_horizon: float = 10.0,
-            l2_horizon: float = 30.0, dt: float = 1e-3, progress: Progress | None = None) -> ComparisonResult:
+def compare(
+    out_dir=None,
+    *,
+    tuned=None,
+    retune: bool = False,
+    budget: int | None = None,
+    mc: int = 200,
+    mc_fraction: float = 0.2,
+    seed: int = 0,
+    horizon: float = 20.0,
+    mc_horizon: float = 10.0,
+    l2_horizon: float = 30.0,
+    dt: float = 1e-3,
+    progress: Progress | None = None,
+) -> ComparisonResult:
     """Run the comparison (see the module docstring); write the files if ``out_dir`` is given.
 
     Parameters
@@ -342,8 +411,14 @@ def compare(out_dir=None, *, tuned=None, retune: bool = False, budget: int | Non
     cases = {name: {} for name, _, _ in case_runs}
     trajectories = {name: {} for name, _, _ in case_runs}
     for c in people:
-        res = simulate_batch([p for _, p, _ in case_runs], c.controller, horizon=horizon, dt=dt, q0=q0,
-                             disturbances=[w for _, _, w in case_runs])
+        res = simulate_batch(
+            [p for _, p, _ in case_runs],
+            c.controller,
+            horizon=horizon,
+            dt=dt,
+            q0=q0,
+            disturbances=[w for _, _, w in case_runs],
+        )
         m = response_metrics(res, q0, band=band)
         for i, (name, _, _) in enumerate(case_runs):
             cases[name][c.key] = _metrics_row(m, i, rest)
@@ -356,27 +431,36 @@ def compare(out_dir=None, *, tuned=None, retune: bool = False, budget: int | Non
     for c in people:
         rows = []
         for start in range(0, mc, MC_CHUNK):
-            res = simulate_batch(plants[start:start + MC_CHUNK], c.controller, horizon=mc_horizon, dt=dt, q0=q0)
+            res = simulate_batch(plants[start : start + MC_CHUNK], c.controller, horizon=mc_horizon, dt=dt, q0=q0)
             m = response_metrics(res, q0, band=band)
             # the IAE up to IAE_SPLIT by the IAE's own rectangle rule (case-1 step: w0 = 0, so q − r = e)
             early = min(int(round(IAE_SPLIT / dt)), res.x.shape[1] - 1)
             head = np.sum(np.abs(res.x[:, :early, :n]), axis=(1, 2)) * dt
-            rows += [_metrics_row(m, i, rest) | {"iae_first_second": math.inf if res.diverged[i] else float(head[i])}
-                     for i in range(res.runs)]
-        arr = {k: np.array([r[k] for r in rows], dtype=float) for k in
-               ("settling_time", "overshoot_pct", "final_error", "iae", "iae_first_second", "peak_tau")}
+            rows += [
+                _metrics_row(m, i, rest) | {"iae_first_second": math.inf if res.diverged[i] else float(head[i])}
+                for i in range(res.runs)
+            ]
+        arr = {
+            k: np.array([r[k] for r in rows], dtype=float)
+            for k in ("settling_time", "overshoot_pct", "final_error", "iae", "iae_first_second", "peak_tau")
+        }
         bounded = np.array([r["bounded"] for r in rows])
         at_rest = np.array([r["at_rest"] for r in rows])
         settled = np.isfinite(arr["settling_time"])
         q = lambda a, p: float(np.quantile(a, p, method="higher"))  # noqa: E731  (inf-safe: no interpolation)
         monte[c.key] = {
-            "runs": {k: v.tolist() for k, v in arr.items()} | {"bounded": bounded.tolist(), "at_rest": at_rest.tolist()},
-            "bounded_fraction": float(np.mean(bounded)), "at_rest_fraction": float(np.mean(at_rest)),
+            "runs": {k: v.tolist() for k, v in arr.items()}
+            | {"bounded": bounded.tolist(), "at_rest": at_rest.tolist()},
+            "bounded_fraction": float(np.mean(bounded)),
+            "at_rest_fraction": float(np.mean(at_rest)),
             "settled_fraction": float(np.mean(settled)),
             "diverged": int(sum(r["diverged"] for r in rows)),
-            "settling_median": q(arr["settling_time"], 0.5), "settling_p95": q(arr["settling_time"], 0.95),
-            "overshoot_median": q(arr["overshoot_pct"], 0.5), "overshoot_p95": q(arr["overshoot_pct"], 0.95),
-            "final_error_median": q(arr["final_error"], 0.5), "final_error_p95": q(arr["final_error"], 0.95),
+            "settling_median": q(arr["settling_time"], 0.5),
+            "settling_p95": q(arr["settling_time"], 0.95),
+            "overshoot_median": q(arr["overshoot_pct"], 0.5),
+            "overshoot_p95": q(arr["overshoot_pct"], 0.95),
+            "final_error_median": q(arr["final_error"], 0.5),
+            "final_error_p95": q(arr["final_error"], 0.95),
             "peak_tau_max": float(np.max(arr["peak_tau"])),
         }
 
@@ -386,8 +470,15 @@ def compare(out_dir=None, *, tuned=None, retune: bool = False, budget: int | Non
     dist = l2_disturbances(dt, steps, n, L2_AMPLITUDE, seed)
     l2 = {}
     for c in people:
-        res = simulate_batch([limited] * len(dist), c.controller, horizon=l2_horizon, dt=dt, q0=np.asarray(spec.q_d),
-                             disturbances=list(dist.values()), controller_state0=equilibrium_state(c.controller))
+        res = simulate_batch(
+            [limited] * len(dist),
+            c.controller,
+            horizon=l2_horizon,
+            dt=dt,
+            q0=np.asarray(spec.q_d),
+            disturbances=list(dist.values()),
+            controller_state0=equilibrium_state(c.controller),
+        )
         ratios = {}
         for i, name in enumerate(dist):
             if res.diverged[i]:
@@ -405,8 +496,15 @@ def compare(out_dir=None, *, tuned=None, retune: bool = False, budget: int | Non
     w[:, :n] = noise_rms * np.random.default_rng(seed + 1).standard_normal((noise_steps, n))
     noise = {}
     for c in people:
-        res = simulate_batch([limited], c.controller, horizon=noise_steps * dt, dt=dt, q0=np.asarray(spec.q_d),
-                             disturbances=[w], controller_state0=equilibrium_state(c.controller))
+        res = simulate_batch(
+            [limited],
+            c.controller,
+            horizon=noise_steps * dt,
+            dt=dt,
+            q0=np.asarray(spec.q_d),
+            disturbances=[w],
+            controller_state0=equilibrium_state(c.controller),
+        )
         noise[c.key] = math.inf if res.diverged[0] else float(np.sqrt(np.mean(res.u[0, :-1] ** 2, axis=0)).max())
 
     note("computational cost")
@@ -419,15 +517,34 @@ def compare(out_dir=None, *, tuned=None, retune: bool = False, budget: int | Non
             simulate_batch([case1[1]], c.controller, horizon=horizon, dt=dt, q0=q0, threads=1)
             best = min(best, time.perf_counter() - start)
         steps = int(round(horizon / dt))
-        cost[c.key] = {"states": len(c.controller.state_labels), "design_seconds": c.design_seconds,
-                       "case_1_run_seconds": best, "microseconds_per_step": 1e6 * best / steps}
+        cost[c.key] = {
+            "states": len(c.controller.state_labels),
+            "design_seconds": c.design_seconds,
+            "case_1_run_seconds": best,
+            "microseconds_per_step": 1e6 * best / steps,
+        }
 
-    settings = {"horizon": horizon, "mc_horizon": mc_horizon, "l2_horizon": l2_horizon, "dt": dt, "mc": mc,
-                "mc_fraction": mc_fraction, "seed": seed, "mc_seeds_used": [used[0], used[-1]],
-                "mc_seeds_skipped": skipped, "torque_limit": limited.limits.tolist(), "rho": RHO,
-                "l2_amplitude": L2_AMPLITUDE, "noise_rms": noise_rms,
-                "noise_horizon": noise_steps * dt, "q_d": list(spec.q_d), "q0": list(spec.q0),
-                "band": band, "rest_speed": rest, "spec": spec.to_dict()}
+    settings = {
+        "horizon": horizon,
+        "mc_horizon": mc_horizon,
+        "l2_horizon": l2_horizon,
+        "dt": dt,
+        "mc": mc,
+        "mc_fraction": mc_fraction,
+        "seed": seed,
+        "mc_seeds_used": [used[0], used[-1]],
+        "mc_seeds_skipped": skipped,
+        "torque_limit": limited.limits.tolist(),
+        "rho": RHO,
+        "l2_amplitude": L2_AMPLITUDE,
+        "noise_rms": noise_rms,
+        "noise_horizon": noise_steps * dt,
+        "q_d": list(spec.q_d),
+        "q0": list(spec.q0),
+        "band": band,
+        "rest_speed": rest,
+        "spec": spec.to_dict(),
+    }
     result = ComparisonResult(people, cases, trajectories, monte, l2, noise, settings, provenance, cost)
     if out_dir is not None:
         note("writing files")
@@ -436,6 +553,7 @@ def compare(out_dir=None, *, tuned=None, retune: bool = False, budget: int | Non
 
 
 # ------------------------------------------------------------------------------ issue #10's targets
+
 
 def issue_targets(result: ComparisonResult, key: str = OURS) -> list[dict]:
     """Issue #10's targets for contender ``key`` (default: the tuned weighted H∞ design), from
@@ -457,46 +575,72 @@ def issue_targets(result: ComparisonResult, key: str = OURS) -> list[dict]:
         raise ParameterError("key", key, f"not a contender; known: {[c.key for c in result.contenders]}")
     t = TARGETS
     horizon = result.settings["horizon"]
-    at = "" if horizon == t["target_horizon"] else (f"measured at {horizon:g} s, not at the target's "
-                                                     f"{t['target_horizon']:g} s")
+    at = (
+        ""
+        if horizon == t["target_horizon"]
+        else (f"measured at {horizon:g} s, not at the target's {t['target_horizon']:g} s")
+    )
     out = []
 
     def upper(target, value, limit, unit, note="", case=True):
         value = math.inf if value is None else float(value)
         met = bool(value <= limit)
-        out.append({"target": target, "limit": limit, "value": value, "met": met,
-                    "by": None if met else (value / limit if limit > 0 else math.inf), "unit": unit,
-                    "note": "; ".join(x for x in (note, at if case else "") if x)})
+        out.append(
+            {
+                "target": target,
+                "limit": limit,
+                "value": value,
+                "met": met,
+                "by": None if met else (value / limit if limit > 0 else math.inf),
+                "unit": unit,
+                "note": "; ".join(x for x in (note, at if case else "") if x),
+            }
+        )
 
     c1 = result.cases["case 1"][key]
     upper("case 1: 2 % settling time", c1["settling_time"], t["settling_time"], "s")
     upper("case 1: overshoot", c1["overshoot_pct"], t["overshoot_pct"], "%")
     upper("case 1: final error abs(q − q_d)", c1["final_error"], t["final_error_case_1"], "rad")
     for name in ("case 2 (+5 %)", "case 2 (−5 %)"):
-        upper(f"{name}: final abs(q − q_d + w0)", result.cases[name][key]["final_error"], t["final_error_case_2"],
-              "rad")
+        upper(
+            f"{name}: final abs(q − q_d + w0)", result.cases[name][key]["final_error"], t["final_error_case_2"], "rad"
+        )
     mc = result.monte_carlo[key]
     n = len(mc["runs"]["at_rest"])
     value = mc["at_rest_fraction"]
     met = bool(value >= t["mc_stable_fraction"])
-    out.append({"target": f"Monte Carlo ±{100 * result.settings['mc_fraction']:g} %: stable runs", "limit": 1.0,
-                "value": value, "met": met, "by": None if met else n - int(round(value * n)), "unit": "fraction",
-                "note": (f"{n} plants, {result.settings['mc_horizon']:g} s; stable = bounded and max abs(v) over the "
-                         f"last 10 % at most {result.settings['rest_speed']:g} rad/s"
-                         + ("" if met else f"; {n - int(round(value * n))} runs not stable"))})
+    out.append(
+        {
+            "target": f"Monte Carlo ±{100 * result.settings['mc_fraction']:g} %: stable runs",
+            "limit": 1.0,
+            "value": value,
+            "met": met,
+            "by": None if met else n - int(round(value * n)),
+            "unit": "fraction",
+            "note": (
+                f"{n} plants, {result.settings['mc_horizon']:g} s; stable = bounded and max abs(v) over the "
+                f"last 10 % at most {result.settings['rest_speed']:g} rad/s"
+                + ("" if met else f"; {n - int(round(value * n))} runs not stable")
+            ),
+        }
+    )
     if "pid" in result.monte_carlo:
         ours = np.array(mc["runs"]["iae"], dtype=float)
         pid = np.array(result.monte_carlo["pid"]["runs"]["iae"], dtype=float)
         worst, worst_pid = float(np.max(ours)), float(np.max(pid))
-        note = (f"IAE = Σ_joints ∫abs(q − q_d) dt over {result.settings['mc_horizon']:g} s; the limit is the "
-                f"tuned PID's worst ({worst_pid:.4g} rad s); ours is worse than the PID's on "
-                f"{int(np.sum(ours > pid))} of {len(ours)} plants")
+        note = (
+            f"IAE = Σ_joints ∫abs(q − q_d) dt over {result.settings['mc_horizon']:g} s; the limit is the "
+            f"tuned PID's worst ({worst_pid:.4g} rad s); ours is worse than the PID's on "
+            f"{int(np.sum(ours > pid))} of {len(ours)} plants"
+        )
         if "iae_first_second" in mc["runs"] and "iae_first_second" in result.monte_carlo["pid"]["runs"]:
             a = np.array(mc["runs"]["iae_first_second"], dtype=float)
             b = np.array(result.monte_carlo["pid"]["runs"]["iae_first_second"], dtype=float)
-            note += (f"; over the first {IAE_SPLIT:g} s ours is lower on {int(np.sum(a < b))} of {len(a)} (worst "
-                     f"{np.max(a):.4g} against {np.max(b):.4g} rad s), after it ours adds up to {np.max(ours - a):.4g} "
-                     f"rad s and the PID {np.max(pid - b):.4g}")
+            note += (
+                f"; over the first {IAE_SPLIT:g} s ours is lower on {int(np.sum(a < b))} of {len(a)} (worst "
+                f"{np.max(a):.4g} against {np.max(b):.4g} rad s), after it ours adds up to {np.max(ours - a):.4g} "
+                f"rad s and the PID {np.max(pid - b):.4g}"
+            )
         upper("Monte Carlo: worst IAE no worse than the tuned PID's", worst, worst_pid, "rad s", note=note, case=False)
     return out
 
@@ -509,7 +653,7 @@ def tail_decay_rate(result: SimulationResult, start: float = 5.0) -> float | Non
     if t[-1] <= start + 1.0:
         return None
     k = int(np.searchsorted(t, start))
-    err = np.max(np.abs(result.e + result.w[:, :result.e.shape[1]]), axis=1)
+    err = np.max(np.abs(result.e + result.w[:, : result.e.shape[1]]), axis=1)
     a, b = float(err[k]), float(err[-1])
     if not (a > 0 and b > 0 and b < a and math.isfinite(a)):
         return None

@@ -13,11 +13,22 @@ import numpy as np
 from .compare import HINF_KEYS, OURS, tail_decay_rate
 
 #: Short names for figure axes.
-SHORT = {"paper": "H∞ paper\n(γ = 350)", "hinf_paper": "H∞ tuned\n(paper's w.)",
-         "hinf_weighted": "H∞ tuned\n(weighted)", "pid": "PID", "pd_gravity": "PD + G",
-         "friction_observer": "friction obs.\n+ PD"}
-_REQ_TEXT = {"settling_time": "settling time", "overshoot": "overshoot", "peak_torque": "peak torque",
-             "final_error": "final error", "stable": "stability", "build": "no design"}
+SHORT = {
+    "paper": "H∞ paper\n(γ = 350)",
+    "hinf_paper": "H∞ tuned\n(paper's w.)",
+    "hinf_weighted": "H∞ tuned\n(weighted)",
+    "pid": "PID",
+    "pd_gravity": "PD + G",
+    "friction_observer": "friction obs.\n+ PD",
+}
+_REQ_TEXT = {
+    "settling_time": "settling time",
+    "overshoot": "overshoot",
+    "peak_torque": "peak torque",
+    "final_error": "final error",
+    "stable": "stability",
+    "build": "no design",
+}
 
 
 def _s(v, unit="s", digits=3) -> str:
@@ -47,10 +58,20 @@ def conclusions(result) -> list[str]:
     out = []
     keys = [c.key for c in result.contenders]
     meets = [c.label for c in result.contenders if c.verdict.get("meets_spec")]
-    misses = [f"{c.label} (binding: {_REQ_TEXT.get(c.verdict.get('binding'), c.verdict.get('binding'))})"
-              for c in result.contenders if not c.verdict.get("meets_spec")]
-    out.append(("Meet the spec: " + (", ".join(meets) if meets else "none") + ". Miss it: "
-                + (", ".join(misses) if misses else "none") + "."))
+    misses = [
+        f"{c.label} (binding: {_REQ_TEXT.get(c.verdict.get('binding'), c.verdict.get('binding'))})"
+        for c in result.contenders
+        if not c.verdict.get("meets_spec")
+    ]
+    out.append(
+        (
+            "Meet the spec: "
+            + (", ".join(meets) if meets else "none")
+            + ". Miss it: "
+            + (", ".join(misses) if misses else "none")
+            + "."
+        )
+    )
     measures = []
     for case, rows in result.cases.items():
         measures.append((f"settling in {case}", {k: rows[k]["settling_time"] for k in keys}, True, "s"))
@@ -63,8 +84,9 @@ def conclusions(result) -> list[str]:
     measures.append(("Monte Carlo median settling", {k: mc[k]["settling_median"] for k in keys}, True, "s"))
     measures.append(("Monte Carlo 95th-percentile settling", {k: mc[k]["settling_p95"] for k in keys}, True, "s"))
     measures.append(("Monte Carlo 95th-percentile overshoot", {k: mc[k]["overshoot_p95"] for k in keys}, True, "%"))
-    measures.append(("Monte Carlo 95th-percentile final error", {k: mc[k]["final_error_p95"] for k in keys}, True,
-                     "rad"))
+    measures.append(
+        ("Monte Carlo 95th-percentile final error", {k: mc[k]["final_error_p95"] for k in keys}, True, "rad")
+    )
     measures.append(("Monte Carlo worst IAE", {k: float(np.max(mc[k]["runs"]["iae"])) for k in keys}, True, "rad s"))
     measures.append(("worst L2 ratio from equilibrium", {k: result.l2[k]["worst"] for k in keys}, True, ""))
     measures.append(("rms torque from sensor noise", {k: result.noise[k] for k in keys}, True, "N m"))
@@ -93,15 +115,19 @@ def conclusions(result) -> list[str]:
         if ours in tied:
             wins.append(name + (" (tied)" if len(tied) > 1 else ""))
         else:
-            losses.append(f"{name}: {_fmt(values[ours], unit)} against {_fmt(values[best], unit)} "
-                          f"({_label(result, best)}){_ratio(values[ours], values[best], lower, unit)}")
+            losses.append(
+                f"{name}: {_fmt(values[ours], unit)} against {_fmt(values[best], unit)} "
+                f"({_label(result, best)}){_ratio(values[ours], values[best], lower, unit)}"
+            )
     case1 = result.cases.get("case 1", {})
     for name in ("worst L2 ratio from equilibrium", "rms torque from sensor noise"):
         values = next(v for n, v, _, _ in measures if n == name)
         best = _best(values)
         if best is not None and best in case1 and not math.isfinite(case1[best]["settling_time"]):
-            out.append(f"Caution on {name}: {_label(result, best)} is best there because it hardly acts (peak abs(τ) "
-                       f"{case1[best]['peak_tau']:.3g} N m in case 1, mostly G(q_d)) — it does not settle case 1 at all.")
+            out.append(
+                f"Caution on {name}: {_label(result, best)} is best there because it hardly acts (peak abs(τ) "
+                f"{case1[best]['peak_tau']:.3g} N m in case 1, mostly G(q_d)) — it does not settle case 1 at all."
+            )
     baselines = [k for k in ("pid", "pd_gravity", "friction_observer") if k in keys]
     if ours is not None and baselines:
         better, worse = [], []
@@ -115,13 +141,18 @@ def conclusions(result) -> list[str]:
                 better.append(f"{name} ({_fmt(v, unit)} against {_fmt(best_b, unit)})")
             elif v != best_b:
                 worse.append(f"{name} ({_fmt(v, unit)} against {_fmt(best_b, unit)})")
-        out.append(f"Against the best tuned baseline on each measure, {_label(result, ours)} is better on: "
-                   + ("; ".join(better) if better else "nothing") + "; worse on: "
-                   + ("; ".join(worse) if worse else "nothing") + ".")
+        out.append(
+            f"Against the best tuned baseline on each measure, {_label(result, ours)} is better on: "
+            + ("; ".join(better) if better else "nothing")
+            + "; worse on: "
+            + ("; ".join(worse) if worse else "nothing")
+            + "."
+        )
     if ours is not None:
         label = _label(result, ours)
-        out.append(f"Where {label} loses (another contender is better): "
-                   + ("; ".join(losses) if losses else "nowhere") + ".")
+        out.append(
+            f"Where {label} loses (another contender is better): " + ("; ".join(losses) if losses else "nowhere") + "."
+        )
         out.append(f"Where {label} is best: " + ("; ".join(wins) if wins else "nowhere") + ".")
     return out
 
@@ -157,83 +188,135 @@ def markdown(result) -> str:
     s = result.settings
     prov = result.provenance
     lines = ["# nlhinf compare — the H∞ designs against tuned baselines (issue #10)", ""]
-    lines += [f"Plant: the paper's arm with Dahl friction, actuator limit {s['torque_limit']} N m; step q0 = {s['q0']} → "
-              f"q_d = {s['q_d']} rad; plant step {s['dt']:g} s, controller every step. Metrics against the reachable "
-              "target q_d − w0: with the constant sensor bias w0 no output feedback gets closer to q_d (the floor, "
-              "0.1 rad in case 2). Settling: 2 % of the commanded step.", ""]
+    lines += [
+        f"Plant: the paper's arm with Dahl friction, actuator limit {s['torque_limit']} N m; step q0 = {s['q0']} → "
+        f"q_d = {s['q_d']} rad; plant step {s['dt']:g} s, controller every step. Metrics against the reachable "
+        "target q_d − w0: with the constant sensor bias w0 no output feedback gets closer to q_d (the floor, "
+        "0.1 rad in case 2). Settling: 2 % of the commanded step.",
+        "",
+    ]
     if prov.get("tuned", "").startswith("on the fly"):
-        lines.append(f"Tuned designs: tuned on the fly (`nlhinf compare --retune`), budget {prov['budget']}, seed {prov['seed']}.")
+        lines.append(
+            f"Tuned designs: tuned on the fly (`nlhinf compare --retune`), budget {prov['budget']}, seed {prov['seed']}."
+        )
     else:
-        lines.append(f"Tuned designs: read from `{prov['tuned']}`, produced by `{prov.get('produced_by')}` on "
-                     f"{prov.get('date_utc')} (budget {prov.get('budget')} closed-loop evaluations per family, seed "
-                     f"{prov.get('seed')}, same optimizer and spec for every family). Re-tune with `nlhinf tune --out FILE` "
-                     "and compare with `nlhinf compare --tuned FILE`, or `nlhinf compare --retune`.")
+        lines.append(
+            f"Tuned designs: read from `{prov['tuned']}`, produced by `{prov.get('produced_by')}` on "
+            f"{prov.get('date_utc')} (budget {prov.get('budget')} closed-loop evaluations per family, seed "
+            f"{prov.get('seed')}, same optimizer and spec for every family). Re-tune with `nlhinf tune --out FILE` "
+            "and compare with `nlhinf compare --tuned FILE`, or `nlhinf compare --retune`."
+        )
     lines += ["", "## Contenders", "", "| contender | origin | parameters / gains | tuning spec |", "|---|---|---|---|"]
     for c in result.contenders:
         v = c.verdict
-        spec_txt = ("meets it" if v.get("meets_spec") else "misses it") + f"; binding: {_REQ_TEXT.get(v.get('binding'), v.get('binding'))}"
+        spec_txt = (
+            "meets it" if v.get("meets_spec") else "misses it"
+        ) + f"; binding: {_REQ_TEXT.get(v.get('binding'), v.get('binding'))}"
         lines.append(f"| {c.label} | {c.origin} | {_gains(c.gains)} | {spec_txt} |")
     lines += ["", *targets_markdown(result)]
-    lines += ["", f"## Cases ({s['horizon']:g} s; at rest: bounded and max abs(v) over the last 10 % at most "
-              f"{s['rest_speed']:g} rad/s)", ""]
+    lines += [
+        "",
+        f"## Cases ({s['horizon']:g} s; at rest: bounded and max abs(v) over the last 10 % at most "
+        f"{s['rest_speed']:g} rad/s)",
+        "",
+    ]
     for case, rows in result.cases.items():
-        lines += [f"### {case}", "", "| contender | settling | overshoot [%] | IAE [rad s] | final error to q_d − w0 [mrad] "
-                  "| final q − q_d [rad] (floor) | peak abs(τ) [N m] | at rest |", "|---|---|---|---|---|---|---|---|"]
+        lines += [
+            f"### {case}",
+            "",
+            "| contender | settling | overshoot [%] | IAE [rad s] | final error to q_d − w0 [mrad] "
+            "| final q − q_d [rad] (floor) | peak abs(τ) [N m] | at rest |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
         for c in result.contenders:
             r = rows[c.key]
-            lines.append(f"| {c.label} | {_s(r['settling_time'])} | {_num(r['overshoot_pct'])} | {_num(r['iae'])} | "
-                         f"{_mrad(r['final_error'])} | {_floor_text(r)} | {_num(r['peak_tau'])} | "
-                         f"{'yes' if r['at_rest'] else ('no' if r['bounded'] else 'diverged')} |")
+            lines.append(
+                f"| {c.label} | {_s(r['settling_time'])} | {_num(r['overshoot_pct'])} | {_num(r['iae'])} | "
+                f"{_mrad(r['final_error'])} | {_floor_text(r)} | {_num(r['peak_tau'])} | "
+                f"{'yes' if r['at_rest'] else ('no' if r['bounded'] else 'diverged')} |"
+            )
         lines.append("")
     mc = result.monte_carlo
-    lines += [f"## Monte Carlo: {s['mc']} plants, every coefficient ±{100 * s['mc_fraction']:g} %, case-1 step, "
-              f"{s['mc_horizon']:g} s", "",
-              f"(seeds {s['mc_seeds_used'][0]}…{s['mc_seeds_used'][1]}"
-              + (f"; skipped, refused by the models: {s['mc_seeds_skipped']}" if s["mc_seeds_skipped"] else "") + ")", "",
-              "Bounded: the run never left the state bound (it did not diverge). At rest: bounded and max abs(v) over "
-              f"the last 10 % of the run at most {s['rest_speed']:g} rad/s (the spec's 'stable'). Settled: inside the 2 % "
-              "band at the end.", "",
-              "| contender | bounded | at rest | settled | settling median / p95 | overshoot median / p95 [%] | "
-              "final error median / p95 [mrad] | max peak abs(τ) [N m] |", "|---|---|---|---|---|---|---|---|"]
+    lines += [
+        f"## Monte Carlo: {s['mc']} plants, every coefficient ±{100 * s['mc_fraction']:g} %, case-1 step, "
+        f"{s['mc_horizon']:g} s",
+        "",
+        f"(seeds {s['mc_seeds_used'][0]}…{s['mc_seeds_used'][1]}"
+        + (f"; skipped, refused by the models: {s['mc_seeds_skipped']}" if s["mc_seeds_skipped"] else "")
+        + ")",
+        "",
+        "Bounded: the run never left the state bound (it did not diverge). At rest: bounded and max abs(v) over "
+        f"the last 10 % of the run at most {s['rest_speed']:g} rad/s (the spec's 'stable'). Settled: inside the 2 % "
+        "band at the end.",
+        "",
+        "| contender | bounded | at rest | settled | settling median / p95 | overshoot median / p95 [%] | "
+        "final error median / p95 [mrad] | max peak abs(τ) [N m] |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for c in result.contenders:
         m = mc[c.key]
-        lines.append(f"| {c.label} | {m['bounded_fraction']:.3f} | {m['at_rest_fraction']:.3f} | {m['settled_fraction']:.3f} | "
-                     f"{_s(m['settling_median'])} / {_s(m['settling_p95'])} | {_num(m['overshoot_median'])} / "
-                     f"{_num(m['overshoot_p95'])} | {_mrad(m['final_error_median'])} / {_mrad(m['final_error_p95'])} | "
-                     f"{_num(m['peak_tau_max'])} |")
-    lines += ["", f"## L2 gain from equilibrium and sensor noise", "",
-              f"Start at q = q_d with the controller at rest (ξ = 0; filter states at q_d); finite-energy disturbances of "
-              f"amplitude {s['l2_amplitude']:g} over {s['l2_horizon']:g} s; ratio √(∫|z|²/∫|w|²) with the same "
-              f"z = [u; ρ e], ρ = {s['rho']:g}, u = τ − G(q_d), for every controller (formulation §9). Sensor noise: "
-              f"white, {s['noise_rms']:g} rad rms on y, {s['noise_horizon']:g} s from equilibrium on the nominal plant; rms of u "
-              "(worst joint), as the spec's noise_torque. The actuator "
-              "limit applies throughout.", "",
-              "| contender | worst L2 ratio | worst experiment | rms u from sensor noise [N m] |", "|---|---|---|---|"]
+        lines.append(
+            f"| {c.label} | {m['bounded_fraction']:.3f} | {m['at_rest_fraction']:.3f} | {m['settled_fraction']:.3f} | "
+            f"{_s(m['settling_median'])} / {_s(m['settling_p95'])} | {_num(m['overshoot_median'])} / "
+            f"{_num(m['overshoot_p95'])} | {_mrad(m['final_error_median'])} / {_mrad(m['final_error_p95'])} | "
+            f"{_num(m['peak_tau_max'])} |"
+        )
+    lines += [
+        "",
+        f"## L2 gain from equilibrium and sensor noise",
+        "",
+        f"Start at q = q_d with the controller at rest (ξ = 0; filter states at q_d); finite-energy disturbances of "
+        f"amplitude {s['l2_amplitude']:g} over {s['l2_horizon']:g} s; ratio √(∫|z|²/∫|w|²) with the same "
+        f"z = [u; ρ e], ρ = {s['rho']:g}, u = τ − G(q_d), for every controller (formulation §9). Sensor noise: "
+        f"white, {s['noise_rms']:g} rad rms on y, {s['noise_horizon']:g} s from equilibrium on the nominal plant; rms of u "
+        "(worst joint), as the spec's noise_torque. The actuator "
+        "limit applies throughout.",
+        "",
+        "| contender | worst L2 ratio | worst experiment | rms u from sensor noise [N m] |",
+        "|---|---|---|---|",
+    ]
     for c in result.contenders:
         l2 = result.l2[c.key]
         lines.append(f"| {c.label} | {_num(l2['worst'])} | {l2['worst_experiment']} | {_num(result.noise[c.key])} |")
     experiments = list(result.l2[result.contenders[0].key]["experiments"])
-    lines += ["", "Every L2 experiment (ratio √(∫|z|²/∫|w|²)):", "",
-              "| experiment | " + " | ".join(SHORT.get(c.key, c.key).replace("\n", " ") for c in result.contenders) + " |",
-              "|---|" + "---|" * len(result.contenders)]
+    lines += [
+        "",
+        "Every L2 experiment (ratio √(∫|z|²/∫|w|²)):",
+        "",
+        "| experiment | " + " | ".join(SHORT.get(c.key, c.key).replace("\n", " ") for c in result.contenders) + " |",
+        "|---|" + "---|" * len(result.contenders),
+    ]
     for e in experiments:
-        lines.append(f"| {e} | " + " | ".join(_num(result.l2[c.key]["experiments"][e]) for c in result.contenders) + " |")
+        lines.append(
+            f"| {e} | " + " | ".join(_num(result.l2[c.key]["experiments"][e]) for c in result.contenders) + " |"
+        )
     if result.cost:
-        lines += ["", "## Computational cost", "",
-                  "Design: the wall time to build the controller from its parameters on the nominal plant (the H∞ "
-                  "designs solve a γ-iteration and two Riccati equations; the baselines compute gains). Run: the wall "
-                  f"time of one {s['horizon']:g} s case-1 closed loop in C++ at dt = {s['dt']:g} s (plant and "
-                  "controller, one thread, best of five); it is the same plant for everyone, so the differences are "
-                  "the controllers'. Machine- and load-dependent: compare the columns, not the absolute numbers.", "",
-                  f"| contender | controller states | design [s] | {s['horizon']:g} s run [ms] | per step [µs] |",
-                  "|---|---|---|---|---|"]
+        lines += [
+            "",
+            "## Computational cost",
+            "",
+            "Design: the wall time to build the controller from its parameters on the nominal plant (the H∞ "
+            "designs solve a γ-iteration and two Riccati equations; the baselines compute gains). Run: the wall "
+            f"time of one {s['horizon']:g} s case-1 closed loop in C++ at dt = {s['dt']:g} s (plant and "
+            "controller, one thread, best of five); it is the same plant for everyone, so the differences are "
+            "the controllers'. Machine- and load-dependent: compare the columns, not the absolute numbers.",
+            "",
+            f"| contender | controller states | design [s] | {s['horizon']:g} s run [ms] | per step [µs] |",
+            "|---|---|---|---|---|",
+        ]
         for c in result.contenders:
             k = result.cost[c.key]
-            lines.append(f"| {c.label} | {k['states']} | {_num(k['design_seconds'])} | "
-                         f"{_num(1e3 * k['case_1_run_seconds'])} | {_num(k['microseconds_per_step'])} |")
+            lines.append(
+                f"| {c.label} | {k['states']} | {_num(k['design_seconds'])} | "
+                f"{_num(1e3 * k['case_1_run_seconds'])} | {_num(k['microseconds_per_step'])} |"
+            )
     lines += ["", "## Conclusions", ""] + [f"- {t}" for t in conclusions(result)]
-    lines += ["", "Figures: `cases.png` (trajectories overlaid per case), `monte_carlo.png` (distributions per "
-              "controller). Numbers: `comparison.json`.", ""]
+    lines += [
+        "",
+        "Figures: `cases.png` (trajectories overlaid per case), `monte_carlo.png` (distributions per "
+        "controller). Numbers: `comparison.json`.",
+        "",
+    ]
     return "\n".join(lines)
 
 
@@ -259,13 +342,17 @@ def targets_markdown(result) -> list[str]:
     if not missed:
         lines.append(f"**All {len(targets)} of issue #10's targets are met by {label}.**")
     else:
-        lines.append(f"**{label} meets {len(targets) - len(missed)} of issue #10's {len(targets)} targets and misses "
-                     f"{len(missed)}:** " + "; ".join(_missed_text(t) for t in missed) + ".")
+        lines.append(
+            f"**{label} meets {len(targets) - len(missed)} of issue #10's {len(targets)} targets and misses "
+            f"{len(missed)}:** " + "; ".join(_missed_text(t) for t in missed) + "."
+        )
     lines += ["", "| target | limit | value | met |", "|---|---|---|---|"]
     for t in targets:
         limit = _target_value({"value": t["limit"], "unit": t["unit"]})
-        lines.append(f"| {t['target']} | {'≤ ' if t['unit'] != 'fraction' else ''}{limit} | {_target_value(t)} | "
-                     f"{'yes' if t['met'] else '**no**'} |")
+        lines.append(
+            f"| {t['target']} | {'≤ ' if t['unit'] != 'fraction' else ''}{limit} | {_target_value(t)} | "
+            f"{'yes' if t['met'] else '**no**'} |"
+        )
     notes = [f"{t['target']}: {t['note']}" for t in targets if t["note"]]
     if notes:
         lines += [""] + [f"- {n}" for n in notes]
@@ -279,8 +366,10 @@ def targets_markdown(result) -> list[str]:
 def _missed_text(t) -> str:
     if t["unit"] == "fraction":
         return f"{t['target']} {t['value']:.3f} ({t['by']} runs not stable)"
-    return f"{t['target']} {_target_value(t)} against ≤ {_target_value({'value': t['limit'], 'unit': t['unit']})} " \
-           f"({t['by']:.3g}× the limit)"
+    return (
+        f"{t['target']} {_target_value(t)} against ≤ {_target_value({'value': t['limit'], 'unit': t['unit']})} "
+        f"({t['by']:.3g}× the limit)"
+    )
 
 
 def _why_missed(result, missed) -> list[str]:
@@ -293,23 +382,31 @@ def _why_missed(result, missed) -> list[str]:
     for t in missed:
         name = t["target"]
         if "final" in name:
-            text = (f"{name}: the spec requires a final error ≤ {req.get('final_error', float('nan')):g} rad at "
-                    f"{horizon:g} s on every run, not {t['limit']:g} rad at 20 s; the tuner maximizes the smallest "
-                    "performance margin, so it had no reason to drive the error further down.")
+            text = (
+                f"{name}: the spec requires a final error ≤ {req.get('final_error', float('nan')):g} rad at "
+                f"{horizon:g} s on every run, not {t['limit']:g} rad at 20 s; the tuner maximizes the smallest "
+                "performance margin, so it had no reason to drive the error further down."
+            )
             case = name.split(":")[0]
             run = result.trajectories.get(case, {}).get(OURS)
             rate = tail_decay_rate(run) if run is not None else None
             if rate is not None:
-                text += (f" Measured: the error decays like e^(−λt) with λ = {rate:.3g} 1/s from 5 s on (time constant "
-                         f"{1 / rate:.3g} s) — a slow closed-loop mode.")
+                text += (
+                    f" Measured: the error decays like e^(−λt) with λ = {rate:.3g} 1/s from 5 s on (time constant "
+                    f"{1 / rate:.3g} s) — a slow closed-loop mode."
+                )
             out.append(text)
         elif "IAE" in name:
-            out.append(f"{name}: the spec has no IAE requirement, and its plants are the nominal one and ±"
-                       f"{100 * plants.get('corners', 0):g} % corners, not ±{100 * result.settings['mc_fraction']:g} % "
-                       "random plants.")
+            out.append(
+                f"{name}: the spec has no IAE requirement, and its plants are the nominal one and ±"
+                f"{100 * plants.get('corners', 0):g} % corners, not ±{100 * result.settings['mc_fraction']:g} % "
+                "random plants."
+            )
         elif "stable" in name:
-            out.append(f"{name}: the spec's plants are the nominal one and ±{100 * plants.get('corners', 0):g} % "
-                       f"corners; the Monte Carlo draws ±{100 * result.settings['mc_fraction']:g} %.")
+            out.append(
+                f"{name}: the spec's plants are the nominal one and ±{100 * plants.get('corners', 0):g} % "
+                f"corners; the Monte Carlo draws ±{100 * result.settings['mc_fraction']:g} %."
+            )
         elif "settling" in name:
             out.append(f"{name}: the spec requires ≤ {req.get('settling_time', float('nan')):g} s.")
         elif "overshoot" in name:
@@ -338,6 +435,7 @@ def _gains(g: dict) -> str:
 
 # ------------------------------------------------------------------------------ figures
 
+
 def cases_figure(result, t_max=None):
     """Trajectories overlaid per case: columns the cases; rows q1, q2 (with q_d − w0), τ1, τ2
     (the first t_max seconds when given)."""
@@ -363,8 +461,9 @@ def cases_figure(result, t_max=None):
                 axes[i, j].axhline(q_d - floor, color="0.4", ls=":", lw=0.9)
             axes[i, j].set_ylabel(f"q{i + 1} [rad]")
             axes[2 + i, j].set_ylabel(f"τ{i + 1} [N m]")
-        axes[0, j].set_title(case + (" (dashed q_d, dotted q_d − w0)" if any(target["floor"]) else " (dashed q_d)"),
-                             fontsize=10)
+        axes[0, j].set_title(
+            case + (" (dashed q_d, dotted q_d − w0)" if any(target["floor"]) else " (dashed q_d)"), fontsize=10
+        )
         axes[-1, j].set_xlabel("t [s]")
         for ax in axes[:, j]:
             ax.grid(True, alpha=0.3)
@@ -377,9 +476,12 @@ def monte_carlo_figure(result):
     """Distributions per controller over the Monte Carlo plants: settling, overshoot, final error, peak τ."""
     import matplotlib.pyplot as plt
 
-    panels = (("settling_time", "settling time [s] (not settled: at the top)", False),
-              ("overshoot_pct", "overshoot [%]", False), ("final_error", "final error to q_d [rad] (below 1e-9 shown at 1e-9)", True),
-              ("peak_tau", "peak abs(τ) [N m]", False))
+    panels = (
+        ("settling_time", "settling time [s] (not settled: at the top)", False),
+        ("overshoot_pct", "overshoot [%]", False),
+        ("final_error", "final error to q_d [rad] (below 1e-9 shown at 1e-9)", True),
+        ("peak_tau", "peak abs(τ) [N m]", False),
+    )
     fig, axes = plt.subplots(2, 2, figsize=(12, 8))
     labels = [SHORT.get(c.key, c.key) for c in result.contenders]
     for ax, (key, title, log) in zip(axes.ravel(), panels):
@@ -403,7 +505,10 @@ def monte_carlo_figure(result):
             if bad:
                 ax.annotate(f"{bad} ∞", (i + 1, top), ha="center", va="bottom", fontsize=7, color="C3")
     mc = result.settings
-    fig.suptitle(f"Monte Carlo: {mc['mc']} plants, every coefficient ±{100 * mc['mc_fraction']:g} %, "
-                 f"case-1 step, {mc['mc_horizon']:g} s", fontsize=11)
+    fig.suptitle(
+        f"Monte Carlo: {mc['mc']} plants, every coefficient ±{100 * mc['mc_fraction']:g} %, "
+        f"case-1 step, {mc['mc_horizon']:g} s",
+        fontsize=11,
+    )
     fig.tight_layout()
     return fig

@@ -77,27 +77,27 @@ class Scenario:
 
     name: str = "paper case 1"
     plant: Plant = field(default_factory=Plant)
-    controller: str = "hinf"          # "hinf" (designed from rho, gamma, eps, v_bar) or "pd_gravity"
+    controller: str = "hinf"  # "hinf" (designed from rho, gamma, eps, v_bar) or "pd_gravity"
     rho: float = 1.45
     gamma: float = 350.0
     eps: float = 0.8
     v_bar: float = 0.05
-    weights: Weights | None = None    # the weighted design's weights (None: the paper's, W_e = ρ)
+    weights: Weights | None = None  # the weighted design's weights (None: the paper's, W_e = ρ)
     gamma_factor: float | None = None  # γ = gamma_factor·γ* instead of gamma
-    initial_estimate: str = "zero"    # hinf: "zero" (ξ(0) = 0) or "measurement"
+    initial_estimate: str = "zero"  # hinf: "zero" (ξ(0) = 0) or "measurement"
     friction_compensation: bool = False
     anti_windup: bool = True
     torque_limit: tuple | float | None = None  # the controller's limit (None: the plant's)
-    kp: tuple | None = None            # pd_gravity gains
+    kp: tuple | None = None  # pd_gravity gains
     kd: tuple | None = None
     tf: tuple | float = 0.01
     q_d: tuple = PAPER_Q_DESIRED
     q0: tuple = (0.0, 0.0)
     v0: tuple = (0.0, 0.0)
     s0: tuple = (0.0, 0.0)
-    xi0: tuple | None = None          # controller state at t = 0 (None: its reset)
-    disturbance: tuple = (0.0,) * 6   # (w0, w1, w2), constant
-    variation: str = "none"           # applied to the true plant only; the controller stays nominal
+    xi0: tuple | None = None  # controller state at t = 0 (None: its reset)
+    disturbance: tuple = (0.0,) * 6  # (w0, w1, w2), constant
+    variation: str = "none"  # applied to the true plant only; the controller stays nominal
     seed: int = 0
     fraction: float = 0.05
     horizon: float = 20.0
@@ -131,7 +131,10 @@ class Scenario:
                     f"the regulator's fastest mode, |λ| = {speed:.4g} 1/s, is too fast for its RK4 step at the "
                     f"controller period {period:g} s ([simulation] dt·control_every; |λ|·T = {speed * period:.3g} > "
                     f"{RK4_SPEED_LIMIT:g}): raise [design.weights] noise, lower torque/friction, or shorten dt",
-                    speed, period, RK4_SPEED_LIMIT)
+                    speed,
+                    period,
+                    RK4_SPEED_LIMIT,
+                )
         return design
 
     def true_plant(self) -> Plant:
@@ -145,9 +148,13 @@ class Scenario:
         else synthesized at the scenario's γ)."""
         if self.controller == "pd_gravity":
             return PDGravity(self.plant, self.q_d, kp=self.kp, kd=self.kd, tf=self.tf, torque_limit=self.torque_limit)
-        return HinfRegulator(design if design is not None else self.design(), initial_estimate=self.initial_estimate,
-                             friction_compensation=self.friction_compensation, torque_limit=self.torque_limit,
-                             anti_windup=self.anti_windup)
+        return HinfRegulator(
+            design if design is not None else self.design(),
+            initial_estimate=self.initial_estimate,
+            friction_compensation=self.friction_compensation,
+            torque_limit=self.torque_limit,
+            anti_windup=self.anti_windup,
+        )
 
 
 def paper_case(number: int) -> Scenario:
@@ -160,6 +167,7 @@ def paper_case(number: int) -> Scenario:
 
 
 # ------------------------------------------------------------------------------ TOML reading
+
 
 def _where(table: str, key: str) -> str:
     return f"[{table}] {key}"
@@ -218,13 +226,16 @@ def _weights(value, n: int) -> Weights:
     """[design.weights] (a table) as Weights; errors name ``[design] weights.<key>``."""
     where = "[design] weights"
     if not isinstance(value, dict):
-        raise ScenarioError(f"{where}: expected a table of weights ({', '.join(WEIGHT_FIELDS + ('delta',))}), got "
-                            f"{type(value).__name__} {_short(value)}")
+        raise ScenarioError(
+            f"{where}: expected a table of weights ({', '.join(WEIGHT_FIELDS + ('delta',))}), got "
+            f"{type(value).__name__} {_short(value)}"
+        )
     kw = {}
     for key, v in value.items():
         if key not in WEIGHT_FIELDS + ("delta",):
-            raise ScenarioError(f"{where}.{_short(key)}: unknown key; expected one of "
-                                f"{', '.join(WEIGHT_FIELDS + ('delta',))}")
+            raise ScenarioError(
+                f"{where}.{_short(key)}: unknown key; expected one of {', '.join(WEIGHT_FIELDS + ('delta',))}"
+            )
         name = f"weights.{key}"
         kw[key] = _number("design", name, v) if key == "delta" else _number_or_numbers("design", name, v, n)
     try:
@@ -235,7 +246,9 @@ def _weights(value, n: int) -> Weights:
 
 def _choice(table: str, key: str, value, choices: tuple) -> str:
     if value not in choices:
-        raise ScenarioError(f"{_where(table, key)}: expected one of {', '.join(map(repr, choices))}, got {_short(value)}")
+        raise ScenarioError(
+            f"{_where(table, key)}: expected one of {', '.join(map(repr, choices))}, got {_short(value)}"
+        )
     return value
 
 
@@ -243,8 +256,16 @@ _FRICTION_KEYS = {"dahl": ("fv", "sigma1", "fc"), "lugre": ("sigma0", "sigma1", 
 _TABLES = {
     "robot": tuple(f.name for f in fields(TwoLinkArm)) + ("torque_limit",),
     "friction": ("model",) + tuple(dict.fromkeys(_FRICTION_KEYS["dahl"] + _FRICTION_KEYS["lugre"])),
-    "controller": ("type", "kp", "kd", "tf", "initial_estimate", "friction_compensation", "anti_windup",
-                   "torque_limit"),
+    "controller": (
+        "type",
+        "kp",
+        "kd",
+        "tf",
+        "initial_estimate",
+        "friction_compensation",
+        "anti_windup",
+        "torque_limit",
+    ),
     "design": ("rho", "gamma", "gamma_factor", "eps", "v_bar", "weights"),
     "target": ("q_d",),
     "initial": ("q", "v", "s", "Fd", "xi"),
@@ -272,7 +293,9 @@ def scenario_from_dict(data: dict, name: str = "scenario") -> Scenario:
             raise ScenarioError(f"{table}: expected a table [{table}], got {type(content).__name__}")
         for key in content:
             if key not in _TABLES[table]:
-                raise ScenarioError(f"{_where(table, _short(key))}: unknown key; expected one of {', '.join(_TABLES[table])}")
+                raise ScenarioError(
+                    f"{_where(table, _short(key))}: unknown key; expected one of {', '.join(_TABLES[table])}"
+                )
     get = lambda table: data.get(table, {})  # noqa: E731
 
     # the plant: the models check their own values
@@ -285,8 +308,10 @@ def scenario_from_dict(data: dict, name: str = "scenario") -> Scenario:
     model = _choice("friction", "model", fr.get("model", "dahl"), tuple(_FRICTION_KEYS))
     for key in fr:
         if key != "model" and key not in _FRICTION_KEYS[model]:
-            raise ScenarioError(f"{_where('friction', key)}: not a parameter of the {model} model; expected one of "
-                                f"{', '.join(_FRICTION_KEYS[model])}")
+            raise ScenarioError(
+                f"{_where('friction', key)}: not a parameter of the {model} model; expected one of "
+                f"{', '.join(_FRICTION_KEYS[model])}"
+            )
     values = {k: _numbers("friction", k, v, n) for k, v in fr.items() if k != "model"}
     try:
         friction = (DahlFriction if model == "dahl" else LuGreFriction)(**values)
@@ -305,16 +330,19 @@ def scenario_from_dict(data: dict, name: str = "scenario") -> Scenario:
         if key in design:
             changes[key] = _number("design", key, design[key])
     if "gamma" in design and "gamma_factor" in design:
-        raise ScenarioError("[design] gamma_factor: give gamma (γ itself) or gamma_factor (γ = gamma_factor·γ*), "
-                            "not both")
+        raise ScenarioError(
+            "[design] gamma_factor: give gamma (γ itself) or gamma_factor (γ = gamma_factor·γ*), not both"
+        )
     if "gamma_factor" in design and not 1.001 <= changes["gamma_factor"] <= 1e6:
-        raise ScenarioError(f"[design] gamma_factor: must be in [1.001, 1e6] (γ above γ*), got "
-                            f"{_short(changes['gamma_factor'])}")
+        raise ScenarioError(
+            f"[design] gamma_factor: must be in [1.001, 1e6] (γ above γ*), got {_short(changes['gamma_factor'])}"
+        )
     if "weights" in design:
         changes["weights"] = _weights(design["weights"], n)
         if "rho" in design and changes["weights"].e is not None:
-            raise ScenarioError("[design] weights.e: the error weight is given twice: give [design] rho or "
-                                "weights.e, not both")
+            raise ScenarioError(
+                "[design] weights.e: the error weight is given twice: give [design] rho or weights.e, not both"
+            )
         if "gamma" not in design and "gamma_factor" not in design:
             changes["gamma_factor"] = 2.0
     target = get("target")
@@ -326,20 +354,21 @@ def scenario_from_dict(data: dict, name: str = "scenario") -> Scenario:
     if changes["controller"] == "pd_gravity":
         for key in ("kp", "kd"):
             if key not in ctrl:
-                raise ScenarioError(f"{_where('controller', key)}: required for type = \"pd_gravity\"")
+                raise ScenarioError(f'{_where("controller", key)}: required for type = "pd_gravity"')
         for key in ("kp", "kd", "tf"):
             if key in ctrl:
                 changes[key] = _number_or_numbers("controller", key, ctrl[key], n)
         for key in ("initial_estimate", "friction_compensation", "anti_windup"):
             if key in ctrl:
-                raise ScenarioError(f"{_where('controller', key)}: only for type = \"hinf\"")
+                raise ScenarioError(f'{_where("controller", key)}: only for type = "hinf"')
     else:
         for key in ("kp", "kd", "tf"):
             if key in ctrl:
-                raise ScenarioError(f"{_where('controller', key)}: only for type = \"pd_gravity\"")
+                raise ScenarioError(f'{_where("controller", key)}: only for type = "pd_gravity"')
         if "initial_estimate" in ctrl:
-            changes["initial_estimate"] = _choice("controller", "initial_estimate", ctrl["initial_estimate"],
-                                                  ("zero", "measurement"))
+            changes["initial_estimate"] = _choice(
+                "controller", "initial_estimate", ctrl["initial_estimate"], ("zero", "measurement")
+            )
         for key in ("friction_compensation", "anti_windup"):
             if key in ctrl:
                 changes[key] = _boolean("controller", key, ctrl[key])
@@ -347,10 +376,12 @@ def scenario_from_dict(data: dict, name: str = "scenario") -> Scenario:
         limit = ctrl["torque_limit"]
         if isinstance(limit, list):
             if len(limit) != n:
-                raise ScenarioError(f"[controller] torque_limit: expected a number or a list of {n} numbers, got "
-                                    f"{_short(limit)}")
-            changes["torque_limit"] = tuple(_limit_value("controller", f"torque_limit[{i}]", v)
-                                            for i, v in enumerate(limit))
+                raise ScenarioError(
+                    f"[controller] torque_limit: expected a number or a list of {n} numbers, got {_short(limit)}"
+                )
+            changes["torque_limit"] = tuple(
+                _limit_value("controller", f"torque_limit[{i}]", v) for i, v in enumerate(limit)
+            )
         else:
             changes["torque_limit"] = _limit_value("controller", "torque_limit", limit)
 
@@ -363,8 +394,9 @@ def scenario_from_dict(data: dict, name: str = "scenario") -> Scenario:
     if "Fd" in init and model != "dahl":
         raise ScenarioError("[initial] Fd: the Dahl state; this plant's friction state is z: use s")
     dist = get("disturbance")
-    changes["disturbance"] = sum((_numbers("disturbance", k, dist[k], n) if k in dist else (0.0,) * n
-                                  for k in ("w0", "w1", "w2")), ())
+    changes["disturbance"] = sum(
+        (_numbers("disturbance", k, dist[k], n) if k in dist else (0.0,) * n for k in ("w0", "w1", "w2")), ()
+    )
     var = get("variation")
     if "kind" in var:
         changes["variation"] = _choice("variation", "kind", var["kind"], _KINDS)
@@ -426,8 +458,9 @@ def load_scenario(path) -> Scenario:
     try:
         size = p.stat().st_size
         if size > MAX_FILE_BYTES:
-            raise ScenarioError(f"{_short(str(path))}: {size} bytes is more than a scenario file may have "
-                                f"({MAX_FILE_BYTES} bytes)")
+            raise ScenarioError(
+                f"{_short(str(path))}: {size} bytes is more than a scenario file may have ({MAX_FILE_BYTES} bytes)"
+            )
         with open(p, "rb") as fh:
             data = tomllib.load(fh)
     except tomllib.TOMLDecodeError as exc:
@@ -445,15 +478,20 @@ def load_scenario(path) -> Scenario:
 
 def scenario_to_toml(s: Scenario) -> str:
     """The scenario as a TOML document that :func:`load_scenario` reads back."""
+
     def vec(v):
         return "[" + ", ".join(repr(float(x)) for x in np.atleast_1d(v)) + "]"
+
     arm, friction = s.plant.arm, s.plant.friction
     n = s.plant.dof
     lines = ["[robot]"] + [f"{f.name} = {getattr(arm, f.name)!r}" for f in fields(arm)]
     if s.plant.torque_limit is not None:
         lines.append(f"torque_limit = {vec(s.plant.torque_limit)}")
     model = "dahl" if isinstance(friction, DahlFriction) else "lugre"
-    lines += ["", "[friction]", f'model = "{model}"'] + [f"{k} = {vec(getattr(friction, k))}" for k in _FRICTION_KEYS[model]]
+    lines += ["", "[friction]", f'model = "{model}"'] + [
+        f"{k} = {vec(getattr(friction, k))}" for k in _FRICTION_KEYS[model]
+    ]
+
     # a value given as one float stays one float (a 1-list would not read back for n joints)
     def gain(v):
         return repr(float(v)) if np.ndim(v) == 0 else vec(v)
@@ -462,9 +500,11 @@ def scenario_to_toml(s: Scenario) -> str:
     if s.controller == "pd_gravity":
         lines += [f"kp = {gain(s.kp)}", f"kd = {gain(s.kd)}", f"tf = {gain(s.tf)}"]
     else:
-        lines += [f'initial_estimate = "{s.initial_estimate}"',
-                  f"friction_compensation = {'true' if s.friction_compensation else 'false'}",
-                  f"anti_windup = {'true' if s.anti_windup else 'false'}"]
+        lines += [
+            f'initial_estimate = "{s.initial_estimate}"',
+            f"friction_compensation = {'true' if s.friction_compensation else 'false'}",
+            f"anti_windup = {'true' if s.anti_windup else 'false'}",
+        ]
     if s.torque_limit is not None:
         lines.append(f"torque_limit = {gain(s.torque_limit)}")
     lines += ["", "[design]"]
@@ -483,8 +523,14 @@ def scenario_to_toml(s: Scenario) -> str:
     if s.xi0 is not None:
         lines.append(f"xi = {vec(s.xi0)}")
     w = s.disturbance
-    lines += ["", "[disturbance]", f"w0 = {vec(w[0:n])}", f"w1 = {vec(w[n:2 * n])}", f"w2 = {vec(w[2 * n:3 * n])}"]
+    lines += ["", "[disturbance]", f"w0 = {vec(w[0:n])}", f"w1 = {vec(w[n : 2 * n])}", f"w2 = {vec(w[2 * n : 3 * n])}"]
     lines += ["", "[variation]", f'kind = "{s.variation}"', f"seed = {s.seed}", f"fraction = {s.fraction!r}"]
-    lines += ["", "[simulation]", f"horizon = {s.horizon!r}", f"dt = {s.dt!r}", f"control_every = {s.control_every}",
-              f"state_bound = {s.state_bound!r}"]
+    lines += [
+        "",
+        "[simulation]",
+        f"horizon = {s.horizon!r}",
+        f"dt = {s.dt!r}",
+        f"control_every = {s.control_every}",
+        f"state_bound = {s.state_bound!r}",
+    ]
     return "\n".join(lines) + "\n"

@@ -163,17 +163,26 @@ def get_family(family) -> Family:
 
 # ------------------------------------------------------------------------------ the families
 
+
 def modal_gains(ctx: DesignContext, omega: float, zeta: float, alpha: float = 0.0) -> dict:
     """Per-joint gains placing (s + α)(s² + 2ζωs + ω²) on the inertia diag M(q_d) (module docstring)."""
     m = ctx.inertia
-    return {"kp": m * (omega**2 + 2 * zeta * omega * alpha), "kd": m * (alpha + 2 * zeta * omega),
-            "ki": m * alpha * omega**2}
+    return {
+        "kp": m * (omega**2 + 2 * zeta * omega * alpha),
+        "kd": m * (alpha + 2 * zeta * omega),
+        "ki": m * alpha * omega**2,
+    }
 
 
 _OMEGA = Parameter("omega", 2.0, 80.0, unit="rad/s", doc="closed-loop natural frequency per joint")
 _ZETA = Parameter("zeta", 0.3, 3.0, doc="damping ratio")
-_ALPHA = Parameter("alpha_ratio", 0.0, 1.0, log=False,
-                   doc="integral pole α as a fraction of ω (0: no integral action, so PD is in the family)")
+_ALPHA = Parameter(
+    "alpha_ratio",
+    0.0,
+    1.0,
+    log=False,
+    doc="integral pole α as a fraction of ω (0: no integral action, so PD is in the family)",
+)
 _TF = Parameter("tf", 5e-4, 0.03, unit="s", doc="time constant of the derivative filter")
 
 
@@ -190,16 +199,27 @@ def _build_pid(p, ctx):
     g = modal_gains(ctx, p["omega"], p["zeta"], p["alpha_ratio"] * p["omega"])
     # Åström–Hägglund: T_t = √(T_i T_d) = √(Kd/Ki); no integral (Ki = 0): no back-calculation (inf)
     tt = np.sqrt(np.divide(g["kd"], g["ki"], out=np.full_like(g["kd"], np.inf), where=g["ki"] > 0))
-    return PID(ctx.plant, ctx.q_d, kp=g["kp"], ki=g["ki"], kd=g["kd"], tf=p["tf"], torque_limit=ctx.torque_limit,
-               anti_windup="back_calculation", tt=tt, gravity="measured")
+    return PID(
+        ctx.plant,
+        ctx.q_d,
+        kp=g["kp"],
+        ki=g["ki"],
+        kd=g["kd"],
+        tf=p["tf"],
+        torque_limit=ctx.torque_limit,
+        anti_windup="back_calculation",
+        tt=tt,
+        gravity="measured",
+    )
 
 
 def _build_fo(p, ctx):
     g = modal_gains(ctx, p["omega"], p["zeta"], p["alpha_ratio"] * p["omega"])
     # the observer's correction integrates e into F̂ = (∂F/∂s) ŝ at rest: ko = Ki / (∂F/∂s)
     dF_ds = np.asarray(ctx.plant.friction.linear_blocks(0.0)["torque_s"], dtype=float)
-    return FrictionObserverPD(ctx.plant, ctx.q_d, kp=g["kp"], kd=g["kd"], tf=p["tf"], ko=g["ki"] / dF_ds,
-                              torque_limit=ctx.torque_limit)
+    return FrictionObserverPD(
+        ctx.plant, ctx.q_d, kp=g["kp"], kd=g["kd"], tf=p["tf"], ko=g["ki"] / dF_ds, torque_limit=ctx.torque_limit
+    )
 
 
 def _describe_pd(p, c):
@@ -207,8 +227,10 @@ def _describe_pd(p, c):
 
 
 def _describe_pid(p, c):
-    return _listed({"kp": c.kp, "ki": c.ki, "kd": c.kd, "tf": c.tf, "tt": c.tt, **p}) | {"anti_windup": c.anti_windup,
-                                                                                       "gravity": c.gravity}
+    return _listed({"kp": c.kp, "ki": c.ki, "kd": c.kd, "tf": c.tf, "tt": c.tt, **p}) | {
+        "anti_windup": c.anti_windup,
+        "gravity": c.gravity,
+    }
 
 
 def _describe_fo(p, c):
@@ -228,8 +250,14 @@ def _describe_hinf(p, c):
 
 
 #: What the weighted H∞ family does not search (see the module docstring).
-WEIGHTED_FIXED = {"torque": 1.0, "gamma_factor": 2.0, "initial_estimate": "measurement",
-                  "friction_compensation": False, "eps": 0.8, "v_bar": 0.05}
+WEIGHTED_FIXED = {
+    "torque": 1.0,
+    "gamma_factor": 2.0,
+    "initial_estimate": "measurement",
+    "friction_compensation": False,
+    "eps": 0.8,
+    "v_bar": 0.05,
+}
 #: γ-iteration tolerance of the weighted family's candidates (γ = 2 γ*: γ* need not be sharper).
 WEIGHTED_RTOL = 1e-3
 
@@ -237,12 +265,14 @@ WEIGHTED_RTOL = 1e-3
 def _weighted_parameters():
     from ..design.weighted import BOUNDS
 
-    docs = {"u": ("", "W_u: z_u = W_u u (smaller: more gain)"),
-            "e": ("1/rad", "W_e: z_e = W_e (q − q_d)"),
-            "v": ("s/rad", "W_v: z_v = W_v q̇ (damping; 0: no velocity rows), searched linearly"),
-            "i": ("1/(rad s)", "W_i: z_i = W_i ∫(q − q_d) dt (integral action)"),
-            "noise": ("rad", "W_n: y = q + W_n w0 (observer speed against noise)"),
-            "friction": ("", "W_f: friction-state disturbance W_f w2 (speed of the friction estimate)")}
+    docs = {
+        "u": ("", "W_u: z_u = W_u u (smaller: more gain)"),
+        "e": ("1/rad", "W_e: z_e = W_e (q − q_d)"),
+        "v": ("s/rad", "W_v: z_v = W_v q̇ (damping; 0: no velocity rows), searched linearly"),
+        "i": ("1/(rad s)", "W_i: z_i = W_i ∫(q − q_d) dt (integral action)"),
+        "noise": ("rad", "W_n: y = q + W_n w0 (observer speed against noise)"),
+        "friction": ("", "W_f: friction-state disturbance W_f w2 (speed of the friction estimate)"),
+    }
     return tuple(Parameter(k, *BOUNDS[k], log=(k != "v"), unit=docs[k][0], doc=docs[k][1]) for k in docs)
 
 
@@ -251,40 +281,88 @@ def _build_weighted(p, ctx):
 
     f = WEIGHTED_FIXED
     params = {**p, "torque": f["torque"], "gamma_factor": f["gamma_factor"]}
-    return weighted_regulator(ctx.plant, ctx.q_d, params, initial_estimate=f["initial_estimate"],
-                              friction_compensation=f["friction_compensation"], torque_limit=ctx.torque_limit,
-                              eps=f["eps"], v_bar=f["v_bar"], rtol=WEIGHTED_RTOL)
+    return weighted_regulator(
+        ctx.plant,
+        ctx.q_d,
+        params,
+        initial_estimate=f["initial_estimate"],
+        friction_compensation=f["friction_compensation"],
+        torque_limit=ctx.torque_limit,
+        eps=f["eps"],
+        v_bar=f["v_bar"],
+        rtol=WEIGHTED_RTOL,
+    )
 
 
 def _describe_weighted(p, c):
     d = c.design
-    return {**_listed(p), **{k: v for k, v in WEIGHTED_FIXED.items()}, "gamma": float(c.gamma),
-            "gamma_star": float(c.gamma / WEIGHTED_FIXED["gamma_factor"]),
-            "regulator_speed": float(d.regulator_speed), "torque_limit": c.torque_limit.tolist(),
-            "anti_windup": bool(c.anti_windup), "delta": float(d.model.weights.delta)}
+    return {
+        **_listed(p),
+        **{k: v for k, v in WEIGHTED_FIXED.items()},
+        "gamma": float(c.gamma),
+        "gamma_star": float(c.gamma / WEIGHTED_FIXED["gamma_factor"]),
+        "regulator_speed": float(d.regulator_speed),
+        "torque_limit": c.torque_limit.tolist(),
+        "anti_windup": bool(c.anti_windup),
+        "delta": float(d.model.weights.delta),
+    }
 
 
-register_family(Family(
-    name="pd_gravity", label="PD + gravity", parameters=(_OMEGA, _ZETA, _TF), build=_build_pd, describe=_describe_pd,
-    doc="τ = G(y) + Kp(q_d − y) − Kd v̂, clipped to the actuator limit (nlhinf.PDGravity)."))
-register_family(Family(
-    name="pid", label="PID (anti-windup)", parameters=(_OMEGA, _ZETA, _ALPHA, _TF), build=_build_pid,
-    describe=_describe_pid,
-    doc="nlhinf.PID with G(y), back-calculation with T_t = √(Kd/Ki), clipped to the actuator limit."))
-register_family(Family(
-    name="friction_observer", label="friction observer + PD", parameters=(_OMEGA, _ZETA, _ALPHA, _TF),
-    build=_build_fo, describe=_describe_fo,
-    doc="nlhinf.FrictionObserverPD: the nominal friction model as observer, F̂ fed forward, ko = Ki/(∂F/∂s)."))
-register_family(Family(
-    name="hinf_paper", label="H∞ (paper's weights)",
-    parameters=(Parameter("rho", 0.1, 1e4, doc="ρ of z = [u; ρ e]"), Parameter("eps", 1e-3, 1.0, doc="ε of (13)-(14)"),
-                Parameter("v_bar", 1e-3, 1.0, unit="rad/s", doc="leak speed v̄ (formulation §5)"),
-                Parameter("gamma_ratio", 1.01, 10.0, doc="γ/γ*")),
-    build=_build_hinf, describe=_describe_hinf,
-    doc="nlhinf.HinfRegulator of Problem(plant, q_d, ρ, ε, v̄) at γ = ratio·γ*: the paper's unit input "
-        "weights, ξ(0) = 0, no torque limit of its own."))
-register_family(Family(
-    name="hinf_weighted", label="H∞ (weighted, integral action)", parameters=_weighted_parameters(),
-    build=_build_weighted, describe=_describe_weighted, fixed=dict(WEIGHTED_FIXED),
-    doc="nlhinf.weighted_regulator: weights W_u, W_e, W_v, W_i on z and W_n, W_f on w searched (W_d = 1, "
-        "γ = 2γ* fixed), integral action, ê(0) = y(0) − q_d, the actuator limit with anti-windup."))
+register_family(
+    Family(
+        name="pd_gravity",
+        label="PD + gravity",
+        parameters=(_OMEGA, _ZETA, _TF),
+        build=_build_pd,
+        describe=_describe_pd,
+        doc="τ = G(y) + Kp(q_d − y) − Kd v̂, clipped to the actuator limit (nlhinf.PDGravity).",
+    )
+)
+register_family(
+    Family(
+        name="pid",
+        label="PID (anti-windup)",
+        parameters=(_OMEGA, _ZETA, _ALPHA, _TF),
+        build=_build_pid,
+        describe=_describe_pid,
+        doc="nlhinf.PID with G(y), back-calculation with T_t = √(Kd/Ki), clipped to the actuator limit.",
+    )
+)
+register_family(
+    Family(
+        name="friction_observer",
+        label="friction observer + PD",
+        parameters=(_OMEGA, _ZETA, _ALPHA, _TF),
+        build=_build_fo,
+        describe=_describe_fo,
+        doc="nlhinf.FrictionObserverPD: the nominal friction model as observer, F̂ fed forward, ko = Ki/(∂F/∂s).",
+    )
+)
+register_family(
+    Family(
+        name="hinf_paper",
+        label="H∞ (paper's weights)",
+        parameters=(
+            Parameter("rho", 0.1, 1e4, doc="ρ of z = [u; ρ e]"),
+            Parameter("eps", 1e-3, 1.0, doc="ε of (13)-(14)"),
+            Parameter("v_bar", 1e-3, 1.0, unit="rad/s", doc="leak speed v̄ (formulation §5)"),
+            Parameter("gamma_ratio", 1.01, 10.0, doc="γ/γ*"),
+        ),
+        build=_build_hinf,
+        describe=_describe_hinf,
+        doc="nlhinf.HinfRegulator of Problem(plant, q_d, ρ, ε, v̄) at γ = ratio·γ*: the paper's unit input "
+        "weights, ξ(0) = 0, no torque limit of its own.",
+    )
+)
+register_family(
+    Family(
+        name="hinf_weighted",
+        label="H∞ (weighted, integral action)",
+        parameters=_weighted_parameters(),
+        build=_build_weighted,
+        describe=_describe_weighted,
+        fixed=dict(WEIGHTED_FIXED),
+        doc="nlhinf.weighted_regulator: weights W_u, W_e, W_v, W_i on z and W_n, W_f on w searched (W_d = 1, "
+        "γ = 2γ* fixed), integral action, ê(0) = y(0) − q_d, the actuator limit with anti-windup.",
+    )
+)

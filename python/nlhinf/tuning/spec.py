@@ -164,12 +164,19 @@ class Spec:
             def split(arm, friction):
                 return {k: (arm if k.startswith("arm.") else friction) for k in names}
 
-            out += [(f"+{pct}", base.scaled(1 + c)), (f"-{pct}", base.scaled(1 - c)),
-                    (f"arm +{pct}, friction -{pct}", base.scaled(split(1 + c, 1 - c))),
-                    (f"arm -{pct}, friction +{pct}", base.scaled(split(1 - c, 1 + c)))]
+            out += [
+                (f"+{pct}", base.scaled(1 + c)),
+                (f"-{pct}", base.scaled(1 - c)),
+                (f"arm +{pct}, friction -{pct}", base.scaled(split(1 + c, 1 - c))),
+                (f"arm -{pct}, friction +{pct}", base.scaled(split(1 - c, 1 + c))),
+            ]
         for k in range(self.random):
-            out.append((f"random {self.seed + k} (±{100 * self.fraction:g}%)",
-                        base.varied("random", seed=self.seed + k, fraction=self.fraction)))
+            out.append(
+                (
+                    f"random {self.seed + k} (±{100 * self.fraction:g}%)",
+                    base.varied("random", seed=self.seed + k, fraction=self.fraction),
+                )
+            )
         return out
 
     def runs(self) -> list[tuple[str, Plant, Case]]:
@@ -182,12 +189,21 @@ class Spec:
         if n is None:
             raise SpecError(f"[plant]: expected a Plant, got {type(self.plant).__name__}")
         r = self.requirements
-        for key in ("settling_time", "overshoot", "peak_torque", "final_error", "rest_speed", "noise_rms",
-                    "noise_horizon"):
+        for key in (
+            "settling_time",
+            "overshoot",
+            "peak_torque",
+            "final_error",
+            "rest_speed",
+            "noise_rms",
+            "noise_horizon",
+        ):
             _positive("requirements", key, getattr(r, key))
         if not (_number("requirements", "noise_torque", r.noise_torque) >= 0 and math.isfinite(r.noise_torque)):
-            raise SpecError(f"[requirements] noise_torque: expected a finite number >= 0 (0: not required), "
-                            f"got {_short(r.noise_torque)}")
+            raise SpecError(
+                f"[requirements] noise_torque: expected a finite number >= 0 (0: not required), "
+                f"got {_short(r.noise_torque)}"
+            )
         try:
             steps_for(r.noise_horizon, self.dt)
         except ParameterError as exc:
@@ -227,8 +243,9 @@ class Spec:
         try:
             limits = self.plant.limits
             if not np.all(np.isfinite(limits)):
-                raise SpecError("[plant] torque_limit: the nominal plant needs a finite actuator limit "
-                                "(the baselines clip to it)")
+                raise SpecError(
+                    "[plant] torque_limit: the nominal plant needs a finite actuator limit (the baselines clip to it)"
+                )
             self.true_plants()  # the variations the models refuse raise here
         except ParameterError as exc:
             raise SpecError(f"[plants]: a plant variation is refused by the models: {exc}") from None
@@ -239,11 +256,19 @@ class Spec:
         return {
             "name": self.name,
             "requirements": asdict(self.requirements),
-            "plant": {"coefficients": self.plant.coefficients(), "friction_model": type(self.plant.friction).__name__,
-                      "torque_limit": self.plant.limits.tolist()},
+            "plant": {
+                "coefficients": self.plant.coefficients(),
+                "friction_model": type(self.plant.friction).__name__,
+                "torque_limit": self.plant.limits.tolist(),
+            },
             "target": {"q_d": list(self.q_d), "q0": list(self.q0)},
-            "plants": {"corners": self.corners, "random": self.random, "fraction": self.fraction, "seed": self.seed,
-                       "names": [name for name, _ in self.true_plants()]},
+            "plants": {
+                "corners": self.corners,
+                "random": self.random,
+                "fraction": self.fraction,
+                "seed": self.seed,
+                "names": [name for name, _ in self.true_plants()],
+            },
             "cases": [{"name": c.name, "w": list(c.w)} for c in self.cases],
             "simulation": {"horizon": self.horizon, "dt": self.dt, "control_every": self.control_every},
             "tuner": {"budget": self.budget, "seed": self.tuner_seed, "families": list(self.families)},
@@ -348,8 +373,11 @@ def spec_from_dict(data: dict, base=None, where: str = "spec", defaults: Spec | 
             raise SpecError(f"[plant] scenario: {exc}") from None
     if "torque_limit" in plant_t:
         limit = plant_t["torque_limit"]
-        limit = _number("plant", "torque_limit", limit) if not isinstance(limit, list) else tuple(
-            _number("plant", "torque_limit", v) for v in limit)
+        limit = (
+            _number("plant", "torque_limit", limit)
+            if not isinstance(limit, list)
+            else tuple(_number("plant", "torque_limit", v) for v in limit)
+        )
     elif "peak_torque" in req:  # no actuator given: the torque the spec allows
         limit = kw["requirements"].peak_torque
     else:
@@ -412,16 +440,35 @@ def spec_to_toml(spec: Spec) -> str:
     lines += [f"{f.name} = {_toml(getattr(r, f.name))}" for f in fields(Requirements)]
     lines += ["", "[plant]"]
     if spec.plant.arm != Plant().arm or spec.plant.friction != Plant().friction:
-        lines.append("# the nominal plant is not the paper's: give it as scenario = \"file.toml\"")
-    lines += [f"torque_limit = {_toml(list(spec.plant.limits))}", "", "[target]",
-              f"q_d = {_toml(list(spec.q_d))}", f"q0 = {_toml(list(spec.q0))}", "", "[plants]",
-              f"corners = {_toml(spec.corners)}", f"random = {spec.random}", f"fraction = {_toml(spec.fraction)}",
-              f"seed = {spec.seed}", ""]
+        lines.append('# the nominal plant is not the paper\'s: give it as scenario = "file.toml"')
+    lines += [
+        f"torque_limit = {_toml(list(spec.plant.limits))}",
+        "",
+        "[target]",
+        f"q_d = {_toml(list(spec.q_d))}",
+        f"q0 = {_toml(list(spec.q0))}",
+        "",
+        "[plants]",
+        f"corners = {_toml(spec.corners)}",
+        f"random = {spec.random}",
+        f"fraction = {_toml(spec.fraction)}",
+        f"seed = {spec.seed}",
+        "",
+    ]
     for c in spec.cases:
         lines += ["[[case]]", f"name = {_toml(c.name)}", f"w = {_toml(list(c.w))}", ""]
-    lines += ["[simulation]", f"horizon = {_toml(spec.horizon)}", f"dt = {_toml(spec.dt)}",
-              f"control_every = {spec.control_every}", "", "[tuner]", f"budget = {spec.budget}",
-              f"seed = {spec.tuner_seed}", f"families = {_toml(list(spec.families))}", ""]
+    lines += [
+        "[simulation]",
+        f"horizon = {_toml(spec.horizon)}",
+        f"dt = {_toml(spec.dt)}",
+        f"control_every = {spec.control_every}",
+        "",
+        "[tuner]",
+        f"budget = {spec.budget}",
+        f"seed = {spec.tuner_seed}",
+        f"families = {_toml(list(spec.families))}",
+        "",
+    ]
     return "\n".join(lines)
 
 

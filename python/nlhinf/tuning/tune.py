@@ -121,14 +121,23 @@ class Evaluation:
     @property
     def violated(self) -> list:
         """The requirements not met, worst first."""
-        return sorted((k for k in self.requirements if self.margins.get(k, -math.inf) < 0),
-                      key=lambda k: self.margins.get(k, -math.inf))
+        return sorted(
+            (k for k in self.requirements if self.margins.get(k, -math.inf) < 0),
+            key=lambda k: self.margins.get(k, -math.inf),
+        )
 
     def to_dict(self) -> dict:
-        return {"params": self.params, "values": {k: _json(v) for k, v in self.values.items()},
-                "margins": {k: _json(v) for k, v in self.margins.items()}, "worst_run": self.worst_run,
-                "binding": self.binding, "meets_spec": self.meets_spec, "violated": self.violated,
-                "objective": _json(self.objective), "error": self.error}
+        return {
+            "params": self.params,
+            "values": {k: _json(v) for k, v in self.values.items()},
+            "margins": {k: _json(v) for k, v in self.margins.items()},
+            "worst_run": self.worst_run,
+            "binding": self.binding,
+            "meets_spec": self.meets_spec,
+            "violated": self.violated,
+            "objective": _json(self.objective),
+            "error": self.error,
+        }
 
 
 @dataclass
@@ -180,22 +189,34 @@ class TuneResult:
     def to_dict(self) -> dict:
         """JSON-ready: the family, the best parameters and gains, values, margins, the binding
         requirement, and how the search ran."""
-        return {"family": self.family.name, "label": self.family.label, **self.best.to_dict(), "gains": self.gains,
-                "evaluations": self.evaluations, "failed_candidates": self.failed, "budget": self.spec.budget,
-                "seed": self.spec.tuner_seed, "seconds": round(self.seconds, 2)}
+        return {
+            "family": self.family.name,
+            "label": self.family.label,
+            **self.best.to_dict(),
+            "gains": self.gains,
+            "evaluations": self.evaluations,
+            "failed_candidates": self.failed,
+            "budget": self.spec.budget,
+            "seed": self.spec.tuner_seed,
+            "seconds": round(self.seconds, 2),
+        }
 
     def summary(self) -> str:
         """A few plain lines: met or not, the binding requirement, every margin."""
         b = self.best
-        head = (f"{self.family.label}: {'meets the spec' if b.meets_spec else 'does NOT meet the spec'}; "
-                f"binding requirement: {b.binding}")
+        head = (
+            f"{self.family.label}: {'meets the spec' if b.meets_spec else 'does NOT meet the spec'}; "
+            f"binding requirement: {b.binding}"
+        )
         if b.error:
             return head + f" ({b.error})"
         lines = [head]
         r = self.spec.requirements
         for k in r.active():
-            lines.append(f"  {k:<14} {_fmt(b.values[k]):>10} (limit {getattr(r, k):g})  margin {b.margins[k]:+.3f}"
-                         f"  worst: {b.worst_run.get(k, '-')}")
+            lines.append(
+                f"  {k:<14} {_fmt(b.values[k]):>10} (limit {getattr(r, k):g})  margin {b.margins[k]:+.3f}"
+                f"  worst: {b.worst_run.get(k, '-')}"
+            )
         lines.append(f"  {'stable':<14} {int(b.values['stable'])}/{b.runs} runs  margin {b.margins['stable']:+.3f}")
         return "\n".join(lines)
 
@@ -228,17 +249,30 @@ class _RunSet:
         s = self.spec
         r = s.requirements
         active = r.active()
-        result = simulate_batch(self.plants, controller, horizon=s.horizon, dt=s.dt, control_every=s.control_every,
-                                q0=np.asarray(s.q0), disturbances=self.disturbances, state_bound=STATE_BOUND)
+        result = simulate_batch(
+            self.plants,
+            controller,
+            horizon=s.horizon,
+            dt=s.dt,
+            control_every=s.control_every,
+            q0=np.asarray(s.q0),
+            disturbances=self.disturbances,
+            state_bound=STATE_BOUND,
+        )
         m = response_metrics(result, s.q0, band=r.band)
         stable = ~m["diverged"] & np.all(m["tail_speed"] <= r.rest_speed, axis=1)
         n_runs = len(self.plants)
         ev = Evaluation(params, runs=n_runs, requirements=active + ("stable",))
-        per_run = {"settling_time": m["settling_time"], "overshoot": m["overshoot_pct"], "peak_torque": m["peak_tau"],
-                   "final_error": m["final_error"]}
+        per_run = {
+            "settling_time": m["settling_time"],
+            "overshoot": m["overshoot_pct"],
+            "peak_torque": m["peak_tau"],
+            "final_error": m["final_error"],
+        }
         band = r.band * m["step"]
-        graded = np.where(np.isfinite(m["settling_time"]), m["settling_time"],
-                          s.horizon * (1.0 + m["final_error"] / band))
+        graded = np.where(
+            np.isfinite(m["settling_time"]), m["settling_time"], s.horizon * (1.0 + m["final_error"] / band)
+        )
         for key, arr in per_run.items():
             limit = getattr(r, key)
             if not stable.any():
@@ -249,7 +283,11 @@ class _RunSet:
             i = int(np.argmax(worst))
             ev.values[key] = float(worst[i])
             ev.worst_run[key] = self.labels[i]
-            value = float(np.max(np.where(stable[:, None], graded, -math.inf))) if key == "settling_time" else ev.values[key]
+            value = (
+                float(np.max(np.where(stable[:, None], graded, -math.inf)))
+                if key == "settling_time"
+                else ev.values[key]
+            )
             ev.margins[key] = 1.0 - value / limit
         if "noise_torque" in active:
             ev.values["noise_torque"] = self.noise_torque(controller)
@@ -259,8 +297,11 @@ class _RunSet:
         ev.values["stable"] = float(np.sum(stable))
         ev.margins["stable"] = 1.0 if unstable == 0 else -unstable
         perf = np.array([_compress(ev.margins[k]) for k in PERFORMANCE])
-        worst = min(perf.min(), *(_compress(ev.margins[k]) for k in CONSTRAINTS if k in ev.margins and ev.margins[k] < 0),
-                    math.inf)
+        worst = min(
+            perf.min(),
+            *(_compress(ev.margins[k]) for k in CONSTRAINTS if k in ev.margins and ev.margins[k] < 0),
+            math.inf,
+        )
         ev.objective = float(100.0 * unstable - worst - 0.01 * np.mean(perf))
         return ev
 
@@ -273,9 +314,17 @@ class _RunSet:
             w = np.zeros((steps, 3 * n))
             w[:, :n] = r.noise_rms * np.random.default_rng(s.tuner_seed).standard_normal((steps, n))
             self._noise = w
-        res = simulate_batch([self.plants[0]], controller, horizon=r.noise_horizon, dt=s.dt,
-                             control_every=s.control_every, q0=np.asarray(s.q_d), disturbances=[self._noise],
-                             controller_state0=equilibrium_state(controller), state_bound=STATE_BOUND)
+        res = simulate_batch(
+            [self.plants[0]],
+            controller,
+            horizon=r.noise_horizon,
+            dt=s.dt,
+            control_every=s.control_every,
+            q0=np.asarray(s.q_d),
+            disturbances=[self._noise],
+            controller_state0=equilibrium_state(controller),
+            state_bound=STATE_BOUND,
+        )
         if res.diverged[0]:
             return math.inf
         return float(np.max(np.sqrt(np.mean(res.u[0, :-1] ** 2, axis=0))))
@@ -307,8 +356,9 @@ def _resolve(problem_or_plant, spec) -> Spec:
     return replace(spec, plant=plant, q_d=q_d).checked()
 
 
-def tune(problem_or_plant=None, spec=None, family="pid", *, budget: int | None = None, seed: int | None = None,
-         progress=None) -> TuneResult:
+def tune(
+    problem_or_plant=None, spec=None, family="pid", *, budget: int | None = None, seed: int | None = None, progress=None
+) -> TuneResult:
     """Design a controller of ``family`` to ``spec`` (see the module docstring for the method).
 
     Parameters
@@ -376,9 +426,14 @@ def tune(problem_or_plant=None, spec=None, family="pid", *, budget: int | None =
         except (SynthesisError, ParameterError, DivergenceError, np.linalg.LinAlgError) as exc:
             failed += 1
             active = spec.requirements.active()
-            ev = Evaluation(params, error=f"{type(exc).__name__}: {exc}", runs=len(runs),
-                            requirements=active + ("stable",), margins={k: -math.inf for k in active + ("stable",)},
-                            values={**{k: math.inf for k in active}, "stable": 0.0})
+            ev = Evaluation(
+                params,
+                error=f"{type(exc).__name__}: {exc}",
+                runs=len(runs),
+                requirements=active + ("stable",),
+                margins={k: -math.inf for k in active + ("stable",)},
+                values={**{k: math.inf for k in active}, "stable": 0.0},
+            )
         archive.append(ev)
         seen[key] = ev.objective
         history.append(min(history[-1], ev.objective) if history else ev.objective)
@@ -395,9 +450,21 @@ def tune(problem_or_plant=None, spec=None, family="pid", *, budget: int | None =
     def global_objective(u):
         return objective(u) if len(archive) < stop_at else FAILED * 10
 
-    differential_evolution(global_objective, [(0.0, 1.0)] * fam.dim, strategy="best1bin", popsize=POPSIZE,
-                           maxiter=maxiter, tol=0.0, atol=0.0, mutation=(0.5, 1.0), recombination=0.7,
-                           init="latinhypercube", polish=False, updating="deferred", **{seed_kw: spec.tuner_seed})
+    differential_evolution(
+        global_objective,
+        [(0.0, 1.0)] * fam.dim,
+        strategy="best1bin",
+        popsize=POPSIZE,
+        maxiter=maxiter,
+        tol=0.0,
+        atol=0.0,
+        mutation=(0.5, 1.0),
+        recombination=0.7,
+        init="latinhypercube",
+        polish=False,
+        updating="deferred",
+        **{seed_kw: spec.tuner_seed},
+    )
 
     def local_objective(u):
         u = np.clip(u, 0.0, 1.0)
@@ -407,13 +474,17 @@ def tune(problem_or_plant=None, spec=None, family="pid", *, budget: int | None =
     while len(archive) < spec.budget:  # Nelder–Mead from the best point (restarted, wider, if it converges)
         best_i = min(range(len(archive)), key=lambda i: archive[i].objective)
         x0 = np.array([p.unit_of(archive[best_i].params[p.name]) for p in fam.parameters])
-        simplex = np.vstack([x0] + [np.clip(x0 + edge * np.eye(fam.dim)[i] * (1 if x0[i] < 0.5 else -1), 0, 1)
-                                    for i in range(fam.dim)])
+        simplex = np.vstack(
+            [x0] + [np.clip(x0 + edge * np.eye(fam.dim)[i] * (1 if x0[i] < 0.5 else -1), 0, 1) for i in range(fam.dim)]
+        )
         before, best_before = len(archive), history[-1]
         edge = min(0.5, 2 * edge)
-        minimize(local_objective, x0, method="Nelder-Mead",
-                 options={"maxfev": spec.budget - len(archive), "initial_simplex": simplex, "xatol": 1e-4,
-                          "fatol": 1e-6})
+        minimize(
+            local_objective,
+            x0,
+            method="Nelder-Mead",
+            options={"maxfev": spec.budget - len(archive), "initial_simplex": simplex, "xatol": 1e-4, "fatol": 1e-6},
+        )
         if len(archive) == before:
             break
         if history[-1] < best_before:
@@ -424,8 +495,17 @@ def tune(problem_or_plant=None, spec=None, family="pid", *, budget: int | None =
     if best.error is not None:
         raise SpecError(f"family {fam.name!r}: no candidate of {spec.budget} could be built; last error: {best.error}")
     controller = fam.make(best.params, ctx)
-    return TuneResult(fam, spec, best, controller, fam.gains(best.params, controller), len(archive), failed, history,
-                      time.perf_counter() - start)
+    return TuneResult(
+        fam,
+        spec,
+        best,
+        controller,
+        fam.gains(best.params, controller),
+        len(archive),
+        failed,
+        history,
+        time.perf_counter() - start,
+    )
 
 
 def evaluate(controller, spec=None, params: dict | None = None) -> Evaluation:
