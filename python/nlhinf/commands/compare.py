@@ -72,7 +72,7 @@ def run(args) -> int:
     )
     for c in result.contenders:
         row = [result.cases[name][c.key]["settling_time"] for name in result.cases]
-        cells = "".join(f"{('%.3g s' % v) if v != float('inf') else 'no settle':>12}" for v in row)
+        cells = "".join(f"{(f'{v:.3g} s') if v != float('inf') else 'no settle':>12}" for v in row)
         print(
             f"{c.label:<34}{cells}{result.monte_carlo[c.key]['at_rest_fraction']:>11.3f}"
             f"{result.l2[c.key]['worst']:>10.4g}{result.noise[c.key]:>12.3g}"

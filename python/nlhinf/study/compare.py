@@ -40,7 +40,7 @@ from __future__ import annotations
 import json
 import math
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -159,9 +159,9 @@ class ComparisonResult:
     def write(self, out_dir) -> list[Path]:
         """comparison.md, comparison.json, cases.png, cases_first_2s.png and monte_carlo.png into out_dir,
         all or nothing."""
-        from .compare_report import cases_figure, markdown, monte_carlo_figure
-
         import matplotlib
+
+        from .compare_report import cases_figure, markdown, monte_carlo_figure
 
         matplotlib.use("Agg", force=False)
         import matplotlib.pyplot as plt

@@ -64,13 +64,11 @@ def conclusions(result) -> list[str]:
         if not c.verdict.get("meets_spec")
     ]
     out.append(
-        (
-            "Meet the spec: "
-            + (", ".join(meets) if meets else "none")
-            + ". Miss it: "
-            + (", ".join(misses) if misses else "none")
-            + "."
-        )
+        "Meet the spec: "
+        + (", ".join(meets) if meets else "none")
+        + ". Miss it: "
+        + (", ".join(misses) if misses else "none")
+        + "."
     )
     measures = []
     for case, rows in result.cases.items():
@@ -197,7 +195,8 @@ def markdown(result) -> str:
     ]
     if prov.get("tuned", "").startswith("on the fly"):
         lines.append(
-            f"Tuned designs: tuned on the fly (`nlhinf compare --retune`), budget {prov['budget']}, seed {prov['seed']}."
+            f"Tuned designs: tuned on the fly (`nlhinf compare --retune`), budget {prov['budget']}, "
+            f"seed {prov['seed']}."
         )
     else:
         lines.append(
@@ -263,14 +262,13 @@ def markdown(result) -> str:
         )
     lines += [
         "",
-        f"## L2 gain from equilibrium and sensor noise",
+        "## L2 gain from equilibrium and sensor noise",
         "",
         f"Start at q = q_d with the controller at rest (ξ = 0; filter states at q_d); finite-energy disturbances of "
         f"amplitude {s['l2_amplitude']:g} over {s['l2_horizon']:g} s; ratio √(∫|z|²/∫|w|²) with the same "
         f"z = [u; ρ e], ρ = {s['rho']:g}, u = τ − G(q_d), for every controller (formulation §9). Sensor noise: "
-        f"white, {s['noise_rms']:g} rad rms on y, {s['noise_horizon']:g} s from equilibrium on the nominal plant; rms of u "
-        "(worst joint), as the spec's noise_torque. The actuator "
-        "limit applies throughout.",
+        f"white, {s['noise_rms']:g} rad rms on y, {s['noise_horizon']:g} s from equilibrium on the nominal plant; "
+        "rms of u (worst joint), as the spec's noise_torque. The actuator limit applies throughout.",
         "",
         "| contender | worst L2 ratio | worst experiment | rms u from sensor noise [N m] |",
         "|---|---|---|---|",

@@ -183,7 +183,7 @@ class Spec:
         """(label, true plant, case) of every closed-loop run an evaluation makes."""
         return [(f"{pname} / {case.name}", p, case) for pname, p in self.true_plants() for case in self.cases]
 
-    def checked(self) -> "Spec":
+    def checked(self) -> Spec:
         """This spec with every value checked (SpecError naming ``[table] key`` otherwise)."""
         n = self.plant.dof if isinstance(self.plant, Plant) else None
         if n is None:
