@@ -239,7 +239,7 @@ def test_cost_and_where_ours_loses_are_reported(small):
     iae_note = next(t["note"] for t in small.targets() if "IAE" in t["target"])
     assert "over the first 1 s ours is lower on" in iae_note
     data = small.summary()
-    assert data["issue_10_targets"] == small.targets() or len(data["issue_10_targets"]) == 7
+    assert data["issue_10_targets"] == small.targets() and len(data["issue_10_targets"]) == 7
     assert set(data["computational_cost"]) == set(small.cost)
 
 
@@ -275,6 +275,12 @@ def test_cli_compare_writes_and_reports(tmp_path, tuned_file, capsys):
     text = capsys.readouterr().out
     assert "PID tuned" in text and "wrote" in text
     assert "issue #10's targets for H∞ tuned (weighted, integral action):" in text
+    # the settling table's columns line up, whatever the length of a contender's label
+    lines = text.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith("settling time"))
+    table = lines[start : start + 1 + len(cmp.CONTENDERS)]
+    assert [line.split("  ")[0].strip() for line in table[1:]] == [label for _, label in cmp.CONTENDERS]
+    assert len({len(line) for line in table}) == 1, table
     assert (out / "comparison.md").exists() and (out / "comparison.json").exists()
 
 

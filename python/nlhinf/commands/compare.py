@@ -66,15 +66,16 @@ def run(args) -> int:
             raise ParameterError("--out", args.out, f"cannot write the results ({exc.strerror or exc})") from None
     from ..study.compare_report import conclusions
 
+    width = max(len("settling time"), *(len(c.label) for c in result.contenders)) + 1
     print(
-        f"{'settling time':<34}{'case 1':>12}{'case 2 +5%':>12}{'case 2 -5%':>12}{'MC at rest':>11}{'L2 worst':>10}"
-        f"{'noise rms u':>12}"
+        f"{'settling time':<{width}}{'case 1':>12}{'case 2 +5%':>12}{'case 2 -5%':>12}"
+        f"{'MC at rest':>11}{'L2 worst':>10}{'noise rms u':>12}"
     )
     for c in result.contenders:
         row = [result.cases[name][c.key]["settling_time"] for name in result.cases]
         cells = "".join(f"{(f'{v:.3g} s') if v != float('inf') else 'no settle':>12}" for v in row)
         print(
-            f"{c.label:<34}{cells}{result.monte_carlo[c.key]['at_rest_fraction']:>11.3f}"
+            f"{c.label:<{width}}{cells}{result.monte_carlo[c.key]['at_rest_fraction']:>11.3f}"
             f"{result.l2[c.key]['worst']:>10.4g}{result.noise[c.key]:>12.3g}"
         )
     for line in conclusions(result):
