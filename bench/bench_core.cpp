@@ -1,276 +1,519 @@
-// Micro-benchmarks of the C++ core (issue #5): plant rhs, regulator rhs and step(y, dt), one
-// closed-loop step, a 20 s simulation and the batch at 1 and 2 threads.
+// Micro-benchmarks of the C++ core on Google Benchmark: the plant's rhs and step (Dahl, and LuGre
+// with σ0 = 1e5), the H∞ regulator's rhs and step(y, dt) (the concrete type and through
+// AnyController<2>, which is what Python runs), PD + gravity, one sampled closed-loop step, a
+// 20 s simulate_into and the batch at 1 and 2 threads.
 //
-//   bench_core [design.txt] [--quick]
+//   bench_core [--design=FILE] [Google Benchmark flags, e.g. --benchmark_filter=closed_loop
+//              --benchmark_repetitions=9 --benchmark_format=json]
 //
-// design.txt: 72 numbers, P row by row then Z (as written by bench/bench_python.py or
-// `nlhinf synthesize --format txt`); without it a stand-in SPD pair is used (timing hardly
-// depends on the values). Each timed function is kept out of line and its inputs/outputs pass
-// through an asm barrier so the compiler can neither hoist nor delete the work. Every figure is
-// the median over repeats (after a warm-up) of the mean time per operation within a repeat.
+// FILE: 72 numbers, P row by row then Z, as written by `nlhinf synthesize --format txt` (or by
+// bench/bench_python.py); without it a stand-in SPD pair is used (timing hardly depends on the
+// values). --design is read and removed before benchmark::Initialize sees the arguments.
+//
+// Each timed operation is a function kept out of line (and out of GCC's interprocedural
+// constant propagation), called with inputs and outputs that pass through
+// benchmark::DoNotOptimize, so the compiler can neither fold it into the loop, hoist it out,
+// nor delete it. Every benchmark reports `allocs`: heap allocations (operator new, counted by
+// tests/cpp/allocation_counter.cpp) per iteration of the timed loop. Eigen's own dynamic
+// allocations go through malloc and are not counted here; the tests guard them with
+// EIGEN_RUNTIME_NO_MALLOC.
+//
+// Step benchmarks time one step per iteration and restart the episode every 2000 steps (2 s)
+// from the same state, as the closed loop of a run does; the restart is inside the timed loop
+// (a compare and, every 2000 steps, a copy of 6 numbers and a reset).
+#include <benchmark/benchmark.h>
+
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <memory>
+#include <optional>
+#include <random>
 #include <string>
-#include <utility>
+#include <thread>
 #include <vector>
 
-#include "nlhinf/batch.hpp"
-#include "nlhinf/nlhinf.hpp"
+#include "allocation_counter.hpp"
 #include "design_file.hpp"
+#include "nlhinf/nlhinf.hpp"
+
+// Out of line and opaque to interprocedural optimisation: no inlining, no cloning for constant
+// arguments, no side-effect analysis across the call.
+#if defined(__clang__)
+#define NLHINF_BENCH_OPAQUE __attribute__((noinline))
+#else
+#define NLHINF_BENCH_OPAQUE __attribute__((noinline, noipa))
+#endif
 
 namespace {
 
 using namespace nlhinf;
-using Arm = TwoLinkArm;
-using PlantT = Plant<Arm>;
-using RegulatorT = Regulator<Arm>;
-using LoopT = ClosedLoop<Arm>;
-using State = PlantT::State;
-using Clock = std::chrono::steady_clock;
+using DahlPlant = Plant<TwoLinkArm, DahlFriction<2>>;
+using LuGrePlant = Plant<TwoLinkArm, LuGreFriction<2>>;
+using Hinf = HinfRegulator<DahlPlant>;
+using Any = AnyController<2>;
+using PD = PdGravity<TwoLinkArm>;
+using State = DahlPlant::State;
+using Disturbance = DahlPlant::Disturbance;
 
-// The value may be read or written by anything: the compiler must materialise it.
-template <class T>
-inline void escape(T& value) { asm volatile("" : "+m"(value) : : "memory"); }
+constexpr int kEpisode = 2000;  // steps per episode of the step benchmarks (2 s at 1 ms)
+constexpr int kBatchRuns = 16;  // runs of the batch benchmarks
 
-struct Timing {
-  double median_ns, min_ns;  // per operation
+// --- the models, made once in main() after --design is read ------------------------------------
+
+LuGreFriction<2> stiff_lugre() {  // nlhinf.LuGreFriction's defaults: σ0 = 1e5, σ1 = 316
+  return {Vec2::Constant(1e5), Vec2::Constant(316.0), Vec2(1.0, 1.2), Vec2(5.0, 1.0), Vec2(6.0, 1.5), Vec2::Constant(0.01)};
+}
+
+struct Models {
+  Models(const Mat<6>& P, const Mat<6>& Z)
+      : dahl(TwoLinkArm(), paper_friction()),
+        lugre(TwoLinkArm(), stiff_lugre()),
+        hinf(std::make_shared<const Hinf>(dahl, P, Z, /*gamma=*/350.0, q_d)),
+        any(hinf),
+        pd(std::make_shared<const PD>(TwoLinkArm(), q_d, Vec2(100.0, 40.0), Vec2(20.0, 8.0), Vec2::Constant(0.01),
+                                      Vec2::Constant(std::numeric_limits<double>::infinity()))),
+        any_pd(pd) {
+    x0.setZero();
+    x0.head<2>() = -q_d;  // q(0) = 0, the paper's start
+    x_mid << -0.05, 0.12, 0.3, -0.2, 0.4, -0.1;  // a generic mid-transient state (Dahl: Fd)
+    // LuGre, sliding at v = (0.3, −0.2): z at its steady sliding value g(v)/σ0 · sign(v), so
+    // both joints take the exponential update (a·dt ≈ 6 and 20); sticking: v = 0, plain RK4.
+    x_lugre_slide << -0.05, 0.12, 0.3, -0.2, 5e-5, -1e-5;
+    x_lugre_stick << -0.05, 0.12, 0.0, 0.0, 2e-5, -5e-6;
+    w.setConstant(0.1);
+    w_lugre << 0.1, 0.1, 0.1, 0.1, 0.0, 0.0;  // no w2 on the bristles
+    tau_mid = hinf->equilibrium_torque() + Vec2(0.3, -0.2);
+  }
+  const Vec2 q_d{0.1, 0.3};
+  const double dt = 1e-3;
+  DahlPlant dahl;
+  LuGrePlant lugre;
+  std::shared_ptr<const Hinf> hinf;
+  Any any;
+  std::shared_ptr<const PD> pd;
+  Any any_pd;
+  State x0, x_mid, x_lugre_slide, x_lugre_stick;
+  Disturbance w, w_lugre;
+  Vec2 tau_mid;
 };
 
-// Calls body(iters) `repeats` times after a warm-up of ~0.1 s; iters is chosen so one repeat
-// lasts about target_ms. Returns ns per operation (ops_per_iter operations per iteration).
-template <class Body>
-Timing measure(Body&& body, double ops_per_iter, int repeats, double target_ms) {
-  std::int64_t iters = 1;
-  for (;;) {  // calibrate (and warm up caches, branch predictors, CPU frequency)
-    const auto t0 = Clock::now();
-    body(iters);
-    const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-    if (ms > 0.2 * target_ms || iters > (std::int64_t{1} << 40)) {
-      iters = std::max<std::int64_t>(1, static_cast<std::int64_t>(iters * target_ms / std::max(ms, 1e-6)));
-      break;
-    }
-    iters *= 4;
-  }
-  const auto warm_end = Clock::now() + std::chrono::milliseconds(100);
-  while (Clock::now() < warm_end) body(iters);
-  std::vector<double> ns(static_cast<std::size_t>(repeats));
-  for (double& v : ns) {
-    const auto t0 = Clock::now();
-    body(iters);
-    v = std::chrono::duration<double, std::nano>(Clock::now() - t0).count() / (iters * ops_per_iter);
-  }
-  std::sort(ns.begin(), ns.end());
-  return {ns[ns.size() / 2], ns.front()};
+std::unique_ptr<const Models> g_models;
+const Models& models() { return *g_models; }
+
+void report_allocations(benchmark::State& st, const test::CountAllocations& count) {
+  st.counters["allocs"] = benchmark::Counter(static_cast<double>(count.count()), benchmark::Counter::kAvgIterations);
 }
 
-// --- the timed operations, out of line ---------------------------------------------------------
+// The smallest repetition: a statistic next to Google Benchmark's mean, median, stddev and cv.
+double minimum(const std::vector<double>& v) { return v.empty() ? 0.0 : *std::min_element(v.begin(), v.end()); }
 
-__attribute__((noinline)) void op_plant_rhs(const PlantT& p, const Vec2& q_d, const State& x, const Vec2& tau,
-                                            const State& w, State& dx) {
-  p.rhs(q_d, x, tau, w, dx);
+// Registration: the benchmarks register statically, in the order of this file, each running the
+// call given (with `st` its benchmark::State); models() is read when a benchmark runs, after main()
+// has made the models.
+#define NLHINF_BENCH_CONCAT2(a, b) a##b
+#define NLHINF_BENCH_CONCAT(a, b) NLHINF_BENCH_CONCAT2(a, b)
+#define NLHINF_BENCH(name, ...)                                                                    \
+  [[maybe_unused]] benchmark::internal::Benchmark* const NLHINF_BENCH_CONCAT(nlhinf_bench_, __LINE__) = \
+      benchmark::RegisterBenchmark(name, [](benchmark::State& st) { __VA_ARGS__; })                 \
+          ->ComputeStatistics("min", minimum)
+
+// --- the timed operations, out of line -----------------------------------------------------------
+
+template <class P>
+NLHINF_BENCH_OPAQUE void op_plant_rhs(const P& p, typename P::Data& d, const Vec2& q_d, const typename P::State& x,
+                                      const Vec2& tau, const typename P::Disturbance& w, typename P::State& dx) {
+  p.rhs(d, q_d, x, tau, w, dx);
 }
 
-__attribute__((noinline)) void op_regulator_rhs(const RegulatorT& r, const State& xi, const Vec2& y, State& dxi) {
-  r.rhs(xi, y, dxi);
+template <class P>
+NLHINF_BENCH_OPAQUE void op_plant_step(const P& p, typename P::Data& d, const Vec2& q_d, typename P::State& x,
+                                       const Vec2& tau, const typename P::Disturbance& w, double dt) {
+  p.step(d, q_d, x, tau, w, dt);
 }
 
-__attribute__((noinline)) Vec2 op_regulator_step(RegulatorT& r, const Vec2& y, double dt) { return r.step(y, dt); }
+NLHINF_BENCH_OPAQUE void op_regulator_rhs(const Hinf& r, Hinf::Data& d, const State& xi, const Vec2& y, State& dxi) {
+  r.rhs(d, xi, y, dxi);
+}
 
-// One sampled-data closed-loop step as simulate_into does it: u from the regulator (which
-// advances ξ by RK4), then one RK4 step of the 6-state plant with τ and w held.
-__attribute__((noinline)) void op_sampled_step(const PlantT& p, RegulatorT& r, State& x, const State& w, double dt,
-                                               Rk4<6>& rk4) {
-  const Vec2& q_d = r.target();
+template <class C>
+NLHINF_BENCH_OPAQUE const Vec2& op_controller_step(const C& c, typename C::Data& d, const Vec2& y, double dt) {
+  return c.step(d, y, dt);
+}
+
+template <class C>
+NLHINF_BENCH_OPAQUE const Vec2& op_checked_step(const C& c, typename C::Data& d, Eigen::VectorXd& saved, const Vec2& y,
+                                                double dt) {
+  return checked_step(c, d, saved, y, dt, 1e6);
+}
+
+// One sampled-data closed-loop step as simulate_into does it (without recording and the torque
+// limit): τ from the controller at y = q + w0 (which advances its state), then one plant step with
+// τ and w held.
+template <class C>
+NLHINF_BENCH_OPAQUE void op_closed_loop_step(const DahlPlant& p, DahlPlant::Data& pd, const C& c, typename C::Data& cd,
+                                             State& x, const Disturbance& w, double dt) {
+  const Vec2& q_d = c.target();
   const Vec2 y = q_d + x.head<2>() + w.head<2>();
-  const Vec2 tau = r.torque(r.step(y, dt));
-  rk4.step([&](const State& s, State& ds) { p.rhs(q_d, s, tau, w, ds); }, x, dt);
+  const Vec2& tau = c.step(cd, y, dt);
+  p.step(pd, q_d, x, tau, w, dt);
 }
 
-// One RK4 step of the continuous 12-state closed loop (x, ξ)' = ClosedLoop::rhs.
-__attribute__((noinline)) void op_continuous_step(const PlantT& p, const RegulatorT& r, LoopT::State& X,
-                                                  const State& w, double dt, Rk4<12>& rk4) {
-  rk4.step([&](const LoopT::State& s, LoopT::State& ds) { LoopT::rhs(p, r, s, w, ds); }, X, dt);
+template <class C>
+NLHINF_BENCH_OPAQUE void op_simulate(const DahlPlant& p, DahlPlant::Data& pd, const C& c, typename C::Data& cd,
+                                     const State& x0, const SimulationOptions& opt, Trajectory<DahlPlant>& tr) {
+  c.reset(cd, c.target() + x0.head<2>());
+  simulate_into(p, pd, c, cd, x0, opt, DisturbanceSignal{}, tr);
 }
 
-__attribute__((noinline)) void op_simulate(const PlantT& p, RegulatorT& r, const State& x0,
-                                           const SimulationOptions& opt, Trajectory<Arm>& tr) {
-  r.reset();
-  simulate_into(p, r, x0, opt, DisturbanceSignal{}, tr);
+NLHINF_BENCH_OPAQUE std::vector<RunStatus> op_batch(const std::vector<BatchRun<DahlPlant>>& runs, const Any& c,
+                                                    const SimulationOptions& opt, const BatchOutput& out, int threads) {
+  return simulate_batch(runs, c, opt, out, threads);
 }
 
-Mat<6> spd(double diag, double off) {
-  Mat<6> A = Mat<6>::Constant(off);
-  A.diagonal().setConstant(diag);
-  return A;
+// --- model functions -----------------------------------------------------------------------------
+
+template <class P>
+void BM_PlantRhs(benchmark::State& st, const P& plant, const typename P::State& x_in,
+                 const typename P::Disturbance& w) {
+  const Models& m = models();
+  auto d = plant.createData();
+  typename P::State x = x_in, dx;
+  const Vec2 tau = m.tau_mid;
+  const test::CountAllocations count;
+  for (auto _ : st) {
+    benchmark::DoNotOptimize(x);
+    op_plant_rhs(plant, d, m.q_d, x, tau, w, dx);
+    benchmark::DoNotOptimize(dx);
+    benchmark::ClobberMemory();
+  }
+  report_allocations(st, count);
 }
 
-void row(const char* name, const Timing& t, const char* note = "") {
-  std::printf("| %-48s | %10.1f | %10.1f | %14.4g | %-30s |\n", name, t.median_ns, t.min_ns, 1e9 / t.median_ns, note);
+NLHINF_BENCH("plant_rhs/dahl", BM_PlantRhs<DahlPlant>(st, models().dahl, models().x_mid, models().w));
+NLHINF_BENCH("plant_rhs/lugre", BM_PlantRhs<LuGrePlant>(st, models().lugre, models().x_lugre_slide, models().w_lugre));
+
+// One plant step from the same state each time (the copy of 6 numbers is in the loop).
+template <class P>
+void BM_PlantStep(benchmark::State& st, const P& plant, const typename P::State& x_in,
+                  const typename P::Disturbance& w) {
+  const Models& m = models();
+  auto d = plant.createData();
+  typename P::State x;
+  const Vec2 tau = m.tau_mid;
+  const test::CountAllocations count;
+  for (auto _ : st) {
+    x = x_in;
+    benchmark::DoNotOptimize(x);
+    op_plant_step(plant, d, m.q_d, x, tau, w, m.dt);
+    benchmark::DoNotOptimize(x);
+    benchmark::ClobberMemory();
+  }
+  report_allocations(st, count);
+}
+
+NLHINF_BENCH("plant_step/dahl", BM_PlantStep<DahlPlant>(st, models().dahl, models().x_mid, models().w));
+NLHINF_BENCH("plant_step/lugre_stick", BM_PlantStep<LuGrePlant>(st, models().lugre, models().x_lugre_stick,
+             models().w_lugre));
+NLHINF_BENCH("plant_step/lugre_slide", BM_PlantStep<LuGrePlant>(st, models().lugre, models().x_lugre_slide,
+             models().w_lugre));
+
+void BM_RegulatorRhs(benchmark::State& st) {
+  const Models& m = models();
+  auto d = m.hinf->createData();
+  State xi = m.x_mid, dxi;
+  const Vec2 y = m.q_d + Vec2(0.01, -0.02);
+  const test::CountAllocations count;
+  for (auto _ : st) {
+    benchmark::DoNotOptimize(xi);
+    op_regulator_rhs(*m.hinf, d, xi, y, dxi);
+    benchmark::DoNotOptimize(dxi);
+    benchmark::ClobberMemory();
+  }
+  report_allocations(st, count);
+}
+
+NLHINF_BENCH("regulator_rhs/hinf", BM_RegulatorRhs(st));
+
+// --- controllers ---------------------------------------------------------------------------------
+
+// step(y, dt) along episodes of 2000 steps from the reset state, the measurement on a slow ramp
+// (y1 = 1e-4·j rad, y2 = 0), as the old benchmark did.
+template <class C>
+void BM_ControllerStep(benchmark::State& st, const C& ctrl, bool checked) {
+  const Models& m = models();
+  auto d = ctrl.createData();
+  Eigen::VectorXd saved(ctrl.state_size());
+  Vec2 y = Vec2::Zero();
+  ctrl.reset(d, y);
+  int j = 0;
+  const test::CountAllocations count;
+  for (auto _ : st) {
+    y[0] = 1e-4 * j;
+    benchmark::DoNotOptimize(y);
+    const Vec2& tau = checked ? op_checked_step(ctrl, d, saved, y, m.dt) : op_controller_step(ctrl, d, y, m.dt);
+    benchmark::DoNotOptimize(tau);
+    benchmark::ClobberMemory();
+    if (++j == kEpisode) {
+      j = 0;
+      y[0] = 0.0;
+      ctrl.reset(d, y);
+    }
+  }
+  report_allocations(st, count);
+}
+
+NLHINF_BENCH("controller_step/hinf", BM_ControllerStep<Hinf>(st, *models().hinf, false));
+NLHINF_BENCH("controller_step/any_hinf", BM_ControllerStep<Any>(st, models().any, false));
+NLHINF_BENCH("controller_step/hinf_checked", BM_ControllerStep<Hinf>(st, *models().hinf, true));
+NLHINF_BENCH("controller_step/pd_gravity", BM_ControllerStep<PD>(st, *models().pd, false));
+NLHINF_BENCH("controller_step/any_pd_gravity", BM_ControllerStep<Any>(st, models().any_pd, false));
+
+// One sampled closed-loop step (controller step + plant step) along episodes of 2000 steps from
+// q(0) = 0 with the disturbance w = 0.1 held, as the old benchmark did.
+template <class C>
+void BM_ClosedLoopStep(benchmark::State& st, const C& ctrl) {
+  const Models& m = models();
+  auto pd = m.dahl.createData();
+  auto cd = ctrl.createData();
+  State x = m.x0;
+  const Vec2 y0 = ctrl.target() + m.x0.head<2>() + m.w.head<2>();
+  ctrl.reset(cd, y0);
+  int j = 0;
+  const test::CountAllocations count;
+  for (auto _ : st) {
+    benchmark::DoNotOptimize(x);
+    op_closed_loop_step(m.dahl, pd, ctrl, cd, x, m.w, m.dt);
+    benchmark::DoNotOptimize(x);
+    benchmark::ClobberMemory();
+    if (++j == kEpisode) {
+      j = 0;
+      x = m.x0;
+      ctrl.reset(cd, y0);
+    }
+  }
+  report_allocations(st, count);
+}
+
+NLHINF_BENCH("closed_loop_step/hinf", BM_ClosedLoopStep<Hinf>(st, *models().hinf));
+NLHINF_BENCH("closed_loop_step/any_hinf", BM_ClosedLoopStep<Any>(st, models().any));
+
+// --- simulate_into: a fixture holding the trajectory (allocated outside the timing) -------------
+
+class Simulation : public benchmark::Fixture {
+ public:
+  void SetUp(const benchmark::State&) override {
+    opt.dt = models().dt;
+    opt.steps = 20000;  // 20 s at 1 ms
+    tr.resize(opt.steps, 2, 6);
+  }
+  void TearDown(const benchmark::State&) override { tr = Trajectory<DahlPlant>{}; }
+
+  template <class C>
+  void run(benchmark::State& st, const C& ctrl) {
+    const Models& m = models();
+    auto pd = m.dahl.createData();
+    auto cd = ctrl.createData();
+    const test::CountAllocations count;
+    for (auto _ : st) {
+      op_simulate(m.dahl, pd, ctrl, cd, m.x0, opt, tr);
+      benchmark::DoNotOptimize(tr.x.data());
+      benchmark::ClobberMemory();
+    }
+    report_allocations(st, count);
+    st.SetItemsProcessed(st.iterations() * opt.steps);  // plant steps per second
+    st.counters["per_step"] =
+        benchmark::Counter(static_cast<double>(opt.steps), benchmark::Counter::kIsIterationInvariantRate |
+                                                               benchmark::Counter::kInvert);  // seconds per step
+  }
+
+  SimulationOptions opt;
+  Trajectory<DahlPlant> tr;
+};
+
+BENCHMARK_DEFINE_F(Simulation, Hinf)(benchmark::State& st) { run(st, *models().hinf); }
+BENCHMARK_DEFINE_F(Simulation, AnyHinf)(benchmark::State& st) { run(st, models().any); }
+
+// --- the batch: 16 runs of 20 s, each its own ±5 % plant, the H∞ regulator through AnyController -
+
+class Batch : public benchmark::Fixture {
+ public:
+  void SetUp(const benchmark::State&) override {
+    const Models& m = models();
+    opt.dt = m.dt;
+    opt.steps = 20000;
+    // Each coefficient of each run's plant times a factor drawn uniformly in [0.95, 1.05].
+    std::mt19937_64 rng(5);
+    std::uniform_real_distribution<double> f(0.95, 1.05);
+    const TwoLinkArm& a = m.dahl.arm();
+    const DahlFriction<2>& fr = m.dahl.friction();
+    plants.clear();
+    plants.reserve(kBatchRuns);
+    for (int i = 0; i < kBatchRuns; ++i) {
+      TwoLinkArm arm(a.m11() * f(rng), a.m12() * f(rng), a.m22() * f(rng), a.b() * f(rng), a.g1() * f(rng),
+                     a.g2() * f(rng));
+      DahlFriction<2> friction(fr.fv().unaryExpr([&](double v) { return v * f(rng); }),
+                               fr.sigma1().unaryExpr([&](double v) { return v * f(rng); }),
+                               fr.fc().unaryExpr([&](double v) { return v * f(rng); }));
+      plants.emplace_back(arm, friction);
+    }
+    runs.assign(kBatchRuns, BatchRun<DahlPlant>{});
+    for (int i = 0; i < kBatchRuns; ++i) {
+      runs[i].plant = &plants[i];
+      runs[i].x0 = m.x0;
+    }
+    const std::size_t rows = static_cast<std::size_t>(opt.steps + 1) * kBatchRuns;
+    x.assign(rows * 6, 0.0);
+    c.assign(rows * 6, 0.0);
+    u.assign(rows * 2, 0.0);
+    tau.assign(rows * 2, 0.0);
+    out = BatchOutput{x.data(), c.data(), u.data(), tau.data()};
+  }
+  void TearDown(const benchmark::State&) override {
+    plants.clear();
+    runs.clear();
+    for (auto* v : {&x, &c, &u, &tau}) std::vector<double>().swap(*v);
+  }
+
+  double seconds(int threads) {
+    const auto t0 = std::chrono::steady_clock::now();
+    std::vector<RunStatus> status = op_batch(runs, models().any, opt, out, threads);
+    benchmark::DoNotOptimize(status.data());
+    benchmark::ClobberMemory();
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+
+  SimulationOptions opt;
+  std::vector<DahlPlant> plants;
+  std::vector<BatchRun<DahlPlant>> runs;
+  std::vector<double> x, c, u, tau;
+  BatchOutput out;
+};
+
+// The batch at state.range(0) threads; runs_per_s is the throughput (wall clock).
+BENCHMARK_DEFINE_F(Batch, Threads)(benchmark::State& st) {
+  const int threads = static_cast<int>(st.range(0));
+  const test::CountAllocations count;
+  for (auto _ : st) {
+    std::vector<RunStatus> status = op_batch(runs, models().any, opt, out, threads);
+    benchmark::DoNotOptimize(status.data());
+    benchmark::ClobberMemory();
+  }
+  report_allocations(st, count);
+  st.counters["runs_per_s"] = benchmark::Counter(kBatchRuns, benchmark::Counter::kIsIterationInvariantRate);
+}
+
+// 1 and 2 threads back to back in every iteration: the median ratio of each pair cancels load
+// changes slower than one pair (on a shared machine the two separate benchmarks above may see
+// different load).
+BENCHMARK_DEFINE_F(Batch, Speedup)(benchmark::State& st) {
+  std::vector<double> t1, t2, ratio;
+  for (auto _ : st) {
+    t1.push_back(seconds(1));
+    t2.push_back(seconds(2));
+    ratio.push_back(t1.back() / t2.back());
+  }
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.empty() ? 0.0 : v[v.size() / 2];
+  };
+  st.counters["speedup"] = median(ratio);
+  st.counters["runs_per_s_1"] = kBatchRuns / median(t1);
+  st.counters["runs_per_s_2"] = kBatchRuns / median(t2);
+  st.counters["hw_threads"] = std::thread::hardware_concurrency();
+}
+
+// --- statistics and registration -----------------------------------------------------------------
+
+BENCHMARK_REGISTER_F(Simulation, Hinf)->Name("simulate_20s/hinf")->Unit(benchmark::kMillisecond)
+    ->ComputeStatistics("min", minimum);
+BENCHMARK_REGISTER_F(Simulation, AnyHinf)->Name("simulate_20s/any_hinf")->Unit(benchmark::kMillisecond)
+    ->ComputeStatistics("min", minimum);
+BENCHMARK_REGISTER_F(Batch, Threads)->Name("batch_16x20s")->ArgName("threads")->Arg(1)->Arg(2)->UseRealTime()
+    ->Unit(benchmark::kMillisecond)->ComputeStatistics("min", minimum);
+BENCHMARK_REGISTER_F(Batch, Speedup)->Name("batch_16x20s_speedup")->Iterations(8)->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+
+std::string build_description() {
+  std::string s;
+#if defined(__clang__)
+  s += "clang " __clang_version__;
+#elif defined(__GNUC__)
+  s += "gcc " __VERSION__;
+#endif
+#ifdef __OPTIMIZE__
+  s += ", optimised";
+#else
+  s += ", NOT optimised";
+#endif
+#ifdef NDEBUG
+  s += ", NDEBUG";
+#endif
+#ifdef EIGEN_NO_DEBUG
+  s += ", EIGEN_NO_DEBUG";
+#endif
+#ifdef __AVX2__
+  s += ", AVX2";
+#elif defined(__AVX__)
+  s += ", AVX";
+#else
+  s += ", SSE2 only (no -march=native)";
+#endif
+#ifdef __FMA__
+  s += ", FMA";
+#endif
+#ifdef __FAST_MATH__
+  s += ", -ffast-math";
+#endif
+  s += "; Eigen " + std::to_string(EIGEN_WORLD_VERSION) + "." + std::to_string(EIGEN_MAJOR_VERSION) + "." +
+       std::to_string(EIGEN_MINOR_VERSION);
+  return s;
+}
+
+void print_help() {
+  std::printf(
+      "bench_core [--design=FILE] [Google Benchmark flags]\n"
+      "  --design=FILE   72 numbers, P row by row then Z (`nlhinf synthesize --format txt`);\n"
+      "                  default: a stand-in SPD pair\n\n");
+  benchmark::PrintDefaultHelp();
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  bool quick = false;
+  // --design=FILE (or --design FILE) is ours: take it out before Google Benchmark parses the rest.
   const char* design = nullptr;
+  int kept = 1;
   for (int i = 1; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--quick") == 0) quick = true;
-    else design = argv[i];
+    if (std::strncmp(argv[i], "--design=", 9) == 0) {
+      design = argv[i] + 9;
+    } else if (std::strcmp(argv[i], "--design") == 0 && i + 1 < argc) {
+      design = argv[++i];
+    } else {
+      argv[kept++] = argv[i];
+    }
   }
-  const int repeats = quick ? 7 : 31;
+  argc = kept;
+  argv[argc] = nullptr;
 
-  PlantT plant;
-  plant.friction = paper_friction();
-  Mat<6> P = spd(3.0, 0.1), Z = spd(2.0, 0.2);
+  Mat<6> P = Mat<6>::Constant(0.1), Z = Mat<6>::Constant(0.2);  // stand-in SPD pair
+  P.diagonal().setConstant(3.0);
+  Z.diagonal().setConstant(2.0);
   if (design != nullptr && !read_design(design, P, Z)) return 1;
-  const Vec2 q_d(0.1, 0.3);
-  const double gamma = 350.0, rho = 1.45, dt = 1e-3;
-  RegulatorT reg(plant, P, Z, gamma, q_d, rho);
+  try {
+    g_models = std::make_unique<const Models>(P, Z);
+  } catch (const ArgumentError& e) {
+    std::fprintf(stderr, "bench_core: %s\n", e.what());
+    return 1;
+  }
 
-  State x0 = State::Zero();
-  x0.head<2>() = -q_d;  // q(0) = 0, the paper's start
-  State x_mid;
-  x_mid << -0.05, 0.12, 0.3, -0.2, 0.4, -0.1;  // a generic mid-transient state
-  State w = State::Constant(0.1);
-
-  std::printf("nlhinf C++ core benchmark (design: %s)\n", design ? design : "stand-in SPD P, Z");
-  std::printf("| %-48s | %10s | %10s | %14s | %-30s |\n", "operation", "median ns", "min ns", "ops/s (median)", "");
-  std::printf("|%s|%s|%s|%s|%s|\n", std::string(50, '-').c_str(), std::string(12, '-').c_str(),
-              std::string(12, '-').c_str(), std::string(16, '-').c_str(), std::string(32, '-').c_str());
-
-  {
-    State dx;
-    Vec2 tau = reg.torque(Vec2(0.3, -0.2));
-    row("plant rhs (6 states)", measure([&](std::int64_t it) {
-          for (std::int64_t k = 0; k < it; ++k) {
-            escape(x_mid);
-            op_plant_rhs(plant, q_d, x_mid, tau, w, dx);
-            escape(dx);
-          }
-        }, 1, repeats, 5.0));
-  }
-  {
-    State dxi;
-    const Vec2 y = q_d + Vec2(0.01, -0.02);
-    row("regulator rhs (33)", measure([&](std::int64_t it) {
-          for (std::int64_t k = 0; k < it; ++k) {
-            escape(x_mid);
-            op_regulator_rhs(reg, x_mid, y, dxi);
-            escape(dxi);
-          }
-        }, 1, repeats, 5.0));
-  }
-  {
-    // 2000 controller steps (2 s) from ξ = 0 per inner run, measurement along a slow ramp.
-    RegulatorT r = reg;
-    const int per = 2000;
-    const Timing t = measure([&](std::int64_t it) {
-      for (std::int64_t k = 0; k < it; ++k) {
-        r.reset();
-        Vec2 y = Vec2::Zero();
-        for (int j = 0; j < per; ++j) {
-          y[0] = 1e-4 * j;
-          escape(y);
-          Vec2 u = op_regulator_step(r, y, dt);
-          escape(u);
-        }
-      }
-    }, per, repeats, 5.0);
-    row("regulator step(y, dt) [target <= 150 ns]", t, t.median_ns <= 150.0 ? "meets target" : "SLOWER than target");
-  }
-  {
-    RegulatorT r = reg;
-    Rk4<6> rk4;
-    const int per = 2000;
-    const Timing t = measure([&](std::int64_t it) {
-      for (std::int64_t k = 0; k < it; ++k) {
-        r.reset();
-        State x = x0;
-        for (int j = 0; j < per; ++j) op_sampled_step(plant, r, x, w, dt, rk4);
-        escape(x);
-      }
-    }, per, repeats, 5.0);
-    row("closed-loop step, sampled (reg.step + plant RK4)", t,
-        t.median_ns <= 300.0 ? "meets target (<= 300 ns)" : "SLOWER than target (<= 300 ns)");
-  }
-  {
-    Rk4<12> rk4;
-    const int per = 2000;
-    const Timing t = measure([&](std::int64_t it) {
-      for (std::int64_t k = 0; k < it; ++k) {
-        LoopT::State X = LoopT::State::Zero();
-        X.head<6>() = x0;
-        for (int j = 0; j < per; ++j) op_continuous_step(plant, reg, X, w, dt, rk4);
-        escape(X);
-      }
-    }, per, repeats, 5.0);
-    row("closed-loop step, continuous RK4 (12 states)", t,
-        t.median_ns <= 300.0 ? "meets target (<= 300 ns)" : "SLOWER than target (<= 300 ns)");
-  }
-  SimulationOptions opt;
-  opt.dt = dt;
-  opt.steps = 20000;
-  {
-    RegulatorT r = reg;
-    Trajectory<Arm> tr;
-    tr.resize(opt.steps);
-    const Timing t = measure([&](std::int64_t it) {
-      for (std::int64_t k = 0; k < it; ++k) op_simulate(plant, r, x0, opt, tr);
-    }, static_cast<double>(opt.steps), quick ? 5 : 15, 20.0);
-    row("simulate_into, 20 s at 1 ms (per step)", t);
-    std::printf("  -> one 20 s simulation: %.3f ms median, %.3g plant steps/s\n", t.median_ns * opt.steps * 1e-6,
-                1e9 / t.median_ns);
-  }
-  {
-    // Batch: `runs` runs of 20 s, +/-5 % random plant variations, at 1 and 2 threads.
-    const int runs = quick ? 8 : 16;
-    std::vector<BatchRun<Arm>> batch(static_cast<std::size_t>(runs));
-    for (int i = 0; i < runs; ++i) {
-      batch[i].plant = plant;
-      const double f = 1.0 + 0.05 * ((i % 5) - 2) / 2.0;
-      batch[i].plant.arm.m11 *= f;
-      batch[i].plant.arm.g1 *= 2.0 - f;
-      batch[i].plant.friction.fc *= f;
-      batch[i].x0 = x0;
-    }
-    const std::int64_t rows = opt.steps + 1;
-    std::vector<double> x(static_cast<std::size_t>(runs * rows * 6)), xi(x.size()), u(x.size() / 3),
-        tau(u.size()), z(2 * u.size());
-    BatchOutput out{x.data(), xi.data(), u.data(), tau.data(), z.data()};
-    // 1 and 2 threads alternate, so that a load change on a shared machine hits both alike.
-    const int reps = quick ? 5 : 15;
-    std::vector<double> ns[3];
-    std::vector<std::pair<double, double>> pairs;
-    for (int rep = -1; rep < reps; ++rep) {  // rep -1: warm-up
-      double pair[3] = {0, 0, 0};
-      for (int threads : {1, 2}) {
-        const auto t0 = Clock::now();
-        std::vector<RunStatus> s = simulate_batch(batch, reg, opt, out, threads);
-        escape(s);
-        pair[threads] = std::chrono::duration<double, std::nano>(Clock::now() - t0).count() / runs;
-        if (rep >= 0) ns[threads].push_back(pair[threads]);
-      }
-      if (rep >= 0) pairs.emplace_back(pair[1], pair[2]);
-    }
-    Timing t[3];
-    for (int threads : {1, 2}) {
-      std::sort(ns[threads].begin(), ns[threads].end());
-      t[threads] = {ns[threads][ns[threads].size() / 2], ns[threads].front()};
-      char name[64];
-      std::snprintf(name, sizeof name, "batch of %d x 20 s, %d thread%s (per run)", runs, threads, threads > 1 ? "s" : "");
-      row(name, t[threads]);
-    }
-    // The ratio of each back-to-back pair cancels load changes slower than one pair.
-    std::vector<double> ratio(pairs.size());
-    for (std::size_t k = 0; k < pairs.size(); ++k) ratio[k] = pairs[k].first / pairs[k].second;
-    std::sort(ratio.begin(), ratio.end());
-    std::printf("  -> batch throughput: %.1f runs/s at 1 thread, %.1f runs/s at 2 threads: speed-up %.2fx (median of "
-                "back-to-back pairs), %.2fx from the medians, %.2fx from the best repeats (target >= 1.8x; "
-                "hardware threads: %u)\n",
-                1e9 / t[1].median_ns, 1e9 / t[2].median_ns, ratio[ratio.size() / 2], t[1].median_ns / t[2].median_ns,
-                t[1].min_ns / t[2].min_ns, std::thread::hardware_concurrency());
-  }
+  benchmark::Initialize(&argc, argv, print_help);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::AddCustomContext("nlhinf_design", design ? design : "stand-in SPD P, Z");
+  benchmark::AddCustomContext("nlhinf_build", build_description());
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
   return 0;
 }
