@@ -42,7 +42,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "python"))
-sys.path.insert(0, str(ROOT / "tests"))  # the numpy oracle: tests/oracle/reference.py
+sys.path.insert(0, str(ROOT / "tests"))  # the numpy oracle: tests/oracle (reference.py)
 
 import nlhinf  # noqa: E402
 from oracle import reference as ref  # noqa: E402
@@ -200,10 +200,12 @@ def design(plant):
 class Oracle:
     """The numpy oracle (tests/oracle/reference.py), called by parameter name.
 
-    Only its closed-loop functions are used (simulate, closed_loop_rhs). They are called with
-    keyword arguments taken from their signatures, so an oracle that gains parameters with
-    defaults, reorders them or renames the usual ones (aliases below) still works; anything else
-    stops with a message saying what to adapt here.
+    Only its closed-loop functions are used: simulate (either the controller-object form
+    ``simulate(plant, controller, x0, dt, steps, ...)`` with the oracle's ``HinfController``, or
+    the older ``simulate(plant, plant_nominal, q_d, P, Z, gamma, rho, x0, xi0, dt, steps)``) and
+    closed_loop_rhs. They are called with keyword arguments taken from their signatures, so an
+    oracle that gains parameters with defaults, reorders them or renames the usual ones (aliases
+    below) still works; anything else stops with a message saying what to adapt here.
     """
 
     ALIASES = {"plant_nominal": ("plant_nominal", "nominal", "model"), "xi0": ("xi0", "controller_state0")}
@@ -230,13 +232,17 @@ class Oracle:
             if name in values:
                 kwargs[name] = values[name]
             elif p.default is inspect.Parameter.empty and p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD):
-                raise RuntimeError(f"oracle {f.__name__}() needs '{name}', which bench/bench_python.py does not "
-                                   "know: adapt it (Oracle)")
+                raise RuntimeError(f"oracle {getattr(f, '__name__', f)}() needs '{name}', which "
+                                   "bench/bench_python.py does not know: adapt it (Oracle)")
         return f(**kwargs)
 
     def simulate(self, plant, nominal, P, Z, rho, x0, xi0, steps):
-        return self._call(self._simulate, plant=plant, plant_nominal=nominal, q_d=Q_D, P=P, Z=Z, gamma=GAMMA,
-                          rho=rho, x0=x0, xi0=xi0, dt=DT, steps=steps)
+        """The sampled-data loop of the H∞ regulator on `nominal` driving `plant`: dict with "x"."""
+        values = dict(plant=plant, plant_nominal=nominal, q_d=Q_D, P=P, Z=Z, gamma=GAMMA, rho=rho, x0=x0, xi0=xi0,
+                      dt=DT, steps=steps)
+        if "controller" in inspect.signature(self._simulate).parameters:
+            values["controller"] = self._call(self._find("HinfController", "HinfRegulator"), **values)
+        return self._call(self._simulate, **values)
 
     def closed_loop_rhs(self, plant, nominal, P, Z, X, w):
         return self._call(self._closed_loop_rhs, plant=plant, plant_nominal=nominal, q_d=Q_D, P=P, Z=Z,
@@ -329,11 +335,7 @@ def bench_batch(plant, reg, quick):
     runs = 8 if quick else 16
     plants = [plant.varied("random", seed=s) for s in range(runs)]
     w = np.full(6, 0.1)  # the paper's case 2: every disturbance component 0.1
-    # controller_state0 = 0 is the H∞ regulator's own start (ξ(0) = 0). It is passed explicitly
-    # because simulate_batch without it starts the controller from uninitialized memory (the
-    # binding tests `if (c0)` on a default-constructed, non-null py::array_t; to be fixed in
-    # cpp/src/bind_simulate.cpp).
-    args = dict(horizon=HORIZON, dt=DT, disturbances=w, controller_state0=np.zeros(len(reg.state_labels)))
+    args = dict(horizon=HORIZON, dt=DT, disturbances=w)
     for th in (1, 2, 1, 2):  # warm-up: the first touch of fresh memory is very slow on a VM
         nlhinf.simulate_batch(plants, reg, threads=th, **args)
     times = {1: [], 2: []}
