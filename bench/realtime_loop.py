@@ -88,9 +88,7 @@ def main(argv=None) -> int:
     overruns = faults = 0
     first_fault = None
     step, advance, clock, sleep = reg.step, arm.step, time.perf_counter, time.sleep
-    # A non-finite y is refused by the argument check (ParameterError) before the step, a result
-    # that is not finite or leaves the bound by the checked step (ControllerFault): ξ unchanged.
-    fault = (nlhinf.ControllerFault, nlhinf.ParameterError)
+    fault = nlhinf.ControllerFault
     tau = safe_torque
     reg.reset(q_d + x[:2])  # start at the first measurement
 
