@@ -551,6 +551,29 @@ def test_scenario_with_a_urdf_robot(tmp_path):
 
 
 @needs_urdf
+def test_synthesize_command_on_a_urdf_scenario(tmp_path, capsys):
+    """`nlhinf synthesize --plant` with a URDF scenario designs for its 6 joints: q_d from the file's
+    [target] unless --q-d gives 6 values; a wrong count is one line naming --q-d, exit code 2."""
+    import json
+
+    from nlhinf.cli import main
+
+    path = tmp_path / "ur5.toml"
+    path.write_text(UR5_SCENARIO)
+    common = ["synthesize", "--plant", str(path), "--rho", "200", "--v-bar", "0.5", "--gamma", "377", "--no-gamma-star"]
+    assert main(common + ["--out", str(tmp_path / "a.json")]) == 0
+    design = json.loads((tmp_path / "a.json").read_text())
+    assert design["q_d"] == list(UR5_Q_D) and np.shape(design["P"]) == (18, 18)
+    q_d = ["0.1", "0.2", "0.3", "0.0", "0.0", "0.0"]
+    assert main(common + ["--q-d", *q_d, "--out", str(tmp_path / "b.json")]) == 0
+    assert json.loads((tmp_path / "b.json").read_text())["q_d"] == [float(v) for v in q_d]
+    capsys.readouterr()
+    assert main(common + ["--q-d", "0.1", "0.3"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--q-d" in err[0] and "(6,)" in err[0]
+
+
+@needs_urdf
 @pytest.mark.parametrize(
     "change, message",
     [

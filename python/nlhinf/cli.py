@@ -220,13 +220,16 @@ def _reproduce(args) -> int:
 
 def _synthesize(args) -> int:
     from .design.problem import Problem
-    from .models.plant import Plant
+    from .models.plant import PAPER_Q_DESIRED, Plant
     from .study.scenario import load_scenario
 
     if args.out:
         check_output_file(args.out)
-    plant = load_scenario(args.plant).plant if args.plant else Plant()
-    problem = Problem(plant, args.q_d, rho=args.rho, eps=args.eps, v_bar=args.v_bar)
+    scenario = load_scenario(args.plant) if args.plant else None
+    plant = scenario.plant if scenario else Plant()
+    # the target: --q-d, else the scenario file's [target] q_d, else the paper's
+    q_d = args.q_d if args.q_d is not None else (scenario.q_d if scenario else PAPER_Q_DESIRED)
+    problem = Problem(plant, q_d, rho=args.rho, eps=args.eps, v_bar=args.v_bar)
     design = problem.synthesize(args.gamma)
     search = None
     if not args.no_gamma_star:
@@ -364,7 +367,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--gamma", type=_number, default=350.0, help="attenuation level γ > γ*")
     p.add_argument("--eps", type=_number, default=0.8, help="ε ≥ 0 of (13)-(14)")
     p.add_argument("--v-bar", type=_number, default=0.05, help="joint speed of the Dahl synthesis leak [rad/s], ≥ 0")
-    p.add_argument("--q-d", type=_number, nargs=2, default=[0.1, 0.3], metavar=("Q1", "Q2"), help="target [rad]")
+    p.add_argument(
+        "--q-d",
+        type=_number,
+        nargs="+",
+        default=None,
+        metavar="Q",
+        help="target [rad], one per joint (default: the --plant file's [target] q_d, else 0.1 0.3)",
+    )
     p.add_argument("--plant", type=_path, metavar="TOML", help="take [robot] and [friction] from this scenario file")
     p.add_argument("--rtol", type=_number, default=1e-4, help="relative tolerance of γ*")
     p.add_argument("--no-gamma-star", action="store_true", help="skip the γ-iteration")
