@@ -332,6 +332,12 @@ BAD = [
     ('[controller]\ntype = "pid"\n', "[controller] type"),
     ('[controller]\ntype = "pd_gravity"\nkp = 100\n', "[controller] kd: required"),
     ('[controller]\ntype = "hinf"\nkp = 100\n', "[controller] kp: unknown key"),
+    ('[controller]\ntype = "tuned"\n', "[controller] family: required"),
+    ('[controller]\ntype = "tuned"\nfamily = "lqr"\n', "[controller] family: unknown controller family"),
+    ('[controller]\ntype = "tuned"\nfamily = "pid"\nparams = 3\n', "[controller] params: expected a table"),
+    ('[controller]\ntype = "tuned"\nfamily = "pid"\nparams = { kp = 1 }\n', "[controller] params: family 'pid' needs"),
+    ('[controller]\ntype = "tuned"\nfamily = "pd_gravity"\nparams = { omega = "fast", zeta = 1 }\n',
+     "[controller] params.omega"),
     ("[failure]\niae_max = 1\n", "[failure] iae_max: unknown metric"),
     ('[summary]\nrank_by = "speed"\n', "[summary] rank_by"),
     ("[worst_case]\npopulation = 2\n", "[worst_case] population"),
@@ -440,6 +446,32 @@ def test_a_pd_gravity_campaign_runs_like_simulate_with_the_same_controller(tmp_p
         # the single-run simulator starts the PD filter at y(0) itself: the same run, bit for bit
         assert out["final_error"][i] == np.max(np.abs(r.x[-1, :2]))
         assert out["peak_tau"][i] == np.max(np.abs(r.tau))
+
+
+def test_a_tuned_campaign_runs_the_committed_tuned_design(tmp_path):
+    """type = "tuned" without params: the tuner family's controller from the committed
+    tuned_default.json, designed on the nominal plant; each run is simulate of that controller."""
+    from nlhinf.tuning import get_family
+    from nlhinf.tuning.families import DesignContext
+    from nlhinf.tuning.record import load_tuned
+
+    path = tmp_path / "tuned.toml"
+    path.write_text(
+        '[campaign]\nruns = 2\n[robot]\ntorque_limit = 40.0\n[controller]\ntype = "tuned"\n'
+        'family = "hinf_weighted"\n[simulation]\nhorizon = 1.0\n[uncertain]\n"*" = "±5%"\n'
+    )
+    plan = load_campaign(path).plan()
+    cols = monte_carlo_chunk(plan, 0, 2)["columns"]
+    _, tuned, _ = load_tuned()
+    nominal = nlhinf.Plant(torque_limit=40.0)
+    controller = get_family("hinf_weighted").make(tuned["hinf_weighted"], DesignContext(nominal, (0.1, 0.3)))
+    for i in range(2):
+        values, rng = run_values(plan, int(cols["seed"][i]))
+        plant, q0, v0, s0, w = run_inputs(plan, values, rng)
+        r = nlhinf.simulate(plant, controller, horizon=1.0, q0=q0, disturbance=w)
+        assert cols["final_error"][i] == np.max(np.abs(r.x[-1, :2]))
+        assert cols["peak_tau"][i] == np.max(np.abs(r.tau)) <= 40.0
+    assert np.all(cols["final_error"] < 0.01)  # the tuned design settles within 1 s
 
 
 def test_a_registered_controller_type_is_available_to_campaign_files(tmp_path):

@@ -10,7 +10,7 @@ which build the controller from it once per process. A kind is three functions:
   ``design`` holds the ``[design]`` table (rho, gamma, eps, v_bar);
 - ``build(recipe)``: the :class:`nlhinf.Controller`.
 
-Adding a controller is one :func:`register_controller` call (see the two below).
+Adding a controller is one :func:`register_controller` call (see the three below).
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ import numpy as np
 from ...control.base import Controller
 from ...control.hinf import HinfRegulator
 from ...control.pd_gravity import PDGravity
-from ...errors import ParameterError, _short
+from ...errors import ParameterError, SynthesisError, _short
 from ...models.plant import Plant
 from .uncertainty import CampaignError, _finite
 
@@ -144,5 +144,65 @@ register_controller(
         _pd_prepare,
         _pd_build,
         "PD + gravity compensation from y (kp, kd per joint or one for all; tf the derivative filter, 0.01 s)",
+    )
+)
+
+
+# --- any tuner family (nlhinf.tuning): the tuned weighted H∞ design, PID, ... --------------------
+
+
+def _tuned_parse(table: dict, n: int) -> dict:
+    from ...tuning import get_family
+    from ...tuning.record import load_tuned
+
+    name = table.get("family")
+    if not isinstance(name, str):
+        raise CampaignError(f"[controller] family: required for type = \"tuned\" (a tuner family name), got {_short(name)}")
+    try:
+        family = get_family(name)
+    except ParameterError as exc:
+        raise CampaignError(f"[controller] family: {exc.rule}, got {_short(name)}") from None
+    if "params" in table:
+        given = table["params"]
+        if not isinstance(given, dict):
+            raise CampaignError(f"[controller] params: expected a table of {family.name}'s parameters, got {_short(given)}")
+        params = {key: _finite(value, f"[controller] params.{key}") for key, value in given.items()}
+    else:  # the committed design of the default spec (nlhinf tune --out python/nlhinf/tuning/tuned_default.json)
+        _, tuned, _ = load_tuned()
+        if family.name not in tuned:
+            raise CampaignError(f"[controller] params: required: the committed tuned designs have no {family.name!r}")
+        params = dict(tuned[family.name])
+    names = sorted(p.name for p in family.parameters)
+    if sorted(params) != names:
+        raise CampaignError(f"[controller] params: family {family.name!r} needs exactly {', '.join(names)}, got "
+                            f"{_short(sorted(params))}")
+    return {"family": family.name, "params": params}
+
+
+def _tuned_prepare(nominal: Plant, q_d, params: dict, design: dict) -> dict:
+    recipe = {"plant": nominal, "q_d": tuple(float(v) for v in q_d), **params}
+    try:
+        _tuned_build(recipe)  # designed here once, so a design that fails is refused before any run
+    except (ParameterError, SynthesisError) as exc:
+        raise CampaignError(f"[controller] params: {exc}") from None
+    return recipe
+
+
+def _tuned_build(recipe: dict) -> Controller:
+    from ...tuning import get_family
+    from ...tuning.families import DesignContext
+
+    return get_family(recipe["family"]).make(recipe["params"], DesignContext(recipe["plant"], recipe["q_d"]))
+
+
+register_controller(
+    ControllerKind(
+        "tuned",
+        ("family", "params"),
+        _tuned_parse,
+        _tuned_prepare,
+        _tuned_build,
+        "a tuner family's controller (nlhinf.tuning: hinf_weighted, hinf_paper, pid, pd_gravity, friction_observer) "
+        "built on the nominal plant from [controller] params, by default the committed tuned design",
     )
 )

@@ -6,8 +6,9 @@ and these, every key optional unless said:
 
     [campaign]      name, runs (int ≥ 1, default 1000), seed (int ≥ 0, default 0),
                     chunk_runs (runs per chunk, default: automatic)
-    [controller]    type = "hinf" (default: designed from [design]) or "pd_gravity" (kp, kd, tf);
-                    more types: nlhinf.analysis.campaign.register_controller
+    [controller]    type = "hinf" (default: designed from [design]), "pd_gravity" (kp, kd, tf) or
+                    "tuned" (family = a tuner family, params = { ... }, default: the committed
+                    tuned design of that family); more types: nlhinf.analysis.campaign.register_controller
     [uncertain]     name = "±5%" | { pct = 5 } | { range = [lo, hi] } |
                     { dist = "normal", sigma_pct = 2, pct = 5 }  (sigma absolute also)
                     names: arm.m11 ... friction.fc[1] (Plant.coefficients()), initial.q[0],
