@@ -51,13 +51,14 @@ HORIZON, DT = 20.0, 1e-3
 STEPS = int(round(HORIZON / DT))
 GAMMA = 350.0
 Q_D = np.array(nlhinf.PAPER_Q_DESIRED)
-QUIET = 0.15   # cores used by other processes below which the machine counts as quiet
-RETRY = 0.30   # ... above which a measurement is repeated
+QUIET = 0.15  # cores used by other processes below which the machine counts as quiet
+RETRY = 0.30  # ... above which a measurement is repeated
 # The old core's figures (bench/RESULTS.md at 95621a7), the redesign's reference: within 5 %.
 OLD_CLOSED_LOOP_NS, OLD_STEP_NS, TOLERANCE = 268.0, 140.0, 1.05
 
 
 # --- machine ----------------------------------------------------------------------------------
+
 
 def cpu_model() -> str:
     try:
@@ -157,8 +158,9 @@ def compile_command(build: Path, target: str, source: str) -> str | None:
     if not (build / "build.ninja").exists() or shutil.which("ninja") is None:
         return None
     try:
-        out = subprocess.run(["ninja", "-C", str(build), "-t", "commands", target], capture_output=True, text=True,
-                             timeout=30).stdout
+        out = subprocess.run(
+            ["ninja", "-C", str(build), "-t", "commands", target], capture_output=True, text=True, timeout=30
+        ).stdout
     except (OSError, subprocess.SubprocessError):
         return None
     for line in out.splitlines():
@@ -181,12 +183,17 @@ def compiler_version() -> str:
 
 # --- design and the numpy oracle -------------------------------------------------------------
 
+
 def design(plant):
     """(P, Z, regulator, label): the paper's study design if the synthesis works, else a stand-in."""
     try:
         d = nlhinf.Problem.paper().synthesize(GAMMA)
-        return (np.array(d.P), np.array(d.Z), nlhinf.HinfRegulator(d),
-                f"paper study: γ = {d.gamma:g}, ε = {d.eps:g}, ρ = {d.rho:g}, v̄ = {d.v_bar:g}")
+        return (
+            np.array(d.P),
+            np.array(d.Z),
+            nlhinf.HinfRegulator(d),
+            f"paper study: γ = {d.gamma:g}, ε = {d.eps:g}, ρ = {d.rho:g}, v̄ = {d.v_bar:g}",
+        )
     except Exception as exc:  # noqa: BLE001 - any failure: fall back, and say so
         print(f"(synthesis unavailable: {exc!r}; using a stand-in design)")
     rng = np.random.default_rng(1)
@@ -232,24 +239,39 @@ class Oracle:
             if name in values:
                 kwargs[name] = values[name]
             elif p.default is inspect.Parameter.empty and p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD):
-                raise RuntimeError(f"oracle {getattr(f, '__name__', f)}() needs '{name}', which "
-                                   "bench/bench_python.py does not know: adapt it (Oracle)")
+                raise RuntimeError(
+                    f"oracle {getattr(f, '__name__', f)}() needs '{name}', which "
+                    "bench/bench_python.py does not know: adapt it (Oracle)"
+                )
         return f(**kwargs)
 
     def simulate(self, plant, nominal, P, Z, rho, x0, xi0, steps):
         """The sampled-data loop of the H∞ regulator on `nominal` driving `plant`: dict with "x"."""
-        values = dict(plant=plant, plant_nominal=nominal, q_d=Q_D, P=P, Z=Z, gamma=GAMMA, rho=rho, x0=x0, xi0=xi0,
-                      dt=DT, steps=steps)
+        values = dict(
+            plant=plant,
+            plant_nominal=nominal,
+            q_d=Q_D,
+            P=P,
+            Z=Z,
+            gamma=GAMMA,
+            rho=rho,
+            x0=x0,
+            xi0=xi0,
+            dt=DT,
+            steps=steps,
+        )
         if "controller" in inspect.signature(self._simulate).parameters:
             values["controller"] = self._call(self._find("HinfController", "HinfRegulator"), **values)
         return self._call(self._simulate, **values)
 
     def closed_loop_rhs(self, plant, nominal, P, Z, X, w):
-        return self._call(self._closed_loop_rhs, plant=plant, plant_nominal=nominal, q_d=Q_D, P=P, Z=Z,
-                          gamma=GAMMA, X=X, w=w)
+        return self._call(
+            self._closed_loop_rhs, plant=plant, plant_nominal=nominal, q_d=Q_D, P=P, Z=Z, gamma=GAMMA, X=X, w=w
+        )
 
 
 # --- timing helpers ---------------------------------------------------------------------------
+
 
 def timed(fn, repeats: int, warmup: int = 1):
     """(median wall s, min wall s, median CPU s of this process, last result) over repeats."""
@@ -271,9 +293,9 @@ def max_q_error(q_abs, q_ref_abs) -> float:
 
 # --- the Python-side benchmarks ---------------------------------------------------------------
 
+
 def bench_single(plant, reg, quick):
-    med, mn, cpu, res = timed(lambda: nlhinf.simulate(plant, reg, horizon=HORIZON, dt=DT), 5 if quick else 21,
-                              warmup=2)
+    med, mn, cpu, res = timed(lambda: nlhinf.simulate(plant, reg, horizon=HORIZON, dt=DT), 5 if quick else 21, warmup=2)
     return dict(median=med, min=mn, cpu=cpu, result=res)
 
 
@@ -284,7 +306,7 @@ def bench_oracle(oracle, plant, P, Z, rho, quick, cpp_result):
     t0 = time.perf_counter()
     out = oracle.simulate(plant, plant, P, Z, rho, x0, np.zeros(6), steps)
     elapsed = time.perf_counter() - t0
-    diff = float(np.max(np.abs(np.asarray(out["x"]) - cpp_result.x[:steps + 1])))
+    diff = float(np.max(np.abs(np.asarray(out["x"]) - cpp_result.x[: steps + 1])))
     return dict(horizon=horizon, seconds=elapsed, per_step=elapsed / steps, full=elapsed * STEPS / steps, diff=diff)
 
 
@@ -294,9 +316,10 @@ def cpp_closed_loop_rhs(plant, reg):
 
     def f(t, X, w):
         x, xi = X[:6], X[6:]
-        tau = tau_eq + core_reg.control(xi)        # τ = G(q_d) + u(ξ)  (27), (34)
-        y = Q_D + x[:2] + w[:2]                    # y = q + w0  (29)
+        tau = tau_eq + core_reg.control(xi)  # τ = G(q_d) + u(ξ)  (27), (34)
+        y = Q_D + x[:2] + w[:2]  # y = q + w0  (29)
         return np.concatenate([core_plant.rhs(Q_D, x, tau, w), core_reg.rhs(xi, y)])
+
     return f
 
 
@@ -311,8 +334,9 @@ def bench_solve_ivp(oracle, plant, reg, P, Z, quick, cpp_result):
     probe = X0 + 0.01 * np.arange(12)
     rhs_gap = float(np.max(np.abs(f_cpp(0.0, probe, w) - f_ref(0.0, probe))))
     t0 = time.perf_counter()
-    tight = solve_ivp(lambda t, X: f_cpp(t, X, w), (0.0, HORIZON), X0, method="DOP853", rtol=1e-12, atol=1e-12,
-                      t_eval=t_eval)
+    tight = solve_ivp(
+        lambda t, X: f_cpp(t, X, w), (0.0, HORIZON), X0, method="DOP853", rtol=1e-12, atol=1e-12, t_eval=t_eval
+    )
     tight_s = time.perf_counter() - t0
     q_tight = tight.y[:2].T + Q_D
 
@@ -322,13 +346,22 @@ def bench_solve_ivp(oracle, plant, reg, P, Z, quick, cpp_result):
     rows = []
     for method, rtol in [("RK45", 1e-3), ("RK45", 1e-4), ("RK45", 1e-5), ("RK45", 1e-6), ("LSODA", 1e-4)]:
         reps = 1 if quick else 3
-        med, _, _, sol = timed(lambda: solve_ivp(f_ref, (0.0, HORIZON), X0, method=method, rtol=rtol,
-                                                 atol=rtol * 1e-3, t_eval=t_eval), reps, warmup=0)
-        rows.append(dict(method=method, rtol=rtol, seconds=med, nfev=sol.nfev,
-                         error=max_q_error(sol.y[:2].T + Q_D, q_tight)))
-    return dict(tight_seconds=tight_s, tight_nfev=tight.nfev, rows=rows, rhs_gap=rhs_gap,
-                cpp_error=max_q_error(cpp_result.q, q_tight),
-                cpp_integration_error=max_q_error(cpp_result.q, fine.q[::100]))
+        med, _, _, sol = timed(
+            lambda: solve_ivp(f_ref, (0.0, HORIZON), X0, method=method, rtol=rtol, atol=rtol * 1e-3, t_eval=t_eval),
+            reps,
+            warmup=0,
+        )
+        rows.append(
+            dict(method=method, rtol=rtol, seconds=med, nfev=sol.nfev, error=max_q_error(sol.y[:2].T + Q_D, q_tight))
+        )
+    return dict(
+        tight_seconds=tight_s,
+        tight_nfev=tight.nfev,
+        rows=rows,
+        rhs_gap=rhs_gap,
+        cpp_error=max_q_error(cpp_result.q, q_tight),
+        cpp_integration_error=max_q_error(cpp_result.q, fine.q[::100]),
+    )
 
 
 def bench_batch(plant, reg, quick):
@@ -352,8 +385,17 @@ def bench_batch(plant, reg, quick):
     med = {th: float(np.median(v)) for th, v in times.items()}
     best = {th: float(np.min(v)) for th, v in times.items()}
     paired = float(np.median(np.array(times[1]) / np.array(times[2])))  # each pair ran back to back
-    return dict(runs=runs, median=med, best=best, speedup=med[1] / med[2], speedup_best=best[1] / best[2],
-                speedup_paired=paired, reps=reps, identical=same, diverged=int(np.sum(b.diverged)))
+    return dict(
+        runs=runs,
+        median=med,
+        best=best,
+        speedup=med[1] / med[2],
+        speedup_best=best[1] / best[2],
+        speedup_paired=paired,
+        reps=reps,
+        identical=same,
+        diverged=int(np.sum(b.diverged)),
+    )
 
 
 def bench_python_step(reg):
@@ -381,16 +423,33 @@ def run_program(cmd, timeout=600) -> str:
 # --- the C++ benchmark (Google Benchmark, JSON) ------------------------------------------------
 
 UNIT_NS = {"ns": 1.0, "us": 1e3, "ms": 1e6, "s": 1e9}
-GB_FIELDS = {"name", "family_index", "per_family_instance_index", "run_name", "run_type", "repetitions",
-             "repetition_index", "threads", "iterations", "real_time", "cpu_time", "time_unit", "aggregate_name",
-             "aggregate_unit", "error_occurred", "error_message", "label"}
+GB_FIELDS = {
+    "name",
+    "family_index",
+    "per_family_instance_index",
+    "run_name",
+    "run_type",
+    "repetitions",
+    "repetition_index",
+    "threads",
+    "iterations",
+    "real_time",
+    "cpu_time",
+    "time_unit",
+    "aggregate_name",
+    "aggregate_unit",
+    "error_occurred",
+    "error_message",
+    "label",
+}
 
 
 def run_gbench(path: Path, args, timeout=3600):
     """(parsed JSON or None, stderr or the whole output when it is not JSON) of one bench_core run."""
     try:
-        p = subprocess.run([str(path), *args, "--benchmark_format=json"], capture_output=True, text=True,
-                           timeout=timeout, cwd=ROOT)
+        p = subprocess.run(
+            [str(path), *args, "--benchmark_format=json"], capture_output=True, text=True, timeout=timeout, cwd=ROOT
+        )
     except (OSError, subprocess.SubprocessError) as exc:
         return None, f"(could not run {path}: {exc})"
     try:
@@ -455,13 +514,17 @@ def fmt_counter(name: str, value: float) -> str:
 
 
 def cpp_table(table: dict) -> list:
-    L = ["| benchmark | median (wall) | min (wall) | median CPU | iterations | allocs/iter | counters (median) |",
-         "|---|---|---|---|---|---|---|"]
+    L = [
+        "| benchmark | median (wall) | min (wall) | median CPU | iterations | allocs/iter | counters (median) |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for name, e in table.items():
         counters = ", ".join(s for s in (fmt_counter(k, med(v)) for k, v in e["counters"].items()) if s)
         allocs = e["counters"].get("allocs")
-        L.append(f"| `{name}` | {fmt_ns(med(e['real']))} | {fmt_ns(min(e['real']))} | {fmt_ns(med(e['cpu']))} | "
-                 f"{int(med(e['iterations']))} | {'–' if allocs is None else format(med(allocs), 'g')} | {counters} |")
+        L.append(
+            f"| `{name}` | {fmt_ns(med(e['real']))} | {fmt_ns(min(e['real']))} | {fmt_ns(med(e['cpu']))} | "
+            f"{int(med(e['iterations']))} | {'–' if allocs is None else format(med(allocs), 'g')} | {counters} |"
+        )
     return L
 
 
@@ -489,8 +552,10 @@ def interleaved(paths: dict, names: list, args: list, rounds: int, measure) -> d
         for k, name in enumerate(names):
             order = labels if (r + k) % 2 == 0 else labels[::-1]
             for label in order:
-                data, err = measure.run(f"comparison, {label}: {name}", lambda: run_gbench(
-                    paths[label], [*args, f"--benchmark_filter=^{name}$"]))
+                data, err = measure.run(
+                    f"comparison, {label}: {name}",
+                    lambda: run_gbench(paths[label], [*args, f"--benchmark_filter=^{name}$"]),
+                )
                 if data is None:
                     print(f"  ({label} {name}: no JSON from bench_core: {err[:200]})")
                 runs[label].append(data)
@@ -513,9 +578,13 @@ def collect_tables(tables: list) -> dict:
 
 # bench_core benchmark -> its out-of-line operation (the function callgrind counts)
 CALLGRIND_OPS = {
-    "plant_rhs/dahl": "op_plant_rhs", "plant_step/dahl": "op_plant_step", "regulator_rhs/hinf": "op_regulator_rhs",
-    "controller_step/hinf": "op_controller_step", "controller_step/any_hinf": "op_controller_step",
-    "closed_loop_step/hinf": "op_closed_loop_step", "closed_loop_step/any_hinf": "op_closed_loop_step",
+    "plant_rhs/dahl": "op_plant_rhs",
+    "plant_step/dahl": "op_plant_step",
+    "regulator_rhs/hinf": "op_regulator_rhs",
+    "controller_step/hinf": "op_controller_step",
+    "controller_step/any_hinf": "op_controller_step",
+    "closed_loop_step/hinf": "op_closed_loop_step",
+    "closed_loop_step/any_hinf": "op_closed_loop_step",
 }
 
 
@@ -525,12 +594,23 @@ def instructions_per_call(path: Path, bench: str, op: str, design_args: list):
         return None
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "callgrind.out"
-        cmd = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", str(path), *design_args,
-               f"--benchmark_filter=^{bench}$", "--benchmark_min_time=0.01"]
+        cmd = [
+            "valgrind",
+            "--tool=callgrind",
+            f"--callgrind-out-file={out}",
+            str(path),
+            *design_args,
+            f"--benchmark_filter=^{bench}$",
+            "--benchmark_min_time=0.01",
+        ]
         try:
             subprocess.run(cmd, capture_output=True, check=True, timeout=900)
-            tree = subprocess.run(["callgrind_annotate", "--inclusive=yes", "--tree=caller", "--threshold=100",
-                                   str(out)], capture_output=True, text=True, timeout=300).stdout
+            tree = subprocess.run(
+                ["callgrind_annotate", "--inclusive=yes", "--tree=caller", "--threshold=100", str(out)],
+                capture_output=True,
+                text=True,
+                timeout=300,
+            ).stdout
         except (OSError, subprocess.SubprocessError):
             return None
     # The block of `op` in the caller tree: its callers ("<" lines, each with a call count) above
@@ -554,6 +634,7 @@ def instructions_per_call(path: Path, bench: str, op: str, design_args: list):
 
 # --- report -----------------------------------------------------------------------------------
 
+
 def ok(flag) -> str:
     return "yes" if flag else "**no**"
 
@@ -576,10 +657,17 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=str(ROOT / "bench" / "RESULTS.md"))
     ap.add_argument("--max-wait", type=float, default=120.0, help="seconds to wait for an idle machine")
     ap.add_argument("--repetitions", type=int, default=None, help="Google Benchmark repetitions (default 9, quick 3)")
-    ap.add_argument("--extra-cpp-bench", action="append", default=[], metavar="LABEL=PATH",
-                    help="another bench_core build (Google Benchmark, same names: the old core, a patched core) "
-                         "measured interleaved with this one and reported under LABEL")
-    ap.add_argument("--rounds", type=int, default=None, help="interleaved rounds of the comparison (default 6, quick 2)")
+    ap.add_argument(
+        "--extra-cpp-bench",
+        action="append",
+        default=[],
+        metavar="LABEL=PATH",
+        help="another bench_core build (Google Benchmark, same names: the old core, a patched core) "
+        "measured interleaved with this one and reported under LABEL",
+    )
+    ap.add_argument(
+        "--rounds", type=int, default=None, help="interleaved rounds of the comparison (default 6, quick 2)"
+    )
     ap.add_argument("--callgrind", action="store_true", help="also count instructions per call with valgrind")
     args = ap.parse_args(argv)
     reps = args.repetitions or (3 if args.quick else 9)
@@ -629,16 +717,29 @@ def main(argv=None) -> int:
     if cpp_bench.exists():
         names = benchmark_names(cpp_bench)
         print(f"C++ benchmark: {len(names)} benchmarks, {reps} repetitions each ...")
-        runs, cpp_err = run_each(cpp_bench, names, [*design_args, f"--benchmark_repetitions={reps}"], measure,
-                                 "bench_core")
-        cpp = dict(context=next((r["context"] for r in runs if r), {}),
-                   benchmarks=[b for r in runs if r for b in r.get("benchmarks", [])]) if any(runs) else None
+        runs, cpp_err = run_each(
+            cpp_bench, names, [*design_args, f"--benchmark_repetitions={reps}"], measure, "bench_core"
+        )
+        cpp = (
+            dict(
+                context=next((r["context"] for r in runs if r), {}),
+                benchmarks=[b for r in runs if r for b in r.get("benchmarks", [])],
+            )
+            if any(runs)
+            else None
+        )
         if extras:
-            common = [n for n in names if not n.startswith("batch") and all(n in benchmark_names(p) for p in extras.values())]
+            common = [
+                n for n in names if not n.startswith("batch") and all(n in benchmark_names(p) for p in extras.values())
+            ]
             print(f"C++ comparison, {rounds} interleaved rounds: {', '.join(common)} ...")
-            comparison = interleaved({"this core": cpp_bench, **extras}, common,
-                                     [*design_args, "--benchmark_repetitions=5", "--benchmark_min_time=0.1"], rounds,
-                                     measure)
+            comparison = interleaved(
+                {"this core": cpp_bench, **extras},
+                common,
+                [*design_args, "--benchmark_repetitions=5", "--benchmark_min_time=0.1"],
+                rounds,
+                measure,
+            )
         if args.callgrind:
             print("instruction counts (callgrind) ...")
             for label, path in {"this core": cpp_bench, **extras}.items():
@@ -648,10 +749,15 @@ def main(argv=None) -> int:
                         counts.setdefault(bench, {})[label] = instructions_per_call(path, bench, op, design_args)
     rt_cpp_out = None
     if rt_cpp.exists():
-        rt_cpp_out = measure.run("realtime_loop (C++)", lambda: run_program([str(rt_cpp), "--seconds", "2",
-                                                                              *design_args]))
-    rt_py_out = measure.run("realtime_loop.py", lambda: run_program(
-        [sys.executable, str(ROOT / "bench" / "realtime_loop.py"), "--seconds", "2", "--design", str(design_file)]))
+        rt_cpp_out = measure.run(
+            "realtime_loop (C++)", lambda: run_program([str(rt_cpp), "--seconds", "2", *design_args])
+        )
+    rt_py_out = measure.run(
+        "realtime_loop.py",
+        lambda: run_program(
+            [sys.executable, str(ROOT / "bench" / "realtime_loop.py"), "--seconds", "2", "--design", str(design_file)]
+        ),
+    )
     design_file.unlink(missing_ok=True)
 
     # --- the report ---
@@ -680,150 +786,219 @@ def main(argv=None) -> int:
             return None
         pooled = med(a["table"][name]["real"]) / med(b["table"][name]["real"])
         pooled_cpu = med(a["table"][name]["cpu"]) / med(b["table"][name]["cpu"])
-        pairs = [med(ra[name]["real"]) / med(rb[name]["real"]) for ra, rb in zip(a["rounds"], b["rounds"])
-                 if name in ra and name in rb]
+        pairs = [
+            med(ra[name]["real"]) / med(rb[name]["real"])
+            for ra, rb in zip(a["rounds"], b["rounds"])
+            if name in ra and name in rb
+        ]
         best = min(a["table"][name]["real"]) / min(b["table"][name]["real"])
         return pooled, pooled_cpu, med(pairs), best
 
     L = []
     L.append("# nlhinf benchmark results (issue #5: real-time speed)\n")
-    L.append(f"Generated by `bench/bench_python.py{' --quick' if args.quick else ''}"
-             f"{' --callgrind' if args.callgrind else ''}{''.join(' --extra-cpp-bench ' + repr(k + '=…') for k in extras)}` "
-             f"on {started:%Y-%m-%d %H:%M %Z}. Re-run it to refresh this file (commands at the end).\n")
+    L.append(
+        f"Generated by `bench/bench_python.py{' --quick' if args.quick else ''}"
+        f"{' --callgrind' if args.callgrind else ''}{''.join(' --extra-cpp-bench ' + repr(k + '=…') for k in extras)}` "
+        f"on {started:%Y-%m-%d %H:%M %Z}. Re-run it to refresh this file (commands at the end).\n"
+    )
     L.append("## Machine and build\n")
-    L.append(f"- CPU: {cpu_model()}, {usable_cores()} usable cores (os.cpu_count() = {os.cpu_count()}); "
-             f"{platform.system()} {platform.release()}")
-    L.append(f"- other processes' CPU use: {quiet:.2f} cores at the start; during each measurement see "
-             "[Load during the measurements](#load-during-the-measurements) (a shared machine inflates medians "
-             "and lowers thread scaling)")
+    L.append(
+        f"- CPU: {cpu_model()}, {usable_cores()} usable cores (os.cpu_count() = {os.cpu_count()}); "
+        f"{platform.system()} {platform.release()}"
+    )
+    L.append(
+        f"- other processes' CPU use: {quiet:.2f} cores at the start; during each measurement see "
+        "[Load during the measurements](#load-during-the-measurements) (a shared machine inflates medians "
+        "and lowers thread scaling)"
+    )
     L.append(f"- compiler: {compiler_version()}; Eigen {eigen_version()}")
-    L.append(f"- Python {platform.python_version()}, numpy {np.__version__}, "
-             f"scipy {__import__('scipy').__version__}, pybind11 {_pybind11_version()}")
+    L.append(
+        f"- Python {platform.python_version()}, numpy {np.__version__}, "
+        f"scipy {__import__('scipy').__version__}, pybind11 {_pybind11_version()}"
+    )
     ext_cmd = compile_command((ROOT / args.ext_build).resolve(), "_core", "bind_simulate.cpp")
     bench_cmd = compile_command(cpp_build, "bench/bench_core", "bench_core.cpp")
-    L.append(f"- extension `_core` compiled as: `{ext_cmd or 'unknown (not built with Ninja in ' + args.ext_build + ')'}`")
+    L.append(
+        f"- extension `_core` compiled as: `{ext_cmd or 'unknown (not built with Ninja in ' + args.ext_build + ')'}`"
+    )
     L.append(f"- `bench_core` compiled as: `{bench_cmd or 'unknown'}`")
     if ctx:
-        L.append(f"- `bench_core` reports: {ctx.get('nlhinf_build', '?')}; Google Benchmark library build type "
-                 f"`{ctx.get('library_build_type', '?')}` (Debian's package says *debug*: that concerns the "
-                 "library's own bookkeeping around each run, not the timed loop, which is inline in "
-                 "`benchmark.h` and compiled with the flags above)")
-    L.append(f"- design: {design_label}; plant: the paper's arm with Dahl friction; q(0) = 0, ξ(0) = 0, "
-             f"q_d = (0.1, 0.3); horizon {HORIZON:g} s at dt = {DT * 1e3:g} ms ({STEPS} steps)\n")
+        L.append(
+            f"- `bench_core` reports: {ctx.get('nlhinf_build', '?')}; Google Benchmark library build type "
+            f"`{ctx.get('library_build_type', '?')}` (Debian's package says *debug*: that concerns the "
+            "library's own bookkeeping around each run, not the timed loop, which is inline in "
+            "`benchmark.h` and compiled with the flags above)"
+        )
+    L.append(
+        f"- design: {design_label}; plant: the paper's arm with Dahl friction; q(0) = 0, ξ(0) = 0, "
+        f"q_d = (0.1, 0.3); horizon {HORIZON:g} s at dt = {DT * 1e3:g} ms ({STEPS} steps)\n"
+    )
 
     L.append("## Targets\n")
     L.append("| target | measured | met |")
     L.append("|---|---|---|")
     if cl_ns is not None:
-        L.append(f"| closed-loop step (HinfRegulator step + plant RK4 step) within 5 % of the old core's "
-                 f"{OLD_CLOSED_LOOP_NS:.0f} ns (≤ {OLD_CLOSED_LOOP_NS * TOLERANCE:.0f} ns), C++ median | "
-                 f"{cl_ns:.0f} ns wall, {cl_cpu:.0f} ns CPU; through AnyController<2>: {cl_any:.0f} ns | "
-                 f"{ok(cl_ns <= OLD_CLOSED_LOOP_NS * TOLERANCE)} |")
-        L.append(f"| HinfRegulator step(y, dt) within 5 % of the old core's {OLD_STEP_NS:.0f} ns "
-                 f"(≤ {OLD_STEP_NS * TOLERANCE:.0f} ns), C++ median | {step_ns:.0f} ns wall, {step_cpu:.0f} ns CPU; "
-                 f"through AnyController<2>: {step_any:.0f} ns | {ok(step_ns <= OLD_STEP_NS * TOLERANCE)} |")
+        L.append(
+            f"| closed-loop step (HinfRegulator step + plant RK4 step) within 5 % of the old core's "
+            f"{OLD_CLOSED_LOOP_NS:.0f} ns (≤ {OLD_CLOSED_LOOP_NS * TOLERANCE:.0f} ns), C++ median | "
+            f"{cl_ns:.0f} ns wall, {cl_cpu:.0f} ns CPU; through AnyController<2>: {cl_any:.0f} ns | "
+            f"{ok(cl_ns <= OLD_CLOSED_LOOP_NS * TOLERANCE)} |"
+        )
+        L.append(
+            f"| HinfRegulator step(y, dt) within 5 % of the old core's {OLD_STEP_NS:.0f} ns "
+            f"(≤ {OLD_STEP_NS * TOLERANCE:.0f} ns), C++ median | {step_ns:.0f} ns wall, {step_cpu:.0f} ns CPU; "
+            f"through AnyController<2>: {step_any:.0f} ns | {ok(step_ns <= OLD_STEP_NS * TOLERANCE)} |"
+        )
         for name, what in (("closed_loop_step/hinf", "closed-loop step"), ("controller_step/hinf", "step(y, dt)")):
             r = ratio(name, old_label) if old_label else None
             if r:
-                L.append(f"| {what}: this core / {old_label}, measured back to back (interleaved) ≤ {TOLERANCE:.2f} | "
-                         f"{r[2]:.3f} (median of per-round ratios); {r[0]:.3f} wall, {r[1]:.3f} CPU from the pooled "
-                         f"medians; {r[3]:.3f} from the best repetitions | {ok(r[2] <= TOLERANCE)} |")
+                L.append(
+                    f"| {what}: this core / {old_label}, measured back to back (interleaved) ≤ {TOLERANCE:.2f} | "
+                    f"{r[2]:.3f} (median of per-round ratios); {r[0]:.3f} wall, {r[1]:.3f} CPU from the pooled "
+                    f"medians; {r[3]:.3f} from the best repetitions | {ok(r[2] <= TOLERANCE)} |"
+                )
             c = counts.get(name, {})
             if c.get("this core") and old_label and c.get(old_label):
-                L.append(f"| {what}: instructions per call (callgrind), this core / {old_label} | "
-                         f"{c['this core']:.0f} / {c[old_label]:.0f} = {c['this core'] / c[old_label]:.3f} | "
-                         f"{ok(c['this core'] / c[old_label] <= TOLERANCE)} |")
-        hot = [n for n in ("controller_step/hinf", "controller_step/any_hinf", "controller_step/hinf_checked",
-                           "closed_loop_step/hinf", "closed_loop_step/any_hinf", "simulate_20s/hinf",
-                           "simulate_20s/any_hinf") if n in table]
+                L.append(
+                    f"| {what}: instructions per call (callgrind), this core / {old_label} | "
+                    f"{c['this core']:.0f} / {c[old_label]:.0f} = {c['this core'] / c[old_label]:.3f} | "
+                    f"{ok(c['this core'] / c[old_label] <= TOLERANCE)} |"
+                )
+        hot = [
+            n
+            for n in (
+                "controller_step/hinf",
+                "controller_step/any_hinf",
+                "controller_step/hinf_checked",
+                "closed_loop_step/hinf",
+                "closed_loop_step/any_hinf",
+                "simulate_20s/hinf",
+                "simulate_20s/any_hinf",
+            )
+            if n in table
+        ]
         allocs = {n: med(table[n]["counters"].get("allocs", [float("nan")])) for n in hot}
-        L.append(f"| no heap allocation in step() and the simulation loop | bench_core's allocs/iter: "
-                 f"{', '.join(f'`{n}` {v:g}' for n, v in allocs.items())}; enforced by ctest (operator new "
-                 "count + Eigen malloc guard in tests/cpp) | "
-                 f"{ok(all(v == 0 for v in allocs.values()))} |")
+        L.append(
+            f"| no heap allocation in step() and the simulation loop | bench_core's allocs/iter: "
+            f"{', '.join(f'`{n}` {v:g}' for n, v in allocs.items())}; enforced by ctest (operator new "
+            "count + Eigen malloc guard in tests/cpp) | "
+            f"{ok(all(v == 0 for v in allocs.values()))} |"
+        )
     else:
         L.append("| C++ step targets | bench_core not built | – |")
-    L.append(f"| one 20 s simulation at 1 ms from Python ≤ 10 ms | {ms:.2f} ms median (best {single['min'] * 1e3:.2f} ms, "
-             f"CPU {single['cpu'] * 1e3:.2f} ms) | {ok(ms <= 10)} |")
+    L.append(
+        f"| one 20 s simulation at 1 ms from Python ≤ 10 ms | {ms:.2f} ms median (best {single['min'] * 1e3:.2f} ms, "
+        f"CPU {single['cpu'] * 1e3:.2f} ms) | {ok(ms <= 10)} |"
+    )
     L.append(f"| ≥ 300× faster than the numpy oracle's loop | {ratio_ref:.0f}× | {ok(ratio_ref >= 300)} |")
     if ivp_cmp:
-        L.append(f"| faster than solve_ivp at comparable accuracy | {ivp_cmp['seconds'] / single['median']:.1f}× "
-                 f"({ivp_cmp['method']} rtol={ivp_cmp['rtol']:g}: {ivp_cmp['seconds'] * 1e3:.0f} ms, max|Δq| "
-                 f"{ivp_cmp['error']:.1e} vs C++ {ivp['cpp_error']:.1e} rad) | {ok(ivp_cmp['seconds'] > single['median'])} |")
-    L.append(f"| batch throughput 1 → 2 threads ≥ 1.8× (from Python) | {batch['speedup_paired']:.2f}× (median of "
-             f"back-to-back pairs); {batch['speedup']:.2f}× from the medians, {batch['speedup_best']:.2f}× from the best "
-             f"repeats | {ok(batch['speedup_paired'] >= 1.8)} |")
-    L.append(f"| batch bit-identical to single runs, any thread count | checked here (run {batch['runs'] - 1}) and "
-             f"in tests/cpp/test_simulation.cpp | {ok(batch['identical'])} |\n")
-    L.append("How the targets are measured: the C++ figures are medians over the Google Benchmark repetitions of "
-             "the mean time per operation in one repetition (wall clock; CPU time, which leaves out the time the "
-             "process was not running, next to it); the old core's 268 ns and 140 ns are the medians of the old "
-             "hand-written harness at 95621a7 in a quiet moment, so the back-to-back rows (the same harness and "
-             "the same load for both builds) and the instruction counts are the fairer comparison.\n")
+        L.append(
+            f"| faster than solve_ivp at comparable accuracy | {ivp_cmp['seconds'] / single['median']:.1f}× "
+            f"({ivp_cmp['method']} rtol={ivp_cmp['rtol']:g}: {ivp_cmp['seconds'] * 1e3:.0f} ms, max|Δq| "
+            f"{ivp_cmp['error']:.1e} vs C++ {ivp['cpp_error']:.1e} rad) | {ok(ivp_cmp['seconds'] > single['median'])} |"
+        )
+    L.append(
+        f"| batch throughput 1 → 2 threads ≥ 1.8× (from Python) | {batch['speedup_paired']:.2f}× (median of "
+        f"back-to-back pairs); {batch['speedup']:.2f}× from the medians, {batch['speedup_best']:.2f}× from the best "
+        f"repeats | {ok(batch['speedup_paired'] >= 1.8)} |"
+    )
+    L.append(
+        f"| batch bit-identical to single runs, any thread count | checked here (run {batch['runs'] - 1}) and "
+        f"in tests/cpp/test_simulation.cpp | {ok(batch['identical'])} |\n"
+    )
+    L.append(
+        "How the targets are measured: the C++ figures are medians over the Google Benchmark repetitions of "
+        "the mean time per operation in one repetition (wall clock; CPU time, which leaves out the time the "
+        "process was not running, next to it); the old core's 268 ns and 140 ns are the medians of the old "
+        "hand-written harness at 95621a7 in a quiet moment, so the back-to-back rows (the same harness and "
+        "the same load for both builds) and the instruction counts are the fairer comparison.\n"
+    )
 
     L.append("## One 20 s closed-loop simulation (dt = 1 ms)\n")
     L.append("| method | time | per step | vs C++ |")
     L.append("|---|---|---|---|")
-    L.append(f"| `nlhinf.simulate` (C++ core, sampled-data RK4) | {ms:.2f} ms | {single['median'] / STEPS * 1e9:.0f} ns | 1× |")
-    L.append(f"| numpy oracle `simulate` (tests/oracle/reference.py, same algorithm) | {orc['full']:.2f} s"
-             f"{' (from a ' + format(orc['horizon'], 'g') + ' s run)' if orc['horizon'] != HORIZON else ''} | "
-             f"{orc['per_step'] * 1e6:.0f} µs | {ratio_ref:.0f}× slower |")
+    L.append(
+        f"| `nlhinf.simulate` (C++ core, sampled-data RK4) | {ms:.2f} ms | {single['median'] / STEPS * 1e9:.0f} ns | 1× |"
+    )
+    L.append(
+        f"| numpy oracle `simulate` (tests/oracle/reference.py, same algorithm) | {orc['full']:.2f} s"
+        f"{' (from a ' + format(orc['horizon'], 'g') + ' s run)' if orc['horizon'] != HORIZON else ''} | "
+        f"{orc['per_step'] * 1e6:.0f} µs | {ratio_ref:.0f}× slower |"
+    )
     for r in ivp["rows"]:
-        L.append(f"| `solve_ivp` {r['method']} rtol={r['rtol']:g}, atol=rtol·1e-3, on the oracle's `closed_loop_rhs` | "
-                 f"{r['seconds'] * 1e3:.0f} ms | {r['nfev']} rhs calls | {r['seconds'] / single['median']:.1f}× slower |")
+        L.append(
+            f"| `solve_ivp` {r['method']} rtol={r['rtol']:g}, atol=rtol·1e-3, on the oracle's `closed_loop_rhs` | "
+            f"{r['seconds'] * 1e3:.0f} ms | {r['nfev']} rhs calls | {r['seconds'] / single['median']:.1f}× slower |"
+        )
     L.append("")
-    L.append(f"The numpy oracle and the C++ run agree to max |Δx| = {orc['diff']:.1e} over "
-             f"{orc['horizon']:g} s (same algorithm, round-off only).\n")
-    L.append("Accuracy, max over the 20 s of |q − q_ref| [rad], with q_ref the continuous closed loop solved by "
-             f"`solve_ivp` DOP853 at rtol = atol = 1e-12 ({ivp['tight_nfev']} calls of a closed-loop rhs made of the "
-             f"C++ plant rhs, regulator rhs and control, {ivp['tight_seconds'] * 1e3:.0f} ms; it agrees with the "
-             f"oracle's `closed_loop_rhs` to {ivp['rhs_gap']:.0e}):\n")
+    L.append(
+        f"The numpy oracle and the C++ run agree to max |Δx| = {orc['diff']:.1e} over "
+        f"{orc['horizon']:g} s (same algorithm, round-off only).\n"
+    )
+    L.append(
+        "Accuracy, max over the 20 s of |q − q_ref| [rad], with q_ref the continuous closed loop solved by "
+        f"`solve_ivp` DOP853 at rtol = atol = 1e-12 ({ivp['tight_nfev']} calls of a closed-loop rhs made of the "
+        f"C++ plant rhs, regulator rhs and control, {ivp['tight_seconds'] * 1e3:.0f} ms; it agrees with the "
+        f"oracle's `closed_loop_rhs` to {ivp['rhs_gap']:.0e}):\n"
+    )
     L.append("| method | max \\|q − q_ref\\| |")
     L.append("|---|---|")
     L.append(f"| C++ sampled-data loop, dt = 1 ms | {ivp['cpp_error']:.2e} |")
     for r in ivp["rows"]:
         L.append(f"| solve_ivp {r['method']} rtol={r['rtol']:g} | {r['error']:.2e} |")
     L.append("")
-    L.append(f"The C++ loop's difference from the continuous loop is almost all the 1 ms zero-order hold of u "
-             f"and y (that is the sampled-data controller, not an error of the simulator): its own RK4 "
-             f"integration error, against the same loop with the plant at dt/100, is {ivp['cpp_integration_error']:.1e} rad. "
-             "solve_ivp integrates the continuous loop, so 'comparable accuracy' is taken as an error vs q_ref "
-             "no larger than 1.5× the C++ loop's.\n")
+    L.append(
+        f"The C++ loop's difference from the continuous loop is almost all the 1 ms zero-order hold of u "
+        f"and y (that is the sampled-data controller, not an error of the simulator): its own RK4 "
+        f"integration error, against the same loop with the plant at dt/100, is {ivp['cpp_integration_error']:.1e} rad. "
+        "solve_ivp integrates the continuous loop, so 'comparable accuracy' is taken as an error vs q_ref "
+        "no larger than 1.5× the C++ loop's.\n"
+    )
 
     L.append("## Batch (`nlhinf.simulate_batch`)\n")
-    L.append(f"{batch['runs']} runs × 20 s, each its own ±5 % random plant (`Plant().varied('random', seed)`, seeds "
-             f"0..{batch['runs'] - 1}), disturbance w = 0.1 (case 2), the same regulator; 1 and 2 threads "
-             f"alternating, {batch['reps']} repeats; {batch['diverged']} runs diverged.\n")
+    L.append(
+        f"{batch['runs']} runs × 20 s, each its own ±5 % random plant (`Plant().varied('random', seed)`, seeds "
+        f"0..{batch['runs'] - 1}), disturbance w = 0.1 (case 2), the same regulator; 1 and 2 threads "
+        f"alternating, {batch['reps']} repeats; {batch['diverged']} runs diverged.\n"
+    )
     L.append("| threads | batch time (median) | best | runs/s (median) |")
     L.append("|---|---|---|---|")
     for th in (1, 2):
-        L.append(f"| {th} | {batch['median'][th] * 1e3:.1f} ms | {batch['best'][th] * 1e3:.1f} ms | "
-                 f"{batch['runs'] / batch['median'][th]:.0f} |")
+        L.append(
+            f"| {th} | {batch['median'][th] * 1e3:.1f} ms | {batch['best'][th] * 1e3:.1f} ms | "
+            f"{batch['runs'] / batch['median'][th]:.0f} |"
+        )
     batch_load = next((c for label, _, c, _ in measure.log if label == "batch from Python"), float("nan"))
-    L.append(f"\nSpeed-up 1 → 2 threads: {batch['speedup_paired']:.2f}× (median over the back-to-back pairs of "
-             f"t(1 thread)/t(2 threads)), {batch['speedup']:.2f}× (ratio of medians), {batch['speedup_best']:.2f}× (best). "
-             f"Other processes in this VM used {batch_load:.2f} cores meanwhile; the remaining spread comes "
-             "from the host (this is a 2-vCPU VM on a shared machine: vCPU placement and neighbours are invisible "
-             "from inside; 2.0× was seen in quiet moments). Bit-identical to `nlhinf.simulate`: "
-             f"{'yes' if batch['identical'] else 'NO'}.\n")
+    L.append(
+        f"\nSpeed-up 1 → 2 threads: {batch['speedup_paired']:.2f}× (median over the back-to-back pairs of "
+        f"t(1 thread)/t(2 threads)), {batch['speedup']:.2f}× (ratio of medians), {batch['speedup_best']:.2f}× (best). "
+        f"Other processes in this VM used {batch_load:.2f} cores meanwhile; the remaining spread comes "
+        "from the host (this is a 2-vCPU VM on a shared machine: vCPU placement and neighbours are invisible "
+        "from inside; 2.0× was seen in quiet moments). Bit-identical to `nlhinf.simulate`: "
+        f"{'yes' if batch['identical'] else 'NO'}.\n"
+    )
 
     L.append("## HinfRegulator.step from Python\n")
-    L.append(f"`HinfRegulator.step(y, dt)` called from Python: {py_step * 1e6:.2f} µs per call (pybind11 argument "
-             "checks and conversion and the checked step (C++ `checked_step`: finite y and result, state bound) "
-             "included; the C++ step itself is `controller_step/hinf` below, the checked one "
-             "`controller_step/hinf_checked`).\n")
+    L.append(
+        f"`HinfRegulator.step(y, dt)` called from Python: {py_step * 1e6:.2f} µs per call (pybind11 argument "
+        "checks and conversion and the checked step (C++ `checked_step`: finite y and result, state bound) "
+        "included; the C++ step itself is `controller_step/hinf` below, the checked one "
+        "`controller_step/hinf_checked`).\n"
+    )
 
     L.append("## C++ benchmark (`bench_core`, Google Benchmark)\n")
     if table:
-        L.append(f"{reps} repetitions of each benchmark, read from `--benchmark_format=json`. A step benchmark times "
-                 "one step per iteration along episodes of 2000 steps (2 s) from the same start; the timed "
-                 "functions are out of line (`noinline`, and `noipa` for GCC) and their data pass through "
-                 "`benchmark::DoNotOptimize`/`ClobberMemory`. allocs/iter: operator new calls per iteration "
-                 "(tests/cpp/allocation_counter.cpp linked in; Eigen's own mallocs are guarded by the tests). "
-                 "`closed_loop_step` is the controller step plus one plant step (no recording, no torque "
-                 "limit); `simulate_20s` is the whole `simulate_into` of 20 s; `batch_16x20s` runs 16 × 20 s "
-                 "(±5 % plants, AnyController like Python) per iteration; `batch_16x20s_speedup` runs 1 and 2 "
-                 "threads back to back 8 times and reports the median pair ratio.\n")
+        L.append(
+            f"{reps} repetitions of each benchmark, read from `--benchmark_format=json`. A step benchmark times "
+            "one step per iteration along episodes of 2000 steps (2 s) from the same start; the timed "
+            "functions are out of line (`noinline`, and `noipa` for GCC) and their data pass through "
+            "`benchmark::DoNotOptimize`/`ClobberMemory`. allocs/iter: operator new calls per iteration "
+            "(tests/cpp/allocation_counter.cpp linked in; Eigen's own mallocs are guarded by the tests). "
+            "`closed_loop_step` is the controller step plus one plant step (no recording, no torque "
+            "limit); `simulate_20s` is the whole `simulate_into` of 20 s; `batch_16x20s` runs 16 × 20 s "
+            "(±5 % plants, AnyController like Python) per iteration; `batch_16x20s_speedup` runs 1 and 2 "
+            "threads back to back 8 times and reports the median pair ratio.\n"
+        )
         L += cpp_table(table)
         L.append("")
     elif cpp_bench.exists():
@@ -834,13 +1009,20 @@ def main(argv=None) -> int:
     if comparison:
         labels = list(comparison)
         L.append("### This core against " + ", ".join(labels[1:]) + ", back to back\n")
-        L.append(f"The same benchmark names in each build; each benchmark is run in every build back to back "
-                 f"(5 repetitions of ≥ 0.1 s, the order of the builds alternating) before the next, for {rounds} "
-                 "rounds, so that a change of load hits all builds alike. Ratio: median over the rounds of (this "
-                 "core's median / the other's median), wall clock; next to it the pooled medians of all rounds "
-                 "(wall, CPU) and the ratio of the best repetitions (noise only adds time).\n")
-        head = "| benchmark | " + " | ".join(f"{label} (wall / CPU)" for label in labels) + " | " + \
-               " | ".join(f"this core / {label}" for label in labels[1:]) + " |"
+        L.append(
+            f"The same benchmark names in each build; each benchmark is run in every build back to back "
+            f"(5 repetitions of ≥ 0.1 s, the order of the builds alternating) before the next, for {rounds} "
+            "rounds, so that a change of load hits all builds alike. Ratio: median over the rounds of (this "
+            "core's median / the other's median), wall clock; next to it the pooled medians of all rounds "
+            "(wall, CPU) and the ratio of the best repetitions (noise only adds time).\n"
+        )
+        head = (
+            "| benchmark | "
+            + " | ".join(f"{label} (wall / CPU)" for label in labels)
+            + " | "
+            + " | ".join(f"this core / {label}" for label in labels[1:])
+            + " |"
+        )
         L.append(head)
         L.append("|" + "---|" * (1 + len(labels) + len(labels) - 1))
         for name in comparison["this core"]["table"]:
@@ -857,34 +1039,50 @@ def main(argv=None) -> int:
     if counts:
         labels = ["this core"] + list(extras)
         L.append("### Instructions per call (valgrind callgrind)\n")
-        L.append("Instructions executed in each benchmark's out-of-line operation per call: independent of the "
-                 "machine's load, a check of the timings above (not a measure of time: latency, store forwarding "
-                 "and the pipeline are not in it).\n")
-        L.append("| benchmark | " + " | ".join(labels) + (" | " + " | ".join(f"this core / {l}" for l in labels[1:])
-                                                       if len(labels) > 1 else "") + " |")
+        L.append(
+            "Instructions executed in each benchmark's out-of-line operation per call: independent of the "
+            "machine's load, a check of the timings above (not a measure of time: latency, store forwarding "
+            "and the pipeline are not in it).\n"
+        )
+        L.append(
+            "| benchmark | "
+            + " | ".join(labels)
+            + (" | " + " | ".join(f"this core / {l}" for l in labels[1:]) if len(labels) > 1 else "")
+            + " |"
+        )
         L.append("|" + "---|" * (1 + len(labels) + max(0, len(labels) - 1)))
         for bench, per in counts.items():
             cells = [f"{per[l]:.0f}" if per.get(l) else "–" for l in labels]
-            rs = [f"{per['this core'] / per[l]:.3f}" if per.get("this core") and per.get(l) else "–" for l in labels[1:]]
+            rs = [
+                f"{per['this core'] / per[l]:.3f}" if per.get("this core") and per.get(l) else "–" for l in labels[1:]
+            ]
             L.append(f"| `{bench}` | " + " | ".join(cells + rs) + " |")
         L.append("")
 
     L.append("## Real-time loop examples (1 kHz, 2 s)\n")
-    L.append("`bench/realtime_loop.cpp` (sleep_until pacing, timer slack 1 ns, no SCHED_FIFO here; the regulator "
-             "is called through `checked_step`):\n")
+    L.append(
+        "`bench/realtime_loop.cpp` (sleep_until pacing, timer slack 1 ns, no SCHED_FIFO here; the regulator "
+        "is called through `checked_step`):\n"
+    )
     L.append("```\n" + (rt_cpp_out or "(realtime_loop not built)").replace(str(design_file), "<design>") + "\n```\n")
-    L.append("`bench/realtime_loop.py` (time.sleep to the absolute deadline, gc paused; `HinfRegulator.step`, "
-             "which is the checked step):\n")
+    L.append(
+        "`bench/realtime_loop.py` (time.sleep to the absolute deadline, gc paused; `HinfRegulator.step`, "
+        "which is the checked step):\n"
+    )
     L.append("```\n" + rt_py_out.replace(str(design_file), "<design>") + "\n```\n")
-    L.append("On this shared VM the wake-up latency is the hypervisor's and other tenants', not the regulator's; "
-             "on a controller use `realtime_loop --rt` (SCHED_FIFO + mlockall), an isolated core and a PREEMPT_RT kernel. "
-             "One step in the paced loop takes longer than in the back-to-back benchmark because caches and branch "
-             "predictors go cold during each 1 ms sleep; it is still far inside the period.\n")
+    L.append(
+        "On this shared VM the wake-up latency is the hypervisor's and other tenants', not the regulator's; "
+        "on a controller use `realtime_loop --rt` (SCHED_FIFO + mlockall), an isolated core and a PREEMPT_RT kernel. "
+        "One step in the paced loop takes longer than in the back-to-back benchmark because caches and branch "
+        "predictors go cold during each 1 ms sleep; it is still far inside the period.\n"
+    )
 
     L.append("## Load during the measurements\n")
-    L.append(f"Before each measurement the script waits up to {args.max_wait:g} s for other processes to use less "
-             f"than {QUIET:g} cores, and repeats a measurement during which they used more than {RETRY:g} cores (up "
-             "to 3 times, keeping the quietest). Other processes' use (cores) as measured from /proc/stat:\n")
+    L.append(
+        f"Before each measurement the script waits up to {args.max_wait:g} s for other processes to use less "
+        f"than {QUIET:g} cores, and repeats a measurement during which they used more than {RETRY:g} cores (up "
+        "to 3 times, keeping the quietest). Other processes' use (cores) as measured from /proc/stat:\n"
+    )
     L.append("| measurement | runs | before (median) | during (median / max) | repeated runs |")
     L.append("|---|---|---|---|---|")
     groups = {}
@@ -892,39 +1090,57 @@ def main(argv=None) -> int:
         groups.setdefault(label.split(":")[0], []).append((before, during, attempts))
     for group, rows in groups.items():
         b, d, a = (np.array(v, dtype=float) for v in zip(*rows))
-        L.append(f"| {group} | {len(rows)} | {np.median(b):.2f} | {np.median(d):.2f} / {np.max(d):.2f} | "
-                 f"{int(np.sum(a > 1))} |")
-    L.append("\nThis VM shares its host: steal time and the neighbours' cache and memory traffic are invisible "
-             "from inside and can slow a run by 10–30 % with no other process in the VM, so single figures "
-             "drift between runs; compare builds only back to back (the comparison above) or by instruction "
-             "counts.\n")
+        L.append(
+            f"| {group} | {len(rows)} | {np.median(b):.2f} | {np.median(d):.2f} / {np.max(d):.2f} | "
+            f"{int(np.sum(a > 1))} |"
+        )
+    L.append(
+        "\nThis VM shares its host: steal time and the neighbours' cache and memory traffic are invisible "
+        "from inside and can slow a run by 10–30 % with no other process in the VM, so single figures "
+        "drift between runs; compare builds only back to back (the comparison above) or by instruction "
+        "counts.\n"
+    )
 
     L.append("## Release flags (chosen deliberately)\n")
-    L.append("- `-O3`: full optimisation of the fixed-size Eigen code (set on `nlhinf::core` for Release, the default "
-             "build type; CMake adds `-DNDEBUG`).")
+    L.append(
+        "- `-O3`: full optimisation of the fixed-size Eigen code (set on `nlhinf::core` for Release, the default "
+        "build type; CMake adds `-DNDEBUG`)."
+    )
     L.append("- `-DEIGEN_NO_DEBUG`: Eigen's bounds and size asserts off in the hot path (kept on in the C++ tests).")
-    L.append("- no `-ffast-math`: it implies `-ffinite-math-only`, under which the divergence check "
-             "`!(|s| <= bound)` may no longer see NaN, and it reorders sums, which would break bit-parity with "
-             "the numpy oracle and the bit-identity of batch and single runs.")
-    L.append("- no `-march=native` by default: wheels must run on any x86-64. `-DNLHINF_NATIVE=ON` adds it "
-             "(measured by hand for issue #5 on the old core: about 12 % off the closed-loop step on this machine); "
-             "its results differ in the last bits from a portable build (AVX packet sizes change Eigen's summation "
-             "order, and GCC contracts a·b + c into FMA in C++ by default), so native builds are bit-identical only "
-             "to themselves.")
-    L.append("- `-fno-math-errno` was measured and gives nothing here (GCC already fuses sin/cos of q2 into sincos), "
-             "so it is not used.\n")
+    L.append(
+        "- no `-ffast-math`: it implies `-ffinite-math-only`, under which the divergence check "
+        "`!(|s| <= bound)` may no longer see NaN, and it reorders sums, which would break bit-parity with "
+        "the numpy oracle and the bit-identity of batch and single runs."
+    )
+    L.append(
+        "- no `-march=native` by default: wheels must run on any x86-64. `-DNLHINF_NATIVE=ON` adds it "
+        "(measured by hand for issue #5 on the old core: about 12 % off the closed-loop step on this machine); "
+        "its results differ in the last bits from a portable build (AVX packet sizes change Eigen's summation "
+        "order, and GCC contracts a·b + c into FMA in C++ by default), so native builds are bit-identical only "
+        "to themselves."
+    )
+    L.append(
+        "- `-fno-math-errno` was measured and gives nothing here (GCC already fuses sin/cos of q2 into sincos), "
+        "so it is not used.\n"
+    )
 
     L.append("## Reproduce\n")
     L.append("```sh")
-    L.append("cmake -S . -B build/cpp -G Ninja -DCMAKE_BUILD_TYPE=Release && cmake --build build/cpp "
-             "&& (cd build/cpp && ctest --output-on-failure)")
+    L.append(
+        "cmake -S . -B build/cpp -G Ninja -DCMAKE_BUILD_TYPE=Release && cmake --build build/cpp "
+        "&& (cd build/cpp && ctest --output-on-failure)"
+    )
     L.append("build/cpp/bench/bench_core            # C++ micro-benchmarks (--design=FILE, Google Benchmark flags)")
     L.append("build/cpp/bench/realtime_loop         # 1 kHz loop for 2 s (--seconds S, --rate HZ, --rt, --fault-at K)")
     L.append("cmake -S . -B build/dev -G Ninja -DNLHINF_PYTHON=ON -DNLHINF_TESTS=OFF -DNLHINF_BENCH=OFF \\")
-    L.append("      -DPython_EXECUTABLE=$PWD/.venv/bin/python -Dpybind11_DIR=$(.venv/bin/python -m pybind11 --cmakedir) "
-             "&& cmake --build build/dev")
+    L.append(
+        "      -DPython_EXECUTABLE=$PWD/.venv/bin/python -Dpybind11_DIR=$(.venv/bin/python -m pybind11 --cmakedir) "
+        "&& cmake --build build/dev"
+    )
     L.append("PYTHONPATH=python .venv/bin/python bench/bench_python.py   # writes bench/RESULTS.md (--quick: faster)")
-    L.append("#   --extra-cpp-bench 'old core=/path/to/bench_core' --callgrind: back-to-back comparison, instruction counts")
+    L.append(
+        "#   --extra-cpp-bench 'old core=/path/to/bench_core' --callgrind: back-to-back comparison, instruction counts"
+    )
     L.append("PYTHONPATH=python .venv/bin/python bench/realtime_loop.py")
     L.append("```")
     Path(args.out).write_text("\n".join(L) + "\n")

@@ -30,8 +30,10 @@ def main() -> None:
     args = parser.parse_args()
     spec = default_spec()
     families = args.family or list(spec.families)
-    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, "
-          f"load average {os.getloadavg()[0]:.2f} before")
+    print(
+        f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, "
+        f"load average {os.getloadavg()[0]:.2f} before"
+    )
     runs = _RunSet(spec)
     ctx = DesignContext(spec.plant, tuple(spec.q_d))
     pid = get_family("pid").make({"omega": 20.0, "zeta": 0.9, "alpha_ratio": 0.05, "tf": 0.02}, ctx)
@@ -41,8 +43,10 @@ def main() -> None:
     t0, c0 = time.perf_counter(), time.process_time()
     for _ in range(reps):
         runs.evaluate(pid, {})
-    print(f"one PID evaluation ({len(runs)} runs of {spec.horizon:g} s + noise run): "
-          f"{(time.perf_counter() - t0) / reps * 1e3:.1f} ms wall, {(time.process_time() - c0) / reps * 1e3:.1f} ms CPU")
+    print(
+        f"one PID evaluation ({len(runs)} runs of {spec.horizon:g} s + noise run): "
+        f"{(time.perf_counter() - t0) / reps * 1e3:.1f} ms wall, {(time.process_time() - c0) / reps * 1e3:.1f} ms CPU"
+    )
     print()
     print("| family | evaluations | wall [s] | CPU [s] | wall per evaluation [ms] | meets spec | binding |")
     print("|---|---|---|---|---|---|---|")
@@ -53,8 +57,10 @@ def main() -> None:
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         total_wall += wall
         total_cpu += cpu
-        print(f"| {name} | {r.evaluations} | {wall:.1f} | {cpu:.1f} | {wall / r.evaluations * 1e3:.0f} | "
-              f"{'yes' if r.meets_spec else 'no'} | {r.binding} |")
+        print(
+            f"| {name} | {r.evaluations} | {wall:.1f} | {cpu:.1f} | {wall / r.evaluations * 1e3:.0f} | "
+            f"{'yes' if r.meets_spec else 'no'} | {r.binding} |"
+        )
     print(f"| all | | {total_wall:.1f} | {total_cpu:.1f} | | | |")
     print(f"\nload average after: {os.getloadavg()[0]:.2f}; numpy {np.__version__}")
 

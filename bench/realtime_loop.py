@@ -105,13 +105,13 @@ def main(argv=None) -> int:
             woke = clock()
             late[k] = woke - deadline
 
-            y = q_d + x[:2]          # 1. read the encoders
+            y = q_d + x[:2]  # 1. read the encoders
             if k == args.fault_at:
-                y[0] = np.nan        #    (--fault-at: a broken sensor)
+                y[0] = np.nan  #    (--fault-at: a broken sensor)
             try:
-                tau = step(y, T)     # 2. the regulator (C++, checked)
+                tau = step(y, T)  # 2. the regulator (C++, checked)
             except fault as exc:
-                tau = safe_torque    #    the safe action; ξ is as before the call
+                tau = safe_torque  #    the safe action; ξ is as before the call
                 faults += 1
                 if first_fault is None:
                     first_fault = (k, str(exc))
@@ -121,7 +121,7 @@ def main(argv=None) -> int:
 
             deadline += T
             now = clock()
-            if now > deadline:       # overrun: skip the missed deadline(s)
+            if now > deadline:  # overrun: skip the missed deadline(s)
                 overruns += 1
                 while deadline < now:
                     deadline += T
@@ -130,10 +130,14 @@ def main(argv=None) -> int:
 
     us = 1e6
     print(f"realtime_loop.py: {ticks} ticks at {args.rate:.0f} Hz ({args.seconds:g} s), gc paused")
-    print(f"  wake-up latency [us]: median {np.median(late) * us:.1f}, p99 {np.percentile(late, 99) * us:.1f}, "
-          f"max {late.max() * us:.1f}; > 50 us: {int(np.sum(late > 50e-6))}, > one period: {int(np.sum(late > T))}")
-    print(f"  step(y, dt) from Python (checked) [us]: median {np.median(work) * us:.2f}, "
-          f"p99 {np.percentile(work, 99) * us:.2f}, max {work.max() * us:.2f}")
+    print(
+        f"  wake-up latency [us]: median {np.median(late) * us:.1f}, p99 {np.percentile(late, 99) * us:.1f}, "
+        f"max {late.max() * us:.1f}; > 50 us: {int(np.sum(late > 50e-6))}, > one period: {int(np.sum(late > T))}"
+    )
+    print(
+        f"  step(y, dt) from Python (checked) [us]: median {np.median(work) * us:.2f}, "
+        f"p99 {np.percentile(work, 99) * us:.2f}, max {work.max() * us:.2f}"
+    )
     print(f"  overruns (work ended after the next deadline): {overruns}")
     if first_fault is None:
         print("  controller faults: 0")

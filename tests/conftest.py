@@ -39,8 +39,9 @@ def lugre_plant(**friction) -> nlhinf.Plant:
 
 #: A LuGre model soft enough for an observer stepped at 1 ms (σ0 = 100, so the decay rate
 #: σ0|v|/g(v) stays near 1e2 1/s): the nominal model of the LuGre H∞ regulators in the tests.
-SOFT_LUGRE = dict(sigma0=(100.0, 80.0), sigma1=(10.0, 8.0), sigma2=(1.0, 1.2), fc=(5.0, 1.0), fs=(6.0, 1.5),
-                  vs=(0.1, 0.1))
+SOFT_LUGRE = dict(
+    sigma0=(100.0, 80.0), sigma1=(10.0, 8.0), sigma2=(1.0, 1.2), fc=(5.0, 1.0), fs=(6.0, 1.5), vs=(0.1, 0.1)
+)
 
 
 @pytest.fixture

@@ -18,15 +18,17 @@ RHO = 1.45  # ρ of z = [u; ρ e] for the stand-in design (from_matrices has no 
 
 @pytest.fixture(scope="module")
 def regulator():
-    return nlhinf.HinfRegulator.from_matrices(nlhinf.Plant(), Q_D, spd_matrix(1, scale=3.0), spd_matrix(2, scale=2.0),
-                                              350.0)
+    return nlhinf.HinfRegulator.from_matrices(
+        nlhinf.Plant(), Q_D, spd_matrix(1, scale=3.0), spd_matrix(2, scale=2.0), 350.0
+    )
 
 
 @pytest.fixture(scope="module")
 def plants():
     nominal = nlhinf.Plant()
     return [nominal, nominal.varied("+5%"), nominal.varied("-5%")] + [
-        nominal.varied("random", seed=s) for s in range(3)]
+        nominal.varied("random", seed=s) for s in range(3)
+    ]
 
 
 def _per_run_inputs(runs):
@@ -54,11 +56,31 @@ def test_batch_is_bit_identical_to_single_runs_for_any_thread_count(plants, regu
     runs = len(plants)
     q0, disturbances = _per_run_inputs(runs)
     v0 = np.array([0.1, -0.2])
-    batches = {th: nlhinf.simulate_batch(plants, regulator, horizon=HORIZON, dt=DT, control_every=control_every,
-                                         q0=q0, v0=v0, disturbances=disturbances, threads=th) for th in (1, 2, 4)}
+    batches = {
+        th: nlhinf.simulate_batch(
+            plants,
+            regulator,
+            horizon=HORIZON,
+            dt=DT,
+            control_every=control_every,
+            q0=q0,
+            v0=v0,
+            disturbances=disturbances,
+            threads=th,
+        )
+        for th in (1, 2, 4)
+    }
     for i, plant in enumerate(plants):
-        single = nlhinf.simulate(plant, regulator, horizon=HORIZON, dt=DT, control_every=control_every, q0=q0[i],
-                                 v0=v0, disturbance=disturbances[i])
+        single = nlhinf.simulate(
+            plant,
+            regulator,
+            horizon=HORIZON,
+            dt=DT,
+            control_every=control_every,
+            q0=q0[i],
+            v0=v0,
+            disturbance=disturbances[i],
+        )
         for batch in batches.values():
             _assert_same(single, batch[i])
     b1 = batches[1]
@@ -76,12 +98,14 @@ def test_batch_is_bit_identical_to_single_runs_for_any_thread_count(plants, regu
 def test_shared_disturbance_and_controller_state0_and_default_threads(plants, regulator):
     w = np.full(6, 0.1)
     xi0 = np.linspace(-0.01, 0.01, 6)
-    batch = nlhinf.simulate_batch(plants[:3], regulator, horizon=HORIZON, dt=DT, disturbances=w, controller_state0=xi0,
-                                  q0=(0.05, 0.1))
+    batch = nlhinf.simulate_batch(
+        plants[:3], regulator, horizon=HORIZON, dt=DT, disturbances=w, controller_state0=xi0, q0=(0.05, 0.1)
+    )
     assert 1 <= batch.threads <= 3 and len(batch) == 3
     for i in range(3):
-        single = nlhinf.simulate(plants[i], regulator, horizon=HORIZON, dt=DT, disturbance=w, controller_state0=xi0,
-                                 q0=(0.05, 0.1))
+        single = nlhinf.simulate(
+            plants[i], regulator, horizon=HORIZON, dt=DT, disturbance=w, controller_state0=xi0, q0=(0.05, 0.1)
+        )
         _assert_same(single, batch[i])
         np.testing.assert_array_equal(batch[i].xi[0], xi0)
     assert np.array_equal(regulator.state, np.zeros(6)), "the caller's regulator is left alone"
@@ -93,8 +117,9 @@ def test_shared_disturbance_and_controller_state0_and_default_threads(plants, re
     per_run = np.random.default_rng(4).normal(scale=0.01, size=(2, 6))
     batch = nlhinf.simulate_batch(plants[:2], regulator, horizon=HORIZON, dt=DT, controller_state0=per_run)
     for i in range(2):
-        _assert_same(nlhinf.simulate(plants[i], regulator, horizon=HORIZON, dt=DT, controller_state0=per_run[i]),
-                     batch[i])
+        _assert_same(
+            nlhinf.simulate(plants[i], regulator, horizon=HORIZON, dt=DT, controller_state0=per_run[i]), batch[i]
+        )
 
 
 def test_without_controller_state0_each_run_starts_at_its_own_measurement(plants):
@@ -109,8 +134,11 @@ def test_without_controller_state0_each_run_starts_at_its_own_measurement(plants
         y0 = Q_D + (q0[i] - Q_D) + (0.0 if w[i] is None else w[i][:2])  # y = q_d + e + w0, as measured
         np.testing.assert_array_equal(batch.controller_state[i, 0], y0)
         np.testing.assert_allclose(batch.tau[i, 0], plants[0].arm.gravity(y0) + 100.0 * (Q_D - y0), rtol=1e-14)
-        _assert_same(nlhinf.simulate(plants[i], pd, horizon=0.01, dt=DT, q0=q0[i], disturbance=w[i]), batch[i],
-                     ("x", "controller_state", "u", "tau"))
+        _assert_same(
+            nlhinf.simulate(plants[i], pd, horizon=0.01, dt=DT, q0=q0[i], disturbance=w[i]),
+            batch[i],
+            ("x", "controller_state", "u", "tau"),
+        )
 
 
 def test_a_diverging_run_is_reported_and_the_others_finish(plants, regulator):
@@ -118,8 +146,9 @@ def test_a_diverging_run_is_reported_and_the_others_finish(plants, regulator):
     kick = np.zeros(6)
     kick[2:4] = 400.0  # a huge torque disturbance w1 in run 1 only
     disturbances = [None, kick, None]
-    batch = nlhinf.simulate_batch(plants[:3], regulator, horizon=HORIZON, dt=DT, disturbances=disturbances,
-                                  state_bound=bound, threads=2)
+    batch = nlhinf.simulate_batch(
+        plants[:3], regulator, horizon=HORIZON, dt=DT, disturbances=disturbances, state_bound=bound, threads=2
+    )
     assert batch.diverged.tolist() == [False, True, False]
     err = batch.errors[1]
     assert isinstance(err, DivergenceError) and err.run == 1
@@ -142,27 +171,30 @@ def test_a_diverging_run_is_reported_and_the_others_finish(plants, regulator):
         _assert_same(nlhinf.simulate(plants[i], regulator, horizon=HORIZON, dt=DT, state_bound=bound), batch[i])
 
 
-@pytest.mark.parametrize("kwargs, exc, name", [
-    (dict(plants=nlhinf.Plant()), TypeError, "plants"),
-    (dict(plants=[]), ParameterError, "plants"),
-    (dict(plants=[nlhinf.Plant(), "arm"]), TypeError, r"plants\[1\]"),
-    (dict(plants=[nlhinf.Plant(), nlhinf.Plant(friction=nlhinf.LuGreFriction())]), TypeError, r"plants\[1\]"),
-    (dict(controller=None), TypeError, "controller"),
-    (dict(horizon=0.0105), ParameterError, "horizon"),
-    (dict(dt=-1e-3), ParameterError, "dt"),
-    (dict(control_every=0), ParameterError, "control_every"),
-    (dict(q0=np.zeros(3)), ParameterError, "q0"),
-    (dict(q0=np.zeros((3, 2))), ParameterError, "q0"),
-    (dict(v0=[[np.nan, 0.0], [0.0, 0.0]]), ParameterError, "v0"),
-    (dict(controller_state0=np.zeros(5)), ParameterError, "controller_state0"),
-    (dict(disturbances=np.zeros(5)), ParameterError, "disturbances"),
-    (dict(disturbances=[None]), ParameterError, "disturbances"),
-    (dict(disturbances=[None, np.zeros((3, 6))]), ParameterError, r"disturbances\[1\]"),
-    (dict(disturbances=[None, "w"]), TypeError, r"disturbances\[1\]"),
-    (dict(state_bound=0.0), ParameterError, "state_bound"),
-    (dict(threads=0), ParameterError, "threads"),
-    (dict(threads=1.5), TypeError, "threads"),
-])
+@pytest.mark.parametrize(
+    "kwargs, exc, name",
+    [
+        (dict(plants=nlhinf.Plant()), TypeError, "plants"),
+        (dict(plants=[]), ParameterError, "plants"),
+        (dict(plants=[nlhinf.Plant(), "arm"]), TypeError, r"plants\[1\]"),
+        (dict(plants=[nlhinf.Plant(), nlhinf.Plant(friction=nlhinf.LuGreFriction())]), TypeError, r"plants\[1\]"),
+        (dict(controller=None), TypeError, "controller"),
+        (dict(horizon=0.0105), ParameterError, "horizon"),
+        (dict(dt=-1e-3), ParameterError, "dt"),
+        (dict(control_every=0), ParameterError, "control_every"),
+        (dict(q0=np.zeros(3)), ParameterError, "q0"),
+        (dict(q0=np.zeros((3, 2))), ParameterError, "q0"),
+        (dict(v0=[[np.nan, 0.0], [0.0, 0.0]]), ParameterError, "v0"),
+        (dict(controller_state0=np.zeros(5)), ParameterError, "controller_state0"),
+        (dict(disturbances=np.zeros(5)), ParameterError, "disturbances"),
+        (dict(disturbances=[None]), ParameterError, "disturbances"),
+        (dict(disturbances=[None, np.zeros((3, 6))]), ParameterError, r"disturbances\[1\]"),
+        (dict(disturbances=[None, "w"]), TypeError, r"disturbances\[1\]"),
+        (dict(state_bound=0.0), ParameterError, "state_bound"),
+        (dict(threads=0), ParameterError, "threads"),
+        (dict(threads=1.5), TypeError, "threads"),
+    ],
+)
 def test_bad_arguments_name_the_argument(regulator, kwargs, exc, name):
     args = dict(plants=[nlhinf.Plant(), nlhinf.Plant().varied("+5%")], controller=regulator, horizon=0.01, dt=1e-3)
     args.update(kwargs)
@@ -188,13 +220,19 @@ def test_core_binding_checks_its_arguments(regulator):
     x0 = np.zeros((2, 6))
     ok = dict(plants=[plant, plant], controller=core_ctrl, x0=x0, dt=1e-3, steps=5)
     assert _core.simulate_batch(**ok)["x"].shape == (2, 6, 6)
-    for bad, msg in [(dict(x0=np.zeros((3, 6))), "x0"), (dict(dt=0.0), "dt"), (dict(steps=-1), "steps"),
-                     (dict(control_every=0), "control_every"), (dict(threads=-1), "threads"),
-                     (dict(plants=[plant, 3]), r"plants\[1\]"), (dict(plants=[]), "plants"),
-                     (dict(controller=plant), "controller"),
-                     (dict(disturbances=[None]), "disturbances"),
-                     (dict(disturbances=[None, np.full(6, np.inf)]), r"disturbances\[1\]"),
-                     (dict(controller_state0=np.zeros((2, 5))), "controller_state0"),
-                     (dict(state_bound=-1.0), "state_bound")]:
+    for bad, msg in [
+        (dict(x0=np.zeros((3, 6))), "x0"),
+        (dict(dt=0.0), "dt"),
+        (dict(steps=-1), "steps"),
+        (dict(control_every=0), "control_every"),
+        (dict(threads=-1), "threads"),
+        (dict(plants=[plant, 3]), r"plants\[1\]"),
+        (dict(plants=[]), "plants"),
+        (dict(controller=plant), "controller"),
+        (dict(disturbances=[None]), "disturbances"),
+        (dict(disturbances=[None, np.full(6, np.inf)]), r"disturbances\[1\]"),
+        (dict(controller_state0=np.zeros((2, 5))), "controller_state0"),
+        (dict(state_bound=-1.0), "state_bound"),
+    ]:
         with pytest.raises((ValueError, TypeError), match=msg):
             _core.simulate_batch(**{**ok, **bad})

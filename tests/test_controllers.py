@@ -29,13 +29,18 @@ def controllers():
     pd_model = nlhinf.Plant()
     gains = dict(kp=(150.0, 40.0), kd=(30.0, 3.0), tf=0.01)
     built = {
-        "hinf-dahl-design": (nlhinf.HinfRegulator(dahl_design),
-                             lambda: ref.HinfController(dahl_design.plant, Q_D, dahl_design.P, dahl_design.Z, 350.0)),
-        "hinf-lugre-design": (nlhinf.HinfRegulator(lugre_design),
-                              lambda: ref.HinfController(lugre_design.plant, Q_D, lugre_design.P, lugre_design.Z,
-                                                         lugre_design.gamma)),
-        "pd-gravity": (nlhinf.PDGravity(pd_model, Q_D, **gains),
-                       lambda: ref.PDGravityController(pd_model.arm, Q_D, gains["kp"], gains["kd"], gains["tf"])),
+        "hinf-dahl-design": (
+            nlhinf.HinfRegulator(dahl_design),
+            lambda: ref.HinfController(dahl_design.plant, Q_D, dahl_design.P, dahl_design.Z, 350.0),
+        ),
+        "hinf-lugre-design": (
+            nlhinf.HinfRegulator(lugre_design),
+            lambda: ref.HinfController(lugre_design.plant, Q_D, lugre_design.P, lugre_design.Z, lugre_design.gamma),
+        ),
+        "pd-gravity": (
+            nlhinf.PDGravity(pd_model, Q_D, **gains),
+            lambda: ref.PDGravityController(pd_model.arm, Q_D, gains["kp"], gains["kd"], gains["tf"]),
+        ),
     }
     return built
 
@@ -63,8 +68,9 @@ def test_simulate_agrees_with_the_oracle(controllers, controller, plant):
     true_plant = PLANTS[plant]
     w = disturbance(true_plant, 1)
     got = nlhinf.simulate(true_plant, ctrl, horizon=HORIZON, dt=DT, control_every=CE, disturbance=w)
-    want = ref.simulate(true_plant, make_oracle(), np.concatenate([-Q_D, np.zeros(4)]), DT, STEPS,
-                        control_every=CE, disturbance=w)
+    want = ref.simulate(
+        true_plant, make_oracle(), np.concatenate([-Q_D, np.zeros(4)]), DT, STEPS, control_every=CE, disturbance=w
+    )
     assert close(got.x[:, :4], want["x"][:, :4])
     # the friction states (LuGre z ~ 1e-5) and the controller states (a LuGre design's ŝ) are
     # compared per component, relative to each component's size over the run
@@ -85,8 +91,12 @@ def test_batch_runs_are_the_single_runs(controllers, controller, plant):
     q0 = np.array([[0.0, 0.0], [0.05, 0.1], [-0.1, 0.2]])
     ws = [None, disturbance(base, 2), disturbance(base, 3)]
     state_before = ctrl.state.copy()
-    batches = {th: nlhinf.simulate_batch(plants, ctrl, horizon=HORIZON, dt=DT, control_every=CE, q0=q0,
-                                         disturbances=ws, threads=th) for th in (1, 2)}
+    batches = {
+        th: nlhinf.simulate_batch(
+            plants, ctrl, horizon=HORIZON, dt=DT, control_every=CE, q0=q0, disturbances=ws, threads=th
+        )
+        for th in (1, 2)
+    }
     for th, batch in batches.items():
         assert batch.threads == th and not batch.diverged.any()
         for i, p in enumerate(plants):

@@ -31,8 +31,9 @@ def close(a, b, rtol=RTOL):
 
 
 STIFF_LUGRE = nlhinf.LuGreFriction()  # σ0 = 1e5: the observer is stiff while sliding
-SOFT_LUGRE = nlhinf.LuGreFriction(sigma0=(20.0, 10.0), sigma1=(3.0, 2.0), sigma2=(1.0, 1.2), fc=(5.0, 1.0),
-                                  fs=(6.0, 1.5), vs=(0.1, 0.1))
+SOFT_LUGRE = nlhinf.LuGreFriction(
+    sigma0=(20.0, 10.0), sigma1=(3.0, 2.0), sigma2=(1.0, 1.2), fc=(5.0, 1.0), fs=(6.0, 1.5), vs=(0.1, 0.1)
+)
 FRICTIONS = {"dahl": nlhinf.DahlFriction(), "lugre_stiff": STIFF_LUGRE, "lugre_soft": SOFT_LUGRE}
 GAINS = dict(kp=(400.0, 40.0), kd=(40.0, 4.0), tf=(0.005, 0.01))
 
@@ -66,8 +67,18 @@ def test_closed_loop_matches_the_oracle_on_the_dahl_plant():
     dt, steps = 1e-3, 800
     run = nlhinf.simulate(true, fo, horizon=steps * dt, dt=dt, control_every=2, disturbance=w)
     oracle = ob.FrictionObserverOracle(model.arm, model.friction, Q_D, **GAINS, ko=(5.0, 2.0), limit=40.0)
-    want = ob.closed_loop(true, oracle, Q_D, np.concatenate([-Q_D, [0, 0, 0, 0]]), dt, steps,
-                          tau_eq=ref.gravity(model.arm, Q_D), torque_limit=40.0, control_every=2, disturbance=w)
+    want = ob.closed_loop(
+        true,
+        oracle,
+        Q_D,
+        np.concatenate([-Q_D, [0, 0, 0, 0]]),
+        dt,
+        steps,
+        tau_eq=ref.gravity(model.arm, Q_D),
+        torque_limit=40.0,
+        control_every=2,
+        disturbance=w,
+    )
     for name, got in (("x", run.x), ("c", run.controller_state), ("u", run.u), ("tau", run.tau)):
         assert close(got, want[name]), name
 
@@ -157,9 +168,14 @@ def test_labels_state_and_errors():
     lugre = nlhinf.FrictionObserverPD(nlhinf.Plant(friction=STIFF_LUGRE), Q_D, kp=1.0, kd=1.0)
     assert dahl.state_labels == ["y_f1", "y_f2", "F_hat1", "F_hat2"]
     assert lugre.state_labels == ["y_f1", "y_f2", "z_hat1", "z_hat2"]
-    for name, kwargs in (("kp", dict(kp=-1.0)), ("kd", dict(kd=np.inf)), ("tf", dict(tf=-0.01)),
-                         ("ko", dict(ko=(1.0, -1.0))), ("torque_limit", dict(torque_limit=-5.0)),
-                         ("q_d", dict(q_d=(np.nan, 0.0)))):
+    for name, kwargs in (
+        ("kp", dict(kp=-1.0)),
+        ("kd", dict(kd=np.inf)),
+        ("tf", dict(tf=-0.01)),
+        ("ko", dict(ko=(1.0, -1.0))),
+        ("torque_limit", dict(torque_limit=-5.0)),
+        ("q_d", dict(q_d=(np.nan, 0.0))),
+    ):
         args = dict(q_d=Q_D, kp=1.0, kd=1.0)
         args.update(kwargs)
         with pytest.raises(nlhinf.ParameterError) as info:

@@ -35,11 +35,11 @@ def designs():
 def test_hinf_norm_of_the_closed_loop_agrees_with_python_control(designs, name, implemented):
     sys = pc.closed_loop(designs[name], implemented=implemented)
     ours = hinf_norm(LinearLoop(sys.A, sys.B, sys.C))
-    theirs = control.norm(sys, "inf", tol=1e-12)       # SLICOT ab13dd
+    theirs = control.norm(sys, "inf", tol=1e-12)  # SLICOT ab13dd
     assert ours.stable
     assert ours.value == pytest.approx(theirs, rel=1e-9)  # (the issue asks for 1e-6)
     if not implemented:
-        assert theirs < designs[name].gamma              # the synthesized loop keeps its bound
+        assert theirs < designs[name].gamma  # the synthesized loop keeps its bound
 
 
 def test_closed_loop_signals_are_named(designs):
@@ -61,12 +61,14 @@ def test_interconnecting_plant_and_regulator_by_name_gives_the_closed_loop(desig
     for name in ("paper", "weighted-integral", "tuned"):
         d = designs[name]
         plant, reg = pc.plant(d), pc.regulator(d)
-        loop = control.interconnect([plant, reg], inplist=["d0_1", "d0_2", "d1_1", "d1_2", "d2_1", "d2_2"],
-                                    outlist=["y1", "y2"])
+        loop = control.interconnect(
+            [plant, reg], inplist=["d0_1", "d0_2", "d1_1", "d1_2", "d2_1", "d2_2"], outlist=["y1", "y2"]
+        )
         ours = np.linalg.eigvals(implemented_closed_loop(d).A)
         theirs = loop.poles()
-        np.testing.assert_allclose(np.sort_complex(theirs), np.sort_complex(ours), rtol=1e-7,
-                                   atol=1e-9 * np.max(np.abs(ours)))
+        np.testing.assert_allclose(
+            np.sort_complex(theirs), np.sort_complex(ours), rtol=1e-7, atol=1e-9 * np.max(np.abs(ours))
+        )
 
 
 def test_plant_statespace_is_the_physical_linearization(designs):
@@ -96,10 +98,14 @@ def sb10ad_gamma(P, ncon, nmeas):
     return out[0], gtol, out[-1]
 
 
-@pytest.mark.parametrize("weights", [
-    nlhinf.Weights(u=0.05, e=10.0, i=5.0, noise=1e-2, torque=1.0, friction=0.5),
-    nlhinf.Weights(u=0.1, e=3.0, v=1.0, i=2.0, noise=3e-2, torque=0.5, friction=1.0),
-], ids=["integral", "integral+velocity"])
+@pytest.mark.parametrize(
+    "weights",
+    [
+        nlhinf.Weights(u=0.05, e=10.0, i=5.0, noise=1e-2, torque=1.0, friction=0.5),
+        nlhinf.Weights(u=0.1, e=3.0, v=1.0, i=2.0, noise=3e-2, torque=0.5, friction=1.0),
+    ],
+    ids=["integral", "integral+velocity"],
+)
 def test_gamma_star_of_the_augmented_problem_at_eps0_equals_sb10ad(weights):
     pr = nlhinf.Problem(LIMITED, QD, eps=0.0, weights=weights)
     P = pc.generalized_plant(pr)

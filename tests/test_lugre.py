@@ -52,8 +52,15 @@ def core_run(plant, dt, horizon=HORIZON):
 def reference_motion():
     plant = nlhinf.Plant(friction=DEFAULT)
     t = DT * np.arange(int(round(HORIZON / DT)) + 1)
-    sol = solve_ivp(lambda tt, s: ref.plant_rhs(plant, Q0, s, torque(tt), np.zeros(6)), (0.0, HORIZON), np.zeros(6),
-                    method="LSODA", rtol=1e-10, atol=np.array([1e-12] * 4 + [1e-16] * 2), t_eval=t)
+    sol = solve_ivp(
+        lambda tt, s: ref.plant_rhs(plant, Q0, s, torque(tt), np.zeros(6)),
+        (0.0, HORIZON),
+        np.zeros(6),
+        method="LSODA",
+        rtol=1e-10,
+        atol=np.array([1e-12] * 4 + [1e-16] * 2),
+        t_eval=t,
+    )
     assert sol.success
     return plant, sol.y.T
 
@@ -66,9 +73,9 @@ def test_stiff_lugre_step_matches_a_stiff_reference(reference_motion):
     got = core_run(plant, DT)
     err = np.abs(got - want)
     s0 = np.array(DEFAULT.sigma0)
-    assert np.max(err[:, 0:2]) < 1e-4          # positions [rad]
-    assert np.max(err[:, 2:4]) < 1e-3          # velocities [rad/s]
-    assert np.max(s0 * err[:, 4:6]) < 0.3      # bristle force σ0 z [N m] (FS = 6 and 1.5 N m)
+    assert np.max(err[:, 0:2]) < 1e-4  # positions [rad]
+    assert np.max(err[:, 2:4]) < 1e-3  # velocities [rad/s]
+    assert np.max(s0 * err[:, 4:6]) < 0.3  # bristle force σ0 z [N m] (FS = 6 and 1.5 N m)
     # the motion both slides and sticks
     v = want[:, 2:4]
     vs = np.array(DEFAULT.vs)
@@ -98,7 +105,7 @@ def test_plain_rk4_on_the_full_state_is_unstable_at_1ms(reference_motion):
     assert blew_up is not None, "plain RK4 stayed bounded"
     # it went while the reference was sliding, with the stiffness far beyond RK4's reach
     k = blew_up
-    assert np.max(lugre.decay(DEFAULT, want[k - 50:k + 1, 2:4]) * DT) > RK4_REAL_AXIS_LIMIT
+    assert np.max(lugre.decay(DEFAULT, want[k - 50 : k + 1, 2:4]) * DT) > RK4_REAL_AXIS_LIMIT
     # and plain RK4 is fine where the bristles are soft (σ0 = 100): the stiffness is the cause
     soft = nlhinf.Plant(friction=nlhinf.LuGreFriction(sigma0=(100.0, 100.0), sigma1=(10.0, 10.0)))
     x = np.zeros(6)
@@ -166,16 +173,24 @@ def test_sudden_step_with_light_bristle_damping_slips_briefly():
     # the slip is physics, not the step rule: over the first 0.2 s the stiff reference agrees on the
     # displacement to 2 % (measured 0.4 %)
     early, *_ = push(10.0, 0.8, ramp=0.0, horizon=0.2)
-    sol = solve_ivp(lambda t, s: ref.plant_rhs(plant, Q0, s, tau, np.zeros(6)), (0.0, 0.2), np.zeros(6),
-                    method="LSODA", rtol=1e-10, atol=np.array([1e-14] * 4 + [1e-16] * 2))
+    sol = solve_ivp(
+        lambda t, s: ref.plant_rhs(plant, Q0, s, tau, np.zeros(6)),
+        (0.0, 0.2),
+        np.zeros(6),
+        method="LSODA",
+        rtol=1e-10,
+        atol=np.array([1e-14] * 4 + [1e-16] * 2),
+    )
     np.testing.assert_allclose(early, sol.y[0:2, -1], rtol=0.02)
     assert np.all(early > 3 * tau / np.array(DEFAULT.sigma0))
 
 
 # ------------------------------------------------------------------------------ (c) energy
 
-@pytest.mark.parametrize("x0", [[1.0, -0.8, 0.0, 0.0, 0.0, 0.0], [0.3, 0.5, 1.0, -2.0, 0.0, 0.0]],
-                         ids=["released", "thrown"])
+
+@pytest.mark.parametrize(
+    "x0", [[1.0, -0.8, 0.0, 0.0, 0.0, 0.0], [0.3, 0.5, 1.0, -2.0, 0.0, 0.0]], ids=["released", "thrown"]
+)
 def test_unforced_plant_never_gains_energy_while_passive(x0):
     # τ = 0, w = 0, stiff bristles (σ0 = 1e5) with σ1 = 1, so σ1|v| ≤ 4 g(v) holds for |v| ≤ 4 FC
     # (asserted along the run): E = T + U + Σσ0 z²/2 (the core's Plant.stored_energy, checked
@@ -205,6 +220,7 @@ def test_unforced_plant_never_gains_energy_while_passive(x0):
 
 
 # ------------------------------------------------------------------------------ (d) the bristle update
+
 
 def rel_err(a, b, scale):
     return float(np.max(np.abs(np.asarray(a) - np.asarray(b)) / scale))

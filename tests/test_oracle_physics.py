@@ -27,8 +27,9 @@ ARMS = [PAPER.arm, OTHER_ARM]
 QD = np.array(nlhinf.PAPER_Q_DESIRED)
 # LuGre with σ1 small enough that σ1|v| ≤ 4 g(v) for |v| ≤ 4 rad/s (the passivity condition), and
 # the package's stiff default.
-LUGRE_PASSIVE = nlhinf.LuGreFriction(sigma0=(1e3, 2e3), sigma1=(1.0, 0.5), sigma2=(0.5, 0.3), fc=(5.0, 1.0),
-                                     fs=(6.0, 1.5), vs=(0.1, 0.05))
+LUGRE_PASSIVE = nlhinf.LuGreFriction(
+    sigma0=(1e3, 2e3), sigma1=(1.0, 0.5), sigma2=(0.5, 0.3), fc=(5.0, 1.0), fs=(6.0, 1.5), vs=(0.1, 0.05)
+)
 LUGRE_STIFF = nlhinf.LuGreFriction()
 PLANTS = {"dahl": PAPER, "lugre": nlhinf.Plant(friction=LUGRE_PASSIVE)}
 
@@ -78,12 +79,14 @@ def f1_plus_f2(plant, q_d, x):
     q = q_d + e
     M = ref.mass_matrix(arm, q)
     fv, s1, fc = (np.array(a) for a in (fr.fv, fr.sigma1, fr.fc))
-    f1 = np.concatenate([
-        v,
-        -np.linalg.inv(M) @ (ref.coriolis_matrix(arm, q, v) @ v + ref.gravity(arm, q) - ref.gravity(arm, q_d)
-                             + np.diag(fv) @ v + F),
-        np.diag(s1) @ v,
-    ])
+    f1 = np.concatenate(
+        [
+            v,
+            -np.linalg.inv(M)
+            @ (ref.coriolis_matrix(arm, q, v) @ v + ref.gravity(arm, q) - ref.gravity(arm, q_d) + np.diag(fv) @ v + F),
+            np.diag(s1) @ v,
+        ]
+    )
     f2 = np.concatenate([np.zeros(4), -np.diag(s1) @ np.diag(np.abs(v)) @ np.linalg.inv(np.diag(fc)) @ F])
     return f1 + f2
 
@@ -111,11 +114,11 @@ def rk4_trajectory(f, x0, dt, steps):
 # Arm model
 # ------------------------------------------------------------------------------------------
 
+
 def test_mass_matrix_paper_values():
     # formulation §1: M11 = 8.77 + 1.02 cos q2, M12 = 0.76 + 0.51 cos q2, M22 = 0.62
     np.testing.assert_allclose(ref.mass_matrix(PAPER.arm, [0.0, 0.0]), [[9.79, 1.27], [1.27, 0.62]], rtol=1e-14)
-    np.testing.assert_allclose(ref.mass_matrix(PAPER.arm, [0.3, np.pi / 2]), [[8.77, 0.76], [0.76, 0.62]],
-                               atol=1e-14)
+    np.testing.assert_allclose(ref.mass_matrix(PAPER.arm, [0.3, np.pi / 2]), [[8.77, 0.76], [0.76, 0.62]], atol=1e-14)
     np.testing.assert_allclose(ref.mass_matrix(PAPER.arm, [-1.0, np.pi]), [[7.75, 0.25], [0.25, 0.62]], rtol=1e-14)
 
 
@@ -125,8 +128,9 @@ def test_gravity_and_coriolis_paper_values():
     g_expected = [74.48 * np.sin(0.7) + 6.174 * np.sin(0.5), 6.174 * np.sin(0.5)]
     np.testing.assert_allclose(ref.gravity(PAPER.arm, q), g_expected, rtol=1e-14)
     s = 0.51 * np.sin(-0.2)
-    np.testing.assert_allclose(ref.coriolis_matrix(PAPER.arm, q, v), [[-s * -0.5, -s * 1.0], [s * 1.5, 0.0]],
-                               rtol=1e-14, atol=1e-15)
+    np.testing.assert_allclose(
+        ref.coriolis_matrix(PAPER.arm, q, v), [[-s * -0.5, -s * 1.0], [s * 1.5, 0.0]], rtol=1e-14, atol=1e-15
+    )
     assert ref.potential_energy(PAPER.arm, [0.0, 0.0]) == pytest.approx(-(74.48 + 6.174), rel=1e-14)
 
 
@@ -164,8 +168,10 @@ def test_coriolis_is_christoffel_matrix(arm):
     rng = np.random.default_rng(3)
     h = 1e-5
     for q, v in zip(random_q(rng, 30), rng.normal(scale=2.0, size=(30, 2))):
-        dM = [(ref.mass_matrix(arm, q + h * np.eye(2)[i]) - ref.mass_matrix(arm, q - h * np.eye(2)[i])) / (2 * h)
-              for i in range(2)]
+        dM = [
+            (ref.mass_matrix(arm, q + h * np.eye(2)[i]) - ref.mass_matrix(arm, q - h * np.eye(2)[i])) / (2 * h)
+            for i in range(2)
+        ]
         C_fd = np.zeros((2, 2))
         for k in range(2):
             for j in range(2):
@@ -179,13 +185,22 @@ def test_gravity_jacobian_and_potential_by_finite_differences(arm):
     rng = np.random.default_rng(4)
     h = 1e-6
     for q in random_q(rng, 50):
-        J_fd = np.column_stack([(ref.gravity(arm, q + h * np.eye(2)[i]) - ref.gravity(arm, q - h * np.eye(2)[i]))
-                                / (2 * h) for i in range(2)])
+        J_fd = np.column_stack(
+            [
+                (ref.gravity(arm, q + h * np.eye(2)[i]) - ref.gravity(arm, q - h * np.eye(2)[i])) / (2 * h)
+                for i in range(2)
+            ]
+        )
         J = ref.gravity_jacobian(arm, q)
         np.testing.assert_allclose(J, J_fd, atol=1e-7)
         np.testing.assert_allclose(J, J.T, atol=1e-14)  # G is a gradient: its Jacobian is a Hessian
-        grad_U = np.array([(ref.potential_energy(arm, q + h * np.eye(2)[i])
-                            - ref.potential_energy(arm, q - h * np.eye(2)[i])) / (2 * h) for i in range(2)])
+        grad_U = np.array(
+            [
+                (ref.potential_energy(arm, q + h * np.eye(2)[i]) - ref.potential_energy(arm, q - h * np.eye(2)[i]))
+                / (2 * h)
+                for i in range(2)
+            ]
+        )
         np.testing.assert_allclose(ref.gravity(arm, q), grad_U, atol=1e-7)
 
 
@@ -198,6 +213,7 @@ def test_kinetic_energy_is_half_vMv():
 # ------------------------------------------------------------------------------------------
 # Friction: Dahl
 # ------------------------------------------------------------------------------------------
+
 
 def test_friction_any_number_of_joints():
     fr = SimpleNamespace(fv=(1.0, 2.0, 0.5), sigma1=(3.0, 1.0, 2.0), fc=(2.0, 4.0, 1.0))
@@ -230,13 +246,20 @@ def test_dahl_saturates_at_coulomb_level():
 # Friction: LuGre
 # ------------------------------------------------------------------------------------------
 
+
 def test_lugre_by_hand_any_number_of_joints():
-    fr = SimpleNamespace(sigma0=(100.0, 200.0, 50.0), sigma1=(2.0, 1.0, 0.0), sigma2=(0.5, 0.0, 1.0),
-                         fc=(1.0, 2.0, 3.0), fs=(2.0, 2.0, 4.0), vs=(0.1, 1.0, 0.5))
+    fr = SimpleNamespace(
+        sigma0=(100.0, 200.0, 50.0),
+        sigma1=(2.0, 1.0, 0.0),
+        sigma2=(0.5, 0.0, 1.0),
+        fc=(1.0, 2.0, 3.0),
+        fs=(2.0, 2.0, 4.0),
+        vs=(0.1, 1.0, 0.5),
+    )
     v = np.array([0.1, -2.0, 0.0])
     z = np.array([1e-3, 2e-3, -4e-3])
     w2 = np.array([0.01, 0.0, 0.02])
-    g = np.array([1.0 + np.exp(-1.0), 2.0, 4.0])           # FC + (FS − FC) exp(−(v/vs)²)
+    g = np.array([1.0 + np.exp(-1.0), 2.0, 4.0])  # FC + (FS − FC) exp(−(v/vs)²)
     np.testing.assert_allclose(lugre.stribeck(fr, v), g, rtol=1e-15)
     a = np.array([100.0 * 0.1 / g[0], 200.0 * 2.0 / 2.0, 0.0])
     np.testing.assert_allclose(lugre.decay(fr, v), a, rtol=1e-15)
@@ -260,8 +283,9 @@ def test_lugre_stribeck_curve_and_steady_sliding():
     for v in (np.array([0.004, -0.02]), np.array([-1.0, 3.0])):
         z_ss = np.sign(v) * lugre.stribeck(fr, v) / s0
         np.testing.assert_allclose(ref.friction_rate(fr, v, z_ss, np.zeros(2)), 0.0, atol=1e-15)
-        np.testing.assert_allclose(ref.friction_torque(fr, v, z_ss), np.sign(v) * lugre.stribeck(fr, v) + s2 * v,
-                                   rtol=1e-13)
+        np.testing.assert_allclose(
+            ref.friction_torque(fr, v, z_ss), np.sign(v) * lugre.stribeck(fr, v) + s2 * v, rtol=1e-13
+        )
         assert np.all(np.sign(v) * ref.friction_rate(fr, v, 0.5 * z_ss, np.zeros(2)) > 0)
         assert np.all(np.sign(v) * ref.friction_rate(fr, v, 1.5 * z_ss, np.zeros(2)) < 0)
 
@@ -281,8 +305,11 @@ def test_lugre_update_solves_its_frozen_ode_exactly():
     # compare with scipy at tight tolerances, over decays x = a h from 1e-3 to 30.
     fr = LUGRE_PASSIVE
     z0, w2 = np.array([2e-3, -1e-3]), np.array([0.05, -0.02])
-    for v0, v1, h in ((np.array([0.01, -0.02]), np.array([0.03, 0.01]), 1e-3),
-                      (np.array([1.0, -2.0]), np.array([1.5, -1.0]), 1e-2), (np.array([0.2, 0.4]), np.array([0.3, 0.1]), 0.05)):
+    for v0, v1, h in (
+        (np.array([0.01, -0.02]), np.array([0.03, 0.01]), 1e-3),
+        (np.array([1.0, -2.0]), np.array([1.5, -1.0]), 1e-2),
+        (np.array([0.2, 0.4]), np.array([0.3, 0.1]), 0.05),
+    ):
         vm = 0.5 * (v0 + v1)
         a = lugre.decay(fr, vm)
         sigma0 = np.array(fr.sigma0)
@@ -296,14 +323,16 @@ def test_lugre_update_is_exact_for_the_true_bristle_ode_in_sliding():
     # z = sζ + (z0 − sζ) exp(−Δs/ζ), ζ = FC/σ0, s = sign(v), Δs = h|v̄| — which advance() is. A
     # fine integration of the true (time-varying) ODE agrees; a linear-v forcing with the frozen
     # decay would not (its error is v̇h/(2v) relative in the quasi-static deflection).
-    fr = nlhinf.LuGreFriction(sigma0=(1e3, 1e4), sigma1=(1.0, 1.0), sigma2=(0.0, 0.0), fc=(5.0, 1.0), fs=(6.0, 1.5),
-                              vs=(0.01, 0.01))
+    fr = nlhinf.LuGreFriction(
+        sigma0=(1e3, 1e4), sigma1=(1.0, 1.0), sigma2=(0.0, 0.0), fc=(5.0, 1.0), fs=(6.0, 1.5), vs=(0.01, 0.01)
+    )
     s0, fc = np.array(fr.sigma0), np.array(fr.fc)
     v0, v1, h = np.array([0.5, -0.3]), np.array([1.5, -0.9]), 2e-3
     z0 = np.array([1e-3, -5e-5])
     vt = lambda t: v0 + (v1 - v0) * t / h  # noqa: E731
-    sol = solve_ivp(lambda t, z: vt(t) - s0 * np.abs(vt(t)) * z / fc, (0, h), z0, method="Radau", rtol=1e-12,
-                    atol=1e-16)
+    sol = solve_ivp(
+        lambda t, z: vt(t) - s0 * np.abs(vt(t)) * z / fc, (0, h), z0, method="Radau", rtol=1e-12, atol=1e-16
+    )
     zeta, sgn, ds = fc / s0, np.sign(v0), h * np.abs(0.5 * (v0 + v1))
     by_hand = sgn * zeta + (z0 - sgn * zeta) * np.exp(-ds / zeta)
     got = lugre.advance(fr, v0, v1, np.zeros(2), h, z0)
@@ -330,7 +359,7 @@ def test_lugre_power_balance_pointwise(fr):
         v, z = x[2:4], x[4:6]
         a = lugre.decay(fr, v)
         zd = v - a * z
-        loss = s2 * v ** 2 + s0 * a * z ** 2 + s1 * zd ** 2 + s1 * a * z * zd
+        loss = s2 * v**2 + s0 * a * z**2 + s1 * zd**2 + s1 * a * z * zd
         assert dE == pytest.approx(-np.sum(loss), abs=1e-6 * (1 + np.sum(np.abs(loss))))
         return loss, np.all(s1 * np.abs(v) <= 4 * lugre.stribeck(fr, v))
 
@@ -350,13 +379,20 @@ def test_lugre_power_balance_pointwise(fr):
         x[2:4] = 1.0
         x[4:6] = s1 / (2 * s0)
         loss, passive = balance(x)
-        assert not passive and loss[0] < 0 and loss[0] == pytest.approx(
-            1.0 * (s1[0] + s2[0] - s1[0] ** 2 * lugre.decay(fr, [1.0, 1.0])[0] / (4 * s0[0])), rel=1e-9)
+        assert (
+            not passive
+            and loss[0] < 0
+            and loss[0]
+            == pytest.approx(
+                1.0 * (s1[0] + s2[0] - s1[0] ** 2 * lugre.decay(fr, [1.0, 1.0])[0] / (4 * s0[0])), rel=1e-9
+            )
+        )
 
 
 # ------------------------------------------------------------------------------------------
 # Plant right-hand side, the form (1) and energy
 # ------------------------------------------------------------------------------------------
+
 
 @pytest.mark.parametrize("kind", ["dahl", "lugre"])
 def test_plant_rhs_matches_form_1(kind):
@@ -406,19 +442,22 @@ def test_power_balance_pointwise():
         f = ref.plant_rhs(PAPER, QD, x, np.zeros(2), np.zeros(6))
         dE = (storage(PAPER, QD, x + h * f) - storage(PAPER, QD, x - h * f)) / (2 * h)
         v, F = x[2:4], x[4:6]
-        expected = -v @ (fv * v) - np.sum(np.abs(v) * F ** 2 / fc)
+        expected = -v @ (fv * v) - np.sum(np.abs(v) * F**2 / fc)
         assert dE == pytest.approx(expected, abs=1e-6 * (1 + abs(expected)))
         assert expected <= 0.0
         assert ref.storage(PAPER, QD, x) == pytest.approx(storage(PAPER, QD, x), rel=1e-14)
 
 
-@pytest.mark.parametrize("x0, spring_release", [
-    # moving start, Dahl state loaded
-    (np.array([0.6, -0.8, 1.5, -2.0, 0.8, -0.4]), False),
-    # arm at rest hanging (q = 0) with the Dahl springs loaded: they push the arm, so T + U alone
-    # *increases* at first, and only the full storage function E is monotone
-    (np.concatenate([-QD, [0.0, 0.0, 4.0, 0.9]]), True),
-])
+@pytest.mark.parametrize(
+    "x0, spring_release",
+    [
+        # moving start, Dahl state loaded
+        (np.array([0.6, -0.8, 1.5, -2.0, 0.8, -0.4]), False),
+        # arm at rest hanging (q = 0) with the Dahl springs loaded: they push the arm, so T + U alone
+        # *increases* at first, and only the full storage function E is monotone
+        (np.concatenate([-QD, [0.0, 0.0, 4.0, 0.9]]), True),
+    ],
+)
 def test_unforced_plant_never_gains_energy(x0, spring_release):
     # τ = 0 (no gravity compensation), w = 0, nonzero start (including the Dahl state):
     # E = T + U + Σ F²/2σ1 must be non-increasing along the RK4 trajectory. The velocities cross
@@ -432,8 +471,12 @@ def test_unforced_plant_never_gains_energy(x0, spring_release):
     assert E[-1] < E[0] - 0.5
     assert np.any(np.diff(np.sign(xs[:, 2])) != 0) and np.any(np.diff(np.sign(xs[:, 3])) != 0)
     if spring_release:
-        TU = np.array([ref.kinetic_energy(PAPER.arm, QD + x[0:2], x[2:4]) + ref.potential_energy(PAPER.arm, QD + x[0:2])
-                       for x in xs])
+        TU = np.array(
+            [
+                ref.kinetic_energy(PAPER.arm, QD + x[0:2], x[2:4]) + ref.potential_energy(PAPER.arm, QD + x[0:2])
+                for x in xs
+            ]
+        )
         assert np.max(TU) > TU[0] + 0.1
 
 
@@ -464,8 +507,9 @@ def test_lossless_arm_conserves_mechanical_energy():
     x0 = np.array([0.6, -0.8, 1.5, -2.0, 0.0, 0.0])
     dt, steps = 1e-3, 2000
     xs = rk4_trajectory(lambda s: ref.plant_rhs(plant, QD, s, np.zeros(2), np.zeros(6)), x0, dt, steps)
-    TU = np.array([ref.kinetic_energy(plant.arm, QD + x[0:2], x[2:4]) + ref.potential_energy(plant.arm, QD + x[0:2])
-                   for x in xs])
+    TU = np.array(
+        [ref.kinetic_energy(plant.arm, QD + x[0:2], x[2:4]) + ref.potential_energy(plant.arm, QD + x[0:2]) for x in xs]
+    )
     assert np.max(np.abs(TU - TU[0])) < 1e-8 * abs(TU[0])
     assert np.max(np.abs(xs[:, 4:6])) < 1e-10
     # and the motion is real (energy moves between T and U)
@@ -506,8 +550,9 @@ def test_rk4_fourth_order_convergence():
     ratios = [errors[0] / errors[1], errors[1] / errors[2]]
     for r in ratios:
         assert 12.0 < r < 20.0, (errors, ratios)
-    np.testing.assert_array_equal(ref.plant_step(PAPER, QD, x0, tau, w, 1e-3), ref.plant_rk4_step(PAPER, QD, x0, tau,
-                                                                                                   w, 1e-3))
+    np.testing.assert_array_equal(
+        ref.plant_step(PAPER, QD, x0, tau, w, 1e-3), ref.plant_rk4_step(PAPER, QD, x0, tau, w, 1e-3)
+    )
 
 
 def test_rk4_step_on_linear_system_is_taylor_polynomial():
@@ -531,8 +576,14 @@ def test_lugre_split_step_converges_to_the_full_ode():
     x0 = np.concatenate([[0.2, -0.1], v0, np.sign(v0) * lugre.stribeck(LUGRE_STIFF, v0) / np.array(LUGRE_STIFF.sigma0)])
     tau = np.array([5.0, -2.0])
     T = 0.2
-    sol = solve_ivp(lambda t, s: ref.plant_rhs(plant, QD, s, tau, np.zeros(6)), (0, T), x0, method="Radau",
-                    rtol=1e-11, atol=np.array([1e-12] * 4 + [1e-16] * 2))
+    sol = solve_ivp(
+        lambda t, s: ref.plant_rhs(plant, QD, s, tau, np.zeros(6)),
+        (0, T),
+        x0,
+        method="Radau",
+        rtol=1e-11,
+        atol=np.array([1e-12] * 4 + [1e-16] * 2),
+    )
     errors = []
     for dt in (1e-3, 5e-4):
         x = x0.copy()
@@ -546,6 +597,7 @@ def test_lugre_split_step_converges_to_the_full_ode():
 # Regulator (33)–(34) and closed loop
 # ------------------------------------------------------------------------------------------
 
+
 @pytest.mark.parametrize("kind", ["dahl", "lugre"])
 def test_regulator_matches_formula_33_34(kind):
     # ξ̇ = f1(ξ) + f2(ξ) + [γ⁻² g1 g1ᵀ − g2 g2ᵀ] P ξ + Z C2ᵀ (y − q_d − C2 ξ),  u = −g2ᵀ P ξ, with
@@ -558,9 +610,12 @@ def test_regulator_matches_formula_33_34(kind):
         xi = random_state(rng, plant)
         y = QD + rng.normal(size=2)
         g1, g2 = g_matrices_by_differences(plant, QD, xi)
-        f = (f1_plus_f2(plant, QD, xi) if kind == "dahl"
-             else ref.plant_rhs(plant, QD, xi, ref.gravity(plant.arm, QD), np.zeros(6)))
-        expected = f + (gamma ** -2 * g1 @ g1.T - g2 @ g2.T) @ P @ xi + Z @ C2.T @ (y - QD - C2 @ xi)
+        f = (
+            f1_plus_f2(plant, QD, xi)
+            if kind == "dahl"
+            else ref.plant_rhs(plant, QD, xi, ref.gravity(plant.arm, QD), np.zeros(6))
+        )
+        expected = f + (gamma**-2 * g1 @ g1.T - g2 @ g2.T) @ P @ xi + Z @ C2.T @ (y - QD - C2 @ xi)
         np.testing.assert_allclose(ref.regulator_rhs(plant, QD, P, Z, gamma, xi, y), expected, rtol=1e-10, atol=1e-10)
         np.testing.assert_allclose(ref.regulator_control(plant, QD, P, xi), -g2.T @ P @ xi, rtol=1e-10, atol=1e-10)
 
@@ -573,8 +628,9 @@ def test_regulator_equilibrium_at_zero():
         for q_d in (QD, np.array([-1.2, 2.0])):
             np.testing.assert_allclose(ref.regulator_rhs(plant, q_d, P, Z, 3.0, np.zeros(6), q_d), 0.0, atol=1e-13)
             np.testing.assert_allclose(ref.regulator_control(plant, q_d, P, np.zeros(6)), 0.0, atol=0.0)
-            np.testing.assert_allclose(ref.closed_loop_rhs(plant, plant, q_d, P, Z, 3.0, np.zeros(12), np.zeros(6)),
-                                       0.0, atol=1e-13)
+            np.testing.assert_allclose(
+                ref.closed_loop_rhs(plant, plant, q_d, P, Z, 3.0, np.zeros(12), np.zeros(6)), 0.0, atol=1e-13
+            )
     # with a perturbed plant the equilibrium moves (G(q_d) differs): not zero, as it should be
     varied = PAPER.varied("+5%")
     assert np.max(np.abs(ref.closed_loop_rhs(varied, PAPER, QD, P, Z, 3.0, np.zeros(12), np.zeros(6)))) > 1e-3
@@ -591,7 +647,7 @@ def test_closed_loop_exact_estimate_differs_by_worst_case_term_only(kind):
     x = random_state(rng, plant)
     d = ref.closed_loop_rhs(plant, plant, QD, P, Z, gamma, np.concatenate([x, x]), np.zeros(6))
     g1, _ = g_matrices_by_differences(plant, QD, x)
-    np.testing.assert_allclose(d[6:] - d[:6], gamma ** -2 * g1 @ g1.T @ P @ x, rtol=1e-9, atol=1e-11)
+    np.testing.assert_allclose(d[6:] - d[:6], gamma**-2 * g1 @ g1.T @ P @ x, rtol=1e-9, atol=1e-11)
 
 
 def test_closed_loop_measurement_noise_enters_observer_only():
@@ -610,6 +666,7 @@ def test_closed_loop_measurement_noise_enters_observer_only():
 # PD + gravity
 # ------------------------------------------------------------------------------------------
 
+
 def test_pd_torque_by_hand_and_clipping():
     arm = PAPER.arm
     y, y_f = np.array([0.05, 0.2]), np.array([0.04, 0.25])
@@ -619,8 +676,9 @@ def test_pd_torque_by_hand_and_clipping():
     np.testing.assert_allclose(ref.pd_torque(arm, QD, kp, kd, tf, np.inf, y, y_f), unclipped, rtol=1e-14)
     limit = np.array([0.1, 100.0])
     assert abs(unclipped[0]) > 0.1 and abs(unclipped[1]) < 100.0
-    np.testing.assert_allclose(ref.pd_torque(arm, QD, kp, kd, tf, limit, y, y_f),
-                               [np.sign(unclipped[0]) * 0.1, unclipped[1]], rtol=1e-14)
+    np.testing.assert_allclose(
+        ref.pd_torque(arm, QD, kp, kd, tf, limit, y, y_f), [np.sign(unclipped[0]) * 0.1, unclipped[1]], rtol=1e-14
+    )
 
 
 def test_pd_filter_update_is_the_exact_zero_order_hold_solution():
@@ -652,8 +710,9 @@ def test_simulate_shapes_and_recorded_outputs(control_every):
     P, Z = _design()
     steps, dt = 13, 0.01
     x0 = np.array([-0.1, -0.3, 0.2, 0.0, 0.1, 0.0])
-    out = ref.simulate(PAPER, ref.HinfController(PAPER, QD, P, Z, 5.0), x0, dt, steps, control_every=control_every,
-                       rho=RHO)
+    out = ref.simulate(
+        PAPER, ref.HinfController(PAPER, QD, P, Z, 5.0), x0, dt, steps, control_every=control_every, rho=RHO
+    )
     shapes = dict(t=(14,), x=(14, 6), c=(14, 6), u=(14, 2), tau=(14, 2), z=(14, 4))
     assert {k: v.shape for k, v in out.items()} == shapes
     np.testing.assert_allclose(out["t"], dt * np.arange(steps + 1), rtol=1e-15)
@@ -664,7 +723,9 @@ def test_simulate_shapes_and_recorded_outputs(control_every):
     # the recorded u is the control of the recorded ξ (34)
     for k in range(steps + 1):
         # (u = τ − G(q_d) after the clip: round-off of the size of G)
-        np.testing.assert_allclose(out["u"][k], ref.regulator_control(PAPER, QD, P, out["c"][k]), rtol=1e-13, atol=1e-13)
+        np.testing.assert_allclose(
+            out["u"][k], ref.regulator_control(PAPER, QD, P, out["c"][k]), rtol=1e-13, atol=1e-13
+        )
     # zero-order hold between control instants; the final row is held unless it is a control instant
     for k in range(steps + 1):
         j = k - k % control_every
@@ -682,8 +743,16 @@ def test_simulate_steps_by_hand():
     xi0 = np.array([0.01, 0.0, 0.0, 0.02, 0.0, 0.0])
     dist = np.random.default_rng(12).normal(scale=0.1, size=(4, 6))
     plant = PAPER.varied("+5%")
-    out = ref.simulate(plant, ref.HinfController(PAPER, QD, P, Z, 5.0), x0, dt, 4, control_every=ce,
-                       disturbance=dist, controller_state0=xi0)
+    out = ref.simulate(
+        plant,
+        ref.HinfController(PAPER, QD, P, Z, 5.0),
+        x0,
+        dt,
+        4,
+        control_every=ce,
+        disturbance=dist,
+        controller_state0=xi0,
+    )
     x, xi = x0.copy(), xi0.copy()
     for k in range(4):
         w = dist[k]
@@ -710,8 +779,9 @@ def test_simulate_pd_on_lugre_by_hand_with_torque_limits():
     x0 = np.array([-0.05, 0.02, 0.1, -0.1, 0.0, 0.0])
     dist = np.random.default_rng(13).normal(scale=1e-3, size=(7, 6))
     dt, ce = 1e-3, 3
-    out = ref.simulate(plant, ref.PDGravityController(plant.arm, QD, kp, kd, tf), x0, dt, 7, control_every=ce,
-                       disturbance=dist)
+    out = ref.simulate(
+        plant, ref.PDGravityController(plant.arm, QD, kp, kd, tf), x0, dt, 7, control_every=ce, disturbance=dist
+    )
     x, y_f = x0.copy(), QD + x0[0:2] + dist[0, 0:2]
     G_d = ref.gravity(plant.arm, QD)
     clipped = False
@@ -742,16 +812,24 @@ def test_simulate_final_row_is_one_more_controller_step():
     ctrl = ref.PDGravityController(plant.arm, QD, 50.0, 5.0)
     out = ref.simulate(plant, ctrl, np.zeros(6), 1e-3, 4, control_every=2, disturbance=dist)
     y_N = QD + out["x"][4, 0:2] + dist[3, 0:2]
-    np.testing.assert_allclose(out["tau"][4], ref.pd_torque(plant.arm, QD, 50.0, 5.0, 0.01, np.inf, y_N, out["c"][4]),
-                               rtol=1e-14)
+    np.testing.assert_allclose(
+        out["tau"][4], ref.pd_torque(plant.arm, QD, 50.0, 5.0, 0.01, np.inf, y_N, out["c"][4]), rtol=1e-14
+    )
     np.testing.assert_allclose(ctrl.state, ref.pd_filter_update(0.01, y_N, out["c"][4], 2e-3), rtol=1e-14)
 
 
 def test_simulate_constant_disturbance_equals_tiled():
     P, Z = _design()
     w = np.full(6, 0.1)
-    run = lambda d: ref.simulate(PAPER, ref.HinfController(PAPER, QD, P, Z, 5.0), np.zeros(6), 0.01, 20,  # noqa: E731
-                                 disturbance=d, rho=RHO)
+    run = lambda d: ref.simulate(
+        PAPER,
+        ref.HinfController(PAPER, QD, P, Z, 5.0),
+        np.zeros(6),
+        0.01,
+        20,  # noqa: E731
+        disturbance=d,
+        rho=RHO,
+    )
     a, b, c = run(w), run(np.tile(w, (20, 1))), run(None)
     for key in a:
         np.testing.assert_array_equal(a[key], b[key])
@@ -775,8 +853,14 @@ def test_simulate_converges_to_continuous_closed_loop():
     P, Z = _design()
     x0 = np.array([-0.1, -0.3, 0.0, 0.0, 0.0, 0.0])
     T = 0.4
-    sol = solve_ivp(lambda t, X: ref.closed_loop_rhs(PAPER, PAPER, QD, P, Z, 5.0, X, np.zeros(6)), (0, T),
-                    np.concatenate([x0, np.zeros(6)]), method="DOP853", rtol=1e-11, atol=1e-11)
+    sol = solve_ivp(
+        lambda t, X: ref.closed_loop_rhs(PAPER, PAPER, QD, P, Z, 5.0, X, np.zeros(6)),
+        (0, T),
+        np.concatenate([x0, np.zeros(6)]),
+        method="DOP853",
+        rtol=1e-11,
+        atol=1e-11,
+    )
     errs = []
     for steps in (100, 200):
         out = ref.simulate(PAPER, ref.HinfController(PAPER, QD, P, Z, 5.0), x0, T / steps, steps)
@@ -794,8 +878,16 @@ def test_simulate_two_seconds_paper_case_2_is_finite(control_every):
     dt = 0.004
     steps = 500
     x0 = np.concatenate([-QD, np.zeros(4)])  # e = q − q_d with q(0) = 0
-    out = ref.simulate(PAPER.varied("+5%"), ref.HinfController(PAPER, QD, P, Z, 350.0), x0, dt, steps,
-                       control_every=control_every, disturbance=np.full(6, 0.1), rho=RHO)
+    out = ref.simulate(
+        PAPER.varied("+5%"),
+        ref.HinfController(PAPER, QD, P, Z, 350.0),
+        x0,
+        dt,
+        steps,
+        control_every=control_every,
+        disturbance=np.full(6, 0.1),
+        rho=RHO,
+    )
     assert out["t"][-1] == pytest.approx(2.0)
     for key, arr in out.items():
         assert np.all(np.isfinite(arr)), key

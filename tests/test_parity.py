@@ -21,8 +21,9 @@ IDS = ["dahl-paper", "dahl-random", "dahl-minus5", "lugre-default", "lugre-rando
 
 rng = np.random.default_rng(2024)
 # (q, v, s, w): absolute positions, velocities, a friction state of the Dahl scale (N m), w.
-SAMPLES = [(rng.uniform(-3, 3, 2), rng.uniform(-2, 2, 2), rng.uniform(-5, 5, 2), rng.uniform(-1, 1, 6))
-           for _ in range(20)]
+SAMPLES = [
+    (rng.uniform(-3, 3, 2), rng.uniform(-2, 2, 2), rng.uniform(-5, 5, 2), rng.uniform(-1, 1, 6)) for _ in range(20)
+]
 # velocities in the sticking range too (|v| of the order of the Stribeck speed 0.01 rad/s)
 SAMPLES += [(q, 0.01 * v, s, w) for q, v, s, w in SAMPLES[:8]]
 
@@ -56,8 +57,10 @@ def test_arm_and_friction_parity(plant):
         assert z_close(F, ref.friction_torque(fr, v, s, w[4:]))
         assert z_close(s_dot, ref.friction_rate(fr, v, s, w[4:]))
         assert z_close(fr.stored_energy(s), ref.friction_storage(fr, s))  # LuGre: ~1e-4 J
-        assert close(plant.stored_energy(Q_D, np.concatenate([q - Q_D, v, s])),
-                     ref.storage(plant, Q_D, np.concatenate([q - Q_D, v, s])))
+        assert close(
+            plant.stored_energy(Q_D, np.concatenate([q - Q_D, v, s])),
+            ref.storage(plant, Q_D, np.concatenate([q - Q_D, v, s])),
+        )
 
 
 @pytest.mark.parametrize("plant", PLANTS, ids=IDS)
@@ -79,8 +82,12 @@ def test_lugre_step_is_plain_rk4_only_where_no_joint_slides_fast():
     q, v, s, w = SAMPLES[0]
     stiff = LUGRE_PLANTS[0]
     assert np.max(ref.lugre.decay(stiff.friction, v)) * 1e-3 > ref.EXPLICIT_DECAY  # the premise
-    for plant, v_case, same in ((DAHL_PLANTS[0], v, True), (stiff, v, False), (LUGRE_PLANTS[2], v, True),
-                                (stiff, np.array([1e-9, -1e-9]), True)):
+    for plant, v_case, same in (
+        (DAHL_PLANTS[0], v, True),
+        (stiff, v, False),
+        (LUGRE_PLANTS[2], v, True),
+        (stiff, np.array([1e-9, -1e-9]), True),
+    ):
         x = np.concatenate([q - Q_D, v_case, friction_state(plant, s)])
         a = ref.plant_step(plant, Q_D, x, np.zeros(2), w, 1e-3)
         b = ref.plant_rk4_step(plant, Q_D, x, np.zeros(2), w, 1e-3)
@@ -97,8 +104,11 @@ def _regulator_cases():
     return cases
 
 
-@pytest.mark.parametrize("nominal, gamma, P, Z", _regulator_cases(),
-                         ids=[f"{f}-gamma{g}" for f in ("dahl", "lugre-soft", "lugre-default") for g in (0.9, 1.1, 7, 350)])
+@pytest.mark.parametrize(
+    "nominal, gamma, P, Z",
+    _regulator_cases(),
+    ids=[f"{f}-gamma{g}" for f in ("dahl", "lugre-soft", "lugre-default") for g in (0.9, 1.1, 7, 350)],
+)
 def test_regulator_rhs_control_and_step_parity(nominal, gamma, P, Z):
     reg = nlhinf.HinfRegulator.from_matrices(nominal, Q_D, P, Z, gamma)
     # The observer carries the nominal friction: with the stiff default LuGre bristles (decay
@@ -116,9 +126,18 @@ def test_regulator_rhs_control_and_step_parity(nominal, gamma, P, Z):
         tau_ref, xi_ref = ref.regulator_step(nominal, Q_D, P, Z, gamma, xi, y, dt)
         assert close(tau, tau_ref)
         assert close(reg.state[:4], xi_ref[:4])
-        assert z_close(reg.state[4:], xi_ref[4:]) if ref.is_lugre(nominal.friction) else close(reg.state[4:], xi_ref[4:])
-        worst_seen = max(worst_seen, np.max(np.abs(ref.regulator_worst_case(nominal, Q_D, P, gamma, xi)[2:]
-                                                   - ref.regulator_worst_case(nominal, Q_D, P, 1e8, xi)[2:])))
+        assert (
+            z_close(reg.state[4:], xi_ref[4:]) if ref.is_lugre(nominal.friction) else close(reg.state[4:], xi_ref[4:])
+        )
+        worst_seen = max(
+            worst_seen,
+            np.max(
+                np.abs(
+                    ref.regulator_worst_case(nominal, Q_D, P, gamma, xi)[2:]
+                    - ref.regulator_worst_case(nominal, Q_D, P, 1e8, xi)[2:]
+                )
+            ),
+        )
     if gamma < 2:  # the γ⁻² part of the worst case is of order one here, so parity checks it
         assert worst_seen > 1.0
 
@@ -134,17 +153,23 @@ def test_regulator_lugre_d_term_matters():
     g1_dahl_like = g1.copy()
     g1_dahl_like[2:4, 4:6] = 0.0
     s = P @ xi
-    with_d = (1.1 ** -2) * g1 @ g1.T @ s
-    without_d = (1.1 ** -2) * g1_dahl_like @ g1_dahl_like.T @ s
+    with_d = (1.1**-2) * g1 @ g1.T @ s
+    without_d = (1.1**-2) * g1_dahl_like @ g1_dahl_like.T @ s
     assert np.max(np.abs(with_d - without_d)) > 1e-2
-    np.testing.assert_allclose(ref.regulator_worst_case(nominal, Q_D, P, 1.1, xi), with_d - g2 @ g2.T @ s, rtol=1e-12,
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        ref.regulator_worst_case(nominal, Q_D, P, 1.1, xi), with_d - g2 @ g2.T @ s, rtol=1e-12, atol=1e-12
+    )
 
 
-@pytest.mark.parametrize("true_plant, nominal", [(DAHL_PLANTS[0].varied("+5%"), DAHL_PLANTS[0]),
-                                                 (LUGRE_PLANTS[0], DAHL_PLANTS[0]),
-                                                 (LUGRE_PLANTS[2].varied("-5%"), LUGRE_PLANTS[2])],
-                         ids=["dahl-on-dahl", "dahl-design-on-lugre", "lugre-on-lugre"])
+@pytest.mark.parametrize(
+    "true_plant, nominal",
+    [
+        (DAHL_PLANTS[0].varied("+5%"), DAHL_PLANTS[0]),
+        (LUGRE_PLANTS[0], DAHL_PLANTS[0]),
+        (LUGRE_PLANTS[2].varied("-5%"), LUGRE_PLANTS[2]),
+    ],
+    ids=["dahl-on-dahl", "dahl-design-on-lugre", "lugre-on-lugre"],
+)
 def test_closed_loop_rhs_parity(true_plant, nominal):
     # The continuous closed loop (plant + regulator, τ = G_nominal(q_d) + u(ξ), y = q + w0) composed
     # from the core's plant rhs and regulator rhs/control, against the oracle's closed_loop_rhs.
@@ -175,7 +200,9 @@ def test_pd_gravity_step_parity(plant):
     assert 0 < clipped < len(ys)  # both the clipped and the linear branch are exercised
 
 
-LIMIT = np.array([14.0, 10.0])  # torque limits of the PD loop: it saturates at first (|τ| ≤ G(q_d) + 5 is enough to hold q_d)
+LIMIT = np.array(
+    [14.0, 10.0]
+)  # torque limits of the PD loop: it saturates at first (|τ| ≤ G(q_d) + 5 is enough to hold q_d)
 
 
 @pytest.fixture(scope="module")
@@ -200,8 +227,13 @@ def long_loops():
         # ... and a per-step disturbance array, every 2nd step, 20 s
         "hinf-dahl-ce2-per-step": (nominal.varied("+5%"), "hinf", 2, per_step, 20.0),
         # PD + gravity on the stiff default LuGre plant with torque limits, every 2nd step, 20 s
-        "pd-lugre-ce2-per-step": (nlhinf.Plant(friction=nlhinf.LuGreFriction(), torque_limit=LIMIT), "pd", 2,
-                                  per_step_lugre, 20.0),
+        "pd-lugre-ce2-per-step": (
+            nlhinf.Plant(friction=nlhinf.LuGreFriction(), torque_limit=LIMIT),
+            "pd",
+            2,
+            per_step_lugre,
+            20.0,
+        ),
     }
     loops = {}
     for name, (true_plant, kind, ce, w, horizon) in cases.items():
@@ -220,8 +252,9 @@ def long_loops():
     return loops
 
 
-@pytest.mark.parametrize("name", ["hinf-dahl-ce1", "hinf-dahl-ce4-constant", "hinf-dahl-ce2-per-step",
-                                  "pd-lugre-ce2-per-step"])
+@pytest.mark.parametrize(
+    "name", ["hinf-dahl-ce1", "hinf-dahl-ce4-constant", "hinf-dahl-ce2-per-step", "pd-lugre-ce2-per-step"]
+)
 def test_closed_loop_trajectory_parity_20s(long_loops, name):
     """A whole 20 s closed loop (5 s for the constant disturbance; the paper's start, q(0) = 0)
     agrees to 1e-12 relative."""

@@ -33,7 +33,7 @@ def test_parity_with_the_oracle_over_a_sequence(dt):
     branches = set()
     for k in range(60):
         if k == 20:
-            pd.reset()          # restart at the next measurement
+            pd.reset()  # restart at the next measurement
             oracle.reset(y)
         if k == 40:
             s = Q_D + 0.01
@@ -57,16 +57,16 @@ def test_no_derivative_kick():
     np.testing.assert_array_equal(pd.state, y0)  # the filter state stays at y0 while y is held
     # the second step sees the move: −Kd (y1 − y_f)/T_f with y_f = y0
     y1 = y0 + np.array([1e-3, -2e-3])
-    np.testing.assert_allclose(pd.step(y1, 1e-3), paper_gravity(y1) + KP * (Q_D - y1) - kd * (y1 - y0) / TF,
-                               rtol=1e-13)
+    np.testing.assert_allclose(pd.step(y1, 1e-3), paper_gravity(y1) + KP * (Q_D - y1) - kd * (y1 - y0) / TF, rtol=1e-13)
     # reset() restarts at the next measurement: no kick again
     pd.reset()
     y2 = np.array([0.7, -0.2])
     np.testing.assert_allclose(pd.step(y2, 1e-3), paper_gravity(y2) + KP * (Q_D - y2), rtol=1e-14)
     # reset(y) starts the filter at the given y: the next step's Kd term is from there
     pd.reset(Q_D)
-    np.testing.assert_allclose(pd.step(y2, 1e-3), paper_gravity(y2) + KP * (Q_D - y2) - kd * (y2 - Q_D) / TF,
-                               rtol=1e-13)
+    np.testing.assert_allclose(
+        pd.step(y2, 1e-3), paper_gravity(y2) + KP * (Q_D - y2) - kd * (y2 - Q_D) / TF, rtol=1e-13
+    )
 
 
 def test_no_derivative_kick_in_simulation():
@@ -107,8 +107,11 @@ def test_steady_state_with_gravity_compensation(kind):
     # v̇ = M⁻¹(τ − G(q) − F) with τ = G(q) + Kp (q_d − q)). Without friction the loop reaches q_d
     # (Takegaki–Arimoto); with Dahl or LuGre friction it stops where the friction holds it,
     # |e_i| ≤ FC_i/Kp_i (Dahl: |Fd| < FC) or FS_i/Kp_i (LuGre: the bristles hold up to FS).
-    friction = {"negligible-friction": nlhinf.DahlFriction(sigma1=(1e-9, 1e-9)), "dahl": nlhinf.DahlFriction(),
-                "lugre": nlhinf.LuGreFriction()}[kind]
+    friction = {
+        "negligible-friction": nlhinf.DahlFriction(sigma1=(1e-9, 1e-9)),
+        "dahl": nlhinf.DahlFriction(),
+        "lugre": nlhinf.LuGreFriction(),
+    }[kind]
     plant = nlhinf.Plant(friction=friction)
     run = nlhinf.simulate(plant, nlhinf.PDGravity(plant, Q_D, kp=KP, kd=KD, tf=0.01), horizon=15.0)
     e, v, s = run.e[-1], run.v[-1], run.s[-1]

@@ -41,12 +41,18 @@ def test_step_sequence_matches_the_oracle(anti_windup, gravity):
     # a measured sequence that drives both joints in and out of the 40 N m limit
     model = plant()
     pid = nlhinf.PID(model, Q_D, **GAINS, anti_windup=anti_windup, tt=(0.05, 0.2), gravity=gravity)
-    oracle = ob.PIDOracle(model.arm, Q_D, **GAINS, limit=40.0, anti_windup=anti_windup, tt=(0.05, 0.2),
-                          gravity_mode=gravity)
+    oracle = ob.PIDOracle(
+        model.arm, Q_D, **GAINS, limit=40.0, anti_windup=anti_windup, tt=(0.05, 0.2), gravity_mode=gravity
+    )
     rng = np.random.default_rng(3)
     t = np.arange(400) * 2e-3
-    ys = np.stack([0.15 * np.sin(3 * t) + 0.01 * rng.standard_normal(t.size),
-                   0.4 * np.cos(5 * t) + 0.01 * rng.standard_normal(t.size)], axis=1)
+    ys = np.stack(
+        [
+            0.15 * np.sin(3 * t) + 0.01 * rng.standard_normal(t.size),
+            0.4 * np.cos(5 * t) + 0.01 * rng.standard_normal(t.size),
+        ],
+        axis=1,
+    )
     oracle.reset(ys[0])
     saturated = 0
     for y in ys:
@@ -94,9 +100,18 @@ def test_closed_loop_matches_the_oracle(control_every, case):
     dt, steps = 1e-3, 900
     run = nlhinf.simulate(true, pid, horizon=steps * dt, dt=dt, control_every=control_every, disturbance=w)
     oracle = ob.PIDOracle(model.arm, Q_D, **GAINS, limit=40.0, anti_windup="back_calculation", tt=0.05)
-    want = ob.closed_loop(true, oracle, Q_D, np.concatenate([-Q_D, [0, 0, 0, 0]]), dt, steps,
-                          tau_eq=ref.gravity(model.arm, Q_D), torque_limit=40.0, control_every=control_every,
-                          disturbance=w)
+    want = ob.closed_loop(
+        true,
+        oracle,
+        Q_D,
+        np.concatenate([-Q_D, [0, 0, 0, 0]]),
+        dt,
+        steps,
+        tau_eq=ref.gravity(model.arm, Q_D),
+        torque_limit=40.0,
+        control_every=control_every,
+        disturbance=w,
+    )
     for name, got in (("x", run.x), ("c", run.controller_state), ("u", run.u), ("tau", run.tau)):
         assert close(got, want[name]), name
     if case == "step":
@@ -164,12 +179,23 @@ def test_real_time_step_refuses_a_non_finite_measurement_and_keeps_its_state():
     assert not np.any(pid.integral)
 
 
-@pytest.mark.parametrize("kwargs, name", [
-    (dict(kp=-1.0), "kp"), (dict(ki=(1.0, -1.0)), "ki"), (dict(kd=np.nan), "kd"), (dict(tf=0.0), "tf"),
-    (dict(tt=0.0), "tt"), (dict(tt=-np.inf), "tt"), (dict(torque_limit=0.0), "torque_limit"),
-    (dict(torque_limit=np.nan), "torque_limit"), (dict(anti_windup="clamp"), "anti_windup"),
-    (dict(gravity="G(y)"), "gravity"), (dict(q_d=(0.1, np.inf)), "q_d"), (dict(kp=(1.0, 2.0, 3.0)), "kp"),
-])
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        (dict(kp=-1.0), "kp"),
+        (dict(ki=(1.0, -1.0)), "ki"),
+        (dict(kd=np.nan), "kd"),
+        (dict(tf=0.0), "tf"),
+        (dict(tt=0.0), "tt"),
+        (dict(tt=-np.inf), "tt"),
+        (dict(torque_limit=0.0), "torque_limit"),
+        (dict(torque_limit=np.nan), "torque_limit"),
+        (dict(anti_windup="clamp"), "anti_windup"),
+        (dict(gravity="G(y)"), "gravity"),
+        (dict(q_d=(0.1, np.inf)), "q_d"),
+        (dict(kp=(1.0, 2.0, 3.0)), "kp"),
+    ],
+)
 def test_bad_values_raise_a_named_parameter_error(kwargs, name):
     args = dict(q_d=Q_D, kp=1.0, ki=1.0, kd=1.0)
     args.update(kwargs)
@@ -179,10 +205,16 @@ def test_bad_values_raise_a_named_parameter_error(kwargs, name):
     assert info.value.name == name
 
 
-@pytest.mark.parametrize("kwargs, name", [
-    (dict(kp=True), "kp"), (dict(ki="1"), "ki"), (dict(kd=1j), "kd"), (dict(anti_windup=1), "anti_windup"),
-    (dict(gravity=None), "gravity"),
-])
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        (dict(kp=True), "kp"),
+        (dict(ki="1"), "ki"),
+        (dict(kd=1j), "kd"),
+        (dict(anti_windup=1), "anti_windup"),
+        (dict(gravity=None), "gravity"),
+    ],
+)
 def test_bad_types_raise_a_type_error_naming_the_argument(kwargs, name):
     args = dict(kp=1.0, ki=1.0, kd=1.0)
     args.update(kwargs)

@@ -32,7 +32,7 @@ def mass_eigen_bounds(arm):
     extremes are taken over a grid of 401 values of c (the bounds below keep a wide margin)."""
     c = np.linspace(-1.0, 1.0, 401)
     a11, a12, a22 = arm.m11 + 2 * arm.b * c, arm.m12 + arm.b * c, arm.m22
-    mean, radius = (a11 + a22) / 2, np.sqrt(((a11 - a22) / 2) ** 2 + a12 ** 2)
+    mean, radius = (a11 + a22) / 2, np.sqrt(((a11 - a22) / 2) ** 2 + a12**2)
     return float(np.min(mean - radius)), float(np.max(mean + radius))
 
 
@@ -91,9 +91,14 @@ PARITY_PLANTS = st.one_of(plants("dahl", max_cond=1e3), plants("lugre", max_cond
 
 @SETTINGS
 @given(PARITY_PLANTS, states(2), states(6), states(2), states(6))
-@example(nlhinf.Plant(), Q_D, np.zeros(6), np.zeros(2), np.zeros(6))                    # at rest at q_d
-@example(nlhinf.Plant(friction=nlhinf.LuGreFriction()), Q_D, np.array([0.1, -0.2, 0.0, 0.0, 1.0, -1.0]),
-         np.array([3.0, -3.0]), np.array([0.0, 0.0, 1.0, 1.0, 0.5, -0.5]))             # LuGre at v = 0 (the |v| kink)
+@example(nlhinf.Plant(), Q_D, np.zeros(6), np.zeros(2), np.zeros(6))  # at rest at q_d
+@example(
+    nlhinf.Plant(friction=nlhinf.LuGreFriction()),
+    Q_D,
+    np.array([0.1, -0.2, 0.0, 0.0, 1.0, -1.0]),
+    np.array([3.0, -3.0]),
+    np.array([0.0, 0.0, 1.0, 1.0, 0.5, -0.5]),
+)  # LuGre at v = 0 (the |v| kink)
 @example(nlhinf.Plant(nlhinf.TwoLinkArm(b=0.0)), Q_D, np.full(6, 3.0), np.full(2, -3.0), np.full(6, 3.0))  # no coupling
 def test_random_plants_keep_parity(plant, q_d, x, tau, w):
     x = scaled_state(plant, x)
@@ -127,8 +132,12 @@ def fastest_rate(plant, x):
     u_min = -abs(arm.g1) - abs(arm.g2)
     v_max = math.sqrt(2.0 * max(plant.stored_energy(Q_D, x) - u_min, 0.0) / lam)
     stiffness = abs(arm.g1) + 2 * abs(arm.g2) + max(fr.sigma1)
-    return (max(fr.fv) / lam + math.sqrt(stiffness / lam) + 2 * abs(arm.b) * v_max / lam
-            + max(np.array(fr.sigma1) / np.array(fr.fc)) * v_max)
+    return (
+        max(fr.fv) / lam
+        + math.sqrt(stiffness / lam)
+        + 2 * abs(arm.b) * v_max / lam
+        + max(np.array(fr.sigma1) / np.array(fr.fc)) * v_max
+    )
 
 
 @st.composite
@@ -169,9 +178,11 @@ def energy_never_grows(plant, x, dt, steps):
 
 @settings(max_examples=25, deadline=None)
 @given(rk4_cases())
-@example((nlhinf.Plant(), np.array([-0.1, -0.3, 0.0, 0.0, 4.0, 0.9])))           # hanging, Dahl springs loaded
+@example((nlhinf.Plant(), np.array([-0.1, -0.3, 0.0, 0.0, 4.0, 0.9])))  # hanging, Dahl springs loaded
 @example((nlhinf.Plant(nlhinf.TwoLinkArm(b=0.0)), np.array([3.0, -3.0, 3.0, -3.0, 3.0, -3.0])))  # no coupling
-@example((nlhinf.Plant(friction=nlhinf.DahlFriction(fv=(0.0, 0.0))), np.array([1.0, 0.5, 2.0, -2.0, 0.0, 0.0])))  # no viscous loss
+@example(
+    (nlhinf.Plant(friction=nlhinf.DahlFriction(fv=(0.0, 0.0))), np.array([1.0, 0.5, 2.0, -2.0, 0.0, 0.0]))
+)  # no viscous loss
 def test_random_plants_unforced_energy_never_grows(case):
     plant, x = case
     assert energy_never_grows(plant, x, DT, 200)
@@ -185,7 +196,7 @@ def test_the_excluded_plant_is_an_integrator_limit_not_physics():
     lo, _ = mass_eigen_bounds(plant.arm)
     c = 1.0
     a11, a12 = plant.arm.m11 + 2 * plant.arm.b * c, plant.arm.m12 + plant.arm.b * c
-    assert a11 * plant.arm.m22 - a12 ** 2 == pytest.approx(9e-4, rel=1e-9) and lo < 3e-4
+    assert a11 * plant.arm.m22 - a12**2 == pytest.approx(9e-4, rel=1e-9) and lo < 3e-4
     x = np.array([0.5, -0.5, 1.0, 1.0, 1.0, -1.0])
     assert DT * fastest_rate(plant, x) > 1.0
     assert not energy_never_grows(plant, x, DT, 200)
@@ -194,14 +205,19 @@ def test_the_excluded_plant_is_an_integrator_limit_not_physics():
 
 # ------------------------------------------------------------------------------ simulation inputs
 
+
 def _small_loop():
     plant = nlhinf.Plant()
     return plant, nlhinf.PDGravity(plant, Q_D, kp=80.0, kd=10.0)
 
 
 @settings(max_examples=20, deadline=None)
-@given(amplitude=st.floats(1e-3, 0.5), omega=st.floats(5.0, 200.0), phase=st.floats(0.0, 2 * np.pi),
-       control_every=st.integers(1, 3))
+@given(
+    amplitude=st.floats(1e-3, 0.5),
+    omega=st.floats(5.0, 200.0),
+    phase=st.floats(0.0, 2 * np.pi),
+    control_every=st.integers(1, 3),
+)
 def test_callable_disturbance_is_sampled_at_the_start_of_each_step(amplitude, omega, phase, control_every):
     # w(t) given as a callable is sampled at t_k = k·dt and held on [t_k, t_{k+1}): the run equals the
     # run with the array of w(k·dt) given explicitly, bit for bit, and not the one sampled at t_{k+1}.
@@ -228,7 +244,7 @@ def test_callable_disturbance_is_sampled_at_the_start_of_each_step(amplitude, om
 
 
 @settings(max_examples=30, deadline=None)
-@given(friction=st.sampled_from(["dahl", "lugre"]), seed=st.integers(0, 2 ** 32 - 1), data=st.data())
+@given(friction=st.sampled_from(["dahl", "lugre"]), seed=st.integers(0, 2**32 - 1), data=st.data())
 @example(friction="dahl", seed=0, data=None)
 def test_parameter_variations_coefficient_by_coefficient(friction, seed, data):
     # "+5%" multiplies every coefficient of Plant.coefficients() by exactly 1.05, "-5%" by 0.95
@@ -254,7 +270,7 @@ def test_parameter_variations_coefficient_by_coefficient(friction, seed, data):
     if fraction > 1e-3:
         ratios = {rand[k] / c[k] for k in names if c[k] != 0}
         assert len(ratios) > len(names) // 2  # each coefficient has its own factor
-        other = base.varied("random", seed=(seed + 1) % 2 ** 32, fraction=fraction).coefficients()
+        other = base.varied("random", seed=(seed + 1) % 2**32, fraction=fraction).coefficients()
         assert other != rand
     # the true plant of a variation is what it says: its core computes with the varied values
     varied = base.varied("random", seed=seed, fraction=fraction)
@@ -265,19 +281,31 @@ def test_parameter_variations_coefficient_by_coefficient(friction, seed, data):
 def test_random_variations_spread_over_the_range():
     # Over 40 seeds the factors of the paper plant fill [0.95, 1.05]: some in each outer fifth.
     c = nlhinf.Plant().coefficients()
-    ratios = np.array([[v / c[k] for k, v in nlhinf.Plant().varied("random", seed=s).coefficients().items()]
-                       for s in range(40)])
+    ratios = np.array(
+        [[v / c[k] for k, v in nlhinf.Plant().varied("random", seed=s).coefficients().items()] for s in range(40)]
+    )
     assert ratios.min() >= 0.95 and ratios.max() <= 1.05
     assert np.mean(ratios < 0.96) > 0.05 and np.mean(ratios > 1.04) > 0.05
 
 
 # ------------------------------------------------------------------------------ invalid input
 
+
 def bad_arrays(shape):
     good = np.ones(shape)
-    cases = [np.full(shape, np.nan), np.full(shape, np.inf), np.full(shape, -np.inf), np.ones(shape[0] + 1),
-             np.ones((2,) + shape), np.ones(shape, dtype=complex), np.ones(shape, dtype=bool), "abc", None,
-             [[1, 2], [3]], object()]
+    cases = [
+        np.full(shape, np.nan),
+        np.full(shape, np.inf),
+        np.full(shape, -np.inf),
+        np.ones(shape[0] + 1),
+        np.ones((2,) + shape),
+        np.ones(shape, dtype=complex),
+        np.ones(shape, dtype=bool),
+        "abc",
+        None,
+        [[1, 2], [3]],
+        object(),
+    ]
     cases += [np.where(np.arange(good.size).reshape(shape) == k, np.nan, good) for k in range(good.size)][:2]
     return cases
 
@@ -285,18 +313,31 @@ def bad_arrays(shape):
 LUGRE = nlhinf.LuGreFriction()
 
 
-@pytest.mark.parametrize("call, args, index, name", [
-    (nlhinf.Plant().arm.mass, [np.zeros(2)], 0, "q"),
-    (nlhinf.Plant().arm.gravity, [np.zeros(2)], 0, "q"),
-    (nlhinf.Plant().arm.coriolis, [np.zeros(2), np.zeros(2)], 1, "v"),
-    (nlhinf.Plant().rhs, [Q_D, np.zeros(6), np.zeros(2), np.zeros(6)], 1, "x"),
-    (nlhinf.Plant().rhs, [Q_D, np.zeros(6), np.zeros(2), np.zeros(6)], 3, "w"),
-    (nlhinf.Plant().step, [Q_D, np.zeros(6), np.zeros(2), np.zeros(6), 1e-3], 2, "tau"),
-    (nlhinf.Plant().friction.evaluate, [np.zeros(2), np.zeros(2), np.zeros(2)], 2, "w2"),
-    (LUGRE.evaluate, [np.zeros(2), np.zeros(2), np.zeros(2)], 1, "s"),
-    (LUGRE.advance, [np.zeros(2), np.zeros(2), np.zeros(2), 1e-3, np.zeros(2)], 4, "z"),
-], ids=["mass", "gravity", "coriolis", "rhs-x", "rhs-w", "step-tau", "dahl-evaluate", "lugre-evaluate",
-        "lugre-advance"])
+@pytest.mark.parametrize(
+    "call, args, index, name",
+    [
+        (nlhinf.Plant().arm.mass, [np.zeros(2)], 0, "q"),
+        (nlhinf.Plant().arm.gravity, [np.zeros(2)], 0, "q"),
+        (nlhinf.Plant().arm.coriolis, [np.zeros(2), np.zeros(2)], 1, "v"),
+        (nlhinf.Plant().rhs, [Q_D, np.zeros(6), np.zeros(2), np.zeros(6)], 1, "x"),
+        (nlhinf.Plant().rhs, [Q_D, np.zeros(6), np.zeros(2), np.zeros(6)], 3, "w"),
+        (nlhinf.Plant().step, [Q_D, np.zeros(6), np.zeros(2), np.zeros(6), 1e-3], 2, "tau"),
+        (nlhinf.Plant().friction.evaluate, [np.zeros(2), np.zeros(2), np.zeros(2)], 2, "w2"),
+        (LUGRE.evaluate, [np.zeros(2), np.zeros(2), np.zeros(2)], 1, "s"),
+        (LUGRE.advance, [np.zeros(2), np.zeros(2), np.zeros(2), 1e-3, np.zeros(2)], 4, "z"),
+    ],
+    ids=[
+        "mass",
+        "gravity",
+        "coriolis",
+        "rhs-x",
+        "rhs-w",
+        "step-tau",
+        "dahl-evaluate",
+        "lugre-evaluate",
+        "lugre-advance",
+    ],
+)
 def test_bindings_reject_bad_arrays_cleanly(call, args, index, name):
     for bad in bad_arrays(np.shape(args[index])):
         values = list(args)
@@ -308,8 +349,8 @@ def test_bindings_reject_bad_arrays_cleanly(call, args, index, name):
 
 def test_bindings_accept_integer_fortran_and_strided_arrays():
     plant = nlhinf.Plant()
-    x = np.arange(12, dtype=float)[::2] * 0.1          # non-contiguous view
-    q_d = np.array([0, 0], dtype=np.int64)              # integers are converted
+    x = np.arange(12, dtype=float)[::2] * 0.1  # non-contiguous view
+    q_d = np.array([0, 0], dtype=np.int64)  # integers are converted
     expected = plant.rhs(np.zeros(2), np.ascontiguousarray(x), np.zeros(2), np.zeros(6))
     assert np.array_equal(plant.rhs(q_d, x, np.zeros(2, dtype=np.int32), np.zeros(6)), expected)
     P = np.asfortranarray(spd_matrix(5))
@@ -327,8 +368,8 @@ def scalar_rule(name, value):
     if name == "gamma":
         return 1e-150 <= value <= 1e150  # γ² and γ⁻² representable
     if name == "rho":
-        return value <= 1e100           # ρ² representable
-    return True                          # dt: any finite positive step
+        return value <= 1e100  # ρ² representable
+    return True  # dt: any finite positive step
 
 
 def with_corners(test):
@@ -359,6 +400,7 @@ def test_scalars_are_checked_by_their_rule(name, value):
                 nlhinf.simulate(plant, pd, horizon=value, dt=value)  # one step
             except nlhinf.DivergenceError:
                 pass  # a valid but absurd step (1e308 s) may diverge: that is reported, not a crash
+
     if accepted:
         make()
     else:
@@ -368,10 +410,14 @@ def test_scalars_are_checked_by_their_rule(name, value):
 
 FRICTION_RULES = {
     # (model, coefficient): rule for entry 0 given the defaults of the other entries
-    ("dahl", "fv"): lambda v: v >= 0, ("dahl", "sigma1"): lambda v: v > 0, ("dahl", "fc"): lambda v: v > 0,
-    ("lugre", "sigma0"): lambda v: v > 0, ("lugre", "sigma1"): lambda v: v >= 0, ("lugre", "sigma2"): lambda v: v >= 0,
-    ("lugre", "fc"): lambda v: 0 < v <= 6.0,   # FC ≤ FS (the default FS[0] = 6)
-    ("lugre", "fs"): lambda v: v >= 5.0,       # FS ≥ FC (the default FC[0] = 5)
+    ("dahl", "fv"): lambda v: v >= 0,
+    ("dahl", "sigma1"): lambda v: v > 0,
+    ("dahl", "fc"): lambda v: v > 0,
+    ("lugre", "sigma0"): lambda v: v > 0,
+    ("lugre", "sigma1"): lambda v: v >= 0,
+    ("lugre", "sigma2"): lambda v: v >= 0,
+    ("lugre", "fc"): lambda v: 0 < v <= 6.0,  # FC ≤ FS (the default FS[0] = 6)
+    ("lugre", "fs"): lambda v: v >= 5.0,  # FS ≥ FC (the default FC[0] = 5)
     ("lugre", "vs"): lambda v: v > 0,
 }
 
@@ -401,8 +447,12 @@ def test_asymmetric_or_wrong_shape_matrices_are_refused():
     A = np.eye(6)
     A[0, 1] = 1.0
     plant = nlhinf.Plant()
-    for P, Z, word in ((A, np.eye(6), "P"), (np.eye(6), A, "Z"), (np.eye(5), np.eye(6), "P"),
-                       (np.eye(6), np.ones((6, 7)), "Z")):
+    for P, Z, word in (
+        (A, np.eye(6), "P"),
+        (np.eye(6), A, "Z"),
+        (np.eye(5), np.eye(6), "P"),
+        (np.eye(6), np.ones((6, 7)), "Z"),
+    ):
         with pytest.raises(ValueError, match=word):
             nlhinf.HinfRegulator.from_matrices(plant, Q_D, P, Z, 10.0)
     # the C++ constructor checks too (for callers that bypass the Python layer)
@@ -439,15 +489,28 @@ def test_divergence_stops_and_reports():
     with pytest.raises(nlhinf.DivergenceError) as info:
         nlhinf.simulate(plant, reg, horizon=20.0, q0=(0.15, 0.3), state_bound=10.0)
     err = info.value
-    assert 0 < err.time < 20 and err.component in {"e1", "e2", "v1", "v2", "F1", "F2", "xi_e1", "xi_e2",
-                                                   "xi_v1", "xi_v2", "xi_F1", "xi_F2"}
+    assert 0 < err.time < 20 and err.component in {
+        "e1",
+        "e2",
+        "v1",
+        "v2",
+        "F1",
+        "F2",
+        "xi_e1",
+        "xi_e2",
+        "xi_v1",
+        "xi_v2",
+        "xi_F1",
+        "xi_F2",
+    }
     assert np.all(np.isfinite(err.last_state)) and np.max(np.abs(err.last_state)) <= 10.0
     assert f"t = {err.time:g}" in str(err) and err.component in str(err)
 
 
 def test_concurrent_simulations_match_serial():
-    reg = nlhinf.HinfRegulator.from_matrices(nlhinf.Plant(), Q_D, spd_matrix(11, scale=3.0),
-                                             spd_matrix(12, scale=2.0), 50.0)
+    reg = nlhinf.HinfRegulator.from_matrices(
+        nlhinf.Plant(), Q_D, spd_matrix(11, scale=3.0), spd_matrix(12, scale=2.0), 50.0
+    )
     plants_ = [nlhinf.Plant().varied("random", seed=s) for s in range(8)]
     serial = [nlhinf.simulate(p, reg, horizon=2.0).x for p in plants_]
     barrier = threading.Barrier(4)
@@ -457,8 +520,9 @@ def test_concurrent_simulations_match_serial():
         return nlhinf.simulate(p, reg, horizon=2.0).x
 
     with ThreadPoolExecutor(max_workers=4) as pool:
-        threaded = list(pool.map(run, plants_[:4])) + list(pool.map(lambda p: nlhinf.simulate(p, reg, horizon=2.0).x,
-                                                                     plants_[4:]))
+        threaded = list(pool.map(run, plants_[:4])) + list(
+            pool.map(lambda p: nlhinf.simulate(p, reg, horizon=2.0).x, plants_[4:])
+        )
     for a, b in zip(serial, threaded):
         assert np.array_equal(a, b)
     assert np.array_equal(reg.state, np.zeros(6)), "simulate must not touch the caller's regulator"
@@ -475,8 +539,9 @@ any_array = hnp.arrays(
 
 
 def _is_valid(a, shape):
-    return (a.shape == shape and a.dtype.kind in "fiu"
-            and bool(np.all(np.isfinite(a.astype(np.float64, casting="unsafe")))))
+    return (
+        a.shape == shape and a.dtype.kind in "fiu" and bool(np.all(np.isfinite(a.astype(np.float64, casting="unsafe"))))
+    )
 
 
 @settings(max_examples=150, deadline=None)
@@ -486,9 +551,14 @@ def test_random_arrays_never_crash_the_core(a, fortran):
     plant = nlhinf.Plant()
     reg = nlhinf.HinfRegulator.from_matrices(plant, Q_D, np.eye(6), np.eye(6), 10.0)
     pd = nlhinf.PDGravity(plant, Q_D, kp=10.0, kd=1.0)
-    for call, shape in ((lambda: plant.arm.mass(a), (2,)), (lambda: plant.rhs(Q_D, a, np.zeros(2), np.zeros(6)), (6,)),
-                        (lambda: reg.step(a, 1e-3), (2,)), (lambda: reg.rhs(a, Q_D), (6,)),
-                        (lambda: pd.step(a, 1e-3), (2,)), (lambda: LUGRE.advance(a, a, a, 1e-3, a), (2,))):
+    for call, shape in (
+        (lambda: plant.arm.mass(a), (2,)),
+        (lambda: plant.rhs(Q_D, a, np.zeros(2), np.zeros(6)), (6,)),
+        (lambda: reg.step(a, 1e-3), (2,)),
+        (lambda: reg.rhs(a, Q_D), (6,)),
+        (lambda: pd.step(a, 1e-3), (2,)),
+        (lambda: LUGRE.advance(a, a, a, 1e-3, a), (2,)),
+    ):
         try:
             out = call()
         except (ValueError, TypeError):
@@ -504,8 +574,10 @@ def test_random_arrays_never_crash_the_core(a, fortran):
 
 
 @settings(max_examples=60, deadline=None)
-@given(st.one_of(st.floats(), st.integers(-10**6, 10**6), st.none(), st.text(max_size=3)),
-       st.sampled_from(["horizon", "dt", "state_bound"]))
+@given(
+    st.one_of(st.floats(), st.integers(-(10**6), 10**6), st.none(), st.text(max_size=3)),
+    st.sampled_from(["horizon", "dt", "state_bound"]),
+)
 def test_random_scalars_to_simulate_are_clean(value, name):
     reg = nlhinf.HinfRegulator.from_matrices(nlhinf.Plant(), Q_D, np.eye(6), np.eye(6), 10.0)
     kwargs = {"horizon": 0.01, "dt": 1e-3, "state_bound": 1e6}

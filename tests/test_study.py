@@ -30,6 +30,7 @@ from nlhinf.design.riccati import solve_observer_are, solve_state_feedback_are  
 from nlhinf.study.paper import run_case  # noqa: E402
 from nlhinf.study.scenario import ScenarioError, load_scenario, paper_case, scenario_to_toml  # noqa: E402
 
+
 def need_slycot(what: str):
     """slycot, or skip the calling test (only it) with the reason. A missing or broken install
     (any ImportError) skips; pytest.importorskip would let a broken one fail on pytest >= 8.2."""
@@ -45,14 +46,26 @@ RHO, GAMMA, EPS = 1.45, 350.0, 0.8
 DATA = Path(__file__).resolve().parent / "data"
 
 # The values the paper prints (shared/paper/printed-values.md), written out here.
-PRINTED_P = np.array([
-    [6.129, 0.0, 0.0, 0.743, 0.0, 0.0], [0.0, 9.93, 2.977, 0.0, 1.952, 0.758],
-    [0.0, 2.977, 1.466, 0.0, 0.795, 0.352], [0.743, 0.0, 0.0, 0.182, 0.0, 0.0],
-    [0.0, 1.952, 0.795, 0.0, 0.495, 0.203], [0.0, 0.758, 0.352, 0.0, 0.203, 0.088]])
-PRINTED_Z = np.array([
-    [40.55, 0.0, 0.0, 139.69, 0.0, 0.0], [0.0, 890.83, 234.12, 0.0, 313.53, 92.61],
-    [0.0, 234.12, 152.61, 0.0, 51.22, 95.02], [139.69, 0.0, 0.0, 504.28, 0.0, 0.0],
-    [0.0, 313.53, 51.22, 0.0, 132.20, -13.57], [0.0, 92.61, 95.02, 0.0, -13.57, 117.59]])
+PRINTED_P = np.array(
+    [
+        [6.129, 0.0, 0.0, 0.743, 0.0, 0.0],
+        [0.0, 9.93, 2.977, 0.0, 1.952, 0.758],
+        [0.0, 2.977, 1.466, 0.0, 0.795, 0.352],
+        [0.743, 0.0, 0.0, 0.182, 0.0, 0.0],
+        [0.0, 1.952, 0.795, 0.0, 0.495, 0.203],
+        [0.0, 0.758, 0.352, 0.0, 0.203, 0.088],
+    ]
+)
+PRINTED_Z = np.array(
+    [
+        [40.55, 0.0, 0.0, 139.69, 0.0, 0.0],
+        [0.0, 890.83, 234.12, 0.0, 313.53, 92.61],
+        [0.0, 234.12, 152.61, 0.0, 51.22, 95.02],
+        [139.69, 0.0, 0.0, 504.28, 0.0, 0.0],
+        [0.0, 313.53, 51.22, 0.0, 132.20, -13.57],
+        [0.0, 92.61, 95.02, 0.0, -13.57, 117.59],
+    ]
+)
 
 
 @pytest.fixture(scope="module")
@@ -79,8 +92,8 @@ def png_pixels(path):
     assert data[:8] == b"\x89PNG\r\n\x1a\n", "not a PNG signature"
     pos, idat, header = 8, b"", None
     while pos < len(data):
-        length, kind = struct.unpack(">I4s", data[pos:pos + 8])
-        body = data[pos + 8:pos + 8 + length]
+        length, kind = struct.unpack(">I4s", data[pos : pos + 8])
+        body = data[pos + 8 : pos + 8 + length]
         if kind == b"IHDR":
             header = struct.unpack(">IIBBBBB", body)
         elif kind == b"IDAT":
@@ -93,7 +106,7 @@ def png_pixels(path):
     stride = width * channels
     rows, prev = [], bytearray(stride)
     for r in range(height):
-        ftype, line = raw[r * (stride + 1)], bytearray(raw[r * (stride + 1) + 1:(r + 1) * (stride + 1)])
+        ftype, line = raw[r * (stride + 1)], bytearray(raw[r * (stride + 1) + 1 : (r + 1) * (stride + 1)])
         for i in range(stride):
             a = line[i - channels] if i >= channels else 0
             b, c = prev[i], prev[i - channels] if i >= channels else 0
@@ -132,6 +145,7 @@ def assert_same_spectrum(actual, expected, atol):
 
 # --------------------------------------------------------------------------- the CLI's files
 
+
 def test_reproduce_writes_every_file(reproduced):
     for name in ("figure1.png", "case1.npz", "case2.npz", "case1.csv", "case2.csv", "summary.json", "report.md"):
         assert (reproduced / name).stat().st_size > 0, name
@@ -154,9 +168,12 @@ def test_figure_is_a_real_plot(reproduced):
 def _close(a, b, path):
     """a equals b: same keys in the same order, same strings/None/bools/ints, floats within
     1e-12 relative (1e-15 absolute near zero)."""
-    assert type(a) is type(b) or (isinstance(a, (int, float)) and isinstance(b, (int, float))
-                                  and not isinstance(a, bool) and not isinstance(b, bool)), \
-        f"{path}: {type(a).__name__} vs {type(b).__name__}"
+    assert type(a) is type(b) or (
+        isinstance(a, (int, float))
+        and isinstance(b, (int, float))
+        and not isinstance(a, bool)
+        and not isinstance(b, bool)
+    ), f"{path}: {type(a).__name__} vs {type(b).__name__}"
     if isinstance(a, dict):
         assert list(a) == list(b), f"{path}: keys {list(a)} vs {list(b)}"
         for k in a:
@@ -194,7 +211,7 @@ def test_summary_agrees_with_trajectories(reproduced, summary):
         # u = τ − G(q_d) of the controller's nominal arm (the oracle's gravity), also in case 2,
         # whose true plant is varied; no torque limit, so τ is what the controller returned.
         np.testing.assert_allclose(u, tau - ref.gravity(arm, Q_D), rtol=0, atol=1e-13)
-        np.testing.assert_allclose(tau[0], ref.gravity(arm, Q_D), rtol=1e-14)   # ξ(0) = 0 ⇒ u(0) = 0
+        np.testing.assert_allclose(tau[0], ref.gravity(arm, Q_D), rtol=1e-14)  # ξ(0) = 0 ⇒ u(0) = 0
         # Overshoot and settling computed here: the largest excursion past q_d in % of the step.
         step = q_d - np.zeros(2)
         expected_over = 100 * np.maximum(0.0, ((q - q_d) * np.sign(step)).max(axis=0)) / np.abs(step)
@@ -202,11 +219,39 @@ def test_summary_agrees_with_trajectories(reproduced, summary):
         outside_at_end = np.abs(q[-1] - q_d) > 0.02 * np.abs(step)
         assert [s is None for s in case["settling_time_2pct"]] == outside_at_end.tolist()
         csv = np.genfromtxt(reproduced / f"case{k}.csv", delimiter=",", names=True)
-        assert csv.dtype.names == ("t", "q1", "q2", "v1", "v2", "Fd1", "Fd2", "u1", "u2", "tau1", "tau2",
-                                   "xi_e1", "xi_e2", "xi_v1", "xi_v2", "xi_F1", "xi_F2",
-                                   "w0_1", "w0_2", "w1_1", "w1_2", "w2_1", "w2_2")
-        for col, arr in (("q1", q[:, 0]), ("tau2", tau[:, 1]), ("Fd1", data["s"][:, 0]), ("u2", u[:, 1]),
-                         ("xi_F2", data["controller_state"][:, 5]), ("t", data["t"])):
+        assert csv.dtype.names == (
+            "t",
+            "q1",
+            "q2",
+            "v1",
+            "v2",
+            "Fd1",
+            "Fd2",
+            "u1",
+            "u2",
+            "tau1",
+            "tau2",
+            "xi_e1",
+            "xi_e2",
+            "xi_v1",
+            "xi_v2",
+            "xi_F1",
+            "xi_F2",
+            "w0_1",
+            "w0_2",
+            "w1_1",
+            "w1_2",
+            "w2_1",
+            "w2_2",
+        )
+        for col, arr in (
+            ("q1", q[:, 0]),
+            ("tau2", tau[:, 1]),
+            ("Fd1", data["s"][:, 0]),
+            ("u2", u[:, 1]),
+            ("xi_F2", data["controller_state"][:, 5]),
+            ("t", data["t"]),
+        ):
             np.testing.assert_allclose(csv[col], arr, rtol=1e-12, atol=1e-300)
         assert data["t"][-1] == pytest.approx(20.0) and len(data["t"]) == 20001
         assert case["horizon"] == 20.0 and case["dt"] == 1e-3
@@ -242,8 +287,10 @@ def test_summary_eigenvalues_are_those_of_the_loop_rebuilt_here(summary, design)
     d = summary["design"]
     P, Z = np.array(d["P"]), np.array(d["Z"])
     m = nlhinf.linearize(nlhinf.Problem.paper())
-    for key, literal in (("closed_loop_eigenvalues_synthesis_model", False),
-                         ("closed_loop_eigenvalues_true_plant", True)):
+    for key, literal in (
+        ("closed_loop_eigenvalues_synthesis_model", False),
+        ("closed_loop_eigenvalues_true_plant", True),
+    ):
         reported = np.array([complex(re, im) for re, im in d[key]])
         A_cl, _, _ = loop_written_out(m, P, Z, d["gamma"], literal=literal)
         assert_same_spectrum(reported, np.linalg.eigvals(A_cl), atol=1e-9 * np.linalg.norm(A_cl, 2))
@@ -281,7 +328,7 @@ def test_summary_hinf_norms_match_ab13dd(summary):
 def test_summary_gamma_star_vs_v_bar_is_where_c1_c2_switch(summary):
     rows = summary["gamma_star_vs_v_bar"]
     assert [r["v_bar"] for r in rows] == [0.0, 0.01, 0.05, 0.2, 1.0]
-    assert rows[0]["gamma_star"] is None                       # v̄ = 0: infeasible (formulation §4)
+    assert rows[0]["gamma_star"] is None  # v̄ = 0: infeasible (formulation §4)
     for r in rows[1:]:
         m = nlhinf.linearize(replace(nlhinf.Problem.paper(), v_bar=r["v_bar"]))
 
@@ -299,8 +346,8 @@ def test_report_says_what_does_not_reproduce(reproduced, summary):
     assert "F − σ1 e" in text and "not** the L2 gain" in text
     assert f"{summary['gamma_star']:.6g}" in text
     pc = summary["paper_comparison"]
-    assert pc["min_residual_13"] > 1e-3                        # printed P is not a solution
-    assert pc["printed_min_eig_P"] == pytest.approx(9.1e-4, rel=0.01)   # printed-values.md
+    assert pc["min_residual_13"] > 1e-3  # printed P is not a solution
+    assert pc["printed_min_eig_P"] == pytest.approx(9.1e-4, rel=0.01)  # printed-values.md
     assert pc["printed_min_eig_Z"] == pytest.approx(1.57, rel=0.01)
     # Each residual of the printed matrices, recomputed here in that state order and sign.
     m = nlhinf.linearize(nlhinf.Problem.paper())
@@ -325,13 +372,21 @@ def test_report_says_what_does_not_reproduce(reproduced, summary):
 
 # ------------------------------------------------------------------ independent integration
 
+
 def continuous_reference(design, t_end, plant=None):
     """The oracle's closed loop (continuous-time u, no hold) integrated by solve_ivp, tightly."""
     plant = design.plant if plant is None else plant
     X0 = np.concatenate([-Q_D, np.zeros(4), np.zeros(6)])
     w = np.zeros(6)
-    sol = solve_ivp(lambda t, X: ref.closed_loop_rhs(plant, design.plant, Q_D, design.P, design.Z, design.gamma, X, w),
-                    (0.0, t_end), X0, method="DOP853", rtol=1e-11, atol=1e-12, dense_output=True)
+    sol = solve_ivp(
+        lambda t, X: ref.closed_loop_rhs(plant, design.plant, Q_D, design.P, design.Z, design.gamma, X, w),
+        (0.0, t_end),
+        X0,
+        method="DOP853",
+        rtol=1e-11,
+        atol=1e-12,
+        dense_output=True,
+    )
     assert sol.success
     return sol
 
@@ -382,6 +437,7 @@ def test_metrics_on_known_signals():
 
 # ------------------------------------------------------------------------------ scenarios, CLI
 
+
 def test_scenario_round_trip_and_simulate_cli(tmp_path):
     path = tmp_path / "case2.toml"
     path.write_text(scenario_to_toml(paper_case(2)).replace("horizon = 20.0", "horizon = 2.0"))
@@ -403,12 +459,30 @@ def test_scenario_round_trip_and_simulate_cli(tmp_path):
 
 
 def test_lugre_pd_gravity_scenario_round_trip_and_run(tmp_path):
-    text = "\n".join([
-        "[friction]", 'model = "lugre"', "sigma0 = [50.0, 80.0]", "sigma1 = [2.0, 3.0]", "sigma2 = [0.5, 0.7]",
-        "fc = [2.0, 1.0]", "fs = [3.0, 1.6]", "vs = [0.04, 0.1]",
-        "[controller]", 'type = "pd_gravity"', "kp = [40.0, 20.0]", "kd = 8.0",
-        "[initial]", "s = [0.001, -0.002]",
-        "[simulation]", "horizon = 0.5", "dt = 0.001"]) + "\n"
+    text = (
+        "\n".join(
+            [
+                "[friction]",
+                'model = "lugre"',
+                "sigma0 = [50.0, 80.0]",
+                "sigma1 = [2.0, 3.0]",
+                "sigma2 = [0.5, 0.7]",
+                "fc = [2.0, 1.0]",
+                "fs = [3.0, 1.6]",
+                "vs = [0.04, 0.1]",
+                "[controller]",
+                'type = "pd_gravity"',
+                "kp = [40.0, 20.0]",
+                "kd = 8.0",
+                "[initial]",
+                "s = [0.001, -0.002]",
+                "[simulation]",
+                "horizon = 0.5",
+                "dt = 0.001",
+            ]
+        )
+        + "\n"
+    )
     path = tmp_path / "lugre.toml"
     path.write_text(text)
     s = load_scenario(path)
@@ -426,36 +500,40 @@ def test_lugre_pd_gravity_scenario_round_trip_and_run(tmp_path):
     G = ref.gravity(s.plant.arm, Q_D)
     np.testing.assert_allclose(r.u, r.tau - G, rtol=0, atol=1e-12)
     y0 = np.zeros(2)
-    np.testing.assert_allclose(r.tau[0], ref.gravity(s.plant.arm, y0) + np.array([40.0, 20.0]) * (Q_D - y0),
-                               rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(
+        r.tau[0], ref.gravity(s.plant.arm, y0) + np.array([40.0, 20.0]) * (Q_D - y0), rtol=1e-12, atol=1e-15
+    )
     assert case.summary["energy_ratio"] is None and case.summary["final_F_hat"] is None
 
 
-@pytest.mark.parametrize("text, words", [
-    ("[robot]\nm13 = 1.0\n", "[robot] 'm13': unknown key"),
-    ("[design]\ngamma = -3\n", "[design] gamma: must be > 0"),
-    ("[design]\neps = \"big\"\n", "[design] eps: expected a number"),
-    ("[design]\nv_bar = -0.1\n", "[design] v_bar: must be >= 0"),
-    ("[friction]\nfc = [1.0, 0.0]\n", "[friction] fc: every entry must be > 0"),
-    ("[friction]\nmodel = \"stick\"\n", "[friction] model: expected one of 'dahl', 'lugre'"),
-    ("[friction]\nmodel = \"lugre\"\nfv = [1.0, 1.0]\n", "[friction] fv: not a parameter of the lugre model"),
-    ("[friction]\nmodel = \"lugre\"\nfs = [1.0, 1.0]\n", "[friction] fs: every entry must be >= fc"),
-    ("[friction]\nmodel = \"lugre\"\n[initial]\nFd = [0.0, 0.0]\n", "[initial] Fd: the Dahl state"),
-    ("[initial]\ns = [0.0, 0.0]\nFd = [0.0, 0.0]\n", "[initial] Fd: give the friction state once"),
-    ("[initial]\nxi = [0.0]\n", "[initial] xi: expected a list of 6 numbers"),
-    ("[controller]\ntype = \"pd_gravity\"\nkp = 10.0\n", "[controller] kd: required for type = \"pd_gravity\""),
-    ("[controller]\nkp = 10.0\n", "[controller] kp: only for type = \"pd_gravity\""),
-    ("[controller]\ntype = \"pd_gravity\"\nkp = -1.0\nkd = 1.0\n", "[controller] kp: every entry must be >= 0"),
-    ("[target]\nq_d = [0.1]\n", "[target] q_d: expected a list of 2"),
-    ("[robot]\ntorque_limit = -1.0\n", "[robot] torque_limit: every entry must be > 0"),
-    ("[simulation]\ncontrol_every = 0\n", "[simulation] control_every: must be an integer in [1,"),
-    ("[simulation]\ndt = 0.003\n", "[simulation] horizon: must be a whole multiple"),
-    ("[variation]\nkind = \"+7%\"\n", "[variation] kind: expected one of"),
-    ("[variation]\nfraction = 1.5\n", "[variation] fraction: must be in [0, 1)"),
-    ("[wind]\nspeed = 3\n", "['wind']: unknown table"),
-    ("[robot]\nm11 = 0.1\n", "M(q) must be positive definite"),
-    ("not toml at all [", "not valid TOML"),
-])
+@pytest.mark.parametrize(
+    "text, words",
+    [
+        ("[robot]\nm13 = 1.0\n", "[robot] 'm13': unknown key"),
+        ("[design]\ngamma = -3\n", "[design] gamma: must be > 0"),
+        ('[design]\neps = "big"\n', "[design] eps: expected a number"),
+        ("[design]\nv_bar = -0.1\n", "[design] v_bar: must be >= 0"),
+        ("[friction]\nfc = [1.0, 0.0]\n", "[friction] fc: every entry must be > 0"),
+        ('[friction]\nmodel = "stick"\n', "[friction] model: expected one of 'dahl', 'lugre'"),
+        ('[friction]\nmodel = "lugre"\nfv = [1.0, 1.0]\n', "[friction] fv: not a parameter of the lugre model"),
+        ('[friction]\nmodel = "lugre"\nfs = [1.0, 1.0]\n', "[friction] fs: every entry must be >= fc"),
+        ('[friction]\nmodel = "lugre"\n[initial]\nFd = [0.0, 0.0]\n', "[initial] Fd: the Dahl state"),
+        ("[initial]\ns = [0.0, 0.0]\nFd = [0.0, 0.0]\n", "[initial] Fd: give the friction state once"),
+        ("[initial]\nxi = [0.0]\n", "[initial] xi: expected a list of 6 numbers"),
+        ('[controller]\ntype = "pd_gravity"\nkp = 10.0\n', '[controller] kd: required for type = "pd_gravity"'),
+        ("[controller]\nkp = 10.0\n", '[controller] kp: only for type = "pd_gravity"'),
+        ('[controller]\ntype = "pd_gravity"\nkp = -1.0\nkd = 1.0\n', "[controller] kp: every entry must be >= 0"),
+        ("[target]\nq_d = [0.1]\n", "[target] q_d: expected a list of 2"),
+        ("[robot]\ntorque_limit = -1.0\n", "[robot] torque_limit: every entry must be > 0"),
+        ("[simulation]\ncontrol_every = 0\n", "[simulation] control_every: must be an integer in [1,"),
+        ("[simulation]\ndt = 0.003\n", "[simulation] horizon: must be a whole multiple"),
+        ('[variation]\nkind = "+7%"\n', "[variation] kind: expected one of"),
+        ("[variation]\nfraction = 1.5\n", "[variation] fraction: must be in [0, 1)"),
+        ("[wind]\nspeed = 3\n", "['wind']: unknown table"),
+        ("[robot]\nm11 = 0.1\n", "M(q) must be positive definite"),
+        ("not toml at all [", "not valid TOML"),
+    ],
+)
 def test_bad_scenario_names_the_key_and_writes_nothing(tmp_path, capsys, text, words):
     path = tmp_path / "bad.toml"
     path.write_text(text)
@@ -495,8 +573,28 @@ def test_synthesize_cli_json_and_infeasible_gamma(tmp_path, capsys, design):
     assert main(["synthesize", "--format", "txt", "--no-gamma-star", "--out", str(txt)]) == 0
     np.testing.assert_array_equal(np.loadtxt(txt), np.vstack([design.P, design.Z]))
     # Another setting by flags is the API's design of that problem.
-    assert main(["synthesize", "--gamma", "120", "--rho", "2", "--eps", "0.1", "--v-bar", "0.2",
-                 "--q-d", "0.3", "-0.2", "--no-gamma-star", "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "synthesize",
+                "--gamma",
+                "120",
+                "--rho",
+                "2",
+                "--eps",
+                "0.1",
+                "--v-bar",
+                "0.2",
+                "--q-d",
+                "0.3",
+                "-0.2",
+                "--no-gamma-star",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     other = nlhinf.synthesize(nlhinf.Problem(nlhinf.Plant(), (0.3, -0.2), rho=2.0, eps=0.1, v_bar=0.2), 120.0)
     d = json.loads(out.read_text())
     np.testing.assert_array_equal(np.array(d["P"]), other.P)

@@ -27,13 +27,25 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from oracle import reference as ref  # noqa: E402  (the numpy oracle, independent of nlhinf)
 
 import nlhinf  # noqa: E402
-from nlhinf import (GammaRangeError, GammaTooSmallError, InfeasibleProblemError,  # noqa: E402
-                    LuGreFriction, ParameterError, Plant, Problem, TwoLinkArm, gamma_iteration, linearize,
-                    residuals_of, synthesize)
+from nlhinf import (
+    GammaRangeError,
+    GammaTooSmallError,
+    InfeasibleProblemError,  # noqa: E402
+    LuGreFriction,
+    ParameterError,
+    Plant,
+    Problem,
+    TwoLinkArm,
+    gamma_iteration,
+    linearize,
+    residuals_of,
+    synthesize,
+)
 from nlhinf.analysis import l2gain  # noqa: E402
 from nlhinf.design import hinf  # noqa: E402
 from nlhinf.design.diagnosis import check_stabilizability_detectability  # noqa: E402
 from nlhinf.design.riccati import solve_observer_are, solve_state_feedback_are  # noqa: E402
+
 
 def need_slycot(what: str):
     """slycot, or skip the calling test (only it) with the reason. A missing or broken install
@@ -47,11 +59,14 @@ def need_slycot(what: str):
 
 PAPER = Plant()
 QD = np.array(nlhinf.PAPER_Q_DESIRED)
-RHO, GAMMA, EPS, V_BAR = 1.45, 350.0, 0.8, 0.05          # the paper's study (v̄: formulation §5)
+RHO, GAMMA, EPS, V_BAR = 1.45, 350.0, 0.8, 0.05  # the paper's study (v̄: formulation §5)
 OTHER = Plant(arm=TwoLinkArm(m11=3.0, m12=0.5, m22=1.0, b=0.4, g1=10.0, g2=3.0))
-LUGRE = Plant(friction=LuGreFriction())                    # σ0 = 1e5, σ1 = 316, σ2 = (1, 1.2), ...
-LUGRE_SOFT = Plant(friction=LuGreFriction(sigma0=(50.0, 80.0), sigma1=(2.0, 3.0), sigma2=(0.5, 0.7),
-                                          fc=(2.0, 1.0), fs=(3.0, 1.6), vs=(0.04, 0.1)))
+LUGRE = Plant(friction=LuGreFriction())  # σ0 = 1e5, σ1 = 316, σ2 = (1, 1.2), ...
+LUGRE_SOFT = Plant(
+    friction=LuGreFriction(
+        sigma0=(50.0, 80.0), sigma1=(2.0, 3.0), sigma2=(0.5, 0.7), fc=(2.0, 1.0), fs=(3.0, 1.6), vs=(0.04, 0.1)
+    )
+)
 
 
 def problem(plant=PAPER, q_d=QD, rho=RHO, eps=EPS, v_bar=V_BAR) -> Problem:
@@ -74,10 +89,12 @@ def designs(paper_design):
     optimum, one on another arm, and one on the stiff LuGre plant."""
     eps0 = gamma_iteration(problem(eps=0.0), rtol=1e-6)
     lugre = gamma_iteration(problem(LUGRE))
-    return {"paper": paper_design,
-            "eps0-near-gamma*": eps0.design(eps0.gamma_star * 1.05),
-            "other-arm": synthesize(problem(OTHER, q_d=(-1.2, 2.0), rho=3.0, eps=0.1), 100.0),   # γ* ≈ 63
-            "lugre": lugre.design(2.0 * lugre.gamma_star)}
+    return {
+        "paper": paper_design,
+        "eps0-near-gamma*": eps0.design(eps0.gamma_star * 1.05),
+        "other-arm": synthesize(problem(OTHER, q_d=(-1.2, 2.0), rho=3.0, eps=0.1), 100.0),  # γ* ≈ 63
+        "lugre": lugre.design(2.0 * lugre.gamma_star),
+    }
 
 
 DESIGN_IDS = ["paper", "eps0-near-gamma*", "other-arm", "lugre"]
@@ -109,6 +126,7 @@ def jacobian(f, x0, h):
 
 
 # ------------------------------------------------------------------- independent H∞ norms
+
 
 def hinf_norm_bb(A, B, C, rtol=1e-9):
     """‖C (sI − A)⁻¹ B‖∞ of a stable system by the Boyd–Balakrishnan bisection (bounded real
@@ -143,8 +161,9 @@ def hinf_norm_ab13dd(A, B, C):
     """‖C (sI − A)⁻¹ B‖∞ by SLICOT ab13dd (tolerance 1e-10)."""
     slycot = need_slycot("SLICOT's ab13dd")
     n, m, p = A.shape[0], B.shape[1], C.shape[0]
-    return slycot.ab13dd("C", "I", "S", "Z", n, m, p, np.array(A), np.eye(n), np.array(B), np.array(C),
-                         np.zeros((p, m)))[0]
+    return slycot.ab13dd(
+        "C", "I", "S", "Z", n, m, p, np.array(A), np.eye(n), np.array(B), np.array(C), np.zeros((p, m))
+    )[0]
 
 
 def loop_written_out(m, P, Z, gamma, literal=False):
@@ -156,14 +175,14 @@ def loop_written_out(m, P, Z, gamma, literal=False):
     B2, C1, C2, D12, D21 = m.B2, m.C1, m.C2, m.D12, m.D21
     L = Z @ C2.T
     K = -B2.T @ P
-    A_cl = np.block([[A, B2 @ K],
-                     [L @ C2, A + (B1 @ B1.T / gamma**2) @ P + B2 @ K - L @ C2]])
+    A_cl = np.block([[A, B2 @ K], [L @ C2, A + (B1 @ B1.T / gamma**2) @ P + B2 @ K - L @ C2]])
     B_cl = np.vstack([B1, L @ D21])
     C_cl = np.hstack([C1, D12 @ K])
     return A_cl, B_cl, C_cl
 
 
 # ------------------------------------------------------------------------------ linearization
+
 
 def _cpp_rhs(plant):
     """The C++ plant rhs (``plant.rhs``), with the oracle's call signature."""
@@ -176,7 +195,7 @@ def _cpp_rhs(plant):
 def test_linearization_matches_finite_differences_of_reference_rhs(plant, q_d, implementation):
     rhs = ref.plant_rhs if implementation == "oracle" else _cpp_rhs(plant)
     model = linearize(problem(plant, q_d, v_bar=0.0))
-    tau0 = ref.gravity(plant.arm, q_d)            # τ = G(q_d) + u, formulation (27)
+    tau0 = ref.gravity(plant.arm, q_d)  # τ = G(q_d) + u, formulation (27)
     x0, w0 = np.zeros(6), np.zeros(6)
     h = 1e-6
     A_fd = jacobian(lambda x: rhs(plant, q_d, x, tau0, w0), x0, h)
@@ -201,7 +220,7 @@ def test_leak_is_sigma1_vbar_over_fc_only_in_the_dahl_block():
     np.testing.assert_allclose(np.diag(diff[4:, 4:]), -expected, rtol=1e-15)
     diff[4:, 4:] -= np.diag(np.diag(diff[4:, 4:]))
     assert np.all(diff == 0.0)
-    np.testing.assert_array_equal(model.B1, model.B1_literal)   # Dahl: w2 does not enter the torque
+    np.testing.assert_array_equal(model.B1, model.B1_literal)  # Dahl: w2 does not enter the torque
     # Per-joint v_bar.
     m2 = linearize(problem(v_bar=(0.05, 0.2)))
     np.testing.assert_allclose(m2.leak, [0.05 / 5.0, 0.2 / 1.0], rtol=1e-15)
@@ -260,15 +279,14 @@ def test_lugre_leak_is_the_bristle_decay_at_v_bar_in_the_friction_blocks_only(pl
     v_bar = np.array([0.05, 0.08])
     model = linearize(problem(plant, v_bar=tuple(v_bar)))
     s0, s1 = np.array(fr.sigma0), np.array(fr.sigma1)
-    g = np.array(fr.fc) + (np.array(fr.fs) - np.array(fr.fc)) * np.exp(-(v_bar / np.array(fr.vs)) ** 2)
+    g = np.array(fr.fc) + (np.array(fr.fs) - np.array(fr.fc)) * np.exp(-((v_bar / np.array(fr.vs)) ** 2))
     lam = s0 * v_bar / g
     np.testing.assert_allclose(model.leak, lam, rtol=1e-14)
     Mi = np.linalg.inv(ref.mass_matrix(plant.arm, QD))
     expected = np.zeros((6, 6))
     expected[2:4, 4:6] = Mi @ np.diag(s1 * lam)
     expected[4:6, 4:6] = -np.diag(lam)
-    np.testing.assert_allclose(model.A1 - model.A1_literal, expected, rtol=1e-9,
-                               atol=1e-12 * np.abs(model.A1).max())
+    np.testing.assert_allclose(model.A1 - model.A1_literal, expected, rtol=1e-9, atol=1e-12 * np.abs(model.A1).max())
     assert np.all((model.A1 - model.A1_literal)[:, :4] == 0.0)
     assert np.all((model.A1 - model.A1_literal)[:2] == 0.0)
     np.testing.assert_array_equal(model.B1, model.B1_literal)
@@ -294,7 +312,7 @@ def test_lugre_design_is_verified(designs):
     # With the leak the stiff LuGre plant has a finite γ*, and the design solves (13)–(14).
     d = designs["lugre"]
     r13, r14 = _residuals_written_out(d)
-    assert r13 < 1e-8 and r14 < 1e-8    # ‖A1‖ ≈ 3e6: relative to ‖Q‖ alone rounding is ~1e-9
+    assert r13 < 1e-8 and r14 < 1e-8  # ‖A1‖ ≈ 3e6: relative to ‖Q‖ alone rounding is ~1e-9
     assert d.riccati_P.scaled_residual < 1e-13 and d.riccati_Z.scaled_residual < 1e-13
     assert sym_eigs(d.P)[0] > 0 and sym_eigs(d.Z)[0] > 0
     assert d.model.state_labels[4:] == ("z1", "z2")
@@ -306,18 +324,19 @@ def test_linear_model_labels_and_assumption_A3():
     assert m.disturbance_labels == ("w0_1", "w0_2", "w1_1", "w1_2", "w2_1", "w2_2")
     assert m.C1.shape == (4, 6) and m.D12.shape == (4, 2) and m.C2.shape == (2, 6)
     assert m.D21.shape == (2, 6) and m.B1.shape == (6, 6) and m.B2.shape == (6, 2)
-    np.testing.assert_array_equal(m.C1.T @ m.D12, 0.0)            # h1ᵀ k12 = 0
-    np.testing.assert_array_equal(m.D12.T @ m.D12, np.eye(2))     # k12ᵀ k12 = I
-    np.testing.assert_array_equal(m.B1 @ m.D21.T, 0.0)            # k21 g1ᵀ = 0
-    np.testing.assert_array_equal(m.D21 @ m.D21.T, np.eye(2))     # k21 k21ᵀ = I
+    np.testing.assert_array_equal(m.C1.T @ m.D12, 0.0)  # h1ᵀ k12 = 0
+    np.testing.assert_array_equal(m.D12.T @ m.D12, np.eye(2))  # k12ᵀ k12 = I
+    np.testing.assert_array_equal(m.B1 @ m.D21.T, 0.0)  # k21 g1ᵀ = 0
+    np.testing.assert_array_equal(m.D21 @ m.D21.T, np.eye(2))  # k21 k21ᵀ = I
     np.testing.assert_array_equal(m.C1[2:, :2], RHO * np.eye(2))
     np.testing.assert_array_equal(m.C2, np.hstack([np.eye(2), np.zeros((2, 4))]))
     assert m.problem.rho == RHO and m.dof == 2 and m.nx == 6
     with pytest.raises(ValueError):
-        m.A1[0, 0] = 1.0                                           # read-only
+        m.A1[0, 0] = 1.0  # read-only
 
 
 # --------------------------------------------------------------- closed-form Riccati solutions
+
 
 def test_scalar_plant_closed_form_P_and_Z():
     # ẋ = a x + b1 w + b2 u, z = [u; c x], y = c2 x + ...; all scalars.
@@ -337,7 +356,7 @@ def test_scalar_plant_closed_form_P_and_Z():
     assert s13.stability_margin == pytest.approx(root, rel=1e-12)
     np.testing.assert_allclose(np.sort(s13.hamiltonian_eigenvalues.real), [-root, root], rtol=1e-12)
     assert s13.min_eig == s13.max_eig == pytest.approx(p, rel=1e-13) and s13.cond_X == pytest.approx(1.0)
-    assert s13.cond_U1 == pytest.approx(1.0, abs=1e-12)            # a 1×1 block of an orthonormal basis
+    assert s13.cond_U1 == pytest.approx(1.0, abs=1e-12)  # a 1×1 block of an orthonormal basis
     assert s13.asymmetry == 0.0 and s13.residual < 1e-14 and s13.scaled_residual <= s13.residual
     # ‖H̃‖₁ ≥ spectral radius ⇒ axis_gap = min|Re λ| / ‖H̃‖₁ ≤ 1, and > 0 here.
     assert 0.0 < s13.axis_gap <= 1.0
@@ -369,8 +388,9 @@ def test_scalar_state_feedback_gamma_star_closed_form():
     assert below.X is None and math.isnan(below.residual) and below.closed_loop is None
     # Below γc the Hamiltonian [[a, −r], [−q, −a]] has eigenvalues ±j√(−(a² + rq)).
     r = 1.0 - 4.0 / (gc * 0.999) ** 2
-    np.testing.assert_allclose(np.sort(np.abs(below.hamiltonian_eigenvalues.imag)),
-                               [math.sqrt(-(1.0 + r))] * 2, rtol=1e-8)
+    np.testing.assert_allclose(
+        np.sort(np.abs(below.hamiltonian_eigenvalues.imag)), [math.sqrt(-(1.0 + r))] * 2, rtol=1e-8
+    )
     # Unstable a = +1: for r < 0 the stabilizing root p = (a + √(a² + rq))/r is negative, so
     # C1 needs r > 0, i.e. γ > b1/b2 = 2; between √2 and 2, P exists but P < 0.
     ok = solve_state_feedback_are([[1.0]], [[2.0]], [[1.0]], [[1.0]], 2.01, 0.0)
@@ -420,6 +440,7 @@ def test_double_integrator_closed_form():
 
 # ----------------------------------------------------------------- ε = 0: the DGKF cross-checks
 
+
 def sb10ad_gamma(model):
     """γ_opt of the leaky linear plant by SLICOT sb10ad (job=1: bisection only; job=3 would
     add a slow downward scan in steps of 0.1). Its gtol is absolute, so a coarse run from
@@ -437,18 +458,22 @@ def sb10ad_gamma(model):
     return out[0], gtol, out[-1]
 
 
-@pytest.mark.parametrize("plant,rho,binding", [
-    (PAPER, RHO, "C1"),               # the X-Riccati (13) limits γ*
-    (PAPER, 100.0, "C2"),             # (14), i.e. the coupling ρ(XY) < γ², limits γ*
-    (PAPER.scaled(1e3), RHO, "C1"),   # badly scaled coefficients
-], ids=["paper", "rho100", "scaled1e3"])
+@pytest.mark.parametrize(
+    "plant,rho,binding",
+    [
+        (PAPER, RHO, "C1"),  # the X-Riccati (13) limits γ*
+        (PAPER, 100.0, "C2"),  # (14), i.e. the coupling ρ(XY) < γ², limits γ*
+        (PAPER.scaled(1e3), RHO, "C1"),  # badly scaled coefficients
+    ],
+    ids=["paper", "rho100", "scaled1e3"],
+)
 def test_gamma_star_at_eps0_equals_sb10ad(plant, rho, binding):
     rtol = 1e-6
     pr = problem(plant, rho=rho, eps=0.0)
     g_sb, gtol, rcond = sb10ad_gamma(linearize(pr))
     search = gamma_iteration(pr, rtol=rtol)
     assert search.converged and search.failed_condition == binding
-    assert np.all(rcond[2:] > 1e-13)          # sb10ad's own Riccati solves were meaningful
+    assert np.all(rcond[2:] > 1e-13)  # sb10ad's own Riccati solves were meaningful
     # Our γ* is the upper end of a bracket of relative width ≤ rtol around the true value;
     # sb10ad's is within ± its gtol.
     tol_sb = 2.0 * gtol / g_sb
@@ -461,9 +486,9 @@ def test_eps0_solutions_are_dgkf_X_and_Y_of_scipy():
     m = linearize(problem(eps=0.0))
     g = 8.0
     d = synthesize(problem(eps=0.0), g)
-    R = np.diag([-g**2] * 6 + [1.0] * 2)
+    R = np.diag([-(g**2)] * 6 + [1.0] * 2)
     X = sla.solve_continuous_are(m.A1, np.hstack([m.B1, m.B2]), m.C1.T @ m.C1, R)
-    R = np.diag([-g**2] * 4 + [1.0] * 2)
+    R = np.diag([-(g**2)] * 4 + [1.0] * 2)
     Y = sla.solve_continuous_are(m.A1.T, np.hstack([m.C1.T, m.C2.T]), m.B1 @ m.B1.T, R)
     assert max(abs(np.linalg.eigvals(X @ Y))) < g**2
     np.testing.assert_allclose(d.P, X, rtol=1e-8, atol=1e-10 * np.abs(X).max())
@@ -482,7 +507,7 @@ def test_gamma_star_where_sb10ad_is_unreliable_is_confirmed_by_scipy():
     assert s.failed_condition == "C2"
 
     def y_residual(g):
-        R = np.diag([-g**2] * 4 + [1.0] * 2)
+        R = np.diag([-(g**2)] * 4 + [1.0] * 2)
         try:
             Y = sla.solve_continuous_are(m.A1.T, np.hstack([m.C1.T, m.C2.T]), m.B1 @ m.B1.T, R)
         except np.linalg.LinAlgError:
@@ -512,14 +537,16 @@ def test_design_attains_its_gamma(norm):
 
 # ------------------------------------------------- every reported number of a design, rebuilt here
 
+
 def _residuals_written_out(d):
     m, g, eps, P, Z, I6 = d.model, d.gamma, d.eps, d.P, d.Z, np.eye(6)
     r13 = P @ m.A1 + m.A1.T @ P + m.C1.T @ m.C1 + P @ (m.B1 @ m.B1.T / g**2 - m.B2 @ m.B2.T) @ P + eps * I6
     A_eps = m.A1 + m.B1 @ m.B1.T @ P / g**2
-    r14 = (A_eps @ Z + Z @ A_eps.T + m.B1 @ m.B1.T
-           + Z @ (P @ m.B2 @ m.B2.T @ P / g**2 - m.C2.T @ m.C2) @ Z + eps * I6)
-    return (np.linalg.norm(r13) / np.linalg.norm(m.C1.T @ m.C1 + eps * I6),
-            np.linalg.norm(r14) / np.linalg.norm(m.B1 @ m.B1.T + eps * I6))
+    r14 = A_eps @ Z + Z @ A_eps.T + m.B1 @ m.B1.T + Z @ (P @ m.B2 @ m.B2.T @ P / g**2 - m.C2.T @ m.C2) @ Z + eps * I6
+    return (
+        np.linalg.norm(r13) / np.linalg.norm(m.C1.T @ m.C1 + eps * I6),
+        np.linalg.norm(r14) / np.linalg.norm(m.B1 @ m.B1.T + eps * I6),
+    )
 
 
 @pytest.mark.parametrize("name", DESIGN_IDS)
@@ -576,12 +603,26 @@ def test_riccati_records_entry_by_entry(designs, name):
     A_eps = A + B1 @ B1.T @ P / g**2
     # Each equation as AᵀX + XA + Q + XRX = 0, written out from formulation §6:
     cases = {
-        "P": dict(rec=d.riccati_P, X=P, equation="(13)", condition="C1", At=A,
-                  R=B1 @ B1.T / g**2 - B2 @ B2.T, Q=C1.T @ C1 + eps * I6,
-                  cl=A + (B1 @ B1.T / g**2 - B2 @ B2.T) @ P),
-        "Z": dict(rec=d.riccati_Z, X=Z, equation="(14)", condition="C2", At=A_eps.T,
-                  R=P @ B2 @ B2.T @ P / g**2 - C2.T @ C2, Q=B1 @ B1.T + eps * I6,
-                  cl=A_eps - Z @ (C2.T @ C2 - P @ B2 @ B2.T @ P / g**2)),
+        "P": dict(
+            rec=d.riccati_P,
+            X=P,
+            equation="(13)",
+            condition="C1",
+            At=A,
+            R=B1 @ B1.T / g**2 - B2 @ B2.T,
+            Q=C1.T @ C1 + eps * I6,
+            cl=A + (B1 @ B1.T / g**2 - B2 @ B2.T) @ P,
+        ),
+        "Z": dict(
+            rec=d.riccati_Z,
+            X=Z,
+            equation="(14)",
+            condition="C2",
+            At=A_eps.T,
+            R=P @ B2 @ B2.T @ P / g**2 - C2.T @ C2,
+            Q=B1 @ B1.T + eps * I6,
+            cl=A_eps - Z @ (C2.T @ C2 - P @ B2 @ B2.T @ P / g**2),
+        ),
     }
     for key, c in cases.items():
         rec, X, At, R, Q = c["rec"], c["X"], c["At"], c["R"], c["Q"]
@@ -597,8 +638,13 @@ def test_riccati_records_entry_by_entry(designs, name):
         assert rec.scaled_residual / rec.residual == pytest.approx(np.linalg.norm(Q) / terms, rel=1e-10)
         assert rec.scaled_residual < 1e-13
         # The closed loop of C1 / C2, entry by entry (C2's: Aε − Z(…), not its transpose).
-        np.testing.assert_allclose(rec.closed_loop, c["cl"], rtol=1e-10, atol=1e-12 * np.abs(c["cl"]).max(),
-                                   err_msg=f"closed_loop of {c['equation']}")
+        np.testing.assert_allclose(
+            rec.closed_loop,
+            c["cl"],
+            rtol=1e-10,
+            atol=1e-12 * np.abs(c["cl"]).max(),
+            err_msg=f"closed_loop of {c['equation']}",
+        )
         cl_eigs = np.linalg.eigvals(c["cl"])
         assert_same_spectrum(rec.closed_loop_eigenvalues, cl_eigs, atol=1e-9 * np.linalg.norm(c["cl"], 2))
         assert rec.stability_margin == pytest.approx(-cl_eigs.real.max(), rel=1e-8)
@@ -614,7 +660,7 @@ def test_riccati_records_entry_by_entry(designs, name):
         assert rec.min_eig == pytest.approx(x_eigs[0], rel=1e-9, abs=1e-13 * x_eigs[-1])
         assert rec.max_eig == pytest.approx(x_eigs[-1], rel=1e-12)
         assert rec.cond_X == pytest.approx(x_eigs[-1] / x_eigs[0], rel=1e-8)
-        assert rec.min_eig > 0                                   # every design here has P, Z > 0
+        assert rec.min_eig > 0  # every design here has P, Z > 0
         assert 1.0 <= rec.cond_U1 < 1e12 and 0 <= rec.newton_steps <= 3
         assert 0.0 <= rec.asymmetry < 1e-8
 
@@ -671,10 +717,11 @@ def test_hinf_norm_of_true_linearization_from_w0_w1_matches_independent_solver(p
 
 # ------------------------------------------------------------------------ the paper's setting
 
+
 def test_paper_setting_design_is_verified(paper_design):
     d = paper_design
     m = d.model
-    P, Z = d                                                      # unpacks as (P, Z)
+    P, Z = d  # unpacks as (P, Z)
     assert P is d.P and Z is d.Z
     g, eps = GAMMA, EPS
     r13, r14 = _residuals_written_out(d)
@@ -712,27 +759,40 @@ def test_literal_loop_keeps_the_conserved_dahl_modes(paper_design):
     assert np.sum(np.abs(paper_design.closed_loop_eigenvalues) < 1e-6) == 0
 
 
-PRINTED_P = np.array([
-    [6.129, 0.0, 0.0, 0.743, 0.0, 0.0], [0.0, 9.93, 2.977, 0.0, 1.952, 0.758],
-    [0.0, 2.977, 1.466, 0.0, 0.795, 0.352], [0.743, 0.0, 0.0, 0.182, 0.0, 0.0],
-    [0.0, 1.952, 0.795, 0.0, 0.495, 0.203], [0.0, 0.758, 0.352, 0.0, 0.203, 0.088]])
-PRINTED_Z = np.array([
-    [40.55, 0.0, 0.0, 139.69, 0.0, 0.0], [0.0, 890.83, 234.12, 0.0, 313.53, 92.61],
-    [0.0, 234.12, 152.61, 0.0, 51.22, 95.02], [139.69, 0.0, 0.0, 504.28, 0.0, 0.0],
-    [0.0, 313.53, 51.22, 0.0, 132.20, -13.57], [0.0, 92.61, 95.02, 0.0, -13.57, 117.59]])
+PRINTED_P = np.array(
+    [
+        [6.129, 0.0, 0.0, 0.743, 0.0, 0.0],
+        [0.0, 9.93, 2.977, 0.0, 1.952, 0.758],
+        [0.0, 2.977, 1.466, 0.0, 0.795, 0.352],
+        [0.743, 0.0, 0.0, 0.182, 0.0, 0.0],
+        [0.0, 1.952, 0.795, 0.0, 0.495, 0.203],
+        [0.0, 0.758, 0.352, 0.0, 0.203, 0.088],
+    ]
+)
+PRINTED_Z = np.array(
+    [
+        [40.55, 0.0, 0.0, 139.69, 0.0, 0.0],
+        [0.0, 890.83, 234.12, 0.0, 313.53, 92.61],
+        [0.0, 234.12, 152.61, 0.0, 51.22, 95.02],
+        [139.69, 0.0, 0.0, 504.28, 0.0, 0.0],
+        [0.0, 313.53, 51.22, 0.0, 132.20, -13.57],
+        [0.0, 92.61, 95.02, 0.0, -13.57, 117.59],
+    ]
+)
 
 
-@pytest.mark.parametrize("order", [("e1", "e2", "v1", "v2", "F1", "F2"),
-                                   ("e1", "v1", "F1", "e2", "v2", "F2")], ids=["blocks", "joints"])
+@pytest.mark.parametrize(
+    "order", [("e1", "e2", "v1", "v2", "F1", "F2"), ("e1", "v1", "F1", "e2", "v2", "F2")], ids=["blocks", "joints"]
+)
 @pytest.mark.parametrize("v_bar", [0.05, 0.0])
 def test_printed_P_Z_do_not_solve_13_14(order, v_bar):
     m = linearize(problem(v_bar=v_bar))
-    idx = [m.state_labels.index(label) for label in order]   # printed index -> model index
+    idx = [m.state_labels.index(label) for label in order]  # printed index -> model index
     perm = np.zeros((6, 6))
     perm[idx, range(6)] = 1.0
     P, Z = perm @ PRINTED_P @ perm.T, perm @ PRINTED_Z @ perm.T
     r13, r14 = residuals_of(P, Z, m, GAMMA)
-    assert r13 > 1.0 and r14 > 1.0            # a solution would give ~1e-15
+    assert r13 > 1.0 and r14 > 1.0  # a solution would give ~1e-15
     # residuals_of is (13)/(14) as written out here (not rounding-level: 1e-12 relative).
     g, I6 = GAMMA, np.eye(6)
     q13 = m.C1.T @ m.C1 + EPS * I6
@@ -752,13 +812,14 @@ def test_printed_P_Z_do_not_solve_13_14(order, v_bar):
 
 # ------------------------------------------------------------------------------ γ-iteration
 
+
 def test_gamma_iteration_history_and_bracket(paper_search):
     s = paper_search
     assert s.converged and s.gamma_star / s.gamma_lower - 1.0 <= 1e-4
     assert s.iterations <= 100 and len(s.history) > s.iterations
     assert s.problem is s.model.problem and s.rtol == 1e-4
     for t in s.history:
-        assert t.passed == (t.gamma >= s.gamma_star)          # one threshold, no exceptions
+        assert t.passed == (t.gamma >= s.gamma_star)  # one threshold, no exceptions
         if not t.passed:
             assert t.condition in ("C1", "C2") and t.reason.startswith(t.condition)
         else:
@@ -830,6 +891,7 @@ def test_conditioning_is_reported_near_gamma_star():
 
 # ---------------------------------------------------------------------------------- diagnosis
 
+
 @pytest.mark.parametrize("call", ["gamma_iteration", "synthesize"])
 def test_literal_plant_is_diagnosed_before_any_riccati_equation(call, monkeypatch):
     # "Diagnosed fast" without a clock: no Riccati equation may be solved on the way to the error.
@@ -864,12 +926,13 @@ def test_undetectable_mode_is_named():
     with pytest.raises(InfeasibleProblemError) as info:
         check_stabilizability_detectability(m)
     assert "undetectable" in str(info.value) and "uncontrollable" in str(info.value)
-    check_stabilizability_detectability(linearize(problem()))      # the leaky model passes
+    check_stabilizability_detectability(linearize(problem()))  # the leaky model passes
     # PBH written out here: rank [A1 − 0·I; C2] < 6 for the velocity measurement.
     assert np.linalg.matrix_rank(np.vstack([m.A1, m.C2])) < 6
 
 
 # ------------------------------------------------------------------------- numerical regimes
+
 
 def test_very_large_gamma_tends_to_lqr_and_kalman():
     m = linearize(problem())
@@ -907,11 +970,22 @@ def test_scaled_plant_designs_are_accurate(factor):
 
 # ------------------------------------------------------------------------------ bad arguments
 
-@pytest.mark.parametrize("name,value", [
-    ("eps", -1e-3), ("eps", math.nan), ("rho", 0.0), ("rho", -1.45), ("rho", math.inf),
-    ("v_bar", -0.01), ("v_bar", math.nan), ("v_bar", (0.05, -1.0)), ("q_d", (math.nan, 0.3)),
-    ("q_d", (0.1, 0.3, 0.0)),
-])
+
+@pytest.mark.parametrize(
+    "name,value",
+    [
+        ("eps", -1e-3),
+        ("eps", math.nan),
+        ("rho", 0.0),
+        ("rho", -1.45),
+        ("rho", math.inf),
+        ("v_bar", -0.01),
+        ("v_bar", math.nan),
+        ("v_bar", (0.05, -1.0)),
+        ("q_d", (math.nan, 0.3)),
+        ("q_d", (0.1, 0.3, 0.0)),
+    ],
+)
 def test_bad_problem_arguments_are_named(name, value):
     kwargs = dict(plant=PAPER, q_d=QD, rho=RHO, eps=EPS, v_bar=V_BAR)
     with pytest.raises(ParameterError) as info:
@@ -935,11 +1009,17 @@ def test_problem_and_plant_types_are_checked():
         Problem(PAPER.arm, QD)
 
 
-@pytest.mark.parametrize("kwargs,name", [
-    (dict(rtol=0.0), "rtol"), (dict(rtol=1.0), "rtol"), (dict(max_iter=0), "max_iter"),
-    (dict(gamma_range=(5.0, 1.0)), "gamma_range"), (dict(gamma_range=(-1.0, 10.0)), "gamma_range"),
-    (dict(gamma_range=(math.nan, 10.0)), "gamma_range"),
-])
+@pytest.mark.parametrize(
+    "kwargs,name",
+    [
+        (dict(rtol=0.0), "rtol"),
+        (dict(rtol=1.0), "rtol"),
+        (dict(max_iter=0), "max_iter"),
+        (dict(gamma_range=(5.0, 1.0)), "gamma_range"),
+        (dict(gamma_range=(-1.0, 10.0)), "gamma_range"),
+        (dict(gamma_range=(math.nan, 10.0)), "gamma_range"),
+    ],
+)
 def test_bad_search_arguments_are_named(kwargs, name):
     with pytest.raises(ParameterError) as info:
         gamma_iteration(problem(), **kwargs)
@@ -956,6 +1036,7 @@ def test_riccati_solvers_check_their_arguments():
 
 
 # ------------------------------------------------------------------- hand-off to the controller
+
 
 def test_regulator_takes_a_design_and_its_matrices(paper_design):
     """Hand-off to the C++ regulator: the design's P, Z, γ, q_d, ρ and nominal plant arrive intact."""
@@ -974,8 +1055,9 @@ def test_regulator_takes_a_design_and_its_matrices(paper_design):
     xi = np.array([0.02, -0.03, 0.1, -0.2, 0.4, -0.1])
     y = QD + np.array([0.01, -0.02])
     np.testing.assert_allclose(reg.control(xi), ref.regulator_control(d.plant, QD, d.P, xi), rtol=1e-12)
-    np.testing.assert_allclose(reg.rhs(xi, y), ref.regulator_rhs(d.plant, QD, d.P, d.Z, d.gamma, xi, y),
-                               rtol=1e-11, atol=1e-12)
+    np.testing.assert_allclose(
+        reg.rhs(xi, y), ref.regulator_rhs(d.plant, QD, d.P, d.Z, d.gamma, xi, y), rtol=1e-11, atol=1e-12
+    )
     # step returns the ABSOLUTE torque: from ξ(0) = 0, τ = G(q_d) + u(0) = G(q_d).
     tau = reg.step(QD + 0.01, 1e-3)
     np.testing.assert_allclose(tau, ref.gravity(d.plant.arm, QD), rtol=1e-14)

@@ -14,8 +14,23 @@ import pytest
 
 import nlhinf
 from nlhinf.cli import main
-from nlhinf.tuning import (FAMILIES, Case, Family, Parameter, Requirements, Spec, SpecError, default_spec, get_family,
-                           load_spec, modal_gains, register_family, spec_from_dict, spec_to_toml, tune)
+from nlhinf.tuning import (
+    FAMILIES,
+    Case,
+    Family,
+    Parameter,
+    Requirements,
+    Spec,
+    SpecError,
+    default_spec,
+    get_family,
+    load_spec,
+    modal_gains,
+    register_family,
+    spec_from_dict,
+    spec_to_toml,
+    tune,
+)
 from nlhinf.tuning import evaluate as evaluate_spec
 
 Q_D = (0.1, 0.3)
@@ -25,9 +40,16 @@ def small_spec(**requirements) -> Spec:
     """Nominal plant only, case 1 and a disturbed case, 3 s: quick to evaluate."""
     req = dict(settling_time=2.0, overshoot=20.0, peak_torque=40.0, final_error=5e-3)
     req.update(requirements)
-    return Spec(name="test", plant=nlhinf.Plant(torque_limit=40.0), requirements=Requirements(**req), corners=0.0,
-                cases=(Case("still", (0.0,) * 6), Case("pushed", (0.0, 0.0, 0.5, 0.5, 0.0, 0.0))), horizon=3.0,
-                budget=30, families=("pd_gravity",)).checked()
+    return Spec(
+        name="test",
+        plant=nlhinf.Plant(torque_limit=40.0),
+        requirements=Requirements(**req),
+        corners=0.0,
+        cases=(Case("still", (0.0,) * 6), Case("pushed", (0.0, 0.0, 0.5, 0.5, 0.0, 0.0))),
+        horizon=3.0,
+        budget=30,
+        families=("pd_gravity",),
+    ).checked()
 
 
 def independent_measures(run, q0, q_d, w0, band):
@@ -58,8 +80,9 @@ def test_a_feasible_spec_is_met_and_the_design_really_meets_it():
     # Re-simulate the returned controller on each run (single runs, the plants without a limit as
     # the tuner's) and measure with plain loops: every requirement holds.
     for label, plant, case in spec.runs():
-        run = nlhinf.simulate(plant, result.controller, horizon=spec.horizon, dt=spec.dt, q0=spec.q0,
-                              disturbance=case.disturbance)
+        run = nlhinf.simulate(
+            plant, result.controller, horizon=spec.horizon, dt=spec.dt, q0=spec.q0, disturbance=case.disturbance
+        )
         settle, over, final, peak = independent_measures(run, spec.q0, spec.q_d, case.w[:2], spec.requirements.band)
         assert settle <= spec.requirements.settling_time, label
         assert over <= spec.requirements.overshoot, label
@@ -131,8 +154,11 @@ def test_a_new_family_plugs_in_with_one_definition():
         g = modal_gains(ctx, p["omega"], 1.0)
         return nlhinf.PDGravity(ctx.plant, ctx.q_d, kp=g["kp"], kd=g["kd"], tf=0.005, torque_limit=ctx.torque_limit)
 
-    fam = register_family(Family(name="test_pd_critically_damped", label="PD ζ = 1",
-                                 parameters=(Parameter("omega", 2.0, 60.0),), build=build))
+    fam = register_family(
+        Family(
+            name="test_pd_critically_damped", label="PD ζ = 1", parameters=(Parameter("omega", 2.0, 60.0),), build=build
+        )
+    )
     try:
         r = tune(None, replace(small_spec(), budget=10), "test_pd_critically_damped")
         assert r.evaluations == 10 and r.family is fam
@@ -152,12 +178,15 @@ def test_tune_takes_a_problem_or_a_plant():
     np.testing.assert_array_equal(r.controller.torque_limit, [30.0, 30.0])
 
 
-@pytest.mark.parametrize("kwargs, exc, name", [
-    (dict(family="nope"), nlhinf.ParameterError, "family"),
-    (dict(budget=0), nlhinf.ParameterError, "budget"),
-    (dict(budget=2.5), TypeError, "budget"),
-    (dict(seed=-1), nlhinf.ParameterError, "seed"),
-])
+@pytest.mark.parametrize(
+    "kwargs, exc, name",
+    [
+        (dict(family="nope"), nlhinf.ParameterError, "family"),
+        (dict(budget=0), nlhinf.ParameterError, "budget"),
+        (dict(budget=2.5), TypeError, "budget"),
+        (dict(seed=-1), nlhinf.ParameterError, "seed"),
+    ],
+)
 def test_bad_arguments_are_named(kwargs, exc, name):
     with pytest.raises(exc, match=name):
         tune(None, small_spec(), **{"family": "pd_gravity", **kwargs})
@@ -168,6 +197,7 @@ def test_bad_arguments_are_named(kwargs, exc, name):
 
 
 # ------------------------------------------------------------------------------ spec files
+
 
 def write(tmp_path, text, name="spec.toml"):
     p = tmp_path / name
@@ -180,37 +210,45 @@ def test_the_default_spec_round_trips_through_toml(tmp_path):
     again = load_spec(write(tmp_path, spec_to_toml(spec)))
     assert again == spec
     assert spec.requirements.settling_time == 1.2 and spec.requirements.final_error == 3e-3
-    assert [name for name, _ in spec.true_plants()] == ["nominal", "+5%", "-5%", "arm +5%, friction -5%",
-                                                         "arm -5%, friction +5%"]
+    assert [name for name, _ in spec.true_plants()] == [
+        "nominal",
+        "+5%",
+        "-5%",
+        "arm +5%, friction -5%",
+        "arm -5%, friction +5%",
+    ]
     assert len(spec.runs()) == 10
 
 
-@pytest.mark.parametrize("text, where", [
-    ("[requirments]\nsettling_time = 1.0\n", "requirments"),
-    ("[requirements]\nsettle = 1.0\n", "settle"),
-    ("[requirements]\nsettling_time = 'fast'\n", "[requirements] settling_time"),
-    ("[requirements]\nsettling_time = -1.0\n", "[requirements] settling_time"),
-    ("[requirements]\novershoot = true\n", "[requirements] overshoot"),
-    ("[requirements]\nband = 1.5\n", "[requirements] band"),
-    ("[requirements]\nnoise_torque = -1.0\n", "[requirements] noise_torque"),
-    ("[target]\nq_d = [0.1]\n", "[target] q_d"),
-    ("[target]\nq_d = [0.1, nan]\n", "[target] q_d"),
-    ("[plants]\ncorners = 1.5\n", "[plants] corners"),
-    ("[plants]\nrandom = 2.5\n", "[plants] random"),
-    ("[plants]\nrandom = -1\n", "[plants] random"),
-    ("[[case]]\nname = 'x'\nw = [0.1, 0.1]\n", "[case] w"),
-    ("[[case]]\nname = 'x'\nwind = 3\n", "wind"),
-    ("case = 3\n", "[[case]]"),
-    ("[simulation]\nhorizon = 1.0005\ndt = 0.001\n", "[simulation] horizon"),
-    ("[simulation]\ncontrol_every = 0\n", "[simulation] control_every"),
-    ("[tuner]\nbudget = 0\n", "[tuner] budget"),
-    ("[tuner]\nfamilies = ['pid', 'lqr']\n", "[tuner] families"),
-    ("[tuner]\nfamilies = 'pid'\n", "[tuner] families"),
-    ("[plant]\ntorque_limit = -40.0\n", "[plant] torque_limit"),
-    ("[plant]\nscenario = 'missing.toml'\n", "[plant] scenario"),
-    ("name = 3\n", "name"),
-    ("this is not toml", "not valid TOML"),
-])
+@pytest.mark.parametrize(
+    "text, where",
+    [
+        ("[requirments]\nsettling_time = 1.0\n", "requirments"),
+        ("[requirements]\nsettle = 1.0\n", "settle"),
+        ("[requirements]\nsettling_time = 'fast'\n", "[requirements] settling_time"),
+        ("[requirements]\nsettling_time = -1.0\n", "[requirements] settling_time"),
+        ("[requirements]\novershoot = true\n", "[requirements] overshoot"),
+        ("[requirements]\nband = 1.5\n", "[requirements] band"),
+        ("[requirements]\nnoise_torque = -1.0\n", "[requirements] noise_torque"),
+        ("[target]\nq_d = [0.1]\n", "[target] q_d"),
+        ("[target]\nq_d = [0.1, nan]\n", "[target] q_d"),
+        ("[plants]\ncorners = 1.5\n", "[plants] corners"),
+        ("[plants]\nrandom = 2.5\n", "[plants] random"),
+        ("[plants]\nrandom = -1\n", "[plants] random"),
+        ("[[case]]\nname = 'x'\nw = [0.1, 0.1]\n", "[case] w"),
+        ("[[case]]\nname = 'x'\nwind = 3\n", "wind"),
+        ("case = 3\n", "[[case]]"),
+        ("[simulation]\nhorizon = 1.0005\ndt = 0.001\n", "[simulation] horizon"),
+        ("[simulation]\ncontrol_every = 0\n", "[simulation] control_every"),
+        ("[tuner]\nbudget = 0\n", "[tuner] budget"),
+        ("[tuner]\nfamilies = ['pid', 'lqr']\n", "[tuner] families"),
+        ("[tuner]\nfamilies = 'pid'\n", "[tuner] families"),
+        ("[plant]\ntorque_limit = -40.0\n", "[plant] torque_limit"),
+        ("[plant]\nscenario = 'missing.toml'\n", "[plant] scenario"),
+        ("name = 3\n", "name"),
+        ("this is not toml", "not valid TOML"),
+    ],
+)
 def test_bad_spec_files_raise_spec_error_naming_the_key(tmp_path, text, where):
     with pytest.raises(SpecError) as info:
         load_spec(write(tmp_path, text))
@@ -241,6 +279,7 @@ def test_a_spec_with_a_scenario_plant(tmp_path):
 
 # ------------------------------------------------------------------------------ the command
 
+
 def test_cli_tune_writes_the_designs_and_prints_margins(tmp_path, capsys):
     spec_file = write(tmp_path, spec_to_toml(replace(small_spec(), budget=8, families=("pd_gravity", "pid"))))
     out = tmp_path / "tuned.json"
@@ -264,11 +303,14 @@ def test_cli_tune_family_and_print_spec(tmp_path, capsys):
     assert load_spec(write(tmp_path, printed, "printed.toml")) == default_spec()
 
 
-@pytest.mark.parametrize("argv, where", [
-    (["tune", "MISSING.toml"], "no such spec file"),
-    (["tune", "--family", "lqr", "--budget", "1"], "family"),
-    (["tune", "--budget", "0", "--family", "pid"], "budget"),
-])
+@pytest.mark.parametrize(
+    "argv, where",
+    [
+        (["tune", "MISSING.toml"], "no such spec file"),
+        (["tune", "--family", "lqr", "--budget", "1"], "family"),
+        (["tune", "--budget", "0", "--family", "pid"], "budget"),
+    ],
+)
 def test_cli_tune_errors_are_one_line_with_exit_code_2(tmp_path, capsys, argv, where):
     argv = [a if a != "MISSING.toml" else str(tmp_path / a) for a in argv]
     assert main(argv) == 2

@@ -47,14 +47,27 @@ def input_weights(design):
 
 # ------------------------------------------------------------------------------------ weights
 
-@pytest.mark.parametrize("kwargs,name", [
-    (dict(u=0.0), "weights.u"), (dict(u=-1.0), "weights.u"), (dict(noise=0.0), "weights.noise"),
-    (dict(e=-1.0), "weights.e"), (dict(v=-0.1), "weights.v"), (dict(i=math.nan), "weights.i"),
-    (dict(torque=math.inf), "weights.torque"), (dict(friction=(1.0, -1.0)), "weights.friction"),
-    (dict(u=1e101), "weights.u"), (dict(noise=1e-101), "weights.noise"), (dict(delta=0.0), "weights.delta"),
-    (dict(delta=2.0), "weights.delta"), (dict(delta=1e-9), "weights.delta"), (dict(e=[[1.0, 2.0]]), "weights.e"),
-    (dict(i=[]), "weights.i"),
-])
+
+@pytest.mark.parametrize(
+    "kwargs,name",
+    [
+        (dict(u=0.0), "weights.u"),
+        (dict(u=-1.0), "weights.u"),
+        (dict(noise=0.0), "weights.noise"),
+        (dict(e=-1.0), "weights.e"),
+        (dict(v=-0.1), "weights.v"),
+        (dict(i=math.nan), "weights.i"),
+        (dict(torque=math.inf), "weights.torque"),
+        (dict(friction=(1.0, -1.0)), "weights.friction"),
+        (dict(u=1e101), "weights.u"),
+        (dict(noise=1e-101), "weights.noise"),
+        (dict(delta=0.0), "weights.delta"),
+        (dict(delta=2.0), "weights.delta"),
+        (dict(delta=1e-9), "weights.delta"),
+        (dict(e=[[1.0, 2.0]]), "weights.e"),
+        (dict(i=[]), "weights.i"),
+    ],
+)
 def test_weights_refuse_bad_values_naming_them(kwargs, name):
     with pytest.raises(nlhinf.ParameterError) as err:
         nlhinf.Weights(**kwargs)
@@ -86,6 +99,7 @@ def test_problem_checks_weight_lengths_and_rho_given_once():
 
 # ------------------------------------------------------------------ the standard form, by hand
 
+
 def test_standard_form_matrices_by_hand(weighted):
     m = weighted.model
     n = 2
@@ -95,8 +109,14 @@ def test_standard_form_matrices_by_hand(weighted):
     fv, s1, fc = (np.array(getattr(LIMITED.friction, k)) for k in ("fv", "sigma1", "fc"))
     lam = s1 * 0.05 / fc
     Z2, I2 = np.zeros((n, n)), np.eye(n)
-    A = np.block([[Z2, I2, Z2, Z2], [-Minv @ K, -Minv @ np.diag(fv), -Minv, Z2], [Z2, np.diag(s1), -np.diag(lam), Z2],
-                  [I2, Z2, Z2, Z2]])
+    A = np.block(
+        [
+            [Z2, I2, Z2, Z2],
+            [-Minv @ K, -Minv @ np.diag(fv), -Minv, Z2],
+            [Z2, np.diag(s1), -np.diag(lam), Z2],
+            [I2, Z2, Z2, Z2],
+        ]
+    )
     wn, wd, wf, wu = (np.full(n, x) for x in (1.6e-3, 1.77, 0.274, 0.0147))
     B1 = np.zeros((8, 8))
     B1[2:4, 2:4] = Minv * wd[None, :]
@@ -119,8 +139,11 @@ def test_standard_form_matrices_by_hand(weighted):
 
 def test_general_design_with_the_papers_weights_is_the_paper_design_exactly():
     paper = nlhinf.Problem.paper()
-    spelled = nlhinf.Problem(nlhinf.Plant(), QD, weights=nlhinf.Weights(u=1.0, e=1.45, v=0.0, i=0.0, noise=1.0,
-                                                                        torque=(1.0, 1.0), friction=1.0))
+    spelled = nlhinf.Problem(
+        nlhinf.Plant(),
+        QD,
+        weights=nlhinf.Weights(u=1.0, e=1.45, v=0.0, i=0.0, noise=1.0, torque=(1.0, 1.0), friction=1.0),
+    )
     a, b = nlhinf.linearize(paper), nlhinf.linearize(spelled)
     for k in ("A1", "B1", "B2", "C1", "C2", "D12", "D21", "A1_literal", "B1_literal"):
         np.testing.assert_array_equal(getattr(a, k), getattr(b, k))
@@ -131,9 +154,18 @@ def test_general_design_with_the_papers_weights_is_the_paper_design_exactly():
     np.testing.assert_array_equal(da.state_feedback_gain, -da.model.B2.T @ da.P)
     # The regulator: the explicit unit weights and options give the paper regulator's bits.
     ra = nlhinf.HinfRegulator(da)
-    rb = nlhinf.HinfRegulator.from_matrices(nlhinf.Plant(), QD, db.P, db.Z, 350.0, u_weight=[1.0, 1.0],
-                                            noise_weight=[1.0, 1.0], torque_weight=[1.0, 1.0],
-                                            friction_weight=[1.0, 1.0], torque_limit=math.inf)
+    rb = nlhinf.HinfRegulator.from_matrices(
+        nlhinf.Plant(),
+        QD,
+        db.P,
+        db.Z,
+        350.0,
+        u_weight=[1.0, 1.0],
+        noise_weight=[1.0, 1.0],
+        torque_weight=[1.0, 1.0],
+        friction_weight=[1.0, 1.0],
+        torque_limit=math.inf,
+    )
     plant = nlhinf.Plant().varied("+5%")
     runs = [nlhinf.simulate(plant, r, horizon=2.0, disturbance=np.full(6, 0.1)) for r in (ra, rb)]
     np.testing.assert_array_equal(runs[0].x, runs[1].x)
@@ -155,26 +187,38 @@ def test_gamma_star_scales_with_the_weights_at_eps0():
     base = dict(u=0.02, e=30.0, v=0.3, i=20.0, noise=5e-3, torque=1.0, friction=0.2, delta=1e-2)
     g0 = nlhinf.Problem(LIMITED, QD, eps=0.0, weights=nlhinf.Weights(**base)).gamma_iteration(rtol=1e-7).gamma_star
     out = {k: base[k] * 3.0 for k in ("u", "e", "v", "i")}
-    g_out = nlhinf.Problem(LIMITED, QD, eps=0.0, weights=nlhinf.Weights(**{**base, **out})).gamma_iteration(
-        rtol=1e-7).gamma_star
+    g_out = (
+        nlhinf.Problem(LIMITED, QD, eps=0.0, weights=nlhinf.Weights(**{**base, **out}))
+        .gamma_iteration(rtol=1e-7)
+        .gamma_star
+    )
     inp = {k: base[k] * 0.5 for k in ("noise", "torque", "friction", "delta")}
-    g_in = nlhinf.Problem(LIMITED, QD, eps=0.0, weights=nlhinf.Weights(**{**base, **inp})).gamma_iteration(
-        rtol=1e-7).gamma_star
+    g_in = (
+        nlhinf.Problem(LIMITED, QD, eps=0.0, weights=nlhinf.Weights(**{**base, **inp}))
+        .gamma_iteration(rtol=1e-7)
+        .gamma_star
+    )
     assert g_out / g0 == pytest.approx(3.0, rel=5e-7)
     assert g_in / g0 == pytest.approx(0.5, rel=5e-7)
 
 
 def test_delta_barely_moves_gamma_star():
     # formulation §10: δ = 1e-2 gave the same γ* as 1e-1 and 1e-3 (to the bisection's tolerance)
-    gs = [nlhinf.Problem(LIMITED, QD, weights=nlhinf.Weights(**{**W.to_dict(), "delta": d})).gamma_iteration(
-        rtol=1e-6).gamma_star for d in (1e-1, 1e-2, 1e-3)]
+    gs = [
+        nlhinf.Problem(LIMITED, QD, weights=nlhinf.Weights(**{**W.to_dict(), "delta": d}))
+        .gamma_iteration(rtol=1e-6)
+        .gamma_star
+        for d in (1e-1, 1e-2, 1e-3)
+    ]
     assert max(gs) / min(gs) - 1 < 1e-3
 
 
 def test_diagnosis_does_not_depend_on_how_the_measurement_is_scaled():
     # δ = 1e-8 makes C2's σ-rows 1e8 times its y-rows: still detectable (a scaling of outputs).
-    gs = [nlhinf.Problem(LIMITED, QD, weights=nlhinf.Weights(i=1.0, delta=d)).gamma_iteration().gamma_star
-          for d in (1e-2, 1e-8)]
+    gs = [
+        nlhinf.Problem(LIMITED, QD, weights=nlhinf.Weights(i=1.0, delta=d)).gamma_iteration().gamma_star
+        for d in (1e-2, 1e-8)
+    ]
     assert gs[1] == pytest.approx(gs[0], rel=1e-3)
 
 
@@ -194,8 +238,9 @@ def test_synthesis_loop_norm_is_below_gamma_and_implemented_loop_is_stable(weigh
     assert syn.stable and syn.value < weighted.gamma
     imp = implemented_closed_loop(weighted)
     assert np.max(np.linalg.eigvals(imp.A).real) < 0
-    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(imp.A)), np.sort_complex(weighted.implemented_eigenvalues),
-                               rtol=1e-9)
+    np.testing.assert_allclose(
+        np.sort_complex(np.linalg.eigvals(imp.A)), np.sort_complex(weighted.implemented_eigenvalues), rtol=1e-9
+    )
     # without integral action the implemented regulator is the synthesis controller itself
     d = nlhinf.Problem(LIMITED, QD, weights=nlhinf.Weights(**{**W.to_dict(), "i": 0.0})).synthesize(60.0)
     loop, imp = linear_closed_loop(d), implemented_closed_loop(d)
@@ -205,6 +250,7 @@ def test_synthesis_loop_norm_is_below_gamma_and_implemented_loop_is_stable(weigh
 
 
 # ----------------------------------------------------------------------------- the regulator
+
 
 def test_linear_regulator_is_the_finite_difference_linearization_of_the_cpp_regulator(weighted):
     # The C++ regulator's rhs and torque at ξ = 0, y = q_d, differentiated numerically, against the
@@ -248,9 +294,21 @@ def test_regulator_matches_the_oracle_weighted_integral_compensated_saturating(w
     steps = 600
     true = LIMITED.varied("+5%")
     run = nlhinf.simulate(true, reg, horizon=steps * 1e-3, disturbance=np.full(6, 0.1))
-    want = oracle.simulate(true, LIMITED, QD, weighted.P, weighted.Z, weighted.gamma,
-                           np.concatenate([-QD, np.zeros(4)]), 1e-3, steps, initial_estimate="measurement",
-                           plant_limit=LIMIT, disturbance=np.full(6, 0.1), **opts)
+    want = oracle.simulate(
+        true,
+        LIMITED,
+        QD,
+        weighted.P,
+        weighted.Z,
+        weighted.gamma,
+        np.concatenate([-QD, np.zeros(4)]),
+        1e-3,
+        steps,
+        initial_estimate="measurement",
+        plant_limit=LIMIT,
+        disturbance=np.full(6, 0.1),
+        **opts,
+    )
     for got, key in ((run.x, "x"), (run.controller_state, "xi"), (run.tau, "tau")):
         np.testing.assert_allclose(got, want[key], rtol=0, atol=1e-12 * np.abs(want[key]).max())
     saturated = np.abs(want["tau"]) >= LIMIT
@@ -322,8 +380,12 @@ def test_regulator_refuses_bad_options_naming_them(weighted):
     with pytest.raises(nlhinf.ParameterError) as err:
         nlhinf.HinfRegulator.from_matrices(LIMITED, QD, P8, np.eye(6), 60.0)
     assert err.value.name == "Z"
-    for opt, name in ((dict(u_weight=[0.0, 1.0]), "u_weight"), (dict(noise_weight=[1.0, -1.0]), "noise_weight"),
-                      (dict(torque_weight=[math.nan, 1.0]), "torque_weight"), (dict(friction_weight=[1.0]), "friction_weight")):
+    for opt, name in (
+        (dict(u_weight=[0.0, 1.0]), "u_weight"),
+        (dict(noise_weight=[1.0, -1.0]), "noise_weight"),
+        (dict(torque_weight=[math.nan, 1.0]), "torque_weight"),
+        (dict(friction_weight=[1.0]), "friction_weight"),
+    ):
         with pytest.raises(nlhinf.ParameterError) as err:
             nlhinf.HinfRegulator.from_matrices(LIMITED, QD, P8, Z8, 60.0, **opt)
         assert err.value.name == name
@@ -341,6 +403,7 @@ def test_regulator_refuses_bad_options_naming_them(weighted):
 
 # ----------------------------------------------------------------------- closed-loop behaviour
 
+
 @pytest.mark.parametrize("variation", ["+5%", "-5%", "random"])
 def test_integral_action_removes_the_offset_of_a_constant_torque_disturbance(variation):
     # w1 = 0.1 N m on each joint, w0 = w2 = 0 (a constant sensor bias moves the reachable target,
@@ -349,10 +412,13 @@ def test_integral_action_removes_the_offset_of_a_constant_torque_disturbance(var
     # the friction estimate), hence 60 s.
     true = LIMITED.varied(variation, seed=4)
     w = np.array([0, 0, 0.1, 0.1, 0, 0])
-    integral = nlhinf.HinfRegulator(nlhinf.Problem(LIMITED, QD, weights=W).synthesize(60.0),
-                                    initial_estimate="measurement")
-    plain = nlhinf.HinfRegulator(nlhinf.Problem(LIMITED, QD, weights=nlhinf.Weights(**{**W.to_dict(), "i": 0.0}))
-                                 .synthesize(60.0), initial_estimate="measurement")
+    integral = nlhinf.HinfRegulator(
+        nlhinf.Problem(LIMITED, QD, weights=W).synthesize(60.0), initial_estimate="measurement"
+    )
+    plain = nlhinf.HinfRegulator(
+        nlhinf.Problem(LIMITED, QD, weights=nlhinf.Weights(**{**W.to_dict(), "i": 0.0})).synthesize(60.0),
+        initial_estimate="measurement",
+    )
     e_int = nlhinf.simulate(true, integral, horizon=60.0, disturbance=w).e[-1]
     e_plain = nlhinf.simulate(true, plain, horizon=60.0, disturbance=w).e[-1]
     assert np.max(np.abs(e_int)) < 1e-6
@@ -373,10 +439,14 @@ def test_anti_windup_keeps_the_integrator_bounded_while_the_torque_sits_at_its_l
     plant = nlhinf.Plant(torque_limit=20.0)
     q_d = np.array([1.2, 0.3])
     d = nlhinf.Problem(plant, q_d, weights=W).synthesize(60.0)
-    runs = {aw: nlhinf.simulate(plant, nlhinf.HinfRegulator(d, initial_estimate="measurement", anti_windup=aw),
-                                horizon=20.0) for aw in (True, False)}
+    runs = {
+        aw: nlhinf.simulate(
+            plant, nlhinf.HinfRegulator(d, initial_estimate="measurement", anti_windup=aw), horizon=20.0
+        )
+        for aw in (True, False)
+    }
     held = runs[True]
-    assert np.all(np.abs(held.tau[1000:, 0]) == 20.0)          # at the limit from 1 s on
+    assert np.all(np.abs(held.tau[1000:, 0]) == 20.0)  # at the limit from 1 s on
     sigma = held.controller_state[:, 6:]
     np.testing.assert_array_equal(sigma[5000:], np.broadcast_to(sigma[5000], sigma[5000:].shape))  # frozen
     assert np.max(np.abs(sigma)) < 0.01
@@ -389,8 +459,9 @@ def test_anti_windup_keeps_the_integrator_bounded_while_the_torque_sits_at_its_l
 
 def test_anti_windup_shortens_the_saturated_transient(tuned):
     on = nlhinf.simulate(LIMITED, nlhinf.HinfRegulator(tuned, initial_estimate="measurement"), horizon=5.0)
-    off = nlhinf.simulate(LIMITED, nlhinf.HinfRegulator(tuned, initial_estimate="measurement", anti_windup=False),
-                          horizon=5.0)
+    off = nlhinf.simulate(
+        LIMITED, nlhinf.HinfRegulator(tuned, initial_estimate="measurement", anti_windup=False), horizon=5.0
+    )
     assert np.any(np.abs(on.tau) == LIMIT)
     assert max(overshoot(on.q, QD, np.zeros(2))) < max(overshoot(off.q, QD, np.zeros(2)))
 
@@ -406,6 +477,7 @@ def test_batch_runs_of_an_integral_design_are_the_single_runs(tuned):
 
 
 # ------------------------------------------------------------- the tuned design and its targets
+
 
 def test_tuned_default_meets_the_case_targets(tuned):
     reg = nlhinf.HinfRegulator(tuned, initial_estimate="measurement")
@@ -434,6 +506,7 @@ def test_tuned_default_is_stable_on_random_plants(tuned):
 
 # ----------------------------------------------------------------------- weighted_design API
 
+
 def test_weighted_design_from_a_vector_or_a_mapping():
     vec = [DEFAULT_PARAMETERS[k] for k in PARAMETERS]
     a = nlhinf.weighted_design(LIMITED, QD, vec)
@@ -449,15 +522,18 @@ def test_weighted_design_from_a_vector_or_a_mapping():
     assert parameters({"i": 20.0})["i"] == 20.0
 
 
-@pytest.mark.parametrize("args,kwargs,exc,name", [
-    ((LIMITED, QD, {"rho": 1.0}), {}, nlhinf.ParameterError, "params"),
-    ((LIMITED, QD, [1.0, 2.0]), {}, nlhinf.ParameterError, "params"),
-    ((LIMITED, QD, {"gamma_factor": 0.9}), {}, nlhinf.ParameterError, "params.gamma_factor"),
-    ((LIMITED, None), {}, nlhinf.ParameterError, "q_d"),
-    ((nlhinf.Problem(LIMITED, QD), QD), {}, nlhinf.ParameterError, "q_d"),
-    ((LIMITED, QD, {"noise": 0.0}), {}, nlhinf.ParameterError, "weights.noise"),
-    ((LIMITED, QD), {"period": 0.0}, nlhinf.ParameterError, "period"),
-])
+@pytest.mark.parametrize(
+    "args,kwargs,exc,name",
+    [
+        ((LIMITED, QD, {"rho": 1.0}), {}, nlhinf.ParameterError, "params"),
+        ((LIMITED, QD, [1.0, 2.0]), {}, nlhinf.ParameterError, "params"),
+        ((LIMITED, QD, {"gamma_factor": 0.9}), {}, nlhinf.ParameterError, "params.gamma_factor"),
+        ((LIMITED, None), {}, nlhinf.ParameterError, "q_d"),
+        ((nlhinf.Problem(LIMITED, QD), QD), {}, nlhinf.ParameterError, "q_d"),
+        ((LIMITED, QD, {"noise": 0.0}), {}, nlhinf.ParameterError, "weights.noise"),
+        ((LIMITED, QD), {"period": 0.0}, nlhinf.ParameterError, "period"),
+    ],
+)
 def test_weighted_design_refuses_bad_parameters(args, kwargs, exc, name):
     with pytest.raises(exc) as err:
         nlhinf.weighted_design(*args, **kwargs)
@@ -471,10 +547,10 @@ def test_a_regulator_too_fast_for_its_period_is_refused_not_simulated_into_diver
     with pytest.raises(nlhinf.RegulatorTooFastError) as err:
         nlhinf.weighted_design(LIMITED, QD, params)
     assert err.value.speed * 1e-3 > 2.0 and err.value.period == 1e-3
-    d = nlhinf.weighted_design(LIMITED, QD, params, period=None)     # unchecked: it does diverge at 1 ms
+    d = nlhinf.weighted_design(LIMITED, QD, params, period=None)  # unchecked: it does diverge at 1 ms
     with pytest.raises(nlhinf.DivergenceError):
         nlhinf.simulate(LIMITED, nlhinf.HinfRegulator(d, initial_estimate="measurement"), horizon=1.0)
-    fine = nlhinf.weighted_design(LIMITED, QD, params, period=1e-4)   # ... and is fine at 0.1 ms
+    fine = nlhinf.weighted_design(LIMITED, QD, params, period=1e-4)  # ... and is fine at 0.1 ms
     assert fine.regulator_speed * 1e-4 <= 2.0
     with pytest.raises(nlhinf.InfeasibleProblemError):
         nlhinf.weighted_design(LIMITED, QD, v_bar=0.0)
@@ -483,17 +559,31 @@ def test_a_regulator_too_fast_for_its_period_is_refused_not_simulated_into_diver
 def test_weighted_regulator_on_a_lugre_model_uses_its_g1_by_hand():
     # LuGre: ∂F/∂w2 = σ1 ≠ 0, g1 = [[0,0,0],[0,M⁻¹,−M⁻¹σ1],[0,0,I]]. ξ̇ = f(ξ, τ_a) + γ⁻² g̃1g̃1ᵀPξ
     # + Z[:6,:2] W_n⁻² (y − q_d − ê) (+ σ̇ = y − q_d), with f the nominal plant's rhs, g1 built here.
-    plant = nlhinf.Plant(friction=nlhinf.LuGreFriction(sigma0=(50.0, 80.0), sigma1=(2.0, 3.0), sigma2=(0.5, 0.7),
-                                                       fc=(5.0, 1.0), fs=(6.0, 1.5), vs=(0.1, 0.1)),
-                         torque_limit=40.0)
+    plant = nlhinf.Plant(
+        friction=nlhinf.LuGreFriction(
+            sigma0=(50.0, 80.0), sigma1=(2.0, 3.0), sigma2=(0.5, 0.7), fc=(5.0, 1.0), fs=(6.0, 1.5), vs=(0.1, 0.1)
+        ),
+        torque_limit=40.0,
+    )
     rng = np.random.default_rng(11)
     A = rng.normal(size=(8, 8))
     P, Z = A @ A.T + 8 * np.eye(8), 0.5 * (A + A.T) @ (A + A.T) + np.eye(8)
     wu, wn, wd, wf, g = np.array([0.5, 0.2]), np.array([0.1, 0.3]), np.array([2.0, 0.5]), np.array([0.3, 1.5]), 7.0
-    reg = nlhinf.HinfRegulator.from_matrices(plant, QD, P, Z, g, u_weight=wu, noise_weight=wn, torque_weight=wd,
-                                             friction_weight=wf, torque_limit=3.0, friction_compensation=True)
+    reg = nlhinf.HinfRegulator.from_matrices(
+        plant,
+        QD,
+        P,
+        Z,
+        g,
+        u_weight=wu,
+        noise_weight=wn,
+        torque_weight=wd,
+        friction_weight=wf,
+        torque_limit=3.0,
+        friction_compensation=True,
+    )
     D = np.array([2.0, 3.0]) / np.array([50.0, 80.0])  # ∂F/∂w2 = σ1/σ0 (w2 a force rate)
-    B = 1.0 / np.array([50.0, 80.0])                  # ∂ż/∂w2 = 1/σ0
+    B = 1.0 / np.array([50.0, 80.0])  # ∂ż/∂w2 = 1/σ0
     for _ in range(20):
         xi = rng.normal(size=8) * 0.1
         y = QD + 0.05 * rng.normal(size=2)
@@ -509,8 +599,11 @@ def test_weighted_regulator_on_a_lugre_model_uses_its_g1_by_hand():
         g1[2:4, 4:6] = -Minv @ np.diag(D) * wf[None, :]
         g1[4:6, 4:6] = np.diag(B * wf)
         want = np.zeros(8)
-        want[:6] = (plant.rhs(QD, xi[:6], tau_a, np.zeros(6)) + (g1 @ g1.T @ s)[:6] / g**2
-                    + Z[:6, :2] / wn[None, :] ** 2 @ (y - QD - xi[:2]))
+        want[:6] = (
+            plant.rhs(QD, xi[:6], tau_a, np.zeros(6))
+            + (g1 @ g1.T @ s)[:6] / g**2
+            + Z[:6, :2] / wn[None, :] ** 2 @ (y - QD - xi[:2])
+        )
         want[6:] = y - QD
         excess = tau_c - tau_a
         du = -np.linalg.solve(M, P[2:4, 6:8]) / wu[:, None] ** 2

@@ -48,8 +48,9 @@ class DahlFriction(_Friction):
     def fc(self) -> _Array: ...
 
 class LuGreFriction(_Friction):
-    def __init__(self, *, sigma0: ArrayLike, sigma1: ArrayLike, sigma2: ArrayLike, fc: ArrayLike, fs: ArrayLike,
-                 vs: ArrayLike) -> None: ...
+    def __init__(
+        self, *, sigma0: ArrayLike, sigma1: ArrayLike, sigma2: ArrayLike, fc: ArrayLike, fs: ArrayLike, vs: ArrayLike
+    ) -> None: ...
     @property
     def sigma0(self) -> _Array: ...
     @property
@@ -101,11 +102,23 @@ class _Controller:
     state_bound: float
 
 class _HinfRegulator(_Controller):
-    def __init__(self, *, nominal: _Plant, P: ArrayLike, Z: ArrayLike, gamma: float, q_d: ArrayLike,
-                 u_weight: ArrayLike | None = None, noise_weight: ArrayLike | None = None,
-                 torque_weight: ArrayLike | None = None, friction_weight: ArrayLike | None = None,
-                 torque_limit: ArrayLike | None = None, initial_estimate: Literal["zero", "measurement"] = "zero",
-                 friction_compensation: bool = False, anti_windup: bool = True) -> None: ...
+    def __init__(
+        self,
+        *,
+        nominal: _Plant,
+        P: ArrayLike,
+        Z: ArrayLike,
+        gamma: float,
+        q_d: ArrayLike,
+        u_weight: ArrayLike | None = None,
+        noise_weight: ArrayLike | None = None,
+        torque_weight: ArrayLike | None = None,
+        friction_weight: ArrayLike | None = None,
+        torque_limit: ArrayLike | None = None,
+        initial_estimate: Literal["zero", "measurement"] = "zero",
+        friction_compensation: bool = False,
+        anti_windup: bool = True,
+    ) -> None: ...
     def rhs(self, xi: ArrayLike, y: ArrayLike) -> _Array: ...
     def control(self, xi: ArrayLike) -> _Array: ...
     def torque(self, xi: ArrayLike) -> _Array: ...
@@ -140,8 +153,16 @@ class TwoLinkDahlHinfRegulator(_HinfRegulator): ...
 class TwoLinkLuGreHinfRegulator(_HinfRegulator): ...
 
 class TwoLinkPDGravity(_Controller):
-    def __init__(self, *, arm: TwoLinkArm, q_d: ArrayLike, kp: ArrayLike, kd: ArrayLike, tf: ArrayLike,
-                 torque_limit: ArrayLike | None = None) -> None: ...
+    def __init__(
+        self,
+        *,
+        arm: TwoLinkArm,
+        q_d: ArrayLike,
+        kp: ArrayLike,
+        kd: ArrayLike,
+        tf: ArrayLike,
+        torque_limit: ArrayLike | None = None,
+    ) -> None: ...
     @property
     def kp(self) -> _Array: ...
     @property
@@ -152,9 +173,20 @@ class TwoLinkPDGravity(_Controller):
     def torque_limit(self) -> _Array: ...
 
 class TwoLinkPID(_Controller):
-    def __init__(self, *, arm: TwoLinkArm, q_d: ArrayLike, kp: ArrayLike, ki: ArrayLike, kd: ArrayLike, tf: ArrayLike,
-                 torque_limit: ArrayLike | None = None, anti_windup: str = "back_calculation", tt: ArrayLike | None = None,
-                 gravity: str = "measured") -> None: ...
+    def __init__(
+        self,
+        *,
+        arm: TwoLinkArm,
+        q_d: ArrayLike,
+        kp: ArrayLike,
+        ki: ArrayLike,
+        kd: ArrayLike,
+        tf: ArrayLike,
+        torque_limit: ArrayLike | None = None,
+        anti_windup: str = "back_calculation",
+        tt: ArrayLike | None = None,
+        gravity: str = "measured",
+    ) -> None: ...
     kp: _Array
     ki: _Array
     kd: _Array
@@ -165,8 +197,17 @@ class TwoLinkPID(_Controller):
     gravity: str
 
 class _FrictionObserverPD(_Controller):
-    def __init__(self, *, nominal: _Plant, q_d: ArrayLike, kp: ArrayLike, kd: ArrayLike, tf: ArrayLike, ko: ArrayLike,
-                 torque_limit: ArrayLike | None = None) -> None: ...
+    def __init__(
+        self,
+        *,
+        nominal: _Plant,
+        q_d: ArrayLike,
+        kp: ArrayLike,
+        kd: ArrayLike,
+        tf: ArrayLike,
+        ko: ArrayLike,
+        torque_limit: ArrayLike | None = None,
+    ) -> None: ...
     def estimate(self, state: ArrayLike, y: ArrayLike, dt: float) -> tuple[_Array, _Array]: ...
     kp: _Array
     kd: _Array
@@ -179,10 +220,26 @@ class TwoLinkLuGreFrictionObserverPD(_FrictionObserverPD): ...
 
 # --- simulation (sim/simulate.hpp, sim/batch.hpp) -----------------------------------------------
 
-def simulate(plant: _Plant, controller: _Controller, x0: ArrayLike, dt: float, steps: int, control_every: int = 1,
-             disturbance: ArrayLike | None = None, state_bound: float = 1e6,
-             controller_state0: ArrayLike | None = None) -> dict[str, _Array]: ...
-def simulate_batch(plants: Sequence[_Plant], controller: _Controller, x0: ArrayLike, dt: float, steps: int,
-                   control_every: int = 1, disturbances: Sequence[ArrayLike | None] | None = None,
-                   state_bound: float = 1e6, threads: int = 0,
-                   controller_state0: ArrayLike | None = None) -> dict[str, Any]: ...
+def simulate(
+    plant: _Plant,
+    controller: _Controller,
+    x0: ArrayLike,
+    dt: float,
+    steps: int,
+    control_every: int = 1,
+    disturbance: ArrayLike | None = None,
+    state_bound: float = 1e6,
+    controller_state0: ArrayLike | None = None,
+) -> dict[str, _Array]: ...
+def simulate_batch(
+    plants: Sequence[_Plant],
+    controller: _Controller,
+    x0: ArrayLike,
+    dt: float,
+    steps: int,
+    control_every: int = 1,
+    disturbances: Sequence[ArrayLike | None] | None = None,
+    state_bound: float = 1e6,
+    threads: int = 0,
+    controller_state0: ArrayLike | None = None,
+) -> dict[str, Any]: ...

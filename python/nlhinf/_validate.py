@@ -55,8 +55,13 @@ def integer(value, name: str, minimum: int | None = None, maximum: int | None = 
         raise TypeError(f"{name}={_short(value)}: must be an integer, got {_type_name(value)}")
     value = int(value)
     if (minimum is not None and value < minimum) or (maximum is not None and value > maximum):
-        rule = (f"must be an integer >= {minimum}" if maximum is None else
-                f"must be an integer in [{minimum}, {maximum}]" if minimum is not None else f"must be <= {maximum}")
+        rule = (
+            f"must be an integer >= {minimum}"
+            if maximum is None
+            else f"must be an integer in [{minimum}, {maximum}]"
+            if minimum is not None
+            else f"must be <= {maximum}"
+        )
         raise ParameterError(name, value, rule)
     return value
 
@@ -78,16 +83,24 @@ def ndim(value) -> int:
 def array(value, name: str, shape: tuple[int, ...] | None = None) -> np.ndarray:
     """A finite float64 array (a C-ordered copy) of this shape (None: any), from real numbers only."""
     if isinstance(value, (str, bytes)) or value is None:
-        raise TypeError(f"{name}={_short(value)}: must be a real numeric array" + (f" of shape {shape}" if shape else ""))
+        raise TypeError(
+            f"{name}={_short(value)}: must be a real numeric array" + (f" of shape {shape}" if shape else "")
+        )
     try:
         arr = np.asarray(value) if not isinstance(value, np.ndarray) else value
     except (ValueError, TypeError, OverflowError, RecursionError):  # ragged, or an object numpy refuses
-        raise TypeError(f"{name}: must be a real numeric array" + (f" of shape {shape}" if shape else "")
-                        + " (got a ragged or non-numeric sequence)") from None
+        raise TypeError(
+            f"{name}: must be a real numeric array"
+            + (f" of shape {shape}" if shape else "")
+            + " (got a ragged or non-numeric sequence)"
+        ) from None
     if arr.dtype.kind not in "fiu":
         if arr.dtype.kind == "O":  # a ragged or mixed list: say so, not numpy's message
-            raise TypeError(f"{name}: must be a real numeric array" + (f" of shape {shape}" if shape else "")
-                            + " (got a ragged or non-numeric sequence)")
+            raise TypeError(
+                f"{name}: must be a real numeric array"
+                + (f" of shape {shape}" if shape else "")
+                + " (got a ragged or non-numeric sequence)"
+            )
         extra = " (complex values are refused rather than losing their imaginary part)" if arr.dtype.kind == "c" else ""
         raise TypeError(f"{name}: must be a real numeric array, got dtype {arr.dtype}{extra}")
     arr = np.array(arr, dtype=np.float64, order="C")

@@ -37,16 +37,29 @@ def spd(seed, scale):
 def plant_cases():
     rng = np.random.default_rng(1)
     out = []
-    for k, (arm, fr) in enumerate([(PAPER_ARM, PAPER_FRICTION),
-                                   (dict(m11=3.0, m12=0.5, m22=1.0, b=0.4, g1=10.0, g2=3.0),
-                                    dict(fv=(0.2, 0.0), sigma1=(3.0, 0.5), fc=(2.0, 0.7)))]):
+    for k, (arm, fr) in enumerate(
+        [
+            (PAPER_ARM, PAPER_FRICTION),
+            (
+                dict(m11=3.0, m12=0.5, m22=1.0, b=0.4, g1=10.0, g2=3.0),
+                dict(fv=(0.2, 0.0), sigma1=(3.0, 0.5), fc=(2.0, 0.7)),
+            ),
+        ]
+    ):
         for j in range(3):
-            q_d, x, tau, w = rng.uniform(-1, 1, 2), rng.uniform(-2, 2, 6), rng.uniform(-20, 20, 2), rng.uniform(-1, 1, 6)
+            q_d, x, tau, w = (
+                rng.uniform(-1, 1, 2),
+                rng.uniform(-2, 2, 6),
+                rng.uniform(-20, 20, 2),
+                rng.uniform(-1, 1, 6),
+            )
             p = plant(arm, fr)
             rhs = ref.plant_rhs(p, q_d, x, tau, w)
             step = ref.rk4_step(lambda s: ref.plant_rhs(p, q_d, s, tau, w), x, 1e-3)
-            out.append(f'  {{"plant {k}.{j}", {arr(list(arm.values()))}, {arr(fr["fv"])}, {arr(fr["sigma1"])}, '
-                       f'{arr(fr["fc"])}, {arr(q_d)}, {arr(x)}, {arr(tau)}, {arr(w)}, 1e-3, {arr(rhs)}, {arr(step)}}}')
+            out.append(
+                f'  {{"plant {k}.{j}", {arr(list(arm.values()))}, {arr(fr["fv"])}, {arr(fr["sigma1"])}, '
+                f"{arr(fr['fc'])}, {arr(q_d)}, {arr(x)}, {arr(tau)}, {arr(w)}, 1e-3, {arr(rhs)}, {arr(step)}}}"
+            )
     return out
 
 
@@ -63,8 +76,10 @@ def hinf_cases():
         u = ref.regulator_control(p, q_d, P, xi)
         tau = ref.gravity(p.arm, q_d) + u
         xi_next = ref.rk4_step(lambda s: ref.regulator_rhs(p, q_d, P, Z, gamma, s, y), xi, 2e-3)
-        out.append(f'  {{"hinf gamma={gamma}", {arr(P)}, {arr(Z)}, {gamma!r}, {arr(q_d)}, {arr(xi)}, {arr(y)}, 2e-3, '
-                   f'{arr(rhs)}, {arr(u)}, {arr(tau)}, {arr(xi_next)}}}')
+        out.append(
+            f'  {{"hinf gamma={gamma}", {arr(P)}, {arr(Z)}, {gamma!r}, {arr(q_d)}, {arr(xi)}, {arr(y)}, 2e-3, '
+            f"{arr(rhs)}, {arr(u)}, {arr(tau)}, {arr(xi_next)}}}"
+        )
     return out
 
 
@@ -78,8 +93,10 @@ def loop_cases():
         steps = 40
         controller = ref.HinfController(plant(), q_d, P, Z, gamma)
         r = ref.simulate(plant(true_arm), controller, x0, 1e-3, steps, control_every=every, disturbance=w)
-        out.append(f'  {{"loop {k}", {arr(list(true_arm.values()))}, {arr(P)}, {arr(Z)}, {gamma!r}, {arr(q_d)}, '
-                   f'{arr(x0)}, {arr(w)}, 1e-3, {steps}, {every}, {arr(r["x"][-1])}, {arr(r["c"][-1])}, {arr(r["tau"][-1])}}}')
+        out.append(
+            f'  {{"loop {k}", {arr(list(true_arm.values()))}, {arr(P)}, {arr(Z)}, {gamma!r}, {arr(q_d)}, '
+            f"{arr(x0)}, {arr(w)}, 1e-3, {steps}, {every}, {arr(r['x'][-1])}, {arr(r['c'][-1])}, {arr(r['tau'][-1])}}}"
+        )
     return out
 
 
@@ -87,8 +104,14 @@ def lugre_cases():
     out = []
     rng = np.random.default_rng(3)
     for k, (sigma0, sigma1) in enumerate(((1e5, 316.0), (1e3, 10.0), (20.0, 0.0))):
-        fr = dict(sigma0=(sigma0, sigma0 / 2), sigma1=(sigma1, sigma1), sigma2=(1.0, 1.2), fc=(5.0, 1.0),
-                  fs=(6.0, 1.5), vs=(0.01, 0.05))
+        fr = dict(
+            sigma0=(sigma0, sigma0 / 2),
+            sigma1=(sigma1, sigma1),
+            sigma2=(1.0, 1.2),
+            fc=(5.0, 1.0),
+            fs=(6.0, 1.5),
+            vs=(0.01, 0.05),
+        )
         p = SimpleNamespace(arm=SimpleNamespace(**PAPER_ARM), friction=SimpleNamespace(dof=2, **fr))
         q_d, tau = np.array([0.1, 0.3]), rng.uniform(-20, 20, 2)
         x = np.concatenate([rng.uniform(-0.5, 0.5, 2), rng.uniform(-1, 1, 2), rng.uniform(-5e-5, 5e-5, 2)])
@@ -96,8 +119,10 @@ def lugre_cases():
         assert ref.is_lugre(p.friction)
         rhs = ref.plant_rhs(p, q_d, x, tau, w)
         step = ref.plant_step(p, q_d, x, tau, w, 1e-3)
-        out.append(f'  {{"lugre {k}", {arr(fr["sigma0"])}, {arr(fr["sigma1"])}, {arr(fr["sigma2"])}, {arr(fr["fc"])}, '
-                   f'{arr(fr["fs"])}, {arr(fr["vs"])}, {arr(q_d)}, {arr(x)}, {arr(tau)}, {arr(w)}, 1e-3, {arr(rhs)}, {arr(step)}}}')
+        out.append(
+            f'  {{"lugre {k}", {arr(fr["sigma0"])}, {arr(fr["sigma1"])}, {arr(fr["sigma2"])}, {arr(fr["fc"])}, '
+            f"{arr(fr['fs'])}, {arr(fr['vs'])}, {arr(q_d)}, {arr(x)}, {arr(tau)}, {arr(w)}, 1e-3, {arr(rhs)}, {arr(step)}}}"
+        )
     return out
 
 
@@ -132,8 +157,12 @@ struct LoopCase {  // true plant: arm coefficients given, the paper's friction; 
   double x_end[6], xi_end[6], tau_end[2];
 };
 """)
-    for name, kind, rows in (("plant_cases", "PlantCase", plant_cases()), ("lugre_cases", "LuGreCase", lugre_cases()),
-                             ("hinf_cases", "HinfCase", hinf_cases()), ("loop_cases", "LoopCase", loop_cases())):
+    for name, kind, rows in (
+        ("plant_cases", "PlantCase", plant_cases()),
+        ("lugre_cases", "LuGreCase", lugre_cases()),
+        ("hinf_cases", "HinfCase", hinf_cases()),
+        ("loop_cases", "LoopCase", loop_cases()),
+    ):
         print(f"inline const std::vector<{kind}> {name} = {{\n" + ",\n".join(rows) + "\n};\n")
     print("}  // namespace reference")
     Path(sys.argv[1]).write_text("\n".join(out) + "\n")

@@ -45,8 +45,9 @@ class PIDOracle:
     g: ``G(y)`` (measured), ``G(q_d)`` (target) or 0 (none). State (y_f, I).
     """
 
-    def __init__(self, arm, q_d, kp, ki, kd, tf, limit=np.inf, anti_windup="back_calculation", tt=0.1,
-                 gravity_mode="measured"):
+    def __init__(
+        self, arm, q_d, kp, ki, kd, tf, limit=np.inf, anti_windup="back_calculation", tt=0.1, gravity_mode="measured"
+    ):
         self.arm = arm
         self.q_d = np.asarray(q_d, dtype=float)
         n = len(self.q_d)
@@ -130,7 +131,7 @@ class FrictionObserverOracle:
         joint i: the correction b is a friction force rate like w2, so LuGre's ẑ' gets b/σ0."""
         f = self.friction
         if _is_lugre(f):
-            g = f.fc[i] + (f.fs[i] - f.fc[i]) * np.exp(-(v / f.vs[i]) ** 2)
+            g = f.fc[i] + (f.fs[i] - f.fc[i]) * np.exp(-((v / f.vs[i]) ** 2))
             return 1.0, f.sigma0[i] * abs(v) / g, 1.0 / f.sigma0[i]
         return f.sigma1[i], f.sigma1[i] * abs(v) / f.fc[i], 1.0
 
@@ -169,8 +170,7 @@ class FrictionObserverOracle:
         return tau
 
 
-def closed_loop(plant, controller, q_d, x0, dt, steps, tau_eq, torque_limit=np.inf, control_every=1,
-                disturbance=None):
+def closed_loop(plant, controller, q_d, x0, dt, steps, tau_eq, torque_limit=np.inf, control_every=1, disturbance=None):
     """The sampled-data loop of a Dahl plant (reference.plant_rhs, RK4) and an oracle controller.
 
     At each control instant the measurement ``y = q_d + e + w0`` is taken, the recorded
@@ -182,8 +182,11 @@ def closed_loop(plant, controller, q_d, x0, dt, steps, tau_eq, torque_limit=np.i
     n = len(q_d)
     q_d = np.asarray(q_d, dtype=float)
     limit = _joints(torque_limit, n)
-    w_rows = np.zeros((steps, 3 * n)) if disturbance is None else np.broadcast_to(
-        np.asarray(disturbance, dtype=float), (steps, 3 * n))
+    w_rows = (
+        np.zeros((steps, 3 * n))
+        if disturbance is None
+        else np.broadcast_to(np.asarray(disturbance, dtype=float), (steps, 3 * n))
+    )
     x = np.asarray(x0, dtype=float).copy()
     w0 = w_rows[0] if steps else np.zeros(3 * n)
     controller.reset(q_d + x[:n] + w0[:n])

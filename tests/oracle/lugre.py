@@ -37,15 +37,16 @@ __all__ = ["params", "stribeck", "decay", "bristle_rate", "torque", "w2_torque",
 
 def params(friction):
     """(σ0, σ1, σ2, FC, FS, vs) as float arrays."""
-    return tuple(np.asarray(getattr(friction, name), dtype=float)
-                 for name in ("sigma0", "sigma1", "sigma2", "fc", "fs", "vs"))
+    return tuple(
+        np.asarray(getattr(friction, name), dtype=float) for name in ("sigma0", "sigma1", "sigma2", "fc", "fs", "vs")
+    )
 
 
 def stribeck(friction, v) -> np.ndarray:
     """g(v) = FC + (FS − FC) exp(−(v/vs)²), elementwise."""
     _, _, _, fc, fs, vs = params(friction)
     v = np.asarray(v, dtype=float)
-    return fc + (fs - fc) * np.exp(-(v / vs) ** 2)
+    return fc + (fs - fc) * np.exp(-((v / vs) ** 2))
 
 
 def decay(friction, v) -> np.ndarray:
@@ -82,7 +83,7 @@ def storage(friction, z) -> float:
     """Σ σ0 z²/2, the elastic energy of the bristles."""
     sigma0 = params(friction)[0]
     z = np.asarray(z, dtype=float)
-    return float(np.sum(0.5 * sigma0 * z ** 2))
+    return float(np.sum(0.5 * sigma0 * z**2))
 
 
 def _series(x: float) -> float:

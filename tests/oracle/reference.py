@@ -32,15 +32,40 @@ from . import lugre
 
 __all__ = [
     # arm
-    "mass_matrix", "coriolis_matrix", "gravity", "gravity_jacobian", "potential_energy", "kinetic_energy",
+    "mass_matrix",
+    "coriolis_matrix",
+    "gravity",
+    "gravity_jacobian",
+    "potential_energy",
+    "kinetic_energy",
     # friction
-    "is_lugre", "friction_torque", "friction_rate", "friction_w2_torque", "friction_storage", "dahl_rate", "lugre",
+    "is_lugre",
+    "friction_torque",
+    "friction_rate",
+    "friction_w2_torque",
+    "friction_storage",
+    "dahl_rate",
+    "lugre",
     # plant
-    "plant_rhs", "input_matrices", "rk4_step", "plant_rk4_step", "lugre_split_step", "plant_step", "storage",
-    "torque_limits", "saturate",
+    "plant_rhs",
+    "input_matrices",
+    "rk4_step",
+    "plant_rk4_step",
+    "lugre_split_step",
+    "plant_step",
+    "storage",
+    "torque_limits",
+    "saturate",
     # controllers
-    "regulator_control", "regulator_worst_case", "regulator_rhs", "regulator_step", "closed_loop_rhs",
-    "pd_torque", "pd_filter_update", "HinfController", "PDGravityController",
+    "regulator_control",
+    "regulator_worst_case",
+    "regulator_rhs",
+    "regulator_step",
+    "closed_loop_rhs",
+    "pd_torque",
+    "pd_filter_update",
+    "HinfController",
+    "PDGravityController",
     # closed loop
     "simulate",
 ]
@@ -59,6 +84,7 @@ def _vec(value, size=None) -> np.ndarray:
 # --------------------------------------------------------------------------------------------
 # Arm: inertia, Coriolis, gravity (formulation §1, paper (22))
 # --------------------------------------------------------------------------------------------
+
 
 def mass_matrix(arm, q) -> np.ndarray:
     """Inertia matrix ``M(q)`` of the 2-DOF arm.
@@ -79,8 +105,7 @@ def mass_matrix(arm, q) -> np.ndarray:
     c2 = np.cos(q[1])
     m11 = arm.m11 + 2.0 * arm.b * c2
     m12 = arm.m12 + arm.b * c2
-    return np.array([[m11, m12],
-                     [m12, arm.m22]])
+    return np.array([[m11, m12], [m12, arm.m22]])
 
 
 def coriolis_matrix(arm, q, v) -> np.ndarray:
@@ -103,8 +128,7 @@ def coriolis_matrix(arm, q, v) -> np.ndarray:
     q = _vec(q, N_JOINTS)
     v = _vec(v, N_JOINTS)
     h = arm.b * np.sin(q[1])
-    return np.array([[-h * v[1], -h * (v[0] + v[1])],
-                     [h * v[0], 0.0]])
+    return np.array([[-h * v[1], -h * (v[0] + v[1])], [h * v[0], 0.0]])
 
 
 def gravity(arm, q) -> np.ndarray:
@@ -124,8 +148,7 @@ def gravity(arm, q) -> np.ndarray:
     """
     q = _vec(q, N_JOINTS)
     s12 = np.sin(q[0] + q[1])
-    return np.array([arm.g1 * np.sin(q[0]) + arm.g2 * s12,
-                     arm.g2 * s12])
+    return np.array([arm.g1 * np.sin(q[0]) + arm.g2 * s12, arm.g2 * s12])
 
 
 def gravity_jacobian(arm, q) -> np.ndarray:
@@ -146,8 +169,7 @@ def gravity_jacobian(arm, q) -> np.ndarray:
     """
     q = _vec(q, N_JOINTS)
     c12 = arm.g2 * np.cos(q[0] + q[1])
-    return np.array([[arm.g1 * np.cos(q[0]) + c12, c12],
-                     [c12, c12]])
+    return np.array([[arm.g1 * np.cos(q[0]) + c12, c12], [c12, c12]])
 
 
 def potential_energy(arm, q) -> float:
@@ -190,11 +212,10 @@ def kinetic_energy(arm, q, v) -> float:
     return float(0.5 * v @ mass_matrix(arm, q) @ v)
 
 
-
-
 # --------------------------------------------------------------------------------------------
 # Friction: viscous + Dahl (paper (23)–(26)) or LuGre (oracle/lugre.py); any number of joints
 # --------------------------------------------------------------------------------------------
+
 
 def is_lugre(friction) -> bool:
     """True for a LuGre model (it has a bristle stiffness ``sigma0``), False for Dahl."""
@@ -220,7 +241,7 @@ def dahl_rate(friction, v, Fd, w2) -> np.ndarray:
     v, Fd, w2 = _vec(v, n), _vec(Fd, n), _vec(w2, n)
     sigma1 = np.asarray(friction.sigma1, dtype=float)
     fc = np.asarray(friction.fc, dtype=float)
-    return sigma1 * v - sigma1 * np.abs(v) / fc * Fd + w2   # (24), (26)
+    return sigma1 * v - sigma1 * np.abs(v) / fc * Fd + w2  # (24), (26)
 
 
 def friction_rate(friction, v, s, w2) -> np.ndarray:
@@ -242,7 +263,7 @@ def friction_torque(friction, v, s, w2=None) -> np.ndarray:
     if is_lugre(friction):
         return lugre.torque(friction, v, s, w2)
     fv = np.asarray(friction.fv, dtype=float)
-    return fv * v + s                                    # (23), (25)
+    return fv * v + s  # (23), (25)
 
 
 def friction_w2_torque(friction) -> np.ndarray:
@@ -257,15 +278,16 @@ def friction_storage(friction, s) -> float:
     s = _vec(s)
     if is_lugre(friction):
         return lugre.storage(friction, s)
-    return float(np.sum(s ** 2 / (2.0 * np.asarray(friction.sigma1, dtype=float))))
+    return float(np.sum(s**2 / (2.0 * np.asarray(friction.sigma1, dtype=float))))
 
 
 # --------------------------------------------------------------------------------------------
 # Plant in deviation coordinates (formulation §2)
 # --------------------------------------------------------------------------------------------
 
+
 def _blocks(x, n):
-    return x[0:n], x[n:2 * n], x[2 * n:3 * n]
+    return x[0:n], x[n : 2 * n], x[2 * n : 3 * n]
 
 
 def plant_rhs(plant, q_d, x, tau, w) -> np.ndarray:
@@ -297,13 +319,13 @@ def plant_rhs(plant, q_d, x, tau, w) -> np.ndarray:
     w = np.asarray(w, dtype=float).reshape(3 * n)
     q_d = _vec(q_d, n)
     e, v, s = _blocks(x, n)
-    w1, w2 = w[n:2 * n], w[2 * n:3 * n]
+    w1, w2 = w[n : 2 * n], w[2 * n : 3 * n]
     q = q_d + e
     arm = plant.arm
     # (22), (23), (25): M q̈ + C q̇ + G + F = τ + w1
     rhs = tau + w1 - coriolis_matrix(arm, q, v) @ v - gravity(arm, q) - friction_torque(plant.friction, v, s, w2)
     v_dot = np.linalg.solve(mass_matrix(arm, q), rhs)
-    s_dot = friction_rate(plant.friction, v, s, w2)      # (24), (26) or LuGre
+    s_dot = friction_rate(plant.friction, v, s, w2)  # (24), (26) or LuGre
     return np.concatenate([v, v_dot, s_dot])
 
 
@@ -322,11 +344,11 @@ def input_matrices(plant, q_d, x):
     Minv = np.linalg.solve(mass_matrix(plant.arm, q_d + x[0:n]), np.eye(n))
     D = np.diag(friction_w2_torque(plant.friction))
     g1 = np.zeros((3 * n, 3 * n))
-    g1[n:2 * n, n:2 * n] = Minv
-    g1[n:2 * n, 2 * n:3 * n] = -Minv @ D
-    g1[2 * n:3 * n, 2 * n:3 * n] = np.diag(lugre.w2_rate(plant.friction)) if is_lugre(plant.friction) else np.eye(n)
+    g1[n : 2 * n, n : 2 * n] = Minv
+    g1[n : 2 * n, 2 * n : 3 * n] = -Minv @ D
+    g1[2 * n : 3 * n, 2 * n : 3 * n] = np.diag(lugre.w2_rate(plant.friction)) if is_lugre(plant.friction) else np.eye(n)
     g2 = np.zeros((3 * n, n))
-    g2[n:2 * n, :] = Minv
+    g2[n : 2 * n, :] = Minv
     return g1, g2
 
 
@@ -382,14 +404,14 @@ def lugre_split_step(plant, q_d, x, tau, w, dt) -> np.ndarray:
     x = _vec(x, 3 * n)
     w = np.asarray(w, dtype=float).reshape(3 * n)
     fr = plant.friction
-    v0, z0, w2 = x[n:2 * n], x[2 * n:3 * n], w[2 * n:3 * n]
+    v0, z0, w2 = x[n : 2 * n], x[2 * n : 3 * n], w[2 * n : 3 * n]
     fast = lugre.decay(fr, v0) * dt > EXPLICIT_DECAY
 
     def at(stage_x, c):
         s = stage_x.copy()
         if c > 0.0:
-            z_exp = lugre.advance(fr, v0, s[n:2 * n], w2, c * dt, z0)
-            s[2 * n:3 * n] = np.where(fast, z_exp, s[2 * n:3 * n])
+            z_exp = lugre.advance(fr, v0, s[n : 2 * n], w2, c * dt, z0)
+            s[2 * n : 3 * n] = np.where(fast, z_exp, s[2 * n : 3 * n])
         return s
 
     f = lambda s: plant_rhs(plant, q_d, s, tau, w)  # noqa: E731
@@ -399,13 +421,13 @@ def lugre_split_step(plant, q_d, x, tau, w, dt) -> np.ndarray:
     k4 = f(at(x + dt * k3, 1.0))
     x_next = x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
     if np.any(fast):
-        z_rk4 = x_next[2 * n:3 * n].copy()
-        z_exp = lugre.advance(fr, v0, x_next[n:2 * n], w2, dt, z0)
+        z_rk4 = x_next[2 * n : 3 * n].copy()
+        z_exp = lugre.advance(fr, v0, x_next[n : 2 * n], w2, dt, z0)
         z_next = np.where(fast, z_exp, z_rk4)
         missed = np.asarray(fr.sigma1, dtype=float) * (z_rk4 - z_next)
         q_next = np.asarray(q_d, dtype=float) + x_next[0:n]
-        x_next[n:2 * n] = x_next[n:2 * n] + np.linalg.solve(mass_matrix(plant.arm, q_next), missed)
-        x_next[2 * n:3 * n] = z_next
+        x_next[n : 2 * n] = x_next[n : 2 * n] + np.linalg.solve(mass_matrix(plant.arm, q_next), missed)
+        x_next[2 * n : 3 * n] = z_next
     return x_next
 
 
@@ -422,8 +444,11 @@ def storage(plant, q_d, x) -> float:
     n = N_JOINTS
     x = _vec(x, 3 * n)
     q = _vec(q_d, n) + x[0:n]
-    return (kinetic_energy(plant.arm, q, x[n:2 * n]) + potential_energy(plant.arm, q)
-            + friction_storage(plant.friction, x[2 * n:3 * n]))
+    return (
+        kinetic_energy(plant.arm, q, x[n : 2 * n])
+        + potential_energy(plant.arm, q)
+        + friction_storage(plant.friction, x[2 * n : 3 * n])
+    )
 
 
 def torque_limits(plant) -> np.ndarray:
@@ -441,6 +466,7 @@ def saturate(plant, tau) -> np.ndarray:
 # --------------------------------------------------------------------------------------------
 # H∞ regulator (33)–(34), formulation §7, with the plant's general g1
 # --------------------------------------------------------------------------------------------
+
 
 def regulator_control(plant_nominal, q_d, P, xi) -> np.ndarray:
     """Control ``u = -g2(ξ)ᵀ P ξ`` of the regulator (34).
@@ -467,7 +493,7 @@ def regulator_control(plant_nominal, q_d, P, xi) -> np.ndarray:
     xi = _vec(xi, 3 * n)
     s = P @ xi
     M = mass_matrix(plant_nominal.arm, q_d + xi[0:n])
-    return -np.linalg.solve(M, s[n:2 * n])               # (34)
+    return -np.linalg.solve(M, s[n : 2 * n])  # (34)
 
 
 def regulator_worst_case(plant_nominal, q_d, P, gamma, xi) -> np.ndarray:
@@ -511,7 +537,7 @@ def regulator_rhs(plant_nominal, q_d, P, Z, gamma, xi, y) -> np.ndarray:
     y = _vec(y, n)
     # f1(ξ) + f2(ξ): the nominal plant with τ = G(q_d) (u = 0) and w = 0   (formulation §2)
     f = plant_rhs(plant_nominal, q_d, xi, gravity(plant_nominal.arm, q_d), np.zeros(3 * n))
-    worst = regulator_worst_case(plant_nominal, q_d, P, gamma, xi)   # (33)
+    worst = regulator_worst_case(plant_nominal, q_d, P, gamma, xi)  # (33)
     # Z C2ᵀ (y - q_d - h2(ξ)), C2 = [I, 0, 0], h2(ξ) = ê   (33)
     innovation = Z[:, 0:n] @ (y - q_d - xi[0:n])
     return f + worst + innovation
@@ -555,17 +581,17 @@ def closed_loop_rhs(plant, plant_nominal, q_d, P, Z, gamma, X, w) -> np.ndarray:
     X = _vec(X, 6 * n)
     w = np.asarray(w, dtype=float).reshape(3 * n)
     q_d = _vec(q_d, n)
-    x, xi = X[0:3 * n], X[3 * n:6 * n]
-    u = regulator_control(plant_nominal, q_d, P, xi)          # (34)
+    x, xi = X[0 : 3 * n], X[3 * n : 6 * n]
+    u = regulator_control(plant_nominal, q_d, P, xi)  # (34)
     tau = saturate(plant, gravity(plant_nominal.arm, q_d) + u)  # (27)
-    y = q_d + x[0:n] + w[0:n]                                  # (29)
-    return np.concatenate([plant_rhs(plant, q_d, x, tau, w),
-                           regulator_rhs(plant_nominal, q_d, P, Z, gamma, xi, y)])
+    y = q_d + x[0:n] + w[0:n]  # (29)
+    return np.concatenate([plant_rhs(plant, q_d, x, tau, w), regulator_rhs(plant_nominal, q_d, P, Z, gamma, xi, y)])
 
 
 # --------------------------------------------------------------------------------------------
 # PD + gravity compensation with a filtered derivative
 # --------------------------------------------------------------------------------------------
+
 
 def pd_torque(arm, q_d, kp, kd, tf, torque_limit, y, y_f) -> np.ndarray:
     """``τ = G(y) + Kp (q_d − y) − Kd v̂`` with ``v̂ = (y − y_f)/T_f``, clipped to ±torque_limit.
@@ -592,6 +618,7 @@ def pd_filter_update(tf, y, y_f, dt) -> np.ndarray:
 # --------------------------------------------------------------------------------------------
 # Controllers for the sampled-data loop: reset(y0), step(y, dt) -> τ, state, set_state
 # --------------------------------------------------------------------------------------------
+
 
 class HinfController:
     """The H∞ regulator (33)–(34) as a sampled controller; ξ(0) = 0 at reset (formulation §7)."""
@@ -624,7 +651,8 @@ class PDGravityController:
         self.arm = arm
         self.q_d = _vec(q_d, n).copy()
         self.kp, self.kd, self.tf, self.torque_limit = (
-            np.broadcast_to(np.asarray(a, dtype=float), (n,)).copy() for a in (kp, kd, tf, torque_limit))
+            np.broadcast_to(np.asarray(a, dtype=float), (n,)).copy() for a in (kp, kd, tf, torque_limit)
+        )
         self.equilibrium_torque = gravity(arm, self.q_d)
         self.state = self.q_d.copy()
 
@@ -644,8 +672,10 @@ class PDGravityController:
 # Sampled-data closed loop (any controller above)
 # --------------------------------------------------------------------------------------------
 
-def simulate(plant, controller, x0, dt, steps, control_every=1, disturbance=None, controller_state0=None,
-             rho=None) -> dict:
+
+def simulate(
+    plant, controller, x0, dt, steps, control_every=1, disturbance=None, controller_state0=None, rho=None
+) -> dict:
     """Sampled-data closed loop: the plant's own step (:func:`plant_step`), the controller every
     ``control_every`` plant steps with its torque held (zero-order hold).
 
@@ -715,15 +745,20 @@ def simulate(plant, controller, x0, dt, steps, control_every=1, disturbance=None
         controller.set_state(controller_state0)
     nc = np.size(controller.state)
 
-    out = dict(t=dt * np.arange(steps + 1), x=np.zeros((steps + 1, 3 * n)), c=np.zeros((steps + 1, nc)),
-               u=np.zeros((steps + 1, n)), tau=np.zeros((steps + 1, n)))
+    out = dict(
+        t=dt * np.arange(steps + 1),
+        x=np.zeros((steps + 1, 3 * n)),
+        c=np.zeros((steps + 1, nc)),
+        u=np.zeros((steps + 1, n)),
+        tau=np.zeros((steps + 1, n)),
+    )
     c_used = np.array(controller.state, dtype=float)
     tau = tau_eq.copy()
     u = np.zeros(n)
 
     def control():
         nonlocal c_used, tau, u
-        y = q_d + x[0:n] + w[0:n]                               # (29)
+        y = q_d + x[0:n] + w[0:n]  # (29)
         c_used = np.array(controller.state, dtype=float)
         tau = saturate(plant, controller.step(y, Tc))
         u = tau - tau_eq
@@ -741,5 +776,5 @@ def simulate(plant, controller, x0, dt, steps, control_every=1, disturbance=None
         control()
     record(steps)
     if rho is not None:
-        out["z"] = np.hstack([out["u"], float(rho) * out["x"][:, 0:n]])   # (28)
+        out["z"] = np.hstack([out["u"], float(rho) * out["x"][:, 0:n]])  # (28)
     return out

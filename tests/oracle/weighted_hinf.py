@@ -44,8 +44,8 @@ def g1_matrix(nominal, q_d, e_hat, integral: bool) -> np.ndarray:
     Minv = np.linalg.solve(ref.mass_matrix(nominal.arm, np.asarray(q_d) + e_hat), np.eye(n))
     rows, cols = (4 * n, 4 * n) if integral else (3 * n, 3 * n)
     g1 = np.zeros((rows, cols))
-    g1[n:2 * n, n:2 * n] = Minv
-    g1[2 * n:3 * n, 2 * n:3 * n] = np.eye(n)
+    g1[n : 2 * n, n : 2 * n] = Minv
+    g1[2 * n : 3 * n, 2 * n : 3 * n] = np.eye(n)
     return g1
 
 
@@ -54,12 +54,13 @@ def g2_matrix(nominal, q_d, e_hat, integral: bool) -> np.ndarray:
     n = N
     rows = 4 * n if integral else 3 * n
     g2 = np.zeros((rows, n))
-    g2[n:2 * n] = np.linalg.solve(ref.mass_matrix(nominal.arm, np.asarray(q_d) + e_hat), np.eye(n))
+    g2[n : 2 * n] = np.linalg.solve(ref.mass_matrix(nominal.arm, np.asarray(q_d) + e_hat), np.eye(n))
     return g2
 
 
-def regulator_rhs(nominal, q_d, P, Z, gamma, xi, y, *, weights=None, torque_limit=None,
-                  friction_compensation=False, anti_windup=True):
+def regulator_rhs(
+    nominal, q_d, P, Z, gamma, xi, y, *, weights=None, torque_limit=None, friction_compensation=False, anti_windup=True
+):
     """(ξ̇, τ_a) of the regulator at ξ for the measured absolute position y (module docstring)."""
     n = N
     q_d = np.asarray(q_d, dtype=float)
@@ -70,22 +71,23 @@ def regulator_rhs(nominal, q_d, P, Z, gamma, xi, y, *, weights=None, torque_limi
     integral = xi.size == 4 * n
     w = _weights(weights)
     limit = np.full(n, np.inf) if torque_limit is None else np.broadcast_to(np.asarray(torque_limit, float), (n,))
-    e_hat, v_hat, F_hat = xi[:n], xi[n:2 * n], xi[2 * n:3 * n]
+    e_hat, v_hat, F_hat = xi[:n], xi[n : 2 * n], xi[2 * n : 3 * n]
 
     s = P @ xi
     g2 = g2_matrix(nominal, q_d, e_hat, integral)
-    u = -(g2.T @ s) / w["u"] ** 2                                           # (34), weighted
+    u = -(g2.T @ s) / w["u"] ** 2  # (34), weighted
     tau_c = ref.gravity(nominal.arm, q_d) + u
     if friction_compensation:
         tau_c = tau_c + ref.friction_torque(nominal.friction, v_hat, F_hat)
     tau_a = np.clip(tau_c, -limit, limit)
 
     g1w = g1_matrix(nominal, q_d, e_hat, integral) @ np.diag(
-        np.concatenate([w["noise"], w["torque"], w["friction"]] + ([np.ones(n)] if integral else [])))
-    worst = (g1w @ g1w.T @ s) / gamma ** 2                                  # γ⁻² g̃1 g̃1ᵀ P ξ
-    drift = ref.plant_rhs(nominal, q_d, xi[:3 * n], tau_a, np.zeros(3 * n))  # f(ξ) + g2 (τ_a − G(q_d))
-    gain = Z[:3 * n, :n] / w["noise"][None, :] ** 2
-    xi_dot_p = drift + worst[:3 * n] + gain @ (y - q_d - e_hat)
+        np.concatenate([w["noise"], w["torque"], w["friction"]] + ([np.ones(n)] if integral else []))
+    )
+    worst = (g1w @ g1w.T @ s) / gamma**2  # γ⁻² g̃1 g̃1ᵀ P ξ
+    drift = ref.plant_rhs(nominal, q_d, xi[: 3 * n], tau_a, np.zeros(3 * n))  # f(ξ) + g2 (τ_a − G(q_d))
+    gain = Z[: 3 * n, :n] / w["noise"][None, :] ** 2
+    xi_dot_p = drift + worst[: 3 * n] + gain @ (y - q_d - e_hat)
     if not integral:
         return xi_dot_p, tau_a
     err = y - q_d
@@ -93,7 +95,7 @@ def regulator_rhs(nominal, q_d, P, Z, gamma, xi, y, *, weights=None, torque_limi
     excess = tau_c - tau_a
     if anti_windup and np.any(excess != 0.0):
         M = ref.mass_matrix(nominal.arm, q_d + e_hat)
-        du_dsigma = -np.linalg.solve(M, P[n:2 * n, 3 * n:4 * n]) / w["u"][:, None] ** 2
+        du_dsigma = -np.linalg.solve(M, P[n : 2 * n, 3 * n : 4 * n]) / w["u"][:, None] ** 2
         for j in range(n):
             if any(excess[i] != 0.0 and excess[i] * du_dsigma[i, j] * err[j] > 0.0 for i in range(n)):
                 sigma_dot[j] = 0.0
@@ -107,8 +109,23 @@ def regulator_step(nominal, q_d, P, Z, gamma, xi, y, dt, **options):
     return tau, xi_next
 
 
-def simulate(plant, nominal, q_d, P, Z, gamma, x0, dt, steps, *, xi0=None, initial_estimate="zero",
-             plant_limit=None, disturbance=None, **options) -> dict:
+def simulate(
+    plant,
+    nominal,
+    q_d,
+    P,
+    Z,
+    gamma,
+    x0,
+    dt,
+    steps,
+    *,
+    xi0=None,
+    initial_estimate="zero",
+    plant_limit=None,
+    disturbance=None,
+    **options,
+) -> dict:
     """Sampled-data loop as the C++ simulator runs it (control every plant step): at t_k,
     y = q_d + e + w0; τ_k = τ_a(ξ_k) and ξ advances; the plant applies τ_k clipped to
     ``plant_limit`` for one RK4 step with w held. Returns t, x, xi (state that made τ_k), tau."""
@@ -116,11 +133,18 @@ def simulate(plant, nominal, q_d, P, Z, gamma, x0, dt, steps, *, xi0=None, initi
     q_d = np.asarray(q_d, dtype=float)
     x = np.asarray(x0, dtype=float).copy()
     nxi = np.asarray(P).shape[0]
-    dist = np.zeros((steps, 3 * n)) if disturbance is None else np.broadcast_to(
-        np.asarray(disturbance, float), (steps, 3 * n))
+    dist = (
+        np.zeros((steps, 3 * n))
+        if disturbance is None
+        else np.broadcast_to(np.asarray(disturbance, float), (steps, 3 * n))
+    )
     lim = np.full(n, np.inf) if plant_limit is None else np.broadcast_to(np.asarray(plant_limit, float), (n,))
-    out = dict(t=np.arange(steps + 1) * dt, x=np.zeros((steps + 1, 3 * n)), xi=np.zeros((steps + 1, nxi)),
-               tau=np.zeros((steps + 1, n)))
+    out = dict(
+        t=np.arange(steps + 1) * dt,
+        x=np.zeros((steps + 1, 3 * n)),
+        xi=np.zeros((steps + 1, nxi)),
+        tau=np.zeros((steps + 1, n)),
+    )
     xi = None if xi0 is None else np.asarray(xi0, dtype=float).copy()
     w = np.zeros(3 * n)
     for k in range(steps + 1):

@@ -60,7 +60,7 @@ def without_conserved_dahl_mode(loop: LinearLoop, design, inputs) -> LinearLoop:
     sigma1 = np.array(design.model.friction_rate_v)
     ell = np.zeros((n, loop.A.shape[0]))
     ell[:, :n] = -np.diag(sigma1)
-    ell[:, 2 * n:3 * n] = np.eye(n)
+    ell[:, 2 * n : 3 * n] = np.eye(n)
     B = loop.B[:, inputs]
     if np.max(np.abs(ell @ B)) > 1e-12 or np.max(np.abs(ell @ loop.A)) > 1e-9 * np.linalg.norm(loop.A):
         raise ValueError("inputs: they drive the conserved Dahl quantity; the restriction would not be exact")
@@ -102,8 +102,12 @@ def hinf_norm(loop: LinearLoop, inputs=None, w_min: float = 1e-4, w_max: float =
     k = int(np.argmax(gains))
     best_w, best = freqs[k], gains[k]
     if 0 < k < len(freqs) - 1 and freqs[k - 1] > 0:
-        res = optimize.minimize_scalar(lambda lw: -gain(np.exp(lw)), bounds=(np.log(freqs[k - 1]), np.log(freqs[k + 1])),
-                                       method="bounded", options={"xatol": 1e-10})
+        res = optimize.minimize_scalar(
+            lambda lw: -gain(np.exp(lw)),
+            bounds=(np.log(freqs[k - 1]), np.log(freqs[k + 1])),
+            method="bounded",
+            options={"xatol": 1e-10},
+        )
         if -res.fun > best:
             best_w, best = float(np.exp(res.x)), float(-res.fun)
     G = loop.C @ np.linalg.solve(1j * best_w * eye - loop.A, B)
@@ -123,6 +127,7 @@ def peak_of_true_loop(design) -> HinfNorm:
 
 # ------------------------------------------------------------------------- nonlinear experiment
 
+
 @dataclass(frozen=True)
 class Experiment:
     name: str
@@ -140,15 +145,21 @@ def disturbance_set(dt: float, steps: int, peak_frequency: float, direction, amp
     n = nw // 3
     on = t < min(2.0, t[-1] / 4) if steps else t
     out = {}
-    for name, cols in (("pulse w0", slice(0, n)), ("pulse w1", slice(n, 2 * n)), ("pulse w2", slice(2 * n, 3 * n)),
-                       ("pulse all", slice(0, nw))):
+    for name, cols in (
+        ("pulse w0", slice(0, n)),
+        ("pulse w1", slice(n, 2 * n)),
+        ("pulse w2", slice(2 * n, 3 * n)),
+        ("pulse all", slice(0, nw)),
+    ):
         w = np.zeros((steps, nw))
         w[on, cols] = amplitude
         out[name] = w
     window = t < min(20 * 2 * np.pi / max(peak_frequency, 1e-3), t[-1] / 2)
     d = np.real(np.asarray(direction))
     d = d / (np.linalg.norm(d) or 1.0)
-    out[f"sinusoid {peak_frequency:.3g} rad/s"] = amplitude * np.outer(np.sin(peak_frequency * t) * window, d) * np.sqrt(nw)
+    out[f"sinusoid {peak_frequency:.3g} rad/s"] = (
+        amplitude * np.outer(np.sin(peak_frequency * t) * window, d) * np.sqrt(nw)
+    )
     rng = np.random.default_rng(seed)
     cutoff = min(0.9, max(1e-4, 4 * peak_frequency * dt / np.pi))  # normalized to Nyquist
     b, a = signal.butter(4, cutoff)
@@ -158,8 +169,16 @@ def disturbance_set(dt: float, steps: int, peak_frequency: float, direction, amp
     return out
 
 
-def empirical_l2(design, plant: Plant | None = None, *, horizon: float = 60.0, dt: float = 1e-3,
-                 amplitude: float = 0.05, seed: int = 0, peak: HinfNorm | None = None) -> list[Experiment]:
+def empirical_l2(
+    design,
+    plant: Plant | None = None,
+    *,
+    horizon: float = 60.0,
+    dt: float = 1e-3,
+    amplitude: float = 0.05,
+    seed: int = 0,
+    peak: HinfNorm | None = None,
+) -> list[Experiment]:
     """√(∫|z|²/∫|w|²) of the nonlinear C++ loop from the equilibrium (q = q_d, ξ = 0) for the
     disturbances of :func:`disturbance_set`."""
     plant = design.plant if plant is None else plant
@@ -171,6 +190,6 @@ def empirical_l2(design, plant: Plant | None = None, *, horizon: float = 60.0, d
     for name, w in disturbance_set(dt, steps, peak.frequency, peak.direction, amplitude, seed).items():
         run = simulate(plant, reg, horizon=horizon, dt=dt, q0=np.asarray(design.q_d), disturbance=w)
         ez = float(np.sum(run.z[:-1] ** 2) * dt)
-        ew = float(np.sum(w ** 2) * dt)
+        ew = float(np.sum(w**2) * dt)
         out.append(Experiment(name, float(np.sqrt(ez / ew)), ew, ez, horizon))
     return out

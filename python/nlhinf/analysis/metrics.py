@@ -65,7 +65,10 @@ def summarize(result: SimulationResult, q0, rho: float | None = None) -> dict:
         "final_Fd": result.s[-1].tolist(),
         "final_F_hat": f_hat,
         "energy_ratio": _finite_or_none(ratio),  # None: w ≡ 0
-        "energy_ratio_initial_condition": "from q(0) = " + str(q0.tolist()) + ", q_d = " + str(result.q_d.tolist())
+        "energy_ratio_initial_condition": "from q(0) = "
+        + str(q0.tolist())
+        + ", q_d = "
+        + str(result.q_d.tolist())
         + (" (includes the initial-condition response: not the L2 gain of (3))" if np.any(q0 != result.q_d) else ""),
     }
 
@@ -76,6 +79,7 @@ def _finite_or_none(value: float):
 
 # ------------------------------------------------------------------ step responses against a reachable target
 
+
 def reachable_target(q_d, w0) -> np.ndarray:
     """Where an output feedback can put the joints under a constant sensor bias w0: q_d − w0.
 
@@ -85,8 +89,9 @@ def reachable_target(q_d, w0) -> np.ndarray:
     return np.asarray(q_d, dtype=float) - np.asarray(w0, dtype=float)
 
 
-def response_metrics(result: SimulationResult, q0, *, band: float = 0.02, rest_fraction: float = 0.1,
-                     min_step: float = 1e-3) -> dict:
+def response_metrics(
+    result: SimulationResult, q0, *, band: float = 0.02, rest_fraction: float = 0.1, min_step: float = 1e-3
+) -> dict:
     """Step-response measures of one run or a batch, per run and joint, against the reachable
     target r = q_d − w0 (w0: the sensor bias at the end of each run).
 
@@ -165,7 +170,7 @@ def response_metrics(result: SimulationResult, q0, *, band: float = 0.02, rest_f
             "floor": np.abs(w0),
             "iae": np.sum(abs_err[:, :-1, :], axis=1) * dt,
             "peak_tau": np.max(np.abs(tau), axis=1),
-            "tail_speed": np.max(np.abs(x[:, -tail:, n:2 * n]), axis=1),
+            "tail_speed": np.max(np.abs(x[:, -tail:, n : 2 * n]), axis=1),
             "diverged": diverged,
         }
     for key in ("overshoot_pct", "final_error", "iae", "peak_tau", "tail_speed", "settling_time"):

@@ -15,15 +15,21 @@ from ..progress import Progress
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     p = subparsers.add_parser(
-        "tune", help="design controllers to a spec (same optimizer, budget and spec for every family)",
+        "tune",
+        help="design controllers to a spec (same optimizer, budget and spec for every family)",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
         description="Search each family's gains (baselines) or weights (H-infinity) by differential evolution "
-                    "for the spec's requirements on the nonlinear closed loop over all of its plants and cases; "
-                    "print each family's margins and binding requirement. Without SPEC: the built-in default "
-                    "spec (nlhinf/tuning/default_spec.toml; --print-spec shows it).")
+        "for the spec's requirements on the nonlinear closed loop over all of its plants and cases; "
+        "print each family's margins and binding requirement. Without SPEC: the built-in default "
+        "spec (nlhinf/tuning/default_spec.toml; --print-spec shows it).",
+    )
     p.add_argument("spec", nargs="?", metavar="SPEC", help="spec TOML file (default: the built-in spec)")
-    p.add_argument("--family", action="append", metavar="NAME",
-                   help="tune only this family (repeatable; default: the spec's [tuner] families)")
+    p.add_argument(
+        "--family",
+        action="append",
+        metavar="NAME",
+        help="tune only this family (repeatable; default: the spec's [tuner] families)",
+    )
     p.add_argument("--budget", type=int, help="closed-loop evaluations per family (default: the spec's)")
     p.add_argument("--seed", type=int, help="optimizer seed (default: the spec's)")
     p.add_argument("--out", metavar="FILE", help="write the tuned designs here as JSON")
@@ -50,9 +56,14 @@ def run(args) -> int:
         print(r.summary())
         print(f"  {r.evaluations} evaluations in {r.seconds:.1f} s; gains: {_gains_text(r.gains)}")
     if args.out:
-        command = "nlhinf tune" + (f" {args.spec}" if args.spec else "") + "".join(
-            f" --family {f}" for f in args.family or ()) + (f" --budget {args.budget}" if args.budget else "") + (
-            f" --seed {args.seed}" if args.seed is not None else "") + f" --out {args.out}"
+        command = (
+            "nlhinf tune"
+            + (f" {args.spec}" if args.spec else "")
+            + "".join(f" --family {f}" for f in args.family or ())
+            + (f" --budget {args.budget}" if args.budget else "")
+            + (f" --seed {args.seed}" if args.seed is not None else "")
+            + f" --out {args.out}"
+        )
         try:
             write_text_atomic(args.out, json.dumps(tuned_record(results, command), indent=2) + "\n")
         except OSError as exc:

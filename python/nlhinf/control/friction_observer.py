@@ -64,8 +64,14 @@ class FrictionObserverPD(Controller):
         n = model.dof
         limit = model.limits if torque_limit is None else per_joint_limit(torque_limit, "torque_limit", n)
         core = core_class(model, "FrictionObserverPD")(
-            nominal=model._core, q_d=q_d, kp=per_joint(kp, "kp", n), kd=per_joint(kd, "kd", n),
-            tf=per_joint(tf, "tf", n), ko=per_joint(ko, "ko", n), torque_limit=limit)
+            nominal=model._core,
+            q_d=q_d,
+            kp=per_joint(kp, "kp", n),
+            kd=per_joint(kd, "kd", n),
+            tf=per_joint(tf, "tf", n),
+            ko=per_joint(ko, "ko", n),
+            torque_limit=limit,
+        )
         super().__init__(core, model)
 
     def estimate(self, state=None, y=None, dt=1e-3):
@@ -82,7 +88,7 @@ class FrictionObserverPD(Controller):
             Controller period [s], > 0 (v̂ = (y − y_f)(1 − e^{−dt/T_f})/dt).
         """
         state = self.state if state is None else state
-        y = np.asarray(state, dtype=float)[:self.model.dof] if y is None else y
+        y = np.asarray(state, dtype=float)[: self.model.dof] if y is None else y
         return self._core.estimate(state, y, dt)
 
     @property
@@ -106,5 +112,7 @@ class FrictionObserverPD(Controller):
         return self._core.torque_limit
 
     def __repr__(self) -> str:
-        return (f"FrictionObserverPD(kp={self.kp.tolist()}, kd={self.kd.tolist()}, tf={self.tf.tolist()}, "
-                f"ko={self.ko.tolist()}, friction={type(self.model.friction).__name__}, q_d={self.q_d.tolist()})")
+        return (
+            f"FrictionObserverPD(kp={self.kp.tolist()}, kd={self.kd.tolist()}, tf={self.tf.tolist()}, "
+            f"ko={self.ko.tolist()}, friction={type(self.model.friction).__name__}, q_d={self.q_d.tolist()})"
+        )

@@ -56,20 +56,41 @@ class HinfRegulator(Controller):
     >>> tau = reg.step(y=(0.0, 0.0), dt=1e-3)   # τ_k = G(q_d) + u(ξ_k), then ξ advances
     """
 
-    def __init__(self, design: Design, initial_estimate: str = "zero", friction_compensation: bool = False,
-                 torque_limit=None, anti_windup: bool = True):
+    def __init__(
+        self,
+        design: Design,
+        initial_estimate: str = "zero",
+        friction_compensation: bool = False,
+        torque_limit=None,
+        anti_windup: bool = True,
+    ):
         if not isinstance(design, Design):
-            raise TypeError(f"design={design!r}: must be a Design (nlhinf.synthesize); "
-                            "for given matrices use HinfRegulator.from_matrices")
+            raise TypeError(
+                f"design={design!r}: must be a Design (nlhinf.synthesize); "
+                "for given matrices use HinfRegulator.from_matrices"
+            )
         self.design = design
         w = design.model.weights
         self.rho = design.rho if design.problem.paper_form else None
         limit = design.plant.limits if torque_limit is None else torque_limit
-        super().__init__(_make(design.plant, design.P, design.Z, design.gamma, design.q_d, u_weight=w.u,
-                               noise_weight=w.noise, torque_weight=w.torque, friction_weight=w.friction,
-                               torque_limit=_limit(limit, design.plant.dof), initial_estimate=initial_estimate,
-                               friction_compensation=friction_compensation, anti_windup=anti_windup),
-                         design.plant)
+        super().__init__(
+            _make(
+                design.plant,
+                design.P,
+                design.Z,
+                design.gamma,
+                design.q_d,
+                u_weight=w.u,
+                noise_weight=w.noise,
+                torque_weight=w.torque,
+                friction_weight=w.friction,
+                torque_limit=_limit(limit, design.plant.dof),
+                initial_estimate=initial_estimate,
+                friction_compensation=friction_compensation,
+                anti_windup=anti_windup,
+            ),
+            design.plant,
+        )
 
     @classmethod
     def from_matrices(cls, model: Plant, q_d, P, Z, gamma: float, **options) -> "HinfRegulator":
@@ -81,8 +102,16 @@ class HinfRegulator(Controller):
         ``friction_compensation``, ``anti_windup`` as for the constructor."""
         if not isinstance(model, Plant):
             raise TypeError(f"model={model!r}: must be a Plant")
-        unknown = set(options) - {"u_weight", "noise_weight", "torque_weight", "friction_weight", "torque_limit",
-                                  "initial_estimate", "friction_compensation", "anti_windup"}
+        unknown = set(options) - {
+            "u_weight",
+            "noise_weight",
+            "torque_weight",
+            "friction_weight",
+            "torque_limit",
+            "initial_estimate",
+            "friction_compensation",
+            "anti_windup",
+        }
         if unknown:
             raise TypeError(f"from_matrices: unknown option(s) {sorted(unknown)}")
         if options.get("torque_limit") is not None:
@@ -146,10 +175,14 @@ class HinfRegulator(Controller):
         return self._core.observer_gain
 
     def __repr__(self) -> str:
-        extra = "".join([", integral" if self.integral else "",
-                         f", initial_estimate={self.initial_estimate!r}" if self.initial_estimate != "zero" else "",
-                         ", friction_compensation" if self.friction_compensation else "",
-                         f", torque_limit={self.torque_limit.tolist()}" if np.all(np.isfinite(self.torque_limit)) else ""])
+        extra = "".join(
+            [
+                ", integral" if self.integral else "",
+                f", initial_estimate={self.initial_estimate!r}" if self.initial_estimate != "zero" else "",
+                ", friction_compensation" if self.friction_compensation else "",
+                f", torque_limit={self.torque_limit.tolist()}" if np.all(np.isfinite(self.torque_limit)) else "",
+            ]
+        )
         return f"HinfRegulator(gamma={self.gamma:g}, q_d={self.q_d.tolist()}{extra})"
 
 

@@ -42,8 +42,13 @@ class PDGravity(Controller):
         n = model.dof
         limit = model.limits if torque_limit is None else per_joint(torque_limit, "torque_limit", n)
         core = core_class(model, "PDGravity", with_friction=False)(
-            arm=model.arm._core, q_d=q_d, kp=per_joint(kp, "kp", n), kd=per_joint(kd, "kd", n),
-            tf=per_joint(tf, "tf", n), torque_limit=limit)
+            arm=model.arm._core,
+            q_d=q_d,
+            kp=per_joint(kp, "kp", n),
+            kd=per_joint(kd, "kd", n),
+            tf=per_joint(tf, "tf", n),
+            torque_limit=limit,
+        )
         super().__init__(core, model)
 
     @property
@@ -63,4 +68,6 @@ class PDGravity(Controller):
         return self._core.torque_limit
 
     def __repr__(self) -> str:
-        return f"PDGravity(kp={self.kp.tolist()}, kd={self.kd.tolist()}, tf={self.tf.tolist()}, q_d={self.q_d.tolist()})"
+        return (
+            f"PDGravity(kp={self.kp.tolist()}, kd={self.kd.tolist()}, tf={self.tf.tolist()}, q_d={self.q_d.tolist()})"
+        )

@@ -70,16 +70,35 @@ class PID(Controller):
     >>> tau = pid.step(y=(0.0, 0.0), dt=1e-3)
     """
 
-    def __init__(self, model: Plant, q_d, kp, ki, kd, tf=0.01, torque_limit=None, anti_windup: str = "back_calculation",
-                 tt=0.1, gravity: str = "measured"):
+    def __init__(
+        self,
+        model: Plant,
+        q_d,
+        kp,
+        ki,
+        kd,
+        tf=0.01,
+        torque_limit=None,
+        anti_windup: str = "back_calculation",
+        tt=0.1,
+        gravity: str = "measured",
+    ):
         if not isinstance(model, Plant):
             raise TypeError(f"model={model!r}: must be a Plant")
         n = model.dof
         limit = model.limits if torque_limit is None else per_joint_limit(torque_limit, "torque_limit", n)
         core = core_class(model, "PID", with_friction=False)(
-            arm=model.arm._core, q_d=q_d, kp=per_joint(kp, "kp", n), ki=per_joint(ki, "ki", n),
-            kd=per_joint(kd, "kd", n), tf=per_joint(tf, "tf", n), torque_limit=limit, anti_windup=anti_windup,
-            tt=per_joint_limit(np.inf if tt is None else tt, "tt", n), gravity=gravity)
+            arm=model.arm._core,
+            q_d=q_d,
+            kp=per_joint(kp, "kp", n),
+            ki=per_joint(ki, "ki", n),
+            kd=per_joint(kd, "kd", n),
+            tf=per_joint(tf, "tf", n),
+            torque_limit=limit,
+            anti_windup=anti_windup,
+            tt=per_joint_limit(np.inf if tt is None else tt, "tt", n),
+            gravity=gravity,
+        )
         super().__init__(core, model)
 
     @property
@@ -117,8 +136,10 @@ class PID(Controller):
     @property
     def integral(self) -> np.ndarray:
         """The integral term I [N m] (the last n state entries)."""
-        return self.state[self.model.dof:]
+        return self.state[self.model.dof :]
 
     def __repr__(self) -> str:
-        return (f"PID(kp={self.kp.tolist()}, ki={self.ki.tolist()}, kd={self.kd.tolist()}, tf={self.tf.tolist()}, "
-                f"anti_windup={self.anti_windup!r}, gravity={self.gravity!r}, q_d={self.q_d.tolist()})")
+        return (
+            f"PID(kp={self.kp.tolist()}, ki={self.ki.tolist()}, kd={self.kd.tolist()}, tf={self.tf.tolist()}, "
+            f"anti_windup={self.anti_windup!r}, gravity={self.gravity!r}, q_d={self.q_d.tolist()})"
+        )

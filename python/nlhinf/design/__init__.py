@@ -7,6 +7,21 @@ from .problem import Problem
 from .weighted import weighted_design, weighted_regulator
 from .weights import JointWeights, Weights
 
-__all__ = ["Problem", "Weights", "JointWeights", "LinearModel", "linearize", "Design", "GammaSearch", "GammaTrial",
-           "gamma_iteration", "synthesize", "residuals_of", "closed_loop_matrix", "implemented_closed_loop",
-           "linear_regulator", "weighted_design", "weighted_regulator"]
+__all__ = [
+    "Problem",
+    "Weights",
+    "JointWeights",
+    "LinearModel",
+    "linearize",
+    "Design",
+    "GammaSearch",
+    "GammaTrial",
+    "gamma_iteration",
+    "synthesize",
+    "residuals_of",
+    "closed_loop_matrix",
+    "implemented_closed_loop",
+    "linear_regulator",
+    "weighted_design",
+    "weighted_regulator",
+]

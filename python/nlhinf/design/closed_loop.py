@@ -83,8 +83,8 @@ def linear_regulator(design, literal: bool = False) -> LinearRegulator:
     P, Z, g = design.P, design.Z, design.gamma
     B1, B2 = np.array(m.B1), np.array(m.B2)
     wt = m.weights
-    K = -B2.T @ P                                    # ũ = K ξ
-    L = Z[:n3, :n] / wt.noise[None, :] ** 2          # on y − q_d − ê
+    K = -B2.T @ P  # ũ = K ξ
+    L = Z[:n3, :n] / wt.noise[None, :] ** 2  # on y − q_d − ê
     Ak = np.zeros((nxi, nxi))
     Ak[:n3, :n3] = A
     Ak[:n3] += (B2 @ K)[:n3] + ((B1 @ B1.T @ P) / g**2)[:n3]
@@ -94,8 +94,9 @@ def linear_regulator(design, literal: bool = False) -> LinearRegulator:
     if m.integral:
         Bk[n3:] = np.eye(n)
     Ck = K / wt.u[:, None]
-    labels = tuple("xi_" + s for s in m.state_labels[:n3]) + tuple(f"xi_sigma{i}" for i in range(1, n + 1)
-                                                                   if m.integral)
+    labels = tuple("xi_" + s for s in m.state_labels[:n3]) + tuple(
+        f"xi_sigma{i}" for i in range(1, n + 1) if m.integral
+    )
     return LinearRegulator(Ak, Bk, Ck, labels)
 
 
@@ -116,10 +117,10 @@ def implemented_closed_loop(design, literal: bool = False) -> ImplementedLoop:
     reg = linear_regulator(design, literal)
     nxi = reg.A.shape[0]
     A = np.array(m.A1_literal if literal else m.A1)[:n3, :n3]
-    Bw = np.array(m.B1_literal if literal else m.B1)[:n3, :n3]      # unit (w0, w1, w2); w0 columns 0
-    B2u = np.array(m.B2)[:n3] * wt.u[None, :]                          # physical u
+    Bw = np.array(m.B1_literal if literal else m.B1)[:n3, :n3]  # unit (w0, w1, w2); w0 columns 0
+    B2u = np.array(m.B2)[:n3] * wt.u[None, :]  # physical u
     Ce = np.hstack([np.eye(n), np.zeros((n, 2 * n))])
-    Dy = np.hstack([np.diag(wt.noise), np.zeros((n, 2 * n))])         # y − q_d = e + W_n w0
+    Dy = np.hstack([np.diag(wt.noise), np.zeros((n, 2 * n))])  # y − q_d = e + W_n w0
     Acl = np.block([[A, B2u @ reg.C], [reg.B @ Ce, reg.A]])
     Bcl = np.vstack([Bw, reg.B @ Dy])
     # z = C1 [x_p; σ] + D12 ũ with ũ = W_u u = W_u C_reg ξ
@@ -127,7 +128,7 @@ def implemented_closed_loop(design, literal: bool = False) -> ImplementedLoop:
     Ccl = np.zeros((C1.shape[0], n3 + nxi))
     Ccl[:, :n3] = C1[:, :n3]
     if m.integral:
-        Ccl[:, n3 + n3:] += C1[:, n3:]
+        Ccl[:, n3 + n3 :] += C1[:, n3:]
     Ccl[:, n3:] += np.array(m.D12) @ (wt.u[:, None] * reg.C)
     states = tuple(m.state_labels[:n3]) + reg.state_labels
     return ImplementedLoop(Acl, Bcl, Ccl, states, tuple(m.disturbance_labels[:n3]), tuple(m.output_labels))

@@ -35,10 +35,10 @@ def _rank_deficient_modes(A: np.ndarray, B: np.ndarray, *, dual: bool) -> list[t
     """
     n = A.shape[0]
     a_norm = np.linalg.norm(A, 2)
-    scale = max(np.linalg.norm(np.vstack([A, B]) if dual else np.hstack([A, B]), 2),
-                np.finfo(float).tiny)
-    candidates = [lam for lam in np.linalg.eigvals(A)
-                  if not (lam.real < -AXIS_TOL * max(1.0, a_norm) or lam.imag < 0.0)]
+    scale = max(np.linalg.norm(np.vstack([A, B]) if dual else np.hstack([A, B]), 2), np.finfo(float).tiny)
+    candidates = [
+        lam for lam in np.linalg.eigvals(A) if not (lam.real < -AXIS_TOL * max(1.0, a_norm) or lam.imag < 0.0)
+    ]
     clusters: list[list[complex]] = []
     for lam in candidates:
         for c in clusters:
@@ -70,8 +70,11 @@ def _unit(M: np.ndarray, axis: int) -> np.ndarray:
 
 def _describe(vec: np.ndarray, labels) -> str:
     vec = vec / vec[np.argmax(np.abs(vec))]
-    terms = [f"{c.real:+.3g}·{lab}" if abs(c.imag) < 1e-12 else f"({c:.3g})·{lab}"
-             for c, lab in zip(vec, labels) if abs(c) > 1e-8]
+    terms = [
+        f"{c.real:+.3g}·{lab}" if abs(c.imag) < 1e-12 else f"({c:.3g})·{lab}"
+        for c, lab in zip(vec, labels)
+        if abs(c) > 1e-8
+    ]
     return " ".join(terms)
 
 
@@ -86,8 +89,9 @@ def _conserved_friction_joints(model: LinearModel) -> list[int]:
         ell = np.zeros(model.nx)  # (e, v, s) and, with integral action, a zero σ block
         ell[i] = -sigma
         ell[2 * n + i] = 1.0
-        if (np.linalg.norm(ell @ model.A1) <= PBH_TOL * scale * np.linalg.norm(ell)
-                and np.linalg.norm(ell @ model.B2) <= PBH_TOL * scale * np.linalg.norm(ell)):
+        if np.linalg.norm(ell @ model.A1) <= PBH_TOL * scale * np.linalg.norm(ell) and np.linalg.norm(
+            ell @ model.B2
+        ) <= PBH_TOL * scale * np.linalg.norm(ell):
             joints.append(i)
     return joints
 
@@ -120,19 +124,29 @@ def check_stabilizability_detectability(model: LinearModel) -> None:
     und = _rank_deficient_modes(model.A1, _unit(model.C2, axis=1), dual=True)
     if not unc and not und:
         return
-    lines = ["No γ > 0 satisfies C1 and C2 (γ* = ∞): the synthesis model is not "
-             + ("stabilizable" if unc else "") + (" and not " if unc and und else "")
-             + ("detectable" if und else "") + "."]
+    lines = [
+        "No γ > 0 satisfies C1 and C2 (γ* = ∞): the synthesis model is not "
+        + ("stabilizable" if unc else "")
+        + (" and not " if unc and und else "")
+        + ("detectable" if und else "")
+        + "."
+    ]
     scale = max(1.0, np.linalg.norm(model.A1, 2))
     for lam, vec in unc:
-        lines.append(f"  uncontrollable mode at s = {_fmt(lam, scale)}: left null vector of "
-                     f"[A1 − sI, B2] = {_describe(vec, model.state_labels)}")
+        lines.append(
+            f"  uncontrollable mode at s = {_fmt(lam, scale)}: left null vector of "
+            f"[A1 − sI, B2] = {_describe(vec, model.state_labels)}"
+        )
     for lam, vec in und:
-        lines.append(f"  undetectable mode at s = {_fmt(lam, scale)}: right null vector of "
-                     f"[A1 − sI; C2] = {_describe(vec, model.state_labels)}")
-    lines.append(f"  (PBH test: σ_min ≤ {PBH_TOL:g}·‖·‖₂ at eigenvalues with Re s ≥ "
-                 f"−{AXIS_TOL:g}·max(1, ‖A1‖₂); such a mode is not stabilizable/detectable at "
-                 "working precision.)")
+        lines.append(
+            f"  undetectable mode at s = {_fmt(lam, scale)}: right null vector of "
+            f"[A1 − sI; C2] = {_describe(vec, model.state_labels)}"
+        )
+    lines.append(
+        f"  (PBH test: σ_min ≤ {PBH_TOL:g}·‖·‖₂ at eigenvalues with Re s ≥ "
+        f"−{AXIS_TOL:g}·max(1, ‖A1‖₂); such a mode is not stabilizable/detectable at "
+        "working precision.)"
+    )
     joints = _conserved_friction_joints(model) if unc else []
     if joints:
         names = ", ".join(str(i + 1) for i in joints)
@@ -143,23 +157,29 @@ def check_stabilizability_detectability(model: LinearModel) -> None:
             kind, ell = "Dahl 'spring'", "[−σ1, 0, I]"
         else:
             generic = f"{s}_i − k_i·(q_i − q_d,i), k = ∂{s}̇/∂q̇"
-            quantities = ", ".join(f"{s}{i + 1} − {model.friction_rate_v[i]:g}·(q{i + 1} − q_d,{i + 1})" for i in joints)
+            quantities = ", ".join(
+                f"{s}{i + 1} − {model.friction_rate_v[i]:g}·(q{i + 1} − q_d,{i + 1})" for i in joints
+            )
             kind, ell = "friction state", "[−k, 0, I]"
         lines.append(
             f"  These are the linearized {kind} of joint(s) {names}: the quantity "
             f"{generic}, here {quantities}, is conserved "
             f"whatever u does (ℓA1 = 0 and ℓB2 = 0 for ℓ = {ell}), and w2 drives it. "
             "The Hamiltonian of (13) keeps eigenvalues on the imaginary axis for every γ "
-            "(formulation §4).")
+            "(formulation §4)."
+        )
         tiny = [i for i in joints if model.leak[i] > 0.0]
         note = ""
         if tiny:
-            note = (" The leak given here, Λ = " + ", ".join(f"{model.leak[i]:.3g}" for i in tiny)
-                    + " 1/s, is numerically zero: choose a larger v_bar (γ* grows like 1/v_bar).")
+            note = (
+                " The leak given here, Λ = "
+                + ", ".join(f"{model.leak[i]:.3g}" for i in tiny)
+                + " 1/s, is numerically zero: choose a larger v_bar (γ* grows like 1/v_bar)."
+            )
         lines.append(
             "  Remedy: v_bar > 0, the describing-function leak Λ of formulation §5 (Dahl: σ1·v̄·FC⁻¹) "
-            "(default v_bar = 0.05 rad/s); v_bar = 0 is the literal paper, which is infeasible."
-            + note)
+            "(default v_bar = 0.05 rad/s); v_bar = 0 is the literal paper, which is infeasible." + note
+        )
     raise InfeasibleProblemError("\n".join(lines), modes=[lam for lam, _ in unc + und])
 
 

@@ -206,6 +206,7 @@ class GammaSearch:
 
 # -------------------------------------------------------------------------- one γ: C1 and C2
 
+
 def _conditions(model: LinearModel, gamma: float):
     """Solve (13) and, if C1 holds, (14). Returns (sol13, sol14 or None).
 
@@ -311,9 +312,15 @@ def _search(model, gamma_range, rtol, max_iter) -> GammaSearch:
 
     def result(g_pass, fail_trial, converged, iterations):
         return GammaSearch(
-            model=model, gamma_star=g_pass, gamma_lower=None if fail_trial is None else fail_trial.gamma,
+            model=model,
+            gamma_star=g_pass,
+            gamma_lower=None if fail_trial is None else fail_trial.gamma,
             failed_condition=None if fail_trial is None else fail_trial.condition,
-            rtol=rtol, converged=converged, iterations=iterations, history=tuple(history))
+            rtol=rtol,
+            converged=converged,
+            iterations=iterations,
+            history=tuple(history),
+        )
 
     # Bracket: a failing γ below a passing γ.
     if gamma_range is not None:
@@ -322,7 +329,11 @@ def _search(model, gamma_range, rtol, max_iter) -> GammaSearch:
         if not top.passed:
             raise GammaRangeError(
                 f"C1/C2 fail at the top of gamma_range, γ = {hi:.6g}: {top.reason}. "
-                "Widen gamma_range (γ* > its upper end).", (lo, hi), top.condition, history)
+                "Widen gamma_range (γ* > its upper end).",
+                (lo, hi),
+                top.condition,
+                history,
+            )
         bottom = evaluate(lo)
         if bottom.passed:
             return result(lo, None, True, 0)
@@ -350,8 +361,11 @@ def _search(model, gamma_range, rtol, max_iter) -> GammaSearch:
                         f"C1/C2 still fail at γ = {fail.gamma:.3g} (searched up to {GAMMA_MAX:g}): "
                         f"{fail.reason}. The problem is feasible in theory (the PBH test passed) but "
                         "γ* is beyond the search range: a mode is nearly uncontrollable or "
-                        "undetectable (e.g. a very small v_bar).", (GAMMA_MIN, GAMMA_MAX),
-                        fail.condition, history)
+                        "undetectable (e.g. a very small v_bar).",
+                        (GAMMA_MIN, GAMMA_MAX),
+                        fail.condition,
+                        history,
+                    )
                 t = evaluate(g)
                 if t.passed:
                     g_pass = g
@@ -372,6 +386,7 @@ def _search(model, gamma_range, rtol, max_iter) -> GammaSearch:
 
 
 # ---------------------------------------------------------------------------------- the design
+
 
 def closed_loop_matrix(A, B1, B2, C2, P, Z, gamma) -> np.ndarray:
     """Plant ẋ = A x + B2 u, y = C2 x with ξ̇ = Aξ + (γ⁻²B1B1ᵀ − B2B2ᵀ)Pξ + ZC2ᵀ(y − C2ξ), u = −B2ᵀPξ."""
@@ -414,8 +429,7 @@ def residuals_of(P, Z, model: LinearModel, gamma: float) -> tuple[float, float]:
     a_eps = A + B1 @ B1.T @ P / gamma**2
     q14 = B1 @ B1.T + eps * eye
     r14 = riccati_residual(a_eps.T, P @ B2 @ B2.T @ P / gamma**2 - C2.T @ C2, q14, Z)
-    return (float(np.linalg.norm(r13) / np.linalg.norm(q13)),
-            float(np.linalg.norm(r14) / np.linalg.norm(q14)))
+    return (float(np.linalg.norm(r13) / np.linalg.norm(q13)), float(np.linalg.norm(r14) / np.linalg.norm(q14)))
 
 
 def synthesize(problem: Problem, gamma: float) -> Design:
@@ -459,18 +473,25 @@ def _design(model: LinearModel, gamma: float) -> Design:
             search = _search(model, None, 1e-4, 100)
         except GammaRangeError as exc:
             raise GammaTooSmallError(
-                f"γ = {gamma:.6g} is too small: {trial.reason}. γ* is beyond the search range "
-                f"({exc})", gamma, trial.condition, math.inf) from None
+                f"γ = {gamma:.6g} is too small: {trial.reason}. γ* is beyond the search range ({exc})",
+                gamma,
+                trial.condition,
+                math.inf,
+            ) from None
         if gamma <= search.gamma_star:
             raise GammaTooSmallError(
                 f"γ = {gamma:.6g} ≤ γ* ≈ {search.gamma_star:.6g} (relative tolerance "
                 f"{search.rtol:g}; condition {search.failed_condition} fails below it): at this γ "
                 f"{trial.reason}. Choose γ > {search.gamma_star:.6g}.",
-                gamma, trial.condition, search.gamma_star)
+                gamma,
+                trial.condition,
+                search.gamma_star,
+            )
         raise SynthesisError(
             f"γ = {gamma:.6g} is above the γ* ≈ {search.gamma_star:.6g} found by bisection, yet "
             f"{trial.reason}. This is a numerical failure (or the feasible γ set is not an "
-            "interval); see the history of gamma_iteration.")
+            "interval); see the history of gamma_iteration."
+        )
 
     A, B1, B2, C2 = model.A1, model.B1, model.B2, model.C2
     P, Z = s13.X, s14.X
@@ -488,15 +509,35 @@ def _design(model: LinearModel, gamma: float) -> Design:
             raise SynthesisError(
                 f"γ = {gamma:.6g}: the design passes C1 and C2, but the regulator as implemented (the exact "
                 f"integral in place of its estimate, the δ → 0 limit) does not stabilize the synthesis model "
-                f"(max Re λ = {np.max(implemented.real):.3e}). Choose a smaller weights.delta or another γ.")
+                f"(max Re λ = {np.max(implemented.real):.3e}). Choose a smaller weights.delta or another γ."
+            )
     conditioning = dict(
-        cond_P=s13.cond_X, cond_Z=s14.cond_X, cond_U1_P=s13.cond_U1, cond_U1_Z=s14.cond_U1,
-        axis_gap_P=s13.axis_gap, axis_gap_Z=s14.axis_gap,
-        margin_C1=s13.stability_margin, margin_C2=s14.stability_margin,
-        asymmetry_P=s13.asymmetry, asymmetry_Z=s14.asymmetry)
+        cond_P=s13.cond_X,
+        cond_Z=s14.cond_X,
+        cond_U1_P=s13.cond_U1,
+        cond_U1_Z=s14.cond_U1,
+        axis_gap_P=s13.axis_gap,
+        axis_gap_Z=s14.axis_gap,
+        margin_C1=s13.stability_margin,
+        margin_C2=s14.stability_margin,
+        asymmetry_P=s13.asymmetry,
+        asymmetry_Z=s14.asymmetry,
+    )
     return Design(
-        model=model, P=P, Z=Z, gamma=gamma, residual_P=s13.residual, residual_Z=s14.residual,
-        state_feedback_gain=-(B2.T @ P) / model.weights.u[:, None], observer_gain=Z @ C2.T,
-        closed_loop_eigenvalues=cl, closed_loop_eigenvalues_literal=cl_lit, implemented_eigenvalues=implemented,
-        c1_eigenvalues=s13.closed_loop_eigenvalues, c2_eigenvalues=s14.closed_loop_eigenvalues,
-        conditioning=conditioning, riccati_P=s13, riccati_Z=s14)
+        model=model,
+        P=P,
+        Z=Z,
+        gamma=gamma,
+        residual_P=s13.residual,
+        residual_Z=s14.residual,
+        state_feedback_gain=-(B2.T @ P) / model.weights.u[:, None],
+        observer_gain=Z @ C2.T,
+        closed_loop_eigenvalues=cl,
+        closed_loop_eigenvalues_literal=cl_lit,
+        implemented_eigenvalues=implemented,
+        c1_eigenvalues=s13.closed_loop_eigenvalues,
+        c2_eigenvalues=s14.closed_loop_eigenvalues,
+        conditioning=conditioning,
+        riccati_P=s13,
+        riccati_Z=s14,
+    )

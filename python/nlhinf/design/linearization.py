@@ -43,13 +43,15 @@ from .weights import JointWeights
 MODEL_MAX = 1e50
 
 #: Where each block of A1 / B1 comes from, for the message of an unrepresentable model.
-_ORIGIN = {("A1", "v", "e"): "M(q_d)⁻¹ ∂G/∂q: the arm's coefficients",
-           ("A1", "v", "v"): "M(q_d)⁻¹ times the friction's viscous term",
-           ("A1", "v", "s"): "M(q_d)⁻¹ times the friction's ∂F/∂s",
-           ("A1", "s", "v"): "the friction's ∂ṡ/∂v",
-           ("A1", "s", "s"): "the friction's leak Λ at v_bar",
-           ("B1", "v", "w"): "M(q_d)⁻¹ and the friction's ∂F/∂w2",
-           ("B2", "v", "u"): "M(q_d)⁻¹: the arm's coefficients"}
+_ORIGIN = {
+    ("A1", "v", "e"): "M(q_d)⁻¹ ∂G/∂q: the arm's coefficients",
+    ("A1", "v", "v"): "M(q_d)⁻¹ times the friction's viscous term",
+    ("A1", "v", "s"): "M(q_d)⁻¹ times the friction's ∂F/∂s",
+    ("A1", "s", "v"): "the friction's ∂ṡ/∂v",
+    ("A1", "s", "s"): "the friction's leak Λ at v_bar",
+    ("B1", "v", "w"): "M(q_d)⁻¹ and the friction's ∂F/∂w2",
+    ("B2", "v", "u"): "M(q_d)⁻¹: the arm's coefficients",
+}
 
 
 def _representable(problem: Problem, blocks: dict, n: int) -> None:
@@ -63,9 +65,12 @@ def _representable(problem: Problem, blocks: dict, n: int) -> None:
         row = "evs"[i // n]
         col = "evs"[j // n] if name.startswith("A1") else "w" if name.startswith("B1") else "u"
         origin = _ORIGIN.get((name.replace("_literal", ""), row, col), "the plant's coefficients")
-        raise ParameterError("plant", Shown(f"<synthesis model entry {name}[{i}, {j}] = {a[i, j]:.3g}>"),
-                             f"the linearization at q_d must have finite entries of magnitude <= {MODEL_MAX:g} "
-                             f"(this one is {origin}); check the plant's coefficients, q_d and v_bar")
+        raise ParameterError(
+            "plant",
+            Shown(f"<synthesis model entry {name}[{i}, {j}] = {a[i, j]:.3g}>"),
+            f"the linearization at q_d must have finite entries of magnitude <= {MODEL_MAX:g} "
+            f"(this one is {origin}); check the plant's coefficients, q_d and v_bar",
+        )
 
 
 def _readonly(a) -> np.ndarray:
@@ -159,11 +164,16 @@ class LinearModel:
 def _blocks(n, m_inv, k_d, fr):
     """A1 and B1 from M⁻¹, ∂G/∂q and the friction's linear blocks."""
     zero, eye = np.zeros((n, n)), np.eye(n)
-    a = np.block([[zero, eye, zero],
-                  [-m_inv @ k_d, -m_inv @ np.diag(fr["torque_v"]), -m_inv @ np.diag(fr["torque_s"])],
-                  [zero, np.diag(fr["rate_v"]), np.diag(fr["rate_s"])]])
-    b1 = np.block([[zero, zero, zero], [zero, m_inv, -m_inv @ np.diag(fr["torque_w2"])],
-                   [zero, zero, np.diag(fr["rate_w2"])]])
+    a = np.block(
+        [
+            [zero, eye, zero],
+            [-m_inv @ k_d, -m_inv @ np.diag(fr["torque_v"]), -m_inv @ np.diag(fr["torque_s"])],
+            [zero, np.diag(fr["rate_v"]), np.diag(fr["rate_s"])],
+        ]
+    )
+    b1 = np.block(
+        [[zero, zero, zero], [zero, m_inv, -m_inv @ np.diag(fr["torque_w2"])], [zero, zero, np.diag(fr["rate_w2"])]]
+    )
     return a, b1
 
 
@@ -203,20 +213,29 @@ def linearize(problem: Problem) -> LinearModel:
         at_v_bar = plant.friction.linear_blocks(problem.v_bar_vector)
         a1, b1 = _blocks(n, m_inv, k_d, at_v_bar)
         a_lit, b1_lit = _blocks(n, m_inv, k_d, plant.friction.linear_blocks(np.zeros(n)))
-    _representable(problem, {"B2": np.vstack([np.zeros((n, n)), m_inv, np.zeros((n, n))]), "A1": a1, "B1": b1,
-                             "A1_literal": a_lit, "B1_literal": b1_lit}, n)
+    _representable(
+        problem,
+        {
+            "B2": np.vstack([np.zeros((n, n)), m_inv, np.zeros((n, n))]),
+            "A1": a1,
+            "B1": b1,
+            "A1_literal": a_lit,
+            "B1_literal": b1_lit,
+        },
+        n,
+    )
 
     zero, eye = np.zeros((n, n)), np.eye(n)
     b2 = np.vstack([zero, m_inv, zero])
     # Disturbance weights as column scalings (exact for unit weights): B1 = g1 diag(W_n, W_d, W_f).
     w_in = np.concatenate([wt.noise, wt.torque, wt.friction])
     b1, b1_lit = b1 * w_in[None, :], b1_lit * w_in[None, :]
-    b2 = b2 / wt.u[None, :]                       # ũ = W_u u
+    b2 = b2 / wt.u[None, :]  # ũ = W_u u
     c1_rows = [np.hstack([zero, zero, zero]), np.hstack([np.diag(wt.e), zero, zero])]
     if wt.velocity_rows:
         c1_rows.append(np.hstack([zero, np.diag(wt.v), zero]))
     c1 = np.vstack(c1_rows)
-    c2 = np.hstack([np.diag(1.0 / wt.noise), zero, zero])   # ỹ = W_n⁻¹(y − q_d)
+    c2 = np.hstack([np.diag(1.0 / wt.noise), zero, zero])  # ỹ = W_n⁻¹(y − q_d)
     d21 = np.hstack([eye, zero, zero])
 
     j = range(1, n + 1)
@@ -241,12 +260,23 @@ def linearize(problem: Problem) -> LinearModel:
 
     return LinearModel(
         problem=problem,
-        A1=_readonly(a1), B1=_readonly(b1), B2=_readonly(b2), C1=_readonly(c1), C2=_readonly(c2),
-        D12=_readonly(d12), D21=_readonly(d21), A1_literal=_readonly(a_lit), B1_literal=_readonly(b1_lit),
-        leak=_readonly(-at_v_bar["rate_s"]), friction_rate_v=_readonly(at_v_bar["rate_v"]),
-        weights=wt, integral=wt.integral,
-        state_labels=tuple(states), disturbance_labels=tuple(disturbances),
-        input_labels=tuple(f"u{i}" for i in j), output_labels=tuple(outputs),
+        A1=_readonly(a1),
+        B1=_readonly(b1),
+        B2=_readonly(b2),
+        C1=_readonly(c1),
+        C2=_readonly(c2),
+        D12=_readonly(d12),
+        D21=_readonly(d21),
+        A1_literal=_readonly(a_lit),
+        B1_literal=_readonly(b1_lit),
+        leak=_readonly(-at_v_bar["rate_s"]),
+        friction_rate_v=_readonly(at_v_bar["rate_v"]),
+        weights=wt,
+        integral=wt.integral,
+        state_labels=tuple(states),
+        disturbance_labels=tuple(disturbances),
+        input_labels=tuple(f"u{i}" for i in j),
+        output_labels=tuple(outputs),
         measurement_labels=tuple(measurements),
     )
 
@@ -254,13 +284,13 @@ def linearize(problem: Problem) -> LinearModel:
 def _augment(a: np.ndarray, n: int) -> np.ndarray:
     """A of (e, v, s) → A of (e, v, s, σ) with σ̇ = e."""
     out = np.zeros((4 * n, 4 * n))
-    out[:3 * n, :3 * n] = a
-    out[3 * n:, :n] = np.eye(n)
+    out[: 3 * n, : 3 * n] = a
+    out[3 * n :, :n] = np.eye(n)
     return out
 
 
 def _pad(b: np.ndarray, n: int) -> np.ndarray:
     """B1 of (w0, w1, w2) → B1 of (w0, w1, w2, w3) with a zero σ row and zero w3 columns."""
     out = np.zeros((4 * n, 4 * n))
-    out[:3 * n, :3 * n] = b
+    out[: 3 * n, : 3 * n] = b
     return out

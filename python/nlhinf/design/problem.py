@@ -150,11 +150,19 @@ class Problem:
 
     def with_weights(self, weights: Weights) -> "Problem":
         """The same plant, target, ε and v̄ with other weights."""
-        return Problem(self.plant, self.q_d, eps=self.eps, v_bar=self.v_bar, weights=weights,
-                       rho=None if weights.e is not None else self.rho)
+        return Problem(
+            self.plant,
+            self.q_d,
+            eps=self.eps,
+            v_bar=self.v_bar,
+            weights=weights,
+            rho=None if weights.e is not None else self.rho,
+        )
 
     def __repr__(self) -> str:
         rho = "None" if self.rho is None else f"{self.rho:g}"
         extra = "" if self.paper_form else f", weights={self.joint_weights!r}"
-        return (f"Problem(plant={type(self.plant.arm).__name__}+{type(self.plant.friction).__name__}, q_d={self.q_d}, "
-                f"rho={rho}, eps={self.eps:g}, v_bar={self.v_bar}{extra})")
+        return (
+            f"Problem(plant={type(self.plant.arm).__name__}+{type(self.plant.friction).__name__}, q_d={self.q_d}, "
+            f"rho={rho}, eps={self.eps:g}, v_bar={self.v_bar}{extra})"
+        )

@@ -189,8 +189,9 @@ def _newton(A, R, Q, X, measure):
     return X, steps
 
 
-def solve_game_are(A, Bw, Bu, Q, gamma: float, *, definite: bool, equation: str = "(13)",
-                   condition: str = "C1", name: str = "X") -> RiccatiSolution:
+def solve_game_are(
+    A, Bw, Bu, Q, gamma: float, *, definite: bool, equation: str = "(13)", condition: str = "C1", name: str = "X"
+) -> RiccatiSolution:
     """Stabilizing solution of AᵀX + XA + Q + X(γ⁻²BwBwᵀ − BuBuᵀ)X = 0, verified.
 
     Parameters
@@ -241,13 +242,25 @@ def _solve_game_are(A, Bw, Bu, Q, gamma, definite, equation, condition, name) ->
     nan = math.nan
 
     def unrepresentable():  # γ⁻²BwBwᵀ or the scaling overflowed: no LAPACK call on inf
-        return RiccatiSolution(equation, condition, False,
-                               f"{condition}: the Hamiltonian of {equation} is not representable in floating point "
-                               f"at γ = {gamma:.3g} (its entries overflow)", None, residual=nan, scaled_residual=nan,
-                               asymmetry=nan, min_eig=nan, max_eig=nan, closed_loop=None,
-                               closed_loop_eigenvalues=np.array([], dtype=complex),
-                               hamiltonian_eigenvalues=np.array([], dtype=complex), axis_gap=nan, cond_U1=math.inf,
-                               newton_steps=0)
+        return RiccatiSolution(
+            equation,
+            condition,
+            False,
+            f"{condition}: the Hamiltonian of {equation} is not representable in floating point "
+            f"at γ = {gamma:.3g} (its entries overflow)",
+            None,
+            residual=nan,
+            scaled_residual=nan,
+            asymmetry=nan,
+            min_eig=nan,
+            max_eig=nan,
+            closed_loop=None,
+            closed_loop_eigenvalues=np.array([], dtype=complex),
+            hamiltonian_eigenvalues=np.array([], dtype=complex),
+            axis_gap=nan,
+            cond_U1=math.inf,
+            newton_steps=0,
+        )
 
     if not np.all(np.isfinite(H)):
         return unrepresentable()
@@ -268,32 +281,56 @@ def _solve_game_are(A, Bw, Bu, Q, gamma, definite, equation, condition, name) ->
     gap = float(np.min(np.abs(ham_eigs.real)) / h_norm)
 
     def fail(reason, X=None, **kw):
-        fields = dict(residual=nan, scaled_residual=nan, asymmetry=nan, min_eig=nan, max_eig=nan,
-                      closed_loop=None, closed_loop_eigenvalues=np.array([], dtype=complex),
-                      cond_U1=math.inf, newton_steps=0)
+        fields = dict(
+            residual=nan,
+            scaled_residual=nan,
+            asymmetry=nan,
+            min_eig=nan,
+            max_eig=nan,
+            closed_loop=None,
+            closed_loop_eigenvalues=np.array([], dtype=complex),
+            cond_U1=math.inf,
+            newton_steps=0,
+        )
         fields.update(kw)
-        return RiccatiSolution(equation, condition, False, f"{condition}: {reason}", X,
-                               hamiltonian_eigenvalues=ham_eigs, axis_gap=gap, **fields)
+        return RiccatiSolution(
+            equation,
+            condition,
+            False,
+            f"{condition}: {reason}",
+            X,
+            hamiltonian_eigenvalues=ham_eigs,
+            axis_gap=gap,
+            **fields,
+        )
 
     if gap <= AXIS_TOL:
-        return fail(f"the Hamiltonian of {equation} has eigenvalues on the imaginary axis "
-                    f"(min |Re λ| / ‖H‖ = {gap:.2e}); no stabilizing {name} exists")
+        return fail(
+            f"the Hamiltonian of {equation} has eigenvalues on the imaginary axis "
+            f"(min |Re λ| / ‖H‖ = {gap:.2e}); no stabilizing {name} exists"
+        )
 
     # Ordered real Schur form of the scaled H̃: the stable block first.
     try:
         _, V, sdim = sla.schur(Ht, output="real", sort="lhp")
     except (np.linalg.LinAlgError, ValueError) as exc:  # reordering failed: eigenvalues at the axis
-        return fail(f"the ordered Schur form of the Hamiltonian of {equation} failed ({exc}; "
-                    f"min |Re λ| / ‖H‖ = {gap:.2e}): eigenvalues at the imaginary axis to working precision")
+        return fail(
+            f"the ordered Schur form of the Hamiltonian of {equation} failed ({exc}; "
+            f"min |Re λ| / ‖H‖ = {gap:.2e}): eigenvalues at the imaginary axis to working precision"
+        )
     if sdim != n:
-        return fail(f"the Hamiltonian of {equation} has {sdim} stable eigenvalues, not {n} "
-                    f"(min |Re λ| / ‖H‖ = {gap:.2e}); no stabilizing {name} exists")
+        return fail(
+            f"the Hamiltonian of {equation} has {sdim} stable eigenvalues, not {n} "
+            f"(min |Re λ| / ‖H‖ = {gap:.2e}); no stabilizing {name} exists"
+        )
     U1, U2 = V[:n, :n], V[n:, :n]
     cond_u1 = float(np.linalg.cond(U1))
     if not math.isfinite(cond_u1) or cond_u1 > GRAPH_COND_MAX:
-        return fail(f"the stable invariant subspace of {equation} is not a graph "
-                    f"(cond U1 = {cond_u1:.2e}): {name} is unbounded (γ at or below γ*)",
-                    cond_U1=cond_u1)
+        return fail(
+            f"the stable invariant subspace of {equation} is not a graph "
+            f"(cond U1 = {cond_u1:.2e}): {name} is unbounded (γ at or below γ*)",
+            cond_U1=cond_u1,
+        )
     Xt = np.linalg.solve(U1.T, U2.T).T
     x_norm = np.linalg.norm(Xt)
     asym = float(np.linalg.norm(Xt - Xt.T) / x_norm) if x_norm > 0 else 0.0
@@ -314,31 +351,40 @@ def _solve_game_are(A, Bw, Bu, Q, gamma, definite, equation, condition, name) ->
     x_eigs = np.linalg.eigvalsh(X)
     res = _rel_residual(A, R, Q, X)
     sres = _scaled_residual(A, R, Q, X)
-    info = dict(residual=res, scaled_residual=sres, asymmetry=asym, min_eig=float(x_eigs[0]),
-                max_eig=float(x_eigs[-1]), closed_loop=acl, closed_loop_eigenvalues=cl_eigs,
-                cond_U1=cond_u1, newton_steps=steps)
+    info = dict(
+        residual=res,
+        scaled_residual=sres,
+        asymmetry=asym,
+        min_eig=float(x_eigs[0]),
+        max_eig=float(x_eigs[-1]),
+        closed_loop=acl,
+        closed_loop_eigenvalues=cl_eigs,
+        cond_U1=cond_u1,
+        newton_steps=steps,
+    )
     if not np.all(np.isfinite(X)):
         return fail(f"{name} is not finite", **info)
     if sres > RESIDUAL_TOL:
-        return fail(f"the residual of {equation} is {sres:.2e} relative to the size of its terms "
-                    f"(> {RESIDUAL_TOL:g}; {res:.2e} relative to ‖Q‖; cond U1 = {cond_u1:.2e})",
-                    X, **info)
+        return fail(
+            f"the residual of {equation} is {sres:.2e} relative to the size of its terms "
+            f"(> {RESIDUAL_TOL:g}; {res:.2e} relative to ‖Q‖; cond U1 = {cond_u1:.2e})",
+            X,
+            **info,
+        )
     max_re = float(np.max(cl_eigs.real))
     if max_re >= -HURWITZ_TOL * max(1.0, np.linalg.norm(acl * t[None, :] / t[:, None], 1)):
-        return fail(f"the closed-loop matrix of {condition} is not Hurwitz "
-                    f"(max Re λ = {max_re:.3e})", X, **info)
+        return fail(f"the closed-loop matrix of {condition} is not Hurwitz (max Re λ = {max_re:.3e})", X, **info)
     # Definiteness is tested on X̃ = TXT (congruent to X, so the same inertia, but better
     # conditioned when the plant is badly scaled); the reported eigenvalues are those of X.
     xt_eigs = np.linalg.eigvalsh(X * t[:, None] * t[None, :])
     xt_max = max(abs(xt_eigs[0]), abs(xt_eigs[-1]))
     if definite and not xt_eigs[0] > DEFINITE_TOL * xt_max:
-        return fail(f"{name} is not positive definite (λ_min = {x_eigs[0]:.3e}, "
-                    f"λ_max = {x_eigs[-1]:.3e})", X, **info)
+        return fail(f"{name} is not positive definite (λ_min = {x_eigs[0]:.3e}, λ_max = {x_eigs[-1]:.3e})", X, **info)
     if not definite and xt_eigs[0] < -SEMIDEFINITE_TOL * xt_max:
-        return fail(f"{name} is not positive semidefinite (λ_min = {x_eigs[0]:.3e}, "
-                    f"λ_max = {x_eigs[-1]:.3e})", X, **info)
-    return RiccatiSolution(equation, condition, True, None, X, hamiltonian_eigenvalues=ham_eigs,
-                           axis_gap=gap, **info)
+        return fail(
+            f"{name} is not positive semidefinite (λ_min = {x_eigs[0]:.3e}, λ_max = {x_eigs[-1]:.3e})", X, **info
+        )
+    return RiccatiSolution(equation, condition, True, None, X, hamiltonian_eigenvalues=ham_eigs, axis_gap=gap, **info)
 
 
 def solve_state_feedback_are(A1, B1, B2, C1, gamma: float, eps: float) -> RiccatiSolution:
@@ -374,8 +420,17 @@ def solve_state_feedback_are(A1, B1, B2, C1, gamma: float, eps: float) -> Riccat
     C1 = _matrix(C1, "C1")
     with np.errstate(all="ignore"):  # an overflowing Q is refused by name in solve_game_are
         Q = C1.T @ C1 + eps * np.eye(A1.shape[0])
-    return solve_game_are(A1, _matrix(B1, "B1"), _matrix(B2, "B2"), Q, gamma, definite=eps > 0.0,
-                          equation="(13)", condition="C1", name="P")
+    return solve_game_are(
+        A1,
+        _matrix(B1, "B1"),
+        _matrix(B2, "B2"),
+        Q,
+        gamma,
+        definite=eps > 0.0,
+        equation="(13)",
+        condition="C1",
+        name="P",
+    )
 
 
 def solve_observer_are(A1, B1, B2, C2, P, gamma: float, eps: float) -> RiccatiSolution:
@@ -417,8 +472,7 @@ def solve_observer_are(A1, B1, B2, C2, P, gamma: float, eps: float) -> RiccatiSo
     with np.errstate(all="ignore"):  # overflow: a Hamiltonian that is not representable, reported so
         a_eps = A1 + B1 @ B1.T @ P / gamma**2
         Q = B1 @ B1.T + eps * np.eye(n)
-    sol = solve_game_are(a_eps.T, P @ B2, C2.T, Q, gamma, definite=eps > 0.0,
-                         equation="(14)", condition="C2", name="Z")
+    sol = solve_game_are(a_eps.T, P @ B2, C2.T, Q, gamma, definite=eps > 0.0, equation="(14)", condition="C2", name="Z")
     if sol.closed_loop is None:
         return sol
     # The game form's closed loop is (Aε − Z(C2ᵀC2 − γ⁻²PB2B2ᵀP))ᵀ: report the C2 matrix itself.

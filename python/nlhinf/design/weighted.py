@@ -37,18 +37,18 @@ PARAMETERS = ("u", "e", "v", "i", "noise", "torque", "friction", "gamma_factor")
 #: Sensible ranges (natural units; search them in log scale, except v, which may be 0). What
 #: each does on the paper's arm, measured by halving and doubling one of DEFAULT_PARAMETERS:
 BOUNDS = {
-    "u": (1e-3, 0.3),             # W_u: smaller → more gain, longer at the torque limit, faster
-                                  #   regulator (×0.5: 9.5 % overshoot, |λ|·T 1.8); larger → slower
-    "e": (5.0, 300.0),            # W_e [1/rad]: ×2 → joint 1 overshoots 31 %; ×0.5 → settles in 2 s
-    "v": (0.0, 10.0),             # W_v [s/rad]: damping; ×0.5 → 11 % overshoot, ×2 → 1.6 s
-    "i": (1.0, 300.0),            # W_i [1/(rad s)]: ×0.5 → faster step but 2.7e-5 rad left at 20 s;
-                                  #   ×2 → 1 s settling; sets how fast offsets (w1, ±20 % gravity) go
-    "noise": (5e-4, 3e-2),        # W_n [rad]: observer speed; too small → RegulatorTooFastError at 1 ms
-    "torque": (0.1, 10.0),        # W_d [N m]: hardly changes the response here
-    "friction": (0.01, 1000.0),   # W_f: the friction estimate's speed; γ* ≈ 89·W_f. Below ~10 the
-                                  #   Dahl ramp of case 2 and plant errors are removed slowly (W_f =
-                                  #   0.11: 1.1e-3 rad in case 2, ±20 % settling median 1.2 s); above
-                                  #   ~100 little changes; sensor noise reaches τ more (×1.5–3 rms)
+    "u": (1e-3, 0.3),  # W_u: smaller → more gain, longer at the torque limit, faster
+    #   regulator (×0.5: 9.5 % overshoot, |λ|·T 1.8); larger → slower
+    "e": (5.0, 300.0),  # W_e [1/rad]: ×2 → joint 1 overshoots 31 %; ×0.5 → settles in 2 s
+    "v": (0.0, 10.0),  # W_v [s/rad]: damping; ×0.5 → 11 % overshoot, ×2 → 1.6 s
+    "i": (1.0, 300.0),  # W_i [1/(rad s)]: ×0.5 → faster step but 2.7e-5 rad left at 20 s;
+    #   ×2 → 1 s settling; sets how fast offsets (w1, ±20 % gravity) go
+    "noise": (5e-4, 3e-2),  # W_n [rad]: observer speed; too small → RegulatorTooFastError at 1 ms
+    "torque": (0.1, 10.0),  # W_d [N m]: hardly changes the response here
+    "friction": (0.01, 1000.0),  # W_f: the friction estimate's speed; γ* ≈ 89·W_f. Below ~10 the
+    #   Dahl ramp of case 2 and plant errors are removed slowly (W_f =
+    #   0.11: 1.1e-3 rad in case 2, ±20 % settling median 1.2 s); above
+    #   ~100 little changes; sensor noise reaches τ more (×1.5–3 rms)
     "gamma_factor": (1.05, 5.0),  # γ / γ*: hardly changes the response; near 1 is near-singular
 }
 
@@ -60,7 +60,13 @@ BOUNDS = {
 #: ≤ 10.5 % (199 of 200 ≤ 10 %), |e(20 s)| ≤ 6e-7 rad. tests/test_weighted_hinf.py checks the
 #: case targets and 40 of the plants.
 DEFAULT_PARAMETERS = {
-    "u": 0.0033, "e": 21.0, "v": 1.0, "i": 10.0, "noise": 1.5e-3, "torque": 0.2, "friction": 300.0,
+    "u": 0.0033,
+    "e": 21.0,
+    "v": 1.0,
+    "i": 10.0,
+    "noise": 1.5e-3,
+    "torque": 0.2,
+    "friction": 300.0,
     "gamma_factor": 2.0,
 }
 
@@ -82,14 +88,25 @@ def parameters(params=None) -> dict:
     else:
         vec = check.array(params, "params")
         if vec.shape != (len(PARAMETERS),):
-            raise ParameterError("params", params, f"must be a mapping or a vector of {len(PARAMETERS)} numbers "
-                                 f"in the order {PARAMETERS}")
+            raise ParameterError(
+                "params",
+                params,
+                f"must be a mapping or a vector of {len(PARAMETERS)} numbers in the order {PARAMETERS}",
+            )
         out.update(zip(PARAMETERS, vec.tolist()))
     return out
 
 
-def weighted_design(plant_or_problem, q_d=None, params=None, *, eps: float | None = None,
-                    v_bar=None, period: float | None = 1e-3, rtol: float = 1e-4) -> Design:
+def weighted_design(
+    plant_or_problem,
+    q_d=None,
+    params=None,
+    *,
+    eps: float | None = None,
+    v_bar=None,
+    period: float | None = 1e-3,
+    rtol: float = 1e-4,
+) -> Design:
     """The verified weighted design at γ = gamma_factor·γ*.
 
     Parameters
@@ -129,13 +146,23 @@ def weighted_design(plant_or_problem, q_d=None, params=None, *, eps: float | Non
         if q_d is not None:
             raise ParameterError("q_d", q_d, "give it with a Plant, not with a Problem (whose q_d is used)")
         base = plant_or_problem
-        problem = Problem(base.plant, base.q_d, eps=base.eps if eps is None else eps,
-                          v_bar=base.v_bar if v_bar is None else v_bar, weights=weights)
+        problem = Problem(
+            base.plant,
+            base.q_d,
+            eps=base.eps if eps is None else eps,
+            v_bar=base.v_bar if v_bar is None else v_bar,
+            weights=weights,
+        )
     elif isinstance(plant_or_problem, Plant):
         if q_d is None:
             raise ParameterError("q_d", None, "is required with a Plant")
-        problem = Problem(plant_or_problem, q_d, eps=0.8 if eps is None else eps,
-                          v_bar=0.05 if v_bar is None else v_bar, weights=weights)
+        problem = Problem(
+            plant_or_problem,
+            q_d,
+            eps=0.8 if eps is None else eps,
+            v_bar=0.05 if v_bar is None else v_bar,
+            weights=weights,
+        )
     else:
         raise TypeError(f"plant_or_problem={plant_or_problem!r}: must be a Plant or a Problem")
     search = gamma_iteration(problem, rtol=rtol)
@@ -148,20 +175,42 @@ def weighted_design(plant_or_problem, q_d=None, params=None, *, eps: float | Non
                 f"the regulator's fastest mode, |λ| = {speed:.4g} 1/s, is too fast for its RK4 step at the "
                 f"controller period {period:g} s (|λ|·T = {speed * period:.3g} > {RK4_SPEED_LIMIT:g}): raise "
                 "params.noise (W_n), lower params.torque/params.friction, or shorten the period",
-                speed, period, RK4_SPEED_LIMIT)
+                speed,
+                period,
+                RK4_SPEED_LIMIT,
+            )
     return design
 
 
-def weighted_regulator(plant_or_problem, q_d=None, params=None, *, initial_estimate: str = "measurement",
-                       friction_compensation: bool = False, torque_limit=None, **design_options):
+def weighted_regulator(
+    plant_or_problem,
+    q_d=None,
+    params=None,
+    *,
+    initial_estimate: str = "measurement",
+    friction_compensation: bool = False,
+    torque_limit=None,
+    **design_options,
+):
     """:func:`weighted_design` wrapped in an :class:`~nlhinf.HinfRegulator` (initial estimate at
     the measurement by default; torque_limit None: the plant's)."""
     from ..control.hinf import HinfRegulator
 
     design = weighted_design(plant_or_problem, q_d, params, **design_options)
-    return HinfRegulator(design, initial_estimate=initial_estimate, friction_compensation=friction_compensation,
-                         torque_limit=torque_limit)
+    return HinfRegulator(
+        design,
+        initial_estimate=initial_estimate,
+        friction_compensation=friction_compensation,
+        torque_limit=torque_limit,
+    )
 
 
-__all__ = ["PARAMETERS", "BOUNDS", "DEFAULT_PARAMETERS", "RK4_SPEED_LIMIT", "parameters", "weighted_design",
-           "weighted_regulator"]
+__all__ = [
+    "PARAMETERS",
+    "BOUNDS",
+    "DEFAULT_PARAMETERS",
+    "RK4_SPEED_LIMIT",
+    "parameters",
+    "weighted_design",
+    "weighted_regulator",
+]

@@ -129,8 +129,11 @@ class Weights:
         if delta > DELTA_MAX:
             raise ParameterError("weights.delta", delta, f"must be in (0, {DELTA_MAX:g}] (a small fictitious noise)")
         if delta < 1e-8:
-            raise ParameterError("weights.delta", delta, "must be >= 1e-8 (1/δ² must stay far from overflow "
-                                 "against the other Riccati data)")
+            raise ParameterError(
+                "weights.delta",
+                delta,
+                "must be >= 1e-8 (1/δ² must stay far from overflow against the other Riccati data)",
+            )
         object.__setattr__(self, "delta", delta)
 
     @classmethod
@@ -140,8 +143,10 @@ class Weights:
 
     def to_dict(self) -> dict:
         """The weights as given (numbers or lists; e may be None)."""
-        return {name: (list(v) if isinstance(v, tuple) else v) for name, v in
-                ((f, getattr(self, f)) for f in FIELDS + ("delta",))}
+        return {
+            name: (list(v) if isinstance(v, tuple) else v)
+            for name, v in ((f, getattr(self, f)) for f in FIELDS + ("delta",))
+        }
 
     def resolve(self, n: int, rho: float | None) -> "JointWeights":
         """Per-joint arrays for n joints, W_e = ρ where ``e`` is None."""
@@ -154,8 +159,9 @@ class Weights:
                 value = rho
             if isinstance(value, tuple):
                 if len(value) != n:
-                    raise ParameterError(f"weights.{name}", value, f"must have one entry per joint ({n}), "
-                                         f"got {len(value)}")
+                    raise ParameterError(
+                        f"weights.{name}", value, f"must have one entry per joint ({n}), got {len(value)}"
+                    )
                 arr = np.array(value, dtype=np.float64)
             else:
                 arr = np.full(n, float(value))
@@ -190,9 +196,16 @@ class JointWeights:
     @property
     def paper_form(self) -> bool:
         """z = [u; ρ e] with one ρ and unit disturbance weights: the paper's problem (28)."""
-        return (not self.integral and not self.velocity_rows and bool(np.all(self.u == 1.0))
-                and bool(np.all(self.noise == 1.0)) and bool(np.all(self.torque == 1.0))
-                and bool(np.all(self.friction == 1.0)) and bool(np.all(self.e == self.e[0])) and self.e[0] > 0.0)
+        return (
+            not self.integral
+            and not self.velocity_rows
+            and bool(np.all(self.u == 1.0))
+            and bool(np.all(self.noise == 1.0))
+            and bool(np.all(self.torque == 1.0))
+            and bool(np.all(self.friction == 1.0))
+            and bool(np.all(self.e == self.e[0]))
+            and self.e[0] > 0.0
+        )
 
     def as_dict(self) -> dict:
         return {name: getattr(self, name).tolist() for name in FIELDS} | {"delta": self.delta}

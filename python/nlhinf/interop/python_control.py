@@ -30,8 +30,10 @@ def _control():
     try:
         import control
     except ImportError as exc:  # pragma: no cover - depends on the environment
-        raise ImportError("nlhinf.interop.python_control needs python-control: pip install control "
-                          "(and slycot for control.norm(sys, 'inf') and hinfsyn)") from exc
+        raise ImportError(
+            "nlhinf.interop.python_control needs python-control: pip install control "
+            "(and slycot for control.norm(sys, 'inf') and hinfsyn)"
+        ) from exc
     return control
 
 
@@ -77,8 +79,16 @@ def plant(model, literal: bool = False):
     D = np.hstack([np.zeros((n, n)), np.eye(n), np.zeros((n, 2 * n))])
     j = range(1, n + 1)
     inputs = [f"u{i}" for i in j] + [f"d{k}_{i}" for k in (0, 1, 2) for i in j]
-    return ct.ss(A, np.hstack([Bu, Bd]), C, D, states=list(m.state_labels[:n3]), inputs=inputs,
-                 outputs=[f"y{i}" for i in j], name="nlhinf_plant")
+    return ct.ss(
+        A,
+        np.hstack([Bu, Bd]),
+        C,
+        D,
+        states=list(m.state_labels[:n3]),
+        inputs=inputs,
+        outputs=[f"y{i}" for i in j],
+        name="nlhinf_plant",
+    )
 
 
 def generalized_plant(model):
@@ -105,8 +115,9 @@ def generalized_plant(model):
     D[nz:, :nw] = m.D21
     inputs = list(m.disturbance_labels) + [f"ut{i}" for i in range(1, nu + 1)]
     outputs = list(m.output_labels) + [f"yt_{s}" for s in m.measurement_labels]
-    return ct.ss(m.A1, B, C, D, states=list(m.state_labels), inputs=inputs, outputs=outputs,
-                 name="nlhinf_generalized_plant")
+    return ct.ss(
+        m.A1, B, C, D, states=list(m.state_labels), inputs=inputs, outputs=outputs, name="nlhinf_generalized_plant"
+    )
 
 
 def regulator(design: Design, literal: bool = False):
@@ -122,9 +133,16 @@ def regulator(design: Design, literal: bool = False):
         raise TypeError(f"design={design!r}: must be a Design")
     r = linear_regulator(design, literal)
     n = design.model.dof
-    return ct.ss(r.A, r.B, r.C, np.zeros((n, n)), states=list(r.state_labels),
-                 inputs=[f"y{i}" for i in range(1, n + 1)], outputs=[f"u{i}" for i in range(1, n + 1)],
-                 name="nlhinf_regulator")
+    return ct.ss(
+        r.A,
+        r.B,
+        r.C,
+        np.zeros((n, n)),
+        states=list(r.state_labels),
+        inputs=[f"y{i}" for i in range(1, n + 1)],
+        outputs=[f"u{i}" for i in range(1, n + 1)],
+        name="nlhinf_regulator",
+    )
 
 
 def closed_loop(design: Design, implemented: bool = True, literal: bool = False):
@@ -152,14 +170,29 @@ def closed_loop(design: Design, implemented: bool = True, literal: bool = False)
     m = design.model
     if implemented:
         loop = implemented_closed_loop(design, literal)
-        return ct.ss(loop.A, loop.B, loop.C, np.zeros((loop.C.shape[0], loop.B.shape[1])),
-                     states=list(loop.state_labels), inputs=list(loop.input_labels),
-                     outputs=list(loop.output_labels), name="nlhinf_closed_loop")
+        return ct.ss(
+            loop.A,
+            loop.B,
+            loop.C,
+            np.zeros((loop.C.shape[0], loop.B.shape[1])),
+            states=list(loop.state_labels),
+            inputs=list(loop.input_labels),
+            outputs=list(loop.output_labels),
+            name="nlhinf_closed_loop",
+        )
     A = np.array(m.A1_literal if literal else m.A1)
     B1 = np.array(m.B1_literal if literal else m.B1)
     Acl = closed_loop_matrix(A, B1, m.B2, m.C2, design.P, design.Z, design.gamma)
     Bcl = np.vstack([B1, design.Z @ m.C2.T @ m.D21])
     Ccl = np.hstack([m.C1, -m.D12 @ m.B2.T @ design.P])
     states = list(m.state_labels) + ["xi_" + s for s in m.state_labels]
-    return ct.ss(Acl, Bcl, Ccl, np.zeros((Ccl.shape[0], Bcl.shape[1])), states=states,
-                 inputs=list(m.disturbance_labels), outputs=list(m.output_labels), name="nlhinf_closed_loop_synthesis")
+    return ct.ss(
+        Acl,
+        Bcl,
+        Ccl,
+        np.zeros((Ccl.shape[0], Bcl.shape[1])),
+        states=states,
+        inputs=list(m.disturbance_labels),
+        outputs=list(m.output_labels),
+        name="nlhinf_closed_loop_synthesis",
+    )

@@ -116,8 +116,9 @@ class LuGreFriction(_Friction):
             object.__setattr__(self, name, _tuple(getattr(self._core, name)))
 
     def _make_core(self):
-        return _core.LuGreFriction(sigma0=self.sigma0, sigma1=self.sigma1, sigma2=self.sigma2, fc=self.fc,
-                                   fs=self.fs, vs=self.vs)
+        return _core.LuGreFriction(
+            sigma0=self.sigma0, sigma1=self.sigma1, sigma2=self.sigma2, fc=self.fc, fs=self.fs, vs=self.vs
+        )
 
     def advance(self, v0, v1, w2, h, z) -> np.ndarray:
         """z after a time h of a step whose velocity goes from v0 to v1: the exponential update at

@@ -57,9 +57,12 @@ class Plant(CoreBacked):
         if not isinstance(self.friction, _FRICTIONS):
             raise TypeError(f"friction={self.friction!r}: must be a friction model (DahlFriction, LuGreFriction)")
         if self.friction.dof != self.arm.dof:
-            raise ParameterError("friction", f"<{self.friction.dof} joints>",
-                                 f"must have as many joints as the arm ({self.arm.dof})")
-        if isinstance(self.torque_limit, (int, float, np.floating, np.integer)) and not isinstance(self.torque_limit, bool):
+            raise ParameterError(
+                "friction", f"<{self.friction.dof} joints>", f"must have as many joints as the arm ({self.arm.dof})"
+            )
+        if isinstance(self.torque_limit, (int, float, np.floating, np.integer)) and not isinstance(
+            self.torque_limit, bool
+        ):
             object.__setattr__(self, "torque_limit", (self.torque_limit,) * self.arm.dof)
         if self.torque_limit is None and isinstance(self.arm, UrdfArm):  # the URDF's <limit effort>
             object.__setattr__(self, "torque_limit", finite_or_none(self.arm.effort_limit))
@@ -138,11 +141,18 @@ class Plant(CoreBacked):
         if isinstance(self.arm, UrdfArm):
             arm = self.arm.with_coefficients({k: v * table[k] for k, v in self.arm.coefficients().items()})
         else:
-            arm = replace(self.arm, **{f.name: getattr(self.arm, f.name) * table[f"arm.{f.name}"]
-                                       for f in fields(self.arm)})
-        friction = replace(self.friction, **{
-            f.name: tuple(v * table[f"friction.{f.name}[{i}]"] for i, v in enumerate(getattr(self.friction, f.name)))
-            for f in fields(self.friction)})
+            arm = replace(
+                self.arm, **{f.name: getattr(self.arm, f.name) * table[f"arm.{f.name}"] for f in fields(self.arm)}
+            )
+        friction = replace(
+            self.friction,
+            **{
+                f.name: tuple(
+                    v * table[f"friction.{f.name}[{i}]"] for i, v in enumerate(getattr(self.friction, f.name))
+                )
+                for f in fields(self.friction)
+            },
+        )
         return replace(self, arm=arm, friction=friction)
 
     def varied(self, kind: str = "+5%", seed: int | None = None, fraction: float = 0.05) -> "Plant":

@@ -18,8 +18,12 @@ def steps_for(horizon, dt) -> int:
     dt = check.positive(dt, "dt")
     ratio = horizon / dt
     if not ratio <= MAX_STEPS:  # also inf (horizon/dt overflows) and nan
-        raise ParameterError("horizon", horizon, f"horizon/dt = {ratio:.3g} steps exceeds the limit of {MAX_STEPS:.0e} "
-                                                 "(every step is stored); use a larger dt or a shorter horizon")
+        raise ParameterError(
+            "horizon",
+            horizon,
+            f"horizon/dt = {ratio:.3g} steps exceeds the limit of {MAX_STEPS:.0e} "
+            "(every step is stored); use a larger dt or a shorter horizon",
+        )
     steps = int(round(ratio))
     if steps < 1 or abs(steps * dt - horizon) > 1e-9 * max(1.0, horizon):
         raise ParameterError("horizon", horizon, f"must be a whole multiple of dt={dt:g}")

@@ -80,9 +80,20 @@ class SimulationResult:
         i = check.integer(i, "i", minimum=-self.runs, maximum=self.runs - 1) % self.runs
         if self.errors[i] is not None:
             raise self.errors[i]
-        return replace(self, x=self.x[i], controller_state=self.controller_state[i], u=self.u[i], tau=self.tau[i],
-                       w=self.w[i], batch=False, diverged=None, rows=None, errors=None,
-                       plants=None if self.plants is None else [self.plants[i]], meta={"run": i, **self.meta})
+        return replace(
+            self,
+            x=self.x[i],
+            controller_state=self.controller_state[i],
+            u=self.u[i],
+            tau=self.tau[i],
+            w=self.w[i],
+            batch=False,
+            diverged=None,
+            rows=None,
+            errors=None,
+            plants=None if self.plants is None else [self.plants[i]],
+            meta={"run": i, **self.meta},
+        )
 
     def __iter__(self):
         """Each run in order (a batch; raises at the first diverged one)."""
@@ -105,22 +116,22 @@ class SimulationResult:
     @property
     def e(self) -> np.ndarray:
         """Position error q − q_d."""
-        return self.x[..., :self.dof]
+        return self.x[..., : self.dof]
 
     @property
     def q(self) -> np.ndarray:
         """Joint positions [rad]."""
-        return self.x[..., :self.dof] + self.q_d
+        return self.x[..., : self.dof] + self.q_d
 
     @property
     def v(self) -> np.ndarray:
         """Joint velocities [rad/s]."""
-        return self.x[..., self.dof:2 * self.dof]
+        return self.x[..., self.dof : 2 * self.dof]
 
     @property
     def s(self) -> np.ndarray:
         """Friction state (Dahl: the friction force Fd [N m]; LuGre: the bristle deflection z [rad])."""
-        return self.x[..., 2 * self.dof:]
+        return self.x[..., 2 * self.dof :]
 
     @property
     def Fd(self) -> np.ndarray:
@@ -176,11 +187,15 @@ class SimulationResult:
     def labels(self) -> dict:
         """The column names of every signal, from the joint names and the controller."""
         j = self.joint_names
-        return {"q": [_label("q", n) for n in j], "v": [_label("v", n) for n in j],
-                "s": [_label(self.friction_state if self.friction_state != "F" else "Fd", n) for n in j],
-                "u": [_label("u", n) for n in j], "tau": [_label("tau", n) for n in j],
-                "controller": list(self.controller_labels),
-                "w": [_label(f"w{k}_", n) for k in (0, 1, 2) for n in j]}
+        return {
+            "q": [_label("q", n) for n in j],
+            "v": [_label("v", n) for n in j],
+            "s": [_label(self.friction_state if self.friction_state != "F" else "Fd", n) for n in j],
+            "u": [_label("u", n) for n in j],
+            "tau": [_label("tau", n) for n in j],
+            "controller": list(self.controller_labels),
+            "w": [_label(f"w{k}_", n) for k in (0, 1, 2) for n in j],
+        }
 
     def columns(self) -> dict[str, np.ndarray]:
         """Every signal of a single run as a named 1-D column (a plain table)."""
@@ -188,8 +203,15 @@ class SimulationResult:
             raise TypeError("columns() is for a single run; use result[i].columns()")
         names = self.labels()
         cols = {"t": self.t}
-        for key, arr in (("q", self.q), ("v", self.v), ("s", self.s), ("u", self.u), ("tau", self.tau),
-                         ("controller", self.controller_state), ("w", self.w)):
+        for key, arr in (
+            ("q", self.q),
+            ("v", self.v),
+            ("s", self.s),
+            ("u", self.u),
+            ("tau", self.tau),
+            ("controller", self.controller_state),
+            ("w", self.w),
+        ):
             for i, label in enumerate(names[key]):
                 cols[label] = arr[:, i]
         return cols
@@ -199,8 +221,9 @@ class SimulationResult:
         try:
             import pandas as pd
         except ImportError:
-            raise ImportError("SimulationResult.to_pandas() needs pandas, which is not installed: "
-                              "pip install pandas") from None
+            raise ImportError(
+                "SimulationResult.to_pandas() needs pandas, which is not installed: pip install pandas"
+            ) from None
         return pd.DataFrame(self.columns())
 
     def to_csv(self, path) -> None:
@@ -213,9 +236,20 @@ class SimulationResult:
 
     def to_npz(self, path) -> None:
         """Write every signal as arrays of a compressed .npz (t, q, v, s, controller_state, u, tau, w, q_d)."""
-        np.savez_compressed(path, t=self.t, q=self.q, v=self.v, s=self.s, controller_state=self.controller_state,
-                            u=self.u, tau=self.tau, w=self.w, q_d=self.q_d,
-                            controller_labels=np.array(self.controller_labels), joint_names=np.array(self.joint_names))
+        np.savez_compressed(
+            path,
+            t=self.t,
+            q=self.q,
+            v=self.v,
+            s=self.s,
+            controller_state=self.controller_state,
+            u=self.u,
+            tau=self.tau,
+            w=self.w,
+            q_d=self.q_d,
+            controller_labels=np.array(self.controller_labels),
+            joint_names=np.array(self.joint_names),
+        )
 
     def plot(self, axes=None, label: str | None = None):
         """Joint positions against q_d, the friction state (with the controller's estimate if it

@@ -46,8 +46,12 @@ def _initial(plant: Plant, q_d, q0, v0, s0, state_bound):
 
 
 def _labels(plant: Plant, controller: Controller) -> dict:
-    return dict(joint_names=tuple(plant.joint_names), friction_state=plant.friction.state_name,
-                controller_labels=tuple(controller.state_labels), rho=controller.rho)
+    return dict(
+        joint_names=tuple(plant.joint_names),
+        friction_state=plant.friction.state_name,
+        controller_labels=tuple(controller.state_labels),
+        rho=controller.rho,
+    )
 
 
 def _state0(controller, state0, state_bound):
@@ -59,9 +63,21 @@ def _state0(controller, state0, state_bound):
     return s
 
 
-def simulate(plant: Plant, controller: Controller, *, horizon: float = 20.0, dt: float = 1e-3,
-             control_every: int = 1, q0=None, v0=None, s0=None, controller_state0=None, disturbance=None,
-             state_bound: float = 1e6, joint_limits: str = "raise") -> SimulationResult:
+def simulate(
+    plant: Plant,
+    controller: Controller,
+    *,
+    horizon: float = 20.0,
+    dt: float = 1e-3,
+    control_every: int = 1,
+    q0=None,
+    v0=None,
+    s0=None,
+    controller_state0=None,
+    disturbance=None,
+    state_bound: float = 1e6,
+    joint_limits: str = "raise",
+) -> SimulationResult:
     """Simulate the sampled-data closed loop in C++ (zero-order-held torque).
 
     Parameters
@@ -106,7 +122,9 @@ def simulate(plant: Plant, controller: Controller, *, horizon: float = 20.0, dt:
         raise TypeError(f"plant={plant!r}: must be a Plant")
     controller = _controller(controller)
     if controller.model.dof != plant.dof:
-        raise ParameterError("controller", controller, f"is for {controller.model.dof} joints, the plant has {plant.dof}")
+        raise ParameterError(
+            "controller", controller, f"is for {controller.model.dof} joints, the plant has {plant.dof}"
+        )
     steps = steps_for(horizon, dt)
     control_every = check.integer(control_every, "control_every", minimum=1, maximum=2**31 - 1)
     state_bound = check.positive(state_bound, "state_bound")
@@ -114,22 +132,53 @@ def simulate(plant: Plant, controller: Controller, *, horizon: float = 20.0, dt:
     x0 = _initial(plant, q_d, q0, v0, s0, state_bound)
     check_limits = limits.check_mode(joint_limits) == "raise" and limits.has_limits(plant)
     if check_limits:
-        limits.check_initial(plant, x0[:plant.dof] + q_d, x0[plant.dof:2 * plant.dof])
+        limits.check_initial(plant, x0[: plant.dof] + q_d, x0[plant.dof : 2 * plant.dof])
     nw = 3 * plant.dof
     w = disturbance_samples(disturbance, steps, dt, nw)
-    raw = _module(plant).simulate(plant._core, controller._core, x0, dt, steps, control_every, w, state_bound,
-                         _state0(controller, controller_state0, state_bound))
-    result = SimulationResult(t=raw["t"], x=raw["x"], controller_state=raw["c"], u=raw["u"], tau=raw["tau"],
-                              w=held_rows(w, steps, nw), q_d=q_d, dt=float(dt), control_every=control_every,
-                              plants=[plant], **_labels(plant, controller))
+    raw = _module(plant).simulate(
+        plant._core,
+        controller._core,
+        x0,
+        dt,
+        steps,
+        control_every,
+        w,
+        state_bound,
+        _state0(controller, controller_state0, state_bound),
+    )
+    result = SimulationResult(
+        t=raw["t"],
+        x=raw["x"],
+        controller_state=raw["c"],
+        u=raw["u"],
+        tau=raw["tau"],
+        w=held_rows(w, steps, nw),
+        q_d=q_d,
+        dt=float(dt),
+        control_every=control_every,
+        plants=[plant],
+        **_labels(plant, controller),
+    )
     if check_limits:
         limits.raise_if_violated(plant.arm, result)
     return result
 
 
-def simulate_batch(plants, controller: Controller, *, horizon: float = 20.0, dt: float = 1e-3,
-                   control_every: int = 1, q0=None, v0=None, s0=None, controller_state0=None, disturbances=None,
-                   state_bound: float = 1e6, threads: int | None = None) -> SimulationResult:
+def simulate_batch(
+    plants,
+    controller: Controller,
+    *,
+    horizon: float = 20.0,
+    dt: float = 1e-3,
+    control_every: int = 1,
+    q0=None,
+    v0=None,
+    s0=None,
+    controller_state0=None,
+    disturbances=None,
+    state_bound: float = 1e6,
+    threads: int | None = None,
+) -> SimulationResult:
     """Simulate N sampled-data closed loops in C++ on several threads (same algorithm as simulate).
 
     Parameters
@@ -175,8 +224,10 @@ def simulate_batch(plants, controller: Controller, *, horizon: float = 20.0, dt:
         if not isinstance(p, Plant):
             raise TypeError(f"plants[{i}]={p!r}: must be a Plant")
         if type(p.arm) is not type(plants[0].arm) or type(p.friction) is not type(plants[0].friction):
-            raise TypeError(f"plants[{i}]: must have the arm and friction model of plants[0] "
-                            f"({type(plants[0].arm).__name__}, {type(plants[0].friction).__name__})")
+            raise TypeError(
+                f"plants[{i}]: must have the arm and friction model of plants[0] "
+                f"({type(plants[0].arm).__name__}, {type(plants[0].friction).__name__})"
+            )
     controller = _controller(controller)
     runs, n = len(plants), plants[0].dof
     steps = steps_for(horizon, dt)
@@ -202,8 +253,9 @@ def simulate_batch(plants, controller: Controller, *, horizon: float = 20.0, dt:
     nw = 3 * n
     w = _disturbances(disturbances, runs, steps, dt, nw)
 
-    raw = _module(plants[0]).simulate_batch([p._core for p in plants], controller._core, x0, dt, steps,
-                                            control_every, w, state_bound, threads, c0)
+    raw = _module(plants[0]).simulate_batch(
+        [p._core for p in plants], controller._core, x0, dt, steps, control_every, w, state_bound, threads, c0
+    )
     errors = []
     for i, err in enumerate(raw["errors"]):
         if err is None:
@@ -217,10 +269,24 @@ def simulate_batch(plants, controller: Controller, *, horizon: float = 20.0, dt:
         w_rows = np.broadcast_to(held_rows(w[0], steps, nw), (runs, steps + 1, nw))
     else:
         w_rows = np.stack([held_rows(wi, steps, nw) for wi in w])
-    result = SimulationResult(t=raw["t"], x=raw["x"], controller_state=raw["c"], u=raw["u"], tau=raw["tau"], w=w_rows,
-                              q_d=q_d, dt=float(dt), control_every=control_every, batch=True,
-                              diverged=raw["diverged"], rows=raw["rows"], errors=errors, plants=plants,
-                              threads=int(raw["threads"]), **_labels(plants[0], controller))
+    result = SimulationResult(
+        t=raw["t"],
+        x=raw["x"],
+        controller_state=raw["c"],
+        u=raw["u"],
+        tau=raw["tau"],
+        w=w_rows,
+        q_d=q_d,
+        dt=float(dt),
+        control_every=control_every,
+        batch=True,
+        diverged=raw["diverged"],
+        rows=raw["rows"],
+        errors=errors,
+        plants=plants,
+        threads=int(raw["threads"]),
+        **_labels(plants[0], controller),
+    )
     if limits.has_limits(plants[0]):  # reported per run, not raised: one run must not hide the others
         result.meta["joint_limit_violations"] = limits.batch_violations(result)
     return result
@@ -240,10 +306,14 @@ def _disturbances(disturbances, runs: int, steps: int, dt: float, nw: int) -> li
     if disturbances is None:
         return [None] * runs
     per_run = isinstance(disturbances, (list, tuple)) or (
-        isinstance(disturbances, np.ndarray) and disturbances.ndim == 3)
+        isinstance(disturbances, np.ndarray) and disturbances.ndim == 3
+    )
     if not per_run:
         return [disturbance_samples(disturbances, steps, dt, nw, "disturbances")] * runs
     if len(disturbances) != runs:
-        raise ParameterError("disturbances", f"<{len(disturbances)} entries>",
-                             f"a list needs one entry per run ({runs}); pass an array for one shared disturbance")
+        raise ParameterError(
+            "disturbances",
+            f"<{len(disturbances)} entries>",
+            f"a list needs one entry per run ({runs}); pass an array for one shared disturbance",
+        )
     return [disturbance_samples(d, steps, dt, nw, f"disturbances[{i}]") for i, d in enumerate(disturbances)]

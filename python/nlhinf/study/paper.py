@@ -52,15 +52,29 @@ class StudyResult:
             "gamma_star_bracket": [self.search.gamma_lower, self.search.gamma_star],
             "gamma_star_failed_condition_below": self.search.failed_condition,
             "gamma_iterations": self.search.iterations,
-            "design": {"gamma": d.gamma, "eps": d.eps, "rho": d.rho, "v_bar": d.v_bar, "q_d": list(d.q_d),
-                       "P": d.P.tolist(), "Z": d.Z.tolist(),
-                       "residual_13": d.residual_P, "residual_14": d.residual_Z,
-                       "closed_loop_eigenvalues_synthesis_model": _complex_list(d.closed_loop_eigenvalues),
-                       "closed_loop_eigenvalues_true_plant": _complex_list(d.closed_loop_eigenvalues_literal)},
-            "cases": {c.scenario.name: {**c.summary, "variation": c.scenario.variation,
-                                        "disturbance": list(c.scenario.disturbance),
-                                        "horizon": c.scenario.horizon, "dt": c.scenario.dt}
-                      for c in self.cases},
+            "design": {
+                "gamma": d.gamma,
+                "eps": d.eps,
+                "rho": d.rho,
+                "v_bar": d.v_bar,
+                "q_d": list(d.q_d),
+                "P": d.P.tolist(),
+                "Z": d.Z.tolist(),
+                "residual_13": d.residual_P,
+                "residual_14": d.residual_Z,
+                "closed_loop_eigenvalues_synthesis_model": _complex_list(d.closed_loop_eigenvalues),
+                "closed_loop_eigenvalues_true_plant": _complex_list(d.closed_loop_eigenvalues_literal),
+            },
+            "cases": {
+                c.scenario.name: {
+                    **c.summary,
+                    "variation": c.scenario.variation,
+                    "disturbance": list(c.scenario.disturbance),
+                    "horizon": c.scenario.horizon,
+                    "dt": c.scenario.dt,
+                }
+                for c in self.cases
+            },
             "l2_gain": self.l2,
             "paper_comparison": self.paper,
             "gamma_star_vs_v_bar": self.leak_sensitivity,
@@ -76,11 +90,20 @@ class StudyResult:
         fig, axes = plt.subplots(3, len(self.cases), figsize=(12, 9), sharex=True, squeeze=False)
         for j, case in enumerate(self.cases):
             case.result.plot(axes=axes[:, j])
-            axes[0, j].set_title(case.scenario.name + (" — no disturbance, nominal" if j == 0 else
-                                 f" — w = {case.scenario.disturbance[0]:g}, {case.scenario.variation} parameters"),
-                                 fontsize=10)
-        fig.suptitle(f"Nonlinear H∞ regulator, γ = {self.design.gamma:g}, ε = {self.design.eps:g}, "
-                     f"ρ = {self.design.rho:g} (γ* = {self.search.gamma_star:.4g})", fontsize=11)
+            axes[0, j].set_title(
+                case.scenario.name
+                + (
+                    " — no disturbance, nominal"
+                    if j == 0
+                    else f" — w = {case.scenario.disturbance[0]:g}, {case.scenario.variation} parameters"
+                ),
+                fontsize=10,
+            )
+        fig.suptitle(
+            f"Nonlinear H∞ regulator, γ = {self.design.gamma:g}, ε = {self.design.eps:g}, "
+            f"ρ = {self.design.rho:g} (γ* = {self.search.gamma_star:.4g})",
+            fontsize=11,
+        )
         fig.tight_layout()
         return fig
 
@@ -121,11 +144,19 @@ def run_case(scenario: Scenario, controller=None) -> CaseResult:
     """Simulate one scenario with its controller (nominal model; or the given one) on the
     scenario's true plant."""
     controller = scenario.make_controller() if controller is None else controller
-    result = simulate(scenario.true_plant(), controller, horizon=scenario.horizon, dt=scenario.dt,
-                      control_every=scenario.control_every, q0=scenario.q0, v0=scenario.v0, s0=scenario.s0,
-                      controller_state0=scenario.xi0,
-                      disturbance=np.array(scenario.disturbance) if any(scenario.disturbance) else None,
-                      state_bound=scenario.state_bound)
+    result = simulate(
+        scenario.true_plant(),
+        controller,
+        horizon=scenario.horizon,
+        dt=scenario.dt,
+        control_every=scenario.control_every,
+        q0=scenario.q0,
+        v0=scenario.v0,
+        s0=scenario.s0,
+        controller_state0=scenario.xi0,
+        disturbance=np.array(scenario.disturbance) if any(scenario.disturbance) else None,
+        state_bound=scenario.state_bound,
+    )
     return CaseResult(scenario, result, summarize(result, scenario.q0, rho=scenario.rho))
 
 
@@ -133,14 +164,17 @@ def paper_comparison(design) -> dict:
     """The printed P_ε, Z_ε against (13)/(14) in the plausible state orders and sign conventions."""
     model = design.model
     n = model.dof
-    orders = {"(e1, e2, v1, v2, F1, F2)": np.arange(3 * n),
-              "(e1, v1, F1, e2, v2, F2)": np.array([0, 2, 4, 1, 3, 5])}
-    out = {"printed_gamma_star": paper_values.GAMMA_STAR, "ours_gamma_star": None,
-           "printed_min_eig_P": float(np.linalg.eigvalsh(paper_values.P_EPS)[0]),
-           "printed_min_eig_Z": float(np.linalg.eigvalsh(paper_values.Z_EPS)[0]),
-           "ours_min_eig_P": float(np.linalg.eigvalsh(design.P)[0]),
-           "ours_min_eig_Z": float(np.linalg.eigvalsh(design.Z)[0]),
-           "lower_bound_min_eig_P_from_eps": None, "residuals": []}
+    orders = {"(e1, e2, v1, v2, F1, F2)": np.arange(3 * n), "(e1, v1, F1, e2, v2, F2)": np.array([0, 2, 4, 1, 3, 5])}
+    out = {
+        "printed_gamma_star": paper_values.GAMMA_STAR,
+        "ours_gamma_star": None,
+        "printed_min_eig_P": float(np.linalg.eigvalsh(paper_values.P_EPS)[0]),
+        "printed_min_eig_Z": float(np.linalg.eigvalsh(paper_values.Z_EPS)[0]),
+        "ours_min_eig_P": float(np.linalg.eigvalsh(design.P)[0]),
+        "ours_min_eig_Z": float(np.linalg.eigvalsh(design.Z)[0]),
+        "lower_bound_min_eig_P_from_eps": None,
+        "residuals": [],
+    }
     for order_name, order in orders.items():
         # printed matrix entry (i, j) is state order[i], order[j] in our ordering
         perm = np.zeros((3 * n, 3 * n))
@@ -159,8 +193,16 @@ def paper_comparison(design) -> dict:
     return out
 
 
-def reproduce(out_dir=None, *, horizon: float = 20.0, dt: float = 1e-3, variation: str = "+5%", seed: int = 0,
-              l2_horizon: float = 60.0, progress: Progress | None = None) -> StudyResult:
+def reproduce(
+    out_dir=None,
+    *,
+    horizon: float = 20.0,
+    dt: float = 1e-3,
+    variation: str = "+5%",
+    seed: int = 0,
+    l2_horizon: float = 60.0,
+    progress: Progress | None = None,
+) -> StudyResult:
     """Run the paper's study (see the module docstring); write the files if out_dir is given.
 
     Parameters
@@ -225,8 +267,10 @@ def l2_summary(design, *, horizon: float, dt: float, seed: int) -> dict:
         "hinf_norm_true_linearization_w2": "infinite: n closed-loop poles at s = 0 integrate w2 (F − σ1 e is conserved)",
         "initial_condition": "x = 0, ξ = 0 (q = q_d): the L2 gain of (3)",
         "amplitude": 0.05,
-        "experiments": [{"name": e.name, "ratio": e.ratio, "energy_w": e.energy_w, "energy_z": e.energy_z,
-                         "horizon": e.horizon} for e in experiments + longer],
+        "experiments": [
+            {"name": e.name, "ratio": e.ratio, "energy_w": e.energy_w, "energy_z": e.energy_z, "horizon": e.horizon}
+            for e in experiments + longer
+        ],
         "worst_ratio": worst.ratio,
         "worst_experiment": worst.name,
         "w2_pulse_ratio_by_horizon": {f"{k:g} s": v for k, v in sorted(w2.items())},

@@ -336,7 +336,9 @@ def scenario_from_dict(data: dict, name: str = "scenario", base_dir=None) -> Sce
             changes[key] = _number("design", key, design[key])
     if "v_bar" in design:
         changes["v_bar"] = (
-            one_or_per_joint("design", "v_bar", design["v_bar"]) if urdf else _number("design", "v_bar", design["v_bar"])
+            one_or_per_joint("design", "v_bar", design["v_bar"])
+            if urdf
+            else _number("design", "v_bar", design["v_bar"])
         )
     if "gamma" in design and "gamma_factor" in design:
         raise ScenarioError(
@@ -405,8 +407,9 @@ def scenario_from_dict(data: dict, name: str = "scenario", base_dir=None) -> Sce
     if "Fd" in init and model != "dahl":
         raise ScenarioError("[initial] Fd: the Dahl state; this plant's friction state is z: use s")
     dist = get("disturbance")
-    changes["disturbance"] = sum((per_joint("disturbance", k, dist[k], default=0.0) if k in dist else (0.0,) * n
-                                  for k in ("w0", "w1", "w2")), ())
+    changes["disturbance"] = sum(
+        (per_joint("disturbance", k, dist[k], default=0.0) if k in dist else (0.0,) * n for k in ("w0", "w1", "w2")), ()
+    )
     var = get("variation")
     if "kind" in var:
         changes["variation"] = _choice("variation", "kind", var["kind"], _KINDS)
@@ -431,7 +434,7 @@ def _builtin_plant(robot: dict, fr: dict):
     """The plant of the built-in 2-DOF arm's [robot] and [friction] tables, and the friction model name."""
     for key in robot:
         if key in urdf_scenario.ROBOT_KEYS and key != "torque_limit":
-            raise ScenarioError(f"{_where('robot', key)}: only for a URDF arm (give [robot] urdf = \"<file>\")")
+            raise ScenarioError(f'{_where("robot", key)}: only for a URDF arm (give [robot] urdf = "<file>")')
     try:
         arm = TwoLinkArm(**{k: _number("robot", k, v) for k, v in robot.items() if k != "torque_limit"})
     except ParameterError as exc:
@@ -440,8 +443,10 @@ def _builtin_plant(robot: dict, fr: dict):
     model = _choice("friction", "model", fr.get("model", "dahl"), tuple(_FRICTION_KEYS))
     for key in fr:
         if key != "model" and key not in _FRICTION_KEYS[model]:
-            raise ScenarioError(f"{_where('friction', key)}: not a parameter of the {model} model; expected one of "
-                                f"{', '.join(_FRICTION_KEYS[model])}")
+            raise ScenarioError(
+                f"{_where('friction', key)}: not a parameter of the {model} model; expected one of "
+                f"{', '.join(_FRICTION_KEYS[model])}"
+            )
     values = {k: _numbers("friction", k, v, n) for k, v in fr.items() if k != "model"}
     try:
         friction = (DahlFriction if model == "dahl" else LuGreFriction)(**values)

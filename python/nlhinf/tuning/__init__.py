@@ -5,6 +5,25 @@ from .families import FAMILIES, DesignContext, Family, Parameter, get_family, mo
 from .spec import Case, Requirements, Spec, SpecError, default_spec, load_spec, spec_from_dict, spec_to_toml
 from .tune import Evaluation, TuneResult, build, evaluate, tune
 
-__all__ = ["tune", "evaluate", "build", "TuneResult", "Evaluation",
-           "Spec", "Requirements", "Case", "SpecError", "default_spec", "load_spec", "spec_from_dict", "spec_to_toml",
-           "Family", "Parameter", "DesignContext", "FAMILIES", "register_family", "get_family", "modal_gains"]
+__all__ = [
+    "tune",
+    "evaluate",
+    "build",
+    "TuneResult",
+    "Evaluation",
+    "Spec",
+    "Requirements",
+    "Case",
+    "SpecError",
+    "default_spec",
+    "load_spec",
+    "spec_from_dict",
+    "spec_to_toml",
+    "Family",
+    "Parameter",
+    "DesignContext",
+    "FAMILIES",
+    "register_family",
+    "get_family",
+    "modal_gains",
+]

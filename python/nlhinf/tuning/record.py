@@ -41,11 +41,16 @@ def tuned_record(results, command: str) -> dict:
         "format": FORMAT,
         "produced_by": command,
         "date_utc": datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
-        "versions": {"nlhinf": __version__, "numpy": numpy.__version__, "scipy": scipy.__version__,
-                     "python": sys.version.split()[0], "platform": platform.platform()},
+        "versions": {
+            "nlhinf": __version__,
+            "numpy": numpy.__version__,
+            "scipy": scipy.__version__,
+            "python": sys.version.split()[0],
+            "platform": platform.platform(),
+        },
         "optimizer": "scipy.optimize.differential_evolution (best1bin, population 5 x dim, mutation (0.5, 1), "
-                     "recombination 0.7, latin hypercube init, no polish) for 70 % of the budget, then Nelder-Mead "
-                     "from the best point; exactly `budget` closed-loop evaluations per family, on the unit box",
+        "recombination 0.7, latin hypercube init, no polish) for 70 % of the budget, then Nelder-Mead "
+        "from the best point; exactly `budget` closed-loop evaluations per family, on the unit box",
         "seconds_total": round(sum(r.seconds for r in results), 2),
         "spec_toml": spec_to_toml(spec),
         "spec": spec.to_dict(),
@@ -71,7 +76,7 @@ def load_tuned(path=None) -> tuple[Spec, dict, dict]:
     except json.JSONDecodeError as exc:
         raise SpecError(f"{path}: not JSON ({exc})") from None
     if not isinstance(record, dict) or record.get("format") != FORMAT:
-        raise SpecError(f"{path}: not a tuned-designs file (expected \"format\": \"{FORMAT}\")")
+        raise SpecError(f'{path}: not a tuned-designs file (expected "format": "{FORMAT}")')
     try:
         spec = spec_from_dict(tomllib.loads(record["spec_toml"]), where=f"{path}: spec")
         families = record["families"]
