@@ -347,7 +347,10 @@ def bench_solve_ivp(oracle, plant, reg, P, Z, quick, cpp_result):
     for method, rtol in [("RK45", 1e-3), ("RK45", 1e-4), ("RK45", 1e-5), ("RK45", 1e-6), ("LSODA", 1e-4)]:
         reps = 1 if quick else 3
         med, _, _, sol = timed(
-            lambda: solve_ivp(f_ref, (0.0, HORIZON), X0, method=method, rtol=rtol, atol=rtol * 1e-3, t_eval=t_eval),
+            # called at once by timed(); the defaults bind this iteration's method and rtol
+            lambda method=method, rtol=rtol: solve_ivp(
+                f_ref, (0.0, HORIZON), X0, method=method, rtol=rtol, atol=rtol * 1e-3, t_eval=t_eval
+            ),
             reps,
             warmup=0,
         )
@@ -533,7 +536,9 @@ def run_each(path: Path, names: list, args: list, measure, label: str):
     Measurements): (list of parsed JSON runs, the stderr or output of the first failing run)."""
     runs, err = [], None
     for name in names:
-        data, e = measure.run(f"{label}: {name}", lambda: run_gbench(path, [*args, f"--benchmark_filter=^{name}$"]))
+        data, e = measure.run(
+            f"{label}: {name}", lambda name=name: run_gbench(path, [*args, f"--benchmark_filter=^{name}$"])
+        )
         if data is None:
             print(f"  ({label} {name}: no JSON from bench_core: {e[:200]})")
             err = err or e
@@ -554,7 +559,7 @@ def interleaved(paths: dict, names: list, args: list, rounds: int, measure) -> d
             for label in order:
                 data, err = measure.run(
                     f"comparison, {label}: {name}",
-                    lambda: run_gbench(paths[label], [*args, f"--benchmark_filter=^{name}$"]),
+                    lambda label=label, name=name: run_gbench(paths[label], [*args, f"--benchmark_filter=^{name}$"]),
                 )
                 if data is None:
                     print(f"  ({label} {name}: no JSON from bench_core: {err[:200]})")
@@ -918,7 +923,8 @@ def main(argv=None) -> int:
     L.append("| method | time | per step | vs C++ |")
     L.append("|---|---|---|---|")
     L.append(
-        f"| `nlhinf.simulate` (C++ core, sampled-data RK4) | {ms:.2f} ms | {single['median'] / STEPS * 1e9:.0f} ns | 1× |"
+        f"| `nlhinf.simulate` (C++ core, sampled-data RK4) | {ms:.2f} ms | "
+        f"{single['median'] / STEPS * 1e9:.0f} ns | 1× |"
     )
     L.append(
         f"| numpy oracle `simulate` (tests/oracle/reference.py, same algorithm) | {orc['full']:.2f} s"
@@ -950,7 +956,8 @@ def main(argv=None) -> int:
     L.append(
         f"The C++ loop's difference from the continuous loop is almost all the 1 ms zero-order hold of u "
         f"and y (that is the sampled-data controller, not an error of the simulator): its own RK4 "
-        f"integration error, against the same loop with the plant at dt/100, is {ivp['cpp_integration_error']:.1e} rad. "
+        f"integration error, against the same loop with the plant at dt/100, is "
+        f"{ivp['cpp_integration_error']:.1e} rad. "
         "solve_ivp integrates the continuous loop, so 'comparable accuracy' is taken as an error vs q_ref "
         "no larger than 1.5× the C++ loop's.\n"
     )

@@ -5,10 +5,9 @@ import numpy as np
 import pytest
 
 import nlhinf
+from conftest import Q_D, spd_matrix
 from nlhinf import _core
 from nlhinf.errors import DivergenceError, ParameterError
-
-from conftest import Q_D, spd_matrix
 
 HORIZON, DT = 0.4, 1e-3
 STEPS = int(round(HORIZON / DT))

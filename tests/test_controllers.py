@@ -13,9 +13,8 @@ import numpy as np
 import pytest
 
 import nlhinf
-from oracle import reference as ref
-
 from conftest import Q_D, SOFT_LUGRE, close
+from oracle import reference as ref
 
 HORIZON, DT, CE = 0.5, 1e-3, 2
 STEPS = int(round(HORIZON / DT))

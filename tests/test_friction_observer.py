@@ -14,10 +14,9 @@ from scipy.integrate import solve_ivp
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import nlhinf  # noqa: E402
 from oracle import baselines as ob  # noqa: E402  (plain numpy, independent of nlhinf)
 from oracle import reference as ref  # noqa: E402
-
-import nlhinf  # noqa: E402
 
 Q_D = np.array([0.1, 0.3])
 RTOL = 1e-12

@@ -313,7 +313,14 @@ def test_lugre_update_solves_its_frozen_ode_exactly():
         vm = 0.5 * (v0 + v1)
         a = lugre.decay(fr, vm)
         sigma0 = np.array(fr.sigma0)
-        sol = solve_ivp(lambda t, z: vm - a * z + w2 / sigma0, (0, h), z0, method="DOP853", rtol=1e-13, atol=1e-16)
+        sol = solve_ivp(
+            lambda t, z, vm=vm, a=a, sigma0=sigma0: vm - a * z + w2 / sigma0,
+            (0, h),
+            z0,
+            method="DOP853",
+            rtol=1e-13,
+            atol=1e-16,
+        )
         np.testing.assert_allclose(lugre.advance(fr, v0, v1, w2, h, z0), sol.y[:, -1], rtol=1e-10)
 
 
@@ -759,13 +766,13 @@ def test_simulate_steps_by_hand():
         if k % ce == 0:
             y = QD + x[0:2] + w[0:2]
             u = ref.regulator_control(PAPER, QD, P, xi)
-            xi_next = ref.rk4_step(lambda s: ref.regulator_rhs(PAPER, QD, P, Z, 5.0, s, y), xi, ce * dt)
+            xi_next = ref.rk4_step(lambda s, y=y: ref.regulator_rhs(PAPER, QD, P, Z, 5.0, s, y), xi, ce * dt)
             np.testing.assert_allclose(out["c"][k], xi, rtol=1e-14)
             xi = xi_next
         np.testing.assert_allclose(out["x"][k], x, rtol=1e-14)
         tau = ref.gravity(PAPER.arm, QD) + u
         np.testing.assert_allclose(out["tau"][k], tau, rtol=1e-14)
-        x = ref.rk4_step(lambda s: ref.plant_rhs(plant, QD, s, tau, w), x, dt)
+        x = ref.rk4_step(lambda s, tau=tau, w=w: ref.plant_rhs(plant, QD, s, tau, w), x, dt)
     np.testing.assert_allclose(out["x"][4], x, rtol=1e-14)
     np.testing.assert_allclose(out["c"][4], xi, rtol=1e-14)  # 4 % 2 == 0: final row is a control instant
 
@@ -821,15 +828,12 @@ def test_simulate_final_row_is_one_more_controller_step():
 def test_simulate_constant_disturbance_equals_tiled():
     P, Z = _design()
     w = np.full(6, 0.1)
-    run = lambda d: ref.simulate(
-        PAPER,
-        ref.HinfController(PAPER, QD, P, Z, 5.0),
-        np.zeros(6),
-        0.01,
-        20,  # noqa: E731
-        disturbance=d,
-        rho=RHO,
-    )
+
+    def run(d):
+        return ref.simulate(
+            PAPER, ref.HinfController(PAPER, QD, P, Z, 5.0), np.zeros(6), 0.01, 20, disturbance=d, rho=RHO
+        )
+
     a, b, c = run(w), run(np.tile(w, (20, 1))), run(None)
     for key in a:
         np.testing.assert_array_equal(a[key], b[key])

@@ -10,9 +10,8 @@ import numpy as np
 import pytest
 
 import nlhinf
-from oracle import reference as ref
-
 from conftest import Q_D, RTOL, SOFT_LUGRE, close, lugre_plant, spd_matrix
+from oracle import reference as ref
 
 DAHL_PLANTS = [nlhinf.Plant(), nlhinf.Plant().varied("random", seed=7), nlhinf.Plant().varied("-5%")]
 LUGRE_PLANTS = [lugre_plant(), lugre_plant().varied("random", seed=3), lugre_plant(**SOFT_LUGRE)]
@@ -147,7 +146,7 @@ def test_regulator_lugre_d_term_matters():
     # with that block differs from one without it (so the parity above pins the D term). The soft
     # model's σ1/σ0 = 0.15, 0.2 makes it of order 0.01 here (0.04 measured), well above rounding.
     nominal = lugre_plant(**SOFT_LUGRE)
-    P, Z = spd_matrix(1, scale=3.0), spd_matrix(2, scale=2.0)
+    P = spd_matrix(1, scale=3.0)
     xi = np.concatenate([[0.05, -0.1], [0.3, -0.2], [1e-3, -2e-3]])
     g1, g2 = ref.input_matrices(nominal, Q_D, xi)
     g1_dahl_like = g1.copy()

@@ -8,9 +8,8 @@ import numpy as np
 import pytest
 
 import nlhinf
-from oracle import reference as ref
-
 from conftest import Q_D, close
+from oracle import reference as ref
 
 PAPER = nlhinf.Plant()
 KP, KD, TF = np.array([100.0, 30.0]), np.array([40.0, 5.0]), np.array([0.01, 0.02])

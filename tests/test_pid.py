@@ -12,10 +12,9 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import nlhinf  # noqa: E402
 from oracle import baselines as ob  # noqa: E402  (plain numpy, independent of nlhinf)
 from oracle import reference as ref  # noqa: E402
-
-import nlhinf  # noqa: E402
 
 Q_D = np.array([0.1, 0.3])
 RTOL = 1e-12  # parity: |a − b| ≤ RTOL · max(1, max|b|)

@@ -17,10 +17,9 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 import nlhinf
+from conftest import Q_D, spd_matrix
 from nlhinf import _core
 from oracle import reference as ref
-
-from conftest import Q_D, spd_matrix
 
 SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 finite = st.floats(-3.0, 3.0, allow_nan=False)

@@ -21,14 +21,13 @@ from scipy.optimize import linear_sum_assignment
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from oracle import reference as ref  # noqa: E402  (the numpy oracle, independent of nlhinf)
-
 import nlhinf  # noqa: E402
 from nlhinf.analysis.metrics import overshoot, settling_time  # noqa: E402
 from nlhinf.cli import main  # noqa: E402
 from nlhinf.design.riccati import solve_observer_are, solve_state_feedback_are  # noqa: E402
 from nlhinf.study.paper import run_case  # noqa: E402
 from nlhinf.study.scenario import ScenarioError, load_scenario, paper_case, scenario_to_toml  # noqa: E402
+from oracle import reference as ref  # noqa: E402  (the numpy oracle, independent of nlhinf)
 
 
 def need_slycot(what: str):
@@ -332,7 +331,7 @@ def test_summary_gamma_star_vs_v_bar_is_where_c1_c2_switch(summary):
     for r in rows[1:]:
         m = nlhinf.linearize(replace(nlhinf.Problem.paper(), v_bar=r["v_bar"]))
 
-        def holds(g):
+        def holds(g, m=m):
             s13 = solve_state_feedback_are(m.A1, m.B1, m.B2, m.C1, g, EPS)
             return s13.ok and solve_observer_are(m.A1, m.B1, m.B2, m.C2, s13.X, g, EPS).ok
 

@@ -24,8 +24,6 @@ from scipy.optimize import linear_sum_assignment
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from oracle import reference as ref  # noqa: E402  (the numpy oracle, independent of nlhinf)
-
 import nlhinf  # noqa: E402
 from nlhinf import (
     GammaRangeError,
@@ -45,6 +43,7 @@ from nlhinf.analysis import l2gain  # noqa: E402
 from nlhinf.design import hinf  # noqa: E402
 from nlhinf.design.diagnosis import check_stabilizability_detectability  # noqa: E402
 from nlhinf.design.riccati import solve_observer_are, solve_state_feedback_are  # noqa: E402
+from oracle import reference as ref  # noqa: E402  (the numpy oracle, independent of nlhinf)
 
 
 def need_slycot(what: str):
@@ -236,7 +235,7 @@ def test_friction_columns_of_synthesis_A1_are_the_rhs_jacobian_at_v_bar(plant):
         x0 = np.concatenate([np.zeros(2), np.full(2, v_bar), np.zeros(2)])
         tau0 = ref.gravity(plant.arm, QD)
         h = 1e-6
-        fd = jacobian(lambda x: plant.rhs(QD, x, tau0, np.zeros(6)), x0, h)[:, 4:]
+        fd = jacobian(lambda x, tau0=tau0: plant.rhs(QD, x, tau0, np.zeros(6)), x0, h)[:, 4:]
         np.testing.assert_allclose(model.A1[:, 4:], fd, rtol=1e-6, atol=1e-8 * np.max(np.abs(fd)))
         np.testing.assert_allclose(model.leak, -np.diag(fd[4:]), rtol=1e-6)
 
@@ -251,9 +250,10 @@ def test_lugre_linearization_matches_finite_differences_of_cpp_rhs():
         tau0 = ref.gravity(plant.arm, QD)
         x0, w0 = np.zeros(6), np.zeros(6)
         h = 1e-7
-        A_fd = jacobian(lambda x: plant.rhs(QD, x, tau0, w0), x0, h)
-        B1_fd = jacobian(lambda w: plant.rhs(QD, x0, tau0, w), w0, h)
-        B2_fd = jacobian(lambda tau: plant.rhs(QD, x0, tau, w0), tau0, h)
+        # jacobian() calls each function at once; the defaults bind this iteration's plant and point
+        A_fd = jacobian(lambda x, plant=plant, tau0=tau0, w0=w0: plant.rhs(QD, x, tau0, w0), x0, h)
+        B1_fd = jacobian(lambda w, plant=plant, x0=x0, tau0=tau0: plant.rhs(QD, x0, tau0, w), w0, h)
+        B2_fd = jacobian(lambda tau, plant=plant, x0=x0, w0=w0: plant.rhs(QD, x0, tau, w0), tau0, h)
         for analytic, fd in ((model.A1_literal, A_fd), (model.B1_literal, B1_fd), (model.B2, B2_fd)):
             np.testing.assert_allclose(analytic, fd, rtol=1e-6, atol=1e-8 * np.max(np.abs(fd)))
         np.testing.assert_array_equal(model.A1, model.A1_literal)

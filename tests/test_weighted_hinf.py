@@ -14,14 +14,13 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from oracle import reference as ref  # noqa: E402  (independent of nlhinf)
-from oracle import weighted_hinf as oracle  # noqa: E402
-
 import nlhinf  # noqa: E402
 from nlhinf.analysis.l2gain import hinf_norm, linear_closed_loop  # noqa: E402
 from nlhinf.analysis.metrics import overshoot, settling_time  # noqa: E402
 from nlhinf.design.closed_loop import implemented_closed_loop, linear_regulator  # noqa: E402
 from nlhinf.design.weighted import BOUNDS, DEFAULT_PARAMETERS, PARAMETERS, parameters  # noqa: E402
+from oracle import reference as ref  # noqa: E402  (independent of nlhinf)
+from oracle import weighted_hinf as oracle  # noqa: E402
 
 QD = np.array(nlhinf.PAPER_Q_DESIRED)
 LIMIT = 40.0

@@ -48,7 +48,10 @@ from .sim import SimulationResult, simulate, simulate_batch
 from .sim.limits import JointLimitError
 from .study.scenario import Scenario, ScenarioError, load_scenario, paper_case
 from .tuning import Spec, SpecError, TuneResult, default_spec, load_spec, tune
-from .analysis.campaign import Campaign, CampaignError, Uncertain, load_campaign  # noqa: I001 - needs .study first
+
+# isort: split
+# imported last on purpose: nlhinf.analysis.campaign needs nlhinf.study imported first
+from .analysis.campaign import Campaign, CampaignError, Uncertain, load_campaign
 
 try:
     __version__ = version("nlhinf")

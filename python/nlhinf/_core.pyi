@@ -5,7 +5,8 @@ refused with a TypeError naming the argument) and every value rule is the core's
 rule raises nlhinf.ParameterError naming the argument. Arrays are float64 numpy arrays.
 """
 
-from typing import Any, Literal, Sequence
+from collections.abc import Sequence
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike

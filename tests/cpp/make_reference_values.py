@@ -55,7 +55,7 @@ def plant_cases():
             )
             p = plant(arm, fr)
             rhs = ref.plant_rhs(p, q_d, x, tau, w)
-            step = ref.rk4_step(lambda s: ref.plant_rhs(p, q_d, s, tau, w), x, 1e-3)
+            step = ref.rk4_step(lambda s, p=p, q_d=q_d, tau=tau, w=w: ref.plant_rhs(p, q_d, s, tau, w), x, 1e-3)
             out.append(
                 f'  {{"plant {k}.{j}", {arr(list(arm.values()))}, {arr(fr["fv"])}, {arr(fr["sigma1"])}, '
                 f"{arr(fr['fc'])}, {arr(q_d)}, {arr(x)}, {arr(tau)}, {arr(w)}, 1e-3, {arr(rhs)}, {arr(step)}}}"
@@ -75,7 +75,9 @@ def hinf_cases():
         rhs = ref.regulator_rhs(p, q_d, P, Z, gamma, xi, y)
         u = ref.regulator_control(p, q_d, P, xi)
         tau = ref.gravity(p.arm, q_d) + u
-        xi_next = ref.rk4_step(lambda s: ref.regulator_rhs(p, q_d, P, Z, gamma, s, y), xi, 2e-3)
+        xi_next = ref.rk4_step(
+            lambda s, q_d=q_d, P=P, Z=Z, gamma=gamma, y=y: ref.regulator_rhs(p, q_d, P, Z, gamma, s, y), xi, 2e-3
+        )
         out.append(
             f'  {{"hinf gamma={gamma}", {arr(P)}, {arr(Z)}, {gamma!r}, {arr(q_d)}, {arr(xi)}, {arr(y)}, 2e-3, '
             f"{arr(rhs)}, {arr(u)}, {arr(tau)}, {arr(xi_next)}}}"
@@ -121,7 +123,8 @@ def lugre_cases():
         step = ref.plant_step(p, q_d, x, tau, w, 1e-3)
         out.append(
             f'  {{"lugre {k}", {arr(fr["sigma0"])}, {arr(fr["sigma1"])}, {arr(fr["sigma2"])}, {arr(fr["fc"])}, '
-            f"{arr(fr['fs'])}, {arr(fr['vs'])}, {arr(q_d)}, {arr(x)}, {arr(tau)}, {arr(w)}, 1e-3, {arr(rhs)}, {arr(step)}}}"
+            f"{arr(fr['fs'])}, {arr(fr['vs'])}, {arr(q_d)}, {arr(x)}, {arr(tau)}, {arr(w)}, 1e-3, "
+            f"{arr(rhs)}, {arr(step)}}}"
         )
     return out
 

@@ -161,5 +161,5 @@ def simulate(
         out["x"][k] = x
         out["tau"][k] = tau
         if k < steps:
-            x = ref.rk4_step(lambda s: ref.plant_rhs(plant, q_d, s, tau, w), x, dt)
+            x = ref.rk4_step(lambda s, tau=tau, w=w: ref.plant_rhs(plant, q_d, s, tau, w), x, dt)
     return out

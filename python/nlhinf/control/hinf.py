@@ -93,7 +93,7 @@ class HinfRegulator(Controller):
         )
 
     @classmethod
-    def from_matrices(cls, model: Plant, q_d, P, Z, gamma: float, **options) -> "HinfRegulator":
+    def from_matrices(cls, model: Plant, q_d, P, Z, gamma: float, **options) -> HinfRegulator:
         """A regulator from given P, Z (3n × 3n, or 4n × 4n with integral action; symmetric) and
         γ > 0 on a nominal ``model`` (no verification that P, Z solve (13)–(14)).
 

@@ -199,7 +199,7 @@ class GammaSearch:
     def problem(self) -> Problem:
         return self.model.problem
 
-    def design(self, gamma: float) -> "Design":
+    def design(self, gamma: float) -> Design:
         """The design at a chosen γ (normally ≥ ``gamma_star``); see :func:`synthesize`."""
         return _design(self.model, checked_gamma(gamma))
 

@@ -15,7 +15,7 @@ import numpy as np
 from .. import _validate as check
 from ..errors import ParameterError
 from ..models.plant import PAPER_Q_DESIRED, Plant
-from .weights import JointWeights, Weights
+from .weights import Weights
 
 #: ρ of the paper's study (1.45): the default error weight.
 PAPER_RHO = 1.45
@@ -107,7 +107,7 @@ class Problem:
         object.__setattr__(self, "v_bar", v_bar)
 
     @classmethod
-    def paper(cls) -> "Problem":
+    def paper(cls) -> Problem:
         """The paper's study: its plant, q_d = (0.1, 0.3), ρ = 1.45, ε = 0.8, v̄ = 0.05 rad/s."""
         return cls(Plant(), PAPER_Q_DESIRED)
 
@@ -148,7 +148,7 @@ class Problem:
         """Integral action (some W_i > 0): the synthesis state carries σ = ∫(q − q_d) dt."""
         return self.joint_weights.integral
 
-    def with_weights(self, weights: Weights) -> "Problem":
+    def with_weights(self, weights: Weights) -> Problem:
         """The same plant, target, ε and v̄ with other weights."""
         return Problem(
             self.plant,

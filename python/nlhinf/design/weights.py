@@ -137,7 +137,7 @@ class Weights:
         object.__setattr__(self, "delta", delta)
 
     @classmethod
-    def paper(cls, rho: float = 1.45) -> "Weights":
+    def paper(cls, rho: float = 1.45) -> Weights:
         """The paper's weights: W_u = 1, W_e = ρ, W_v = W_i = 0, W_n = W_d = W_f = 1."""
         return cls(e=rho)
 
@@ -148,7 +148,7 @@ class Weights:
             for name, v in ((f, getattr(self, f)) for f in FIELDS + ("delta",))
         }
 
-    def resolve(self, n: int, rho: float | None) -> "JointWeights":
+    def resolve(self, n: int, rho: float | None) -> JointWeights:
         """Per-joint arrays for n joints, W_e = ρ where ``e`` is None."""
         arrays = {}
         for name in FIELDS:

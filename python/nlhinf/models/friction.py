@@ -83,9 +83,9 @@ class LuGreFriction(_Friction):
     """LuGre friction per joint (Canudas de Wit, Olsson, Åström, Lischinsky 1995).
 
     ``ż = q̇ − σ0 |q̇| z / g(q̇) + w2/σ0``, ``g(v) = FC + (FS − FC) exp(−(v/vs)²)``,
-    ``F = σ0 z + σ1 ż + σ2 q̇``. The disturbance w2 is a friction force rate [N m/s], as for Dahl. Realistic bristles (σ0 up to 1e5) are stiff: the plant advances z
-    with an exponential update at each step's mid-point velocity (see
-    ``cpp/include/nlhinf/friction/lugre.hpp``), stable and accurate at dt = 1 ms.
+    ``F = σ0 z + σ1 ż + σ2 q̇``. The disturbance w2 is a friction force rate [N m/s], as for Dahl.
+    Realistic bristles (σ0 up to 1e5) are stiff: the plant advances z with an exponential update at each
+    step's mid-point velocity (see ``cpp/include/nlhinf/friction/lugre.hpp``), stable and accurate at dt = 1 ms.
 
     Parameters
     ----------

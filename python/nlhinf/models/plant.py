@@ -114,7 +114,7 @@ class Plant(CoreBacked):
                 out[f"friction.{f.name}[{i}]"] = value
         return out
 
-    def scaled(self, factors) -> "Plant":
+    def scaled(self, factors) -> Plant:
         """This plant with every coefficient multiplied by a factor.
 
         Parameters
@@ -155,7 +155,7 @@ class Plant(CoreBacked):
         )
         return replace(self, arm=arm, friction=friction)
 
-    def varied(self, kind: str = "+5%", seed: int | None = None, fraction: float = 0.05) -> "Plant":
+    def varied(self, kind: str = "+5%", seed: int | None = None, fraction: float = 0.05) -> Plant:
         """A parameter variation of the paper's kind (formulation §8).
 
         Parameters

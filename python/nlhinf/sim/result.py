@@ -13,7 +13,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .. import _validate as check
-from ..errors import DivergenceError, ParameterError
+from ..errors import ParameterError
 
 
 def _label(signal: str, joint: str) -> str:
@@ -73,7 +73,7 @@ class SimulationResult:
     def __len__(self) -> int:
         return self.runs
 
-    def __getitem__(self, i) -> "SimulationResult":
+    def __getitem__(self, i) -> SimulationResult:
         """Run ``i`` of a batch as a single-run result (raises its DivergenceError if it diverged)."""
         if not self.batch:
             raise TypeError("a single-run result has no runs to index; it is the run")

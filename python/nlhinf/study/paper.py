@@ -14,7 +14,6 @@ from ..analysis import l2gain
 from ..analysis.metrics import summarize
 from ..control.hinf import HinfRegulator
 from ..design.hinf import gamma_iteration, residuals_of, synthesize
-from ..design.problem import Problem
 from ..errors import InfeasibleProblemError
 from ..progress import Progress
 from ..sim.result import SimulationResult
@@ -264,7 +263,9 @@ def l2_summary(design, *, horizon: float, dt: float, seed: int) -> dict:
         "hinf_norm_synthesis_model_frequency": synth.frequency,
         "hinf_norm_true_linearization_w0_w1": true_peak.value,
         "hinf_norm_true_linearization_w0_w1_frequency": true_peak.frequency,
-        "hinf_norm_true_linearization_w2": "infinite: n closed-loop poles at s = 0 integrate w2 (F − σ1 e is conserved)",
+        "hinf_norm_true_linearization_w2": (
+            "infinite: n closed-loop poles at s = 0 integrate w2 (F − σ1 e is conserved)"
+        ),
         "initial_condition": "x = 0, ξ = 0 (q = q_d): the L2 gain of (3)",
         "amplitude": 0.05,
         "experiments": [

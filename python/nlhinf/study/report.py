@@ -30,9 +30,9 @@ def _regulation_sentence(study) -> str:
     peak_u = max(max(c.summary["peak_abs_u"]) for c in study.cases)
     return (
         "; ".join(parts) + f". At γ = {study.design.gamma:g} the controller is nearly passive (peak abs(u) = "
-        f"{peak_u:.3g} N m on top of G(q_d)), so convergence is slow and lightly damped; when the joints stop the Dahl state "
-        "freezes, and a constant w2 keeps driving Fd, so in case 2 the position drifts over long horizons "
-        "(formulation §8). Nothing was tuned to look like the paper's Figure 1."
+        f"{peak_u:.3g} N m on top of G(q_d)), so convergence is slow and lightly damped; when the joints stop "
+        "the Dahl state freezes, and a constant w2 keeps driving Fd, so in case 2 the position drifts over long "
+        "horizons (formulation §8). Nothing was tuned to look like the paper's Figure 1."
     )
 
 
@@ -47,7 +47,8 @@ def report_markdown(study) -> str:
         f"q_d = {list(d.q_d)} rad.",
         f"- γ* = **{s.gamma_star:.6g}** (bisection bracket [{s.gamma_lower:.6g}, {s.gamma_star:.6g}], "
         f"{s.iterations} steps; below γ* condition {s.failed_condition} fails). The paper prints γ* ≃ 100.",
-        f"- Design at γ = {d.gamma:g}: residual of (13) {d.residual_P:.2e}, of (14) {d.residual_Z:.2e} (relative to ‖Q‖).",
+        f"- Design at γ = {d.gamma:g}: residual of (13) {d.residual_P:.2e}, of (14) {d.residual_Z:.2e} "
+        "(relative to ‖Q‖).",
         "",
         "P_ε (state order e1, e2, v1, v2, F1, F2):",
         "",
@@ -75,7 +76,7 @@ def report_markdown(study) -> str:
         lines.append(f"| {row['v_bar']:g} | " + ("∞ (infeasible, formulation §4)" if g is None else f"{g:.5g}") + " |")
     lines += [
         "",
-        "## Simulations (C++ core, RK4, dt = %g s, zero-order-held control)" % study.cases[0].scenario.dt,
+        f"## Simulations (C++ core, RK4, dt = {study.cases[0].scenario.dt:g} s, zero-order-held control)",
         "",
         "| | " + " | ".join(c.scenario.name for c in study.cases) + " |",
         "|---|" + "---|" * len(study.cases),
