@@ -80,7 +80,11 @@ class DivergenceError(ArithmeticError):
         Label of the first offending state component.
     last_state : numpy.ndarray
         The last state that was finite and within the bound.
+    run : int
+        In a batch (:func:`nlhinf.simulate_batch`): the index of the run that diverged.
     """
+
+    run: int  # set by simulate_batch only (a bare annotation: no class attribute)
 
     def __init__(self, message: str, time: float, component: str, last_state):
         self.time = time

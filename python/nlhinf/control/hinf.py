@@ -56,6 +56,8 @@ class HinfRegulator(Controller):
     >>> tau = reg.step(y=(0.0, 0.0), dt=1e-3)   # τ_k = G(q_d) + u(ξ_k), then ξ advances
     """
 
+    design: Design | None  # None for a regulator made by from_matrices
+
     def __init__(
         self,
         design: Design,

@@ -8,14 +8,14 @@ leak that makes the problem well posed (formulation §5).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from .. import _validate as check
 from ..errors import ParameterError
 from ..models.plant import PAPER_Q_DESIRED, Plant
-from .weights import Weights
+from .weights import JointWeights, Weights
 
 #: ρ of the paper's study (1.45): the default error weight.
 PAPER_RHO = 1.45
@@ -74,6 +74,7 @@ class Problem:
     eps: float = 0.8
     v_bar: float | tuple = 0.05
     weights: Weights | None = None
+    joint_weights: JointWeights = field(init=False)  # set by __post_init__ (W_e resolved)
 
     def __post_init__(self):
         if not isinstance(self.plant, Plant):
@@ -83,6 +84,7 @@ class Problem:
         weights = Weights() if self.weights is None else self.weights
         if not isinstance(weights, Weights):
             raise TypeError(f"weights={weights!r}: must be a Weights (nlhinf.Weights)")
+        rho: float | None
         if self.rho is not None or weights.e is None:
             rho = PAPER_RHO if self.rho is None else check.positive(self.rho, "rho")
             if rho > WEIGHT_MAX:
@@ -96,14 +98,16 @@ class Problem:
         object.__setattr__(self, "weights", weights)
         object.__setattr__(self, "joint_weights", joint)
         object.__setattr__(self, "eps", check.nonnegative(self.eps, "eps"))
+        v_bar: float | tuple
         if check.ndim(self.v_bar) == 0:
             v_bar = check.nonnegative(self.v_bar, "v_bar")
             if v_bar > WEIGHT_MAX:
                 raise ParameterError("v_bar", v_bar, f"must be <= {WEIGHT_MAX:g}")
         else:
-            v_bar = tuple(check.nonnegative_vector(self.v_bar, "v_bar", n).tolist())
-            if max(v_bar) > WEIGHT_MAX:
-                raise ParameterError("v_bar", v_bar, f"every entry must be <= {WEIGHT_MAX:g}")
+            per_joint = tuple(check.nonnegative_vector(self.v_bar, "v_bar", n).tolist())
+            if max(per_joint) > WEIGHT_MAX:
+                raise ParameterError("v_bar", per_joint, f"every entry must be <= {WEIGHT_MAX:g}")
+            v_bar = per_joint
         object.__setattr__(self, "v_bar", v_bar)
 
     @classmethod

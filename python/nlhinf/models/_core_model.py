@@ -4,6 +4,10 @@ the core's own rules) when the dataclass is made, and rebuilt after unpickling."
 from __future__ import annotations
 
 from dataclasses import fields
+from typing import TYPE_CHECKING, Any, cast
+
+if TYPE_CHECKING:
+    from _typeshed import DataclassInstance
 
 
 class CoreBacked:
@@ -12,6 +16,10 @@ class CoreBacked:
     The dataclass fields are the values the C++ object accepted, read back from it, so the
     Python and C++ sides cannot disagree.
     """
+
+    # The C++ twin, set per instance by _attach_core. A bare annotation on this plain (non-dataclass)
+    # mixin, so it is not a field of the dataclasses that inherit it.
+    _core: Any
 
     def _attach_core(self) -> None:
         object.__setattr__(self, "_core", self._make_core())
@@ -30,4 +38,4 @@ class CoreBacked:
 
     def values(self) -> dict:
         """The fields by name."""
-        return {f.name: getattr(self, f.name) for f in fields(self)}
+        return {f.name: getattr(self, f.name) for f in fields(cast("DataclassInstance", self))}  # every subclass is one

@@ -144,9 +144,11 @@ class Plant(CoreBacked):
             arm = replace(
                 self.arm, **{f.name: getattr(self.arm, f.name) * table[f"arm.{f.name}"] for f in fields(self.arm)}
             )
+        # mypy's replace() check cannot match ** keywords against a union of dataclasses (it expects
+        # Never); the keywords are the fields of this very friction object, so they fit.
         friction = replace(
             self.friction,
-            **{
+            **{  # type: ignore[arg-type]
                 f.name: tuple(
                     v * table[f"friction.{f.name}[{i}]"] for i, v in enumerate(getattr(self.friction, f.name))
                 )

@@ -17,7 +17,7 @@ import math
 import os
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import ClassVar
 
 import numpy as np
 
@@ -176,7 +176,6 @@ class UrdfArm(CoreBacked):
     """
 
     core_key: ClassVar[str] = "Urdf"
-    _core: ClassVar[Any]  # the C++ arm (set per instance by CoreBacked._attach_core)
     path: str
     joints: tuple | None = None
     gravity_vector: tuple = (0.0, 0.0, -9.81)

@@ -256,7 +256,7 @@ def simulate_batch(
     raw = _module(plants[0]).simulate_batch(
         [p._core for p in plants], controller._core, x0, dt, steps, control_every, w, state_bound, threads, c0
     )
-    errors = []
+    errors: list[DivergenceError | None] = []
     for i, err in enumerate(raw["errors"]):
         if err is None:
             errors.append(None)
