@@ -13,7 +13,7 @@ def settling_time(t, q, q_d, q0, band: float = 0.02):
     Returns a list with a float [s] per joint, or None where the joint is outside the band at
     the end of the run ("not settled within T").
     """
-    out = []
+    out: list[float | None] = []
     for i in range(q.shape[1]):
         tol = band * max(abs(q_d[i] - q0[i]), 1e-12)
         outside = np.abs(q[:, i] - q_d[i]) > tol

@@ -34,8 +34,8 @@ def _rank_deficient_modes(A: np.ndarray, B: np.ndarray, *, dual: bool) -> list[t
     of [A − λI; C].
     """
     n = A.shape[0]
-    a_norm = np.linalg.norm(A, 2)
-    scale = max(np.linalg.norm(np.vstack([A, B]) if dual else np.hstack([A, B]), 2), np.finfo(float).tiny)
+    a_norm = float(np.linalg.norm(A, 2))
+    scale = max(float(np.linalg.norm(np.vstack([A, B]) if dual else np.hstack([A, B]), 2)), np.finfo(float).tiny)
     candidates = [
         lam for lam in np.linalg.eigvals(A) if not (lam.real < -AXIS_TOL * max(1.0, a_norm) or lam.imag < 0.0)
     ]
@@ -83,7 +83,7 @@ def _conserved_friction_joints(model: LinearModel) -> list[int]:
     (formulation §4)."""
     n = model.dof
     joints = []
-    scale = max(np.linalg.norm(model.A1, 2), 1.0)
+    scale = max(float(np.linalg.norm(model.A1, 2)), 1.0)
     for i in range(n):
         sigma = model.friction_rate_v[i]
         ell = np.zeros(model.nx)  # (e, v, s) and, with integral action, a zero σ block
@@ -131,7 +131,7 @@ def check_stabilizability_detectability(model: LinearModel) -> None:
         + ("detectable" if und else "")
         + "."
     ]
-    scale = max(1.0, np.linalg.norm(model.A1, 2))
+    scale = max(1.0, float(np.linalg.norm(model.A1, 2)))
     for lam, vec in unc:
         lines.append(
             f"  uncontrollable mode at s = {_fmt(lam, scale)}: left null vector of "

@@ -149,7 +149,7 @@ class Design:
         return self.problem.q_d
 
     @property
-    def rho(self) -> float:
+    def rho(self) -> float | None:
         return self.problem.rho
 
     @property
@@ -469,6 +469,7 @@ def _design(model: LinearModel, gamma: float) -> Design:
     s13, s14 = _conditions(model, gamma)
     trial = _trial(gamma, s13, s14)
     if not trial.passed:
+        assert trial.condition is not None  # a failed trial names the condition that failed
         try:
             search = _search(model, None, 1e-4, 100)
         except GammaRangeError as exc:

@@ -153,7 +153,7 @@ class LinearModel:
         return self.problem.q_d
 
     @property
-    def rho(self) -> float:
+    def rho(self) -> float | None:
         return self.problem.rho
 
     @property

@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
@@ -281,7 +282,7 @@ def _solve_game_are(A, Bw, Bu, Q, gamma, definite, equation, condition, name) ->
     gap = float(np.min(np.abs(ham_eigs.real)) / h_norm)
 
     def fail(reason, X=None, **kw):
-        fields = dict(
+        fields: dict[str, Any] = dict(
             residual=nan,
             scaled_residual=nan,
             asymmetry=nan,
@@ -372,7 +373,7 @@ def _solve_game_are(A, Bw, Bu, Q, gamma, definite, equation, condition, name) ->
             **info,
         )
     max_re = float(np.max(cl_eigs.real))
-    if max_re >= -HURWITZ_TOL * max(1.0, np.linalg.norm(acl * t[None, :] / t[:, None], 1)):
+    if max_re >= -HURWITZ_TOL * max(1.0, float(np.linalg.norm(acl * t[None, :] / t[:, None], 1))):
         return fail(f"the closed-loop matrix of {condition} is not Hurwitz (max Re λ = {max_re:.3e})", X, **info)
     # Definiteness is tested on X̃ = TXT (congruent to X, so the same inertia, but better
     # conditioned when the plant is badly scaled); the reported eigenvalues are those of X.

@@ -45,7 +45,7 @@ def _checked(value, name: str, rule: str):
     where = f"weights.{name}"
     if np.ndim(value) == 0:
         x = check.positive(value, where) if rule == "positive" else check.nonnegative(value, where)
-        values = (x,)
+        values: tuple[float, ...] = (x,)
     else:
         arr = check.array(value, where)
         if arr.ndim != 1 or arr.size == 0:

@@ -78,6 +78,7 @@ class SimulationResult:
         if not self.batch:
             raise TypeError("a single-run result has no runs to index; it is the run")
         i = check.integer(i, "i", minimum=-self.runs, maximum=self.runs - 1) % self.runs
+        assert self.errors is not None  # a batch result has one entry per run
         if self.errors[i] is not None:
             raise self.errors[i]
         return replace(
@@ -104,7 +105,10 @@ class SimulationResult:
     @property
     def ok(self) -> np.ndarray:
         """Indices of the runs that finished without diverging."""
-        return np.flatnonzero(~self.diverged) if self.batch else np.array([0])
+        if not self.batch:
+            return np.array([0])
+        assert self.diverged is not None  # a batch result has one flag per run
+        return np.flatnonzero(~self.diverged)
 
     def raise_if_diverged(self) -> None:
         """Raise the DivergenceError of the first diverged run (its message names the run)."""

@@ -305,7 +305,9 @@ def _metrics_row(m, i, rest_speed) -> dict:
 def monte_carlo_plants(base: Plant, count: int, seed: int, fraction: float = 0.2):
     """``count`` plants ``base.varied("random", s, fraction)`` for s = seed, seed + 1, …, skipping
     draws the models refuse; returns (plants, seeds used, seeds skipped)."""
-    plants, used, skipped = [], [], []
+    plants: list[Plant] = []
+    used: list[int] = []
+    skipped: list[int] = []
     s = seed
     while len(plants) < count:
         if s - seed > 20 * count + 100:
@@ -408,8 +410,8 @@ def compare(
 
     note("cases 1 and 2 (±5 %)")
     case_runs = _case_runs(spec)
-    cases = {name: {} for name, _, _ in case_runs}
-    trajectories = {name: {} for name, _, _ in case_runs}
+    cases: dict[str, dict] = {name: {} for name, _, _ in case_runs}
+    trajectories: dict[str, dict] = {name: {} for name, _, _ in case_runs}
     for c in people:
         res = simulate_batch(
             [p for _, p, _ in case_runs],
@@ -419,6 +421,7 @@ def compare(
             q0=q0,
             disturbances=[w for _, _, w in case_runs],
         )
+        assert res.diverged is not None  # a batch result
         m = response_metrics(res, q0, band=band)
         for i, (name, _, _) in enumerate(case_runs):
             cases[name][c.key] = _metrics_row(m, i, rest)
@@ -432,6 +435,7 @@ def compare(
         rows = []
         for start in range(0, mc, MC_CHUNK):
             res = simulate_batch(plants[start : start + MC_CHUNK], c.controller, horizon=mc_horizon, dt=dt, q0=q0)
+            assert res.diverged is not None  # a batch result
             m = response_metrics(res, q0, band=band)
             # the IAE up to IAE_SPLIT by the IAE's own rectangle rule (case-1 step: w0 = 0, so q − r = e)
             early = min(int(round(IAE_SPLIT / dt)), res.x.shape[1] - 1)
@@ -479,6 +483,7 @@ def compare(
             disturbances=list(dist.values()),
             controller_state0=equilibrium_state(c.controller),
         )
+        assert res.diverged is not None  # a batch result
         ratios = {}
         for i, name in enumerate(dist):
             if res.diverged[i]:
@@ -486,7 +491,7 @@ def compare(
                 continue
             r = res[i]
             ratios[name] = float(r.energy_ratio(RHO))
-        worst = max(ratios, key=ratios.get)
+        worst = max(ratios, key=lambda k: ratios[k])
         l2[c.key] = {"experiments": ratios, "worst": ratios[worst], "worst_experiment": worst}
 
     noise_rms = spec.requirements.noise_rms
@@ -505,6 +510,7 @@ def compare(
             disturbances=[w],
             controller_state0=equilibrium_state(c.controller),
         )
+        assert res.diverged is not None  # a batch result
         noise[c.key] = math.inf if res.diverged[0] else float(np.sqrt(np.mean(res.u[0, :-1] ** 2, axis=0)).max())
 
     note("computational cost")
@@ -513,9 +519,9 @@ def compare(
     for c in people:
         best = math.inf
         for _ in range(5):
-            start = time.perf_counter()
+            t_start = time.perf_counter()
             simulate_batch([case1[1]], c.controller, horizon=horizon, dt=dt, q0=q0, threads=1)
-            best = min(best, time.perf_counter() - start)
+            best = min(best, time.perf_counter() - t_start)
         steps = int(round(horizon / dt))
         cost[c.key] = {
             "states": len(c.controller.state_labels),

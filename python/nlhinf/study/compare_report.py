@@ -49,7 +49,7 @@ def _best(values: dict, lower=True):
     finite = {k: v for k, v in values.items() if v is not None and math.isfinite(v)}
     if not finite:
         return None
-    return (min if lower else max)(finite, key=finite.get)
+    return (min if lower else max)(finite, key=lambda k: finite[k])
 
 
 def conclusions(result) -> list[str]:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -13,7 +14,7 @@ from .._files import staged_output
 from ..analysis import l2gain
 from ..analysis.metrics import summarize
 from ..control.hinf import HinfRegulator
-from ..design.hinf import gamma_iteration, residuals_of, synthesize
+from ..design.hinf import Design, GammaSearch, gamma_iteration, residuals_of, synthesize
 from ..errors import InfeasibleProblemError
 from ..progress import Progress
 from ..sim.result import SimulationResult
@@ -36,8 +37,8 @@ class CaseResult:
 class StudyResult:
     """Everything :func:`reproduce` computed; ``write(out_dir)`` saves it."""
 
-    search: object
-    design: object
+    search: GammaSearch
+    design: Design
     cases: list
     l2: dict
     paper: dict
@@ -164,7 +165,7 @@ def paper_comparison(design) -> dict:
     model = design.model
     n = model.dof
     orders = {"(e1, e2, v1, v2, F1, F2)": np.arange(3 * n), "(e1, v1, F1, e2, v2, F2)": np.array([0, 2, 4, 1, 3, 5])}
-    out = {
+    out: dict[str, Any] = {
         "printed_gamma_star": paper_values.GAMMA_STAR,
         "ours_gamma_star": None,
         "printed_min_eig_P": float(np.linalg.eigvalsh(paper_values.P_EPS)[0]),

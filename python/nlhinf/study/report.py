@@ -71,9 +71,9 @@ def report_markdown(study) -> str:
         "| v̄ [rad/s] | γ* |",
         "|---|---|",
     ]
-    for row in study.leak_sensitivity:
-        g = row["gamma_star"]
-        lines.append(f"| {row['v_bar']:g} | " + ("∞ (infeasible, formulation §4)" if g is None else f"{g:.5g}") + " |")
+    for leak in study.leak_sensitivity:
+        g = leak["gamma_star"]
+        lines.append(f"| {leak['v_bar']:g} | " + ("∞ (infeasible, formulation §4)" if g is None else f"{g:.5g}") + " |")
     lines += [
         "",
         f"## Simulations (C++ core, RK4, dt = {study.cases[0].scenario.dt:g} s, zero-order-held control)",

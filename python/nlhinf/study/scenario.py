@@ -320,11 +320,13 @@ def scenario_from_dict(data: dict, name: str = "scenario", base_dir=None) -> Sce
 
     def per_joint(table, key, value, default=None):  # n floats (URDF arm: or a table by joint name)
         if urdf:
+            assert names is not None  # set with urdf
             return urdf_scenario.joint_values(_where(table, key), value, names, default=default)
         return _numbers(table, key, value, n)
 
     def one_or_per_joint(table, key, value):
         if urdf:
+            assert names is not None  # set with urdf
             return urdf_scenario.joint_values_or_number(_where(table, key), value, names)
         return _number_or_numbers(table, key, value, n)
 
@@ -360,6 +362,7 @@ def scenario_from_dict(data: dict, name: str = "scenario", base_dir=None) -> Sce
     if "q_d" in target:
         changes["q_d"] = per_joint("target", "q_d", target["q_d"])
     elif urdf:
+        assert names is not None  # set with urdf
         raise ScenarioError(f"[target] q_d: required for a URDF arm ({n} joints: {', '.join(names)})")
 
     ctrl = get("controller")

@@ -47,6 +47,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -250,7 +251,7 @@ def _describe_hinf(p, c):
 
 
 #: What the weighted H∞ family does not search (see the module docstring).
-WEIGHTED_FIXED = {
+WEIGHTED_FIXED: dict[str, Any] = {
     "torque": 1.0,
     "gamma_factor": 2.0,
     "initial_estimate": "measurement",

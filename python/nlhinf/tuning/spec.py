@@ -42,6 +42,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -130,7 +131,7 @@ class Spec:
     :func:`default_spec`, or directly (then call :meth:`checked`)."""
 
     name: str = "default"
-    plant: Plant = field(default_factory=lambda: Plant(torque_limit=40.0))
+    plant: Plant = field(default_factory=lambda: Plant(torque_limit=(40.0, 40.0)))  # 40 N m on both joints
     q_d: tuple = PAPER_Q_DESIRED
     q0: tuple = (0.0, 0.0)
     requirements: Requirements = field(default_factory=Requirements)
@@ -352,7 +353,7 @@ def spec_from_dict(data: dict, base=None, where: str = "spec", defaults: Spec | 
                 if key not in keys:
                     raise SpecError(f"[{table}] {_short(key)}: unknown key; known: {sorted(keys)}")
     spec = default_spec() if defaults is None else defaults
-    kw = {}
+    kw: dict[str, Any] = {}
     if "name" in data:
         if not isinstance(data["name"], str):
             raise SpecError(f"name: expected a string, got {type(data['name']).__name__}")
@@ -371,6 +372,7 @@ def spec_from_dict(data: dict, base=None, where: str = "spec", defaults: Spec | 
             plant = load_scenario(path).plant
         except ScenarioError as exc:
             raise SpecError(f"[plant] scenario: {exc}") from None
+    limit: float | tuple
     if "torque_limit" in plant_t:
         limit = plant_t["torque_limit"]
         limit = (
@@ -383,7 +385,9 @@ def spec_from_dict(data: dict, base=None, where: str = "spec", defaults: Spec | 
     else:
         limit = tuple(spec.plant.limits.tolist())
     try:
-        kw["plant"] = replace(plant, torque_limit=limit)
+        # Plant takes one float for every joint (its __post_init__ makes the tuple); the field is
+        # annotated with the stored type, tuple | None, so mypy refuses the float.
+        kw["plant"] = replace(plant, torque_limit=limit)  # type: ignore[arg-type]
     except (ParameterError, TypeError) as exc:
         raise SpecError(f"[plant] torque_limit: {exc}") from None
     n = kw["plant"].dof

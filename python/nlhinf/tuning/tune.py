@@ -240,7 +240,7 @@ class _RunSet:
         shared = {c.name: c.disturbance for c in spec.cases}
         self.disturbances = [shared[c.name] for _, _, c in runs]
         self.spec = spec
-        self._noise = None
+        self._noise: np.ndarray | None = None
 
     def __len__(self):
         return len(self.plants)
@@ -325,6 +325,7 @@ class _RunSet:
             controller_state0=equilibrium_state(controller),
             state_bound=STATE_BOUND,
         )
+        assert res.diverged is not None  # a batch result
         if res.diverged[0]:
             return math.inf
         return float(np.max(np.sqrt(np.mean(res.u[0, :-1] ** 2, axis=0))))
