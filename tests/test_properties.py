@@ -210,6 +210,17 @@ def _small_loop():
     return plant, nlhinf.PDGravity(plant, Q_D, kp=80.0, kd=10.0)
 
 
+def test_callable_disturbance_of_the_wrong_shape_is_a_parameter_error_naming_the_time():
+    # check.vector's ParameterError is re-raised with the sample time in its name (it used to be
+    # rebuilt with the message alone, which ParameterError's constructor refused with a TypeError).
+    plant, pd = _small_loop()
+    with pytest.raises(nlhinf.ParameterError, match=r"disturbance\(t=0\)=.*shape \(6,\)") as info:
+        nlhinf.simulate(plant, pd, horizon=0.01, dt=DT, disturbance=lambda t: np.zeros(5))
+    assert info.value.name == "disturbance(t=0)"
+    with pytest.raises(TypeError, match=r"disturbance\(t=0\): disturbance\(t\)="):
+        nlhinf.simulate(plant, pd, horizon=0.01, dt=DT, disturbance=lambda t: "x")
+
+
 @settings(max_examples=20, deadline=None)
 @given(
     amplitude=st.floats(1e-3, 0.5),

@@ -43,8 +43,10 @@ def disturbance_samples(disturbance, steps: int, dt: float, nw: int, name: str =
         for tk in t:
             try:
                 rows.append(check.vector(disturbance(tk), f"{name}(t)", nw))
-            except (ParameterError, TypeError) as exc:
-                raise type(exc)(f"{name}(t={tk:g}): {exc}") from None
+            except ParameterError as exc:  # name the sample time; keep value and rule
+                raise ParameterError(f"{name}(t={tk:g})", exc.value, exc.rule) from None
+            except TypeError as exc:
+                raise TypeError(f"{name}(t={tk:g}): {exc}") from None
         return np.array(rows) if steps else np.zeros((0, nw))
     if check.ndim(disturbance) == 1:
         return check.vector(disturbance, name, nw)
