@@ -25,10 +25,10 @@ from scipy.optimize import linear_sum_assignment
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import nlhinf  # noqa: E402
-from nlhinf import (
+from nlhinf import (  # noqa: E402
     GammaRangeError,
     GammaTooSmallError,
-    InfeasibleProblemError,  # noqa: E402
+    InfeasibleProblemError,
     LuGreFriction,
     ParameterError,
     Plant,
