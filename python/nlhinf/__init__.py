@@ -19,17 +19,39 @@ The pieces, each in its own subpackage:
 from importlib.metadata import PackageNotFoundError, version
 
 from .control import PID, Controller, FrictionObserverPD, HinfRegulator, PDGravity
-from .design import (Design, GammaSearch, LinearModel, Problem, Weights, gamma_iteration, linearize, residuals_of,
-                     synthesize, weighted_design, weighted_regulator)
-from .errors import (ControllerFault, DivergenceError, GammaRangeError, GammaTooSmallError, InfeasibleProblemError,
-                     ParameterError, RegulatorTooFastError, SynthesisError)
+from .design import (
+    Design,
+    GammaSearch,
+    LinearModel,
+    Problem,
+    Weights,
+    gamma_iteration,
+    linearize,
+    residuals_of,
+    synthesize,
+    weighted_design,
+    weighted_regulator,
+)
+from .errors import (
+    ControllerFault,
+    DivergenceError,
+    GammaRangeError,
+    GammaTooSmallError,
+    InfeasibleProblemError,
+    ParameterError,
+    RegulatorTooFastError,
+    SynthesisError,
+)
 from .models import PAPER_Q_DESIRED, DahlFriction, LuGreFriction, Plant, TwoLinkArm
 from .models.urdf import UrdfArm, UrdfSupportError
 from .sim import SimulationResult, simulate, simulate_batch
 from .sim.limits import JointLimitError
 from .study.scenario import Scenario, ScenarioError, load_scenario, paper_case
 from .tuning import Spec, SpecError, TuneResult, default_spec, load_spec, tune
-from .analysis.campaign import Campaign, CampaignError, Uncertain, load_campaign  # noqa: I001 - needs .study first
+
+# isort: split
+# imported last on purpose: nlhinf.analysis.campaign needs nlhinf.study imported first
+from .analysis.campaign import Campaign, CampaignError, Uncertain, load_campaign
 
 try:
     __version__ = version("nlhinf")
@@ -37,15 +59,53 @@ except PackageNotFoundError:  # a source tree used in place
     __version__ = "0+unknown"
 
 __all__ = [
-    "TwoLinkArm", "UrdfArm", "UrdfSupportError", "JointLimitError",
-    "DahlFriction", "LuGreFriction", "Plant", "PAPER_Q_DESIRED",
-    "Problem", "Weights", "LinearModel", "linearize", "Design", "GammaSearch", "gamma_iteration", "synthesize",
-    "residuals_of", "weighted_design", "weighted_regulator",
-    "Controller", "HinfRegulator", "PDGravity", "PID", "FrictionObserverPD",
-    "SimulationResult", "simulate", "simulate_batch",
-    "Scenario", "ScenarioError", "load_scenario", "paper_case",
-    "tune", "TuneResult", "Spec", "SpecError", "default_spec", "load_spec",
-    "Campaign", "CampaignError", "Uncertain", "load_campaign",
-    "ParameterError", "SynthesisError", "InfeasibleProblemError", "GammaTooSmallError", "GammaRangeError",
-    "DivergenceError", "ControllerFault", "RegulatorTooFastError",
+    "TwoLinkArm",
+    "UrdfArm",
+    "UrdfSupportError",
+    "JointLimitError",
+    "DahlFriction",
+    "LuGreFriction",
+    "Plant",
+    "PAPER_Q_DESIRED",
+    "Problem",
+    "Weights",
+    "LinearModel",
+    "linearize",
+    "Design",
+    "GammaSearch",
+    "gamma_iteration",
+    "synthesize",
+    "residuals_of",
+    "weighted_design",
+    "weighted_regulator",
+    "Controller",
+    "HinfRegulator",
+    "PDGravity",
+    "PID",
+    "FrictionObserverPD",
+    "SimulationResult",
+    "simulate",
+    "simulate_batch",
+    "Scenario",
+    "ScenarioError",
+    "load_scenario",
+    "paper_case",
+    "tune",
+    "TuneResult",
+    "Spec",
+    "SpecError",
+    "default_spec",
+    "load_spec",
+    "Campaign",
+    "CampaignError",
+    "Uncertain",
+    "load_campaign",
+    "ParameterError",
+    "SynthesisError",
+    "InfeasibleProblemError",
+    "GammaTooSmallError",
+    "GammaRangeError",
+    "DivergenceError",
+    "ControllerFault",
+    "RegulatorTooFastError",
 ]

@@ -8,7 +8,7 @@ leak that makes the problem well posed (formulation §5).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -74,6 +74,7 @@ class Problem:
     eps: float = 0.8
     v_bar: float | tuple = 0.05
     weights: Weights | None = None
+    joint_weights: JointWeights = field(init=False)  # set by __post_init__ (W_e resolved)
 
     def __post_init__(self):
         if not isinstance(self.plant, Plant):
@@ -83,6 +84,7 @@ class Problem:
         weights = Weights() if self.weights is None else self.weights
         if not isinstance(weights, Weights):
             raise TypeError(f"weights={weights!r}: must be a Weights (nlhinf.Weights)")
+        rho: float | None
         if self.rho is not None or weights.e is None:
             rho = PAPER_RHO if self.rho is None else check.positive(self.rho, "rho")
             if rho > WEIGHT_MAX:
@@ -96,18 +98,20 @@ class Problem:
         object.__setattr__(self, "weights", weights)
         object.__setattr__(self, "joint_weights", joint)
         object.__setattr__(self, "eps", check.nonnegative(self.eps, "eps"))
+        v_bar: float | tuple
         if check.ndim(self.v_bar) == 0:
             v_bar = check.nonnegative(self.v_bar, "v_bar")
             if v_bar > WEIGHT_MAX:
                 raise ParameterError("v_bar", v_bar, f"must be <= {WEIGHT_MAX:g}")
         else:
-            v_bar = tuple(check.nonnegative_vector(self.v_bar, "v_bar", n).tolist())
-            if max(v_bar) > WEIGHT_MAX:
-                raise ParameterError("v_bar", v_bar, f"every entry must be <= {WEIGHT_MAX:g}")
+            per_joint = tuple(check.nonnegative_vector(self.v_bar, "v_bar", n).tolist())
+            if max(per_joint) > WEIGHT_MAX:
+                raise ParameterError("v_bar", per_joint, f"every entry must be <= {WEIGHT_MAX:g}")
+            v_bar = per_joint
         object.__setattr__(self, "v_bar", v_bar)
 
     @classmethod
-    def paper(cls) -> "Problem":
+    def paper(cls) -> Problem:
         """The paper's study: its plant, q_d = (0.1, 0.3), ρ = 1.45, ε = 0.8, v̄ = 0.05 rad/s."""
         return cls(Plant(), PAPER_Q_DESIRED)
 
@@ -148,13 +152,21 @@ class Problem:
         """Integral action (some W_i > 0): the synthesis state carries σ = ∫(q − q_d) dt."""
         return self.joint_weights.integral
 
-    def with_weights(self, weights: Weights) -> "Problem":
+    def with_weights(self, weights: Weights) -> Problem:
         """The same plant, target, ε and v̄ with other weights."""
-        return Problem(self.plant, self.q_d, eps=self.eps, v_bar=self.v_bar, weights=weights,
-                       rho=None if weights.e is not None else self.rho)
+        return Problem(
+            self.plant,
+            self.q_d,
+            eps=self.eps,
+            v_bar=self.v_bar,
+            weights=weights,
+            rho=None if weights.e is not None else self.rho,
+        )
 
     def __repr__(self) -> str:
         rho = "None" if self.rho is None else f"{self.rho:g}"
         extra = "" if self.paper_form else f", weights={self.joint_weights!r}"
-        return (f"Problem(plant={type(self.plant.arm).__name__}+{type(self.plant.friction).__name__}, q_d={self.q_d}, "
-                f"rho={rho}, eps={self.eps:g}, v_bar={self.v_bar}{extra})")
+        return (
+            f"Problem(plant={type(self.plant.arm).__name__}+{type(self.plant.friction).__name__}, q_d={self.q_d}, "
+            f"rho={rho}, eps={self.eps:g}, v_bar={self.v_bar}{extra})"
+        )

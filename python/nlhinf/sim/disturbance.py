@@ -18,8 +18,12 @@ def steps_for(horizon, dt) -> int:
     dt = check.positive(dt, "dt")
     ratio = horizon / dt
     if not ratio <= MAX_STEPS:  # also inf (horizon/dt overflows) and nan
-        raise ParameterError("horizon", horizon, f"horizon/dt = {ratio:.3g} steps exceeds the limit of {MAX_STEPS:.0e} "
-                                                 "(every step is stored); use a larger dt or a shorter horizon")
+        raise ParameterError(
+            "horizon",
+            horizon,
+            f"horizon/dt = {ratio:.3g} steps exceeds the limit of {MAX_STEPS:.0e} "
+            "(every step is stored); use a larger dt or a shorter horizon",
+        )
     steps = int(round(ratio))
     if steps < 1 or abs(steps * dt - horizon) > 1e-9 * max(1.0, horizon):
         raise ParameterError("horizon", horizon, f"must be a whole multiple of dt={dt:g}")
@@ -39,8 +43,10 @@ def disturbance_samples(disturbance, steps: int, dt: float, nw: int, name: str =
         for tk in t:
             try:
                 rows.append(check.vector(disturbance(tk), f"{name}(t)", nw))
-            except (ParameterError, TypeError) as exc:
-                raise type(exc)(f"{name}(t={tk:g}): {exc}") from None
+            except ParameterError as exc:  # name the sample time; keep value and rule
+                raise ParameterError(f"{name}(t={tk:g})", exc.value, exc.rule) from None
+            except TypeError as exc:
+                raise TypeError(f"{name}(t={tk:g}): {exc}") from None
         return np.array(rows) if steps else np.zeros((0, nw))
     if check.ndim(disturbance) == 1:
         return check.vector(disturbance, name, nw)
