@@ -336,8 +336,10 @@ BAD = [
     ('[controller]\ntype = "tuned"\nfamily = "lqr"\n', "[controller] family: unknown controller family"),
     ('[controller]\ntype = "tuned"\nfamily = "pid"\nparams = 3\n', "[controller] params: expected a table"),
     ('[controller]\ntype = "tuned"\nfamily = "pid"\nparams = { kp = 1 }\n', "[controller] params: family 'pid' needs"),
-    ('[controller]\ntype = "tuned"\nfamily = "pd_gravity"\nparams = { omega = "fast", zeta = 1 }\n',
-     "[controller] params.omega"),
+    (
+        '[controller]\ntype = "tuned"\nfamily = "pd_gravity"\nparams = { omega = "fast", zeta = 1 }\n',
+        "[controller] params.omega",
+    ),
     ("[failure]\niae_max = 1\n", "[failure] iae_max: unknown metric"),
     ('[summary]\nrank_by = "speed"\n', "[summary] rank_by"),
     ("[worst_case]\npopulation = 2\n", "[worst_case] population"),

@@ -130,7 +130,9 @@ def _pause(where: str, detail: str = "", until=None) -> None:
     point, _, folder = spec.partition(":")
     if point != where or not folder:
         return
-    Path(folder, "paused").write_text(detail)
+    # written whole, then renamed: a test that sees "paused" never reads it half-written
+    Path(folder, "paused.tmp").write_text(detail)
+    os.replace(Path(folder, "paused.tmp"), Path(folder, "paused"))
     deadline = time.monotonic() + 60.0
     while not Path(folder, "resume").exists() and time.monotonic() < deadline and not (until and until()):
         time.sleep(0.01)

@@ -157,7 +157,9 @@ def _tuned_parse(table: dict, n: int) -> dict:
 
     name = table.get("family")
     if not isinstance(name, str):
-        raise CampaignError(f"[controller] family: required for type = \"tuned\" (a tuner family name), got {_short(name)}")
+        raise CampaignError(
+            f'[controller] family: required for type = "tuned" (a tuner family name), got {_short(name)}'
+        )
     try:
         family = get_family(name)
     except ParameterError as exc:
@@ -165,7 +167,9 @@ def _tuned_parse(table: dict, n: int) -> dict:
     if "params" in table:
         given = table["params"]
         if not isinstance(given, dict):
-            raise CampaignError(f"[controller] params: expected a table of {family.name}'s parameters, got {_short(given)}")
+            raise CampaignError(
+                f"[controller] params: expected a table of {family.name}'s parameters, got {_short(given)}"
+            )
         params = {key: _finite(value, f"[controller] params.{key}") for key, value in given.items()}
     else:  # the committed design of the default spec (nlhinf tune --out python/nlhinf/tuning/tuned_default.json)
         _, tuned, _ = load_tuned()
@@ -174,8 +178,10 @@ def _tuned_parse(table: dict, n: int) -> dict:
         params = dict(tuned[family.name])
     names = sorted(p.name for p in family.parameters)
     if sorted(params) != names:
-        raise CampaignError(f"[controller] params: family {family.name!r} needs exactly {', '.join(names)}, got "
-                            f"{_short(sorted(params))}")
+        raise CampaignError(
+            f"[controller] params: family {family.name!r} needs exactly {', '.join(names)}, got "
+            f"{_short(sorted(params))}"
+        )
     return {"family": family.name, "params": params}
 
 
