@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import _validate as check
 from ..models.plant import Plant
 
 
@@ -109,3 +110,35 @@ def core_class(model: Plant, suffix: str, *, with_friction: bool = True):
     module = getattr(model.arm, "core_module", None) or _core  # nlhinf._urdf for a URDF arm
     name = model.arm.core_key + (model.friction.core_key if with_friction else "") + suffix
     return getattr(module, name)
+
+
+# --- what the controllers' Python faces share --------------------------------------------------
+
+
+def per_joint(value, name: str, n: int):
+    """A scalar for every joint or an array of n (the core checks the values)."""
+    if check.ndim(value) == 0 and not isinstance(value, (str, bytes)) and value is not None:
+        return np.full(n, check.real_scalar(value, name))
+    return value
+
+
+def per_joint_limit(value, name: str, n: int):
+    """Like per_joint for a limit-like argument: a scalar (inf allowed: no limit) for every joint
+    or an array of n; the core checks the values (> 0, NaN refused)."""
+    if isinstance(value, (float, np.floating)) and np.isinf(value):
+        return np.full(n, float(value))
+    return per_joint(value, name, n)
+
+
+def plant_and_limit(model, torque_limit) -> tuple[int, np.ndarray]:
+    """(n, the torque limit) of a controller's model: ``model`` must be a Plant; the limit
+    defaults to the plant's."""
+    if not isinstance(model, Plant):
+        raise TypeError(f"model={model!r}: must be a Plant")
+    n = model.dof
+    return n, model.limits if torque_limit is None else per_joint_limit(torque_limit, "torque_limit", n)
+
+
+def core_value(name: str, doc: str = "") -> property:
+    """A read-only property: the C++ controller's own value of ``name`` (a gain, a limit)."""
+    return property(lambda self: getattr(self._core, name), doc=doc or f"The controller's {name} (per joint).")

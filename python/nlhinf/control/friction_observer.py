@@ -5,9 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..models.plant import Plant
-from .base import Controller, core_class
-from .pd_gravity import per_joint
-from .pid import per_joint_limit
+from .base import Controller, core_class, core_value, per_joint, plant_and_limit
 
 
 class FrictionObserverPD(Controller):
@@ -59,10 +57,7 @@ class FrictionObserverPD(Controller):
     """
 
     def __init__(self, model: Plant, q_d, kp, kd, tf=0.01, ko=0.0, torque_limit=None):
-        if not isinstance(model, Plant):
-            raise TypeError(f"model={model!r}: must be a Plant")
-        n = model.dof
-        limit = model.limits if torque_limit is None else per_joint_limit(torque_limit, "torque_limit", n)
+        n, limit = plant_and_limit(model, torque_limit)
         core = core_class(model, "FrictionObserverPD")(
             nominal=model._core,
             q_d=q_d,
@@ -91,25 +86,15 @@ class FrictionObserverPD(Controller):
         y = np.asarray(state, dtype=float)[: self.model.dof] if y is None else y
         return self._core.estimate(state, y, dt)
 
-    @property
-    def kp(self) -> np.ndarray:
-        return self._core.kp
+    kp = core_value("kp")
 
-    @property
-    def kd(self) -> np.ndarray:
-        return self._core.kd
+    kd = core_value("kd")
 
-    @property
-    def tf(self) -> np.ndarray:
-        return self._core.tf
+    tf = core_value("tf")
 
-    @property
-    def ko(self) -> np.ndarray:
-        return self._core.ko
+    ko = core_value("ko")
 
-    @property
-    def torque_limit(self) -> np.ndarray:
-        return self._core.torque_limit
+    torque_limit = core_value("torque_limit")
 
     def __repr__(self) -> str:
         return (

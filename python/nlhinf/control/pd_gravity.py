@@ -2,18 +2,8 @@
 
 from __future__ import annotations
 
-import numpy as np
-
-from .. import _validate as check
 from ..models.plant import Plant
-from .base import Controller, core_class
-
-
-def per_joint(value, name: str, n: int):
-    """A scalar for every joint or an array of n (the core checks the values)."""
-    if check.ndim(value) == 0 and not isinstance(value, (str, bytes)) and value is not None:
-        return np.full(n, check.real_scalar(value, name))
-    return value
+from .base import Controller, core_class, core_value, per_joint, plant_and_limit
 
 
 class PDGravity(Controller):
@@ -37,10 +27,7 @@ class PDGravity(Controller):
     """
 
     def __init__(self, model: Plant, q_d, kp, kd, tf=0.01, torque_limit=None):
-        if not isinstance(model, Plant):
-            raise TypeError(f"model={model!r}: must be a Plant")
-        n = model.dof
-        limit = model.limits if torque_limit is None else per_joint(torque_limit, "torque_limit", n)
+        n, limit = plant_and_limit(model, torque_limit)
         core = core_class(model, "PDGravity", with_friction=False)(
             arm=model.arm._core,
             q_d=q_d,
@@ -51,21 +38,13 @@ class PDGravity(Controller):
         )
         super().__init__(core, model)
 
-    @property
-    def kp(self) -> np.ndarray:
-        return self._core.kp
+    kp = core_value("kp")
 
-    @property
-    def kd(self) -> np.ndarray:
-        return self._core.kd
+    kd = core_value("kd")
 
-    @property
-    def tf(self) -> np.ndarray:
-        return self._core.tf
+    tf = core_value("tf")
 
-    @property
-    def torque_limit(self) -> np.ndarray:
-        return self._core.torque_limit
+    torque_limit = core_value("torque_limit")
 
     def __repr__(self) -> str:
         return (

@@ -5,16 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..models.plant import Plant
-from .base import Controller, core_class
-from .pd_gravity import per_joint
-
-
-def per_joint_limit(value, name: str, n: int):
-    """Like per_joint for a limit-like argument: a scalar (inf allowed: no limit) for every joint
-    or an array of n; the core checks the values (> 0, NaN refused)."""
-    if isinstance(value, (float, np.floating)) and np.isinf(value):
-        return np.full(n, float(value))
-    return per_joint(value, name, n)
+from .base import Controller, core_class, core_value, per_joint, per_joint_limit, plant_and_limit
 
 
 class PID(Controller):
@@ -83,10 +74,7 @@ class PID(Controller):
         tt=0.1,
         gravity: str = "measured",
     ):
-        if not isinstance(model, Plant):
-            raise TypeError(f"model={model!r}: must be a Plant")
-        n = model.dof
-        limit = model.limits if torque_limit is None else per_joint_limit(torque_limit, "torque_limit", n)
+        n, limit = plant_and_limit(model, torque_limit)
         core = core_class(model, "PID", with_friction=False)(
             arm=model.arm._core,
             q_d=q_d,
@@ -101,29 +89,17 @@ class PID(Controller):
         )
         super().__init__(core, model)
 
-    @property
-    def kp(self) -> np.ndarray:
-        return self._core.kp
+    kp = core_value("kp")
 
-    @property
-    def ki(self) -> np.ndarray:
-        return self._core.ki
+    ki = core_value("ki")
 
-    @property
-    def kd(self) -> np.ndarray:
-        return self._core.kd
+    kd = core_value("kd")
 
-    @property
-    def tf(self) -> np.ndarray:
-        return self._core.tf
+    tf = core_value("tf")
 
-    @property
-    def tt(self) -> np.ndarray:
-        return self._core.tt
+    tt = core_value("tt")
 
-    @property
-    def torque_limit(self) -> np.ndarray:
-        return self._core.torque_limit
+    torque_limit = core_value("torque_limit")
 
     @property
     def anti_windup(self) -> str:
