@@ -1,0 +1,521 @@
+#!/usr/bin/env python3
+"""Mutation testing of nlhinf (issue #14): does the test suite catch a wrong implementation?
+
+Too slow for CI (hours on 2 cores); run it by hand, see tests/MUTATION.md.
+
+    python scripts/mutation.py cpp      [--only ID ...] [--fresh] [--no-python]
+    python scripts/mutation.py python   [--max-children N] [--fresh]
+    python scripts/mutation.py report   [--markdown FILE]
+    python scripts/mutation.py list
+
+cpp
+    The scripted source mutations of the C++ core (scripts/mutation_cpp_list.py: file, exact
+    original text, replacement, description). For each: apply it, rebuild the C++ tests (own
+    build dir build/mutation/cpp: -DNLHINF_TESTS=ON -DNLHINF_PYTHON=OFF -DNLHINF_BENCH=OFF, -O1 to
+    keep the rebuilds short; the results are IEEE-identical to -O3 without -ffast-math), run
+    ctest, record killed / survived / build-failure (a mutant that does not compile does not
+    count). For the mutants the C++ tests miss, rebuild the in-place Python extension
+    (build/mutation/py, -O1, it writes python/nlhinf/_core*.so) and run the Python suite: does
+    the whole suite kill it? The mutated file is always restored (finally, SIGINT/SIGTERM/SIGHUP;
+    a backup in build/mutation/backup/ is restored on the next start should the process have
+    been killed outright), and the in-place extension that was there before is put back.
+    Results accumulate in build/mutation/cpp_results.json (a mutant already measured with the
+    same texts is skipped unless --fresh).
+
+python
+    mutmut 3 on the Python modules listed in [tool.mutmut] of pyproject.toml. mutmut 3 needs
+    the package under src/ (it derives module names from the path and puts mutants/src on
+    sys.path), so the script stages a tree build/mutation/mutmut/ = {src/nlhinf (a copy of
+    python/nlhinf with the compiled extension), tests/, pyproject.toml} and runs `mutmut run`
+    there; mutmut itself copies that into mutants/, runs the selected tests once to learn which
+    tests reach which function, then runs, per mutant, only those tests (pytest -x, timeout =
+    15 × their measured duration + 1 s).
+
+report
+    Score per module (C++: the C++ tests alone and the whole suite; Python: mutmut's) and the
+    surviving mutants, from the stored results.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import hashlib
+import json
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+CORE = ROOT / "cpp" / "include" / "nlhinf"
+WORK = ROOT / "build" / "mutation"
+CPP_BUILD = WORK / "cpp"
+PY_BUILD = WORK / "py"
+BACKUP = WORK / "backup"
+CPP_RESULTS = WORK / "cpp_results.json"
+STAGE = WORK / "mutmut"
+PY_RESULTS = WORK / "python_results.json"
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from mutation_cpp_list import CPP_MUTANTS  # noqa: E402
+
+#: Python test modules run against a C++ mutant the C++ tests missed: the whole suite.
+PY_SUITE = ["tests"]
+#: Wall-clock limits [s].
+BUILD_TIMEOUT = 3600
+CTEST_TIMEOUT = 900
+PYTEST_TIMEOUT = 2400
+
+
+# ----------------------------------------------------------------------------- utilities
+
+def venv_python() -> str:
+    return os.environ.get("NLHINF_MUTATION_PYTHON", sys.executable)
+
+
+def tool(name: str) -> str:
+    """cmake/ninja/mutmut next to the interpreter (a venv's bin), else from PATH."""
+    cand = Path(venv_python()).parent / name
+    return str(cand) if cand.exists() else name
+
+
+def run(cmd, *, cwd=None, timeout=None, env=None, log=None) -> tuple[int, str]:
+    """Runs cmd in its own process group; on timeout kills that group. Returns (rc, output);
+    rc = -9 on timeout."""
+    with subprocess.Popen(cmd, cwd=cwd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                          start_new_session=True) as p:
+        try:
+            out, _ = p.communicate(timeout=timeout)
+            rc = p.returncode
+        except subprocess.TimeoutExpired:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(p.pid, signal.SIGKILL)
+            out, _ = p.communicate()
+            rc = -9
+        except BaseException:  # Ctrl-C / SIGTERM: stop what we started, then propagate
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(p.pid, signal.SIGKILL)
+            p.communicate()
+            raise
+    if log is not None:
+        Path(log).write_text(out)
+    return rc, out
+
+
+def _raise_interrupt(signum, frame):
+    raise KeyboardInterrupt(f"signal {signum}")
+
+
+def install_signal_handlers() -> None:
+    for s in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(s, _raise_interrupt)
+
+
+def mutant_id(k: int) -> str:
+    file = CPP_MUTANTS[k][0]
+    stem = Path(file).stem
+    n = sum(1 for f, *_ in CPP_MUTANTS[: k + 1] if f == file)
+    return f"{stem}.{n}"
+
+
+def mutant_key(m) -> str:
+    return hashlib.sha1("\0".join(m).encode()).hexdigest()[:12]
+
+
+def load(path: Path) -> dict:
+    return json.loads(path.read_text()) if path.exists() else {}
+
+
+def save(path: Path, data: dict) -> None:
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(data, indent=1, ensure_ascii=False))
+    tmp.replace(path)
+
+
+def git_state() -> str:
+    rc, head = run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT)
+    rc2, dirty = run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=ROOT)
+    return head.strip() + (" (+ uncommitted changes)" if dirty.strip() else "")
+
+
+# ----------------------------------------------------------------------------- mutating a file
+
+def restore_leftovers() -> None:
+    """Puts back any file a previous, killed run left mutated."""
+    if not BACKUP.exists():
+        return
+    for b in BACKUP.rglob("*"):
+        if b.is_file():
+            target = ROOT / b.relative_to(BACKUP)
+            shutil.copyfile(b, target)
+            b.unlink()
+            print(f"restored {target.relative_to(ROOT)} from a previous interrupted run")
+
+
+@contextlib.contextmanager
+def mutated(file: Path, original: str, replacement: str):
+    text = file.read_text()
+    if text.count(original) != 1:
+        raise LookupError(f"{file.relative_to(ROOT)}: the original text occurs {text.count(original)} times, not once")
+    backup = BACKUP / file.relative_to(ROOT)
+    backup.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(file, backup)
+    try:
+        file.write_text(text.replace(original, replacement))
+        yield
+    finally:
+        file.write_text(text)
+        backup.unlink()
+
+
+# ----------------------------------------------------------------------------- C++ mutants
+
+def configure_cpp() -> None:
+    if (CPP_BUILD / "build.ninja").exists():
+        return
+    rc, out = run([tool("cmake"), "-S", str(ROOT), "-B", str(CPP_BUILD), "-G", "Ninja", "-DCMAKE_BUILD_TYPE=Mutation",
+                   "-DCMAKE_CXX_FLAGS_MUTATION=-O1", "-DNLHINF_TESTS=ON", "-DNLHINF_PYTHON=OFF", "-DNLHINF_BENCH=OFF",
+                   f"-DCMAKE_MAKE_PROGRAM={tool('ninja')}"])
+    if rc != 0:
+        sys.exit("configuring the C++ test build failed:\n" + out)
+
+
+def configure_py() -> None:
+    if (PY_BUILD / "build.ninja").exists():
+        return
+    rc, pyb = run([venv_python(), "-m", "pybind11", "--cmakedir"])
+    rc, out = run([tool("cmake"), "-S", str(ROOT), "-B", str(PY_BUILD), "-G", "Ninja", "-DCMAKE_BUILD_TYPE=Mutation",
+                   "-DCMAKE_CXX_FLAGS_MUTATION=-O1 -DNDEBUG -DEIGEN_NO_DEBUG", "-DNLHINF_TESTS=OFF",
+                   "-DNLHINF_PYTHON=ON", "-DNLHINF_BENCH=OFF", f"-DPython_EXECUTABLE={venv_python()}",
+                   f"-Dpybind11_DIR={pyb.strip()}", f"-DCMAKE_MAKE_PROGRAM={tool('ninja')}"])
+    if rc != 0:
+        sys.exit("configuring the Python extension build failed:\n" + out)
+
+
+def build(dir_: Path, log: Path) -> int:
+    rc, _ = run([tool("cmake"), "--build", str(dir_), "-j", os.environ.get("NLHINF_MUTATION_JOBS", "2")],
+                timeout=BUILD_TIMEOUT, log=log)
+    return rc
+
+
+def ctest(log: Path) -> tuple[int, list[str]]:
+    rc, out = run([tool("ctest"), "--test-dir", str(CPP_BUILD), "-j", "2", "--timeout", "300", "--output-on-failure"],
+                  timeout=CTEST_TIMEOUT, log=log)
+    failed = re.findall(r"^\s*\d+ - (\S+) \(", out, flags=re.M)
+    return rc, failed
+
+
+def pytest_suite(log: Path) -> tuple[int, list[str]]:
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "python"))
+    rc, out = run([venv_python(), "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "--hypothesis-seed=0", *PY_SUITE],
+                  cwd=ROOT, timeout=PYTEST_TIMEOUT, env=env, log=log)
+    failed = re.findall(r"^(?:FAILED|ERROR) (\S+)", out, flags=re.M)
+    return rc, failed
+
+
+@contextlib.contextmanager
+def inplace_extension_kept():
+    """Keeps a copy of python/nlhinf/_core*.so and puts it back afterwards."""
+    saved = WORK / "saved_extension"
+    saved.mkdir(parents=True, exist_ok=True)
+    originals = list((ROOT / "python" / "nlhinf").glob("_core*.so"))
+    for so in originals:
+        shutil.copy2(so, saved / so.name)
+    try:
+        yield
+    finally:
+        for so in (ROOT / "python" / "nlhinf").glob("_core*.so"):
+            so.unlink()
+        for so in originals:
+            shutil.copy2(saved / so.name, so)
+
+
+def cmd_cpp(args) -> None:
+    WORK.mkdir(parents=True, exist_ok=True)
+    (WORK / "logs").mkdir(exist_ok=True)
+    restore_leftovers()
+    results = load(CPP_RESULTS)
+    configure_cpp()
+    selected = [k for k in range(len(CPP_MUTANTS)) if not args.only or mutant_id(k) in args.only
+                or CPP_MUTANTS[k][0] in args.only]
+    print(f"baseline: building and running the C++ tests on the unmutated core ({git_state()})", flush=True)
+    if build(CPP_BUILD, WORK / "logs" / "baseline_build.log") != 0 or ctest(WORK / "logs" / "baseline_ctest.log")[0] != 0:
+        sys.exit("the unmutated core does not pass its C++ tests: see build/mutation/logs/baseline_*.log")
+    for k in selected:
+        mid, m = mutant_id(k), CPP_MUTANTS[k]
+        file, original, replacement, description = m
+        key = mutant_key(m)
+        old = results.get(mid)
+        if old and old.get("key") == key and not args.fresh and old.get("cpp"):
+            continue
+        entry = dict(key=key, file=file, description=description, original=original, replacement=replacement)
+        t0 = time.time()
+        print(f"[{mid}] {description} ...", end=" ", flush=True)
+        try:
+            with mutated(CORE / file, original, replacement):
+                if build(CPP_BUILD, WORK / "logs" / f"{mid}.build.log") != 0:
+                    entry["cpp"] = "build-failure"
+                else:
+                    rc, failed = ctest(WORK / "logs" / f"{mid}.ctest.log")
+                    entry["cpp"] = "killed" if rc != 0 else "survived"
+                    entry["cpp_killed_by"] = failed[:5] if rc != -9 else ["(timeout)"]
+        except LookupError as exc:
+            entry["cpp"] = "stale"
+            entry["error"] = str(exc)
+        entry["cpp_seconds"] = round(time.time() - t0, 1)
+        entry["measured"] = git_state()
+        results[mid] = entry
+        save(CPP_RESULTS, results)
+        print(entry["cpp"], f"({entry['cpp_seconds']:.0f} s)", flush=True)
+    if not args.no_python:
+        python_phase(results, selected, args.fresh)
+    # Leave the C++ build matching the restored sources.
+    build(CPP_BUILD, WORK / "logs" / "final_build.log")
+    print_cpp_report(results)
+
+
+def python_phase(results: dict, selected: list[int], fresh: bool) -> None:
+    todo = [k for k in selected if results.get(mutant_id(k), {}).get("cpp") == "survived"
+            and (fresh or results[mutant_id(k)].get("python") is None
+                 or results[mutant_id(k)].get("python_key") != results[mutant_id(k)]["key"])]
+    if not todo:
+        return
+    configure_py()
+    with inplace_extension_kept():
+        print("baseline: the Python suite with the unmutated -O1 extension", flush=True)
+        if build(PY_BUILD, WORK / "logs" / "py_baseline_build.log") != 0:
+            sys.exit("the unmutated extension does not build: see build/mutation/logs/py_baseline_build.log")
+        rc, failed = pytest_suite(WORK / "logs" / "py_baseline_pytest.log")
+        if rc != 0:
+            sys.exit(f"the unmutated package fails its Python suite ({failed}): see build/mutation/logs/py_baseline_pytest.log")
+        for k in todo:
+            mid, m = mutant_id(k), CPP_MUTANTS[k]
+            entry = results[mid]
+            t0 = time.time()
+            print(f"[{mid}] (python suite) {m[3]} ...", end=" ", flush=True)
+            with mutated(CORE / m[0], m[1], m[2]):
+                if build(PY_BUILD, WORK / "logs" / f"{mid}.pybuild.log") != 0:
+                    entry["python"] = "build-failure"
+                else:
+                    rc, failed = pytest_suite(WORK / "logs" / f"{mid}.pytest.log")
+                    entry["python"] = "killed" if rc != 0 else "survived"
+                    entry["python_killed_by"] = failed[:5] if rc != -9 else ["(timeout)"]
+            entry["python_key"] = entry["key"]
+            entry["python_seconds"] = round(time.time() - t0, 1)
+            save(CPP_RESULTS, results)
+            print(entry["python"], f"({entry['python_seconds']:.0f} s)", flush=True)
+        build(PY_BUILD, WORK / "logs" / "py_final_build.log")
+
+
+def cpp_module(file: str) -> str:
+    return file
+
+
+def cpp_scores(results: dict):
+    """Per file: (counted, killed by ctest, killed by the whole suite, build failures)."""
+    rows = {}
+    for k, m in enumerate(CPP_MUTANTS):
+        e = results.get(mutant_id(k))
+        r = rows.setdefault(m[0], [0, 0, 0, 0, 0])
+        if not e or e.get("key") != mutant_key(m) or "cpp" not in e:
+            r[4] += 1  # not measured
+            continue
+        if e["cpp"] == "build-failure":
+            r[3] += 1
+            continue
+        if e["cpp"] == "stale":
+            r[4] += 1
+            continue
+        r[0] += 1
+        if e["cpp"] == "killed":
+            r[1] += 1
+            r[2] += 1
+        elif e.get("python") == "killed":
+            r[2] += 1
+    return rows
+
+
+def pct(a, b) -> str:
+    return f"{100.0 * a / b:5.1f} %" if b else "   –  "
+
+
+def print_cpp_report(results: dict, out=sys.stdout) -> None:
+    rows = cpp_scores(results)
+    print("\nC++ core: mutants (compiling), killed by the C++ tests, killed by the whole suite", file=out)
+    tot = [0, 0, 0, 0, 0]
+    for file, r in rows.items():
+        tot = [a + b for a, b in zip(tot, r)]
+        extra = f"  ({r[3]} not compiling)" if r[3] else ""
+        extra += f"  ({r[4]} not measured)" if r[4] else ""
+        print(f"  {file:34s} {r[0]:3d}  ctest {pct(r[1], r[0])}  suite {pct(r[2], r[0])}{extra}", file=out)
+    print(f"  {'total':34s} {tot[0]:3d}  ctest {pct(tot[1], tot[0])}  suite {pct(tot[2], tot[0])}"
+          f"  ({tot[3]} not compiling, {tot[4]} not measured)", file=out)
+    surv = [(mutant_id(k), m) for k, m in enumerate(CPP_MUTANTS)
+            if results.get(mutant_id(k), {}).get("cpp") == "survived"]
+    if surv:
+        print("\nC++ mutants the C++ tests miss (python: the whole suite's verdict):", file=out)
+        for mid, m in surv:
+            print(f"  {mid:24s} python={results[mid].get('python', '?'):9s} {m[3]}", file=out)
+
+
+# ----------------------------------------------------------------------------- Python (mutmut)
+
+def mutmut_config() -> dict:
+    import tomllib
+
+    return tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["mutmut"]
+
+
+def stage_tree(fresh: bool) -> None:
+    """build/mutation/mutmut = src/nlhinf + tests + pyproject.toml (mutmut 3 wants src/)."""
+    if fresh and STAGE.exists():
+        shutil.rmtree(STAGE)
+    src = STAGE / "src" / "nlhinf"
+    # The staged copy is refreshed whenever the package or the tests changed (mutmut keeps its
+    # own results in mutants/ and re-tests what changed).
+    if src.exists():
+        shutil.rmtree(src)
+    shutil.copytree(ROOT / "python" / "nlhinf", src, ignore=shutil.ignore_patterns("__pycache__"))
+    if not list(src.glob("_core*.so")):
+        sys.exit("python/nlhinf has no compiled extension: build it first (see docs / notes)")
+    if (STAGE / "tests").exists():
+        shutil.rmtree(STAGE / "tests")
+    shutil.copytree(ROOT / "tests", STAGE / "tests", ignore=shutil.ignore_patterns("__pycache__", ".hypothesis"))
+    shutil.copy2(ROOT / "pyproject.toml", STAGE / "pyproject.toml")
+
+
+def cmd_python(args) -> None:
+    WORK.mkdir(parents=True, exist_ok=True)
+    stage_tree(args.fresh)
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    cmd = [tool("mutmut"), "run", "--max-children", str(args.max_children)]
+    print("running", " ".join(cmd), "in", STAGE, flush=True)
+    with subprocess.Popen(cmd, cwd=STAGE, env=env, start_new_session=True) as p:
+        try:
+            p.wait()
+        except BaseException:
+            os.killpg(p.pid, signal.SIGINT)
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                p.wait(timeout=30)
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(p.pid, signal.SIGKILL)
+            raise
+    collect_python_results()
+    print_python_report(load(PY_RESULTS))
+
+
+def collect_python_results() -> None:
+    """Reads mutmut's per-file meta data (exit code per mutant) into python_results.json."""
+    results = {}
+    meta_files = sorted((STAGE / "mutants").rglob("*.py.meta"))
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    for meta in meta_files:
+        data = json.loads(meta.read_text())
+        rel = meta.relative_to(STAGE / "mutants").with_suffix("")  # src/nlhinf/....py
+        module = str(rel).removeprefix("src/")
+        codes = data.get("exit_code_by_key", {})
+        durations = data.get("durations_by_key", {})
+        for name, code in codes.items():
+            results[name] = dict(module=module, status=status_of(code), exit_code=code,
+                                 seconds=durations.get(name))
+    # Diffs of the survivors, for the report.
+    for name, r in results.items():
+        if r["status"] in ("survived", "no tests", "timeout", "suspicious"):
+            rc, out = run([tool("mutmut"), "show", name], cwd=STAGE, env=env, timeout=120)
+            r["diff"] = out.strip()
+    results["_measured"] = git_state()
+    save(PY_RESULTS, results)
+
+
+def status_of(code) -> str:
+    # mutmut 3's mapping of the test run's exit code (see mutmut.__main__.status_by_exit_code).
+    return {None: "not checked", 1: "killed", 3: "killed", 0: "survived", 5: "no tests", 2: "check was interrupted",
+            -24: "timeout", 24: "timeout", 152: "timeout", 255: "timeout", -11: "segfault", -9: "segfault",
+            33: "no tests", 34: "skipped", 35: "suspicious", 36: "timeout", 37: "caught by type check"}.get(code,
+                                                                                                         f"exit {code}")
+
+
+def python_scores(results: dict):
+    rows = {}
+    for name, r in results.items():
+        if name.startswith("_"):
+            continue
+        row = rows.setdefault(r["module"], dict(total=0, killed=0, survived=0, other=0))
+        row["total"] += 1
+        if r["status"] in ("killed", "timeout", "segfault", "caught by type check"):
+            row["killed"] += 1
+        elif r["status"] in ("survived", "no tests"):
+            row["survived"] += 1
+        else:
+            row["other"] += 1
+    return rows
+
+
+def print_python_report(results: dict, out=sys.stdout) -> None:
+    rows = python_scores(results)
+    if not rows:
+        return
+    print("\nPython (mutmut): mutants, killed (incl. timeouts), survived / no tests, other", file=out)
+    tot = dict(total=0, killed=0, survived=0, other=0)
+    for mod, r in sorted(rows.items()):
+        for k in tot:
+            tot[k] += r[k]
+        counted = r["killed"] + r["survived"]
+        print(f"  {mod:34s} {r['total']:4d}  killed {r['killed']:4d}  survived {r['survived']:4d}  other {r['other']:3d}"
+              f"  score {pct(r['killed'], counted)}", file=out)
+    counted = tot["killed"] + tot["survived"]
+    print(f"  {'total':34s} {tot['total']:4d}  killed {tot['killed']:4d}  survived {tot['survived']:4d}"
+          f"  other {tot['other']:3d}  score {pct(tot['killed'], counted)}", file=out)
+
+
+def cmd_report(args) -> None:
+    cpp = load(CPP_RESULTS)
+    py = load(PY_RESULTS)
+    print_cpp_report(cpp)
+    print_python_report(py)
+    surv = [(n, r) for n, r in py.items() if not n.startswith("_") and r["status"] in ("survived", "no tests")]
+    if surv:
+        print("\nPython survivors:")
+        for n, r in surv:
+            print(f"  {n}  ({r['status']})")
+    if args.diffs:
+        for n, r in surv:
+            print("\n" + r.get("diff", n))
+
+
+def cmd_list(args) -> None:
+    for k, m in enumerate(CPP_MUTANTS):
+        print(f"{mutant_id(k):26s} {m[3]}")
+
+
+def main() -> None:
+    install_signal_handlers()
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    c = sub.add_parser("cpp", help="the C++ mutants")
+    c.add_argument("--only", nargs="*", default=[], help="mutant ids (e.g. rk4.2) or files (e.g. sim/rk4.hpp)")
+    c.add_argument("--fresh", action="store_true", help="re-measure mutants already measured")
+    c.add_argument("--no-python", action="store_true", help="skip the Python suite for the C++ survivors")
+    c.set_defaults(func=cmd_cpp)
+    p = sub.add_parser("python", help="mutmut on the Python modules")
+    p.add_argument("--max-children", type=int, default=2)
+    p.add_argument("--fresh", action="store_true", help="start mutmut from scratch")
+    p.set_defaults(func=cmd_python)
+    r = sub.add_parser("report", help="scores and survivors from the stored results")
+    r.add_argument("--diffs", action="store_true", help="print the diffs of the Python survivors")
+    r.set_defaults(func=cmd_report)
+    sub.add_parser("list", help="the C++ mutants").set_defaults(func=cmd_list)
+    args = ap.parse_args()
+    try:
+        args.func(args)
+    except KeyboardInterrupt:
+        sys.exit("interrupted: every mutated file was restored")
+
+
+if __name__ == "__main__":
+    main()
