@@ -62,7 +62,7 @@ STAGE = WORK / "mutmut"
 PY_RESULTS = WORK / "python_results.json"
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from mutation_cpp_list import CPP_MUTANTS  # noqa: E402
+from mutation_cpp_list import CPP_MUTANTS, DEFAULT_SET  # noqa: E402
 
 #: Python test modules run against a C++ mutant the C++ tests missed: the whole suite.
 PY_SUITE = ["tests"]
@@ -73,6 +73,7 @@ PYTEST_TIMEOUT = 2400
 
 
 # ----------------------------------------------------------------------------- utilities
+
 
 def venv_python() -> str:
     return os.environ.get("NLHINF_MUTATION_PYTHON", sys.executable)
@@ -87,8 +88,9 @@ def tool(name: str) -> str:
 def run(cmd, *, cwd=None, timeout=None, env=None, log=None) -> tuple[int, str]:
     """Runs cmd in its own process group; on timeout kills that group. Returns (rc, output);
     rc = -9 on timeout."""
-    with subprocess.Popen(cmd, cwd=cwd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                          start_new_session=True) as p:
+    with subprocess.Popen(
+        cmd, cwd=cwd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True
+    ) as p:
         try:
             out, _ = p.communicate(timeout=timeout)
             rc = p.returncode
@@ -112,7 +114,7 @@ def _raise_interrupt(signum, frame):
 
 
 def install_signal_handlers() -> None:
-    for s in (signal.SIGTERM, signal.SIGHUP):
+    for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         signal.signal(s, _raise_interrupt)
 
 
@@ -145,42 +147,109 @@ def git_state() -> str:
 
 # ----------------------------------------------------------------------------- mutating a file
 
-def restore_leftovers() -> None:
-    """Puts back any file a previous, killed run left mutated."""
+#: The sources a run mutates (C++ core) or copies (Python package): they must match git's HEAD.
+SOURCES = ["cpp", "python/nlhinf"]
+HELD = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
+
+
+@contextlib.contextmanager
+def signals_held():
+    """SIGINT/SIGTERM/SIGHUP wait until the block is done (a file half restored is worse than late)."""
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, HELD)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def modified_sources() -> list[str]:
+    """Files under cpp/ and python/nlhinf/ that differ from HEAD (staged or not)."""
+    rc, _ = run(["git", "diff", "--quiet", "HEAD", "--", *SOURCES], cwd=ROOT)
+    if rc == 0:
+        return []
+    rc, out = run(["git", "diff", "--name-only", "HEAD", "--", *SOURCES], cwd=ROOT)
+    return out.split() or [f"(git diff failed with status {rc})"]
+
+
+def require_clean_sources() -> None:
+    """Refuses to start on modified sources: a mutant left applied by a run that was killed
+    outright (SIGKILL, a machine restart) would otherwise be measured as the original."""
+    files = modified_sources()
+    if files:
+        left = [f for f in files if (BACKUP / f).exists()]
+        msg = "refusing to run: these sources differ from git's HEAD:\n  " + "\n  ".join(files)
+        if left:
+            msg += (
+                "\na killed run left a mutant applied in " + ", ".join(left) + " (its original is in "
+                "build/mutation/backup/): `python scripts/mutation.py restore` puts it back"
+            )
+        msg += "\ncommit or stash your changes (mutants are measured against committed sources)"
+        sys.exit(msg)
+    extension_in_use(refuse=True)
+    # Clean sources: any backup left by a killed run is the committed text; drop it.
+    if BACKUP.exists():
+        shutil.rmtree(BACKUP)
+
+
+def restore_leftovers() -> list[str]:
+    """Puts back any file a killed run left mutated (from build/mutation/backup/); returns them."""
+    restored = []
     if not BACKUP.exists():
-        return
-    for b in BACKUP.rglob("*"):
-        if b.is_file():
-            target = ROOT / b.relative_to(BACKUP)
-            shutil.copyfile(b, target)
-            b.unlink()
-            print(f"restored {target.relative_to(ROOT)} from a previous interrupted run")
+        return restored
+    with signals_held():
+        for b in sorted(BACKUP.rglob("*")):
+            if b.is_file():
+                target = ROOT / b.relative_to(BACKUP)
+                shutil.copyfile(b, target)
+                b.unlink()
+                restored.append(str(target.relative_to(ROOT)))
+    return restored
 
 
 @contextlib.contextmanager
 def mutated(file: Path, original: str, replacement: str):
+    """The file with the mutant applied for the duration of the block; restored in any case
+    (exception, SIGINT/SIGTERM/SIGHUP, which main() turns into KeyboardInterrupt), with the
+    signals held while it is written back. A backup in build/mutation/backup/ covers SIGKILL."""
     text = file.read_text()
     if text.count(original) != 1:
         raise LookupError(f"{file.relative_to(ROOT)}: the original text occurs {text.count(original)} times, not once")
     backup = BACKUP / file.relative_to(ROOT)
-    backup.parent.mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(file, backup)
-    try:
+    with signals_held():
+        backup.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(file, backup)
         file.write_text(text.replace(original, replacement))
+    try:
         yield
     finally:
-        file.write_text(text)
-        backup.unlink()
+        with signals_held():
+            file.write_text(text)
+            backup.unlink()
 
 
 # ----------------------------------------------------------------------------- C++ mutants
 
+
 def configure_cpp() -> None:
     if (CPP_BUILD / "build.ninja").exists():
         return
-    rc, out = run([tool("cmake"), "-S", str(ROOT), "-B", str(CPP_BUILD), "-G", "Ninja", "-DCMAKE_BUILD_TYPE=Mutation",
-                   "-DCMAKE_CXX_FLAGS_MUTATION=-O1", "-DNLHINF_TESTS=ON", "-DNLHINF_PYTHON=OFF", "-DNLHINF_BENCH=OFF",
-                   f"-DCMAKE_MAKE_PROGRAM={tool('ninja')}"])
+    rc, out = run(
+        [
+            tool("cmake"),
+            "-S",
+            str(ROOT),
+            "-B",
+            str(CPP_BUILD),
+            "-G",
+            "Ninja",
+            "-DCMAKE_BUILD_TYPE=Mutation",
+            "-DCMAKE_CXX_FLAGS_MUTATION=-O1",
+            "-DNLHINF_TESTS=ON",
+            "-DNLHINF_PYTHON=OFF",
+            "-DNLHINF_BENCH=OFF",
+            f"-DCMAKE_MAKE_PROGRAM={tool('ninja')}",
+        ]
+    )
     if rc != 0:
         sys.exit("configuring the C++ test build failed:\n" + out)
 
@@ -189,62 +258,148 @@ def configure_py() -> None:
     if (PY_BUILD / "build.ninja").exists():
         return
     rc, pyb = run([venv_python(), "-m", "pybind11", "--cmakedir"])
-    rc, out = run([tool("cmake"), "-S", str(ROOT), "-B", str(PY_BUILD), "-G", "Ninja", "-DCMAKE_BUILD_TYPE=Mutation",
-                   "-DCMAKE_CXX_FLAGS_MUTATION=-O1 -DNDEBUG -DEIGEN_NO_DEBUG", "-DNLHINF_TESTS=OFF",
-                   "-DNLHINF_PYTHON=ON", "-DNLHINF_BENCH=OFF", f"-DPython_EXECUTABLE={venv_python()}",
-                   f"-Dpybind11_DIR={pyb.strip()}", f"-DCMAKE_MAKE_PROGRAM={tool('ninja')}"])
+    rc, out = run(
+        [
+            tool("cmake"),
+            "-S",
+            str(ROOT),
+            "-B",
+            str(PY_BUILD),
+            "-G",
+            "Ninja",
+            "-DCMAKE_BUILD_TYPE=Mutation",
+            "-DCMAKE_CXX_FLAGS_MUTATION=-O1 -DNDEBUG -DEIGEN_NO_DEBUG",
+            "-DNLHINF_TESTS=OFF",
+            "-DNLHINF_PYTHON=ON",
+            "-DNLHINF_BENCH=OFF",
+            f"-DPython_EXECUTABLE={venv_python()}",
+            f"-Dpybind11_DIR={pyb.strip()}",
+            f"-DCMAKE_MAKE_PROGRAM={tool('ninja')}",
+        ]
+    )
     if rc != 0:
         sys.exit("configuring the Python extension build failed:\n" + out)
 
 
 def build(dir_: Path, log: Path) -> int:
-    rc, _ = run([tool("cmake"), "--build", str(dir_), "-j", os.environ.get("NLHINF_MUTATION_JOBS", "2")],
-                timeout=BUILD_TIMEOUT, log=log)
+    rc, _ = run(
+        [tool("cmake"), "--build", str(dir_), "-j", os.environ.get("NLHINF_MUTATION_JOBS", "2")],
+        timeout=BUILD_TIMEOUT,
+        log=log,
+    )
     return rc
 
 
 def ctest(log: Path) -> tuple[int, list[str]]:
-    rc, out = run([tool("ctest"), "--test-dir", str(CPP_BUILD), "-j", "2", "--timeout", "300", "--output-on-failure"],
-                  timeout=CTEST_TIMEOUT, log=log)
+    rc, out = run(
+        [tool("ctest"), "--test-dir", str(CPP_BUILD), "-j", "2", "--timeout", "300", "--output-on-failure"],
+        timeout=CTEST_TIMEOUT,
+        log=log,
+    )
     failed = re.findall(r"^\s*\d+ - (\S+) \(", out, flags=re.M)
     return rc, failed
 
 
 def pytest_suite(log: Path) -> tuple[int, list[str]]:
     env = dict(os.environ, PYTHONPATH=str(ROOT / "python"))
-    rc, out = run([venv_python(), "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "--hypothesis-seed=0", *PY_SUITE],
-                  cwd=ROOT, timeout=PYTEST_TIMEOUT, env=env, log=log)
+    rc, out = run(
+        [venv_python(), "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "--hypothesis-seed=0", *PY_SUITE],
+        cwd=ROOT,
+        timeout=PYTEST_TIMEOUT,
+        env=env,
+        log=log,
+    )
     failed = re.findall(r"^(?:FAILED|ERROR) (\S+)", out, flags=re.M)
     return rc, failed
 
 
+SAVED_EXT = WORK / "saved_extension"
+
+
+def extension_in_use(refuse: bool = False) -> int | None:
+    """The pid of the run whose mutant extension is in python/nlhinf (IN_USE marker), if any."""
+    marker = SAVED_EXT / "IN_USE"
+    if not marker.exists():
+        return None
+    try:
+        pid = int(marker.read_text().strip() or "0")
+    except ValueError:
+        pid = 0
+    alive = False
+    if pid > 0:
+        try:
+            os.kill(pid, 0)
+            alive = True
+        except ProcessLookupError:
+            alive = False
+        except PermissionError:
+            alive = True
+    if refuse:
+        if alive:
+            sys.exit(
+                f"another mutation run (pid {pid}) is testing C++ mutants with the Python suite: "
+                "python/nlhinf/_core*.so is a mutant's; wait for it to finish"
+            )
+        sys.exit(
+            "a killed mutation run left a mutant's extension in python/nlhinf/_core*.so: "
+            "`python scripts/mutation.py restore` puts the saved one back"
+        )
+    return pid
+
+
+def restore_extension() -> bool:
+    """Puts the saved python/nlhinf/_core*.so back after a killed run; True if it did."""
+    marker = SAVED_EXT / "IN_USE"
+    if not marker.exists():
+        return False
+    with signals_held():
+        for so in (ROOT / "python" / "nlhinf").glob("_core*.so"):
+            so.unlink()
+        for so in SAVED_EXT.glob("_core*.so"):
+            shutil.copy2(so, ROOT / "python" / "nlhinf" / so.name)
+        marker.unlink()
+    return True
+
+
 @contextlib.contextmanager
 def inplace_extension_kept():
-    """Keeps a copy of python/nlhinf/_core*.so and puts it back afterwards."""
-    saved = WORK / "saved_extension"
-    saved.mkdir(parents=True, exist_ok=True)
+    """Keeps a copy of python/nlhinf/_core*.so and puts it back afterwards (IN_USE holds our pid
+    meanwhile, so that a concurrent `python` run does not stage a mutant's extension)."""
+    SAVED_EXT.mkdir(parents=True, exist_ok=True)
+    for so in SAVED_EXT.glob("_core*.so"):
+        so.unlink()
     originals = list((ROOT / "python" / "nlhinf").glob("_core*.so"))
-    for so in originals:
-        shutil.copy2(so, saved / so.name)
+    with signals_held():
+        for so in originals:
+            shutil.copy2(so, SAVED_EXT / so.name)
+        (SAVED_EXT / "IN_USE").write_text(str(os.getpid()))
     try:
         yield
     finally:
-        for so in (ROOT / "python" / "nlhinf").glob("_core*.so"):
-            so.unlink()
-        for so in originals:
-            shutil.copy2(saved / so.name, so)
+        restore_extension()
 
 
 def cmd_cpp(args) -> None:
     WORK.mkdir(parents=True, exist_ok=True)
     (WORK / "logs").mkdir(exist_ok=True)
-    restore_leftovers()
+    require_clean_sources()
     results = load(CPP_RESULTS)
     configure_cpp()
-    selected = [k for k in range(len(CPP_MUTANTS)) if not args.only or mutant_id(k) in args.only
-                or CPP_MUTANTS[k][0] in args.only]
+    ids = [mutant_id(k) for k in range(len(CPP_MUTANTS))]
+    unknown = [i for i in DEFAULT_SET + args.only if i not in ids and not any(m[0] == i for m in CPP_MUTANTS)]
+    if unknown:
+        sys.exit(f"unknown mutant ids or files: {unknown} (see `mutation.py list`)")
+    if args.only:
+        selected = [k for k in range(len(CPP_MUTANTS)) if ids[k] in args.only or CPP_MUTANTS[k][0] in args.only]
+    elif args.all:
+        selected = list(range(len(CPP_MUTANTS)))
+    else:
+        selected = [k for k in range(len(CPP_MUTANTS)) if ids[k] in DEFAULT_SET]
     print(f"baseline: building and running the C++ tests on the unmutated core ({git_state()})", flush=True)
-    if build(CPP_BUILD, WORK / "logs" / "baseline_build.log") != 0 or ctest(WORK / "logs" / "baseline_ctest.log")[0] != 0:
+    if (
+        build(CPP_BUILD, WORK / "logs" / "baseline_build.log") != 0
+        or ctest(WORK / "logs" / "baseline_ctest.log")[0] != 0
+    ):
         sys.exit("the unmutated core does not pass its C++ tests: see build/mutation/logs/baseline_*.log")
     for k in selected:
         mid, m = mutant_id(k), CPP_MUTANTS[k]
@@ -280,9 +435,16 @@ def cmd_cpp(args) -> None:
 
 
 def python_phase(results: dict, selected: list[int], fresh: bool) -> None:
-    todo = [k for k in selected if results.get(mutant_id(k), {}).get("cpp") == "survived"
-            and (fresh or results[mutant_id(k)].get("python") is None
-                 or results[mutant_id(k)].get("python_key") != results[mutant_id(k)]["key"])]
+    todo = [
+        k
+        for k in selected
+        if results.get(mutant_id(k), {}).get("cpp") == "survived"
+        and (
+            fresh
+            or results[mutant_id(k)].get("python") is None
+            or results[mutant_id(k)].get("python_key") != results[mutant_id(k)]["key"]
+        )
+    ]
     if not todo:
         return
     configure_py()
@@ -292,7 +454,10 @@ def python_phase(results: dict, selected: list[int], fresh: bool) -> None:
             sys.exit("the unmutated extension does not build: see build/mutation/logs/py_baseline_build.log")
         rc, failed = pytest_suite(WORK / "logs" / "py_baseline_pytest.log")
         if rc != 0:
-            sys.exit(f"the unmutated package fails its Python suite ({failed}): see build/mutation/logs/py_baseline_pytest.log")
+            sys.exit(
+                f"the unmutated package fails its Python suite ({failed}): "
+                "see build/mutation/logs/py_baseline_pytest.log"
+            )
         for k in todo:
             mid, m = mutant_id(k), CPP_MUTANTS[k]
             entry = results[mid]
@@ -353,10 +518,14 @@ def print_cpp_report(results: dict, out=sys.stdout) -> None:
         extra = f"  ({r[3]} not compiling)" if r[3] else ""
         extra += f"  ({r[4]} not measured)" if r[4] else ""
         print(f"  {file:34s} {r[0]:3d}  ctest {pct(r[1], r[0])}  suite {pct(r[2], r[0])}{extra}", file=out)
-    print(f"  {'total':34s} {tot[0]:3d}  ctest {pct(tot[1], tot[0])}  suite {pct(tot[2], tot[0])}"
-          f"  ({tot[3]} not compiling, {tot[4]} not measured)", file=out)
-    surv = [(mutant_id(k), m) for k, m in enumerate(CPP_MUTANTS)
-            if results.get(mutant_id(k), {}).get("cpp") == "survived"]
+    print(
+        f"  {'total':34s} {tot[0]:3d}  ctest {pct(tot[1], tot[0])}  suite {pct(tot[2], tot[0])}"
+        f"  ({tot[3]} not compiling, {tot[4]} not measured)",
+        file=out,
+    )
+    surv = [
+        (mutant_id(k), m) for k, m in enumerate(CPP_MUTANTS) if results.get(mutant_id(k), {}).get("cpp") == "survived"
+    ]
     if surv:
         print("\nC++ mutants the C++ tests miss (python: the whole suite's verdict):", file=out)
         for mid, m in surv:
@@ -364,6 +533,7 @@ def print_cpp_report(results: dict, out=sys.stdout) -> None:
 
 
 # ----------------------------------------------------------------------------- Python (mutmut)
+
 
 def mutmut_config() -> dict:
     import tomllib
@@ -373,6 +543,7 @@ def mutmut_config() -> dict:
 
 def stage_tree(fresh: bool) -> None:
     """build/mutation/mutmut = src/nlhinf + tests + pyproject.toml (mutmut 3 wants src/)."""
+    extension_in_use(refuse=True)
     if fresh and STAGE.exists():
         shutil.rmtree(STAGE)
     src = STAGE / "src" / "nlhinf"
@@ -386,13 +557,24 @@ def stage_tree(fresh: bool) -> None:
     if (STAGE / "tests").exists():
         shutil.rmtree(STAGE / "tests")
     shutil.copytree(ROOT / "tests", STAGE / "tests", ignore=shutil.ignore_patterns("__pycache__", ".hypothesis"))
+    # No example database in the staged copy: a failing example saved while testing one mutant
+    # would otherwise be replayed against the next ones (verdicts depending on the order).
+    with open(STAGE / "tests" / "conftest.py", "a") as f:
+        f.write(
+            "\n\n# Added by scripts/mutation.py in the staged copy only.\n"
+            "import hypothesis as _hypothesis\n\n"
+            "_hypothesis.settings.register_profile('mutation', database=None)\n"
+            "_hypothesis.settings.load_profile('mutation')\n"
+        )
     shutil.copy2(ROOT / "pyproject.toml", STAGE / "pyproject.toml")
 
 
 def cmd_python(args) -> None:
     WORK.mkdir(parents=True, exist_ok=True)
+    require_clean_sources()
     stage_tree(args.fresh)
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    env["NLHINF_FUZZ_SCALE"] = str(args.fuzz_scale)
     cmd = [tool("mutmut"), "run", "--max-children", str(args.max_children)]
     print("running", " ".join(cmd), "in", STAGE, flush=True)
     with subprocess.Popen(cmd, cwd=STAGE, env=env, start_new_session=True) as p:
@@ -421,8 +603,7 @@ def collect_python_results() -> None:
         codes = data.get("exit_code_by_key", {})
         durations = data.get("durations_by_key", {})
         for name, code in codes.items():
-            results[name] = dict(module=module, status=status_of(code), exit_code=code,
-                                 seconds=durations.get(name))
+            results[name] = dict(module=module, status=status_of(code), exit_code=code, seconds=durations.get(name))
     # Diffs of the survivors, for the report.
     for name, r in results.items():
         if r["status"] in ("survived", "no tests", "timeout", "suspicious"):
@@ -434,10 +615,25 @@ def collect_python_results() -> None:
 
 def status_of(code) -> str:
     # mutmut 3's mapping of the test run's exit code (see mutmut.__main__.status_by_exit_code).
-    return {None: "not checked", 1: "killed", 3: "killed", 0: "survived", 5: "no tests", 2: "check was interrupted",
-            -24: "timeout", 24: "timeout", 152: "timeout", 255: "timeout", -11: "segfault", -9: "segfault",
-            33: "no tests", 34: "skipped", 35: "suspicious", 36: "timeout", 37: "caught by type check"}.get(code,
-                                                                                                         f"exit {code}")
+    return {
+        None: "not checked",
+        1: "killed",
+        3: "killed",
+        0: "survived",
+        5: "no tests",
+        2: "check was interrupted",
+        -24: "timeout",
+        24: "timeout",
+        152: "timeout",
+        255: "timeout",
+        -11: "segfault",
+        -9: "segfault",
+        33: "no tests",
+        34: "skipped",
+        35: "suspicious",
+        36: "timeout",
+        37: "caught by type check",
+    }.get(code, f"exit {code}")
 
 
 def python_scores(results: dict):
@@ -466,11 +662,17 @@ def print_python_report(results: dict, out=sys.stdout) -> None:
         for k in tot:
             tot[k] += r[k]
         counted = r["killed"] + r["survived"]
-        print(f"  {mod:34s} {r['total']:4d}  killed {r['killed']:4d}  survived {r['survived']:4d}  other {r['other']:3d}"
-              f"  score {pct(r['killed'], counted)}", file=out)
+        print(
+            f"  {mod:34s} {r['total']:4d}  killed {r['killed']:4d}  survived {r['survived']:4d}  other {r['other']:3d}"
+            f"  score {pct(r['killed'], counted)}",
+            file=out,
+        )
     counted = tot["killed"] + tot["survived"]
-    print(f"  {'total':34s} {tot['total']:4d}  killed {tot['killed']:4d}  survived {tot['survived']:4d}"
-          f"  other {tot['other']:3d}  score {pct(tot['killed'], counted)}", file=out)
+    print(
+        f"  {'total':34s} {tot['total']:4d}  killed {tot['killed']:4d}  survived {tot['survived']:4d}"
+        f"  other {tot['other']:3d}  score {pct(tot['killed'], counted)}",
+        file=out,
+    )
 
 
 def cmd_report(args) -> None:
@@ -488,9 +690,25 @@ def cmd_report(args) -> None:
             print("\n" + r.get("diff", n))
 
 
+def cmd_restore(args) -> None:
+    files = restore_leftovers()
+    for f in files:
+        print(f"restored {f} from build/mutation/backup/")
+    if restore_extension():
+        print("restored python/nlhinf/_core*.so from build/mutation/saved_extension/")
+    left = modified_sources()
+    if left:
+        print(
+            "still differing from HEAD (not the script's doing, or restored to an older text):\n  " + "\n  ".join(left)
+        )
+    elif not files:
+        print("nothing to restore: the sources match HEAD")
+
+
 def cmd_list(args) -> None:
     for k, m in enumerate(CPP_MUTANTS):
-        print(f"{mutant_id(k):26s} {m[3]}")
+        print(f"{mutant_id(k):26s} {'*' if mutant_id(k) in DEFAULT_SET else ' '} {m[3]}")
+    print(f"\n* = in DEFAULT_SET ({len(DEFAULT_SET)} of {len(CPP_MUTANTS)}), the mutants a plain `cpp` run measures")
 
 
 def main() -> None:
@@ -499,21 +717,47 @@ def main() -> None:
     sub = ap.add_subparsers(dest="cmd", required=True)
     c = sub.add_parser("cpp", help="the C++ mutants")
     c.add_argument("--only", nargs="*", default=[], help="mutant ids (e.g. rk4.2) or files (e.g. sim/rk4.hpp)")
+    c.add_argument("--all", action="store_true", help="every listed mutant, not only DEFAULT_SET (hours)")
     c.add_argument("--fresh", action="store_true", help="re-measure mutants already measured")
     c.add_argument("--no-python", action="store_true", help="skip the Python suite for the C++ survivors")
     c.set_defaults(func=cmd_cpp)
     p = sub.add_parser("python", help="mutmut on the Python modules")
     p.add_argument("--max-children", type=int, default=2)
     p.add_argument("--fresh", action="store_true", help="start mutmut from scratch")
+    p.add_argument(
+        "--fuzz-scale",
+        type=float,
+        default=0.3,
+        help="NLHINF_FUZZ_SCALE for the fuzz modules (fewer examples per mutant; default 0.3)",
+    )
     p.set_defaults(func=cmd_python)
     r = sub.add_parser("report", help="scores and survivors from the stored results")
     r.add_argument("--diffs", action="store_true", help="print the diffs of the Python survivors")
     r.set_defaults(func=cmd_report)
     sub.add_parser("list", help="the C++ mutants").set_defaults(func=cmd_list)
+    sub.add_parser("restore", help="put back what a killed run left (mutated source, mutant extension)").set_defaults(
+        func=cmd_restore
+    )
     args = ap.parse_args()
+    if args.func is cmd_restore:
+        return cmd_restore(args)
+    interrupted = False
     try:
         args.func(args)
     except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        if args.func is cmd_cpp:
+            # Belt and braces: mutated() restores its file itself; this catches anything left over
+            # (a run starts with no backups, so whatever is there is this run's).
+            for f in restore_leftovers():
+                print(f"restored {f}", file=sys.stderr)
+            if extension_in_use() == os.getpid():
+                restore_extension()
+            left = modified_sources()
+            if left:
+                print("WARNING: sources differ from HEAD after the run: " + ", ".join(left), file=sys.stderr)
+    if interrupted:
         sys.exit("interrupted: every mutated file was restored")
 
 
