@@ -13,7 +13,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .. import _validate as check
-from ..errors import DivergenceError, ParameterError
+from ..errors import ParameterError
 
 
 def _label(signal: str, joint: str) -> str:
@@ -73,7 +73,7 @@ class SimulationResult:
     def __len__(self) -> int:
         return self.runs
 
-    def __getitem__(self, i) -> "SimulationResult":
+    def __getitem__(self, i) -> SimulationResult:
         """Run ``i`` of a batch as a single-run result (raises its DivergenceError if it diverged)."""
         if not self.batch:
             raise TypeError("a single-run result has no runs to index; it is the run")
@@ -156,12 +156,13 @@ class SimulationResult:
         """√(∫|z|²dt / ∫|w|²dt) over the run (rectangle rule on the held samples), per run for a batch.
 
         This is the L2-gain of (3) only when the run starts at the equilibrium (x, ξ) = 0;
-        otherwise it includes the initial-condition response (formulation §9). inf when w ≡ 0.
+        otherwise it includes the initial-condition response (formulation §9). inf when w ≡ 0, and
+        when the ratio exceeds the largest double (a disturbance of 1e-156 makes ∫|w|² subnormal).
         """
         z = self.performance_output(rho)
         zz = np.sum(z[..., :-1, :] ** 2, axis=(-2, -1)) * self.dt
         ww = np.sum(self.w[..., :-1, :] ** 2, axis=(-2, -1)) * self.dt
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             ratio = np.where(ww > 0, np.sqrt(zz / np.where(ww > 0, ww, 1.0)), np.inf)
         return float(ratio) if ratio.ndim == 0 else ratio
 
