@@ -150,6 +150,7 @@ def git_state() -> str:
 #: The sources a run mutates (C++ core) or copies (Python package): they must match git's HEAD.
 SOURCES = ["cpp", "python/nlhinf"]
 HELD = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
+_STARTED = False  # set once the sources were found clean: only then may the run have mutated them
 
 
 @contextlib.contextmanager
@@ -189,6 +190,8 @@ def require_clean_sources() -> None:
     # Clean sources: any backup left by a killed run is the committed text; drop it.
     if BACKUP.exists():
         shutil.rmtree(BACKUP)
+    global _STARTED
+    _STARTED = True
 
 
 def restore_leftovers() -> list[str]:
@@ -747,7 +750,7 @@ def main() -> None:
     except KeyboardInterrupt:
         interrupted = True
     finally:
-        if args.func is cmd_cpp:
+        if args.func is cmd_cpp and _STARTED:
             # Belt and braces: mutated() restores its file itself; this catches anything left over
             # (a run starts with no backups, so whatever is there is this run's).
             for f in restore_leftovers():
