@@ -85,8 +85,23 @@ def tool(name: str) -> str:
     return str(cand) if cand.exists() else name
 
 
+def stop_group(p: subprocess.Popen) -> None:
+    """SIGTERM to the child's process group, SIGKILL after 10 s. Not SIGKILL at once: ninja puts
+    each compiler in a process group of its own and kills them only when it is itself
+    terminated; a SIGKILLed ninja leaves compilers running that would write a mutant's object
+    files after the source was restored."""
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(p.pid, signal.SIGTERM)
+    try:
+        p.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        pass
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(p.pid, signal.SIGKILL)
+
+
 def run(cmd, *, cwd=None, timeout=None, env=None, log=None) -> tuple[int, str]:
-    """Runs cmd in its own process group; on timeout kills that group. Returns (rc, output);
+    """Runs cmd in its own process group; on timeout stops that group. Returns (rc, output);
     rc = -9 on timeout."""
     with subprocess.Popen(
         cmd, cwd=cwd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True
@@ -95,14 +110,14 @@ def run(cmd, *, cwd=None, timeout=None, env=None, log=None) -> tuple[int, str]:
             out, _ = p.communicate(timeout=timeout)
             rc = p.returncode
         except subprocess.TimeoutExpired:
-            with contextlib.suppress(ProcessLookupError):
-                os.killpg(p.pid, signal.SIGKILL)
+            with signals_held():
+                stop_group(p)
             out, _ = p.communicate()
             rc = -9
         except BaseException:  # Ctrl-C / SIGTERM: stop what we started, then propagate
-            with contextlib.suppress(ProcessLookupError):
-                os.killpg(p.pid, signal.SIGKILL)
-            p.communicate()
+            with signals_held():
+                stop_group(p)
+                p.communicate()
             raise
     if log is not None:
         Path(log).write_text(out)
