@@ -587,47 +587,124 @@ def stage_tree(fresh: bool) -> None:
     shutil.copy2(ROOT / "pyproject.toml", STAGE / "pyproject.toml")
 
 
+STATS_ONLY = "__mutation_py_stats_only__"
+
+
+def mutmut(args: list[str], env: dict, *, check: bool = True, capture: bool = False) -> tuple[int, str]:
+    """mutmut in the staged tree, in its own process group (SIGINT, then SIGKILL, on our way out)."""
+    cmd = [tool("mutmut"), *args]
+    shown = " ".join(cmd if len(cmd) < 8 else [*cmd[:5], f"... ({len(cmd) - 5} names)"])
+    print("running", shown, "in", STAGE.relative_to(ROOT), flush=True)
+    out_opt = subprocess.PIPE if capture else None
+    with subprocess.Popen(
+        cmd, cwd=STAGE, env=env, start_new_session=True, stdout=out_opt, stderr=subprocess.STDOUT, text=True
+    ) as p:
+        try:
+            out, _ = p.communicate()
+        except BaseException:
+            with signals_held():
+                with contextlib.suppress(ProcessLookupError):
+                    os.killpg(p.pid, signal.SIGINT)
+                with contextlib.suppress(subprocess.TimeoutExpired):
+                    p.wait(timeout=30)
+                with contextlib.suppress(ProcessLookupError):
+                    os.killpg(p.pid, signal.SIGKILL)
+            raise
+    if check and p.returncode != 0:
+        sys.exit(f"mutmut {args[0]} failed (status {p.returncode})" + (":\n" + out[-3000:] if out else ""))
+    return p.returncode, out or ""
+
+
+def mutant_modules() -> dict[str, str]:
+    """Every generated mutant's name -> its module (from mutmut's per-file meta data)."""
+    names = {}
+    for meta in sorted((STAGE / "mutants").rglob("*.py.meta")):
+        module = str(meta.relative_to(STAGE / "mutants").with_suffix("")).removeprefix("src/")
+        for name in json.loads(meta.read_text()).get("exit_code_by_key", {}):
+            names[name] = module
+    return names
+
+
 def cmd_python(args) -> None:
+    import random
+
     WORK.mkdir(parents=True, exist_ok=True)
     require_clean_sources()
     stage_tree(args.fresh)
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     env["NLHINF_FUZZ_SCALE"] = str(args.fuzz_scale)
-    cmd = [tool("mutmut"), "run", "--max-children", str(args.max_children)]
-    print("running", " ".join(cmd), "in", STAGE, flush=True)
-    with subprocess.Popen(cmd, cwd=STAGE, env=env, start_new_session=True) as p:
-        try:
-            p.wait()
-        except BaseException:
-            os.killpg(p.pid, signal.SIGINT)
-            with contextlib.suppress(subprocess.TimeoutExpired):
-                p.wait(timeout=30)
-            with contextlib.suppress(ProcessLookupError):
-                os.killpg(p.pid, signal.SIGKILL)
-            raise
-    collect_python_results()
+    # 1. Generate the mutants and let mutmut learn which tests reach which function (its stats
+    #    run: the selected tests once, traced). A name that matches no mutant stops it there.
+    rc, out = mutmut(["run", "--max-children", str(args.max_children), STATS_ONLY], env, check=False, capture=True)
+    if "nothing matches" not in out:
+        sys.exit(f"mutmut's generation / stats run failed (status {rc}):\n{out[-4000:]}")
+    # 2. The estimated time of each mutant's tests, then the sample.
+    rc, out = mutmut(["print-time-estimates"], env, capture=True)
+    estimate = {}
+    for line in out.splitlines():
+        m = re.match(r"^(<no tests>|(\d+)ms) (\S+)$", line.strip())
+        if m:
+            estimate[m.group(3)] = 0.0 if m.group(2) is None else int(m.group(2)) / 1000
+    modules = mutant_modules()
+    by_module: dict[str, list[str]] = {}
+    for name, module in sorted(modules.items()):
+        by_module.setdefault(module, []).append(name)
+    rng = random.Random(args.seed)
+    sample = []
+    for module, names in sorted(by_module.items()):
+        chosen = names if not args.sample or args.sample >= len(names) else sorted(rng.sample(names, args.sample))
+        sample += chosen
+        est = sum(estimate.get(n, 0.0) for n in chosen)
+        print(
+            f"  {module:34s} {len(chosen):4d} of {len(names):4d} mutants, tests ≈ {est / 60:5.1f} min (if all survive)"
+        )
+    total = sum(estimate.get(n, 0.0) for n in sample)
+    print(
+        f"  sample: {len(sample)} mutants, ≤ {total / 60 / args.max_children:.0f} min with {args.max_children} children"
+    )
+    save(
+        WORK / "python_sample.json",
+        dict(
+            seed=args.seed, per_module=args.sample, names=sample, population={m: len(n) for m, n in by_module.items()}
+        ),
+    )
+    if args.dry_run:
+        return
+    # 3. The sampled mutants (those already measured are kept unless --fresh: mutmut re-tests
+    #    every name it is given).
+    done = {}
+    for meta in (STAGE / "mutants").rglob("*.py.meta"):
+        done.update(json.loads(meta.read_text()).get("exit_code_by_key", {}))
+    todo = [n for n in sample if args.fresh or done.get(n) is None]
+    if todo:
+        mutmut(["run", "--max-children", str(args.max_children), *todo], env, check=False)
+    collect_python_results(sample)
     print_python_report(load(PY_RESULTS))
 
 
-def collect_python_results() -> None:
-    """Reads mutmut's per-file meta data (exit code per mutant) into python_results.json."""
+def collect_python_results(sample: list[str] | None = None) -> None:
+    """Reads mutmut's per-file meta data (exit code per mutant) into python_results.json: the
+    sampled mutants only (the others are not checked), with the diffs of the survivors."""
     results = {}
-    meta_files = sorted((STAGE / "mutants").rglob("*.py.meta"))
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
-    for meta in meta_files:
+    keep = None if sample is None else set(sample)
+    for meta in sorted((STAGE / "mutants").rglob("*.py.meta")):
         data = json.loads(meta.read_text())
-        rel = meta.relative_to(STAGE / "mutants").with_suffix("")  # src/nlhinf/....py
-        module = str(rel).removeprefix("src/")
+        module = str(meta.relative_to(STAGE / "mutants").with_suffix("")).removeprefix("src/")
         codes = data.get("exit_code_by_key", {})
         durations = data.get("durations_by_key", {})
         for name, code in codes.items():
+            if keep is not None and name not in keep:
+                continue
             results[name] = dict(module=module, status=status_of(code), exit_code=code, seconds=durations.get(name))
-    # Diffs of the survivors, for the report.
     for name, r in results.items():
         if r["status"] in ("survived", "no tests", "timeout", "suspicious"):
             rc, out = run([tool("mutmut"), "show", name], cwd=STAGE, env=env, timeout=120)
             r["diff"] = out.strip()
+    sample_info = load(WORK / "python_sample.json")
     results["_measured"] = git_state()
+    results["_population"] = sample_info.get("population", {})
+    results["_seed"] = sample_info.get("seed")
     save(PY_RESULTS, results)
 
 
@@ -660,6 +737,8 @@ def python_scores(results: dict):
         if name.startswith("_"):
             continue
         row = rows.setdefault(r["module"], dict(total=0, killed=0, survived=0, other=0))
+        if r["status"] == "not checked":
+            continue
         row["total"] += 1
         if r["status"] in ("killed", "timeout", "segfault", "caught by type check"):
             row["killed"] += 1
@@ -674,20 +753,23 @@ def print_python_report(results: dict, out=sys.stdout) -> None:
     rows = python_scores(results)
     if not rows:
         return
-    print("\nPython (mutmut): mutants, killed (incl. timeouts), survived / no tests, other", file=out)
+    pop = results.get("_population", {})
+    print("\nPython (mutmut): sampled of generated, killed (incl. timeouts), survived / no tests, other", file=out)
     tot = dict(total=0, killed=0, survived=0, other=0)
     for mod, r in sorted(rows.items()):
         for k in tot:
             tot[k] += r[k]
         counted = r["killed"] + r["survived"]
         print(
-            f"  {mod:34s} {r['total']:4d}  killed {r['killed']:4d}  survived {r['survived']:4d}  other {r['other']:3d}"
+            f"  {mod:34s} {r['total']:4d} of {pop.get(mod, 0):4d}  killed {r['killed']:4d}  survived {r['survived']:4d}"
+            f"  other {r['other']:3d}"
             f"  score {pct(r['killed'], counted)}",
             file=out,
         )
     counted = tot["killed"] + tot["survived"]
     print(
-        f"  {'total':34s} {tot['total']:4d}  killed {tot['killed']:4d}  survived {tot['survived']:4d}"
+        f"  {'total':34s} {tot['total']:4d} of {sum(pop.values()):4d}  killed {tot['killed']:4d}"
+        f"  survived {tot['survived']:4d}"
         f"  other {tot['other']:3d}  score {pct(tot['killed'], counted)}",
         file=out,
     )
@@ -742,6 +824,9 @@ def main() -> None:
     p = sub.add_parser("python", help="mutmut on the Python modules")
     p.add_argument("--max-children", type=int, default=2)
     p.add_argument("--fresh", action="store_true", help="start mutmut from scratch")
+    p.add_argument("--sample", type=int, default=30, help="mutants drawn per module (0: all; default 30)")
+    p.add_argument("--seed", type=int, default=14, help="seed of the draw (default 14)")
+    p.add_argument("--dry-run", action="store_true", help="generate, learn the tests, draw and estimate; run nothing")
     p.add_argument(
         "--fuzz-scale",
         type=float,
