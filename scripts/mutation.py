@@ -85,19 +85,50 @@ def tool(name: str) -> str:
     return str(cand) if cand.exists() else name
 
 
+def descendants(pid: int) -> list[tuple[int, int]]:
+    """(pid, process group) of every live descendant of pid, from /proc."""
+    children: dict[int, list[tuple[int, int]]] = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        children.setdefault(int(fields[1]), []).append((int(stat.parent.name), int(fields[2])))
+    out, todo = [], [pid]
+    while todo:
+        for child in children.get(todo.pop(), []):
+            out.append(child)
+            todo.append(child[0])
+    return out
+
+
 def stop_group(p: subprocess.Popen) -> None:
-    """SIGTERM to the child's process group, SIGKILL after 10 s. Not SIGKILL at once: ninja puts
-    each compiler in a process group of its own and kills them only when it is itself
-    terminated; a SIGKILLed ninja leaves compilers running that would write a mutant's object
-    files after the source was restored."""
-    with contextlib.suppress(ProcessLookupError):
-        os.killpg(p.pid, signal.SIGTERM)
+    """Stops the child and everything under it: SIGTERM to its process group and to the group of
+    every descendant, SIGKILL to what is left after 10 s. Ninja puts each compiler in a process
+    group of its own, and a compiler that outlived its ninja would write a mutant's object file
+    after the source was restored."""
+    groups = {p.pid} | {g for _, g in descendants(p.pid)}
+    pids = [d for d, _ in descendants(p.pid)]
+    for sig in (signal.SIGTERM, signal.SIGKILL):
+        now = descendants(p.pid)
+        groups |= {g for _, g in now}
+        pids += [d for d, _ in now if d not in pids]
+        for g in groups:
+            with contextlib.suppress(ProcessLookupError, PermissionError):
+                os.killpg(g, sig)
+        deadline = time.time() + 10
+        while time.time() < deadline and (p.poll() is None or any(_alive(d) for d in pids)):
+            time.sleep(0.1)
+        if p.poll() is not None and not any(_alive(d) for d in pids):
+            return
+
+
+def _alive(pid: int) -> bool:
+    """Running (a zombie waiting for its parent does not write files any more)."""
     try:
-        p.wait(timeout=10)
-    except subprocess.TimeoutExpired:
-        pass
-    with contextlib.suppress(ProcessLookupError):
-        os.killpg(p.pid, signal.SIGKILL)
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
 
 
 def run(cmd, *, cwd=None, timeout=None, env=None, log=None) -> tuple[int, str]:

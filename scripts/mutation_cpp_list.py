@@ -727,7 +727,7 @@ CPP_MUTANTS: list[tuple[str, str, str, str]] = [
     ),
 ]
 
-#: The mutants a plain `mutation.py cpp` runs (about a minute each on 2 cores: the whole test
+#: The mutants a plain `mutation.py cpp` runs (1–2 minutes each on 2 cores: the whole test
 #: build depends on every header): the plant rhs and Coriolis, Dahl and LuGre friction, the H∞
 #: regulator (33)-(34) with its γ⁻² worst-case terms and Z vs P in the innovation, PD, PID, the
 #: friction observer and the simulator's sampling. `--all` runs the whole list above.
@@ -735,14 +735,11 @@ DEFAULT_SET = [
     "two_link.1",
     "two_link.3",
     "two_link.5",
-    "two_link.8",
     "dahl.1",
-    "dahl.2",
     "dahl.3",
     "dahl.5",
     "lugre.2",
     "lugre.4",
-    "plant.2",
     "plant.4",
     "plant.5",
     "rk4.1",
@@ -755,7 +752,6 @@ DEFAULT_SET = [
     "hinf_regulator.5",
     "hinf_regulator.8",
     "pd_gravity.1",
-    "pd_gravity.3",
     "pid.2",
     "pid.4",
     "friction_observer.4",
