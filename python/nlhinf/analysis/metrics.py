@@ -6,16 +6,20 @@ import numpy as np
 
 from ..sim.result import SimulationResult
 
+#: Steps below this [rad] are no step: the settling band's floor, and overshoot is 0 (a step of
+#: 1e-313 rad would make the percentage overflow).
+MIN_STEP = 1e-12
+
 
 def settling_time(t, q, q_d, q0, band: float = 0.02):
-    """Per joint: the first time after which |q − q_d| stays within band·|q_d − q0|.
+    """Per joint: the first time after which |q − q_d| stays within band·max(|q_d − q0|, MIN_STEP).
 
     Returns a list with a float [s] per joint, or None where the joint is outside the band at
     the end of the run ("not settled within T").
     """
     out = []
     for i in range(q.shape[1]):
-        tol = band * max(abs(q_d[i] - q0[i]), 1e-12)
+        tol = band * max(abs(q_d[i] - q0[i]), MIN_STEP)
         outside = np.abs(q[:, i] - q_d[i]) > tol
         if outside[-1]:
             out.append(None)
@@ -27,11 +31,12 @@ def settling_time(t, q, q_d, q0, band: float = 0.02):
 
 
 def overshoot(q, q_d, q0):
-    """Per joint: the largest excursion past q_d in the direction of the step, in % of the step."""
+    """Per joint: the largest excursion past q_d in the direction of the step, in % of the step
+    (0 for a step smaller than MIN_STEP)."""
     out = []
     for i in range(q.shape[1]):
         step = q_d[i] - q0[i]
-        if step == 0:
+        if abs(step) < MIN_STEP:
             out.append(0.0)
             continue
         past = (q[:, i] - q_d[i]) * np.sign(step)
