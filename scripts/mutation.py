@@ -330,13 +330,40 @@ def configure_py() -> None:
         sys.exit("configuring the Python extension build failed:\n" + out)
 
 
-def build(dir_: Path, log: Path) -> int:
+#: The test executable of each header's own tests, tried first: most mutants die there, and one
+#: test file builds in a fifth of the time of all five (each includes the whole core).
+FIRST_TARGET = {
+    "arm": "test_models",
+    "friction": "test_models",
+    "plant.hpp": "test_models",
+    "sim": "test_simulation",
+    "control/hinf_regulator.hpp": "test_controllers",
+    "control/pd_gravity.hpp": "test_controllers",
+    "control": "test_baselines",
+}
+
+
+def first_target(file: str) -> str:
+    for prefix in sorted(FIRST_TARGET, key=len, reverse=True):
+        if file == prefix or file.startswith(prefix + "/"):
+            return FIRST_TARGET[prefix]
+    return "test_models"
+
+
+def build(dir_: Path, log: Path, target: str | None = None) -> int:
     rc, _ = run(
-        [tool("cmake"), "--build", str(dir_), "-j", os.environ.get("NLHINF_MUTATION_JOBS", "2")],
+        [tool("cmake"), "--build", str(dir_), "-j", os.environ.get("NLHINF_MUTATION_JOBS", "2")]
+        + (["--target", target] if target else []),
         timeout=BUILD_TIMEOUT,
         log=log,
     )
     return rc
+
+
+def gtest(target: str, log: Path) -> tuple[int, list[str]]:
+    """One test executable of the C++ build; (status, failed tests)."""
+    rc, out = run([str(CPP_BUILD / "tests" / "cpp" / target)], cwd=CPP_BUILD, timeout=300, log=log)
+    return rc, sorted(set(re.findall(r"^\[  FAILED  \] (\S+?)(?:,| \(|$)", out, flags=re.M)))
 
 
 def ctest(log: Path) -> tuple[int, list[str]]:
@@ -462,12 +489,21 @@ def cmd_cpp(args) -> None:
         print(f"[{mid}] {description} ...", end=" ", flush=True)
         try:
             with mutated(CORE / file, original, replacement):
-                if build(CPP_BUILD, WORK / "logs" / f"{mid}.build.log") != 0:
+                # First the header's own test executable; only if all its tests pass, every test.
+                target = first_target(file)
+                if build(CPP_BUILD, WORK / "logs" / f"{mid}.build.log", target) != 0:
                     entry["cpp"] = "build-failure"
                 else:
-                    rc, failed = ctest(WORK / "logs" / f"{mid}.ctest.log")
-                    entry["cpp"] = "killed" if rc != 0 else "survived"
-                    entry["cpp_killed_by"] = failed[:5] if rc != -9 else ["(timeout)"]
+                    rc, failed = gtest(target, WORK / "logs" / f"{mid}.{target}.log")
+                    if rc == 0:
+                        if build(CPP_BUILD, WORK / "logs" / f"{mid}.build.log") != 0:
+                            entry["cpp"] = "build-failure"
+                            rc = None
+                        else:
+                            rc, failed = ctest(WORK / "logs" / f"{mid}.ctest.log")
+                    if rc is not None:
+                        entry["cpp"] = "killed" if rc != 0 else "survived"
+                        entry["cpp_killed_by"] = failed[:5] if rc != -9 else ["(timeout)"]
         except LookupError as exc:
             entry["cpp"] = "stale"
             entry["error"] = str(exc)
