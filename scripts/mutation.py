@@ -703,15 +703,19 @@ def cmd_python(args) -> None:
     # 1. Generate the mutants and let mutmut learn which tests reach which function (its stats
     #    run: the selected tests once, traced). A name that matches no mutant stops it there.
     rc, out = mutmut(["run", "--max-children", str(args.max_children), STATS_ONLY], env, check=False, capture=True)
+    (WORK / "logs").mkdir(exist_ok=True)
+    (WORK / "logs" / "mutmut_stats.log").write_text(out)
     if "nothing matches" not in out:
         sys.exit(f"mutmut's generation / stats run failed (status {rc}):\n{out[-4000:]}")
-    # 2. The estimated time of each mutant's tests, then the sample.
-    rc, out = mutmut(["print-time-estimates"], env, capture=True)
+    # 2. The estimated time of each mutant's tests (from mutmut's stats file: `mutmut
+    #    print-time-estimates` outside `mutmut run` drops every association as stale), the draw.
+    stats = json.loads((STAGE / "mutants" / "mutmut-stats.json").read_text())
+    tests_of = stats.get("tests_by_mangled_function_name", {})
+    duration = stats.get("duration_by_test", {})
     estimate = {}
-    for line in out.splitlines():
-        m = re.match(r"^(<no tests>|(\d+)ms) (\S+)$", line.strip())
-        if m:
-            estimate[m.group(3)] = 0.0 if m.group(2) is None else int(m.group(2)) / 1000
+    for name in mutant_modules():
+        tests = tests_of.get(name.partition("__mutmut_")[0], [])
+        estimate[name] = sum(duration.get(t, 0.0) for t in tests)
     modules = mutant_modules()
     by_module: dict[str, list[str]] = {}
     for name, module in sorted(modules.items()):
