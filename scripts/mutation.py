@@ -209,19 +209,49 @@ def signals_held():
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
-def modified_sources() -> list[str]:
-    """Files under cpp/ and python/nlhinf/ that differ from HEAD (staged or not)."""
-    rc, _ = run(["git", "diff", "--quiet", "HEAD", "--", *SOURCES], cwd=ROOT)
+def modified_sources(paths: list[str] | None = None) -> list[str]:
+    """Files under cpp/ and python/nlhinf/ (or paths) that differ from HEAD (staged or not)."""
+    paths = paths or SOURCES
+    rc, _ = run(["git", "diff", "--quiet", "HEAD", "--", *paths], cwd=ROOT)
     if rc == 0:
         return []
-    rc, out = run(["git", "diff", "--name-only", "HEAD", "--", *SOURCES], cwd=ROOT)
+    rc, out = run(["git", "diff", "--name-only", "HEAD", "--", *paths], cwd=ROOT)
     return out.split() or [f"(git diff failed with status {rc})"]
 
 
-def require_clean_sources() -> None:
+CPP_LOCK = WORK / "cpp.lock"
+
+
+def live_pid(path: Path) -> int | None:
+    """The pid written in path, if that process is alive."""
+    try:
+        pid = int(path.read_text().strip() or "0")
+    except (OSError, ValueError):
+        return None
+    if pid <= 0:
+        return None
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return None
+    except PermissionError:
+        pass
+    return pid
+
+
+def require_clean_sources(paths: list[str] | None = None) -> None:
     """Refuses to start on modified sources: a mutant left applied by a run that was killed
-    outright (SIGKILL, a machine restart) would otherwise be measured as the original."""
-    files = modified_sources()
+    outright (SIGKILL, a machine restart) would otherwise be measured as the original.
+
+    The `cpp` command checks cpp/ and python/nlhinf/, holds build/mutation/cpp.lock (one C++
+    run at a time) and clears the backups of a killed run; the `python` command copies
+    python/nlhinf/ only, so it checks that alone and leaves the C++ run's backups alone."""
+    cpp = paths is None
+    if cpp:
+        other = live_pid(CPP_LOCK)
+        if other is not None and other != os.getpid():
+            sys.exit(f"another C++ mutation run (pid {other}) is going on: wait for it to finish")
+    files = modified_sources(paths)
     if files:
         left = [f for f in files if (BACKUP / f).exists()]
         msg = "refusing to run: these sources differ from git's HEAD:\n  " + "\n  ".join(files)
@@ -233,6 +263,10 @@ def require_clean_sources() -> None:
         msg += "\ncommit or stash your changes (mutants are measured against committed sources)"
         sys.exit(msg)
     extension_in_use(refuse=True)
+    if not cpp:
+        return
+    WORK.mkdir(parents=True, exist_ok=True)
+    CPP_LOCK.write_text(str(os.getpid()))
     # Clean sources: any backup left by a killed run is the committed text; drop it.
     if BACKUP.exists():
         shutil.rmtree(BACKUP)
@@ -273,7 +307,7 @@ def mutated(file: Path, original: str, replacement: str):
     finally:
         with signals_held():
             file.write_text(text)
-            backup.unlink()
+            backup.unlink(missing_ok=True)
 
 
 # ----------------------------------------------------------------------------- C++ mutants
@@ -696,7 +730,7 @@ def cmd_python(args) -> None:
     import random
 
     WORK.mkdir(parents=True, exist_ok=True)
-    require_clean_sources()
+    require_clean_sources(["python/nlhinf"])
     stage_tree(args.fresh)
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     env["NLHINF_FUZZ_SCALE"] = str(args.fuzz_scale)
@@ -931,6 +965,8 @@ def main() -> None:
             left = modified_sources()
             if left:
                 print("WARNING: sources differ from HEAD after the run: " + ", ".join(left), file=sys.stderr)
+            with contextlib.suppress(OSError):
+                CPP_LOCK.unlink()
     if interrupted:
         sys.exit("interrupted: every mutated file was restored")
 
