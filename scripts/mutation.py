@@ -784,7 +784,50 @@ def cmd_python(args) -> None:
     if todo:
         mutmut(["run", "--max-children", str(args.max_children), *todo], env, check=False)
     collect_python_results(sample)
+    if not args.no_recheck:
+        recheck_survivors(env)
     print_python_report(load(PY_RESULTS))
+
+
+def recheck_survivors(env: dict, names: list[str] | None = None) -> None:
+    """mutmut runs, per mutant, the tests it saw reach the mutated function in its stats run. A
+    test that reads a module- or session-scoped fixture built by an earlier test is not among
+    them (the call happened during that earlier test), so mutmut misses kills. This re-runs each
+    survivor against every test file that reaches any function of its module (pytest -x, the
+    mutant selected with MUTANT_UNDER_TEST in mutmut's mutants/ tree) and records the verdict
+    as `recheck`; the score counts a mutant killed if either run kills it."""
+    results = load(PY_RESULTS)
+    stats = json.loads((STAGE / "mutants" / "mutmut-stats.json").read_text())
+    tests_of = stats.get("tests_by_mangled_function_name", {})
+    files_of: dict[str, set[str]] = {}
+    for fn, tests in tests_of.items():
+        module = fn.rsplit(".", 1)[0]
+        files_of.setdefault(module, set()).update(t.split("::")[0] for t in tests)
+    todo = [n for n, r in results.items() if not n.startswith("_") and r["status"] in ("survived", "no tests")]
+    if names is not None:
+        todo = [n for n in todo if n in names]
+    py = venv_python()
+    for k, name in enumerate(sorted(todo)):
+        module = name.partition("__mutmut_")[0].rsplit(".", 1)[0]
+        files = sorted(files_of.get(module, set()))
+        if not files:
+            results[name]["recheck"] = "no tests"
+            continue
+        e = dict(env, MUTANT_UNDER_TEST=name, PYTHONPATH=str(STAGE / "mutants" / "src"))
+        t0 = time.time()
+        rc, out = run(
+            [py, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "--hypothesis-seed=0", *files],
+            cwd=STAGE / "mutants",
+            env=e,
+            timeout=900,
+        )
+        verdict = {0: "survived", 1: "killed", -9: "timeout"}.get(rc, f"exit {rc}")
+        failed = re.findall(r"^(?:FAILED|ERROR) (\S+)", out, flags=re.M)
+        results[name]["recheck"] = verdict
+        results[name]["recheck_killed_by"] = failed[:3]
+        results[name]["recheck_files"] = files
+        save(PY_RESULTS, results)
+        print(f"  recheck {k + 1}/{len(todo)} {name}: {verdict} ({time.time() - t0:.0f} s)", flush=True)
 
 
 def collect_python_results(sample: list[str] | None = None) -> None:
@@ -845,7 +888,10 @@ def python_scores(results: dict):
         if r["status"] == "not checked":
             continue
         row["total"] += 1
-        if r["status"] in ("killed", "timeout", "segfault", "caught by type check"):
+        if r["status"] in ("killed", "timeout", "segfault", "caught by type check") or r.get("recheck") in (
+            "killed",
+            "timeout",
+        ):
             row["killed"] += 1
         elif r["status"] in ("survived", "no tests"):
             row["survived"] += 1
@@ -880,6 +926,13 @@ def print_python_report(results: dict, out=sys.stdout) -> None:
     )
 
 
+def cmd_recheck(args) -> None:
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    env["NLHINF_FUZZ_SCALE"] = str(args.fuzz_scale)
+    recheck_survivors(env, args.names or None)
+    print_python_report(load(PY_RESULTS))
+
+
 def cmd_report(args) -> None:
     cpp = load(CPP_RESULTS)
     py = load(PY_RESULTS)
@@ -887,9 +940,9 @@ def cmd_report(args) -> None:
     print_python_report(py)
     surv = [(n, r) for n, r in py.items() if not n.startswith("_") and r["status"] in ("survived", "no tests")]
     if surv:
-        print("\nPython survivors:")
-        for n, r in surv:
-            print(f"  {n}  ({r['status']})")
+        print("\nPython survivors of mutmut (recheck: the verdict of their module's test files):")
+        for n, r in sorted(surv):
+            print(f"  {n}  ({r['status']}; recheck {r.get('recheck', 'not run')})")
     if args.diffs:
         for n, r in surv:
             print("\n" + r.get("diff", n))
@@ -932,6 +985,7 @@ def main() -> None:
     p.add_argument("--sample", type=int, default=30, help="mutants drawn per module (0: all; default 30)")
     p.add_argument("--seed", type=int, default=14, help="seed of the draw (default 14)")
     p.add_argument("--dry-run", action="store_true", help="generate, learn the tests, draw and estimate; run nothing")
+    p.add_argument("--no-recheck", action="store_true", help="skip the file-level recheck of mutmut's survivors")
     p.add_argument(
         "--fuzz-scale",
         type=float,
@@ -939,6 +993,10 @@ def main() -> None:
         help="NLHINF_FUZZ_SCALE for the fuzz modules (fewer examples per mutant; default 0.3)",
     )
     p.set_defaults(func=cmd_python)
+    rc = sub.add_parser("recheck", help="re-run mutmut's survivors against their module's test files")
+    rc.add_argument("names", nargs="*", help="mutant names (default: every survivor)")
+    rc.add_argument("--fuzz-scale", type=float, default=0.3)
+    rc.set_defaults(func=cmd_recheck)
     r = sub.add_parser("report", help="scores and survivors from the stored results")
     r.add_argument("--diffs", action="store_true", help="print the diffs of the Python survivors")
     r.set_defaults(func=cmd_report)
