@@ -127,6 +127,19 @@ TEST(DahlFriction, RateAndTorqueAtAWorkedState) {
   EXPECT_EQ(b.torque_w2, Vec2::Zero());
 }
 
+TEST(DahlFriction, LinearBlocksScaleWithSigma1) {
+  // σ1 ≠ 1, so that Λ = σ1 v̄ / FC and the rate's v-block σ1 are not confused with v̄ / FC and 1
+  // (the paper's σ1 = (1, 1) cannot tell them apart).
+  const DahlFriction<2> f(Vec2(1.0, 1.2), Vec2(3.0, 0.5), Vec2(5.0, 2.0));  // fv, σ1, FC
+  const auto b = f.linear_blocks(Vec2(0.05, 0.2));
+  EXPECT_NEAR(b.rate_s[0], -3.0 * 0.05 / 5.0, 1e-17);
+  EXPECT_NEAR(b.rate_s[1], -0.5 * 0.2 / 2.0, 1e-17);
+  EXPECT_EQ(b.rate_v, Vec2(3.0, 0.5));
+  EXPECT_EQ(b.torque_v, Vec2(1.0, 1.2));
+  EXPECT_EQ(b.torque_s, Vec2(1.0, 1.0));
+  EXPECT_EQ(b.torque_w2, Vec2::Zero());
+}
+
 TEST(DahlFriction, RefusesBadCoefficientsNamingThem) {
   try {
     DahlFriction<2>(Vec2(1.0, 1.0), Vec2(1.0, 0.0), Vec2(5.0, 1.0));

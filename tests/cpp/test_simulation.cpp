@@ -179,6 +179,30 @@ TEST(Simulation, RecordsTheStateBeforeTheStepUAndTheClippedTorque) {
   (void)tau_eq;
 }
 
+TEST(Simulation, APerStepDisturbanceRowIsHeldOnItsOwnStep) {
+  // Row k of a per-step disturbance acts on [t_k, t_{k+1}): the loop's states equal plant steps
+  // taken here by hand with row k (the batch tests compare the loop only with itself).
+  const DahlPlant plant = dahl_plant();
+  const Vec2 command(5.0, -3.0);
+  const ConstantTorque hold(kTarget, command);
+  SimulationOptions opt;
+  opt.steps = 40;
+  std::vector<double> w(static_cast<std::size_t>(opt.steps) * 6, 0.0);
+  for (std::int64_t k = 0; k < opt.steps; ++k)
+    for (int j = 2; j < 6; ++j) w[static_cast<std::size_t>(6 * k + j)] = 0.5 * std::sin(0.9 * static_cast<double>(k) + j);
+  const auto tr = run(plant, hold, opt, DisturbanceSignal{w.data(), opt.steps});
+  auto pd = plant.createData();
+  DahlPlant::State x = DahlPlant::State::Zero();
+  x.head<2>() = -kTarget;
+  Vec2 tau = command;
+  plant.saturate(tau);
+  for (std::int64_t k = 0; k < opt.steps; ++k) {
+    ASSERT_EQ(tr.x.row(k), x.transpose()) << "row " << k;
+    plant.step(pd, kTarget, x, tau, Eigen::Map<const DahlPlant::Disturbance>(w.data() + 6 * k), opt.dt);
+  }
+  EXPECT_EQ(tr.x.row(opt.steps), x.transpose());
+}
+
 TEST(Simulation, ALoopAgreesWithTheOracle) {
   ASSERT_FALSE(reference::loop_cases.empty());
   for (const auto& c : reference::loop_cases) {
