@@ -3,7 +3,10 @@
 import numpy as np
 import pytest
 
-from nlhinf.analysis.metrics import MIN_STEP, overshoot, settling_time
+import nlhinf
+from conftest import Q_D
+from nlhinf.analysis.metrics import MIN_STEP, overshoot, response_metrics, settling_time, summarize
+from nlhinf.errors import ParameterError
 
 
 def test_overshoot_is_the_excursion_past_the_target_in_percent_of_the_step():
@@ -32,3 +35,79 @@ def test_settling_time_is_the_first_time_after_which_the_error_stays_in_the_band
     q = np.array([[0.0, 0.0], [0.5, 0.5], [0.99, 0.99], [1.05, 0.99], [1.01, 0.9]])
     assert settling_time(t, q, q_d, q0) == [0.4, None]
     assert settling_time(t, np.ones((5, 2)), q_d, q0) == [0.0, 0.0]
+
+
+# ----------------------------------------------------------------- on real runs (PD + gravity, fast)
+
+
+def pd_run(q0, v0=(0.0, 0.0), horizon=0.05, disturbance=None):
+    plant = nlhinf.Plant()
+    pd = nlhinf.PDGravity(plant, Q_D, kp=50.0, kd=5.0)
+    return nlhinf.simulate(plant, pd, horizon=horizon, dt=1e-3, q0=q0, v0=v0, disturbance=disturbance)
+
+
+def test_summarize_without_any_rho_has_no_energy_ratio_and_reports_the_final_error():
+    q0 = np.array([0.0, 0.0])
+    r = pd_run(q0)
+    s = summarize(r, q0)  # PD has no design ρ and none is given
+    assert s["energy_ratio"] is None
+    assert s["max_abs_final_error"] == float(np.max(np.abs(r.q[-1] - r.q_d)))
+    assert s["final_error"] == (r.q[-1] - r.q_d).tolist()
+    assert s["energy_ratio_initial_condition"].endswith("not the L2 gain of (3))")
+    at_rest = summarize(pd_run(Q_D), Q_D, rho=1.0)
+    assert at_rest["energy_ratio_initial_condition"] == f"from q(0) = {Q_D.tolist()}, q_d = {Q_D.tolist()}"
+
+
+def test_response_metrics_of_a_single_run_follow_their_definitions():
+    q0 = np.array([0.0, 0.0])
+    r = pd_run(q0, v0=(2.0, -2.0))
+    m = response_metrics(r, q0, rest_fraction=1.0)
+    assert m["diverged"].tolist() == [False]
+    e = r.e  # q − q_d, and w0 = 0: the target is q_d
+    step = np.abs(Q_D - q0)
+    np.testing.assert_array_equal(m["final_error"][0], np.abs(e[-1]))
+    np.testing.assert_allclose(
+        m["overshoot_pct"][0], np.maximum((e * np.sign(Q_D - q0)).max(axis=0), 0) / step * 100, rtol=1e-14
+    )
+    # rest_fraction = 1: every sample after the first (the speed is largest right after the start)
+    np.testing.assert_array_equal(m["tail_speed"][0], np.abs(r.v[1:]).max(axis=0))
+    assert np.abs(r.v[1]).max() > np.abs(r.v[2:]).max()
+
+
+def test_response_metrics_of_a_diverged_run_are_inf():
+    plant = nlhinf.Plant()
+    pd = nlhinf.PDGravity(plant, Q_D, kp=50.0, kd=5.0)
+    kick = np.zeros(6)
+    kick[2:4] = 400.0
+    batch = nlhinf.simulate_batch([plant, plant], pd, horizon=0.2, disturbances=[None, kick], state_bound=5.0)
+    assert batch.diverged.tolist() == [False, True]
+    m = response_metrics(batch, Q_D)
+    for key in ("final_error", "iae", "peak_tau", "tail_speed", "settling_time", "overshoot_pct"):
+        assert np.all(m[key][1] == np.inf), key
+    for key in ("final_error", "iae", "peak_tau", "tail_speed"):  # run 0 only has not settled yet
+        assert np.all(np.isfinite(m[key][0])), key
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        (dict(band=0.0), "band"),
+        (dict(band=1.0), "band"),
+        (dict(rest_fraction=0.0), "rest_fraction"),
+        (dict(min_step=-1.0), "min_step"),
+    ],
+)
+def test_response_metrics_name_a_bad_argument(kwargs, name):
+    r = pd_run(Q_D)
+    with pytest.raises(ParameterError) as info:
+        response_metrics(r, Q_D, **kwargs)
+    assert info.value.name == name
+
+
+def test_response_metrics_name_a_bad_q0():
+    r = pd_run(Q_D)
+    with pytest.raises(TypeError, match="^q0='q0\\?': must be a real numeric array"):
+        response_metrics(r, "q0?")
+    with pytest.raises(ParameterError) as info:
+        response_metrics(r, [0.0, 0.0, 0.0])
+    assert info.value.name == "q0"
