@@ -781,6 +781,8 @@ def cmd_python(args) -> None:
     for meta in (STAGE / "mutants").rglob("*.py.meta"):
         done.update(json.loads(meta.read_text()).get("exit_code_by_key", {}))
     todo = [n for n in sample if args.fresh or done.get(n) is None]
+    if args.retest_survivors:  # e.g. after adding tests: mutmut re-tests every name it is given
+        todo += [n for n in sample if n not in todo and done.get(n) in (0, 5, 33)]
     if todo:
         mutmut(["run", "--max-children", str(args.max_children), *todo], env, check=False)
     collect_python_results(sample)
@@ -793,23 +795,19 @@ def recheck_survivors(env: dict, names: list[str] | None = None) -> None:
     """mutmut runs, per mutant, the tests it saw reach the mutated function in its stats run. A
     test that reads a module- or session-scoped fixture built by an earlier test is not among
     them (the call happened during that earlier test), so mutmut misses kills. This re-runs each
-    survivor against every test file that reaches any function of its module (pytest -x, the
-    mutant selected with MUTANT_UNDER_TEST in mutmut's mutants/ tree) and records the verdict
-    as `recheck`; the score counts a mutant killed if either run kills it."""
+    survivor against the whole test files of the tests that reach the mutated function (pytest
+    -x, the mutant selected with MUTANT_UNDER_TEST in mutmut's mutants/ tree) and records the
+    verdict as `recheck`; the score counts a mutant killed if either run kills it."""
     results = load(PY_RESULTS)
     stats = json.loads((STAGE / "mutants" / "mutmut-stats.json").read_text())
     tests_of = stats.get("tests_by_mangled_function_name", {})
-    files_of: dict[str, set[str]] = {}
-    for fn, tests in tests_of.items():
-        module = fn.rsplit(".", 1)[0]
-        files_of.setdefault(module, set()).update(t.split("::")[0] for t in tests)
+    files_of = {fn: {t.split("::")[0] for t in tests} for fn, tests in tests_of.items()}
     todo = [n for n, r in results.items() if not n.startswith("_") and r["status"] in ("survived", "no tests")]
     if names is not None:
         todo = [n for n in todo if n in names]
     py = venv_python()
     for k, name in enumerate(sorted(todo)):
-        module = name.partition("__mutmut_")[0].rsplit(".", 1)[0]
-        files = sorted(files_of.get(module, set()))
+        files = sorted(files_of.get(name.partition("__mutmut_")[0], set()))
         if not files:
             results[name]["recheck"] = "no tests"
             continue
@@ -986,6 +984,7 @@ def main() -> None:
     p.add_argument("--seed", type=int, default=14, help="seed of the draw (default 14)")
     p.add_argument("--dry-run", action="store_true", help="generate, learn the tests, draw and estimate; run nothing")
     p.add_argument("--no-recheck", action="store_true", help="skip the file-level recheck of mutmut's survivors")
+    p.add_argument("--retest-survivors", action="store_true", help="test the sample's survivors again (new tests)")
     p.add_argument(
         "--fuzz-scale",
         type=float,
