@@ -30,3 +30,21 @@ def test_energy_ratio_is_inf_without_a_warning_when_it_overflows():
     tiny[1] = 6.908158119975116e-156
     assert pd_run(tiny).energy_ratio(1.0) == math.inf  # filterwarnings = error: no RuntimeWarning
     assert pd_run(np.zeros(6)).energy_ratio(1.0) == math.inf
+
+
+@pytest.mark.parametrize("disturbance", [np.ones(5), np.ones((3, 6))], ids=["constant", "per-step"])
+def test_a_disturbance_of_the_wrong_shape_is_named(disturbance):
+    with pytest.raises(nlhinf.ParameterError) as info:
+        pd_run(disturbance)
+    assert info.value.name == "disturbance"
+
+
+def test_a_per_step_disturbance_row_k_is_held_on_step_k():
+    # Against the same disturbance given as a function of t_k = k·dt: the rows are the samples.
+    steps = 20
+    w = np.outer(np.arange(steps) * 1e-3, np.linspace(1.0, 6.0, 6))
+    r = pd_run(w)
+    np.testing.assert_array_equal(r.w[:-1], w)
+    np.testing.assert_array_equal(r.w[-1], w[-1])  # the last row repeats
+    fn = pd_run(lambda t: t * np.linspace(1.0, 6.0, 6))
+    np.testing.assert_array_equal(fn.x, r.x)
