@@ -48,3 +48,10 @@ def test_a_per_step_disturbance_row_k_is_held_on_step_k():
     np.testing.assert_array_equal(r.w[-1], w[-1])  # the last row repeats
     fn = pd_run(lambda t: t * np.linspace(1.0, 6.0, 6))
     np.testing.assert_array_equal(fn.x, r.x)
+
+
+@pytest.mark.parametrize("horizon", [1e5, 0.0105])
+def test_a_horizon_of_too_many_steps_or_not_a_multiple_of_dt_is_named(horizon):
+    with pytest.raises(nlhinf.ParameterError) as info:
+        pd_run(None, horizon=horizon)
+    assert info.value.name == "horizon"
