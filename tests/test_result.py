@@ -54,4 +54,4 @@ def test_a_per_step_disturbance_row_k_is_held_on_step_k():
 def test_a_horizon_of_too_many_steps_or_not_a_multiple_of_dt_is_named(horizon):
     with pytest.raises(nlhinf.ParameterError) as info:
         pd_run(None, horizon=horizon)
-    assert info.value.name == "horizon"
+    assert info.value.name == "horizon" and info.value.value == horizon
