@@ -679,16 +679,17 @@ def stage_tree(fresh: bool) -> None:
     # No example database in the staged copy: a failing example saved while testing one mutant
     # would otherwise be replayed against the next ones (verdicts depending on the order).
     with open(STAGE / "tests" / "conftest.py", "a") as f:
-        f.write(
-            "\n\n# Added by scripts/mutation.py in the staged copy only.\n"
-            "import hypothesis as _hypothesis\n\n"
-            "_hypothesis.settings.register_profile('mutation', database=None)\n"
-            "_hypothesis.settings.load_profile('mutation')\n"
-        )
+        f.write(CONFTEST_NO_DATABASE)
     shutil.copy2(ROOT / "pyproject.toml", STAGE / "pyproject.toml")
 
 
 STATS_ONLY = "__mutation_py_stats_only__"
+CONFTEST_NO_DATABASE = (
+    "\n\n# Added by scripts/mutation.py in the staged copy only.\n"
+    "import hypothesis as _hypothesis\n\n"
+    "_hypothesis.settings.register_profile('mutation', database=None)\n"
+    "_hypothesis.settings.load_profile('mutation')\n"
+)
 
 
 def mutmut(args: list[str], env: dict, *, check: bool = True, capture: bool = False) -> tuple[int, str]:
@@ -828,6 +829,41 @@ def recheck_survivors(env: dict, names: list[str] | None = None) -> None:
         print(f"  recheck {k + 1}/{len(todo)} {name}: {verdict} ({time.time() - t0:.0f} s)", flush=True)
 
 
+def retest_with(env: dict, files: list[str]) -> None:
+    """The survivors of mutmut and the recheck against the given test files of the current tests/
+    (tests added since mutmut's stats run): a copy of tests/ as mutants/tests_now, the mutant
+    selected with MUTANT_UNDER_TEST; the verdict is recorded as `new_tests`."""
+    results = load(PY_RESULTS)
+    now = STAGE / "mutants" / "tests_now"
+    if now.exists():
+        shutil.rmtree(now)
+    shutil.copytree(ROOT / "tests", now, ignore=shutil.ignore_patterns("__pycache__", ".hypothesis"))
+    with open(now / "conftest.py", "a") as f:
+        f.write(CONFTEST_NO_DATABASE)
+    todo = [
+        n
+        for n, r in results.items()
+        if not n.startswith("_") and r["status"] in ("survived", "no tests") and r.get("recheck") != "killed"
+    ]
+    rel = [str(Path("tests_now") / Path(f).relative_to("tests")) for f in files]
+    for k, name in enumerate(sorted(todo)):
+        e = dict(env, MUTANT_UNDER_TEST=name, PYTHONPATH=str(STAGE / "mutants" / "src"))
+        t0 = time.time()
+        rc, out = run(
+            [venv_python(), "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "--hypothesis-seed=0", *rel],
+            cwd=STAGE / "mutants",
+            env=e,
+            timeout=900,
+        )
+        verdict = {0: "survived", 1: "killed", -9: "timeout"}.get(rc, f"exit {rc}")
+        results[name]["new_tests"] = verdict
+        results[name]["new_tests_killed_by"] = re.findall(r"^(?:FAILED|ERROR) (\S+)", out, flags=re.M)[:3]
+        save(PY_RESULTS, results)
+        print(f"  new tests {k + 1}/{len(todo)} {name}: {verdict} ({time.time() - t0:.0f} s)", flush=True)
+    results["_new_tests"] = dict(files=files, measured=git_state())
+    save(PY_RESULTS, results)
+
+
 def collect_python_results(sample: list[str] | None = None) -> None:
     """Reads mutmut's per-file meta data (exit code per mutant) into python_results.json: the
     sampled mutants only (the others are not checked), with the diffs of the survivors."""
@@ -877,24 +913,35 @@ def status_of(code) -> str:
     }.get(code, f"exit {code}")
 
 
+KILLED = ("killed", "timeout", "segfault", "caught by type check")
+
+
 def python_scores(results: dict):
+    """Per module: sampled, killed by mutmut, killed only by the recheck, survivors (of both),
+    other (interrupted, suspicious), and killed now counting the tests added since (`new_tests`)."""
     rows = {}
     for name, r in results.items():
         if name.startswith("_"):
             continue
-        row = rows.setdefault(r["module"], dict(total=0, killed=0, survived=0, other=0))
+        row = rows.setdefault(r["module"], dict(total=0, mutmut=0, recheck=0, survived=0, other=0, now=0))
         if r["status"] == "not checked":
             continue
         row["total"] += 1
-        if r["status"] in ("killed", "timeout", "segfault", "caught by type check") or r.get("recheck") in (
-            "killed",
-            "timeout",
-        ):
-            row["killed"] += 1
+        if r["status"] in KILLED:
+            row["mutmut"] += 1
         elif r["status"] in ("survived", "no tests"):
-            row["survived"] += 1
+            if r.get("recheck") in ("killed", "timeout"):
+                row["recheck"] += 1
+            else:
+                row["survived"] += 1
+                if r.get("new_tests") in ("killed", "timeout"):
+                    row["now"] += 1
+            continue
         else:
             row["other"] += 1
+            continue
+    for row in rows.values():
+        row["now"] += row["mutmut"] + row["recheck"]
     return rows
 
 
@@ -903,31 +950,35 @@ def print_python_report(results: dict, out=sys.stdout) -> None:
     if not rows:
         return
     pop = results.get("_population", {})
-    print("\nPython (mutmut): sampled of generated, killed (incl. timeouts), survived / no tests, other", file=out)
-    tot = dict(total=0, killed=0, survived=0, other=0)
-    for mod, r in sorted(rows.items()):
-        for k in tot:
-            tot[k] += r[k]
-        counted = r["killed"] + r["survived"]
-        print(
-            f"  {mod:34s} {r['total']:4d} of {pop.get(mod, 0):4d}  killed {r['killed']:4d}  survived {r['survived']:4d}"
-            f"  other {r['other']:3d}"
-            f"  score {pct(r['killed'], counted)}",
-            file=out,
-        )
-    counted = tot["killed"] + tot["survived"]
     print(
-        f"  {'total':34s} {tot['total']:4d} of {sum(pop.values()):4d}  killed {tot['killed']:4d}"
-        f"  survived {tot['survived']:4d}"
-        f"  other {tot['other']:3d}  score {pct(tot['killed'], counted)}",
+        "\nPython (mutmut): sampled of generated; killed by mutmut, + only by the recheck; survivors; other;"
+        " score; score with the tests added since (new_tests)",
         file=out,
     )
+    tot = dict(total=0, mutmut=0, recheck=0, survived=0, other=0, now=0)
+    for mod, r in [*sorted(rows.items()), ("total", None)]:
+        if r is None:
+            r, pop_n = tot, sum(pop.values())
+        else:
+            for k in tot:
+                tot[k] += r[k]
+            pop_n = pop.get(mod, 0)
+        counted = r["total"] - r["other"]
+        print(
+            f"  {mod:32s} {r['total']:4d} of {pop_n:4d}  killed {r['mutmut']:3d} + {r['recheck']:2d}"
+            f"  survived {r['survived']:3d}  other {r['other']:2d}"
+            f"  score {pct(r['mutmut'] + r['recheck'], counted)}  now {pct(r['now'], counted)}",
+            file=out,
+        )
 
 
 def cmd_recheck(args) -> None:
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     env["NLHINF_FUZZ_SCALE"] = str(args.fuzz_scale)
-    recheck_survivors(env, args.names or None)
+    if args.new_tests:
+        retest_with(env, args.new_tests)
+    else:
+        recheck_survivors(env, args.names or None)
     print_python_report(load(PY_RESULTS))
 
 
@@ -995,6 +1046,7 @@ def main() -> None:
     rc = sub.add_parser("recheck", help="re-run mutmut's survivors against their module's test files")
     rc.add_argument("names", nargs="*", help="mutant names (default: every survivor)")
     rc.add_argument("--fuzz-scale", type=float, default=0.3)
+    rc.add_argument("--new-tests", nargs="+", metavar="FILE", help="instead: survivors vs these files of tests/")
     rc.set_defaults(func=cmd_recheck)
     r = sub.add_parser("report", help="scores and survivors from the stored results")
     r.add_argument("--diffs", action="store_true", help="print the diffs of the Python survivors")
