@@ -55,3 +55,12 @@ def test_a_horizon_of_too_many_steps_or_not_a_multiple_of_dt_is_named(horizon):
     with pytest.raises(nlhinf.ParameterError) as info:
         pd_run(None, horizon=horizon)
     assert info.value.name == "horizon" and info.value.value == horizon
+
+
+@pytest.mark.parametrize(
+    "fn, exc", [(lambda t: [1.0, 2.0], nlhinf.ParameterError), (lambda t: "x", TypeError)], ids=["size", "text"]
+)
+def test_a_disturbance_function_with_a_bad_value_is_named_with_its_time(fn, exc):
+    # A wrong size used to end in "ParameterError.__init__() missing 2 required positional arguments".
+    with pytest.raises(exc, match=r"^disturbance\(t=0\)"):
+        pd_run(fn)

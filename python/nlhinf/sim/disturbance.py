@@ -38,9 +38,10 @@ def disturbance_samples(disturbance, steps: int, dt: float, nw: int, name: str =
         rows = []
         for tk in t:
             try:
-                rows.append(check.vector(disturbance(tk), f"{name}(t)", nw))
-            except (ParameterError, TypeError) as exc:
-                raise type(exc)(f"{name}(t={tk:g}): {exc}") from None
+                value = disturbance(tk)
+            except TypeError as exc:  # e.g. a function of no or two arguments
+                raise TypeError(f"{name}(t={tk:g}): {exc}") from None
+            rows.append(check.vector(value, f"{name}(t={tk:g})", nw))
         return np.array(rows) if steps else np.zeros((0, nw))
     if check.ndim(disturbance) == 1:
         return check.vector(disturbance, name, nw)
