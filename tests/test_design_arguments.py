@@ -47,3 +47,22 @@ def test_a_failed_riccati_record_says_false_and_why():
     # a = 1 with no input at all: the stable subspace is not a graph, X does not exist
     s = solve_game_are(np.eye(1), np.zeros((1, 1)), np.zeros((1, 1)), np.eye(1), 2.0, definite=True)
     assert s.ok is False and s.reason.startswith("C1: the stable invariant subspace of (13) is not a graph")
+
+
+@pytest.mark.parametrize(
+    "friction, entry, origin",
+    [
+        (nlhinf.DahlFriction(fc=(1e-300, 1.0)), "A1[4, 4]", "the friction's leak Λ at v_bar"),
+        (nlhinf.DahlFriction(sigma1=(1e300, 1.0)), "A1[4, 2]", "the friction's ∂ṡ/∂v"),
+        (nlhinf.LuGreFriction(sigma0=(1e-300, 1e5)), "B1[2, 4]", "M(q_d)⁻¹ and the friction's ∂F/∂w2"),
+        # ∂ż/∂w2 = 1/σ0 has no entry in the table of origins
+        (nlhinf.LuGreFriction(sigma0=(1e-300, 1e5), sigma1=(0.0, 316.0)), "B1[4, 4]", "the plant's coefficients"),
+    ],
+)
+def test_an_unrepresentable_linearization_names_the_entry_and_its_origin(friction, entry, origin):
+    problem = Problem(nlhinf.Plant(friction=friction), nlhinf.PAPER_Q_DESIRED, rho=1.45, eps=0.8, v_bar=0.05)
+    with pytest.raises(ParameterError) as info:
+        nlhinf.linearize(problem)
+    assert info.value.name == "plant"
+    assert f"<synthesis model entry {entry}" in str(info.value.value)
+    assert f"(this one is {origin})" in info.value.rule
