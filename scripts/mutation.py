@@ -806,6 +806,8 @@ def recheck_survivors(env: dict, names: list[str] | None = None) -> None:
     todo = [n for n, r in results.items() if not n.startswith("_") and r["status"] in ("survived", "no tests")]
     if names is not None:
         todo = [n for n in todo if n in names]
+    else:  # not again, and not those a newer test already kills (see retest_with)
+        todo = [n for n in todo if "recheck" not in results[n] and results[n].get("new_tests") != "killed"]
     py = venv_python()
     for k, name in enumerate(sorted(todo)):
         files = sorted(files_of.get(name.partition("__mutmut_")[0], set()))
