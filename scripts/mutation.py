@@ -847,7 +847,17 @@ def retest_with(env: dict, files: list[str]) -> None:
         for n, r in results.items()
         if not n.startswith("_") and r["status"] in ("survived", "no tests") and r.get("recheck") != "killed"
     ]
-    rel = [str(Path("tests_now") / Path(f).relative_to("tests")) for f in files]
+    rel = ["tests_now/" + f.removeprefix("tests/") for f in files]  # files or test ids
+    # The tests must pass on the staged (unmutated) package, which may be older than tests/.
+    base = dict(env, MUTANT_UNDER_TEST="", PYTHONPATH=str(STAGE / "mutants" / "src"))
+    rc, out = run(
+        [venv_python(), "-m", "pytest", "-q", "-p", "no:cacheprovider", "--hypothesis-seed=0", *rel],
+        cwd=STAGE / "mutants",
+        env=base,
+        timeout=900,
+    )
+    if rc != 0:
+        sys.exit("the new tests fail on the staged package without a mutant:\n" + out[-3000:])
     for k, name in enumerate(sorted(todo)):
         e = dict(env, MUTANT_UNDER_TEST=name, PYTHONPATH=str(STAGE / "mutants" / "src"))
         t0 = time.time()
