@@ -1,39 +1,52 @@
 #!/usr/bin/env python3
 """Mutation testing of nlhinf (issue #14): does the test suite catch a wrong implementation?
 
-Too slow for CI (hours on 2 cores); run it by hand, see tests/MUTATION.md.
+Too slow for CI (tens of minutes to hours on 2 cores); run it by hand, see tests/MUTATION.md.
+The sources under cpp/ and python/nlhinf/ must match git's HEAD: a run refuses to start
+otherwise (naming the files), so that a mutant left behind by a killed run is never measured as
+the original.
 
-    python scripts/mutation.py cpp      [--only ID ...] [--fresh] [--no-python]
-    python scripts/mutation.py python   [--max-children N] [--fresh]
-    python scripts/mutation.py report   [--markdown FILE]
+    python scripts/mutation.py cpp      [--all | --only ID|FILE ...] [--fresh] [--no-python]
+    python scripts/mutation.py python   [--sample N] [--seed S] [--max-children N] [--fresh]
+                                        [--dry-run] [--no-recheck] [--retest-survivors]
+    python scripts/mutation.py recheck  [NAMES ...] | --new-tests FILE|TEST-ID ...
+    python scripts/mutation.py report   [--diffs]
     python scripts/mutation.py list
+    python scripts/mutation.py restore
 
 cpp
     The scripted source mutations of the C++ core (scripts/mutation_cpp_list.py: file, exact
-    original text, replacement, description). For each: apply it, rebuild the C++ tests (own
-    build dir build/mutation/cpp: -DNLHINF_TESTS=ON -DNLHINF_PYTHON=OFF -DNLHINF_BENCH=OFF, -O1 to
-    keep the rebuilds short; the results are IEEE-identical to -O3 without -ffast-math), run
-    ctest, record killed / survived / build-failure (a mutant that does not compile does not
-    count). For the mutants the C++ tests miss, rebuild the in-place Python extension
-    (build/mutation/py, -O1, it writes python/nlhinf/_core*.so) and run the Python suite: does
-    the whole suite kill it? The mutated file is always restored (finally, SIGINT/SIGTERM/SIGHUP;
-    a backup in build/mutation/backup/ is restored on the next start should the process have
-    been killed outright), and the in-place extension that was there before is put back.
-    Results accumulate in build/mutation/cpp_results.json (a mutant already measured with the
-    same texts is skipped unless --fresh).
+    original text, replacement, description; DEFAULT_SET unless --all or --only). For each:
+    apply it, build the header's own test executable (own build dir build/mutation/cpp,
+    -DNLHINF_TESTS=ON -DNLHINF_PYTHON=OFF -DNLHINF_BENCH=OFF, -O1 to keep the rebuilds short;
+    the results are IEEE-identical to -O3 without -ffast-math) and run it; if it passes, build
+    everything and run ctest; record killed / survived / build-failure (a mutant that does not
+    compile does not count). For the mutants the C++ tests miss, rebuild the in-place Python
+    extension (build/mutation/py, -O1, it writes python/nlhinf/_core*.so) and run the whole
+    Python suite. The mutated file is always restored (finally, and on SIGINT/SIGTERM/SIGHUP
+    with the signals held while it is written back; a build is stopped with its whole process
+    tree); a backup in build/mutation/backup/ covers SIGKILL (`restore`), and the in-place
+    extension that was there before is put back. Results accumulate in
+    build/mutation/cpp_results.json (a mutant already measured with the same texts is skipped
+    unless --fresh). One C++ run at a time (build/mutation/cpp.lock).
 
 python
     mutmut 3 on the Python modules listed in [tool.mutmut] of pyproject.toml. mutmut 3 needs
-    the package under src/ (it derives module names from the path and puts mutants/src on
-    sys.path), so the script stages a tree build/mutation/mutmut/ = {src/nlhinf (a copy of
-    python/nlhinf with the compiled extension), tests/, pyproject.toml} and runs `mutmut run`
-    there; mutmut itself copies that into mutants/, runs the selected tests once to learn which
-    tests reach which function, then runs, per mutant, only those tests (pytest -x, timeout =
-    15 × their measured duration + 1 s).
+    the package under src/, so the script stages a tree build/mutation/mutmut/ = {src/nlhinf (a
+    copy of python/nlhinf with the compiled extension), tests/ (no hypothesis database),
+    pyproject.toml}, lets mutmut generate the mutants and learn which tests reach which function,
+    draws --sample mutants per module (random.Random(--seed)) and has mutmut test only those
+    (per mutant the tests that reach the mutated function, pytest -x). Then `recheck`.
+
+recheck
+    mutmut misses kills by tests that read a module-scoped fixture built during another test:
+    each survivor is run again against the whole files of the tests that reach its function.
+    With --new-tests: the survivors against test files (or test ids) of today's tests/, after
+    they pass on the staged package without a mutant (tests added for the survivors).
 
 report
-    Score per module (C++: the C++ tests alone and the whole suite; Python: mutmut's) and the
-    surviving mutants, from the stored results.
+    Score per module (C++: the C++ tests alone and the whole suite; Python: mutmut, recheck and
+    with the new tests) and the surviving mutants, from the stored results.
 """
 
 from __future__ import annotations
