@@ -171,12 +171,13 @@ class SimulationResult:
         """√(∫|z|²dt / ∫|w|²dt) over the run (rectangle rule on the held samples), per run for a batch.
 
         This is the L2-gain of (3) only when the run starts at the equilibrium (x, ξ) = 0;
-        otherwise it includes the initial-condition response (formulation §9). inf when w ≡ 0.
+        otherwise it includes the initial-condition response (formulation §9). inf when w ≡ 0, and
+        when the ratio exceeds the largest double (a disturbance of 1e-156 makes ∫|w|² subnormal).
         """
         z = self.performance_output(rho)
         zz = np.sum(z[..., :-1, :] ** 2, axis=(-2, -1)) * self.dt
         ww = np.sum(self.w[..., :-1, :] ** 2, axis=(-2, -1)) * self.dt
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             ratio = np.where(ww > 0, np.sqrt(zz / np.where(ww > 0, ww, 1.0)), np.inf)
         return float(ratio) if ratio.ndim == 0 else ratio
 
