@@ -217,8 +217,10 @@ def test_callable_disturbance_of_the_wrong_shape_is_a_parameter_error_naming_the
     with pytest.raises(nlhinf.ParameterError, match=r"disturbance\(t=0\)=.*shape \(6,\)") as info:
         nlhinf.simulate(plant, pd, horizon=0.01, dt=DT, disturbance=lambda t: np.zeros(5))
     assert info.value.name == "disturbance(t=0)"
-    with pytest.raises(TypeError, match=r"disturbance\(t=0\): disturbance\(t\)="):
+    with pytest.raises(TypeError, match=r"disturbance\(t=0\)='x': must be a real numeric array of shape \(6,\)"):
         nlhinf.simulate(plant, pd, horizon=0.01, dt=DT, disturbance=lambda t: "x")
+    with pytest.raises(TypeError, match=r"disturbance\(t=0\): .*takes 0 positional arguments"):
+        nlhinf.simulate(plant, pd, horizon=0.01, dt=DT, disturbance=lambda: 0.0)
 
 
 @settings(max_examples=20, deadline=None)
