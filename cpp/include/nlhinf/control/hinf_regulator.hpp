@@ -153,6 +153,8 @@ class HinfRegulator {
     check::finite_entries(worst_v_, "torque_weight");
     check::finite_entries(worst_s_, "friction_weight");
     uniform_ = (worst_v_.array() == worst_v_[0]).all() && (u_gain_.array() == u_gain_[0]).all();
+    uniform_gain_ = worst_v_[0] - u_gain_[0];
+    limited_ = (options_.torque_limit.array() < std::numeric_limits<double>::infinity()).any();
     P_pp_ = P_.topLeftCorner(n3, n3);
     L_ = Z_.topLeftCorner(n3, n) * o.noise_weight.cwiseAbs2().cwiseInverse().asDiagonal();  // Z C̃2ᵀ W_n⁻¹, y-columns
     check::finite_entries(L_, "noise_weight");
@@ -208,16 +210,12 @@ class HinfRegulator {
   // τ_k = τ_a(ξ_k), the torque to hold on [t_k, t_k + dt); then ξ advances to t_k + dt by one
   // RK4 step with y held (the stages of Rk4, sim/rk4.hpp).
   const JointVec& step(Data& d, const JointVec& y, double dt) const {
-    eval(d, d.xi, y, d.k1);
-    d.tau = d.tau_a;
-    d.stage.noalias() = d.xi + (0.5 * dt) * d.k1;
-    eval(d, d.stage, y, d.k2);
-    d.stage.noalias() = d.xi + (0.5 * dt) * d.k2;
-    eval(d, d.stage, y, d.k3);
-    d.stage.noalias() = d.xi + dt * d.k3;
-    eval(d, d.stage, y, d.k4);
-    d.xi += (dt / 6.0) * (d.k1 + 2.0 * d.k2 + 2.0 * d.k3 + d.k4);
-    return d.tau;
+    if constexpr (nx != Dynamic) {
+      // Without the integrator ξ has the plant's fixed size: combine the stages as fixed-size
+      // vectors (unrolled), not as the bounded run-time-size State.
+      if (!integral_) return rk4_step<Eigen::Map<PlantState>, Eigen::Map<const PlantState>>(d, y, dt);
+    }
+    return rk4_step<Eigen::Map<State>, Eigen::Map<const State>>(d, y, dt);
   }
 
   // ξ(0) = 0 (the paper's choice, formulation §7), or ê(0) = y0 − q_d with v̂ = ŝ = σ = 0
@@ -242,6 +240,23 @@ class HinfRegulator {
   const Injection& observer_gain() const { return L_; }
 
  private:
+  template <class V, class CV>
+  const JointVec& rk4_step(Data& d, const JointVec& y, double dt) const {
+    const int m = state_size();
+    V xi(d.xi.data(), m), stage(d.stage.data(), m);
+    const CV k1(d.k1.data(), m), k2(d.k2.data(), m), k3(d.k3.data(), m), k4(d.k4.data(), m);
+    eval(d, d.xi, y, d.k1);
+    d.tau = d.tau_a;
+    stage.noalias() = xi + (0.5 * dt) * k1;
+    eval(d, d.stage, y, d.k2);
+    stage.noalias() = xi + (0.5 * dt) * k2;
+    eval(d, d.stage, y, d.k3);
+    stage.noalias() = xi + dt * k3;
+    eval(d, d.stage, y, d.k4);
+    xi += (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+    return d.tau;
+  }
+
   // ξ̇ at ξ into dxi; leaves the law u in d.u and the applied torque τ_a in d.tau_a.
   void eval(Data& d, const State& xi, const JointVec& y, State& dxi) const {
     const int n = nv(), n3 = 3 * n;
@@ -265,18 +280,24 @@ class HinfRegulator {
     // The commanded and the applied torque; du = τ_a − G(q_d) − u (zero unless compensating or clipping).
     d.tau_c = tau_eq_ + d.u;
     if (options_.friction_compensation) d.tau_c += d.plant.F;
-    d.tau_a = d.tau_c.cwiseMax(-options_.torque_limit).cwiseMin(options_.torque_limit);
-    d.excess = d.tau_c - d.tau_a;
-    const bool clipped = (d.excess.array() != 0.0).any();
+    bool clipped = false;
+    if (limited_) {
+      d.tau_a = d.tau_c.cwiseMax(-options_.torque_limit).cwiseMin(options_.torque_limit);
+      d.excess = d.tau_c - d.tau_a;
+      clipped = (d.excess.array() != 0.0).any();
+    } else {  // no limit (the paper's regulator): nothing to clip
+      d.tau_a = d.tau_c;
+      if (options_.friction_compensation) d.excess.setZero();
+    }
     auto dv = dxp.template segment<dof>(n, n);
     auto ds = dxp.template segment<dof>(2 * n, n);
     if constexpr (!PlantT::Friction::w2_enters_torque) {
       if (uniform_) {
         if constexpr (PlantT::closed_form_inverse) {
-          dv.noalias() += (worst_v_[0] - u_gain_[0]) * (Minv * d.a);  // [γ⁻²W_d² − W_u⁻²] M⁻¹M⁻¹ s_v
+          dv.noalias() += uniform_gain_ * (Minv * d.a);  // [γ⁻²W_d² − W_u⁻²] M⁻¹M⁻¹ s_v
         } else {
           nominal_.solve_mass(d.plant, d.a, d.scratch);
-          dv += (worst_v_[0] - u_gain_[0]) * d.scratch;
+          dv += uniform_gain_ * d.scratch;
         }
       } else {
         d.w = (worst_v_ - u_gain_).cwiseProduct(d.a);
@@ -324,7 +345,8 @@ class HinfRegulator {
   double gamma_, inv_gamma2_;
   JointVec q_d_, tau_eq_;
   Options options_;
-  bool integral_ = false, uniform_ = true;
+  bool integral_ = false, uniform_ = true, limited_ = false;  // limited_: some |τ_i| has a finite limit
+  double uniform_gain_ = 0.0;                                   // γ⁻²W_d² − W_u⁻² when uniform_
   JointVec u_gain_, worst_v_, worst_s_;  // W_u⁻², γ⁻²W_d², γ⁻²W_f²
   Mat<nx> P_pp_;
   Injection P_ps_, L_;
