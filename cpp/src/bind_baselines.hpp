@@ -14,18 +14,6 @@ namespace nlhinf_py {
 
 using namespace nlhinf;
 
-template <int N>
-nlhinf::Vec<N> limit_arg(py::handle h, const std::string& name, int n) {
-  if (h.is_none()) return nlhinf::Vec<N>::Constant(n, std::numeric_limits<double>::infinity());
-  return vec_arg<N>(h, name, n, true);
-}
-
-inline std::string str_arg(py::handle h, const std::string& name) {
-  if (!py::isinstance<py::str>(h))
-    throw py::type_error(name + ": must be a str, got " + std::string(py::str(py::type::handle_of(h).attr("__name__"))));
-  return h.cast<std::string>();
-}
-
 inline AntiWindup anti_windup_arg(py::handle h) {
   const std::string s = str_arg(h, "anti_windup");
   if (s == "back_calculation") return AntiWindup::back_calculation;

@@ -113,9 +113,7 @@ void bind_plant(py::module_& m, const char* name, const char* doc) {
             if (friction.nv() != arm.nv())  // before friction_as reads the arm's joint count of entries
               raise_parameter_error("friction", "<" + std::to_string(friction.nv()) + " joints>",
                                     "must have as many joints as the arm (" + std::to_string(arm.nv()) + ")");
-            const Vec2 limit = torque_limit.is_none() ? Vec2::Constant(std::numeric_limits<double>::infinity()).eval()
-                                                      : vec_arg<2>(torque_limit, "torque_limit", 2, true);
-            return P(arm, friction_as<typename P::Friction>(friction), limit);
+            return P(arm, friction_as<typename P::Friction>(friction), limit_arg<2>(torque_limit, "torque_limit", 2));
           }), py::arg("arm"), py::arg("friction"), py::arg("torque_limit") = py::none());
   cls.def_property_readonly("arm", &P::arm);
   plant_methods<P>(cls);

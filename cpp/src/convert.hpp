@@ -11,6 +11,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -59,6 +60,20 @@ template <int R>
 nlhinf::Vec<R> vec_arg(py::handle h, const std::string& name, int size = R, bool allow_inf = false) {
   DoubleArray a = checked_array(h, name, size, -1, allow_inf);
   return Eigen::Map<const nlhinf::Vec<R>>(a.data(), size);
+}
+
+// A torque-limit-like vector: None is no limit (inf for every joint); inf entries allowed.
+template <int N>
+nlhinf::Vec<N> limit_arg(py::handle h, const std::string& name, int n) {
+  if (h.is_none()) return nlhinf::Vec<N>::Constant(n, std::numeric_limits<double>::infinity());
+  return vec_arg<N>(h, name, n, true);
+}
+
+// A str; anything else is a TypeError naming the argument.
+inline std::string str_arg(py::handle h, const std::string& name) {
+  if (!py::isinstance<py::str>(h))
+    throw py::type_error(name + ": must be a str, got " + std::string(py::str(py::type::handle_of(h).attr("__name__"))));
+  return h.cast<std::string>();
 }
 
 template <int R>

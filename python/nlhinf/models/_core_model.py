@@ -6,6 +6,8 @@ from __future__ import annotations
 from dataclasses import fields
 from typing import TYPE_CHECKING, Any, cast
 
+import numpy as np
+
 if TYPE_CHECKING:
     from _typeshed import DataclassInstance
 
@@ -39,3 +41,31 @@ class CoreBacked:
     def values(self) -> dict:
         """The fields by name."""
         return {f.name: getattr(self, f.name) for f in fields(cast("DataclassInstance", self))}  # every subclass is one
+
+
+class CoreArm(CoreBacked):
+    """Mixin of the arm classes: the rigid-body terms, computed by the C++ arm (n joints)."""
+
+    def mass(self, q) -> np.ndarray:
+        """M(q), (n, n), symmetric positive definite."""
+        return self._core.mass(q)
+
+    def coriolis(self, q, v) -> np.ndarray:
+        """C(q, v), (n, n); Ṁ − 2C is skew-symmetric."""
+        return self._core.coriolis(q, v)
+
+    def bias(self, q, v) -> np.ndarray:
+        """C(q, v) v + G(q), (n,)."""
+        return self._core.bias(q, v)
+
+    def gravity(self, q) -> np.ndarray:
+        """G(q), (n,)."""
+        return self._core.gravity(q)
+
+    def gravity_jacobian(self, q) -> np.ndarray:
+        """∂G/∂q (q), (n, n)."""
+        return self._core.gravity_jacobian(q)
+
+    def potential_energy(self, q) -> float:
+        """U(q) [J] with ∂U/∂q = G(q)."""
+        return self._core.potential_energy(q)

@@ -10,14 +10,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import ClassVar
 
-import numpy as np
-
 from .. import _core
-from ._core_model import CoreBacked
+from ._core_model import CoreArm
 
 
 @dataclass(frozen=True)
-class TwoLinkArm(CoreBacked):
+class TwoLinkArm(CoreArm):
     """Inertia and gravity coefficients of the paper's 2-DOF arm (vertical plane).
 
     ``M(q) = [[m11 + 2 b cos q2, m12 + b cos q2], [m12 + b cos q2, m22]]``,
@@ -66,27 +64,3 @@ class TwoLinkArm(CoreBacked):
     def joint_names(self) -> tuple:
         """Names of the joints (used in labels: q1, q2, ...)."""
         return ("1", "2")
-
-    def mass(self, q) -> np.ndarray:
-        """M(q), (2, 2)."""
-        return self._core.mass(q)
-
-    def coriolis(self, q, v) -> np.ndarray:
-        """C(q, v), (2, 2); Ṁ − 2C is skew-symmetric."""
-        return self._core.coriolis(q, v)
-
-    def bias(self, q, v) -> np.ndarray:
-        """C(q, v) v + G(q), (2,)."""
-        return self._core.bias(q, v)
-
-    def gravity(self, q) -> np.ndarray:
-        """G(q), (2,)."""
-        return self._core.gravity(q)
-
-    def gravity_jacobian(self, q) -> np.ndarray:
-        """∂G/∂q (q), (2, 2)."""
-        return self._core.gravity_jacobian(q)
-
-    def potential_energy(self, q) -> float:
-        """U(q) with ∂U/∂q = G(q)."""
-        return self._core.potential_energy(q)

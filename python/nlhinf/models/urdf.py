@@ -23,7 +23,7 @@ import numpy as np
 
 from .. import _validate as check
 from ..errors import ParameterError, _short
-from ._core_model import CoreBacked
+from ._core_model import CoreArm
 
 #: How to get the optional URDF part, for error messages.
 INSTALL_HINT = (
@@ -123,7 +123,7 @@ def _locked_pairs(locked) -> tuple:
 
 
 @dataclass(frozen=True)
-class UrdfArm(CoreBacked):
+class UrdfArm(CoreArm):
     """A fixed-base arm read from a URDF file, with Pinocchio's dynamics (needs ``nlhinf._urdf``).
 
     The arm's joints are the file's revolute, continuous and prismatic joints (or those named
@@ -272,31 +272,6 @@ class UrdfArm(CoreBacked):
     def body_masses(self) -> np.ndarray:
         """Mass [kg] of the body each joint moves (its child link with the links fixed to it)."""
         return self._core.body_masses
-
-    # --- dynamics (C++, Pinocchio) ----------------------------------------------------------
-    def mass(self, q) -> np.ndarray:
-        """M(q), (n, n), by CRBA."""
-        return self._core.mass(q)
-
-    def coriolis(self, q, v) -> np.ndarray:
-        """C(q, v), (n, n); Ṁ − 2C is skew-symmetric."""
-        return self._core.coriolis(q, v)
-
-    def bias(self, q, v) -> np.ndarray:
-        """C(q, v) v + G(q), (n,)."""
-        return self._core.bias(q, v)
-
-    def gravity(self, q) -> np.ndarray:
-        """G(q), (n,)."""
-        return self._core.gravity(q)
-
-    def gravity_jacobian(self, q) -> np.ndarray:
-        """∂G/∂q (q), (n, n)."""
-        return self._core.gravity_jacobian(q)
-
-    def potential_energy(self, q) -> float:
-        """U(q) with ∂U/∂q = G(q) [J]."""
-        return self._core.potential_energy(q)
 
     # --- parameter variations (Plant.coefficients / scaled) -----------------------------------
     def coefficients(self) -> dict[str, float]:
