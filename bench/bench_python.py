@@ -606,7 +606,10 @@ def instructions_per_call(path: Path, bench: str, op: str, design_args: list):
             str(path),
             *design_args,
             f"--benchmark_filter=^{bench}$",
-            "--benchmark_min_time=0.01",
+            # Long enough for many whole episodes of kEpisode steps: libm's sin/cos cost depends
+            # on the argument, so a run that covers only the start of an episode (as 0.01 s did
+            # under valgrind) counts a different mix of states for the two builds.
+            "--benchmark_min_time=0.3",
         ]
         try:
             subprocess.run(cmd, capture_output=True, check=True, timeout=900)

@@ -86,16 +86,22 @@ class Plant {
     const auto e = x.template segment<dof>(0, n);
     const auto v = x.template segment<dof>(n, n);
     const auto s = x.template segment<dof>(2 * n, n);
-    d.q.noalias() = q_d + e;
-    friction_.evaluate(v, s, w.template segment<dof>(2 * n, n), d.s_dot, d.F);
-    d.rhs_torque = tau + w.template segment<dof>(n, n);
-    d.rhs_torque -= arm_.bias(d.arm, d.q, v);
-    d.rhs_torque -= d.F;
-    invert_mass(d, arm_.mass(d.arm, d.q));
+    // q, ṡ and the torque balance: locals for a fixed joint count (kept in registers: this runs
+    // at every RK4 stage of the plant and of the regulator), d's members for a run-time count (a
+    // local would allocate; the unused locals stay empty).
+    JointVec q_fixed, s_dot_fixed, torque_fixed;
+    JointVec& q = dof != Dynamic ? q_fixed : d.q;
+    JointVec& s_dot = dof != Dynamic ? s_dot_fixed : d.s_dot;
+    JointVec& torque = dof != Dynamic ? torque_fixed : d.rhs_torque;
+    q.noalias() = q_d + e;
+    const auto& bias = arm_.bias(d.arm, q, v);  // the arm first: fewer values live across its sin/cos calls
+    invert_mass(d, arm_.mass(d.arm, q));
+    friction_.evaluate(v, s, w.template segment<dof>(2 * n, n), s_dot, d.F);
+    torque = tau + w.template segment<dof>(n, n) - bias - d.F;
     dx.template segment<dof>(0, n) = v;
     auto dv = dx.template segment<dof>(n, n);
-    solve_mass(d, d.rhs_torque, dv);
-    dx.template segment<dof>(2 * n, n) = d.s_dot;
+    solve_mass(d, torque, dv);
+    dx.template segment<dof>(2 * n, n) = s_dot;
   }
 
   // Advances x by one step dt with tau and w held: classic RK4, or for a stiff friction model

@@ -83,9 +83,13 @@ class TwoLinkArm {
     return d.G;
   }
 
+  // C(q, q̇) q̇ + G(q) written out, without storing C and G (it runs at every RK4 stage): the
+  // products of C q̇ in the order of coriolis(), C22 = 0 left out.
   const Vec2& bias(Data& d, const Vec2& q, const Vec2& v) const {
-    d.bias.noalias() = coriolis(d, q, v) * v;
-    d.bias += gravity(d, q);
+    const double h = b_ * std::sin(q[1]);
+    const double s12 = g2_ * std::sin(q[0] + q[1]);
+    d.bias << ((-h * v[1]) * v[0] + (-h * (v[0] + v[1])) * v[1]) + (g1_ * std::sin(q[0]) + s12),
+              (h * v[0]) * v[0] + s12;
     return d.bias;
   }
 

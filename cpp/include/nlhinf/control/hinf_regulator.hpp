@@ -45,7 +45,9 @@
 // With LuGre (D = ∂F/∂w2 = σ1/σ0, B = ∂ż/∂w2 = 1/σ0): w = B s_s − D a and
 //   γ⁻² g̃1g̃1ᵀ s = [0; γ⁻² M⁻¹(W_d² a − D W_f² w); γ⁻² B W_f² w; 0].
 // The paper's design is W_u = W_n = W_d = W_f = 1, no integrator, no limit, no compensation: then
-// every operation is the one of (33)–(34) as before this generalization (the same bits).
+// every operation is the one of (33)–(34) as before this generalization (the same bits). step() and
+// rhs() of such a regulator (uniform W_u and W_d, any W_n, W_f; Dahl; a closed-form M⁻¹) take a
+// copy of eval() without its branches, eval_paper_form(), for speed; a test holds the two equal.
 //
 // ξ advances by RK4 at the controller period with y held; u, τ_c, τ_a and the integration
 // mask are evaluated at every stage (the continuous-time controller, discretized). The torque
@@ -77,6 +79,7 @@ class HinfRegulator {
   using State = Eigen::Matrix<double, Dynamic, 1, Eigen::ColMajor, max_nx, 1>;
   using Gain = Eigen::Matrix<double, Dynamic, Dynamic, Eigen::ColMajor, max_nx, max_nx>;
   using Injection = Eigen::Matrix<double, nx, dof>;  // 3n × n
+  using VelocityFriction = Vec<times(2, dof)>;        // the (v, s) blocks of a plant state: 2n
 
   enum class InitialEstimate { zero, measurement };
 
@@ -99,7 +102,7 @@ class HinfRegulator {
 
   struct Data {
     State xi, k1, k2, k3, k4, stage, arg, out;
-    PlantState s;  // (Pξ)_(e,v,s)
+    VelocityFriction s;  // (Pξ)_(v,s): (Pξ)_e enters nothing
     JointVec tau, tau_c, tau_a, u, du, a, innovation, w, err, excess, scratch;  // tau: step()'s result; the rest scratch
     JointMat K;
     typename PlantT::Data plant;
@@ -107,7 +110,7 @@ class HinfRegulator {
     explicit Data(const HinfRegulator& r)
         : xi(State::Zero(r.state_size())), k1(r.state_size()), k2(r.state_size()), k3(r.state_size()),
           k4(r.state_size()), stage(r.state_size()), arg(r.state_size()), out(r.state_size()),
-          s(r.plant_states()), tau(r.nv()), tau_c(r.nv()), tau_a(r.nv()), u(r.nv()), du(r.nv()), a(r.nv()), innovation(r.nv()), w(r.nv()), err(r.nv()),
+          s(2 * r.nv()), tau(r.nv()), tau_c(r.nv()), tau_a(r.nv()), u(r.nv()), du(r.nv()), a(r.nv()), innovation(r.nv()), w(r.nv()), err(r.nv()),
           excess(r.nv()), scratch(r.nv()), K(r.nv(), r.nv()), plant(r.nominal_.createData()),
           no_disturbance(PlantT::Disturbance::Zero(r.plant_states())) {}
   };
@@ -155,14 +158,16 @@ class HinfRegulator {
     uniform_ = (worst_v_.array() == worst_v_[0]).all() && (u_gain_.array() == u_gain_[0]).all();
     uniform_gain_ = worst_v_[0] - u_gain_[0];
     limited_ = (options_.torque_limit.array() < std::numeric_limits<double>::infinity()).any();
-    P_pp_ = P_.topLeftCorner(n3, n3);
+    paper_form_ = PlantT::closed_form_inverse && !PlantT::Friction::w2_enters_torque && uniform_ && !limited_ &&
+                  !integral_ && !options_.friction_compensation;
+    P_vs_rows_ = P_.block(n, 0, 2 * n, n3);
     L_ = Z_.topLeftCorner(n3, n) * o.noise_weight.cwiseAbs2().cwiseInverse().asDiagonal();  // Z C̃2ᵀ W_n⁻¹, y-columns
     check::finite_entries(L_, "noise_weight");
     if (integral_) {
-      P_ps_ = P_.topRightCorner(n3, n);
+      P_sigma_ = P_.block(n, n3, 2 * n, n);
       P_vs_ = P_.block(n, n3, n, n);
     } else {
-      P_ps_ = Injection::Zero(n3, n);
+      P_sigma_ = Eigen::Matrix<double, times(2, dof), dof>::Zero(2 * n, n);
       P_vs_ = JointMat::Zero(n, n);
     }
     auto arm_data = nominal_.arm().createData();
@@ -187,7 +192,7 @@ class HinfRegulator {
            JointVec* u = nullptr) const {
     check::size(xi, state_size(), 1, "xi");
     d.arg = xi;
-    eval(d, d.arg, y, d.out);
+    eval_any(d, y);
     dxi = d.out;
     if (u != nullptr) *u = d.u;
   }
@@ -210,6 +215,9 @@ class HinfRegulator {
   // τ_k = τ_a(ξ_k), the torque to hold on [t_k, t_k + dt); then ξ advances to t_k + dt by one
   // RK4 step with y held (the stages of Rk4, sim/rk4.hpp).
   const JointVec& step(Data& d, const JointVec& y, double dt) const {
+    if constexpr (PlantT::closed_form_inverse && !PlantT::Friction::w2_enters_torque) {
+      if (paper_form_) return rk4_step_paper_form(d, y, dt);
+    }
     if constexpr (nx != Dynamic) {
       // Without the integrator ξ has the plant's fixed size: combine the stages as fixed-size
       // vectors (unrolled), not as the bounded run-time-size State.
@@ -257,6 +265,61 @@ class HinfRegulator {
     return d.tau;
   }
 
+  // d.out = ξ̇ at d.arg, by the evaluation step() uses.
+  void eval_any(Data& d, const JointVec& y) const {
+    if constexpr (PlantT::closed_form_inverse && !PlantT::Friction::w2_enters_torque) {
+      if (paper_form_) {
+        const Eigen::Map<PlantState> xp(d.arg.data());
+        Eigen::Map<PlantState> dxp(d.out.data());
+        return eval_paper_form<true>(d, xp, y, dxp);
+      }
+    }
+    eval(d, d.arg, y, d.out);
+  }
+
+  // step() of a regulator in the paper's form (paper_form_): the RK4 stages of rk4_step() on
+  // eval_paper_form(), which computes the torque only at the first stage (the one step() returns:
+  // with no limit, no compensation and no integrator, no stage needs it).
+  const JointVec& rk4_step_paper_form(Data& d, const JointVec& y, double dt) const {
+    Eigen::Map<PlantState> xi(d.xi.data()), stage(d.stage.data()), k1(d.k1.data()), k2(d.k2.data()),
+        k3(d.k3.data()), k4(d.k4.data());
+    eval_paper_form<true>(d, xi, y, k1);
+    d.tau = d.tau_a;
+    stage.noalias() = xi + (0.5 * dt) * k1;
+    eval_paper_form<false>(d, stage, y, k2);
+    stage.noalias() = xi + (0.5 * dt) * k2;
+    eval_paper_form<false>(d, stage, y, k3);
+    stage.noalias() = xi + dt * k3;
+    eval_paper_form<false>(d, stage, y, k4);
+    xi += (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+    return d.tau;
+  }
+
+  // eval() for paper_form_, on fixed-size vectors and without its branches: the same operations
+  // in the same order (so the same bits as eval() and control()). It exists for speed: the
+  // closed-loop step of the paper's regulator stays as fast as before the generalization
+  // (bench/RESULTS.md). With Torque, also u in d.u and τ_a = G(q_d) + u in d.tau_a.
+  template <bool Torque>
+  void eval_paper_form(Data& d, const Eigen::Map<PlantState>& xp, const JointVec& y, Eigen::Map<PlantState>& dxp) const {
+    const int n = nv();
+    nominal_.rhs(d.plant, q_d_, xp, tau_eq_, d.no_disturbance, dxp);  // f1 + f2 at τ = G(q_d)
+    const auto& Minv = d.plant.Minv;
+    // Fixed sizes here: locals, which the compiler keeps in registers (d's members it must store).
+    VelocityFriction s;
+    s.noalias() = P_vs_rows_ * xp;
+    JointVec a;
+    a.noalias() = Minv * s.template segment<dof>(0, n);  // M⁻¹ s_v
+    if constexpr (Torque) {
+      d.u = -u_gain_.cwiseProduct(a);  // (34)
+      d.tau_c = tau_eq_ + d.u;
+      d.tau_a = d.tau_c;
+    }
+    dxp.template segment<dof>(n, n).noalias() += uniform_gain_ * (Minv * a);  // [γ⁻²W_d² − W_u⁻²] M⁻¹M⁻¹ s_v
+    dxp.template segment<dof>(2 * n, n) += worst_s_.cwiseProduct(s.template segment<dof>(n, n));
+    const JointVec innovation = y - q_d_ - xp.template segment<dof>(0, n);  // y − q_d − h2(ξ)
+    dxp.noalias() += L_ * innovation;                                       // Z C̃2ᵀ (ỹ − h̃2(ξ)), y-columns
+  }
+
   // ξ̇ at ξ into dxi; leaves the law u in d.u and the applied torque τ_a in d.tau_a.
   void eval(Data& d, const State& xi, const JointVec& y, State& dxi) const {
     const int n = nv(), n3 = 3 * n;
@@ -273,9 +336,9 @@ class HinfRegulator {
         dv_ += d.scratch;
       }
     };
-    d.s.noalias() = P_pp_ * xp;
-    if (integral_) d.s.noalias() += P_ps_ * Eigen::Map<const JointVec>(xi.data() + n3, n);
-    nominal_.solve_mass(d.plant, d.s.template segment<dof>(n, n), d.a);
+    d.s.noalias() = P_vs_rows_ * xp;
+    if (integral_) d.s.noalias() += P_sigma_ * Eigen::Map<const JointVec>(xi.data() + n3, n);
+    nominal_.solve_mass(d.plant, d.s.template segment<dof>(0, n), d.a);
     d.u = -u_gain_.cwiseProduct(d.a);  // (34): u = −W_u⁻² M⁻¹ (Pξ)_v
     // The commanded and the applied torque; du = τ_a − G(q_d) − u (zero unless compensating or clipping).
     d.tau_c = tau_eq_ + d.u;
@@ -303,11 +366,11 @@ class HinfRegulator {
         d.w = (worst_v_ - u_gain_).cwiseProduct(d.a);
         add_minv(dv, d.w);
       }
-      ds += worst_s_.cwiseProduct(d.s.template segment<dof>(2 * n, n));
+      ds += worst_s_.cwiseProduct(d.s.template segment<dof>(n, n));
     } else {
       const auto& D = nominal_.friction().w2_torque();
       const auto& B = nominal_.friction().w2_rate();
-      d.w = B.cwiseProduct(d.s.template segment<dof>(2 * n, n)) - D.cwiseProduct(d.a);
+      d.w = B.cwiseProduct(d.s.template segment<dof>(n, n)) - D.cwiseProduct(d.a);
       d.innovation = (worst_v_ - u_gain_).cwiseProduct(d.a) - worst_s_.cwiseProduct(D.cwiseProduct(d.w));  // scratch
       add_minv(dv, d.innovation);
       ds += worst_s_.cwiseProduct(B.cwiseProduct(d.w));
@@ -346,10 +409,15 @@ class HinfRegulator {
   JointVec q_d_, tau_eq_;
   Options options_;
   bool integral_ = false, uniform_ = true, limited_ = false;  // limited_: some |τ_i| has a finite limit
+  // (33)–(34) with scalar weights: no integrator, no limit, no compensation, a closed-form M⁻¹, w2
+  // outside the torque (Dahl): step() takes eval_paper_form().
+  bool paper_form_ = false;
   double uniform_gain_ = 0.0;                                   // γ⁻²W_d² − W_u⁻² when uniform_
   JointVec u_gain_, worst_v_, worst_s_;  // W_u⁻², γ⁻²W_d², γ⁻²W_f²
-  Mat<nx> P_pp_;
-  Injection P_ps_, L_;
+  // Rows (v, s) of P: of the plant-state columns and of the σ columns (zero without the integrator).
+  Eigen::Matrix<double, times(2, dof), nx> P_vs_rows_;
+  Eigen::Matrix<double, times(2, dof), dof> P_sigma_;
+  Injection L_;
   JointMat P_vs_;
 };
 
