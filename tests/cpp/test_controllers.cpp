@@ -114,6 +114,45 @@ TEST(HinfRegulator, WorstCaseTermCarriesGammaToTheMinusTwo) {
   EXPECT_GT(worst.norm(), 0.5);
 }
 
+TEST(HinfRegulator, ThePaperFormPathEqualsTheGeneralEvaluation) {
+  // Without integrator, limit or compensation and with uniform W_u, W_d, step() and rhs() take a
+  // branch-free path (eval_paper_form); a torque limit far above any torque sends the same
+  // regulator through the general eval(), which then clips nothing: both must give the same bits.
+  // At γ = 1.2 (γ⁻² terms of order one), with the paper's weights and with uniform weights ≠ 1.
+  using Options = Hinf::Options;
+  Options weighted = Options::paper(2);
+  weighted.u_weight = Vec2(2.0, 2.0);
+  weighted.torque_weight = Vec2(0.5, 0.5);
+  weighted.friction_weight = Vec2(0.3, 2.0);
+  weighted.noise_weight = Vec2(0.1, 0.2);
+  for (const Options& fast : {Options::paper(2), weighted}) {
+    Options general = fast;
+    general.torque_limit = Vec2(1e300, 1e300);
+    const Hinf a(paper_plant(), spd(3.0, 0.4), spd(2.0, 0.2), 1.2, kTarget, fast);
+    const Hinf b(paper_plant(), spd(3.0, 0.4), spd(2.0, 0.2), 1.2, kTarget, general);
+    auto da = a.createData();
+    auto db = b.createData();
+    Vec<6> xi;
+    xi << 0.2, -0.1, 0.3, 0.05, -0.4, 0.6;
+    const Vec2 y = kTarget + Vec2(0.25, -0.15);
+    Vec<6> fa, fb;
+    Vec2 ua, ub;
+    a.rhs(da, xi, y, fa, &ua);
+    b.rhs(db, xi, y, fb, &ub);
+    EXPECT_EQ(fa, fb);
+    EXPECT_EQ(ua, ub);
+    EXPECT_GT(fa.norm(), 1.0);
+    a.set_state(da, xi);
+    b.set_state(db, xi);
+    for (int k = 0; k < 20; ++k) {
+      const Vec2 yk = y + Vec2(0.01 * k, -0.02 * k);
+      EXPECT_EQ(a.step(da, yk, 1e-3), b.step(db, yk, 1e-3)) << "step " << k;
+      EXPECT_EQ(a.state(da), b.state(db)) << "step " << k;
+    }
+    EXPECT_EQ(a.torque(da, a.state(da)), b.torque(db, b.state(db)));
+  }
+}
+
 TEST(HinfRegulator, LuGreModelUsesItsInputMapsG1AndG2) {
   // Same check with LuGre friction in the model: w2 is a force rate, ż gets w2/σ0, so g1 has
   // 1/σ0 in the ż row and −M⁻¹σ1/σ0 in the v̇ row of the w2 column; the worst-case term is g1 w*
