@@ -106,6 +106,8 @@ TEST(TwoLinkArm, RefusesAMassMatrixThatIsNotPositiveDefinite) {
   EXPECT_THROW(TwoLinkArm(NAN, 0.0, 1.0, 0.0, 1.0, 1.0), ArgumentError);
   // b = 0.6, m11 = 1 makes M11 = 1 − 1.2 < 0 at cos q2 = −1 only: the check must look at both ends.
   EXPECT_THROW(TwoLinkArm(1.0, 0.0, 1.0, 0.6, 1.0, 1.0), ArgumentError);
+  // M11 > 0 at both ends (4 and 2) but det M = 4·1 − 5.5² < 0 at cos q2 = +1: the determinant decides.
+  EXPECT_THROW(TwoLinkArm(3.0, 5.0, 1.0, 0.5, 1.0, 1.0), ArgumentError);
 }
 
 // ------------------------------------------------------------------------------ friction
@@ -140,7 +142,19 @@ TEST(DahlFriction, LinearBlocksScaleWithSigma1) {
   EXPECT_EQ(b.torque_w2, Vec2::Zero());
 }
 
+TEST(DahlFriction, StoredEnergyIsHalfTheSquaredStateOverSigma1) {
+  // Σ s_i² / (2 σ1_i): the spring storage of the energy checks, worked at σ1 = (3, 0.5), s = (2, 1).
+  const DahlFriction<2> f(Vec2(1.0, 1.2), Vec2(3.0, 0.5), Vec2(5.0, 2.0));
+  EXPECT_NEAR(f.stored_energy(Vec2(2.0, 1.0)), 0.5 * (4.0 / 3.0 + 1.0 / 0.5), 1e-15);
+}
+
 TEST(DahlFriction, RefusesBadCoefficientsNamingThem) {
+  try {
+    DahlFriction<2>(Vec2(1.0, 1.0), Vec2(1.0, 1.0), Vec2(5.0, 0.0));  // FC = 0: ṡ would divide by zero
+    FAIL();
+  } catch (const ArgumentError& e) {
+    EXPECT_EQ(e.name(), "fc");
+  }
   try {
     DahlFriction<2>(Vec2(1.0, 1.0), Vec2(1.0, 0.0), Vec2(5.0, 1.0));
     FAIL();

@@ -52,6 +52,33 @@ class ConstantTorque {
   Vec2 q_d_, tau_;
 };
 
+// A controller that holds a constant torque and keeps the last measurement y as its state.
+class EchoMeasurement {
+ public:
+  static constexpr int dof = 2;
+  using JointVec = Vec2;
+  struct Data {
+    Vec2 y = Vec2::Zero();
+  };
+  EchoMeasurement(const Vec2& q_d, const Vec2& tau) : q_d_(q_d), tau_(tau) {}
+  Data createData() const { return {}; }
+  int nv() const { return 2; }
+  int state_size() const { return 2; }
+  std::string state_label(int i) const { return "y" + std::to_string(i + 1); }
+  const Vec2& target() const { return q_d_; }
+  const Vec2& equilibrium_torque() const { return tau_; }
+  void reset(Data& d, const Vec2&) const { d.y.setZero(); }
+  const Vec2& step(Data& d, const Vec2& y, double) const {
+    d.y = y;
+    return tau_;
+  }
+  const Vec2& state(const Data& d) const { return d.y; }
+  void set_state(Data& d, const Eigen::Ref<const Eigen::VectorXd>& s) const { d.y = s; }
+
+ private:
+  Vec2 q_d_, tau_;
+};
+
 DahlPlant dahl_plant() { return {TwoLinkArm(), paper_friction()}; }
 LuGrePlant lugre_plant() {
   return {TwoLinkArm(), LuGreFriction<2>(Vec2::Constant(1e5), Vec2::Constant(316.0), Vec2(1.0, 1.2), Vec2(5.0, 1.0),
@@ -82,6 +109,20 @@ Trajectory<P> run(const P& plant, const C& ctrl, const SimulationOptions& opt, c
   ctrl.reset(cd, Vec2::Zero());
   simulate_into(plant, pd, ctrl, cd, x0, opt, w, tr);
   return tr;
+}
+
+// A single run from x = 0, ξ reset at y0 = q_d + w0 as the batch does.
+template <class P>
+void run_from_zero(const P& plant, const AnyController<2>& ctrl, const SimulationOptions& opt,
+                   const DisturbanceSignal& w) {
+  Trajectory<P> tr;
+  tr.resize(opt.steps, 2, ctrl.state_size());
+  auto pd = plant.createData();
+  auto cd = ctrl.createData();
+  Vec2 y0 = kTarget;
+  if (w.data) y0 += Eigen::Map<const Vec2>(w.data);
+  ctrl.reset(cd, y0);
+  simulate_into(plant, pd, ctrl, cd, P::State::Zero(), opt, w, tr);
 }
 
 template <class P>
@@ -245,6 +286,117 @@ TEST(Simulation, DivergenceStopsTheRunAndSaysWhereWithTheLastFiniteState) {
   }
 }
 
+TEST(Simulation, TheMeasurementIsTheJointPositionPlusW0) {
+  // y = q + w0 = q_d + e + w0 (formulation §1), with w1 and w2 set far from w0 so that a wrong
+  // block shows: the controller's state after step k is the y it saw at t_k.
+  const DahlPlant plant = dahl_plant();
+  auto ad = TwoLinkArm().createData();
+  const EchoMeasurement echo(kTarget, TwoLinkArm().gravity(ad, kTarget) + Vec2(1.0, -0.5));
+  const double w[6] = {0.01, -0.02, 5.0, 6.0, 0.3, 0.4};  // w0, w1, w2
+  SimulationOptions opt;
+  opt.steps = 50;
+  const Trajectory<DahlPlant> tr = run(plant, echo, opt, DisturbanceSignal{w, 1});
+  for (std::int64_t k = 0; k < opt.steps; ++k) {
+    const Vec2 q = kTarget + tr.x.row(k).head<2>().transpose();
+    const Vec2 y_seen = tr.c.row(k + 1).transpose();
+    EXPECT_NEAR((y_seen - q - Vec2(0.01, -0.02)).cwiseAbs().maxCoeff(), 0.0, 1e-15) << "step " << k;
+  }
+}
+
+TEST(Simulation, TheDivergenceTimeIsThatOfTheFirstStateOutOfBounds) {
+  // A constant 300 N m drives the arm out of |x| ≤ 0.5: the plant stepped by hand gives the first
+  // sample x_k outside, so the error must say t_k = k·dt and carry x_{k−1} as the last state. (q_d
+  // = 0, so that the controller's state, y = e, stays inside the bound while x does.)
+  const DahlPlant plant = dahl_plant();
+  const Vec2 tau(300.0, 0.0);
+  const EchoMeasurement push(Vec2::Zero(), tau);
+  SimulationOptions opt;
+  opt.steps = 2000;
+  opt.state_bound = 0.5;
+  auto pd = plant.createData();
+  Vec<6> x = Vec<6>::Zero();
+  x.head<2>() = -kTarget;  // q = 0, as run() starts
+  Vec<6> before = x;
+  std::int64_t k = 0;
+  while (x.cwiseAbs().maxCoeff() <= opt.state_bound) {
+    before = x;
+    plant.step(pd, Vec2::Zero(), x, tau, DahlPlant::Disturbance::Zero(), opt.dt);
+    ++k;
+  }
+  ASSERT_GT(k, 5);
+  ASSERT_LT(k, opt.steps);
+  try {
+    run(plant, push, opt);
+    FAIL() << "did not diverge";
+  } catch (const DivergenceError& e) {
+    EXPECT_DOUBLE_EQ(e.time(), static_cast<double>(k) * opt.dt);
+    ASSERT_EQ(e.last_state().size(), 8u);
+    for (int i = 0; i < 6; ++i) EXPECT_EQ(e.last_state()[i], before[i]) << i;
+  }
+}
+
+TEST(Simulation, AnInitialStateOutsideTheBoundIsRefusedWhicheverItsComponent) {
+  const DahlPlant plant = dahl_plant();
+  const ConstantTorque hold(kTarget, Vec2::Zero());
+  SimulationOptions opt;
+  opt.steps = 10;
+  opt.state_bound = 1.0;
+  for (int i = 0; i < 6; ++i) {
+    Trajectory<DahlPlant> tr;
+    tr.resize(opt.steps, 2, 1);
+    auto pd = plant.createData();
+    auto cd = hold.createData();
+    Vec<6> x0 = Vec<6>::Zero();
+    x0[i] = 2.0;
+    try {
+      simulate_into(plant, pd, hold, cd, x0, opt, DisturbanceSignal{}, tr);
+      FAIL() << "accepted x0[" << i << "] = 2 beyond state_bound = 1";
+    } catch (const ArgumentError& e) {
+      EXPECT_EQ(e.name(), "x0") << i;
+    }
+  }
+  Trajectory<DahlPlant> tr;
+  tr.resize(opt.steps, 2, 1);
+  auto pd = plant.createData();
+  auto cd = hold.createData();
+  hold.set_state(cd, Vec<1>::Constant(5.0));
+  try {
+    simulate_into(plant, pd, hold, cd, Vec<6>::Zero(), opt, DisturbanceSignal{}, tr);
+    FAIL() << "accepted a controller state beyond state_bound";
+  } catch (const ArgumentError& e) {
+    EXPECT_EQ(e.name(), "controller_state0");
+  }
+}
+
+TEST(Simulation, ABatchRunStartsFromTheControllerStateItIsGiven) {
+  const DahlPlant plant = dahl_plant();
+  const auto reg = std::make_shared<const HinfRegulator<DahlPlant>>(plant, spd(3.0, 0.1), spd(2.0, 0.2), 50.0, kTarget);
+  const AnyController<2> ctrl(reg);
+  SimulationOptions opt;
+  opt.steps = 200;
+  const double xi0[6] = {0.05, -0.02, 0.3, -0.1, 0.01, 0.02};
+  std::vector<BatchRun<DahlPlant>> runs(2);
+  for (auto& r : runs) {
+    r.plant = &plant;
+    r.x0 = Vec<6>::Zero();
+  }
+  runs[1].controller_state0 = xi0;
+  const std::size_t rows = 201;
+  std::vector<double> x(2 * rows * 6), c(2 * rows * 6);
+  const auto status = simulate_batch(runs, ctrl, opt, BatchOutput{x.data(), c.data(), nullptr, nullptr}, 1);
+  ASSERT_FALSE(status[1].diverged);
+  Trajectory<DahlPlant> tr;
+  tr.resize(opt.steps, 2, 6);
+  auto pd = plant.createData();
+  auto cd = reg->createData();
+  reg->set_state(cd, Eigen::Map<const Vec<6>>(xi0));
+  simulate_into(plant, pd, *reg, cd, Vec<6>::Zero(), opt, DisturbanceSignal{}, tr);
+  EXPECT_EQ(0, std::memcmp(tr.x.data(), x.data() + rows * 6, sizeof(double) * rows * 6));
+  EXPECT_EQ(0, std::memcmp(tr.c.data(), c.data() + rows * 6, sizeof(double) * rows * 6));
+  EXPECT_NE(0, std::memcmp(x.data(), x.data() + rows * 6, sizeof(double) * rows * 6))
+      << "the two starts should differ";
+}
+
 TEST(Simulation, ADivergedRunOfTheBatchIsReportedAndTheOthersFinish) {
   const DahlPlant plant = dahl_plant();
   const AnyController<2> reg(std::make_shared<const HinfRegulator<DahlPlant>>(plant, spd(3.0, 0.1), spd(2.0, 0.2), 50.0,
@@ -266,6 +418,15 @@ TEST(Simulation, ADivergedRunOfTheBatchIsReportedAndTheOthersFinish) {
   EXPECT_TRUE(status[1].diverged);
   EXPECT_FALSE(status[2].diverged);
   EXPECT_LT(status[1].rows, 501);
+  // rows = the samples t_0 .. t_{k−1} before the divergence at t_k, as the single run reports it
+  try {
+    run_from_zero(plant, reg, opt, runs[1].disturbance);
+    FAIL() << "the single run did not diverge";
+  } catch (const DivergenceError& e) {
+    EXPECT_EQ(status[1].rows, std::llround(e.time() / opt.dt));
+  }
+  EXPECT_TRUE(std::isfinite(x[1 * rows * 6 + static_cast<std::size_t>(status[1].rows - 1) * 6]));
+  EXPECT_TRUE(std::isnan(x[1 * rows * 6 + static_cast<std::size_t>(status[1].rows) * 6]));
   EXPECT_TRUE(std::isnan(x[1 * rows * 6 + (rows - 1) * 6]));
   EXPECT_TRUE(std::isfinite(x[1 * rows * 6]));
   EXPECT_TRUE(std::isfinite(x[2 * rows * 6 + (rows - 1) * 6]));
