@@ -120,6 +120,18 @@ TEST(Pid, BackCalculationAndConditionalIntegrationAtTheLimit) {
   }
 }
 
+TEST(Pid, ClipsAtTheLowerLimitToo) {
+  // y1 = 0.2 past q_d1 = 0.1: τ_u1 = G1(y) + 900·(−0.1) ≈ 17.8 − 90 < −40, so τ1 = −40.
+  const PID pid = make_pid(AntiWindup::none);
+  auto d = pid.createData();
+  const Vec2 y(0.2, 0.3);
+  pid.reset(d, y);
+  const Vec2 tau = pid.step(d, y, 1e-3);
+  ASSERT_LT(gravity_by_hand(y)[0] - 90.0, -40.0);
+  EXPECT_EQ(tau[0], -40.0);
+  EXPECT_NEAR(tau[1], gravity_by_hand(y)[1], 1e-13);  // e2 = 0, no derivative kick
+}
+
 TEST(Pid, IntegratorStaysBoundedWhileSaturatedInClosedLoop) {
   // q_d1 = 0.5 needs G1 ≈ 40 N m; with 5 N m the joint never gets there and τ1 sits at +5.
   const Vec2 limit(5.0, 40.0), q_d(0.5, 0.3);
@@ -226,6 +238,27 @@ TEST(FrictionObserver, DahlUpdateIsTheExactSolutionWithTheVelocityHeld) {
     const double v_hat = (y[i] - s[i]) * (1.0 - std::exp(-h / tf)) / h;
     const double b = -4.0 * (y[i] - kTarget[i]);
     EXPECT_NEAR(fo.state(d)[2 + i], fine_advance(p.friction(), i, v_hat, b, h, s[2 + i]), 1e-13) << i;
+  }
+}
+
+TEST(FrictionObserver, EstimateReadsTheVelocityFromTheFilterAndTheFrictionFromItsState) {
+  // estimate(): v̂ = (y − y_f)(1 − e^{−h/T_f})/h from the filter block, F̂ = fv v̂ + ŝ (Dahl) from
+  // the friction block of the given state (y_f ≠ ŝ, so a wrong block shows).
+  const DahlPlant p = dahl_plant();
+  const double tf = 0.01, h = 2e-3;
+  const FoDahl fo(p, kTarget, Vec2(400.0, 40.0), Vec2(40.0, 4.0), Vec2::Constant(tf), Vec2(4.0, 4.0),
+                  Vec2::Constant(kInf));
+  auto d = fo.createData();
+  Vec<4> s;
+  s << 0.0, 0.3, 0.5, -0.3;  // y_f, ŝ
+  const Vec2 y(0.01, 0.29);
+  Vec2 v_hat, F_hat;
+  fo.estimate(d, s, y, h, v_hat, F_hat);
+  const Vec2 fv(1.0, 1.2);
+  for (int i = 0; i < 2; ++i) {
+    const double v = (y[i] - s[i]) * (1.0 - std::exp(-h / tf)) / h;
+    EXPECT_NEAR(v_hat[i], v, 1e-13) << i;
+    EXPECT_NEAR(F_hat[i], fv[i] * v + s[2 + i], 1e-13) << i;
   }
 }
 
