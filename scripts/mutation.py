@@ -8,7 +8,8 @@ the original.
 
     python scripts/mutation.py cpp      [--all | --only ID|FILE ...] [--fresh] [--no-python]
     python scripts/mutation.py python   [--sample N] [--seed S] [--max-children N] [--fresh]
-                                        [--dry-run] [--no-recheck] [--retest-survivors]
+                                        [--modules FILE ...] [--dry-run] [--no-recheck]
+                                        [--retest-survivors]
     python scripts/mutation.py recheck  [NAMES ...] | --new-tests FILE|TEST-ID ...
     python scripts/mutation.py report   [--diffs]
     python scripts/mutation.py list
@@ -35,7 +36,8 @@ python
     the package under src/, so the script stages a tree build/mutation/mutmut/ = {src/nlhinf (a
     copy of python/nlhinf with the compiled extension), tests/ (no hypothesis database),
     pyproject.toml}, lets mutmut generate the mutants and learn which tests reach which function,
-    draws --sample mutants per module (random.Random(--seed)) and has mutmut test only those
+    draws --sample mutants per module (random.Random(--seed); --modules: of those modules only,
+    e.g. design/hinf.py; mutmut still generates them all) and has mutmut test only those
     (per mutant the tests that reach the mutated function, pytest -x). Then `recheck`.
 
 recheck
@@ -740,6 +742,13 @@ def mutant_modules() -> dict[str, str]:
     return names
 
 
+def _is_module(module: str, given: str) -> bool:
+    """module (nlhinf/design/hinf.py) is the one given as a path relative to the package, to
+    python/, or to the staged src/ (design/hinf.py, nlhinf/design/hinf.py, src/nlhinf/design/hinf.py)."""
+    given = given.removeprefix("python/").removeprefix("src/")
+    return module == given or module == "nlhinf/" + given
+
+
 def cmd_python(args) -> None:
     import random
 
@@ -768,6 +777,11 @@ def cmd_python(args) -> None:
     by_module: dict[str, list[str]] = {}
     for name, module in sorted(modules.items()):
         by_module.setdefault(module, []).append(name)
+    if args.modules:
+        unknown = [m for m in args.modules if not any(_is_module(mod, m) for mod in by_module)]
+        if unknown:
+            sys.exit(f"--modules: no mutants in {', '.join(unknown)} (modules: {', '.join(sorted(by_module))})")
+        by_module = {mod: n for mod, n in by_module.items() if any(_is_module(mod, m) for m in args.modules)}
     rng = random.Random(args.seed)
     sample = []
     for module, names in sorted(by_module.items()):
@@ -1058,6 +1072,12 @@ def main() -> None:
     p.add_argument("--fresh", action="store_true", help="start mutmut from scratch")
     p.add_argument("--sample", type=int, default=30, help="mutants drawn per module (0: all; default 30)")
     p.add_argument("--seed", type=int, default=14, help="seed of the draw (default 14)")
+    p.add_argument(
+        "--modules",
+        nargs="+",
+        metavar="FILE",
+        help="draw from these modules of [tool.mutmut] only (e.g. design/hinf.py; default: all of them)",
+    )
     p.add_argument("--dry-run", action="store_true", help="generate, learn the tests, draw and estimate; run nothing")
     p.add_argument("--no-recheck", action="store_true", help="skip the file-level recheck of mutmut's survivors")
     p.add_argument("--retest-survivors", action="store_true", help="test the sample's survivors again (new tests)")
