@@ -860,6 +860,67 @@ def test_gamma_iteration_with_range_tolerance_and_iteration_bound(paper_search):
     assert info.value.gamma_range == (1.0, 20.0) and info.value.history[0].gamma == 20.0
 
 
+def test_gamma_star_beyond_the_default_range_raises_gamma_range_error_with_its_range_and_history(paper_search):
+    # W_d = W_f = 1e9 multiply B1 by 1e9 and change nothing else that (13) reads (A1, B2, C1):
+    # R = γ⁻²(1e9 B1)(1e9 B1)ᵀ − B2B2ᵀ, so C1 holds at γ exactly where the paper's C1 holds at
+    # γ / 1e9. The paper's γ* is about 100, so γ* here is about 1e11, beyond the default search
+    # (γ = 1, 10, ... up to 1e8), at every γ of which C1 fails (γ / 1e9 <= 0.1).
+    heavy = Problem(PAPER, QD, rho=RHO, eps=EPS, v_bar=V_BAR, weights=nlhinf.Weights(torque=1e9, friction=1e9))
+    m, m0 = linearize(heavy), paper_search.model
+    np.testing.assert_array_equal(m.B1, 1e9 * m0.B1)
+    for name in ("A1", "B2", "C1", "C2"):
+        np.testing.assert_array_equal(getattr(m, name), getattr(m0, name))
+    assert paper_search.gamma_star > 0.1  # so C1 fails wherever γ / 1e9 <= 0.1
+    with pytest.raises(GammaRangeError) as info:
+        gamma_iteration(heavy)
+    err = info.value
+    assert err.gamma_range == (1e-8, 1e8)
+    assert err.condition == "C1"
+    tried = [10.0**k for k in range(9)]  # 1, 10, ..., 1e8: the documented steps of 10 from γ = 1
+    assert [t.gamma for t in err.history] == tried
+    assert all(t.passed is False and t.condition == "C1" and t.reason.startswith("C1: ") for t in err.history)
+    msg = str(err)
+    assert msg.startswith("C1/C2 still fail at γ = 1e+08 (searched up to 1e+08): ")
+    assert err.history[-1].reason in msg and "beyond the search range" in msg
+    # The same scaling, measured above the default range: γ* = 1e9 × the paper's γ* (each to the
+    # bisection's relative tolerance 1e-4).
+    above = gamma_iteration(heavy, gamma_range=(1e10, 1e12))
+    assert above.gamma_star == pytest.approx(1e9 * paper_search.gamma_star, rel=3e-4)
+    assert above.failed_condition == "C1" and above.converged
+    # synthesize at a γ inside the searched range: too small, and γ* is reported as infinite.
+    with pytest.raises(GammaTooSmallError) as small:
+        synthesize(heavy, 1e8)
+    assert small.value.gamma == 1e8 and small.value.condition == "C1" and small.value.gamma_star == math.inf
+    assert "γ* is beyond the search range" in str(small.value) and "searched up to 1e+08" in str(small.value)
+
+
+def test_when_every_gamma_down_to_the_range_end_passes_gamma_star_is_the_last_gamma_tried():
+    # No disturbance reaches the plant (W_d = W_f = 0: B1 = 0, the w0 columns are zero anyway) and
+    # ε = 0, at a q_d where A1 is Hurwitz. Then (13) does not involve γ (it is the LQR equation
+    # with R = −B2B2ᵀ, Q = C1ᵀC1), and (14) has Q = B1B1ᵀ = 0 and Aε = A1, so Z = 0 is its
+    # stabilizing solution at every γ: C1 and C2 hold for every γ.
+    quiet = Problem(PAPER, QD, rho=RHO, eps=0.0, v_bar=V_BAR, weights=nlhinf.Weights(torque=0.0, friction=0.0))
+    m = linearize(quiet)
+    assert not np.any(m.B1) and np.linalg.eigvals(m.A1).real.max() < 0.0
+    s = gamma_iteration(quiet)
+    # The documented search: γ = 1, then down by factors of 10 while γ >= 1e-8.
+    expected = [10.0**-k for k in range(9)]
+    assert [t.gamma for t in s.history] == pytest.approx(expected, rel=1e-14)
+    assert all(t.passed is True and t.condition is None and t.reason is None for t in s.history)
+    assert s.gamma_star == s.history[-1].gamma == pytest.approx(1e-8, rel=1e-14)
+    assert s.gamma_lower is None and s.failed_condition is None
+    assert s.converged is True and s.iterations == 0
+    # The design there is the LQR state feedback (scipy's CARE) with Z = 0.
+    d = s.design(s.gamma_star)
+    lqr = sla.solve_continuous_are(m.A1, m.B2, m.C1.T @ m.C1, np.eye(m.B2.shape[1]))
+    np.testing.assert_allclose(d.P, lqr, rtol=1e-8, atol=1e-10 * np.abs(lqr).max())
+    np.testing.assert_allclose(d.Z, 0.0, atol=1e-12)
+    # With a range, the lower end passing ends the search there without bisection.
+    ranged = gamma_iteration(quiet, gamma_range=(1e-3, 1e3))
+    assert [t.gamma for t in ranged.history] == [1e3, 1e-3]
+    assert ranged.gamma_star == 1e-3 and ranged.gamma_lower is None and ranged.iterations == 0
+
+
 def test_design_just_below_gamma_star_raises_gamma_too_small(paper_search):
     g = paper_search.gamma_lower * (1 - 1e-3)
     with pytest.raises(GammaTooSmallError) as info:
@@ -1033,6 +1094,51 @@ def test_riccati_solvers_check_their_arguments():
         solve_observer_are([[1.0]], [[1.0]], [[1.0]], [[1.0]], [[1.0]], 2.0, -0.5)
     with pytest.raises(ParameterError, match="^P"):
         solve_observer_are(np.eye(2), np.eye(2), np.eye(2), np.eye(2), [[1.0, 2.0], [0.0, 1.0]], 2.0, 0.0)
+
+
+def test_a_riccati_solution_whose_closed_loop_is_not_hurwitz_fails_by_that_rule(monkeypatch):
+    # a = 1, bu = 1, bw = 0, q = 1: −x² + 2x + 1 = 0 has the roots 1 ± √2. The stabilizing one is
+    # 1 + √2 (closed loop a − x = −√2); 1 − √2 solves the equation just as well but leaves the
+    # closed loop at +√2. The subspace method always finds the first; a refinement that drifted
+    # to the other root (replaced here by one returning it) must be caught by the Hurwitz check.
+    from nlhinf.design import riccati
+
+    def to_the_other_root(A, R, Q, X, measure):
+        a, r, q = float(A[0, 0]), float(R[0, 0]), float(Q[0, 0])
+        roots = [(-a + sign * math.sqrt(a * a - r * q)) / r for sign in (1.0, -1.0)]
+        return np.array([[next(x for x in roots if a + r * x > 0.0)]]), 0
+
+    monkeypatch.setattr(riccati, "_newton", to_the_other_root)
+    rec = riccati.solve_game_are([[1.0]], [[0.0]], [[1.0]], [[1.0]], 2.0, definite=False)
+    assert rec.ok is False and rec.condition == "C1"
+    assert rec.X[0, 0] == pytest.approx(1.0 - math.sqrt(2.0), rel=1e-12)
+    assert rec.residual < 1e-14  # it does solve the equation: only the Hurwitz rule rejects it
+    assert rec.closed_loop_eigenvalues.real == pytest.approx([math.sqrt(2.0)], rel=1e-12)
+    assert rec.reason == f"C1: the closed-loop matrix of C1 is not Hurwitz (max Re λ = {math.sqrt(2.0):.3e})"
+
+
+def test_a_mass_matrix_positive_definite_but_singular_in_floating_point_is_refused_by_name():
+    # M = [[46, 29], [29, m22]] (b = 0: M does not depend on q) with m22 = 18.282608695652176:
+    # det M = 46 m22 − 29² > 0 exactly (the arm accepts it), but LU's Schur complement
+    # m22 − fl(29/46)·29 rounds to exactly 0, so numpy's inverse raises LinAlgError. The
+    # linearization must then refuse the plant by name, not let the LinAlgError out.
+    from fractions import Fraction
+
+    m22 = 18.282608695652176
+    assert Fraction(46) * Fraction(m22) - Fraction(29) ** 2 > 0
+    arm = TwoLinkArm(m11=46.0, m12=29.0, m22=m22, b=0.0)
+    mass = arm.mass(QD)
+    try:
+        np.linalg.inv(mass)
+    except np.linalg.LinAlgError:
+        pass
+    else:
+        pytest.skip("this LAPACK inverts M (its LU did not hit the exact zero pivot): the branch is not reached")
+    with pytest.raises(ParameterError) as info:
+        linearize(problem(Plant(arm=arm)))
+    assert info.value.name == "plant"
+    # B2 = [0; M⁻¹; 0] is checked first: its first entry of M⁻¹, row n = 2 (the v rows), column 0.
+    assert "B2[2, 0] = inf" in str(info.value) and "M(q_d)⁻¹: the arm's coefficients" in str(info.value)
 
 
 # ------------------------------------------------------------------- hand-off to the controller
