@@ -858,6 +858,12 @@ def test_gamma_iteration_with_range_tolerance_and_iteration_bound(paper_search):
         gamma_iteration(pr, gamma_range=(1.0, 20.0))
     assert info.value.condition == "C1" and "gamma_range" in str(info.value)
     assert info.value.gamma_range == (1.0, 20.0) and info.value.history[0].gamma == 20.0
+    # Only the top was tried; the message names it, its failure and the remedy.
+    top = info.value.history
+    assert len(top) == 1 and top[0].passed is False and top[0].condition == "C1"
+    assert str(info.value) == f"C1/C2 fail at the top of gamma_range, γ = 20: {top[0].reason}. " + (
+        "Widen gamma_range (γ* > its upper end)."
+    )
 
 
 def test_gamma_star_beyond_the_default_range_raises_gamma_range_error_with_its_range_and_history(paper_search):
@@ -882,6 +888,8 @@ def test_gamma_star_beyond_the_default_range_raises_gamma_range_error_with_its_r
     msg = str(err)
     assert msg.startswith("C1/C2 still fail at γ = 1e+08 (searched up to 1e+08): ")
     assert err.history[-1].reason in msg and "beyond the search range" in msg
+    # ... and the likely cause, for the user to act on.
+    assert msg.endswith("a mode is nearly uncontrollable or undetectable (e.g. a very small v_bar).")
     # The same scaling, measured above the default range: γ* = 1e9 × the paper's γ* (each to the
     # bisection's relative tolerance 1e-4).
     above = gamma_iteration(heavy, gamma_range=(1e10, 1e12))
@@ -934,6 +942,22 @@ def test_design_just_below_gamma_star_raises_gamma_too_small(paper_search):
         problem().synthesize(g)
     with pytest.raises(GammaTooSmallError):
         paper_search.design(g)
+
+
+def test_design_just_below_gamma_star_when_c2_binds_raises_gamma_too_small_naming_c2():
+    # With ρ = 100 and ε = 0 the coupling, i.e. (14), limits γ* (cross-checked against sb10ad in
+    # test_gamma_star_at_eps0_equals_sb10ad): just below γ*, C1 still holds and C2 fails, so
+    # synthesize must refuse γ for C2, not build a design from the failed (14).
+    pr = problem(rho=100.0, eps=0.0)
+    s = gamma_iteration(pr)
+    assert s.failed_condition == "C2"
+    g = s.gamma_lower * (1 - 1e-3)
+    m = s.model
+    assert solve_state_feedback_are(m.A1, m.B1, m.B2, m.C1, g, 0.0).ok  # C1 holds at g
+    with pytest.raises(GammaTooSmallError) as info:
+        synthesize(pr, g)
+    assert info.value.condition == "C2" and info.value.gamma == g
+    assert info.value.gamma_star == pytest.approx(s.gamma_star, rel=2e-4)
 
 
 def test_conditioning_is_reported_near_gamma_star():
