@@ -57,6 +57,35 @@ def test_a_horizon_of_too_many_steps_or_not_a_multiple_of_dt_is_named(horizon):
     assert info.value.name == "horizon" and info.value.value == horizon
 
 
+def test_steps_for_accepts_up_to_the_step_limit_and_a_horizon_within_1e_9_of_a_multiple_of_dt():
+    from nlhinf.sim.disturbance import steps_for
+
+    # At most 1e7 steps (the documented limit): exactly 1e7 is accepted, one more is not.
+    assert steps_for(1e7, 1.0) == 10_000_000
+    with pytest.raises(nlhinf.ParameterError) as info:
+        steps_for(1e7 + 1.0, 1.0)
+    assert info.value.name == "horizon" and info.value.value == 1e7 + 1.0 and "exceeds the limit" in str(info.value)
+    # "A whole multiple of dt" to a tolerance of 1e-9 × max(1, horizon): absolute 1e-9 for a
+    # horizon up to 1 s (10 × 0.1 and 20 × 0.5 are exact in floating point) ...
+    assert steps_for(1.0 + 0.5e-9, 0.1) == 10
+    with pytest.raises(nlhinf.ParameterError, match="must be a whole multiple of dt=0.1"):
+        steps_for(1.0 + 1.5e-9, 0.1)
+    # ... and relative 1e-9 beyond: 1e-8 for a horizon of 10 s.
+    assert steps_for(10.0 + 5e-9, 0.5) == 20
+    with pytest.raises(nlhinf.ParameterError) as info:
+        steps_for(10.0 + 1.5e-8, 0.5)
+    assert info.value.name == "horizon" and info.value.value == 10.0 + 1.5e-8
+
+
+@pytest.mark.parametrize("horizon, dt, name", [(0.0, 0.1, "horizon"), (1.0, 0.0, "dt"), (1.0, -0.1, "dt")])
+def test_steps_for_names_a_nonpositive_horizon_or_dt(horizon, dt, name):
+    from nlhinf.sim.disturbance import steps_for
+
+    with pytest.raises(nlhinf.ParameterError) as info:
+        steps_for(horizon, dt)
+    assert info.value.name == name and info.value.value == (horizon if name == "horizon" else dt)
+
+
 @pytest.mark.parametrize(
     "fn, exc", [(lambda t: [1.0, 2.0], nlhinf.ParameterError), (lambda t: "x", TypeError)], ids=["size", "text"]
 )
