@@ -1111,6 +1111,33 @@ def test_bad_search_arguments_are_named(kwargs, name):
     assert info.value.name == name
 
 
+@pytest.mark.parametrize(
+    "kwargs,name,value,rule",
+    [
+        (dict(rtol=1.5), "rtol", 1.5, "must be < 1"),
+        (dict(rtol=1e-13), "rtol", 1e-13, "must be >= 1e-12 "),
+        (dict(max_iter=10_001), "max_iter", 10_001, "must be an integer in [1, 10000]"),
+        (dict(gamma_range=(0.0, 5.0)), "gamma_range", (0.0, 5.0), "must be (lo, hi) with 0 < lo < hi"),
+        (dict(gamma_range=(1e-101, 5.0)), "gamma_range[0]", 1e-101, "must be in [1e-100, 1e+100] "),
+        (dict(gamma_range=(1.0, 1e101)), "gamma_range[1]", 1e101, "must be in [1e-100, 1e+100] "),
+    ],
+    ids=["rtol-1.5", "rtol-1e-13", "max_iter-10001", "range-from-0", "range-below-1e-100", "range-above-1e100"],
+)
+def test_bad_search_arguments_are_refused_with_their_value_and_the_rule(kwargs, name, value, rule):
+    # The documented bounds: rtol in [1e-12, 1), 1 <= max_iter <= 10000, 0 < lo < hi, γ in [1e-100, 1e100].
+    with pytest.raises(ParameterError) as info:
+        gamma_iteration(problem(), **kwargs)
+    assert info.value.name == name and info.value.value == value and info.value.rule.startswith(rule)
+
+
+def test_a_gamma_outside_1e_100_to_1e100_is_refused_with_the_rule():
+    for g in (1e-101, 1e101):
+        with pytest.raises(ParameterError) as info:
+            synthesize(problem(), g)
+        assert info.value.name == "gamma" and info.value.value == g
+        assert info.value.rule.startswith("must be in [1e-100, 1e+100] ")
+
+
 def test_riccati_solvers_check_their_arguments():
     with pytest.raises(ParameterError, match="^gamma"):
         solve_state_feedback_are([[1.0]], [[1.0]], [[1.0]], [[1.0]], -2.0, 0.0)
