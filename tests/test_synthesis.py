@@ -923,6 +923,9 @@ def test_when_every_gamma_down_to_the_range_end_passes_gamma_star_is_the_last_ga
     lqr = sla.solve_continuous_are(m.A1, m.B2, m.C1.T @ m.C1, np.eye(m.B2.shape[1]))
     np.testing.assert_allclose(d.P, lqr, rtol=1e-8, atol=1e-10 * np.abs(lqr).max())
     np.testing.assert_allclose(d.Z, 0.0, atol=1e-12)
+    # With Q = 0 in (14) its residual is reported absolute (there is no ‖Q‖ to divide by): 0 here.
+    assert d.residual_Z == pytest.approx(0.0, abs=1e-12)
+    assert d.riccati_Z.asymmetry == 0.0  # X = 0 is symmetric (0, not 0/0)
     # With a range, the lower end passing ends the search there without bisection.
     ranged = gamma_iteration(quiet, gamma_range=(1e-3, 1e3))
     assert [t.gamma for t in ranged.history] == [1e3, 1e-3]
@@ -1138,9 +1141,34 @@ def test_a_gamma_outside_1e_100_to_1e100_is_refused_with_the_rule():
         assert info.value.rule.startswith("must be in [1e-100, 1e+100] ")
 
 
+def test_residuals_of_refuses_a_p_or_z_of_the_wrong_shape_or_not_symmetric_by_name(paper_design):
+    d = paper_design
+    nx = d.P.shape[0]
+    asym = d.Z.copy()
+    asym[0, 1] += 1.0
+    for P, Z, name in (
+        (d.P[:-1, :-1], d.Z, "P"),
+        (d.P, d.Z[:-1, :-1], "Z"),
+        (d.P, np.eye(nx + 1), "Z"),
+        (d.P, asym, "Z"),
+    ):
+        with pytest.raises(ParameterError) as info:
+            residuals_of(P, Z, d.model, d.gamma)
+        assert info.value.name == name
+    with pytest.raises(ParameterError) as info:
+        residuals_of(d.P, d.Z, d.model, -1.0)
+    assert info.value.name == "gamma"
+
+
 def test_riccati_solvers_check_their_arguments():
     with pytest.raises(ParameterError, match="^gamma"):
         solve_state_feedback_are([[1.0]], [[1.0]], [[1.0]], [[1.0]], -2.0, 0.0)
+    for k, name in enumerate(("A1", "B1", "B2", "C1")):
+        args = [[[1.0]], [[1.0]], [[1.0]], [[1.0]]]
+        args[k] = [[math.nan]]
+        with pytest.raises(ParameterError) as info:
+            solve_state_feedback_are(*args, 2.0, 0.0)
+        assert info.value.name == name
     with pytest.raises(ParameterError, match="^eps"):
         solve_observer_are([[1.0]], [[1.0]], [[1.0]], [[1.0]], [[1.0]], 2.0, -0.5)
     with pytest.raises(ParameterError, match="^P"):
@@ -1166,6 +1194,67 @@ def test_a_riccati_solution_whose_closed_loop_is_not_hurwitz_fails_by_that_rule(
     assert rec.residual < 1e-14  # it does solve the equation: only the Hurwitz rule rejects it
     assert rec.closed_loop_eigenvalues.real == pytest.approx([math.sqrt(2.0)], rel=1e-12)
     assert rec.reason == f"C1: the closed-loop matrix of C1 is not Hurwitz (max Re λ = {math.sqrt(2.0):.3e})"
+
+
+def test_a_riccati_solution_that_is_not_finite_fails_by_that_rule_and_keeps_cond_u1(monkeypatch):
+    # A refinement that overflowed (replaced here by one returning inf): the record says so and
+    # still reports the stable subspace's cond U1 (a 1 × 1 U1 has condition number 1).
+    from nlhinf.design import riccati
+
+    monkeypatch.setattr(riccati, "_newton", lambda A, R, Q, X, measure: (np.full_like(X, np.inf), 1))
+    rec = riccati.solve_game_are([[1.0]], [[0.0]], [[1.0]], [[1.0]], 2.0, definite=True, name="P")
+    assert rec.ok is False and rec.reason == "C1: P is not finite"
+    assert rec.cond_U1 == 1.0 and rec.newton_steps == 2  # one "step" in each of the two refinements
+
+
+def test_newton_refinement_does_not_start_from_a_non_stabilizing_x():
+    # Near the anti-stabilizing root 1 − √2 of −x² + 2x + 1 = 0 the closed loop 1 − x is unstable:
+    # a Newton (Kleinman) step from there is not a descent step; X must come back unchanged.
+    from nlhinf.design import riccati
+
+    A, R, Q = np.array([[1.0]]), np.array([[-1.0]]), np.array([[1.0]])
+    X0 = np.array([[1.0 - math.sqrt(2.0) + 1e-3]])
+    X, steps = riccati._newton(A, R, Q, X0, riccati._rel_residual)
+    assert steps == 0 and X[0, 0] == X0[0, 0]
+
+
+def test_an_overflowing_hamiltonian_gives_a_failed_record_without_x():
+    # γ⁻²·bw² = 1e400 is not representable: the record fails (ok is False, not merely falsy),
+    # names the equation and γ, and carries no solution and no Newton steps.
+    from nlhinf.design import riccati
+
+    rec = riccati.solve_game_are([[1.0]], [[1e200]], [[1.0]], [[1.0]], 1e-100, definite=True)
+    assert rec.ok is False and rec.condition == "C1" and rec.equation == "(13)"
+    assert (
+        rec.reason
+        == "C1: the Hamiltonian of (13) is not representable in floating point at γ = 1e-100 (its entries overflow)"
+    )
+    assert rec.X is None and rec.closed_loop is None and rec.newton_steps == 0 and rec.cond_U1 == math.inf
+    assert math.isnan(rec.residual) and rec.closed_loop_eigenvalues.size == 0
+
+
+def test_definiteness_of_x_is_checked_relative_to_its_largest_eigenvalue():
+    # a = −1, no inputs: −2X + Q = 0, X = Q/2, closed loop −I (Hurwitz). Q = [[s, d], [d, s]]
+    # (symmetric under swapping the states, so the state scaling is the same for both and the
+    # ratio λ_min/λ_max is that of X) gives X the eigenvalues (s + d)/2 = 100 and (s − d)/2 = λ.
+    from nlhinf.design import riccati
+
+    def solve(lam, definite):
+        s, d = 100.0 + lam, 100.0 - lam
+        return riccati.solve_game_are(
+            -np.eye(2), np.zeros((2, 1)), np.zeros((2, 1)), [[s, d], [d, s]], 1.0, definite=definite
+        )
+
+    # X >= 0 to 1e-10 of λ_max: λ = −5e-9 (−5e-11 relative) passes, −2.5e-8 (−2.5e-10) does not.
+    assert solve(-5e-9, definite=False).ok
+    bad = solve(-2.5e-8, definite=False)
+    assert bad.ok is False and bad.reason.startswith("C1: X is not positive semidefinite (λ_min = -2.500e-08, ")
+    # X > 0: X = −diag(1, 0.5) is refused, the message giving its extreme eigenvalues.
+    neg = riccati.solve_game_are(
+        -np.eye(2), np.zeros((2, 1)), np.zeros((2, 1)), -np.diag([2.0, 1.0]), 1.0, definite=True
+    )
+    assert neg.reason == "C1: X is not positive definite (λ_min = -1.000e+00, λ_max = -5.000e-01)"
+    assert neg.min_eig == pytest.approx(-1.0) and neg.max_eig == pytest.approx(-0.5)
 
 
 def test_a_mass_matrix_positive_definite_but_singular_in_floating_point_is_refused_by_name():
