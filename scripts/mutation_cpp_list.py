@@ -483,21 +483,22 @@ CPP_MUTANTS: list[tuple[str, str, str, str]] = [
     ),
     (
         "control/hinf_regulator.hpp",
-        "stage.noalias() = xi + dt * k3;\n    eval(d, d.stage, y, d.k4);",
-        "stage.noalias() = xi + (0.5 * dt) * k3;\n    eval(d, d.stage, y, d.k4);",
-        "general path, regulator RK4: fourth stage at c = 1/2",
+        "stage.noalias() = xi + dt * k3;",
+        "stage.noalias() = xi + (0.5 * dt) * k3;",
+        "regulator RK4: fourth stage at c = 1/2",
     ),
     (
         "control/hinf_regulator.hpp",
-        "xi += (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);\n    return d.tau;\n  }\n\n  // d.out",
-        "xi += (dt / 6.0) * (k1 + 2.0 * k2 + k3 + k4);\n    return d.tau;\n  }\n\n  // d.out",
-        "general path, regulator RK4: wrong weight of k3",
+        "xi += (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);",
+        "xi += (dt / 6.0) * (k1 + 2.0 * k2 + k3 + k4);",
+        "regulator RK4: wrong weight of k3",
     ),
     (
         "control/hinf_regulator.hpp",
         "    return d.tau;\n  }\n\n  // d.out",
         "    return d.tau_a;\n  }\n\n  // d.out",
-        "general path: step returns the torque of the last RK4 stage instead of τ(ξ_k)",
+        "step returns the torque of the last RK4 stage instead of τ(ξ_k) (general path; in the paper path\n"
+        "only the first stage computes a torque)",
     ),
     (
         "control/hinf_regulator.hpp",
@@ -607,18 +608,6 @@ CPP_MUTANTS: list[tuple[str, str, str, str]] = [
         "dxp.noalias() += L_ * innovation;",
         "dxp.noalias() -= L_ * innovation;",
         "paper path: innovation enters with the wrong sign",
-    ),
-    (
-        "control/hinf_regulator.hpp",
-        "stage.noalias() = xi + dt * k3;\n    eval_paper_form",
-        "stage.noalias() = xi + (0.5 * dt) * k3;\n    eval_paper_form",
-        "paper path, regulator RK4: fourth stage at c = 1/2",
-    ),
-    (
-        "control/hinf_regulator.hpp",
-        "xi += (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);\n    return d.tau;\n  }\n\n  // eval()",
-        "xi += (dt / 6.0) * (k1 + 2.0 * k2 + k3 + k4);\n    return d.tau;\n  }\n\n  // eval()",
-        "paper path, regulator RK4: wrong weight of k3",
     ),
     (
         "control/hinf_regulator.hpp",

@@ -58,6 +58,7 @@
 
 #include <limits>
 #include <string>
+#include <type_traits>
 
 #include "nlhinf/control/controller.hpp"
 #include "nlhinf/plant.hpp"
@@ -216,14 +217,18 @@ class HinfRegulator {
   // RK4 step with y held (the stages of Rk4, sim/rk4.hpp).
   const JointVec& step(Data& d, const JointVec& y, double dt) const {
     if constexpr (PlantT::closed_form_inverse && !PlantT::Friction::w2_enters_torque) {
-      if (paper_form_) return rk4_step_paper_form(d, y, dt);
+      if (paper_form_)
+        return rk4_step<Eigen::Map<PlantState>>(d, dt, [&](const auto& x, auto& k, auto first) {
+          eval_paper_form<decltype(first)::value>(d, x, y, k);
+        });
     }
+    const auto general = [&](const auto& x, auto& k, auto) { eval(d, x, y, k); };
     if constexpr (nx != Dynamic) {
       // Without the integrator ξ has the plant's fixed size: combine the stages as fixed-size
       // vectors (unrolled), not as the bounded run-time-size State.
-      if (!integral_) return rk4_step<Eigen::Map<PlantState>, Eigen::Map<const PlantState>>(d, y, dt);
+      if (!integral_) return rk4_step<Eigen::Map<PlantState>>(d, dt, general);
     }
-    return rk4_step<Eigen::Map<State>, Eigen::Map<const State>>(d, y, dt);
+    return rk4_step<Eigen::Map<State>>(d, dt, general);
   }
 
   // ξ(0) = 0 (the paper's choice, formulation §7), or ê(0) = y0 − q_d with v̂ = ŝ = σ = 0
@@ -248,19 +253,21 @@ class HinfRegulator {
   const Injection& observer_gain() const { return L_; }
 
  private:
-  template <class V, class CV>
-  const JointVec& rk4_step(Data& d, const JointVec& y, double dt) const {
+  // One RK4 step of ξ with y held, on the stages in d seen as V; eval_at(x, k, first) writes ξ̇ at
+  // x into k, first (std::true_type) at the stage at ξ_k, whose applied torque step() returns.
+  template <class V, class Eval>
+  const JointVec& rk4_step(Data& d, double dt, const Eval& eval_at) const {
     const int m = state_size();
-    V xi(d.xi.data(), m), stage(d.stage.data(), m);
-    const CV k1(d.k1.data(), m), k2(d.k2.data(), m), k3(d.k3.data(), m), k4(d.k4.data(), m);
-    eval(d, d.xi, y, d.k1);
+    V xi(d.xi.data(), m), stage(d.stage.data(), m), k1(d.k1.data(), m), k2(d.k2.data(), m), k3(d.k3.data(), m),
+        k4(d.k4.data(), m);
+    eval_at(xi, k1, std::true_type{});
     d.tau = d.tau_a;
     stage.noalias() = xi + (0.5 * dt) * k1;
-    eval(d, d.stage, y, d.k2);
+    eval_at(stage, k2, std::false_type{});
     stage.noalias() = xi + (0.5 * dt) * k2;
-    eval(d, d.stage, y, d.k3);
+    eval_at(stage, k3, std::false_type{});
     stage.noalias() = xi + dt * k3;
-    eval(d, d.stage, y, d.k4);
+    eval_at(stage, k4, std::false_type{});
     xi += (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
     return d.tau;
   }
@@ -275,24 +282,6 @@ class HinfRegulator {
       }
     }
     eval(d, d.arg, y, d.out);
-  }
-
-  // step() of a regulator in the paper's form (paper_form_): the RK4 stages of rk4_step() on
-  // eval_paper_form(), which computes the torque only at the first stage (the one step() returns:
-  // with no limit, no compensation and no integrator, no stage needs it).
-  const JointVec& rk4_step_paper_form(Data& d, const JointVec& y, double dt) const {
-    Eigen::Map<PlantState> xi(d.xi.data()), stage(d.stage.data()), k1(d.k1.data()), k2(d.k2.data()),
-        k3(d.k3.data()), k4(d.k4.data());
-    eval_paper_form<true>(d, xi, y, k1);
-    d.tau = d.tau_a;
-    stage.noalias() = xi + (0.5 * dt) * k1;
-    eval_paper_form<false>(d, stage, y, k2);
-    stage.noalias() = xi + (0.5 * dt) * k2;
-    eval_paper_form<false>(d, stage, y, k3);
-    stage.noalias() = xi + dt * k3;
-    eval_paper_form<false>(d, stage, y, k4);
-    xi += (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-    return d.tau;
   }
 
   // eval() for paper_form_, on fixed-size vectors and without its branches: the same operations
@@ -320,8 +309,10 @@ class HinfRegulator {
     dxp.noalias() += L_ * innovation;                                       // Z C̃2ᵀ (ỹ − h̃2(ξ)), y-columns
   }
 
-  // ξ̇ at ξ into dxi; leaves the law u in d.u and the applied torque τ_a in d.tau_a.
-  void eval(Data& d, const State& xi, const JointVec& y, State& dxi) const {
+  // ξ̇ at ξ into dxi (a State or a map of the stages); leaves the law u in d.u and the applied
+  // torque τ_a in d.tau_a.
+  template <class X, class DX>
+  void eval(Data& d, const X& xi, const JointVec& y, DX& dxi) const {
     const int n = nv(), n3 = 3 * n;
     const Eigen::Map<const PlantState> xp(xi.data(), n3);
     Eigen::Map<PlantState> dxp(dxi.data(), n3);
