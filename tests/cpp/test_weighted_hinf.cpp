@@ -9,6 +9,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <utility>
 
 #include "allocation_counter.hpp"
 #include "nlhinf/nlhinf.hpp"
@@ -73,6 +74,41 @@ TEST(WeightedHinf, TorqueIsTheWeightedLawCompensatedAndClipped) {
   const Vec2 clipped = lim.torque(d2, xi);
   EXPECT_EQ(clipped.cwiseAbs(), o2.torque_limit);
   EXPECT_EQ(clipped.cwiseSign(), want.cwiseSign());
+}
+
+TEST(WeightedHinf, TheObserverIsDrivenByTheAppliedTorque) {
+  // ξ̇ with compensation or clipping minus ξ̇ without is g2 (τ_a − G(q_d) − u) = [0; M⁻¹(q_d + ê)(τ_a −
+  // τ_law); 0], τ_law = G(q_d) + u: M⁻¹F̂ when compensating, M⁻¹(τ_a − τ_law) when clipped.
+  const Eigen::MatrixXd P = spd(6, 3.0, 0.1), Z = spd(6, 2.0, 0.2);
+  Hinf::State xi(6);
+  xi << 0.01, -0.02, 0.3, 0.4, 0.2, -0.1;
+  const Vec2 y = kTarget + Vec2(0.02, -0.01);
+  const Mat2 Minv = mass(kTarget + xi.head<2>()).inverse();
+  const auto rhs_of = [&](const Hinf::Options& o) {
+    const Hinf reg(paper_plant(), P, Z, 30.0, kTarget, o);
+    auto d = reg.createData();
+    Hinf::State dxi(6);
+    reg.rhs(d, xi, y, dxi);
+    return std::pair<Hinf::State, Vec2>(dxi, reg.torque(d, xi));
+  };
+  const auto plain = weighted_options(std::numeric_limits<double>::infinity());
+  const auto [f0, tau_law] = rhs_of(plain);
+  auto comp = plain;
+  comp.friction_compensation = true;
+  const Vec2 F(1.0 * xi[2] + xi[4], 1.2 * xi[3] + xi[5]);  // fv v̂ + ŝ
+  const Vec2 dv_comp = Minv * F;
+  const Hinf::State f1 = rhs_of(comp).first;
+  auto clip = plain;
+  clip.torque_limit = Vec2::Constant(0.5 * tau_law.cwiseAbs().minCoeff());
+  const auto [f2, tau_a] = rhs_of(clip);
+  ASSERT_GT((tau_a - tau_law).cwiseAbs().minCoeff(), 1.0);
+  const Vec2 dv_clip = Minv * (tau_a - tau_law);
+  for (int i = 0; i < 6; ++i) {
+    const bool v_row = i == 2 || i == 3;
+    const double want_comp = v_row ? dv_comp[i - 2] : 0.0, want_clip = v_row ? dv_clip[i - 2] : 0.0;
+    EXPECT_NEAR(f1[i] - f0[i], want_comp, 1e-12 * (1.0 + std::abs(f0[i]))) << i;
+    EXPECT_NEAR(f2[i] - f0[i], want_clip, 1e-12 * (1.0 + std::abs(f0[i]))) << i;
+  }
 }
 
 TEST(WeightedHinf, IntegratorFreezesOnlyWhenItWouldPushAClippedJointFurther) {
