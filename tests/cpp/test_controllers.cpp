@@ -153,6 +153,26 @@ TEST(HinfRegulator, ThePaperFormPathEqualsTheGeneralEvaluation) {
   }
 }
 
+TEST(HinfRegulator, ATorqueLimitClipsTheStepsTorqueWithThePaperWeights) {
+  // The paper's weights with a finite limit: step() returns τ(ξ_k) clipped to ±limit (and its
+  // observer sees the clipped torque), so it must leave the paper-form path.
+  Hinf::Options o = Hinf::Options::paper(2);
+  const Hinf free(paper_plant(), spd(3.0, 0.4), spd(2.0, 0.2), 50.0, kTarget, o);
+  auto df = free.createData();
+  Vec<6> xi;
+  xi << 0.2, -0.1, 0.3, 0.05, -0.4, 0.6;
+  free.set_state(df, xi);
+  const Vec2 y = kTarget + Vec2(0.25, -0.15);
+  const Vec2 tau = free.step(df, y, 1e-3);
+  o.torque_limit = 0.5 * tau.cwiseAbs();
+  const Hinf limited(paper_plant(), spd(3.0, 0.4), spd(2.0, 0.2), 50.0, kTarget, o);
+  auto dl = limited.createData();
+  limited.set_state(dl, xi);
+  const Vec2 clipped = limited.step(dl, y, 1e-3);
+  EXPECT_EQ(clipped, Vec2(0.5 * tau.cwiseAbs().cwiseProduct(tau.cwiseSign())));
+  EXPECT_GT((limited.state(dl) - free.state(df)).cwiseAbs().maxCoeff(), 1e-9) << "the observer saw the clip";
+}
+
 TEST(HinfRegulator, LuGreModelUsesItsInputMapsG1AndG2) {
   // Same check with LuGre friction in the model: w2 is a force rate, ż gets w2/σ0, so g1 has
   // 1/σ0 in the ż row and −M⁻¹σ1/σ0 in the v̇ row of the w2 column; the worst-case term is g1 w*
