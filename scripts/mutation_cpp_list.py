@@ -30,7 +30,8 @@ CPP_MUTANTS: list[tuple[str, str, str, str]] = [
     ("arm/two_link.hpp", "            h * v[0],  0.0;", "           -h * v[0],  0.0;", "C21 with the wrong sign"),
     (
         "arm/two_link.hpp",
-        "d.bias << ((-h * v[1]) * v[0] + (-h * (v[0] + v[1])) * v[1]) + (g1_ * std::sin(q[0]) + s12),\n              (h * v[0]) * v[0] + s12;",
+        "d.bias << ((-h * v[1]) * v[0] + (-h * (v[0] + v[1])) * v[1]) + (g1_ * std::sin(q[0]) + s12),\n"
+        "              (h * v[0]) * v[0] + s12;",
         "d.bias << (g1_ * std::sin(q[0]) + s12),\n              s12;",
         "Coriolis term dropped from the bias C(q,q̇)q̇ + G(q)",
     ),
@@ -82,7 +83,12 @@ CPP_MUTANTS: list[tuple[str, str, str, str]] = [
         "(-h * v[1]) * v[1]) + (g1_",
         "bias: the C12 product uses q̇2 instead of q̇1 + q̇2",
     ),
-    ("arm/two_link.hpp", "(h * v[0]) * v[0] + s12;", "(-h * v[0]) * v[0] + s12;", "bias: C21 product with the wrong sign"),
+    (
+        "arm/two_link.hpp",
+        "(h * v[0]) * v[0] + s12;",
+        "(-h * v[0]) * v[0] + s12;",
+        "bias: C21 product with the wrong sign",
+    ),
     (
         "arm/two_link.hpp",
         "+ (g1_ * std::sin(q[0]) + s12),",
@@ -795,10 +801,10 @@ CPP_MUTANTS: list[tuple[str, str, str, str]] = [
     ),
 ]
 
-#: The mutants a plain `mutation.py cpp` runs (1–2 minutes each on 2 cores: the whole test
-#: build depends on every header): the plant rhs and Coriolis, Dahl and LuGre friction, the H∞
-#: regulator (33)-(34) with its γ⁻² worst-case terms and Z vs P in the innovation, PD, PID, the
-#: friction observer and the simulator's sampling. `--all` runs the whole list above.
+#: The mutants a plain `mutation.py cpp` runs (10–80 s each on 2 cores): the plant rhs and
+#: Coriolis, Dahl and LuGre friction, the H∞ regulator (33)-(34) with its γ⁻² worst-case terms
+#: (in both evaluations) and Z vs P in the innovation, PD, PID, the friction observer and the
+#: simulator's sampling. `--all` runs the whole list above.
 DEFAULT_SET = [
     "two_link.1",
     "two_link.3",
@@ -819,6 +825,9 @@ DEFAULT_SET = [
     "hinf_regulator.3",
     "hinf_regulator.5",
     "hinf_regulator.8",
+    "hinf_regulator.26",
+    "hinf_regulator.27",
+    "hinf_regulator.32",
     "pd_gravity.1",
     "pid.2",
     "pid.4",
