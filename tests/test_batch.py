@@ -235,3 +235,23 @@ def test_core_binding_checks_its_arguments(regulator):
     ]:
         with pytest.raises((ValueError, TypeError), match=msg):
             _core.simulate_batch(**{**ok, **bad})
+
+
+def test_the_refusals_name_the_argument_exactly_and_give_the_rule(regulator):
+    plant = nlhinf.Plant()
+    with pytest.raises(ParameterError) as err:
+        nlhinf.simulate_batch([], regulator, horizon=0.01)
+    assert err.value.name == "plants" and "at least one Plant" in err.value.rule
+    with pytest.raises(ParameterError) as err:
+        nlhinf.simulate_batch([plant], regulator, horizon=0.01, v0=(0.0, 2.0), state_bound=1.0)
+    assert err.value.name == "q0/v0/s0" and "state_bound=1" in err.value.rule
+    with pytest.raises(ParameterError) as err:
+        nlhinf.simulate_batch([plant], regulator, horizon=0.01, disturbances=np.zeros(5))
+    assert err.value.name == "disturbances"
+    with pytest.raises(ParameterError) as err:
+        nlhinf.simulate(plant, regulator, horizon=0.01, v0=(0.0, 2.0), state_bound=1.0)
+    assert err.value.name == "v0" and "state_bound=1" in err.value.rule
+    nc = len(regulator.state_labels)
+    with pytest.raises(ParameterError) as err:
+        nlhinf.simulate(plant, regulator, horizon=0.01, controller_state0=np.full(nc, 2.0), state_bound=1.0)
+    assert err.value.name == "controller_state0" and "state_bound=1" in err.value.rule

@@ -6,6 +6,7 @@ differences of the C++ regulator, and nonlinear simulations against the issue's 
 """
 
 import math
+import re
 import sys
 from pathlib import Path
 
@@ -611,3 +612,28 @@ def test_weighted_regulator_on_a_lugre_model_uses_its_g1_by_hand():
                 want[6 + j] = 0.0
         np.testing.assert_allclose(reg.rhs(xi, y), want, rtol=1e-11, atol=1e-11 * np.abs(want).max())
         np.testing.assert_allclose(reg.torque(xi), tau_a, rtol=1e-13)
+
+
+def test_the_q_d_refusals_carry_the_value_given_and_say_when_q_d_belongs():
+    problem = nlhinf.Problem(LIMITED, QD)
+    given = (0.2, -0.1)
+    with pytest.raises(nlhinf.ParameterError) as err:
+        nlhinf.weighted_design(problem, given)
+    assert err.value.name == "q_d" and err.value.value is given
+    assert "with a Plant, not with a Problem" in err.value.rule
+    with pytest.raises(nlhinf.ParameterError) as err:
+        nlhinf.weighted_design(LIMITED)
+    assert err.value.value is None and "required with a Plant" in err.value.rule
+
+
+def test_a_too_fast_regulator_is_refused_with_its_speed_times_the_period_and_the_remedy():
+    params = {"noise": 1e-4}
+    speed = nlhinf.weighted_design(LIMITED, QD, params, period=None).regulator_speed
+    with pytest.raises(nlhinf.RegulatorTooFastError) as err:
+        nlhinf.weighted_design(LIMITED, QD, params, period=1e-3)
+    message = str(err.value)
+    shown = float(re.search(r"\|λ\| = (\S+) 1/s", message).group(1))
+    product = float(re.search(r"\|λ\|·T = (\S+) >", message).group(1))
+    assert shown == pytest.approx(speed, rel=1e-3)
+    assert product == pytest.approx(speed * 1e-3, rel=1e-2) and product > 2.0
+    assert "raise params.noise (W_n)" in message and "shorten the period" in message
