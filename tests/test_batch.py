@@ -241,7 +241,7 @@ def test_the_refusals_name_the_argument_exactly_and_give_the_rule(regulator):
     plant = nlhinf.Plant()
     with pytest.raises(ParameterError) as err:
         nlhinf.simulate_batch([], regulator, horizon=0.01)
-    assert err.value.name == "plants" and "at least one Plant" in err.value.rule
+    assert err.value.name == "plants" and err.value.rule == "must hold at least one Plant"
     with pytest.raises(ParameterError) as err:
         nlhinf.simulate_batch([plant], regulator, horizon=0.01, v0=(0.0, 2.0), state_bound=1.0)
     assert err.value.name == "q0/v0/s0" and "state_bound=1" in err.value.rule

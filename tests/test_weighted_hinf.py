@@ -623,7 +623,7 @@ def test_the_q_d_refusals_carry_the_value_given_and_say_when_q_d_belongs():
     assert "with a Plant, not with a Problem" in err.value.rule
     with pytest.raises(nlhinf.ParameterError) as err:
         nlhinf.weighted_design(LIMITED)
-    assert err.value.value is None and "required with a Plant" in err.value.rule
+    assert err.value.value is None and err.value.rule == "is required with a Plant"
 
 
 def test_a_too_fast_regulator_is_refused_with_its_speed_times_the_period_and_the_remedy():
