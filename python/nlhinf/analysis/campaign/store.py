@@ -54,13 +54,14 @@ def _fsync_dir(path: Path) -> None:
         os.close(fd)
 
 
-def write_bytes_durable(path: Path, data: bytes) -> None:
-    """Write a file via a temporary name in the same folder, fsync, rename, fsync the folder."""
+def write_durable(path: Path, write) -> None:
+    """Write a file with write(fh) via a temporary name in the same folder, fsync, rename, fsync
+    the folder: the file is there complete or not at all."""
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         os.fchmod(fd, _MODE)
         with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
+            write(fh)
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
@@ -68,6 +69,11 @@ def write_bytes_durable(path: Path, data: bytes) -> None:
         Path(tmp).unlink(missing_ok=True)
         raise
     _fsync_dir(path.parent)
+
+
+def write_bytes_durable(path: Path, data: bytes) -> None:
+    """write_durable with the bytes data."""
+    write_durable(path, lambda fh: fh.write(data))
 
 
 def schema(plan: CampaignPlan):
@@ -258,20 +264,13 @@ class CampaignStore:
             b"nlhinf.envelope.t": np.asarray(env["t"], "<f8").tobytes(),
         }
         path = self.chunk_path(index)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=self.chunk_dir)
-        try:
-            os.fchmod(fd, _MODE)
-            with os.fdopen(fd, "wb") as fh:
-                with pq.ParquetWriter(fh, self._schema, store_schema=False) as writer:
-                    writer.write_table(table)
-                    writer.add_key_value_metadata(meta)
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
-        _fsync_dir(self.chunk_dir)
+
+        def write(fh):
+            with pq.ParquetWriter(fh, self._schema, store_schema=False) as writer:
+                writer.write_table(table)
+                writer.add_key_value_metadata(meta)
+
+        write_durable(path, write)
         return path
 
     # --- reading ---------------------------------------------------------------------------
