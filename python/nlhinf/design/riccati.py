@@ -242,46 +242,7 @@ def _solve_game_are(A, Bw, Bu, Q, gamma, definite, equation, condition, name) ->
     H = np.block([[A, R], [-Q, -A.T]])
     nan = math.nan
 
-    def unrepresentable():  # γ⁻²BwBwᵀ or the scaling overflowed: no LAPACK call on inf
-        return RiccatiSolution(
-            equation,
-            condition,
-            False,
-            f"{condition}: the Hamiltonian of {equation} is not representable in floating point "
-            f"at γ = {gamma:.3g} (its entries overflow)",
-            None,
-            residual=nan,
-            scaled_residual=nan,
-            asymmetry=nan,
-            min_eig=nan,
-            max_eig=nan,
-            closed_loop=None,
-            closed_loop_eigenvalues=np.array([], dtype=complex),
-            hamiltonian_eigenvalues=np.array([], dtype=complex),
-            axis_gap=nan,
-            cond_U1=math.inf,
-            newton_steps=0,
-        )
-
-    if not np.all(np.isfinite(H)):
-        return unrepresentable()
-
-    # Symplectic diagonal scaling x = T x̃ (powers of 2, so exact): H̃ = diag(T⁻¹, T) H diag(T, T⁻¹)
-    # is the Hamiltonian of Ã = T⁻¹AT, R̃ = T⁻¹RT⁻¹, Q̃ = TQT, and X = T⁻¹ X̃ T⁻¹. T is the
-    # geometric mean of the two halves of LAPACK's (non-symplectic) balancing of H.
-    _, (s, _) = sla.matrix_balance(H, permute=False, separate=True)
-    t = np.exp2(np.round(0.5 * (np.log2(s[:n]) - np.log2(s[n:]))))
-    At = A * t[None, :] / t[:, None]
-    Rt = R / t[:, None] / t[None, :]
-    Qt = Q * t[:, None] * t[None, :]
-    Ht = np.block([[At, Rt], [-Qt, -At.T]])
-    if not np.all(np.isfinite(Ht)):
-        return unrepresentable()
-    h_norm = max(np.linalg.norm(Ht, 1), np.finfo(float).tiny)
-    ham_eigs = np.linalg.eigvals(Ht)  # similar to H
-    gap = float(np.min(np.abs(ham_eigs.real)) / h_norm)
-
-    def fail(reason, X=None, **kw):
+    def failed(reason, X, ham_eigs, gap, **kw):  # a record with ok False; what was not computed is nan/empty
         fields: dict[str, Any] = dict(
             residual=nan,
             scaled_residual=nan,
@@ -304,6 +265,36 @@ def _solve_game_are(A, Bw, Bu, Q, gamma, definite, equation, condition, name) ->
             axis_gap=gap,
             **fields,
         )
+
+    def unrepresentable():  # γ⁻²BwBwᵀ or the scaling overflowed: no LAPACK call on inf
+        return failed(
+            f"the Hamiltonian of {equation} is not representable in floating point "
+            f"at γ = {gamma:.3g} (its entries overflow)",
+            None,
+            np.array([], dtype=complex),
+            nan,
+        )
+
+    if not np.all(np.isfinite(H)):
+        return unrepresentable()
+
+    # Symplectic diagonal scaling x = T x̃ (powers of 2, so exact): H̃ = diag(T⁻¹, T) H diag(T, T⁻¹)
+    # is the Hamiltonian of Ã = T⁻¹AT, R̃ = T⁻¹RT⁻¹, Q̃ = TQT, and X = T⁻¹ X̃ T⁻¹. T is the
+    # geometric mean of the two halves of LAPACK's (non-symplectic) balancing of H.
+    _, (s, _) = sla.matrix_balance(H, permute=False, separate=True)
+    t = np.exp2(np.round(0.5 * (np.log2(s[:n]) - np.log2(s[n:]))))
+    At = A * t[None, :] / t[:, None]
+    Rt = R / t[:, None] / t[None, :]
+    Qt = Q * t[:, None] * t[None, :]
+    Ht = np.block([[At, Rt], [-Qt, -At.T]])
+    if not np.all(np.isfinite(Ht)):
+        return unrepresentable()
+    h_norm = max(np.linalg.norm(Ht, 1), np.finfo(float).tiny)
+    ham_eigs = np.linalg.eigvals(Ht)  # similar to H
+    gap = float(np.min(np.abs(ham_eigs.real)) / h_norm)
+
+    def fail(reason, X=None, **kw):
+        return failed(reason, X, ham_eigs, gap, **kw)
 
     if gap <= AXIS_TOL:
         return fail(
