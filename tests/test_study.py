@@ -164,9 +164,39 @@ def test_figure_is_a_real_plot(reproduced):
         assert blue[:, half].sum() > 500 and orange[:, half].sum() > 500
 
 
-def _close(a, b, path):
-    """a equals b: same keys in the same order, same strings/None/bools/ints, floats within
-    1e-12 relative (1e-15 absolute near zero)."""
+# What each number of summary.json is known to on another machine (another BLAS kernel, CPU or
+# thread count; issue #22). Everything downstream of the Riccati solutions inherits their error:
+# LAPACK's Schur method gives P, Z to about ε·cond(U1)/gap, with the conditioning the design
+# records (cond(U1) ≈ 42, distance of the Hamiltonian's spectrum from the imaginary axis ≈ 6e-4:
+# 2.2e-16·42/6e-4 ≈ 1.6e-11; P's computed asymmetry, 3e-14 of its norm, says the same order).
+# Perturbing P, Z by 1e-10 relative moves the cases' numbers and the pulse experiments by at most
+# 2.4e-10 (amplification ≤ 2.4): 1e-9 covers both with room. The peak frequency of the H∞ norm
+# is the argmax of a flat maximum, known to about √ε relative, not to ε; the sinusoid and the
+# band-limited noise of the L2 experiment are built from it (a 20-period window, a filter cut-off
+# at 4ω), and their energies moved by up to 1.5e3× a relative change of P, Z: 1e-6 covers √ε
+# (1.5e-8) times that sensitivity. Quantities at the round-off level (the residuals of (13),
+# (14) at the design, the structurally zero eigenvalues of the true plant's loop) are known only in absolute
+# terms, to ε times the size of the matrices they come from (‖P‖ ≈ 80, |λ| ≤ 4): 1e-12.
+# γ* and its bracket are bisection points: exact arithmetic on the bracket, moved only if a C1/C2
+# decision flips, and every tried γ's margins are far above round-off: 1e-12.
+KNOWN_TO = 1e-9  # relative: everything computed from P, Z
+FREQUENCY_KNOWN_TO = 1e-6  # relative: the peak frequency and the experiments built from it
+ROUND_OFF = 1e-12  # absolute: round-off-level quantities
+
+
+def _tolerance(path: str, b: float) -> float:
+    if path.endswith("_frequency") or "sinusoid" in path or "band-limited noise" in path:
+        return FREQUENCY_KNOWN_TO * abs(b)
+    if path in ("summary/design/residual_13", "summary/design/residual_14"):
+        return ROUND_OFF
+    if path.startswith("summary/gamma_star"):
+        return 1e-12 * abs(b)
+    return max(KNOWN_TO * abs(b), ROUND_OFF)
+
+
+def _close(a, b, path, context=""):
+    """a equals b: same keys in the same order, same strings/None/bools/ints, floats within what
+    they are known to (_tolerance; for an experiment's numbers, its name is the context)."""
     assert type(a) is type(b) or (
         isinstance(a, (int, float))
         and isinstance(b, (int, float))
@@ -175,14 +205,16 @@ def _close(a, b, path):
     ), f"{path}: {type(a).__name__} vs {type(b).__name__}"
     if isinstance(a, dict):
         assert list(a) == list(b), f"{path}: keys {list(a)} vs {list(b)}"
+        name = str(a.get("name", context))
         for k in a:
-            _close(a[k], b[k], f"{path}/{k}")
+            _close(a[k], b[k], f"{path}/{k}", name)
     elif isinstance(a, list):
         assert len(a) == len(b), f"{path}: length {len(a)} vs {len(b)}"
         for i, (x, y) in enumerate(zip(a, b)):
-            _close(x, y, f"{path}[{i}]")
+            _close(x, y, f"{path}[{i}]", context)
     elif isinstance(a, float) or isinstance(b, float):
-        assert abs(a - b) <= max(1e-12 * abs(b), 1e-15), f"{path}: {a!r} vs {b!r}"
+        tol = _tolerance(f"{path} {context}".strip() if context else path, b)
+        assert abs(a - b) <= tol, f"{path}: {a!r} vs {b!r} (known to {tol:.2g})"
     else:
         assert a == b, f"{path}: {a!r} vs {b!r}"
 
