@@ -5,6 +5,7 @@ tuned designs as JSON (read by ``nlhinf compare --tuned``)."""
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
 
@@ -33,6 +34,18 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--budget", type=int, help="closed-loop evaluations per family (default: the spec's)")
     p.add_argument("--seed", type=int, help="optimizer seed (default: the spec's)")
     p.add_argument("--out", metavar="FILE", help="write the tuned designs here as JSON")
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=1,
+        metavar="N",
+        help="evaluate each generation's candidates on N worker processes (the result does not depend on N)",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="evaluate them on the Dask scheduler at ADDRESS (tcp://host:8786) instead; --workers: workers to wait for",
+    )
     p.add_argument("--print-spec", action="store_true", help="print the spec as TOML and exit")
     p.set_defaults(func=run)
     return p
@@ -48,10 +61,12 @@ def run(args) -> int:
         return 0
     families = [get_family(f).name for f in (args.family or spec.families)]
     budget = spec.budget if args.budget is None else args.budget
+    if args.workers < 1:
+        raise ParameterError("--workers", args.workers, "must be >= 1")
     results = []
-    with Progress(budget * len(families)) as progress:
+    with _executor(args) as executor, Progress(budget * len(families)) as progress:
         for name in families:
-            results.append(_tune_one(spec, name, args.budget, args.seed, progress))
+            results.append(_tune_one(spec, name, args, executor, progress))
     for r in results:
         print(r.summary())
         print(f"  {r.evaluations} evaluations in {r.seconds:.1f} s; gains: {_gains_text(r.gains)}")
@@ -72,13 +87,27 @@ def run(args) -> int:
     return 0
 
 
-def _tune_one(spec, name, budget, seed, progress):
+@contextlib.contextmanager
+def _executor(args):
+    """The Dask client of --scheduler (the campaign's connection rules and messages), or None."""
+    if args.scheduler is None:
+        yield None
+        return
+    from ..analysis.campaign.runner import dask_client
+
+    with dask_client(args.scheduler, args.workers if args.workers > 1 else None) as client:
+        yield client
+
+
+def _tune_one(spec, name, args, executor, progress):
     from ..tuning import tune
 
     def report(done, total, best):
         progress.step(f"tuning {name}: {done}/{total} evaluations, best objective {best:.4g}")
 
-    return tune(None, spec, name, budget=budget, seed=seed, progress=report)
+    return tune(
+        None, spec, name, budget=args.budget, seed=args.seed, progress=report, workers=args.workers, executor=executor
+    )
 
 
 def _gains_text(gains: dict) -> str:

@@ -34,6 +34,11 @@ The search, the same for every family:
   edge when a run brings no improvement) for the rest: exactly ``budget`` distinct closed-loop
   evaluations (a point evaluated before is not evaluated again). The best candidate ever
   evaluated is returned.
+- **Parallel candidates** (``workers``, ``executor``): each generation of differential evolution
+  is evaluated at once, its new points in parallel (worker processes, or a Dask cluster); the
+  bookkeeping (which point is new, the budget, the archive, the history) stays in the calling
+  process in the serial order, and an evaluation depends only on its point, so the result is
+  the same, bit for bit, whatever the parallelism. Nelder–Mead's steps are sequential.
 """
 
 from __future__ import annotations
@@ -331,6 +336,69 @@ class _RunSet:
         return float(np.max(np.sqrt(np.mean(res.u[0, :-1] ** 2, axis=0))))
 
 
+def evaluate_point(family: Family, params: dict, spec: Spec, runs: _RunSet | None = None) -> Evaluation:
+    """One candidate, built and scored; a candidate that cannot be built scores FAILED (a
+    module-level function, so that worker processes can run it)."""
+    runs = _RunSet(spec) if runs is None else runs
+    try:
+        controller = family.make(params, DesignContext(spec.plant, tuple(spec.q_d)))
+        return runs.evaluate(controller, params)
+    except (SynthesisError, ParameterError, DivergenceError, np.linalg.LinAlgError) as exc:
+        active = spec.requirements.active()
+        return Evaluation(
+            params,
+            error=f"{type(exc).__name__}: {exc}",
+            runs=len(runs),
+            requirements=active + ("stable",),
+            margins={k: -math.inf for k in active + ("stable",)},
+            values={**{k: math.inf for k in active}, "stable": 0.0},
+        )
+
+
+#: A worker process's search: (family, spec, its runs), sent once by the pool's initializer.
+_WORKER: tuple = ()
+
+
+def _start_worker(family: Family, spec: Spec) -> None:
+    global _WORKER
+    _WORKER = (family, spec, _RunSet(spec))
+
+
+def _evaluate_in_worker(params: dict) -> Evaluation:
+    family, spec, runs = _WORKER
+    return evaluate_point(family, params, spec, runs)
+
+
+def _evaluate_on_dask(search, params: dict) -> Evaluation:
+    family, spec = search
+    return evaluate_point(family, params, spec)
+
+
+def _mapper(family: Family, spec: Spec, workers: int, executor):
+    """map(list of params) -> list of Evaluations: on the given executor (a Dask Client, the
+    search scattered to its workers once), on ``workers`` processes (the search sent once to
+    each), or in this process; plus what to shut down afterwards."""
+    if executor is not None:
+        if not (hasattr(executor, "scatter") and hasattr(executor, "gather")):
+            raise TypeError(f"executor={executor!r}: must be a dask.distributed Client")
+        search = executor.scatter((family, spec), broadcast=True)
+        return (lambda tasks: executor.gather(executor.map(_evaluate_on_dask, [search] * len(tasks), tasks))), None
+    if workers == 1:
+        runs = _RunSet(spec)
+        return (lambda tasks: [evaluate_point(family, t, spec, runs) for t in tasks]), None
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    # forkserver: no fork of a process that holds C++ threads and OpenBLAS's thread pool
+    pool = ProcessPoolExecutor(
+        workers,
+        mp_context=multiprocessing.get_context("forkserver"),
+        initializer=_start_worker,
+        initargs=(family, spec),
+    )
+    return (lambda tasks: list(pool.map(_evaluate_in_worker, tasks))), pool
+
+
 def _compress(m: float) -> float:
     if m >= -1.0:
         return m
@@ -358,7 +426,15 @@ def _resolve(problem_or_plant, spec) -> Spec:
 
 
 def tune(
-    problem_or_plant=None, spec=None, family="pid", *, budget: int | None = None, seed: int | None = None, progress=None
+    problem_or_plant=None,
+    spec=None,
+    family="pid",
+    *,
+    budget: int | None = None,
+    seed: int | None = None,
+    progress=None,
+    workers: int = 1,
+    executor=None,
 ) -> TuneResult:
     """Design a controller of ``family`` to ``spec`` (see the module docstring for the method).
 
@@ -376,6 +452,12 @@ def tune(
         Override the spec's number of closed-loop evaluations (≥ 1) and the optimizer's seed.
     progress : callable, optional
         Called as ``progress(done, budget, best_objective)`` after each evaluation.
+    workers : int
+        Worker processes evaluating a generation's candidates in parallel (1: this process).
+        The result does not depend on it.
+    executor : dask.distributed.Client, optional
+        Evaluate them on this Dask cluster instead (e.g. the campaign's); ``workers`` is then
+        ignored. The result does not depend on it either.
 
     Returns
     -------
@@ -404,6 +486,7 @@ def tune(
         spec = replace(spec, tuner_seed=check.integer(seed, "seed", minimum=0, maximum=2**32 - 1))
     if progress is not None and not callable(progress):
         raise TypeError(f"progress={progress!r}: must be callable or None")
+    workers = check.integer(workers, "workers", minimum=1, maximum=1024)
     ctx = DesignContext(spec.plant, tuple(spec.q_d))
     runs = _RunSet(spec)
     archive: list[Evaluation] = []
@@ -412,29 +495,21 @@ def tune(
     start = time.perf_counter()
 
     seen: dict = {}
+    ready: dict = {}  # evaluations done ahead, in parallel, of the serial bookkeeping below
+
+    def key_of(u) -> tuple:
+        return tuple(np.round(np.asarray(u, dtype=float), 12))
 
     def objective(u):
         nonlocal failed
-        key = tuple(np.round(np.asarray(u, dtype=float), 12))
+        key = key_of(u)
         if key in seen:  # the same point again (Nelder–Mead at the box's edge): not a new evaluation
             return seen[key]
         if len(archive) >= spec.budget:
             return FAILED * 10  # past the budget: not simulated, never selected
         params = fam.params_at(u)
-        try:
-            controller = fam.make(params, ctx)
-            ev = runs.evaluate(controller, params)
-        except (SynthesisError, ParameterError, DivergenceError, np.linalg.LinAlgError) as exc:
-            failed += 1
-            active = spec.requirements.active()
-            ev = Evaluation(
-                params,
-                error=f"{type(exc).__name__}: {exc}",
-                runs=len(runs),
-                requirements=active + ("stable",),
-                margins={k: -math.inf for k in active + ("stable",)},
-                values={**{k: math.inf for k in active}, "stable": 0.0},
-            )
+        ev = ready.pop(key) if key in ready else evaluate_point(fam, params, spec, runs)
+        failed += ev.error is not None
         archive.append(ev)
         seen[key] = ev.objective
         history.append(min(history[-1], ev.objective) if history else ev.objective)
@@ -451,21 +526,48 @@ def tune(
     def global_objective(u):
         return objective(u) if len(archive) < stop_at else FAILED * 10
 
-    differential_evolution(
-        global_objective,
-        [(0.0, 1.0)] * fam.dim,
-        strategy="best1bin",
-        popsize=POPSIZE,
-        maxiter=maxiter,
-        tol=0.0,
-        atol=0.0,
-        mutation=(0.5, 1.0),
-        recombination=0.7,
-        init="latinhypercube",
-        polish=False,
-        updating="deferred",
-        **{seed_kw: spec.tuner_seed},
-    )
+    run_map, pool = _mapper(fam, spec, workers, executor)
+
+    def generation(func, points):
+        """DE's map over a generation: the points the serial loop would evaluate (new, within
+        the budget), evaluated in parallel first; then func in order, as without parallelism."""
+        points = list(points)
+        todo: dict = {}
+        count = len(archive)
+        for u in points:
+            key = key_of(u)
+            if count >= stop_at:
+                break
+            if key in seen or key in todo:
+                continue
+            todo[key] = fam.params_at(u)
+            count += 1
+        if len(todo) > 1:
+            done = run_map(list(todo.values()))
+            ready.update(zip(todo, done))
+        return [func(u) for u in points]
+
+    try:
+        differential_evolution(
+            global_objective,
+            [(0.0, 1.0)] * fam.dim,
+            strategy="best1bin",
+            popsize=POPSIZE,
+            maxiter=maxiter,
+            tol=0.0,
+            atol=0.0,
+            mutation=(0.5, 1.0),
+            recombination=0.7,
+            init="latinhypercube",
+            polish=False,
+            updating="deferred",
+            workers=generation,
+            **{seed_kw: spec.tuner_seed},
+        )
+    finally:
+        if pool is not None:
+            pool.shutdown()
+        ready.clear()
 
     def local_objective(u):
         u = np.clip(u, 0.0, 1.0)
