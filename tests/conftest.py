@@ -52,3 +52,30 @@ def plant():
 @pytest.fixture
 def spd_pair():
     return spd_matrix(1, scale=3.0), spd_matrix(2, scale=2.0)
+
+
+#: The slowest tests (seconds of CPU each; measured with --durations), left out of the developer's
+#: quick check only (scripts/test.sh --quick, which runs -m "not slow"); the suite runs them all.
+#: A file name marks every test of the file; "file::name" one test (every parametrization).
+SLOW = {
+    "test_campaign_dask.py",
+    "test_compare.py",
+    "test_study.py",
+    "test_output_atomic.py",
+    "test_fuzz_cli_args.py",
+    "test_fuzz_scenarios.py",
+    "test_tune_parallel.py",
+    "test_parity.py::test_closed_loop_trajectory_parity_20s",
+    "test_properties.py::test_random_scalars_to_simulate_are_clean",
+    "test_lugre.py::test_stiff_lugre_step_matches_a_stiff_reference",
+    "test_cli_errors.py::test_subprocess_divergence_and_refusal_have_no_traceback",
+    "test_fuzz_core.py::test_random_hostile_batches_never_crash_the_core",
+    "test_friction_observer.py::test_dahl_estimate_converges_while_the_joints_move",
+}
+
+
+def pytest_collection_modifyitems(items):
+    for item in items:
+        file = item.path.name
+        if file in SLOW or f"{file}::{item.originalname}" in SLOW:
+            item.add_marker(pytest.mark.slow)
