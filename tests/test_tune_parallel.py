@@ -10,7 +10,7 @@ import pytest
 
 import nlhinf
 from nlhinf.cli import main
-from nlhinf.tuning import Case, Requirements, Spec, spec_to_toml, tune
+from nlhinf.tuning import Case, Requirements, Spec, spec_to_toml, tune, tune_families
 
 
 def small_spec(budget: int) -> Spec:
@@ -84,3 +84,13 @@ def test_cli_workers_option(tmp_path, capsys):
     assert "--workers" in err and "must be >= 1" in err and "Traceback" not in err
     assert main(["tune", str(spec_file), "--workers", "2"]) == 0
     assert "PD + gravity" in capsys.readouterr().out
+
+
+def test_families_side_by_side_give_each_family_alone():
+    spec = replace(small_spec(10), families=("pd_gravity", "pid", "friction_observer"))
+    alone = [tune(None, spec, name) for name in spec.families]
+    side_by_side = tune_families(spec, workers=2)
+    assert [r.family.name for r in side_by_side] == list(spec.families)
+    for a, b in zip(alone, side_by_side):
+        same_search(a, b)
+        assert a.gains == b.gains  # the controller rebuilt in this process is the same design

@@ -39,12 +39,14 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         type=int,
         default=1,
         metavar="N",
-        help="evaluate each generation's candidates on N worker processes (the result does not depend on N)",
+        help="tune the families side by side on N worker processes (with fewer families than N: each "
+        "generation's candidates in parallel); the results do not depend on N",
     )
     p.add_argument(
         "--scheduler",
         metavar="ADDRESS",
-        help="evaluate them on the Dask scheduler at ADDRESS (tcp://host:8786) instead; --workers: workers to wait for",
+        help="tune the families on the Dask scheduler at ADDRESS (tcp://host:8786) instead; --workers: workers "
+        "to wait for",
     )
     p.add_argument("--print-spec", action="store_true", help="print the spec as TOML and exit")
     p.set_defaults(func=run)
@@ -52,7 +54,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
-    from ..tuning import default_spec, get_family, load_spec, spec_to_toml
+    from ..tuning import default_spec, get_family, load_spec, spec_to_toml, tune_families
     from ..tuning.record import tuned_record
 
     spec = load_spec(args.spec) if args.spec else default_spec()
@@ -63,10 +65,21 @@ def run(args) -> int:
     budget = spec.budget if args.budget is None else args.budget
     if args.workers < 1:
         raise ParameterError("--workers", args.workers, "must be >= 1")
-    results = []
     with _executor(args) as executor, Progress(budget * len(families)) as progress:
-        for name in families:
-            results.append(_tune_one(spec, name, args, executor, progress))
+
+        def report(done, total, text):
+            progress.count = done - 1  # step() counts one more: evaluations done so far, over all families
+            progress.step(text)
+
+        results = tune_families(
+            spec,
+            families,
+            budget=args.budget,
+            seed=args.seed,
+            workers=args.workers,
+            executor=executor,
+            progress=report,
+        )
     for r in results:
         print(r.summary())
         print(f"  {r.evaluations} evaluations in {r.seconds:.1f} s; gains: {_gains_text(r.gains)}")
@@ -97,17 +110,6 @@ def _executor(args):
 
     with dask_client(args.scheduler, args.workers if args.workers > 1 else None) as client:
         yield client
-
-
-def _tune_one(spec, name, args, executor, progress):
-    from ..tuning import tune
-
-    def report(done, total, best):
-        progress.step(f"tuning {name}: {done}/{total} evaluations, best objective {best:.4g}")
-
-    return tune(
-        None, spec, name, budget=args.budget, seed=args.seed, progress=report, workers=args.workers, executor=executor
-    )
 
 
 def _gains_text(gains: dict) -> str:

@@ -3,7 +3,7 @@ every family with the same optimizer, budget and spec (:func:`tune`)."""
 
 from .families import FAMILIES, DesignContext, Family, Parameter, get_family, modal_gains, register_family
 from .spec import Case, Requirements, Spec, SpecError, default_spec, load_spec, spec_from_dict, spec_to_toml
-from .tune import Evaluation, TuneResult, build, evaluate, tune
+from .tune import Evaluation, TuneResult, build, evaluate, tune, tune_families
 
 __all__ = [
     "tune",
@@ -19,6 +19,7 @@ __all__ = [
     "load_spec",
     "spec_from_dict",
     "spec_to_toml",
+    "tune_families",
     "Family",
     "Parameter",
     "DesignContext",

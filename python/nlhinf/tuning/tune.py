@@ -611,6 +611,63 @@ def tune(
     )
 
 
+def _tune_alone(task) -> TuneResult:
+    """tune() of one family in a worker (the controller is rebuilt by the caller: a C++ object
+    does not travel between processes)."""
+    spec, name, budget, seed = task
+    result = tune(None, spec, name, budget=budget, seed=seed)
+    return replace(result, controller=None)
+
+
+def tune_families(
+    spec=None, families=None, *, budget=None, seed=None, workers: int = 1, executor=None, progress=None
+) -> list:
+    """:func:`tune` for several families of one spec (default: the spec's ``families``).
+
+    With ``workers`` > 1 or a Dask ``executor`` the families run side by side, one search per
+    worker process or task (each as :func:`tune` runs it alone: the same results, whatever the
+    parallelism); with fewer families than workers, each family's generations are evaluated in
+    parallel instead. ``progress(done, total, text)`` is called per evaluation when the families
+    run one after the other, per family otherwise.
+    """
+    spec = _resolve(None, spec)
+    names = [get_family(f).name for f in (families or spec.families)]
+    workers = check.integer(workers, "workers", minimum=1, maximum=1024)
+    total = (spec.budget if budget is None else budget) * len(names)
+    side_by_side = executor is not None or (workers > 1 and len(names) >= workers)
+    if not side_by_side:
+        results = []
+        for name in names:
+            done = sum(r.evaluations for r in results)
+
+            def report(k, _total, best, name=name, done=done):
+                if progress is not None:
+                    progress(done + k, total, f"tuning {name}: {k}/{_total} evaluations, best objective {best:.4g}")
+
+            results.append(tune(None, spec, name, budget=budget, seed=seed, progress=report, workers=workers))
+        return results
+    tasks = [(spec, name, budget, seed) for name in names]
+    if executor is not None:
+        if not (hasattr(executor, "submit") and hasattr(executor, "gather")):
+            raise TypeError(f"executor={executor!r}: must be a dask.distributed Client")
+        futures = [executor.submit(_tune_alone, t, pure=False) for t in tasks]
+        finished = executor.gather(futures)
+    else:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(
+            min(workers, len(tasks)), mp_context=multiprocessing.get_context("forkserver")
+        ) as pool:
+            finished = []
+            for result in pool.map(_tune_alone, tasks):
+                finished.append(result)
+                if progress is not None:
+                    progress(sum(r.evaluations for r in finished), total, f"tuned {result.family.name}")
+    ctx = DesignContext(spec.plant, tuple(spec.q_d))
+    return [replace(r, controller=r.family.make(r.best.params, ctx)) for r in finished]
+
+
 def evaluate(controller, spec=None, params: dict | None = None) -> Evaluation:
     """The spec's requirements for one given controller (no search): its values, margins and
     binding requirement, exactly as :func:`tune` scores a candidate."""
