@@ -636,7 +636,7 @@ def tune_families(
     total = (spec.budget if budget is None else budget) * len(names)
     side_by_side = executor is not None or (workers > 1 and len(names) >= workers)
     if not side_by_side:
-        results = []
+        results: list[TuneResult] = []
         for name in names:
             done = sum(r.evaluations for r in results)
 
