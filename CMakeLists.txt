@@ -35,6 +35,7 @@ option(NLHINF_BENCH "Build the C++ benchmarks and example programs" ${_nlhinf_to
 option(NLHINF_TESTS "Build the C++ tests (ctest, GoogleTest)" ${_nlhinf_top_level})
 option(NLHINF_NATIVE "Optimise for this machine's CPU (-march=native); off for portable wheels" OFF)
 option(NLHINF_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(NLHINF_WARNINGS_AS_ERRORS "Treat compiler warnings in nlhinf's own code as errors (scripts/test.sh turns it on)" OFF)
 option(NLHINF_PINOCCHIO "Build the URDF part: arms from URDF files with Pinocchio (module nlhinf._urdf); see cmake/pinocchio.cmake" OFF)
 
 find_package(Eigen3 3.4 QUIET CONFIG)
@@ -46,6 +47,14 @@ if(NOT Eigen3_FOUND)
 endif()
 
 find_package(Threads REQUIRED)  # std::thread in batch.hpp (needed before glibc 2.34)
+
+# The warnings every translation unit of ours is compiled with (the bindings, the C++ tests, the
+# benchmarks; the core is header-only, so they cover it). Eigen's, pybind11's and Pinocchio's
+# headers come through imported targets, as system headers: their warnings are not ours.
+set(NLHINF_WARNINGS -Wall -Wextra)
+if(NLHINF_WARNINGS_AS_ERRORS)
+  list(APPEND NLHINF_WARNINGS -Werror)
+endif()
 
 # The header-only core, usable from any C++ program: target nlhinf::core.
 add_library(nlhinf_core INTERFACE)
@@ -71,6 +80,7 @@ if(NLHINF_PYTHON)
   python_add_library(_core MODULE cpp/src/module.cpp cpp/src/convert.cpp cpp/src/bind_models.cpp
                     cpp/src/bind_controllers.cpp cpp/src/bind_baselines.cpp cpp/src/bind_simulate.cpp WITH_SOABI)
   target_link_libraries(_core PRIVATE nlhinf::core pybind11::headers)
+  target_compile_options(_core PRIVATE ${NLHINF_WARNINGS})
   if(SKBUILD_PROJECT_NAME)
     install(TARGETS _core DESTINATION nlhinf)
   else()

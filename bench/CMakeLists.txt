@@ -25,7 +25,7 @@ add_executable(realtime_loop realtime_loop.cpp)
 target_link_libraries(realtime_loop PRIVATE nlhinf::core)
 
 foreach(_target bench_core closed_loop_example realtime_loop)
-  target_compile_options(${_target} PRIVATE -Wall -Wextra)
+  target_compile_options(${_target} PRIVATE ${NLHINF_WARNINGS})
 endforeach()
 
 # The URDF arm's closed-loop step next to Pinocchio's aba (-DNLHINF_PINOCCHIO=ON), and its 1 kHz

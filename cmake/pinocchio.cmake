@@ -41,6 +41,7 @@ if(NLHINF_PYTHON)
   python_add_library(_urdf MODULE cpp/src/urdf/bind_urdf.cpp cpp/src/convert.cpp WITH_SOABI)
   target_include_directories(_urdf PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src)
   target_link_libraries(_urdf PRIVATE nlhinf::pinocchio pybind11::headers)
+  target_compile_options(_urdf PRIVATE ${NLHINF_WARNINGS})
   # Hidden symbols: this module's controller registry is its own, never _core's. libpinocchio is
   # found at run time next to the module's package, in site-packages/cmeel.prefix/lib (pip's
   # `pin`), or where the build found it.

@@ -41,7 +41,7 @@ fi
 if [[ ",${1:-}," == *",test,"* ]]; then
   # One build for the extension, the C++ tests and the benchmarks: scripts/test.sh runs ctest in it.
   BUILD+=(--config-settings=build-dir=build/ext --config-settings=cmake.define.NLHINF_TESTS=ON
-          --config-settings=cmake.define.NLHINF_BENCH=ON)
+          --config-settings=cmake.define.NLHINF_BENCH=ON --config-settings=cmake.define.NLHINF_WARNINGS_AS_ERRORS=ON)
   if command -v ccache >/dev/null 2>&1; then
     BUILD+=(--config-settings=cmake.define.CMAKE_CXX_COMPILER_LAUNCHER=ccache)
   fi

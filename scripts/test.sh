@@ -45,7 +45,7 @@ if [ "$QUICK" = 0 ]; then
   launcher=()
   if command -v ccache >/dev/null 2>&1; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
   cmake -S . -B build/cpp-sanitize -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1" \
-    -DNLHINF_SANITIZE=ON -DNLHINF_BENCH=OFF -DNLHINF_PINOCCHIO=OFF "${launcher[@]}" >/dev/null
+    -DNLHINF_SANITIZE=ON -DNLHINF_BENCH=OFF -DNLHINF_PINOCCHIO=OFF -DNLHINF_WARNINGS_AS_ERRORS=ON "${launcher[@]}" >/dev/null
   cmake --build build/cpp-sanitize
   (cd build/cpp-sanitize && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure -j 2)
 fi

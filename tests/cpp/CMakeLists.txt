@@ -16,7 +16,7 @@ foreach(name test_models test_controllers test_simulation test_weighted_hinf tes
   target_link_libraries(${name} PRIVATE nlhinf::core GTest::gtest GTest::gtest_main Threads::Threads)
   # Eigen's own malloc guard needs its asserts: keep them on in the tests whatever the build type.
   target_compile_definitions(${name} PRIVATE EIGEN_RUNTIME_NO_MALLOC)
-  target_compile_options(${name} PRIVATE -UEIGEN_NO_DEBUG -Wall -Wextra)
+  target_compile_options(${name} PRIVATE -UEIGEN_NO_DEBUG ${NLHINF_WARNINGS})
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST)
 endforeach()
 
@@ -31,6 +31,6 @@ if(NLHINF_PINOCCHIO)
   endif()
   target_compile_definitions(test_urdf PRIVATE NLHINF_TEST_DATA="${PROJECT_SOURCE_DIR}/tests/data"
                                                NLHINF_UR5_URDF="${_nlhinf_ur5}")
-  target_compile_options(test_urdf PRIVATE -Wall -Wextra)
+  target_compile_options(test_urdf PRIVATE ${NLHINF_WARNINGS})
   gtest_discover_tests(test_urdf DISCOVERY_MODE PRE_TEST)
 endif()
