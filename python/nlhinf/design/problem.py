@@ -64,8 +64,8 @@ class Problem:
     --------
     >>> import nlhinf
     >>> problem = nlhinf.Problem(nlhinf.Plant(), q_d=(0.1, 0.3))
-    >>> problem.gamma_iteration().gamma_star      # doctest: +SKIP
-    89.50...
+    >>> round(problem.gamma_iteration().gamma_star, 1)
+    89.5
     """
 
     plant: Plant

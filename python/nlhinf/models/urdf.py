@@ -169,9 +169,10 @@ class UrdfArm(CoreArm):
 
     Examples
     --------
+    >>> import nlhinf
     >>> arm = nlhinf.UrdfArm.from_urdf("example-robot-data:panda",
     ...                                locked={"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0})
-    >>> arm.dof, arm.joint_names[0]                               # doctest: +SKIP
+    >>> arm.dof, arm.joint_names[0]
     (7, 'panda_joint1')
     """
 

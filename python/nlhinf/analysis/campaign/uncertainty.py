@@ -68,9 +68,13 @@ class Uncertain:
 
     Examples
     --------
+    >>> from nlhinf import Uncertain
     >>> Uncertain.percent(5)                          # uniform on nominal·[0.95, 1.05]
+    Uncertain(pct=5, lo=None, hi=None, dist='uniform', sigma_pct=None, sigma=None)
     >>> Uncertain.between(0.8, 1.2)                   # uniform on [0.8, 1.2]
+    Uncertain(pct=None, lo=0.8, hi=1.2, dist='uniform', sigma_pct=None, sigma=None)
     >>> Uncertain.normal(sigma_pct=2, pct=5)          # N(nominal, (2 %)²) truncated to ±5 %
+    Uncertain(pct=5, lo=None, hi=None, dist='normal', sigma_pct=2, sigma=None)
     """
 
     pct: float | None = None
