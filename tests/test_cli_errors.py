@@ -115,7 +115,7 @@ def test_permission_denied_while_creating_the_folder_is_refused(tmp_path, capsys
 @pytest.mark.parametrize(
     "content, words",
     [
-        (bytes(range(256)) * 8, "not valid TOML"),
+        (bytes(range(256)) * 8, "not UTF-8 text (at line 2, column 118)"),  # 0x80 after 10 + 117 bytes
         (b"a = " + b"[" * 100_000 + b"]" * 100_000, "not valid TOML"),
         (b"x = " + b"{y = " * 3000 + b"1" + b"}" * 3000, "not valid TOML"),
         (b"[target]\nq_d = " + b"[" * 60 + b"0.1" + b"]" * 60 + b"\n", "[target] q_d"),
@@ -231,11 +231,11 @@ def test_control_characters_and_nul_in_arguments(tmp_path, capsys):
     code, _, err = run(capsys, "simulate", tmp_path / "no\x1b[2Jsuch\nfile.toml", "--out", tmp_path / "o")
     assert code == 2
     line = one_error_line(err, "simulate")
-    assert "\x1b" not in line and "cannot be read" in line
+    assert "\x1b" not in line and "no such scenario file" in line
 
 
 def test_missing_scenario_file_and_a_folder_as_scenario(tmp_path, capsys):
-    for path, words in ((tmp_path / "missing.toml", "cannot be read"), (tmp_path, "is a directory")):
+    for path, words in ((tmp_path / "missing.toml", "no such scenario file"), (tmp_path, "is a folder")):
         code, _, err = run(capsys, "simulate", path, "--out", tmp_path / "o")
         assert code == 2 and words in one_error_line(err, "simulate")
     nothing_written(tmp_path)
@@ -332,3 +332,106 @@ def test_subprocess_closed_stdout_is_quiet(tmp_path):
     finally:
         os.close(write)
     assert p.returncode == 1 and p.stderr == ""
+
+
+# ----------------------------------------------------------------- issue #23, classes 1-2: files read
+
+#: Every file a command reads, with the command line that reads it first (nothing else is slow).
+READERS = {
+    "scenario": lambda p, out: ["simulate", p, "--out", out],
+    "spec": lambda p, out: ["tune", p, "--print-spec"],
+    "tuned": lambda p, out: ["compare", "--tuned", p, "--out", out],
+    "campaign": lambda p, out: ["campaign", p, "--out", out],
+}
+COMMAND = {"scenario": "simulate", "spec": "tune", "tuned": "compare", "campaign": "campaign"}
+
+
+def _refused_at_once(capsys, kind, path, out):
+    """Exit 2 within 20 s (a FIFO that were opened blocking would hang: the alarm ends that)."""
+    import signal
+
+    def hung(signum, frame):
+        raise TimeoutError(f"{kind} reader hung on {path}")
+
+    previous = signal.signal(signal.SIGALRM, hung)
+    signal.alarm(20)
+    try:
+        code, _, err = run(capsys, *READERS[kind](path, out))
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, previous)
+    assert code == 2, err
+    return one_error_line(err, COMMAND[kind])
+
+
+@pytest.mark.parametrize("kind", sorted(READERS))
+def test_only_regular_files_are_read(tmp_path, capsys, kind):
+    fifo = tmp_path / "fifo.toml"
+    os.mkfifo(fifo)
+    (tmp_path / "folder.toml").mkdir()
+    (tmp_path / "link.toml").symlink_to(fifo)
+    for path, what in (
+        (fifo, "is a FIFO"),
+        (tmp_path / "link.toml", "is a FIFO"),
+        ("/dev/zero", "is a device"),
+        ("/dev/null", "is a device"),
+        (tmp_path / "folder.toml", "is a folder"),
+    ):
+        line = _refused_at_once(capsys, kind, path, tmp_path / "o")
+        assert what in line and repr(str(path)) in line and "only regular files are read" in line
+    nothing_written(tmp_path, keep=["fifo.toml", "folder.toml", "link.toml"])
+
+
+def test_the_size_cap_holds_while_reading(tmp_path):
+    """The reader counts what it reads: a file whose size stat() does not tell (/proc: 0 bytes)
+    is still cut at the cap, and a regular file one byte over the cap is refused."""
+    from nlhinf._files import FileError, read_bytes
+
+    assert os.stat("/proc/self/maps").st_size == 0
+    with pytest.raises(FileError, match="more than 100 bytes"):
+        read_bytes("/proc/self/maps", "test file", max_bytes=100)
+    big = tmp_path / "big.toml"
+    big.write_bytes(b"#" * 1_000_001)
+    with pytest.raises(nlhinf.ScenarioError, match="more than 1000000 bytes"):
+        nlhinf.load_scenario(big)
+    big.write_bytes(b"#" * 1_000_000)  # at the cap: read (a comment, the paper's case)
+    assert nlhinf.load_scenario(big).q_d == nlhinf.paper_case(1).q_d
+
+
+@pytest.mark.parametrize("kind", sorted(READERS))
+def test_a_long_path_keeps_the_file_name_and_the_place(tmp_path, capsys, kind):
+    folder = tmp_path / ("long path " * 8) / "home-user-projects" / "robot-experiments-2026"
+    folder.mkdir(parents=True)
+    name = "the-one-i-edited.json" if kind == "tuned" else "the-one-i-edited.toml"
+    path = folder / name
+    if kind == "tuned":
+        path.write_text('{\n  "format": "nlhinf-tuned/1",\n  "families": {,}\n}\n')
+        place = "line 3, column 16"  # the comma, after '  "families": {' (15 characters)
+    else:
+        path.write_text("[simulation]\nhorizon = 1.0\ndt = = 2\n")
+        place = "line 3, column 6"  # the second '='
+    line = _refused_at_once(capsys, kind, path, tmp_path / "o")
+    assert f"{name}'" in line and place in line, line
+    assert str(tmp_path)[:20] in line and len(line) < 300  # the start too, shortened in the middle
+
+
+def test_a_byte_that_is_not_utf8_is_named_by_line_and_column(tmp_path, capsys):
+    path = tmp_path / "s.toml"
+    path.write_bytes(b"[simulation]\nhorizon = 1.0 # caf\xe9\n")
+    line = _refused_at_once(capsys, "scenario", path, tmp_path / "o")
+    assert "not UTF-8 text (at line 2, column 20)" in line  # 'horizon = 1.0 # caf' is 19 bytes
+
+
+def test_file_errors_are_siblings_under_one_base():
+    """Issue #18 item 2: ScenarioError, SpecError and CampaignError share errors.FileError (a
+    ValueError) and none catches another; the old import places still give the same classes."""
+    from nlhinf.analysis.campaign.uncertainty import CampaignError
+    from nlhinf.errors import FileError
+    from nlhinf.study.scenario import ScenarioError
+    from nlhinf.tuning.spec import SpecError
+
+    kinds = (ScenarioError, SpecError, CampaignError)
+    assert kinds == (nlhinf.ScenarioError, nlhinf.SpecError, nlhinf.CampaignError)
+    for kind in kinds:
+        assert issubclass(kind, FileError) and issubclass(kind, ValueError)
+        assert [other for other in kinds if issubclass(kind, other)] == [kind]

@@ -308,7 +308,7 @@ def test_cli_compare_errors_are_one_line_and_leave_nothing(tmp_path, capsys, ext
 def test_a_tuned_file_that_is_not_one(tmp_path, capsys):
     bad = tmp_path / "bad.json"
     for text, where in (
-        ("{not json", "not JSON"),
+        ("{not json", "not valid JSON: Expecting property name enclosed in double quotes (at line 1, column 2)"),
         ('{"format": "other"}', "not a tuned-designs file"),
         ('{"format": "nlhinf-tuned/1", "spec_toml": "[tuner]\\nbudget = 0\\n", "families": {}}', "[tuner] budget"),
     ):

@@ -1,4 +1,13 @@
-"""Writing result files all or nothing.
+"""The package's one file reader and its one output writer.
+
+Reading (:func:`read_text`, :func:`read_toml`, :func:`read_json`): only a regular file is read
+(a folder, FIFO, device or socket is refused at once: opening never blocks), at most
+``max_bytes`` of it, counted while reading (a file that grows, or a size that ``stat`` does not
+tell, cannot get past it); a decoding or syntax error names the file and the line and column.
+Every failure is the caller's :class:`~nlhinf.errors.FileError` kind, its message starting with
+the path as :func:`shown_path` writes it.
+
+Writing result files all or nothing.
 
 A command that writes several files either leaves every one of them or none, and never touches
 a file it did not mean to write:
@@ -20,6 +29,7 @@ ends quietly with the status of a process killed by SIGTERM.
 from __future__ import annotations
 
 import errno
+import json
 import os
 import secrets
 import shutil
@@ -30,6 +40,20 @@ import threading
 import time
 from contextlib import contextmanager
 from pathlib import Path
+
+from .errors import FileError
+
+try:  # Python >= 3.11
+    import tomllib
+except ModuleNotFoundError:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
+#: Files the package reads (scenarios, specs, campaigns, tuned designs) are at most this large.
+MAX_FILE_BYTES = 1_000_000
+#: Longest path shown whole in a message; a longer one keeps its start and its file name.
+PATH_SHOWN = 80
+#: Longest file name shown whole in a message.
+NAME_SHOWN = 100
 
 #: Prefix of the temporary folders and files (hidden; removed on success and on failure).
 TEMP_PREFIX = ".nlhinf-"
@@ -65,10 +89,122 @@ class Terminated(SystemExit):
         return f"terminated by {signal.Signals(self.signum).name}"
 
 
-def _shown(path) -> str:
-    """A path for a message: quoted, its end kept if it is long (the end names the file)."""
+def shown_path(path, limit: int = PATH_SHOWN) -> str:
+    """A path for a message: quoted; if longer than ``limit``, shortened in the middle, keeping
+    its start and its file name whole (a name itself over NAME_SHOWN characters keeps its own
+    start and end)."""
     text = repr(str(path))
-    return text if len(text) <= 80 else text[0] + "..." + text[-76:]
+    if len(text) <= limit:
+        return text
+    name = repr(os.path.basename(str(path)))[1:-1]
+    if len(name) > NAME_SHOWN:
+        return text[:24] + "..." + name[:40] + "..." + name[-40:] + text[-1]
+    return text[: max(24, limit - len(name) - 5)] + "..." + text[-len(name) - 2 :]
+
+
+_shown = shown_path
+
+
+# ------------------------------------------------------------------------------- reading
+
+
+def _kind_of(mode: int) -> str:
+    if stat.S_ISDIR(mode):
+        return "a folder"
+    if stat.S_ISFIFO(mode):
+        return "a FIFO (named pipe)"
+    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
+        return "a device"
+    if stat.S_ISSOCK(mode):
+        return "a socket"
+    return "not a regular file"
+
+
+def read_bytes(path, what: str, error: type[FileError] = FileError, max_bytes: int = MAX_FILE_BYTES) -> bytes:
+    """The bytes of the regular file ``path`` (a ``what``: "scenario file", ...), at most
+    ``max_bytes``.
+
+    Raises
+    ------
+    FileError (the kind ``error``)
+        No such file, not readable, not a regular file (folder, FIFO, device, socket: refused
+        without blocking), or larger than ``max_bytes`` (counted while reading).
+    """
+    where = shown_path(path)
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0) | getattr(os, "O_CLOEXEC", 0)
+    try:
+        fd = os.open(path, flags)  # non-blocking: opening a FIFO without a writer returns at once
+    except FileNotFoundError:
+        raise error(f"{where}: no such {what}") from None
+    except IsADirectoryError:
+        raise error(f"{where}: is a folder, not a {what}") from None
+    except (OSError, ValueError) as exc:  # permission, a loop of links, a name too long, NUL
+        reason = getattr(exc, "strerror", None) or str(exc)
+        raise error(f"{where}: the {what} cannot be read ({reason.lower()})") from None
+    try:
+        mode = os.fstat(fd).st_mode
+        if not stat.S_ISREG(mode):
+            raise error(f"{where}: is {_kind_of(mode)}, not a {what}; only regular files are read")
+        parts, size = [], 0
+        while True:
+            part = os.read(fd, min(1 << 16, max_bytes + 1 - size))
+            if not part:
+                break
+            parts.append(part)
+            size += len(part)
+            if size > max_bytes:
+                raise error(f"{where}: more than {max_bytes} bytes, more than a {what} may have")
+        return b"".join(parts)
+    except OSError as exc:
+        raise error(f"{where}: the {what} cannot be read ({(exc.strerror or str(exc)).lower()})") from None
+    finally:
+        os.close(fd)
+
+
+def _line_col(data: bytes, offset: int) -> str:
+    line = data.count(b"\n", 0, offset) + 1
+    column = offset - data.rfind(b"\n", 0, offset)  # 1-based: rfind is -1 on the first line
+    return f"line {line}, column {column}"
+
+
+def read_text(path, what: str, error: type[FileError] = FileError, max_bytes: int = MAX_FILE_BYTES) -> str:
+    """The UTF-8 text of a regular file (see :func:`read_bytes`); a byte that is not UTF-8 is
+    refused naming its line and column."""
+    data = read_bytes(path, what, error, max_bytes)
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise error(f"{shown_path(path)}: not UTF-8 text (at {_line_col(data, exc.start)})") from None
+
+
+def read_toml(path, what: str, error: type[FileError] = FileError, max_bytes: int = MAX_FILE_BYTES) -> dict:
+    """The tables of a TOML file (see :func:`read_text`); a syntax error names line and column."""
+    text = read_text(path, what, error, max_bytes)
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:  # its message ends "(at line L, column C)"
+        raise error(f"{shown_path(path)}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise error(f"{shown_path(path)}: not valid TOML: nested too deeply") from None
+
+
+def read_json(path, what: str, error: type[FileError] = FileError, max_bytes: int = MAX_FILE_BYTES):
+    """The value of a JSON file (see :func:`read_text`); a syntax error names line and column.
+    NaN and Infinity, which JSON does not have, are refused."""
+    text = read_text(path, what, error, max_bytes)
+
+    def constant(name):
+        raise ValueError(f"{name} is not JSON")
+
+    try:
+        return json.loads(text, parse_constant=constant)
+    except json.JSONDecodeError as exc:
+        at = f"line {exc.lineno}, column {exc.colno}"
+        raise error(f"{shown_path(path)}: not valid JSON: {exc.msg} (at {at})") from None
+    except ValueError as exc:
+        raise error(f"{shown_path(path)}: not valid JSON: {exc}") from None
+    except RecursionError:
+        raise error(f"{shown_path(path)}: not valid JSON: nested too deeply") from None
 
 
 # ------------------------------------------------------------------------------- signals

@@ -32,10 +32,19 @@ from dataclasses import replace
 import numpy as np
 
 from . import _validate as check
-from ._files import OutputError, Terminated, check_output_dir, check_output_file, staged_output, write_text_atomic
+from ._files import (
+    OutputError,
+    Terminated,
+    check_output_dir,
+    check_output_file,
+    shown_path,
+    staged_output,
+    write_text_atomic,
+)
 from .errors import (
     ControllerFault,
     DivergenceError,
+    FileError,
     GammaRangeError,
     GammaTooSmallError,
     InfeasibleProblemError,
@@ -44,7 +53,6 @@ from .errors import (
     _short,
 )
 from .progress import Progress
-from .study.scenario import ScenarioError
 
 EXIT_OK, EXIT_FAILED, EXIT_REFUSED, EXIT_INTERRUPTED = 0, 1, 2, 130
 
@@ -115,10 +123,11 @@ def _say(text: str = "") -> None:
 
 def _one_line(message: str) -> str:
     """A message as one printable line of at most MESSAGE_MAX characters: lines joined, control
-    characters escaped, words longer than 100 characters (a value) shortened."""
+    characters escaped, words longer than 200 characters (a value) shortened in the middle (a
+    path keeps its file name: nlhinf._files.shown_path writes at most 130)."""
     words = []
     for word in " ".join(part.strip() for part in str(message).splitlines() if part.strip()).split(" "):
-        words.append(word if len(word) <= 100 else word[:77] + "...")
+        words.append(word if len(word) <= 200 else word[:120] + "..." + word[-77:])
     text = " ".join(words)
     text = "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
     return text if len(text) <= MESSAGE_MAX else text[: MESSAGE_MAX - 3] + "..."
@@ -429,7 +438,7 @@ def _classify(exc: BaseException, command: str) -> tuple[int, str]:
     """(exit status, message) of an exception that reached the top."""
     if isinstance(exc, _Refused):
         return EXIT_REFUSED, str(exc)
-    if isinstance(exc, (ScenarioError, OutputError)):
+    if isinstance(exc, (FileError, OutputError)):
         return EXIT_REFUSED, str(exc)
     if isinstance(exc, ParameterError):
         names = OPTION_NAMES.get(command)
@@ -443,8 +452,7 @@ def _classify(exc: BaseException, command: str) -> tuple[int, str]:
     if isinstance(exc, MemoryError):
         return EXIT_FAILED, "out of memory (use a shorter horizon or a larger dt)"
     if isinstance(exc, OSError):
-        name = str(exc.filename) if getattr(exc, "filename", None) else ""
-        where = f"{name if len(name) <= 80 else '...' + name[-77:]}: " if name else ""
+        where = f"{shown_path(exc.filename)}: " if getattr(exc, "filename", None) else ""
         return EXIT_FAILED, f"{where}{(exc.strerror or str(exc) or type(exc).__name__)}"
     return EXIT_FAILED, (
         f"internal error ({type(exc).__name__}: {_short(str(exc))}); this is a bug: "

@@ -120,6 +120,32 @@ class GammaRangeError(SynthesisError):
         super().__init__(message)
 
 
+class FileError(ValueError):
+    """A file the package reads cannot be used: unreadable, not a regular file, too large, not
+    UTF-8, not valid TOML/JSON, or a key of the wrong type or value. The message names the file
+    (its path shortened in the middle, the name kept), the place (line and column, or
+    ``[table] key``), the value and the rule. A ValueError, so ``except ValueError`` catches it.
+
+    :class:`ScenarioError`, :class:`SpecError` and :class:`CampaignError` are its kinds,
+    siblings: none is caught by an ``except`` for another.
+    """
+
+
+class ScenarioError(FileError):
+    """A scenario file (or :class:`nlhinf.Scenario`) is malformed: the message names the key and
+    what was expected."""
+
+
+class SpecError(FileError):
+    """A tuning spec (file or object), or a tuned-designs file, is malformed: the message names
+    ``[table] key`` and what was expected."""
+
+
+class CampaignError(FileError):
+    """A campaign (file or object) is malformed, or its output folder cannot be used as asked:
+    the message names ``[table] key`` (or the file) and what was expected."""
+
+
 class Shown(str):
     """A value already written for a message (by the C++ core): shown as it is, not repr'd."""
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -36,11 +35,13 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
+    from .._files import read_text
     from ..analysis.campaign.runner import CampaignRunError, run_campaign
     from ..analysis.campaign.spec import load_campaign
+    from ..errors import CampaignError
 
-    campaign = load_campaign(args.spec)  # CampaignError (a ScenarioError): exit 2, nothing written
-    text = Path(args.spec).read_text(encoding="utf-8")
+    campaign = load_campaign(args.spec)  # CampaignError (a FileError): exit 2, nothing written
+    text = read_text(args.spec, "campaign file", CampaignError)
     try:
         result = run_campaign(
             campaign,

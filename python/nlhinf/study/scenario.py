@@ -49,6 +49,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .._files import MAX_FILE_BYTES as FILE_LIMIT
+from .._files import read_toml
 from ..control.base import Controller
 from ..control.hinf import HinfRegulator
 from ..control.pd_gravity import PDGravity
@@ -57,6 +59,7 @@ from ..design.problem import Problem
 from ..design.weights import FIELDS as WEIGHT_FIELDS
 from ..design.weights import Weights
 from ..errors import ParameterError, RegulatorTooFastError, _short
+from ..errors import ScenarioError as ScenarioError  # re-exported: its home before errors.py
 from ..models.arm import TwoLinkArm
 from ..models.friction import DahlFriction, LuGreFriction
 from ..models.plant import PAPER_Q_DESIRED, Plant
@@ -64,17 +67,8 @@ from ..models.urdf import UrdfArm
 from ..sim.disturbance import steps_for
 from . import urdf_scenario
 
-try:  # Python ≥ 3.11
-    import tomllib
-except ModuleNotFoundError:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
-
-#: A scenario file larger than this is refused before it is parsed.
-MAX_FILE_BYTES = 1_000_000
-
-
-class ScenarioError(ValueError):
-    """A scenario file is malformed: the message names the key and what was expected."""
+#: A scenario file larger than this is refused while it is read.
+MAX_FILE_BYTES = FILE_LIMIT
 
 
 @dataclass(frozen=True)
@@ -501,24 +495,7 @@ def load_scenario(path) -> Scenario:
         the wrong type or out of range.
     """
     p = Path(path)
-    try:
-        size = p.stat().st_size
-        if size > MAX_FILE_BYTES:
-            raise ScenarioError(
-                f"{_short(str(path))}: {size} bytes is more than a scenario file may have ({MAX_FILE_BYTES} bytes)"
-            )
-        with open(p, "rb") as fh:
-            data = tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{_short(str(path))}: not valid TOML ({_short(str(exc))})") from None
-    except UnicodeDecodeError:
-        raise ScenarioError(f"{_short(str(path))}: not valid TOML (not UTF-8 text)") from None
-    except RecursionError:
-        raise ScenarioError(f"{_short(str(path))}: not valid TOML (nested too deeply)") from None
-    except IsADirectoryError:
-        raise ScenarioError(f"{_short(str(path))}: is a directory, not a scenario file") from None
-    except OSError as exc:
-        raise ScenarioError(f"{_short(str(path))}: cannot be read ({exc.strerror})") from None
+    data = read_toml(p, "scenario file", ScenarioError)
     return scenario_from_dict(data, name=str(path), base_dir=p.parent)
 
 

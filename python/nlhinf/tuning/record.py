@@ -9,12 +9,12 @@ unless told otherwise, so the comparison is reproducible without re-tuning.
 
 from __future__ import annotations
 
-import json
 import platform
 import sys
 from datetime import datetime, timezone
 from pathlib import Path
 
+from .._files import read_json
 from .spec import Spec, SpecError, spec_from_dict, spec_to_toml
 
 try:  # Python ≥ 3.11
@@ -67,14 +67,7 @@ def load_tuned(path=None) -> tuple[Spec, dict, dict]:
         The file is missing, not JSON, not of this format, or its spec is malformed.
     """
     path = DEFAULT_TUNED if path is None else Path(path)
-    try:
-        record = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise SpecError(f"{path}: no such tuned-designs file (write one with nlhinf tune --out FILE)") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SpecError(f"{path}: cannot read the tuned-designs file ({exc})") from None
-    except json.JSONDecodeError as exc:
-        raise SpecError(f"{path}: not JSON ({exc})") from None
+    record = read_json(path, "tuned-designs file", SpecError)
     if not isinstance(record, dict) or record.get("format") != FORMAT:
         raise SpecError(f'{path}: not a tuned-designs file (expected "format": "{FORMAT}")')
     try:

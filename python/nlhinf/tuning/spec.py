@@ -46,25 +46,17 @@ from typing import Any
 
 import numpy as np
 
+from .._files import read_toml, shown_path
 from ..errors import ParameterError, _short
+from ..errors import SpecError as SpecError  # re-exported: its home before errors.py
 from ..models.plant import PAPER_Q_DESIRED, Plant
 from ..sim.disturbance import steps_for
 from ..study.scenario import ScenarioError, load_scenario
-
-try:  # Python ≥ 3.11
-    import tomllib
-except ModuleNotFoundError:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
 
 #: A spec file larger than this is refused before it is parsed.
 MAX_FILE_BYTES = 1_000_000
 #: At most this many random plants (each costs one closed-loop run per case and evaluation).
 MAX_RANDOM_PLANTS = 10_000
-
-
-class SpecError(ScenarioError):
-    """A tuning spec (file or object) is malformed: the message names ``[table] key`` and what
-    was expected. A ValueError (via ScenarioError)."""
 
 
 @dataclass(frozen=True)
@@ -318,24 +310,8 @@ def load_spec(path, defaults: Spec | None = None) -> Spec:
         ``[table] key``.
     """
     path = Path(path)
-    try:
-        size = path.stat().st_size
-        if size > MAX_FILE_BYTES:
-            raise SpecError(f"{path}: the file has {size} bytes, more than a spec may ({MAX_FILE_BYTES})")
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise SpecError(f"{path}: no such spec file") from None
-    except IsADirectoryError:
-        raise SpecError(f"{path}: is a folder, not a spec file") from None
-    except OSError as exc:
-        raise SpecError(f"{path}: cannot read the spec file ({exc.strerror or exc})") from None
-    try:
-        data = tomllib.loads(raw.decode("utf-8"))
-    except UnicodeDecodeError:
-        raise SpecError(f"{path}: not UTF-8 text") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise SpecError(f"{path}: not valid TOML ({exc})") from None
-    return spec_from_dict(data, base=path.parent, where=str(path), defaults=defaults)
+    data = read_toml(path, "spec file", SpecError, MAX_FILE_BYTES)
+    return spec_from_dict(data, base=path.parent, where=shown_path(path), defaults=defaults)
 
 
 def spec_from_dict(data: dict, base=None, where: str = "spec", defaults: Spec | None = None) -> Spec:

@@ -40,18 +40,14 @@ from typing import Any
 
 import numpy as np
 
+from ..._files import read_toml
 from ...errors import ParameterError, _short
 from ...models.plant import Plant
-from ...study.scenario import MAX_FILE_BYTES, Scenario, ScenarioError, scenario_from_dict
+from ...study.scenario import Scenario, ScenarioError, scenario_from_dict
 from .controllers import CONTROLLERS, controller_kind
 from .disturbances import Disturbance, disturbance_from_toml
 from .metrics import metric_names
 from .uncertainty import _SPEC_KEYS, CampaignError, Knob, Uncertain, _finite, _name, uncertain_from_toml
-
-try:  # Python ≥ 3.11
-    import tomllib
-except ModuleNotFoundError:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
 
 FORMAT = "nlhinf-campaign/1"
 MAX_RUNS = 10**9
@@ -386,24 +382,7 @@ def load_campaign(path) -> Campaign:
         out of range (the message names ``[table] key``).
     """
     p = Path(path)
-    where = _short(str(path))
-    try:
-        size = p.stat().st_size
-        if size > MAX_FILE_BYTES:
-            raise CampaignError(f"{where}: {size} bytes is more than a campaign file may have ({MAX_FILE_BYTES} bytes)")
-        with open(p, "rb") as fh:
-            data = tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise CampaignError(f"{where}: not valid TOML ({_short(str(exc))})") from None
-    except UnicodeDecodeError:
-        raise CampaignError(f"{where}: not valid TOML (not UTF-8 text)") from None
-    except RecursionError:
-        raise CampaignError(f"{where}: not valid TOML (nested too deeply)") from None
-    except IsADirectoryError:
-        raise CampaignError(f"{where}: is a directory, not a campaign file") from None
-    except OSError as exc:
-        raise CampaignError(f"{where}: cannot be read ({exc.strerror})") from None
-    return campaign_from_dict(data, name=p.stem)
+    return campaign_from_dict(read_toml(p, "campaign file", CampaignError), name=p.stem)
 
 
 # ------------------------------------------------------------------------------------- checks

@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from ..._files import read_json
 from ...errors import _short
 from .spec import FORMAT, CampaignPlan
 from .uncertainty import CampaignError
@@ -160,10 +161,7 @@ class CampaignStore:
         path = out / "campaign.json"
         if not path.is_file():
             raise CampaignError(f"{where}: nothing to resume (no campaign.json); run without --resume to start")
-        try:
-            manifest = json.loads(path.read_text())
-        except (OSError, ValueError) as exc:
-            raise CampaignError(f"{where}: campaign.json cannot be read ({_short(str(exc))})") from None
+        manifest = read_json(path, "campaign manifest", CampaignError)
         if not isinstance(manifest, dict) or manifest.get("format") != FORMAT:
             raise CampaignError(f"{where}: campaign.json is not an nlhinf campaign manifest ({FORMAT})")
         if manifest.get("digest") != plan.digest:

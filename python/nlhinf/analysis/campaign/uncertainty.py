@@ -23,16 +23,8 @@ from typing import cast
 import numpy as np
 from scipy import special
 
+from ...errors import CampaignError as CampaignError  # re-exported: its home before errors.py
 from ...errors import _short
-from ...study.scenario import ScenarioError
-
-
-class CampaignError(ScenarioError):
-    """A campaign declaration (a TOML file or the Python objects) is malformed or out of range.
-
-    The message names the table and key (``[uncertain] arm.m11: ...``), as for scenario files.
-    """
-
 
 _DISTRIBUTIONS = ("uniform", "normal")
 _SPEC_KEYS = ("pct", "range", "dist", "sigma_pct", "sigma")
