@@ -8,6 +8,10 @@ Generators, one per class of the issue:
 - class 2, messages that lose the file's name: generated paths (deep, long, odd characters)
   holding a document with one error (a TOML syntax error, a byte that is not UTF-8) at a
   generated line: the message names the file and that line;
+- class 3, outputs that replace a user's files: an output path (with ``missing/..`` segments)
+  whose target is already taken by a file, a symbolic link to a file outside, a dangling link,
+  a folder or a FIFO, with and without ``--force``: only a file or link is replaced, only with
+  ``--force``, a link's target never, and ``a/../b`` means ``b``;
 
 The rule for each: exit 2 at once, one line naming the file (its name is never cut), the place
 where there is one, nothing written.
@@ -152,3 +156,73 @@ def test_the_message_names_the_file_and_the_line(capsys, kind, parts, name, good
         assert shown_name(name) in line, line
         assert f"line {line_no}, column {column}" in line, line
         assert not (root / "out").exists()
+
+
+# ----------------------------------------------------------------- class 3
+
+
+def snapshot(root: Path) -> dict:
+    """Every entry under root: a link's target, a file's bytes, a folder or FIFO by kind."""
+    out = {}
+    for p in sorted(root.rglob("*")):
+        key = str(p.relative_to(root))
+        if p.is_symlink():
+            out[key] = ("link", os.readlink(p))
+        elif p.is_fifo():
+            out[key] = ("fifo",)
+        elif p.is_dir():
+            out[key] = ("dir",)
+        else:
+            out[key] = ("file", p.read_bytes())
+    return out
+
+
+@FUZZ
+@given(
+    command=st.sampled_from(["synthesize", "simulate"]),
+    taken=st.sampled_from([None, "file", "link-outside", "dangling", "folder", "fifo"]),
+    force=st.booleans(),
+    detours=st.lists(st.sampled_from(["missing", "gone", "x y"]), max_size=2),
+    parts=st.lists(component, max_size=2),
+)
+def test_outputs_replace_nothing_of_the_users_without_force(capsys, command, taken, force, detours, parts):
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        (root / "outside").mkdir()
+        (root / "outside" / "precious.txt").write_text("the user's\n")
+        final = make_folder(root / "work", parts)
+        given_path = final  # with detours: final/missing/../gone/../<name>, meaning final/<name>
+        for d in detours:
+            given_path = given_path / d / ".."
+        name = "design.json" if command == "synthesize" else "o"
+        target = final / name if command == "synthesize" else final / "o" / "summary.json"
+        if command == "simulate":
+            (final / "o").mkdir()
+        if taken == "file":
+            target.write_text("mine\n")
+        elif taken == "link-outside":
+            target.symlink_to(root / "outside" / "precious.txt")
+        elif taken == "dangling":
+            target.symlink_to(root / "outside" / "nothing-here")
+        elif taken == "folder":
+            target.mkdir()
+        elif taken == "fifo":
+            os.mkfifo(target)
+        before = snapshot(root)
+        argv = [command, "--out", str(given_path / name)] + (["--force"] if force else [])
+        argv += ["--no-gamma-star"] if command == "synthesize" else ["--horizon", "0.01"]
+        code = main(argv)
+        _, err = capsys.readouterr()
+        assert (root / "outside" / "precious.txt").read_text() == "the user's\n"  # never written through
+        replaceable = (
+            taken is None
+            or (force and taken in ("file", "link-outside"))
+            or (command == "simulate" and force and taken == "dangling")
+        )
+        if replaceable:
+            assert code == 0, err
+            assert target.is_file() and not target.is_symlink()
+            assert not any((final / d).exists() for d in detours)  # the detours' folders were not made
+        else:
+            assert code == 2 and len(err.splitlines()) == 1 and "Traceback" not in err, err
+            assert snapshot(root) == before

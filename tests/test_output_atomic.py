@@ -193,8 +193,14 @@ def test_synthesize_out_file(tmp_path, capsys):
     link = tmp_path / "link.json"
     link.symlink_to(target)
     target.write_text("old\n")
-    code, _, _ = run(capsys, "synthesize", "--no-gamma-star", "--out", link)
-    assert code == 0 and link.is_symlink() and json.loads(target.read_text())["gamma"] == 350.0
+    code, _, err = run(capsys, "synthesize", "--no-gamma-star", "--out", link)  # issue #23 class 3
+    assert code == 2 and "link.json': exists; not replaced without --force" in err
+    code, _, _ = run(capsys, "synthesize", "--no-gamma-star", "--out", link, "--force")
+    # the link itself is replaced; its target (which could be anywhere) is never written through
+    assert code == 0 and not link.is_symlink() and json.loads(link.read_text())["gamma"] == 350.0
+    assert target.read_text() == "old\n"
+    link.unlink()
+    link.symlink_to(target)
     (tmp_path / "dangling.json").symlink_to(tmp_path / "missing" / "x.json")
     for path, culprit, words in (
         (tmp_path / "dangling.json", "dangling.json", "symbolic link"),
@@ -237,13 +243,14 @@ def test_output_files_have_the_permissions_of_new_files(tmp_path, capsys):
 def test_a_failing_write_of_one_file_leaves_nothing(tmp_path, capsys, monkeypatch):
     (tmp_path / "d.json").write_text("the old design\n")
 
-    def full_disk(src, dst):
+    def full_disk(src, dst, **kwargs):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(files.os, "replace", full_disk)
+    monkeypatch.setattr(files.os, "replace", full_disk)  # the move that replaces (--force)
+    monkeypatch.setattr(files.os, "link", full_disk)  # the move that never replaces
     code, _, err = run(capsys, "synthesize", "--no-gamma-star", "--out", tmp_path / "sub" / "d.json")
     assert code == 1 and "no space left" in err.lower() and "d.json" in err
-    code, _, err = run(capsys, "synthesize", "--no-gamma-star", "--out", tmp_path / "d.json")
+    code, _, err = run(capsys, "synthesize", "--no-gamma-star", "--out", tmp_path / "d.json", "--force")
     assert code == 1
     assert listing(tmp_path) == {"d.json": b"the old design\n"}
 
@@ -296,3 +303,65 @@ def test_sigterm_while_moving_restores_the_originals(tmp_path):
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 143 and err == ""
     assert listing(out) == before
+
+
+# ----------------------------------------------------------------- issue #23, class 3
+
+
+def test_an_existing_out_file_is_replaced_only_with_force(tmp_path, capsys):
+    mine = tmp_path / "mine.json"
+    mine.write_text("my notes\n")
+    for argv in (["synthesize", "--no-gamma-star"], ["tune", "--budget", "1"]):  # tune: refused before tuning
+        code, _, err = run(capsys, *argv, "--out", mine)
+        assert code == 2 and "mine.json': exists; not replaced without --force" in err
+        assert mine.read_text() == "my notes\n"
+    assert run(capsys, "synthesize", "--no-gamma-star", "--out", mine, "--force")[0] == 0
+    assert json.loads(mine.read_text())["gamma"] == 350.0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mine.json"]
+
+
+def test_compare_never_replaces_a_users_file_without_force(tmp_path, capsys):
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / "comparison.md").write_text("my own comparison\n")
+    code, _, err = run(capsys, "compare", "--out", out, "--mc", "1")
+    assert code == 2 and "comparison.md': exists; not replaced without --force" in err
+    assert listing(tmp_path) == {"o": None, "o/comparison.md": b"my own comparison\n"}
+
+
+def test_the_comparison_writer_refuses_and_replaces_as_told(tmp_path, monkeypatch):
+    """CompareResult.write is staged_output with the compare files: nothing of the user's goes
+    without replace=True, and then every file is the new one."""
+    from nlhinf.study import compare as compare_mod
+
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / "comparison.json").write_text("mine\n")
+    result = object.__new__(compare_mod.ComparisonResult)
+    monkeypatch.setattr(compare_mod.ComparisonResult, "summary", lambda self: {"new": True})
+    monkeypatch.setattr("nlhinf.study.compare_report.markdown", lambda r: "new\n")
+
+    class Figure:
+        def savefig(self, path, dpi):
+            Path(path).write_bytes(b"png")
+
+    for name in ("cases_figure", "monte_carlo_figure"):
+        monkeypatch.setattr(f"nlhinf.study.compare_report.{name}", lambda r, **kw: Figure())
+    monkeypatch.setattr("matplotlib.pyplot.close", lambda fig: None)
+    with pytest.raises(files.OutputError, match="comparison.json"):
+        result.write(out)
+    assert listing(tmp_path) == {"o": None, "o/comparison.json": b"mine\n"}
+    result.write(out, replace=True)
+    assert json.loads((out / "comparison.json").read_text()) == {"new": True}
+    assert sorted(p.name for p in out.iterdir()) == sorted(compare_mod.FILES)
+
+
+def test_out_through_a_missing_folder_and_dot_dot(tmp_path, capsys):
+    """``--out a/../b`` with no ``a``: the user means ``b`` (and no ``a`` is left behind)."""
+    code, _, err = run(capsys, "simulate", "--horizon", "0.02", "--out", tmp_path / "a" / ".." / "b")
+    assert code == 0, err
+    assert sorted(listing(tmp_path)) == ["b", "b/summary.json", "b/trajectory.csv", "b/trajectory.npz"]
+    (tmp_path / "real").mkdir()
+    (tmp_path / "link").symlink_to(tmp_path / "real")  # an existing link: '..' is the kernel's (its target's parent)
+    code, _, err = run(capsys, "synthesize", "--no-gamma-star", "--out", tmp_path / "link" / ".." / "d.json")
+    assert code == 0 and (tmp_path / "d.json").is_file()

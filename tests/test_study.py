@@ -590,6 +590,7 @@ def test_synthesize_cli_json_and_infeasible_gamma(tmp_path, capsys, design):
                 "--no-gamma-star",
                 "--out",
                 str(out),
+                "--force",  # replaces the design.json written above
             ]
         )
         == 0

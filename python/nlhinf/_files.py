@@ -336,6 +336,13 @@ def check_output_file(path) -> None:
     check_output_dir(p.parent)
 
 
+def check_output_target(path, replace: bool = False) -> None:
+    """Raise :class:`OutputError` if the file ``path`` exists and may not be replaced: a folder
+    or a device/FIFO never, a file or symbolic link only with ``replace`` (``--force``). Called
+    before long work; the writer checks again."""
+    _check_target(Path(path), replace)
+
+
 def _is_special(path: Path) -> bool:
     """A device, FIFO or socket (through symbolic links): never replaced by a file."""
     try:
@@ -369,6 +376,20 @@ def _make_dirs(out: Path) -> list[Path]:
         raise
     except OSError as exc:
         raise _as_output_error(exc, out, "use it as the output folder") from None
+
+
+def _lexical_after_missing(path: Path) -> Path:
+    """``path`` with each ``..`` that follows a folder that does not exist taken lexically
+    (``a/../b`` is ``b``, and no ``a`` is created): the kernel would refuse it, the user means
+    ``b``. A ``..`` after an existing folder (maybe a symbolic link) is left to the kernel."""
+    parts = path.parts
+    kept: list[str] = []
+    for part in parts:
+        if part == ".." and kept and kept[-1] not in ("..", path.anchor) and not os.path.lexists(Path(*kept)):
+            kept.pop()
+        else:
+            kept.append(part)
+    return Path(*kept) if kept else Path(".")
 
 
 def _make_missing_dirs(out: Path) -> list[Path]:
@@ -480,7 +501,7 @@ def _roll_back(moved) -> None:
 
 
 @contextmanager
-def staged_output(out_dir, *, names=(), replace: bool = True):
+def staged_output(out_dir, *, names=(), replace: bool = False):
     """``with staged_output(out) as tmp:`` write files into tmp; when the block ends they are
     moved into out (created if needed), all of them or, on any error or signal, none.
 
@@ -493,7 +514,9 @@ def staged_output(out_dir, *, names=(), replace: bool = True):
         every file is checked again when it is moved in.
     replace : bool
         Replace files of the same name in out (the originals come back if the output as a whole
-        fails). A folder of the same name is never replaced.
+        fails); default: refuse them (a user's file is replaced only when asked, ``--force``). A
+        folder of the same name is never replaced, a symbolic link is replaced itself (never
+        written through).
 
     Raises
     ------
@@ -502,7 +525,7 @@ def staged_output(out_dir, *, names=(), replace: bool = True):
     Terminated, KeyboardInterrupt
         SIGTERM / SIGINT arrived; nothing was left behind.
     """
-    out = Path(out_dir)
+    out = _lexical_after_missing(Path(out_dir))
     check_output_dir(out, names, replace)
     with _SignalGuard() as guard:
         created = _make_dirs(out)
@@ -547,14 +570,15 @@ def _create_temp_file(folder: Path):
     raise FileExistsError(errno.EEXIST, "no free temporary name", str(folder))
 
 
-def write_text_atomic(path, text: str) -> None:
-    """Write one text file via a temporary file in the same folder and a rename (replacing a
-    file of that name; a symbolic link is written through). Nothing is left on an error or a
-    signal; the folder is created if needed."""
-    path = Path(path)
+def write_text_atomic(path, text: str, replace: bool = False) -> None:
+    """Write one text file via a temporary file in the same folder and a rename. An existing
+    file (or symbolic link) of that name is refused (:class:`OutputError`, "not replaced
+    without --force") unless ``replace``; then it is replaced itself, a symbolic link never
+    written through (its target, maybe outside, is left alone). Nothing is left on an error or
+    a signal; the folder is created if needed."""
+    path = _lexical_after_missing(Path(path))
     check_output_file(path)
-    if path.is_symlink():
-        path = Path(os.path.realpath(path))
+    _check_target(path, replace)
     with _SignalGuard() as guard:
         created = _make_dirs(path.parent)
         tmp = None
@@ -567,7 +591,11 @@ def write_text_atomic(path, text: str) -> None:
                 with os.fdopen(fd, "w", encoding="utf-8") as fh:
                     fh.write(text)
                 guard.deferred = True
-                os.replace(tmp, path)
+                _move(Path(tmp), path, replace)  # without replace: fails if path appeared meanwhile
+            except FileExistsError:
+                raise OutputError(
+                    errno.EEXIST, f"{_shown(path)}: appeared while it was written; not replaced"
+                ) from None
             except OSError as exc:  # e.g. a full disk: the run failed, the path was fine
                 raise OSError(exc.errno, f"cannot write the file ({exc.strerror or exc})", str(path)) from None
         except BaseException:

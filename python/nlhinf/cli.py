@@ -37,6 +37,7 @@ from ._files import (
     Terminated,
     check_output_dir,
     check_output_file,
+    check_output_target,
     shown_path,
     staged_output,
     write_text_atomic,
@@ -234,6 +235,7 @@ def _synthesize(args) -> int:
 
     if args.out:
         check_output_file(args.out)
+        check_output_target(args.out, replace=args.force)
     scenario = load_scenario(args.plant) if args.plant else None
     plant = scenario.plant if scenario else Plant()
     # the target: --q-d, else the scenario file's [target] q_d, else the paper's
@@ -271,7 +273,7 @@ def _synthesize(args) -> int:
             + "\n"
         )
     if args.out:
-        write_text_atomic(args.out, text)
+        write_text_atomic(args.out, text, replace=args.force)
     else:
         sys.stdout.write(text)
         sys.stdout.flush()
@@ -393,7 +395,8 @@ def build_parser() -> argparse.ArgumentParser:
         default="json",
         help="txt: the 72 numbers of P and Z for bench/closed_loop_example",
     )
-    p.add_argument("--out", type=_path, metavar="FILE", help="write here (replacing it) instead of standard output")
+    p.add_argument("--out", type=_path, metavar="FILE", help="write here instead of standard output")
+    p.add_argument("--force", action="store_true", help="replace the --out file if it exists (otherwise refused)")
     p.set_defaults(func=_synthesize)
 
     p = sub.add_parser(
@@ -438,7 +441,9 @@ def _classify(exc: BaseException, command: str) -> tuple[int, str]:
     """(exit status, message) of an exception that reached the top."""
     if isinstance(exc, _Refused):
         return EXIT_REFUSED, str(exc)
-    if isinstance(exc, (FileError, OutputError)):
+    if isinstance(exc, OutputError):  # every output path of a command is its --out
+        return EXIT_REFUSED, f"--out {exc}"
+    if isinstance(exc, FileError):
         return EXIT_REFUSED, str(exc)
     if isinstance(exc, ParameterError):
         names = OPTION_NAMES.get(command)

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import argparse
 
+from .._files import OutputError, check_output_dir
 from ..errors import ParameterError
 from ..progress import Progress
 
@@ -23,6 +24,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "--retune is given.",
     )
     p.add_argument("--out", default="results/compare", help="output folder")
+    p.add_argument("--force", action="store_true", help="replace files of the same name in --out (otherwise refused)")
     p.add_argument(
         "--tuned", metavar="FILE", help="tuned designs written by nlhinf tune --out (default: the committed ones)"
     )
@@ -40,10 +42,11 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
-    from ..study.compare import OURS, STAGES, compare
+    from ..study.compare import FILES, OURS, STAGES, compare
 
     if args.tuned and args.retune:
         raise ParameterError("--tuned", args.tuned, "give either --tuned FILE or --retune, not both")
+    check_output_dir(args.out, FILES, replace=args.force)  # refused now, not after the runs
     with Progress(STAGES) as progress:
         try:
             result = compare(
@@ -61,7 +64,9 @@ def run(args) -> int:
                 progress=progress,
             )
             progress.step("writing files")
-            result.write(args.out)
+            result.write(args.out, replace=args.force)
+        except OutputError:
+            raise
         except OSError as exc:
             raise ParameterError("--out", args.out, f"cannot write the results ({exc.strerror or exc})") from None
     from ..study.compare_report import conclusions
@@ -93,5 +98,5 @@ def run(args) -> int:
                 + "; ".join(f"{t['target']} ({t['value']:.3g} against {t['limit']:.3g})" for t in missed)
             )
         )
-    print(f"wrote {args.out}/comparison.md, comparison.json, cases.png, cases_first_2s.png, monte_carlo.png")
+    print(f"wrote {args.out}/: {', '.join(FILES)}")
     return 0

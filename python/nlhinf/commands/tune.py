@@ -8,7 +8,7 @@ import argparse
 import json
 import sys
 
-from .._files import write_text_atomic
+from .._files import OutputError, check_output_file, check_output_target, write_text_atomic
 from ..errors import ParameterError
 from ..progress import Progress
 
@@ -33,6 +33,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--budget", type=int, help="closed-loop evaluations per family (default: the spec's)")
     p.add_argument("--seed", type=int, help="optimizer seed (default: the spec's)")
     p.add_argument("--out", metavar="FILE", help="write the tuned designs here as JSON")
+    p.add_argument("--force", action="store_true", help="replace the --out file if it exists (otherwise refused)")
     p.add_argument("--print-spec", action="store_true", help="print the spec as TOML and exit")
     p.set_defaults(func=run)
     return p
@@ -46,6 +47,9 @@ def run(args) -> int:
     if args.print_spec:
         sys.stdout.write(spec_to_toml(spec))
         return 0
+    if args.out:  # refused now, not after the minutes of tuning
+        check_output_file(args.out)
+        check_output_target(args.out, replace=args.force)
     families = [get_family(f).name for f in (args.family or spec.families)]
     budget = spec.budget if args.budget is None else args.budget
     results = []
@@ -65,7 +69,9 @@ def run(args) -> int:
             + f" --out {args.out}"
         )
         try:
-            write_text_atomic(args.out, json.dumps(tuned_record(results, command), indent=2) + "\n")
+            write_text_atomic(args.out, json.dumps(tuned_record(results, command), indent=2) + "\n", args.force)
+        except OutputError:
+            raise
         except OSError as exc:
             raise ParameterError("--out", args.out, f"cannot write the tuned designs ({exc.strerror or exc})") from None
         print(f"wrote {args.out}")

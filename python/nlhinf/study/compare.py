@@ -86,6 +86,8 @@ L2_AMPLITUDE = 0.05  # as the paper study's L2 experiment
 MC_CHUNK = 50  # Monte Carlo runs per batch (memory)
 IAE_SPLIT = 1.0  # [s] the Monte Carlo also records the IAE up to this time (transient vs tail)
 STAGES = 7  # progress steps of compare() with writing the files
+#: The files CompareResult.write writes.
+FILES = ("comparison.md", "comparison.json", "cases.png", "cases_first_2s.png", "monte_carlo.png")
 
 
 @dataclass
@@ -156,9 +158,9 @@ class ComparisonResult:
             }
         )
 
-    def write(self, out_dir) -> list[Path]:
+    def write(self, out_dir, replace: bool = False) -> list[Path]:
         """comparison.md, comparison.json, cases.png, cases_first_2s.png and monte_carlo.png into out_dir,
-        all or nothing."""
+        all or nothing; files of the same name there are refused (OutputError) unless ``replace``."""
         import matplotlib
 
         from .compare_report import cases_figure, markdown, monte_carlo_figure
@@ -166,8 +168,7 @@ class ComparisonResult:
         matplotlib.use("Agg", force=False)
         import matplotlib.pyplot as plt
 
-        names = ["comparison.md", "comparison.json", "cases.png", "cases_first_2s.png", "monte_carlo.png"]
-        with staged_output(out_dir) as tmp:
+        with staged_output(out_dir, names=FILES, replace=replace) as tmp:
             (tmp / "comparison.json").write_text(json.dumps(self.summary(), indent=2) + "\n")
             (tmp / "comparison.md").write_text(markdown(self))
             for name, make in (
@@ -178,7 +179,7 @@ class ComparisonResult:
                 fig = make(self)
                 fig.savefig(tmp / name, dpi=110)
                 plt.close(fig)
-        return [Path(out_dir) / n for n in names]
+        return [Path(out_dir) / n for n in FILES]
 
 
 # ------------------------------------------------------------------------------ the contenders

@@ -437,7 +437,7 @@ def write_summary(out, plan: CampaignPlan, store, worst_case=None) -> dict:
     table = store.table()
     envelope = store.envelope()
     summary, trajectories = build_summary(plan, table, envelope, worst_case)
-    with staged_output(out) as tmp:
+    with staged_output(out, replace=True) as tmp:  # the campaign's own folder: a resume rewrites them
         figures = write_figures(tmp, plan, table, envelope, trajectories, summary, worst_case)
         arrays = {f"run{run}.{key}": value for run, traj in trajectories.items() for key, value in traj.items()}
         files = list(figures)
