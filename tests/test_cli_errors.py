@@ -435,3 +435,123 @@ def test_file_errors_are_siblings_under_one_base():
     for kind in kinds:
         assert issubclass(kind, FileError) and issubclass(kind, ValueError)
         assert [other for other in kinds if issubclass(kind, other)] == [kind]
+
+
+# ----------------------------------------------------------------- issue #23, classes 4-5: what the user wrote
+
+
+def _tuned_file(tmp_path, change):
+    """The committed tuned-designs file with one change (a function of the parsed record)."""
+    import copy
+    import json
+
+    from nlhinf.tuning.record import DEFAULT_TUNED
+
+    record = copy.deepcopy(json.loads(DEFAULT_TUNED.read_text()))
+    change(record)
+    path = tmp_path / "tuned.json"
+    path.write_text(json.dumps(record))  # json writes nan as NaN, as a careless tool would
+    return path
+
+
+def _param(family, key, value):
+    return lambda r: r["families"][family]["params"].__setitem__(key, value)
+
+
+@pytest.mark.parametrize(
+    "change, words",
+    [
+        (
+            _param("pd_gravity", "omega", float("nan")),
+            "families.pd_gravity.params.omega = nan: expected a finite number",
+        ),
+        (
+            _param("pd_gravity", "zeta", -0.9),
+            "families.pd_gravity.params.zeta = -0.9: must be in the family's box [0.3, 3]",
+        ),
+        (
+            _param("hinf_paper", "gamma_ratio", 0.5),
+            "families.hinf_paper.params.gamma_ratio = 0.5: must be in the family's box [1.01, 10]",
+        ),
+        (
+            _param("pid", "omega", 1e308),
+            "families.pid.params.omega = 1e+308: must be in the family's box [2, 80] rad/s",
+        ),
+        (_param("pid", "omega", 10**400), "families.pid.params.omega = 1000"),  # an int beyond float range
+        (_param("pid", "kp", 1.0), "families.pid.params: has ['alpha_ratio', 'kp', 'omega', 'tf', 'zeta']"),
+        (lambda r: r["families"]["pid"].pop("meets_spec"), "families.pid.meets_spec: missing"),
+        (lambda r: r.pop("spec_toml"), "spec_toml: missing"),
+        (
+            lambda r: r["families"].__setitem__("bogus", r["families"]["pid"]),
+            "families.bogus: unknown controller family",
+        ),
+        (lambda r: r.__setitem__("extra", 1), "'extra': unknown key"),
+        (lambda r: r.__setitem__("spec_toml", "[tuner]\nbudget = 0\n"), "spec_toml: [tuner] budget"),
+        (
+            lambda r: r["families"]["pid"].__setitem__("values", [[[[1]]]] * 2),
+            "families.pid.values = [[[[1]]], [[[1]]]]: expected an object",
+        ),
+    ],
+)
+def test_a_tuned_file_is_checked_whole_and_named_by_its_keys(tmp_path, capsys, change, words):
+    path = _tuned_file(tmp_path, change)
+    code, _, err = run(capsys, "compare", "--tuned", path, "--out", tmp_path / "o")
+    assert code == 2
+    line = one_error_line(err, "compare")
+    assert "tuned.json'" in line and words in line, line
+    assert "internal error" not in line and "kd=" not in line
+
+
+def test_a_tuned_file_with_a_deeply_nested_value_is_refused(tmp_path, capsys):
+    path = tmp_path / "tuned.json"
+    path.write_text('{"format": "nlhinf-tuned/1", "x": ' + "[" * 100_000 + "]" * 100_000 + "}")
+    line = _refused_at_once(capsys, "tuned", path, tmp_path / "o")
+    assert "not valid JSON: nested too deeply" in line
+
+
+@pytest.mark.parametrize(
+    "text, words",
+    [
+        ("[simulation]\ndt = 0\n", "[simulation] dt: expected a finite number > 0, got 0.0"),
+        (
+            "[simulation]\ndt = 0.003\n",
+            "[requirements] noise_horizon = 2.0 with [simulation] dt = 0.003: must be a whole multiple of dt=0.003",
+        ),
+        (
+            '[[case]]\nname = "big"\nw = [1e308, 0, 0, 0, 0, 0]\n',
+            "[[case]] w (case 'big') = [1e+308, 0.0, 0.0, 0.0, 0.0, 0.0]: every entry must be below 10000",
+        ),
+    ],
+)
+def test_a_spec_error_names_the_key_written(tmp_path, capsys, text, words):
+    path = scenario(tmp_path, text, "spec.toml")
+    code, _, err = run(capsys, "tune", path, "--print-spec")
+    assert code == 2 and words in one_error_line(err, "tune")
+
+
+def test_a_run_time_argument_error_names_the_scenario_key(tmp_path, capsys):
+    """simulate()'s controller_state0 is the scenario's [initial] xi, its q0 the [initial] q."""
+    for text, words in (
+        (
+            "[initial]\nxi = [1e7, 0, 0, 0, 0, 0]\n",
+            "[initial] xi = [10000000.0, 0.0, 0.0, 0.0, 0.0, 0.0]: must lie within state_bound=1e+06",
+        ),
+        ("[initial]\nq = [2e6, 0]\n", "[initial] q = "),
+    ):
+        path = scenario(tmp_path, text + "[simulation]\nhorizon = 0.01\n")
+        code, _, err = run(capsys, "simulate", path, "--out", tmp_path / "o")
+        line = one_error_line(err, "simulate")
+        assert code == 2 and words in line and "controller_state0" not in line, line
+
+
+def test_the_python_campaign_takes_the_files_defaults():
+    """Campaign(controller="pd_gravity", controller_params={kp, kd}) gets the file's tf = 0.01 (it
+    failed with a bare KeyError 'tf'), and plans the same campaign (digest) as the file."""
+    from nlhinf.analysis.campaign.spec import campaign_from_dict
+
+    api = nlhinf.Campaign(controller="pd_gravity", controller_params={"kp": 200.0, "kd": 20.0}, runs=4).plan()
+    table = {"controller": {"type": "pd_gravity", "kp": 200.0, "kd": 20.0}, "campaign": {"runs": 4}}
+    file = campaign_from_dict(table).plan()
+    assert api.controller_params["tf"] == (0.01, 0.01) and api.digest == file.digest
+    with pytest.raises(nlhinf.CampaignError, match=r"\[controller\] kd: required"):
+        nlhinf.Campaign(controller="pd_gravity", controller_params={"kp": 200.0}).plan()

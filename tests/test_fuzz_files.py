@@ -12,11 +12,17 @@ Generators, one per class of the issue:
   whose target is already taken by a file, a symbolic link to a file outside, a dangling link,
   a folder or a FIFO, with and without ``--force``: only a file or link is replaced, only with
   ``--force``, a link's target never, and ``a/../b`` means ``b``;
+- classes 4 and 5, errors that name a derived quantity or escape as internal errors: the
+  committed tuned-designs file with a generated hostile value (nan, inf, ±1e308, an int beyond
+  float range, a string, a deep list, an object, null, a bool) put at, or a key removed from or
+  added to, a generated place; spec and campaign documents with hostile values in generated
+  keys: each is read, or refused naming the file's key that was changed, never another error;
 
 The rule for each: exit 2 at once, one line naming the file (its name is never cut), the place
 where there is one, nothing written.
 """
 
+import math
 import os
 import signal
 import tempfile
@@ -226,3 +232,139 @@ def test_outputs_replace_nothing_of_the_users_without_force(capsys, command, tak
         else:
             assert code == 2 and len(err.splitlines()) == 1 and "Traceback" not in err, err
             assert snapshot(root) == before
+
+
+# ----------------------------------------------------------------- classes 4 and 5
+
+import copy  # noqa: E402
+import json  # noqa: E402
+
+import pytest  # noqa: E402
+
+import nlhinf  # noqa: E402
+from nlhinf.analysis.campaign.spec import campaign_from_dict  # noqa: E402
+from nlhinf.errors import FileError  # noqa: E402
+from nlhinf.tuning.families import FAMILIES  # noqa: E402
+from nlhinf.tuning.record import DEFAULT_TUNED, load_tuned  # noqa: E402
+from nlhinf.tuning.spec import spec_from_dict  # noqa: E402
+
+TUNED = json.loads(DEFAULT_TUNED.read_text())
+
+hostile = st.one_of(
+    st.sampled_from([float("nan"), float("inf"), -float("inf"), 1e308, -1e308, 0, -1, 10**400, True, None, "", "x"]),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.integers(-(10**30), 10**30),
+    st.recursive(st.integers(0, 3), lambda inner: st.lists(inner, max_size=3), max_leaves=20),
+    st.dictionaries(st.sampled_from(["a", "params", "omega"]), st.integers(0, 3), max_size=2),
+)
+
+
+def places(value, path=()):
+    """Every key path of a parsed JSON value."""
+    yield path
+    if isinstance(value, dict):
+        for k, v in value.items():
+            yield from places(v, path + (k,))
+
+
+TUNED_PLACES = [p for p in places(TUNED) if p and p[0] != "spec"]  # spec: a copy of spec_toml, rewritten
+
+
+def set_at(record, path, value):
+    node = record
+    for k in path[:-1]:
+        node = node[k]
+    node[path[-1]] = value
+
+
+@FUZZ
+@given(place=st.sampled_from(TUNED_PLACES), action=st.sampled_from(["set", "remove", "add"]), value=hostile)
+def test_tuned_files_are_read_or_refused_by_the_key(place, action, value):
+    record = copy.deepcopy(TUNED)
+    node = record
+    for k in place[:-1]:
+        node = node[k]
+    if action == "set":
+        node[place[-1]] = value
+    elif action == "remove":
+        del node[place[-1]]
+    elif isinstance(node[place[-1]], dict):
+        node[place[-1]]["extra_key"] = value
+    else:
+        node["extra_key"] = value
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "tuned.json"
+        path.write_text(json.dumps(record))
+        try:
+            spec, params, loaded = load_tuned(path)
+        except nlhinf.SpecError as exc:
+            message = str(exc)
+            assert "tuned.json" in message, message
+            changed = "extra_key" if action == "add" else str(place[-1])
+            named = [str(k) for k in place] + ["extra_key", "spec_toml", "format", "tuned-designs file"]
+            assert any(k in message for k in named), (changed, message)
+            return
+    # read: then every family's parameters are its own, finite and in its box (an independent check)
+    for name, p in params.items():
+        family = FAMILIES[name]
+        assert sorted(p) == sorted(q.name for q in family.parameters)
+        for q in family.parameters:
+            assert math.isfinite(p[q.name]) and q.low <= p[q.name] <= q.high
+    for entry in loaded["families"].values():
+        assert isinstance(entry["meets_spec"], bool) and isinstance(entry["violated"], list)
+
+
+SPEC_KEYS = {
+    "requirements": ["settling_time", "overshoot", "peak_torque", "final_error", "band", "noise_horizon"],
+    "target": ["q_d", "q0"],
+    "plants": ["corners", "random", "fraction", "seed"],
+    "simulation": ["horizon", "dt", "control_every"],
+    "tuner": ["budget", "seed", "families"],
+}
+
+
+@FUZZ
+@given(
+    changes=st.lists(
+        st.sampled_from(sorted(SPEC_KEYS)).flatmap(lambda t: st.tuples(st.just(t), st.sampled_from(SPEC_KEYS[t]))),
+        min_size=1,
+        max_size=3,
+    ),
+    values=st.lists(hostile.filter(lambda v: v is not None), min_size=3, max_size=3),
+)
+def test_spec_documents_are_read_or_refused_by_the_key(changes, values):
+    data: dict = {}
+    for (table, key), value in zip(changes, values):
+        data.setdefault(table, {})[key] = value
+    try:
+        spec_from_dict(data)
+    except nlhinf.SpecError as exc:
+        message = str(exc)
+        assert any(f"[{t}] {k}" in message for t, k in changes), (data, message)
+    except ValueError as exc:  # a ParameterError from a model would be a message in the API's names
+        pytest.fail(f"{type(exc).__name__}: {exc} for {data}")
+
+
+CAMPAIGN_KEYS = {
+    "campaign": ["runs", "seed", "chunk_runs", "name"],
+    "controller": ["kp", "kd", "tf"],
+    "metrics": ["settling_band", "settling_tol", "rho"],
+    "failure": ["final_error", "iae"],
+    "summary": ["worst", "rank_by"],
+}
+
+
+@FUZZ
+@given(
+    table=st.sampled_from(sorted(CAMPAIGN_KEYS)),
+    data=st.data(),
+    value=hostile.filter(lambda v: v is not None),
+)
+def test_campaign_documents_are_read_or_refused_by_the_key(table, data, value):
+    key = data.draw(st.sampled_from(CAMPAIGN_KEYS[table]))
+    doc = {"controller": {"type": "pd_gravity", "kp": 200.0, "kd": 20.0}, "campaign": {"runs": 2}}
+    doc.setdefault(table, {})[key] = value
+    try:
+        campaign_from_dict(copy.deepcopy(doc)).plan()
+    except FileError as exc:
+        assert f"[{table}] {key}" in str(exc), (doc, str(exc))

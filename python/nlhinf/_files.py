@@ -190,14 +190,11 @@ def read_toml(path, what: str, error: type[FileError] = FileError, max_bytes: in
 
 def read_json(path, what: str, error: type[FileError] = FileError, max_bytes: int = MAX_FILE_BYTES):
     """The value of a JSON file (see :func:`read_text`); a syntax error names line and column.
-    NaN and Infinity, which JSON does not have, are refused."""
+    NaN and Infinity (not JSON, but written by some tools) are read as floats: the caller's
+    schema refuses them naming their key."""
     text = read_text(path, what, error, max_bytes)
-
-    def constant(name):
-        raise ValueError(f"{name} is not JSON")
-
     try:
-        return json.loads(text, parse_constant=constant)
+        return json.loads(text)
     except json.JSONDecodeError as exc:
         at = f"line {exc.lineno}, column {exc.colno}"
         raise error(f"{shown_path(path)}: not valid JSON: {exc.msg} (at {at})") from None

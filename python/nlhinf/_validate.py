@@ -128,3 +128,85 @@ def symmetric_matrix(value, name: str, size: int, rtol: float = 1e-10) -> np.nda
     if arr.size and np.max(np.abs(arr - arr.T)) > rtol * scale:
         raise ParameterError(name, "<matrix>", f"must be symmetric (|A - A^T| <= {rtol:g} max|A|)")
     return arr
+
+
+# ------------------------------------------------------------------------------- file schemas
+
+#: In a schema: any JSON value (its depth is bounded by the reader).
+ANY = object()
+#: In a schema: a finite real number (an int or a float, not a bool).
+NUMBER = float
+
+
+def _expected(schema) -> str:
+    if schema is ANY:
+        return "any value"
+    if schema is None:
+        return "null"
+    if isinstance(schema, tuple):
+        return " or ".join(_expected(s) for s in schema)
+    if isinstance(schema, list):
+        return f"a list of {_expected(schema[0])}"
+    if isinstance(schema, dict):
+        return "an object"
+    return {str: "a string", bool: "true or false", int: "an integer", float: "a finite number"}[schema]
+
+
+def _matches(value, schema) -> bool:
+    """The value's own type against a leaf schema (containers are walked by conform)."""
+    if schema is ANY:
+        return True
+    if schema is None:
+        return value is None
+    if schema is float:  # an int beyond the float range is not a finite number either
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            return False
+        try:
+            return math.isfinite(float(value))
+        except OverflowError:
+            return False
+    if schema is int:
+        return isinstance(value, int) and not isinstance(value, bool)
+    if isinstance(schema, list):
+        return isinstance(value, list)
+    if isinstance(schema, dict):
+        return isinstance(value, dict)
+    return isinstance(value, schema)
+
+
+def conform(value, schema, error, where: str, path: str = "") -> None:
+    """Raise ``error`` (a FileError kind) unless the parsed JSON ``value`` has the shape
+    ``schema``; the message is ``where: path = value: expected ...`` naming the first misfit.
+
+    A schema is a type (``str``, ``bool``, ``int``; ``float`` = NUMBER, a finite number),
+    ``None`` (null), ``ANY``, a tuple (any of), a one-item list (a list of), a dict of keys (each
+    required, ``"key?"`` optional; any other key refused) or ``{str: schema}`` (any keys).
+    """
+    shown = path or "the file"
+    if isinstance(schema, tuple):
+        for option in schema:
+            try:
+                conform(value, option, error, where, path)
+                return
+            except error:
+                continue
+        raise error(f"{where}: {shown} = {_short(value)}: expected {_expected(schema)}")
+    if not _matches(value, schema):
+        raise error(f"{where}: {shown} = {_short(value)}: expected {_expected(schema)}")
+    if isinstance(schema, list):
+        for i, item in enumerate(value):
+            conform(item, schema[0], error, where, f"{path}[{i}]")
+    elif isinstance(schema, dict) and set(schema) == {str}:
+        for key, item in value.items():
+            conform(item, schema[str], error, where, f"{path}.{key}" if path else str(key))
+    elif isinstance(schema, dict):
+        keys = {k.rstrip("?"): s for k, s in schema.items()}
+        for key in value:
+            if key not in keys:
+                raise error(f"{where}: {path + '.' if path else ''}{_short(key)}: unknown key; known: {sorted(keys)}")
+        for key, sub in schema.items():
+            name = key.rstrip("?")
+            if name in value:
+                conform(value[name], sub, error, where, f"{path}.{name}" if path else name)
+            elif not key.endswith("?"):
+                raise error(f"{where}: {path + '.' if path else ''}{name}: missing")

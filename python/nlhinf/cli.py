@@ -158,14 +158,19 @@ def _wrote(out, names, replaced) -> str:
 
 
 class _OptionNames:
-    """Maps the names in ParameterError messages to the options that set them."""
+    """Maps the names in ParameterError messages to what the user wrote: the option, or the
+    ``[table] key`` of the file, that set the argument (the one key-to-message mapping of a
+    command: the API's names reach the user as the user's own)."""
 
     def __init__(self, table: dict):
         self.table = table
 
     def rename(self, exc: ParameterError) -> str:
         option = self.table.get(exc.name)
-        return f"{option} {_short(exc.value)}: {exc.rule}" if option else str(exc)
+        if not option:
+            return str(exc)
+        value = exc.value.tolist() if isinstance(exc.value, np.ndarray) else exc.value
+        return f"{option}{' =' if option.startswith('[') else ''} {_short(value)}: {exc.rule}"
 
 
 # --------------------------------------------------------------------------- commands
@@ -329,7 +334,19 @@ OPTION_NAMES = {
     "synthesize": _OptionNames(
         {"rho": "--rho", "gamma": "--gamma", "eps": "--eps", "v_bar": "--v-bar", "q_d": "--q-d", "rtol": "--rtol"}
     ),
-    "simulate": _OptionNames({}),
+    # simulate(...)'s arguments as the scenario file's keys (study.paper.run_case passes them)
+    "simulate": _OptionNames(
+        {
+            "q0": "[initial] q",
+            "v0": "[initial] v",
+            "s0": "[initial] s",
+            "controller_state0": "[initial] xi",
+            "horizon": "[simulation] horizon",
+            "dt": "[simulation] dt",
+            "control_every": "[simulation] control_every",
+            "state_bound": "[simulation] state_bound",
+        }
+    ),
 }
 
 

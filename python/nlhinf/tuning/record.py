@@ -14,7 +14,9 @@ import sys
 from datetime import datetime, timezone
 from pathlib import Path
 
-from .._files import read_json
+from .._files import read_json, shown_path
+from .._validate import ANY, conform
+from ..errors import _short
 from .spec import Spec, SpecError, spec_from_dict, spec_to_toml
 
 try:  # Python ≥ 3.11
@@ -58,25 +60,89 @@ def tuned_record(results, command: str) -> dict:
     }
 
 
+#: The shape of a family's entry: what compare reads is required, the tuner's log optional.
+_ENTRY = {
+    "params": {str: float},
+    "meets_spec": bool,
+    "binding": (str, None),
+    "violated": [str],
+    "values": {str: (float, None)},
+    "margins": {str: (float, None)},
+    "family?": str,
+    "label?": str,
+    "worst_run?": {str: (str, None)},
+    "objective?": (float, None),
+    "error?": (str, None),
+    "gains?": {str: ANY},
+    "evaluations?": int,
+    "failed_candidates?": int,
+    "budget?": int,
+    "seed?": int,
+    "seconds?": float,
+}
+#: The shape of a tuned-designs file (``spec`` is a copy of ``spec_toml``, which is what is read).
+_RECORD = {
+    "format": str,
+    "spec_toml": str,
+    "families": {str: _ENTRY},
+    "spec?": {str: ANY},
+    "produced_by?": str,
+    "date_utc?": str,
+    "versions?": {str: str},
+    "optimizer?": str,
+    "seconds_total?": float,
+}
+
+
 def load_tuned(path=None) -> tuple[Spec, dict, dict]:
     """(spec, {family: params}, the whole record) from a tuned-designs file (default: the committed one).
+
+    The file is checked whole before use: its shape (every key compare reads, their types; no
+    unknown key), its spec, every family known, and each family's parameters exactly the
+    family's, each a finite number in the family's box (where the tuner searches; outside it the
+    controllers the parameters derive may not exist). The record's ``spec`` is rewritten from
+    ``spec_toml``.
 
     Raises
     ------
     SpecError
-        The file is missing, not JSON, not of this format, or its spec is malformed.
+        The file is missing, not JSON, not of this format, or malformed: the message names the
+        file, the key (``families.pid.params.omega``), its value and the rule.
     """
+    from .families import FAMILIES
+
     path = DEFAULT_TUNED if path is None else Path(path)
+    where = shown_path(path)
     record = read_json(path, "tuned-designs file", SpecError)
     if not isinstance(record, dict) or record.get("format") != FORMAT:
-        raise SpecError(f'{path}: not a tuned-designs file (expected "format": "{FORMAT}")')
+        raise SpecError(f'{where}: not a tuned-designs file (expected "format": "{FORMAT}")')
+    conform(record, _RECORD, SpecError, where)
     try:
-        spec = spec_from_dict(tomllib.loads(record["spec_toml"]), where=f"{path}: spec")
-        families = record["families"]
-        params = {name: dict(entry["params"]) for name, entry in families.items()}
-    except (KeyError, TypeError, AttributeError, tomllib.TOMLDecodeError) as exc:
-        raise SpecError(f"{path}: malformed tuned-designs file ({type(exc).__name__}: {exc})") from None
-    for name, p in params.items():
-        if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in p.values()):
-            raise SpecError(f"{path}: family {name!r}: parameters must be numbers")
+        toml = tomllib.loads(record["spec_toml"])
+    except tomllib.TOMLDecodeError as exc:
+        raise SpecError(f"{where}: spec_toml: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise SpecError(f"{where}: spec_toml: not valid TOML: nested too deeply") from None
+    try:
+        spec = spec_from_dict(toml, where="spec_toml")
+    except SpecError as exc:  # the spec's own messages name [table] key: say which file holds it
+        raise SpecError(f"{where}: spec_toml: {str(exc).removeprefix('spec_toml: ')}") from None
+    record["spec"] = spec.to_dict()
+    params = {}
+    for name, entry in record["families"].items():
+        key = f"families.{name}" if name.isidentifier() else f"families[{_short(name)}]"
+        family = FAMILIES.get(name)
+        if family is None:
+            raise SpecError(f"{where}: {key}: unknown controller family; known: {sorted(FAMILIES)}")
+        given, names = entry["params"], [p.name for p in family.parameters]
+        if set(given) != set(names):
+            raise SpecError(f"{where}: {key}.params: has {sorted(given)}; the family's parameters are {sorted(names)}")
+        for p in family.parameters:
+            value = given[p.name]
+            if not p.low <= value <= p.high:
+                raise SpecError(
+                    f"{where}: {key}.params.{p.name} = {_short(value)}: must be in the family's box "
+                    f"[{p.low:g}, {p.high:g}]{' ' + p.unit if p.unit else ''} ({p.doc or p.name})"
+                )
+        params[name] = {p.name: float(given[p.name]) for p in family.parameters}
     return spec, params, record

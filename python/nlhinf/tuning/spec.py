@@ -55,6 +55,9 @@ from ..study.scenario import ScenarioError, load_scenario
 
 #: A spec file larger than this is refused before it is parsed.
 MAX_FILE_BYTES = 1_000_000
+#: The state bound of the tuner's runs: a run beyond it is unstable (and stops early). A case's
+#: disturbance is within it too (its sensor bias w0 is in the controllers' initial state).
+STATE_BOUND = 1e4
 #: At most this many random plants (each costs one closed-loop run per case and evaluation).
 MAX_RANDOM_PLANTS = 10_000
 
@@ -197,10 +200,15 @@ class Spec:
                 f"[requirements] noise_torque: expected a finite number >= 0 (0: not required), "
                 f"got {_short(r.noise_torque)}"
             )
+        _positive("simulation", "horizon", self.horizon)
+        _positive("simulation", "dt", self.dt)  # before the rules that derive from it
         try:
             steps_for(r.noise_horizon, self.dt)
-        except ParameterError as exc:
-            raise SpecError(f"[requirements] noise_horizon: {exc.rule}") from None
+        except ParameterError as exc:  # a rule of both keys: name both, either may be the one written
+            raise SpecError(
+                f"[requirements] noise_horizon = {_short(r.noise_horizon)} with [simulation] dt = {_short(self.dt)}: "
+                f"{exc.rule}"
+            ) from None
         if not 0 < r.band < 1:
             raise SpecError(f"[requirements] band: expected a fraction in (0, 1), got {_short(r.band)}")
         _vector("target", "q_d", self.q_d, n)
@@ -216,13 +224,18 @@ class Spec:
         for i, case in enumerate(self.cases):
             if not isinstance(case, Case):
                 raise SpecError(f"[[case]] #{i + 1}: expected a Case, got {type(case).__name__}")
-            _vector("case", f"w (case {case.name!r})", case.w, 3 * n)
-        _positive("simulation", "horizon", self.horizon)
-        _positive("simulation", "dt", self.dt)
+            w = _vector("case", f"w (case {case.name!r})", case.w, 3 * n)
+            if max(abs(x) for x in w) >= STATE_BOUND:
+                raise SpecError(
+                    f"[[case]] w (case {case.name!r}) = {_short(w)}: every entry must be below {STATE_BOUND:g} in "
+                    "magnitude (the tuner's state bound: the sensor bias w0 starts the controllers' state)"
+                )
         try:
             steps_for(self.horizon, self.dt)
         except ParameterError as exc:
-            raise SpecError(f"[simulation] horizon: {exc.rule}") from None
+            raise SpecError(
+                f"[simulation] horizon = {_short(self.horizon)} with [simulation] dt = {_short(self.dt)}: {exc.rule}"
+            ) from None
         _integer("simulation", "control_every", self.control_every, 1, 10**6)
         _integer("tuner", "budget", self.budget, 1, 10**7)
         _integer("tuner", "seed", self.tuner_seed, 0, 2**32 - 1)
@@ -364,8 +377,14 @@ def spec_from_dict(data: dict, base=None, where: str = "spec", defaults: Spec | 
         # Plant takes one float for every joint (its __post_init__ makes the tuple); the field is
         # annotated with the stored type, tuple | None, so mypy refuses the float.
         kw["plant"] = replace(plant, torque_limit=limit)  # type: ignore[arg-type]
-    except (ParameterError, TypeError) as exc:
-        raise SpecError(f"[plant] torque_limit: {exc}") from None
+    except (ParameterError, TypeError) as exc:  # name the key the limit came from
+        if "torque_limit" not in plant_t and "peak_torque" in req:
+            raise SpecError(
+                f"[requirements] peak_torque = {_short(req['peak_torque'])}: must be > 0 and finite (it is the "
+                "actuator limit when [plant] torque_limit is not given)"
+            ) from None
+        rule = exc.rule if isinstance(exc, ParameterError) else str(exc)
+        raise SpecError(f"[plant] torque_limit = {_short(plant_t.get('torque_limit'))}: {rule}") from None
     n = kw["plant"].dof
 
     for key, value in data.get("target", {}).items():

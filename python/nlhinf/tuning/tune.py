@@ -53,12 +53,10 @@ from ..errors import DivergenceError, ParameterError, SynthesisError
 from ..models.plant import Plant
 from ..sim.simulate import simulate_batch
 from .families import DesignContext, Family, get_family
-from .spec import Requirements, Spec, SpecError, default_spec, load_spec
+from .spec import STATE_BOUND, Requirements, Spec, SpecError, default_spec, load_spec
 
 #: Objective of a candidate whose controller cannot be built.
 FAILED = 1000.0
-#: The state bound of the tuner's runs: a run beyond it is unstable (and stops early).
-STATE_BOUND = 1e4
 #: Differential evolution's population per searched parameter (scipy's popsize).
 POPSIZE = 5
 #: The last fraction of the budget goes to a Nelder–Mead refinement from the best point so far.

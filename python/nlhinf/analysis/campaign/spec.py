@@ -543,7 +543,7 @@ def check(c: Campaign) -> tuple[list[Knob], dict]:
             "state_bound": s.state_bound,
         },
         "design": {"rho": s.rho, "gamma": s.gamma, "eps": s.eps, "v_bar": s.v_bar},
-        "controller": {"type": c.controller, **{k: _jsonable(v) for k, v in c.controller_params.items()}},
+        "controller": {"type": c.controller, **{k: _jsonable(v) for k, v in controller_params(c).items()}},
         "runs": c.runs,
         "seed": c.seed,
         "knobs": {k.name: k.describe() for k in knobs},
@@ -556,6 +556,14 @@ def check(c: Campaign) -> tuple[list[Knob], dict]:
         "failure": dict(c.failure),
     }
     return knobs, describe
+
+
+def controller_params(c: Campaign) -> dict:
+    """The controller's parameters as the file path reads them: checked and with the type's
+    defaults filled (``kind.parse``), from the Python API's values too (numbers, sequences)."""
+    kind = controller_kind(c.controller, "controller")
+    table = {k: list(v) if isinstance(v, (tuple, np.ndarray)) else v for k, v in c.controller_params.items()}
+    return kind.parse(table, c.scenario.plant.dof)
 
 
 def _jsonable(v):
@@ -620,7 +628,7 @@ def _plan(c: Campaign, workers: int | None = None) -> CampaignPlan:
     s = c.scenario
     kind = CONTROLLERS[c.controller]
     design = {"rho": s.rho, "gamma": s.gamma, "eps": s.eps, "v_bar": s.v_bar}
-    recipe = kind.prepare(s.plant, s.q_d, dict(c.controller_params), design)
+    recipe = kind.prepare(s.plant, s.q_d, controller_params(c), design)
     steps = int(round(s.horizon / s.dt))
     if c.chunk_runs:
         chunk = c.chunk_runs
@@ -645,7 +653,7 @@ def _plan(c: Campaign, workers: int | None = None) -> CampaignPlan:
         control_every=int(s.control_every),
         state_bound=float(s.state_bound),
         controller=c.controller,
-        controller_params=dict(c.controller_params),
+        controller_params=controller_params(c),
         recipe=recipe,
         builder=kind.build,
         knobs=tuple(knobs),
