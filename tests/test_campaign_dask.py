@@ -364,3 +364,190 @@ def test_a_chunk_that_fails_on_a_worker_is_one_named_error_and_keeps_the_folder_
         assert (tmp_path / "out" / "campaign.json").is_file() and chunk_files(tmp_path / "out") == []
     finally:
         del CONTROLLERS["broken_on_workers"]
+
+
+# ----------------------------------------------------------------- issue #23, class 8: integrity and signals
+
+
+def _copy_of_reference(tmp_path, reference) -> Path:
+    import shutil
+
+    out = tmp_path / "copy"
+    shutil.copytree(reference.out, out)
+    (out / "summary.json").unlink()
+    return out
+
+
+def _flip_a_data_byte(path: Path) -> None:
+    """Flip one byte inside the column data (after the 4-byte magic, well before the footer)."""
+    data = bytearray(path.read_bytes())
+    footer = int.from_bytes(data[-8:-4], "little")  # Parquet: ... footer, its length, "PAR1"
+    at = 4 + (len(data) - 8 - footer - 4) // 2
+    data[at] ^= 0xFF
+    path.write_bytes(bytes(data))
+
+
+def _same_values_but_one(path: Path) -> None:
+    """Rewrite a chunk as valid Parquet (its pages' CRCs right) with one IAE changed, keeping its
+    metadata: only the content checksum can tell (the issue's impossible IAE minimum)."""
+    import pyarrow as pa
+
+    meta = pq.read_metadata(path).metadata
+    table = pq.read_table(path)
+    iae = table.column("iae").to_numpy().copy()
+    iae[0] = -27.3
+    table = table.set_column(table.column_names.index("iae"), "iae", pa.array(iae)).replace_schema_metadata(None)
+    with pq.ParquetWriter(path, table.schema, store_schema=False, write_page_checksum=True) as writer:
+        writer.write_table(table)
+        writer.add_key_value_metadata(meta)
+
+
+@pytest.mark.parametrize(
+    "damage, reason",
+    [
+        (_flip_a_data_byte, "damaged"),
+        (_same_values_but_one, "damaged: its content does not match its checksum"),
+        (lambda p: p.write_bytes(p.read_bytes()[: len(p.read_bytes()) // 2]), "not a readable chunk file"),
+        (
+            lambda p: p.write_bytes(p.with_name("chunk-00000001.parquet").read_bytes()),
+            "belongs to another campaign or chunk",
+        ),
+    ],
+    ids=["flipped byte", "valid parquet, changed value", "truncated", "foreign"],
+)
+def test_resume_names_and_recomputes_a_damaged_chunk(tmp_path, client, reference, damage, reason):
+    out = _copy_of_reference(tmp_path, reference)
+    chunk = out / "chunks" / "chunk-00000002.parquet"
+    damage(chunk)
+    with pytest.warns(UserWarning) as warned:
+        again = run_campaign(
+            nlhinf.load_campaign(out / "campaign.toml"), out, client=client, resume=True, progress=False
+        )
+    messages = [str(w.message) for w in warned]
+    assert any(str(chunk) in m and reason in m and "computing it again" in m for m in messages), messages
+    assert again.computed_chunks == 1
+    assert chunk_files(out) == sorted(
+        [f"chunk-{i:08d}.parquet" for i in range(5)] + ["chunk-00000002.parquet.rejected"]
+    )
+    assert_same_table(reference.table(), again.table())  # bit for bit the uninterrupted campaign
+    ref = json.loads((reference.out / "summary.json").read_text())
+    assert json.loads((out / "summary.json").read_text())["failure"] == ref["failure"]
+
+
+def test_a_second_run_on_the_same_folder_is_refused_while_the_first_holds_it(tmp_path, client, reference):
+    from nlhinf.analysis.campaign.store import CampaignLocked, lock_folder
+
+    out = _copy_of_reference(tmp_path, reference)
+    held, _ = lock_folder(out)  # as a running campaign holds it (flock: per open file)
+    try:
+        with pytest.raises(CampaignLocked, match=r"another nlhinf campaign is running in this folder \(process \d+\)"):
+            run_campaign(nlhinf.load_campaign(out / "campaign.toml"), out, client=client, resume=True, progress=False)
+    finally:
+        held.close()
+    new = tmp_path / "new"
+    held, _ = lock_folder(new)  # a new campaign just started there
+    try:
+        with pytest.raises(CampaignLocked):
+            run_campaign(nlhinf.load_campaign(out / "campaign.toml"), new, client=client, progress=False)
+    finally:
+        held.close()
+    again = run_campaign(nlhinf.load_campaign(out / "campaign.toml"), out, client=client, resume=True, progress=False)
+    assert again.computed_chunks == 0  # released: it runs
+
+
+def test_a_closed_scheduler_port_is_refused_by_the_probe_not_the_client_timeout(tmp_path):
+    from nlhinf.analysis.campaign.runner import CampaignRunError
+
+    campaign = nlhinf.load_campaign(spec(tmp_path, runs=2))
+    with pytest.raises(CampaignRunError, match=r"tcp://127.0.0.1:9: cannot connect \(Connection refused\)"):
+        run_campaign(campaign, tmp_path / "out", scheduler="tcp://127.0.0.1:9", progress=False, connect_timeout=600)
+    assert not (tmp_path / "out").exists()
+
+
+def test_chunks_are_submitted_in_a_bounded_window(tmp_path, client, reference):
+    """Never more than IN_FLIGHT_PER_WORKER x workers chunk tasks at once, whatever the campaign's size."""
+    from nlhinf.analysis.campaign.runner import IN_FLIGHT_PER_WORKER
+
+    path = spec(tmp_path, runs=24, chunk=1)
+    seen = []
+
+    def count(index, path):  # the chunk tasks not finished yet (the one just written is finished)
+        seen.append(
+            sum(
+                1
+                for key, state in client.futures.items()
+                if str(key).startswith("nlhinf-campaign-") and state.status != "finished"
+            )
+        )
+
+    result = run_campaign(
+        nlhinf.load_campaign(path), tmp_path / "out", client=client, progress=False, summarize=False, on_chunk=count
+    )
+    assert len(seen) == 24 and max(seen) <= IN_FLIGHT_PER_WORKER * 2
+    assert_same_table(reference.table(), result.table())
+
+
+def test_resume_without_the_worst_case_search_removes_its_old_files(tmp_path, client):
+    campaign = nlhinf.Campaign(
+        runs=8,
+        seed=5,
+        chunk_runs=4,
+        parameters={"arm.m11": Uncertain.percent(10)},
+        scenario=nlhinf.Scenario(horizon=0.5),
+        worst_case=nlhinf.analysis.campaign.WorstCaseOptions(metric="iae", population=5, generations=1, seeded_from=2),
+    )
+    out = tmp_path / "out"
+    run_campaign(campaign, out, client=client, progress=False)
+    assert (out / "worst_case.png").is_file() and (out / "worst_case.npz").is_file()
+    (out / "notes.txt").write_text("mine\n")  # not the summary's: never touched
+    run_campaign(campaign, out, client=client, resume=True, worst_case=False, progress=False)
+    s = json.loads((out / "summary.json").read_text())
+    assert not any(name.startswith("worst_case") for name in s["files"]) and s.get("worst_case") is None
+    assert not (out / "worst_case.png").exists() and not (out / "worst_case.npz").exists()
+    assert all((out / name).is_file() for name in s["files"]) and (out / "notes.txt").read_text() == "mine\n"
+
+
+def _cli_until_first_chunk(tmp_path, path, out):
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join(
+            filter(None, [str(Path(nlhinf.__file__).parents[1]), os.environ.get("PYTHONPATH")])
+        ),
+    }
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "nlhinf.cli", "campaign", str(path), "--out", str(out), "--workers", "2"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+        start_new_session=True,  # its own process group, as a terminal's foreground job
+    )
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if (out / "chunks").is_dir() and any(p.name.startswith("chunk-") for p in (out / "chunks").iterdir()):
+            break
+        time.sleep(0.01)
+    return proc
+
+
+@pytest.mark.parametrize(
+    "sig, to_group, status, words",
+    [(signal.SIGINT, True, 130, "interrupted"), (signal.SIGTERM, False, 143, "terminated (SIGTERM)")],
+    ids=["ctrl-c to the group", "sigterm"],
+)
+def test_a_signal_ends_the_cli_with_one_line_and_a_resumable_folder(tmp_path, client, sig, to_group, status, words):
+    path = spec(tmp_path, runs=200, chunk=1, horizon=1.0)
+    out = tmp_path / "out"
+    proc = _cli_until_first_chunk(tmp_path, path, out)
+    assert proc.poll() is None, proc.communicate()
+    if to_group:  # Ctrl-C at a terminal: the CLI and its cluster's worker processes all get SIGINT
+        os.killpg(proc.pid, sig)
+    else:
+        os.kill(proc.pid, sig)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == status
+    assert err.splitlines() == [
+        f"nlhinf campaign: {words}; the finished chunks are in {out}/chunks: finish with --resume"
+    ], err
+    resumed = run_campaign(nlhinf.load_campaign(path), out, client=client, resume=True, progress=False, summarize=False)
+    assert resumed.table().num_rows == 200

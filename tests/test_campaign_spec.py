@@ -348,6 +348,11 @@ BAD = [
     ("[simulation]\nhorizon = 1.0005\n", "[simulation] horizon"),
     ("[metrics]\nsettling_band = 2\n", "[metrics] settling_band"),
     ("[campaign\n", "not valid TOML"),
+    ("[campaign\nruns = 1\n", "(at line 1, column 10)"),  # the line and column of the error (issue #23)
+    (
+        "[campaign]\nruns = 1000000000\n",  # issue #23: refused with the limit, not out of memory later
+        "[campaign] runs: must be an integer in [1, 1000000], got 1000000000 (the summary holds every run in memory)",
+    ),
 ]
 
 

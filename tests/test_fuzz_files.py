@@ -17,6 +17,9 @@ Generators, one per class of the issue:
   float range, a string, a deep list, an object, null, a bool) put at, or a key removed from or
   added to, a generated place; spec and campaign documents with hostile values in generated
   keys: each is read, or refused naming the file's key that was changed, never another error;
+- class 8, campaign integrity: a chunk file with generated damage (bytes flipped or overwritten
+  at generated places, truncated or extended at a generated length, another chunk's bytes): the
+  store's check names a fault, or the file still reads back to exactly the chunk written.
 
 The rule for each: exit 2 at once, one line naming the file (its name is never cut), the place
 where there is one, nothing written.
@@ -28,6 +31,7 @@ import signal
 import tempfile
 from pathlib import Path
 
+import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -368,3 +372,72 @@ def test_campaign_documents_are_read_or_refused_by_the_key(table, data, value):
         campaign_from_dict(copy.deepcopy(doc)).plan()
     except FileError as exc:
         assert f"[{table}] {key}" in str(exc), (doc, str(exc))
+
+
+# ----------------------------------------------------------------- class 8
+
+pytest.importorskip("pyarrow")
+from nlhinf.analysis.campaign.engine import monte_carlo_chunk  # noqa: E402
+from nlhinf.analysis.campaign.store import CampaignStore  # noqa: E402
+
+_CAMPAIGN = nlhinf.Campaign(
+    runs=6,
+    chunk_runs=3,
+    controller="pd_gravity",
+    controller_params={"kp": 200.0, "kd": 20.0},
+    parameters={"arm.m11": nlhinf.Uncertain.percent(5)},
+    scenario=nlhinf.Scenario(horizon=0.05),
+)
+_PLAN = _CAMPAIGN.plan()
+_CHUNKS = [monte_carlo_chunk(_PLAN, *_PLAN.chunk_range(i)) for i in range(_PLAN.chunks)]
+
+
+def _written_chunks(folder: Path) -> CampaignStore:
+    store = CampaignStore(folder, _PLAN)
+    store.chunk_dir.mkdir(parents=True)
+    for i, chunk in enumerate(_CHUNKS):
+        store.write_chunk(i, chunk)
+    return store
+
+
+damage = st.one_of(
+    st.tuples(st.just("flip"), st.floats(0, 1), st.integers(1, 255), st.integers(1, 8)),
+    st.tuples(st.just("truncate"), st.floats(0, 1), st.just(0), st.just(0)),
+    st.tuples(st.just("extend"), st.floats(0, 1), st.integers(0, 255), st.integers(1, 64)),
+    st.tuples(st.just("other chunk"), st.just(0.0), st.just(0), st.just(0)),
+)
+
+
+@FUZZ
+@given(damage=damage)
+def test_a_damaged_chunk_is_named_or_reads_back_unchanged(damage):
+    import pyarrow.parquet as pq
+
+    kind, where, value, count = damage
+    with tempfile.TemporaryDirectory() as tmp:
+        store = _written_chunks(Path(tmp) / "out")
+        path = store.chunk_path(0)
+        original = pq.read_table(path)
+        data = bytearray(path.read_bytes())
+        at = int(where * (len(data) - 1))
+        if kind == "flip":
+            for k in range(at, min(at + count, len(data))):
+                data[k] ^= value
+        elif kind == "truncate":
+            data = data[:at]
+        elif kind == "extend":
+            data += bytes([value]) * count
+        else:
+            data = bytearray(store.chunk_path(1).read_bytes())
+        path.write_bytes(bytes(data))
+        reason = store.chunk_fault(0)
+        if reason is None:  # unnoticed (e.g. the leading magic, never read): nothing a reader gets has changed
+            again = pq.read_table(path)
+            assert again.column_names == original.column_names, damage
+            for name in original.column_names:
+                a = original.column(name).to_numpy(zero_copy_only=False)
+                b = again.column(name).to_numpy(zero_copy_only=False)
+                same = np.array_equal(a, b, equal_nan=True) if a.dtype.kind == "f" else list(a) == list(b)
+                assert same, (damage, name)  # bit for bit, NaN = NaN
+        else:
+            assert any(w in reason for w in ("damaged", "not a readable", "another campaign")), reason

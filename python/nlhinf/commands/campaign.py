@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import math
+import signal
 import sys
 
 
@@ -30,18 +32,36 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--resume", action="store_true", help="finish the campaign in DIR (same campaign file)")
     p.add_argument("--chunk-runs", type=int, metavar="N", help="runs per chunk (default: the file's, or automatic)")
     p.add_argument("--no-worst-case", action="store_true", help="skip the [worst_case] search")
+    p.add_argument(
+        "--timeout",
+        type=float,
+        default=30.0,
+        metavar="SECONDS",
+        help="with --scheduler: how long to wait for the scheduler and its workers (a closed port fails at once)",
+    )
     p.set_defaults(func=run)
     return p
 
 
+def _terminated(signum, frame):
+    from .._files import Terminated
+
+    raise Terminated(signum)
+
+
 def run(args) -> int:
-    from .._files import read_text
+    from .._files import Terminated, read_text
     from ..analysis.campaign.runner import CampaignRunError, run_campaign
     from ..analysis.campaign.spec import load_campaign
-    from ..errors import CampaignError
+    from ..errors import CampaignError, ParameterError
 
+    if not (args.timeout > 0 and math.isfinite(args.timeout)):
+        raise ParameterError("--timeout", args.timeout, "must be a finite number of seconds > 0")
     campaign = load_campaign(args.spec)  # CampaignError (a FileError): exit 2, nothing written
     text = read_text(args.spec, "campaign file", CampaignError)
+    previous = signal.getsignal(signal.SIGTERM)
+    if previous == signal.SIG_DFL:  # SIGTERM as an exception, so the cluster is closed and we say so
+        signal.signal(signal.SIGTERM, _terminated)
     try:
         result = run_campaign(
             campaign,
@@ -52,6 +72,7 @@ def run(args) -> int:
             chunk_runs=args.chunk_runs,
             worst_case=not args.no_worst_case,
             source_text=text,
+            connect_timeout=args.timeout,
         )
     except CampaignRunError as exc:
         print(f"nlhinf campaign: error: {exc}", file=sys.stderr)
@@ -60,12 +81,16 @@ def run(args) -> int:
         where = f" {exc.filename}" if getattr(exc, "filename", None) else ""
         print(f"nlhinf campaign: error: cannot write{where}: {exc.strerror or exc}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, Terminated) as exc:
+        what = "terminated (SIGTERM)" if isinstance(exc, Terminated) else "interrupted"
         print(
-            f"nlhinf campaign: interrupted; the finished chunks are in {args.out}/chunks: finish with --resume",
+            f"nlhinf campaign: {what}; the finished chunks are in {args.out}/chunks: finish with --resume",
             file=sys.stderr,
         )
-        return 130
+        return 143 if isinstance(exc, Terminated) else 130
+    finally:
+        if previous == signal.SIG_DFL:
+            signal.signal(signal.SIGTERM, previous)
     s = result.summary
     assert s is not None  # run_campaign summarizes by default
     f = s["failure"]

@@ -16,7 +16,9 @@ from __future__ import annotations
 
 import logging
 import os
+import socket
 import uuid
+import warnings
 from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -25,13 +27,22 @@ from ... import _validate as check
 from .engine import evaluate, monte_carlo_chunk
 from .progress import CampaignProgress
 from .spec import Campaign, CampaignPlan, _plan
-from .store import CampaignStore
+from .store import LOCK_NAME, CampaignStore, lock_folder
 from .uncertainty import _name
 
 
 class CampaignRunError(RuntimeError):
     """The campaign could not run to its end: the cluster is unreachable, has no worker, runs
     another nlhinf version, or a chunk failed. The chunks already written stay on disk."""
+
+
+class CampaignWarning(UserWarning):
+    """Something a resume found and repaired (a damaged or foreign chunk, computed again)."""
+
+
+#: Chunk tasks in flight per worker: enough to keep every worker busy, few enough that a
+#: campaign of any size costs the client and the scheduler the same memory.
+IN_FLIGHT_PER_WORKER = 4
 
 
 @dataclass
@@ -91,9 +102,14 @@ def dask_client(scheduler: str | None = None, workers: int | None = None, timeou
     if scheduler is None:
         n = workers or _cores()
         try:
-            cluster = LocalCluster(
-                n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=logging.CRITICAL
-            )
+            with _children_ignore_sigint():
+                cluster = LocalCluster(
+                    n_workers=n,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=":0",
+                    silence_logs=logging.CRITICAL,
+                )
         except Exception as exc:  # noqa: BLE001 - whatever stops the cluster from starting, say it in one line
             raise CampaignRunError(f"the local Dask cluster did not start: {type(exc).__name__}: {exc}") from None
         try:
@@ -105,6 +121,7 @@ def dask_client(scheduler: str | None = None, workers: int | None = None, timeou
         finally:
             cluster.close()
         return
+    _probe_address(scheduler, timeout)
     try:
         client = Client(scheduler, timeout=f"{timeout:g}s")
     except (OSError, TimeoutError) as exc:
@@ -123,6 +140,46 @@ def dask_client(scheduler: str | None = None, workers: int | None = None, timeou
         yield client
     finally:
         client.close()
+
+
+@contextmanager
+def _children_ignore_sigint():
+    """SIGINT ignored while the embedded cluster starts its worker processes, which inherit
+    that (an ignored signal stays ignored across exec, and Python then installs no handler):
+    Ctrl-C at a terminal reaches the whole process group, and the workers would each print a
+    traceback; this process alone handles it and closes the cluster. Only the main thread can
+    change handlers; elsewhere nothing changes."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _probe_address(scheduler: str, timeout: float) -> None:
+    """For a ``tcp://host:port`` (or ``host:port``) address: one plain TCP connection first, so
+    that a closed port or an unknown host fails at once with its reason (Dask's client retries
+    until its timeout). Other protocols are left to Dask."""
+    address = scheduler[len("tcp://") :] if scheduler.startswith("tcp://") else scheduler
+    if "://" in address:
+        return
+    host, sep, port = address.rpartition(":")
+    if not sep or not port.isdigit() or not host:
+        return  # not host:port: Dask's own message
+    try:
+        with socket.create_connection((host.strip("[]"), int(port)), timeout=min(timeout, 10.0)):
+            pass
+    except (OSError, OverflowError) as exc:
+        reason = getattr(exc, "strerror", None) or _brief(exc) or type(exc).__name__
+        raise CampaignRunError(
+            f"--scheduler {_name(scheduler)}: cannot connect ({reason}); is a Dask scheduler running there?"
+        ) from None
 
 
 def _check_workers(client) -> None:
@@ -252,12 +309,64 @@ def run_campaign(
     out = Path(out)
     n_guess = workers or (_cores() if scheduler is None and client is None else None)
     plan = _plan(campaign, workers=n_guess)
-    if resume:
-        store = CampaignStore.open_for_resume(out, plan, chunk_runs_given=campaign.chunk_runs is not None)
-        plan = store.plan
-    else:
-        CampaignStore.check_new(out)
-        store = None
+    if not resume:
+        CampaignStore.check_new(out)  # before the lock creates the folder: a refusal writes nothing
+    lock, created = lock_folder(out)
+    try:
+        return _run_locked(
+            campaign,
+            plan,
+            out,
+            scheduler,
+            workers,
+            resume,
+            worst_case,
+            progress,
+            source_text,
+            client,
+            on_chunk,
+            summarize,
+            connect_timeout,
+            created,
+        )
+    finally:
+        lock.close()  # releases the lock
+
+
+def _run_locked(
+    campaign,
+    plan,
+    out,
+    scheduler,
+    workers,
+    resume,
+    worst_case,
+    progress,
+    source_text,
+    client,
+    on_chunk,
+    summarize,
+    connect_timeout,
+    created,
+) -> CampaignResult:
+    """run_campaign once the folder's lock is held."""
+    try:
+        if resume:
+            store = CampaignStore.open_for_resume(out, plan, chunk_runs_given=campaign.chunk_runs is not None)
+            plan = store.plan
+            for path, reason, aside in store.rejected:
+                warnings.warn(
+                    f"{path}: {reason}; computing it again (the file is kept as {aside.name})",
+                    CampaignWarning,
+                    stacklevel=3,
+                )
+        else:
+            CampaignStore.check_new(out)  # again, under the lock: another start may have come first
+            store = None
+    except BaseException:
+        if created or not resume:  # no campaign of this process here: leave the folder as it was
+            _remove_lock_and_folders(out, created)
+        raise
     if progress is None or progress is True:
         progress = CampaignProgress(plan.runs, enabled=None if progress is None else True)
     elif progress is False:
@@ -294,10 +403,42 @@ def run_campaign(
             progress.note("campaign: summary")
             from .summary import write_summary
 
+            before = _summary_files(out)
             summary = write_summary(out, plan, store, search)
+            for name in sorted(before - set(summary["files"])):  # e.g. worst_case.* after --no-worst-case
+                (out / name).unlink(missing_ok=True)
+    except BaseException:
+        if store is None:  # no campaign was started here (the cluster failed first): leave nothing
+            _remove_lock_and_folders(out, created)
+        raise
     finally:
         progress.close()
     return CampaignResult(out=out, plan=plan, summary=summary, worst_case=search, computed_chunks=computed)
+
+
+def _summary_files(out: Path) -> set:
+    """The files the folder's previous summary.json lists (as written by write_summary): plain
+    names of files in ``out`` only, so nothing else is ever removed."""
+    import json
+
+    try:
+        listed = json.loads((out / "summary.json").read_text()).get("files", [])
+    except (OSError, ValueError, AttributeError):
+        return set()
+    return {
+        n for n in listed if isinstance(n, str) and n == Path(n).name and not n.startswith(".") and (out / n).is_file()
+    }
+
+
+def _remove_lock_and_folders(out: Path, created: list) -> None:
+    """A start that made no campaign leaves nothing: the lock file and the folders made for it
+    (removed while the lock is still held)."""
+    (out / LOCK_NAME).unlink(missing_ok=True)
+    for d in reversed(created):
+        try:
+            d.rmdir()
+        except OSError:
+            pass
 
 
 def _run_chunks(client, plan: CampaignPlan, store: CampaignStore, missing: list, progress, on_chunk) -> int:
@@ -308,8 +449,13 @@ def _run_chunks(client, plan: CampaignPlan, store: CampaignStore, missing: list,
         return 0
     token = uuid.uuid4().hex[:8]
     plan_ref = plan_future(client, plan, token)
-    futures, meta = [], {}
-    for i in missing:
+    meta: dict = {}
+    pending = iter(missing)
+
+    def submit():
+        i = next(pending, None)
+        if i is None:
+            return None
         start, stop = plan.chunk_range(i)
         fut = client.submit(
             monte_carlo_chunk,
@@ -320,12 +466,21 @@ def _run_chunks(client, plan: CampaignPlan, store: CampaignStore, missing: list,
             pure=False,
             priority=-i,
         )
-        futures.append(fut)
-        meta[fut.key] = (i, stop - start)
-    written = 0
+        meta[fut.key] = (i, stop - start, fut)
+        return fut
+
+    # a bounded window of chunks in flight, refilled as they complete: submitting every chunk at
+    # once would cost memory in proportion to the campaign (a million futures before the first result)
     try:
-        for fut in as_completed(futures):
-            i, count = meta[fut.key]
+        n_workers = max(1, len(client.scheduler_info().get("workers", {})))
+    except Exception:  # noqa: BLE001 - a client without scheduler info: a modest window
+        n_workers = 1
+    window = [f for f in (submit() for _ in range(IN_FLIGHT_PER_WORKER * n_workers)) if f is not None]
+    written = 0
+    queue = as_completed(window)
+    try:
+        for fut in queue:
+            i, count, _ = meta.pop(fut.key)
             first, last = plan.chunk_range(i)
             try:
                 # fetched here, not by as_completed: if the worker holding the result dies before it
@@ -339,6 +494,9 @@ def _run_chunks(client, plan: CampaignPlan, store: CampaignStore, missing: list,
             path = store.write_chunk(i, result)
             written += 1
             fut.release()
+            nxt = submit()
+            if nxt is not None:
+                queue.add(nxt)
             progress.update(count)
             if on_chunk is not None:
                 on_chunk(i, path)
@@ -350,7 +508,7 @@ def _run_chunks(client, plan: CampaignPlan, store: CampaignStore, missing: list,
             f"{_brief(exc)}; the finished chunks are on disk: resume"
         ) from None
     finally:
-        for fut in futures:
+        for _, _, fut in meta.values():
             if not fut.done():
                 fut.cancel()
     return written

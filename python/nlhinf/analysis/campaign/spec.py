@@ -50,7 +50,9 @@ from .metrics import metric_names
 from .uncertainty import _SPEC_KEYS, CampaignError, Knob, Uncertain, _finite, _name, uncertain_from_toml
 
 FORMAT = "nlhinf-campaign/1"
-MAX_RUNS = 10**9
+#: At most this many runs: the summary holds every run's row (tens of numbers) in memory at once,
+#: about 0.4 GB at this count.
+MAX_RUNS = 10**6
 _SCENARIO_TABLES = ("robot", "friction", "design", "target", "initial", "simulation")
 _TABLES = {
     "campaign": ("name", "runs", "seed", "chunk_runs"),
@@ -269,6 +271,13 @@ def _integer(where: str, value, minimum: int, maximum: int) -> int:
     return value
 
 
+def _runs(value) -> int:
+    try:
+        return _integer("[campaign] runs", value, 1, MAX_RUNS)
+    except CampaignError as exc:
+        raise CampaignError(f"{exc} (the summary holds every run in memory)") from None
+
+
 def _metric_name(where: str, value, names: list[str]) -> str:
     if value not in names:
         raise CampaignError(f"{where}: unknown metric {_short(value)}; expected one of {', '.join(names)}")
@@ -314,7 +323,7 @@ def campaign_from_dict(data: dict, name: str = "campaign") -> Campaign:
             raise CampaignError(f"[campaign] name: expected a string, got {_short(camp['name'])}")
         kwargs["name"] = camp["name"]
     if "runs" in camp:
-        kwargs["runs"] = _integer("[campaign] runs", camp["runs"], 1, MAX_RUNS)
+        kwargs["runs"] = _runs(camp["runs"])
     if "seed" in camp:
         kwargs["seed"] = _integer("[campaign] seed", camp["seed"], 0, 2**63 - 1)
     if "chunk_runs" in camp:
@@ -418,7 +427,7 @@ def check(c: Campaign) -> tuple[list[Knob], dict]:
             raise CampaignError(f"[controller] {_name(key)}: unknown key for type = {kind.name!r}")
     if not isinstance(c.name, str):
         raise CampaignError(f"[campaign] name: expected a string, got {_short(c.name)}")
-    _integer("[campaign] runs", c.runs, 1, MAX_RUNS)
+    _runs(c.runs)
     _integer("[campaign] seed", c.seed, 0, 2**63 - 1)
     if c.chunk_runs is not None:
         _integer("[campaign] chunk_runs", c.chunk_runs, 1, 100_000)

@@ -7,20 +7,33 @@ Layout of ``DIR``::
     chunks/chunk-00000000.parquet ...   one file per finished chunk (rows sorted by run)
     summary.md, summary.json, *.png, *.npz   written once every chunk is there
 
+    .nlhinf-lock             held (flock) by the process running the campaign: a second one is refused
+
 A chunk file appears only whole: it is written to a temporary name in ``chunks/``, flushed to
 disk (fsync), renamed, and the folder is fsynced. Each file's Parquet metadata names the
 campaign's digest and the chunk's index, so a resumed campaign recognises its own chunks. Each
-chunk also carries the min/max envelope of its runs' e(t) and τ(t) in its metadata.
+chunk also carries the min/max envelope of its runs' e(t) and τ(t) in its metadata, and the
+SHA-256 of its content (every column's values and the envelope, see :func:`content_digest`);
+its pages carry Parquet's CRC checksums too. A resume verifies every chunk: one that is
+unreadable, truncated, of another campaign or chunk, or whose content does not match its
+checksum is named, set aside as ``chunk-NNNNNNNN.parquet.rejected`` and computed again.
 """
 
 from __future__ import annotations
 
+import errno
+import hashlib
 import json
 import os
 import re
 import tempfile
 from pathlib import Path
 from typing import Any
+
+try:
+    import fcntl
+except ImportError:  # pragma: no cover - not POSIX: no lock
+    fcntl = None  # type: ignore[assignment]
 
 import numpy as np
 
@@ -31,6 +44,10 @@ from .uncertainty import CampaignError
 
 _CHUNK = re.compile(r"^chunk-(\d{8})\.parquet$")
 _TMP = re.compile(r"^\.chunk-\d{8}\.parquet\..*\.tmp$")
+#: The lock file in a campaign folder (hidden; it stays: removing it would race with a second start).
+LOCK_NAME = ".nlhinf-lock"
+#: Files of the campaign folder that do not make it "not empty" for a new campaign.
+_OURS_WHEN_EMPTY = {LOCK_NAME}
 
 
 def _file_mode() -> int:
@@ -77,6 +94,73 @@ def write_bytes_durable(path: Path, data: bytes) -> None:
     write_durable(path, lambda fh: fh.write(data))
 
 
+def content_digest(table, envelope_bytes: bytes, times_bytes: bytes) -> str:
+    """SHA-256 (hex) of a chunk's content: each column's name and its values in a canonical
+    byte form (little-endian numbers, bools as bytes, strings as JSON), then the envelope and its
+    times. Independent of how Parquet lays the data out, so it is computed again from what a
+    reader gets back."""
+    h = hashlib.sha256()
+    import pyarrow as pa
+
+    for name in table.column_names:
+        column = table.column(name)
+        h.update(name.encode() + b"\0")
+        if pa.types.is_integer(column.type):
+            h.update(b"i" + np.ascontiguousarray(column.to_numpy(zero_copy_only=False), dtype="<i8").tobytes())
+        elif pa.types.is_floating(column.type):
+            h.update(b"f" + np.ascontiguousarray(column.to_numpy(zero_copy_only=False), dtype="<f8").tobytes())
+        elif pa.types.is_boolean(column.type):
+            h.update(b"b" + np.ascontiguousarray(column.to_numpy(zero_copy_only=False), dtype="u1").tobytes())
+        else:  # the reason strings (and None)
+            h.update(b"s" + json.dumps(column.to_pylist()).encode())
+        h.update(b"\1")
+    h.update(envelope_bytes)
+    h.update(b"\1")
+    h.update(times_bytes)
+    return h.hexdigest()
+
+
+class CampaignLocked(CampaignError):
+    """Another process is running a campaign in the same folder."""
+
+
+def lock_folder(out: Path):
+    """Take the campaign folder's lock (creating the folder if needed): returns the open lock
+    file (keep it open while running; closing it releases the lock) and the folders created.
+
+    Raises CampaignLocked if another process holds it."""
+    from ..._files import _make_dirs
+
+    created = _make_dirs(out) if not out.is_dir() else []
+    path = out / LOCK_NAME
+    try:
+        fh = open(path, "a+")  # noqa: SIM115 - held open for the campaign's duration
+    except OSError as exc:
+        for d in reversed(created):
+            d.rmdir()
+        raise CampaignError(f"--out {_short(str(out))}: cannot create its lock file ({exc.strerror or exc})") from None
+    if fcntl is None:  # pragma: no cover
+        return fh, created
+    try:
+        fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError as exc:
+        fh.seek(0)
+        holder = fh.read().strip()
+        fh.close()
+        if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
+            raise CampaignLocked(
+                f"--out {_short(str(out))}: another nlhinf campaign is running in this folder"
+                + (f" (process {holder})" if holder.isdigit() else "")
+                + "; wait for it to end, or choose another folder"
+            ) from None
+        raise CampaignError(f"--out {_short(str(out))}: cannot lock the folder ({exc.strerror or exc})") from None
+    fh.seek(0)
+    fh.truncate()
+    fh.write(f"{os.getpid()}\n")
+    fh.flush()
+    return fh, created
+
+
 def schema(plan: CampaignPlan):
     """The Arrow schema of a chunk file."""
     import pyarrow as pa
@@ -121,6 +205,8 @@ class CampaignStore:
         self.plan = plan
         self.chunk_dir = self.out / "chunks"
         self._schema: Any = None
+        #: (chunk path, why, where it was set aside) of the chunks a resume refused
+        self.rejected: list[tuple[Path, str, Path]] = []
 
     # --- opening -------------------------------------------------------------------------
     @staticmethod
@@ -134,7 +220,7 @@ class CampaignStore:
                 f"--out {_short(str(out))}: holds a campaign already (campaign.json); pass --resume to "
                 "finish it, or choose another folder"
             )
-        if out.is_dir() and any(out.iterdir()):
+        if out.is_dir() and any(p.name not in _OURS_WHEN_EMPTY for p in out.iterdir()):
             raise CampaignError(f"--out {_short(str(out))}: exists and is not empty; choose a new or empty folder")
 
     @classmethod
@@ -185,7 +271,12 @@ class CampaignStore:
             if _TMP.match(item.name):
                 item.unlink(missing_ok=True)
         for index in store.done():
-            store._check_chunk(index)
+            reason = store.chunk_fault(index)
+            if reason is not None:  # set aside (never deleted: it may be someone's), computed again
+                path = store.chunk_path(index)
+                aside = path.with_name(path.name + ".rejected")
+                os.replace(path, aside)
+                store.rejected.append((path, reason, aside))
         return store
 
     def manifest(self) -> dict:
@@ -224,16 +315,17 @@ class CampaignStore:
         have = set(self.done())
         return [i for i in range(self.plan.chunks) if i not in have]
 
-    def _check_chunk(self, index: int) -> None:
+    def chunk_fault(self, index: int) -> str | None:
+        """Why the chunk file ``index`` cannot be used (None: it is whole and this campaign's):
+        unreadable or truncated, of another campaign or chunk, a page that fails its CRC, or
+        content that does not match its SHA-256."""
         import pyarrow.parquet as pq
 
         path = self.chunk_path(index)
         try:
             meta = pq.read_metadata(path)
         except Exception as exc:  # noqa: BLE001 - any unreadable file is reported the same way
-            raise CampaignError(
-                f"{_short(str(path))}: not a readable chunk file ({_short(str(exc))}); delete it to recompute it"
-            ) from None
+            return f"not a readable chunk file ({_short(str(exc))})"
         kv = meta.metadata or {}
         start, stop = self.plan.chunk_range(index)
         if (
@@ -241,7 +333,18 @@ class CampaignStore:
             or kv.get(b"nlhinf.chunk") != str(index).encode()
             or meta.num_rows != stop - start
         ):
-            raise CampaignError(f"{_short(str(path))}: belongs to another campaign or chunk; delete it to recompute it")
+            return "belongs to another campaign or chunk"
+        expected = kv.get(b"nlhinf.sha256")
+        if expected is None:
+            return "has no checksum"
+        try:
+            table = pq.read_table(path, page_checksum_verification=True).replace_schema_metadata(None)
+            actual = content_digest(table, kv[b"nlhinf.envelope"], kv[b"nlhinf.envelope.t"])
+        except Exception as exc:  # noqa: BLE001 - a damaged page fails in many ways
+            return f"damaged ({_short(str(exc))})"
+        if actual.encode() != expected:
+            return "damaged: its content does not match its checksum"
+        return None
 
     def write_chunk(self, index: int, chunk: dict) -> Path:
         """Write one finished chunk (the engine's columns and envelope) atomically."""
@@ -254,17 +357,19 @@ class CampaignStore:
         table = pa.Table.from_pydict({name: cols[name] for name in self._schema.names}, schema=self._schema)
         env = chunk["envelope"]
         stack = np.stack([env["e_min"], env["e_max"], env["tau_min"], env["tau_max"]]).astype("<f8")
+        envelope, times = stack.tobytes(), np.asarray(env["t"], "<f8").tobytes()
         meta = {
             b"nlhinf.campaign": self.plan.digest.encode(),
             b"nlhinf.chunk": str(index).encode(),
             b"nlhinf.envelope.shape": json.dumps(list(stack.shape)).encode(),
-            b"nlhinf.envelope": stack.tobytes(),
-            b"nlhinf.envelope.t": np.asarray(env["t"], "<f8").tobytes(),
+            b"nlhinf.envelope": envelope,
+            b"nlhinf.envelope.t": times,
+            b"nlhinf.sha256": content_digest(table, envelope, times).encode(),
         }
         path = self.chunk_path(index)
 
         def write(fh):
-            with pq.ParquetWriter(fh, self._schema, store_schema=False) as writer:
+            with pq.ParquetWriter(fh, self._schema, store_schema=False, write_page_checksum=True) as writer:
                 writer.write_table(table)
                 writer.add_key_value_metadata(meta)
 
