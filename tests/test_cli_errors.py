@@ -120,6 +120,7 @@ def test_permission_denied_while_creating_the_folder_is_refused(tmp_path, capsys
         (b"x = " + b"{y = " * 3000 + b"1" + b"}" * 3000, "not valid TOML"),
         (b"[target]\nq_d = " + b"[" * 60 + b"0.1" + b"]" * 60 + b"\n", "[target] q_d"),
         (b"[" + b"a." * 5000 + b"a]\n", "unknown table"),
+        (b"[simulation]\nhorizon = 1" + b"0" * 5000 + b"\n", "not valid TOML: Exceeds the limit (4300 digits)"),
     ],
 )
 def test_binary_or_deeply_nested_scenario_is_refused(tmp_path, capsys, content, words):

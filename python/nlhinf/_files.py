@@ -186,6 +186,8 @@ def read_toml(path, what: str, error: type[FileError] = FileError, max_bytes: in
         raise error(f"{shown_path(path)}: not valid TOML: {exc}") from None
     except RecursionError:
         raise error(f"{shown_path(path)}: not valid TOML: nested too deeply") from None
+    except ValueError as exc:  # an integer of more digits than Python converts (4300)
+        raise error(f"{shown_path(path)}: not valid TOML: {str(exc).split(';')[0]}") from None
 
 
 def read_json(path, what: str, error: type[FileError] = FileError, max_bytes: int = MAX_FILE_BYTES):

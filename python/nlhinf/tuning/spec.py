@@ -483,7 +483,10 @@ def _toml(value) -> str:
 def _number(table: str, key: str, value) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise SpecError(f"[{table}] {key}: expected a number, got {type(value).__name__} {_short(value)}")
-    value = float(value)
+    try:
+        value = float(value)
+    except OverflowError:  # an integer beyond the float range (TOML integers are unbounded here)
+        raise SpecError(f"[{table}] {key}: expected a finite number, got {_short(value)}") from None
     if math.isnan(value):
         raise SpecError(f"[{table}] {key}: expected a number, got nan")
     return value
