@@ -5,7 +5,10 @@ shape) or raises TypeError / ValueError (ParameterError) / an nlhinf error whose
 the argument at fault. Complex, bool (where a number is meant) and object values are refused,
 never converted; extreme but finite values are refused by name and rule, not by numpy's or
 scipy's words; no warning escapes (pytest runs with filterwarnings=error, so one would fail the
-test) and a missing optional dependency says what to install.
+test) and a missing optional dependency says what to install. Issue #23, class 6: the Python
+faces of the core (arm terms, friction, plant rhs/step/energy, the regulator's rhs) return finite
+numbers or name the argument whose size made the arithmetic overflow, for generated magnitudes
+up to 1e308.
 """
 
 import math
@@ -382,3 +385,49 @@ def test_batch_runs_equal_single_runs(regulator):
         assert np.array_equal(batch.controller_state[i], single.controller_state)
         assert np.array_equal(batch.x[i], single.x)
     assert np.all(batch.controller_state[:, 0, :] == 0.0)  # ξ(0) = 0, the regulator's reset
+
+
+# ----------------------------------------------------------------- issue #23, class 6: overflow is not a result
+
+Q_D = np.array(nlhinf.PAPER_Q_DESIRED)
+
+
+def _faces(regulator):
+    """Each Python face of the core with one argument to blow up: (label, argument, call(value))."""
+    plant, arm, dahl, lugre = Plant(), TwoLinkArm(), DahlFriction(), LuGreFriction()
+    zero2, zero6 = np.zeros(2), np.zeros(6)
+    return [
+        ("TwoLinkArm.bias", "v", lambda x: arm.bias(np.array([0.0, 0.5]), np.array([x, x]))),
+        ("TwoLinkArm.coriolis", "v", lambda x: arm.coriolis(np.array([0.0, 0.5]), np.array([x, -x]))),
+        ("DahlFriction.evaluate", "v", lambda x: dahl.evaluate(np.array([x, x]), np.array([0.5, 1.0]), zero2)),
+        ("LuGreFriction.evaluate", "v", lambda x: lugre.evaluate(np.array([x, 1.0]), np.array([0.5, 1.0]), zero2)),
+        ("Plant.rhs", "tau", lambda x: plant.rhs(Q_D, zero6, np.array([x, x]), zero6)),
+        ("Plant.step", "dt", lambda x: plant.step(Q_D, np.full(6, 0.1), np.ones(2), zero6, abs(x) or 1.0)),
+        ("Plant.stored_energy", "x", lambda x: plant.stored_energy(Q_D, np.full(6, x))),
+        ("HinfRegulator.rhs", "xi", lambda x: regulator.rhs(np.full(6, x), Q_D)),
+    ]
+
+
+@pytest.mark.parametrize(
+    "index, value",
+    [(0, 1e200), (4, 1e308), (5, 1e300), (6, 1e200), (7, 1e200)],
+    ids=["bias(v=1e200)", "rhs(tau=1e308)", "step(dt=1e300)", "stored_energy(x=1e200)", "hinf rhs(xi=1e200)"],
+)
+def test_the_issues_overflows_raise_naming_the_argument(regulator, index, value):
+    label, argument, call = _faces(regulator)[index]
+    with pytest.raises(ParameterError) as info:
+        call(value)
+    assert info.value.name == argument and label in str(info.value) and "too large" in str(info.value)
+
+
+@SETTINGS
+@given(face=st.integers(0, 7), value=(finite.map(lambda x: x * 1e300) | st.floats(-1e308, 1e308)).filter(math.isfinite))
+def test_every_face_returns_finite_numbers_or_names_the_argument(regulator, face, value):
+    label, argument, call = _faces(regulator)[face]
+    try:
+        out = call(value)
+    except NAMED_ERRORS as exc:
+        refused_by_name(exc, argument)
+        return
+    parts = out if isinstance(out, tuple) else (out,)
+    assert all(np.all(np.isfinite(part)) for part in parts), (label, value, out)

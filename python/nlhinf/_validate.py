@@ -8,8 +8,12 @@ values are refused with the argument's name, never silently converted) and shape
 
 from __future__ import annotations
 
+import functools
+import inspect
 import math
 import numbers
+from collections.abc import Callable
+from typing import Any, TypeVar, cast
 
 import numpy as np
 
@@ -128,6 +132,54 @@ def symmetric_matrix(value, name: str, size: int, rtol: float = 1e-10) -> np.nda
     if arr.size and np.max(np.abs(arr - arr.T)) > rtol * scale:
         raise ParameterError(name, "<matrix>", f"must be symmetric (|A - A^T| <= {rtol:g} max|A|)")
     return arr
+
+
+# ------------------------------------------------------------------------------- results
+
+
+def _finite_everywhere(value) -> bool:
+    if isinstance(value, tuple):
+        return all(_finite_everywhere(v) for v in value)
+    try:
+        return bool(np.all(np.isfinite(value)))
+    except TypeError:  # not numbers (a dict, a label): nothing to check
+        return True
+
+
+def _magnitude(value) -> float:
+    try:
+        a = np.abs(np.asarray(value, dtype=float))
+        return float(np.max(a)) if a.size else 0.0
+    except (TypeError, ValueError):
+        return 0.0
+
+
+_Method = TypeVar("_Method", bound=Callable[..., Any])
+
+
+def finite_result(method: _Method) -> _Method:
+    """Decorator of a model's or controller's Python face: a result that is not finite (the C++
+    arithmetic overflowed for inputs that are each finite, e.g. ``bias(v=1e200)``) raises
+    :class:`ParameterError` naming the argument of the largest magnitude (the one that drove it
+    out of range), its value and the method, instead of returning inf/NaN."""
+    signature = inspect.signature(method)
+
+    @functools.wraps(method)
+    def checked(self, *args, **kwargs):
+        out = method(self, *args, **kwargs)
+        if _finite_everywhere(out):
+            return out
+        given = signature.bind(self, *args, **kwargs).arguments
+        given.pop(next(iter(signature.parameters)))  # self
+        name = max(given, key=lambda k: _magnitude(given[k])) if given else "state"
+        where = f"{type(self).__name__}.{method.__name__}"
+        raise ParameterError(
+            name,
+            np.asarray(given[name]).tolist() if name in given else None,
+            f"too large: {where} is not finite at it (the arithmetic overflows); use values of a physical size",
+        )
+
+    return cast(_Method, checked)
 
 
 # ------------------------------------------------------------------------------- file schemas

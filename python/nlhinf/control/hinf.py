@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import _validate as check
 from ..design.hinf import Design
 from ..errors import ParameterError
 from ..models.plant import Plant
@@ -123,10 +124,12 @@ class HinfRegulator(Controller):
         Controller.__init__(obj, _make(model, P, Z, gamma, q_d, **options), model)
         return obj
 
+    @check.finite_result
     def rhs(self, xi, y) -> np.ndarray:
         """ξ̇ for the measured absolute position y."""
         return self._core.rhs(xi, y)
 
+    @check.finite_result
     def control(self, xi=None) -> np.ndarray:
         """u = −W_u⁻² g2(ξ)ᵀPξ (34) at ξ (default: the current state), before friction
         compensation and the torque limit."""

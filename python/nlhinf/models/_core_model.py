@@ -8,6 +8,8 @@ from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
+from .. import _validate as check
+
 if TYPE_CHECKING:
     from _typeshed import DataclassInstance
 
@@ -46,18 +48,22 @@ class CoreBacked:
 class CoreArm(CoreBacked):
     """Mixin of the arm classes: the rigid-body terms, computed by the C++ arm (n joints)."""
 
+    @check.finite_result
     def mass(self, q) -> np.ndarray:
         """M(q), (n, n), symmetric positive definite."""
         return self._core.mass(q)
 
+    @check.finite_result
     def coriolis(self, q, v) -> np.ndarray:
         """C(q, v), (n, n); Ṁ − 2C is skew-symmetric."""
         return self._core.coriolis(q, v)
 
+    @check.finite_result
     def bias(self, q, v) -> np.ndarray:
         """C(q, v) v + G(q), (n,)."""
         return self._core.bias(q, v)
 
+    @check.finite_result
     def gravity(self, q) -> np.ndarray:
         """G(q), (n,)."""
         return self._core.gravity(q)
@@ -66,6 +72,7 @@ class CoreArm(CoreBacked):
         """∂G/∂q (q), (n, n)."""
         return self._core.gravity_jacobian(q)
 
+    @check.finite_result
     def potential_energy(self, q) -> float:
         """U(q) [J] with ∂U/∂q = G(q)."""
         return self._core.potential_energy(q)

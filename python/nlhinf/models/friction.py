@@ -28,6 +28,7 @@ class _Friction(CoreBacked):
     def dof(self) -> int:
         return self._core.dof
 
+    @check.finite_result
     def evaluate(self, v, s, w2):
         """(ṡ, F): the rate of the friction state and the friction torque at v, s, w2."""
         return self._core.evaluate(v, s, w2)
@@ -42,6 +43,7 @@ class _Friction(CoreBacked):
             v_bar = np.full(self.dof, check.real_scalar(v_bar, "v_bar"))
         return self._core.linear_blocks(v_bar)
 
+    @check.finite_result
     def stored_energy(self, s) -> float:
         """The storage of the friction state (Dahl: Σ s²/2σ1; LuGre: Σ σ0 z²/2)."""
         return self._core.stored_energy(s)

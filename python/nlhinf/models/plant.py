@@ -90,14 +90,17 @@ class Plant(CoreBacked):
         return np.full(self.dof, math.inf) if self.torque_limit is None else np.array(self.torque_limit)
 
     # --- dynamics (C++) ----------------------------------------------------------------
+    @check.finite_result
     def rhs(self, q_d, x, tau, w) -> np.ndarray:
         """ẋ of x = (e, v, s) at target q_d for the absolute torque tau and w = (w0, w1, w2)."""
         return self._core.rhs(q_d, x, tau, w)
 
+    @check.finite_result
     def step(self, q_d, x, tau, w, dt) -> np.ndarray:
         """x after one plant step of dt (RK4; the split exponential step for stiff friction)."""
         return self._core.step(q_d, x, tau, w, dt)
 
+    @check.finite_result
     def stored_energy(self, q_d, x) -> float:
         """T + U + the friction state's storage."""
         return self._core.stored_energy(q_d, x)
