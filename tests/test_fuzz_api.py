@@ -431,3 +431,15 @@ def test_every_face_returns_finite_numbers_or_names_the_argument(regulator, face
         return
     parts = out if isinstance(out, tuple) else (out,)
     assert all(np.all(np.isfinite(part)) for part in parts), (label, value, out)
+
+
+@pytest.mark.parametrize("noise", [1e-9, 1e-5])
+def test_a_weighted_design_that_fails_names_the_weight_given_outside_its_range(noise):
+    """Issue #23 class 4: weighted_regulator(noise=1e-9) failed with a statement about the
+    regulator (too fast, or not stabilizing) that did not name the ``noise`` the caller gave."""
+    from nlhinf.design.weighted import BOUNDS, weighted_regulator
+
+    with pytest.raises(nlhinf.SynthesisError) as info:
+        weighted_regulator(Plant(), Q_D, {"noise": noise})
+    low, high = BOUNDS["noise"]
+    assert f"params.noise = {noise:g} (outside [{low:g}, {high:g}])" in str(info.value)

@@ -471,8 +471,9 @@ def _classify(exc: BaseException, command: str) -> tuple[int, str]:
         return EXIT_FAILED, _divergence(exc)
     if isinstance(exc, (SynthesisError, ControllerFault)):
         return EXIT_FAILED, str(exc)
-    if isinstance(exc, MemoryError):
-        return EXIT_FAILED, "out of memory (use a shorter horizon or a larger dt)"
+    if isinstance(exc, MemoryError):  # every stored step costs memory in these two; elsewhere no advice
+        advice = " (use a shorter horizon or a larger dt)" if command in ("simulate", "reproduce") else ""
+        return EXIT_FAILED, "out of memory" + advice
     if isinstance(exc, OSError):
         where = f"{shown_path(exc.filename)}: " if getattr(exc, "filename", None) else ""
         return EXIT_FAILED, f"{where}{(exc.strerror or str(exc) or type(exc).__name__)}"

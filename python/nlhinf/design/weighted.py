@@ -25,7 +25,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from .. import _validate as check
-from ..errors import ParameterError, RegulatorTooFastError
+from ..errors import ParameterError, RegulatorTooFastError, SynthesisError
 from ..models.plant import Plant
 from .hinf import Design, gamma_iteration
 from .problem import Problem
@@ -165,13 +165,16 @@ def weighted_design(
         )
     else:
         raise TypeError(f"plant_or_problem={plant_or_problem!r}: must be a Plant or a Problem")
-    search = gamma_iteration(problem, rtol=rtol)
-    design = search.design(factor * search.gamma_star)
+    try:
+        search = gamma_iteration(problem, rtol=rtol)
+        design = search.design(factor * search.gamma_star)
+    except SynthesisError as exc:  # name what the caller wrote: the parameters outside BOUNDS
+        raise _naming_outside_bounds(exc, p) from None
     if period is not None:
         period = check.positive(period, "period")
         speed = design.regulator_speed
         if speed * period > RK4_SPEED_LIMIT:
-            raise RegulatorTooFastError(
+            error = RegulatorTooFastError(
                 f"the regulator's fastest mode, |λ| = {speed:.4g} 1/s, is too fast for its RK4 step at the "
                 f"controller period {period:g} s (|λ|·T = {speed * period:.3g} > {RK4_SPEED_LIMIT:g}): raise "
                 "params.noise (W_n), lower params.torque/params.friction, or shorten the period",
@@ -179,7 +182,21 @@ def weighted_design(
                 period,
                 RK4_SPEED_LIMIT,
             )
+            raise _naming_outside_bounds(error, p)
     return design
+
+
+def _naming_outside_bounds(exc: SynthesisError, p: dict) -> SynthesisError:
+    """The synthesis error with the parameters outside :data:`BOUNDS` named (value and range):
+    the failure is about a derived quantity, the cause most likely one of them."""
+    outside = [
+        f"params.{k} = {p[k]:g} (outside [{BOUNDS[k][0]:g}, {BOUNDS[k][1]:g}])"
+        for k in BOUNDS
+        if k in p and not BOUNDS[k][0] <= p[k] <= BOUNDS[k][1]
+    ]
+    if outside and exc.args and isinstance(exc.args[0], str):
+        exc.args = (exc.args[0] + "; given outside the ranges known to work: " + ", ".join(outside),) + exc.args[1:]
+    return exc
 
 
 def weighted_regulator(
