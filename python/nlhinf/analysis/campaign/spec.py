@@ -4,7 +4,7 @@ A campaign file has the nominal tables of a scenario file (``[robot]``, ``[frict
 ``[design]``, ``[target]``, ``[initial]``, ``[simulation]``; see :mod:`nlhinf.study.scenario`)
 and these, every key optional unless said:
 
-    [campaign]      name, runs (int ≥ 1, default 1000), seed (int ≥ 0, default 0),
+    [campaign]      name, runs (int in [1, 1e6], default 1000), seed (int ≥ 0, default 0),
                     chunk_runs (runs per chunk, default: automatic)
     [controller]    type = "hinf" (default: designed from [design]), "pd_gravity" (kp, kd, tf) or
                     "tuned" (family = a tuner family, params = { ... }, default: the committed
