@@ -424,7 +424,7 @@ def test_resume_names_and_recomputes_a_damaged_chunk(tmp_path, client, reference
             nlhinf.load_campaign(out / "campaign.toml"), out, client=client, resume=True, progress=False
         )
     messages = [str(w.message) for w in warned]
-    assert any(str(chunk) in m and reason in m and "computing it again" in m for m in messages), messages
+    assert any(f"{chunk.name}': {reason}" in m and "computing it again" in m for m in messages), messages
     assert again.computed_chunks == 1
     assert chunk_files(out) == sorted(
         [f"chunk-{i:08d}.parquet" for i in range(5)] + ["chunk-00000002.parquet.rejected"]

@@ -24,6 +24,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ... import _validate as check
+from ..._files import shown_path
 from .engine import evaluate, monte_carlo_chunk
 from .progress import CampaignProgress
 from .spec import Campaign, CampaignPlan, _plan
@@ -356,7 +357,7 @@ def _run_locked(
             plan = store.plan
             for path, reason, aside in store.rejected:
                 warnings.warn(
-                    f"{path}: {reason}; computing it again (the file is kept as {aside.name})",
+                    f"{shown_path(path)}: {reason}; computing it again (the file is kept as {aside.name})",
                     CampaignWarning,
                     stacklevel=3,
                 )

@@ -37,7 +37,7 @@ except ImportError:  # pragma: no cover - not POSIX: no lock
 
 import numpy as np
 
-from ..._files import read_json
+from ..._files import read_json, shown_path
 from ...errors import _short
 from .spec import FORMAT, CampaignPlan
 from .uncertainty import CampaignError
@@ -138,7 +138,7 @@ def lock_folder(out: Path):
     except OSError as exc:
         for d in reversed(created):
             d.rmdir()
-        raise CampaignError(f"--out {_short(str(out))}: cannot create its lock file ({exc.strerror or exc})") from None
+        raise CampaignError(f"--out {shown_path(out)}: cannot create its lock file ({exc.strerror or exc})") from None
     if fcntl is None:  # pragma: no cover
         return fh, created
     try:
@@ -149,11 +149,11 @@ def lock_folder(out: Path):
         fh.close()
         if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
             raise CampaignLocked(
-                f"--out {_short(str(out))}: another nlhinf campaign is running in this folder"
+                f"--out {shown_path(out)}: another nlhinf campaign is running in this folder"
                 + (f" (process {holder})" if holder.isdigit() else "")
                 + "; wait for it to end, or choose another folder"
             ) from None
-        raise CampaignError(f"--out {_short(str(out))}: cannot lock the folder ({exc.strerror or exc})") from None
+        raise CampaignError(f"--out {shown_path(out)}: cannot lock the folder ({exc.strerror or exc})") from None
     fh.seek(0)
     fh.truncate()
     fh.write(f"{os.getpid()}\n")
@@ -214,14 +214,14 @@ class CampaignStore:
         """Raise CampaignError if a new campaign may not start in ``out`` (nothing is written)."""
         out = Path(out)
         if out.exists() and not out.is_dir():
-            raise CampaignError(f"--out {_short(str(out))}: exists and is not a folder")
+            raise CampaignError(f"--out {shown_path(out)}: exists and is not a folder")
         if (out / "campaign.json").exists():
             raise CampaignError(
-                f"--out {_short(str(out))}: holds a campaign already (campaign.json); pass --resume to "
+                f"--out {shown_path(out)}: holds a campaign already (campaign.json); pass --resume to "
                 "finish it, or choose another folder"
             )
         if out.is_dir() and any(p.name not in _OURS_WHEN_EMPTY for p in out.iterdir()):
-            raise CampaignError(f"--out {_short(str(out))}: exists and is not empty; choose a new or empty folder")
+            raise CampaignError(f"--out {shown_path(out)}: exists and is not empty; choose a new or empty folder")
 
     @classmethod
     def create(cls, out, plan: CampaignPlan, source_text: str | None = None) -> CampaignStore:
@@ -243,7 +243,7 @@ class CampaignStore:
         from dataclasses import replace
 
         out = Path(out)
-        where = f"--out {_short(str(out))}"
+        where = f"--out {shown_path(out)}"
         path = out / "campaign.json"
         if not path.is_file():
             raise CampaignError(f"{where}: nothing to resume (no campaign.json); run without --resume to start")
@@ -262,7 +262,7 @@ class CampaignStore:
             raise CampaignError(f"{where}: campaign.json has no valid chunk_runs")
         if chunk_runs_given and chunk_runs != plan.chunk_runs:
             raise CampaignError(
-                f"chunk_runs={plan.chunk_runs}: the campaign in {_short(str(out))} was started with "
+                f"chunk_runs={plan.chunk_runs}: the campaign in {shown_path(out)} was started with "
                 f"chunk_runs = {chunk_runs}; resume with that (or leave it out)"
             )
         store = cls(out, replace(plan, chunk_runs=chunk_runs))
