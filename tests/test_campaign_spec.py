@@ -340,6 +340,14 @@ BAD = [
         '[controller]\ntype = "tuned"\nfamily = "pd_gravity"\nparams = { omega = "fast", zeta = 1 }\n',
         "[controller] params.omega",
     ),
+    (  # issue #23: named as written, not as the gains derived from it, and no OverflowError
+        '[controller]\ntype = "tuned"\nfamily = "pd_gravity"\nparams = { omega = 1e308, zeta = 1, tf = 0.01 }\n',
+        "[controller] params.omega = 1e+308: must be a number in the family's box [2, 80] rad/s",
+    ),
+    (
+        '[controller]\ntype = "tuned"\nfamily = "pd_gravity"\nparams = { omega = 10, zeta = -0.9, tf = 0.01 }\n',
+        "[controller] params.zeta = -0.9: must be a number in the family's box [0.3, 3]",
+    ),
     ("[failure]\niae_max = 1\n", "[failure] iae_max: unknown metric"),
     ('[summary]\nrank_by = "speed"\n', "[summary] rank_by"),
     ("[worst_case]\npopulation = 2\n", "[worst_case] population"),

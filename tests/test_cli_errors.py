@@ -468,15 +468,15 @@ def _param(family, key, value):
         ),
         (
             _param("pd_gravity", "zeta", -0.9),
-            "families.pd_gravity.params.zeta = -0.9: must be in the family's box [0.3, 3]",
+            "families.pd_gravity.params.zeta = -0.9: must be a number in the family's box [0.3, 3]",
         ),
         (
             _param("hinf_paper", "gamma_ratio", 0.5),
-            "families.hinf_paper.params.gamma_ratio = 0.5: must be in the family's box [1.01, 10]",
+            "families.hinf_paper.params.gamma_ratio = 0.5: must be a number in the family's box [1.01, 10]",
         ),
         (
             _param("pid", "omega", 1e308),
-            "families.pid.params.omega = 1e+308: must be in the family's box [2, 80] rad/s",
+            "families.pid.params.omega = 1e+308: must be a number in the family's box [2, 80] rad/s",
         ),
         (_param("pid", "omega", 10**400), "families.pid.params.omega = 1000"),  # an int beyond float range
         (_param("pid", "kp", 1.0), "families.pid.params: has ['alpha_ratio', 'kp', 'omega', 'tf', 'zeta']"),

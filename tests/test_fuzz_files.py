@@ -441,3 +441,22 @@ def test_a_damaged_chunk_is_named_or_reads_back_unchanged(damage):
                 assert same, (damage, name)  # bit for bit, NaN = NaN
         else:
             assert any(w in reason for w in ("damaged", "not a readable", "another campaign")), reason
+
+
+@FUZZ
+@given(
+    family=st.sampled_from(sorted(FAMILIES)),
+    data=st.data(),
+    value=hostile.filter(lambda v: v is not None),
+)
+def test_a_campaigns_tuned_params_are_read_or_refused_by_the_key(family, data, value):
+    """A [controller] type = "tuned" campaign's params, one generated hostile: the key as written
+    is named (not the gains it derives), never an OverflowError or a derived name."""
+    params = {p.name: (p.low * p.high) ** 0.5 if p.log else (p.low + p.high) / 2 for p in FAMILIES[family].parameters}
+    key = data.draw(st.sampled_from(sorted(params)))
+    params[key] = value
+    doc = {"controller": {"type": "tuned", "family": family, "params": params}, "campaign": {"runs": 2}}
+    try:
+        campaign_from_dict(copy.deepcopy(doc))
+    except FileError as exc:
+        assert f"[controller] params.{key}" in str(exc), (doc, str(exc))

@@ -134,15 +134,31 @@ def load_tuned(path=None) -> tuple[Spec, dict, dict]:
         family = FAMILIES.get(name)
         if family is None:
             raise SpecError(f"{where}: {key}: unknown controller family; known: {sorted(FAMILIES)}")
-        given, names = entry["params"], [p.name for p in family.parameters]
-        if set(given) != set(names):
-            raise SpecError(f"{where}: {key}.params: has {sorted(given)}; the family's parameters are {sorted(names)}")
-        for p in family.parameters:
-            value = given[p.name]
-            if not p.low <= value <= p.high:
-                raise SpecError(
-                    f"{where}: {key}.params.{p.name} = {_short(value)}: must be in the family's box "
-                    f"[{p.low:g}, {p.high:g}]{' ' + p.unit if p.unit else ''} ({p.doc or p.name})"
-                )
-        params[name] = {p.name: float(given[p.name]) for p in family.parameters}
+        params[name] = family_params(family, entry["params"], f"{where}: {key}.params", SpecError)
     return spec, params, record
+
+
+def family_params(family, given: dict, where: str, error=SpecError) -> dict:
+    """A family's parameters as the user wrote them (a tuned file, a campaign's [controller]
+    params), checked where the keys become parameters: exactly the family's names, each a finite
+    number in the family's box (where the tuner searches; outside it the gains, filters and
+    weights they derive may not exist, and an error would name those instead). ``error``
+    (a FileError kind) names ``where.<key>``, the value and the box."""
+    names = [p.name for p in family.parameters]
+    if not isinstance(given, dict) or set(given) != set(names):
+        shown = sorted(given) if isinstance(given, dict) else _short(given)
+        raise error(f"{where}: has {shown}; the family's parameters are {sorted(names)}")
+    for p in family.parameters:
+        value = given[p.name]
+        inside = False
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            try:
+                inside = p.low <= float(value) <= p.high
+            except OverflowError:  # an int beyond the float range
+                inside = False
+        if not inside:
+            raise error(
+                f"{where}.{p.name} = {_short(value)}: must be a number in the family's box "
+                f"[{p.low:g}, {p.high:g}]{' ' + p.unit if p.unit else ''} ({p.doc or p.name})"
+            )
+    return {p.name: float(given[p.name]) for p in family.parameters}

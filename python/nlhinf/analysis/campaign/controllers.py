@@ -182,7 +182,9 @@ def _tuned_parse(table: dict, n: int) -> dict:
             f"[controller] params: family {family.name!r} needs exactly {', '.join(names)}, got "
             f"{_short(sorted(params))}"
         )
-    return {"family": family.name, "params": params}
+    from ...tuning.record import family_params  # the keys as written, in the family's box (issue #23)
+
+    return {"family": family.name, "params": family_params(family, params, "[controller] params", CampaignError)}
 
 
 def _tuned_prepare(nominal: Plant, q_d, params: dict, design: dict) -> dict:
