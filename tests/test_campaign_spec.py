@@ -28,6 +28,7 @@ from nlhinf.analysis.campaign import (
     Uncertain,
     campaign_from_dict,
     load_campaign,
+    run_campaign,
 )
 from nlhinf.analysis.campaign.engine import evaluate, monte_carlo_chunk, run_inputs, run_values
 from nlhinf.analysis.campaign.progress import CampaignProgress
@@ -543,3 +544,37 @@ def test_a_lugre_plant_campaign_names_its_own_coefficients(tmp_path):
     assert not cols["diverged"].any() and np.all(np.isfinite(cols["iae"]))
     with pytest.raises(CampaignError, match=r"\[uncertain\] friction.fv: unknown name"):
         campaign_from_dict({"friction": {"model": "lugre"}, "uncertain": {"friction.fv": "±5%"}})
+
+
+@pytest.mark.parametrize(
+    "damage, words",
+    [
+        (lambda out: (out / "campaign.json").write_text("[]"), "not an nlhinf campaign manifest"),
+        (lambda out: (out / "campaign.json").write_text('{"format": '), "campaign.json': not valid JSON"),
+        (lambda out: (out / "campaign.json").write_text("null"), "not an nlhinf campaign manifest"),
+        (lambda out: (out / "chunks").rmdir() or (out / "chunks").write_text(""), "its chunks is not a folder"),
+    ],
+    ids=["a list", "cut JSON", "null", "chunks a file"],
+)
+def test_a_damaged_campaign_folder_is_refused_on_resume_by_name(tmp_path, damage, words):
+    """Issue #23 class 5/8: the folder is checked before any cluster is contacted (exit 2)."""
+    from nlhinf.analysis.campaign.store import CampaignStore
+
+    campaign = nlhinf.Campaign(runs=4, chunk_runs=2, scenario=nlhinf.Scenario(horizon=0.05))
+    CampaignStore.create(tmp_path / "out", campaign.plan())
+    damage(tmp_path / "out")
+    with pytest.raises(CampaignError, match=words.replace("(", r"\(")):
+        run_campaign(campaign, tmp_path / "out", resume=True, progress=False, scheduler="tcp://127.0.0.1:9")
+
+
+def test_a_manifest_whose_chunk_size_is_a_bool_is_refused(tmp_path):
+    import json
+
+    from nlhinf.analysis.campaign.store import CampaignStore
+
+    campaign = nlhinf.Campaign(runs=4, chunk_runs=2, scenario=nlhinf.Scenario(horizon=0.05))
+    CampaignStore.create(tmp_path / "out", campaign.plan())
+    manifest = json.loads((tmp_path / "out" / "campaign.json").read_text())
+    (tmp_path / "out" / "campaign.json").write_text(json.dumps({**manifest, "chunk_runs": True}))
+    with pytest.raises(CampaignError, match="campaign.json has no valid chunk_runs"):
+        run_campaign(campaign, tmp_path / "out", resume=True, progress=False, scheduler="tcp://127.0.0.1:9")

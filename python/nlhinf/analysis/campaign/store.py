@@ -252,13 +252,14 @@ class CampaignStore:
             raise CampaignError(f"{where}: campaign.json is not an nlhinf campaign manifest ({FORMAT})")
         if manifest.get("digest") != plan.digest:
             diff = _first_difference(manifest.get("description"), plan.description)
+            diff = None if diff == "(top)" else diff  # no description to compare: say no more than that
             raise CampaignError(
                 f"{where}: was started from a different campaign"
                 + (f" ({diff} differs)" if diff else " (another nlhinf version)")
                 + "; resume with the same campaign file, or choose another folder"
             )
         chunk_runs = manifest.get("chunk_runs")
-        if not isinstance(chunk_runs, int) or chunk_runs < 1:
+        if isinstance(chunk_runs, bool) or not isinstance(chunk_runs, int) or chunk_runs < 1:
             raise CampaignError(f"{where}: campaign.json has no valid chunk_runs")
         if chunk_runs_given and chunk_runs != plan.chunk_runs:
             raise CampaignError(
@@ -266,6 +267,8 @@ class CampaignStore:
                 f"chunk_runs = {chunk_runs}; resume with that (or leave it out)"
             )
         store = cls(out, replace(plan, chunk_runs=chunk_runs))
+        if os.path.lexists(store.chunk_dir) and not store.chunk_dir.is_dir():
+            raise CampaignError(f"{where}: its chunks is not a folder; the campaign's chunk files belong there")
         store.chunk_dir.mkdir(exist_ok=True)
         for item in store.chunk_dir.iterdir():  # leftovers of a chunk being written when it stopped
             if _TMP.match(item.name):
