@@ -32,10 +32,20 @@ from dataclasses import replace
 import numpy as np
 
 from . import _validate as check
-from ._files import OutputError, Terminated, check_output_dir, check_output_file, staged_output, write_text_atomic
+from ._files import (
+    OutputError,
+    Terminated,
+    check_output_dir,
+    check_output_file,
+    check_output_target,
+    shown_path,
+    staged_output,
+    write_text_atomic,
+)
 from .errors import (
     ControllerFault,
     DivergenceError,
+    FileError,
     GammaRangeError,
     GammaTooSmallError,
     InfeasibleProblemError,
@@ -44,7 +54,6 @@ from .errors import (
     _short,
 )
 from .progress import Progress
-from .study.scenario import ScenarioError
 
 EXIT_OK, EXIT_FAILED, EXIT_REFUSED, EXIT_INTERRUPTED = 0, 1, 2, 130
 
@@ -115,10 +124,11 @@ def _say(text: str = "") -> None:
 
 def _one_line(message: str) -> str:
     """A message as one printable line of at most MESSAGE_MAX characters: lines joined, control
-    characters escaped, words longer than 100 characters (a value) shortened."""
+    characters escaped, words longer than 200 characters (a value) shortened in the middle (a
+    path keeps its file name: nlhinf._files.shown_path writes at most 130)."""
     words = []
     for word in " ".join(part.strip() for part in str(message).splitlines() if part.strip()).split(" "):
-        words.append(word if len(word) <= 100 else word[:77] + "...")
+        words.append(word if len(word) <= 200 else word[:120] + "..." + word[-77:])
     text = " ".join(words)
     text = "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
     return text if len(text) <= MESSAGE_MAX else text[: MESSAGE_MAX - 3] + "..."
@@ -148,14 +158,19 @@ def _wrote(out, names, replaced) -> str:
 
 
 class _OptionNames:
-    """Maps the names in ParameterError messages to the options that set them."""
+    """Maps the names in ParameterError messages to what the user wrote: the option, or the
+    ``[table] key`` of the file, that set the argument (the one key-to-message mapping of a
+    command: the API's names reach the user as the user's own)."""
 
     def __init__(self, table: dict):
         self.table = table
 
     def rename(self, exc: ParameterError) -> str:
         option = self.table.get(exc.name)
-        return f"{option} {_short(exc.value)}: {exc.rule}" if option else str(exc)
+        if not option:
+            return str(exc)
+        value = exc.value.tolist() if isinstance(exc.value, np.ndarray) else exc.value
+        return f"{option}{' =' if option.startswith('[') else ''} {_short(value)}: {exc.rule}"
 
 
 # --------------------------------------------------------------------------- commands
@@ -225,6 +240,7 @@ def _synthesize(args) -> int:
 
     if args.out:
         check_output_file(args.out)
+        check_output_target(args.out, replace=args.force)
     scenario = load_scenario(args.plant) if args.plant else None
     plant = scenario.plant if scenario else Plant()
     # the target: --q-d, else the scenario file's [target] q_d, else the paper's
@@ -262,7 +278,7 @@ def _synthesize(args) -> int:
             + "\n"
         )
     if args.out:
-        write_text_atomic(args.out, text)
+        write_text_atomic(args.out, text, replace=args.force)
     else:
         sys.stdout.write(text)
         sys.stdout.flush()
@@ -318,7 +334,19 @@ OPTION_NAMES = {
     "synthesize": _OptionNames(
         {"rho": "--rho", "gamma": "--gamma", "eps": "--eps", "v_bar": "--v-bar", "q_d": "--q-d", "rtol": "--rtol"}
     ),
-    "simulate": _OptionNames({}),
+    # simulate(...)'s arguments as the scenario file's keys (study.paper.run_case passes them)
+    "simulate": _OptionNames(
+        {
+            "q0": "[initial] q",
+            "v0": "[initial] v",
+            "s0": "[initial] s",
+            "controller_state0": "[initial] xi",
+            "horizon": "[simulation] horizon",
+            "dt": "[simulation] dt",
+            "control_every": "[simulation] control_every",
+            "state_bound": "[simulation] state_bound",
+        }
+    ),
 }
 
 
@@ -384,7 +412,8 @@ def build_parser() -> argparse.ArgumentParser:
         default="json",
         help="txt: the 72 numbers of P and Z for bench/closed_loop_example",
     )
-    p.add_argument("--out", type=_path, metavar="FILE", help="write here (replacing it) instead of standard output")
+    p.add_argument("--out", type=_path, metavar="FILE", help="write here instead of standard output")
+    p.add_argument("--force", action="store_true", help="replace the --out file if it exists (otherwise refused)")
     p.set_defaults(func=_synthesize)
 
     p = sub.add_parser(
@@ -429,7 +458,9 @@ def _classify(exc: BaseException, command: str) -> tuple[int, str]:
     """(exit status, message) of an exception that reached the top."""
     if isinstance(exc, _Refused):
         return EXIT_REFUSED, str(exc)
-    if isinstance(exc, (ScenarioError, OutputError)):
+    if isinstance(exc, OutputError):  # every output path of a command is its --out
+        return EXIT_REFUSED, f"--out {exc}"
+    if isinstance(exc, FileError):
         return EXIT_REFUSED, str(exc)
     if isinstance(exc, ParameterError):
         names = OPTION_NAMES.get(command)
@@ -440,11 +471,11 @@ def _classify(exc: BaseException, command: str) -> tuple[int, str]:
         return EXIT_FAILED, _divergence(exc)
     if isinstance(exc, (SynthesisError, ControllerFault)):
         return EXIT_FAILED, str(exc)
-    if isinstance(exc, MemoryError):
-        return EXIT_FAILED, "out of memory (use a shorter horizon or a larger dt)"
+    if isinstance(exc, MemoryError):  # every stored step costs memory in these two; elsewhere no advice
+        advice = " (use a shorter horizon or a larger dt)" if command in ("simulate", "reproduce") else ""
+        return EXIT_FAILED, "out of memory" + advice
     if isinstance(exc, OSError):
-        name = str(exc.filename) if getattr(exc, "filename", None) else ""
-        where = f"{name if len(name) <= 80 else '...' + name[-77:]}: " if name else ""
+        where = f"{shown_path(exc.filename)}: " if getattr(exc, "filename", None) else ""
         return EXIT_FAILED, f"{where}{(exc.strerror or str(exc) or type(exc).__name__)}"
     return EXIT_FAILED, (
         f"internal error ({type(exc).__name__}: {_short(str(exc))}); this is a bug: "

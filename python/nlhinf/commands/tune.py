@@ -9,7 +9,7 @@ import contextlib
 import json
 import sys
 
-from .._files import write_text_atomic
+from .._files import OutputError, check_output_file, check_output_target, write_text_atomic
 from ..errors import ParameterError
 from ..progress import Progress
 
@@ -34,6 +34,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--budget", type=int, help="closed-loop evaluations per family (default: the spec's)")
     p.add_argument("--seed", type=int, help="optimizer seed (default: the spec's)")
     p.add_argument("--out", metavar="FILE", help="write the tuned designs here as JSON")
+    p.add_argument("--force", action="store_true", help="replace the --out file if it exists (otherwise refused)")
     p.add_argument(
         "--workers",
         type=int,
@@ -61,6 +62,9 @@ def run(args) -> int:
     if args.print_spec:
         sys.stdout.write(spec_to_toml(spec))
         return 0
+    if args.out:  # refused now, not after the minutes of tuning
+        check_output_file(args.out)
+        check_output_target(args.out, replace=args.force)
     families = [get_family(f).name for f in (args.family or spec.families)]
     budget = spec.budget if args.budget is None else args.budget
     if args.workers < 1:
@@ -93,7 +97,9 @@ def run(args) -> int:
             + f" --out {args.out}"
         )
         try:
-            write_text_atomic(args.out, json.dumps(tuned_record(results, command), indent=2) + "\n")
+            write_text_atomic(args.out, json.dumps(tuned_record(results, command), indent=2) + "\n", args.force)
+        except OutputError:
+            raise
         except OSError as exc:
             raise ParameterError("--out", args.out, f"cannot write the tuned designs ({exc.strerror or exc})") from None
         print(f"wrote {args.out}")

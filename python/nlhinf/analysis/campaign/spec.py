@@ -4,7 +4,7 @@ A campaign file has the nominal tables of a scenario file (``[robot]``, ``[frict
 ``[design]``, ``[target]``, ``[initial]``, ``[simulation]``; see :mod:`nlhinf.study.scenario`)
 and these, every key optional unless said:
 
-    [campaign]      name, runs (int ≥ 1, default 1000), seed (int ≥ 0, default 0),
+    [campaign]      name, runs (int in [1, 1e6], default 1000), seed (int ≥ 0, default 0),
                     chunk_runs (runs per chunk, default: automatic)
     [controller]    type = "hinf" (default: designed from [design]), "pd_gravity" (kp, kd, tf) or
                     "tuned" (family = a tuner family, params = { ... }, default: the committed
@@ -40,21 +40,19 @@ from typing import Any
 
 import numpy as np
 
+from ..._files import read_toml
 from ...errors import ParameterError, _short
 from ...models.plant import Plant
-from ...study.scenario import MAX_FILE_BYTES, Scenario, ScenarioError, scenario_from_dict
+from ...study.scenario import Scenario, ScenarioError, scenario_from_dict
 from .controllers import CONTROLLERS, controller_kind
 from .disturbances import Disturbance, disturbance_from_toml
 from .metrics import metric_names
 from .uncertainty import _SPEC_KEYS, CampaignError, Knob, Uncertain, _finite, _name, uncertain_from_toml
 
-try:  # Python ≥ 3.11
-    import tomllib
-except ModuleNotFoundError:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
-
 FORMAT = "nlhinf-campaign/1"
-MAX_RUNS = 10**9
+#: At most this many runs: the summary holds every run's row (tens of numbers) in memory at once,
+#: about 0.4 GB at this count.
+MAX_RUNS = 10**6
 _SCENARIO_TABLES = ("robot", "friction", "design", "target", "initial", "simulation")
 _TABLES = {
     "campaign": ("name", "runs", "seed", "chunk_runs"),
@@ -273,6 +271,13 @@ def _integer(where: str, value, minimum: int, maximum: int) -> int:
     return value
 
 
+def _runs(value) -> int:
+    try:
+        return _integer("[campaign] runs", value, 1, MAX_RUNS)
+    except CampaignError as exc:
+        raise CampaignError(f"{exc} (the summary holds every run in memory)") from None
+
+
 def _metric_name(where: str, value, names: list[str]) -> str:
     if value not in names:
         raise CampaignError(f"{where}: unknown metric {_short(value)}; expected one of {', '.join(names)}")
@@ -318,7 +323,7 @@ def campaign_from_dict(data: dict, name: str = "campaign") -> Campaign:
             raise CampaignError(f"[campaign] name: expected a string, got {_short(camp['name'])}")
         kwargs["name"] = camp["name"]
     if "runs" in camp:
-        kwargs["runs"] = _integer("[campaign] runs", camp["runs"], 1, MAX_RUNS)
+        kwargs["runs"] = _runs(camp["runs"])
     if "seed" in camp:
         kwargs["seed"] = _integer("[campaign] seed", camp["seed"], 0, 2**63 - 1)
     if "chunk_runs" in camp:
@@ -386,24 +391,7 @@ def load_campaign(path) -> Campaign:
         out of range (the message names ``[table] key``).
     """
     p = Path(path)
-    where = _short(str(path))
-    try:
-        size = p.stat().st_size
-        if size > MAX_FILE_BYTES:
-            raise CampaignError(f"{where}: {size} bytes is more than a campaign file may have ({MAX_FILE_BYTES} bytes)")
-        with open(p, "rb") as fh:
-            data = tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise CampaignError(f"{where}: not valid TOML ({_short(str(exc))})") from None
-    except UnicodeDecodeError:
-        raise CampaignError(f"{where}: not valid TOML (not UTF-8 text)") from None
-    except RecursionError:
-        raise CampaignError(f"{where}: not valid TOML (nested too deeply)") from None
-    except IsADirectoryError:
-        raise CampaignError(f"{where}: is a directory, not a campaign file") from None
-    except OSError as exc:
-        raise CampaignError(f"{where}: cannot be read ({exc.strerror})") from None
-    return campaign_from_dict(data, name=p.stem)
+    return campaign_from_dict(read_toml(p, "campaign file", CampaignError), name=p.stem)
 
 
 # ------------------------------------------------------------------------------------- checks
@@ -439,7 +427,7 @@ def check(c: Campaign) -> tuple[list[Knob], dict]:
             raise CampaignError(f"[controller] {_name(key)}: unknown key for type = {kind.name!r}")
     if not isinstance(c.name, str):
         raise CampaignError(f"[campaign] name: expected a string, got {_short(c.name)}")
-    _integer("[campaign] runs", c.runs, 1, MAX_RUNS)
+    _runs(c.runs)
     _integer("[campaign] seed", c.seed, 0, 2**63 - 1)
     if c.chunk_runs is not None:
         _integer("[campaign] chunk_runs", c.chunk_runs, 1, 100_000)
@@ -564,7 +552,7 @@ def check(c: Campaign) -> tuple[list[Knob], dict]:
             "state_bound": s.state_bound,
         },
         "design": {"rho": s.rho, "gamma": s.gamma, "eps": s.eps, "v_bar": s.v_bar},
-        "controller": {"type": c.controller, **{k: _jsonable(v) for k, v in c.controller_params.items()}},
+        "controller": {"type": c.controller, **{k: _jsonable(v) for k, v in controller_params(c).items()}},
         "runs": c.runs,
         "seed": c.seed,
         "knobs": {k.name: k.describe() for k in knobs},
@@ -577,6 +565,14 @@ def check(c: Campaign) -> tuple[list[Knob], dict]:
         "failure": dict(c.failure),
     }
     return knobs, describe
+
+
+def controller_params(c: Campaign) -> dict:
+    """The controller's parameters as the file path reads them: checked and with the type's
+    defaults filled (``kind.parse``), from the Python API's values too (numbers, sequences)."""
+    kind = controller_kind(c.controller, "controller")
+    table = {k: list(v) if isinstance(v, (tuple, np.ndarray)) else v for k, v in c.controller_params.items()}
+    return kind.parse(table, c.scenario.plant.dof)
 
 
 def _jsonable(v):
@@ -641,7 +637,7 @@ def _plan(c: Campaign, workers: int | None = None) -> CampaignPlan:
     s = c.scenario
     kind = CONTROLLERS[c.controller]
     design = {"rho": s.rho, "gamma": s.gamma, "eps": s.eps, "v_bar": s.v_bar}
-    recipe = kind.prepare(s.plant, s.q_d, dict(c.controller_params), design)
+    recipe = kind.prepare(s.plant, s.q_d, controller_params(c), design)
     steps = int(round(s.horizon / s.dt))
     if c.chunk_runs:
         chunk = c.chunk_runs
@@ -666,7 +662,7 @@ def _plan(c: Campaign, workers: int | None = None) -> CampaignPlan:
         control_every=int(s.control_every),
         state_bound=float(s.state_bound),
         controller=c.controller,
-        controller_params=dict(c.controller_params),
+        controller_params=controller_params(c),
         recipe=recipe,
         builder=kind.build,
         knobs=tuple(knobs),
