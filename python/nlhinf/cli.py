@@ -353,7 +353,9 @@ OPTION_NAMES = {
 def build_parser() -> argparse.ArgumentParser:
     debug_help = "show the Python traceback of an error (for a bug report)"
     parser = _Parser(
-        prog="nlhinf", description=__doc__.splitlines()[0], formatter_class=argparse.ArgumentDefaultsHelpFormatter
+        prog="nlhinf",
+        description=__doc__.splitlines()[0].replace("``", ""),
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
     parser.add_argument("--debug", action="store_true", help=debug_help)
     common = _Parser(add_help=False)  # --debug after the command too, not resetting it
