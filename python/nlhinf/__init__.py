@@ -9,7 +9,8 @@ The pieces, each in its own subpackage:
   the Riccati equations (13)–(14), γ-iteration and the verified :class:`Design` (scipy);
   :func:`weighted_design` / :func:`weighted_regulator` for tuners;
 - :mod:`nlhinf.control`: controllers backed by the C++ core (:class:`HinfRegulator` (33)–(34),
-  :class:`PDGravity`, :class:`PID`, :class:`FrictionObserverPD`), each a real-time ``step(y, dt) -> τ``;
+  :class:`PDGravity`, :class:`PID`, :class:`FrictionObserverPD`, ...), each a real-time ``step(y, dt) -> τ``,
+  and the registry of controller kinds every study reads (:mod:`nlhinf.control.registry`);
 - :mod:`nlhinf.sim`: the C++ closed loop for one run or a batch, :class:`SimulationResult`;
 - :mod:`nlhinf.analysis` and :mod:`nlhinf.study`: metrics, the L2-gain check, scenarios, the
   paper's reproduction, the comparison with tuned baselines (:mod:`nlhinf.study.compare`);
@@ -18,7 +19,8 @@ The pieces, each in its own subpackage:
 
 from importlib.metadata import PackageNotFoundError, version
 
-from .control import PID, Controller, FrictionObserverPD, HinfRegulator, PDGravity
+from .control import *  # noqa: F403  (the controllers and their registry: nlhinf.control.__all__)
+from .control import __all__ as _control_names
 from .design import (
     Design,
     GammaSearch,
@@ -78,11 +80,6 @@ __all__ = [
     "residuals_of",
     "weighted_design",
     "weighted_regulator",
-    "Controller",
-    "HinfRegulator",
-    "PDGravity",
-    "PID",
-    "FrictionObserverPD",
     "SimulationResult",
     "simulate",
     "simulate_batch",
@@ -108,4 +105,4 @@ __all__ = [
     "DivergenceError",
     "ControllerFault",
     "RegulatorTooFastError",
-]
+] + list(_control_names)

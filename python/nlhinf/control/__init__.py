@@ -1,9 +1,27 @@
-"""Controllers: Python faces of the C++ controllers, one protocol (:class:`Controller`)."""
+"""Controllers: Python faces of the C++ controllers, one protocol (:class:`Controller`), and the
+registry of controller kinds that files, the tuner, compare and campaigns read
+(:mod:`nlhinf.control.registry`). Importing this package registers every kind; the order of the
+imports is the registry's order (the default spec's families, compare's baselines)."""
 
+# isort: off
 from .base import Controller
-from .friction_observer import FrictionObserverPD
-from .hinf import HinfRegulator
 from .pd_gravity import PDGravity
 from .pid import PID
+from .friction_observer import FrictionObserverPD
+from .hinf import HinfRegulator
+from . import hinf_kinds  # noqa: F401  (registers hinf, hinf_paper, hinf_weighted)
+from .registry import KINDS, ControllerKind, get_kind, register_kind
 
-__all__ = ["Controller", "HinfRegulator", "PDGravity", "PID", "FrictionObserverPD"]
+# isort: on
+
+__all__ = [
+    "Controller",
+    "HinfRegulator",
+    "PDGravity",
+    "PID",
+    "FrictionObserverPD",
+    "KINDS",
+    "ControllerKind",
+    "get_kind",
+    "register_kind",
+]

@@ -98,6 +98,13 @@ class Controller:
         return self._core.q_d
 
     @property
+    def equilibrium_state(self) -> np.ndarray:
+        """The state at rest at q_d on the nominal plant: filter states (``y_f``) at q_d, every
+        other entry (ξ, I, ŝ) 0. A controller whose state holds other positions overrides it."""
+        q_d = self.q_d
+        return np.array([q_d[int(lab[3:]) - 1] if lab.startswith("y_f") else 0.0 for lab in self.state_labels])
+
+    @property
     def equilibrium_torque(self) -> np.ndarray:
         """τ that holds q_d in the controller's model (G(q_d)); the recorded u is τ − this."""
         return self._core.equilibrium_torque

@@ -6,6 +6,20 @@ import numpy as np
 
 from ..models.plant import Plant
 from .base import Controller, core_class, core_value, per_joint, plant_and_limit
+from .registry import (
+    ALPHA_RATIO,
+    OMEGA,
+    TF,
+    ZETA,
+    ControllerKind,
+    SearchSpace,
+    gain,
+    joint_inertia,
+    limit,
+    listed,
+    modal_gains,
+    register_kind,
+)
 
 
 class FrictionObserverPD(Controller):
@@ -101,3 +115,50 @@ class FrictionObserverPD(Controller):
             f"FrictionObserverPD(kp={self.kp.tolist()}, kd={self.kd.tolist()}, tf={self.tf.tolist()}, "
             f"ko={self.ko.tolist()}, friction={type(self.model.friction).__name__}, q_d={self.q_d.tolist()})"
         )
+
+
+# --- its kind in the controller registry ---------------------------------------------------------
+
+
+def _build(plant, q_d, p) -> FrictionObserverPD:
+    return FrictionObserverPD(
+        plant, q_d, kp=p["kp"], kd=p["kd"], tf=p["tf"], ko=p["ko"], torque_limit=p["torque_limit"]
+    )
+
+
+def _describe(c: FrictionObserverPD) -> dict:
+    return {"kp": c.kp, "kd": c.kd, "tf": c.tf, "ko": c.ko}
+
+
+def _at(point, plant, q_d) -> dict:
+    g = modal_gains(joint_inertia(plant, q_d), point["omega"], point["zeta"], point["alpha_ratio"] * point["omega"])
+    # the observer's correction integrates e into F̂ = (∂F/∂s) ŝ at rest: ko = Ki / (∂F/∂s)
+    dF_ds = np.asarray(plant.friction.linear_blocks(0.0)["torque_s"], dtype=float)
+    return {"kp": g["kp"], "kd": g["kd"], "tf": point["tf"], "ko": g["ki"] / dF_ds, "torque_limit": plant.limits}
+
+
+register_kind(
+    ControllerKind(
+        name="friction_observer",
+        label="friction observer + PD",
+        keys=(
+            gain("kp", doc="[N m/rad] per joint or one for all"),
+            gain("kd", doc="[N m s/rad]"),
+            gain("tf", 0.01, "[s] derivative filter"),
+            gain("ko", 0.0, "observer correction gain (0: open observer)"),
+            limit(),
+        ),
+        build=_build,
+        describe=lambda c: listed(_describe(c)),
+        search=SearchSpace(
+            label="friction observer + PD",
+            parameters=(OMEGA, ZETA, ALPHA_RATIO, TF),
+            params=_at,
+            describe=lambda point, c: listed({**_describe(c), **point}),
+            contender="friction observer + PD tuned",
+            short="friction obs.\n+ PD",
+            doc="nlhinf.FrictionObserverPD: the nominal friction model as observer, F̂ fed forward, ko = Ki/(∂F/∂s).",
+        ),
+        doc="the nominal friction model as observer with F-hat fed forward, plus PD + gravity compensation",
+    )
+)

@@ -4,6 +4,19 @@ from __future__ import annotations
 
 from ..models.plant import Plant
 from .base import Controller, core_class, core_value, per_joint, plant_and_limit
+from .registry import (
+    OMEGA,
+    TF,
+    ZETA,
+    ControllerKind,
+    SearchSpace,
+    gain,
+    joint_inertia,
+    limit,
+    listed,
+    modal_gains,
+    register_kind,
+)
 
 
 class PDGravity(Controller):
@@ -50,3 +63,45 @@ class PDGravity(Controller):
         return (
             f"PDGravity(kp={self.kp.tolist()}, kd={self.kd.tolist()}, tf={self.tf.tolist()}, q_d={self.q_d.tolist()})"
         )
+
+
+# --- its kind in the controller registry ---------------------------------------------------------
+
+
+def _build(plant, q_d, p) -> PDGravity:
+    return PDGravity(plant, q_d, kp=p["kp"], kd=p["kd"], tf=p["tf"], torque_limit=p["torque_limit"])
+
+
+def _describe(c: PDGravity) -> dict:
+    return {"kp": c.kp, "kd": c.kd, "tf": c.tf}
+
+
+def _at(point, plant, q_d) -> dict:
+    g = modal_gains(joint_inertia(plant, q_d), point["omega"], point["zeta"])
+    return {"kp": g["kp"], "kd": g["kd"], "tf": point["tf"], "torque_limit": plant.limits}
+
+
+register_kind(
+    ControllerKind(
+        name="pd_gravity",
+        label="PD + gravity",
+        keys=(
+            gain("kp", doc="[N m/rad] per joint or one for all"),
+            gain("kd", doc="[N m s/rad]"),
+            gain("tf", 0.01, "[s] derivative filter"),
+            limit(),
+        ),
+        build=_build,
+        describe=lambda c: listed(_describe(c)),
+        search=SearchSpace(
+            label="PD + gravity",
+            parameters=(OMEGA, ZETA, TF),
+            params=_at,
+            describe=lambda point, c: listed({**_describe(c), **point}),
+            contender="PD + gravity tuned",
+            short="PD + G",
+            doc="τ = G(y) + Kp(q_d − y) − Kd v̂, clipped to the actuator limit (nlhinf.PDGravity).",
+        ),
+        doc="PD + gravity compensation from y (kp, kd per joint or one for all; tf the derivative filter, 0.01 s)",
+    )
+)

@@ -6,6 +6,22 @@ import numpy as np
 
 from ..models.plant import Plant
 from .base import Controller, core_class, core_value, per_joint, per_joint_limit, plant_and_limit
+from .registry import (
+    ALPHA_RATIO,
+    OMEGA,
+    TF,
+    ZETA,
+    ControllerKind,
+    Key,
+    SearchSpace,
+    choice,
+    gain,
+    joint_inertia,
+    limit,
+    listed,
+    modal_gains,
+    register_kind,
+)
 
 
 class PID(Controller):
@@ -119,3 +135,73 @@ class PID(Controller):
             f"PID(kp={self.kp.tolist()}, ki={self.ki.tolist()}, kd={self.kd.tolist()}, tf={self.tf.tolist()}, "
             f"anti_windup={self.anti_windup!r}, gravity={self.gravity!r}, q_d={self.q_d.tolist()})"
         )
+
+
+# --- its kind in the controller registry ---------------------------------------------------------
+
+
+def _build(plant, q_d, p) -> PID:
+    return PID(
+        plant,
+        q_d,
+        kp=p["kp"],
+        ki=p["ki"],
+        kd=p["kd"],
+        tf=p["tf"],
+        torque_limit=p["torque_limit"],
+        anti_windup=p["anti_windup"],
+        tt=p["tt"],
+        gravity=p["gravity"],
+    )
+
+
+def _describe(c: PID) -> dict:
+    return {"kp": c.kp, "ki": c.ki, "kd": c.kd, "tf": c.tf, "tt": c.tt}
+
+
+def _at(point, plant, q_d) -> dict:
+    g = modal_gains(joint_inertia(plant, q_d), point["omega"], point["zeta"], point["alpha_ratio"] * point["omega"])
+    # Åström–Hägglund: T_t = √(T_i T_d) = √(Kd/Ki); no integral (Ki = 0): no back-calculation (inf)
+    tt = np.sqrt(np.divide(g["kd"], g["ki"], out=np.full_like(g["kd"], np.inf), where=g["ki"] > 0))
+    return {
+        "kp": g["kp"],
+        "ki": g["ki"],
+        "kd": g["kd"],
+        "tf": point["tf"],
+        "torque_limit": plant.limits,
+        "anti_windup": "back_calculation",
+        "tt": tt,
+        "gravity": "measured",
+    }
+
+
+register_kind(
+    ControllerKind(
+        name="pid",
+        label="PID (anti-windup)",
+        keys=(
+            gain("kp", doc="[N m/rad] per joint or one for all"),
+            gain("ki", doc="[N m/(rad s)]"),
+            gain("kd", doc="[N m s/rad]"),
+            gain("tf", 0.01, "[s] derivative filter"),
+            limit(),
+            choice("anti_windup", ("back_calculation", "conditional", "none"), "back_calculation"),
+            Key("tt", "limit", 0.1, doc="[s] back-calculation tracking time constant (inf: off)"),
+            choice("gravity", ("measured", "target", "none"), "measured", "G(y), G(q_d) or none"),
+        ),
+        build=_build,
+        describe=lambda c: listed(_describe(c)) | {"anti_windup": c.anti_windup, "gravity": c.gravity},
+        search=SearchSpace(
+            label="PID (anti-windup)",
+            parameters=(OMEGA, ZETA, ALPHA_RATIO, TF),
+            params=_at,
+            describe=lambda point, c: (
+                listed({**_describe(c), **point}) | {"anti_windup": c.anti_windup, "gravity": c.gravity}
+            ),
+            contender="PID tuned",
+            short="PID",
+            doc="nlhinf.PID with G(y), back-calculation with T_t = √(Kd/Ki), clipped to the actuator limit.",
+        ),
+        doc="PID with a filtered derivative, anti-windup and gravity compensation from y",
+    )
+)

@@ -48,6 +48,7 @@ import numpy as np
 from .._files import staged_output
 from ..analysis.metrics import response_metrics
 from ..control.hinf import HinfRegulator
+from ..control.registry import KINDS, tunable
 from ..design.problem import Problem
 from ..errors import ParameterError
 from ..models.plant import Plant
@@ -59,17 +60,45 @@ from ..tuning.record import DEFAULT_TUNED, load_tuned
 from ..tuning.spec import SpecError, default_spec
 from ..tuning.tune import equilibrium_state, evaluate, tune
 
-#: The contenders in report order: (key, label). "paper" is the paper's design at γ = 350; the
-#: others are tuned families (nlhinf.tuning.families) of the same names.
-CONTENDERS = (
-    ("paper", "H∞, the paper's design (γ = 350)"),
-    ("hinf_paper", "H∞ tuned (paper's weights)"),
-    ("hinf_weighted", "H∞ tuned (weighted, integral action)"),
-    ("pid", "PID tuned"),
-    ("pd_gravity", "PD + gravity tuned"),
-    ("friction_observer", "friction observer + PD tuned"),
-)
-HINF_KEYS = ("paper", "hinf_paper", "hinf_weighted")
+#: The contender that is not tuned: the paper's design at γ = 350.
+PAPER = ("paper", "H∞, the paper's design (γ = 350)")
+
+
+def contender_list() -> tuple:
+    """The contenders in report order, (key, label): the paper's design, then every controller kind
+    with a tuning search space (nlhinf.control.registry), the H∞ designs first, each in registry order."""
+    tuned = [KINDS[name] for name in tunable()]
+    ordered = [k for k in tuned if k.hinf] + [k for k in tuned if not k.hinf]
+    return (PAPER,) + tuple((k.name, _space(k).contender or f"{_space(k).label} tuned") for k in ordered)
+
+
+def hinf_keys() -> tuple:
+    """The contenders that are H∞ designs (the report compares them with the others)."""
+    return ("paper",) + tuple(name for name in tunable() if KINDS[name].hinf)
+
+
+def short_name(key: str) -> str:
+    """A contender's name on a figure axis."""
+    if key == "paper":
+        return "H∞ paper\n(γ = 350)"
+    kind = KINDS.get(key)
+    return (kind.search.short or key) if kind is not None and kind.search is not None else key
+
+
+def _space(kind):
+    assert kind.search is not None  # tunable() kinds
+    return kind.search
+
+
+def __getattr__(name: str):
+    # CONTENDERS and HINF_KEYS as before the registry, always current
+    if name == "CONTENDERS":
+        return contender_list()
+    if name == "HINF_KEYS":
+        return hinf_keys()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 #: Ours: the contender issue #10's targets are stated for.
 OURS = "hinf_weighted"
 #: Issue #10's targets for the tuned weighted H∞ design (see :func:`issue_targets`).
@@ -194,7 +223,7 @@ def _paper_plant_check(spec):
 
 
 def contenders(tuned=None, *, retune: bool = False, budget: int | None = None, progress=None):
-    """The five contenders and the spec they were tuned to.
+    """The contenders (:func:`contender_list`) and the spec they were tuned to.
 
     Parameters
     ----------
@@ -202,14 +231,14 @@ def contenders(tuned=None, *, retune: bool = False, budget: int | None = None, p
         A tuned-designs file written by ``nlhinf tune --out`` (default: the committed
         ``nlhinf/tuning/tuned_default.json``). Ignored with ``retune``.
     retune : bool
-        Tune the five families now with the default spec (slow: about as long as ``nlhinf tune``).
+        Tune the families now with the default spec (slow: about as long as ``nlhinf tune``).
     budget : int, optional
         The tuning budget when retuning (default: the spec's).
     """
     if retune:
         spec = default_spec()
         results = {}
-        for key, _ in CONTENDERS[1:]:
+        for key, _ in contender_list()[1:]:
             if progress is not None:
                 progress(f"tuning {key}")
             results[key] = tune(None, spec, key, budget=budget)
@@ -222,7 +251,7 @@ def contenders(tuned=None, *, retune: bool = False, budget: int | None = None, p
             raise TypeError(f"tuned={tuned!r}: must be the path of a tuned-designs file or None (the committed one)")
         path = DEFAULT_TUNED if tuned is None else Path(tuned)
         spec, params, record = load_tuned(path)
-        missing = [k for k, _ in CONTENDERS[1:] if k not in params]
+        missing = [k for k, _ in contender_list()[1:] if k not in params]
         if missing:
             raise SpecError(f"{path}: no tuned design for {missing} (tune them with nlhinf tune --out)")
         verdicts = {k: _verdict(record["families"][k]) for k in params}
@@ -246,7 +275,7 @@ def contenders(tuned=None, *, retune: bool = False, budget: int | None = None, p
     out.append(
         Contender(
             "paper",
-            CONTENDERS[0][1],
+            PAPER[1],
             paper,
             "Problem.paper(): ρ = 1.45, ε = 0.8, v̄ = 0.05 rad/s, γ = 350 (not tuned)",
             {"rho": 1.45, "eps": 0.8, "v_bar": 0.05, "gamma": 350.0},
@@ -254,7 +283,7 @@ def contenders(tuned=None, *, retune: bool = False, budget: int | None = None, p
             seconds,
         )
     )
-    for key, label in CONTENDERS[1:]:
+    for key, label in contender_list()[1:]:
         fam = get_family(key)
         start = time.perf_counter()
         ctrl = fam.make(params[key], ctx)

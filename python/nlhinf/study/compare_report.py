@@ -10,17 +10,8 @@ import math
 
 import numpy as np
 
-from .compare import HINF_KEYS, OURS, tail_decay_rate
+from .compare import OURS, hinf_keys, short_name, tail_decay_rate
 
-#: Short names for figure axes.
-SHORT = {
-    "paper": "H∞ paper\n(γ = 350)",
-    "hinf_paper": "H∞ tuned\n(paper's w.)",
-    "hinf_weighted": "H∞ tuned\n(weighted)",
-    "pid": "PID",
-    "pd_gravity": "PD + G",
-    "friction_observer": "friction obs.\n+ PD",
-}
 _REQ_TEXT = {
     "settling_time": "settling time",
     "overshoot": "overshoot",
@@ -104,7 +95,7 @@ def conclusions(result) -> list[str]:
             continue
         who = ", ".join(_label(result, k) for k in tied)
         text = f"Best {name}: {who} ({_fmt(values[best], unit)})."
-        others = [k for k in HINF_KEYS if k in values and k not in tied]
+        others = [k for k in hinf_keys() if k in values and k not in tied]
         if others:
             text += " H∞ designs: " + "; ".join(f"{_label(result, k)} {_fmt(values[k], unit)}" for k in others) + "."
         out.append(text)
@@ -126,7 +117,7 @@ def conclusions(result) -> list[str]:
                 f"Caution on {name}: {_label(result, best)} is best there because it hardly acts (peak abs(τ) "
                 f"{case1[best]['peak_tau']:.3g} N m in case 1, mostly G(q_d)) — it does not settle case 1 at all."
             )
-    baselines = [k for k in ("pid", "pd_gravity", "friction_observer") if k in keys]
+    baselines = [k for k in keys if k not in hinf_keys()]
     if ours is not None and baselines:
         better, worse = [], []
         for name, values, lower, unit in measures:
@@ -281,7 +272,7 @@ def markdown(result) -> str:
         "",
         "Every L2 experiment (ratio √(∫|z|²/∫|w|²)):",
         "",
-        "| experiment | " + " | ".join(SHORT.get(c.key, c.key).replace("\n", " ") for c in result.contenders) + " |",
+        "| experiment | " + " | ".join(short_name(c.key).replace("\n", " ") for c in result.contenders) + " |",
         "|---|" + "---|" * len(result.contenders),
     ]
     for e in experiments:
@@ -481,7 +472,7 @@ def monte_carlo_figure(result):
         ("peak_tau", "peak abs(τ) [N m]", False),
     )
     fig, axes = plt.subplots(2, 2, figsize=(12, 8))
-    labels = [SHORT.get(c.key, c.key) for c in result.contenders]
+    labels = [short_name(c.key) for c in result.contenders]
     for ax, (key, title, log) in zip(axes.ravel(), panels):
         data = []
         for c in result.contenders:

@@ -8,14 +8,20 @@ the arm's joint count (2 for the built-in arm):
     [friction]     model = "dahl" (default) or "lugre"
                    dahl:  fv, sigma1, fc             lists of n floats
                    lugre: sigma0, sigma1, sigma2, fc, fs, vs
-    [controller]   type = "hinf" (default) or "pd_gravity"
-                   pd_gravity: kp, kd (floats or n floats), tf (float or n floats, default 0.01)
+    [controller]   type = any registered controller kind (nlhinf.control.registry; default "hinf"),
+                   with that kind's keys:
                    hinf: initial_estimate = "zero" (default, the paper's ξ(0) = 0) or "measurement"
                    (ê(0) = y(0) − q_d); friction_compensation = true/false (default false: add the
                    observer's F(v̂, ŝ) to τ); anti_windup = true/false (default true: conditional
-                   integration while clipped)
-                   both: torque_limit = a float or n floats [N m] (> 0, inf: none) the controller
-                   clips to (default: [robot] torque_limit)
+                   integration while clipped); designed from [design]
+                   pd_gravity: kp, kd (floats or n floats), tf (float or n floats, default 0.01)
+                   pid: kp, ki, kd, tf, tt (0.1 s), anti_windup ("back_calculation",
+                   "conditional", "none"), gravity ("measured", "target", "none")
+                   friction_observer: kp, kd, tf, ko (0)
+                   hinf_paper: rho, eps, v_bar, gamma_ratio; hinf_weighted: u, e, v, i, noise,
+                   friction (torque, gamma_factor)
+                   all but hinf_paper: torque_limit = a float or n floats [N m] (> 0, inf: none)
+                   the controller clips to (default: [robot] torque_limit)
     [design]       rho, gamma, eps, v_bar            the H∞ synthesis (ρ of z = [u; ρ e], γ, ε, v̄)
                    gamma_factor                      instead of gamma: γ = gamma_factor·γ* (≥ 1.001;
                                                      γ-iteration first)
@@ -50,8 +56,7 @@ from pathlib import Path
 import numpy as np
 
 from ..control.base import Controller
-from ..control.hinf import HinfRegulator
-from ..control.pd_gravity import PDGravity
+from ..control.registry import get_kind, read_params, to_toml_lines
 from ..design.hinf import checked_gamma
 from ..design.problem import Problem
 from ..design.weights import FIELDS as WEIGHT_FIELDS
@@ -83,20 +88,14 @@ class Scenario:
 
     name: str = "paper case 1"
     plant: Plant = field(default_factory=Plant)
-    controller: str = "hinf"  # "hinf" (designed from rho, gamma, eps, v_bar) or "pd_gravity"
+    controller: str = "hinf"  # a registered controller kind; "hinf": designed from rho, gamma, eps, v_bar
+    controller_params: dict = field(default_factory=dict)  # its [controller] keys (defaults filled)
     rho: float = 1.45
     gamma: float = 350.0
     eps: float = 0.8
     v_bar: float = 0.05
     weights: Weights | None = None  # the weighted design's weights (None: the paper's, W_e = ρ)
     gamma_factor: float | None = None  # γ = gamma_factor·γ* instead of gamma
-    initial_estimate: str = "zero"  # hinf: "zero" (ξ(0) = 0) or "measurement"
-    friction_compensation: bool = False
-    anti_windup: bool = True
-    torque_limit: tuple | float | None = None  # the controller's limit (None: the plant's)
-    kp: tuple | None = None  # pd_gravity gains
-    kd: tuple | None = None
-    tf: tuple | float = 0.01
     q_d: tuple = PAPER_Q_DESIRED
     q0: tuple = (0.0, 0.0)
     v0: tuple = (0.0, 0.0)
@@ -110,6 +109,23 @@ class Scenario:
     dt: float = 1e-3
     control_every: int = 1
     state_bound: float = 1e6
+
+    def __post_init__(self):
+        # every key of the kind present (defaults filled), so equal scenarios compare equal
+        object.__setattr__(self, "controller_params", get_kind(self.controller).full(self.controller_params))
+
+    def param(self, key: str):
+        """The controller's value of a [controller] key (None if its kind has no such key)."""
+        return self.controller_params.get(key)
+
+    # the options of the built-in kinds, readable as before the registry
+    initial_estimate = property(lambda self: self.param("initial_estimate"))
+    friction_compensation = property(lambda self: self.param("friction_compensation"))
+    anti_windup = property(lambda self: self.param("anti_windup"))
+    torque_limit = property(lambda self: self.param("torque_limit"))
+    kp = property(lambda self: self.param("kp"))
+    kd = property(lambda self: self.param("kd"))
+    tf = property(lambda self: self.param("tf"))
 
     def problem(self) -> Problem:
         """The H∞ problem of the [design] table on the nominal plant (with its weights, if any;
@@ -149,18 +165,18 @@ class Scenario:
             return self.plant
         return self.plant.varied(self.variation, seed=self.seed, fraction=self.fraction)
 
+    def resolved_params(self, design=None) -> dict:
+        """The controller's params ready to build: for a kind designed from the [design] table
+        (``hinf``), with the design (``design`` if given, else synthesized at the scenario's γ)."""
+        params = dict(self.controller_params)
+        if get_kind(self.controller).needs_design:
+            params["design"] = design if design is not None else self.design()
+        return params
+
     def make_controller(self, design=None) -> Controller:
         """The scenario's controller on the nominal plant (the H∞ one from ``design`` if given,
         else synthesized at the scenario's γ)."""
-        if self.controller == "pd_gravity":
-            return PDGravity(self.plant, self.q_d, kp=self.kp, kd=self.kd, tf=self.tf, torque_limit=self.torque_limit)
-        return HinfRegulator(
-            design if design is not None else self.design(),
-            initial_estimate=self.initial_estimate,
-            friction_compensation=self.friction_compensation,
-            torque_limit=self.torque_limit,
-            anti_windup=self.anti_windup,
-        )
+        return get_kind(self.controller).make(self.plant, self.q_d, self.resolved_params(design))
 
 
 def paper_case(number: int) -> Scenario:
@@ -209,25 +225,6 @@ def _number_or_numbers(table: str, key: str, value, size: int):
     return _numbers(table, key, value, size) if isinstance(value, list) else _number(table, key, value)
 
 
-def _boolean(table: str, key: str, value) -> bool:
-    if not isinstance(value, bool):
-        raise ScenarioError(f"{_where(table, key)}: expected true or false, got {type(value).__name__} {_short(value)}")
-    return value
-
-
-def _limit_value(table: str, key: str, value) -> float:
-    """A torque limit: a number > 0, inf meaning none."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ScenarioError(f"{_where(table, key)}: expected a number, got {type(value).__name__} {_short(value)}")
-    try:
-        value = float(value)
-    except OverflowError:
-        value = math.inf
-    if not value > 0:  # also nan
-        raise ScenarioError(f"{_where(table, key)}: must be > 0 (inf: no limit), got {_short(value)}")
-    return value
-
-
 def _weights(value, n: int) -> Weights:
     """[design.weights] (a table) as Weights; errors name ``[design] weights.<key>``."""
     where = "[design] weights"
@@ -262,16 +259,7 @@ _FRICTION_KEYS = {"dahl": ("fv", "sigma1", "fc"), "lugre": ("sigma0", "sigma1", 
 _TABLES = {
     "robot": tuple(f.name for f in fields(TwoLinkArm)) + ("torque_limit",) + urdf_scenario.ROBOT_KEYS[:-1],
     "friction": ("model",) + tuple(dict.fromkeys(_FRICTION_KEYS["dahl"] + _FRICTION_KEYS["lugre"])),
-    "controller": (
-        "type",
-        "kp",
-        "kd",
-        "tf",
-        "initial_estimate",
-        "friction_compensation",
-        "anti_windup",
-        "torque_limit",
-    ),
+    "controller": None,  # type and the kind's own keys (nlhinf.control.registry)
     "design": ("rho", "gamma", "gamma_factor", "eps", "v_bar", "weights"),
     "target": ("q_d",),
     "initial": ("q", "v", "s", "Fd", "xi"),
@@ -285,7 +273,8 @@ _KINDS = ("none", "+5%", "-5%", "random")
 def _rerouted(table: str, exc: ParameterError, key_of=None) -> ScenarioError:
     """A model's ParameterError as a ScenarioError naming the file's key."""
     key = key_of(exc.name) if key_of else exc.name
-    return ScenarioError(f"{_where(table, key)}: {exc.rule}, got {_short(exc.value)}")
+    got = "" if exc.value is None else f", got {_short(exc.value)}"
+    return ScenarioError(f"{_where(table, key)}: {exc.rule}{got}")
 
 
 def scenario_from_dict(data: dict, name: str = "scenario", base_dir=None) -> Scenario:
@@ -301,10 +290,9 @@ def scenario_from_dict(data: dict, name: str = "scenario", base_dir=None) -> Sce
         for key in content:
             if table == "friction" and isinstance(content[key], dict) and "urdf" in data.get("robot", {}):
                 continue  # [friction.<joint>] of a URDF arm, checked with the arm
-            if key not in _TABLES[table]:
-                raise ScenarioError(
-                    f"{_where(table, _short(key))}: unknown key; expected one of {', '.join(_TABLES[table])}"
-                )
+            allowed = _TABLES[table]
+            if allowed is not None and key not in allowed:
+                raise ScenarioError(f"{_where(table, _short(key))}: unknown key; expected one of {', '.join(allowed)}")
     get = lambda table: data.get(table, {})  # noqa: E731
 
     # the plant: the models check their own values
@@ -365,41 +353,9 @@ def scenario_from_dict(data: dict, name: str = "scenario", base_dir=None) -> Sce
         assert names is not None  # set with urdf
         raise ScenarioError(f"[target] q_d: required for a URDF arm ({n} joints: {', '.join(names)})")
 
-    ctrl = get("controller")
-    changes["controller"] = _choice("controller", "type", ctrl.get("type", "hinf"), ("hinf", "pd_gravity"))
-    if changes["controller"] == "pd_gravity":
-        for key in ("kp", "kd"):
-            if key not in ctrl:
-                raise ScenarioError(f'{_where("controller", key)}: required for type = "pd_gravity"')
-        for key in ("kp", "kd", "tf"):
-            if key in ctrl:
-                changes[key] = one_or_per_joint("controller", key, ctrl[key])
-        for key in ("initial_estimate", "friction_compensation", "anti_windup"):
-            if key in ctrl:
-                raise ScenarioError(f'{_where("controller", key)}: only for type = "hinf"')
-    else:
-        for key in ("kp", "kd", "tf"):
-            if key in ctrl:
-                raise ScenarioError(f'{_where("controller", key)}: only for type = "pd_gravity"')
-        if "initial_estimate" in ctrl:
-            changes["initial_estimate"] = _choice(
-                "controller", "initial_estimate", ctrl["initial_estimate"], ("zero", "measurement")
-            )
-        for key in ("friction_compensation", "anti_windup"):
-            if key in ctrl:
-                changes[key] = _boolean("controller", key, ctrl[key])
-    if "torque_limit" in ctrl:
-        limit = ctrl["torque_limit"]
-        if isinstance(limit, list):
-            if len(limit) != n:
-                raise ScenarioError(
-                    f"[controller] torque_limit: expected a number or a list of {n} numbers, got {_short(limit)}"
-                )
-            changes["torque_limit"] = tuple(
-                _limit_value("controller", f"torque_limit[{i}]", v) for i, v in enumerate(limit)
-            )
-        else:
-            changes["torque_limit"] = _limit_value("controller", "torque_limit", limit)
+    changes["controller"], changes["controller_params"] = _controller(
+        get("controller"), n, one_or_per_joint if urdf else None
+    )
 
     init = get("initial")
     if "s" in init and "Fd" in init:
@@ -431,6 +387,21 @@ def scenario_from_dict(data: dict, name: str = "scenario", base_dir=None) -> Sce
     if "xi" in init:
         scenario = replace(scenario, xi0=_numbers("initial", "xi", init["xi"], state_size))
     return scenario
+
+
+def _controller(table: dict, n: int, per_joint) -> tuple[str, dict]:
+    """The [controller] table: its kind (``type``) and the kind's params (nlhinf.control.registry)."""
+    table = dict(table)
+    name = table.pop("type", "hinf")
+    try:
+        kind = get_kind(name)
+    except ParameterError as exc:
+        raise ScenarioError(f"[controller] type: {exc.rule}, got {_short(name)}") from None
+    reader = None if per_joint is None else (lambda key, value: per_joint("controller", key, value))
+    try:
+        return kind.name, read_params(kind, table, n, reader)
+    except ParameterError as exc:
+        raise _rerouted("controller", exc) from None
 
 
 def _builtin_plant(robot: dict, fr: dict):
@@ -478,9 +449,10 @@ def _check_values(s: Scenario) -> int:
         s.true_plant()
     except ParameterError as exc:
         raise _rerouted("variation", exc) from None
-    if s.controller == "pd_gravity":
+    kind = get_kind(s.controller)
+    if not kind.needs_design:
         try:
-            return len(s.make_controller().state_labels)
+            return kind.check(s.plant, s.q_d, s.controller_params)
         except ParameterError as exc:
             raise _rerouted("target" if exc.name == "q_d" else "controller", exc) from None
     try:
@@ -545,17 +517,7 @@ def scenario_to_toml(s: Scenario) -> str:
     def gain(v):
         return repr(float(v)) if np.ndim(v) == 0 else vec(v)
 
-    lines += ["", "[controller]", f'type = "{s.controller}"']
-    if s.controller == "pd_gravity":
-        lines += [f"kp = {gain(s.kp)}", f"kd = {gain(s.kd)}", f"tf = {gain(s.tf)}"]
-    else:
-        lines += [
-            f'initial_estimate = "{s.initial_estimate}"',
-            f"friction_compensation = {'true' if s.friction_compensation else 'false'}",
-            f"anti_windup = {'true' if s.anti_windup else 'false'}",
-        ]
-    if s.torque_limit is not None:
-        lines.append(f"torque_limit = {gain(s.torque_limit)}")
+    lines += ["", "[controller]"] + to_toml_lines(get_kind(s.controller), s.controller_params)
     lines += ["", "[design]"]
     if s.weights is None or s.weights.e is None:
         lines.append(f"rho = {s.rho!r}")

@@ -29,7 +29,10 @@ measurement), the exact integrator with conditional-integration anti-windup, the
 limit as the regulator's torque limit (its observer driven by the clipped torque), no friction
 compensation (outside the H∞ argument), ε = 0.8 and v̄ = 0.05 rad/s as in the paper.
 
-Adding a family is one definition::
+The built-in families are the controller kinds with a search space in the controller registry
+(:mod:`nlhinf.control.registry`; each kind's search space sits next to its controller), so a
+scenario's ``[controller] type``, the tuner's family and compare's contender are one name. A
+family that is not a controller kind (an experiment) is still one definition::
 
     register_family(Family(
         name="hinf_weighted", label="weighted H∞",
@@ -44,53 +47,30 @@ the tuner counts as a failed candidate.
 
 from __future__ import annotations
 
-import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterator, MutableMapping
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 
 from ..control.base import Controller
-from ..control.friction_observer import FrictionObserverPD
-from ..control.hinf import HinfRegulator
-from ..control.pd_gravity import PDGravity
-from ..control.pid import PID
+from ..control.hinf_kinds import WEIGHTED_FIXED, WEIGHTED_RTOL
+from ..control.registry import KINDS, ControllerKind, Parameter, joint_inertia
+from ..control.registry import modal_gains as _modal_gains
 from ..errors import ParameterError
 from ..models.plant import Plant
 
-
-@dataclass(frozen=True)
-class Parameter:
-    """One searched parameter: its box [low, high], searched on a log scale unless ``log=False``."""
-
-    name: str
-    low: float
-    high: float
-    log: bool = True
-    unit: str = ""
-    doc: str = ""
-
-    def __post_init__(self):
-        if not (math.isfinite(self.low) and math.isfinite(self.high) and self.low < self.high):
-            raise ParameterError(f"{self.name}.low/high", (self.low, self.high), "must be finite with low < high")
-        if self.log and self.low <= 0:
-            raise ParameterError(f"{self.name}.low", self.low, "must be > 0 on a log scale")
-
-    def value(self, u: float) -> float:
-        """The parameter at the unit-box coordinate u ∈ [0, 1]."""
-        u = min(max(float(u), 0.0), 1.0)
-        if self.log:
-            return float(math.exp(math.log(self.low) + u * (math.log(self.high) - math.log(self.low))))
-        return float(self.low + u * (self.high - self.low))
-
-    def unit_of(self, value: float) -> float:
-        """The unit-box coordinate of a value (clipped to the box)."""
-        if self.log:
-            u = (math.log(value) - math.log(self.low)) / (math.log(self.high) - math.log(self.low))
-        else:
-            u = (value - self.low) / (self.high - self.low)
-        return min(max(u, 0.0), 1.0)
+__all__ = [
+    "Parameter",
+    "DesignContext",
+    "Family",
+    "FAMILIES",
+    "register_family",
+    "get_family",
+    "modal_gains",
+    "family_of",
+    "WEIGHTED_FIXED",
+    "WEIGHTED_RTOL",
+]
 
 
 @dataclass(frozen=True)
@@ -107,7 +87,7 @@ class DesignContext:
     @property
     def inertia(self) -> np.ndarray:
         """diag M(q_d) of the nominal arm [kg m²]."""
-        return np.diag(np.asarray(self.plant.arm.mass(np.asarray(self.q_d, dtype=float))))
+        return joint_inertia(self.plant, self.q_d)
 
 
 @dataclass(frozen=True)
@@ -142,14 +122,62 @@ class Family:
         return self.describe(params, controller) if self.describe else dict(params)
 
 
-FAMILIES: dict[str, Family] = {}
+def family_of(kind: ControllerKind) -> Family:
+    """The tuner's family of a registered controller kind with a search space."""
+    space = kind.search
+    if space is None:
+        raise ParameterError("family", kind.name, "this controller kind has no tuning search space")
+    return Family(
+        name=kind.name,
+        label=space.label,
+        parameters=space.parameters,
+        build=lambda p, ctx: kind.make(ctx.plant, ctx.q_d, space.params(p, ctx.plant, tuple(ctx.q_d))),
+        describe=space.describe,
+        doc=space.doc,
+        fixed=dict(space.fixed),
+    )
+
+
+#: Families registered here that are not controller kinds (register_family).
+_EXTRA: dict[str, Family] = {}
+
+
+class _Families(MutableMapping):
+    """FAMILIES: the registry's tunable kinds (always current) and the families registered here."""
+
+    def _current(self) -> dict:
+        out = {name: family_of(kind) for name, kind in KINDS.items() if kind.search is not None}
+        out.update(_EXTRA)
+        return out
+
+    def __getitem__(self, name) -> Family:
+        return self._current()[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._current())
+
+    def __len__(self) -> int:
+        return len(self._current())
+
+    def __setitem__(self, name, family) -> None:
+        _EXTRA[name] = family
+
+    def __delitem__(self, name) -> None:
+        del _EXTRA[name]
+
+    def __repr__(self) -> str:
+        return repr(self._current())
+
+
+FAMILIES: MutableMapping[str, Family] = _Families()
 
 
 def register_family(family: Family) -> Family:
-    """Make a family known by name to :func:`nlhinf.tune`, spec files and ``nlhinf tune``."""
+    """Make a family known by name to :func:`nlhinf.tune`, spec files and ``nlhinf tune`` (a
+    controller kind's family comes from its search space: :func:`nlhinf.control.register_kind`)."""
     if not isinstance(family, Family):
         raise TypeError(f"family={family!r}: must be a Family")
-    FAMILIES[family.name] = family
+    _EXTRA[family.name] = family
     return family
 
 
@@ -162,208 +190,6 @@ def get_family(family) -> Family:
     raise ParameterError("family", family, f"unknown controller family; known: {sorted(FAMILIES)}")
 
 
-# ------------------------------------------------------------------------------ the families
-
-
 def modal_gains(ctx: DesignContext, omega: float, zeta: float, alpha: float = 0.0) -> dict:
     """Per-joint gains placing (s + α)(s² + 2ζωs + ω²) on the inertia diag M(q_d) (module docstring)."""
-    m = ctx.inertia
-    return {
-        "kp": m * (omega**2 + 2 * zeta * omega * alpha),
-        "kd": m * (alpha + 2 * zeta * omega),
-        "ki": m * alpha * omega**2,
-    }
-
-
-_OMEGA = Parameter("omega", 2.0, 80.0, unit="rad/s", doc="closed-loop natural frequency per joint")
-_ZETA = Parameter("zeta", 0.3, 3.0, doc="damping ratio")
-_ALPHA = Parameter(
-    "alpha_ratio",
-    0.0,
-    1.0,
-    log=False,
-    doc="integral pole α as a fraction of ω (0: no integral action, so PD is in the family)",
-)
-_TF = Parameter("tf", 5e-4, 0.03, unit="s", doc="time constant of the derivative filter")
-
-
-def _listed(d: dict) -> dict:
-    return {k: (np.asarray(v).tolist() if np.ndim(v) else float(v)) for k, v in d.items()}
-
-
-def _build_pd(p, ctx):
-    g = modal_gains(ctx, p["omega"], p["zeta"])
-    return PDGravity(ctx.plant, ctx.q_d, kp=g["kp"], kd=g["kd"], tf=p["tf"], torque_limit=ctx.torque_limit)
-
-
-def _build_pid(p, ctx):
-    g = modal_gains(ctx, p["omega"], p["zeta"], p["alpha_ratio"] * p["omega"])
-    # Åström–Hägglund: T_t = √(T_i T_d) = √(Kd/Ki); no integral (Ki = 0): no back-calculation (inf)
-    tt = np.sqrt(np.divide(g["kd"], g["ki"], out=np.full_like(g["kd"], np.inf), where=g["ki"] > 0))
-    return PID(
-        ctx.plant,
-        ctx.q_d,
-        kp=g["kp"],
-        ki=g["ki"],
-        kd=g["kd"],
-        tf=p["tf"],
-        torque_limit=ctx.torque_limit,
-        anti_windup="back_calculation",
-        tt=tt,
-        gravity="measured",
-    )
-
-
-def _build_fo(p, ctx):
-    g = modal_gains(ctx, p["omega"], p["zeta"], p["alpha_ratio"] * p["omega"])
-    # the observer's correction integrates e into F̂ = (∂F/∂s) ŝ at rest: ko = Ki / (∂F/∂s)
-    dF_ds = np.asarray(ctx.plant.friction.linear_blocks(0.0)["torque_s"], dtype=float)
-    return FrictionObserverPD(
-        ctx.plant, ctx.q_d, kp=g["kp"], kd=g["kd"], tf=p["tf"], ko=g["ki"] / dF_ds, torque_limit=ctx.torque_limit
-    )
-
-
-def _describe_pd(p, c):
-    return _listed({"kp": c.kp, "kd": c.kd, "tf": c.tf, **p})
-
-
-def _describe_pid(p, c):
-    return _listed({"kp": c.kp, "ki": c.ki, "kd": c.kd, "tf": c.tf, "tt": c.tt, **p}) | {
-        "anti_windup": c.anti_windup,
-        "gravity": c.gravity,
-    }
-
-
-def _describe_fo(p, c):
-    return _listed({"kp": c.kp, "kd": c.kd, "tf": c.tf, "ko": c.ko, **p})
-
-
-def _build_hinf(p, ctx):
-    from ..design.problem import Problem
-
-    problem = Problem(ctx.plant, ctx.q_d, rho=p["rho"], eps=p["eps"], v_bar=p["v_bar"])
-    search = problem.gamma_iteration(rtol=1e-3)
-    return HinfRegulator(problem.synthesize(search.gamma_star * p["gamma_ratio"]))
-
-
-def _describe_hinf(p, c):
-    return {**_listed(p), "gamma": float(c.gamma), "gamma_star": float(c.gamma / p["gamma_ratio"])}
-
-
-#: What the weighted H∞ family does not search (see the module docstring).
-WEIGHTED_FIXED: dict[str, Any] = {
-    "torque": 1.0,
-    "gamma_factor": 2.0,
-    "initial_estimate": "measurement",
-    "friction_compensation": False,
-    "eps": 0.8,
-    "v_bar": 0.05,
-}
-#: γ-iteration tolerance of the weighted family's candidates (γ = 2 γ*: γ* need not be sharper).
-WEIGHTED_RTOL = 1e-3
-
-
-def _weighted_parameters():
-    from ..design.weighted import BOUNDS
-
-    docs = {
-        "u": ("", "W_u: z_u = W_u u (smaller: more gain)"),
-        "e": ("1/rad", "W_e: z_e = W_e (q − q_d)"),
-        "v": ("s/rad", "W_v: z_v = W_v q̇ (damping; 0: no velocity rows), searched linearly"),
-        "i": ("1/(rad s)", "W_i: z_i = W_i ∫(q − q_d) dt (integral action)"),
-        "noise": ("rad", "W_n: y = q + W_n w0 (observer speed against noise)"),
-        "friction": ("", "W_f: friction-state disturbance W_f w2 (speed of the friction estimate)"),
-    }
-    return tuple(Parameter(k, *BOUNDS[k], log=(k != "v"), unit=docs[k][0], doc=docs[k][1]) for k in docs)
-
-
-def _build_weighted(p, ctx):
-    from ..design.weighted import weighted_regulator
-
-    f = WEIGHTED_FIXED
-    params = {**p, "torque": f["torque"], "gamma_factor": f["gamma_factor"]}
-    return weighted_regulator(
-        ctx.plant,
-        ctx.q_d,
-        params,
-        initial_estimate=f["initial_estimate"],
-        friction_compensation=f["friction_compensation"],
-        torque_limit=ctx.torque_limit,
-        eps=f["eps"],
-        v_bar=f["v_bar"],
-        rtol=WEIGHTED_RTOL,
-    )
-
-
-def _describe_weighted(p, c):
-    d = c.design
-    return {
-        **_listed(p),
-        **{k: v for k, v in WEIGHTED_FIXED.items()},
-        "gamma": float(c.gamma),
-        "gamma_star": float(c.gamma / WEIGHTED_FIXED["gamma_factor"]),
-        "regulator_speed": float(d.regulator_speed),
-        "torque_limit": c.torque_limit.tolist(),
-        "anti_windup": bool(c.anti_windup),
-        "delta": float(d.model.weights.delta),
-    }
-
-
-register_family(
-    Family(
-        name="pd_gravity",
-        label="PD + gravity",
-        parameters=(_OMEGA, _ZETA, _TF),
-        build=_build_pd,
-        describe=_describe_pd,
-        doc="τ = G(y) + Kp(q_d − y) − Kd v̂, clipped to the actuator limit (nlhinf.PDGravity).",
-    )
-)
-register_family(
-    Family(
-        name="pid",
-        label="PID (anti-windup)",
-        parameters=(_OMEGA, _ZETA, _ALPHA, _TF),
-        build=_build_pid,
-        describe=_describe_pid,
-        doc="nlhinf.PID with G(y), back-calculation with T_t = √(Kd/Ki), clipped to the actuator limit.",
-    )
-)
-register_family(
-    Family(
-        name="friction_observer",
-        label="friction observer + PD",
-        parameters=(_OMEGA, _ZETA, _ALPHA, _TF),
-        build=_build_fo,
-        describe=_describe_fo,
-        doc="nlhinf.FrictionObserverPD: the nominal friction model as observer, F̂ fed forward, ko = Ki/(∂F/∂s).",
-    )
-)
-register_family(
-    Family(
-        name="hinf_paper",
-        label="H∞ (paper's weights)",
-        parameters=(
-            Parameter("rho", 0.1, 1e4, doc="ρ of z = [u; ρ e]"),
-            Parameter("eps", 1e-3, 1.0, doc="ε of (13)-(14)"),
-            Parameter("v_bar", 1e-3, 1.0, unit="rad/s", doc="leak speed v̄ (formulation §5)"),
-            Parameter("gamma_ratio", 1.01, 10.0, doc="γ/γ*"),
-        ),
-        build=_build_hinf,
-        describe=_describe_hinf,
-        doc="nlhinf.HinfRegulator of Problem(plant, q_d, ρ, ε, v̄) at γ = ratio·γ*: the paper's unit input "
-        "weights, ξ(0) = 0, no torque limit of its own.",
-    )
-)
-register_family(
-    Family(
-        name="hinf_weighted",
-        label="H∞ (weighted, integral action)",
-        parameters=_weighted_parameters(),
-        build=_build_weighted,
-        describe=_describe_weighted,
-        fixed=dict(WEIGHTED_FIXED),
-        doc="nlhinf.weighted_regulator: weights W_u, W_e, W_v, W_i on z and W_n, W_f on w searched (W_d = 1, "
-        "γ = 2γ* fixed), integral action, ê(0) = y(0) − q_d, the actuator limit with anti-windup.",
-    )
-)
+    return _modal_gains(ctx.inertia, omega, zeta, alpha)

@@ -27,7 +27,8 @@ fills the gaps; ``nlhinf tune --print-spec`` prints it):
     [[case]]        name, w = 3n floats (constant disturbance); at least one case
     [simulation]    horizon, dt [s] (> 0, horizon a multiple of dt), control_every (int ≥ 1)
     [tuner]         budget (closed-loop evaluations per family, int ≥ 1), seed (int ≥ 0),
-                    families (names, see nlhinf.tuning.families)
+                    families (names of tuner families; default: every controller kind with a
+                    search space in nlhinf.control.registry, in its order)
 
 All requirements are measured on the nonlinear closed loop of every (plant, case) run, against
 the reachable target q_d − w0 (w0 the case's sensor bias: no output feedback gets closer to q_d,
@@ -46,6 +47,7 @@ from typing import Any
 
 import numpy as np
 
+from ..control.registry import tunable
 from ..errors import ParameterError, _short
 from ..models.plant import PAPER_Q_DESIRED, Plant
 from ..sim.disturbance import steps_for
@@ -145,7 +147,7 @@ class Spec:
     control_every: int = 1
     budget: int = 600
     tuner_seed: int = 0
-    families: tuple = ("pd_gravity", "pid", "friction_observer", "hinf_paper", "hinf_weighted")
+    families: tuple = field(default_factory=tunable)  # every registered kind with a search space
 
     # --- derived --------------------------------------------------------------------------
     @property

@@ -70,9 +70,9 @@ CONSTRAINTS = ("peak_torque", "noise_torque", "stable")
 
 
 def equilibrium_state(controller) -> np.ndarray:
-    """The controller's state at rest at q_d: filter states y_f = q_d, everything else (ξ, I, ŝ) 0."""
-    q_d = controller.q_d
-    return np.array([q_d[int(lab[3:]) - 1] if lab.startswith("y_f") else 0.0 for lab in controller.state_labels])
+    """The controller's state at rest at q_d (:attr:`nlhinf.Controller.equilibrium_state`: filter
+    states y_f = q_d, everything else (ξ, I, ŝ) 0, unless the controller says otherwise)."""
+    return np.asarray(controller.equilibrium_state, dtype=float)
 
 
 @dataclass

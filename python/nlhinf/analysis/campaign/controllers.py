@@ -1,16 +1,20 @@
 """The controllers a campaign can evaluate, by the name of its ``[controller] type``.
 
-A campaign designs its controller once, on the nominal plant, on the machine that starts the
-campaign (the H∞ synthesis), and sends the result — a plain picklable *recipe* — to the workers,
-which build the controller from it once per process. A kind is three functions:
+Every controller kind of the registry (:mod:`nlhinf.control.registry`: hinf, pd_gravity, pid,
+friction_observer, hinf_paper, hinf_weighted, ...) with its own keys, read as a scenario file
+reads them, plus the campaign's own ``"tuned"`` (a tuner family at given or committed tuned
+parameters). A campaign designs its controller once, on the nominal plant, on the machine that
+starts the campaign, and sends the result — a plain picklable *recipe* — to the workers, which
+build the controller from it once per process. A campaign kind is three functions:
 
 - ``parse(table, n)``: the ``[controller]`` keys other than ``type`` (a dict), checked; raise
   :class:`CampaignError` naming ``[controller] key``;
-- ``prepare(nominal, q_d, params, design)``: the recipe (e.g. P, Z of the H∞ design), where
-  ``design`` holds the ``[design]`` table (rho, gamma, eps, v_bar);
+- ``prepare(nominal, q_d, params, design)``: the recipe, where ``design`` holds the ``[design]``
+  table (rho, gamma, eps, v_bar) and the campaign's ``scenario``;
 - ``build(recipe)``: the :class:`nlhinf.Controller`.
 
-Adding a controller is one :func:`register_controller` call (see the three below).
+A registry kind's recipe is (kind, nominal plant, q_d, params with the H∞ design made here); a
+campaign-only kind is one :func:`register_controller` call (see ``tuned`` below).
 """
 
 from __future__ import annotations
@@ -18,11 +22,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-import numpy as np
-
 from ...control.base import Controller
-from ...control.hinf import HinfRegulator
-from ...control.pd_gravity import PDGravity
+from ...control.registry import KINDS, get_kind, read_params
 from ...errors import ParameterError, SynthesisError, _short
 from ...models.plant import Plant
 from .uncertainty import CampaignError, _finite
@@ -40,112 +41,63 @@ class ControllerKind:
     doc: str = ""
 
 
+#: The campaign-only kinds (register_controller); the registry's kinds are adapted on demand.
 CONTROLLERS: dict[str, ControllerKind] = {}
 
 
 def register_controller(kind: ControllerKind) -> ControllerKind:
-    """Make ``[controller] type = kind.name`` available to campaigns."""
+    """Make ``[controller] type = kind.name`` available to campaigns (a controller for every
+    study: :func:`nlhinf.control.register_kind`)."""
     CONTROLLERS[kind.name] = kind
     return kind
 
 
 def controller_kind(name, where: str = "[controller] type") -> ControllerKind:
-    if name not in CONTROLLERS:
-        raise CampaignError(f"{where}: expected one of {', '.join(map(repr, CONTROLLERS))}, got {_short(name)}")
-    return CONTROLLERS[name]
+    """The campaign kind of a ``[controller] type``: a campaign-only kind, else the registry's."""
+    if isinstance(name, str) and name in CONTROLLERS:
+        return CONTROLLERS[name]
+    if isinstance(name, str) and name in KINDS:
+        return _adapted(name)
+    known = list(KINDS) + [k for k in CONTROLLERS if k not in KINDS]
+    raise CampaignError(f"{where}: expected one of {', '.join(map(repr, known))}, got {_short(name)}")
 
 
-def _gain(table: dict, key: str, n: int, default=None, positive: bool = False):
-    if key not in table:
-        if default is None:
-            raise CampaignError(f"[controller] {key}: required for this controller type")
-        return default
-    value = table[key]
-    where = f"[controller] {key}"
-    if isinstance(value, list):
-        if len(value) != n:
-            raise CampaignError(f"{where}: expected a number or a list of {n} numbers, got {_short(value)}")
-        out = tuple(_finite(v, f"{where}[{i}]") for i, v in enumerate(value))
-    else:
-        out = (_finite(value, where),) * n
-    for v in out:
-        if v < 0 or (positive and v == 0):
-            raise CampaignError(f"{where}: must be {'> 0' if positive else '>= 0'}, got {_short(value)}")
-    return out
+# --- every kind of the controller registry -----------------------------------------------------
 
 
-# --- the paper's H∞ regulator, designed from [design] -------------------------------------------
+def _adapted(name: str) -> ControllerKind:
+    kind = get_kind(name)
+
+    def parse(table: dict, n: int) -> dict:
+        try:
+            return read_params(kind, table, n)
+        except ParameterError as exc:
+            got = "" if exc.value is None else f", got {_short(exc.value)}"
+            raise CampaignError(f"[controller] {exc.name}: {exc.rule}{got}") from None
+
+    def prepare(nominal: Plant, q_d, params: dict, design: dict) -> dict:
+        params = kind.full(params)
+        recipe: dict = {"kind": kind.name, "plant": nominal, "q_d": tuple(float(v) for v in q_d)}
+        if kind.needs_design:
+            d = design["scenario"].design()
+            params["design"] = d
+            recipe.update(
+                gamma=float(d.gamma), rho=float(d.rho), residual_13=float(d.residual_P), residual_14=float(d.residual_Z)
+            )
+        recipe["params"] = params
+        try:
+            _registry_build(recipe)  # built here once, so a controller that fails is refused before any run
+        except ParameterError as exc:
+            raise CampaignError(f"[controller] {exc.name}: {exc.rule}, got {_short(exc.value)}") from None
+        except SynthesisError as exc:
+            raise CampaignError(f"[controller] type = {kind.name!r}: no design ({exc})") from None
+        return recipe
+
+    return ControllerKind(kind.name, kind.key_names, parse, prepare, _registry_build, kind.doc)
 
 
-def _hinf_parse(table: dict, n: int) -> dict:
-    return {}
-
-
-def _hinf_prepare(nominal: Plant, q_d, params: dict, design: dict) -> dict:
-    from ...design.problem import Problem
-
-    problem = Problem(nominal, q_d, rho=design["rho"], eps=design["eps"], v_bar=design["v_bar"])
-    d = problem.synthesize(design["gamma"])
-    return {
-        "plant": nominal,
-        "q_d": tuple(float(v) for v in q_d),
-        "P": np.array(d.P),
-        "Z": np.array(d.Z),
-        "gamma": float(d.gamma),
-        "rho": float(d.rho),
-        "residual_13": float(d.residual_P),
-        "residual_14": float(d.residual_Z),
-    }
-
-
-def _hinf_build(recipe: dict) -> Controller:
-    reg = HinfRegulator.from_matrices(recipe["plant"], recipe["q_d"], recipe["P"], recipe["Z"], recipe["gamma"])
-    reg.rho = recipe["rho"]
-    return reg
-
-
-register_controller(
-    ControllerKind(
-        "hinf",
-        (),
-        _hinf_parse,
-        _hinf_prepare,
-        _hinf_build,
-        "the paper's nonlinear H∞ regulator (33)-(34), synthesized at [design] gamma on the nominal plant",
-    )
-)
-
-
-# --- PD + gravity compensation ----------------------------------------------------------------------
-
-
-def _pd_parse(table: dict, n: int) -> dict:
-    return {"kp": _gain(table, "kp", n), "kd": _gain(table, "kd", n), "tf": _gain(table, "tf", n, (0.01,) * n, True)}
-
-
-def _pd_prepare(nominal: Plant, q_d, params: dict, design: dict) -> dict:
-    recipe = {"plant": nominal, "q_d": tuple(float(v) for v in q_d), **params}
-    try:
-        _pd_build(recipe)
-    except ParameterError as exc:
-        raise CampaignError(f"[controller] {exc.name}: {exc.rule}, got {_short(exc.value)}") from None
-    return recipe
-
-
-def _pd_build(recipe: dict) -> Controller:
-    return PDGravity(recipe["plant"], recipe["q_d"], kp=recipe["kp"], kd=recipe["kd"], tf=recipe["tf"])
-
-
-register_controller(
-    ControllerKind(
-        "pd_gravity",
-        ("kp", "kd", "tf"),
-        _pd_parse,
-        _pd_prepare,
-        _pd_build,
-        "PD + gravity compensation from y (kp, kd per joint or one for all; tf the derivative filter, 0.01 s)",
-    )
-)
+def _registry_build(recipe: dict) -> Controller:
+    return get_kind(recipe["kind"]).make(recipe["plant"], recipe["q_d"], recipe["params"])
 
 
 # --- any tuner family (nlhinf.tuning): the tuned weighted H∞ design, PID, ... --------------------

@@ -6,9 +6,11 @@ and these, every key optional unless said:
 
     [campaign]      name, runs (int ≥ 1, default 1000), seed (int ≥ 0, default 0),
                     chunk_runs (runs per chunk, default: automatic)
-    [controller]    type = "hinf" (default: designed from [design]), "pd_gravity" (kp, kd, tf) or
-                    "tuned" (family = a tuner family, params = { ... }, default: the committed
-                    tuned design of that family); more types: nlhinf.analysis.campaign.register_controller
+    [controller]    type = any controller kind of a scenario file with its keys (default "hinf":
+                    designed from [design]; pd_gravity, pid, friction_observer, ...: see
+                    nlhinf.control.registry) or "tuned" (family = a tuner family, params = { ... },
+                    default: the committed tuned design of that family); more campaign-only
+                    types: nlhinf.analysis.campaign.register_controller
     [uncertain]     name = "±5%" | { pct = 5 } | { range = [lo, hi] } |
                     { dist = "normal", sigma_pct = 2, pct = 5 }  (sigma absolute also)
                     names: arm.m11 ... friction.fc[1] (Plant.coefficients()), initial.q[0],
@@ -43,7 +45,7 @@ import numpy as np
 from ...errors import ParameterError, _short
 from ...models.plant import Plant
 from ...study.scenario import MAX_FILE_BYTES, Scenario, ScenarioError, scenario_from_dict
-from .controllers import CONTROLLERS, controller_kind
+from .controllers import controller_kind
 from .disturbances import Disturbance, disturbance_from_toml
 from .metrics import metric_names
 from .uncertainty import _SPEC_KEYS, CampaignError, Knob, Uncertain, _finite, _name, uncertain_from_toml
@@ -106,9 +108,10 @@ class Campaign:
     scenario : Scenario
         The nominal plant, target, initial state ([initial]), design weights ([design]) and
         simulation options; its disturbance and variation must be left at none.
-    controller : str
-        ``"hinf"`` (the H∞ design of the scenario's [design] values) or ``"pd_gravity"``, or
-        any registered type (:func:`register_controller`).
+    controller : str, optional
+        A controller kind of the registry (``"hinf"``: the H∞ design of the scenario's [design]
+        values, ``"pd_gravity"``, ``"pid"``, ...) or a campaign type (``"tuned"``,
+        :func:`register_controller`). Default: the scenario's controller with its params.
     controller_params : dict
         The [controller] keys of that type (e.g. ``{"kp": 200, "kd": 20}``).
     runs, seed : int
@@ -132,7 +135,7 @@ class Campaign:
     """
 
     scenario: Scenario = field(default_factory=Scenario)
-    controller: str = "hinf"
+    controller: str | None = None
     controller_params: dict = field(default_factory=dict)
     runs: int = 1000
     seed: int = 0
@@ -409,16 +412,27 @@ def load_campaign(path) -> Campaign:
 # ------------------------------------------------------------------------------------- checks
 
 
+def controller_of(c: Campaign) -> tuple[str, dict]:
+    """(type, params) of a campaign's controller: its own, else its scenario's."""
+    s = c.scenario
+    if not isinstance(c.controller_params, dict):
+        raise TypeError(f"controller_params={c.controller_params!r}: must be a dict of [controller] keys")
+    if c.controller is None or (c.controller == s.controller and not c.controller_params):
+        return s.controller, dict(s.controller_params)
+    if s.controller != "hinf" and s.controller != c.controller:
+        raise CampaignError(
+            f"scenario controller={s.controller!r}: the campaign names another controller ({c.controller!r}): "
+            f"leave Campaign(controller=...) out to use the scenario's, or give the same type"
+        )
+    return c.controller, dict(c.controller_params)
+
+
 def check(c: Campaign) -> tuple[list[Knob], dict]:
     """Every rule of a campaign that needs no design: returns its knobs and a description."""
     if not isinstance(c.scenario, Scenario):
         raise TypeError(f"scenario={c.scenario!r}: must be a Scenario (nlhinf.Scenario or a scenario file)")
     s = c.scenario
-    if s.controller != "hinf" and s.controller != c.controller:
-        raise CampaignError(
-            f"scenario controller={s.controller!r}: a campaign's controller is its own: give "
-            f"Campaign(controller={s.controller!r}, controller_params={{...}}) (the file's [controller] table)"
-        )
+    name, params = controller_of(c)
     if s.variation != "none":
         raise CampaignError(
             f"scenario variation={s.variation!r}: a campaign varies the plant through [uncertain]; "
@@ -431,10 +445,8 @@ def check(c: Campaign) -> tuple[list[Knob], dict]:
         )
     if s.xi0 is not None:
         raise CampaignError("[initial] xi: a campaign starts each controller at its reset (not supported here)")
-    kind = controller_kind(c.controller, "controller")
-    if not isinstance(c.controller_params, dict):
-        raise TypeError(f"controller_params={c.controller_params!r}: must be a dict of [controller] keys")
-    for key in c.controller_params:
+    kind = controller_kind(name, "controller")
+    for key in params:
         if key not in kind.keys:
             raise CampaignError(f"[controller] {_name(key)}: unknown key for type = {kind.name!r}")
     if not isinstance(c.name, str):
@@ -564,7 +576,7 @@ def check(c: Campaign) -> tuple[list[Knob], dict]:
             "state_bound": s.state_bound,
         },
         "design": {"rho": s.rho, "gamma": s.gamma, "eps": s.eps, "v_bar": s.v_bar},
-        "controller": {"type": c.controller, **{k: _jsonable(v) for k, v in c.controller_params.items()}},
+        "controller": {"type": name, **{k: _jsonable(v) for k, v in params.items()}},
         "runs": c.runs,
         "seed": c.seed,
         "knobs": {k.name: k.describe() for k in knobs},
@@ -639,9 +651,10 @@ def auto_chunk_runs(
 def _plan(c: Campaign, workers: int | None = None) -> CampaignPlan:
     knobs, description = check(c)
     s = c.scenario
-    kind = CONTROLLERS[c.controller]
-    design = {"rho": s.rho, "gamma": s.gamma, "eps": s.eps, "v_bar": s.v_bar}
-    recipe = kind.prepare(s.plant, s.q_d, dict(c.controller_params), design)
+    name, params = controller_of(c)
+    kind = controller_kind(name)
+    design = {"rho": s.rho, "gamma": s.gamma, "eps": s.eps, "v_bar": s.v_bar, "scenario": s}
+    recipe = kind.prepare(s.plant, s.q_d, dict(params), design)
     steps = int(round(s.horizon / s.dt))
     if c.chunk_runs:
         chunk = c.chunk_runs
@@ -665,8 +678,8 @@ def _plan(c: Campaign, workers: int | None = None) -> CampaignPlan:
         steps=steps,
         control_every=int(s.control_every),
         state_bound=float(s.state_bound),
-        controller=c.controller,
-        controller_params=dict(c.controller_params),
+        controller=name,
+        controller_params=dict(params),
         recipe=recipe,
         builder=kind.build,
         knobs=tuple(knobs),
