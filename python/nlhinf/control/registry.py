@@ -42,7 +42,7 @@ REQUIRED: Any = object()
 
 def _number(key: str, value) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ParameterError(key, value, f"expected a number, got {type(value).__name__}")
+        raise ParameterError(key, value, "expected a number")
     try:
         value = float(value)
     except OverflowError:
@@ -54,7 +54,7 @@ def _number(key: str, value) -> float:
 
 def _limit(key: str, value) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ParameterError(key, value, f"expected a number, got {type(value).__name__}")
+        raise ParameterError(key, value, "expected a number")
     try:
         value = float(value)
     except OverflowError:
