@@ -24,9 +24,7 @@ FAST = dict(mc=3, horizon=2.0, mc_horizon=1.0, l2_horizon=1.0)
 def tuned_file(tmp_path_factory):
     """Tuned designs of a quick version of the default spec (budget 6 per family)."""
     spec = replace(default_spec(), budget=6, horizon=2.0)
-    results = [
-        tune(None, spec, name) for name in ("hinf_paper", "hinf_weighted", "pid", "pd_gravity", "friction_observer")
-    ]
+    results = [tune(None, spec, name) for name, _ in cmp.CONTENDERS[1:]]  # every tuned contender
     path = tmp_path_factory.mktemp("tuned") / "tuned.json"
     path.write_text(json.dumps(tuned_record(results, "test fixture")))
     return path
@@ -135,7 +133,7 @@ def test_writing_is_all_or_nothing(tmp_path, small, monkeypatch):
 def test_the_committed_tuned_designs_belong_to_the_default_spec():
     spec, params, record = load_tuned(DEFAULT_TUNED)
     assert spec == default_spec()
-    assert set(params) == {"hinf_paper", "hinf_weighted", "pid", "pd_gravity", "friction_observer"}
+    assert set(params) == {k for k, _ in cmp.CONTENDERS[1:]}  # every tuned contender of the registry
     assert record["spec"]["tuner"]["budget"] == default_spec().budget
     for name, entry in record["families"].items():
         assert entry["evaluations"] == default_spec().budget, name
@@ -221,6 +219,7 @@ def test_cost_and_where_ours_loses_are_reported(small):
 
     assert set(small.cost) == {k for k, _ in cmp.CONTENDERS}
     assert small.cost["hinf_weighted"]["states"] == 8 and small.cost["pd_gravity"]["states"] == 2
+    assert small.cost["adrc"]["states"] == 6  # (ẑ1, ẑ2, ẑ3) per joint
     for k, c in small.cost.items():
         assert c["design_seconds"] >= 0 and c["case_1_run_seconds"] > 0, k
     lines = conclusions(small)

@@ -110,11 +110,14 @@ PLAUSIBLE = {
         "fs": pair(st.floats(6, 8)),
         "vs": pair(st.floats(0.005, 0.1)),
     },
-    "controller": {
-        "type": st.sampled_from(["hinf", "pd_gravity"]),
+    "controller": {  # every kind of the registry; a key of another kind is refused by name
+        "type": st.sampled_from(["hinf", "pd_gravity", "pid", "friction_observer", "adrc"]),
         "kp": st.one_of(st.floats(0, 200), pair(st.floats(0, 200))),
         "kd": st.floats(0, 50),
+        "ki": st.floats(0, 100),
         "tf": st.floats(0.001, 0.1),
+        "omega_o": st.one_of(st.floats(1, 3000), pair(st.floats(1, 3000))),
+        "omega_c": st.floats(0.5, 100),
     },
     "design": {
         "rho": st.floats(0.5, 3),

@@ -17,6 +17,7 @@ TABLES = [
     {"type": "friction_observer", "kp": 900.0, "kd": 90.0, "ko": 3.0},
     {"type": "hinf_paper", "rho": 1.45, "eps": 0.8, "v_bar": 0.05, "gamma_ratio": 2.0},
     {"type": "hinf_weighted", "u": 0.006, "e": 70.0, "v": 5.0, "i": 9.0, "noise": 0.002, "friction": 300.0},
+    {"type": "adrc", "omega_o": [150.0, 300.0], "omega_c": 20.0},
 ]
 
 

@@ -5,6 +5,7 @@ namespace nlhinf_py {
 
 void bind_baselines(py::module_& m) {
   bind_pid<TwoLinkArm>(m, "TwoLinkPID");
+  bind_adrc<TwoLinkArm>(m, "TwoLinkADRC");
   bind_friction_observer<TwoLinkDahl>(m, "TwoLinkDahlFrictionObserverPD");
   bind_friction_observer<TwoLinkLuGre>(m, "TwoLinkLuGreFrictionObserverPD");
 }

@@ -1,5 +1,5 @@
 // The baseline controllers' Python faces (PD + gravity, PID with anti-windup, friction observer
-// + PD + gravity of issue #10), for any arm or plant type: nlhinf._core instantiates them for
+// + PD + gravity of issue #10, linear ADRC), for any arm or plant type: nlhinf._core instantiates them for
 // the 2-DOF arm, nlhinf._urdf for URDF arms. Each gets the common controller face from
 // bind_controller<C>() and its own constructor and properties here.
 #pragma once
@@ -9,6 +9,7 @@
 #include <string>
 
 #include "bind_controller.hpp"
+#include "nlhinf/control/adrc.hpp"
 
 namespace nlhinf_py {
 
@@ -122,6 +123,26 @@ void bind_pd_gravity(py::module_& m, const char* name) {
       .def_property_readonly("kp", [](const L& c) { return to_numpy(c.model->kp()); })
       .def_property_readonly("kd", [](const L& c) { return to_numpy(c.model->kd()); })
       .def_property_readonly("tf", [](const L& c) { return to_numpy(c.model->tf()); })
+      .def_property_readonly("torque_limit", [](const L& c) { return to_numpy(c.model->torque_limit()); });
+}
+
+template <class Arm>
+void bind_adrc(py::module_& m, const char* name) {
+  using C = Adrc<Arm>;
+  using L = Live<C>;
+  constexpr int n = C::dof;
+  auto cls = bind_controller<C>(m, name, "Linear ADRC (Gao 2003): an extended-state observer per joint, PD on the "
+                                         "estimates with the estimated disturbance cancelled, gravity feed-forward.");
+  cls.def(py::init([](py::handle arm_arg, py::handle q_d, py::handle omega_o, py::handle omega_c, py::handle limit) {
+        const Arm& arm = object_arg<Arm>(arm_arg, "arm");
+        const int nv = arm.nv();
+        return L(std::make_shared<const C>(arm, vec_arg<n>(q_d, "q_d", nv), vec_arg<n>(omega_o, "omega_o", nv),
+                                           vec_arg<n>(omega_c, "omega_c", nv), limit_arg<n>(limit, "torque_limit", nv)));
+      }), py::kw_only(), py::arg("arm"), py::arg("q_d"), py::arg("omega_o"), py::arg("omega_c"),
+      py::arg("torque_limit") = py::none())
+      .def_property_readonly("omega_o", [](const L& c) { return to_numpy(c.model->omega_o()); })
+      .def_property_readonly("omega_c", [](const L& c) { return to_numpy(c.model->omega_c()); })
+      .def_property_readonly("b0", [](const L& c) { return to_numpy(c.model->b0()); })
       .def_property_readonly("torque_limit", [](const L& c) { return to_numpy(c.model->torque_limit()); });
 }
 

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "allocation_counter.hpp"
+#include "nlhinf/control/adrc.hpp"
 #include "nlhinf/nlhinf.hpp"
 
 namespace {
@@ -359,4 +360,41 @@ TEST(Baselines, StepDoesNotAllocate) {
   EXPECT_EQ(count.count(), 0);
 }
 
+// ------------------------------------------------------------------------------ linear ADRC (control/adrc.hpp)
+
+TEST(Adrc, StepDoesNotAllocateAlsoWhenItDiscretizesForANewPeriod) {
+  // the first step of a period computes the ESO's ZOH coefficients into the Data: no allocation
+  // there either, nor when the period changes, nor at the torque limit
+  const Adrc<TwoLinkArm> adrc(TwoLinkArm(), kTarget, Vec2(150.0, 300.0), Vec2(15.0, 30.0), Vec2(40.0, 5.0));
+  auto d = adrc.createData();
+  adrc.reset(d, Vec2::Zero());
+  const test::CountAllocations count;
+  Eigen::internal::set_is_malloc_allowed(false);
+  double peak = 0.0;
+  for (int k = 0; k < 300; ++k) {
+    const Vec2 y(0.1 * std::sin(0.05 * k), 0.3 * std::cos(0.03 * k));
+    const Vec2& tau = adrc.step(d, y, k < 150 ? 1e-3 : 5e-4);
+    peak = std::max(peak, tau.cwiseAbs().maxCoeff());
+  }
+  Eigen::internal::set_is_malloc_allowed(true);
+  EXPECT_EQ(count.count(), 0);
+  EXPECT_LE(peak, 40.0);
+  EXPECT_TRUE(adrc.state(d).allFinite());
+}
+
+TEST(Adrc, TheDiscreteObserverHasItsTriplePoleAtExpMinusOmegaT) {
+  // Φ = e^{Ah} of a companion matrix with (s + ω)³: trace 3e^{−ωh}, determinant e^{−3ωh}
+  for (const double x : {1e-4, 0.3, 0.999, 1.001, 2.5, 40.0}) {
+    const double w = 200.0, h = x / w;
+    const auto c = adrc::discretize(w, h);
+    const double tr = c.Phi[0] + c.Phi[4] + c.Phi[8];
+    const double det = c.Phi[0] * (c.Phi[4] * c.Phi[8] - c.Phi[5] * c.Phi[7]) -
+                       c.Phi[1] * (c.Phi[3] * c.Phi[8] - c.Phi[5] * c.Phi[6]) +
+                       c.Phi[2] * (c.Phi[3] * c.Phi[7] - c.Phi[4] * c.Phi[6]);
+    EXPECT_NEAR(tr, 3 * std::exp(-x), 1e-12) << x;
+    EXPECT_NEAR(det, std::exp(-3 * x), 1e-12) << x;
+  }
+}
+
 }  // namespace
+

@@ -215,6 +215,7 @@ PYBIND11_MODULE(_urdf, m) {
   bind_hinf<UrdfLuGre>(m, "UrdfLuGreHinfRegulator");
   bind_pd_gravity<Arm>(m, "UrdfPDGravity");
   bind_pid<Arm>(m, "UrdfPID");
+  bind_adrc<Arm>(m, "UrdfADRC");
   bind_friction_observer<UrdfDahl>(m, "UrdfDahlFrictionObserverPD");
   bind_friction_observer<UrdfLuGre>(m, "UrdfLuGreFrictionObserverPD");
   bind_urdf_simulation(m);

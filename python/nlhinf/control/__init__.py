@@ -10,6 +10,7 @@ from .pid import PID
 from .friction_observer import FrictionObserverPD
 from .hinf import HinfRegulator
 from . import hinf_kinds  # noqa: F401  (registers hinf, hinf_paper, hinf_weighted)
+from .adrc import ADRC
 from .registry import KINDS, ControllerKind, get_kind, register_kind
 
 # isort: on
@@ -20,6 +21,7 @@ __all__ = [
     "PDGravity",
     "PID",
     "FrictionObserverPD",
+    "ADRC",
     "KINDS",
     "ControllerKind",
     "get_kind",
