@@ -10,6 +10,7 @@
 
 #include "allocation_counter.hpp"
 #include "nlhinf/arm/pinocchio_urdf.hpp"
+#include "nlhinf/control/adrc.hpp"
 #include "nlhinf/nlhinf.hpp"
 
 // Every malloc of the program (libpinocchio's included) goes through here.
@@ -107,9 +108,12 @@ void expect_no_allocation(const Friction& friction, double dt) {
   const HinfRegulator<P> reg(plant, spd(3 * n, 0.1), spd(3 * n, 0.1), 50.0, q_d);
   const PdGravity<Arm> pd(arm, q_d, constant(n, 100.0), constant(n, 10.0), constant(n, 0.01),
                           constant(n, std::numeric_limits<double>::infinity()));
+  const Adrc<Arm> adrc(arm, q_d, constant(n, 200.0), constant(n, 20.0),
+                       constant(n, std::numeric_limits<double>::infinity()));
   auto pdata = plant.createData();
   auto rdata = reg.createData();
   auto pddata = pd.createData();
+  auto adata = adrc.createData();  // its first step discretizes the ESO: counted too
   Eigen::VectorXd x = Eigen::VectorXd::Zero(3 * n), w = Eigen::VectorXd::Zero(3 * n), y = q_d;
   Eigen::VectorXd tau(n);
   x.head(n).setConstant(-0.2);
@@ -121,6 +125,7 @@ void expect_no_allocation(const Friction& friction, double dt) {
       tau = reg.step(rdata, y, dt);
       plant.step(pdata, q_d, x, tau, w, dt);
       tau = pd.step(pddata, y, dt);
+      tau = adrc.step(adata, y, dt);
     }
     EXPECT_EQ(count.count(), 0) << "a plant or controller step allocated";
   }
