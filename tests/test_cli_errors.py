@@ -17,6 +17,7 @@ import pytest
 
 import nlhinf
 from nlhinf import cli
+from nlhinf._files import shown_path
 from nlhinf.cli import main
 
 PYTHONPATH = str(Path(nlhinf.__file__).resolve().parents[1])
@@ -379,7 +380,10 @@ def test_only_regular_files_are_read(tmp_path, capsys, kind):
         (tmp_path / "folder.toml", "is a folder"),
     ):
         line = _refused_at_once(capsys, kind, path, tmp_path / "o")
-        assert what in line and repr(str(path)) in line and "only regular files are read" in line
+        # the path as messages show it (a long tmp_path, e.g. under pytest-xdist, is shortened in
+        # the middle; the file name stays whole)
+        assert what in line and shown_path(path) in line and "only regular files are read" in line
+        assert os.path.basename(str(path)) in line
     nothing_written(tmp_path, keep=["fifo.toml", "folder.toml", "link.toml"])
 
 
@@ -553,6 +557,7 @@ def test_the_python_campaign_takes_the_files_defaults():
     api = nlhinf.Campaign(controller="pd_gravity", controller_params={"kp": 200.0, "kd": 20.0}, runs=4).plan()
     table = {"controller": {"type": "pd_gravity", "kp": 200.0, "kd": 20.0}, "campaign": {"runs": 4}}
     file = campaign_from_dict(table).plan()
-    assert api.controller_params["tf"] == (0.01, 0.01) and api.digest == file.digest
+    # tf: the registry keeps one value for every joint as one number, as the file reads it
+    assert api.controller_params["tf"] == 0.01 and api.digest == file.digest
     with pytest.raises(nlhinf.CampaignError, match=r"\[controller\] kd: required"):
         nlhinf.Campaign(controller="pd_gravity", controller_params={"kp": 200.0}).plan()

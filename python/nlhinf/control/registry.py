@@ -332,7 +332,9 @@ def read_params(kind: ControllerKind, table: Mapping, n: int, per_joint: Callabl
     """The params of a ``[controller]`` table (without ``type``): every given key read by its
     :class:`Key`, defaults filled, required ones present. ParameterError names the key: unknown
     (saying which kinds have it), missing, or of the wrong type or shape. ``per_joint(key, value)``
-    reads a per-joint value that is not a number (a URDF arm's table by joint name)."""
+    reads a per-joint value that is not a number (a URDF arm's table by joint name). None for a
+    key whose default is None (the controller's own) stays None, so that params read once read
+    the same again."""
     for key in table:
         if key not in kind.key_names:
             others = [f'"{k.name}"' for k in KINDS.values() if key in k.key_names]
@@ -342,7 +344,7 @@ def read_params(kind: ControllerKind, table: Mapping, n: int, per_joint: Callabl
             raise ParameterError(str(key), table[key], rule)
     out = {}
     for k in kind.keys:
-        if k.name in table:
+        if k.name in table and not (table[k.name] is None and k.default is None):
             out[k.name] = k.read(table[k.name], n, per_joint)
         elif k.default is REQUIRED:
             raise ParameterError(k.name, None, f'required for type = "{kind.name}"')

@@ -122,6 +122,30 @@ class Family:
         return self.describe(params, controller) if self.describe else dict(params)
 
 
+@dataclass(frozen=True)
+class _KindBuild:
+    """A kind's family build, by the kind's name (picklable: tuner workers look the kind up)."""
+
+    kind: str
+
+    def __call__(self, p: dict, ctx: DesignContext) -> Controller:
+        kind = KINDS[self.kind]
+        assert kind.search is not None
+        return kind.make(ctx.plant, ctx.q_d, kind.search.params(p, ctx.plant, tuple(ctx.q_d)))
+
+
+@dataclass(frozen=True)
+class _KindDescribe:
+    """A kind's family describe, by the kind's name (picklable)."""
+
+    kind: str
+
+    def __call__(self, p: dict, controller: Controller) -> dict:
+        search = KINDS[self.kind].search
+        assert search is not None and search.describe is not None
+        return search.describe(p, controller)
+
+
 def family_of(kind: ControllerKind) -> Family:
     """The tuner's family of a registered controller kind with a search space."""
     space = kind.search
@@ -131,8 +155,8 @@ def family_of(kind: ControllerKind) -> Family:
         name=kind.name,
         label=space.label,
         parameters=space.parameters,
-        build=lambda p, ctx: kind.make(ctx.plant, ctx.q_d, space.params(p, ctx.plant, tuple(ctx.q_d))),
-        describe=space.describe,
+        build=_KindBuild(kind.name),
+        describe=_KindDescribe(kind.name) if space.describe is not None else None,
         doc=space.doc,
         fixed=dict(space.fixed),
     )
