@@ -47,7 +47,7 @@ void bind_hinf(py::module_& m, const char* name) {
   cls.def(py::init([](py::handle nominal_arg, py::handle P_, py::handle Z, py::handle gamma, py::handle q_d, py::object u_weight,
                       py::object noise_weight, py::object torque_weight, py::object friction_weight,
                       py::object torque_limit, py::handle initial_estimate, py::handle friction_compensation,
-                      py::handle anti_windup) {
+                      py::handle anti_windup, py::handle integrator, py::handle period) {
         const P& nominal = object_arg<P>(nominal_arg, "nominal");
         const int nv = nominal.nv();
         auto o = C::Options::paper(nv);
@@ -71,12 +71,23 @@ void bind_hinf(py::module_& m, const char* name) {
         }
         o.friction_compensation = bool_arg(friction_compensation, "friction_compensation");
         o.anti_windup = bool_arg(anti_windup, "anti_windup");
+        if (!py::isinstance<py::str>(integrator)) throw py::type_error("integrator: must be \"rk4\" or \"exponential\"");
+        const std::string in = integrator.cast<std::string>();
+        if (in == "rk4") {
+          o.integrator = C::Integrator::rk4;
+        } else if (in == "exponential") {
+          o.integrator = C::Integrator::exponential;
+        } else {
+          raise_parameter_error("integrator", "'" + in + "'", "must be \"rk4\" or \"exponential\"");
+        }
+        if (!period.is_none()) o.period = nlhinf::check::positive(real_arg(period, "period"), "period");
         return L(std::make_shared<const C>(nominal, gain_arg<C>(P_, "P", nv), gain_arg<C>(Z, "Z", nv),
                                            real_arg(gamma, "gamma"), vec_arg<n>(q_d, "q_d", nv), o));
       }), py::kw_only(), py::arg("nominal"), py::arg("P"), py::arg("Z"), py::arg("gamma"), py::arg("q_d"),
       py::arg("u_weight") = py::none(), py::arg("noise_weight") = py::none(), py::arg("torque_weight") = py::none(),
       py::arg("friction_weight") = py::none(), py::arg("torque_limit") = py::none(),
-      py::arg("initial_estimate") = "zero", py::arg("friction_compensation") = false, py::arg("anti_windup") = true)
+      py::arg("initial_estimate") = "zero", py::arg("friction_compensation") = false, py::arg("anti_windup") = true,
+      py::arg("integrator") = "rk4", py::arg("period") = py::none())
       .def("rhs", [](L& c, py::handle xi, py::handle y) {
         const int size = c.model->state_size();
         const typename C::State x = vec_arg<Dynamic>(xi, "xi", size);
@@ -104,7 +115,20 @@ void bind_hinf(py::module_& m, const char* name) {
         return std::string(c.model->options().initial_estimate == C::InitialEstimate::zero ? "zero" : "measurement");
       })
       .def_property_readonly("friction_compensation", [](const L& c) { return c.model->options().friction_compensation; })
-      .def_property_readonly("anti_windup", [](const L& c) { return c.model->options().anti_windup; });
+      .def_property_readonly("anti_windup", [](const L& c) { return c.model->options().anti_windup; })
+      .def_property_readonly("integrator", [](const L& c) {
+        return std::string(c.model->options().integrator == C::Integrator::rk4 ? "rk4" : "exponential");
+      })
+      .def_property_readonly("period", [](const L& c) -> py::object {
+        const double T = c.model->options().period;
+        return T == 0.0 ? py::object(py::none()) : py::object(py::float_(T));
+      })
+      .def_property_readonly("linearization", [](const L& c) { return to_numpy(c.model->linearization()); },
+                             "A_L = d(xi_dot)/d(xi) at (0, q_d), by central differences of the step's evaluation.")
+      .def_property_readonly("exponential_matrices", [](const L& c) {
+        return py::make_tuple(to_numpy(c.model->exponential_phi1()), to_numpy(c.model->exponential_w1()),
+                              to_numpy(c.model->exponential_w2()));
+      }, "(T phi1(T A_L), W1, W2) of the exponential step (empty matrices for RK4).");
 }
 
 }  // namespace nlhinf_py

@@ -10,6 +10,12 @@ from ..models.plant import Plant
 from .base import Controller, core_class
 
 INITIAL_ESTIMATES = ("zero", "measurement")
+INTEGRATORS = ("rk4", "exponential")
+#: The period [s] an exponential-integrator regulator is built for when none is given: the
+#: package's controller period (simulate's default dt, weighted_design's default period).
+DEFAULT_PERIOD = 1e-3
+#: |dt − T| ≤ PERIOD_RTOL·T is the regulator's period T (rounding of dt·control_every only).
+PERIOD_RTOL = 1e-9
 
 
 class HinfRegulator(Controller):
@@ -40,6 +46,17 @@ class HinfRegulator(Controller):
     anti_windup : bool
         Conditional integration while the torque is clipped (default True). False integrates
         regardless (for comparison only).
+    integrator : {"rk4", "exponential"}, optional
+        How ξ advances over a period with y held. "exponential": the linear part at q_d exactly
+        (e^{A_L T} and φ-functions fixed for the period T), the nonlinear remainder at second
+        order (ETD2RK, formulation §11). "rk4": one RK4 step of the continuous-time regulator
+        (the paper's reproduction). Default: "rk4" for a design of the paper's form
+        (``Problem.paper_form``), "exponential" for every other (weighted) design.
+    period : float, optional
+        The controller period T [s] the regulator is built for; ``step`` and ``simulate`` refuse
+        any other (relative tolerance :data:`PERIOD_RTOL`); :meth:`at_period` re-builds it for
+        another. Default: :data:`DEFAULT_PERIOD` (1 ms) for the exponential integrator; none for
+        RK4 (it then steps at whatever dt it is given, as the paper's continuous-time regulator).
 
     Raises
     ------
@@ -65,6 +82,9 @@ class HinfRegulator(Controller):
         friction_compensation: bool = False,
         torque_limit=None,
         anti_windup: bool = True,
+        *,
+        integrator: str | None = None,
+        period: float | None = None,
     ):
         if not isinstance(design, Design):
             raise TypeError(
@@ -75,6 +95,15 @@ class HinfRegulator(Controller):
         w = design.model.weights
         self.rho = design.rho if design.problem.paper_form else None
         limit = design.plant.limits if torque_limit is None else torque_limit
+        if integrator is None:
+            integrator = "rk4" if design.problem.paper_form else "exponential"
+        self._rebuild = dict(
+            initial_estimate=initial_estimate,
+            friction_compensation=friction_compensation,
+            torque_limit=torque_limit,
+            anti_windup=anti_windup,
+            integrator=integrator,
+        )
         super().__init__(
             _make(
                 design.plant,
@@ -90,9 +119,20 @@ class HinfRegulator(Controller):
                 initial_estimate=initial_estimate,
                 friction_compensation=friction_compensation,
                 anti_windup=anti_windup,
+                integrator=integrator,
+                period=_period(period, integrator),
             ),
             design.plant,
         )
+
+    def at_period(self, period: float) -> HinfRegulator:
+        """The same regulator (design and options) re-built for the controller period ``period`` [s]
+        (a fresh state). For a regulator of :meth:`from_matrices`, the same matrices and options."""
+        if self.design is None:
+            return HinfRegulator.from_matrices(
+                self.model, self.q_d, self.P, self.Z, self.gamma, **{**self._rebuild, "period": period}
+            )
+        return HinfRegulator(self.design, **{**self._rebuild, "period": period})
 
     @classmethod
     def from_matrices(cls, model: Plant, q_d, P, Z, gamma: float, **options) -> HinfRegulator:
@@ -101,7 +141,8 @@ class HinfRegulator(Controller):
 
         options: ``u_weight``, ``noise_weight``, ``torque_weight``, ``friction_weight`` (n,)
         (default 1), ``torque_limit`` (default: none), ``initial_estimate``,
-        ``friction_compensation``, ``anti_windup`` as for the constructor."""
+        ``friction_compensation``, ``anti_windup``, ``integrator`` (default "rk4"), ``period`` as
+        for the constructor."""
         if not isinstance(model, Plant):
             raise TypeError(f"model={model!r}: must be a Plant")
         unknown = set(options) - {
@@ -113,13 +154,19 @@ class HinfRegulator(Controller):
             "initial_estimate",
             "friction_compensation",
             "anti_windup",
+            "integrator",
+            "period",
         }
         if unknown:
             raise TypeError(f"from_matrices: unknown option(s) {sorted(unknown)}")
+        given = dict(options)
+        options.setdefault("integrator", "rk4")
+        options["period"] = _period(options.get("period"), options["integrator"])
         if options.get("torque_limit") is not None:
             options["torque_limit"] = _limit(options["torque_limit"], model.dof)
         obj = cls.__new__(cls)
         obj.design = None
+        obj._rebuild = {k: v for k, v in given.items() if k != "period"}
         Controller.__init__(obj, _make(model, P, Z, gamma, q_d, **options), model)
         return obj
 
@@ -172,6 +219,23 @@ class HinfRegulator(Controller):
         return self._core.anti_windup
 
     @property
+    def integrator(self) -> str:
+        """"rk4" or "exponential" (see the constructor)."""
+        return self._core.integrator
+
+    @property
+    def period(self) -> float | None:
+        """The controller period [s] the regulator is built for (None: an RK4 regulator that
+        steps at any dt)."""
+        return self._core.period
+
+    @property
+    def linearization(self) -> np.ndarray:
+        """A_L = ∂ξ̇/∂ξ at (ξ, y) = (0, q_d): the linear part the exponential step advances
+        exactly (central differences of the C++ evaluation)."""
+        return self._core.linearization
+
+    @property
     def observer_gain(self) -> np.ndarray:
         """L = Z[:3n, :n] W_n⁻², the gain on y − q_d − ê (3n × n)."""
         return self._core.observer_gain
@@ -183,6 +247,8 @@ class HinfRegulator(Controller):
                 f", initial_estimate={self.initial_estimate!r}" if self.initial_estimate != "zero" else "",
                 ", friction_compensation" if self.friction_compensation else "",
                 f", torque_limit={self.torque_limit.tolist()}" if np.all(np.isfinite(self.torque_limit)) else "",
+                f", integrator={self.integrator!r}" if self.integrator != "rk4" else "",
+                f", period={self.period:g}" if self.period is not None else "",
             ]
         )
         return f"HinfRegulator(gamma={self.gamma:g}, q_d={self.q_d.tolist()}{extra})"
@@ -198,6 +264,15 @@ def _limit(value, n: int):
             raise TypeError(f"torque_limit={value!r}: must be a number or an array of n = {n} numbers")
         arr = np.full(n, float(arr))
     return arr
+
+
+def _period(period, integrator):
+    """The period given to the core: as given, or DEFAULT_PERIOD for the exponential integrator."""
+    if isinstance(integrator, str) and integrator not in INTEGRATORS:
+        raise ParameterError("integrator", integrator, f"must be one of {INTEGRATORS}")
+    if period is None and integrator == "exponential":
+        return DEFAULT_PERIOD
+    return period
 
 
 def _make(model: Plant, P, Z, gamma, q_d, **options):

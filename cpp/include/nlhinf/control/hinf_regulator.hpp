@@ -49,16 +49,32 @@
 // rhs() of such a regulator (uniform W_u and W_d, any W_n, W_f; Dahl; a closed-form M⁻¹) take a
 // copy of eval() without its branches, eval_paper_form(), for speed; a test holds the two equal.
 //
-// ξ advances by RK4 at the controller period with y held; u, τ_c, τ_a and the integration
-// mask are evaluated at every stage (the continuous-time controller, discretized). The torque
-// returned by step() is τ_a at ξ_k. A stiff friction model in the controller's own model (LuGre
-// with realistic σ0) makes the observer stiff too: keep such a controller's period well below
-// 2.8/Λ or design it on a Dahl model (formulation §5).
+// ξ advances over the controller period with y held, by one of two integrators (Options::integrator);
+// u, τ_c, τ_a and the integration mask are evaluated at every stage. The torque returned by step()
+// is τ_a at ξ_k.
+// - RK4 (the paper's reproduction): the continuous-time controller discretized per step, at any
+//   dt (or only at Options::period when one is given). Stable only while |λ|·dt stays inside RK4's
+//   region for the regulator's fast modes (formulation §11: the tuned weighted design's sampled-data
+//   loop goes unstable at 1.18 ms of a 1 ms design).
+// - Exponential (ETD2RK, Cox & Matthews 2002), built for one period T (formulation §11): split
+//   ξ̇ = f(ξ, y) = A_L ξ + b(y) + N(ξ, y), A_L = ∂f/∂ξ at (ξ, y) = (0, q_d) (central differences of
+//   eval() at build; exact for the quadratic terms, see linearize()), b = ∂f/∂y (y − q_d), N the rest.
+//   With φ1(z) = (e^z − 1)/z, φ2(z) = (e^z − 1 − z)/z² at T A_L (one expm of an augmented matrix):
+//     a       = e^{TA} ξ_k + T φ1 (b + N(ξ_k)) = ξ_k + T φ1 f(ξ_k)
+//     ξ_{k+1} = a + T φ2 (N(a) − N(ξ_k))       = ξ_k + W1 f(ξ_k) + W2 f(a),
+//   W1 = Tφ1 − Tφ2 − (φ1 − I) Tφ1, W2 = Tφ2 (using T A_L φ2 = φ1 − I). Exact for the linear part
+//   (the constant input b included) at any T, second order for N; two evaluations of f (RK4: four).
+// A stiff friction model in the controller's own model (LuGre with realistic σ0) makes the
+// observer stiff too: the exponential step keeps its linear part exact; with RK4 keep the period
+// well below 2.8/Λ or design it on a Dahl model (formulation §5).
 #pragma once
 
+#include <cmath>
 #include <limits>
 #include <string>
 #include <type_traits>
+
+#include <unsupported/Eigen/MatrixFunctions>
 
 #include "nlhinf/control/controller.hpp"
 #include "nlhinf/plant.hpp"
@@ -83,6 +99,11 @@ class HinfRegulator {
   using VelocityFriction = Vec<times(2, dof)>;        // the (v, s) blocks of a plant state: 2n
 
   enum class InitialEstimate { zero, measurement };
+  enum class Integrator { rk4, exponential };
+  // A step's dt is the regulator's period when |dt − T| ≤ period_rtol·T: a few ulps of the products
+  // and sums that make a period (dt·control_every), far below any change of e^{A_L T} that matters
+  // (|λ|T · 1e-9 ≈ 2e-9 for the fastest tuned mode).
+  static constexpr double period_rtol = 1e-9;
 
   // What the regulator needs beyond P, Z, γ and q_d: the input-side weights (the output-side
   // ones, W_e, W_v, W_i, only shape P), the actuator limits and the options.
@@ -92,6 +113,10 @@ class HinfRegulator {
     InitialEstimate initial_estimate = InitialEstimate::zero;
     bool friction_compensation = false;
     bool anti_windup = true;
+    Integrator integrator = Integrator::rk4;
+    // The controller period T [s] the regulator is built for: 0 (RK4 only) accepts any dt per step;
+    // > 0 refuses every other dt. The exponential integrator needs it.
+    double period = 0.0;
     // The paper's: unit weights, no limit, ξ(0) = 0, no compensation.
     static Options paper(int n) {
       Options o;
@@ -173,6 +198,13 @@ class HinfRegulator {
     }
     auto arm_data = nominal_.arm().createData();
     tau_eq_ = nominal_.arm().gravity(arm_data, q_d_);
+    if (o.period != 0.0) {
+      check::positive(o.period, "period");
+    }
+    if (o.integrator == Integrator::exponential) {
+      if (o.period == 0.0) check::fail("period", "0", "the exponential integrator is built for one period: give T > 0 [s]");
+      build_exponential();
+    }
   }
 
   int nv() const { return nominal_.nv(); }
@@ -213,9 +245,12 @@ class HinfRegulator {
     return d.tau_a;
   }
 
-  // τ_k = τ_a(ξ_k), the torque to hold on [t_k, t_k + dt); then ξ advances to t_k + dt by one
-  // RK4 step with y held (the stages of Rk4, sim/rk4.hpp).
+  // τ_k = τ_a(ξ_k), the torque to hold on [t_k, t_k + dt); then ξ advances to t_k + dt with y
+  // held: one RK4 step (the stages of Rk4, sim/rk4.hpp) or one exponential step (built for dt).
+  // A regulator built for a period refuses any other dt (ArgumentError naming dt).
   const JointVec& step(Data& d, const JointVec& y, double dt) const {
+    if (options_.period != 0.0 && !(std::abs(dt - options_.period) <= period_rtol * options_.period)) refuse_period(dt);
+    if (options_.integrator == Integrator::exponential) return exponential_step(d, y);
     if constexpr (PlantT::closed_form_inverse && !PlantT::Friction::w2_enters_torque) {
       if (paper_form_)
         return rk4_step<Eigen::Map<PlantState>>(d, dt, [&](const auto& x, auto& k, auto first) {
@@ -242,6 +277,14 @@ class HinfRegulator {
     check_controller_state(xi, state_size(), "xi0");
     d.xi = xi;
   }
+
+  // A_L = ∂ξ̇/∂ξ at (ξ, y) = (0, q_d): the linear part the exponential step advances exactly
+  // (computed for every regulator, by central differences of the step's own evaluation).
+  Gain linearization() const { return linearize(); }
+  // T φ1(T A_L), W1, W2 of the exponential step (empty for RK4).
+  const Gain& exponential_phi1() const { return etd_a_; }
+  const Gain& exponential_w1() const { return etd_1_; }
+  const Gain& exponential_w2() const { return etd_2_; }
 
   const PlantT& nominal() const { return nominal_; }
   const Gain& P() const { return P_; }
@@ -270,6 +313,95 @@ class HinfRegulator {
     eval_at(stage, k4, std::false_type{});
     xi += (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
     return d.tau;
+  }
+
+  [[noreturn]] void refuse_period(double dt) const {
+    check::fail("dt", check::show(dt),
+                "this regulator is built for the controller period T = " + check::show(options_.period) +
+                    " s (|dt - T| <= " + check::show(period_rtol) + " T); build one for dt (period = dt)");
+  }
+
+  // One exponential (ETD2RK) step of ξ with y held (see the header comment); ξ̇ by the evaluation
+  // RK4 uses. The stages live in d.k1, d.k2, d.stage.
+  template <class V, class Eval>
+  const JointVec& etd_step(Data& d, const Eval& eval_at) const {
+    const int m = state_size();
+    V xi(d.xi.data(), m), stage(d.stage.data(), m), k1(d.k1.data(), m), k2(d.k2.data(), m);
+    eval_at(xi, k1, std::true_type{});
+    d.tau = d.tau_a;
+    if (limited_ && (d.tau_c.array() != d.tau_a.array()).any()) {
+      const double dt = options_.period;
+      V k3(d.k3.data(), m), k4(d.k4.data(), m);
+      stage.noalias() = xi + (0.5 * dt) * k1;
+      eval_at(stage, k2, std::false_type{});
+      stage.noalias() = xi + (0.5 * dt) * k2;
+      eval_at(stage, k3, std::false_type{});
+      stage.noalias() = xi + dt * k3;
+      eval_at(stage, k4, std::false_type{});
+      xi += (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+      return d.tau;
+    }
+    stage = xi;
+    stage.noalias() += etd_a_ * k1;
+    eval_at(stage, k2, std::false_type{});
+    xi.noalias() += etd_1_ * k1;
+    xi.noalias() += etd_2_ * k2;
+    return d.tau;
+  }
+
+  const JointVec& exponential_step(Data& d, const JointVec& y) const {
+    if constexpr (PlantT::closed_form_inverse && !PlantT::Friction::w2_enters_torque) {
+      if (paper_form_)
+        return etd_step<Eigen::Map<PlantState>>(d, [&](const auto& x, auto& k, auto first) {
+          eval_paper_form<decltype(first)::value>(d, x, y, k);
+        });
+    }
+    const auto general = [&](const auto& x, auto& k, auto) { eval(d, x, y, k); };
+    if constexpr (nx != Dynamic) {
+      if (!integral_) return etd_step<Eigen::Map<PlantState>>(d, general);
+    }
+    return etd_step<Eigen::Map<State>>(d, general);
+  }
+
+  // A_L by central differences of eval_any() at (0, q_d), step 1e-6 per state (ξ is in rad, rad/s,
+  // N m). Every term of ξ̇ is linear or a product of two state functions that vanish at 0 (Coriolis
+  // v̂², Dahl |v̂|F̂, LuGre |v̂|ẑ, M⁻¹(q_d + ê)(Pξ)): central differences are exact for the quadratic
+  // ones up to rounding, and the M(q_d + ê) curvature leaves O(h²) ≈ 1e-12 relative.
+  Gain linearize() const {
+    const int m = state_size();
+    constexpr double h = 1e-6;
+    Data d(*this);
+    Gain A(m, m);
+    for (int j = 0; j < m; ++j) {
+      d.arg.setZero();
+      d.arg[j] = h;
+      eval_any(d, q_d_);
+      d.k1 = d.out;
+      d.arg[j] = -h;
+      eval_any(d, q_d_);
+      A.col(j) = (d.k1 - d.out) / (2.0 * h);
+    }
+    return A;
+  }
+
+  // T φ1(T A_L), T φ2(T A_L) from one exponential of [[T A_L, I, 0], [0, 0, I], [0, 0, 0]]
+  // (its first block row is [e^{TA}, φ1, φ2]); then the step's W1, W2.
+  void build_exponential() {
+    const int m = state_size();
+    const double T = options_.period;
+    const Gain A = linearize();
+    check::finite_entries(A, "P, Z");
+    Eigen::MatrixXd aug = Eigen::MatrixXd::Zero(3 * m, 3 * m);
+    aug.topLeftCorner(m, m) = T * A;
+    aug.block(0, m, m, m).setIdentity();
+    aug.block(m, 2 * m, m, m).setIdentity();
+    const Eigen::MatrixXd e = aug.exp();
+    const Eigen::MatrixXd phi1 = e.block(0, m, m, m), phi2 = e.block(0, 2 * m, m, m);
+    if (!phi1.allFinite() || !phi2.allFinite())
+      check::fail("period", check::show(T), "the regulator's linear part has no finite exponential at this period");
+    etd_a_ = T * phi1;
+    etd_2_ = T * phi2;
+    etd_1_ = etd_a_ - etd_2_ - (phi1 - Eigen::MatrixXd::Identity(m, m)) * etd_a_;
   }
 
   // d.out = ξ̇ at d.arg, by the evaluation step() uses.
@@ -410,6 +542,7 @@ class HinfRegulator {
   Eigen::Matrix<double, times(2, dof), dof> P_sigma_;
   Injection L_;
   JointMat P_vs_;
+  Gain etd_a_, etd_1_, etd_2_;  // the exponential step's T φ1, W1, W2 (empty for RK4)
 };
 
 }  // namespace nlhinf
