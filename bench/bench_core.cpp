@@ -72,6 +72,10 @@ struct Models {
       : dahl(TwoLinkArm(), paper_friction()),
         lugre(TwoLinkArm(), stiff_lugre()),
         hinf(std::make_shared<const Hinf>(dahl, P, Z, /*gamma=*/350.0, q_d)),
+        hinf_exponential(std::make_shared<const Hinf>(dahl, P, Z, 350.0, q_d, exponential(Hinf::Options::paper(2)))),
+        hinf_limited(std::make_shared<const Hinf>(dahl, P, Z, 350.0, q_d, limited(Hinf::Options::paper(2)))),
+        hinf_limited_exponential(
+            std::make_shared<const Hinf>(dahl, P, Z, 350.0, q_d, exponential(limited(Hinf::Options::paper(2))))),
         any(hinf),
         pd(std::make_shared<const PD>(TwoLinkArm(), q_d, Vec2(100.0, 40.0), Vec2(20.0, 8.0), Vec2::Constant(0.01),
                                       Vec2::Constant(std::numeric_limits<double>::infinity()))),
@@ -91,7 +95,18 @@ struct Models {
   const double dt = 1e-3;
   DahlPlant dahl;
   LuGrePlant lugre;
-  std::shared_ptr<const Hinf> hinf;
+  // The exponential integrator at 1 ms (formulation §11) against today's RK4, on the paper-form
+  // fast path and on the general path (a 40 N m limit, never reached on these episodes).
+  static Hinf::Options exponential(Hinf::Options o) {
+    o.integrator = Hinf::Integrator::exponential;
+    o.period = 1e-3;
+    return o;
+  }
+  static Hinf::Options limited(Hinf::Options o) {
+    o.torque_limit.setConstant(1e3);
+    return o;
+  }
+  std::shared_ptr<const Hinf> hinf, hinf_exponential, hinf_limited, hinf_limited_exponential;
   Any any;
   std::shared_ptr<const PD> pd;
   Any any_pd;
@@ -266,6 +281,10 @@ void BM_ControllerStep(benchmark::State& st, const C& ctrl, bool checked) {
 }
 
 NLHINF_BENCH("controller_step/hinf", BM_ControllerStep<Hinf>(st, *models().hinf, false));
+NLHINF_BENCH("controller_step/hinf_exponential", BM_ControllerStep<Hinf>(st, *models().hinf_exponential, false));
+NLHINF_BENCH("controller_step/hinf_limited", BM_ControllerStep<Hinf>(st, *models().hinf_limited, false));
+NLHINF_BENCH("controller_step/hinf_limited_exponential",
+             BM_ControllerStep<Hinf>(st, *models().hinf_limited_exponential, false));
 NLHINF_BENCH("controller_step/any_hinf", BM_ControllerStep<Any>(st, models().any, false));
 NLHINF_BENCH("controller_step/hinf_checked", BM_ControllerStep<Hinf>(st, *models().hinf, true));
 NLHINF_BENCH("controller_step/pd_gravity", BM_ControllerStep<PD>(st, *models().pd, false));

@@ -130,19 +130,33 @@ def test_the_committed_weighted_design_meets_the_default_spec_by_plain_measureme
         assert np.max(np.abs(run.q[-1] - target)) <= spec.requirements.final_error, label
         assert np.max(np.abs(run.tau)) <= spec.requirements.peak_torque, label
         if label == entry["worst_run"]["overshoot"]:
-            assert over == pytest.approx(entry["values"]["overshoot"], rel=1e-9)
+            # the record was measured with the RK4 regulator (before the exponential default, issue 19)
+            rk4 = nlhinf.HinfRegulator(
+                ctrl.design, initial_estimate="measurement", torque_limit=ctrl.torque_limit, integrator="rk4"
+            )
+            run = nlhinf.simulate(plant, rk4, horizon=spec.horizon, q0=spec.q0, disturbance=case.disturbance)
+            recorded = plain_overshoot(run.q, spec.q0, target)
+            assert recorded == pytest.approx(entry["values"]["overshoot"], rel=1e-9)
     # the sensor-noise requirement, re-run as the tuner defines it (seeded white noise from equilibrium)
     r = spec.requirements
     steps = int(round(r.noise_horizon / spec.dt))
     w = np.zeros((steps, 6))
     w[:, :2] = r.noise_rms * np.random.default_rng(spec.tuner_seed).standard_normal((steps, 2))
-    run = nlhinf.simulate(
-        replace(spec.plant, torque_limit=None),
-        ctrl,
-        horizon=r.noise_horizon,
-        q0=Q_D,
-        disturbance=w,
-        controller_state0=np.zeros(8),
+
+    def noise_rms(c):
+        run = nlhinf.simulate(
+            replace(spec.plant, torque_limit=None),
+            c,
+            horizon=r.noise_horizon,
+            q0=Q_D,
+            disturbance=w,
+            controller_state0=np.zeros(8),
+        )
+        return float(np.max(np.sqrt(np.mean(run.u[:-1] ** 2, axis=0))))
+
+    assert noise_rms(ctrl) <= r.noise_torque
+    # the record's value: measured with the RK4 regulator (before the exponential default, issue 19)
+    rk4 = nlhinf.HinfRegulator(
+        ctrl.design, initial_estimate="measurement", torque_limit=ctrl.torque_limit, integrator="rk4"
     )
-    rms = float(np.max(np.sqrt(np.mean(run.u[:-1] ** 2, axis=0))))
-    assert rms == pytest.approx(entry["values"]["noise_torque"], rel=1e-9) and rms <= r.noise_torque
+    assert noise_rms(rk4) == pytest.approx(entry["values"]["noise_torque"], rel=1e-9)

@@ -277,7 +277,9 @@ def test_linear_regulator_is_the_finite_difference_linearization_of_the_cpp_regu
 
 
 def test_regulator_matches_the_oracle_weighted_integral_compensated_saturating(weighted):
-    reg = nlhinf.HinfRegulator(weighted, initial_estimate="measurement", friction_compensation=True)
+    reg = nlhinf.HinfRegulator(
+        weighted, initial_estimate="measurement", friction_compensation=True, integrator="rk4"
+    )  # the oracle: RK4
     opts = dict(weights=input_weights(weighted), torque_limit=LIMIT, friction_compensation=True)
     rng = np.random.default_rng(7)
     clipped = 0

@@ -229,3 +229,43 @@ TEST(WeightedHinf, StepAllocatesNothingWithIntegratorCompensationAndLimits) {
 }
 
 }  // namespace
+
+namespace {
+
+// The exponential integrator (formulation §11): allocation-free in both branches (unclipped: the
+// ETD2 step; clipped: RK4 stages), built for its period and refusing any other dt.
+TEST(ExponentialHinf, StepAllocatesNothingAndRefusesAnotherPeriod) {
+  auto o = weighted_options(10.0);
+  o.torque_limit = Vec2(10.0, 2.5);  // just above G(q_d) ≈ (9.84, 2.40) N m
+  o.integrator = Hinf::Integrator::exponential;
+  o.period = 1e-3;
+  Eigen::MatrixXd P = spd(8, 3.0, 0.1);
+  const auto reg = std::make_shared<const Hinf>(paper_plant(), P, spd(8, 2.0, 0.2), 30.0, kTarget, o);
+  auto d = reg->createData();
+  reg->reset(d, kTarget);  // at rest at q_d: unclipped until the measurement jumps at k = 50
+  int clipped = 0, free = 0;
+  const test::CountAllocations count;
+  Eigen::internal::set_is_malloc_allowed(false);
+  for (int k = 0; k < 100; ++k) {
+    const Vec2 y(kTarget[0] + 0.001 * std::sin(0.1 * k), kTarget[1] + (k < 50 ? 0.0 : 2.0));
+    const Vec2& tau = reg->step(d, y, 1e-3 * (1.0 + 1e-12));  // within the period's tolerance
+    ((tau.cwiseAbs() - o.torque_limit).maxCoeff() == 0.0 ? clipped : free) += 1;
+  }
+  Eigen::internal::set_is_malloc_allowed(true);
+  EXPECT_EQ(count.count(), 0);
+  EXPECT_GT(clipped, 0);
+  EXPECT_GT(free, 0);
+  EXPECT_TRUE(reg->state(d).allFinite());
+  try {
+    reg->step(d, kTarget, 2e-3);
+    ADD_FAILURE() << "a step of another period was accepted";
+  } catch (const ArgumentError& e) {
+    EXPECT_NE(std::string(e.what()).find("dt"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("0.001"), std::string::npos);
+  }
+  auto no_period = o;
+  no_period.period = 0.0;
+  EXPECT_THROW(Hinf(paper_plant(), P, spd(8, 2.0, 0.2), 30.0, kTarget, no_period), ArgumentError);
+}
+
+}  // namespace

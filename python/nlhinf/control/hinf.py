@@ -220,7 +220,7 @@ class HinfRegulator(Controller):
 
     @property
     def integrator(self) -> str:
-        """"rk4" or "exponential" (see the constructor)."""
+        """ "rk4" or "exponential" (see the constructor)."""
         return self._core.integrator
 
     @property

@@ -190,18 +190,23 @@ def weighted_regulator(
     initial_estimate: str = "measurement",
     friction_compensation: bool = False,
     torque_limit=None,
+    integrator: str = "exponential",
     **design_options,
 ):
     """:func:`weighted_design` wrapped in an :class:`~nlhinf.HinfRegulator` (initial estimate at
-    the measurement by default; torque_limit None: the plant's)."""
-    from ..control.hinf import HinfRegulator
+    the measurement by default; torque_limit None: the plant's), built for the design's ``period``
+    (default 1 ms) with the exponential integrator (``integrator="rk4"``: RK4 at that period)."""
+    from ..control.hinf import DEFAULT_PERIOD, HinfRegulator
 
     design = weighted_design(plant_or_problem, q_d, params, **design_options)
+    period = design_options.get("period", DEFAULT_PERIOD)
     return HinfRegulator(
         design,
         initial_estimate=initial_estimate,
         friction_compensation=friction_compensation,
         torque_limit=torque_limit,
+        integrator=integrator,
+        period=period,
     )
 
 

@@ -33,6 +33,28 @@ def _controller(controller) -> Controller:
     return controller
 
 
+def _at_period(controller: Controller, dt: float, control_every: int, rediscretize) -> Controller:
+    """The controller for the control period dt·control_every: itself when it has no period or is
+    built for this one; re-built for it with ``rediscretize=True``; else a ParameterError."""
+    from ..control.hinf import PERIOD_RTOL
+
+    if not isinstance(rediscretize, (bool, np.bool_)):
+        raise TypeError(f"rediscretize={rediscretize!r}: must be True or False")
+    period = getattr(controller, "period", None)
+    tc = float(dt) * control_every
+    if period is None or abs(tc - period) <= PERIOD_RTOL * period:
+        return controller
+    if rediscretize:
+        return controller.at_period(tc)
+    raise ParameterError(
+        "dt*control_every",
+        tc,
+        f"the controller is built for the period T = {period:g} s (supported: |dt*control_every - T| <= "
+        f"{PERIOD_RTOL:g} T); simulate with dt*control_every = {period:g}, or pass rediscretize=True "
+        f"(or use controller.at_period({tc:g})) to re-build it for {tc:g} s",
+    )
+
+
 def _initial(plant: Plant, q_d, q0, v0, s0, state_bound):
     n = plant.dof
     q0 = np.zeros(n) if q0 is None else check.vector(q0, "q0", n)
@@ -77,6 +99,7 @@ def simulate(
     disturbance=None,
     state_bound: float = 1e6,
     joint_limits: str = "raise",
+    rediscretize: bool = False,
 ) -> SimulationResult:
     """Simulate the sampled-data closed loop in C++ (zero-order-held torque).
 
@@ -104,6 +127,10 @@ def simulate(
     joint_limits : {"raise", "ignore"}
         For an arm with joint limits (:class:`~nlhinf.UrdfArm`): "raise" (default) refuses a start
         outside them and raises :class:`~nlhinf.JointLimitError` when the run leaves them.
+    rediscretize : bool
+        A controller built for a period (``controller.period``, e.g. an exponential-integrator
+        :class:`~nlhinf.HinfRegulator`) other than dt·control_every is refused (default False), or
+        re-built for dt·control_every (True; the controller given is not changed).
 
     Returns
     -------
@@ -127,6 +154,7 @@ def simulate(
         )
     steps = steps_for(horizon, dt)
     control_every = check.integer(control_every, "control_every", minimum=1, maximum=2**31 - 1)
+    controller = _at_period(controller, dt, control_every, rediscretize)
     state_bound = check.positive(state_bound, "state_bound")
     q_d = controller.q_d
     x0 = _initial(plant, q_d, q0, v0, s0, state_bound)
@@ -178,6 +206,7 @@ def simulate_batch(
     disturbances=None,
     state_bound: float = 1e6,
     threads: int | None = None,
+    rediscretize: bool = False,
 ) -> SimulationResult:
     """Simulate N sampled-data closed loops in C++ on several threads (same algorithm as simulate).
 
@@ -189,7 +218,7 @@ def simulate_batch(
     controller : Controller
         The controller shared by all runs; each run starts a fresh copy (the controller itself is
         not changed).
-    horizon, dt, control_every, state_bound
+    horizon, dt, control_every, state_bound, rediscretize
         As for :func:`nlhinf.simulate`.
     q0, v0, s0 : None, array_like (n,) or array_like (N, n)
         Initial absolute position [rad], velocity, friction state: default 0, one for all runs,
@@ -232,6 +261,7 @@ def simulate_batch(
     runs, n = len(plants), plants[0].dof
     steps = steps_for(horizon, dt)
     control_every = check.integer(control_every, "control_every", minimum=1, maximum=2**31 - 1)
+    controller = _at_period(controller, dt, control_every, rediscretize)
     state_bound = check.positive(state_bound, "state_bound")
     if threads is None:
         threads = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)

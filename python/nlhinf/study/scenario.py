@@ -160,6 +160,7 @@ class Scenario:
             friction_compensation=self.friction_compensation,
             torque_limit=self.torque_limit,
             anti_windup=self.anti_windup,
+            period=self.dt * self.control_every,  # the scenario's controller period (formulation §11)
         )
 
 

@@ -64,6 +64,10 @@
 //     ξ_{k+1} = a + T φ2 (N(a) − N(ξ_k))       = ξ_k + W1 f(ξ_k) + W2 f(a),
 //   W1 = Tφ1 − Tφ2 − (φ1 − I) Tφ1, W2 = Tφ2 (using T A_L φ2 = φ1 − I). Exact for the linear part
 //   (the constant input b included) at any T, second order for N; two evaluations of f (RK4: four).
+//   While a torque is clipped at ξ_k, A_L is the wrong linear part: the clipped joints' feedback
+//   g2 u is gone from f, so N would carry −(its linearization), a stiff term, explicitly (measured on
+//   the tuned design: 70× RK4's error in ŝ during the initial saturation). That step takes RK4 stages
+//   on the saturated dynamics instead, which lack the control gain's fast mode.
 // A stiff friction model in the controller's own model (LuGre with realistic σ0) makes the
 // observer stiff too: the exponential step keeps its linear part exact; with RK4 keep the period
 // well below 2.8/Λ or design it on a Dahl model (formulation §5).
