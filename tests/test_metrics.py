@@ -111,3 +111,52 @@ def test_response_metrics_name_a_bad_q0():
     with pytest.raises(ParameterError) as info:
         response_metrics(r, [0.0, 0.0, 0.0])
     assert info.value.name == "q0"
+
+
+# ---------------------------------------------------------------- a limit cycle is not "settled" (issue 19)
+
+
+def _synthetic(e_of_t, horizon=4.0, dt=1e-3):
+    t = np.arange(0.0, horizon + dt / 2, dt)
+    return t, np.asarray(e_of_t(t))
+
+
+def test_a_limit_cycle_inside_the_band_is_a_sustained_oscillation_not_settled():
+    from nlhinf.analysis.metrics import sustained_oscillation
+
+    # step 0.1 rad, band 2 %: tol 2e-3 rad; a 9 Hz cycle of amplitude 1e-3 rad stays inside it
+    t, e = _synthetic(lambda t: 0.1 * np.exp(-t / 0.05) + 1e-3 * np.sin(2 * np.pi * 9.0 * t))
+    amplitude, frequency = sustained_oscillation(t, e, 2e-3)
+    assert amplitude == pytest.approx(1e-3, rel=1e-3)  # the sampled sine's peak: within 1e-3 at 111 samples a period
+    assert frequency == pytest.approx(9.0, rel=0.01)  # crossing times to the 1 ms sample over 0.44 s
+    q = (0.1 + e)[:, None]
+    assert settling_time(t, q, [0.1], [0.0]) == [None]
+
+
+def test_a_decaying_oscillation_or_a_slow_approach_settles():
+    from nlhinf.analysis.metrics import sustained_oscillation
+
+    decaying = lambda t: 0.1 * np.exp(-t / 0.3) * np.cos(2 * np.pi * 5.0 * t)  # noqa: E731
+    slow = lambda t: 1.5e-3 * np.exp(-t / 10.0)  # noqa: E731  (inside the band, hardly decaying, monotone)
+    for f in (decaying, slow):
+        t, e = _synthetic(f)
+        assert sustained_oscillation(t, e, 2e-3) is None
+        assert settling_time(t, (0.1 + e)[:, None], [0.1], [0.0])[0] is not None
+
+
+def test_the_rk4_limit_cycle_of_the_tuned_design_is_reported():
+    # formulation §11: the tuned weighted design with RK4 at 2 ms limit-cycles at 8.6-17 Hz inside
+    # the 2 % band; the exponential regulator at 2 ms converges.
+    from nlhinf.tuning import build
+    from nlhinf.tuning.record import load_tuned
+
+    _, params, _ = load_tuned()
+    exact = build("hinf_weighted", params["hinf_weighted"]).at_period(2e-3)
+    rk4 = nlhinf.HinfRegulator(exact.design, initial_estimate="measurement", integrator="rk4")
+    plant = nlhinf.Plant(torque_limit=40.0)
+    cycle = response_metrics(nlhinf.simulate(plant, rk4, horizon=4.0, dt=2e-3), (0.0, 0.0))
+    assert np.all(np.isinf(cycle["settling_time"]))
+    assert np.all((cycle["oscillation_frequency"] > 5.0) & (cycle["oscillation_frequency"] < 25.0))
+    assert np.all(cycle["oscillation_amplitude"] < 0.02 * np.array([0.1, 0.3]))  # inside the band
+    fine = response_metrics(nlhinf.simulate(plant, exact, horizon=4.0, dt=2e-3), (0.0, 0.0))
+    assert np.all(np.isfinite(fine["settling_time"])) and np.all(fine["oscillation_amplitude"] == 0.0)

@@ -11,17 +11,52 @@ from ..sim.result import SimulationResult
 MIN_STEP = 1e-12
 
 
+#: The tail window of the convergence test, as a fraction of the run (the last two such windows).
+TAIL_FRACTION = 0.125
+#: Peak-to-peak ripple below this fraction of the band is at rest, whatever its shape.
+REST_RIPPLE = 1e-3
+
+
+def sustained_oscillation(t, e, tol: float):
+    """(amplitude, frequency [Hz]) of a sustained oscillation of the error e(t) at the end of a
+    run, or None where e converges.
+
+    e converges when its peak-to-peak over the last TAIL_FRACTION of the run is at most half of
+    that over the window before (it decays), or below REST_RIPPLE·tol (at rest). Otherwise, if it
+    crosses its mean at least 4 times in the last window, it is a sustained oscillation (a limit
+    cycle a band alone would call "settled", formulation §11): its amplitude is half the last
+    window's peak-to-peak, its frequency half the crossings per second between the first and the
+    last crossing (to the sample time). A slow monotone
+    approach (fewer crossings) is not an oscillation.
+    """
+    t, e = np.asarray(t, dtype=float), np.asarray(e, dtype=float)
+    w = max(2, int(len(t) * TAIL_FRACTION))
+    if len(t) < 2 * w + 1 or not np.all(np.isfinite(e[-2 * w :])):
+        return None
+    last, before = e[-w:], e[-2 * w : -w]
+    ptp_last, ptp_before = float(np.ptp(last)), float(np.ptp(before))
+    if ptp_last <= REST_RIPPLE * tol or ptp_last <= 0.5 * ptp_before:
+        return None
+    centred = last - last.mean()
+    at = np.nonzero(np.signbit(centred[1:]) != np.signbit(centred[:-1]))[0]
+    if len(at) < 4:
+        return None
+    tw = t[-w:]
+    return 0.5 * ptp_last, (len(at) - 1) / (2.0 * (tw[at[-1]] - tw[at[0]]))
+
+
 def settling_time(t, q, q_d, q0, band: float = 0.02):
-    """Per joint: the first time after which |q − q_d| stays within band·max(|q_d − q0|, MIN_STEP).
+    """Per joint: the first time after which |q − q_d| stays within band·max(|q_d − q0|, MIN_STEP)
+    and converges (no :func:`sustained_oscillation` at the end).
 
     Returns a list with a float [s] per joint, or None where the joint is outside the band at
-    the end of the run ("not settled within T").
+    the end of the run, or oscillates inside it ("not settled within T").
     """
     out: list[float | None] = []
     for i in range(q.shape[1]):
         tol = band * max(abs(q_d[i] - q0[i]), MIN_STEP)
         outside = np.abs(q[:, i] - q_d[i]) > tol
-        if outside[-1]:
+        if outside[-1] or sustained_oscillation(t, q[:, i] - q_d[i], tol) is not None:
             out.append(None)
         elif not outside.any():
             out.append(0.0)
@@ -118,7 +153,9 @@ def response_metrics(
     -------
     dict of numpy.ndarray, each (runs, n) unless noted (runs = 1 for a single run)
         ``target`` r; ``step`` |q_d − q0| (≥ min_step); ``settling_time`` [s]: the first time after
-        which |q − r| ≤ band·step holds to the end (inf: not settled); ``overshoot_pct``: the largest
+        which |q − r| ≤ band·step holds to the end and q converges (inf: not settled, or a
+        sustained oscillation); ``oscillation_amplitude`` [rad] and ``oscillation_frequency`` [Hz]
+        of a :func:`sustained_oscillation` at the end (0 where q converges); ``overshoot_pct``: the largest
         excursion past r in the direction of the step, in % of the step; ``final_error`` |q(T) − r|
         [rad]; ``final_offset`` q(T) − q_d (signed) [rad]; ``floor`` |w0| (the final error relative to
         q_d that no output feedback avoids);
@@ -161,6 +198,13 @@ def response_metrics(
     last_out = rows - 1 - np.argmax(outside[:, ::-1, :], axis=1)
     any_out = outside[:, -1, :] | outside.any(axis=1)
     settle = np.where(~any_out, 0.0, np.where(last_out >= rows - 1, np.inf, t[np.minimum(last_out + 1, rows - 1)]))
+    amplitude, frequency = np.zeros((runs, n)), np.zeros((runs, n))
+    for r in range(runs):
+        for j in range(n):
+            cycle = sustained_oscillation(t, err[r, :, j], band * step[r, j])
+            if cycle is not None:
+                amplitude[r, j], frequency[r, j] = cycle
+    settle = np.where(amplitude > 0.0, np.inf, settle)
     dt = result.dt
     tail = max(1, int(round(rest_fraction * (rows - 1))))
     with np.errstate(invalid="ignore"):
@@ -176,6 +220,8 @@ def response_metrics(
             "iae": np.sum(abs_err[:, :-1, :], axis=1) * dt,
             "peak_tau": np.max(np.abs(tau), axis=1),
             "tail_speed": np.max(np.abs(x[:, -tail:, n : 2 * n]), axis=1),
+            "oscillation_amplitude": amplitude,
+            "oscillation_frequency": frequency,
             "diverged": diverged,
         }
     for key in ("overshoot_pct", "final_error", "iae", "peak_tau", "tail_speed", "settling_time"):

@@ -45,7 +45,7 @@ def _at_period(controller: Controller, dt: float, control_every: int, rediscreti
     if period is None or abs(tc - period) <= PERIOD_RTOL * period:
         return controller
     if rediscretize:
-        return controller.at_period(tc)
+        return controller.at_period(tc)  # type: ignore[attr-defined]  # a period: an HinfRegulator
     raise ParameterError(
         "dt*control_every",
         tc,
