@@ -5,6 +5,8 @@ a period refuses any other one (step and simulate), re-building only when asked.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 import scipy.linalg
@@ -82,11 +84,12 @@ def _tail_oscillation(run) -> float:
 
 
 def test_the_tuned_loop_is_stable_at_three_times_its_period(tuned):
-    # formulation §11: with RK4 the tuned design's sampled-data loop falls into a limit cycle at
-    # 2 ms (6-12 N m rms); with the exponential step it settles at 3 ms (at 3.5 ms too, measured).
+    # formulation §11: with RK4 the tuned design's sampled-data loop falls into a limit cycle
+    # beyond 1.18 ms (here 1.2 ms, inside RK4's own limit of 1.47 ms for the regulator); with the
+    # exponential step it settles at 3 ms (at 3.5 ms too, measured).
     plant = nlhinf.Plant(torque_limit=40.0)
     rk4 = nlhinf.HinfRegulator(tuned.design, initial_estimate="measurement", integrator="rk4")
-    cycle = nlhinf.simulate(plant, rk4, horizon=4.0, dt=2e-3)
+    cycle = nlhinf.simulate(plant, rk4, horizon=4.2, dt=1.2e-3)
     assert _tail_oscillation(cycle) > 5.0
     for T in (1e-3, 3e-3):
         run = nlhinf.simulate(plant, tuned.at_period(T), horizon=6.0, dt=T)
@@ -137,3 +140,31 @@ def test_rk4_with_a_period_is_rk4_bit_for_bit():
     b = nlhinf.simulate(plant, fixed, horizon=0.5, disturbance=np.full(6, 0.1))
     np.testing.assert_array_equal(a.x, b.x)
     np.testing.assert_array_equal(a.controller_state, b.controller_state)
+
+
+def _rk4_growth(A, T):
+    """max |R(λT)| over the decaying modes λ of A, R RK4's amplification."""
+    lam = np.linalg.eigvals(A)
+    z = lam[lam.real < 0] * T
+    return float(np.max(np.abs(1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24)))
+
+
+def test_rk4_refuses_a_step_that_turns_a_decaying_mode_into_a_growing_one(tuned):
+    # Against numpy: RK4's amplification at the eigenvalues of the analytic linearization crosses 1
+    # at the regulator's rk4_dt_limit (its fastest mode is real, λ ≈ −1894 1/s: at most 2.7853/1894,
+    # RK4's real-axis limit).
+    rk4 = nlhinf.HinfRegulator(tuned.design, initial_estimate="measurement", integrator="rk4")
+    A = linear_regulator(tuned.design, literal=True).A
+    limit = rk4.rk4_dt_limit
+    assert limit <= 2.785293563405 / np.max(np.abs(np.linalg.eigvals(A))) * (1 + 1e-9)
+    assert _rk4_growth(A, 0.999 * limit) <= 1.0 < _rk4_growth(A, 1.001 * limit)
+    rk4.copy().step(Q_D, 0.999 * limit)
+    with pytest.raises(nlhinf.ParameterError, match=r"dt.*RK4.*growing"):
+        rk4.copy().step(Q_D, 1.001 * limit)
+    with pytest.raises(nlhinf.ParameterError, match=r"dt\*control_every.*RK4.*exponential"):
+        nlhinf.simulate(nlhinf.Plant(torque_limit=40.0), rk4, horizon=0.1, dt=2e-3)
+    with pytest.raises(nlhinf.ParameterError, match="period"):
+        nlhinf.HinfRegulator(tuned.design, integrator="rk4", period=2e-3)
+    assert tuned.rk4_dt_limit == math.inf  # the exponential step: its period only
+    paper = nlhinf.HinfRegulator(nlhinf.Problem.paper().synthesize(350.0))
+    assert paper.rk4_dt_limit > 0.1  # the paper's regulator: slow, any sensible dt

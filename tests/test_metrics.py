@@ -145,18 +145,23 @@ def test_a_decaying_oscillation_or_a_slow_approach_settles():
 
 
 def test_the_rk4_limit_cycle_of_the_tuned_design_is_reported():
-    # formulation §11: the tuned weighted design with RK4 at 2 ms limit-cycles at 8.6-17 Hz inside
-    # the 2 % band; the exponential regulator at 2 ms converges.
+    # formulation §11: the tuned weighted design with RK4 beyond 1.18 ms (here 1.2 ms) falls into
+    # an 8.6 Hz limit cycle; joint 1's stays inside its 2 % band, which alone would call it settled.
+    # The exponential regulator at 1.2 ms converges.
     from nlhinf.tuning import build
     from nlhinf.tuning.record import load_tuned
 
     _, params, _ = load_tuned()
-    exact = build("hinf_weighted", params["hinf_weighted"]).at_period(2e-3)
+    exact = build("hinf_weighted", params["hinf_weighted"]).at_period(1.2e-3)
     rk4 = nlhinf.HinfRegulator(exact.design, initial_estimate="measurement", integrator="rk4")
     plant = nlhinf.Plant(torque_limit=40.0)
-    cycle = response_metrics(nlhinf.simulate(plant, rk4, horizon=4.0, dt=2e-3), (0.0, 0.0))
+    run = nlhinf.simulate(plant, rk4, horizon=4.2, dt=1.2e-3)
+    cycle = response_metrics(run, (0.0, 0.0))
+    band1 = 0.02 * 0.1
+    inside = np.abs(run.q[:, 0] - 0.1) <= band1
+    assert inside[len(inside) // 2 :].all()  # the band alone: joint 1 settled
     assert np.all(np.isinf(cycle["settling_time"]))
-    assert np.all((cycle["oscillation_frequency"] > 5.0) & (cycle["oscillation_frequency"] < 25.0))
-    assert np.all(cycle["oscillation_amplitude"] < 0.02 * np.array([0.1, 0.3]))  # inside the band
-    fine = response_metrics(nlhinf.simulate(plant, exact, horizon=4.0, dt=2e-3), (0.0, 0.0))
+    assert np.all((cycle["oscillation_frequency"] > 7.0) & (cycle["oscillation_frequency"] < 10.0))
+    assert 0.0 < cycle["oscillation_amplitude"][0, 0] < band1
+    fine = response_metrics(nlhinf.simulate(plant, exact, horizon=4.2, dt=1.2e-3), (0.0, 0.0))
     assert np.all(np.isfinite(fine["settling_time"])) and np.all(fine["oscillation_amplitude"] == 0.0)

@@ -123,6 +123,8 @@ void bind_hinf(py::module_& m, const char* name) {
         const double T = c.model->options().period;
         return T == 0.0 ? py::object(py::none()) : py::object(py::float_(T));
       })
+      .def_property_readonly("rk4_dt_limit", [](const L& c) { return c.model->rk4_dt_limit(); },
+                             "RK4: the largest dt a step accepts (its decaying modes stay decaying); inf: any.")
       .def_property_readonly("linearization", [](const L& c) { return to_numpy(c.model->linearization()); },
                              "A_L = d(xi_dot)/d(xi) at (0, q_d), by central differences of the step's evaluation.")
       .def_property_readonly("exponential_matrices", [](const L& c) {

@@ -22,6 +22,7 @@ rounding of τ (≈ G(q_d), 10 N m) contributes eps·10/h ≈ 2e-9 N m/rad again
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -210,11 +211,13 @@ def spectral_radius(plant: PlantModel, ctrl: ControllerMap, delay: int = 0) -> f
 
 def largest_stable_period(map_at, plant: PlantModel, *, delay: int = 0, t_min: float = 1e-5, t_max: float = 1.0):
     """The largest T in [t_min, t_max] up to which the loop is stable, from ``map_at(T)`` (the
-    controller's map re-built for T): geometric growth by 1.25 from t_min to the first unstable T,
-    then bisection to :data:`PERIOD_RTOL`. 0 if unstable at t_min; inf if stable at t_max."""
+    controller's map re-built for T, or None where the controller cannot run at T, which counts as
+    unstable): geometric growth by 1.25 from t_min to the first unstable T, then bisection to
+    :data:`PERIOD_RTOL`. 0 if unstable at t_min; inf if stable at t_max."""
 
     def stable(T):
-        return spectral_radius(plant, map_at(T), delay) < 1.0
+        ctrl = map_at(T)
+        return ctrl is not None and spectral_radius(plant, ctrl, delay) < 1.0
 
     if not stable(t_min):
         return 0.0
@@ -329,8 +332,10 @@ def analyze(
     model = plant_model(plant, controller.q_d)
     at = _rebuilder(controller)
 
-    def map_at(t):
-        return controller_map(at(t), t)
+    limit = getattr(controller, "rk4_dt_limit", math.inf) if getattr(controller, "period", None) is None else math.inf
+
+    def map_at(t):  # an RK4 regulator refuses a step beyond its own stability (rk4_dt_limit)
+        return controller_map(at(t), t) if t <= limit else None
 
     ctrl = map_at(T)
     rho0, rho1 = spectral_radius(model, ctrl, 0), spectral_radius(model, ctrl, 1)

@@ -56,7 +56,8 @@ class HinfRegulator(Controller):
         The controller period T [s] the regulator is built for; ``step`` and ``simulate`` refuse
         any other (relative tolerance :data:`PERIOD_RTOL`); :meth:`at_period` re-builds it for
         another. Default: :data:`DEFAULT_PERIOD` (1 ms) for the exponential integrator; none for
-        RK4 (it then steps at whatever dt it is given, as the paper's continuous-time regulator).
+        RK4 (it then steps at whatever dt it is given, as the paper's continuous-time regulator,
+        up to :attr:`rk4_dt_limit`, beyond which RK4 would turn a decaying mode into a growing one).
 
     Raises
     ------
@@ -228,6 +229,13 @@ class HinfRegulator(Controller):
         """The controller period [s] the regulator is built for (None: an RK4 regulator that
         steps at any dt)."""
         return self._core.period
+
+    @property
+    def rk4_dt_limit(self) -> float:
+        """RK4: the largest dt its steps accept, where every decaying mode of the linearization
+        stays decaying under RK4 (inf: any dt); ``step`` and ``simulate`` refuse a longer one. The
+        exponential integrator has no such limit (its period only)."""
+        return self._core.rk4_dt_limit
 
     @property
     def linearization(self) -> np.ndarray:

@@ -8,6 +8,7 @@ run i is bit-identical to :func:`simulate` with the same arguments, whatever the
 
 from __future__ import annotations
 
+import math
 import os
 
 import numpy as np
@@ -42,6 +43,15 @@ def _at_period(controller: Controller, dt: float, control_every: int, rediscreti
         raise TypeError(f"rediscretize={rediscretize!r}: must be True or False")
     period = getattr(controller, "period", None)
     tc = float(dt) * control_every
+    limit = getattr(controller, "rk4_dt_limit", math.inf)
+    if period is None and tc > limit:
+        raise ParameterError(
+            "dt*control_every",
+            tc,
+            f"the RK4 regulator turns a decaying mode into a growing one beyond dt = {limit:.4g} s (supported: "
+            f"dt*control_every <= {limit:.4g}); build it with integrator='exponential', period={tc:g}, or "
+            "shorten the control period",
+        )
     if period is None or abs(tc - period) <= PERIOD_RTOL * period:
         return controller
     if rediscretize:

@@ -73,7 +73,9 @@
 // well below 2.8/Λ or design it on a Dahl model (formulation §5).
 #pragma once
 
+#include <algorithm>
 #include <cmath>
+#include <complex>
 #include <limits>
 #include <string>
 #include <type_traits>
@@ -208,6 +210,9 @@ class HinfRegulator {
     if (o.integrator == Integrator::exponential) {
       if (o.period == 0.0) check::fail("period", "0", "the exponential integrator is built for one period: give T > 0 [s]");
       build_exponential();
+    } else {
+      rk4_dt_limit_ = rk4_limit();
+      if (o.period > rk4_dt_limit_) refuse_rk4(o.period, "period");
     }
   }
 
@@ -255,6 +260,7 @@ class HinfRegulator {
   const JointVec& step(Data& d, const JointVec& y, double dt) const {
     if (options_.period != 0.0 && !(std::abs(dt - options_.period) <= period_rtol * options_.period)) refuse_period(dt);
     if (options_.integrator == Integrator::exponential) return exponential_step(d, y);
+    if (dt > rk4_dt_limit_) refuse_rk4(dt, "dt");
     if constexpr (PlantT::closed_form_inverse && !PlantT::Friction::w2_enters_torque) {
       if (paper_form_)
         return rk4_step<Eigen::Map<PlantState>>(d, dt, [&](const auto& x, auto& k, auto first) {
@@ -289,6 +295,8 @@ class HinfRegulator {
   const Gain& exponential_phi1() const { return etd_a_; }
   const Gain& exponential_w1() const { return etd_1_; }
   const Gain& exponential_w2() const { return etd_2_; }
+  // RK4: the largest dt its steps accept (inf: any); the exponential integrator: its period only.
+  double rk4_dt_limit() const { return rk4_dt_limit_; }
 
   const PlantT& nominal() const { return nominal_; }
   const Gain& P() const { return P_; }
@@ -323,6 +331,45 @@ class HinfRegulator {
     check::fail("dt", check::show(dt),
                 "this regulator is built for the controller period T = " + check::show(options_.period) +
                     " s (|dt - T| <= " + check::show(period_rtol) + " T); build one for dt (period = dt)");
+  }
+
+  [[noreturn]] void refuse_rk4(double dt, const char* name) const {
+    check::fail(name, check::show(dt),
+                "RK4 at this step turns a decaying mode of the regulator into a growing one (its RK4 steps are "
+                "stable for dt <= " + check::show(rk4_dt_limit_) +
+                    " s); use integrator = \"exponential\" with period = dt, or a shorter dt");
+  }
+
+  // The largest dt at which every decaying mode λ of A_L (Re λ < 0) keeps |R(λ dt)| ≤ 1, R(z) =
+  // 1 + z + z²/2 + z³/6 + z⁴/24 RK4's amplification: the first crossing along the ray z = t λ/|λ|
+  // (RK4's region ends within |z| < 2.9), by a scan of 2900 points refined by 60 bisections.
+  // Modes with Re λ ≥ 0 (the conserved friction quantity, an unstable controller mode) have no
+  // such limit. inf when no mode limits it.
+  double rk4_limit() const {
+    const Eigen::MatrixXd A = linearize();
+    if (!A.allFinite()) return std::numeric_limits<double>::infinity();
+    const Eigen::VectorXcd lambda = Eigen::EigenSolver<Eigen::MatrixXd>(A, false).eigenvalues();
+    const auto grows = [](std::complex<double> z) {
+      return std::abs(1.0 + z * (1.0 + z * (0.5 + z * (1.0 / 6.0 + z / 24.0)))) > 1.0;
+    };
+    double limit = std::numeric_limits<double>::infinity();
+    for (const auto& l : lambda) {
+      const double r = std::abs(l);
+      if (!(l.real() < 0.0) || !(r > 0.0)) continue;
+      const std::complex<double> dir = l / r;
+      double lo = 0.0, hi = 0.0;
+      for (int k = 1; k <= 2900 && hi == 0.0; ++k) {
+        if (grows(dir * (1e-3 * k))) hi = 1e-3 * k;
+        else lo = 1e-3 * k;
+      }
+      if (hi == 0.0) continue;
+      for (int k = 0; k < 60; ++k) {
+        const double mid = 0.5 * (lo + hi);
+        (grows(dir * mid) ? hi : lo) = mid;
+      }
+      limit = std::min(limit, lo / r);
+    }
+    return limit;
   }
 
   // One exponential (ETD2RK) step of ξ with y held (see the header comment); ξ̇ by the evaluation
@@ -547,6 +594,7 @@ class HinfRegulator {
   Injection L_;
   JointMat P_vs_;
   Gain etd_a_, etd_1_, etd_2_;  // the exponential step's T φ1, W1, W2 (empty for RK4)
+  double rk4_dt_limit_ = std::numeric_limits<double>::infinity();  // RK4: the largest stable dt (rk4_limit)
 };
 
 }  // namespace nlhinf
