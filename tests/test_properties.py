@@ -406,7 +406,11 @@ def test_scalars_are_checked_by_their_rule(name, value):
         pd = nlhinf.PDGravity(plant, Q_D, kp=10.0, kd=1.0)
 
         def make():
-            reg.step(Q_D, value)  # ξ = 0 and y = q_d: an equilibrium for any step
+            if accepted and value > reg.rk4_dt_limit:  # RK4 would make a decaying mode grow (issue 19)
+                with pytest.raises(nlhinf.ParameterError, match="dt.*RK4"):
+                    reg.step(Q_D, value)
+            else:
+                reg.step(Q_D, value)  # ξ = 0 and y = q_d: an equilibrium for any step
             pd.step(Q_D, value)
             try:
                 nlhinf.simulate(plant, pd, horizon=value, dt=value)  # one step
