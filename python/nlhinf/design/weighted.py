@@ -122,7 +122,10 @@ def weighted_design(
         ε and v̄ (defaults: the problem's, else 0.8 and 0.05).
     period : float or None
         Controller period [s] the regulator will run at (default 1 ms): refuses a design whose
-        regulator is too fast for RK4 at it (RegulatorTooFastError). None: no check.
+        regulator is too fast for RK4 at it (RegulatorTooFastError). None: no check. The check
+        is RK4's; :func:`weighted_regulator` builds the exponential regulator, exact for the linear
+        part at any period, whose loop limit :func:`nlhinf.analysis.sampled_data.analyze` gives
+        (kept so that the tuner's search space and every RK4 use stay as they were).
     rtol : float
         Relative tolerance of γ*.
 
