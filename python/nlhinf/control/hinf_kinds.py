@@ -34,6 +34,7 @@ def _build_hinf(plant, q_d, p):
         friction_compensation=p["friction_compensation"],
         torque_limit=p["torque_limit"],
         anti_windup=p["anti_windup"],
+        period=p.get("period"),  # given by a scenario: its dt·control_every
     )
 
 

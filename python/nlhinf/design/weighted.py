@@ -122,7 +122,10 @@ def weighted_design(
         ε and v̄ (defaults: the problem's, else 0.8 and 0.05).
     period : float or None
         Controller period [s] the regulator will run at (default 1 ms): refuses a design whose
-        regulator is too fast for RK4 at it (RegulatorTooFastError). None: no check.
+        regulator is too fast for RK4 at it (RegulatorTooFastError). None: no check. The check
+        is RK4's; :func:`weighted_regulator` builds the exponential regulator, exact for the linear
+        part at any period, whose loop limit :func:`nlhinf.analysis.sampled_data.analyze` gives
+        (kept so that the tuner's search space and every RK4 use stay as they were).
     rtol : float
         Relative tolerance of γ*.
 
@@ -207,18 +210,23 @@ def weighted_regulator(
     initial_estimate: str = "measurement",
     friction_compensation: bool = False,
     torque_limit=None,
+    integrator: str = "exponential",
     **design_options,
 ):
     """:func:`weighted_design` wrapped in an :class:`~nlhinf.HinfRegulator` (initial estimate at
-    the measurement by default; torque_limit None: the plant's)."""
-    from ..control.hinf import HinfRegulator
+    the measurement by default; torque_limit None: the plant's), built for the design's ``period``
+    (default 1 ms) with the exponential integrator (``integrator="rk4"``: RK4 at that period)."""
+    from ..control.hinf import DEFAULT_PERIOD, HinfRegulator
 
     design = weighted_design(plant_or_problem, q_d, params, **design_options)
+    period = design_options.get("period", DEFAULT_PERIOD)
     return HinfRegulator(
         design,
         initial_estimate=initial_estimate,
         friction_compensation=friction_compensation,
         torque_limit=torque_limit,
+        integrator=integrator,
+        period=period,
     )
 
 
