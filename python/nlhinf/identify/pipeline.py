@@ -1,0 +1,283 @@
+"""``nlhinf.identify``: rigid-body and friction parameters from a joint log.
+
+The steps (each in its module): read and check the log (:mod:`.log`), q̇ and q̈ by zero-phase
+filtering (:mod:`.filtering`), split it into a fit part (the first ``1 − holdout``) and a held-out
+part (the rest), then for each model — the rigid body alone and with each friction model — fit
+on the first part and measure the residual on both:
+
+- rigid body: with ``inertia=True`` its base parameters (:mod:`.rigid_body`), else the arm's
+  own (the URDF's or the 2-DOF arm's) as given; plus a constant torque-sensor offset per joint;
+- ``coulomb-viscous``: linear, fitted with the rigid body in one weighted least squares;
+- ``sigmoid``, ``dahl``, ``lugre``: started from the Coulomb-viscous fit, fitted to its residual
+  (:mod:`.friction_fit`); then the rigid body and offsets are fitted again with that friction
+  subtracted, and the friction once more (two rounds).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..models.arm import TwoLinkArm
+from ..models.urdf import UrdfArm
+from . import friction_fit
+from .filtering import CUTOFF, Derivatives, derivatives
+from .linear_fit import LinearFit, scaled_condition, solve
+from .log import GAP_FACTOR, MAX_BYTES, LogError, read_log
+from .rigid_body import BaseParameters, TwoLinkRegressor, UrdfRegressor, base_parameters
+
+FRICTION_MODELS = ("coulomb-viscous", "sigmoid", "dahl", "lugre")
+BUILTIN_ROBOTS = ("two-link", "ur5", "panda")
+#: Largest condition number of the scaled regressor accepted as exciting (see check_excitation).
+MAX_CONDITION = 1e4
+#: A log needs at least this many torque samples per fitted linear parameter.
+MIN_SAMPLES_PER_PARAMETER = 20
+ROUNDS = 2
+
+
+def resolve_robot(robot):
+    """An arm from a built-in name (``two-link``, ``ur5``, ``panda``), a URDF path or
+    ``example-robot-data:<name>``, or an arm object."""
+    if isinstance(robot, (TwoLinkArm, UrdfArm)):
+        return robot
+    if not isinstance(robot, str) or not robot:
+        raise ParameterError("robot", robot, f"must be one of {', '.join(BUILTIN_ROBOTS)}, a URDF path or an arm")
+    if robot == "two-link":
+        return TwoLinkArm()
+    if robot in ("ur5", "panda"):
+        return UrdfArm.example(robot)
+    return UrdfArm.from_urdf(robot)
+
+
+def regressor_model(arm):
+    return TwoLinkRegressor(arm) if isinstance(arm, TwoLinkArm) else UrdfRegressor(arm)
+
+
+@dataclass
+class ModelFit:
+    """One model's fit: parameters, intervals and residuals.
+
+    Attributes
+    ----------
+    name : str
+        ``rigid``, or a friction model's name.
+    linear : LinearFit
+        The last linear fit (base parameters if any, offsets, linear friction columns).
+    friction : friction_fit.FrictionFit or None
+    predicted : ndarray, shape (N, n)
+        Predicted torque on the whole (trimmed) log.
+    rms_fit, rms_held : ndarray, shape (n,)
+        Residual rms per joint on the fit and held-out parts.
+    """
+
+    name: str
+    linear: LinearFit
+    columns: tuple
+    friction: friction_fit.FrictionFit | None
+    predicted: np.ndarray
+    rms_fit: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    rms_held: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+
+@dataclass
+class IdentifyResult:
+    """What :func:`identify` found. ``models`` maps a model name to its :class:`ModelFit`;
+    ``best`` is the model with the smallest held-out rms (summed over joints)."""
+
+    arm: object
+    regressor: object
+    base: BaseParameters | None
+    data: Derivatives
+    split: int
+    models: dict
+    condition: float
+    warnings: list
+    inertia: bool
+
+    @property
+    def best(self) -> str:
+        return min(self.models, key=lambda k: float(np.sum(self.models[k].rms_held**2)))
+
+    def base_estimate(self, model: str | None = None):
+        """(β̂, 95 % half-widths) of the base parameters in ``model`` (default: the best), or None."""
+        if self.base is None:
+            return None
+        fit = self.models[model or self.best].linear
+        r = self.base.count
+        return fit.x[:r], friction_fit.Z95 * fit.std[:r]
+
+    def offsets(self, model: str | None = None) -> np.ndarray:
+        fit = self.models[model or self.best]
+        i = fit.columns.index("offset[0]")
+        return fit.linear.x[i : i + self.arm.dof]
+
+
+def _linear_columns(model, base, d: Derivatives, inertia: bool, extra: dict):
+    """Stacked columns (N, n, p) and their names: base parameters (when fitted), one offset per
+    joint, then ``extra`` (name → (N, n) column per joint, placed in its joint's row)."""
+    N, n = d.q.shape
+    names: list = []
+    parts = []
+    if inertia:
+        parts.append(base.columns(model.regressor(d.q, d.dq, d.ddq)))
+        names += list(base.names)
+    eye = np.broadcast_to(np.eye(n), (N, n, n))
+    parts.append(eye)
+    names += [f"offset[{j}]" for j in range(n)]
+    for label, col in extra.items():
+        parts.append(eye * col[:, None, :])
+        names += [f"{label}[{j}]" for j in range(n)]
+    return np.concatenate(parts, axis=2), tuple(names)
+
+
+def identify(
+    log,
+    robot="two-link",
+    *,
+    friction=FRICTION_MODELS,
+    inertia: bool = False,
+    cutoff: float = CUTOFF,
+    holdout: float = 0.3,
+    max_condition: float = MAX_CONDITION,
+    max_bytes: int = MAX_BYTES,
+    gap_factor: float = GAP_FACTOR,
+) -> IdentifyResult:
+    """Identify an arm's friction (and with ``inertia`` its inertial base parameters) from a log.
+
+    Parameters
+    ----------
+    log : str, os.PathLike, mapping or JointLog
+        A CSV or Parquet joint log (columns ``t``, ``q_<joint>``, optional ``dq_<joint>``,
+        ``tau_<joint>``; see :mod:`nlhinf.identify.log`), named arrays, or a JointLog.
+    robot : str or arm
+        ``"two-link"`` (the paper's 2-DOF arm), ``"ur5"``, ``"panda"``, a URDF path,
+        ``"example-robot-data:<name>"``, or a TwoLinkArm / UrdfArm.
+    friction : sequence of str
+        Friction models to fit, from ``coulomb-viscous``, ``sigmoid``, ``dahl``, ``lugre``
+        (``coulomb-viscous`` is always fitted: it starts the others).
+    inertia : bool
+        Also fit the rigid body's base parameters (else the arm's own are used).
+    cutoff : float
+        Cut-off [Hz] of the derivative filter (:mod:`nlhinf.identify.filtering`).
+    holdout : float
+        Fraction at the end of the log held out for validation, in [0.1, 0.5].
+    max_condition : float
+        Largest accepted condition number of the scaled regressor of the Coulomb-viscous model.
+    max_bytes, gap_factor
+        See :func:`nlhinf.identify.log.read_log`.
+
+    Returns
+    -------
+    IdentifyResult
+
+    Raises
+    ------
+    LogError
+        A bad log (see :mod:`nlhinf.identify.log`), or one that does not excite the parameters.
+    ParameterError
+        A bad argument.
+    """
+    friction = (friction,) if isinstance(friction, str) else tuple(friction)
+    for f in friction:
+        if f not in FRICTION_MODELS:
+            raise ParameterError("friction", f, f"must be one of {', '.join(FRICTION_MODELS)}")
+    if not (isinstance(holdout, (int, float)) and 0.1 <= holdout <= 0.5):
+        raise ParameterError("holdout", holdout, "must be a fraction in [0.1, 0.5]")
+    if not (isinstance(max_condition, (int, float)) and max_condition > 1):
+        raise ParameterError("max_condition", max_condition, "must be a number > 1")
+    arm = resolve_robot(robot)
+    model = regressor_model(arm)
+    jl = read_log(log, arm.joint_names, max_bytes=max_bytes, gap_factor=gap_factor)
+    d = derivatives(jl, cutoff)
+    N, n = d.q.shape
+    split = int(round((1.0 - holdout) * N))
+    fit_part = slice(0, split)
+    base = base_parameters(model) if inertia else None
+    rigid_known = None if inertia else np.einsum("knp,p->kn", model.regressor(d.q, d.dq, d.ddq), model.nominal())
+    tau = d.tau if rigid_known is None else d.tau - rigid_known
+    v = d.dq
+    warnings: list = []
+
+    # the Coulomb-viscous model: one linear fit, and the excitation check on its columns
+    A_cv, names_cv = _linear_columns(model, base, d, inertia, {"fc": np.sign(v), "fv": v})
+    p = A_cv.shape[2]
+    if split * n < MIN_SAMPLES_PER_PARAMETER * p:
+        raise LogError(
+            "log", jl.source, f"has {split * n} torque samples in its fit part; {MIN_SAMPLES_PER_PARAMETER} per parameter "
+            f"({MIN_SAMPLES_PER_PARAMETER * p} for {p} parameters) are needed"
+        )
+    condition = scaled_condition(A_cv[fit_part].reshape(split * n, p))
+    if not condition <= max_condition:
+        raise LogError(
+            "log",
+            jl.source,
+            f"is not exciting enough: the condition number of the scaled regressor (rigid body"
+            f"{' base parameters' if inertia else ''}, offsets, Coulomb and viscous friction) is {condition:.3g} > "
+            f"max_condition = {max_condition:.3g}; move every joint through both directions with varied speed and acceleration",
+        )
+    sigma = np.ones(n)
+    fit = solve(A_cv[fit_part], tau[fit_part], sigma)
+    sigma = np.sqrt(np.mean((tau[fit_part] - A_cv[fit_part] @ fit.x) ** 2, axis=0)) + 1e-12
+    fit = solve(A_cv[fit_part], tau[fit_part], sigma)
+    models = {"coulomb-viscous": ModelFit("coulomb-viscous", fit, names_cv, None, A_cv @ fit.x)}
+
+    A_rb, names_rb = _linear_columns(model, base, d, inertia, {})
+    fit_rb = solve(A_rb[fit_part], tau[fit_part], sigma)
+    models = {"rigid": ModelFit("rigid", fit_rb, names_rb, None, A_rb @ fit_rb.x), **models}
+
+    fc0 = fit.x[names_cv.index("fc[0]") :][:n]
+    fv0 = fit.x[names_cv.index("fv[0]") :][:n]
+    for name in (f for f in FRICTION_MODELS[1:] if f in friction):
+        lin = fit_rb
+        rb_pred = A_cv[..., : A_rb.shape[2]] @ fit.x[: A_rb.shape[2]]  # rigid + offsets of the CV fit
+        fc_start, fv_start = fc0, fv0
+        for _ in range(ROUNDS):
+            r = tau - rb_pred
+            if name == "sigmoid":
+                ff = friction_fit.fit_sigmoid(v[fit_part], r[fit_part], fc_start, fv_start)
+            elif name == "dahl":
+                ff = friction_fit.fit_dahl(v[fit_part], d.step, r[fit_part], fc_start, fv_start)
+            else:
+                ff = friction_fit.fit_lugre(v[fit_part], d.step, r[fit_part], fc_start, fv_start)
+            F = ff.torque(v, d.step)
+            lin = solve(A_rb[fit_part], (tau - F)[fit_part], sigma)
+            rb_pred = A_rb @ lin.x
+        models[name] = ModelFit(name, lin, names_rb, ff, rb_pred + F)
+
+    for m in models.values():
+        res = tau - m.predicted
+        m.rms_fit = np.sqrt(np.mean(res[fit_part] ** 2, axis=0))
+        m.rms_held = np.sqrt(np.mean(res[split:] ** 2, axis=0))
+        if rigid_known is not None:
+            m.predicted = m.predicted + rigid_known
+    result = IdentifyResult(arm, model, base, d, split, models, condition, warnings, inertia)
+    warnings.extend(_identifiability_warnings(result))
+    return result
+
+
+#: A parameter whose 95 % interval is wider than this fraction of its value is reported as not identifiable.
+WIDE = 0.5
+
+
+def _identifiability_warnings(result: IdentifyResult) -> list:
+    out = []
+    for m in result.models.values():
+        x, half = m.linear.x, friction_fit.Z95 * m.linear.std
+        for name, value, h in zip(m.columns, x, half):
+            if name.startswith("offset"):
+                continue
+            if not np.isfinite(h) or h > WIDE * abs(value):
+                out.append(f"{m.name}: {name} = {value:.4g} ± {h:.3g} (95 %): not identifiable from this log")
+        if m.friction is not None:
+            f = m.friction
+            for j, joint in enumerate(result.arm.joint_names):
+                for p, pname in enumerate(f.names):
+                    value, lo, hi = f.values[j, p], f.low[j, p], f.high[j, p]
+                    if not (np.isfinite(lo) and np.isfinite(hi)) or (hi - lo) > 2 * WIDE * abs(value):
+                        out.append(
+                            f"{m.name}: {pname}[{joint}] = {value:.4g}, 95 % interval [{lo:.4g}, {hi:.4g}]: "
+                            "not identifiable from this log"
+                        )
+    return out
