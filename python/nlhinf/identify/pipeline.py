@@ -254,6 +254,15 @@ def identify(
             m.predicted = m.predicted + rigid_known
     result = IdentifyResult(arm, model, base, d, split, models, condition, warnings, inertia)
     warnings.extend(_identifiability_warnings(result))
+    if inertia and isinstance(arm, UrdfArm):
+        from .urdf_out import consistency_problems
+
+        warnings.extend(consistency_problems(result))
+    elif inertia:
+        try:
+            model.arm_of(result.base_estimate()[0])
+        except ParameterError as exc:
+            warnings.append(f"the identified 2-DOF arm is not physical: {exc}")
     return result
 
 
