@@ -133,7 +133,8 @@ def _fit(model_torque, coords: _Coordinates, x0: np.ndarray, r: np.ndarray):
     low, high = values.copy(), values.copy()
     for p, is_log in enumerate(coords.log):
         if is_log:
-            low[:, p], high[:, p] = np.exp(u[:, p] - Z95 * std[:, p]), np.exp(u[:, p] + Z95 * std[:, p])
+            low[:, p] = np.exp(np.maximum(u[:, p] - Z95 * std[:, p], -700.0))
+            high[:, p] = np.exp(np.minimum(u[:, p] + Z95 * std[:, p], 700.0))
         else:
             low[:, p], high[:, p] = u[:, p] - Z95 * std[:, p], u[:, p] + Z95 * std[:, p]
     return values, low, high

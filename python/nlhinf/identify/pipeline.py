@@ -35,6 +35,8 @@ MAX_CONDITION = 1e4
 #: A log needs at least this many torque samples per fitted linear parameter.
 MIN_SAMPLES_PER_PARAMETER = 20
 ROUNDS = 2
+#: Speed [rad/s] below which a joint counts as at rest for the Coulomb column's sign.
+MIN_SPEED = 1e-6
 
 
 def resolve_robot(robot):
@@ -201,7 +203,9 @@ def identify(
     warnings: list = []
 
     # the Coulomb-viscous model: one linear fit, and the excitation check on its columns
-    A_cv, names_cv = _linear_columns(model, base, d, inertia, {"fc": np.sign(v), "fv": v})
+    # sign(q̇) with a dead band: a joint at rest (q̇ at rounding level) has no Coulomb column
+    sign = np.sign(v) * (np.abs(v) > MIN_SPEED)
+    A_cv, names_cv = _linear_columns(model, base, d, inertia, {"fc": sign, "fv": v})
     p = A_cv.shape[2]
     if split * n < MIN_SAMPLES_PER_PARAMETER * p:
         raise LogError(
