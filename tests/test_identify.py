@@ -78,6 +78,9 @@ def test_coulomb_viscous_truth_is_recovered_within_its_intervals():
     want.update({"fc[0]": 4.0, "fc[1]": 1.0, "fv[0]": 1.0, "fv[1]": 0.8, "offset[0]": 0.3, "offset[1]": -0.3})
     for name, value in want.items():
         assert abs(expected[name] - value) <= 5 * std[name] + 3e-6 * abs(value), name
+    # the held-out residual is the torque noise: the rms of 0.2 N m noise over ~2800 samples
+    # spreads by 1/sqrt(2·2800) ≈ 1.3 % (relative); 5 % is 3.7 spreads
+    assert np.all(np.abs(m.rms_held / s.tau_noise - 1.0) < 0.05)
 
 
 def test_lugre_truth_fits_to_the_noise_floor_and_coulomb_level():

@@ -27,6 +27,12 @@ def _phi(x):
     return np.where(small, 1.0 - 0.5 * x, -np.expm1(-x) / np.where(small, 1.0, x))
 
 
+def _steps(h, v_mid):
+    """The step(s) h, a number or one per step (N − 1,), against v_mid (N − 1, J, ...)."""
+    h = np.asarray(h, dtype=float)
+    return h if h.ndim == 0 else h.reshape((-1,) + (1,) * (v_mid.ndim - 1))
+
+
 def _expand(v, params):
     """v as (N, J, 1...) against parameters of shape (J, ...)."""
     arrays = [np.asarray(p, dtype=float) for p in params]
@@ -73,9 +79,11 @@ def _run(x, beta, s0):
 
 
 def lugre_torque(v, h, sigma0, sigma1, sigma2, fc, fs, vs):
-    """LuGre friction torque along velocity samples ``v`` (N, J) at step ``h``; returns (N, J, ...)."""
+    """LuGre friction torque along velocity samples ``v`` (N, J) at steps ``h`` (a number or
+    (N − 1,) steps [s]); returns (N, J, ...)."""
     v, (sigma0, sigma1, sigma2, fc, fs, vs) = _expand(np.asarray(v, dtype=float), (sigma0, sigma1, sigma2, fc, fs, vs))
     v_mid = 0.5 * (v[:-1] + v[1:])
+    h = _steps(h, v_mid)
     g_mid = stribeck(v_mid, fc, fs, vs)
     x = sigma0 * np.abs(v_mid) / g_mid * h
     beta = h * _phi(x) * v_mid
@@ -87,9 +95,11 @@ def lugre_torque(v, h, sigma0, sigma1, sigma2, fc, fs, vs):
 
 
 def dahl_torque(v, h, fv, sigma1, fc):
-    """Viscous + Dahl friction torque along velocity samples ``v`` (N, J) at step ``h``; returns (N, J, ...)."""
+    """Viscous + Dahl friction torque along velocity samples ``v`` (N, J) at steps ``h`` (a number
+    or (N − 1,) steps [s]); returns (N, J, ...)."""
     v, (fv, sigma1, fc) = _expand(np.asarray(v, dtype=float), (fv, sigma1, fc))
     v_mid = 0.5 * (v[:-1] + v[1:])
+    h = _steps(h, v_mid)
     x = sigma1 * np.abs(v_mid) / fc * h
     beta = h * _phi(x) * sigma1 * v_mid
     s0 = np.sign(v[0]) * fc * np.ones_like(x[0])

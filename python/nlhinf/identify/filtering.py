@@ -3,10 +3,10 @@
 The choice, and why:
 
 1. **Uniform resample** at the log's median step by linear interpolation of q and q̇ (if
-   logged); τ takes the sample nearest each grid point (see 3). Time stamps with jitter are
-   the true sample times, so interpolating at the grid
-   moves nothing; the interpolation error of q is ≤ h² max|q̈| / 8 (1e-6 rad for h = 1 ms and
-   q̈ = 8 rad/s²), below the 1e-4 rad encoder noise.
+   logged), for the filter; its results are interpolated back to the log's own time stamps,
+   where τ was measured (time stamps with jitter are the true sample times). The interpolation
+   error of q is ≤ h² max|q̈| / 8 (1e-6 rad for h = 1 ms and q̈ = 8 rad/s²), below the 1e-4 rad
+   encoder noise.
 2. **Zero-phase Butterworth** (order 4, applied forward and backward by
    ``scipy.signal.sosfiltfilt``, so an effective order 8 with no phase lag) on q (or on the
    logged q̇), then central differences (``numpy.gradient``): q̇ = Dq_f, q̈ = D²q_f. A causal
@@ -17,8 +17,10 @@ The choice, and why:
    σ_q (2π f_c)² √(2 f_c h) ≈ 0.01 rad/s² for σ_q = 1e-4 rad, f_c = 5 Hz, h = 1 ms.
    The torque is NOT filtered: its noise is the fit's noise (white, unbiased), and a friction
    torque that switches at a velocity reversal must keep its edge for the dynamic models.
-4. **Edges** trimmed by ``2 / cutoff`` seconds at each end (the filter's start-up transient
-   decays with its time constant ~ 1/(2π f_c); 2/f_c is ~ 12 of them).
+4. **Edges** trimmed by ``6 / cutoff`` seconds at each end: the padding at the ends (odd
+   extension) keeps q and q̇ continuous but flips q̈, and the filter's slowest pole (damping
+   0.38 of the 4th-order Butterworth) forgets that jump with a time constant 1/(0.38·2π f_c)
+   (84 ms at 5 Hz); 6/f_c is 14 of them (e^{-14} ≈ 1e-6 of the jump).
 """
 
 from __future__ import annotations
@@ -34,21 +36,24 @@ from .log import JointLog, LogError
 CUTOFF = 5.0
 #: Order of the Butterworth filter (applied twice by sosfiltfilt).
 ORDER = 4
+#: Seconds × cut-off [Hz] trimmed at each end of the log (see 4. above).
+EDGE_TRIM = 6.0
 
 
 @dataclass(frozen=True)
 class Derivatives:
-    """A log on a uniform grid with filtered derivatives (every array has N rows).
+    """A log with filtered derivatives at its own time stamps (every array has N rows).
 
     Attributes
     ----------
     t : ndarray, shape (N,)
+        The log's own time stamps (non-uniform), the filter's edges trimmed.
     q, dq, ddq : ndarray, shape (N, n)
         Filtered position, velocity and acceleration.
     tau : ndarray, shape (N, n)
-        The measured torque, resampled (not filtered).
+        The measured torque (neither filtered nor resampled).
     step : float
-        The grid's step [s].
+        The median step [s] (the filter's grid).
     cutoff : float
         The filter's cut-off [Hz].
     """
@@ -107,14 +112,16 @@ def derivatives(log: JointLog, cutoff: float = CUTOFF) -> Derivatives:
         dq = filtered
         q = signal.sosfiltfilt(sos, _resample(t_grid, log.t, log.q), axis=0)
     ddq = np.gradient(dq, h, axis=0)
-    # τ unfiltered and not interpolated: the sample nearest each grid point (its noise stays white
-    # with its own variance; a linear interpolation would average neighbours and hide noise)
-    nearest = np.clip(np.searchsorted(0.5 * (log.t[1:] + log.t[:-1]), t_grid), 0, log.t.size - 1)
-    tau = log.tau[nearest]
-    trim = int(np.ceil(2.0 / cutoff / h))
+    trim = int(np.ceil(EDGE_TRIM / cutoff / h))
     if n_grid - 2 * trim < 100:
         raise LogError(
             "log", log.source, f"lasts {log.t[-1] - log.t[0]:.4g} s: too short for the filter's edge trims of {trim * h:.3g} s"
         )
-    keep = slice(trim, n_grid - trim)
-    return Derivatives(t_grid[keep], q[keep], dq[keep], ddq[keep], tau[keep], h, float(cutoff))
+    # back at the log's own time stamps, where τ was measured: the filtered signals are smooth, so
+    # linear interpolation costs ≤ h²/8 of their second derivative (q̈: ~1e-5 rad/s²), while τ
+    # keeps its own white noise (an interpolated τ would average neighbours and hide noise, and a
+    # torque paired with the grid instead of its stamp would be off by τ̇ × jitter)
+    inside = (log.t >= t_grid[trim]) & (log.t <= t_grid[n_grid - 1 - trim])
+    t = log.t[inside]
+    q, dq, ddq = (_resample(t, t_grid, x) for x in (q, dq, ddq))
+    return Derivatives(t, q, dq, ddq, log.tau[inside], h, float(cutoff))

@@ -163,8 +163,8 @@ def fit_sigmoid(v: np.ndarray, r: np.ndarray, fc0: np.ndarray, fv0: np.ndarray) 
     return FrictionFit("sigmoid", SIGMOID_NAMES, values, low, high, torque)
 
 
-def fit_dahl(v: np.ndarray, h: float, r: np.ndarray, fc0: np.ndarray, fv0: np.ndarray) -> FrictionFit:
-    """Viscous + Dahl (fv, σ1, FC) by simulation error along velocity v (N, n) at step h."""
+def fit_dahl(v: np.ndarray, h, r: np.ndarray, fc0: np.ndarray, fv0: np.ndarray) -> FrictionFit:
+    """Viscous + Dahl (fv, σ1, FC) by simulation error along velocity v (N, n) at steps h (a number or N − 1 steps)."""
     coords = _Coordinates(log=(False, True, True), lower=(-1e3, np.log(1e-2), np.log(1e-4)), upper=(1e3, np.log(1e8), np.log(1e4)))
 
     def torque_p(X):
@@ -184,8 +184,8 @@ def fit_dahl(v: np.ndarray, h: float, r: np.ndarray, fc0: np.ndarray, fv0: np.nd
     return FrictionFit("dahl", DAHL_NAMES, values, low, high, torque)
 
 
-def fit_lugre(v: np.ndarray, h: float, r: np.ndarray, fc0: np.ndarray, fv0: np.ndarray) -> FrictionFit:
-    """LuGre (σ0, σ1, σ2, FC, FS, vs) by simulation error along velocity v (N, n) at step h.
+def fit_lugre(v: np.ndarray, h, r: np.ndarray, fc0: np.ndarray, fv0: np.ndarray) -> FrictionFit:
+    """LuGre (σ0, σ1, σ2, FC, FS, vs) by simulation error along velocity v (N, n) at steps h (a number or N − 1 steps).
 
     Fitted coordinates: log σ0, log σ1, σ2, log FC, log ((FS − FC)/FC) ≤ log 3, log vs ≥ log 1e-3
     (so FC ≤ FS ≤ 4 FC; a Stribeck bump narrower than 1 mrad/s is not seen at 1e-4 rad encoder

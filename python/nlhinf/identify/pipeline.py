@@ -242,10 +242,10 @@ def identify(
             if name == "sigmoid":
                 ff = friction_fit.fit_sigmoid(v[fit_part], r[fit_part], fc_start, fv_start)
             elif name == "dahl":
-                ff = friction_fit.fit_dahl(v[fit_part], d.step, r[fit_part], fc_start, fv_start)
+                ff = friction_fit.fit_dahl(v[fit_part], np.diff(d.t[fit_part]), r[fit_part], fc_start, fv_start)
             else:
-                ff = friction_fit.fit_lugre(v[fit_part], d.step, r[fit_part], fc_start, fv_start)
-            F = ff.torque(v, d.step)
+                ff = friction_fit.fit_lugre(v[fit_part], np.diff(d.t[fit_part]), r[fit_part], fc_start, fv_start)
+            F = ff.torque(v, np.diff(d.t))
             lin = solve(A_rb[fit_part], (tau - F)[fit_part], sigma)
             rb_pred = A_rb @ lin.x
         models[name] = ModelFit(name, lin, names_rb, ff, rb_pred + F)
