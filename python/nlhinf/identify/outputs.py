@@ -68,6 +68,15 @@ def summary(result) -> dict:
             for mo, n, v, lo, hi in _parameter_rows(result)
         ],
         "warnings": list(result.warnings),
+        "consistent_inertia": None
+        if result.consistent is None
+        else {
+            "theta": [num(x) for x in result.consistent.theta],
+            "base": [num(x) for x in result.consistent.beta],
+            "deviation_sigmas": [num(x) for x in result.consistent.deviation],
+            "rms_fit": [num(x) for x in result.consistent_rms[0]],
+            "rms_held_out": [num(x) for x in result.consistent_rms[1]],
+        },
     }
 
 
@@ -101,6 +110,28 @@ def report_text(result) -> str:
         "|---|---|---|---|",
     ]
     lines += [f"| {mo} | {n} | {v:.6g} | [{lo:.6g}, {hi:.6g}] |" for mo, n, v, lo, hi in _parameter_rows(result)]
+    if result.consistent is not None:
+        from .urdf_out import body_of
+
+        fit_rms, held_rms = result.consistent_rms
+        lines += [
+            "",
+            "## Physically consistent inertias (written to identified.urdf)",
+            "",
+            "Penalized least squares over the log-Cholesky parametrization of each body's pseudo-inertia",
+            f"(nlhinf.identify.inertia), from the {result.best} model's base parameters. Largest move of a base",
+            f"parameter: {np.max(np.abs(result.consistent.deviation)):.3g} of its standard deviations. Residual rms with",
+            "them (fit / held-out) [N m]: " + ", ".join(f"{a:.4g} / {b:.4g}" for a, b in zip(fit_rms, held_rms)) + ".",
+            "",
+            "| body of joint | mass [kg] | centre of mass [m] | principal inertias at it [kg m²] |",
+            "|---|---|---|---|",
+        ]
+        for j, joint in enumerate(joints):
+            m, c, inertia = body_of(result.consistent.theta[10 * j : 10 * j + 10])
+            ev = np.linalg.eigvalsh(inertia)
+            lines.append(
+                f"| {joint} | {m:.5g} | {', '.join(f'{x:.4g}' for x in c)} | {', '.join(f'{x:.4g}' for x in ev)} |"
+            )
     lines += ["", "## Warnings", ""]
     lines += [f"- {w}" for w in result.warnings] or ["- none"]
     return "\n".join(lines) + "\n"

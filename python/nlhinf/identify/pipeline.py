@@ -97,6 +97,10 @@ class IdentifyResult:
     condition: float
     warnings: list
     inertia: bool
+    #: URDF arm with inertia: the physically consistent fit (nlhinf.identify.inertia) of the best
+    #: model's base parameters, and the residual rms (fit, held-out) with it in their place.
+    consistent: object = None
+    consistent_rms: tuple = ()
 
     @property
     def best(self) -> str:
@@ -259,15 +263,41 @@ def identify(
     result = IdentifyResult(arm, model, base, d, split, models, condition, warnings, inertia)
     warnings.extend(_identifiability_warnings(result))
     if inertia and isinstance(arm, UrdfArm):
-        from .urdf_out import consistency_problems
-
-        warnings.extend(consistency_problems(result))
+        _consistent(result, A_rb, tau)
     elif inertia:
         try:
             model.arm_of(result.base_estimate()[0])
         except ParameterError as exc:
             warnings.append(f"the identified 2-DOF arm is not physical: {exc}")
     return result
+
+
+#: Deviation [standard deviations of β̂] of a physically consistent base parameter that is reported.
+CONSISTENCY_SIGMAS = 3.0
+
+
+def _consistent(result: IdentifyResult, A_rb: np.ndarray, tau: np.ndarray) -> None:
+    """The physically consistent inertias of the best model (nlhinf.identify.inertia), their
+    residuals, and warnings where consistency moved a base parameter beyond its noise."""
+    from .inertia import consistent_parameters, schur_information
+
+    best = result.models[result.best]
+    r = result.base.count
+    info = schur_information(best.linear.information, r)
+    fit = consistent_parameters(result.base.map(), best.linear.x[:r], info, result.regressor.nominal())
+    predicted = best.predicted + A_rb[..., :r] @ (fit.beta - best.linear.x[:r])
+    res = tau - predicted
+    result.consistent = fit
+    result.consistent_rms = (
+        np.sqrt(np.mean(res[: result.split] ** 2, axis=0)),
+        np.sqrt(np.mean(res[result.split :] ** 2, axis=0)),
+    )
+    for name, z in zip(result.base.names, fit.deviation):
+        if abs(z) > CONSISTENCY_SIGMAS:
+            result.warnings.append(
+                f"physical consistency moved base parameter {name} by {z:.3g} standard deviations: the unconstrained "
+                "estimate is not that of real bodies (a longer or richer log, or unmodelled dynamics)"
+            )
 
 
 #: A parameter whose 95 % interval is wider than this fraction of its value is reported as not identifiable.

@@ -1,11 +1,7 @@
 """The identified inertias of a URDF arm, written back as a URDF that :class:`~nlhinf.UrdfArm` reads.
 
-The log fixes only the base parameters β = B θ. The full parameters written are the ones
-closest to the URDF's θ0 that have exactly the identified β (the least change, measured
-relative to each parameter's URDF magnitude): θ = θ0 + D (B D)⁺ (β̂ − B θ0), D = diag(|θ0| +
-scale). Each body is then checked for physical consistency (mass > 0, rotational inertia at
-the centre of mass positive definite and satisfying the triangle inequality); a body that
-fails is named in the report's warnings (its URDF values are then not a real body's).
+The parameters written are the physically consistent fit of :mod:`.inertia` (every body a
+real one: positive mass, rotational inertia positive and within the triangle inequality).
 
 Pinocchio's body of joint j is the joint's child link with every link fixed or locked to it
 merged in, expressed in the child link's frame; the URDF written puts that body's inertia on
@@ -20,17 +16,6 @@ import xml.etree.ElementTree as ET
 import numpy as np
 
 
-def full_parameters(result) -> np.ndarray:
-    """θ closest to the URDF's with the identified base parameters (see the module docstring)."""
-    base = result.base
-    theta0 = result.regressor.nominal()
-    beta, _ = result.base_estimate()
-    B = base.map()
-    scale = np.abs(theta0) + 1e-3 * max(1.0, float(np.max(np.abs(theta0))))
-    BD = B * scale[None, :]
-    return theta0 + scale * (np.linalg.pinv(BD) @ (beta - B @ theta0))
-
-
 def body_of(theta10):
     """(mass, centre of mass, inertia at the centre of mass) of 10 parameters in Pinocchio's order."""
     m, mc = theta10[0], theta10[1:4]
@@ -41,27 +26,10 @@ def body_of(theta10):
     return m, c, inertia_origin + m * skew @ skew  # I_c = I_o − m S(c)ᵀS(c), S(c)² = −S(c)ᵀS(c)
 
 
-def consistency_problems(result) -> list:
-    """Warnings for bodies of the written parameters that no real body can have."""
-    theta = full_parameters(result)
-    out = []
-    for j, joint in enumerate(result.arm.joint_names):
-        m, _, inertia = body_of(theta[10 * j : 10 * j + 10])
-        ev = np.linalg.eigvalsh(inertia)
-        if not m > 0:
-            out.append(f"identified.urdf: the body of {joint} has mass {m:.4g} kg (not > 0)")
-        elif ev[0] <= 0 or 2 * ev.max() > ev.sum() + 1e-12:
-            out.append(
-                f"identified.urdf: the body of {joint} has principal inertias {', '.join(f'{e:.3g}' for e in ev)} kg m² "
-                "(not positive or breaking the triangle inequality): its base parameters need a longer or richer log"
-            )
-    return out
-
-
 def identified_urdf(result) -> str:
     """The arm's URDF with each body's inertia replaced by the identified one."""
     arm = result.arm
-    theta = full_parameters(result)
+    theta = result.consistent.theta
     tree = ET.parse(arm.path)
     root = tree.getroot()
     links = {link.get("name"): link for link in root.findall("link")}

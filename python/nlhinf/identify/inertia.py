@@ -1,0 +1,154 @@
+"""Physically consistent inertial parameters of a URDF arm from its identified base parameters.
+
+The log fixes only the base parameters β = B θ (:mod:`.rigid_body`), estimated by least
+squares with information matrix S (:mod:`.linear_fit`). The full parameters θ (10 per body)
+are chosen by
+
+    min_φ  (B θ(φ) − β̂)ᵀ S (B θ(φ) − β̂)  +  Σ_i ((θ_i(φ) − θ0_i) / s_i)²,
+
+a penalized fit toward the URDF's θ0 (scale s_i: the body's mass for m, mass × 0.1 m for the
+first moments, mass × (0.1 m)² for the inertias; the penalty only decides what the data leave
+free), over a parametrization in which every body is physically consistent: the log-Cholesky
+parametrization of the pseudo-inertia (Rucker & Wensing, "Smooth parameterization of rigid-body
+inertia", 2022), J = U Uᵀ with U upper triangular with a positive (exponential) diagonal,
+
+    J = [[Σ, m c], [m cᵀ, m]],   Σ = ½ tr(Ī) 𝟙 − Ī   (Ī: the inertia at the joint frame),
+
+so J ≻ 0: a positive mass and a rotational inertia that a real density can have (positive,
+triangle inequality). Where the unconstrained β̂ is itself consistent with some θ, the fit
+reproduces it (the data term dominates); where it is not, the result is the nearest
+consistent one in S's metric, and :func:`consistent_parameters` reports how far (in standard
+deviations of β̂).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import linalg, optimize
+
+#: Characteristic length [m] of the prior's scales for first moments and inertias.
+LENGTH = 0.1
+_TRIU = np.triu_indices(4, 1)
+
+
+def pseudo_inertia(theta10: np.ndarray) -> np.ndarray:
+    """J of 10 parameters in Pinocchio's order (m, mc, Ixx, Ixy, Iyy, Ixz, Iyz, Izz at the frame)."""
+    m, h = theta10[0], theta10[1:4]
+    ixx, ixy, iyy, ixz, iyz, izz = theta10[4:]
+    inertia = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+    J = np.empty((4, 4))
+    J[:3, :3] = 0.5 * np.trace(inertia) * np.eye(3) - inertia
+    J[:3, 3] = J[3, :3] = h
+    J[3, 3] = m
+    return J
+
+
+def parameters_of(J: np.ndarray) -> np.ndarray:
+    """The 10 parameters of a pseudo-inertia J (the inverse of :func:`pseudo_inertia`)."""
+    sigma = J[:3, :3]
+    inertia = np.trace(sigma) * np.eye(3) - sigma
+    return np.array(
+        [J[3, 3], *J[:3, 3], inertia[0, 0], inertia[0, 1], inertia[1, 1], inertia[0, 2], inertia[1, 2], inertia[2, 2]]
+    )
+
+
+def _theta_of(phi: np.ndarray) -> np.ndarray:
+    out = []
+    for body in phi.reshape(-1, 10):
+        U = np.zeros((4, 4))
+        U[np.diag_indices(4)] = np.exp(body[:4])
+        U[_TRIU] = body[4:]
+        out.append(parameters_of(U @ U.T))
+    return np.concatenate(out)
+
+
+def _phi_of(theta: np.ndarray) -> np.ndarray:
+    out = []
+    flip = np.eye(4)[::-1]
+    for body in theta.reshape(-1, 10):
+        J = pseudo_inertia(body)
+        # a URDF body at the boundary (a point mass, a rod): nudged inside by 1e-6 of its size
+        J = J + 1e-6 * max(np.trace(J), 1e-9) * np.eye(4)
+        w, V = np.linalg.eigh(J)
+        J = (V * np.maximum(w, 1e-12 * max(w.max(), 1e-12))) @ V.T
+        U = flip @ np.linalg.cholesky(flip @ J @ flip) @ flip  # upper triangular, J = U Uᵀ
+        out.append(np.concatenate([np.log(np.diag(U)), U[_TRIU]]))
+    return np.concatenate(out)
+
+
+@dataclass(frozen=True)
+class ConsistentInertia:
+    """The physically consistent fit.
+
+    Attributes
+    ----------
+    theta : ndarray, shape (10 n,)
+        Full parameters, every body physically consistent.
+    beta : ndarray, shape (r,)
+        Their base parameters B θ.
+    deviation : ndarray, shape (r,)
+        (B θ − β̂) / σ(β̂): how far consistency moved each base parameter, in its standard deviations.
+    """
+
+    theta: np.ndarray
+    beta: np.ndarray
+    deviation: np.ndarray
+
+
+def _prior_scale(theta0: np.ndarray) -> np.ndarray:
+    out = []
+    for body in theta0.reshape(-1, 10):
+        m = max(abs(body[0]), 1e-3)
+        out.append(np.r_[m, np.full(3, m * LENGTH), np.full(6, m * LENGTH**2)])
+    return np.concatenate(out)
+
+
+def consistent_parameters(B: np.ndarray, beta_hat: np.ndarray, information: np.ndarray, theta0: np.ndarray) -> ConsistentInertia:
+    """The penalized, physically consistent fit of the module docstring.
+
+    Parameters
+    ----------
+    B : ndarray, shape (r, 10 n)
+        β = B θ.
+    beta_hat : ndarray, shape (r,)
+        Unconstrained estimate of β.
+    information : ndarray, shape (r, r)
+        Its information matrix (inverse covariance).
+    theta0 : ndarray, shape (10 n,)
+        The URDF's parameters (the prior).
+    """
+    w, V = np.linalg.eigh(0.5 * (information + information.T))
+    root = (V * np.sqrt(np.clip(w, 0.0, None))).T  # rootᵀ root = information
+    scale = _prior_scale(theta0)
+
+    linear = np.vstack([root @ B, np.diag(1.0 / scale)])  # the residual is linear in θ
+
+    def residual(phi):
+        theta = _theta_of(phi)
+        return np.concatenate([root @ (B @ theta - beta_hat), (theta - theta0) / scale])
+
+    def jacobian(phi):
+        # dθ/dφ is block diagonal (one 10 × 10 block per body): central differences per body
+        D = np.zeros((phi.size, phi.size))
+        step = 1e-6
+        for k in range(phi.size):
+            body = slice(10 * (k // 10), 10 * (k // 10) + 10)
+            up, down = phi[body].copy(), phi[body].copy()
+            up[k % 10] += step
+            down[k % 10] -= step
+            D[body, k] = (_theta_of(up) - _theta_of(down)) / (2 * step)
+        return linear @ D
+
+    sol = optimize.least_squares(residual, _phi_of(theta0), jac=jacobian, method="lm", x_scale="jac", max_nfev=500)
+    theta = _theta_of(sol.x)
+    beta = B @ theta
+    std = np.sqrt(np.clip(np.diag(linalg.pinvh(information)), 1e-300, None))
+    return ConsistentInertia(theta, beta, (beta - beta_hat) / std)
+
+
+def schur_information(information: np.ndarray, r: int) -> np.ndarray:
+    """The information about the first r parameters with the others estimated too (Schur complement)."""
+    a, b, c = information[:r, :r], information[:r, r:], information[r:, r:]
+    return a - b @ linalg.solve(c, b.T, assume_a="sym") if c.size else a
