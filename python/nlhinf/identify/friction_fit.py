@@ -37,11 +37,10 @@ class FrictionFit:
     Attributes
     ----------
     model : str
+        ``sigmoid``, ``dahl`` or ``lugre``.
     names : tuple of str
         Parameter names (the nlhinf model's keyword names where there is one).
     values, low, high : ndarray, shape (n, P)
-    torque : callable
-        ``torque(v, h)`` the model's friction torque along velocity samples (N, n).
     """
 
     model: str
@@ -49,7 +48,29 @@ class FrictionFit:
     values: np.ndarray
     low: np.ndarray
     high: np.ndarray
-    torque: object
+
+    def torque(self, v, h, values=None):
+        """The friction torque along velocity samples v (N, n) at steps h (a number or N − 1)."""
+        return _EVALUATE[self.model](v, h, self.values if values is None else values)
+
+    def nonviscous(self, v, h):
+        """The torque without its viscous term: the part a common amplitude κ scales exactly."""
+        values = self.values.copy()
+        values[:, VISCOUS[self.model]] = 0.0
+        return self.torque(v, h, values)
+
+    def rescaled(self, kappa, viscous, viscous_half) -> FrictionFit:
+        """This fit with its non-viscous torque scaled by κ (per joint) and the viscous
+        coefficient set: the model's amplitude parameters times κ scale that torque exactly
+        (LuGre: σ0, σ1, FC, FS leave z unchanged; Dahl: σ1, FC; the sigmoid: φ1)."""
+        values, low, high = self.values.copy(), self.low.copy(), self.high.copy()
+        for p in SCALED[self.model]:
+            values[:, p] *= kappa
+            low[:, p] *= kappa
+            high[:, p] *= kappa
+        k = VISCOUS[self.model]
+        values[:, k], low[:, k], high[:, k] = viscous, viscous - viscous_half, viscous + viscous_half
+        return FrictionFit(self.model, self.names, values, low, high)
 
 
 @dataclass(frozen=True)
@@ -145,54 +166,62 @@ def _fit(model_torque, coords: _Coordinates, x0: np.ndarray, r: np.ndarray):
 SIGMOID_NAMES = ("phi1", "phi2", "phi3", "fv")
 DAHL_NAMES = ("fv", "sigma1", "fc")
 LUGRE_NAMES = ("sigma0", "sigma1", "sigma2", "fc", "fs", "vs")
+#: Index of each model's viscous coefficient, and of the parameters a torque amplitude scales.
+VISCOUS = {"sigmoid": 3, "dahl": 0, "lugre": 2}
+SCALED = {"sigmoid": (0,), "dahl": (1, 2), "lugre": (0, 1, 3, 4)}
+_EVALUATE = {
+    "sigmoid": lambda v, h, p: sigmoid(v, p[:, 0], p[:, 1], p[:, 2], p[:, 3]),
+    "dahl": lambda v, h, p: dahl_torque(v, h, p[:, 0], p[:, 1], p[:, 2]),
+    "lugre": lambda v, h, p: lugre_torque(v, h, p[:, 0], p[:, 1], p[:, 2], p[:, 3], p[:, 4], p[:, 5]),
+}
 
 
-def fit_sigmoid(v: np.ndarray, r: np.ndarray, fc0: np.ndarray, fv0: np.ndarray) -> FrictionFit:
-    """The sigmoid τ_f = φ1/(1+e^{−φ2(q̇+φ3)}) − φ1/(1+e^{−φ2 φ3}) + fv q̇ on residual r (N, n)."""
-    coords = _Coordinates(log=(True, True, False, False), lower=(np.log(1e-4), np.log(1e-1), -1.0, -1e3), upper=(np.log(1e4), np.log(1e5), 1.0, 1e3))
+def fit_sigmoid(v: np.ndarray, h, r: np.ndarray, fc0: np.ndarray, fv0: np.ndarray, start=None) -> FrictionFit:
+    """The sigmoid τ_f = φ1/(1+e^{−φ2(q̇+φ3)}) − φ1/(1+e^{−φ2 φ3}) + fv q̇ on residual r (N, n),
+    from ``start`` (values (n, 4)) or from the Coulomb level (φ1 = 2 FC, φ2 = 100 s/rad, φ3 = 0)."""
+    coords = _Coordinates(
+        log=(True, True, False, False),
+        lower=(np.log(1e-4), np.log(1e-1), -1.0, -1e3),
+        upper=(np.log(1e4), np.log(1e5), 1.0, 1e3),
+    )
 
     def torque_p(X):
         return sigmoid(v[:, :, None], X[None, :, 0], X[None, :, 1], X[None, :, 2], X[None, :, 3])
 
-    x0 = np.column_stack([2 * np.maximum(np.abs(fc0), 1e-3), np.full(fc0.size, 100.0), np.zeros(fc0.size), fv0])
-    values, low, high = _fit(torque_p, coords, x0, r)
-
-    def torque(vel, h=None, values=values):
-        return sigmoid(vel, values[:, 0], values[:, 1], values[:, 2], values[:, 3])
-
-    return FrictionFit("sigmoid", SIGMOID_NAMES, values, low, high, torque)
+    if start is None:
+        start = np.column_stack([2 * np.maximum(np.abs(fc0), 1e-3), np.full(fc0.size, 100.0), np.zeros(fc0.size), fv0])
+    values, low, high = _fit(torque_p, coords, start, r)
+    return FrictionFit("sigmoid", SIGMOID_NAMES, values, low, high)
 
 
-def fit_dahl(v: np.ndarray, h, r: np.ndarray, fc0: np.ndarray, fv0: np.ndarray) -> FrictionFit:
-    """Viscous + Dahl (fv, σ1, FC) by simulation error along velocity v (N, n) at steps h (a number or N − 1 steps)."""
-    coords = _Coordinates(log=(False, True, True), lower=(-1e3, np.log(1e-2), np.log(1e-4)), upper=(1e3, np.log(1e8), np.log(1e4)))
+def fit_dahl(v: np.ndarray, h, r: np.ndarray, fc0: np.ndarray, fv0: np.ndarray, start=None) -> FrictionFit:
+    """Viscous + Dahl (fv, σ1, FC) by simulation error along velocity v (N, n) at steps h (a
+    number or N − 1 steps), from ``start`` or from the Coulomb-viscous fit and a grid over σ1."""
+    coords = _Coordinates(
+        log=(False, True, True), lower=(-1e3, np.log(1e-2), np.log(1e-4)), upper=(1e3, np.log(1e8), np.log(1e4))
+    )
 
     def torque_p(X):
         return dahl_torque(v, h, X[:, 0], X[:, 1], X[:, 2])
 
-    fc0 = np.maximum(np.abs(fc0), 1e-3)
-    # a start for σ1 from a grid: the best of 1e1 … 1e6 N m/rad by simulation error
-    grid = np.logspace(1, 6, 11)
-    n = fc0.size
-    F = dahl_torque(v, h, np.repeat(fv0[:, None], grid.size, 1), np.tile(grid, (n, 1)), np.repeat(fc0[:, None], grid.size, 1))
-    best = grid[np.argmin(np.sum((r[:, :, None] - F) ** 2, axis=0), axis=1)]
-    values, low, high = _fit(torque_p, coords, np.column_stack([fv0, best, fc0]), r)
+    if start is None:
+        fc0 = np.maximum(np.abs(fc0), 1e-3)
+        grid = np.logspace(1, 6, 11)  # σ1 [N m/rad]: the best by simulation error starts the fit
+        n = fc0.size
+        F = dahl_torque(
+            v, h, np.repeat(fv0[:, None], grid.size, 1), np.tile(grid, (n, 1)), np.repeat(fc0[:, None], grid.size, 1)
+        )
+        best = grid[np.argmin(np.sum((r[:, :, None] - F) ** 2, axis=0), axis=1)]
+        start = np.column_stack([fv0, best, fc0])
+    values, low, high = _fit(torque_p, coords, start, r)
+    return FrictionFit("dahl", DAHL_NAMES, values, low, high)
 
-    def torque(vel, h, values=values):
-        return dahl_torque(vel, h, values[:, 0], values[:, 1], values[:, 2])
 
-    return FrictionFit("dahl", DAHL_NAMES, values, low, high, torque)
-
-
-def fit_lugre(v: np.ndarray, h, r: np.ndarray, fc0: np.ndarray, fv0: np.ndarray) -> FrictionFit:
-    """LuGre (σ0, σ1, σ2, FC, FS, vs) by simulation error along velocity v (N, n) at steps h (a number or N − 1 steps).
-
-    Fitted coordinates: log σ0, log σ1, σ2, log FC, log ((FS − FC)/FC) ≤ log 3, log vs ≥ log 1e-3
-    (so FC ≤ FS ≤ 4 FC; a Stribeck bump narrower than 1 mrad/s is not seen at 1e-4 rad encoder
-    noise and would trade FS against vs without bound)."""
+def _lugre_start(v, h, r, fc0, fv0):
+    """A LuGre start: its steady state fitted to the sliding samples (|q̇| above 5 % of its
+    rms): FC, FS, vs, σ2; then σ0 from a grid by simulation error (σ1 = 2 √σ0)."""
     n = fc0.size
     fc0 = np.maximum(np.abs(fc0), 1e-3)
-    # 1. the steady state on the samples that slide (|q̇| above 5 % of its rms): FC, FS, vs, σ2
     sliding = np.abs(v) > 0.05 * np.sqrt(np.mean(v**2, axis=0))
     steady = []
     for j in range(n):
@@ -203,17 +232,32 @@ def fit_lugre(v: np.ndarray, h, r: np.ndarray, fc0: np.ndarray, fv0: np.ndarray)
             return rj - lugre_steady_state(vj, fc, fc + dfs, vs, s2)
 
         u0 = np.array([np.log(fc0[j]), np.log(0.2 * fc0[j]), np.log(0.02), fv0[j]])
-        sol = optimize.least_squares(res, u0, bounds=([np.log(1e-4), np.log(1e-6), np.log(1e-3), -1e3], [np.log(1e4), np.log(1e4), np.log(10.0), 1e3]))
-        steady.append(sol.x)
+        bounds = ([np.log(1e-4), np.log(1e-6), np.log(1e-3), -1e3], [np.log(1e4), np.log(1e4), np.log(10.0), 1e3])
+        steady.append(optimize.least_squares(res, u0, bounds=bounds, method="dogbox").x)
     steady = np.array(steady)
     fc, dfs, vs, s2 = np.exp(steady[:, 0]), np.exp(steady[:, 1]), np.exp(steady[:, 2]), steady[:, 3]
-    # 2. σ0 from a grid by simulation error (σ1 = 2 √σ0, critically damped bristles of unit inertia)
     grid = np.logspace(2, 7, 11)
     k = grid.size
-    cols = lambda a: np.repeat(np.asarray(a, dtype=float)[:, None], k, 1)  # noqa: E731
-    F = lugre_torque(v, h, np.tile(grid, (n, 1)), np.tile(2 * np.sqrt(grid), (n, 1)), cols(s2), cols(fc), cols(fc + dfs), cols(vs))
+
+    def cols(a):
+        return np.repeat(np.asarray(a, dtype=float)[:, None], k, 1)
+
+    F = lugre_torque(
+        v, h, np.tile(grid, (n, 1)), np.tile(2 * np.sqrt(grid), (n, 1)), cols(s2), cols(fc), cols(fc + dfs), cols(vs)
+    )
     sigma0 = grid[np.argmin(np.sum((r[:, :, None] - F) ** 2, axis=0), axis=1)]
-    # 3. every parameter by simulation error
+    return np.column_stack([sigma0, 2 * np.sqrt(sigma0), s2, fc, fc + dfs, vs])
+
+
+def fit_lugre(v: np.ndarray, h, r: np.ndarray, fc0: np.ndarray, fv0: np.ndarray, start=None) -> FrictionFit:
+    """LuGre (σ0, σ1, σ2, FC, FS, vs) by simulation error along velocity v (N, n) at steps h (a
+    number or N − 1 steps), from ``start`` (values (n, 6)) or from :func:`_lugre_start`.
+
+    Fitted coordinates: log σ0, log σ1, σ2, log FC, log ((FS − FC)/FC) ≤ log 3, log vs ≥ log 1e-3
+    (so FC ≤ FS ≤ 4 FC; a Stribeck bump narrower than 1 mrad/s is not seen at 1e-4 rad encoder
+    noise and would trade FS against vs without bound)."""
+    if start is None:
+        start = _lugre_start(v, h, r, fc0, fv0)
     coords = _Coordinates(
         log=(True, True, False, True, True, True),
         lower=(np.log(1e1), np.log(1e-3), -1e3, np.log(1e-4), np.log(1e-4), np.log(1e-3)),
@@ -223,15 +267,15 @@ def fit_lugre(v: np.ndarray, h, r: np.ndarray, fc0: np.ndarray, fv0: np.ndarray)
     def torque_p(X):
         return lugre_torque(v, h, X[:, 0], X[:, 1], X[:, 2], X[:, 3], X[:, 3] * (1.0 + X[:, 4]), X[:, 5])
 
-    ratio = np.clip(dfs / fc, 2e-4, 2.9)
-    x0 = np.column_stack([sigma0, 2 * np.sqrt(sigma0), s2, fc, ratio, np.clip(vs, 1.1e-3, 9.0)])
+    x0 = start.copy()
+    x0[:, 4] = np.clip(start[:, 4] / start[:, 3] - 1.0, 2e-4, 2.9)
+    x0[:, 5] = np.clip(start[:, 5], 1.1e-3, 9.0)
     values, low, high = _fit(torque_p, coords, x0, r)
     # report FS itself: FS = FC (1 + ratio); its interval: FC's value times that of 1 + ratio
     out = values.copy()
     out[:, 4] = values[:, 3] * (1.0 + values[:, 4])
     low[:, 4], high[:, 4] = values[:, 3] * (1.0 + low[:, 4]), values[:, 3] * (1.0 + high[:, 4])
+    return FrictionFit("lugre", LUGRE_NAMES, out, low, high)
 
-    def torque(vel, h, p=out):
-        return lugre_torque(vel, h, p[:, 0], p[:, 1], p[:, 2], p[:, 3], p[:, 4], p[:, 5])
 
-    return FrictionFit("lugre", LUGRE_NAMES, out, low, high, torque)
+FITS = {"sigmoid": fit_sigmoid, "dahl": fit_dahl, "lugre": fit_lugre}

@@ -9,8 +9,9 @@ on the first part and measure the residual on both:
   own (the URDF's or the 2-DOF arm's) as given; plus a constant torque-sensor offset per joint;
 - ``coulomb-viscous``: linear, fitted with the rigid body in one weighted least squares;
 - ``sigmoid``, ``dahl``, ``lugre``: started from the Coulomb-viscous fit, fitted to its residual
-  (:mod:`.friction_fit`); then the rigid body and offsets are fitted again with that friction
-  subtracted, and the friction once more (two rounds).
+  (:mod:`.friction_fit`); then, ROUNDS times, one linear fit of the rigid body, the offsets, the
+  friction torque's amplitude κ per joint (which its amplitude parameters scale exactly) and its
+  viscous coefficient, and the friction's shape again on the new residual from where it was.
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ BUILTIN_ROBOTS = ("two-link", "ur5", "panda")
 MAX_CONDITION = 1e4
 #: A log needs at least this many torque samples per fitted linear parameter.
 MIN_SAMPLES_PER_PARAMETER = 20
-ROUNDS = 2
+ROUNDS = 3
 #: Speed [rad/s] below which a joint counts as at rest for the Coulomb column's sign.
 MIN_SPEED = 1e-6
 
@@ -237,22 +238,23 @@ def identify(
 
     fc0 = fit.x[names_cv.index("fc[0]") :][:n]
     fv0 = fit.x[names_cv.index("fv[0]") :][:n]
+    steps, steps_fit = np.diff(d.t), np.diff(d.t[fit_part])
+    r_cv = tau - A_cv[..., : A_rb.shape[2]] @ fit.x[: A_rb.shape[2]]  # residual of the CV rigid body + offsets
     for name in (f for f in FRICTION_MODELS[1:] if f in friction):
-        lin = fit_rb
-        rb_pred = A_cv[..., : A_rb.shape[2]] @ fit.x[: A_rb.shape[2]]  # rigid + offsets of the CV fit
-        fc_start, fv_start = fc0, fv0
-        for _ in range(ROUNDS):
-            r = tau - rb_pred
-            if name == "sigmoid":
-                ff = friction_fit.fit_sigmoid(v[fit_part], r[fit_part], fc_start, fv_start)
-            elif name == "dahl":
-                ff = friction_fit.fit_dahl(v[fit_part], np.diff(d.t[fit_part]), r[fit_part], fc_start, fv_start)
-            else:
-                ff = friction_fit.fit_lugre(v[fit_part], np.diff(d.t[fit_part]), r[fit_part], fc_start, fv_start)
-            F = ff.torque(v, np.diff(d.t))
-            lin = solve(A_rb[fit_part], (tau - F)[fit_part], sigma)
-            rb_pred = A_rb @ lin.x
-        models[name] = ModelFit(name, lin, names_rb, ff, rb_pred + F)
+        fitter = friction_fit.FITS[name]
+        ff = fitter(v[fit_part], steps_fit, r_cv[fit_part], fc0, fv0)
+        for round_ in range(ROUNDS):
+            # the rigid body, offsets, the friction's amplitude κ and its viscous coefficient in one
+            # linear fit (they are correlated: fitting them apart would bias the rigid body)
+            A, names = _linear_columns(model, base, d, inertia, {"kappa": ff.nonviscous(v, steps), "viscous": v})
+            lin = solve(A[fit_part], tau[fit_part], sigma)
+            p_rb = A_rb.shape[2]
+            kappa, visc = lin.x[p_rb : p_rb + n], lin.x[p_rb + n : p_rb + 2 * n]
+            ff = ff.rescaled(kappa, visc, friction_fit.Z95 * lin.std[p_rb + n : p_rb + 2 * n])
+            if round_ + 1 < ROUNDS:  # the shape again, on the new residual, from where it is
+                r = tau - A_rb @ lin.x[:p_rb]
+                ff = fitter(v[fit_part], steps_fit, r[fit_part], fc0, fv0, start=ff.values)
+        models[name] = ModelFit(name, lin, names, ff, A @ lin.x)
 
     for m in models.values():
         res = tau - m.predicted
