@@ -44,27 +44,32 @@ def scaled_condition(A: np.ndarray) -> float:
     norms = np.linalg.norm(A, axis=0)
     if np.any(norms == 0.0):
         return float("inf")
-    s = linalg.svdvals(A / norms)
-    return float(s[0] / s[-1]) if s[-1] > 0 else float("inf")
+    As = A / norms
+    eig = linalg.eigvalsh(As.T @ As)  # p × p: cheap for a long log
+    return float(np.sqrt(eig[-1] / eig[0])) if eig[0] > 0 else float("inf")
 
 
 def solve(A: np.ndarray, tau: np.ndarray, sigma: np.ndarray) -> LinearFit:
-    """Fit ``A`` of shape (N, n, p) to ``tau`` (N, n) with joint noise levels ``sigma`` (n,)."""
+    """Fit ``A`` of shape (N, n, p) to ``tau`` (N, n) with joint noise levels ``sigma`` (n,).
+
+    By the normal equations of the column-scaled problem (p × p: the log's N·n rows enter once,
+    in one matrix product); the pipeline refuses a scaled condition number above 1e4
+    (MAX_CONDITION), so squaring it (1e8) leaves about 8 significant digits in float64."""
     N, n, p = A.shape
     w = 1.0 / sigma
     Aw = (A * w[None, :, None]).reshape(N * n, p)
     yw = (tau * w[None, :]).reshape(N * n)
     norms = np.linalg.norm(Aw, axis=0)
     norms[norms == 0.0] = 1.0
-    Q, R = linalg.qr(Aw / norms, mode="economic")
-    sv = linalg.svdvals(R)
-    condition = float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf")
-    xs = linalg.lstsq(R, Q.T @ yw)[0]
+    As = Aw / norms
+    G = As.T @ As
+    eig = linalg.eigvalsh(G)
+    condition = float(np.sqrt(eig[-1] / eig[0])) if eig[0] > 0 else float("inf")
+    G_inv = linalg.pinvh(G)
+    xs = G_inv @ (As.T @ yw)
     x = xs / norms
     dof = max(N * n - p, 1)
     s2 = float(np.sum((yw - Aw @ x) ** 2) / dof)
-    info_scaled = R.T @ R
-    cov_scaled = s2 * linalg.pinvh(info_scaled)
-    covariance = cov_scaled / np.outer(norms, norms)
-    information = info_scaled * np.outer(norms, norms) / s2
+    covariance = s2 * G_inv / np.outer(norms, norms)
+    information = G * np.outer(norms, norms) / s2
     return LinearFit(x, covariance, information, condition)
