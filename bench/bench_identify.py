@@ -29,7 +29,12 @@ def case(name: str) -> None:
     true_arm = nlhinf.UrdfArm.example(name, inertia_scale=scale)
     fc = np.linspace(4.0, 1.0, n)
     friction = nlhinf.LuGreFriction(
-        sigma0=[1e5] * n, sigma1=[316.0] * n, sigma2=list(np.linspace(2.0, 0.5, n)), fc=list(fc), fs=list(1.2 * fc), vs=[0.01] * n
+        sigma0=[1e5] * n,
+        sigma1=[316.0] * n,
+        sigma2=list(np.linspace(2.0, 0.5, n)),
+        fc=list(fc),
+        fs=list(1.2 * fc),
+        vs=[0.01] * n,
     )
     s = synthetic_log(true_arm, friction, duration=20.0, seed=11)
     prior = nlhinf.UrdfArm.example(name)
@@ -38,20 +43,35 @@ def case(name: str) -> None:
     seconds = time.perf_counter() - t0
     beta_true = r.base.of(UrdfRegressor(true_arm).nominal())
     beta, half = r.base_estimate("lugre")
-    rel = np.abs(beta - beta_true) / np.abs(beta_true)
+    # relative errors only where β is not ~0 (a base parameter that is zero in the URDF, e.g. a
+    # product of inertia, has no relative error); well identified: 95 % half-width ≤ 2 % of |β|
     big = np.abs(beta_true) > 1e-3 * np.max(np.abs(beta_true))
+    rel = np.where(big, np.abs(beta - beta_true) / np.where(big, np.abs(beta_true), 1.0), np.nan)
+    well = big & (half <= 0.02 * np.abs(beta_true))
     f = r.models["lugre"].friction
     fc_err = np.abs(f.values[:, 3] / fc - 1)
     fv_err = np.abs(f.values[:, 2] / np.array(friction.sigma2) - 1)
     ratio = r.models["lugre"].rms_held / s.tau_noise
     print(f"## {name}: {n} joints, {s.log.samples} samples; identify took {seconds:.1f} s; condition {r.condition:.3g}")
-    print(f"base parameters: {r.base.count}; within 2 %: {int(np.sum(rel <= 0.02))}; median rel. error {np.median(rel):.3g}; "
-          f"max over the {int(big.sum())} not tiny (|β| > 1e-3 max): {np.max(rel[big]):.3g}; within their 95 % interval: "
-          f"{int(np.sum(np.abs(beta - beta_true) <= half))}")
+    z = np.abs(beta - beta_true) / (half / 1.96)
+    print(
+        f"base parameters: {r.base.count}; within their 95 % interval: {int(np.sum(z <= 1.96))}, "
+        f"max |error|/σ {z.max():.3g}; not ~0: {int(big.sum())}, of which within 2 %: {int(np.sum(rel[big] <= 0.02))}; "
+        f"well identified (95 % interval ≤ 2 %): {int(well.sum())}, "
+        f"of which within 2 %: {int(np.sum(rel[well] <= 0.02))}"
+    )
+    c = r.consistent
+    print(
+        f"physically consistent fit: largest move {np.max(np.abs(c.deviation)):.3g} σ; held-out rms / floor with it: "
+        + ", ".join(f"{x:.3g}" for x in r.consistent_rms[1] / s.tau_noise)
+    )
     print("FC rel. error per joint: " + ", ".join(f"{x:.3g}" for x in fc_err))
     print("fv (σ2) rel. error per joint: " + ", ".join(f"{x:.3g}" for x in fv_err))
     print("held-out rms / noise floor (lugre): " + ", ".join(f"{x:.3g}" for x in ratio))
-    print("held-out rms / noise floor (coulomb-viscous): " + ", ".join(f"{x:.3g}" for x in r.models["coulomb-viscous"].rms_held / s.tau_noise))
+    print(
+        "held-out rms / noise floor (coulomb-viscous): "
+        + ", ".join(f"{x:.3g}" for x in r.models["coulomb-viscous"].rms_held / s.tau_noise)
+    )
     print(f"warnings: {len(r.warnings)}")
 
 

@@ -40,7 +40,9 @@ def test_lugre_torque_matches_the_core_model_step_by_step():
     t = np.arange(0.0, 3.0, h)
     v = np.column_stack([np.sin(2 * np.pi * 0.7 * t), 0.4 * np.cos(2 * np.pi * 1.1 * t)])
     fr = nlhinf.LuGreFriction()
-    z = np.sign(v[0]) * (np.array(fr.fc) + (np.array(fr.fs) - np.array(fr.fc)) * np.exp(-((v[0] / np.array(fr.vs)) ** 2)))
+    z = np.sign(v[0]) * (
+        np.array(fr.fc) + (np.array(fr.fs) - np.array(fr.fc)) * np.exp(-((v[0] / np.array(fr.vs)) ** 2))
+    )
     z = z / np.array(fr.sigma0)
     ref = []
     for k in range(t.size):
@@ -151,7 +153,9 @@ def test_a_log_that_does_not_move_is_not_exciting_with_its_condition_number():
     cols = _columns(3000)
     cols["q_1"] = np.full(3000, 0.3)
     cols["q_2"] = 0.2 + 1e-3 * np.sin(cols["t"])
-    with pytest.raises(LogError, match=r"not exciting enough: the condition number .* is (inf|[0-9.e+]+) > max_condition"):
+    with pytest.raises(
+        LogError, match=r"not exciting enough: the condition number .* is (inf|[0-9.e+]+) > max_condition"
+    ):
         identify(cols, "two-link", friction=())
 
 
@@ -163,7 +167,7 @@ def test_files_are_regular_and_capped(tmp_path):
     with pytest.raises(LogError, match="not a regular file"):
         read_log(fifo, JOINTS)
     big = tmp_path / "big.csv"
-    JointLog(**{k: v for k, v in dict(t=np.arange(400) * 1e-3, q=np.zeros((400, 2)), tau=np.zeros((400, 2)), dq=None, joints=JOINTS).items()}).to_csv(big)
+    JointLog(t=np.arange(400) * 1e-3, q=np.zeros((400, 2)), tau=np.zeros((400, 2)), dq=None, joints=JOINTS).to_csv(big)
     with pytest.raises(LogError, match="larger than max_bytes = 1000"):
         read_log(big, JOINTS, max_bytes=1000)
     text = tmp_path / "text.csv"

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-
 import nlhinf
 from nlhinf.cli import main
 from nlhinf.identify import synthetic_log

@@ -40,7 +40,9 @@ def test_regressor_and_base_parameters_match_the_core_dynamics(truth):
 
 
 def test_base_parameters_recovered_and_written_back_as_a_urdf(truth, tmp_path):
-    friction = StaticFriction("coulomb-viscous", {"fc": (4.0, 3.5, 3.0, 1.0, 1.0, 0.8), "fv": (2.0, 2.0, 1.5, 0.5, 0.5, 0.4)})
+    friction = StaticFriction(
+        "coulomb-viscous", {"fc": (4.0, 3.5, 3.0, 1.0, 1.0, 0.8), "fv": (2.0, 2.0, 1.5, 0.5, 0.5, 0.4)}
+    )
     s = synthetic_log(truth, friction, duration=8.0, seed=5)
     r = identify(s.log, nlhinf.UrdfArm.example("ur5"), friction=(), inertia=True)
     beta_true = r.base.of(UrdfRegressor(truth).nominal())

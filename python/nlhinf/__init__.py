@@ -52,7 +52,7 @@ from .tuning import Spec, SpecError, TuneResult, default_spec, load_spec, tune
 # isort: split
 # imported last on purpose: nlhinf.analysis.campaign needs nlhinf.study imported first
 from .analysis.campaign import Campaign, CampaignError, Uncertain, load_campaign
-from .identify import identify  # noqa: E402
+from .identify import identify as identify  # re-exported: nlhinf.identify(...) is the function
 
 try:
     __version__ = version("nlhinf")

@@ -115,7 +115,9 @@ def derivatives(log: JointLog, cutoff: float = CUTOFF) -> Derivatives:
     trim = int(np.ceil(EDGE_TRIM / cutoff / h))
     if n_grid - 2 * trim < 100:
         raise LogError(
-            "log", log.source, f"lasts {log.t[-1] - log.t[0]:.4g} s: too short for the filter's edge trims of {trim * h:.3g} s"
+            "log",
+            log.source,
+            f"lasts {log.t[-1] - log.t[0]:.4g} s: too short for the filter's edge trims of {trim * h:.3g} s",
         )
     # back at the log's own time stamps, where τ was measured: the filtered signals are smooth, so
     # linear interpolation costs ≤ h²/8 of their second derivative (q̈: ~1e-5 rad/s²), while τ

@@ -223,7 +223,7 @@ def _lugre_start(v, h, r, fc0, fv0):
     n = fc0.size
     fc0 = np.maximum(np.abs(fc0), 1e-3)
     sliding = np.abs(v) > 0.05 * np.sqrt(np.mean(v**2, axis=0))
-    steady = []
+    rows = []
     for j in range(n):
         vj, rj = v[sliding[:, j], j], r[sliding[:, j], j]
 
@@ -233,8 +233,8 @@ def _lugre_start(v, h, r, fc0, fv0):
 
         u0 = np.array([np.log(fc0[j]), np.log(0.2 * fc0[j]), np.log(0.02), fv0[j]])
         bounds = ([np.log(1e-4), np.log(1e-6), np.log(1e-3), -1e3], [np.log(1e4), np.log(1e4), np.log(10.0), 1e3])
-        steady.append(optimize.least_squares(res, u0, bounds=bounds, method="dogbox").x)
-    steady = np.array(steady)
+        rows.append(optimize.least_squares(res, u0, bounds=bounds, method="dogbox").x)
+    steady = np.array(rows)
     fc, dfs, vs, s2 = np.exp(steady[:, 0]), np.exp(steady[:, 1]), np.exp(steady[:, 2]), steady[:, 3]
     grid = np.logspace(2, 7, 11)
     k = grid.size

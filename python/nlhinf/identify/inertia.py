@@ -6,9 +6,9 @@ are chosen by
 
     min_φ  (B θ(φ) − β̂)ᵀ S (B θ(φ) − β̂)  +  Σ_i ((θ_i(φ) − θ0_i) / s_i)²,
 
-a penalized fit toward the URDF's θ0 (scale s_i: the body's mass for m, mass × 0.1 m for the
-first moments, mass × (0.1 m)² for the inertias; the penalty only decides what the data leave
-free), over a parametrization in which every body is physically consistent: the log-Cholesky
+a penalized fit toward the URDF's θ0 (scale s_i: 10 × the body's mass for m, × mass × 0.1 m
+for the first moments, × mass × (0.1 m)² for the inertias; the penalty decides what the data
+leave free and, being weak, barely pulls where consistency binds), over a parametrization in which every body is physically consistent: the log-Cholesky
 parametrization of the pseudo-inertia (Rucker & Wensing, "Smooth parameterization of rigid-body
 inertia", 2022), J = U Uᵀ with U upper triangular with a positive (exponential) diagonal,
 
@@ -26,10 +26,18 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import linalg, optimize
+from scipy import optimize
 
 #: Characteristic length [m] of the prior's scales for first moments and inertias.
 LENGTH = 0.1
+#: The prior's standard deviation in units of those scales: weak (10 × the body's own size), so
+#: that it decides only what the data leave free and barely pulls where consistency binds.
+PRIOR_SPREAD = 10.0
+#: Evaluations of the constrained fit (each costs ~1 ms; 60 parameters converge well before).
+MAX_NFEV = 400
+#: Bound on the log-diagonal of a body's Cholesky factor (√kg, √(kg m²) in SI: e^{±25} is far
+#: beyond any arm's body, and keeps a wild Levenberg–Marquardt trial step finite).
+LOG_BOUND = 25.0
 _TRIU = np.triu_indices(4, 1)
 
 
@@ -54,14 +62,37 @@ def parameters_of(J: np.ndarray) -> np.ndarray:
     )
 
 
+def _theta_batch(phi: np.ndarray) -> np.ndarray:
+    """θ of log-Cholesky parameters φ of shape (..., 10 n), every leading index at once."""
+    lead = phi.shape[:-1]
+    body = phi.reshape(lead + (-1, 10))
+    U = np.zeros(body.shape[:-1] + (4, 4))
+    U[..., np.arange(4), np.arange(4)] = np.exp(np.clip(body[..., :4], -LOG_BOUND, LOG_BOUND))
+    U[..., _TRIU[0], _TRIU[1]] = body[..., 4:]
+    J = U @ np.swapaxes(U, -1, -2)
+    sigma = J[..., :3, :3]
+    tr = np.trace(sigma, axis1=-2, axis2=-1)
+    inertia = tr[..., None, None] * np.eye(3) - sigma
+    theta = np.stack(
+        [
+            J[..., 3, 3],
+            J[..., 0, 3],
+            J[..., 1, 3],
+            J[..., 2, 3],
+            inertia[..., 0, 0],
+            inertia[..., 0, 1],
+            inertia[..., 1, 1],
+            inertia[..., 0, 2],
+            inertia[..., 1, 2],
+            inertia[..., 2, 2],
+        ],
+        axis=-1,
+    )
+    return theta.reshape(lead + (-1,))
+
+
 def _theta_of(phi: np.ndarray) -> np.ndarray:
-    out = []
-    for body in phi.reshape(-1, 10):
-        U = np.zeros((4, 4))
-        U[np.diag_indices(4)] = np.exp(body[:4])
-        U[_TRIU] = body[4:]
-        out.append(parameters_of(U @ U.T))
-    return np.concatenate(out)
+    return _theta_batch(phi)
 
 
 def _phi_of(theta: np.ndarray) -> np.ndarray:
@@ -97,15 +128,23 @@ class ConsistentInertia:
     deviation: np.ndarray
 
 
+def _physical(theta10: np.ndarray) -> bool:
+    """A body's pseudo-inertia is positive definite (mass > 0, inertia at the centre of mass
+    positive and within the triangle inequality)."""
+    return bool(np.linalg.eigvalsh(pseudo_inertia(theta10))[0] > 0)
+
+
 def _prior_scale(theta0: np.ndarray) -> np.ndarray:
     out = []
     for body in theta0.reshape(-1, 10):
         m = max(abs(body[0]), 1e-3)
-        out.append(np.r_[m, np.full(3, m * LENGTH), np.full(6, m * LENGTH**2)])
+        out.append(PRIOR_SPREAD * np.r_[m, np.full(3, m * LENGTH), np.full(6, m * LENGTH**2)])
     return np.concatenate(out)
 
 
-def consistent_parameters(B: np.ndarray, beta_hat: np.ndarray, information: np.ndarray, theta0: np.ndarray) -> ConsistentInertia:
+def consistent_parameters(
+    B: np.ndarray, beta_hat: np.ndarray, covariance: np.ndarray, theta0: np.ndarray
+) -> ConsistentInertia:
     """The penalized, physically consistent fit of the module docstring.
 
     Parameters
@@ -114,13 +153,16 @@ def consistent_parameters(B: np.ndarray, beta_hat: np.ndarray, information: np.n
         β = B θ.
     beta_hat : ndarray, shape (r,)
         Unconstrained estimate of β.
-    information : ndarray, shape (r, r)
-        Its information matrix (inverse covariance).
+    covariance : ndarray, shape (r, r)
+        Its covariance (the other parameters of the fit, offsets and friction, estimated with it).
     theta0 : ndarray, shape (10 n,)
         The URDF's parameters (the prior).
     """
-    w, V = np.linalg.eigh(0.5 * (information + information.T))
-    root = (V * np.sqrt(np.clip(w, 0.0, None))).T  # rootᵀ root = information
+    # the data term's root, from the correlation matrix (the covariance's entries span many
+    # orders of magnitude: kg against kg m²): rootᵀ root = covariance⁻¹
+    std = np.sqrt(np.clip(np.diag(covariance), 1e-300, None))
+    w, V = np.linalg.eigh(covariance / np.outer(std, std))
+    root = (V / np.sqrt(np.clip(w, 1e-15 * w.max(), None))).T / std[None, :]
     scale = _prior_scale(theta0)
 
     linear = np.vstack([root @ B, np.diag(1.0 / scale)])  # the residual is linear in θ
@@ -130,25 +172,21 @@ def consistent_parameters(B: np.ndarray, beta_hat: np.ndarray, information: np.n
         return np.concatenate([root @ (B @ theta - beta_hat), (theta - theta0) / scale])
 
     def jacobian(phi):
-        # dθ/dφ is block diagonal (one 10 × 10 block per body): central differences per body
-        D = np.zeros((phi.size, phi.size))
+        # dθ/dφ by central differences, every parameter's pair in one batched evaluation
         step = 1e-6
-        for k in range(phi.size):
-            body = slice(10 * (k // 10), 10 * (k // 10) + 10)
-            up, down = phi[body].copy(), phi[body].copy()
-            up[k % 10] += step
-            down[k % 10] -= step
-            D[body, k] = (_theta_of(up) - _theta_of(down)) / (2 * step)
+        E = step * np.eye(phi.size)
+        D = (_theta_batch(phi + E) - _theta_batch(phi - E)).T / (2 * step)
         return linear @ D
 
-    sol = optimize.least_squares(residual, _phi_of(theta0), jac=jacobian, method="lm", x_scale="jac", max_nfev=500)
-    theta = _theta_of(sol.x)
+    # the start: the least change of θ0 with exactly β̂ (in the prior's metric); when every body
+    # of it is physical, it is the answer (data term 0, penalty minimal on the null space of B)
+    BD = B * scale[None, :]
+    theta = theta0 + scale * (np.linalg.pinv(BD) @ (beta_hat - B @ theta0))
+    if not all(_physical(body) for body in theta.reshape(-1, 10)):
+        # else from the URDF's bodies (physical), within the parametrization that keeps them so
+        sol = optimize.least_squares(
+            residual, _phi_of(theta0), jac=jacobian, method="lm", x_scale="jac", max_nfev=MAX_NFEV
+        )
+        theta = _theta_of(sol.x)
     beta = B @ theta
-    std = np.sqrt(np.clip(np.diag(linalg.pinvh(information)), 1e-300, None))
     return ConsistentInertia(theta, beta, (beta - beta_hat) / std)
-
-
-def schur_information(information: np.ndarray, r: int) -> np.ndarray:
-    """The information about the first r parameters with the others estimated too (Schur complement)."""
-    a, b, c = information[:r, :r], information[:r, r:], information[r:, r:]
-    return a - b @ linalg.solve(c, b.T, assume_a="sym") if c.size else a

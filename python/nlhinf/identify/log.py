@@ -189,7 +189,9 @@ def _wanted(name: str) -> bool:
 def _finite_column(name: str, values: np.ndarray) -> np.ndarray:
     bad = np.flatnonzero(~np.isfinite(values))
     if bad.size:
-        raise LogError(f"column {name}", float(values[bad[0]]), f"must be finite (row {int(bad[0])}; {bad.size} bad rows)")
+        raise LogError(
+            f"column {name}", float(values[bad[0]]), f"must be finite (row {int(bad[0])}; {bad.size} bad rows)"
+        )
     return values
 
 
@@ -260,12 +262,16 @@ def columns_to_log(columns: dict, joints, source: str = "arrays", gap_factor: fl
     if len(set(lengths.values())) > 1:
         first = next(iter(lengths))
         other = next(n for n in lengths if lengths[n] != lengths[first])
-        raise LogError(f"column {other}", lengths[other], f"has a different length than column {first} ({lengths[first]})")
+        raise LogError(
+            f"column {other}", lengths[other], f"has a different length than column {first} ({lengths[first]})"
+        )
     for prefix in ("q_", "tau_"):
         missing = [j for j in joints if prefix + j not in cols]
         if missing:
             raise LogError(
-                "log", source, f"has no column {prefix}{missing[0]} (every joint needs {prefix}<joint>: {', '.join(joints)})"
+                "log",
+                source,
+                f"has no column {prefix}{missing[0]} (every joint needs {prefix}<joint>: {', '.join(joints)})",
             )
     have_dq = [j for j in joints if "dq_" + j in cols]
     if have_dq and len(have_dq) != len(joints):
@@ -307,7 +313,9 @@ def read_log(source, joints, *, max_bytes: int = MAX_BYTES, gap_factor: float = 
     """
     if isinstance(source, JointLog):
         if tuple(source.joints) != tuple(joints):
-            raise LogError("log", source.source, f"holds joints {', '.join(source.joints)}; the arm's are {', '.join(joints)}")
+            raise LogError(
+                "log", source.source, f"holds joints {', '.join(source.joints)}; the arm's are {', '.join(joints)}"
+            )
         return columns_to_log(source.columns(), joints, source.source, gap_factor)
     if isinstance(source, dict):
         return columns_to_log(source, joints, "arrays", gap_factor)

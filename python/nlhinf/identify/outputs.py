@@ -40,7 +40,9 @@ def _parameter_rows(result):
             f = m.friction
             for j, joint in enumerate(joints):
                 for p, pname in enumerate(f.names):
-                    rows.append((m.name, f"{pname}[{joint}]", float(f.values[j, p]), float(f.low[j, p]), float(f.high[j, p])))
+                    rows.append(
+                        (m.name, f"{pname}[{joint}]", float(f.values[j, p]), float(f.low[j, p]), float(f.high[j, p]))
+                    )
     return rows
 
 
@@ -61,7 +63,8 @@ def summary(result) -> dict:
         "inertia": result.inertia,
         "best_model": result.best,
         "rms": {
-            k: {"fit": [num(x) for x in m.rms_fit], "held_out": [num(x) for x in m.rms_held]} for k, m in result.models.items()
+            k: {"fit": [num(x) for x in m.rms_fit], "held_out": [num(x) for x in m.rms_held]}
+            for k, m in result.models.items()
         },
         "parameters": [
             {"model": mo, "name": n, "value": num(v), "low95": num(lo), "high95": num(hi)}
@@ -85,7 +88,8 @@ def report_text(result) -> str:
     lines = [
         "# Identification report",
         "",
-        f"Arm: {result.arm!r}; {result.data.t.size} samples at {1 / result.data.step:.4g} Hz after the filter's edge trims, "
+        f"Arm: {result.arm!r}; {result.data.t.size} samples at {1 / result.data.step:.4g} Hz "
+        "after the filter's edge trims, "
         f"the first {result.split} fitted, the rest held out. Derivatives: zero-phase Butterworth at "
         f"{result.data.cutoff:g} Hz. Condition number of the scaled regressor: {result.condition:.3g}.",
         f"Inertial parameters: {'identified (base parameters)' if result.inertia else 'the arm model as given'}.",
@@ -120,7 +124,8 @@ def report_text(result) -> str:
             "",
             "Penalized least squares over the log-Cholesky parametrization of each body's pseudo-inertia",
             f"(nlhinf.identify.inertia), from the {result.best} model's base parameters. Largest move of a base",
-            f"parameter: {np.max(np.abs(result.consistent.deviation)):.3g} of its standard deviations. Residual rms with",
+            f"parameter: {np.max(np.abs(result.consistent.deviation)):.3g} of its standard deviations. "
+            "Residual rms with",
             "them (fit / held-out) [N m]: " + ", ".join(f"{a:.4g} / {b:.4g}" for a, b in zip(fit_rms, held_rms)) + ".",
             "",
             "| body of joint | mass [kg] | centre of mass [m] | principal inertias at it [kg m²] |",
@@ -171,9 +176,9 @@ def campaign_text(result) -> str:
     ``[uncertain]`` table the 95 % intervals of the friction parameters (and, for the 2-DOF arm
     with ``inertia``, of its coefficients). The controller is a placeholder PD + gravity at the
     log's mean position: replace ``[controller]``/``[design]`` with the design to prove."""
-    from ..study.urdf_scenario import robot_toml
-    from ..models.plant import Plant
     from ..models.friction import DahlFriction, LuGreFriction
+    from ..models.plant import Plant
+    from ..study.urdf_scenario import robot_toml
 
     fitted = [k for k in CAMPAIGN_MODELS if k in result.models]
     if not fitted:
@@ -253,7 +258,9 @@ def write(result, folder) -> None:
 
     folder = Path(folder)
     (folder / "report.md").write_text(report_text(result), encoding="utf-8")
-    (folder / "parameters.json").write_text(json.dumps(summary(result), indent=2, allow_nan=False) + "\n", encoding="utf-8")
+    (folder / "parameters.json").write_text(
+        json.dumps(summary(result), indent=2, allow_nan=False) + "\n", encoding="utf-8"
+    )
     plot(result, folder / "torque.png")
     (folder / "campaign.toml").write_text(campaign_text(result), encoding="utf-8")
     if "identified.urdf" in output_names(result):

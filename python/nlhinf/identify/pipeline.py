@@ -17,6 +17,7 @@ on the first part and measure the residual on both:
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -89,8 +90,8 @@ class IdentifyResult:
     """What :func:`identify` found. ``models`` maps a model name to its :class:`ModelFit`;
     ``best`` is the model with the smallest held-out rms (summed over joints)."""
 
-    arm: object
-    regressor: object
+    arm: Any  # TwoLinkArm or UrdfArm
+    regressor: Any  # TwoLinkRegressor or UrdfRegressor
     base: BaseParameters | None
     data: Derivatives
     split: int
@@ -105,7 +106,7 @@ class IdentifyResult:
 
     @property
     def best(self) -> str:
-        return min(self.models, key=lambda k: float(np.sum(self.models[k].rms_held**2)))
+        return min(self.models, key=lambda k: float(np.sum(self.models[k].rms_held ** 2)))
 
     def base_estimate(self, model: str | None = None):
         """(β̂, 95 % half-widths) of the base parameters in ``model`` (default: the best), or None."""
@@ -214,8 +215,10 @@ def identify(
     p = A_cv.shape[2]
     if split * n < MIN_SAMPLES_PER_PARAMETER * p:
         raise LogError(
-            "log", jl.source, f"has {split * n} torque samples in its fit part; {MIN_SAMPLES_PER_PARAMETER} per parameter "
-            f"({MIN_SAMPLES_PER_PARAMETER * p} for {p} parameters) are needed"
+            "log",
+            jl.source,
+            f"has {split * n} torque samples in its fit part; {MIN_SAMPLES_PER_PARAMETER} per parameter "
+            f"({MIN_SAMPLES_PER_PARAMETER * p} for {p} parameters) are needed",
         )
     condition = scaled_condition(A_cv[fit_part].reshape(split * n, p))
     if not condition <= max_condition:
@@ -224,7 +227,8 @@ def identify(
             jl.source,
             f"is not exciting enough: the condition number of the scaled regressor (rigid body"
             f"{' base parameters' if inertia else ''}, offsets, Coulomb and viscous friction) is {condition:.3g} > "
-            f"max_condition = {max_condition:.3g}; move every joint through both directions with varied speed and acceleration",
+            f"max_condition = {max_condition:.3g}; move every joint through both directions with varied speed "
+            "and acceleration",
         )
     sigma = np.ones(n)
     fit = solve(A_cv[fit_part], tau[fit_part], sigma)
@@ -281,12 +285,13 @@ CONSISTENCY_SIGMAS = 3.0
 def _consistent(result: IdentifyResult, A_rb: np.ndarray, tau: np.ndarray) -> None:
     """The physically consistent inertias of the best model (nlhinf.identify.inertia), their
     residuals, and warnings where consistency moved a base parameter beyond its noise."""
-    from .inertia import consistent_parameters, schur_information
+    from .inertia import consistent_parameters
 
     best = result.models[result.best]
+    assert result.base is not None  # with inertia
     r = result.base.count
-    info = schur_information(best.linear.information, r)
-    fit = consistent_parameters(result.base.map(), best.linear.x[:r], info, result.regressor.nominal())
+    cov = best.linear.covariance[:r, :r]  # marginal: the offsets and friction estimated with β
+    fit = consistent_parameters(result.base.map(), best.linear.x[:r], cov, result.regressor.nominal())
     predicted = best.predicted + A_rb[..., :r] @ (fit.beta - best.linear.x[:r])
     res = tau - predicted
     result.consistent = fit

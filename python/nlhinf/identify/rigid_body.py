@@ -138,7 +138,9 @@ class UrdfRegressor:
     def torque(self, q, dq, ddq) -> np.ndarray:
         """τ = RNEA(q, q̇, q̈) of the URDF's own inertias, one row per sample (an independent check)."""
         rnea = self._pin.rnea
-        return np.array([rnea(self.model, self.data, self.configuration(a), b, c).copy() for a, b, c in zip(q, dq, ddq)])
+        return np.array(
+            [rnea(self.model, self.data, self.configuration(a), b, c).copy() for a, b, c in zip(q, dq, ddq)]
+        )
 
 
 @dataclass(frozen=True)

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..models.friction import DahlFriction, LuGreFriction
+from ..models.friction import LuGreFriction
 from .log import JointLog
 from .static_friction import coulomb_viscous, sigmoid
 
@@ -106,7 +106,14 @@ def _friction_torque(friction, t, v):
     n = v.shape[1]
     zero = np.zeros(n)
     if isinstance(friction, LuGreFriction):
-        s = np.sign(v[0]) * (np.array(friction.fc) + (np.array(friction.fs) - np.array(friction.fc)) * np.exp(-((v[0] / np.array(friction.vs)) ** 2))) / np.array(friction.sigma0)
+        s = (
+            np.sign(v[0])
+            * (
+                np.array(friction.fc)
+                + (np.array(friction.fs) - np.array(friction.fc)) * np.exp(-((v[0] / np.array(friction.vs)) ** 2))
+            )
+            / np.array(friction.sigma0)
+        )
     else:
         s = np.sign(v[0]) * np.array(friction.fc)
     out = np.empty_like(v)

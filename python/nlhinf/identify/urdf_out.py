@@ -36,7 +36,10 @@ def identified_urdf(result) -> str:
     children: dict = {}
     joint_child = {}
     for joint in root.findall("joint"):
-        parent, child = joint.find("parent").get("link"), joint.find("child").get("link")
+        parent_tag, child_tag = joint.find("parent"), joint.find("child")
+        if parent_tag is None or child_tag is None:  # Pinocchio read the file, so this is not expected
+            raise ValueError(f"{arm.path}: joint {joint.get('name')!r} has no parent or child link")
+        parent, child = parent_tag.get("link"), child_tag.get("link")
         children.setdefault(parent, []).append((joint.get("name"), joint.get("type"), child))
         joint_child[joint.get("name")] = child
     arm_joints = set(arm.joint_names)
@@ -71,5 +74,7 @@ def identified_urdf(result) -> str:
         for name in merged(child):
             for old in links[name].findall("inertial"):
                 links[name].remove(old)
-    root.insert(0, ET.Comment(" inertias identified by nlhinf identify: each arm joint's child link holds its whole body "))
+    root.insert(
+        0, ET.Comment(" inertias identified by nlhinf identify: each arm joint's child link holds its whole body ")
+    )
     return ET.tostring(root, encoding="unicode", xml_declaration=True) + "\n"
