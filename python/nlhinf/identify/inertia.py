@@ -1,24 +1,25 @@
 """Physically consistent inertial parameters of a URDF arm from its identified base parameters.
 
 The log fixes only the base parameters β = B θ (:mod:`.rigid_body`), estimated by least
-squares with information matrix S (:mod:`.linear_fit`). The full parameters θ (10 per body)
-are chosen by
+squares with covariance C (:mod:`.linear_fit`). The full parameters θ (10 per body) are
 
-    min_φ  (B θ(φ) − β̂)ᵀ S (B θ(φ) − β̂)  +  Σ_i ((θ_i(φ) − θ0_i) / s_i)²,
+    min_φ  (B θ(φ) − β̂)ᵀ C⁻¹ (B θ(φ) − β̂)  +  Σ_i ((θ_i(φ) − θ0_i) / s_i)²,
 
-a penalized fit toward the URDF's θ0 (scale s_i: 10 × the body's mass for m, × mass × 0.1 m
-for the first moments, × mass × (0.1 m)² for the inertias; the penalty decides what the data
-leave free and, being weak, barely pulls where consistency binds), over a parametrization in which every body is physically consistent: the log-Cholesky
-parametrization of the pseudo-inertia (Rucker & Wensing, "Smooth parameterization of rigid-body
-inertia", 2022), J = U Uᵀ with U upper triangular with a positive (exponential) diagonal,
+a penalized fit toward the URDF's θ0 (s_i: 10 × the body's mass for m, 10 × mass × 0.1 m for
+the first moments, 10 × mass × (0.1 m)² for the inertias: weak, it decides what the data leave
+free and barely pulls where consistency binds), over a parametrization in which every body is
+physically consistent: the log-Cholesky parametrization of the pseudo-inertia (Rucker &
+Wensing, "Smooth parameterization of rigid-body inertia", 2022), J = U Uᵀ with U upper
+triangular with a positive (exponential) diagonal,
 
     J = [[Σ, m c], [m cᵀ, m]],   Σ = ½ tr(Ī) 𝟙 − Ī   (Ī: the inertia at the joint frame),
 
 so J ≻ 0: a positive mass and a rotational inertia that a real density can have (positive,
-triangle inequality). Where the unconstrained β̂ is itself consistent with some θ, the fit
-reproduces it (the data term dominates); where it is not, the result is the nearest
-consistent one in S's metric, and :func:`consistent_parameters` reports how far (in standard
-deviations of β̂).
+triangle inequality). It starts from the least change of θ0 that has exactly β̂; when every
+body of that is physical it is the answer (data term 0). Otherwise the fit runs from the
+URDF's bodies and gives the nearest consistent parameters in C⁻¹'s metric;
+:func:`consistent_parameters` reports how far each base parameter moved, in its standard
+deviations.
 """
 
 from __future__ import annotations
