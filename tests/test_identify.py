@@ -85,6 +85,18 @@ def test_coulomb_viscous_truth_is_recovered_within_its_intervals():
     assert np.all(np.abs(m.rms_held / s.tau_noise - 1.0) < 0.05)
 
 
+def test_a_logged_velocity_is_used_and_gives_the_same_parameters():
+    # the log's own q̇ (true velocity + 1e-3 rad/s noise) replaces the differentiated q: FC and
+    # fv of a Coulomb-viscous truth within 5 of their standard deviations again
+    truth = StaticFriction("coulomb-viscous", {"fc": (4.0, 1.0), "fv": (1.0, 0.8)})
+    s = synthetic_log(TRUE_ARM, truth, duration=8.0, seed=6, dq_noise=1e-3)
+    assert s.log.dq is not None
+    m = identify(s.log, TRUE_ARM, friction=()).models["coulomb-viscous"]
+    x, std = dict(zip(m.columns, m.linear.x)), dict(zip(m.columns, m.linear.std))
+    for name, value in {"fc[0]": 4.0, "fc[1]": 1.0, "fv[0]": 1.0, "fv[1]": 0.8}.items():
+        assert abs(x[name] - value) <= 5 * std[name], name
+
+
 def test_lugre_truth_fits_to_the_noise_floor_and_coulomb_level():
     s = synthetic_log(TRUE_ARM, nlhinf.LuGreFriction(), duration=10.0, seed=4)
     r = identify(s.log, TRUE_ARM, friction=("lugre",))

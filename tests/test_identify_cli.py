@@ -35,4 +35,9 @@ def test_bad_logs_are_one_line_errors_with_exit_2(tmp_path, capsys):
     assert main(["identify", str(tmp_path / "none.csv"), "--out", str(tmp_path / "o")]) == 2
     assert "no such file" in capsys.readouterr().err
     assert main(["identify", str(bad), "--friction", "stiction", "--out", str(tmp_path / "o")]) == 2
+    assert "invalid choice" in capsys.readouterr().err
+    assert main(["identify", str(bad), "--holdout", "0.9", "--out", str(tmp_path / "o")]) == 2
+    assert "--holdout=0.9: must be a fraction in [0.1, 0.5]" in capsys.readouterr().err
+    assert main(["identify", str(bad), "--robot", "no-such.urdf", "--out", str(tmp_path / "o")]) == 2
+    assert "--robot='no-such.urdf': no such file" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()

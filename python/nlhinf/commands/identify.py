@@ -7,6 +7,10 @@ from __future__ import annotations
 import argparse
 
 
+#: The API's argument names as this command's options, for messages.
+OPTIONS = {"cutoff": "--cutoff", "holdout": "--holdout", "robot": "--robot", "path": "--robot", "log": "LOG"}
+
+
 def add_parser(subparsers) -> argparse.ArgumentParser:
     from ..identify.pipeline import FRICTION_MODELS
 
@@ -40,19 +44,25 @@ def run(args) -> int:
     from .._files import check_output_dir, staged_output
     from ..identify import outputs
     from ..identify.pipeline import FRICTION_MODELS, identify
+    from ..errors import ParameterError
     from ..progress import Progress
 
     check_output_dir(args.out, outputs.REPORT_FILES + ("identified.urdf",), replace=args.force)
     with Progress(2) as progress:
         progress.step("identifying")
-        result = identify(
-            args.log,
-            args.robot,
-            friction=tuple(args.friction or FRICTION_MODELS),
-            inertia=args.inertia,
-            cutoff=args.cutoff,
-            holdout=args.holdout,
-        )
+        try:
+            result = identify(
+                args.log,
+                args.robot,
+                friction=tuple(args.friction or FRICTION_MODELS),
+                inertia=args.inertia,
+                cutoff=args.cutoff,
+                holdout=args.holdout,
+            )
+        except ParameterError as exc:  # name the option the user typed
+            if exc.name in OPTIONS:
+                raise type(exc)(OPTIONS[exc.name], exc.value, exc.rule) from None
+            raise
         progress.step("writing files")
         names = outputs.output_names(result)
         replaced = check_output_dir(args.out, names, replace=args.force)

@@ -142,6 +142,7 @@ def synthetic_log(
     tau_noise: float = 0.2,
     jitter: float = 1e-4,
     offset=None,
+    dq_noise: float | None = None,
     seed: int = 0,
     harmonics: int = 5,
     base_frequency: float = 0.2,
@@ -164,6 +165,9 @@ def synthetic_log(
         Half-width [s] of the uniform time-stamp jitter (< half a step).
     offset : array_like, optional
         Torque sensor offset per joint [N m]; default alternating ±0.3.
+    dq_noise : float, optional
+        With a value, the log also holds velocities: the true q̇ plus Gaussian noise of this
+        standard deviation [rad/s].
     seed : int
         Seed of the trajectory and the noise.
     harmonics, base_frequency : int, float
@@ -187,5 +191,6 @@ def synthetic_log(
     if q_quantum > 0:
         q_meas = np.round(q_meas / q_quantum) * q_quantum
     tau_meas = tau_true + offset + rng.normal(0.0, tau_noise, tau_true.shape)
-    log = JointLog(t=t, q=q_meas, tau=tau_meas, dq=None, joints=tuple(arm.joint_names), source="synthetic")
+    dq_meas = None if dq_noise is None else dq + rng.normal(0.0, dq_noise, dq.shape)
+    log = JointLog(t=t, q=q_meas, tau=tau_meas, dq=dq_meas, joints=tuple(arm.joint_names), source="synthetic")
     return SyntheticLog(log=log, arm=arm, friction=friction, offset=offset, tau_noise=tau_noise)
