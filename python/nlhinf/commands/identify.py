@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import argparse
 
-
 #: The API's argument names as this command's options, for messages.
 OPTIONS = {"cutoff": "--cutoff", "holdout": "--holdout", "robot": "--robot", "path": "--robot", "log": "LOG"}
 
@@ -42,9 +41,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 def run(args) -> int:
     from .._files import check_output_dir, staged_output
+    from ..errors import ParameterError
     from ..identify import outputs
     from ..identify.pipeline import FRICTION_MODELS, identify
-    from ..errors import ParameterError
     from ..progress import Progress
 
     check_output_dir(args.out, outputs.REPORT_FILES + ("identified.urdf",), replace=args.force)
