@@ -98,8 +98,10 @@ class _Coordinates:
         return np.clip(out, np.array(self.lower) + 1e-9, np.array(self.upper) - 1e-9)
 
 
-#: Levenberg–Marquardt iterations of the friction fits (each: one pass for the Jacobian, one for the step).
+#: Levenberg–Marquardt iterations of the friction fits (each: one pass for the Jacobian, one for
+#: the step), and the relative gain in cost below which a joint's fit is done.
 ITERATIONS = 40
+RTOL = 1e-8
 
 
 def _fit(model_torque, coords: _Coordinates, x0: np.ndarray, r: np.ndarray):
@@ -125,6 +127,7 @@ def _fit(model_torque, coords: _Coordinates, x0: np.ndarray, r: np.ndarray):
     F = forward(u)
     cost = np.sum((r - F) ** 2, axis=0)
     damping = np.full(n, 1e-3)
+    converged = np.zeros(n, dtype=bool)
     for _ in range(ITERATIONS):
         dF = derivative(u, F)
         JtJ = np.einsum("knp,knq->npq", dF, dF)
@@ -141,7 +144,9 @@ def _fit(model_torque, coords: _Coordinates, x0: np.ndarray, r: np.ndarray):
         improvement = np.where(better, (cost - cost_trial) / np.maximum(cost, 1e-300), 0.0)
         cost = np.where(better, cost_trial, cost)
         damping = np.where(better, np.maximum(damping / 3.0, 1e-9), damping * 4.0)
-        if np.all((better & (improvement < 1e-10)) | (damping > 1e8)):
+        # a joint is done when an accepted step gains < 1e-8 of its cost, or no step is accepted
+        converged |= (better & (improvement < RTOL)) | (damping > 1e6)
+        if np.all(converged):
             break
     dF = derivative(u, F)
     std = np.zeros((n, P))
