@@ -6,11 +6,15 @@ stamp jitter ±0.1 ms, torque offsets ±0.3 N m, the true inertias the URDF's sc
 how many are within), FC and fv (= σ2) within 5 %, held-out rms / noise floor per joint (≤ 1.2),
 and the wall time of identify (≤ 60 s on 2 cores).
 
-    PYTHONPATH=python python bench/bench_identify.py [ur5|panda ...]
+    OPENBLAS_NUM_THREADS=2 PYTHONPATH=python python bench/bench_identify.py [ur5|panda ...]
+
+(BLAS threads = cores: on a shared machine more threads than cores make the small matrix
+products of the fits many times slower.) The load average is printed with the time.
 """
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 
@@ -52,7 +56,11 @@ def case(name: str) -> None:
     fc_err = np.abs(f.values[:, 3] / fc - 1)
     fv_err = np.abs(f.values[:, 2] / np.array(friction.sigma2) - 1)
     ratio = r.models["lugre"].rms_held / s.tau_noise
-    print(f"## {name}: {n} joints, {s.log.samples} samples; identify took {seconds:.1f} s; condition {r.condition:.3g}")
+    load = os.getloadavg()[0]
+    print(
+        f"## {name}: {n} joints, {s.log.samples} samples; identify took {seconds:.1f} s (load average {load:.1f}); "
+        f"condition {r.condition:.3g}"
+    )
     z = np.abs(beta - beta_true) / (half / 1.96)
     print(
         f"base parameters: {r.base.count}; within their 95 % interval: {int(np.sum(z <= 1.96))}, "
@@ -72,7 +80,7 @@ def case(name: str) -> None:
         "held-out rms / noise floor (coulomb-viscous): "
         + ", ".join(f"{x:.3g}" for x in r.models["coulomb-viscous"].rms_held / s.tau_noise)
     )
-    print(f"warnings: {len(r.warnings)}")
+    print(f"warnings: {len(r.warnings)}", flush=True)
 
 
 if __name__ == "__main__":
