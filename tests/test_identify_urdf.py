@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import nlhinf
+from nlhinf.cli import main
 from nlhinf.identify import StaticFriction, synthetic_log
 from nlhinf.identify.pipeline import identify
 from nlhinf.identify.rigid_body import UrdfRegressor
@@ -63,3 +64,20 @@ def test_base_parameters_recovered_and_written_back_as_a_urdf(truth, tmp_path):
     # the file holds the consistent parameters: its base parameters, through Pinocchio's reading
     # of the file, are the fit's (to the 12 significant digits written)
     np.testing.assert_allclose(r.base.of(UrdfRegressor(back).nominal()), r.consistent.beta, rtol=1e-9, atol=1e-9)
+
+
+def test_cli_writes_the_identified_urdf_and_a_campaign_that_load(truth, tmp_path):
+    n = 6
+    friction = nlhinf.LuGreFriction(
+        sigma0=[1e5] * n, sigma1=[316.0] * n, sigma2=[1.0] * n, fc=[3.0] * n, fs=[3.5] * n, vs=[0.01] * n
+    )
+    s = synthetic_log(truth, friction, duration=6.0, seed=2)
+    s.log.to_parquet(tmp_path / "log.parquet")
+    out = tmp_path / "out"
+    argv = ["identify", str(tmp_path / "log.parquet"), "--robot", "ur5", "--inertia", "--friction", "lugre"]
+    assert main([*argv, "--out", str(out)]) == 0
+    assert (out / "identified.urdf").is_file()
+    assert nlhinf.UrdfArm.from_urdf(str(out / "identified.urdf")).joint_names == truth.joint_names
+    campaign = nlhinf.load_campaign(out / "campaign.toml")
+    assert {f"friction.fc[{j}]" for j in range(n)} <= set(campaign.parameters)
+    assert "Physically consistent inertias" in (out / "report.md").read_text()

@@ -122,11 +122,14 @@ class ConsistentInertia:
         Their base parameters B θ.
     deviation : ndarray, shape (r,)
         (B θ − β̂) / σ(β̂): how far consistency moved each base parameter, in its standard deviations.
+    method : str
+        ``"least change"`` (that of β̂ was physical) or ``"log-Cholesky fit"``.
     """
 
     theta: np.ndarray
     beta: np.ndarray
     deviation: np.ndarray
+    method: str
 
 
 def _physical(theta10: np.ndarray) -> bool:
@@ -183,11 +186,13 @@ def consistent_parameters(
     # of it is physical, it is the answer (data term 0, penalty minimal on the null space of B)
     BD = B * scale[None, :]
     theta = theta0 + scale * (np.linalg.pinv(BD) @ (beta_hat - B @ theta0))
+    method = "least change"
     if not all(_physical(body) for body in theta.reshape(-1, 10)):
+        method = "log-Cholesky fit"
         # else from the URDF's bodies (physical), within the parametrization that keeps them so
         sol = optimize.least_squares(
             residual, _phi_of(theta0), jac=jacobian, method="lm", x_scale="jac", max_nfev=MAX_NFEV
         )
         theta = _theta_of(sol.x)
     beta = B @ theta
-    return ConsistentInertia(theta, beta, (beta - beta_hat) / std)
+    return ConsistentInertia(theta, beta, (beta - beta_hat) / std, method)

@@ -74,6 +74,7 @@ def summary(result) -> dict:
         "consistent_inertia": None
         if result.consistent is None
         else {
+            "method": result.consistent.method,
             "theta": [num(x) for x in result.consistent.theta],
             "base": [num(x) for x in result.consistent.beta],
             "deviation_sigmas": [num(x) for x in result.consistent.deviation],
@@ -122,8 +123,15 @@ def report_text(result) -> str:
             "",
             "## Physically consistent inertias (written to identified.urdf)",
             "",
-            "Penalized least squares over the log-Cholesky parametrization of each body's pseudo-inertia",
-            f"(nlhinf.identify.inertia), from the {result.best} model's base parameters. Largest move of a base",
+            f"From the {result.best} model's base parameters by nlhinf.identify.inertia: "
+            + (
+                "the least change of the URDF's bodies with exactly those base parameters (every body of it is "
+                "physical)."
+                if result.consistent.method == "least change"
+                else "a penalized fit toward the URDF over the log-Cholesky parametrization of each body's "
+                "pseudo-inertia (the least change was not physical)."
+            ),
+            "Largest move of a base",
             f"parameter: {np.max(np.abs(result.consistent.deviation)):.3g} of its standard deviations. "
             "Residual rms with",
             "them (fit / held-out) [N m]: " + ", ".join(f"{a:.4g} / {b:.4g}" for a, b in zip(fit_rms, held_rms)) + ".",
