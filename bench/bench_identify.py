@@ -42,9 +42,9 @@ def case(name: str) -> None:
     )
     s = synthetic_log(true_arm, friction, duration=20.0, seed=11)
     prior = nlhinf.UrdfArm.example(name)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     r = identify(s.log, prior, friction=("coulomb-viscous", "lugre"), inertia=True)
-    seconds = time.perf_counter() - t0
+    seconds, cpu = time.perf_counter() - t0, time.process_time() - c0
     beta_true = r.base.of(UrdfRegressor(true_arm).nominal())
     beta, half = r.base_estimate("lugre")
     # relative errors only where β is not ~0 (a base parameter that is zero in the URDF, e.g. a
@@ -58,7 +58,8 @@ def case(name: str) -> None:
     ratio = r.models["lugre"].rms_held / s.tau_noise
     load = os.getloadavg()[0]
     print(
-        f"## {name}: {n} joints, {s.log.samples} samples; identify took {seconds:.1f} s (load average {load:.1f}); "
+        f"## {name}: {n} joints, {s.log.samples} samples; identify took {seconds:.1f} s wall, {cpu:.1f} s CPU "
+        f"(load average {load:.1f}); "
         f"condition {r.condition:.3g}"
     )
     z = np.abs(beta - beta_true) / (half / 1.96)
