@@ -131,10 +131,11 @@ def report_text(result) -> str:
                 else "a penalized fit toward the URDF over the log-Cholesky parametrization of each body's "
                 "pseudo-inertia (the least change was not physical)."
             ),
-            "Largest move of a base",
-            f"parameter: {np.max(np.abs(result.consistent.deviation)):.3g} of its standard deviations. "
-            "Residual rms with",
-            "them (fit / held-out) [N m]: " + ", ".join(f"{a:.4g} / {b:.4g}" for a, b in zip(fit_rms, held_rms)) + ".",
+            "Largest move of a base parameter: "
+            f"{np.max(np.abs(result.consistent.deviation)):.3g} of its standard deviations.",
+            "Residual rms with them (fit / held-out) [N m]: "
+            + ", ".join(f"{a:.4g} / {b:.4g}" for a, b in zip(fit_rms, held_rms))
+            + ".",
             "",
             "| body of joint | mass [kg] | centre of mass [m] | principal inertias at it [kg m²] |",
             "|---|---|---|---|",
