@@ -109,6 +109,29 @@ def test_lugre_truth_fits_to_the_noise_floor_and_coulomb_level():
     assert np.all(r.models["rigid"].rms_held > 2 * s.tau_noise)
 
 
+def test_sigmoid_truth_is_recovered_within_its_intervals():
+    # nonlinear least squares: near its optimum the estimate is Gaussian with the Jacobian
+    # covariance (the noise is white), so 5 of the reported σ (the 95 % half-width / 1.96)
+    phi = {"phi1": (8.0, 2.0), "phi2": (60.0, 40.0), "phi3": (0.01, -0.02), "fv": (1.0, 0.8)}
+    s = synthetic_log(TRUE_ARM, StaticFriction("sigmoid", phi), duration=10.0, seed=8)
+    f = identify(s.log, TRUE_ARM, friction=("sigmoid",)).models["sigmoid"].friction
+    truth = np.column_stack([phi[k] for k in f.names])
+    sigma = np.maximum(f.values - f.low, f.high - f.values) / 1.96
+    assert np.all(np.abs(f.values - truth) <= 5 * sigma)
+
+
+def test_dahl_truth_fits_to_the_noise_floor_and_coulomb_level():
+    truth = nlhinf.DahlFriction(fv=(1.0, 0.8), sigma1=(200.0, 100.0), fc=(4.0, 1.0))
+    s = synthetic_log(TRUE_ARM, truth, duration=10.0, seed=9)
+    r = identify(s.log, TRUE_ARM, friction=("dahl",))
+    f = r.models["dahl"].friction
+    np.testing.assert_allclose(f.values[:, 2], [4.0, 1.0], rtol=0.05)  # FC: the 5 %
+    np.testing.assert_allclose(f.values[:, 0], [1.0, 0.8], rtol=0.05)  # fv
+    # σ1 sets the transient after each reversal (a few ms): within its own 95 % interval × 2
+    assert np.all((f.low[:, 1] / 2 <= [200.0, 100.0]) & ([200.0, 100.0] <= 2 * f.high[:, 1]))
+    assert np.all(r.models["dahl"].rms_held < 1.2 * s.tau_noise)
+
+
 # --------------------------------------------------------------------------- errors of the log
 
 

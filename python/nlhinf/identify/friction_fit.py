@@ -105,9 +105,11 @@ RTOL = 1e-8
 
 
 def _fit(model_torque, coords: _Coordinates, x0: np.ndarray, r: np.ndarray):
-    """Minimize Σ_k (r_kj − F_kj(x_j))² for every joint j at once by Levenberg–Marquardt, each
-    joint with its own damping (the joints are independent problems); steps are clipped to the
-    bounds of the fitted coordinates.
+    """Minimize Σ_k (r_kj − F_kj(x_j) − c_j)² for every joint j at once by Levenberg–Marquardt,
+    each joint with its own damping (the joints are independent problems); steps are clipped to
+    the bounds of the fitted coordinates. The constant c_j (the residual of the torque offset)
+    is fitted with x_j, so a parameter that trades against the offset (the sigmoid's φ3) can move
+    and its interval says so.
 
     ``model_torque(X)`` takes natural parameters of shape (n, P, K) and returns F (N, n, K)."""
     n, P = x0.shape
@@ -117,29 +119,34 @@ def _fit(model_torque, coords: _Coordinates, x0: np.ndarray, r: np.ndarray):
     def forward(u):
         return model_torque(coords.natural(u)[:, :, None])[:, :, 0]
 
-    def derivative(u, F0):
+    def derivative(u, F0):  # (N, n, P + 1): the parameters', then the constant's (1)
         U = np.repeat(u[:, :, None], P, axis=2)
         U[:, np.arange(P), np.arange(P)] += FD_STEP
         X = np.stack([coords.natural(U[:, :, k]) for k in range(P)], axis=2)
-        return (model_torque(X) - F0[:, :, None]) / FD_STEP  # (N, n, P)
+        dF = (model_torque(X) - F0[:, :, None]) / FD_STEP
+        return np.concatenate([dF, np.ones((N, n, 1))], axis=2)
 
     u = coords.fitted(x0)
+    c = np.zeros(n)
     F = forward(u)
-    cost = np.sum((r - F) ** 2, axis=0)
+    cost = np.sum((r - F - c) ** 2, axis=0)
     damping = np.full(n, 1e-3)
     converged = np.zeros(n, dtype=bool)
+    eye = np.eye(P + 1)
     for _ in range(ITERATIONS):
         dF = derivative(u, F)
         JtJ = np.einsum("knp,knq->npq", dF, dF)
-        g = np.einsum("knp,kn->np", dF, r - F)
+        g = np.einsum("knp,kn->np", dF, r - F - c)
         diag = np.einsum("npp->np", JtJ) + 1e-300
-        A = JtJ + damping[:, None, None] * np.einsum("np,pq->npq", diag, np.eye(P))
+        A = JtJ + damping[:, None, None] * np.einsum("np,pq->npq", diag, eye)
         step = np.linalg.solve(A, g[:, :, None])[:, :, 0]
-        trial = np.clip(u + step, lower + 1e-9, upper - 1e-9)
+        trial = np.clip(u + step[:, :P], lower + 1e-9, upper - 1e-9)
+        c_trial = c + step[:, P]
         F_trial = forward(trial)
-        cost_trial = np.sum((r - F_trial) ** 2, axis=0)
+        cost_trial = np.sum((r - F_trial - c_trial) ** 2, axis=0)
         better = cost_trial < cost
         u = np.where(better[:, None], trial, u)
+        c = np.where(better, c_trial, c)
         F = np.where(better[None, :], F_trial, F)
         improvement = np.where(better, (cost - cost_trial) / np.maximum(cost, 1e-300), 0.0)
         cost = np.where(better, cost_trial, cost)
@@ -152,9 +159,9 @@ def _fit(model_torque, coords: _Coordinates, x0: np.ndarray, r: np.ndarray):
     std = np.zeros((n, P))
     for j in range(n):
         Jj = dF[:, j, :]
-        s2 = float(cost[j] / max(N - P, 1))
+        s2 = float(cost[j] / max(N - P - 1, 1))
         cov = s2 * np.linalg.pinv(Jj.T @ Jj)
-        std[j] = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+        std[j] = np.sqrt(np.clip(np.diag(cov)[:P], 0.0, None))
     values = coords.natural(u)
     low, high = values.copy(), values.copy()
     for p, is_log in enumerate(coords.log):
