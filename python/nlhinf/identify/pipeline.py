@@ -122,14 +122,15 @@ class IdentifyResult:
         return fit.linear.x[i : i + self.arm.dof]
 
 
-def _linear_columns(model, base, d: Derivatives, inertia: bool, extra: dict):
-    """Stacked columns (N, n, p) and their names: base parameters (when fitted), one offset per
-    joint, then ``extra`` (name → (N, n) column per joint, placed in its joint's row)."""
+def _linear_columns(rigid, base, d: Derivatives, extra: dict):
+    """Stacked columns (N, n, p) and their names: the base regressor ``rigid`` (N, n, r) when the
+    base parameters are fitted (else None), one offset per joint, then ``extra`` (name → (N, n)
+    column per joint, placed in its joint's row)."""
     N, n = d.q.shape
     names: list = []
     parts = []
-    if inertia:
-        parts.append(base.columns(model.regressor(d.q, d.dq, d.ddq)))
+    if rigid is not None:
+        parts.append(rigid)
         names += list(base.names)
     eye = np.broadcast_to(np.eye(n), (N, n, n))
     parts.append(eye)
@@ -203,7 +204,10 @@ def identify(
     split = int(round((1.0 - holdout) * N))
     fit_part = slice(0, split)
     base = base_parameters(model) if inertia else None
-    rigid_known = None if inertia else np.einsum("knp,p->kn", model.regressor(d.q, d.dq, d.ddq), model.nominal())
+    Y = model.regressor(d.q, d.dq, d.ddq)  # once: Pinocchio's regressor costs ~0.1 ms a sample
+    rigid = base.columns(Y) if base is not None else None
+    rigid_known = None if inertia else np.einsum("knp,p->kn", Y, model.nominal())
+    del Y
     tau = d.tau if rigid_known is None else d.tau - rigid_known
     v = d.dq
     warnings: list = []
@@ -211,7 +215,7 @@ def identify(
     # the Coulomb-viscous model: one linear fit, and the excitation check on its columns
     # sign(q̇) with a dead band: a joint at rest (q̇ at rounding level) has no Coulomb column
     sign = np.sign(v) * (np.abs(v) > MIN_SPEED)
-    A_cv, names_cv = _linear_columns(model, base, d, inertia, {"fc": sign, "fv": v})
+    A_cv, names_cv = _linear_columns(rigid, base, d, {"fc": sign, "fv": v})
     p = A_cv.shape[2]
     if split * n < MIN_SAMPLES_PER_PARAMETER * p:
         raise LogError(
@@ -236,7 +240,7 @@ def identify(
     fit = solve(A_cv[fit_part], tau[fit_part], sigma)
     models = {"coulomb-viscous": ModelFit("coulomb-viscous", fit, names_cv, None, A_cv @ fit.x)}
 
-    A_rb, names_rb = _linear_columns(model, base, d, inertia, {})
+    A_rb, names_rb = _linear_columns(rigid, base, d, {})
     fit_rb = solve(A_rb[fit_part], tau[fit_part], sigma)
     models = {"rigid": ModelFit("rigid", fit_rb, names_rb, None, A_rb @ fit_rb.x), **models}
 
@@ -250,7 +254,7 @@ def identify(
         for round_ in range(ROUNDS):
             # the rigid body, offsets, the friction's amplitude κ and its viscous coefficient in one
             # linear fit (they are correlated: fitting them apart would bias the rigid body)
-            A, names = _linear_columns(model, base, d, inertia, {"kappa": ff.nonviscous(v, steps), "viscous": v})
+            A, names = _linear_columns(rigid, base, d, {"kappa": ff.nonviscous(v, steps), "viscous": v})
             lin = solve(A[fit_part], tau[fit_part], sigma)
             p_rb = A_rb.shape[2]
             kappa, visc = lin.x[p_rb : p_rb + n], lin.x[p_rb + n : p_rb + 2 * n]
