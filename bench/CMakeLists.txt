@@ -29,8 +29,10 @@ foreach(_target bench_core closed_loop_example realtime_loop)
 endforeach()
 
 # The URDF arm's closed-loop step next to Pinocchio's aba (-DNLHINF_PINOCCHIO=ON), and its 1 kHz
-# loop (bench_urdf --realtime): one program, as each Pinocchio translation unit is slow to compile.
-if(NLHINF_PINOCCHIO)
+# loop (bench_urdf --realtime): one program, as each Pinocchio translation unit is slow to compile
+# (about 2 CPU-minutes: scripts/test.sh leaves it out with -DNLHINF_BENCH_URDF=OFF).
+option(NLHINF_BENCH_URDF "Build bench_urdf (with NLHINF_PINOCCHIO)" ON)
+if(NLHINF_PINOCCHIO AND NLHINF_BENCH_URDF)
   set(_nlhinf_ur5 "${_nlhinf_cmeel_prefix}/share/example-robot-data/robots/ur_description/urdf/ur5_robot.urdf")
   if(NOT EXISTS "${_nlhinf_ur5}")
     set(_nlhinf_ur5 "")

@@ -41,7 +41,8 @@ fi
 if [[ ",${1:-}," == *",test,"* ]]; then
   # One build for the extension, the C++ tests and the benchmarks: scripts/test.sh runs ctest in it.
   BUILD+=(--config-settings=build-dir=build/ext --config-settings=cmake.define.NLHINF_TESTS=ON
-          --config-settings=cmake.define.NLHINF_BENCH=ON --config-settings=cmake.define.NLHINF_WARNINGS_AS_ERRORS=ON)
+          --config-settings=cmake.define.NLHINF_BENCH=ON --config-settings=cmake.define.NLHINF_WARNINGS_AS_ERRORS=ON
+          --config-settings=cmake.define.NLHINF_BENCH_URDF=OFF)  # its Pinocchio TU: ~2 CPU-min for a benchmark
   if command -v ccache >/dev/null 2>&1; then
     BUILD+=(--config-settings=cmake.define.CMAKE_CXX_COMPILER_LAUNCHER=ccache)
   fi
