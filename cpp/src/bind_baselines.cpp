@@ -1,12 +1,11 @@
-// The baseline controllers on nlhinf._core's 2-DOF plants (templates in bind_baselines.hpp).
+// The baseline controllers on nlhinf._core's 2-DOF arm (templates in bind_baselines.hpp; the
+// friction observer on each plant type is bound with its plant, bind_family.hpp).
 #include "bind_baselines.hpp"
 
 namespace nlhinf_py {
 
 void bind_baselines(py::module_& m) {
   bind_pid<TwoLinkArm>(m, "TwoLinkPID");
-  bind_friction_observer<TwoLinkDahl>(m, "TwoLinkDahlFrictionObserverPD");
-  bind_friction_observer<TwoLinkLuGre>(m, "TwoLinkLuGreFrictionObserverPD");
 }
 
 }  // namespace nlhinf_py

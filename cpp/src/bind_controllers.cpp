@@ -1,6 +1,6 @@
-// Controllers: the H∞ regulator (33)–(34) on each plant type and PD + gravity (bind_controller.hpp
-// gives each its common face); any_controller<N>() turns a Python controller into the
-// AnyController the simulator runs.
+// Controllers: PD + gravity (bind_controller.hpp gives each its common face; the H∞ regulator on
+// each plant type is bound with its plant, bind_family.hpp); any_controller<N>() turns a Python
+// controller into the AnyController the simulator runs.
 #include "bind_baselines.hpp"
 #include "bind_hinf.hpp"
 
@@ -27,9 +27,6 @@ template AnyController<2> any_controller<2>(py::handle, const std::string&);
 template AnyController<Dynamic> any_controller<Dynamic>(py::handle, const std::string&);
 
 void bind_controllers(py::module_& m) {
-  bind_hinf<TwoLinkDahl>(m, "TwoLinkDahlHinfRegulator");
-  bind_hinf<TwoLinkLuGre>(m, "TwoLinkLuGreHinfRegulator");
-
   bind_pd_gravity<TwoLinkArm>(m, "TwoLinkPDGravity");
 }
 

@@ -83,6 +83,10 @@ class TwoLinkDahlPlant(_Plant):
 class TwoLinkLuGrePlant(_Plant):
     def __init__(self, arm: TwoLinkArm, friction: LuGreFriction, torque_limit: ArrayLike | None = None) -> None: ...
 
+def family(friction: _Friction) -> dict[str, type]:
+    """{"Plant": ..., "HinfRegulator": ..., "FrictionObserverPD": ...}: this module's classes for the
+    friction model (only "Plant" for a model without a friction state)."""
+
 # --- controllers: each a shared model and its own state (bind_controller.hpp) ---------------------
 
 class _Controller:

@@ -12,7 +12,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._core import DahlFriction, LuGreFriction, _Controller
+from ._core import DahlFriction, LuGreFriction, _Controller, _Friction
 
 _Array = np.ndarray
 
@@ -137,6 +137,9 @@ class _UrdfFrictionObserverPD(_Controller):
 
 class UrdfDahlFrictionObserverPD(_UrdfFrictionObserverPD): ...
 class UrdfLuGreFrictionObserverPD(_UrdfFrictionObserverPD): ...
+
+def family(friction: _Friction) -> dict[str, type]:
+    """As nlhinf._core.family, for a URDF arm's classes."""
 
 def simulate(
     plant: _UrdfPlant,

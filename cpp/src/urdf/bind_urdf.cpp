@@ -1,21 +1,17 @@
 // The Python module nlhinf._urdf: arms from URDF files with Pinocchio's dynamics
-// (arm/pinocchio.hpp), their plants with Dahl and LuGre friction, the H∞ regulator and PD +
-// gravity, PID and the friction observer on them, and the closed loop and the batch — the same C++ code as nlhinf._core's
-// 2-DOF arm, instantiated once for a run-time joint count.
+// (arm/pinocchio.hpp), their plants with every friction model, the H∞ regulator and the friction
+// observer on them (bind_family.hpp), PD + gravity and PID, and the closed loop and the batch — the
+// same C++ code as nlhinf._core's 2-DOF arm, instantiated once for a run-time joint count.
 //
 // Everything that includes Pinocchio is in this one translation unit (each such unit takes
 // about a minute and a half to compile). The friction models are nlhinf._core's classes
 // (pybind11 shares registered types between modules); nlhinf._core is imported first.
-#include "../bind_baselines.hpp"
-#include "../bind_hinf.hpp"
-#include "../bind_simulate.hpp"
+#include "../bind_family.hpp"
 #include "nlhinf/arm/pinocchio_urdf.hpp"
 
 namespace nlhinf_py {
 
 using Arm = nlhinf::PinocchioArm;
-using UrdfDahl = nlhinf::Plant<Arm, DahlN>;
-using UrdfLuGre = nlhinf::Plant<Arm, LuGreN>;
 using VecX = Eigen::VectorXd;
 
 // The registry of this module's controllers (nlhinf._core has its own for its plants).
@@ -61,41 +57,6 @@ std::vector<std::pair<std::string, double>> locked_arg(py::handle h) {
     out.emplace_back(joint, real_arg(item[py::int_(1)], "locked[" + joint + "]"));
   }
   return out;
-}
-
-template <class P, class FN>
-void bind_plant(py::module_& m, const char* name, const char* doc) {
-  py::class_<P> cls(m, name, doc);
-  cls.def(py::init([](py::handle arm_arg, py::handle friction_arg, py::handle torque_limit) {
-            const Arm& arm = object_arg<Arm>(arm_arg, "arm");
-            return P(arm, object_arg<FN>(friction_arg, "friction"), limit_arg<Dynamic>(torque_limit, "torque_limit", arm.nv()));
-          }), py::arg("arm"), py::arg("friction"), py::arg("torque_limit") = py::none())
-      .def_property_readonly("arm", &P::arm)
-      .def_property_readonly("dof", &P::nv)
-      .def_property_readonly("torque_limit", [](const P& p) { return to_numpy(p.torque_limit()); })
-      .def("rhs", [](const P& p, py::handle q_d, py::handle x, py::handle tau, py::handle w) {
-             const int n = p.nv();
-             auto d = p.createData();
-             VecX dx(3 * n);
-             p.rhs(d, vec_arg<Dynamic>(q_d, "q_d", n), vec_arg<Dynamic>(x, "x", 3 * n), vec_arg<Dynamic>(tau, "tau", n),
-                   vec_arg<Dynamic>(w, "w", 3 * n), dx);
-             return to_numpy(dx);
-           }, py::arg("q_d"), py::arg("x"), py::arg("tau"), py::arg("w"),
-           "State rate of x = (e, v, s) for the absolute torque tau and w = (w0, w1, w2).")
-      .def("step", [](const P& p, py::handle q_d, py::handle x, py::handle tau, py::handle w, py::handle dt) {
-             const int n = p.nv();
-             auto d = p.createData();
-             VecX s = vec_arg<Dynamic>(x, "x", 3 * n);
-             const VecX qd = vec_arg<Dynamic>(q_d, "q_d", n), t = vec_arg<Dynamic>(tau, "tau", n),
-                        wv = vec_arg<Dynamic>(w, "w", 3 * n);
-             p.step(d, qd, s, t, wv, check::positive(real_arg(dt, "dt"), "dt"));
-             return to_numpy(s);
-           }, py::arg("q_d"), py::arg("x"), py::arg("tau"), py::arg("w"), py::arg("dt"),
-           "x after one plant step of dt (RK4; split exponential step for stiff friction).")
-      .def("stored_energy", [](const P& p, py::handle q_d, py::handle x) {
-             auto d = p.createData();
-             return p.stored_energy(d, vec_arg<Dynamic>(q_d, "q_d", p.nv()), vec_arg<Dynamic>(x, "x", 3 * p.nv()));
-           }, py::arg("q_d"), py::arg("x"));
 }
 
 void bind_arm(py::module_& m) {
@@ -152,42 +113,6 @@ void bind_arm(py::module_& m) {
            }, py::arg("q"));
 }
 
-[[noreturn]] void not_a_plant(py::handle p, const std::string& name) {
-  throw py::type_error(name + ": must be a plant of nlhinf._urdf (UrdfDahlPlant, UrdfLuGrePlant), got " +
-                       std::string(py::str(py::type::handle_of(p).attr("__name__"))));
-}
-
-void bind_urdf_simulation(py::module_& m) {
-  m.def("simulate", [](py::handle plant, py::handle controller, py::handle x0, py::handle dt, py::handle steps,
-                       py::handle control_every, py::handle disturbance, py::handle state_bound, py::handle state0) {
-          if (py::isinstance<UrdfDahl>(plant))
-            return simulate_one(plant.cast<const UrdfDahl&>(), controller, x0, dt, steps, control_every, disturbance,
-                                state_bound, state0);
-          if (py::isinstance<UrdfLuGre>(plant))
-            return simulate_one(plant.cast<const UrdfLuGre&>(), controller, x0, dt, steps, control_every, disturbance,
-                                state_bound, state0);
-          not_a_plant(plant, "plant");
-        }, py::arg("plant"), py::arg("controller"), py::arg("x0"), py::arg("dt"), py::arg("steps"),
-        py::arg("control_every") = 1, py::arg("disturbance") = py::none(), py::arg("state_bound") = 1e6,
-        py::arg("controller_state0") = py::none(), "As nlhinf._core.simulate, for a URDF arm's plant.");
-  m.def("simulate_batch", [](py::sequence plants, py::handle controller, py::handle x0, py::handle dt, py::handle steps,
-                             py::handle control_every, py::object disturbances, py::handle state_bound, py::handle threads,
-                             py::handle state0) {
-          if (py::len(plants) < 1) raise_parameter_error("plants", "[]", "must hold at least one plant");
-          py::object first = plants[0];
-          if (py::isinstance<UrdfDahl>(first))
-            return simulate_many<UrdfDahl>(plants, controller, x0, dt, steps, control_every, disturbances, state_bound,
-                                           threads, state0);
-          if (py::isinstance<UrdfLuGre>(first))
-            return simulate_many<UrdfLuGre>(plants, controller, x0, dt, steps, control_every, disturbances, state_bound,
-                                            threads, state0);
-          not_a_plant(first, "plants[0]");
-        }, py::arg("plants"), py::arg("controller"), py::arg("x0"), py::arg("dt"), py::arg("steps"),
-        py::arg("control_every") = 1, py::arg("disturbances") = py::none(), py::arg("state_bound") = 1e6,
-        py::arg("threads") = 0, py::arg("controller_state0") = py::none(),
-        "As nlhinf._core.simulate_batch, for a URDF arm's plants.");
-}
-
 }  // namespace
 
 }  // namespace nlhinf_py
@@ -209,13 +134,7 @@ PYBIND11_MODULE(_urdf, m) {
     }
   });
   bind_arm(m);
-  bind_plant<UrdfDahl, DahlN>(m, "UrdfDahlPlant", "A URDF arm with viscous + Dahl friction per joint (plant.hpp).");
-  bind_plant<UrdfLuGre, LuGreN>(m, "UrdfLuGrePlant", "A URDF arm with LuGre friction per joint (plant.hpp).");
-  bind_hinf<UrdfDahl>(m, "UrdfDahlHinfRegulator");
-  bind_hinf<UrdfLuGre>(m, "UrdfLuGreHinfRegulator");
+  bind_family<Arm>(m, "Urdf", "nlhinf._urdf", nlhinf::FrictionModels{});
   bind_pd_gravity<Arm>(m, "UrdfPDGravity");
   bind_pid<Arm>(m, "UrdfPID");
-  bind_friction_observer<UrdfDahl>(m, "UrdfDahlFrictionObserverPD");
-  bind_friction_observer<UrdfLuGre>(m, "UrdfLuGreFrictionObserverPD");
-  bind_urdf_simulation(m);
 }

@@ -14,7 +14,8 @@ from __future__ import annotations
 import numpy as np
 
 from .. import _validate as check
-from ..models.plant import Plant
+from ..errors import ParameterError
+from ..models.plant import Plant, core_classes
 
 
 class Controller:
@@ -104,12 +105,26 @@ class Controller:
 
 
 def core_class(model: Plant, suffix: str, *, with_friction: bool = True):
-    """The C++ class of a controller for this model's arm (and friction)."""
+    """The C++ class of a controller for this model's arm (and friction).
+
+    A controller built on the friction model (``with_friction``) is asked of the module's family
+    of that model; a model without a friction state has none (the designs that carry a friction
+    state need Dahl or LuGre: fit one to such a plant and design on it).
+    """
+    if with_friction:
+        classes = core_classes(model.arm, model.friction)
+        if suffix not in classes:
+            raise ParameterError(
+                "model.friction",
+                type(model.friction).__name__,
+                f"{suffix} needs a friction model with a state (Dahl, LuGre): design on a Dahl or LuGre model "
+                "fitted to this plant",
+            )
+        return classes[suffix]
     from .. import _core
 
     module = getattr(model.arm, "core_module", None) or _core  # nlhinf._urdf for a URDF arm
-    name = model.arm.core_key + (model.friction.core_key if with_friction else "") + suffix
-    return getattr(module, name)
+    return getattr(module, model.arm.core_key + suffix)
 
 
 # --- what the controllers' Python faces share --------------------------------------------------

@@ -1,13 +1,17 @@
 """Friction models per joint: :class:`DahlFriction` (the paper's) and :class:`LuGreFriction`.
 
-Both have one state per joint (Dahl: the friction force Fd; LuGre: the bristle deflection z),
-evaluated by the C++ core, and for synthesis their linear blocks at rest with the
-describing-function leak at a joint speed v̄ (formulation §5), :meth:`linear_blocks`.
+Each is evaluated by the C++ core (``cpp/include/nlhinf/friction/``, one class per model of the
+core's list ``friction/models.hpp``) and offers for synthesis its linear blocks at rest with the
+describing-function leak at a joint speed v̄ (formulation §5), :meth:`linear_blocks`. Dahl and
+LuGre have one state per joint (Dahl: the friction force Fd; LuGre: the bristle deflection z).
+
+Every model is a frozen dataclass whose fields are the C++ model's parameters, in its order, and
+is listed by :func:`friction_models` under its scenario name (``[friction] model = "dahl"``).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import ClassVar
 
 import numpy as np
@@ -21,8 +25,37 @@ def _tuple(values) -> tuple:
     return tuple(float(v) for v in values)
 
 
-class _Friction(CoreBacked):
+@dataclass(frozen=True)
+class FrictionModel(CoreBacked):
+    """Base of the friction models: the C++ twin made from the fields, the fields read back."""
+
+    #: The model's class in nlhinf._core (its parameters are this dataclass's fields).
+    core_type: ClassVar[type]
+    #: ``[friction] model = ...`` in scenario files.
+    scenario_name: ClassVar[str]
+    #: Label of the friction state ("F" for Dahl's Fd, "z" for LuGre).
     state_name: ClassVar[str]
+    #: False for a stateless model: its n state slots stay 0; designs that need a friction state refuse it.
+    has_state: ClassVar[bool] = True
+
+    _registry: ClassVar[dict[str, type[FrictionModel]]] = {}
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        FrictionModel._registry[cls.scenario_name] = cls
+
+    def __post_init__(self):
+        self._attach_core()
+        for name in self.parameters():
+            object.__setattr__(self, name, _tuple(getattr(self._core, name)))
+
+    def _make_core(self):
+        return self.core_type(**{name: getattr(self, name) for name in self.parameters()})
+
+    @classmethod
+    def parameters(cls) -> tuple[str, ...]:
+        """The parameter names (the dataclass fields), each one value per joint."""
+        return tuple(f.name for f in fields(cls))
 
     @property
     def dof(self) -> int:
@@ -48,7 +81,7 @@ class _Friction(CoreBacked):
 
 
 @dataclass(frozen=True)
-class DahlFriction(_Friction):
+class DahlFriction(FrictionModel):
     """Viscous + Dahl friction per joint (formulation §1, paper (23)–(26)): the paper's values by default.
 
     ``F = fv q̇ + Fd``, ``Ḟd = σ1 q̇ − σ1 |q̇| Fd / FC + w2``.
@@ -63,23 +96,16 @@ class DahlFriction(_Friction):
         Coulomb levels F_C [N m], each > 0.
     """
 
-    core_key: ClassVar[str] = "Dahl"
+    core_type: ClassVar[type] = _core.DahlFriction
+    scenario_name: ClassVar[str] = "dahl"
     state_name: ClassVar[str] = "F"
     fv: tuple = (1.0, 1.2)
     sigma1: tuple = (1.0, 1.0)
     fc: tuple = (5.0, 1.0)
 
-    def __post_init__(self):
-        self._attach_core()
-        for name in ("fv", "sigma1", "fc"):
-            object.__setattr__(self, name, _tuple(getattr(self._core, name)))
-
-    def _make_core(self):
-        return _core.DahlFriction(fv=self.fv, sigma1=self.sigma1, fc=self.fc)
-
 
 @dataclass(frozen=True)
-class LuGreFriction(_Friction):
+class LuGreFriction(FrictionModel):
     """LuGre friction per joint (Canudas de Wit, Olsson, Åström, Lischinsky 1995).
 
     ``ż = q̇ − σ0 |q̇| z / g(q̇) + w2/σ0``, ``g(v) = FC + (FS − FC) exp(−(v/vs)²)``,
@@ -101,7 +127,8 @@ class LuGreFriction(_Friction):
         Stribeck velocity [rad/s], > 0.
     """
 
-    core_key: ClassVar[str] = "LuGre"
+    core_type: ClassVar[type] = _core.LuGreFriction
+    scenario_name: ClassVar[str] = "lugre"
     state_name: ClassVar[str] = "z"
     sigma0: tuple = (1e5, 1e5)
     sigma1: tuple = (316.0, 316.0)
@@ -110,17 +137,12 @@ class LuGreFriction(_Friction):
     fs: tuple = (6.0, 1.5)
     vs: tuple = (0.01, 0.01)
 
-    def __post_init__(self):
-        self._attach_core()
-        for name in ("sigma0", "sigma1", "sigma2", "fc", "fs", "vs"):
-            object.__setattr__(self, name, _tuple(getattr(self._core, name)))
-
-    def _make_core(self):
-        return _core.LuGreFriction(
-            sigma0=self.sigma0, sigma1=self.sigma1, sigma2=self.sigma2, fc=self.fc, fs=self.fs, vs=self.vs
-        )
-
     def advance(self, v0, v1, w2, h, z) -> np.ndarray:
         """z after a time h of a step whose velocity goes from v0 to v1: the exponential update at
         the mid-point velocity (see ``cpp/include/nlhinf/friction/lugre.hpp``)."""
         return self._core.advance(v0, v1, w2, h, z)
+
+
+def friction_models() -> dict[str, type[FrictionModel]]:
+    """Every friction model by its scenario name (``"dahl"``, ``"lugre"``, ...), in definition order."""
+    return dict(FrictionModel._registry)

@@ -17,11 +17,18 @@ from .. import _validate as check
 from ..errors import ParameterError
 from ._core_model import CoreBacked
 from .arm import TwoLinkArm
-from .friction import DahlFriction, LuGreFriction
+from .friction import DahlFriction, FrictionModel, friction_models
 from .urdf import UrdfArm, finite_or_none
 
 _ARMS = (TwoLinkArm, UrdfArm)
-_FRICTIONS = (DahlFriction, LuGreFriction)
+
+
+def core_classes(arm, friction) -> dict:
+    """The C++ classes of the arm's module (nlhinf._core, or nlhinf._urdf for a URDF arm) for this
+    friction model: ``{"Plant": ..., "HinfRegulator": ..., "FrictionObserverPD": ...}`` (only
+    ``"Plant"`` for a model without a friction state)."""
+    module = getattr(arm, "core_module", None) or _core
+    return module.family(friction._core)
 
 
 @dataclass(frozen=True)
@@ -32,7 +39,7 @@ class Plant(CoreBacked):
     ----------
     arm : TwoLinkArm or UrdfArm
         The rigid-body dynamics.
-    friction : DahlFriction or LuGreFriction
+    friction : DahlFriction, LuGreFriction or another model of :func:`~nlhinf.models.friction.friction_models`
         Per-joint friction with as many joints as the arm.
     torque_limit : None, float or array_like of shape (n,)
         |τ_i| ≤ torque_limit_i [N m], each > 0 (inf: none). None: no limit, except for a
@@ -48,14 +55,15 @@ class Plant(CoreBacked):
     """
 
     arm: TwoLinkArm | UrdfArm = field(default_factory=TwoLinkArm)
-    friction: DahlFriction | LuGreFriction = field(default_factory=DahlFriction)
+    friction: FrictionModel = field(default_factory=DahlFriction)
     torque_limit: tuple | None = None
 
     def __post_init__(self):
         if not isinstance(self.arm, _ARMS):
             raise TypeError(f"arm={self.arm!r}: must be an arm model (TwoLinkArm, UrdfArm)")
-        if not isinstance(self.friction, _FRICTIONS):
-            raise TypeError(f"friction={self.friction!r}: must be a friction model (DahlFriction, LuGreFriction)")
+        if not isinstance(self.friction, FrictionModel):
+            known = ", ".join(cls.__name__ for cls in friction_models().values())
+            raise TypeError(f"friction={self.friction!r}: must be a friction model ({known})")
         if self.friction.dof != self.arm.dof:
             raise ParameterError(
                 "friction", f"<{self.friction.dof} joints>", f"must have as many joints as the arm ({self.arm.dof})"
@@ -71,8 +79,7 @@ class Plant(CoreBacked):
             object.__setattr__(self, "torque_limit", tuple(self._core.torque_limit.tolist()))
 
     def _make_core(self):
-        module = getattr(self.arm, "core_module", None) or _core  # nlhinf._urdf for a URDF arm
-        core_class = getattr(module, f"{self.arm.core_key}{self.friction.core_key}Plant")
+        core_class = core_classes(self.arm, self.friction)["Plant"]
         return core_class(arm=self.arm._core, friction=self.friction._core, torque_limit=self.torque_limit)
 
     @property
@@ -144,11 +151,10 @@ class Plant(CoreBacked):
             arm = replace(
                 self.arm, **{f.name: getattr(self.arm, f.name) * table[f"arm.{f.name}"] for f in fields(self.arm)}
             )
-        # mypy's replace() check cannot match ** keywords against a union of dataclasses (it expects
-        # Never); the keywords are the fields of this very friction object, so they fit.
+        # the keywords are the fields of this very friction object, so they fit
         friction = replace(
             self.friction,
-            **{  # type: ignore[arg-type]
+            **{
                 f.name: tuple(
                     v * table[f"friction.{f.name}[{i}]"] for i, v in enumerate(getattr(self.friction, f.name))
                 )

@@ -58,7 +58,7 @@ from ..design.weights import FIELDS as WEIGHT_FIELDS
 from ..design.weights import Weights
 from ..errors import ParameterError, RegulatorTooFastError, _short
 from ..models.arm import TwoLinkArm
-from ..models.friction import DahlFriction, LuGreFriction
+from ..models.friction import friction_models
 from ..models.plant import PAPER_Q_DESIRED, Plant
 from ..models.urdf import UrdfArm
 from ..sim.disturbance import steps_for
@@ -258,10 +258,10 @@ def _choice(table: str, key: str, value, choices: tuple) -> str:
     return value
 
 
-_FRICTION_KEYS = {"dahl": ("fv", "sigma1", "fc"), "lugre": ("sigma0", "sigma1", "sigma2", "fc", "fs", "vs")}
+_FRICTION_KEYS = {name: model.parameters() for name, model in friction_models().items()}
 _TABLES = {
     "robot": tuple(f.name for f in fields(TwoLinkArm)) + ("torque_limit",) + urdf_scenario.ROBOT_KEYS[:-1],
-    "friction": ("model",) + tuple(dict.fromkeys(_FRICTION_KEYS["dahl"] + _FRICTION_KEYS["lugre"])),
+    "friction": ("model",) + tuple(dict.fromkeys(k for keys in _FRICTION_KEYS.values() for k in keys)),
     "controller": (
         "type",
         "kp",
@@ -452,7 +452,7 @@ def _builtin_plant(robot: dict, fr: dict):
             )
     values = {k: _numbers("friction", k, v, n) for k, v in fr.items() if k != "model"}
     try:
-        friction = (DahlFriction if model == "dahl" else LuGreFriction)(**values)
+        friction = friction_models()[model](**values)
     except ParameterError as exc:
         raise _rerouted("friction", exc) from None
     limit = robot.get("torque_limit")
@@ -536,7 +536,7 @@ def scenario_to_toml(s: Scenario) -> str:
         lines = ["[robot]"] + [f"{f.name} = {getattr(arm, f.name)!r}" for f in fields(arm)]
     if s.plant.torque_limit is not None and not isinstance(arm, UrdfArm):
         lines.append(f"torque_limit = {vec(s.plant.torque_limit)}")
-    model = "dahl" if isinstance(friction, DahlFriction) else "lugre"
+    model = friction.scenario_name
     lines += ["", "[friction]", f'model = "{model}"'] + [
         f"{k} = {vec(getattr(friction, k))}" for k in _FRICTION_KEYS[model]
     ]

@@ -27,12 +27,12 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ParameterError, _short
-from ..models.friction import DahlFriction, LuGreFriction
+from ..models.friction import friction_models
 from ..models.plant import Plant
 from ..models.urdf import UrdfArm, UrdfSupportError
 
 ROBOT_KEYS = ("urdf", "joints", "locked", "gravity", "torque_limit")
-FRICTION_KEYS = {"dahl": ("fv", "sigma1", "fc"), "lugre": ("sigma0", "sigma1", "sigma2", "fc", "fs", "vs")}
+FRICTION_KEYS = {name: model.parameters() for name, model in friction_models().items()}
 
 
 def _error(where: str, message: str):
@@ -124,7 +124,7 @@ def urdf_plant(robot: dict, friction: dict, base_dir=None) -> Plant:
 
     model = friction.get("model", "dahl")
     if model not in FRICTION_KEYS:
-        raise _error("[friction] model", f"expected one of 'dahl', 'lugre', got {_short(model)}")
+        raise _error("[friction] model", f"expected one of {', '.join(map(repr, FRICTION_KEYS))}, got {_short(model)}")
     keys = FRICTION_KEYS[model]
     values: dict[str, list] = {k: [None] * len(names) for k in keys}
     for key, value in friction.items():
@@ -163,7 +163,7 @@ def urdf_plant(robot: dict, friction: dict, base_dir=None) -> Plant:
                     f"list of {len(names)}, or [friction.{names[i]}] {k}",
                 )
     try:
-        fr = (DahlFriction if model == "dahl" else LuGreFriction)(**{k: tuple(v) for k, v in values.items()})
+        fr = friction_models()[model](**{k: tuple(v) for k, v in values.items()})
     except ParameterError as exc:
         raise _error(f"[friction] {exc.name}", f"{exc.rule}, got {_short(exc.value)}") from None
     limit: Any = robot.get("torque_limit")

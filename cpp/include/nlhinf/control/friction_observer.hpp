@@ -16,8 +16,10 @@
 //
 // Over a controller period h, v̂ and b are held and ŝ advances by the exact solution of the linear
 // equation ŝ' = r v̂ − a ŝ + b (a = the decay rate at v̂): for LuGre the model's own exponential
-// update (friction/lugre.hpp advance_at, with v0 = v1 = v̂), for Dahl the same closed form. Stable
-// for any stiffness (LuGre σ0 = 1e5 gives a·h ≫ 1 while sliding). The state is (y_f, ŝ), 2n.
+// update (friction/lugre.hpp advance_at, with v0 = v1 = v̂), for Dahl the same closed form: each
+// model's advance_held (friction/concept.hpp). Stable for any stiffness (LuGre σ0 = 1e5 gives
+// a·h ≫ 1 while sliding). The state is (y_f, ŝ), 2n. A stateless friction model has nothing to
+// observe: the observer refuses it at compile time (fit a Dahl or LuGre model to such a plant).
 #pragma once
 
 #include <algorithm>
@@ -26,29 +28,10 @@
 
 #include "nlhinf/control/controller.hpp"
 #include "nlhinf/control/filtered_derivative.hpp"
-#include "nlhinf/friction/dahl.hpp"
-#include "nlhinf/friction/lugre.hpp"
+#include "nlhinf/friction/concept.hpp"
 #include "nlhinf/plant.hpp"
 
 namespace nlhinf {
-
-namespace observer_detail {
-
-// ŝ after h of ŝ' = σ1 v − (σ1|v|/FC) ŝ + b with v, b held (Dahl), for joint i.
-template <int N>
-double advance(const DahlFriction<N>& f, Eigen::Index i, double v, double b, double h, double s) {
-  const double x = f.sigma1()[i] * std::abs(v) / f.fc()[i] * h;
-  const double phi1 = x < 1e-8 ? 1.0 - 0.5 * x : -std::expm1(-x) / x;  // (1 − e^{−x})/x
-  return std::exp(-x) * s + h * phi1 * (f.sigma1()[i] * v + b);
-}
-
-// ẑ after h of ẑ' = v − a(v) ẑ + b/σ0 with v, b held (LuGre): the model's exponential update.
-template <int N>
-double advance(const LuGreFriction<N>& f, Eigen::Index i, double v, double b, double h, double z) {
-  return f.advance_at(i, v, v, b, h, z);
-}
-
-}  // namespace observer_detail
 
 template <class PlantT>
 class FrictionObserverPd {
@@ -58,6 +41,7 @@ class FrictionObserverPd {
   static constexpr int dof = PlantT::dof;
   using JointVec = typename PlantT::JointVec;
   using State = Vec<times(2, dof)>;
+  static_assert(Friction::has_state, "the friction observer needs a friction model with a state (Dahl, LuGre)");
 
   struct Data {
     State s;  // (y_f, ŝ)
@@ -119,7 +103,7 @@ class FrictionObserverPd {
     for (int i = 0; i < n; ++i) {
       const double tau = d.tau[i] + kp_[i] * (q_d_[i] - y[i]) - kd_[i] * d.v_hat[i] + d.F[i];
       d.tau[i] = std::min(std::max(tau, -limit_[i]), limit_[i]);
-      d.s[n + i] = observer_detail::advance(f, i, d.v_hat[i], d.b[i], h, d.s_hat[i]);
+      d.s[n + i] = f.advance_held(i, d.v_hat[i], d.b[i], h, d.s_hat[i]);
       d.s[i] = filtered_derivative::advance(y[i], d.s[i], tf_[i], h);
     }
     return d.tau;

@@ -4,46 +4,32 @@
 //   F = fv q̇ + s                                 (23),(25)   s = Fd, the Dahl state
 //   ṡ = σ1 q̇ − σ1 diag|q̇| FC⁻¹ s + w2            (24),(26)
 //
-// The friction concept (what Plant uses; elementwise per joint, so no Data):
-//   static constexpr int dof;          joints (Dynamic: run time); one friction state per joint
-//   static constexpr bool stiff;       true: the state is advanced by advance() (exact exponential
-//                                      update), not by the plant's RK4
-//   static constexpr bool w2_enters_torque;   false when ∂F/∂w2 = 0 (then g1 is the paper's);
-//                                      when true, w2_torque() gives ∂F/∂w2 and w2_rate() ∂ṡ/∂w2
-//   (stiff models also: damping() = ∂F/∂ṡ, and advance_at / decay_at, see friction/lugre.hpp)
-// The disturbance w2 has the units of a friction force rate [N m/s] for every model: it is the
-// paper's w2 for Dahl, and a model whose state is not a force scales it (LuGre: ż gets w2/σ0).
-//   static constexpr const char* state_name;  label of the state ("F" for Dahl's Fd)
-//   int nv() const;
-//   void evaluate(v, s, w2, s_dot, F) const;   ṡ and the total friction torque F
-//   LinearBlocks<dof> linear_blocks(v_bar) const;   the linearization at rest with the
-//                                      describing-function leak Λ at joint speed v̄ (formulation §5)
-//   double stored_energy(s) const;     the storage of the friction state (energy checks)
+// The friction concept these models follow: friction/concept.hpp.
 #pragma once
 
+#include <array>
+#include <cmath>
 #include <string>
+#include <tuple>
 
 #include "nlhinf/check.hpp"
+#include "nlhinf/friction/concept.hpp"
 #include "nlhinf/types.hpp"
 
 namespace nlhinf {
-
-// Diagonal blocks of a friction model linearized at v = 0, s = 0 with the describing-function
-// leak at v̄ (formulation §5): ṡ ≈ rate_v v + rate_s s + rate_w2 w2, F ≈ torque_v v + torque_s s
-// + torque_w2 w2. rate_s = −Λ.
-template <int N>
-struct LinearBlocks {
-  Vec<N> rate_v, rate_s, torque_v, torque_s, torque_w2, rate_w2;
-};
 
 template <int N>
 class DahlFriction {
  public:
   static constexpr int dof = N;
+  static constexpr const char* name = "Dahl";
+  static constexpr bool has_state = true;
+  static constexpr const char* summary = "Viscous + Dahl friction per joint (paper (23)-(26)).";
   static constexpr bool stiff = false;
   static constexpr bool w2_enters_torque = false;
   static constexpr const char* state_name = "F";
   using JointVec = Vec<N>;
+  static constexpr std::array<const char*, 3> parameters = {"fv", "sigma1", "fc"};
 
   // fv ≥ 0 viscous [N m s/rad], sigma1 > 0 Dahl stiffness [N m/rad], fc > 0 Coulomb level [N m].
   DahlFriction(const JointVec& fv, const JointVec& sigma1, const JointVec& fc) : fv_(fv), sigma1_(sigma1), fc_(fc) {
@@ -55,6 +41,7 @@ class DahlFriction {
   }
 
   int nv() const { return static_cast<int>(fv_.size()); }
+  auto values() const { return std::tie(fv_, sigma1_, fc_); }
 
   template <class V, class S, class W>
   void evaluate(const Eigen::MatrixBase<V>& v, const Eigen::MatrixBase<S>& s, const Eigen::MatrixBase<W>& w2,
@@ -70,6 +57,13 @@ class DahlFriction {
     const JointVec zero = JointVec::Zero(fv_.size());
     const JointVec one = JointVec::Ones(fv_.size());
     return {sigma1_, -sigma1_.cwiseProduct(v_bar).cwiseQuotient(fc_), fv_, one, zero, one};
+  }
+
+  // s after h of ṡ = σ1 v − (σ1|v|/FC) s + b with v, b held, for joint i: the exact solution.
+  double advance_held(Eigen::Index i, double v, double b, double h, double s) const {
+    const double x = sigma1_[i] * std::abs(v) / fc_[i] * h;
+    const double phi1 = x < 1e-8 ? 1.0 - 0.5 * x : -std::expm1(-x) / x;  // (1 − e^{−x})/x
+    return std::exp(-x) * s + h * phi1 * (sigma1_[i] * v + b);
   }
 
   // Σ s²/(2σ1): the Dahl "spring"; with it T + U never grows when τ = 0, w = 0.

@@ -27,7 +27,9 @@
 // in F·v; the quadratic form in (z, ż) is positive semidefinite exactly then).
 #pragma once
 
+#include <array>
 #include <cmath>
+#include <tuple>
 
 #include "nlhinf/friction/dahl.hpp"
 
@@ -37,10 +39,14 @@ template <int N>
 class LuGreFriction {
  public:
   static constexpr int dof = N;
+  static constexpr const char* name = "LuGre";
+  static constexpr bool has_state = true;
+  static constexpr const char* summary = "LuGre friction per joint (Canudas de Wit et al. 1995).";
   static constexpr bool stiff = true;
   static constexpr bool w2_enters_torque = true;  // through σ1 ż
   static constexpr const char* state_name = "z";
   using JointVec = Vec<N>;
+  static constexpr std::array<const char*, 6> parameters = {"sigma0", "sigma1", "sigma2", "fc", "fs", "vs"};
 
   // sigma0 > 0 bristle stiffness [N m/rad], sigma1 ≥ 0 bristle damping [N m s/rad], sigma2 ≥ 0
   // viscous [N m s/rad], 0 < fc ≤ fs Coulomb and static levels [N m], vs > 0 Stribeck speed [rad/s].
@@ -61,6 +67,7 @@ class LuGreFriction {
   }
 
   int nv() const { return static_cast<int>(sigma0_.size()); }
+  auto values() const { return std::tie(sigma0_, sigma1_, sigma2_, fc_, fs_, vs_); }
 
   // g(v) of the Stribeck curve, elementwise.
   JointVec stribeck(const JointVec& v) const {
@@ -100,6 +107,9 @@ class LuGreFriction {
     const double phi1 = x > 0.0 ? -std::expm1(-x) / x : 1.0;  // (1 − e^{−x})/x, accurate for small x too
     return std::exp(-x) * z + h * phi1 * (v_mid + w2 / sigma0_[i]);
   }
+
+  // ẑ after h of ẑ' = v − a(v) ẑ + b/σ0 with v, b held: the exponential update with v0 = v1 = v.
+  double advance_held(Eigen::Index i, double v, double b, double h, double z) const { return advance_at(i, v, v, b, h, z); }
 
   // Λ = a(v̄) = σ0 v̄ / g(v̄): ż ≈ v − Λ z + w2/σ0, F ≈ (σ1 + σ2) v + (σ0 − σ1Λ) z + (σ1/σ0) w2.
   LinearBlocks<N> linear_blocks(const JointVec& v_bar) const {
