@@ -408,7 +408,10 @@ def scenario_from_dict(data: dict, name: str = "scenario", base_dir=None) -> Sce
         if key in init:
             changes[attr] = per_joint("initial", key, init[key], default=0.0)
     if "Fd" in init and model != "dahl":
-        raise ScenarioError("[initial] Fd: the Dahl state; this plant's friction state is z: use s")
+        raise ScenarioError(
+            f"[initial] Fd: the Dahl state; this plant's friction ({type(plant.friction).__name__}) has state "
+            f"{plant.friction.state_name!r}: use s"
+        )
     dist = get("disturbance")
     changes["disturbance"] = sum(
         (per_joint("disturbance", k, dist[k], default=0.0) if k in dist else (0.0,) * n for k in ("w0", "w1", "w2")), ()
