@@ -4,7 +4,7 @@ The pieces, each in its own subpackage:
 
 - :mod:`nlhinf.models`: arms (:class:`TwoLinkArm`; :class:`UrdfArm` from a URDF file, with the
   optional Pinocchio part), friction models (:class:`DahlFriction`,
-  :class:`LuGreFriction`) and the :class:`Plant` they make;
+  :class:`LuGreFriction`, the stateless :class:`SigmoidFriction`) and the :class:`Plant` they make;
 - :mod:`nlhinf.design`: the synthesis :class:`Problem` and its :class:`Weights`, its linearization,
   the Riccati equations (13)–(14), γ-iteration and the verified :class:`Design` (scipy);
   :func:`weighted_design` / :func:`weighted_regulator` for tuners;
@@ -43,6 +43,7 @@ from .errors import (
     SynthesisError,
 )
 from .models import PAPER_Q_DESIRED, DahlFriction, LuGreFriction, Plant, TwoLinkArm
+from .models.friction import SigmoidFriction
 from .models.urdf import UrdfArm, UrdfSupportError
 from .sim import SimulationResult, simulate, simulate_batch
 from .sim.limits import JointLimitError
@@ -65,6 +66,7 @@ __all__ = [
     "JointLimitError",
     "DahlFriction",
     "LuGreFriction",
+    "SigmoidFriction",
     "Plant",
     "PAPER_Q_DESIRED",
     "Problem",

@@ -12,7 +12,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._core import DahlFriction, LuGreFriction, _Controller, _Friction
+from ._core import DahlFriction, LuGreFriction, SigmoidFriction, _Controller, _Friction
 
 _Array = np.ndarray
 
@@ -57,6 +57,9 @@ class UrdfDahlPlant(_UrdfPlant):
 
 class UrdfLuGrePlant(_UrdfPlant):
     def __init__(self, arm: UrdfArm, friction: LuGreFriction, torque_limit: ArrayLike | None = None) -> None: ...
+
+class UrdfSigmoidPlant(_UrdfPlant):
+    def __init__(self, arm: UrdfArm, friction: SigmoidFriction, torque_limit: ArrayLike | None = None) -> None: ...
 
 class _UrdfHinfRegulator(_Controller):
     def __init__(

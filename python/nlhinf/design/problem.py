@@ -79,6 +79,13 @@ class Problem:
     def __post_init__(self):
         if not isinstance(self.plant, Plant):
             raise TypeError(f"plant={self.plant!r}: must be a Plant")
+        if not self.plant.friction.has_state:  # nothing for the regulator to observe or the leak to act on
+            raise ParameterError(
+                "plant.friction",
+                type(self.plant.friction).__name__,
+                "the H∞ design needs a friction model with a state (Dahl, LuGre): design on a Dahl or LuGre "
+                "model fitted to this plant",
+            )
         n = self.plant.dof
         object.__setattr__(self, "q_d", tuple(check.vector(self.q_d, "q_d", n).tolist()))
         weights = Weights() if self.weights is None else self.weights

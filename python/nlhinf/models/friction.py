@@ -1,9 +1,11 @@
-"""Friction models per joint: :class:`DahlFriction` (the paper's) and :class:`LuGreFriction`.
+"""Friction models per joint: :class:`DahlFriction` (the paper's), :class:`LuGreFriction` and the
+stateless :class:`SigmoidFriction`.
 
 Each is evaluated by the C++ core (``cpp/include/nlhinf/friction/``, one class per model of the
 core's list ``friction/models.hpp``) and offers for synthesis its linear blocks at rest with the
 describing-function leak at a joint speed v̄ (formulation §5), :meth:`linear_blocks`. Dahl and
-LuGre have one state per joint (Dahl: the friction force Fd; LuGre: the bristle deflection z).
+LuGre have one state per joint (Dahl: the friction force Fd; LuGre: the bristle deflection z);
+the sigmoid has none (its n state slots of the plant stay 0, labelled "unused").
 
 Every model is a frozen dataclass whose fields are the C++ model's parameters, in its order, and
 is listed by :func:`friction_models` under its scenario name (``[friction] model = "dahl"``).
@@ -141,6 +143,45 @@ class LuGreFriction(FrictionModel):
         """z after a time h of a step whose velocity goes from v0 to v1: the exponential update at
         the mid-point velocity (see ``cpp/include/nlhinf/friction/lugre.hpp``)."""
         return self._core.advance(v0, v1, w2, h, z)
+
+
+@dataclass(frozen=True)
+class SigmoidFriction(FrictionModel):
+    """Smooth Coulomb–viscous sigmoid friction per joint, stateless (Gaz et al., RA-L 2019).
+
+    ``F = φ1/(1 + e^{−φ2 (q̇ + φ3)}) − φ1/(1 + e^{−φ2 φ3}) + fv q̇``: zero at rest, increasing in q̇
+    (so F q̇ ≥ 0). Identified on a Franka Emika Panda; the defaults are its joints 1 and 2. The
+    model has no friction state: the plant keeps its n friction-state slots (the layout x = (e, v, s)
+    of every plant) at 0, labelled ``unused``, and w2 enters nothing. An H∞ :class:`~nlhinf.Problem`
+    and :class:`~nlhinf.FrictionObserverPD` need a friction state and refuse this model as their
+    model: design on a Dahl or LuGre model fitted to the plant (the true form stays unknown to them),
+    and simulate that design on the sigmoid plant.
+
+    Parameters
+    ----------
+    phi1 : array_like, shape (n,)
+        Level [N m], each ≥ 0 (the Coulomb span between q̇ → −∞ and q̇ → +∞).
+    phi2 : array_like, shape (n,)
+        Steepness [s/rad], each > 0.
+    phi3 : array_like, shape (n,)
+        Velocity offset [rad/s], finite.
+    fv : array_like, shape (n,), optional
+        Viscous coefficients [N m s/rad], each ≥ 0; default 0 for every joint.
+    """
+
+    core_type: ClassVar[type] = _core.SigmoidFriction
+    scenario_name: ClassVar[str] = "sigmoid"
+    state_name: ClassVar[str] = "unused"
+    has_state: ClassVar[bool] = False
+    phi1: tuple = (0.54615, 0.87224)
+    phi2: tuple = (5.1181, 9.0657)
+    phi3: tuple = (0.039533, 0.025882)
+    fv: tuple | None = None
+
+    def __post_init__(self):
+        if self.fv is None:  # no viscous part: one 0 per joint of phi1 (the core checks phi1 itself)
+            object.__setattr__(self, "fv", (0.0,) * len(np.atleast_1d(np.asarray(self.phi1, dtype=object))))
+        super().__post_init__()
 
 
 def friction_models() -> dict[str, type[FrictionModel]]:

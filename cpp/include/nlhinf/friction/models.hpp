@@ -6,6 +6,7 @@
 #include "nlhinf/friction/concept.hpp"
 #include "nlhinf/friction/dahl.hpp"
 #include "nlhinf/friction/lugre.hpp"
+#include "nlhinf/friction/sigmoid.hpp"
 
 namespace nlhinf {
 
@@ -13,6 +14,6 @@ namespace nlhinf {
 template <template <int> class... F>
 struct FrictionList {};
 
-using FrictionModels = FrictionList<DahlFriction, LuGreFriction>;
+using FrictionModels = FrictionList<DahlFriction, LuGreFriction, SigmoidFriction>;
 
 }  // namespace nlhinf
