@@ -202,3 +202,30 @@ def test_urdf_arm_with_sigmoid_friction():
     np.testing.assert_allclose(plant.rhs((0.1, 0.3), x, tau, np.zeros(6))[2:4], expected, rtol=1e-10, atol=1e-12)
     batch = nlhinf.simulate_batch([plant, plant], ctrl, horizon=0.5, dt=1e-3, v0=(0.5, -0.2))
     np.testing.assert_array_equal(batch.x[0], r.x)
+
+
+def test_pid_on_a_sigmoid_plant_removes_the_offset():
+    plant = sigmoid_plant()
+    ctrl = nlhinf.PID(plant, nlhinf.PAPER_Q_DESIRED, kp=(60.0, 30.0), ki=(40.0, 20.0), kd=(10.0, 5.0))
+    r = nlhinf.simulate(plant, ctrl, horizon=6.0, dt=1e-3)
+    assert np.all(np.isfinite(r.x))
+    assert abs(r.e[-1]).max() < 5e-2 * abs(r.e[0]).max()  # converging (the integral acts slowly)
+
+
+def test_urdf_scenario_with_sigmoid_friction(tmp_path):
+    pytest.importorskip("nlhinf._urdf")
+    urdf = Path(__file__).parent / "data" / "two_link_arm.urdf"
+    path = tmp_path / "urdf_sigmoid.toml"
+    path.write_text(
+        f'[robot]\nurdf = "{urdf}"\n\n[target]\nq_d = [0.1, 0.3]\n\n'
+        '[friction]\nmodel = "sigmoid"\nphi1 = 0.5\nphi2 = [5.0, 9.0]\nphi3 = 0.0\nfv = 0.1\n\n'
+        '[controller]\ntype = "pd_gravity"\nkp = [40.0, 20.0]\nkd = [8.0, 4.0]\n\n[simulation]\nhorizon = 0.1\n'
+    )
+    s = load_scenario(path)
+    assert s.plant.friction == nlhinf.SigmoidFriction(phi1=(0.5, 0.5), phi2=(5.0, 9.0), phi3=(0.0, 0.0), fv=(0.1, 0.1))
+    assert type(s.plant._core).__name__ == "UrdfSigmoidPlant"
+    again = tmp_path / "again.toml"
+    again.write_text(scenario_to_toml(s))
+    assert load_scenario(again).plant.friction == s.plant.friction
+    r = nlhinf.simulate(s.true_plant(), s.make_controller(), horizon=s.horizon, dt=s.dt)
+    assert np.all(np.isfinite(r.x))

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "allocation_counter.hpp"
 #include "nlhinf/nlhinf.hpp"
@@ -487,6 +488,34 @@ TEST(Plant, StepAllocatesNothing) {
   }
   Eigen::internal::set_is_malloc_allowed(true);
   EXPECT_EQ(count.count(), 0);
+}
+
+// The stateless sigmoid (friction/sigmoid.hpp): its plant step and a closed loop on it allocate
+// nothing, and its friction-state slots stay exactly 0.
+TEST(SigmoidFriction, PlantStepAndClosedLoopAllocateNothing) {
+  using SigmoidPlant = Plant<TwoLinkArm, SigmoidFriction<2>>;
+  const SigmoidPlant plant(TwoLinkArm(), SigmoidFriction<2>(Vec2(0.55, 0.87), Vec2(5.1, 9.1), Vec2(0.04, 0.026),
+                                                            Vec2(0.1, 0.2)));
+  const PdGravity<TwoLinkArm> pd(TwoLinkArm(), Vec2(0.1, 0.3), Vec2(100.0, 50.0), Vec2(20.0, 10.0), Vec2(0.01, 0.01),
+                                 Vec2::Constant(std::numeric_limits<double>::infinity()));
+  auto d = plant.createData();
+  auto cd = pd.createData();
+  pd.reset(cd, Vec2::Zero());
+  SigmoidPlant::State x = SigmoidPlant::State::Zero();
+  x[2] = 1.0;  // a fast start: the friction near its Coulomb level
+  SimulationOptions opt;
+  opt.steps = 500;
+  Trajectory<SigmoidPlant> tr;
+  tr.resize(opt.steps, 2, pd.state_size());
+  const test::CountAllocations count;
+  Eigen::internal::set_is_malloc_allowed(false);
+  for (int k = 0; k < 100; ++k)
+    plant.step(d, Vec2(0.1, 0.3), x, Vec2(1.0, 2.0), SigmoidPlant::Disturbance::Constant(0.5), 1e-3);
+  simulate_into(plant, d, pd, cd, x, opt, {}, tr);
+  Eigen::internal::set_is_malloc_allowed(true);
+  EXPECT_EQ(count.count(), 0);
+  EXPECT_EQ(x.tail<2>(), Vec2::Zero());  // w2 = 0.5 drove nothing: no state
+  EXPECT_TRUE(tr.x.allFinite());
 }
 
 }  // namespace
