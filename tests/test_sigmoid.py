@@ -102,9 +102,9 @@ def test_closed_loop_matches_solve_ivp_of_the_same_ode():
     for k in range(len(r.t) - 1):
         z = solve_ivp(rhs, (r.t[k], r.t[k + 1]), z, args=(r.tau[k],), method="DOP853", rtol=1e-11, atol=1e-13).y[:, -1]
         worst = max(worst, float(np.max(np.abs(z - np.concatenate([r.q[k + 1], r.v[k + 1]])))))
-    # RK4 at 1 ms on a smooth field (τ_f'' ~ φ1φ2² ≈ 70 N m s²/rad²): local error ~ 1e-13, over
-    # 1000 steps ≲ 1e-9; 1e-7 leaves room for the growth of the open-loop error between samples
-    assert worst < 1e-7, worst
+    # RK4 at 1 ms on a smooth field (τ_f'' ~ φ1φ2² ≈ 70 N m s²/rad²): local error ~ 1e-13, summed
+    # over 1000 steps ≲ 1e-10 (measured 4.2e-11); DOP853 at rtol 1e-11 adds less
+    assert worst < 1e-9, worst
     np.testing.assert_array_equal(r.s, 0.0)  # the friction-state slots stay 0
     assert r.labels()["s"] == ["unused1", "unused2"]
     assert abs(r.e[-1]).max() < 0.5 * abs(r.e[0]).max()  # and the loop did move towards q_d
@@ -229,3 +229,18 @@ def test_urdf_scenario_with_sigmoid_friction(tmp_path):
     assert load_scenario(again).plant.friction == s.plant.friction
     r = nlhinf.simulate(s.true_plant(), s.make_controller(), horizon=s.horizon, dt=s.dt)
     assert np.all(np.isfinite(r.x))
+
+
+def test_family_gives_the_classes_of_each_friction_model_and_names_a_wrong_one():
+    for model, roles in (
+        (nlhinf.DahlFriction(), {"Plant", "HinfRegulator", "FrictionObserverPD"}),
+        (nlhinf.LuGreFriction(), {"Plant", "HinfRegulator", "FrictionObserverPD"}),
+        (nlhinf.SigmoidFriction(), {"Plant"}),
+    ):
+        classes = _core.family(model._core)
+        assert set(classes) == roles
+        assert isinstance(nlhinf.Plant(friction=model)._core, classes["Plant"])
+    with pytest.raises(TypeError, match="friction: must be a friction model of nlhinf._core, got TwoLinkArm"):
+        _core.family(_core.TwoLinkArm(m11=1.0, m12=0.1, m22=0.5, b=0.2, g1=1.0, g2=0.5))
+    with pytest.raises(TypeError, match=r"plant: must be a plant of the core \(.*TwoLinkSigmoidPlant\), got str"):
+        _core.simulate("not a plant", None, np.zeros(6), 1e-3, 1)
