@@ -6,6 +6,7 @@ namespace nlhinf_py {
 
 void bind_baselines(py::module_& m) {
   bind_pid<TwoLinkArm>(m, "TwoLinkPID");
+  bind_adrc<TwoLinkArm>(m, "TwoLinkADRC");
 }
 
 }  // namespace nlhinf_py

@@ -1,4 +1,13 @@
-"""Writing result files all or nothing.
+"""The package's one file reader and its one output writer.
+
+Reading (:func:`read_text`, :func:`read_toml`, :func:`read_json`): only a regular file is read
+(a folder, FIFO, device or socket is refused at once: opening never blocks), at most
+``max_bytes`` of it, counted while reading (a file that grows, or a size that ``stat`` does not
+tell, cannot get past it); a decoding or syntax error names the file and the line and column.
+Every failure is the caller's :class:`~nlhinf.errors.FileError` kind, its message starting with
+the path as :func:`shown_path` writes it.
+
+Writing result files all or nothing.
 
 A command that writes several files either leaves every one of them or none, and never touches
 a file it did not mean to write:
@@ -20,6 +29,7 @@ ends quietly with the status of a process killed by SIGTERM.
 from __future__ import annotations
 
 import errno
+import json
 import os
 import secrets
 import shutil
@@ -30,6 +40,20 @@ import threading
 import time
 from contextlib import contextmanager
 from pathlib import Path
+
+from .errors import FileError
+
+try:  # Python >= 3.11
+    import tomllib
+except ModuleNotFoundError:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
+#: Files the package reads (scenarios, specs, campaigns, tuned designs) are at most this large.
+MAX_FILE_BYTES = 1_000_000
+#: Longest path shown whole in a message; a longer one keeps its start and its file name.
+PATH_SHOWN = 80
+#: Longest file name shown whole in a message.
+NAME_SHOWN = 100
 
 #: Prefix of the temporary folders and files (hidden; removed on success and on failure).
 TEMP_PREFIX = ".nlhinf-"
@@ -65,10 +89,121 @@ class Terminated(SystemExit):
         return f"terminated by {signal.Signals(self.signum).name}"
 
 
-def _shown(path) -> str:
-    """A path for a message: quoted, its end kept if it is long (the end names the file)."""
+def shown_path(path, limit: int = PATH_SHOWN) -> str:
+    """A path for a message: quoted; if longer than ``limit``, shortened in the middle, keeping
+    its start and its file name whole (a name itself over NAME_SHOWN characters keeps its own
+    start and end)."""
     text = repr(str(path))
-    return text if len(text) <= 80 else text[0] + "..." + text[-76:]
+    if len(text) <= limit:
+        return text
+    name = repr(os.path.basename(str(path)))[1:-1]
+    if len(name) > NAME_SHOWN:
+        return text[:24] + "..." + name[:40] + "..." + name[-40:] + text[-1]
+    return text[: max(24, limit - len(name) - 5)] + "..." + text[-len(name) - 2 :]
+
+
+_shown = shown_path
+
+
+# ------------------------------------------------------------------------------- reading
+
+
+def _kind_of(mode: int) -> str:
+    if stat.S_ISDIR(mode):
+        return "a folder"
+    if stat.S_ISFIFO(mode):
+        return "a FIFO (named pipe)"
+    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
+        return "a device"
+    if stat.S_ISSOCK(mode):
+        return "a socket"
+    return "not a regular file"
+
+
+def read_bytes(path, what: str, error: type[FileError] = FileError, max_bytes: int = MAX_FILE_BYTES) -> bytes:
+    """The bytes of the regular file ``path`` (a ``what``: "scenario file", ...), at most
+    ``max_bytes``.
+
+    Raises
+    ------
+    FileError (the kind ``error``)
+        No such file, not readable, not a regular file (folder, FIFO, device, socket: refused
+        without blocking), or larger than ``max_bytes`` (counted while reading).
+    """
+    where = shown_path(path)
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0) | getattr(os, "O_CLOEXEC", 0)
+    try:
+        fd = os.open(path, flags)  # non-blocking: opening a FIFO without a writer returns at once
+    except FileNotFoundError:
+        raise error(f"{where}: no such {what}") from None
+    except IsADirectoryError:
+        raise error(f"{where}: is a folder, not a {what}") from None
+    except (OSError, ValueError) as exc:  # permission, a loop of links, a name too long, NUL
+        reason = getattr(exc, "strerror", None) or str(exc)
+        raise error(f"{where}: the {what} cannot be read ({reason.lower()})") from None
+    try:
+        mode = os.fstat(fd).st_mode
+        if not stat.S_ISREG(mode):
+            raise error(f"{where}: is {_kind_of(mode)}, not a {what}; only regular files are read")
+        parts, size = [], 0
+        while True:
+            part = os.read(fd, min(1 << 16, max_bytes + 1 - size))
+            if not part:
+                break
+            parts.append(part)
+            size += len(part)
+            if size > max_bytes:
+                raise error(f"{where}: more than {max_bytes} bytes, more than a {what} may have")
+        return b"".join(parts)
+    except OSError as exc:
+        raise error(f"{where}: the {what} cannot be read ({(exc.strerror or str(exc)).lower()})") from None
+    finally:
+        os.close(fd)
+
+
+def _line_col(data: bytes, offset: int) -> str:
+    line = data.count(b"\n", 0, offset) + 1
+    column = offset - data.rfind(b"\n", 0, offset)  # 1-based: rfind is -1 on the first line
+    return f"line {line}, column {column}"
+
+
+def read_text(path, what: str, error: type[FileError] = FileError, max_bytes: int = MAX_FILE_BYTES) -> str:
+    """The UTF-8 text of a regular file (see :func:`read_bytes`); a byte that is not UTF-8 is
+    refused naming its line and column."""
+    data = read_bytes(path, what, error, max_bytes)
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise error(f"{shown_path(path)}: not UTF-8 text (at {_line_col(data, exc.start)})") from None
+
+
+def read_toml(path, what: str, error: type[FileError] = FileError, max_bytes: int = MAX_FILE_BYTES) -> dict:
+    """The tables of a TOML file (see :func:`read_text`); a syntax error names line and column."""
+    text = read_text(path, what, error, max_bytes)
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:  # its message ends "(at line L, column C)"
+        raise error(f"{shown_path(path)}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise error(f"{shown_path(path)}: not valid TOML: nested too deeply") from None
+    except ValueError as exc:  # an integer of more digits than Python converts (4300)
+        raise error(f"{shown_path(path)}: not valid TOML: {str(exc).split(';')[0]}") from None
+
+
+def read_json(path, what: str, error: type[FileError] = FileError, max_bytes: int = MAX_FILE_BYTES):
+    """The value of a JSON file (see :func:`read_text`); a syntax error names line and column.
+    NaN and Infinity (not JSON, but written by some tools) are read as floats: the caller's
+    schema refuses them naming their key."""
+    text = read_text(path, what, error, max_bytes)
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        at = f"line {exc.lineno}, column {exc.colno}"
+        raise error(f"{shown_path(path)}: not valid JSON: {exc.msg} (at {at})") from None
+    except ValueError as exc:
+        raise error(f"{shown_path(path)}: not valid JSON: {exc}") from None
+    except RecursionError:
+        raise error(f"{shown_path(path)}: not valid JSON: nested too deeply") from None
 
 
 # ------------------------------------------------------------------------------- signals
@@ -200,6 +335,13 @@ def check_output_file(path) -> None:
     check_output_dir(p.parent)
 
 
+def check_output_target(path, replace: bool = False) -> None:
+    """Raise :class:`OutputError` if the file ``path`` exists and may not be replaced: a folder
+    or a device/FIFO never, a file or symbolic link only with ``replace`` (``--force``). Called
+    before long work; the writer checks again."""
+    _check_target(Path(path), replace)
+
+
 def _is_special(path: Path) -> bool:
     """A device, FIFO or socket (through symbolic links): never replaced by a file."""
     try:
@@ -233,6 +375,20 @@ def _make_dirs(out: Path) -> list[Path]:
         raise
     except OSError as exc:
         raise _as_output_error(exc, out, "use it as the output folder") from None
+
+
+def _lexical_after_missing(path: Path) -> Path:
+    """``path`` with each ``..`` that follows a folder that does not exist taken lexically
+    (``a/../b`` is ``b``, and no ``a`` is created): the kernel would refuse it, the user means
+    ``b``. A ``..`` after an existing folder (maybe a symbolic link) is left to the kernel."""
+    parts = path.parts
+    kept: list[str] = []
+    for part in parts:
+        if part == ".." and kept and kept[-1] not in ("..", path.anchor) and not os.path.lexists(Path(*kept)):
+            kept.pop()
+        else:
+            kept.append(part)
+    return Path(*kept) if kept else Path(".")
 
 
 def _make_missing_dirs(out: Path) -> list[Path]:
@@ -344,7 +500,7 @@ def _roll_back(moved) -> None:
 
 
 @contextmanager
-def staged_output(out_dir, *, names=(), replace: bool = True):
+def staged_output(out_dir, *, names=(), replace: bool = False):
     """``with staged_output(out) as tmp:`` write files into tmp; when the block ends they are
     moved into out (created if needed), all of them or, on any error or signal, none.
 
@@ -357,7 +513,9 @@ def staged_output(out_dir, *, names=(), replace: bool = True):
         every file is checked again when it is moved in.
     replace : bool
         Replace files of the same name in out (the originals come back if the output as a whole
-        fails). A folder of the same name is never replaced.
+        fails); default: refuse them (a user's file is replaced only when asked, ``--force``). A
+        folder of the same name is never replaced, a symbolic link is replaced itself (never
+        written through).
 
     Raises
     ------
@@ -366,7 +524,7 @@ def staged_output(out_dir, *, names=(), replace: bool = True):
     Terminated, KeyboardInterrupt
         SIGTERM / SIGINT arrived; nothing was left behind.
     """
-    out = Path(out_dir)
+    out = _lexical_after_missing(Path(out_dir))
     check_output_dir(out, names, replace)
     with _SignalGuard() as guard:
         created = _make_dirs(out)
@@ -411,14 +569,15 @@ def _create_temp_file(folder: Path):
     raise FileExistsError(errno.EEXIST, "no free temporary name", str(folder))
 
 
-def write_text_atomic(path, text: str) -> None:
-    """Write one text file via a temporary file in the same folder and a rename (replacing a
-    file of that name; a symbolic link is written through). Nothing is left on an error or a
-    signal; the folder is created if needed."""
-    path = Path(path)
+def write_text_atomic(path, text: str, replace: bool = False) -> None:
+    """Write one text file via a temporary file in the same folder and a rename. An existing
+    file (or symbolic link) of that name is refused (:class:`OutputError`, "not replaced
+    without --force") unless ``replace``; then it is replaced itself, a symbolic link never
+    written through (its target, maybe outside, is left alone). Nothing is left on an error or
+    a signal; the folder is created if needed."""
+    path = _lexical_after_missing(Path(path))
     check_output_file(path)
-    if path.is_symlink():
-        path = Path(os.path.realpath(path))
+    _check_target(path, replace)
     with _SignalGuard() as guard:
         created = _make_dirs(path.parent)
         tmp = None
@@ -431,7 +590,11 @@ def write_text_atomic(path, text: str) -> None:
                 with os.fdopen(fd, "w", encoding="utf-8") as fh:
                     fh.write(text)
                 guard.deferred = True
-                os.replace(tmp, path)
+                _move(Path(tmp), path, replace)  # without replace: fails if path appeared meanwhile
+            except FileExistsError:
+                raise OutputError(
+                    errno.EEXIST, f"{_shown(path)}: appeared while it was written; not replaced"
+                ) from None
             except OSError as exc:  # e.g. a full disk: the run failed, the path was fine
                 raise OSError(exc.errno, f"cannot write the file ({exc.strerror or exc})", str(path)) from None
         except BaseException:

@@ -137,4 +137,5 @@ PYBIND11_MODULE(_urdf, m) {
   bind_family<Arm>(m, "Urdf", "nlhinf._urdf", nlhinf::FrictionModels{});
   bind_pd_gravity<Arm>(m, "UrdfPDGravity");
   bind_pid<Arm>(m, "UrdfPID");
+  bind_adrc<Arm>(m, "UrdfADRC");
 }

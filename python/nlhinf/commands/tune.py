@@ -5,10 +5,11 @@ tuned designs as JSON (read by ``nlhinf compare --tuned``)."""
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
 
-from .._files import write_text_atomic
+from .._files import OutputError, check_output_file, check_output_target, write_text_atomic
 from ..errors import ParameterError
 from ..progress import Progress
 
@@ -33,25 +34,56 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--budget", type=int, help="closed-loop evaluations per family (default: the spec's)")
     p.add_argument("--seed", type=int, help="optimizer seed (default: the spec's)")
     p.add_argument("--out", metavar="FILE", help="write the tuned designs here as JSON")
+    p.add_argument("--force", action="store_true", help="replace the --out file if it exists (otherwise refused)")
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=1,
+        metavar="N",
+        help="tune the families side by side on N worker processes (with fewer families than N: each "
+        "generation's candidates in parallel); the results do not depend on N",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="tune the families on the Dask scheduler at ADDRESS (tcp://host:8786) instead; --workers: workers "
+        "to wait for",
+    )
     p.add_argument("--print-spec", action="store_true", help="print the spec as TOML and exit")
     p.set_defaults(func=run)
     return p
 
 
 def run(args) -> int:
-    from ..tuning import default_spec, get_family, load_spec, spec_to_toml
+    from ..tuning import default_spec, get_family, load_spec, spec_to_toml, tune_families
     from ..tuning.record import tuned_record
 
     spec = load_spec(args.spec) if args.spec else default_spec()
     if args.print_spec:
         sys.stdout.write(spec_to_toml(spec))
         return 0
+    if args.out:  # refused now, not after the minutes of tuning
+        check_output_file(args.out)
+        check_output_target(args.out, replace=args.force)
     families = [get_family(f).name for f in (args.family or spec.families)]
     budget = spec.budget if args.budget is None else args.budget
-    results = []
-    with Progress(budget * len(families)) as progress:
-        for name in families:
-            results.append(_tune_one(spec, name, args.budget, args.seed, progress))
+    if args.workers < 1:
+        raise ParameterError("--workers", args.workers, "must be >= 1")
+    with _executor(args) as executor, Progress(budget * len(families)) as progress:
+
+        def report(done, total, text):
+            progress.count = done - 1  # step() counts one more: evaluations done so far, over all families
+            progress.step(text)
+
+        results = tune_families(
+            spec,
+            families,
+            budget=args.budget,
+            seed=args.seed,
+            workers=args.workers,
+            executor=executor,
+            progress=report,
+        )
     for r in results:
         print(r.summary())
         print(f"  {r.evaluations} evaluations in {r.seconds:.1f} s; gains: {_gains_text(r.gains)}")
@@ -65,20 +97,25 @@ def run(args) -> int:
             + f" --out {args.out}"
         )
         try:
-            write_text_atomic(args.out, json.dumps(tuned_record(results, command), indent=2) + "\n")
+            write_text_atomic(args.out, json.dumps(tuned_record(results, command), indent=2) + "\n", args.force)
+        except OutputError:
+            raise
         except OSError as exc:
             raise ParameterError("--out", args.out, f"cannot write the tuned designs ({exc.strerror or exc})") from None
         print(f"wrote {args.out}")
     return 0
 
 
-def _tune_one(spec, name, budget, seed, progress):
-    from ..tuning import tune
+@contextlib.contextmanager
+def _executor(args):
+    """The Dask client of --scheduler (the campaign's connection rules and messages), or None."""
+    if args.scheduler is None:
+        yield None
+        return
+    from ..analysis.campaign.runner import dask_client
 
-    def report(done, total, best):
-        progress.step(f"tuning {name}: {done}/{total} evaluations, best objective {best:.4g}")
-
-    return tune(None, spec, name, budget=budget, seed=seed, progress=report)
+    with dask_client(args.scheduler, args.workers if args.workers > 1 else None) as client:
+        yield client
 
 
 def _gains_text(gains: dict) -> str:

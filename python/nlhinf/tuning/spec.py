@@ -27,7 +27,8 @@ fills the gaps; ``nlhinf tune --print-spec`` prints it):
     [[case]]        name, w = 3n floats (constant disturbance); at least one case
     [simulation]    horizon, dt [s] (> 0, horizon a multiple of dt), control_every (int ≥ 1)
     [tuner]         budget (closed-loop evaluations per family, int ≥ 1), seed (int ≥ 0),
-                    families (names, see nlhinf.tuning.families)
+                    families (names of tuner families; default: every controller kind with a
+                    search space in nlhinf.control.registry, in its order)
 
 All requirements are measured on the nonlinear closed loop of every (plant, case) run, against
 the reachable target q_d − w0 (w0 the case's sensor bias: no output feedback gets closer to q_d,
@@ -46,25 +47,21 @@ from typing import Any
 
 import numpy as np
 
+from .._files import read_toml, shown_path
+from ..control.registry import tunable
 from ..errors import ParameterError, _short
+from ..errors import SpecError as SpecError  # re-exported: its home before errors.py
 from ..models.plant import PAPER_Q_DESIRED, Plant
 from ..sim.disturbance import steps_for
 from ..study.scenario import ScenarioError, load_scenario
 
-try:  # Python ≥ 3.11
-    import tomllib
-except ModuleNotFoundError:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
-
 #: A spec file larger than this is refused before it is parsed.
 MAX_FILE_BYTES = 1_000_000
+#: The state bound of the tuner's runs: a run beyond it is unstable (and stops early). A case's
+#: disturbance is within it too (its sensor bias w0 is in the controllers' initial state).
+STATE_BOUND = 1e4
 #: At most this many random plants (each costs one closed-loop run per case and evaluation).
 MAX_RANDOM_PLANTS = 10_000
-
-
-class SpecError(ScenarioError):
-    """A tuning spec (file or object) is malformed: the message names ``[table] key`` and what
-    was expected. A ValueError (via ScenarioError)."""
 
 
 @dataclass(frozen=True)
@@ -145,7 +142,7 @@ class Spec:
     control_every: int = 1
     budget: int = 600
     tuner_seed: int = 0
-    families: tuple = ("pd_gravity", "pid", "friction_observer", "hinf_paper", "hinf_weighted")
+    families: tuple = field(default_factory=tunable)  # every registered kind with a search space
 
     # --- derived --------------------------------------------------------------------------
     @property
@@ -205,10 +202,15 @@ class Spec:
                 f"[requirements] noise_torque: expected a finite number >= 0 (0: not required), "
                 f"got {_short(r.noise_torque)}"
             )
+        _positive("simulation", "horizon", self.horizon)
+        _positive("simulation", "dt", self.dt)  # before the rules that derive from it
         try:
             steps_for(r.noise_horizon, self.dt)
-        except ParameterError as exc:
-            raise SpecError(f"[requirements] noise_horizon: {exc.rule}") from None
+        except ParameterError as exc:  # a rule of both keys: name both, either may be the one written
+            raise SpecError(
+                f"[requirements] noise_horizon = {_short(r.noise_horizon)} with [simulation] dt = {_short(self.dt)}: "
+                f"{exc.rule}"
+            ) from None
         if not 0 < r.band < 1:
             raise SpecError(f"[requirements] band: expected a fraction in (0, 1), got {_short(r.band)}")
         _vector("target", "q_d", self.q_d, n)
@@ -224,13 +226,18 @@ class Spec:
         for i, case in enumerate(self.cases):
             if not isinstance(case, Case):
                 raise SpecError(f"[[case]] #{i + 1}: expected a Case, got {type(case).__name__}")
-            _vector("case", f"w (case {case.name!r})", case.w, 3 * n)
-        _positive("simulation", "horizon", self.horizon)
-        _positive("simulation", "dt", self.dt)
+            w = _vector("case", f"w (case {case.name!r})", case.w, 3 * n)
+            if max(abs(x) for x in w) >= STATE_BOUND:
+                raise SpecError(
+                    f"[[case]] w (case {case.name!r}) = {_short(w)}: every entry must be below {STATE_BOUND:g} in "
+                    "magnitude (the tuner's state bound: the sensor bias w0 starts the controllers' state)"
+                )
         try:
             steps_for(self.horizon, self.dt)
         except ParameterError as exc:
-            raise SpecError(f"[simulation] horizon: {exc.rule}") from None
+            raise SpecError(
+                f"[simulation] horizon = {_short(self.horizon)} with [simulation] dt = {_short(self.dt)}: {exc.rule}"
+            ) from None
         _integer("simulation", "control_every", self.control_every, 1, 10**6)
         _integer("tuner", "budget", self.budget, 1, 10**7)
         _integer("tuner", "seed", self.tuner_seed, 0, 2**32 - 1)
@@ -318,24 +325,8 @@ def load_spec(path, defaults: Spec | None = None) -> Spec:
         ``[table] key``.
     """
     path = Path(path)
-    try:
-        size = path.stat().st_size
-        if size > MAX_FILE_BYTES:
-            raise SpecError(f"{path}: the file has {size} bytes, more than a spec may ({MAX_FILE_BYTES})")
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise SpecError(f"{path}: no such spec file") from None
-    except IsADirectoryError:
-        raise SpecError(f"{path}: is a folder, not a spec file") from None
-    except OSError as exc:
-        raise SpecError(f"{path}: cannot read the spec file ({exc.strerror or exc})") from None
-    try:
-        data = tomllib.loads(raw.decode("utf-8"))
-    except UnicodeDecodeError:
-        raise SpecError(f"{path}: not UTF-8 text") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise SpecError(f"{path}: not valid TOML ({exc})") from None
-    return spec_from_dict(data, base=path.parent, where=str(path), defaults=defaults)
+    data = read_toml(path, "spec file", SpecError, MAX_FILE_BYTES)
+    return spec_from_dict(data, base=path.parent, where=shown_path(path), defaults=defaults)
 
 
 def spec_from_dict(data: dict, base=None, where: str = "spec", defaults: Spec | None = None) -> Spec:
@@ -388,8 +379,14 @@ def spec_from_dict(data: dict, base=None, where: str = "spec", defaults: Spec | 
         # Plant takes one float for every joint (its __post_init__ makes the tuple); the field is
         # annotated with the stored type, tuple | None, so mypy refuses the float.
         kw["plant"] = replace(plant, torque_limit=limit)  # type: ignore[arg-type]
-    except (ParameterError, TypeError) as exc:
-        raise SpecError(f"[plant] torque_limit: {exc}") from None
+    except (ParameterError, TypeError) as exc:  # name the key the limit came from
+        if "torque_limit" not in plant_t and "peak_torque" in req:
+            raise SpecError(
+                f"[requirements] peak_torque = {_short(req['peak_torque'])}: must be > 0 and finite (it is the "
+                "actuator limit when [plant] torque_limit is not given)"
+            ) from None
+        rule = exc.rule if isinstance(exc, ParameterError) else str(exc)
+        raise SpecError(f"[plant] torque_limit = {_short(plant_t.get('torque_limit'))}: {rule}") from None
     n = kw["plant"].dof
 
     for key, value in data.get("target", {}).items():
@@ -488,7 +485,10 @@ def _toml(value) -> str:
 def _number(table: str, key: str, value) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise SpecError(f"[{table}] {key}: expected a number, got {type(value).__name__} {_short(value)}")
-    value = float(value)
+    try:
+        value = float(value)
+    except OverflowError:  # an integer beyond the float range (TOML integers are unbounded here)
+        raise SpecError(f"[{table}] {key}: expected a finite number, got {_short(value)}") from None
     if math.isnan(value):
         raise SpecError(f"[{table}] {key}: expected a number, got nan")
     return value

@@ -4,11 +4,13 @@ A campaign file has the nominal tables of a scenario file (``[robot]``, ``[frict
 ``[design]``, ``[target]``, ``[initial]``, ``[simulation]``; see :mod:`nlhinf.study.scenario`)
 and these, every key optional unless said:
 
-    [campaign]      name, runs (int ≥ 1, default 1000), seed (int ≥ 0, default 0),
+    [campaign]      name, runs (int in [1, 1e6], default 1000), seed (int ≥ 0, default 0),
                     chunk_runs (runs per chunk, default: automatic)
-    [controller]    type = "hinf" (default: designed from [design]), "pd_gravity" (kp, kd, tf) or
-                    "tuned" (family = a tuner family, params = { ... }, default: the committed
-                    tuned design of that family); more types: nlhinf.analysis.campaign.register_controller
+    [controller]    type = any controller kind of a scenario file with its keys (default "hinf":
+                    designed from [design]; pd_gravity, pid, friction_observer, ...: see
+                    nlhinf.control.registry) or "tuned" (family = a tuner family, params = { ... },
+                    default: the committed tuned design of that family); more campaign-only
+                    types: nlhinf.analysis.campaign.register_controller
     [uncertain]     name = "±5%" | { pct = 5 } | { range = [lo, hi] } |
                     { dist = "normal", sigma_pct = 2, pct = 5 }  (sigma absolute also)
                     names: arm.m11 ... friction.fc[1] (Plant.coefficients()), initial.q[0],
@@ -40,21 +42,19 @@ from typing import Any
 
 import numpy as np
 
+from ..._files import read_toml
 from ...errors import ParameterError, _short
 from ...models.plant import Plant
-from ...study.scenario import MAX_FILE_BYTES, Scenario, ScenarioError, scenario_from_dict
-from .controllers import CONTROLLERS, controller_kind
+from ...study.scenario import Scenario, ScenarioError, scenario_from_dict
+from .controllers import controller_kind
 from .disturbances import Disturbance, disturbance_from_toml
 from .metrics import metric_names
 from .uncertainty import _SPEC_KEYS, CampaignError, Knob, Uncertain, _finite, _name, uncertain_from_toml
 
-try:  # Python ≥ 3.11
-    import tomllib
-except ModuleNotFoundError:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
-
 FORMAT = "nlhinf-campaign/1"
-MAX_RUNS = 10**9
+#: At most this many runs: the summary holds every run's row (tens of numbers) in memory at once,
+#: about 0.4 GB at this count.
+MAX_RUNS = 10**6
 _SCENARIO_TABLES = ("robot", "friction", "design", "target", "initial", "simulation")
 _TABLES = {
     "campaign": ("name", "runs", "seed", "chunk_runs"),
@@ -106,9 +106,10 @@ class Campaign:
     scenario : Scenario
         The nominal plant, target, initial state ([initial]), design weights ([design]) and
         simulation options; its disturbance and variation must be left at none.
-    controller : str
-        ``"hinf"`` (the H∞ design of the scenario's [design] values) or ``"pd_gravity"``, or
-        any registered type (:func:`register_controller`).
+    controller : str, optional
+        A controller kind of the registry (``"hinf"``: the H∞ design of the scenario's [design]
+        values, ``"pd_gravity"``, ``"pid"``, ...) or a campaign type (``"tuned"``,
+        :func:`register_controller`). Default: the scenario's controller with its params.
     controller_params : dict
         The [controller] keys of that type (e.g. ``{"kp": 200, "kd": 20}``).
     runs, seed : int
@@ -132,7 +133,7 @@ class Campaign:
     """
 
     scenario: Scenario = field(default_factory=Scenario)
-    controller: str = "hinf"
+    controller: str | None = None
     controller_params: dict = field(default_factory=dict)
     runs: int = 1000
     seed: int = 0
@@ -273,6 +274,13 @@ def _integer(where: str, value, minimum: int, maximum: int) -> int:
     return value
 
 
+def _runs(value) -> int:
+    try:
+        return _integer("[campaign] runs", value, 1, MAX_RUNS)
+    except CampaignError as exc:
+        raise CampaignError(f"{exc} (the summary holds every run in memory)") from None
+
+
 def _metric_name(where: str, value, names: list[str]) -> str:
     if value not in names:
         raise CampaignError(f"{where}: unknown metric {_short(value)}; expected one of {', '.join(names)}")
@@ -318,7 +326,7 @@ def campaign_from_dict(data: dict, name: str = "campaign") -> Campaign:
             raise CampaignError(f"[campaign] name: expected a string, got {_short(camp['name'])}")
         kwargs["name"] = camp["name"]
     if "runs" in camp:
-        kwargs["runs"] = _integer("[campaign] runs", camp["runs"], 1, MAX_RUNS)
+        kwargs["runs"] = _runs(camp["runs"])
     if "seed" in camp:
         kwargs["seed"] = _integer("[campaign] seed", camp["seed"], 0, 2**63 - 1)
     if "chunk_runs" in camp:
@@ -386,27 +394,25 @@ def load_campaign(path) -> Campaign:
         out of range (the message names ``[table] key``).
     """
     p = Path(path)
-    where = _short(str(path))
-    try:
-        size = p.stat().st_size
-        if size > MAX_FILE_BYTES:
-            raise CampaignError(f"{where}: {size} bytes is more than a campaign file may have ({MAX_FILE_BYTES} bytes)")
-        with open(p, "rb") as fh:
-            data = tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise CampaignError(f"{where}: not valid TOML ({_short(str(exc))})") from None
-    except UnicodeDecodeError:
-        raise CampaignError(f"{where}: not valid TOML (not UTF-8 text)") from None
-    except RecursionError:
-        raise CampaignError(f"{where}: not valid TOML (nested too deeply)") from None
-    except IsADirectoryError:
-        raise CampaignError(f"{where}: is a directory, not a campaign file") from None
-    except OSError as exc:
-        raise CampaignError(f"{where}: cannot be read ({exc.strerror})") from None
-    return campaign_from_dict(data, name=p.stem)
+    return campaign_from_dict(read_toml(p, "campaign file", CampaignError), name=p.stem)
 
 
 # ------------------------------------------------------------------------------------- checks
+
+
+def controller_of(c: Campaign) -> tuple[str, dict]:
+    """(type, params) of a campaign's controller: its own, else its scenario's."""
+    s = c.scenario
+    if not isinstance(c.controller_params, dict):
+        raise TypeError(f"controller_params={c.controller_params!r}: must be a dict of [controller] keys")
+    if c.controller is None or (c.controller == s.controller and not c.controller_params):
+        return s.controller, dict(s.controller_params)
+    if s.controller != "hinf" and s.controller != c.controller:
+        raise CampaignError(
+            f"scenario controller={s.controller!r}: the campaign names another controller ({c.controller!r}): "
+            f"leave Campaign(controller=...) out to use the scenario's, or give the same type"
+        )
+    return c.controller, dict(c.controller_params)
 
 
 def check(c: Campaign) -> tuple[list[Knob], dict]:
@@ -414,11 +420,7 @@ def check(c: Campaign) -> tuple[list[Knob], dict]:
     if not isinstance(c.scenario, Scenario):
         raise TypeError(f"scenario={c.scenario!r}: must be a Scenario (nlhinf.Scenario or a scenario file)")
     s = c.scenario
-    if s.controller != "hinf" and s.controller != c.controller:
-        raise CampaignError(
-            f"scenario controller={s.controller!r}: a campaign's controller is its own: give "
-            f"Campaign(controller={s.controller!r}, controller_params={{...}}) (the file's [controller] table)"
-        )
+    name, params = controller_of(c)
     if s.variation != "none":
         raise CampaignError(
             f"scenario variation={s.variation!r}: a campaign varies the plant through [uncertain]; "
@@ -431,15 +433,13 @@ def check(c: Campaign) -> tuple[list[Knob], dict]:
         )
     if s.xi0 is not None:
         raise CampaignError("[initial] xi: a campaign starts each controller at its reset (not supported here)")
-    kind = controller_kind(c.controller, "controller")
-    if not isinstance(c.controller_params, dict):
-        raise TypeError(f"controller_params={c.controller_params!r}: must be a dict of [controller] keys")
-    for key in c.controller_params:
+    kind = controller_kind(name, "controller")
+    for key in params:
         if key not in kind.keys:
             raise CampaignError(f"[controller] {_name(key)}: unknown key for type = {kind.name!r}")
     if not isinstance(c.name, str):
         raise CampaignError(f"[campaign] name: expected a string, got {_short(c.name)}")
-    _integer("[campaign] runs", c.runs, 1, MAX_RUNS)
+    _runs(c.runs)
     _integer("[campaign] seed", c.seed, 0, 2**63 - 1)
     if c.chunk_runs is not None:
         _integer("[campaign] chunk_runs", c.chunk_runs, 1, 100_000)
@@ -564,7 +564,7 @@ def check(c: Campaign) -> tuple[list[Knob], dict]:
             "state_bound": s.state_bound,
         },
         "design": {"rho": s.rho, "gamma": s.gamma, "eps": s.eps, "v_bar": s.v_bar},
-        "controller": {"type": c.controller, **{k: _jsonable(v) for k, v in c.controller_params.items()}},
+        "controller": {"type": name, **{k: _jsonable(v) for k, v in parsed_controller(c)[1].items()}},
         "runs": c.runs,
         "seed": c.seed,
         "knobs": {k.name: k.describe() for k in knobs},
@@ -577,6 +577,16 @@ def check(c: Campaign) -> tuple[list[Knob], dict]:
         "failure": dict(c.failure),
     }
     return knobs, describe
+
+
+def parsed_controller(c: Campaign) -> tuple[str, dict]:
+    """(type, parameters) of the campaign's controller (:func:`controller_of`) as the file path
+    reads them: checked and with the type's defaults filled (``kind.parse``), from the Python
+    API's values too (numbers, sequences)."""
+    name, params = controller_of(c)
+    kind = controller_kind(name, "controller")
+    table = {k: list(v) if isinstance(v, (tuple, np.ndarray)) else v for k, v in params.items()}
+    return name, kind.parse(table, c.scenario.plant.dof)
 
 
 def _jsonable(v):
@@ -639,9 +649,10 @@ def auto_chunk_runs(
 def _plan(c: Campaign, workers: int | None = None) -> CampaignPlan:
     knobs, description = check(c)
     s = c.scenario
-    kind = CONTROLLERS[c.controller]
-    design = {"rho": s.rho, "gamma": s.gamma, "eps": s.eps, "v_bar": s.v_bar}
-    recipe = kind.prepare(s.plant, s.q_d, dict(c.controller_params), design)
+    name, params = parsed_controller(c)
+    kind = controller_kind(name)
+    design = {"rho": s.rho, "gamma": s.gamma, "eps": s.eps, "v_bar": s.v_bar, "scenario": s}
+    recipe = kind.prepare(s.plant, s.q_d, dict(params), design)
     steps = int(round(s.horizon / s.dt))
     if c.chunk_runs:
         chunk = c.chunk_runs
@@ -665,8 +676,8 @@ def _plan(c: Campaign, workers: int | None = None) -> CampaignPlan:
         steps=steps,
         control_every=int(s.control_every),
         state_bound=float(s.state_bound),
-        controller=c.controller,
-        controller_params=dict(c.controller_params),
+        controller=name,
+        controller_params=dict(params),
         recipe=recipe,
         builder=kind.build,
         knobs=tuple(knobs),

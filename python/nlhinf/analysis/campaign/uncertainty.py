@@ -23,16 +23,8 @@ from typing import cast
 import numpy as np
 from scipy import special
 
+from ...errors import CampaignError as CampaignError  # re-exported: its home before errors.py
 from ...errors import _short
-from ...study.scenario import ScenarioError
-
-
-class CampaignError(ScenarioError):
-    """A campaign declaration (a TOML file or the Python objects) is malformed or out of range.
-
-    The message names the table and key (``[uncertain] arm.m11: ...``), as for scenario files.
-    """
-
 
 _DISTRIBUTIONS = ("uniform", "normal")
 _SPEC_KEYS = ("pct", "range", "dist", "sigma_pct", "sigma")
@@ -68,9 +60,13 @@ class Uncertain:
 
     Examples
     --------
+    >>> from nlhinf import Uncertain
     >>> Uncertain.percent(5)                          # uniform on nominal·[0.95, 1.05]
+    Uncertain(pct=5, lo=None, hi=None, dist='uniform', sigma_pct=None, sigma=None)
     >>> Uncertain.between(0.8, 1.2)                   # uniform on [0.8, 1.2]
+    Uncertain(pct=None, lo=0.8, hi=1.2, dist='uniform', sigma_pct=None, sigma=None)
     >>> Uncertain.normal(sigma_pct=2, pct=5)          # N(nominal, (2 %)²) truncated to ±5 %
+    Uncertain(pct=5, lo=None, hi=None, dist='normal', sigma_pct=2, sigma=None)
     """
 
     pct: float | None = None
