@@ -11,7 +11,7 @@ set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
 debs=(libeigen3-dev)  # Eigen 3.4, the core's one C++ dependency
-if [[ ",${1:-}," == *",test,"* ]]; then debs+=(libgtest-dev libbenchmark-dev ccache); fi
+if [[ ",${1:-}," == *",test,"* ]]; then debs+=(libgtest-dev libbenchmark-dev ccache clang-format); fi
 missing=()
 for deb in "${debs[@]}"; do
   dpkg-query -W -f='${Status}' "$deb" 2>/dev/null | grep -q "install ok installed" || missing+=("$deb")

@@ -29,9 +29,12 @@ section "set-up (incremental after the first run: build/ext is kept)"
 bash scripts/bootstrap.sh test,urdf  # urdf: Pinocchio and nlhinf._urdf, so the URDF path is tested too
 export PATH="$PWD/$VENV/bin:$PATH"  # cmake, ninja, ruff and mypy come with the test extras
 
-section "lint and format (ruff), types (mypy)"
+section "lint and format (ruff, clang-format), types (mypy)"
 ruff check python tests bench
 ruff format --check python tests bench
+# C++: clang-format 14 (Debian's) with .clang-format; the generated reference values are not ours to format
+git ls-files 'cpp/*.hpp' 'cpp/*.cpp' 'tests/cpp/*.hpp' 'tests/cpp/*.cpp' 'bench/*.hpp' 'bench/*.cpp' |
+  grep -v '^tests/cpp/reference_values.hpp$' | xargs clang-format --dry-run --Werror
 mypy
 
 section "C++ tests (in the extension's build, build/ext; benchmarks and examples are built there too)"

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+import nlhinf
 from nlhinf import LuGreFriction, Plant
 from nlhinf.errors import ParameterError
 
@@ -65,3 +66,23 @@ def test_a_factor_that_is_not_positive_is_refused_by_name():
     with pytest.raises(ParameterError) as info:
         Plant().scaled({"arm.nope": 2.0, "arm.b": 1.0})
     assert info.value.value == ["arm.nope"] and "unknown coefficient names" in info.value.rule
+
+
+def test_a_urdf_plant_takes_coefficients_by_name_as_a_campaign_sets_them():
+    """Plant.with_coefficients (and the campaign's plant_with) sets a URDF arm's inertia scales
+    through UrdfArm.with_coefficients (the campaign's own copy of the rule once failed on them)."""
+    pytest.importorskip("nlhinf._urdf")
+    from nlhinf.analysis.campaign.spec import plant_with
+
+    arm = nlhinf.UrdfArm.from_urdf("example-robot-data:ur5")
+    plant = nlhinf.Plant(arm, nlhinf.DahlFriction(fv=[1.0] * 6, sigma1=[10.0] * 6, fc=[2.0] * 6))
+    name = f"arm.inertia_scale[{arm.joint_names[1]}]"
+    varied = plant_with(plant, {name: 1.2, "friction.fc[3]": 2.5})
+    assert varied.arm == arm.with_coefficients({**arm.coefficients(), name: 1.2})
+    assert varied.friction.fc == (2.0, 2.0, 2.0, 2.5, 2.0, 2.0)
+    assert varied.coefficients() == {**plant.coefficients(), name: 1.2, "friction.fc[3]": 2.5}
+    # the mass matrix really changed, by the scaled body's share only
+    q = np.zeros(6)
+    assert not np.allclose(varied.arm.mass(q), plant.arm.mass(q))
+    with pytest.raises(nlhinf.ParameterError, match="unknown coefficient names"):
+        plant.with_coefficients({"arm.m11": 1.0})

@@ -304,8 +304,12 @@ TEST(CheckedStep, RefusesABadMeasurementAndUndoesABlownUpStepLeavingTheStateAsIt
   // y = (1e300, 1e300) is finite but beyond the bound
   EXPECT_THROW(checked_step(reg, d, saved, Vec2(1e300, 1e300), 1e-3, 1e6), ControllerFault);
   EXPECT_EQ(reg.state(d), before);
-  // a measurement within the bound whose step leaves it (a huge innovation): undone
-  EXPECT_THROW(checked_step(reg, d, saved, Vec2(9e5, -9e5), 10.0, 1e6), ControllerFault);
+  // a measurement within the bound whose step leaves it (a huge innovation, at the largest dt RK4
+  // keeps stable: |λ|·dt ≈ 2.8 there): undone
+  EXPECT_THROW(checked_step(reg, d, saved, Vec2(9e5, -9e5), reg.rk4_dt_limit(), 1e6), ControllerFault);
+  EXPECT_EQ(reg.state(d), before);
+  // a dt beyond it is refused by name before the step, the state untouched
+  EXPECT_THROW(checked_step(reg, d, saved, Vec2(0.01, 0.02), 10.0, 1e6), ArgumentError);
   EXPECT_EQ(reg.state(d), before);
   const Vec2 tau = checked_step(reg, d, saved, Vec2(0.01, 0.02), 1e-3, 1e6);
   EXPECT_TRUE(tau.allFinite());

@@ -147,20 +147,32 @@ class Plant(CoreBacked):
         else:
             f = check.positive(factors, "factors")
             table = dict.fromkeys(names, f)
+        return self.with_coefficients({k: v * table[k] for k, v in self.coefficients().items()})
+
+    def with_coefficients(self, values: dict) -> Plant:
+        """This plant with some coefficients (names of :meth:`coefficients`) set to ``values``, the
+        others kept: the one place that maps coefficient names to the arm's and the friction's
+        fields (a URDF arm's through :meth:`UrdfArm.with_coefficients`).
+
+        Raises
+        ------
+        ParameterError
+            For an unknown name, or a result the models refuse.
+        """
+        current = self.coefficients()
+        unknown = set(values) - set(current)
+        if unknown:
+            raise ParameterError("values", sorted(unknown), f"unknown coefficient names; known: {list(current)}")
+        table = {**current, **values}
         arm: TwoLinkArm | UrdfArm
         if isinstance(self.arm, UrdfArm):
-            arm = self.arm.with_coefficients({k: v * table[k] for k, v in self.arm.coefficients().items()})
+            arm = self.arm.with_coefficients({k: table[k] for k in self.arm.coefficients()})
         else:
-            arm = replace(
-                self.arm, **{f.name: getattr(self.arm, f.name) * table[f"arm.{f.name}"] for f in fields(self.arm)}
-            )
-        # the keywords are the fields of this very friction object, so they fit
+            arm = replace(self.arm, **{f.name: table[f"arm.{f.name}"] for f in fields(self.arm)})
         friction = replace(
             self.friction,
             **{
-                f.name: tuple(
-                    v * table[f"friction.{f.name}[{i}]"] for i, v in enumerate(getattr(self.friction, f.name))
-                )
+                f.name: tuple(table[f"friction.{f.name}[{i}]"] for i in range(len(getattr(self.friction, f.name))))
                 for f in fields(self.friction)
             },
         )

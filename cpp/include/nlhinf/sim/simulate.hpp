@@ -112,7 +112,13 @@ void simulate_into(const PlantT& plant, typename PlantT::Data& pd, const Control
   auto control = [&](std::int64_t k) {
     y = q_d + x.template segment<PlantT::dof>(0, n) + w.template segment<PlantT::dof>(0, n);
     out.c.row(k) = ctrl.state(cd).transpose();
-    tau = ctrl.step(cd, y, tc);
+    try {
+      tau = ctrl.step(cd, y, tc);
+    } catch (const ArgumentError& e) {
+      // A controller refuses its period as "dt"; what the caller gave is dt·control_every.
+      if (e.name() != "dt" || opt.control_every == 1) throw;
+      throw ArgumentError("dt*control_every", e.value(), e.rule());
+    }
     plant.saturate(tau);
     u = tau - tau_eq;
   };

@@ -36,7 +36,7 @@ from __future__ import annotations
 import hashlib
 import json
 from collections.abc import Callable
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -604,23 +604,7 @@ def digest_of(description: dict) -> str:
 
 def plant_with(nominal: Plant, values: dict) -> Plant:
     """The nominal plant with some coefficients (names of :meth:`Plant.coefficients`) set to values."""
-    if not values:
-        return nominal
-    arm_changes = {}
-    fric = {f.name: list(getattr(nominal.friction, f.name)) for f in fields(nominal.friction)}
-    fric_changed = False
-    for name, value in values.items():
-        group, rest = name.split(".", 1)
-        if group == "arm":
-            arm_changes[rest] = value
-        else:
-            key, idx = rest[:-1].split("[")
-            fric[key][int(idx)] = value
-            fric_changed = True
-    arm = replace(nominal.arm, **arm_changes) if arm_changes else nominal.arm
-    current: Any = nominal.friction
-    friction = replace(current, **{k: tuple(v) for k, v in fric.items()}) if fric_changed else current
-    return replace(nominal, arm=arm, friction=friction)
+    return nominal.with_coefficients(values) if values else nominal
 
 
 #: Samples one chunk may hold in a worker (bytes): the batch keeps every step of every run.
