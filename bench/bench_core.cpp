@@ -64,7 +64,8 @@ constexpr int kBatchRuns = 16;  // runs of the batch benchmarks
 // --- the models, made once in main() after --design is read ------------------------------------
 
 LuGreFriction<2> stiff_lugre() {  // nlhinf.LuGreFriction's defaults: σ0 = 1e5, σ1 = 316
-  return {Vec2::Constant(1e5), Vec2::Constant(316.0), Vec2(1.0, 1.2), Vec2(5.0, 1.0), Vec2(6.0, 1.5), Vec2::Constant(0.01)};
+  return {Vec2::Constant(1e5), Vec2::Constant(316.0), Vec2(1.0, 1.2),
+          Vec2(5.0, 1.0),      Vec2(6.0, 1.5),        Vec2::Constant(0.01)};
 }
 
 struct Models {
@@ -81,7 +82,7 @@ struct Models {
                                       Vec2::Constant(std::numeric_limits<double>::infinity()))),
         any_pd(pd) {
     x0.setZero();
-    x0.head<2>() = -q_d;  // q(0) = 0, the paper's start
+    x0.head<2>() = -q_d;                         // q(0) = 0, the paper's start
     x_mid << -0.05, 0.12, 0.3, -0.2, 0.4, -0.1;  // a generic mid-transient state (Dahl: Fd)
     // LuGre, sliding at v = (0.3, −0.2): z at its steady sliding value g(v)/σ0 · sign(v), so
     // both joints take the exponential update (a·dt ≈ 6 and 20); sticking: v = 0, plain RK4.
@@ -130,10 +131,9 @@ double minimum(const std::vector<double>& v) { return v.empty() ? 0.0 : *std::mi
 // has made the models.
 #define NLHINF_BENCH_CONCAT2(a, b) a##b
 #define NLHINF_BENCH_CONCAT(a, b) NLHINF_BENCH_CONCAT2(a, b)
-#define NLHINF_BENCH(name, ...)                                                                    \
+#define NLHINF_BENCH(name, ...)                                                                         \
   [[maybe_unused]] benchmark::internal::Benchmark* const NLHINF_BENCH_CONCAT(nlhinf_bench_, __LINE__) = \
-      benchmark::RegisterBenchmark(name, [](benchmark::State& st) { __VA_ARGS__; })                 \
-          ->ComputeStatistics("min", minimum)
+      benchmark::RegisterBenchmark(name, [](benchmark::State& st) { __VA_ARGS__; })->ComputeStatistics("min", minimum)
 
 // --- the timed operations, out of line -----------------------------------------------------------
 
@@ -230,10 +230,10 @@ void BM_PlantStep(benchmark::State& st, const P& plant, const typename P::State&
 }
 
 NLHINF_BENCH("plant_step/dahl", BM_PlantStep<DahlPlant>(st, models().dahl, models().x_mid, models().w));
-NLHINF_BENCH("plant_step/lugre_stick", BM_PlantStep<LuGrePlant>(st, models().lugre, models().x_lugre_stick,
-             models().w_lugre));
-NLHINF_BENCH("plant_step/lugre_slide", BM_PlantStep<LuGrePlant>(st, models().lugre, models().x_lugre_slide,
-             models().w_lugre));
+NLHINF_BENCH("plant_step/lugre_stick",
+             BM_PlantStep<LuGrePlant>(st, models().lugre, models().x_lugre_stick, models().w_lugre));
+NLHINF_BENCH("plant_step/lugre_slide",
+             BM_PlantStep<LuGrePlant>(st, models().lugre, models().x_lugre_slide, models().w_lugre));
 
 void BM_RegulatorRhs(benchmark::State& st) {
   const Models& m = models();
@@ -446,13 +446,26 @@ BENCHMARK_DEFINE_F(Batch, Speedup)(benchmark::State& st) {
 
 // --- statistics and registration -----------------------------------------------------------------
 
-BENCHMARK_REGISTER_F(Simulation, Hinf)->Name("simulate_20s/hinf")->Unit(benchmark::kMillisecond)
+BENCHMARK_REGISTER_F(Simulation, Hinf)
+    ->Name("simulate_20s/hinf")
+    ->Unit(benchmark::kMillisecond)
     ->ComputeStatistics("min", minimum);
-BENCHMARK_REGISTER_F(Simulation, AnyHinf)->Name("simulate_20s/any_hinf")->Unit(benchmark::kMillisecond)
+BENCHMARK_REGISTER_F(Simulation, AnyHinf)
+    ->Name("simulate_20s/any_hinf")
+    ->Unit(benchmark::kMillisecond)
     ->ComputeStatistics("min", minimum);
-BENCHMARK_REGISTER_F(Batch, Threads)->Name("batch_16x20s")->ArgName("threads")->Arg(1)->Arg(2)->UseRealTime()
-    ->Unit(benchmark::kMillisecond)->ComputeStatistics("min", minimum);
-BENCHMARK_REGISTER_F(Batch, Speedup)->Name("batch_16x20s_speedup")->Iterations(8)->UseRealTime()
+BENCHMARK_REGISTER_F(Batch, Threads)
+    ->Name("batch_16x20s")
+    ->ArgName("threads")
+    ->Arg(1)
+    ->Arg(2)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond)
+    ->ComputeStatistics("min", minimum);
+BENCHMARK_REGISTER_F(Batch, Speedup)
+    ->Name("batch_16x20s_speedup")
+    ->Iterations(8)
+    ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 
 std::string build_description() {

@@ -50,8 +50,10 @@ int main(int argc, char** argv) {
   std::string path = NLHINF_UR5_URDF;
   bool quick = false;
   for (int i = 1; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--quick") == 0) quick = true;
-    else path = argv[i];
+    if (std::strcmp(argv[i], "--quick") == 0)
+      quick = true;
+    else
+      path = argv[i];
   }
   if (path.empty()) {
     std::fprintf(stderr, "bench_urdf: no URDF given and example-robot-data's UR5 was not found at build time\n");
@@ -78,12 +80,19 @@ int main(int argc, char** argv) {
   auto pd = plant.createData();
   Eigen::VectorXd x = Eigen::VectorXd::Zero(3 * n), dx(3 * n), w = Eigen::VectorXd::Zero(3 * n);
   x.segment(n, n) = v;
-  const double rhs = median_ns([&] { plant.rhs(pd, q_d, x, tau, w, dx); g_sink += dx[n]; }, calls, repeats);
-  const double plant_step = median_ns([&] {
-    Eigen::VectorXd& s = x;
-    plant.step(pd, q_d, s, tau, w, 1e-6);  // a tiny dt keeps the state where it is
-    g_sink += s[0];
-  }, calls, repeats);
+  const double rhs = median_ns(
+      [&] {
+        plant.rhs(pd, q_d, x, tau, w, dx);
+        g_sink += dx[n];
+      },
+      calls, repeats);
+  const double plant_step = median_ns(
+      [&] {
+        Eigen::VectorXd& s = x;
+        plant.step(pd, q_d, s, tau, w, 1e-6);  // a tiny dt keeps the state where it is
+        g_sink += s[0];
+      },
+      calls, repeats);
   auto rd = reg.createData();
   Eigen::VectorXd y = q_d;
   const double reg_step = median_ns([&] { g_sink += reg.step(rd, y, 1e-6)[0]; }, calls, repeats);
@@ -92,17 +101,19 @@ int main(int argc, char** argv) {
   Eigen::VectorXd x_start = Eigen::VectorXd::Zero(3 * n), u(n);
   x_start.head(n).setConstant(-0.1);
   long k = 0;
-  const double loop = median_ns([&] {
-    if (k++ % 1000 == 0) {
-      x = x_start;
-      reg.reset(rd, q_d);
-    }
-    y = q_d + x.head(n);
-    u = reg.step(rd, y, 1e-3);
-    plant.saturate(u);
-    plant.step(pd, q_d, x, u, w, 1e-3);
-    g_sink += x[0];
-  }, quick ? 1000 : 5000, repeats);
+  const double loop = median_ns(
+      [&] {
+        if (k++ % 1000 == 0) {
+          x = x_start;
+          reg.reset(rd, q_d);
+        }
+        y = q_d + x.head(n);
+        u = reg.step(rd, y, 1e-3);
+        plant.saturate(u);
+        plant.step(pd, q_d, x, u, w, 1e-3);
+        g_sink += x[0];
+      },
+      quick ? 1000 : 5000, repeats);
 
   std::printf("URDF arm: %s (%d joints), Pinocchio %s, Eigen %d.%d.%d\n", path.c_str(), n, PINOCCHIO_VERSION,
               EIGEN_WORLD_VERSION, EIGEN_MAJOR_VERSION, EIGEN_MINOR_VERSION);

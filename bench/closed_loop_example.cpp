@@ -12,8 +12,8 @@
 // position y, then advances its state.
 #include <cstdio>
 
-#include "nlhinf/nlhinf.hpp"
 #include "design_file.hpp"
+#include "nlhinf/nlhinf.hpp"
 
 int main(int argc, char** argv) {
   using namespace nlhinf;
@@ -41,8 +41,8 @@ int main(int argc, char** argv) {
     simulate_into(plant, plant_data, reg, reg_data, x0, opt, DisturbanceSignal{}, tr);
 
     for (std::int64_t k = 0; k <= opt.steps; k += 2000) {
-      std::printf("t = %5.1f s  q = (%+.4f, %+.4f)  tau = (%+8.3f, %+8.3f)\n", tr.t[k],
-                  tr.x(k, 0) + q_d[0], tr.x(k, 1) + q_d[1], tr.tau(k, 0), tr.tau(k, 1));
+      std::printf("t = %5.1f s  q = (%+.4f, %+.4f)  tau = (%+8.3f, %+8.3f)\n", tr.t[k], tr.x(k, 0) + q_d[0],
+                  tr.x(k, 1) + q_d[1], tr.tau(k, 0), tr.tau(k, 1));
     }
   } catch (const ArgumentError& e) {  // e.g. a P or Z that is not symmetric
     std::fprintf(stderr, "closed_loop_example: %s\n", e.what());

@@ -47,8 +47,8 @@
 #include <sys/mman.h>
 #include <sys/prctl.h>
 
-#include "nlhinf/nlhinf.hpp"
 #include "design_file.hpp"
+#include "nlhinf/nlhinf.hpp"
 
 int main(int argc, char** argv) {
   using namespace nlhinf;
@@ -59,17 +59,26 @@ int main(int argc, char** argv) {
   long fault_at = -1;
   const char* design = nullptr;
   for (int i = 1; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--seconds") == 0 && i + 1 < argc) seconds = std::atof(argv[++i]);
-    else if (std::strcmp(argv[i], "--rate") == 0 && i + 1 < argc) rate = std::atof(argv[++i]);
-    else if (std::strcmp(argv[i], "--rt") == 0) rt = true;
-    else if (std::strcmp(argv[i], "--fault-at") == 0 && i + 1 < argc) fault_at = std::atol(argv[++i]);
-    else if (std::strncmp(argv[i], "--design=", 9) == 0) design = argv[i] + 9;
-    else if (std::strcmp(argv[i], "--design") == 0 && i + 1 < argc) design = argv[++i];
+    if (std::strcmp(argv[i], "--seconds") == 0 && i + 1 < argc)
+      seconds = std::atof(argv[++i]);
+    else if (std::strcmp(argv[i], "--rate") == 0 && i + 1 < argc)
+      rate = std::atof(argv[++i]);
+    else if (std::strcmp(argv[i], "--rt") == 0)
+      rt = true;
+    else if (std::strcmp(argv[i], "--fault-at") == 0 && i + 1 < argc)
+      fault_at = std::atol(argv[++i]);
+    else if (std::strncmp(argv[i], "--design=", 9) == 0)
+      design = argv[i] + 9;
+    else if (std::strcmp(argv[i], "--design") == 0 && i + 1 < argc)
+      design = argv[++i];
     else if (argv[i][0] == '-') {
-      std::fprintf(stderr, "unknown option %s\nusage: realtime_loop [--seconds S] [--rate HZ] [--rt] [--fault-at K] "
-                           "[--design=FILE | FILE]\n", argv[i]);
+      std::fprintf(stderr,
+                   "unknown option %s\nusage: realtime_loop [--seconds S] [--rate HZ] [--rt] [--fault-at K] "
+                   "[--design=FILE | FILE]\n",
+                   argv[i]);
       return 2;
-    } else design = argv[i];
+    } else
+      design = argv[i];
   }
   if (!(seconds > 0.0) || !(rate > 0.0)) {
     std::fprintf(stderr, "--seconds and --rate must be > 0\n");
@@ -89,8 +98,8 @@ int main(int argc, char** argv) {
     return 1;
   }
   const HinfRegulator<PlantT>& reg = *made;
-  auto data = reg.createData();                    // the regulator's state ξ and workspace
-  Eigen::VectorXd saved(reg.state_size());         // checked_step's undo buffer, made once
+  auto data = reg.createData();             // the regulator's state ξ and workspace
+  Eigen::VectorXd saved(reg.state_size());  // checked_step's undo buffer, made once
 
   // Linux delays a normal thread's timer wake-ups by up to 50 us ("timer slack") to batch them;
   // 1 ns asks for exact wake-ups (SCHED_FIFO threads have no slack anyway).
@@ -115,7 +124,7 @@ int main(int argc, char** argv) {
   x.head<2>() = -q_d;  // starts at q = 0
   const PlantT::Disturbance w = PlantT::Disturbance::Zero();
   const Vec2 safe_torque = reg.equilibrium_torque();  // stand-in for the safe action on a fault
-  reg.reset(data, q_d + x.head<2>());                  // start at the first measurement
+  reg.reset(data, q_d + x.head<2>());                 // start at the first measurement
   Vec2 tau = safe_torque;
 
   long overruns = 0, faults = 0, first_fault = -1;
@@ -126,12 +135,12 @@ int main(int argc, char** argv) {
     const auto woke = Clock::now();
     late_us[k] = std::chrono::duration<double, std::micro>(woke - deadline).count();
 
-    Vec2 y = q_d + x.head<2>();                  // 1. read the encoders
+    Vec2 y = q_d + x.head<2>();                                          // 1. read the encoders
     if (k == fault_at) y[0] = std::numeric_limits<double>::quiet_NaN();  // (--fault-at: a broken sensor)
     try {
       tau = checked_step(reg, data, saved, y, T, bound);  // 2. the regulator: τ, then ξ advanced
     } catch (const ControllerFault& e) {
-      tau = safe_torque;                         //    the safe action (state ξ is as before the call)
+      tau = safe_torque;  //    the safe action (state ξ is as before the call)
       if (faults++ == 0) {
         first_fault = k;
         first_fault_what = e.what();
@@ -158,11 +167,12 @@ int main(int argc, char** argv) {
   };
   const long late50 = std::count_if(late_us.begin(), late_us.end(), [&](double v) { return v > 50.0; });
   const long late_period = std::count_if(late_us.begin(), late_us.end(), [&](double v) { return v > 1e6 * T; });
-  std::printf("realtime_loop: %ld ticks at %.0f Hz (%.3g s)%s\n", ticks, rate, seconds, rt ? ", SCHED_FIFO requested" : "");
+  std::printf("realtime_loop: %ld ticks at %.0f Hz (%.3g s)%s\n", ticks, rate, seconds,
+              rt ? ", SCHED_FIFO requested" : "");
   std::printf("  wake-up latency [us]: median %.1f, p99 %.1f, max %.1f; > 50 us: %ld, > one period: %ld\n",
               pct(late_us, 0.5), pct(late_us, 0.99), pct(late_us, 1.0), late50, late_period);
-  std::printf("  checked_step(y, dt) [ns]: median %.0f, p99 %.0f, max %.0f\n", pct(work_ns, 0.5),
-              pct(work_ns, 0.99), pct(work_ns, 1.0));
+  std::printf("  checked_step(y, dt) [ns]: median %.0f, p99 %.0f, max %.0f\n", pct(work_ns, 0.5), pct(work_ns, 0.99),
+              pct(work_ns, 1.0));
   std::printf("  overruns (work ended after the next deadline): %ld\n", overruns);
   if (faults > 0)
     std::printf("  controller faults: %ld (safe torque held); first at tick %ld: %s\n", faults, first_fault,

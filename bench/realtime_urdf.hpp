@@ -74,10 +74,14 @@ inline int main(int argc, char** argv) {
   std::string urdf = NLHINF_UR5_URDF;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--realtime") == 0) continue;
-    if (std::strcmp(argv[i], "--seconds") == 0 && i + 1 < argc) seconds = std::atof(argv[++i]);
-    else if (std::strcmp(argv[i], "--rate") == 0 && i + 1 < argc) rate = std::atof(argv[++i]);
-    else if (std::strcmp(argv[i], "--design") == 0 && i + 1 < argc) design_path = argv[++i];
-    else if (std::strcmp(argv[i], "--urdf") == 0 && i + 1 < argc) urdf = argv[++i];
+    if (std::strcmp(argv[i], "--seconds") == 0 && i + 1 < argc)
+      seconds = std::atof(argv[++i]);
+    else if (std::strcmp(argv[i], "--rate") == 0 && i + 1 < argc)
+      rate = std::atof(argv[++i]);
+    else if (std::strcmp(argv[i], "--design") == 0 && i + 1 < argc)
+      design_path = argv[++i];
+    else if (std::strcmp(argv[i], "--urdf") == 0 && i + 1 < argc)
+      urdf = argv[++i];
     else {
       std::fprintf(stderr, "usage: bench_urdf --realtime [--seconds S] [--rate HZ] [--design FILE] [--urdf FILE]\n");
       return 2;
@@ -127,11 +131,11 @@ inline int main(int argc, char** argv) {
     for (long k = 0; k < ticks; ++k) {
       std::this_thread::sleep_until(deadline);
       const auto t0 = Clock::now();
-      y = d.q_d + x.head(n);                    // 1. read the encoders
-      tau = ctrl->step(cd, y, T);               // 2. the controller
+      y = d.q_d + x.head(n);       // 1. read the encoders
+      tau = ctrl->step(cd, y, T);  // 2. the controller
       const auto t1 = Clock::now();
       plant.saturate(tau);
-      plant.step(pd, d.q_d, x, tau, w, T);      // 3. "apply" τ: the simulated arm moves one period
+      plant.step(pd, d.q_d, x, tau, w, T);  // 3. "apply" τ: the simulated arm moves one period
       const auto t2 = Clock::now();
       late[static_cast<std::size_t>(k)] = std::chrono::duration<double, std::micro>(t0 - deadline).count();
       step_us[static_cast<std::size_t>(k)] = std::chrono::duration<double, std::micro>(t1 - t0).count();

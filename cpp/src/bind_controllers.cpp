@@ -20,14 +20,14 @@ template <int N>
 AnyController<N> any_controller(py::handle controller, const std::string& name) {
   for (const auto& recognize : controller_registry<N>())
     if (auto c = recognize(controller)) return *c;
-  throw py::type_error(name + ": must be a controller of the core for this plant's joints (HinfRegulator, PDGravity, "
-                       "...), got " + std::string(py::str(py::type::handle_of(controller).attr("__name__"))));
+  throw py::type_error(name +
+                       ": must be a controller of the core for this plant's joints (HinfRegulator, PDGravity, "
+                       "...), got " +
+                       std::string(py::str(py::type::handle_of(controller).attr("__name__"))));
 }
 template AnyController<2> any_controller<2>(py::handle, const std::string&);
 template AnyController<Dynamic> any_controller<Dynamic>(py::handle, const std::string&);
 
-void bind_controllers(py::module_& m) {
-  bind_pd_gravity<TwoLinkArm>(m, "TwoLinkPDGravity");
-}
+void bind_controllers(py::module_& m) { bind_pd_gravity<TwoLinkArm>(m, "TwoLinkPDGravity"); }
 
 }  // namespace nlhinf_py

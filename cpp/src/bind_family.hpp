@@ -26,30 +26,39 @@ void plant_methods(Cls& cls) {
   cls.def_property_readonly("arm", &P::arm)
       .def_property_readonly("dof", &P::nv)
       .def_property_readonly("torque_limit", [](const P& p) { return to_numpy(p.torque_limit()); })
-      .def("rhs", [](const P& p, py::handle q_d, py::handle x, py::handle tau, py::handle w) {
-             const int nv = p.nv();
-             auto d = p.createData();
-             State dx(3 * nv);
-             p.rhs(d, vec_arg<n>(q_d, "q_d", nv), vec_arg<nx>(x, "x", 3 * nv), vec_arg<n>(tau, "tau", nv),
-                   vec_arg<nw>(w, "w", 3 * nv), dx);
-             return to_numpy(dx);
-           }, py::arg("q_d"), py::arg("x"), py::arg("tau"), py::arg("w"),
-           "State rate of x = (e, v, s) for the absolute torque tau and w = (w0, w1, w2).")
-      .def("step", [](const P& p, py::handle q_d, py::handle x, py::handle tau, py::handle w, py::handle dt) {
-             const int nv = p.nv();
-             auto d = p.createData();
-             State s = vec_arg<nx>(x, "x", 3 * nv);
-             const auto qd = vec_arg<n>(q_d, "q_d", nv);
-             const auto t = vec_arg<n>(tau, "tau", nv);
-             const auto wv = vec_arg<nw>(w, "w", 3 * nv);
-             p.step(d, qd, s, t, wv, check::positive(real_arg(dt, "dt"), "dt"));
-             return to_numpy(s);
-           }, py::arg("q_d"), py::arg("x"), py::arg("tau"), py::arg("w"), py::arg("dt"),
-           "x after one plant step of dt (RK4; split exponential step for stiff friction).")
-      .def("stored_energy", [](const P& p, py::handle q_d, py::handle x) {
-             auto d = p.createData();
-             return p.stored_energy(d, vec_arg<n>(q_d, "q_d", p.nv()), vec_arg<nx>(x, "x", 3 * p.nv()));
-           }, py::arg("q_d"), py::arg("x"));
+      .def(
+          "rhs",
+          [](const P& p, py::handle q_d, py::handle x, py::handle tau, py::handle w) {
+            const int nv = p.nv();
+            auto d = p.createData();
+            State dx(3 * nv);
+            p.rhs(d, vec_arg<n>(q_d, "q_d", nv), vec_arg<nx>(x, "x", 3 * nv), vec_arg<n>(tau, "tau", nv),
+                  vec_arg<nw>(w, "w", 3 * nv), dx);
+            return to_numpy(dx);
+          },
+          py::arg("q_d"), py::arg("x"), py::arg("tau"), py::arg("w"),
+          "State rate of x = (e, v, s) for the absolute torque tau and w = (w0, w1, w2).")
+      .def(
+          "step",
+          [](const P& p, py::handle q_d, py::handle x, py::handle tau, py::handle w, py::handle dt) {
+            const int nv = p.nv();
+            auto d = p.createData();
+            State s = vec_arg<nx>(x, "x", 3 * nv);
+            const auto qd = vec_arg<n>(q_d, "q_d", nv);
+            const auto t = vec_arg<n>(tau, "tau", nv);
+            const auto wv = vec_arg<nw>(w, "w", 3 * nv);
+            p.step(d, qd, s, t, wv, check::positive(real_arg(dt, "dt"), "dt"));
+            return to_numpy(s);
+          },
+          py::arg("q_d"), py::arg("x"), py::arg("tau"), py::arg("w"), py::arg("dt"),
+          "x after one plant step of dt (RK4; split exponential step for stiff friction).")
+      .def(
+          "stored_energy",
+          [](const P& p, py::handle q_d, py::handle x) {
+            auto d = p.createData();
+            return p.stored_energy(d, vec_arg<n>(q_d, "q_d", p.nv()), vec_arg<nx>(x, "x", 3 * p.nv()));
+          },
+          py::arg("q_d"), py::arg("x"));
 }
 
 // The plant class P = Plant<Arm, F<N>>, made from an arm and the run-time sized friction object
@@ -70,7 +79,8 @@ void bind_plant(py::module_& m, const std::string& name, const std::string& doc)
             } else {
               return P(arm, friction_as<typename P::Friction>(friction), limit);
             }
-          }), py::arg("arm"), py::arg("friction"), py::arg("torque_limit") = py::none());
+          }),
+          py::arg("arm"), py::arg("friction"), py::arg("torque_limit") = py::none());
   plant_methods<P>(cls);
 }
 
@@ -99,9 +109,9 @@ PlantLoops loops_of(const std::string& name) {
 // What bind_family gives its module: the loops by plant type, and the family's classes by
 // friction type.
 struct __attribute__((visibility("hidden"))) Family {  // (hidden: it holds pybind11 objects)
-  std::unordered_map<PyObject*, PlantLoops> loops;  // keys: the plant classes (alive with the module)
-  py::dict classes;                                 // friction class -> {role: class}
-  std::string plant_names;                          // "TwoLinkDahlPlant, TwoLinkLuGrePlant" for messages
+  std::unordered_map<PyObject*, PlantLoops> loops;     // keys: the plant classes (alive with the module)
+  py::dict classes;                                    // friction class -> {role: class}
+  std::string plant_names;                             // "TwoLinkDahlPlant, TwoLinkLuGrePlant" for messages
 };
 
 template <class Arm, template <int> class F>
@@ -136,36 +146,45 @@ void bind_family(py::module_& m, const std::string& arm_name, const std::string&
                            std::string(py::str(py::type::handle_of(plant).attr("__name__"))));
     return it->second;
   };
-  m.def("simulate", [loops](py::handle plant, py::handle controller, py::handle x0, py::handle dt, py::handle steps,
-                            py::handle control_every, py::handle disturbance, py::handle state_bound, py::handle state0) {
-          return loops(plant, "plant").one(plant, controller, x0, dt, steps, control_every, disturbance, state_bound,
-                                           state0);
-        }, py::arg("plant"), py::arg("controller"), py::arg("x0"), py::arg("dt"), py::arg("steps"),
-        py::arg("control_every") = 1, py::arg("disturbance") = py::none(), py::arg("state_bound") = 1e6,
-        py::arg("controller_state0") = py::none(),
-        "One sampled-data closed loop from x0 = (e, v, s), the controller reset at its first measurement (or set to "
-        "controller_state0); dict of t, x, c (controller state), u, tau with steps + 1 rows.");
-  m.def("simulate_batch", [loops](py::sequence plants, py::handle controller, py::handle x0, py::handle dt,
-                                  py::handle steps, py::handle control_every, py::object disturbances,
-                                  py::handle state_bound, py::handle threads, py::handle state0) {
-          if (py::len(plants) < 1) raise_parameter_error("plants", "[]", "must hold at least one plant");
-          py::object first = plant_at(plants, 0);
-          return loops(first, "plants[0]").many(plants, controller, x0, dt, steps, control_every, disturbances,
-                                                state_bound, threads, state0);
-        }, py::arg("plants"), py::arg("controller"), py::arg("x0"), py::arg("dt"), py::arg("steps"),
-        py::arg("control_every") = 1, py::arg("disturbances") = py::none(), py::arg("state_bound") = 1e6,
-        py::arg("threads") = 0, py::arg("controller_state0") = py::none(),
-        "N closed-loop runs (plants[i], x0[i], disturbances[i]) of one controller on `threads` threads (0: all cores), "
-        "GIL released; dict of t (steps+1,), x, c, u, tau (runs, steps+1, .), diverged, rows, errors, threads.");
-  m.def("family", [family](py::handle friction) -> py::dict {
-          py::object cls = py::reinterpret_borrow<py::object>(py::type::handle_of(friction));
-          if (!family->classes.contains(cls))
-            throw py::type_error("friction: must be a friction model of nlhinf._core, got " +
-                                 std::string(py::str(cls.attr("__name__"))));
-          return family->classes[cls];
-        }, py::arg("friction"),
-        "The classes this module binds for a friction model (an nlhinf._core friction object): {'Plant': ..., and "
-        "for a model with a state 'HinfRegulator', 'FrictionObserverPD'}.");
+  m.def(
+      "simulate",
+      [loops](py::handle plant, py::handle controller, py::handle x0, py::handle dt, py::handle steps,
+              py::handle control_every, py::handle disturbance, py::handle state_bound, py::handle state0) {
+        return loops(plant, "plant")
+            .one(plant, controller, x0, dt, steps, control_every, disturbance, state_bound, state0);
+      },
+      py::arg("plant"), py::arg("controller"), py::arg("x0"), py::arg("dt"), py::arg("steps"),
+      py::arg("control_every") = 1, py::arg("disturbance") = py::none(), py::arg("state_bound") = 1e6,
+      py::arg("controller_state0") = py::none(),
+      "One sampled-data closed loop from x0 = (e, v, s), the controller reset at its first measurement (or set to "
+      "controller_state0); dict of t, x, c (controller state), u, tau with steps + 1 rows.");
+  m.def(
+      "simulate_batch",
+      [loops](py::sequence plants, py::handle controller, py::handle x0, py::handle dt, py::handle steps,
+              py::handle control_every, py::object disturbances, py::handle state_bound, py::handle threads,
+              py::handle state0) {
+        if (py::len(plants) < 1) raise_parameter_error("plants", "[]", "must hold at least one plant");
+        py::object first = plant_at(plants, 0);
+        return loops(first, "plants[0]")
+            .many(plants, controller, x0, dt, steps, control_every, disturbances, state_bound, threads, state0);
+      },
+      py::arg("plants"), py::arg("controller"), py::arg("x0"), py::arg("dt"), py::arg("steps"),
+      py::arg("control_every") = 1, py::arg("disturbances") = py::none(), py::arg("state_bound") = 1e6,
+      py::arg("threads") = 0, py::arg("controller_state0") = py::none(),
+      "N closed-loop runs (plants[i], x0[i], disturbances[i]) of one controller on `threads` threads (0: all cores), "
+      "GIL released; dict of t (steps+1,), x, c, u, tau (runs, steps+1, .), diverged, rows, errors, threads.");
+  m.def(
+      "family",
+      [family](py::handle friction) -> py::dict {
+        py::object cls = py::reinterpret_borrow<py::object>(py::type::handle_of(friction));
+        if (!family->classes.contains(cls))
+          throw py::type_error("friction: must be a friction model of nlhinf._core, got " +
+                               std::string(py::str(cls.attr("__name__"))));
+        return family->classes[cls];
+      },
+      py::arg("friction"),
+      "The classes this module binds for a friction model (an nlhinf._core friction object): {'Plant': ..., and "
+      "for a model with a state 'HinfRegulator', 'FrictionObserverPD'}.");
 }
 
 }  // namespace nlhinf_py

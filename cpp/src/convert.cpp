@@ -41,7 +41,8 @@ DoubleArray checked_array(py::handle h, const std::string& name, py::ssize_t row
   const double* p = a.data();
   for (py::ssize_t i = 0; i < a.size(); ++i)
     if (!std::isfinite(p[i]) && !(allow_inf && p[i] > 0.0))
-      raise_parameter_error(name, "<array>", allow_inf ? "must not contain NaN or -inf" : "must be finite (no NaN or inf)");
+      raise_parameter_error(name, "<array>",
+                            allow_inf ? "must not contain NaN or -inf" : "must be finite (no NaN or inf)");
   return a;
 }
 
@@ -62,7 +63,9 @@ DoubleArray real_array(py::handle h, const std::string& name, py::ssize_t rows, 
                          (kind == 'c' ? " (complex values are refused rather than losing their imaginary part)" : ""));
   const bool ok = cols < 0 ? (raw.ndim() == 1 && (rows < 0 || raw.shape(0) == rows))
                            : (raw.ndim() == 2 && (rows < 0 || raw.shape(0) == rows) && raw.shape(1) == cols);
-  if (!ok) raise_parameter_error(name, "<array of shape " + shape_text(raw) + ">", "must have shape " + expected + ", got " + shape_text(raw));
+  if (!ok)
+    raise_parameter_error(name, "<array of shape " + shape_text(raw) + ">",
+                          "must have shape " + expected + ", got " + shape_text(raw));
   DoubleArray a;
   if (raw.dtype().is(py::dtype::of<double>())) {
     a = DoubleArray::ensure(raw);
@@ -116,7 +119,8 @@ std::int64_t int_arg(py::handle h, const std::string& name, std::int64_t lo, std
   int overflow = 0;
   const long long v = PyLong_AsLongLongAndOverflow(as_int.ptr(), &overflow);
   if (overflow != 0 || v < lo || v > hi)
-    raise_parameter_error(name, short_repr(h), "must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    raise_parameter_error(name, short_repr(h),
+                          "must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
   return v;
 }
 

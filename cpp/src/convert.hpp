@@ -72,7 +72,8 @@ nlhinf::Vec<N> limit_arg(py::handle h, const std::string& name, int n) {
 // A str; anything else is a TypeError naming the argument.
 inline std::string str_arg(py::handle h, const std::string& name) {
   if (!py::isinstance<py::str>(h))
-    throw py::type_error(name + ": must be a str, got " + std::string(py::str(py::type::handle_of(h).attr("__name__"))));
+    throw py::type_error(name + ": must be a str, got " +
+                         std::string(py::str(py::type::handle_of(h).attr("__name__"))));
   return h.cast<std::string>();
 }
 

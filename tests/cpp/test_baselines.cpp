@@ -36,8 +36,8 @@ LuGrePlant stiff_lugre_plant() {
 
 PID make_pid(AntiWindup aw, GravityCompensation g = GravityCompensation::measured, Vec2 limit = Vec2::Constant(40.0),
              Vec2 tt = Vec2::Constant(0.1)) {
-  return PID(TwoLinkArm(), kTarget, Vec2(900.0, 60.0), Vec2(3000.0, 200.0), Vec2(90.0, 6.0), Vec2(0.01, 0.01), limit, aw,
-             tt, g);
+  return PID(TwoLinkArm(), kTarget, Vec2(900.0, 60.0), Vec2(3000.0, 200.0), Vec2(90.0, 6.0), Vec2(0.01, 0.01), limit,
+             aw, tt, g);
 }
 
 // ------------------------------------------------------------------------------ PID
@@ -70,7 +70,8 @@ TEST(Pid, GravityModesAndTheFilteredBackwardDifference) {
     const Vec2 I = pid.state(d).tail<2>();
     const Vec2 tau = pid.step(d, y1, h);
     const Vec2 grav = g == GravityCompensation::measured ? gravity_by_hand(y1)
-                      : g == GravityCompensation::target ? gravity_by_hand(kTarget) : Vec2::Zero().eval();
+                      : g == GravityCompensation::target ? gravity_by_hand(kTarget)
+                                                         : Vec2::Zero().eval();
     for (int i = 0; i < 2; ++i) {
       const double v_hat = (y1[i] - y0[i]) * (1.0 - a) / h;
       const double kp = i == 0 ? 900.0 : 60.0, kd = i == 0 ? 90.0 : 6.0;
@@ -301,7 +302,8 @@ TEST(FrictionObserver, NamesTheArgumentOfABadValue) {
   EXPECT_EQ(name_of([&] { FoLuGre(stiff_lugre_plant(), Vec2(kInf, 0.0), one, one, one, one, one); }), "q_d");
 }
 
-// ------------------------------------------------------------------------------ the simulator, the batch, no allocation
+// ------------------------------------------------------------------------------ the simulator, the batch, no
+// allocation
 
 TEST(Baselines, RunInTheSimulatorAndTheBatchThroughAnyController) {
   const DahlPlant plant = dahl_plant(40.0);
@@ -397,4 +399,3 @@ TEST(Adrc, TheDiscreteObserverHasItsTriplePoleAtExpMinusOmegaT) {
 }
 
 }  // namespace
-

@@ -19,7 +19,8 @@ using LuGrePlant = Plant<TwoLinkArm, LuGreFriction<2>>;
 const double kPi = std::acos(-1.0);
 
 LuGreFriction<2> stiff_lugre(double sigma1 = 316.0) {
-  return {Vec2::Constant(1e5), Vec2::Constant(sigma1), Vec2(1.0, 1.2), Vec2(5.0, 1.0), Vec2(6.0, 1.5), Vec2::Constant(0.01)};
+  return {Vec2::Constant(1e5), Vec2::Constant(sigma1), Vec2(1.0, 1.2),
+          Vec2(5.0, 1.0),      Vec2(6.0, 1.5),         Vec2::Constant(0.01)};
 }
 
 // ------------------------------------------------------------------------------ the arm
@@ -57,7 +58,8 @@ TEST(TwoLinkArm, GravityCoriolisAndJacobianAtKnownStates) {
   EXPECT_NEAR(C(1, 0), 0.51 * 1.0, 1e-14);
   EXPECT_EQ(C(1, 1), 0.0);
   const Vec2 h = arm.bias(d, Vec2(0.4, kPi / 2), Vec2(1.0, 2.0));  // C v + G
-  EXPECT_NEAR(h[0], -0.51 * 2.0 * 1.0 - 0.51 * 3.0 * 2.0 + 74.48 * std::sin(0.4) + 6.174 * std::sin(0.4 + kPi / 2), 1e-12);
+  EXPECT_NEAR(h[0], -0.51 * 2.0 * 1.0 - 0.51 * 3.0 * 2.0 + 74.48 * std::sin(0.4) + 6.174 * std::sin(0.4 + kPi / 2),
+              1e-12);
   EXPECT_NEAR(h[1], 0.51 * 1.0 + 6.174 * std::sin(0.4 + kPi / 2), 1e-12);
   const Mat2 K = arm.gravity_jacobian(d, Vec2(0.0, 0.0));
   EXPECT_NEAR(K(0, 0), 74.48 + 6.174, 1e-12);
@@ -88,8 +90,8 @@ TEST(TwoLinkArm, MassIsSpdAndCoriolisIsItsChristoffelMatrix) {
       dq[j] = h;
       const Vec2 G_plus = arm.gravity(d, q + dq), G_minus = arm.gravity(d, q - dq);
       K.col(j) = (G_plus - G_minus) / (2 * h);
-      EXPECT_NEAR(arm.gravity(d, q)[j],
-                  (arm.potential_energy(d, q + dq) - arm.potential_energy(d, q - dq)) / (2 * h), 1e-6);
+      EXPECT_NEAR(arm.gravity(d, q)[j], (arm.potential_energy(d, q + dq) - arm.potential_energy(d, q - dq)) / (2 * h),
+                  1e-6);
     }
     EXPECT_LT((K - arm.gravity_jacobian(d, q)).norm(), 1e-6);
   }
@@ -189,7 +191,7 @@ TEST(LuGreFriction, RateAndTorqueAtAWorkedState) {
   EXPECT_EQ(b.rate_s[1], 0.0);
   EXPECT_NEAR(b.torque_s[0], 100.0 - 2.0 * leak, 1e-12);
   EXPECT_EQ(b.torque_v, Vec2(2.5, 0.1));
-  EXPECT_EQ(b.torque_w2, Vec2(2.0 / 100.0, 0.0));  // σ1/σ0
+  EXPECT_EQ(b.torque_w2, Vec2(2.0 / 100.0, 0.0));       // σ1/σ0
   EXPECT_EQ(b.rate_w2, Vec2(1.0 / 100.0, 1.0 / 50.0));  // 1/σ0
 }
 
@@ -447,9 +449,9 @@ TEST(Plant, StiffLuGreSlidingFastStaysAccurateWherePlainRk4BlowsUp) {
   Rk4<6> rk4;
   bool blew_up = false;
   for (int k = 0; k < 300 && !blew_up; ++k) {
-    rk4.step([&](const LuGrePlant::State& s, LuGrePlant::State& ds) {
-      plant.rhs(d, q_d, s, tau, LuGrePlant::Disturbance::Zero(), ds);
-    }, y, 1e-3);
+    rk4.step([&](const LuGrePlant::State& s,
+                 LuGrePlant::State& ds) { plant.rhs(d, q_d, s, tau, LuGrePlant::Disturbance::Zero(), ds); },
+             y, 1e-3);
     blew_up = !y.allFinite() || y.cwiseAbs().maxCoeff() > 1e6;
   }
   EXPECT_TRUE(blew_up);
@@ -494,8 +496,8 @@ TEST(Plant, StepAllocatesNothing) {
 // nothing, and its friction-state slots stay exactly 0.
 TEST(SigmoidFriction, PlantStepAndClosedLoopAllocateNothing) {
   using SigmoidPlant = Plant<TwoLinkArm, SigmoidFriction<2>>;
-  const SigmoidPlant plant(TwoLinkArm(), SigmoidFriction<2>(Vec2(0.55, 0.87), Vec2(5.1, 9.1), Vec2(0.04, 0.026),
-                                                            Vec2(0.1, 0.2)));
+  const SigmoidPlant plant(TwoLinkArm(),
+                           SigmoidFriction<2>(Vec2(0.55, 0.87), Vec2(5.1, 9.1), Vec2(0.04, 0.026), Vec2(0.1, 0.2)));
   const PdGravity<TwoLinkArm> pd(TwoLinkArm(), Vec2(0.1, 0.3), Vec2(100.0, 50.0), Vec2(20.0, 10.0), Vec2(0.01, 0.01),
                                  Vec2::Constant(std::numeric_limits<double>::infinity()));
   auto d = plant.createData();

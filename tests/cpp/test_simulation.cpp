@@ -81,8 +81,9 @@ class EchoMeasurement {
 
 DahlPlant dahl_plant() { return {TwoLinkArm(), paper_friction()}; }
 LuGrePlant lugre_plant() {
-  return {TwoLinkArm(), LuGreFriction<2>(Vec2::Constant(1e5), Vec2::Constant(316.0), Vec2(1.0, 1.2), Vec2(5.0, 1.0),
-                                         Vec2(6.0, 1.5), Vec2::Constant(0.01)),
+  return {TwoLinkArm(),
+          LuGreFriction<2>(Vec2::Constant(1e5), Vec2::Constant(316.0), Vec2(1.0, 1.2), Vec2(5.0, 1.0), Vec2(6.0, 1.5),
+                           Vec2::Constant(0.01)),
           Vec2(40.0, 40.0)};
 }
 
@@ -92,9 +93,8 @@ std::vector<AnyController<2>> three_controllers() {
   const Vec2 G = TwoLinkArm().gravity(ad, kTarget);
   return {AnyController<2>(std::make_shared<const HinfRegulator<DahlPlant>>(dahl_plant(), spd(3.0, 0.1), spd(2.0, 0.2),
                                                                             50.0, kTarget)),
-          AnyController<2>(std::make_shared<const PdGravity<TwoLinkArm>>(TwoLinkArm(), kTarget, Vec2(300.0, 60.0),
-                                                                         Vec2(40.0, 8.0), Vec2::Constant(0.01),
-                                                                         Vec2::Constant(40.0))),
+          AnyController<2>(std::make_shared<const PdGravity<TwoLinkArm>>(
+              TwoLinkArm(), kTarget, Vec2(300.0, 60.0), Vec2(40.0, 8.0), Vec2::Constant(0.01), Vec2::Constant(40.0))),
           AnyController<2>(std::make_shared<const ConstantTorque>(kTarget, G))};
 }
 
@@ -230,7 +230,8 @@ TEST(Simulation, APerStepDisturbanceRowIsHeldOnItsOwnStep) {
   opt.steps = 40;
   std::vector<double> w(static_cast<std::size_t>(opt.steps) * 6, 0.0);
   for (std::int64_t k = 0; k < opt.steps; ++k)
-    for (int j = 2; j < 6; ++j) w[static_cast<std::size_t>(6 * k + j)] = 0.5 * std::sin(0.9 * static_cast<double>(k) + j);
+    for (int j = 2; j < 6; ++j)
+      w[static_cast<std::size_t>(6 * k + j)] = 0.5 * std::sin(0.9 * static_cast<double>(k) + j);
   const auto tr = run(plant, hold, opt, DisturbanceSignal{w.data(), opt.steps});
   auto pd = plant.createData();
   DahlPlant::State x = DahlPlant::State::Zero();
@@ -248,9 +249,9 @@ TEST(Simulation, ALoopAgreesWithTheOracle) {
   ASSERT_FALSE(reference::loop_cases.empty());
   for (const auto& c : reference::loop_cases) {
     const DahlPlant plant(TwoLinkArm(c.arm[0], c.arm[1], c.arm[2], c.arm[3], c.arm[4], c.arm[5]), paper_friction());
-    const HinfRegulator<DahlPlant> reg(dahl_plant(), Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(c.P),
-                                       Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(c.Z), c.gamma,
-                                       Vec2(c.q_d));
+    const HinfRegulator<DahlPlant> reg(
+        dahl_plant(), Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(c.P),
+        Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(c.Z), c.gamma, Vec2(c.q_d));
     SimulationOptions opt;
     opt.dt = c.dt;
     opt.steps = c.steps;
@@ -264,13 +265,16 @@ TEST(Simulation, ALoopAgreesWithTheOracle) {
     const Vec<6> x_end = tr.x.row(opt.steps).transpose(), xi_end = tr.c.row(opt.steps).transpose();
     const Vec2 tau_end = tr.tau.row(opt.steps).transpose();
     EXPECT_LT((x_end - Vec<6>(c.x_end)).cwiseAbs().maxCoeff(), 1e-12 * std::max(1.0, Vec<6>(c.x_end).norm())) << c.name;
-    EXPECT_LT((xi_end - Vec<6>(c.xi_end)).cwiseAbs().maxCoeff(), 1e-12 * std::max(1.0, Vec<6>(c.xi_end).norm())) << c.name;
-    EXPECT_LT((tau_end - Vec2(c.tau_end)).cwiseAbs().maxCoeff(), 1e-12 * std::max(1.0, Vec2(c.tau_end).norm())) << c.name;
+    EXPECT_LT((xi_end - Vec<6>(c.xi_end)).cwiseAbs().maxCoeff(), 1e-12 * std::max(1.0, Vec<6>(c.xi_end).norm()))
+        << c.name;
+    EXPECT_LT((tau_end - Vec2(c.tau_end)).cwiseAbs().maxCoeff(), 1e-12 * std::max(1.0, Vec2(c.tau_end).norm()))
+        << c.name;
   }
 }
 
 TEST(Simulation, DivergenceStopsTheRunAndSaysWhereWithTheLastFiniteState) {
-  const HinfRegulator<DahlPlant> bad(dahl_plant(), -50.0 * Mat<6>::Identity(), 5.0 * Mat<6>::Identity(), 350.0, kTarget);
+  const HinfRegulator<DahlPlant> bad(dahl_plant(), -50.0 * Mat<6>::Identity(), 5.0 * Mat<6>::Identity(), 350.0,
+                                     kTarget);
   SimulationOptions opt;
   opt.state_bound = 10.0;
   try {
@@ -393,14 +397,13 @@ TEST(Simulation, ABatchRunStartsFromTheControllerStateItIsGiven) {
   simulate_into(plant, pd, *reg, cd, Vec<6>::Zero(), opt, DisturbanceSignal{}, tr);
   EXPECT_EQ(0, std::memcmp(tr.x.data(), x.data() + rows * 6, sizeof(double) * rows * 6));
   EXPECT_EQ(0, std::memcmp(tr.c.data(), c.data() + rows * 6, sizeof(double) * rows * 6));
-  EXPECT_NE(0, std::memcmp(x.data(), x.data() + rows * 6, sizeof(double) * rows * 6))
-      << "the two starts should differ";
+  EXPECT_NE(0, std::memcmp(x.data(), x.data() + rows * 6, sizeof(double) * rows * 6)) << "the two starts should differ";
 }
 
 TEST(Simulation, ADivergedRunOfTheBatchIsReportedAndTheOthersFinish) {
   const DahlPlant plant = dahl_plant();
-  const AnyController<2> reg(std::make_shared<const HinfRegulator<DahlPlant>>(plant, spd(3.0, 0.1), spd(2.0, 0.2), 50.0,
-                                                                               kTarget));
+  const AnyController<2> reg(
+      std::make_shared<const HinfRegulator<DahlPlant>>(plant, spd(3.0, 0.1), spd(2.0, 0.2), 50.0, kTarget));
   SimulationOptions opt;
   opt.steps = 500;
   opt.state_bound = 5.0;

@@ -55,7 +55,8 @@ Eigen::VectorXd constant(int n, double v) { return Eigen::VectorXd::Constant(n, 
 
 DahlX dahl(int n) { return DahlX(constant(n, 1.0), constant(n, 50.0), constant(n, 3.0)); }
 LuGreX lugre(int n) {
-  return LuGreX(constant(n, 1e4), constant(n, 10.0), constant(n, 1.0), constant(n, 2.0), constant(n, 2.5), constant(n, 0.01));
+  return LuGreX(constant(n, 1e4), constant(n, 10.0), constant(n, 1.0), constant(n, 2.0), constant(n, 2.5),
+                constant(n, 0.01));
 }
 
 // A symmetric positive definite 3n×3n matrix (the test needs a regulator, not a good one).

@@ -5,8 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <limits>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <string>
 #include <utility>
@@ -45,7 +45,9 @@ Mat2 mass(const Vec2& q) {  // formulation §1
   return M;
 }
 
-Vec2 gravity(const Vec2& q) { return Vec2(74.48 * std::sin(q[0]) + 6.174 * std::sin(q[0] + q[1]), 6.174 * std::sin(q[0] + q[1])); }
+Vec2 gravity(const Vec2& q) {
+  return Vec2(74.48 * std::sin(q[0]) + 6.174 * std::sin(q[0] + q[1]), 6.174 * std::sin(q[0] + q[1]));
+}
 
 TEST(WeightedHinf, TorqueIsTheWeightedLawCompensatedAndClipped) {
   const Eigen::MatrixXd P = spd(8, 3.0, 0.1), Z = spd(8, 2.0, 0.2);

@@ -17,8 +17,10 @@ namespace nlhinf {
 class ArgumentError : public std::invalid_argument {
  public:
   ArgumentError(std::string name, std::string value, std::string rule)
-      : std::invalid_argument(name + "=" + value + ": " + rule), name_(std::move(name)),
-        value_(std::move(value)), rule_(std::move(rule)) {}
+      : std::invalid_argument(name + "=" + value + ": " + rule),
+        name_(std::move(name)),
+        value_(std::move(value)),
+        rule_(std::move(rule)) {}
   const std::string& name() const { return name_; }
   const std::string& value() const { return value_; }  // at most ~80 characters
   const std::string& rule() const { return rule_; }
@@ -80,8 +82,8 @@ template <class Derived>
 void size(const Eigen::MatrixBase<Derived>& a, Eigen::Index rows, Eigen::Index cols, const std::string& name) {
   if (a.rows() != rows || a.cols() != cols) {
     std::ostringstream os;
-    os << "must have shape (" << rows << (cols == 1 ? ",)" : ", " + std::to_string(cols) + ")") << ", got ("
-       << a.rows() << (a.cols() == 1 ? ",)" : ", " + std::to_string(a.cols()) + ")");
+    os << "must have shape (" << rows << (cols == 1 ? ",)" : ", " + std::to_string(cols) + ")") << ", got (" << a.rows()
+       << (a.cols() == 1 ? ",)" : ", " + std::to_string(a.cols()) + ")");
     fail(name, "<" + std::to_string(a.size()) + " entries>", os.str());
   }
 }
@@ -123,7 +125,8 @@ inline std::int64_t count(std::int64_t v, std::int64_t lo, std::int64_t hi, cons
                           const std::string& why = "") {
   if (v < lo || v > hi)
     fail(name, std::to_string(v),
-         "must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]" + (why.empty() ? "" : " (" + why + ")"));
+         "must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]" +
+             (why.empty() ? "" : " (" + why + ")"));
   return v;
 }
 

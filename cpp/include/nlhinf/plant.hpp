@@ -53,8 +53,16 @@ class Plant {
     Eigen::LLT<JointMat> llt;  // used when n is not small and fixed
     Rk4<nx> rk4;
     explicit Data(const Plant& p)
-        : arm(p.arm_.createData()), q(p.nv()), rhs_torque(p.nv()), s_dot(p.nv()), F(p.nv()), v0(p.nv()),
-          s0(p.nv()), exponential(p.nv()), Minv(p.nv(), p.nv()), llt(JointMat::Identity(p.nv(), p.nv())),
+        : arm(p.arm_.createData()),
+          q(p.nv()),
+          rhs_torque(p.nv()),
+          s_dot(p.nv()),
+          F(p.nv()),
+          v0(p.nv()),
+          s0(p.nv()),
+          exponential(p.nv()),
+          Minv(p.nv(), p.nv()),
+          llt(JointMat::Identity(p.nv(), p.nv())),
           rk4(3 * p.nv()) {}  // (llt computed once so that a copy of Data copies initialized members)
   };
 
@@ -127,7 +135,8 @@ class Plant {
       auto stage = [&](double c, const State& k_prev, State& out) {
         k.stage.noalias() = x + (c * dt) * k_prev;
         for (int i = 0; i < n; ++i)
-          if (d.exponential[i]) k.stage[2 * n + i] = friction_.advance_at(i, d.v0[i], k.stage[n + i], w2[i], c * dt, d.s0[i]);
+          if (d.exponential[i])
+            k.stage[2 * n + i] = friction_.advance_at(i, d.v0[i], k.stage[n + i], w2[i], c * dt, d.s0[i]);
         rhs(d, q_d, k.stage, tau, w, out);
       };
       rhs(d, q_d, x, tau, w, k.k1);

@@ -26,7 +26,8 @@ template <int N>
 AnyController<N> any_controller(py::handle controller, const std::string& name) {
   for (const auto& recognize : controller_registry<N>())
     if (auto c = recognize(controller)) return *c;
-  throw py::type_error(name + ": must be a controller of nlhinf._urdf for a URDF arm's plant (UrdfDahlHinfRegulator, "
+  throw py::type_error(name +
+                       ": must be a controller of nlhinf._urdf for a URDF arm's plant (UrdfDahlHinfRegulator, "
                        "UrdfLuGreHinfRegulator, UrdfPDGravity, UrdfPID, UrdfDahlFrictionObserverPD, ...), got " +
                        std::string(py::str(py::type::handle_of(controller).attr("__name__"))));
 }
@@ -67,18 +68,22 @@ void bind_arm(py::module_& m) {
              const auto l = locked_arg(locked);
              const Eigen::Vector3d g = vec_arg<3>(gravity, "gravity");
              VecX s;
-             if (!scale.is_none()) s = vec_arg<Dynamic>(scale, "inertia_scale", static_cast<int>(checked_array(scale, "inertia_scale", -1, -1).shape(0)));
+             if (!scale.is_none())
+               s = vec_arg<Dynamic>(scale, "inertia_scale",
+                                    static_cast<int>(checked_array(scale, "inertia_scale", -1, -1).shape(0)));
              py::gil_scoped_release release;
              return Arm::from_urdf(p, j, l, g, s);
-           }), py::kw_only(), py::arg("path"), py::arg("joints"), py::arg("locked"), py::arg("gravity"),
+           }),
+           py::kw_only(), py::arg("path"), py::arg("joints"), py::arg("locked"), py::arg("gravity"),
            py::arg("inertia_scale") = py::none())
       .def_property_readonly("dof", &Arm::nv)
       .def_property_readonly("joint_names", &Arm::joint_names)
-      .def_property_readonly("continuous", [](const Arm& a) {
-             std::vector<bool> c;
-             for (int i = 0; i < a.nv(); ++i) c.push_back(a.continuous(i));
-             return c;
-           })
+      .def_property_readonly("continuous",
+                             [](const Arm& a) {
+                               std::vector<bool> c;
+                               for (int i = 0; i < a.nv(); ++i) c.push_back(a.continuous(i));
+                               return c;
+                             })
       .def_property_readonly("lower_limit", [](const Arm& a) { return to_numpy(a.lower_limit()); })
       .def_property_readonly("upper_limit", [](const Arm& a) { return to_numpy(a.upper_limit()); })
       .def_property_readonly("effort_limit", [](const Arm& a) { return to_numpy(a.effort_limit()); })
@@ -86,31 +91,54 @@ void bind_arm(py::module_& m) {
       .def_property_readonly("damping", [](const Arm& a) { return to_numpy(a.damping()); })
       .def_property_readonly("coulomb_friction", [](const Arm& a) { return to_numpy(a.coulomb_friction()); })
       .def_property_readonly("gravity_vector", [](const Arm& a) { return to_numpy(a.gravity_vector()); })
-      .def_property_readonly("body_masses", [](const Arm& a) {
-             VecX out(a.nv());
-             for (int i = 0; i < a.nv(); ++i) out[i] = a.body_mass(i);
-             return to_numpy(out);
-           })
-      .def("mass", [](const Arm& a, py::handle q) { auto d = a.createData(); return to_numpy(a.mass(d, vec_arg<Dynamic>(q, "q", a.nv()))); },
-           py::arg("q"))
-      .def("coriolis", [](const Arm& a, py::handle q, py::handle v) {
-             auto d = a.createData();
-             return to_numpy(a.coriolis(d, vec_arg<Dynamic>(q, "q", a.nv()), vec_arg<Dynamic>(v, "v", a.nv())));
-           }, py::arg("q"), py::arg("v"))
-      .def("gravity", [](const Arm& a, py::handle q) { auto d = a.createData(); return to_numpy(a.gravity(d, vec_arg<Dynamic>(q, "q", a.nv()))); },
-           py::arg("q"))
-      .def("bias", [](const Arm& a, py::handle q, py::handle v) {
-             auto d = a.createData();
-             return to_numpy(a.bias(d, vec_arg<Dynamic>(q, "q", a.nv()), vec_arg<Dynamic>(v, "v", a.nv())));
-           }, py::arg("q"), py::arg("v"), "C(q, v) v + G(q).")
-      .def("gravity_jacobian", [](const Arm& a, py::handle q) {
-             auto d = a.createData();
-             return to_numpy(a.gravity_jacobian(d, vec_arg<Dynamic>(q, "q", a.nv())));
-           }, py::arg("q"))
-      .def("potential_energy", [](const Arm& a, py::handle q) {
-             auto d = a.createData();
-             return a.potential_energy(d, vec_arg<Dynamic>(q, "q", a.nv()));
-           }, py::arg("q"));
+      .def_property_readonly("body_masses",
+                             [](const Arm& a) {
+                               VecX out(a.nv());
+                               for (int i = 0; i < a.nv(); ++i) out[i] = a.body_mass(i);
+                               return to_numpy(out);
+                             })
+      .def(
+          "mass",
+          [](const Arm& a, py::handle q) {
+            auto d = a.createData();
+            return to_numpy(a.mass(d, vec_arg<Dynamic>(q, "q", a.nv())));
+          },
+          py::arg("q"))
+      .def(
+          "coriolis",
+          [](const Arm& a, py::handle q, py::handle v) {
+            auto d = a.createData();
+            return to_numpy(a.coriolis(d, vec_arg<Dynamic>(q, "q", a.nv()), vec_arg<Dynamic>(v, "v", a.nv())));
+          },
+          py::arg("q"), py::arg("v"))
+      .def(
+          "gravity",
+          [](const Arm& a, py::handle q) {
+            auto d = a.createData();
+            return to_numpy(a.gravity(d, vec_arg<Dynamic>(q, "q", a.nv())));
+          },
+          py::arg("q"))
+      .def(
+          "bias",
+          [](const Arm& a, py::handle q, py::handle v) {
+            auto d = a.createData();
+            return to_numpy(a.bias(d, vec_arg<Dynamic>(q, "q", a.nv()), vec_arg<Dynamic>(v, "v", a.nv())));
+          },
+          py::arg("q"), py::arg("v"), "C(q, v) v + G(q).")
+      .def(
+          "gravity_jacobian",
+          [](const Arm& a, py::handle q) {
+            auto d = a.createData();
+            return to_numpy(a.gravity_jacobian(d, vec_arg<Dynamic>(q, "q", a.nv())));
+          },
+          py::arg("q"))
+      .def(
+          "potential_energy",
+          [](const Arm& a, py::handle q) {
+            auto d = a.createData();
+            return a.potential_energy(d, vec_arg<Dynamic>(q, "q", a.nv()));
+          },
+          py::arg("q"));
 }
 
 }  // namespace

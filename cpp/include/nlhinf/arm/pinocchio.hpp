@@ -67,11 +67,13 @@ class PinocchioArm {
     for (pinocchio::JointIndex j = 1; j < static_cast<pinocchio::JointIndex>(m.njoints); ++j) {
       const auto& jm = m.joints[j];
       const std::string type = jm.shortname();
-      const bool unbounded = type.find("RUB") != std::string::npos || type.find("RevoluteUnbounded") != std::string::npos;
+      const bool unbounded =
+          type.find("RUB") != std::string::npos || type.find("RevoluteUnbounded") != std::string::npos;
       if (!(jm.nv() == 1 && (jm.nq() == 1 || (jm.nq() == 2 && unbounded))))
-        check::fail("joints", m.names[j],
-                    "is a " + type + " joint (" + std::to_string(jm.nq()) + " coordinates, " + std::to_string(jm.nv()) +
-                        " velocities): an arm joint must be revolute, continuous or prismatic; lock it or leave it out");
+        check::fail(
+            "joints", m.names[j],
+            "is a " + type + " joint (" + std::to_string(jm.nq()) + " coordinates, " + std::to_string(jm.nv()) +
+                " velocities): an arm joint must be revolute, continuous or prismatic; lock it or leave it out");
       idx_q_.push_back(jm.idx_q());
       continuous_.push_back(jm.nq() == 2);
       names_.push_back(m.names[j]);
@@ -89,10 +91,12 @@ class PinocchioArm {
       const auto& I = m.inertias[static_cast<std::size_t>(i + 1)];
       const Eigen::Matrix3d rot = I.inertia().matrix();
       if (!std::isfinite(I.mass()) || !I.lever().allFinite() || !rot.allFinite() || I.mass() < 0.0 ||
-          Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(rot).eigenvalues().minCoeff() < -1e-12 * std::max(1.0, rot.norm()))
-        check::fail("arm", names_[static_cast<std::size_t>(i)],
-                    "the body this joint moves has a negative or non-finite mass or rotational inertia (check the URDF's "
-                    "<inertial> of its links)");
+          Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(rot).eigenvalues().minCoeff() <
+              -1e-12 * std::max(1.0, rot.norm()))
+        check::fail(
+            "arm", names_[static_cast<std::size_t>(i)],
+            "the body this joint moves has a negative or non-finite mass or rotational inertia (check the URDF's "
+            "<inertial> of its links)");
     }
     Data d = createData();
     const Eigen::VectorXd q0 = Eigen::VectorXd::Zero(m.nv);
@@ -101,9 +105,10 @@ class PinocchioArm {
     if (llt.info() != Eigen::Success || !(M.diagonal().minCoeff() > 0.0)) {
       Eigen::Index worst = 0;
       M.diagonal().minCoeff(&worst);
-      check::fail("arm", names_[static_cast<std::size_t>(worst)],
-                  "M(q) is not positive definite at q = 0: the bodies this joint moves have no mass or inertia about its "
-                  "axis (a massless link at the end of the chain?)");
+      check::fail(
+          "arm", names_[static_cast<std::size_t>(worst)],
+          "M(q) is not positive definite at q = 0: the bodies this joint moves have no mass or inertia about its "
+          "axis (a massless link at the end of the chain?)");
     }
   }
 
@@ -178,7 +183,8 @@ class PinocchioArm {
   // parser, pinocchio::pinocchio_parsers).
   static PinocchioArm from_urdf(const std::string& path, const std::vector<std::string>& joints,
                                 const std::vector<std::pair<std::string, double>>& locked,
-                                const Eigen::Vector3d& gravity, const Eigen::VectorXd& inertia_scale = Eigen::VectorXd());
+                                const Eigen::Vector3d& gravity,
+                                const Eigen::VectorXd& inertia_scale = Eigen::VectorXd());
 
   // The same from a parsed full model (the URDF's every joint): selection and locking as above.
   static PinocchioArm reduced(const pinocchio::Model& full, const std::vector<std::string>& joints,
@@ -193,14 +199,16 @@ class PinocchioArm {
       if (continuous_[static_cast<std::size_t>(i)]) {
         out[i] = lower ? -inf : inf;
       } else {
-        const double v = (lower ? model_->lowerPositionLimit : model_->upperPositionLimit)[idx_q_[static_cast<std::size_t>(i)]];
+        const double v =
+            (lower ? model_->lowerPositionLimit : model_->upperPositionLimit)[idx_q_[static_cast<std::size_t>(i)]];
         out[i] = std::isfinite(v) ? v : (lower ? -inf : inf);
       }
     }
     return out;
   }
   static JointVec positive_or_inf(const Eigen::VectorXd& a) {
-    return a.unaryExpr([](double v) { return v > 0.0 && std::isfinite(v) ? v : std::numeric_limits<double>::infinity(); });
+    return a.unaryExpr(
+        [](double v) { return v > 0.0 && std::isfinite(v) ? v : std::numeric_limits<double>::infinity(); });
   }
 
   std::shared_ptr<pinocchio::Model> model_;
@@ -232,15 +240,17 @@ inline PinocchioArm PinocchioArm::reduced(const pinocchio::Model& full, const st
     const pinocchio::JointIndex j = index_of(name, "joints");
     if (keep[j]) check::fail("joints", name, "is listed twice");
     if (j < last)
-      check::fail("joints", name, "must be listed in the URDF's kinematic order (" + known() + "): it comes before " +
-                                      full.names[last]);
+      check::fail(
+          "joints", name,
+          "must be listed in the URDF's kinematic order (" + known() + "): it comes before " + full.names[last]);
     keep[j] = true;
     last = j;
   }
   Eigen::VectorXd reference = pinocchio::neutral(full);
   for (const auto& [name, value] : locked) {
     const pinocchio::JointIndex j = index_of(name, "locked");
-    if (!joints.empty() && keep[j]) check::fail("locked", name, "is also in joints: a joint is either an arm joint or locked");
+    if (!joints.empty() && keep[j])
+      check::fail("locked", name, "is also in joints: a joint is either an arm joint or locked");
     keep[j] = false;
     const auto& jm = full.joints[j];
     check::finite(value, "locked[" + name + "]");
@@ -265,7 +275,8 @@ inline PinocchioArm PinocchioArm::reduced(const pinocchio::Model& full, const st
   for (pinocchio::JointIndex j = 1; j < static_cast<pinocchio::JointIndex>(full.njoints); ++j)
     if (!keep[j]) lock.push_back(j);
   if (lock.size() + 1 == static_cast<std::size_t>(full.njoints))
-    check::fail("joints", joints.empty() ? "[]" : joints.front(), "no joint of the arm is left (every joint is locked)");
+    check::fail("joints", joints.empty() ? "[]" : joints.front(),
+                "no joint of the arm is left (every joint is locked)");
   pinocchio::Model model;
   pinocchio::buildReducedModel(full, lock, reference, model);
   model.gravity.linear(gravity);

@@ -54,9 +54,11 @@ class TwoLinkArm {
     for (double c : {-1.0, 1.0}) {
       const double a11 = m11 + 2.0 * b * c, a12 = m12 + b * c;
       if (!(a11 > 0.0 && a11 * m22 - a12 * a12 > 0.0))
-        check::fail("arm", "(m11=" + check::show(m11) + ", m12=" + check::show(m12) + ", m22=" + check::show(m22) +
-                               ", b=" + check::show(b) + ")",
-                    std::string("M(q) must be positive definite for all q; fails at cos q2 = ") + (c > 0 ? "+1" : "-1"));
+        check::fail(
+            "arm",
+            "(m11=" + check::show(m11) + ", m12=" + check::show(m12) + ", m22=" + check::show(m22) +
+                ", b=" + check::show(b) + ")",
+            std::string("M(q) must be positive definite for all q; fails at cos q2 = ") + (c > 0 ? "+1" : "-1"));
     }
   }
 
@@ -65,15 +67,13 @@ class TwoLinkArm {
 
   const Mat2& mass(Data& d, const Vec2& q) const {
     const double c2 = std::cos(q[1]);
-    d.M << m11_ + 2.0 * b_ * c2, m12_ + b_ * c2,
-           m12_ + b_ * c2,       m22_;
+    d.M << m11_ + 2.0 * b_ * c2, m12_ + b_ * c2, m12_ + b_ * c2, m22_;
     return d.M;
   }
 
   const Mat2& coriolis(Data& d, const Vec2& q, const Vec2& v) const {
     const double h = b_ * std::sin(q[1]);
-    d.C << -h * v[1], -h * (v[0] + v[1]),
-            h * v[0],  0.0;
+    d.C << -h * v[1], -h * (v[0] + v[1]), h * v[0], 0.0;
     return d.C;
   }
 
@@ -89,20 +89,17 @@ class TwoLinkArm {
     const double h = b_ * std::sin(q[1]);
     const double s12 = g2_ * std::sin(q[0] + q[1]);
     d.bias << ((-h * v[1]) * v[0] + (-h * (v[0] + v[1])) * v[1]) + (g1_ * std::sin(q[0]) + s12),
-              (h * v[0]) * v[0] + s12;
+        (h * v[0]) * v[0] + s12;
     return d.bias;
   }
 
   const Mat2& gravity_jacobian(Data& d, const Vec2& q) const {
     const double c12 = g2_ * std::cos(q[0] + q[1]);
-    d.dG << g1_ * std::cos(q[0]) + c12, c12,
-            c12,                        c12;
+    d.dG << g1_ * std::cos(q[0]) + c12, c12, c12, c12;
     return d.dG;
   }
 
-  double potential_energy(Data&, const Vec2& q) const {
-    return -g1_ * std::cos(q[0]) - g2_ * std::cos(q[0] + q[1]);
-  }
+  double potential_energy(Data&, const Vec2& q) const { return -g1_ * std::cos(q[0]) - g2_ * std::cos(q[0] + q[1]); }
 
   double m11() const { return m11_; }
   double m12() const { return m12_; }

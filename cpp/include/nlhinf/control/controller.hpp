@@ -64,7 +64,8 @@ const JointVec& checked_step(const C& ctrl, typename C::Data& d, Eigen::VectorXd
   const auto& s = ctrl.state(d);
   std::string what;
   for (Eigen::Index i = 0; i < tau.size() && what.empty(); ++i)
-    if (!std::isfinite(tau[i])) what = "torque tau" + std::to_string(i + 1) + " = " + check::show(tau[i]) + " is not finite";
+    if (!std::isfinite(tau[i]))
+      what = "torque tau" + std::to_string(i + 1) + " = " + check::show(tau[i]) + " is not finite";
   for (Eigen::Index i = 0; i < s.size() && what.empty(); ++i)
     if (!(std::abs(s[i]) <= bound))
       what = "state " + ctrl.state_label(static_cast<int>(i)) + " = " + check::show(s[i]) +

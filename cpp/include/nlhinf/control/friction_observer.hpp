@@ -48,8 +48,14 @@ class FrictionObserverPd {
     JointVec tau, v_hat, b, s_hat, s_dot, F;
     typename PlantT::Arm::Data arm;
     explicit Data(const FrictionObserverPd& c)
-        : s(State::Zero(2 * c.nv())), tau(c.nv()), v_hat(c.nv()), b(c.nv()), s_hat(c.nv()), s_dot(c.nv()),
-          F(c.nv()), arm(c.nominal_.arm().createData()) {
+        : s(State::Zero(2 * c.nv())),
+          tau(c.nv()),
+          v_hat(c.nv()),
+          b(c.nv()),
+          s_hat(c.nv()),
+          s_dot(c.nv()),
+          F(c.nv()),
+          arm(c.nominal_.arm().createData()) {
       s.head(c.nv()) = c.q_d_;
     }
   };
@@ -61,8 +67,8 @@ class FrictionObserverPd {
                      const JointVec& ko, const JointVec& torque_limit)
       : nominal_(std::move(nominal)), q_d_(q_d), kp_(kp), kd_(kd), tf_(tf), ko_(ko), limit_(torque_limit) {
     const int n = nominal_.nv();
-    for (const auto& [a, name] : {std::pair{&q_d_, "q_d"}, {&kp_, "kp"}, {&kd_, "kd"}, {&tf_, "tf"}, {&ko_, "ko"},
-                                  {&limit_, "torque_limit"}})
+    for (const auto& [a, name] :
+         {std::pair{&q_d_, "q_d"}, {&kp_, "kp"}, {&kd_, "kd"}, {&tf_, "tf"}, {&ko_, "ko"}, {&limit_, "torque_limit"}})
       check::size(*a, n, 1, name);
     check::finite_entries(q_d_, "q_d");
     check::nonnegative_entries(kp_, "kp");
@@ -78,7 +84,8 @@ class FrictionObserverPd {
   int state_size() const { return 2 * nv(); }
   std::string state_label(int i) const {
     const int n = nv();
-    return i < n ? "y_f" + std::to_string(i + 1) : std::string(Friction::state_name) + "_hat" + std::to_string(i - n + 1);
+    return i < n ? "y_f" + std::to_string(i + 1)
+                 : std::string(Friction::state_name) + "_hat" + std::to_string(i - n + 1);
   }
   Data createData() const { return Data(*this); }
   const JointVec& target() const { return q_d_; }

@@ -92,8 +92,8 @@ class HinfRegulator {
  public:
   using Nominal = PlantT;
   static constexpr int dof = PlantT::dof;
-  static constexpr int nx = PlantT::nx;           // plant states (e, v, s): 3n
-  static constexpr int max_nx = times(4, dof);    // with the integrator: 4n
+  static constexpr int nx = PlantT::nx;         // plant states (e, v, s): 3n
+  static constexpr int max_nx = times(4, dof);  // with the integrator: 4n
   using JointVec = typename PlantT::JointVec;
   using JointMat = typename PlantT::JointMat;
   using PlantState = typename PlantT::State;
@@ -102,7 +102,7 @@ class HinfRegulator {
   using State = Eigen::Matrix<double, Dynamic, 1, Eigen::ColMajor, max_nx, 1>;
   using Gain = Eigen::Matrix<double, Dynamic, Dynamic, Eigen::ColMajor, max_nx, max_nx>;
   using Injection = Eigen::Matrix<double, nx, dof>;  // 3n × n
-  using VelocityFriction = Vec<times(2, dof)>;        // the (v, s) blocks of a plant state: 2n
+  using VelocityFriction = Vec<times(2, dof)>;       // the (v, s) blocks of a plant state: 2n
 
   enum class InitialEstimate { zero, measurement };
   enum class Integrator { rk4, exponential };
@@ -115,7 +115,7 @@ class HinfRegulator {
   // ones, W_e, W_v, W_i, only shape P), the actuator limits and the options.
   struct Options {
     JointVec u_weight, noise_weight, torque_weight, friction_weight;  // W_u > 0, W_n > 0, W_d ≥ 0, W_f ≥ 0
-    JointVec torque_limit;                                             // > 0, inf: none
+    JointVec torque_limit;                                            // > 0, inf: none
     InitialEstimate initial_estimate = InitialEstimate::zero;
     bool friction_compensation = false;
     bool anti_windup = true;
@@ -135,15 +135,34 @@ class HinfRegulator {
   struct Data {
     State xi, k1, k2, k3, k4, stage, arg, out;
     VelocityFriction s;  // (Pξ)_(v,s): (Pξ)_e enters nothing
-    JointVec tau, tau_c, tau_a, u, du, a, innovation, w, err, excess, scratch;  // tau: step()'s result; the rest scratch
+    JointVec tau, tau_c, tau_a, u, du, a, innovation, w, err, excess,
+        scratch;  // tau: step()'s result; the rest scratch
     JointMat K;
     typename PlantT::Data plant;
     typename PlantT::Disturbance no_disturbance;
     explicit Data(const HinfRegulator& r)
-        : xi(State::Zero(r.state_size())), k1(r.state_size()), k2(r.state_size()), k3(r.state_size()),
-          k4(r.state_size()), stage(r.state_size()), arg(r.state_size()), out(r.state_size()),
-          s(2 * r.nv()), tau(r.nv()), tau_c(r.nv()), tau_a(r.nv()), u(r.nv()), du(r.nv()), a(r.nv()), innovation(r.nv()), w(r.nv()), err(r.nv()),
-          excess(r.nv()), scratch(r.nv()), K(r.nv(), r.nv()), plant(r.nominal_.createData()),
+        : xi(State::Zero(r.state_size())),
+          k1(r.state_size()),
+          k2(r.state_size()),
+          k3(r.state_size()),
+          k4(r.state_size()),
+          stage(r.state_size()),
+          arg(r.state_size()),
+          out(r.state_size()),
+          s(2 * r.nv()),
+          tau(r.nv()),
+          tau_c(r.nv()),
+          tau_a(r.nv()),
+          u(r.nv()),
+          du(r.nv()),
+          a(r.nv()),
+          innovation(r.nv()),
+          w(r.nv()),
+          err(r.nv()),
+          excess(r.nv()),
+          scratch(r.nv()),
+          K(r.nv(), r.nv()),
+          plant(r.nominal_.createData()),
           no_disturbance(PlantT::Disturbance::Zero(r.plant_states())) {}
   };
 
@@ -156,8 +175,13 @@ class HinfRegulator {
   // (Gain holds at most 4n×4n for a fixed n: a larger matrix cannot even be converted to it; the
   // Python binding checks the shape first.)
   HinfRegulator(PlantT nominal, const Gain& P, const Gain& Z, double gamma, const JointVec& q_d, const Options& o)
-      : nominal_(std::move(nominal)), P_(P), Z_(Z), gamma_(check::positive(gamma, "gamma")),
-        inv_gamma2_(1.0 / (gamma * gamma)), q_d_(q_d), options_(o) {
+      : nominal_(std::move(nominal)),
+        P_(P),
+        Z_(Z),
+        gamma_(check::positive(gamma, "gamma")),
+        inv_gamma2_(1.0 / (gamma * gamma)),
+        q_d_(q_d),
+        options_(o) {
     const int n = nominal_.nv(), n3 = 3 * n;
     check::size(q_d_, n, 1, "q_d");
     check::finite_entries(q_d_, "q_d");
@@ -208,7 +232,8 @@ class HinfRegulator {
       check::positive(o.period, "period");
     }
     if (o.integrator == Integrator::exponential) {
-      if (o.period == 0.0) check::fail("period", "0", "the exponential integrator is built for one period: give T > 0 [s]");
+      if (o.period == 0.0)
+        check::fail("period", "0", "the exponential integrator is built for one period: give T > 0 [s]");
       build_exponential();
     } else {
       rk4_dt_limit_ = rk4_limit();
@@ -263,9 +288,8 @@ class HinfRegulator {
     if (dt > rk4_dt_limit_) refuse_rk4(dt, "dt");
     if constexpr (PlantT::closed_form_inverse && !PlantT::Friction::w2_enters_torque) {
       if (paper_form_)
-        return rk4_step<Eigen::Map<PlantState>>(d, dt, [&](const auto& x, auto& k, auto first) {
-          eval_paper_form<decltype(first)::value>(d, x, y, k);
-        });
+        return rk4_step<Eigen::Map<PlantState>>(
+            d, dt, [&](const auto& x, auto& k, auto first) { eval_paper_form<decltype(first)::value>(d, x, y, k); });
     }
     const auto general = [&](const auto& x, auto& k, auto) { eval(d, x, y, k); };
     if constexpr (nx != Dynamic) {
@@ -336,7 +360,8 @@ class HinfRegulator {
   [[noreturn]] void refuse_rk4(double dt, const char* name) const {
     check::fail(name, check::show(dt),
                 "RK4 at this step turns a decaying mode of the regulator into a growing one (its RK4 steps are "
-                "stable for dt <= " + check::show(rk4_dt_limit_) +
+                "stable for dt <= " +
+                    check::show(rk4_dt_limit_) +
                     " s); use integrator = \"exponential\" with period = dt, or a shorter dt");
   }
 
@@ -359,8 +384,10 @@ class HinfRegulator {
       const std::complex<double> dir = l / r;
       double lo = 0.0, hi = 0.0;
       for (int k = 1; k <= 2900 && hi == 0.0; ++k) {
-        if (grows(dir * (1e-3 * k))) hi = 1e-3 * k;
-        else lo = 1e-3 * k;
+        if (grows(dir * (1e-3 * k)))
+          hi = 1e-3 * k;
+        else
+          lo = 1e-3 * k;
       }
       if (hi == 0.0) continue;
       for (int k = 0; k < 60; ++k) {
@@ -403,9 +430,8 @@ class HinfRegulator {
   const JointVec& exponential_step(Data& d, const JointVec& y) const {
     if constexpr (PlantT::closed_form_inverse && !PlantT::Friction::w2_enters_torque) {
       if (paper_form_)
-        return etd_step<Eigen::Map<PlantState>>(d, [&](const auto& x, auto& k, auto first) {
-          eval_paper_form<decltype(first)::value>(d, x, y, k);
-        });
+        return etd_step<Eigen::Map<PlantState>>(
+            d, [&](const auto& x, auto& k, auto first) { eval_paper_form<decltype(first)::value>(d, x, y, k); });
     }
     const auto general = [&](const auto& x, auto& k, auto) { eval(d, x, y, k); };
     if constexpr (nx != Dynamic) {
@@ -472,7 +498,8 @@ class HinfRegulator {
   // closed-loop step of the paper's regulator stays as fast as before the generalization
   // (bench/RESULTS.md). With Torque, also u in d.u and τ_a = G(q_d) + u in d.tau_a.
   template <bool Torque>
-  void eval_paper_form(Data& d, const Eigen::Map<PlantState>& xp, const JointVec& y, Eigen::Map<PlantState>& dxp) const {
+  void eval_paper_form(Data& d, const Eigen::Map<PlantState>& xp, const JointVec& y,
+                       Eigen::Map<PlantState>& dxp) const {
     const int n = nv();
     nominal_.rhs(d.plant, q_d_, xp, tau_eq_, d.no_disturbance, dxp);  // f1 + f2 at τ = G(q_d)
     const auto& Minv = d.plant.Minv;
@@ -586,7 +613,7 @@ class HinfRegulator {
   // (33)–(34) with scalar weights: no integrator, no limit, no compensation, a closed-form M⁻¹, w2
   // outside the torque (Dahl): step() takes eval_paper_form().
   bool paper_form_ = false;
-  double uniform_gain_ = 0.0;                                   // γ⁻²W_d² − W_u⁻² when uniform_
+  double uniform_gain_ = 0.0;            // γ⁻²W_d² − W_u⁻² when uniform_
   JointVec u_gain_, worst_v_, worst_s_;  // W_u⁻², γ⁻²W_d², γ⁻²W_f²
   // Rows (v, s) of P: of the plant-state columns and of the σ columns (zero without the integrator).
   Eigen::Matrix<double, times(2, dof), nx> P_vs_rows_;

@@ -33,7 +33,8 @@ class PdGravity {
             const JointVec& torque_limit)
       : arm_(std::move(arm)), q_d_(q_d), kp_(kp), kd_(kd), tf_(tf), limit_(torque_limit) {
     const int n = arm_.nv();
-    for (const auto& [a, name] : {std::pair{&q_d_, "q_d"}, {&kp_, "kp"}, {&kd_, "kd"}, {&tf_, "tf"}, {&limit_, "torque_limit"}})
+    for (const auto& [a, name] :
+         {std::pair{&q_d_, "q_d"}, {&kp_, "kp"}, {&kd_, "kd"}, {&tf_, "tf"}, {&limit_, "torque_limit"}})
       check::size(*a, n, 1, name);
     check::finite_entries(q_d_, "q_d");
     check::nonnegative_entries(kp_, "kp");

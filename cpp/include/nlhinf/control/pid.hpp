@@ -43,7 +43,8 @@ class Pid {
     State s;  // (y_f, I)
     JointVec tau, g;
     typename ArmT::Data arm;
-    explicit Data(const Pid& c) : s(State::Zero(2 * c.nv())), tau(c.nv()), g(JointVec::Zero(c.nv())), arm(c.arm_.createData()) {
+    explicit Data(const Pid& c)
+        : s(State::Zero(2 * c.nv())), tau(c.nv()), g(JointVec::Zero(c.nv())), arm(c.arm_.createData()) {
       s.head(c.nv()) = c.q_d_;
     }
   };
@@ -53,11 +54,24 @@ class Pid {
   // constant of back-calculation [s]; each per joint. Throws ArgumentError naming the argument.
   Pid(ArmT arm, const JointVec& q_d, const JointVec& kp, const JointVec& ki, const JointVec& kd, const JointVec& tf,
       const JointVec& torque_limit, AntiWindup anti_windup, const JointVec& tt, GravityCompensation gravity)
-      : arm_(std::move(arm)), q_d_(q_d), kp_(kp), ki_(ki), kd_(kd), tf_(tf), limit_(torque_limit), tt_(tt),
-        anti_windup_(anti_windup), gravity_(gravity) {
+      : arm_(std::move(arm)),
+        q_d_(q_d),
+        kp_(kp),
+        ki_(ki),
+        kd_(kd),
+        tf_(tf),
+        limit_(torque_limit),
+        tt_(tt),
+        anti_windup_(anti_windup),
+        gravity_(gravity) {
     const int n = arm_.nv();
-    for (const auto& [a, name] : {std::pair{&q_d_, "q_d"}, {&kp_, "kp"}, {&ki_, "ki"}, {&kd_, "kd"}, {&tf_, "tf"},
-                                  {&limit_, "torque_limit"}, {&tt_, "tt"}})
+    for (const auto& [a, name] : {std::pair{&q_d_, "q_d"},
+                                  {&kp_, "kp"},
+                                  {&ki_, "ki"},
+                                  {&kd_, "kd"},
+                                  {&tf_, "tf"},
+                                  {&limit_, "torque_limit"},
+                                  {&tt_, "tt"}})
       check::size(*a, n, 1, name);
     check::finite_entries(q_d_, "q_d");
     check::nonnegative_entries(kp_, "kp");
@@ -85,8 +99,10 @@ class Pid {
 
   const JointVec& step(Data& d, const JointVec& y, double h) const {
     const int n = nv();
-    if (gravity_ == GravityCompensation::measured) d.g = arm_.gravity(d.arm, y);
-    else if (gravity_ == GravityCompensation::target) d.g = tau_eq_;
+    if (gravity_ == GravityCompensation::measured)
+      d.g = arm_.gravity(d.arm, y);
+    else if (gravity_ == GravityCompensation::target)
+      d.g = tau_eq_;
     for (int i = 0; i < n; ++i) {
       double& y_f = d.s[i];
       double& I = d.s[n + i];

@@ -47,7 +47,7 @@ class DahlFriction {
   void evaluate(const Eigen::MatrixBase<V>& v, const Eigen::MatrixBase<S>& s, const Eigen::MatrixBase<W>& w2,
                 JointVec& s_dot, JointVec& F) const {
     s_dot = sigma1_.cwiseProduct(v - v.cwiseAbs().cwiseProduct(s).cwiseQuotient(fc_)) + w2;  // (26)
-    F = fv_.cwiseProduct(v) + s;                                                            // (23),(25)
+    F = fv_.cwiseProduct(v) + s;                                                             // (23),(25)
   }
 
   // Λ = σ1 v̄ FC⁻¹: ṡ ≈ σ1 v − Λ s + w2, F = fv v + s.

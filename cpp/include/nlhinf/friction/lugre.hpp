@@ -52,10 +52,17 @@ class LuGreFriction {
   // viscous [N m s/rad], 0 < fc ≤ fs Coulomb and static levels [N m], vs > 0 Stribeck speed [rad/s].
   LuGreFriction(const JointVec& sigma0, const JointVec& sigma1, const JointVec& sigma2, const JointVec& fc,
                 const JointVec& fs, const JointVec& vs)
-      : sigma0_(sigma0), sigma1_(sigma1), sigma2_(sigma2), fc_(fc), fs_(fs), vs_(vs), w2_rate_(sigma0.cwiseInverse()),
+      : sigma0_(sigma0),
+        sigma1_(sigma1),
+        sigma2_(sigma2),
+        fc_(fc),
+        fs_(fs),
+        vs_(vs),
+        w2_rate_(sigma0.cwiseInverse()),
         w2_torque_(sigma1.cwiseQuotient(sigma0)) {
     const Eigen::Index n = sigma0_.size();
-    for (const auto& [a, name] : {std::pair{&sigma1_, "sigma1"}, {&sigma2_, "sigma2"}, {&fc_, "fc"}, {&fs_, "fs"}, {&vs_, "vs"}})
+    for (const auto& [a, name] :
+         {std::pair{&sigma1_, "sigma1"}, {&sigma2_, "sigma2"}, {&fc_, "fc"}, {&fs_, "fs"}, {&vs_, "vs"}})
       check::size(*a, n, 1, name);
     check::positive_entries(sigma0_, "sigma0");
     check::nonnegative_entries(sigma1_, "sigma1");
@@ -63,7 +70,8 @@ class LuGreFriction {
     check::positive_entries(fc_, "fc");
     check::positive_entries(vs_, "vs");
     check::finite_entries(fs_, "fs");
-    if (!(fs_.array() >= fc_.array()).all()) check::fail("fs", check::show(fs_), "every entry must be >= fc (static >= Coulomb level)");
+    if (!(fs_.array() >= fc_.array()).all())
+      check::fail("fs", check::show(fs_), "every entry must be >= fc (static >= Coulomb level)");
   }
 
   int nv() const { return static_cast<int>(sigma0_.size()); }
@@ -95,8 +103,8 @@ class LuGreFriction {
   // z after a time h from z (in place), for a step whose velocity goes from v0 to v1, w2 held
   // (see the top of this file).
   template <class V0, class V1, class W, class Z>
-  void advance(const Eigen::MatrixBase<V0>& v0, const Eigen::MatrixBase<V1>& v1, const Eigen::MatrixBase<W>& w2, double h,
-               Eigen::MatrixBase<Z>& z) const {
+  void advance(const Eigen::MatrixBase<V0>& v0, const Eigen::MatrixBase<V1>& v1, const Eigen::MatrixBase<W>& w2,
+               double h, Eigen::MatrixBase<Z>& z) const {
     for (Eigen::Index i = 0; i < z.size(); ++i) z[i] = advance_at(i, v0[i], v1[i], w2[i], h, z[i]);
   }
 
@@ -109,15 +117,17 @@ class LuGreFriction {
   }
 
   // ẑ after h of ẑ' = v − a(v) ẑ + b/σ0 with v, b held: the exponential update with v0 = v1 = v.
-  double advance_held(Eigen::Index i, double v, double b, double h, double z) const { return advance_at(i, v, v, b, h, z); }
+  double advance_held(Eigen::Index i, double v, double b, double h, double z) const {
+    return advance_at(i, v, v, b, h, z);
+  }
 
   // Λ = a(v̄) = σ0 v̄ / g(v̄): ż ≈ v − Λ z + w2/σ0, F ≈ (σ1 + σ2) v + (σ0 − σ1Λ) z + (σ1/σ0) w2.
   LinearBlocks<N> linear_blocks(const JointVec& v_bar) const {
     check::size(v_bar, sigma0_.size(), 1, "v_bar");
     check::nonnegative_entries(v_bar, "v_bar");
     const JointVec leak = decay(v_bar);
-    return {JointVec::Ones(sigma0_.size()), -leak, sigma1_ + sigma2_, sigma0_ - sigma1_.cwiseProduct(leak), w2_torque_,
-            w2_rate_};
+    return {JointVec::Ones(sigma0_.size()),       -leak,      sigma1_ + sigma2_,
+            sigma0_ - sigma1_.cwiseProduct(leak), w2_torque_, w2_rate_};
   }
 
   // Σ σ0 z²/2, the bristles' elastic energy.

@@ -43,7 +43,8 @@ class SigmoidFriction {
   SigmoidFriction(const JointVec& phi1, const JointVec& phi2, const JointVec& phi3, const JointVec& fv)
       : phi1_(phi1), phi2_(phi2), phi3_(phi3), fv_(fv), offset_(phi1.size()), slope_(phi1.size()) {
     const Eigen::Index n = phi1_.size();
-    for (const auto& [a, label] : {std::pair{&phi2_, "phi2"}, {&phi3_, "phi3"}, {&fv_, "fv"}}) check::size(*a, n, 1, label);
+    for (const auto& [a, label] : {std::pair{&phi2_, "phi2"}, {&phi3_, "phi3"}, {&fv_, "fv"}})
+      check::size(*a, n, 1, label);
     check::nonnegative_entries(phi1_, "phi1");
     check::positive_entries(phi2_, "phi2");
     check::finite_entries(phi3_, "phi3");

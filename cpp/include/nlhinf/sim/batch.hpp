@@ -103,8 +103,7 @@ std::vector<RunStatus> simulate_batch(const std::vector<BatchRun<PlantT>>& runs,
         s.rows = rows;
         typename PlantT::Data pd = run.plant->createData();
         y0 = ctrl.target() + run.x0.template segment<PlantT::dof>(0, n);
-        if (run.disturbance.data != nullptr)
-          y0 += Eigen::Map<const typename PlantT::JointVec>(run.disturbance.data, n);
+        if (run.disturbance.data != nullptr) y0 += Eigen::Map<const typename PlantT::JointVec>(run.disturbance.data, n);
         ctrl.reset(cd, y0);
         if (run.controller_state0 != nullptr)
           ctrl.set_state(cd, Eigen::Map<const Eigen::VectorXd>(run.controller_state0, nc));

@@ -14,8 +14,11 @@ namespace nlhinf {
 class DivergenceError : public std::runtime_error {
  public:
   DivergenceError(double time, std::string component, double value, std::vector<double> last_state)
-      : std::runtime_error(describe(time, component, value)), time_(time),
-        component_(std::move(component)), value_(value), last_state_(std::move(last_state)) {}
+      : std::runtime_error(describe(time, component, value)),
+        time_(time),
+        component_(std::move(component)),
+        value_(value),
+        last_state_(std::move(last_state)) {}
 
   double time() const { return time_; }
   const std::string& component() const { return component_; }
