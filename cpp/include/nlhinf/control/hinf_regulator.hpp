@@ -337,10 +337,19 @@ class HinfRegulator {
   template <class V, class Eval>
   const JointVec& rk4_step(Data& d, double dt, const Eval& eval_at) const {
     const int m = state_size();
-    V xi(d.xi.data(), m), stage(d.stage.data(), m), k1(d.k1.data(), m), k2(d.k2.data(), m), k3(d.k3.data(), m),
-        k4(d.k4.data(), m);
+    V xi(d.xi.data(), m), k1(d.k1.data(), m);
     eval_at(xi, k1, std::true_type{});
     d.tau = d.tau_a;
+    return rk4_rest<V>(d, dt, eval_at);
+  }
+
+  // RK4's stages 2-4 and its combination, from ξ_k in d.xi and its ξ̇ in d.k1 (the first stage,
+  // already evaluated): the rest of rk4_step, also the exponential step's fallback while clipped.
+  template <class V, class Eval>
+  const JointVec& rk4_rest(Data& d, double dt, const Eval& eval_at) const {
+    const int m = state_size();
+    V xi(d.xi.data(), m), stage(d.stage.data(), m), k1(d.k1.data(), m), k2(d.k2.data(), m), k3(d.k3.data(), m),
+        k4(d.k4.data(), m);
     stage.noalias() = xi + (0.5 * dt) * k1;
     eval_at(stage, k2, std::false_type{});
     stage.noalias() = xi + (0.5 * dt) * k2;
@@ -407,18 +416,7 @@ class HinfRegulator {
     V xi(d.xi.data(), m), stage(d.stage.data(), m), k1(d.k1.data(), m), k2(d.k2.data(), m);
     eval_at(xi, k1, std::true_type{});
     d.tau = d.tau_a;
-    if (limited_ && (d.tau_c.array() != d.tau_a.array()).any()) {
-      const double dt = options_.period;
-      V k3(d.k3.data(), m), k4(d.k4.data(), m);
-      stage.noalias() = xi + (0.5 * dt) * k1;
-      eval_at(stage, k2, std::false_type{});
-      stage.noalias() = xi + (0.5 * dt) * k2;
-      eval_at(stage, k3, std::false_type{});
-      stage.noalias() = xi + dt * k3;
-      eval_at(stage, k4, std::false_type{});
-      xi += (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-      return d.tau;
-    }
+    if (limited_ && (d.tau_c.array() != d.tau_a.array()).any()) return rk4_rest<V>(d, options_.period, eval_at);
     stage = xi;
     stage.noalias() += etd_a_ * k1;
     eval_at(stage, k2, std::false_type{});
