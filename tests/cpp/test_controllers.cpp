@@ -304,13 +304,22 @@ TEST(CheckedStep, RefusesABadMeasurementAndUndoesABlownUpStepLeavingTheStateAsIt
   // y = (1e300, 1e300) is finite but beyond the bound
   EXPECT_THROW(checked_step(reg, d, saved, Vec2(1e300, 1e300), 1e-3, 1e6), ControllerFault);
   EXPECT_EQ(reg.state(d), before);
-  // a measurement within the bound whose step leaves it (a huge innovation, at the largest dt RK4
-  // keeps stable: |λ|·dt ≈ 2.8 there): undone
-  EXPECT_THROW(checked_step(reg, d, saved, Vec2(9e5, -9e5), reg.rk4_dt_limit(), 1e6), ControllerFault);
+  // a dt beyond the regulator's RK4 stability limit is refused by name before the step
+  EXPECT_THROW(checked_step(reg, d, saved, Vec2(9e5, -9e5), 10.0, 1e6), ArgumentError);
   EXPECT_EQ(reg.state(d), before);
-  // a dt beyond it is refused by name before the step, the state untouched
-  EXPECT_THROW(checked_step(reg, d, saved, Vec2(0.01, 0.02), 10.0, 1e6), ArgumentError);
-  EXPECT_EQ(reg.state(d), before);
+  // a measurement within the bound whose step leaves it: undone. Within its stable dt the
+  // regulator's step moves ξ by less than y, so the PID (any dt) makes the step that leaves it:
+  // 10 s of integral action on an error of 9e5 rad.
+  const double inf = std::numeric_limits<double>::infinity();
+  const Pid<TwoLinkArm> pid(TwoLinkArm(), kTarget, Vec2(1.0, 1.0), Vec2(1.0, 1.0), Vec2(1.0, 1.0), Vec2(0.01, 0.01),
+                            Vec2::Constant(inf), AntiWindup::none, Vec2::Constant(inf), GravityCompensation::none);
+  auto dp = pid.createData();
+  Eigen::VectorXd saved_pid(4);
+  pid.reset(dp, Vec2::Zero());
+  checked_step(pid, dp, saved_pid, Vec2(0.01, 0.02), 1e-3, 1e6);
+  const Eigen::VectorXd pid_before = pid.state(dp);
+  EXPECT_THROW(checked_step(pid, dp, saved_pid, Vec2(9e5, -9e5), 10.0, 1e6), ControllerFault);
+  EXPECT_EQ(Eigen::VectorXd(pid.state(dp)), pid_before);
   const Vec2 tau = checked_step(reg, d, saved, Vec2(0.01, 0.02), 1e-3, 1e6);
   EXPECT_TRUE(tau.allFinite());
 }
