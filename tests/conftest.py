@@ -5,6 +5,8 @@ The oracle lives in tests/oracle (``from oracle import reference as ref``); it i
 because pytest puts this directory on sys.path for the conftest (rootdir-relative imports).
 """
 
+import sys
+
 import numpy as np
 import pytest
 
@@ -79,3 +81,15 @@ def pytest_collection_modifyitems(items):
         file = item.path.name
         if file in SLOW or f"{file}::{item.originalname}" in SLOW:
             item.add_marker(pytest.mark.slow)
+
+
+#: The CLI as a shell starts it, for the tests that signal it: SIGINT handled by Python's default
+#: (KeyboardInterrupt), whatever this test process's own disposition is. An ignored SIGINT is
+#: inherited across exec and Python then installs no handler; a test process may run with it
+#: ignored (pytest-xdist's workers and what ran in them before), a user's shell never does.
+CLI_FROM_A_SHELL = [
+    sys.executable,
+    "-c",
+    "import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+    "from nlhinf.cli import main; sys.exit(main(sys.argv[1:]))",
+]

@@ -12,7 +12,6 @@ import logging
 import os
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -21,6 +20,7 @@ import pyarrow.parquet as pq
 import pytest
 
 import nlhinf
+from conftest import CLI_FROM_A_SHELL
 from nlhinf.analysis.campaign import Uncertain, run_campaign
 from nlhinf.analysis.campaign.engine import evaluate, monte_carlo_chunk
 from nlhinf.analysis.campaign.store import CampaignStore
@@ -192,17 +192,7 @@ def test_resume_after_killing_the_client_process_equals_an_uninterrupted_run(tmp
         ),
     }
     proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "nlhinf.cli",
-            "campaign",
-            str(path),
-            "--out",
-            str(out),
-            "--scheduler",
-            cluster.scheduler_address,
-        ],
+        [*CLI_FROM_A_SHELL, "campaign", str(path), "--out", str(out), "--scheduler", cluster.scheduler_address],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
         env=env,
@@ -515,7 +505,7 @@ def _cli_until_first_chunk(tmp_path, path, out):
         ),
     }
     proc = subprocess.Popen(
-        [sys.executable, "-m", "nlhinf.cli", "campaign", str(path), "--out", str(out), "--workers", "2"],
+        [*CLI_FROM_A_SHELL, "campaign", str(path), "--out", str(out), "--workers", "2"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,

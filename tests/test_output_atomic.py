@@ -12,7 +12,6 @@ import json
 import os
 import signal
 import subprocess
-import sys
 import threading
 import time
 from pathlib import Path
@@ -22,6 +21,7 @@ import pytest
 
 import nlhinf
 import nlhinf._files as files
+from conftest import CLI_FROM_A_SHELL
 from nlhinf.cli import main
 
 PYTHONPATH = str(Path(nlhinf.__file__).resolve().parents[1])
@@ -263,7 +263,7 @@ def _start(tmp_path, where, *argv):
     hook.mkdir()
     env = {**os.environ, "PYTHONPATH": PYTHONPATH, files.PAUSE_ENV: f"{where}:{hook}"}
     proc = subprocess.Popen(
-        [sys.executable, "-m", "nlhinf.cli", *map(str, argv)],
+        [*CLI_FROM_A_SHELL, *map(str, argv)],
         cwd=tmp_path,
         env=env,
         stdout=subprocess.PIPE,
