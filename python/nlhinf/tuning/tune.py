@@ -374,16 +374,16 @@ def _evaluate_on_dask(search, params: dict) -> Evaluation:
 
 def _mapper(family: Family, spec: Spec, workers: int, executor):
     """map(list of params) -> list of Evaluations: on the given executor (a Dask Client, the
-    search scattered to its workers once), on ``workers`` processes (the search sent once to
-    each), or in this process; plus what to shut down afterwards."""
+    search scattered to its workers once) or on ``workers`` > 1 processes (the search sent once
+    to each); plus what to shut down afterwards. None for ``workers`` = 1: the search evaluates
+    in this process, one point at a time."""
     if executor is not None:
         if not (hasattr(executor, "scatter") and hasattr(executor, "gather")):
             raise TypeError(f"executor={executor!r}: must be a dask.distributed Client")
         search = executor.scatter((family, spec), broadcast=True)
         return (lambda tasks: executor.gather(executor.map(_evaluate_on_dask, [search] * len(tasks), tasks))), None
     if workers == 1:
-        runs = _RunSet(spec)
-        return (lambda tasks: [evaluate_point(family, t, spec, runs) for t in tasks]), None
+        return None, None
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
@@ -540,7 +540,7 @@ def tune(
                 continue
             todo[key] = fam.params_at(u)
             count += 1
-        if len(todo) > 1:
+        if len(todo) > 1 and run_map is not None:
             done = run_map(list(todo.values()))
             ready.update(zip(todo, done))
         return [func(u) for u in points]
@@ -559,7 +559,7 @@ def tune(
             init="latinhypercube",
             polish=False,
             updating="deferred",
-            workers=generation,
+            workers=generation if run_map is not None else 1,
             **{seed_kw: spec.tuner_seed},
         )
     finally:
