@@ -5,10 +5,18 @@ The oracle lives in tests/oracle (``from oracle import reference as ref``); it i
 because pytest puts this directory on sys.path for the conftest (rootdir-relative imports).
 """
 
+import os
 import sys
 
 import numpy as np
 import pytest
+from hypothesis import settings
+
+# The suite's verdict must not depend on the draw: every machine and CI see the same examples
+# (a draw found elsewhere is added as an @example). HYPOTHESIS_PROFILE=explore draws anew.
+settings.register_profile("deterministic", derandomize=True, database=None)
+settings.register_profile("explore", derandomize=False)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "deterministic"))
 
 import nlhinf
 

@@ -562,6 +562,7 @@ def _is_valid(a, shape):
 
 @settings(max_examples=150, deadline=None)
 @given(any_array, st.booleans())
+@example(np.full(6, 1.2293388153503248e154), False)  # finite, but Plant.rhs overflows (found by CI)
 def test_random_arrays_never_crash_the_core(a, fortran):
     a = np.asfortranarray(a) if fortran else a
     plant = nlhinf.Plant()
@@ -577,8 +578,10 @@ def test_random_arrays_never_crash_the_core(a, fortran):
     ):
         try:
             out = call()
-        except (ValueError, TypeError):
-            assert not _is_valid(a, shape)
+        except (ValueError, TypeError) as refusal:
+            if _is_valid(a, shape):  # valid but of no physical size: refused only because the arithmetic overflows
+                assert isinstance(refusal, nlhinf.errors.ParameterError) and "overflows" in str(refusal)
+                assert np.max(np.abs(a.astype(float))) > 1e6
             continue
         except nlhinf.ControllerFault:  # a measurement of the right shape that is not finite or beyond the bound
             assert a.shape == shape and a.dtype.kind in "fiu"
