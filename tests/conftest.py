@@ -12,13 +12,13 @@ import numpy as np
 import pytest
 from hypothesis import settings
 
+import nlhinf
+
 # The suite's verdict must not depend on the draw: every machine and CI see the same examples
 # (a draw found elsewhere is added as an @example). HYPOTHESIS_PROFILE=explore draws anew.
 settings.register_profile("deterministic", derandomize=True, database=None)
 settings.register_profile("explore", derandomize=False)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "deterministic"))
-
-import nlhinf
 
 Q_D = np.array(nlhinf.PAPER_Q_DESIRED)
 
