@@ -22,6 +22,11 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "deterministic"))
 
 Q_D = np.array(nlhinf.PAPER_Q_DESIRED)
 
+#: Seconds after which a subprocess, a pause or a barrier in a test counts as hung. A guard
+#: against hangs only, never a timing claim: generous, because the suite also runs on a loaded
+#: shared machine (a CLI start took over 2 min at a load average of 22).
+HANG_GUARD = 900
+
 #: Parity tolerance C++ ↔ oracle: both implement the same algorithm, so only round-off differs.
 RTOL = 1e-12
 

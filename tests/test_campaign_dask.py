@@ -20,7 +20,7 @@ import pyarrow.parquet as pq
 import pytest
 
 import nlhinf
-from conftest import CLI_FROM_A_SHELL
+from conftest import CLI_FROM_A_SHELL, HANG_GUARD
 from nlhinf.analysis.campaign import Uncertain, run_campaign
 from nlhinf.analysis.campaign.engine import evaluate, monte_carlo_chunk
 from nlhinf.analysis.campaign.store import CampaignStore
@@ -175,7 +175,7 @@ def test_a_worker_killed_mid_campaign_loses_and_duplicates_nothing(tmp_path, cli
     assert killed and result.computed_chunks == 12
     assert chunk_files(result.out) == [f"chunk-{i:08d}.parquet" for i in range(12)]
     assert_same_table(reference.table(), result.table())
-    client.wait_for_workers(2, timeout=60)  # the nanny restarts the worker for the next tests
+    client.wait_for_workers(2, timeout=HANG_GUARD)  # the nanny restarts the worker for the next tests
 
 
 def test_resume_after_killing_the_client_process_equals_an_uninterrupted_run(tmp_path, cluster, client, reference):
@@ -197,13 +197,13 @@ def test_resume_after_killing_the_client_process_equals_an_uninterrupted_run(tmp
         stderr=subprocess.DEVNULL,
         env=env,
     )
-    deadline = time.monotonic() + 120
+    deadline = time.monotonic() + HANG_GUARD
     while time.monotonic() < deadline and proc.poll() is None:
         if (out / "chunks").is_dir() and any(p.name.startswith("chunk-") for p in (out / "chunks").iterdir()):
             break
         time.sleep(0.002)
     os.kill(proc.pid, signal.SIGKILL)  # the client process this test started
-    proc.wait(timeout=60)
+    proc.wait(timeout=HANG_GUARD)
     visible = [n for n in chunk_files(out) if n.startswith("chunk-")]
     assert 1 <= len(visible) < 60, f"the kill did not land mid-campaign ({len(visible)} of 60 chunks)"
     for name in visible:  # every visible chunk is whole
@@ -512,7 +512,7 @@ def _cli_until_first_chunk(tmp_path, path, out):
         env=env,
         start_new_session=True,  # its own process group, as a terminal's foreground job
     )
-    deadline = time.monotonic() + 120
+    deadline = time.monotonic() + HANG_GUARD
     while time.monotonic() < deadline and proc.poll() is None:
         if (out / "chunks").is_dir() and any(p.name.startswith("chunk-") for p in (out / "chunks").iterdir()):
             break
@@ -534,7 +534,7 @@ def test_a_signal_ends_the_cli_with_one_line_and_a_resumable_folder(tmp_path, cl
         os.killpg(proc.pid, sig)
     else:
         os.kill(proc.pid, sig)
-    _, err = proc.communicate(timeout=120)
+    _, err = proc.communicate(timeout=HANG_GUARD)
     assert proc.returncode == status
     assert err.splitlines() == [
         f"nlhinf campaign: {words}; the finished chunks are in {out}/chunks: finish with --resume"

@@ -19,6 +19,7 @@ import pytest
 from scipy import stats
 
 import nlhinf
+from conftest import HANG_GUARD
 from nlhinf.analysis.campaign import (
     CampaignError,
     ConstantDisturbance,
@@ -399,7 +400,7 @@ def test_cli_bad_campaign_file_exits_2_names_the_key_and_writes_nothing(tmp_path
         [sys.executable, "-m", "nlhinf.cli", "campaign", str(spec), "--out", str(out)],
         capture_output=True,
         text=True,
-        timeout=120,
+        timeout=HANG_GUARD,
     )
     assert proc.returncode == 2
     assert "[uncertain] friction.fc[7]: unknown name" in proc.stderr
@@ -417,14 +418,14 @@ def test_cli_refuses_a_folder_that_holds_another_campaign_or_files(tmp_path):
         [sys.executable, "-m", "nlhinf.cli", "campaign", str(spec), "--out", str(out)],
         capture_output=True,
         text=True,
-        timeout=120,
+        timeout=HANG_GUARD,
     )
     assert proc.returncode == 2 and "holds a campaign already" in proc.stderr and "--resume" in proc.stderr
     proc = subprocess.run(
         [sys.executable, "-m", "nlhinf.cli", "campaign", str(spec), "--out", str(tmp_path / "none"), "--resume"],
         capture_output=True,
         text=True,
-        timeout=120,
+        timeout=HANG_GUARD,
     )
     assert proc.returncode == 2 and "nothing to resume" in proc.stderr
     assert not (tmp_path / "none").exists()

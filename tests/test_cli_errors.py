@@ -16,6 +16,7 @@ from pathlib import Path
 import pytest
 
 import nlhinf
+from conftest import HANG_GUARD
 from nlhinf import cli
 from nlhinf._files import shown_path
 from nlhinf.cli import main
@@ -300,7 +301,7 @@ def _cli(*argv, cwd, **env):
         cwd=cwd,
         capture_output=True,
         text=True,
-        timeout=120,
+        timeout=HANG_GUARD,
         env={**os.environ, "PYTHONPATH": PYTHONPATH, **env},
     )
 
@@ -327,7 +328,7 @@ def test_subprocess_closed_stdout_is_quiet(tmp_path):
             stdout=write,
             stderr=subprocess.PIPE,
             text=True,
-            timeout=120,
+            timeout=HANG_GUARD,
             cwd=tmp_path,
             env={**os.environ, "PYTHONPATH": PYTHONPATH},
         )

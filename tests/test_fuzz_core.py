@@ -21,6 +21,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import nlhinf
+from conftest import HANG_GUARD
 
 PYTHONPATH = str(Path(nlhinf.__file__).resolve().parents[1])
 CHILD = Path(__file__).parent / "data" / "fuzz" / "hostile_core_calls.py"
@@ -32,7 +33,7 @@ def run_child(tmp_path, seed, count):
         [sys.executable, str(CHILD), str(seed), str(count), str(log)],
         capture_output=True,
         text=True,
-        timeout=300,
+        timeout=HANG_GUARD,
         env={**os.environ, "PYTHONPATH": PYTHONPATH},
     )
     if proc.returncode < 0:

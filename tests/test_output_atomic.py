@@ -21,7 +21,7 @@ import pytest
 
 import nlhinf
 import nlhinf._files as files
-from conftest import CLI_FROM_A_SHELL
+from conftest import CLI_FROM_A_SHELL, HANG_GUARD
 from nlhinf.cli import main
 
 PYTHONPATH = str(Path(nlhinf.__file__).resolve().parents[1])
@@ -270,7 +270,7 @@ def _start(tmp_path, where, *argv):
         stderr=subprocess.PIPE,
         text=True,
     )
-    deadline = time.monotonic() + 120
+    deadline = time.monotonic() + HANG_GUARD
     while not (hook / "paused").exists():
         if proc.poll() is not None or time.monotonic() > deadline:
             proc.kill()
@@ -288,7 +288,7 @@ def test_signal_while_staging_leaves_nothing(tmp_path, sig, status):
     staged = Path((hook / "paused").read_text())
     assert sorted(p.name for p in staged.iterdir()) == sorted(SIMULATE)  # partial output exists now
     proc.send_signal(sig)
-    out, err = proc.communicate(timeout=120)
+    out, err = proc.communicate(timeout=HANG_GUARD)
     assert proc.returncode == status and err == "" and "wrote" not in out
     assert listing(parent) == {"unrelated.txt": b"u\n"}  # no temporary folder, no --out folder
 
@@ -300,7 +300,7 @@ def test_sigterm_while_moving_restores_the_originals(tmp_path):
     # the first file (in name order) is in place, the user's one of that name set aside
     assert json.loads((out / "summary.json").read_text())["scenario"] == "paper case 1"
     proc.send_signal(signal.SIGTERM)  # held back while a file moves; the pause ends when it arrives
-    _, err = proc.communicate(timeout=120)
+    _, err = proc.communicate(timeout=HANG_GUARD)
     assert proc.returncode == 143 and err == ""
     assert listing(out) == before
 

@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 import nlhinf
-from conftest import Q_D, spd_matrix
+from conftest import HANG_GUARD, Q_D, spd_matrix
 from nlhinf import _core
 from oracle import reference as ref
 
@@ -532,7 +532,7 @@ def test_concurrent_simulations_match_serial():
     barrier = threading.Barrier(4)
 
     def run(p):
-        barrier.wait(timeout=10) if threading.current_thread() is not threading.main_thread() else None
+        barrier.wait(timeout=HANG_GUARD) if threading.current_thread() is not threading.main_thread() else None
         return nlhinf.simulate(p, reg, horizon=2.0).x
 
     with ThreadPoolExecutor(max_workers=4) as pool:
