@@ -4,9 +4,11 @@ One concept a module: :mod:`.log` (reading and checking logs), :mod:`.filtering`
 zero-phase filtering), :mod:`.rigid_body` (regressors, base parameters), :mod:`.linear_fit`,
 :mod:`.static_friction` and :mod:`.dynamic_friction` (the friction models' torques),
 :mod:`.friction_fit`, :mod:`.pipeline` (:func:`identify`), :mod:`.synthetic` (logs with known
-parameters), :mod:`.outputs` (report, plot, URDF, campaign file).
+parameters), :mod:`.excitation` (what to run on the robot: an optimized exciting trajectory),
+:mod:`.outputs` (report, plot, URDF, campaign file).
 """
 
+from .excitation import ExcitingTrajectory, FourierTrajectory, exciting_trajectory
 from .log import JointLog, LogError, read_log
 from .pipeline import FRICTION_MODELS, IdentifyResult, identify
 from .synthetic import StaticFriction, SyntheticLog, synthetic_log
@@ -21,4 +23,7 @@ __all__ = [
     "synthetic_log",
     "SyntheticLog",
     "StaticFriction",
+    "exciting_trajectory",
+    "ExcitingTrajectory",
+    "FourierTrajectory",
 ]

@@ -37,6 +37,8 @@ MAX_CONDITION = 1e4
 #: A log needs at least this many torque samples per fitted linear parameter.
 MIN_SAMPLES_PER_PARAMETER = 20
 ROUNDS = 3
+#: The fraction of a log held out for validation (its end).
+HOLDOUT = 0.3
 #: Speed [rad/s] below which a joint counts as at rest for the Coulomb column's sign.
 MIN_SPEED = 1e-6
 
@@ -148,7 +150,7 @@ def identify(
     friction=FRICTION_MODELS,
     inertia: bool = False,
     cutoff: float = CUTOFF,
-    holdout: float = 0.3,
+    holdout: float = HOLDOUT,
     max_condition: float = MAX_CONDITION,
     max_bytes: int = MAX_BYTES,
     gap_factor: float = GAP_FACTOR,

@@ -195,7 +195,9 @@ def base_parameters(model, samples: int = 200, seed: int = 0) -> BaseParameters:
     q = lo + (hi - lo) * rng.random((samples, n))
     W = model.regressor(q, rng.uniform(-2, 2, (samples, n)), rng.uniform(-2, 2, (samples, n))).reshape(samples * n, -1)
     scale = np.linalg.norm(W, axis=0)
-    nonzero = scale > 0
+    # a column at round-off level (e.g. the Panda's m c_z of link 2, along joint 2's axis, which
+    # moves no torque) is zero: scaled to unit norm it would look independent of every other
+    nonzero = scale > RANK_TOL * np.max(scale)
     _, R, perm = linalg.qr(W[:, nonzero] / scale[nonzero], mode="economic", pivoting=True)
     diag = np.abs(np.diag(R))
     rank = int(np.sum(diag > RANK_TOL * diag[0]))

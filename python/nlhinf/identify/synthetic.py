@@ -1,10 +1,8 @@
 """Synthetic joint logs with known parameters: what the identification is tested and benchmarked on.
 
-The arm follows an exciting trajectory, a finite Fourier series per joint (Swevers et al. 1997),
-
-    q_i(t) = q0_i + Σ_{l=1..L} (a_il / (l ω)) sin(l ω t) − (b_il / (l ω)) cos(l ω t),
-
-with random coefficients scaled to the joint's range and velocity limit. The torque is the
+The arm follows an exciting trajectory, a finite Fourier series per joint (Swevers et al. 1997;
+:mod:`.excitation`), with random coefficients scaled to the joint's range and velocity limit, or
+one given (an optimized one from :func:`~.excitation.exciting_trajectory`). The torque is the
 **inverse dynamics** of the true plant along it: τ = M(q) q̈ + C(q, q̇) q̇ + G(q) + F, with M, C, G
 from nlhinf's C++ core (``arm.mass``, ``arm.bias``) and F from the true friction model driven by
 the true velocity (LuGre and Dahl by the C++ models' own step, ``advance``/``evaluate``; the
@@ -23,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..models.friction import LuGreFriction
+from .excitation import REACH, SPEED, FourierTrajectory, Limits, scaled
 from .log import JointLog
 from .static_friction import coulomb_viscous, sigmoid
 
@@ -63,40 +62,16 @@ class SyntheticLog:
 
 
 def fourier_trajectory(arm, duration: float, rng, harmonics: int = 5, base_frequency: float = 0.2):
-    """Functions q(t), q̇(t), q̈(t) of a random Fourier series within the arm's limits (or ±1.2 rad
-    around 0), peak speed ≤ half the velocity limit and ≤ 2 rad/s."""
+    """A random Fourier series (:class:`~.excitation.FourierTrajectory`) within the arm's limits:
+    35 % of each joint's range (at most ±1.2 rad), peak speed ≤ half the velocity limit and
+    ≤ 2 rad/s (no acceleration bound)."""
     n = arm.dof
-    lo = np.asarray(getattr(arm, "lower_limit", np.full(n, -np.inf)), dtype=float)
-    hi = np.asarray(getattr(arm, "upper_limit", np.full(n, np.inf)), dtype=float)
-    vmax = np.minimum(np.asarray(getattr(arm, "velocity_limit", np.full(n, np.inf)), dtype=float) / 2.0, 2.0)
-    bounded = np.isfinite(lo) & np.isfinite(hi)
-    center = np.where(bounded, 0.5 * (np.where(bounded, lo, 0.0) + np.where(bounded, hi, 0.0)), 0.0)
-    reach = np.where(bounded, np.minimum(0.35 * np.where(bounded, hi - lo, 0.0), 1.2), 1.2)
-    w = 2.0 * np.pi * base_frequency
     ell = np.arange(1, harmonics + 1)
     a = rng.normal(size=(n, harmonics)) / ell
     b = rng.normal(size=(n, harmonics)) / ell
-    grid = np.linspace(0.0, 2.0 * np.pi / w, 2000)
-
-    def parts(t, a, b):
-        t = np.atleast_1d(t)[:, None, None]
-        s, c = np.sin(ell * w * t), np.cos(ell * w * t)
-        q = np.sum(a / (ell * w) * s - b / (ell * w) * c, axis=2)
-        dq = np.sum(a * c + b * s, axis=2)
-        ddq = np.sum(-a * ell * w * s + b * ell * w * c, axis=2)
-        return q, dq, ddq
-
-    q, dq, _ = parts(grid, a, b)
-    q0 = q.mean(axis=0)
-    scale = np.minimum(reach / np.max(np.abs(q - q0), axis=0), vmax / np.max(np.abs(dq), axis=0))
-    a, b = a * scale[:, None], b * scale[:, None]
-    offset = center - q0 * scale
-
-    def trajectory(t):
-        q, dq, ddq = parts(t, a, b)
-        return q + offset, dq, ddq
-
-    return trajectory
+    own = Limits.of(arm, reach_fraction=0.7, speed_fraction=0.5, acceleration=np.inf)
+    limits = Limits(own.center, np.minimum(own.reach, REACH), np.minimum(own.speed, SPEED), own.acceleration)
+    return scaled(a, b, base_frequency, limits)
 
 
 def _friction_torque(friction, t, v):
@@ -146,6 +121,7 @@ def synthetic_log(
     seed: int = 0,
     harmonics: int = 5,
     base_frequency: float = 0.2,
+    trajectory: FourierTrajectory | None = None,
 ) -> SyntheticLog:
     """A joint log of ``arm`` with ``friction``, by inverse dynamics along a Fourier trajectory.
 
@@ -171,7 +147,10 @@ def synthetic_log(
     seed : int
         Seed of the trajectory and the noise.
     harmonics, base_frequency : int, float
-        The Fourier series' harmonics and base frequency [Hz].
+        The random Fourier series' harmonics and base frequency [Hz].
+    trajectory : FourierTrajectory, optional
+        The trajectory to follow instead of a random one (e.g. the ``trajectory`` of
+        :func:`~.excitation.exciting_trajectory`).
 
     Returns
     -------
@@ -179,7 +158,8 @@ def synthetic_log(
     """
     rng = np.random.default_rng(seed)
     n = arm.dof
-    trajectory = fourier_trajectory(arm, duration, rng, harmonics, base_frequency)
+    random = fourier_trajectory(arm, duration, rng, harmonics, base_frequency)  # drawn anyway: same noise
+    trajectory = random if trajectory is None else trajectory
     h = 1.0 / rate
     steps = int(round(duration * rate)) + 1
     t = np.arange(steps) * h + rng.uniform(-jitter, jitter, steps)
