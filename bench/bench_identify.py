@@ -1,10 +1,12 @@
 """Issue 21's targets for nlhinf identify on the package's own synthetic logs (not a timed test).
 
-Panda and UR5, 20 s at 1 kHz, LuGre truth, 1e-4 rad encoder noise, 0.2 N m torque noise, time-
-stamp jitter ±0.1 ms, torque offsets ±0.3 N m, the true inertias the URDF's scaled per body
-(so the URDF is a wrong prior). Reports: base parameters within 2 % (relative error of each, and
-how many are within), FC and fv (= σ2) within 5 %, held-out rms / noise floor per joint (≤ 1.2),
-and the wall time of identify (≤ 60 s on 2 cores).
+Panda and UR5, 20 s at 1 kHz, along a random Fourier trajectory and along the exciting
+trajectory optimized from the URDF (nlhinf.identify.exciting_trajectory), LuGre truth, 1e-4 rad
+encoder noise, 0.2 N m torque noise, time-stamp jitter ±0.1 ms, torque offsets ±0.3 N m, the
+true inertias the URDF's scaled per body (so the URDF is a wrong prior). Reports: base
+parameters within 2 % (relative error of each, and how many are within), FC and fv (= σ2) within
+5 %, held-out rms / noise floor per joint (≤ 1.2), and the wall time of identify (≤ 60 s on 2
+cores).
 
     OPENBLAS_NUM_THREADS=2 PYTHONPATH=python python bench/bench_identify.py [ur5|panda ...]
 
@@ -21,12 +23,12 @@ import time
 import numpy as np
 
 import nlhinf
-from nlhinf.identify import synthetic_log
+from nlhinf.identify import exciting_trajectory, synthetic_log
 from nlhinf.identify.pipeline import identify
 from nlhinf.identify.rigid_body import UrdfRegressor
 
 
-def case(name: str) -> None:
+def case(name: str, optimized: bool) -> None:
     n = 6 if name == "ur5" else 7
     rng = np.random.default_rng(7)
     scale = tuple(1.0 + 0.15 * rng.uniform(-1, 1, n))
@@ -40,8 +42,28 @@ def case(name: str) -> None:
         fs=list(1.2 * fc),
         vs=[0.01] * n,
     )
-    s = synthetic_log(true_arm, friction, duration=20.0, seed=11)
     prior = nlhinf.UrdfArm.example(name)
+    trajectory = None
+    if optimized:  # from the prior (the URDF the user has), as on a real robot
+        c0 = time.process_time()
+        e = exciting_trajectory(
+            prior,
+            duration=20.0,
+            tau_noise=0.2,
+            harmonics=6,
+            base_frequency=0.2,
+            acceleration=15.0,
+            restarts=4,
+            iterations=40,
+        )
+        trajectory = e.trajectory
+        rel = e.relative[~np.isnan(e.relative)]
+        print(
+            f"## {name}, optimized exciting trajectory ({time.process_time() - c0:.0f} s CPU): Cramér–Rao 95 % "
+            f"half-width ≤ 2 % for {int(np.sum(rel <= 0.02))} of {rel.size} base parameters (widest "
+            f"{100 * rel.max():.3g} %; the random start's widest {100 * np.nanmax(e.initial_relative):.3g} %)"
+        )
+    s = synthetic_log(true_arm, friction, duration=20.0, seed=11, trajectory=trajectory)
     t0, c0 = time.perf_counter(), time.process_time()
     r = identify(s.log, prior, friction=("coulomb-viscous", "lugre"), inertia=True)
     seconds, cpu = time.perf_counter() - t0, time.process_time() - c0
@@ -58,7 +80,8 @@ def case(name: str) -> None:
     ratio = r.models["lugre"].rms_held / s.tau_noise
     load = os.getloadavg()[0]
     print(
-        f"## {name}: {n} joints, {s.log.samples} samples; identify took {seconds:.1f} s wall, {cpu:.1f} s CPU "
+        f"## {name} ({'optimized' if optimized else 'random'} trajectory): {n} joints, {s.log.samples} samples; "
+        f"identify took {seconds:.1f} s wall, {cpu:.1f} s CPU "
         f"(load average {load:.1f}); "
         f"condition {r.condition:.3g}"
     )
@@ -86,4 +109,5 @@ def case(name: str) -> None:
 
 if __name__ == "__main__":
     for name in sys.argv[1:] or ("ur5", "panda"):
-        case(name)
+        for optimized in (False, True):
+            case(name, optimized)
