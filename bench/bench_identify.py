@@ -46,16 +46,7 @@ def case(name: str, optimized: bool) -> None:
     trajectory = None
     if optimized:  # from the prior (the URDF the user has), as on a real robot
         c0 = time.process_time()
-        e = exciting_trajectory(
-            prior,
-            duration=20.0,
-            tau_noise=0.2,
-            harmonics=6,
-            base_frequency=0.2,
-            acceleration=15.0,
-            restarts=4,
-            iterations=40,
-        )
+        e = exciting_trajectory(prior, duration=20.0, tau_noise=0.2)  # its defaults: 6 harmonics of 0.2 Hz
         trajectory = e.trajectory
         rel = e.relative[~np.isnan(e.relative)]
         print(

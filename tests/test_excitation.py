@@ -18,7 +18,9 @@ TRUTH = StaticFriction("coulomb-viscous", {"fc": (1.0, 0.8), "fv": (0.5, 0.3)})
 
 @pytest.fixture(scope="module")
 def excited():
-    return exciting_trajectory(ARM, duration=10.0, restarts=1, iterations=30, tau_noise=0.2)
+    return exciting_trajectory(
+        ARM, duration=10.0, restarts=1, iterations=30, tau_noise=0.2, harmonics=5, base_frequency=0.1, acceleration=10.0
+    )
 
 
 def test_the_trajectory_stays_within_its_limits(excited):
@@ -36,6 +38,13 @@ def test_the_trajectory_stays_within_its_limits(excited):
     (qp, dqp, _), (qm, dqm, _), (_, dq0, ddq0) = (excited.trajectory(x) for x in (t + h, t - h, t))
     np.testing.assert_allclose((qp - qm) / (2 * h), dq0, atol=1e-6)
     np.testing.assert_allclose((dqp - dqm) / (2 * h), ddq0, atol=1e-5)
+
+
+def test_the_log_starts_and_ends_at_rest(excited):
+    for t in (0.0, 10.0):  # the 10 s log is one period of 0.1 Hz
+        q, dq, ddq = excited.trajectory(t)
+        np.testing.assert_allclose(dq, 0.0, atol=1e-12)
+        np.testing.assert_allclose(ddq, 0.0, atol=1e-12)
 
 
 def test_the_bound_is_what_identify_reports_on_a_log_along_it(excited):
@@ -78,7 +87,7 @@ def test_every_base_parameter_moves_the_torque():
     "key, value",
     [
         ("duration", 0.0),
-        ("duration", 2.0),  # shorter than the filter's two edge trims
+        ("duration", 7.5),  # not a whole number of 5 s periods
         ("rate", float("nan")),
         ("tau_noise", -1.0),
         ("harmonics", 0),
@@ -96,3 +105,50 @@ def test_every_base_parameter_moves_the_torque():
 def test_bad_arguments_are_named(key, value):
     with pytest.raises(ParameterError, match=key):
         exciting_trajectory(ARM, **{key: value})
+
+
+def test_a_log_shorter_than_the_filter_edge_trims_is_refused():
+    # one whole period of 0.5 Hz, but identify trims 1.2 s at each end
+    with pytest.raises(ParameterError, match="duration.*edge trims"):
+        exciting_trajectory(ARM, duration=2.0, base_frequency=0.5)
+
+
+def test_the_command_writes_a_trajectory_csv_that_follows_the_series(tmp_path, capsys):
+    import csv
+
+    from nlhinf.cli import main
+
+    out = tmp_path / "out"
+    argv = ["excite", "--robot", "two-link", "--duration", "5", "--rate", "200", "--harmonics", "3", "--out", str(out)]
+    assert main(argv) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["excitation.md", "trajectory.csv"]
+    with open(out / "trajectory.csv", newline="") as f:
+        rows = list(csv.reader(f))
+    assert rows[0] == ["t", "q_1", "q_2", "dq_1", "dq_2", "ddq_1", "ddq_2"]
+    data = np.array(rows[1:], dtype=float)
+    assert data.shape == (5 * 200 + 1, 7)
+    # q̇ is the derivative of q (central differences at 200 Hz: error ~ h² q⁽³⁾ / 6 ≲ 1e-3),
+    # and the log starts and ends at rest (9 significant digits written)
+    h = 1 / 200
+    np.testing.assert_allclose((data[2:, 1:3] - data[:-2, 1:3]) / (2 * h), data[1:-1, 3:5], atol=5e-3)
+    np.testing.assert_allclose(data[[0, -1], 3:7], 0.0, atol=1e-8)
+    assert "excitation.md" in capsys.readouterr().out
+    # a second run replaces nothing without --force; with it, it does
+    before = (out / "trajectory.csv").read_bytes()
+    assert main(argv) == 2
+    assert "exists; not replaced without --force" in capsys.readouterr().err
+    assert (out / "trajectory.csv").read_bytes() == before
+    assert main([*argv, "--force"]) == 0
+
+
+@pytest.mark.parametrize(
+    "option, value",
+    [("--harmonics", "0"), ("--duration", "7.5"), ("--rate", "nan"), ("--acceleration", "-1"), ("--holdout", "1")],
+)
+def test_the_command_names_the_option_of_a_bad_value(tmp_path, capsys, option, value):
+    from nlhinf.cli import main
+
+    assert main(["excite", option, value, "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"nlhinf excite: error: {option}={value}") and "Traceback" not in err
+    assert not (tmp_path / "o").exists()

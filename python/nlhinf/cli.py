@@ -436,12 +436,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", action="store_true", help="also write trajectory.png")
     p.set_defaults(func=_simulate)
 
-    from .commands import campaign, compare, identify, tune
+    from .commands import campaign, compare, excite, identify, tune
 
     tune.add_parser(sub)
     compare.add_parser(sub)
     campaign.add_parser(sub)
     identify.add_parser(sub)
+    excite.add_parser(sub)
     return parser
 
 

@@ -6,7 +6,8 @@ Van Brussel, IEEE Trans. Robot. Autom. 1997), periodic with the base frequency �
     q_i(t) = q0_i + Σ_{l=1..L} (a_il / (l ω)) sin(l ω t) − (b_il / (l ω)) cos(l ω t),
 
 each joint scaled to the largest amplitude its limits allow (position range, velocity, a stated
-acceleration), so every coefficient vector is a feasible trajectory and the search is unconstrained.
+acceleration), so every coefficient vector is a feasible trajectory and the search is unconstrained;
+q̇ and q̈ vanish at every whole period, so a log of whole periods starts and ends at rest.
 
 :func:`exciting_trajectory` chooses the coefficients by the **Cramér–Rao bound** of the linear fit
 :func:`~nlhinf.identify` makes (the rigid body's base parameters, one torque offset, Coulomb and
@@ -96,6 +97,17 @@ class Limits:
         vlim = np.asarray(getattr(arm, "velocity_limit", np.full(n, np.inf)), dtype=float)
         speed = np.where(np.isfinite(vlim), speed_fraction * vlim, SPEED)
         return cls(center, reach, speed, np.broadcast_to(np.asarray(acceleration, dtype=float), (n,)).copy())
+
+
+def at_rest_at_period_starts(a, b):
+    """(a, b) changed in their last cosine and first sine coefficient so that q̇ = Σ a_l = 0 and
+    q̈ = ω Σ l b_l = 0 at t = 0 (and so at every whole period): the robot starts and ends the log
+    at rest (Swevers et al.'s boundary conditions). Scaling keeps both."""
+    ell = np.arange(1, a.shape[1] + 1)
+    a, b = np.array(a, dtype=float), np.array(b, dtype=float)
+    a[:, -1] -= a.sum(axis=1)
+    b[:, 0] -= (ell * b).sum(axis=1)
+    return a, b
 
 
 def scaled(a, b, base_frequency: float, limits: Limits, grid: int = 2000) -> FourierTrajectory:
@@ -188,12 +200,12 @@ def exciting_trajectory(
     rate: float = 1000.0,
     tau_noise: float = 0.2,
     holdout: float | None = None,
-    harmonics: int = 5,
-    base_frequency: float = 0.1,
+    harmonics: int = 6,
+    base_frequency: float = 0.2,
     reach_fraction: float = 0.7,
     speed_fraction: float = 0.8,
-    acceleration=10.0,
-    restarts: int = 8,
+    acceleration=15.0,
+    restarts: int = 4,
     iterations: int = 40,
     seed: int = 0,
 ) -> ExcitingTrajectory:
@@ -251,7 +263,7 @@ def exciting_trajectory(
 
     def trajectory_of(x):
         x = x.reshape(2, n, L)
-        return scaled(x[0], x[1], base_frequency, limits)
+        return scaled(*at_rest_at_period_starts(x[0], x[1]), base_frequency, limits)
 
     def criterion(x):
         rel = _relative(cramer_rao_half_width(model, base, trajectory_of(x), fit, rate, tau_noise), prior)
@@ -294,5 +306,13 @@ def _check(duration, rate, tau_noise, harmonics, base_frequency, reach_fraction,
     a = np.asarray(acceleration, dtype=float) if not isinstance(acceleration, (str, bool)) else np.array([np.nan])
     if a.ndim > 1 or not np.all(np.isfinite(a)) or not np.all(a > 0):
         raise ParameterError("acceleration", acceleration, "must be a finite number > 0, or one per joint")
+    periods = duration * base_frequency
+    if abs(periods - round(periods)) > 1e-9 * max(periods, 1.0) or round(periods) < 1:
+        raise ParameterError(
+            "duration",
+            duration,
+            f"must be a whole number of periods 1/base_frequency = {1 / base_frequency:g} s (so that the log "
+            "ends at rest, as it starts)",
+        )
     if duration * rate < 10 * harmonics:
         raise ParameterError("duration", duration, f"too short for {harmonics} harmonics at rate = {rate:g} Hz")
