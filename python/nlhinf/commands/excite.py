@@ -6,6 +6,7 @@ each base parameter for the log it will give), all or nothing."""
 from __future__ import annotations
 
 import argparse
+import sys
 
 import numpy as np
 
@@ -89,6 +90,13 @@ def run(args) -> int:
             (tmp / "trajectory.csv").write_text(trajectory_csv(result, arm, args.duration, args.rate), encoding="utf-8")
             (tmp / "excitation.md").write_text(report(result, arm, args), encoding="utf-8")
     rel = result.relative[~np.isnan(result.relative)]
+    tau, effort = torque_peaks(result, arm)
+    if over := [j for j, x, limit in zip(arm.joint_names, tau, effort) if x > limit]:
+        print(
+            f"warning: the rigid-body torque exceeds the URDF's effort limit on {', '.join(over)}; "
+            "lower --acceleration or --speed-fraction",
+            file=sys.stderr,
+        )
     print(
         f"{int(np.sum(rel <= PINNED))} of {rel.size} base parameters to ±{100 * PINNED:g} % at the best "
         f"(widest {100 * rel.max():.3g} %; a random trajectory's {100 * np.nanmax(result.initial_relative):.3g} %)"
@@ -112,6 +120,7 @@ def report(result, arm, args) -> str:
     tr = result.trajectory
     q, dq, ddq = tr(np.linspace(0.0, tr.period, 4000, endpoint=False))
     start, end = result.fit_window
+    tau, effort = torque_peaks(result, arm)
     lines = [
         f"# Exciting trajectory for {args.robot}",
         "",
@@ -119,13 +128,13 @@ def report(result, arm, args) -> str:
         f"{tr.period:g} s), for a {args.duration:g} s log at {args.rate:g} Hz; identify's fit will use "
         f"{start:g}–{end:g} s (the filter's edge trims and the held-out {args.holdout:g} removed).",
         "",
-        "| joint | q min [rad] | q max [rad] | peak q̇ [rad/s] | peak q̈ [rad/s²] |",
-        "|---|---|---|---|---|",
+        "| joint | q min [rad] | q max [rad] | peak q̇ [rad/s] | peak q̈ [rad/s²] | peak rigid-body τ [N m] | τ limit |",
+        "|---|---|---|---|---|---|---|",
     ]
     for j, name in enumerate(arm.joint_names):
         lines.append(
             f"| {name} | {q[:, j].min():.4g} | {q[:, j].max():.4g} | {np.abs(dq[:, j]).max():.4g} | "
-            f"{np.abs(ddq[:, j]).max():.4g} |"
+            f"{np.abs(ddq[:, j]).max():.4g} | {tau[j]:.4g} | {effort[j]:.4g} |"
         )
     lines += [
         "",
@@ -143,3 +152,13 @@ def report(result, arm, args) -> str:
         start_shown = "≈ 0" if np.isnan(rel0) else f"{100 * rel0:.3g} %"
         lines.append(f"| {name} | {prior:.5g} | {half:.3g} | {shown} | {start_shown} |")
     return "\n".join(lines) + "\n"
+
+
+def torque_peaks(result, arm):
+    """Peak |τ| per joint of the rigid body along one period, by the URDF's own inverse dynamics
+    (friction adds to it), and the URDF's effort limits (inf where it gives none)."""
+    tr = result.trajectory
+    q, dq, ddq = tr(np.linspace(0.0, tr.period, 400, endpoint=False))
+    tau = np.array([arm.mass(x) @ a + arm.bias(x, v) for x, v, a in zip(q, dq, ddq)])
+    effort = np.asarray(getattr(arm, "effort_limit", np.full(arm.dof, np.inf)), dtype=float)
+    return np.max(np.abs(tau), axis=0), effort

@@ -263,7 +263,8 @@ def exciting_trajectory(
 
     def trajectory_of(x):
         x = x.reshape(2, n, L)
-        return scaled(*at_rest_at_period_starts(x[0], x[1]), base_frequency, limits)
+        a, b = at_rest_at_period_starts(x[0], x[1])
+        return scaled(a, b, base_frequency, limits)
 
     def criterion(x):
         rel = _relative(cramer_rao_half_width(model, base, trajectory_of(x), fit, rate, tau_noise), prior)
