@@ -165,3 +165,86 @@ def test_the_rk4_limit_cycle_of_the_tuned_design_is_reported():
     assert 0.0 < cycle["oscillation_amplitude"][0, 0] < band1
     fine = response_metrics(nlhinf.simulate(plant, exact, horizon=4.2, dt=1.2e-3), (0.0, 0.0))
     assert np.all(np.isfinite(fine["settling_time"])) and np.all(fine["oscillation_amplitude"] == 0.0)
+
+
+# ---------------------------------------------------------------- the one kernel (issue 18)
+
+
+def test_step_info_measures_against_the_stated_reference():
+    from nlhinf.analysis.metrics import step_info
+
+    # e = q − q_d settles at −w0: against the reachable q_d − w0 it settles, against q_d it never does
+    dt, w0 = 1e-2, np.array([0.01, -0.02])
+    t = np.arange(0.0, 3.0 + dt / 2, dt)
+    step = np.array([0.1, -0.3])
+    e = -w0 + (-step - (-w0)) * np.exp(-t / 0.2)[:, None]  # from q0 (e = −step) to −w0
+    reachable = step_info(t, e, step, sensor_bias=w0, dt=dt)
+    commanded = step_info(t, e, step, dt=dt)
+    # |ε| = |step − w0|·exp(−t/τ) ≤ 0.02·|step|: t ≥ τ·ln(|step − w0| / (0.02·|step|)), the next sample
+    crossing = 0.2 * np.log(np.abs(step - w0) / (0.02 * np.abs(step)))
+    assert np.all(np.abs(reachable["settling_time"][0] - crossing) <= dt + 1e-12)
+    assert np.all(np.isinf(commanded["settling_time"][0]))  # |w0| > 2 % of each step
+    final = np.abs(-w0 + (w0 - step) * np.exp(-t[-1] / 0.2))  # the closed form at T
+    np.testing.assert_allclose(commanded["final_error"][0], final, rtol=1e-12)
+    # ε(T) = e(T) + w0 ≈ 3e-8 rad comes out of a cancellation of 0.02 rad terms: known to ~1e-10 relative
+    np.testing.assert_allclose(reachable["final_error"][0], np.abs(w0 - step) * np.exp(-t[-1] / 0.2), rtol=1e-9)
+    np.testing.assert_allclose(reachable["iae"][0], np.sum(np.abs(e[:-1] + w0), axis=0) * dt, rtol=1e-12)
+    assert reachable["overshoot_pct"][0].tolist() == [0.0, 0.0]  # a monotone approach
+
+
+def test_step_info_no_step_and_a_diverged_run():
+    from nlhinf.analysis.metrics import step_info
+
+    t = np.arange(4) * 0.1
+    e = np.zeros((2, 4, 2))
+    e[0, :, 0] = [0.0, 5e-4, -2e-4, 0.0]  # joint 0 is not commanded to move (step 0): no overshoot
+    e[1, -1, 1] = np.nan  # run 1 diverged at the end
+    out = step_info(t, e, np.array([0.0, 0.2]), min_step=1e-3)
+    assert out["overshoot_pct"][0, 0] == 0.0
+    assert out["diverged"].tolist() == [False, True]
+    for key in ("settling_time", "overshoot_pct", "iae", "final_error"):
+        assert np.all(out[key][1] == np.inf), key
+    # the band of an unmoved joint is band·min_step = 2e-5 rad: joint 0 leaves it and is back at 0.3
+    assert out["settling_time"][0, 0] == pytest.approx(0.3)
+
+
+def test_the_l2_set_is_one_construction_for_both_studies():
+    from nlhinf.analysis.l2gain import HinfNorm, disturbance_set, paper_disturbances
+    from nlhinf.study.compare import l2_disturbances
+
+    dt, steps, n, amplitude = 1e-3, 8000, 2, 0.05
+    t = np.arange(steps) * dt
+    cmp = l2_disturbances(dt, steps, n, amplitude, 3)
+    assert list(cmp) == [
+        "pulse w0",
+        "pulse w1",
+        "pulse w2",
+        "pulse all",
+        "sinusoid 0.5 rad/s",
+        "sinusoid 2 rad/s",
+        "sinusoid 8 rad/s",
+        "band-limited noise (seed 3)",
+    ]
+    on = t < 2.0  # min(2 s, T/4 = 2 s)
+    for k, cols in enumerate(((0, 1), (2, 3), (4, 5))):
+        w = cmp[f"pulse w{k}"]
+        assert np.all(w[on][:, cols] == amplitude) and np.all(w[~on] == 0) and np.sum(w != 0) == 2 * on.sum()
+    half = t < t[-1] / 2
+    s = cmp["sinusoid 2 rad/s"]
+    # amplitude·√(3n)·sin(2t) along the unit (1, …, 1)/√(3n): every component amplitude·sin(2t)
+    np.testing.assert_allclose(s[half], amplitude * np.sin(2 * t[half])[:, None] * np.ones(6), rtol=1e-12, atol=1e-15)
+    assert np.all(s[~half] == 0)
+    noise = cmp["band-limited noise (seed 3)"]
+    assert np.all(noise[~half] == 0) and 0.5 * amplitude < np.std(noise[half]) < 2 * amplitude
+    # the paper's set: one sinusoid at the peak frequency in the peak direction, for 20 periods
+    direction = np.array([0.0, 0.0, 3.0, 4.0, 0.0, 0.0])
+    paper = paper_disturbances(dt, steps, HinfNorm(1.0, 50.0, direction, True), amplitude, 0)
+    s = paper["sinusoid 50 rad/s"]
+    window = t < 20 * 2 * np.pi / 50.0
+    np.testing.assert_allclose(s[window, 3], amplitude * np.sqrt(6) * 0.8 * np.sin(50.0 * t[window]), atol=1e-15)
+    assert np.all(s[~window] == 0) and np.all(s[:, [0, 1, 4, 5]] == 0)
+    assert list(paper)[:4] == list(cmp)[:4]
+    for name in list(cmp)[:4]:
+        np.testing.assert_array_equal(paper[name], cmp[name])
+    with pytest.raises(TypeError):
+        disturbance_set(dt, steps, n, amplitude, 0)  # the sinusoids and the noise are always stated

@@ -20,6 +20,7 @@ from scipy import optimize, signal
 from ..control.hinf import HinfRegulator
 from ..design.hinf import closed_loop_matrix
 from ..models.plant import Plant
+from ..sim.result import energy_ratio, held_energy
 from ..sim.simulate import simulate
 
 
@@ -137,36 +138,75 @@ class Experiment:
     horizon: float
 
 
-def disturbance_set(dt: float, steps: int, peak_frequency: float, direction, amplitude: float, seed: int) -> dict:
-    """Finite-energy disturbances (rows held over each step): pulses on each channel group,
-    a sinusoid at the peak frequency in the worst direction, and band-limited noise."""
+def disturbance_set(
+    dt: float,
+    steps: int,
+    n: int,
+    amplitude: float,
+    seed: int,
+    *,
+    frequencies,
+    noise_cutoff_hz: float,
+    direction=None,
+    periods: float | None = None,
+) -> dict:
+    """The L2 experiment set: finite-energy disturbances w = (w0, w1, w2) of an n-joint plant,
+    rows held over each of ``steps`` steps of ``dt``, every study's one definition (formulation §9).
+
+    - ``pulse w0``, ``pulse w1``, ``pulse w2``, ``pulse all``: ``amplitude`` on that channel group
+      for the first min(2 s, T/4);
+    - ``sinusoid {f} rad/s`` for each of ``frequencies``: amplitude·√(3n)·sin(f t) along the unit
+      ``direction`` (default (1, …, 1)/√(3n); a complex one contributes its real part);
+    - ``band-limited noise (seed {seed})``: white noise through a 4th-order Butterworth low-pass at
+      ``noise_cutoff_hz`` (normalized to Nyquist, kept in [1e-4, 0.9]), scaled to rms ``amplitude``.
+
+    Sinusoids and noise are on for the first T/2, or for ``periods`` periods of the lowest
+    frequency when that is shorter (T = steps·dt).
+    """
+    nw = 3 * n
     t = np.arange(steps) * dt
-    nw = len(direction)
-    n = nw // 3
-    on = t < min(2.0, t[-1] / 4) if steps else t
+    on = t < min(2.0, max(t[-1], dt) / 4) if steps else t
     out = {}
     for name, cols in (
         ("pulse w0", slice(0, n)),
         ("pulse w1", slice(n, 2 * n)),
-        ("pulse w2", slice(2 * n, 3 * n)),
+        ("pulse w2", slice(2 * n, nw)),
         ("pulse all", slice(0, nw)),
     ):
         w = np.zeros((steps, nw))
         w[on, cols] = amplitude
         out[name] = w
-    window = t < min(20 * 2 * np.pi / max(peak_frequency, 1e-3), t[-1] / 2)
-    d = np.real(np.asarray(direction))
+    duration = t[-1] / 2 if steps else 0.0
+    if periods is not None:
+        duration = min(periods * 2 * np.pi / max(min(frequencies), 1e-3), duration)
+    window = t < duration
+    d = np.ones(nw) if direction is None else np.real(np.asarray(direction))
     d = d / (np.linalg.norm(d) or 1.0)
-    out[f"sinusoid {peak_frequency:.3g} rad/s"] = (
-        amplitude * np.outer(np.sin(peak_frequency * t) * window, d) * np.sqrt(nw)
-    )
+    for f in frequencies:
+        out[f"sinusoid {f:.3g} rad/s"] = amplitude * np.sqrt(nw) * np.outer(np.sin(f * t) * window, d)
     rng = np.random.default_rng(seed)
-    cutoff = min(0.9, max(1e-4, 4 * peak_frequency * dt / np.pi))  # normalized to Nyquist
-    b, a = signal.butter(4, cutoff)
+    b, a = signal.butter(4, min(0.9, max(1e-4, 2 * noise_cutoff_hz * dt)))
     noise = signal.lfilter(b, a, rng.standard_normal((steps, nw)), axis=0)
     noise *= amplitude / (np.std(noise) or 1.0)
     out[f"band-limited noise (seed {seed})"] = noise * window[:, None]
     return out
+
+
+def paper_disturbances(dt: float, steps: int, peak: HinfNorm, amplitude: float, seed: int) -> dict:
+    """The paper study's L2 set: one sinusoid at the peak frequency of the true loop in its worst
+    input direction, and noise cut off at 4× that frequency, both for 20 periods (at most T/2)."""
+    n = len(peak.direction) // 3
+    return disturbance_set(
+        dt,
+        steps,
+        n,
+        amplitude,
+        seed,
+        frequencies=(peak.frequency,),
+        noise_cutoff_hz=4 * peak.frequency / (2 * np.pi),
+        direction=peak.direction,
+        periods=20.0,
+    )
 
 
 def empirical_l2(
@@ -180,16 +220,15 @@ def empirical_l2(
     peak: HinfNorm | None = None,
 ) -> list[Experiment]:
     """√(∫|z|²/∫|w|²) of the nonlinear C++ loop from the equilibrium (q = q_d, ξ = 0) for the
-    disturbances of :func:`disturbance_set`."""
+    disturbances of :func:`paper_disturbances`."""
     plant = design.plant if plant is None else plant
     reg = HinfRegulator(design)
     steps = int(round(horizon / dt))
     if peak is None:
         peak = peak_of_true_loop(design)
     out = []
-    for name, w in disturbance_set(dt, steps, peak.frequency, peak.direction, amplitude, seed).items():
+    for name, w in paper_disturbances(dt, steps, peak, amplitude, seed).items():
         run = simulate(plant, reg, horizon=horizon, dt=dt, q0=np.asarray(design.q_d), disturbance=w)
-        ez = float(np.sum(run.z[:-1] ** 2) * dt)
-        ew = float(np.sum(w**2) * dt)
-        out.append(Experiment(name, float(np.sqrt(ez / ew)), ew, ez, horizon))
+        ez, ew = float(held_energy(run.z, dt)), float(held_energy(run.w, dt))
+        out.append(Experiment(name, energy_ratio(ez, ew), ew, ez, horizon))
     return out

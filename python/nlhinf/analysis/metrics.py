@@ -45,38 +45,130 @@ def sustained_oscillation(t, e, tol: float):
     return 0.5 * ptp_last, (len(at) - 1) / (2.0 * (tw[at[-1]] - tw[at[0]]))
 
 
-def settling_time(t, q, q_d, q0, band: float = 0.02):
-    """Per joint: the first time after which |q − q_d| stays within band·max(|q_d − q0|, MIN_STEP)
-    and converges (no :func:`sustained_oscillation` at the end).
+def _settling_time(t, abs_err, tol):
+    """(runs, n): the time after the last sample outside the band (NaN counts as outside); 0
+    when none is, inf when the last sample is."""
+    rows = abs_err.shape[1]
+    with np.errstate(invalid="ignore"):
+        outside = ~(abs_err <= tol[:, None, :])
+    last_out = rows - 1 - np.argmax(outside[:, ::-1, :], axis=1)
+    inside_throughout = ~outside.any(axis=1)
+    after = t[np.minimum(last_out + 1, rows - 1)]
+    return np.where(inside_throughout, 0.0, np.where(last_out >= rows - 1, np.inf, after))
 
-    Returns a list with a float [s] per joint, or None where the joint is outside the band at
-    the end of the run, or oscillates inside it ("not settled within T").
+
+def _oscillations(t, err, tol):
+    """(amplitude, frequency), each (runs, n), of a :func:`sustained_oscillation` of each joint's
+    error at the end of each run (0 where it converges)."""
+    runs, _, n = err.shape
+    amplitude, frequency = np.zeros((runs, n)), np.zeros((runs, n))
+    for k in range(runs):
+        for j in range(n):
+            cycle = sustained_oscillation(t, err[k, :, j], tol[k, j])
+            if cycle is not None:
+                amplitude[k, j], frequency[k, j] = cycle
+    return amplitude, frequency
+
+
+def step_info(
+    t, e, step, *, sensor_bias=None, band: float = 0.02, min_step: float = MIN_STEP, diverged=None, dt=None
+) -> dict:
+    """The step-response measures of one run or a batch, per run and joint: the one definition
+    every study uses (named after python-control's ``step_info``).
+
+    The response is measured against a stated reference: the target q_d, or with a constant
+    sensor bias w0 the reachable target r = q_d − w0 (:func:`reachable_target`). With the error
+    ε = q − r = e + w0 (e = q − q_d) and the commanded step s = q_d − q0:
+
+    - ``settling_time`` [s]: the first sample time after which |ε| ≤ band·max(|s|, min_step)
+      holds to the end and ε converges (no :func:`sustained_oscillation` at the end); 0 when ε
+      is inside the band throughout. **inf**: not settled within the run (outside the band at
+      the end, or a sustained oscillation inside it), and for a diverged run.
+    - ``overshoot_pct``: the largest excursion of ε in the direction of s, in % of |s|; 0 for a
+      step smaller than ``min_step`` (no step) and for a response short of r.
+    - ``iae`` ∫|ε| dt [rad s] by the rectangle rule on rows 0..N−1 (the samples held over each step).
+    - ``final_error`` |ε(T)| [rad].
+    - ``oscillation_amplitude`` [rad], ``oscillation_frequency`` [Hz] of a sustained oscillation
+      (0 where ε converges).
+    - ``diverged`` (runs,) bool: given, or any non-finite ε at the end. A diverged run's
+      settling_time, overshoot_pct, iae and final_error are inf.
+
+    Parameters
+    ----------
+    t : array_like, shape (N+1,)
+        Sample times [s], uniformly spaced.
+    e : array_like, shape (N+1, n) or (runs, N+1, n)
+        The joint errors q − q_d [rad] (a result's ``e``).
+    step : array_like, shape (n,) or (runs, n)
+        The commanded step q_d − q0 [rad].
+    sensor_bias : array_like, shape (n,) or (runs, n), optional
+        w0: measure against r = q_d − w0 instead of q_d.
+    band : float
+        Settling band as a fraction of the step, in (0, 1).
+    min_step : float
+        Steps below this [rad] are no step: the floor of the band's scale, and overshoot 0.
+    diverged : array_like of bool, shape (runs,), optional
+        Runs known to have diverged (a batch's ``diverged``).
+    dt : float, optional
+        The sample spacing of the IAE's rectangle rule [s] (default t[1] − t[0]).
+
+    Returns
+    -------
+    dict of numpy.ndarray, each (runs, n) (runs = 1 for a single run) except ``diverged``;
+    also ``step`` max(|s|, min_step).
     """
-    out: list[float | None] = []
-    for i in range(q.shape[1]):
-        tol = band * max(abs(q_d[i] - q0[i]), MIN_STEP)
-        outside = np.abs(q[:, i] - q_d[i]) > tol
-        if outside[-1] or sustained_oscillation(t, q[:, i] - q_d[i], tol) is not None:
-            out.append(None)
-        elif not outside.any():
-            out.append(0.0)
-        else:
-            out.append(float(t[np.nonzero(outside)[0][-1] + 1]))
+    t = np.asarray(t, dtype=float)
+    e = np.asarray(e, dtype=float)
+    if e.ndim == 2:
+        e = e[None]
+    runs, rows, n = e.shape
+    signed = np.broadcast_to(np.asarray(step, dtype=float), (runs, n))
+    size = np.maximum(np.abs(signed), min_step)
+    moves = np.abs(signed) >= min_step
+    direction = np.where(signed >= 0, 1.0, -1.0)
+    err = e if sensor_bias is None else e + np.broadcast_to(np.asarray(sensor_bias, dtype=float), (runs, n))[:, None, :]
+    bad = np.zeros(runs, dtype=bool) if diverged is None else np.asarray(diverged, dtype=bool).copy()
+    bad |= ~np.isfinite(err[:, -1, :]).all(axis=1)
+    abs_err = np.abs(err)
+    tol = band * size
+    settle = _settling_time(t, abs_err, tol)
+    amplitude, frequency = _oscillations(t, err, tol)
+    settle = np.where(amplitude > 0.0, np.inf, settle)
+    if dt is None:
+        dt = float(t[1] - t[0]) if rows > 1 else 0.0
+    with np.errstate(invalid="ignore"):
+        past = np.max(err * direction[:, None, :], axis=1)
+        out = {
+            "step": size,
+            "settling_time": settle,
+            "overshoot_pct": np.where(moves, np.maximum(past, 0.0) / size * 100.0, 0.0),
+            "iae": np.sum(abs_err[:, :-1, :], axis=1) * dt,
+            "final_error": abs_err[:, -1, :],
+            "oscillation_amplitude": amplitude,
+            "oscillation_frequency": frequency,
+        }
+    for key in ("settling_time", "overshoot_pct", "iae", "final_error"):
+        out[key] = np.where(bad[:, None], np.inf, out[key])
+    out["diverged"] = bad
     return out
+
+
+def settling_time(t, q, q_d, q0, band: float = 0.02):
+    """Per joint: :func:`step_info`'s settling time against q_d, as a JSON-ready list (None where
+    the joint has not settled within the run)."""
+    e = np.asarray(q, dtype=float) - np.asarray(q_d, dtype=float)
+    step = np.asarray(q_d, dtype=float) - np.asarray(q0, dtype=float)
+    settle = step_info(t, e, step, band=band)["settling_time"][0]
+    return [float(s) if np.isfinite(s) else None for s in settle]
 
 
 def overshoot(q, q_d, q0):
-    """Per joint: the largest excursion past q_d in the direction of the step, in % of the step
-    (0 for a step smaller than MIN_STEP)."""
-    out = []
-    for i in range(q.shape[1]):
-        step = q_d[i] - q0[i]
-        if abs(step) < MIN_STEP:
-            out.append(0.0)
-            continue
-        past = (q[:, i] - q_d[i]) * np.sign(step)
-        out.append(float(max(0.0, past.max()) / abs(step) * 100.0))
-    return out
+    """Per joint: :func:`step_info`'s overshoot against q_d in % of the step (0 for a step
+    smaller than MIN_STEP), as a list."""
+    e = np.asarray(q, dtype=float) - np.asarray(q_d, dtype=float)
+    step = np.asarray(q_d, dtype=float) - np.asarray(q0, dtype=float)
+    t = np.arange(e.shape[0], dtype=float)  # overshoot does not depend on the times
+    return step_info(t, e, step)["overshoot_pct"][0].tolist()
 
 
 def summarize(result: SimulationResult, q0, rho: float | None = None) -> dict:
@@ -91,7 +183,8 @@ def summarize(result: SimulationResult, q0, rho: float | None = None) -> dict:
     except AttributeError:  # the controller has no friction estimate
         f_hat = None
     ratio = result.energy_ratio(rho) if (rho is not None or result.rho is not None) else float("inf")
-    settle = settling_time(result.t, result.q, result.q_d, q0)
+    info = step_info(result.t, result.q - result.q_d, result.q_d - q0, dt=result.dt)
+    settle = [float(s) if np.isfinite(s) else None for s in info["settling_time"][0]]
     horizon = float(result.t[-1])
     return {
         "final_q": result.q[-1].tolist(),
@@ -99,7 +192,7 @@ def summarize(result: SimulationResult, q0, rho: float | None = None) -> dict:
         "max_abs_final_error": float(np.max(np.abs(result.q[-1] - result.q_d))),
         "settling_time_2pct": settle,
         "settling_text": [f"{s:.2f} s" if s is not None else f"not settled within {horizon:g} s" for s in settle],
-        "overshoot_pct": overshoot(result.q, result.q_d, q0),
+        "overshoot_pct": info["overshoot_pct"][0].tolist(),
         "peak_abs_u": np.max(np.abs(result.u), axis=0).tolist(),
         "peak_abs_tau": np.max(np.abs(result.tau), axis=0).tolist(),
         "final_Fd": result.s[-1].tolist(),
@@ -184,46 +277,16 @@ def response_metrics(
     q0 = np.broadcast_to(q0, (runs, n))
     q_d = np.asarray(result.q_d, dtype=float)
     w0 = w[:, -1, :n]
-    target = q_d - w0
-    signed = q_d - q0
-    step = np.maximum(np.abs(signed), min_step)
-    direction = np.where(signed >= 0, 1.0, -1.0)
-    diverged = np.asarray(result.diverged, dtype=bool).copy() if batch else np.zeros(1, dtype=bool)
-    err = x[:, :, :n] + w0[:, None, :]  # q − r = (q − q_d) + w0
-    diverged |= ~np.isfinite(err[:, -1, :]).all(axis=1)
-    abs_err = np.abs(err)
-    with np.errstate(invalid="ignore"):
-        outside = ~(abs_err <= band * step[:, None, :])  # NaN counts as outside
-    t = result.t
-    last_out = rows - 1 - np.argmax(outside[:, ::-1, :], axis=1)
-    any_out = outside[:, -1, :] | outside.any(axis=1)
-    settle = np.where(~any_out, 0.0, np.where(last_out >= rows - 1, np.inf, t[np.minimum(last_out + 1, rows - 1)]))
-    amplitude, frequency = np.zeros((runs, n)), np.zeros((runs, n))
-    for r in range(runs):
-        for j in range(n):
-            cycle = sustained_oscillation(t, err[r, :, j], band * step[r, j])
-            if cycle is not None:
-                amplitude[r, j], frequency[r, j] = cycle
-    settle = np.where(amplitude > 0.0, np.inf, settle)
-    dt = result.dt
+    diverged = np.asarray(result.diverged, dtype=bool) if batch else None
+    out = step_info(
+        result.t, x[:, :, :n], q_d - q0, sensor_bias=w0, band=band, min_step=min_step, diverged=diverged, dt=result.dt
+    )
+    out["target"] = reachable_target(q_d, w0)
     tail = max(1, int(round(rest_fraction * (rows - 1))))
-    with np.errstate(invalid="ignore"):
-        past = np.max(err * direction[:, None, :], axis=1)
-        out = {
-            "target": target,
-            "step": step,
-            "settling_time": settle,
-            "overshoot_pct": np.maximum(past, 0.0) / step * 100.0,
-            "final_error": abs_err[:, -1, :],
-            "final_offset": x[:, -1, :n].copy(),
-            "floor": np.abs(w0),
-            "iae": np.sum(abs_err[:, :-1, :], axis=1) * dt,
-            "peak_tau": np.max(np.abs(tau), axis=1),
-            "tail_speed": np.max(np.abs(x[:, -tail:, n : 2 * n]), axis=1),
-            "oscillation_amplitude": amplitude,
-            "oscillation_frequency": frequency,
-            "diverged": diverged,
-        }
-    for key in ("overshoot_pct", "final_error", "iae", "peak_tau", "tail_speed", "settling_time"):
-        out[key] = np.where(diverged[:, None], np.inf, out[key])
+    out["final_offset"] = x[:, -1, :n].copy()
+    out["floor"] = np.abs(w0)
+    out["peak_tau"] = np.max(np.abs(tau), axis=1)
+    out["tail_speed"] = np.max(np.abs(x[:, -tail:, n : 2 * n]), axis=1)
+    for key in ("peak_tau", "tail_speed"):
+        out[key] = np.where(out["diverged"][:, None], np.inf, out[key])
     return out

@@ -20,6 +20,26 @@ def _label(signal: str, joint: str) -> str:
     return f"{signal}{joint}" if joint.isdigit() else f"{signal}[{joint}]"
 
 
+def held_energy(signal, dt: float):
+    """∫|signal|² dt of a sampled record by the rectangle rule on the held rows 0..N−1 (the last
+    row, at t_N, holds over no step): the energy of z = [u; ρ e] or of w in the L2 ratio.
+
+    ``signal`` is (N+1, k) or (runs, N+1, k); the result a float or one per run.
+    """
+    s = np.asarray(signal, dtype=float)
+    return np.sum(s[..., :-1, :] ** 2, axis=(-2, -1)) * dt
+
+
+def energy_ratio(z_energy, w_energy):
+    """√(∫|z|² / ∫|w|²), the one definition of the energy ratio every study uses (the L2 gain
+    of (3) when the run starts at the equilibrium). inf when ∫|w|² = 0 (w ≡ 0) and when the ratio
+    exceeds the largest double; a float, or an array for arrays."""
+    zz, ww = np.asarray(z_energy, dtype=float), np.asarray(w_energy, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        ratio = np.where(ww > 0, np.sqrt(zz / np.where(ww > 0, ww, 1.0)), np.inf)
+    return float(ratio) if ratio.ndim == 0 else ratio
+
+
 @dataclass(frozen=True, eq=False)
 class SimulationResult:
     """Closed-loop samples at t_k = k·dt, k = 0..steps.
@@ -175,11 +195,7 @@ class SimulationResult:
         when the ratio exceeds the largest double (a disturbance of 1e-156 makes ∫|w|² subnormal).
         """
         z = self.performance_output(rho)
-        zz = np.sum(z[..., :-1, :] ** 2, axis=(-2, -1)) * self.dt
-        ww = np.sum(self.w[..., :-1, :] ** 2, axis=(-2, -1)) * self.dt
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            ratio = np.where(ww > 0, np.sqrt(zz / np.where(ww > 0, ww, 1.0)), np.inf)
-        return float(ratio) if ratio.ndim == 0 else ratio
+        return energy_ratio(held_energy(z, self.dt), held_energy(self.w, self.dt))
 
     def _rho(self, rho):
         if rho is None:

@@ -46,6 +46,7 @@ from pathlib import Path
 import numpy as np
 
 from .._files import staged_output
+from ..analysis.l2gain import disturbance_set
 from ..analysis.metrics import response_metrics
 from ..control.hinf import HinfRegulator
 from ..control.registry import KINDS, tunable
@@ -352,34 +353,9 @@ def monte_carlo_plants(base: Plant, count: int, seed: int, fraction: float = 0.2
 
 
 def l2_disturbances(dt: float, steps: int, n: int, amplitude: float, seed: int) -> dict:
-    """Finite-energy disturbances of the L2 experiment (rows held over each step): 2 s pulses on
-    w0, w1, w2 and on all of w, sinusoids at 0.5, 2 and 8 rad/s along (1, …, 1)/√(3n) for the
-    first half of the run, and band-limited noise (4th-order Butterworth, 5 Hz) for the first half."""
-    from scipy import signal
-
-    nw = 3 * n
-    t = np.arange(steps) * dt
-    on = t < min(2.0, max(t[-1], dt) / 4) if steps else t
-    half = t < t[-1] / 2 if steps else t
-    out = {}
-    for name, cols in (
-        ("pulse w0", slice(0, n)),
-        ("pulse w1", slice(n, 2 * n)),
-        ("pulse w2", slice(2 * n, nw)),
-        ("pulse all", slice(0, nw)),
-    ):
-        w = np.zeros((steps, nw))
-        w[on, cols] = amplitude
-        out[name] = w
-    d = np.ones(nw) / np.sqrt(nw)
-    for f in (0.5, 2.0, 8.0):
-        out[f"sinusoid {f:g} rad/s"] = amplitude * np.sqrt(nw) * np.outer(np.sin(f * t) * half, d)
-    rng = np.random.default_rng(seed)
-    b, a = signal.butter(4, min(0.9, 2 * 5.0 * dt))
-    noise = signal.lfilter(b, a, rng.standard_normal((steps, nw)), axis=0)
-    noise *= amplitude / (np.std(noise) or 1.0)
-    out[f"band-limited noise (seed {seed})"] = noise * half[:, None]
-    return out
+    """The comparison's L2 set (:func:`nlhinf.analysis.l2gain.disturbance_set`): sinusoids at 0.5,
+    2 and 8 rad/s along (1, …, 1)/√(3n) and noise cut off at 5 Hz, both for the first half of the run."""
+    return disturbance_set(dt, steps, n, amplitude, seed, frequencies=(0.5, 2.0, 8.0), noise_cutoff_hz=5.0)
 
 
 def compare(
