@@ -1,12 +1,13 @@
 // The baseline controllers on nlhinf._core's 2-DOF arm (templates in bind_baselines.hpp; the
-// friction observer on each plant type is bound with its plant, bind_family.hpp).
-#include "bind_baselines.hpp"
+// friction observer on each plant type is bound with its plant, bind_family.hpp) and their table.
+#include "bind_baseline_table.hpp"
 
 namespace nlhinf_py {
 
 void bind_baselines(py::module_& m) {
   bind_pid<TwoLinkArm>(m, "TwoLinkPID");
   bind_adrc<TwoLinkArm>(m, "TwoLinkADRC");
+  bind_baseline_table<TwoLinkArm>(m);
 }
 
 }  // namespace nlhinf_py

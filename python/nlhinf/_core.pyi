@@ -101,6 +101,9 @@ def family(friction: _Friction) -> dict[str, type]:
     """{"Plant": ..., "HinfRegulator": ..., "FrictionObserverPD": ...}: this module's classes for the
     friction model (only "Plant" for a model without a friction state)."""
 
+def baselines() -> dict[str, type]:
+    """{"PDGravity": ..., "PID": ..., "ADRC": ...}: this module's friction-independent controllers."""
+
 # --- controllers: each a shared model and its own state (bind_controller.hpp) ---------------------
 
 class _Controller:

@@ -144,6 +144,9 @@ class UrdfLuGreFrictionObserverPD(_UrdfFrictionObserverPD): ...
 def family(friction: _Friction) -> dict[str, type]:
     """As nlhinf._core.family, for a URDF arm's classes."""
 
+def baselines() -> dict[str, type]:
+    """As nlhinf._core.baselines, for a URDF arm's classes."""
+
 def simulate(
     plant: _UrdfPlant,
     controller: _Controller,

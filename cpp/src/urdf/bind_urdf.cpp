@@ -6,6 +6,7 @@
 // Everything that includes Pinocchio is in this one translation unit (each such unit takes
 // about a minute and a half to compile). The friction models are nlhinf._core's classes
 // (pybind11 shares registered types between modules); nlhinf._core is imported first.
+#include "../bind_baseline_table.hpp"
 #include "../bind_family.hpp"
 #include "nlhinf/arm/pinocchio_urdf.hpp"
 
@@ -166,4 +167,5 @@ PYBIND11_MODULE(_urdf, m) {
   bind_pd_gravity<Arm>(m, "UrdfPDGravity");
   bind_pid<Arm>(m, "UrdfPID");
   bind_adrc<Arm>(m, "UrdfADRC");
+  bind_baseline_table<Arm>(m);
 }

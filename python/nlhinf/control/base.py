@@ -111,27 +111,30 @@ class Controller:
         return self._core.equilibrium_torque
 
 
-def core_class(model: Plant, suffix: str, *, with_friction: bool = True):
-    """The C++ class of a controller for this model's arm (and friction).
+def core_class(model: Plant, role: str, *, with_friction: bool = True):
+    """The C++ class of a controller for this model's arm (and friction), as the arm's module
+    (nlhinf._core, or nlhinf._urdf for a URDF arm) lists it: no class name is built here.
 
-    A controller built on the friction model (``with_friction``) is asked of the module's family
-    of that model; a model without a friction state has none (the designs that carry a friction
-    state need Dahl or LuGre: fit one to such a plant and design on it).
+    A controller built on the friction model (``with_friction``: ``"HinfRegulator"``,
+    ``"FrictionObserverPD"``) is asked of the module's ``family(friction)``; a model without a
+    friction state has none (the designs that carry a friction state need Dahl or LuGre: fit one
+    to such a plant and design on it). The others (``"PDGravity"``, ``"PID"``, ``"ADRC"``) are
+    asked of the module's ``baselines()``.
     """
     if with_friction:
         classes = core_classes(model.arm, model.friction)
-        if suffix not in classes:
+        if role not in classes:
             raise ParameterError(
                 "model.friction",
                 type(model.friction).__name__,
-                f"{suffix} needs a friction model with a state (Dahl, LuGre): design on a Dahl or LuGre model "
+                f"{role} needs a friction model with a state (Dahl, LuGre): design on a Dahl or LuGre model "
                 "fitted to this plant",
             )
-        return classes[suffix]
+        return classes[role]
     from .. import _core
 
     module = getattr(model.arm, "core_module", None) or _core  # nlhinf._urdf for a URDF arm
-    return getattr(module, model.arm.core_key + suffix)
+    return module.baselines()[role]
 
 
 # --- what the controllers' Python faces share --------------------------------------------------

@@ -44,7 +44,6 @@ class TwoLinkArm(CoreArm):
     """
 
     dof: ClassVar[int] = 2
-    core_key: ClassVar[str] = "TwoLink"
     m11: float = 8.77
     m12: float = 0.76
     m22: float = 0.62

@@ -17,7 +17,6 @@ import math
 import os
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import ClassVar
 
 import numpy as np
 
@@ -176,7 +175,6 @@ class UrdfArm(CoreArm):
     (7, 'panda_joint1')
     """
 
-    core_key: ClassVar[str] = "Urdf"
     path: str
     joints: tuple | None = None
     gravity_vector: tuple = (0.0, 0.0, -9.81)
