@@ -437,7 +437,8 @@ def test_every_face_returns_finite_numbers_or_names_the_argument(regulator, face
 def test_a_weighted_design_that_fails_names_the_weight_given_outside_its_range(noise):
     """Issue #23 class 4: weighted_regulator(noise=1e-9) failed with a statement about the
     regulator (too fast, or not stabilizing) that did not name the ``noise`` the caller gave."""
-    from nlhinf.design.weighted import BOUNDS, weighted_regulator
+    from nlhinf.control.hinf_kinds import weighted_regulator
+    from nlhinf.design.weighted import BOUNDS
 
     with pytest.raises(nlhinf.SynthesisError) as info:
         weighted_regulator(Plant(), Q_D, {"noise": noise})

@@ -17,8 +17,7 @@ The pieces, each in its own subpackage:
 - :mod:`nlhinf.tuning`: design to a spec (:func:`tune`), the same search for every controller family.
 """
 
-from importlib.metadata import PackageNotFoundError, version
-
+from ._version import __version__ as __version__
 from .control import *  # noqa: F403  (the controllers and their registry: nlhinf.control.__all__)
 from .control import __all__ as _control_names
 from .design import (
@@ -32,7 +31,6 @@ from .design import (
     residuals_of,
     synthesize,
     weighted_design,
-    weighted_regulator,
 )
 from .errors import (
     ControllerFault,
@@ -57,11 +55,6 @@ from .tuning import Spec, SpecError, TuneResult, default_spec, load_spec, tune
 from .analysis.campaign import Campaign, CampaignError, Uncertain, load_campaign
 from .identify import identify as identify  # re-exported: nlhinf.identify(...) is the function
 
-try:
-    __version__ = version("nlhinf")
-except PackageNotFoundError:  # a source tree used in place
-    __version__ = "0+unknown"
-
 __all__ = [
     "TwoLinkArm",
     "UrdfArm",
@@ -82,7 +75,6 @@ __all__ = [
     "synthesize",
     "residuals_of",
     "weighted_design",
-    "weighted_regulator",
     "SimulationResult",
     "simulate",
     "simulate_batch",

@@ -17,7 +17,8 @@ from typing import Any, TypeVar, cast
 
 import numpy as np
 
-from .errors import ParameterError, _short
+from .errors import ParameterError
+from .errors import short_repr as _short
 
 
 def _type_name(value) -> str:

@@ -51,8 +51,8 @@ from .errors import (
     InfeasibleProblemError,
     ParameterError,
     SynthesisError,
-    _short,
 )
+from .errors import short_repr as _short
 from .progress import Progress
 
 EXIT_OK, EXIT_FAILED, EXIT_REFUSED, EXIT_INTERRUPTED = 0, 1, 2, 130

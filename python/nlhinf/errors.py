@@ -17,7 +17,7 @@ class ParameterError(ValueError):
         self.name = name
         self.value = value
         self.rule = rule
-        super().__init__(f"{name}={_short(value)}: {rule}")
+        super().__init__(f"{name}={short_repr(value)}: {rule}")
 
 
 class SynthesisError(ArithmeticError):
@@ -153,10 +153,13 @@ class Shown(str):
         return str(self)
 
 
-def _short(value) -> str:
+def short_repr(value) -> str:
     """repr(value), at most 80 characters: a message never echoes a huge value whole."""
     try:
         text = repr(value)
     except Exception:  # noqa: BLE001 - a broken __repr__ must not hide the real error
         text = f"<{type(value).__name__}>"
     return text if len(text) <= 80 else text[:77] + "..."
+
+
+_short = short_repr  # the campaign's modules still import this name (issue #18: they are to switch)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..sim.result import SimulationResult
@@ -88,8 +90,7 @@ def step_info(
       step smaller than ``min_step`` (no step) and for a response short of r.
     - ``iae`` ∫|ε| dt [rad s] by the rectangle rule on rows 0..N−1 (the samples held over each step).
     - ``final_error`` |ε(T)| [rad].
-    - ``oscillation_amplitude`` [rad], ``oscillation_frequency`` [Hz] of a sustained oscillation
-      (0 where ε converges).
+    - ``oscillation_amplitude`` [rad], ``oscillation_frequency`` [Hz]: a sustained oscillation's (else 0).
     - ``diverged`` (runs,) bool: given, or any non-finite ε at the end. A diverged run's
       settling_time, overshoot_pct, iae and final_error are inf.
 
@@ -290,3 +291,18 @@ def response_metrics(
     for key in ("peak_tau", "tail_speed"):
         out[key] = np.where(out["diverged"][:, None], np.inf, out[key])
     return out
+
+
+def tail_decay_rate(result: SimulationResult, start: float = 5.0) -> float | None:
+    """The measured rate λ [1/s] at which the largest joint error decays from ``start`` to the
+    end of a run, λ = ln(e(start)/e(T))/(T − start), e = max_joint abs(q − q_d + w0) (None if
+    the run is too short or the error is 0 or grows)."""
+    t = result.t
+    if t[-1] <= start + 1.0:
+        return None
+    k = int(np.searchsorted(t, start))
+    err = np.max(np.abs(result.e + result.w[:, : result.e.shape[1]]), axis=1)
+    a, b = float(err[k]), float(err[-1])
+    if not (a > 0 and b > 0 and b < a and math.isfinite(a)):
+        return None
+    return math.log(a / b) / (t[-1] - t[k])

@@ -9,7 +9,7 @@ from .pd_gravity import PDGravity
 from .pid import PID
 from .friction_observer import FrictionObserverPD
 from .hinf import HinfRegulator
-from . import hinf_kinds  # noqa: F401  (registers hinf, hinf_paper, hinf_weighted)
+from .hinf_kinds import weighted_regulator  # (importing hinf_kinds registers hinf, hinf_paper, hinf_weighted)
 from .adrc import ADRC
 from .registry import KINDS, ControllerKind, get_kind, register_kind
 
@@ -26,4 +26,5 @@ __all__ = [
     "ControllerKind",
     "get_kind",
     "register_kind",
+    "weighted_regulator",
 ]

@@ -18,7 +18,7 @@ from __future__ import annotations
 from typing import Any
 
 from ..errors import ParameterError
-from .hinf import HinfRegulator
+from .hinf import DEFAULT_PERIOD, HinfRegulator
 from .registry import ControllerKind, Parameter, SearchSpace, choice, flag, limit, listed, number, register_kind
 
 # --- hinf: the scenario's design ----------------------------------------------------------------
@@ -149,13 +149,39 @@ WEIGHTED_RTOL = 1e-3
 _WEIGHTS = ("u", "e", "v", "i", "noise", "friction")
 
 
+def weighted_regulator(
+    plant_or_problem,
+    q_d=None,
+    params=None,
+    *,
+    initial_estimate: str = "measurement",
+    friction_compensation: bool = False,
+    torque_limit=None,
+    integrator: str = "exponential",
+    **design_options,
+):
+    """:func:`~nlhinf.design.weighted.weighted_design` wrapped in an :class:`~nlhinf.HinfRegulator` (initial estimate at
+    the measurement by default; torque_limit None: the plant's), built for the design's ``period``
+    (default 1 ms) with the exponential integrator (``integrator="rk4"``: RK4 at that period)."""
+    from ..design.weighted import weighted_design
+
+    design = weighted_design(plant_or_problem, q_d, params, **design_options)
+    period = design_options.get("period", DEFAULT_PERIOD)
+    return HinfRegulator(
+        design,
+        initial_estimate=initial_estimate,
+        friction_compensation=friction_compensation,
+        torque_limit=torque_limit,
+        integrator=integrator,
+        period=period,
+    )
+
+
 def _weights_of(p) -> dict:
     return {**{k: p[k] for k in _WEIGHTS}, "torque": p["torque"], "gamma_factor": p["gamma_factor"]}
 
 
 def _build_weighted(plant, q_d, p):
-    from ..design.weighted import weighted_regulator
-
     f = WEIGHTED_FIXED
     return weighted_regulator(
         plant,

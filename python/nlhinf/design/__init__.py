@@ -4,7 +4,7 @@ from .closed_loop import implemented_closed_loop, linear_regulator
 from .hinf import Design, GammaSearch, GammaTrial, closed_loop_matrix, gamma_iteration, residuals_of, synthesize
 from .linearization import LinearModel, linearize
 from .problem import Problem
-from .weighted import weighted_design, weighted_regulator
+from .weighted import weighted_design
 from .weights import JointWeights, Weights
 
 __all__ = [
@@ -23,5 +23,4 @@ __all__ = [
     "implemented_closed_loop",
     "linear_regulator",
     "weighted_design",
-    "weighted_regulator",
 ]

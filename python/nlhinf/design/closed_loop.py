@@ -61,7 +61,7 @@ class _Matrices:
         self.model, self.P, self.Z, self.gamma = model, P, Z, gamma
 
 
-def _implemented_matrix(model, P, Z, gamma) -> np.ndarray:
+def implemented_matrix(model, P, Z, gamma) -> np.ndarray:
     """The closed-loop matrix of :func:`implemented_closed_loop` on the synthesis model."""
     return implemented_closed_loop(_Matrices(model, P, Z, gamma)).A
 

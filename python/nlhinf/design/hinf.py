@@ -502,9 +502,9 @@ def _design(model: LinearModel, gamma: float) -> Design:
     cl_lit = np.linalg.eigvals(closed_loop_matrix(model.A1_literal, model.B1_literal, B2, C2, P, Z, gamma))
     implemented = cl
     if model.integral:
-        from .closed_loop import _implemented_matrix
+        from .closed_loop import implemented_matrix
 
-        implemented = np.linalg.eigvals(_implemented_matrix(model, P, Z, gamma))
+        implemented = np.linalg.eigvals(implemented_matrix(model, P, Z, gamma))
         scale = max(1.0, float(np.max(np.abs(implemented))))
         if np.max(implemented.real) >= -1e-9 * scale:
             raise SynthesisError(

@@ -2,7 +2,7 @@
 
 :func:`weighted_design` builds the :class:`~nlhinf.Problem` with :class:`~nlhinf.Weights` from a
 parameter mapping or vector, finds γ* and returns the verified design at γ = gamma_factor·γ*;
-:func:`weighted_regulator` wraps it in an :class:`~nlhinf.HinfRegulator` (initial estimate at
+:func:`nlhinf.control.hinf_kinds.weighted_regulator` wraps it in an :class:`~nlhinf.HinfRegulator` (initial estimate at
 the measurement, the plant's torque limits). :data:`PARAMETERS` names the tunable numbers,
 :data:`BOUNDS` gives ranges in which the paper's arm gives stable, well-posed designs at a 1 ms
 controller period, and :data:`DEFAULT_PARAMETERS` is a hand-tuned starting point for the paper's
@@ -97,6 +97,34 @@ def parameters(params=None) -> dict:
     return out
 
 
+def _weighted_problem(plant_or_problem, q_d, weights: Weights, eps, v_bar) -> Problem:
+    """The problem with these weights: a Problem's plant, q_d, ε and v̄ (unless given), or a
+    Plant's at q_d (ε = 0.8, v̄ = 0.05 unless given)."""
+    if isinstance(plant_or_problem, Problem):
+        if q_d is not None:
+            raise ParameterError("q_d", q_d, "give it with a Plant, not with a Problem (whose q_d is used)")
+        base = plant_or_problem
+        return Problem(
+            base.plant,
+            base.q_d,
+            eps=base.eps if eps is None else eps,
+            v_bar=base.v_bar if v_bar is None else v_bar,
+            weights=weights,
+        )
+    elif isinstance(plant_or_problem, Plant):
+        if q_d is None:
+            raise ParameterError("q_d", None, "is required with a Plant")
+        return Problem(
+            plant_or_problem,
+            q_d,
+            eps=0.8 if eps is None else eps,
+            v_bar=0.05 if v_bar is None else v_bar,
+            weights=weights,
+        )
+    else:
+        raise TypeError(f"plant_or_problem={plant_or_problem!r}: must be a Plant or a Problem")
+
+
 def weighted_design(
     plant_or_problem,
     q_d=None,
@@ -123,9 +151,10 @@ def weighted_design(
     period : float or None
         Controller period [s] the regulator will run at (default 1 ms): refuses a design whose
         regulator is too fast for RK4 at it (RegulatorTooFastError). None: no check. The check
-        is RK4's; :func:`weighted_regulator` builds the exponential regulator, exact for the linear
-        part at any period, whose loop limit :func:`nlhinf.analysis.sampled_data.analyze` gives
-        (kept so that the tuner's search space and every RK4 use stay as they were).
+        is RK4's; :func:`~nlhinf.control.hinf_kinds.weighted_regulator` builds the exponential
+        regulator, exact for the linear part at any period, whose loop limit
+        :func:`nlhinf.analysis.sampled_data.analyze` gives (kept so that the tuner's search space
+        and every RK4 use stay as they were).
     rtol : float
         Relative tolerance of γ*.
 
@@ -145,29 +174,7 @@ def weighted_design(
     if not factor >= 1.0 + 1e-3:
         raise ParameterError("params.gamma_factor", factor, "must be >= 1.001 (γ above γ*)")
     weights = Weights(**{k: p[k] for k in PARAMETERS if k != "gamma_factor"})
-    if isinstance(plant_or_problem, Problem):
-        if q_d is not None:
-            raise ParameterError("q_d", q_d, "give it with a Plant, not with a Problem (whose q_d is used)")
-        base = plant_or_problem
-        problem = Problem(
-            base.plant,
-            base.q_d,
-            eps=base.eps if eps is None else eps,
-            v_bar=base.v_bar if v_bar is None else v_bar,
-            weights=weights,
-        )
-    elif isinstance(plant_or_problem, Plant):
-        if q_d is None:
-            raise ParameterError("q_d", None, "is required with a Plant")
-        problem = Problem(
-            plant_or_problem,
-            q_d,
-            eps=0.8 if eps is None else eps,
-            v_bar=0.05 if v_bar is None else v_bar,
-            weights=weights,
-        )
-    else:
-        raise TypeError(f"plant_or_problem={plant_or_problem!r}: must be a Plant or a Problem")
+    problem = _weighted_problem(plant_or_problem, q_d, weights, eps, v_bar)
     try:
         search = gamma_iteration(problem, rtol=rtol)
         design = search.design(factor * search.gamma_star)
@@ -202,34 +209,6 @@ def _naming_outside_bounds(exc: SynthesisError, p: dict) -> SynthesisError:
     return exc
 
 
-def weighted_regulator(
-    plant_or_problem,
-    q_d=None,
-    params=None,
-    *,
-    initial_estimate: str = "measurement",
-    friction_compensation: bool = False,
-    torque_limit=None,
-    integrator: str = "exponential",
-    **design_options,
-):
-    """:func:`weighted_design` wrapped in an :class:`~nlhinf.HinfRegulator` (initial estimate at
-    the measurement by default; torque_limit None: the plant's), built for the design's ``period``
-    (default 1 ms) with the exponential integrator (``integrator="rk4"``: RK4 at that period)."""
-    from ..control.hinf import DEFAULT_PERIOD, HinfRegulator
-
-    design = weighted_design(plant_or_problem, q_d, params, **design_options)
-    period = design_options.get("period", DEFAULT_PERIOD)
-    return HinfRegulator(
-        design,
-        initial_estimate=initial_estimate,
-        friction_compensation=friction_compensation,
-        torque_limit=torque_limit,
-        integrator=integrator,
-        period=period,
-    )
-
-
 __all__ = [
     "PARAMETERS",
     "BOUNDS",
@@ -237,5 +216,4 @@ __all__ = [
     "RK4_SPEED_LIMIT",
     "parameters",
     "weighted_design",
-    "weighted_regulator",
 ]

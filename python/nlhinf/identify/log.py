@@ -27,7 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ParameterError, _short
+from ..errors import ParameterError
+from ..errors import short_repr as _short
 
 #: Largest log file read [bytes] unless told otherwise (a 7-joint 1 kHz CSV of 20 s is ~ 6 MB).
 MAX_BYTES = 512 * 1024 * 1024

@@ -21,7 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from .. import _validate as check
-from ..errors import ParameterError, _short
+from ..errors import ParameterError
+from ..errors import short_repr as _short
 from ._core_model import CoreArm
 
 #: How to get the optional URDF part, for error messages.

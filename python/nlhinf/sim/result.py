@@ -275,6 +275,6 @@ class SimulationResult:
     def plot(self, axes=None, label: str | None = None):
         """Joint positions against q_d, the friction state (with the controller's estimate if it
         has one), and the torque: three stacked axes."""
-        from ..study.plots import plot_result
+        from .plots import plot_result
 
         return plot_result(self, axes=axes, label=label)

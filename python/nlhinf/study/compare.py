@@ -49,46 +49,17 @@ from .._files import staged_output
 from ..analysis.l2gain import disturbance_set
 from ..analysis.metrics import response_metrics
 from ..control.hinf import HinfRegulator
-from ..control.registry import KINDS, tunable
 from ..design.problem import Problem
 from ..errors import ParameterError
 from ..models.plant import Plant
 from ..progress import Progress
-from ..sim.result import SimulationResult
 from ..sim.simulate import simulate_batch
 from ..tuning.families import DesignContext, get_family
 from ..tuning.record import DEFAULT_TUNED, load_tuned
 from ..tuning.spec import SpecError, default_spec
 from ..tuning.tune import equilibrium_state, evaluate, tune
-
-#: The contender that is not tuned: the paper's design at γ = 350.
-PAPER = ("paper", "H∞, the paper's design (γ = 350)")
-
-
-def contender_list() -> tuple:
-    """The contenders in report order, (key, label): the paper's design, then every controller kind
-    with a tuning search space (nlhinf.control.registry), the H∞ designs first, each in registry order."""
-    tuned = [KINDS[name] for name in tunable()]
-    ordered = [k for k in tuned if k.hinf] + [k for k in tuned if not k.hinf]
-    return (PAPER,) + tuple((k.name, _space(k).contender or f"{_space(k).label} tuned") for k in ordered)
-
-
-def hinf_keys() -> tuple:
-    """The contenders that are H∞ designs (the report compares them with the others)."""
-    return ("paper",) + tuple(name for name in tunable() if KINDS[name].hinf)
-
-
-def short_name(key: str) -> str:
-    """A contender's name on a figure axis."""
-    if key == "paper":
-        return "H∞ paper\n(γ = 350)"
-    kind = KINDS.get(key)
-    return (kind.search.short or key) if kind is not None and kind.search is not None else key
-
-
-def _space(kind):
-    assert kind.search is not None  # tunable() kinds
-    return kind.search
+from .contenders import OURS as OURS  # re-exported: its home before contenders.py
+from .contenders import PAPER, contender_list, hinf_keys
 
 
 def __getattr__(name: str):
@@ -100,8 +71,6 @@ def __getattr__(name: str):
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-#: Ours: the contender issue #10's targets are stated for.
-OURS = "hinf_weighted"
 #: Issue #10's targets for the tuned weighted H∞ design (see :func:`issue_targets`).
 TARGETS = {
     "settling_time": 1.5,
@@ -655,18 +624,3 @@ def issue_targets(result: ComparisonResult, key: str = OURS) -> list[dict]:
             )
         upper("Monte Carlo: worst IAE no worse than the tuned PID's", worst, worst_pid, "rad s", note=note, case=False)
     return out
-
-
-def tail_decay_rate(result: SimulationResult, start: float = 5.0) -> float | None:
-    """The measured rate λ [1/s] at which the largest joint error decays from ``start`` to the
-    end of a run, λ = ln(e(start)/e(T))/(T − start), e = max_joint abs(q − q_d + w0) (None if
-    the run is too short or the error is 0 or grows)."""
-    t = result.t
-    if t[-1] <= start + 1.0:
-        return None
-    k = int(np.searchsorted(t, start))
-    err = np.max(np.abs(result.e + result.w[:, : result.e.shape[1]]), axis=1)
-    a, b = float(err[k]), float(err[-1])
-    if not (a > 0 and b > 0 and b < a and math.isfinite(a)):
-        return None
-    return math.log(a / b) / (t[-1] - t[k])

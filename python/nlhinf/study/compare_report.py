@@ -10,7 +10,8 @@ import math
 
 import numpy as np
 
-from .compare import OURS, hinf_keys, short_name, tail_decay_rate
+from ..analysis.metrics import tail_decay_rate
+from .contenders import OURS, hinf_keys, short_name
 
 _REQ_TEXT = {
     "settling_time": "settling time",

@@ -49,7 +49,6 @@ models' own (the C++ core's checks); this module only reads types and routes the
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
@@ -63,14 +62,17 @@ from ..design.hinf import checked_gamma
 from ..design.problem import Problem
 from ..design.weights import FIELDS as WEIGHT_FIELDS
 from ..design.weights import Weights
-from ..errors import ParameterError, RegulatorTooFastError, _short
+from ..errors import ParameterError, RegulatorTooFastError
 from ..errors import ScenarioError as ScenarioError  # re-exported: its home before errors.py
+from ..errors import short_repr as _short
 from ..models.arm import TwoLinkArm
 from ..models.friction import friction_models
 from ..models.plant import PAPER_Q_DESIRED, Plant
 from ..models.urdf import UrdfArm
 from ..sim.disturbance import steps_for
 from . import urdf_scenario
+from .tables import number as _number
+from .tables import where as _where
 
 #: A scenario file larger than this is refused while it is read.
 MAX_FILE_BYTES = FILE_LIMIT
@@ -185,22 +187,6 @@ def paper_case(number: int) -> Scenario:
 
 
 # ------------------------------------------------------------------------------ TOML reading
-
-
-def _where(table: str, key: str) -> str:
-    return f"[{table}] {key}"
-
-
-def _number(table: str, key: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ScenarioError(f"{_where(table, key)}: expected a number, got {type(value).__name__} {_short(value)}")
-    try:
-        value = float(value)
-    except OverflowError:
-        raise ScenarioError(f"{_where(table, key)}: must be finite, got {_short(value)}") from None
-    if not math.isfinite(value):
-        raise ScenarioError(f"{_where(table, key)}: must be finite, got {value!r}")
-    return value
 
 
 def _integer(table: str, key: str, value, minimum: int, maximum: int) -> int:

@@ -26,24 +26,22 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from ..errors import ParameterError, _short
+from ..errors import ParameterError, ScenarioError
+from ..errors import short_repr as _short
 from ..models.friction import friction_models
 from ..models.plant import Plant
 from ..models.urdf import UrdfArm, UrdfSupportError
+from .tables import number
 
 ROBOT_KEYS = ("urdf", "joints", "locked", "gravity", "torque_limit")
 FRICTION_KEYS = {name: model.parameters() for name, model in friction_models().items()}
 
 
 def _error(where: str, message: str):
-    from .scenario import ScenarioError
-
     return ScenarioError(f"{where}: {message}")
 
 
 def _number(where: str, value) -> float:
-    from .scenario import _number as number
-
     table, key = where[1:].split("] ", 1)
     return number(table, key, value)
 

@@ -16,7 +16,7 @@ from pathlib import Path
 
 from .._files import read_json, shown_path
 from .._validate import ANY, conform
-from ..errors import _short
+from ..errors import short_repr as _short
 from .spec import Spec, SpecError, spec_from_dict, spec_to_toml
 
 try:  # Python ≥ 3.11
@@ -34,7 +34,7 @@ def tuned_record(results, command: str) -> dict:
     import numpy
     import scipy
 
-    from .. import __version__
+    from .._version import __version__
 
     if not results:
         raise SpecError("no tuned families to record")

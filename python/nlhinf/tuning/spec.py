@@ -49,8 +49,9 @@ import numpy as np
 
 from .._files import read_toml, shown_path
 from ..control.registry import tunable
-from ..errors import ParameterError, _short
+from ..errors import ParameterError
 from ..errors import SpecError as SpecError  # re-exported: its home before errors.py
+from ..errors import short_repr as _short
 from ..models.plant import PAPER_Q_DESIRED, Plant
 from ..sim.disturbance import steps_for
 from ..study.scenario import ScenarioError, load_scenario
