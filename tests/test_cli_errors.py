@@ -16,9 +16,10 @@ from pathlib import Path
 import pytest
 
 import nlhinf
-from nlhinf import cli
 from nlhinf._files import shown_path
 from nlhinf.cli import main
+from nlhinf.commands import simulate as simulate_command
+from nlhinf.commands import synthesize as synthesize_command
 
 PYTHONPATH = str(Path(nlhinf.__file__).resolve().parents[1])
 
@@ -250,7 +251,7 @@ def test_an_unexpected_exception_is_one_line_unless_debug(tmp_path, capsys, monk
     def bug(args):
         raise ZeroDivisionError("a bug in the command")
 
-    monkeypatch.setattr(cli, "_simulate", bug)
+    monkeypatch.setattr(simulate_command, "run", bug)
     code, _, err = run(capsys, "simulate", "--out", tmp_path / "o")
     assert code == 1
     line = one_error_line(err, "simulate")
@@ -265,7 +266,7 @@ def test_keyboard_interrupt_is_exit_130_quietly(tmp_path, capsys, monkeypatch):
     def interrupted(args):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(cli, "_synthesize", interrupted)
+    monkeypatch.setattr(synthesize_command, "run", interrupted)
     code, out, err = run(capsys, "synthesize")
     assert code == 130 and out == "" and err == ""
 
@@ -277,7 +278,7 @@ def test_a_library_warning_is_one_line(tmp_path, capsys, monkeypatch):
         warnings.warn("something\nspread over lines", RuntimeWarning, stacklevel=2)
         return 0
 
-    monkeypatch.setattr(cli, "_synthesize", noisy)
+    monkeypatch.setattr(synthesize_command, "run", noisy)
     with warnings.catch_warnings():
         warnings.simplefilter("always")
         code, _, err = run(capsys, "synthesize")
