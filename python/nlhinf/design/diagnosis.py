@@ -96,6 +96,44 @@ def _conserved_friction_joints(model: LinearModel) -> list[int]:
     return joints
 
 
+def _conserved_quantity_lines(model: LinearModel) -> list[str]:
+    """The message's lines on a conserved friction quantity (the literal plant, v̄ = 0), and the remedy."""
+    joints = _conserved_friction_joints(model)
+    if not joints:
+        return []
+    lines = []
+    names = ", ".join(str(i + 1) for i in joints)
+    s = model.problem.plant.friction.state_name
+    if s == "F":  # Dahl: the paper's words
+        generic = "F_i − σ1_i·(q_i − q_d,i) (F - sigma1*(q - q_d))"
+        quantities = ", ".join(f"F{i + 1} − σ1_{i + 1}·(q{i + 1} − q_d,{i + 1})" for i in joints)
+        kind, ell = "Dahl 'spring'", "[−σ1, 0, I]"
+    else:
+        generic = f"{s}_i − k_i·(q_i − q_d,i), k = ∂{s}̇/∂q̇"
+        quantities = ", ".join(f"{s}{i + 1} − {model.friction_rate_v[i]:g}·(q{i + 1} − q_d,{i + 1})" for i in joints)
+        kind, ell = "friction state", "[−k, 0, I]"
+    lines.append(
+        f"  These are the linearized {kind} of joint(s) {names}: the quantity "
+        f"{generic}, here {quantities}, is conserved "
+        f"whatever u does (ℓA1 = 0 and ℓB2 = 0 for ℓ = {ell}), and w2 drives it. "
+        "The Hamiltonian of (13) keeps eigenvalues on the imaginary axis for every γ "
+        "(formulation §4)."
+    )
+    tiny = [i for i in joints if model.leak[i] > 0.0]
+    note = ""
+    if tiny:
+        note = (
+            " The leak given here, Λ = "
+            + ", ".join(f"{model.leak[i]:.3g}" for i in tiny)
+            + " 1/s, is numerically zero: choose a larger v_bar (γ* grows like 1/v_bar)."
+        )
+    lines.append(
+        "  Remedy: v_bar > 0, the describing-function leak Λ of formulation §5 (Dahl: σ1·v̄·FC⁻¹) "
+        "(default v_bar = 0.05 rad/s); v_bar = 0 is the literal paper, which is infeasible." + note
+    )
+    return lines
+
+
 def check_stabilizability_detectability(model: LinearModel) -> None:
     """PBH test of (A1, B2) and (C2, A1) of the synthesis model.
 
@@ -147,39 +185,7 @@ def check_stabilizability_detectability(model: LinearModel) -> None:
         f"−{AXIS_TOL:g}·max(1, ‖A1‖₂); such a mode is not stabilizable/detectable at "
         "working precision.)"
     )
-    joints = _conserved_friction_joints(model) if unc else []
-    if joints:
-        names = ", ".join(str(i + 1) for i in joints)
-        s = model.problem.plant.friction.state_name
-        if s == "F":  # Dahl: the paper's words
-            generic = "F_i − σ1_i·(q_i − q_d,i) (F - sigma1*(q - q_d))"
-            quantities = ", ".join(f"F{i + 1} − σ1_{i + 1}·(q{i + 1} − q_d,{i + 1})" for i in joints)
-            kind, ell = "Dahl 'spring'", "[−σ1, 0, I]"
-        else:
-            generic = f"{s}_i − k_i·(q_i − q_d,i), k = ∂{s}̇/∂q̇"
-            quantities = ", ".join(
-                f"{s}{i + 1} − {model.friction_rate_v[i]:g}·(q{i + 1} − q_d,{i + 1})" for i in joints
-            )
-            kind, ell = "friction state", "[−k, 0, I]"
-        lines.append(
-            f"  These are the linearized {kind} of joint(s) {names}: the quantity "
-            f"{generic}, here {quantities}, is conserved "
-            f"whatever u does (ℓA1 = 0 and ℓB2 = 0 for ℓ = {ell}), and w2 drives it. "
-            "The Hamiltonian of (13) keeps eigenvalues on the imaginary axis for every γ "
-            "(formulation §4)."
-        )
-        tiny = [i for i in joints if model.leak[i] > 0.0]
-        note = ""
-        if tiny:
-            note = (
-                " The leak given here, Λ = "
-                + ", ".join(f"{model.leak[i]:.3g}" for i in tiny)
-                + " 1/s, is numerically zero: choose a larger v_bar (γ* grows like 1/v_bar)."
-            )
-        lines.append(
-            "  Remedy: v_bar > 0, the describing-function leak Λ of formulation §5 (Dahl: σ1·v̄·FC⁻¹) "
-            "(default v_bar = 0.05 rad/s); v_bar = 0 is the literal paper, which is infeasible." + note
-        )
+    lines += _conserved_quantity_lines(model) if unc else []
     raise InfeasibleProblemError("\n".join(lines), modes=[lam for lam, _ in unc + und])
 
 

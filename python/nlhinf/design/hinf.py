@@ -301,6 +301,39 @@ def gamma_iteration(problem: Problem, gamma_range=None, rtol: float = 1e-4, max_
     return _search(linearize(problem), gamma_range, rtol, max_iter)
 
 
+def _bracket_from_start(evaluate, history: list) -> tuple[float, GammaTrial | None]:
+    """(a passing γ, the failing trial just below it) found from GAMMA_START: down by GAMMA_STEP
+    while γ passes, up while it fails. None for the trial: γ passes down to GAMMA_MIN."""
+    first = evaluate(GAMMA_START)
+    if first.passed:
+        g_pass = g = GAMMA_START
+        while True:
+            g /= GAMMA_STEP
+            if g < GAMMA_MIN:
+                return g_pass, None
+            t = evaluate(g)
+            if not t.passed:
+                return g_pass, t
+            g_pass = g
+    fail, g = first, GAMMA_START
+    while True:
+        g *= GAMMA_STEP
+        if g > GAMMA_MAX:
+            raise GammaRangeError(
+                f"C1/C2 still fail at γ = {fail.gamma:.3g} (searched up to {GAMMA_MAX:g}): "
+                f"{fail.reason}. The problem is feasible in theory (the PBH test passed) but "
+                "γ* is beyond the search range: a mode is nearly uncontrollable or "
+                "undetectable (e.g. a very small v_bar).",
+                (GAMMA_MIN, GAMMA_MAX),
+                fail.condition,
+                history,
+            )
+        t = evaluate(g)
+        if t.passed:
+            return g, fail
+        fail = t
+
+
 def _search(model, gamma_range, rtol, max_iter) -> GammaSearch:
     check_stabilizability_detectability(model)
     history: list[GammaTrial] = []
@@ -339,38 +372,10 @@ def _search(model, gamma_range, rtol, max_iter) -> GammaSearch:
             return result(lo, None, True, 0)
         g_pass, fail = hi, bottom
     else:
-        first = evaluate(GAMMA_START)
-        if first.passed:
-            g_pass, fail = GAMMA_START, None
-            g = GAMMA_START
-            while fail is None:
-                g /= GAMMA_STEP
-                if g < GAMMA_MIN:
-                    return result(g_pass, None, True, 0)
-                t = evaluate(g)
-                if t.passed:
-                    g_pass = g
-                else:
-                    fail = t
-        else:
-            fail, g = first, GAMMA_START
-            while True:
-                g *= GAMMA_STEP
-                if g > GAMMA_MAX:
-                    raise GammaRangeError(
-                        f"C1/C2 still fail at γ = {fail.gamma:.3g} (searched up to {GAMMA_MAX:g}): "
-                        f"{fail.reason}. The problem is feasible in theory (the PBH test passed) but "
-                        "γ* is beyond the search range: a mode is nearly uncontrollable or "
-                        "undetectable (e.g. a very small v_bar).",
-                        (GAMMA_MIN, GAMMA_MAX),
-                        fail.condition,
-                        history,
-                    )
-                t = evaluate(g)
-                if t.passed:
-                    g_pass = g
-                    break
-                fail = t
+        g_pass, below = _bracket_from_start(evaluate, history)
+        if below is None:  # passes down to GAMMA_MIN
+            return result(g_pass, None, True, 0)
+        fail = below
 
     # Bisection on log γ.
     iterations = 0

@@ -254,57 +254,24 @@ def simulate_batch(
     TypeError, ParameterError
         A bad argument (the message names it, e.g. ``disturbances[3]``).
     """
-    if isinstance(plants, (Plant, str, bytes)) or not hasattr(plants, "__len__"):
-        raise TypeError(f"plants={plants!r}: must be a sequence (list) of Plant, one per run")
-    plants = list(plants)
-    if not plants:
-        raise ParameterError("plants", plants, "must hold at least one Plant")
-    for i, p in enumerate(plants):
-        if not isinstance(p, Plant):
-            raise TypeError(f"plants[{i}]={p!r}: must be a Plant")
-        if type(p.arm) is not type(plants[0].arm) or type(p.friction) is not type(plants[0].friction):
-            raise TypeError(
-                f"plants[{i}]: must have the arm and friction model of plants[0] "
-                f"({type(plants[0].arm).__name__}, {type(plants[0].friction).__name__})"
-            )
+    plants = _batch_plants(plants)
     controller = _controller(controller)
     runs, n = len(plants), plants[0].dof
     steps = steps_for(horizon, dt)
     control_every = check.integer(control_every, "control_every", minimum=1, maximum=2**31 - 1)
     controller = _at_period(controller, dt, control_every, rediscretize)
     state_bound = check.positive(state_bound, "state_bound")
-    if threads is None:
-        threads = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-    else:
-        threads = check.integer(threads, "threads", minimum=1, maximum=4096)
-    threads = int(min(threads, runs))
+    threads = _threads(threads, runs)
 
     q_d = controller.q_d
-    q0, v0, s0 = (_per_run(a, name, runs, n) for a, name in ((q0, "q0"), (v0, "v0"), (s0, "s0")))
-    x0 = np.ascontiguousarray(np.concatenate([q0 - q_d, v0, s0], axis=1))
-    if np.max(np.abs(x0)) > state_bound:
-        raise ParameterError("q0/v0/s0", "<initial states>", f"must lie within state_bound={state_bound:g}")
-    nc = len(controller.state_labels)
-    c0 = None
-    if controller_state0 is not None:
-        c0 = _per_run(controller_state0, "controller_state0", runs, nc)
-        if np.max(np.abs(c0), initial=0.0) > state_bound:
-            raise ParameterError("controller_state0", "<states>", f"must lie within state_bound={state_bound:g}")
+    x0, c0 = _batch_initial(q_d, (q0, v0, s0), controller_state0, len(controller.state_labels), runs, state_bound)
     nw = 3 * n
     w = _disturbances(disturbances, runs, steps, dt, nw)
 
     raw = _module(plants[0]).simulate_batch(
         [p._core for p in plants], controller._core, x0, dt, steps, control_every, w, state_bound, threads, c0
     )
-    errors: list[DivergenceError | None] = []
-    for i, err in enumerate(raw["errors"]):
-        if err is None:
-            errors.append(None)
-            continue
-        message, time, component, last_state = err
-        exc = DivergenceError(f"run {i}: {message}", time, component, last_state)
-        exc.run = i
-        errors.append(exc)
+    errors = _run_errors(raw["errors"])
     if all(wi is w[0] for wi in w):  # one disturbance for all runs: a view, not runs copies
         w_rows = np.broadcast_to(held_rows(w[0], steps, nw), (runs, steps + 1, nw))
     else:
@@ -330,6 +297,63 @@ def simulate_batch(
     if limits.has_limits(plants[0]):  # reported per run, not raised: one run must not hide the others
         result.meta["joint_limit_violations"] = limits.batch_violations(result)
     return result
+
+
+def _batch_plants(plants) -> list:
+    """The batch's plants as a list, all of one arm and friction type (the module runs one)."""
+    if isinstance(plants, (Plant, str, bytes)) or not hasattr(plants, "__len__"):
+        raise TypeError(f"plants={plants!r}: must be a sequence (list) of Plant, one per run")
+    plants = list(plants)
+    if not plants:
+        raise ParameterError("plants", plants, "must hold at least one Plant")
+    for i, p in enumerate(plants):
+        if not isinstance(p, Plant):
+            raise TypeError(f"plants[{i}]={p!r}: must be a Plant")
+        if type(p.arm) is not type(plants[0].arm) or type(p.friction) is not type(plants[0].friction):
+            raise TypeError(
+                f"plants[{i}]: must have the arm and friction model of plants[0] "
+                f"({type(plants[0].arm).__name__}, {type(plants[0].friction).__name__})"
+            )
+    return plants
+
+
+def _threads(threads, runs: int) -> int:
+    """Threads of a batch: the given count (≥ 1) or every core this process may use, at most one a run."""
+    if threads is None:
+        threads = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    else:
+        threads = check.integer(threads, "threads", minimum=1, maximum=4096)
+    return int(min(threads, runs))
+
+
+def _run_errors(raw_errors) -> list:
+    """The module's per-run (message, time, component, last state) as DivergenceError or None."""
+    errors: list[DivergenceError | None] = []
+    for i, err in enumerate(raw_errors):
+        if err is None:
+            errors.append(None)
+            continue
+        message, time, component, last_state = err
+        exc = DivergenceError(f"run {i}: {message}", time, component, last_state)
+        exc.run = i
+        errors.append(exc)
+    return errors
+
+
+def _batch_initial(q_d, q0_v0_s0, controller_state0, nc: int, runs: int, state_bound: float):
+    """(x0, c0): the plant's initial states (runs, 3n) in deviation coordinates and the
+    controller's (runs, nc) or None, each within the state bound."""
+    n = len(q_d)
+    q0, v0, s0 = (_per_run(a, name, runs, n) for a, name in zip(q0_v0_s0, ("q0", "v0", "s0")))
+    x0 = np.ascontiguousarray(np.concatenate([q0 - q_d, v0, s0], axis=1))
+    if np.max(np.abs(x0)) > state_bound:
+        raise ParameterError("q0/v0/s0", "<initial states>", f"must lie within state_bound={state_bound:g}")
+    c0 = None
+    if controller_state0 is not None:
+        c0 = _per_run(controller_state0, "controller_state0", runs, nc)
+        if np.max(np.abs(c0), initial=0.0) > state_bound:
+            raise ParameterError("controller_state0", "<states>", f"must lie within state_bound={state_bound:g}")
+    return x0, c0
 
 
 def _per_run(value, name: str, runs: int, n: int) -> np.ndarray:

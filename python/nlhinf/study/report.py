@@ -38,9 +38,16 @@ def _regulation_sentence(study) -> str:
 
 def report_markdown(study) -> str:
     """The report of a :class:`~nlhinf.study.paper.StudyResult` (written as report.md)."""
-    d, s, p, l2 = study.design, study.search, study.paper, study.l2
     lines = ["# nlhinf — the paper's study, reproduced honestly", ""]
-    lines += [
+    for section in (_synthesis_section, _simulations_section, _l2_section, _paper_values_section, _verdict_section):
+        lines += section(study)
+    return "\n".join(lines)
+
+
+def _synthesis_section(study) -> list[str]:
+    """γ*, the design's P and Z, its eigenvalues and γ*(v̄)."""
+    d, s = study.design, study.search
+    lines = [
         "## Synthesis",
         "",
         f"- ρ = {d.rho:g}, ε = {d.eps:g}, v̄ = {d.v_bar} rad/s (synthesis leak Λ = σ1 v̄ FC⁻¹, formulation §5), "
@@ -74,6 +81,12 @@ def report_markdown(study) -> str:
     for leak in study.leak_sensitivity:
         g = leak["gamma_star"]
         lines.append(f"| {leak['v_bar']:g} | " + ("∞ (infeasible, formulation §4)" if g is None else f"{g:.5g}") + " |")
+    return lines
+
+
+def _simulations_section(study) -> list[str]:
+    """The paper's cases: one column a case, one row a measure, and Figure 1."""
+    lines: list[str] = []
     lines += [
         "",
         f"## Simulations (C++ core, RK4, dt = {study.cases[0].scenario.dt:g} s, zero-order-held control)",
@@ -106,6 +119,13 @@ def report_markdown(study) -> str:
         "![Figure 1](figure1.png)",
         "",
     ]
+    return lines
+
+
+def _l2_section(study) -> list[str]:
+    """The L2 gain from the equilibrium (formulation §9): linear norms and the nonlinear runs."""
+    d, l2 = study.design, study.l2
+    lines: list[str] = []
     lines += [
         "## L2 gain from the equilibrium (formulation §9)",
         "",
@@ -131,6 +151,13 @@ def report_markdown(study) -> str:
         "margin, but it cannot hold for all T for w2 on the true plant: the guarantee is the synthesis model's.",
         "",
     ]
+    return lines
+
+
+def _paper_values_section(study) -> list[str]:
+    """Our numbers next to the paper's printed ones."""
+    d, p = study.design, study.paper
+    lines: list[str] = []
     lines += [
         "## Against the paper's printed values",
         "",
@@ -145,6 +172,13 @@ def report_markdown(study) -> str:
     ]
     for r in p["residuals"]:
         lines.append(f"| {r['order']} | {r['sign']} | {r['residual_13']:.3g} | {r['residual_14']:.3g} |")
+    return lines
+
+
+def _verdict_section(study) -> list[str]:
+    """What reproduces and what does not."""
+    d, s, p = study.design, study.search, study.paper
+    lines: list[str] = []
     lines += [
         "",
         "## What reproduces and what does not",
@@ -164,4 +198,4 @@ def report_markdown(study) -> str:
         "- **The regulation, qualitatively.** " + _regulation_sentence(study),
         "",
     ]
-    return "\n".join(lines)
+    return lines

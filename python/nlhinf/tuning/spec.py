@@ -333,6 +333,52 @@ def load_spec(path, defaults: Spec | None = None) -> Spec:
 def spec_from_dict(data: dict, base=None, where: str = "spec", defaults: Spec | None = None) -> Spec:
     """A checked spec from the parsed TOML tables (paths relative to ``base``; missing keys from
     ``defaults``, by default :func:`default_spec`)."""
+    _check_keys(data, where)
+    spec = default_spec() if defaults is None else defaults
+    kw: dict[str, Any] = {}
+    if "name" in data:
+        if not isinstance(data["name"], str):
+            raise SpecError(f"name: expected a string, got {type(data['name']).__name__}")
+        kw["name"] = data["name"]
+    req = data.get("requirements", {})
+    kw["requirements"] = replace(spec.requirements, **{k: _number("requirements", k, v) for k, v in req.items()})
+
+    kw["plant"] = _plant(data.get("plant", {}), req, kw["requirements"], spec.plant, base)
+    n = kw["plant"].dof
+
+    for key, value in data.get("target", {}).items():
+        kw[key] = tuple(_vector("target", key, value, n))
+    plants_t = data.get("plants", {})
+    if "corners" in plants_t:
+        kw["corners"] = _number("plants", "corners", plants_t["corners"])
+    if "fraction" in plants_t:
+        kw["fraction"] = _number("plants", "fraction", plants_t["fraction"])
+    for key in ("random", "seed"):
+        if key in plants_t:
+            kw[key] = _integer("plants", key, plants_t[key], 0, MAX_RANDOM_PLANTS if key == "random" else 2**63 - 1)
+    if "case" in data:
+        kw["cases"] = _cases(data["case"], n)
+    sim = data.get("simulation", {})
+    for key in ("horizon", "dt"):
+        if key in sim:
+            kw[key] = _number("simulation", key, sim[key])
+    if "control_every" in sim:
+        kw["control_every"] = _integer("simulation", "control_every", sim["control_every"], 1, 10**6)
+    tuner = data.get("tuner", {})
+    if "budget" in tuner:
+        kw["budget"] = _integer("tuner", "budget", tuner["budget"], 1, 10**7)
+    if "seed" in tuner:
+        kw["tuner_seed"] = _integer("tuner", "seed", tuner["seed"], 0, 2**32 - 1)
+    if "families" in tuner:
+        fams = tuner["families"]
+        if not isinstance(fams, list) or not all(isinstance(f, str) for f in fams):
+            raise SpecError("[tuner] families: expected a list of family names (strings)")
+        kw["families"] = tuple(fams)
+    return replace(spec, **kw).checked()
+
+
+def _check_keys(data: dict, where: str) -> None:
+    """Every table and key of the file is known."""
     known = set(_KEYS) | {"name", "case"}
     for key in data:
         if key not in known:
@@ -344,17 +390,12 @@ def spec_from_dict(data: dict, base=None, where: str = "spec", defaults: Spec | 
             for key in data[table]:
                 if key not in keys:
                     raise SpecError(f"[{table}] {_short(key)}: unknown key; known: {sorted(keys)}")
-    spec = default_spec() if defaults is None else defaults
-    kw: dict[str, Any] = {}
-    if "name" in data:
-        if not isinstance(data["name"], str):
-            raise SpecError(f"name: expected a string, got {type(data['name']).__name__}")
-        kw["name"] = data["name"]
-    req = data.get("requirements", {})
-    kw["requirements"] = replace(spec.requirements, **{k: _number("requirements", k, v) for k, v in req.items()})
 
-    plant_t = data.get("plant", {})
-    plant = replace(spec.plant, torque_limit=None)
+
+def _plant(plant_t: dict, req: dict, requirements, default: Plant, base) -> Plant:
+    """[plant]: the scenario file's plant (or the default's) with the actuator limit (torque_limit,
+    else [requirements] peak_torque, else the default's)."""
+    plant = replace(default, torque_limit=None)
     if "scenario" in plant_t:
         ref = plant_t["scenario"]
         if not isinstance(ref, str):
@@ -373,13 +414,13 @@ def spec_from_dict(data: dict, base=None, where: str = "spec", defaults: Spec | 
             else tuple(_number("plant", "torque_limit", v) for v in limit)
         )
     elif "peak_torque" in req:  # no actuator given: the torque the spec allows
-        limit = kw["requirements"].peak_torque
+        limit = requirements.peak_torque
     else:
-        limit = tuple(spec.plant.limits.tolist())
+        limit = tuple(default.limits.tolist())
     try:
         # Plant takes one float for every joint (its __post_init__ makes the tuple); the field is
         # annotated with the stored type, tuple | None, so mypy refuses the float.
-        kw["plant"] = replace(plant, torque_limit=limit)  # type: ignore[arg-type]
+        return replace(plant, torque_limit=limit)  # type: ignore[arg-type]
     except (ParameterError, TypeError) as exc:  # name the key the limit came from
         if "torque_limit" not in plant_t and "peak_torque" in req:
             raise SpecError(
@@ -388,50 +429,23 @@ def spec_from_dict(data: dict, base=None, where: str = "spec", defaults: Spec | 
             ) from None
         rule = exc.rule if isinstance(exc, ParameterError) else str(exc)
         raise SpecError(f"[plant] torque_limit = {_short(plant_t.get('torque_limit'))}: {rule}") from None
-    n = kw["plant"].dof
 
-    for key, value in data.get("target", {}).items():
-        kw[key] = tuple(_vector("target", key, value, n))
-    plants_t = data.get("plants", {})
-    if "corners" in plants_t:
-        kw["corners"] = _number("plants", "corners", plants_t["corners"])
-    if "fraction" in plants_t:
-        kw["fraction"] = _number("plants", "fraction", plants_t["fraction"])
-    for key in ("random", "seed"):
-        if key in plants_t:
-            kw[key] = _integer("plants", key, plants_t[key], 0, MAX_RANDOM_PLANTS if key == "random" else 2**63 - 1)
-    if "case" in data:
-        cases = data["case"]
-        if not isinstance(cases, list) or not all(isinstance(c, dict) for c in cases):
-            raise SpecError("[[case]]: expected an array of tables ([[case]] blocks with name and w)")
-        out = []
-        for i, c in enumerate(cases):
-            for key in c:
-                if key not in ("name", "w"):
-                    raise SpecError(f"[[case]] #{i + 1} {_short(key)}: unknown key; known: ['name', 'w']")
-            name = c.get("name", f"case {i + 1}")
-            if not isinstance(name, str):
-                raise SpecError(f"[[case]] #{i + 1} name: expected a string, got {type(name).__name__}")
-            w = c.get("w", [0.0] * 3 * n)
-            out.append(Case(name, tuple(_vector("case", f"w (case {name!r})", w, 3 * n))))
-        kw["cases"] = tuple(out)
-    sim = data.get("simulation", {})
-    for key in ("horizon", "dt"):
-        if key in sim:
-            kw[key] = _number("simulation", key, sim[key])
-    if "control_every" in sim:
-        kw["control_every"] = _integer("simulation", "control_every", sim["control_every"], 1, 10**6)
-    tuner = data.get("tuner", {})
-    if "budget" in tuner:
-        kw["budget"] = _integer("tuner", "budget", tuner["budget"], 1, 10**7)
-    if "seed" in tuner:
-        kw["tuner_seed"] = _integer("tuner", "seed", tuner["seed"], 0, 2**32 - 1)
-    if "families" in tuner:
-        fams = tuner["families"]
-        if not isinstance(fams, list) or not all(isinstance(f, str) for f in fams):
-            raise SpecError("[tuner] families: expected a list of family names (strings)")
-        kw["families"] = tuple(fams)
-    return replace(spec, **kw).checked()
+
+def _cases(cases, n: int) -> tuple:
+    """[[case]] blocks (name, w of 3n entries) as Cases."""
+    if not isinstance(cases, list) or not all(isinstance(c, dict) for c in cases):
+        raise SpecError("[[case]]: expected an array of tables ([[case]] blocks with name and w)")
+    out = []
+    for i, c in enumerate(cases):
+        for key in c:
+            if key not in ("name", "w"):
+                raise SpecError(f"[[case]] #{i + 1} {_short(key)}: unknown key; known: ['name', 'w']")
+        name = c.get("name", f"case {i + 1}")
+        if not isinstance(name, str):
+            raise SpecError(f"[[case]] #{i + 1} name: expected a string, got {type(name).__name__}")
+        w = c.get("w", [0.0] * 3 * n)
+        out.append(Case(name, tuple(_vector("case", f"w (case {name!r})", w, 3 * n))))
+    return tuple(out)
 
 
 def spec_to_toml(spec: Spec) -> str:

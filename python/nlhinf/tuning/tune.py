@@ -474,8 +474,6 @@ def tune(
     >>> result = nlhinf.tune(nlhinf.Plant(), family="pid", budget=40)   # doctest: +SKIP
     >>> result.meets_spec, result.binding, result.gains["kp"]           # doctest: +SKIP
     """
-    from scipy.optimize import differential_evolution, minimize
-
     spec = _resolve(problem_or_plant, spec)
     fam = get_family(family)
     if budget is not None:
@@ -485,128 +483,158 @@ def tune(
     if progress is not None and not callable(progress):
         raise TypeError(f"progress={progress!r}: must be callable or None")
     workers = check.integer(workers, "workers", minimum=1, maximum=1024)
-    ctx = DesignContext(spec.plant, tuple(spec.q_d))
-    runs = _RunSet(spec)
-    archive: list[Evaluation] = []
-    history: list[float] = []
-    failed = 0
     start = time.perf_counter()
-
-    seen: dict = {}
-    ready: dict = {}  # evaluations done ahead, in parallel, of the serial bookkeeping below
-
-    def key_of(u) -> tuple:
-        return tuple(np.round(np.asarray(u, dtype=float), 12))
-
-    def objective(u):
-        nonlocal failed
-        key = key_of(u)
-        if key in seen:  # the same point again (Nelder–Mead at the box's edge): not a new evaluation
-            return seen[key]
-        if len(archive) >= spec.budget:
-            return FAILED * 10  # past the budget: not simulated, never selected
-        params = fam.params_at(u)
-        ev = ready.pop(key) if key in ready else evaluate_point(fam, params, spec, runs)
-        failed += ev.error is not None
-        archive.append(ev)
-        seen[key] = ev.objective
-        history.append(min(history[-1], ev.objective) if history else ev.objective)
-        if progress is not None:
-            progress(len(archive), spec.budget, history[-1])
-        return ev.objective
-
-    pop = POPSIZE * fam.dim
-    global_budget = max(1, int(round((1.0 - LOCAL_FRACTION) * spec.budget)))
-    maxiter = max(0, math.ceil(global_budget / pop) - 1)
-    seed_kw = "rng" if "rng" in inspect.signature(differential_evolution).parameters else "seed"
-    stop_at = min(global_budget, spec.budget)
-
-    def global_objective(u):
-        return objective(u) if len(archive) < stop_at else FAILED * 10
-
-    run_map, pool = _mapper(fam, spec, workers, executor)
-
-    def generation(func, points):
-        """DE's map over a generation: the points the serial loop would evaluate (new, within
-        the budget), evaluated in parallel first; then func in order, as without parallelism."""
-        points = list(points)
-        todo: dict = {}
-        count = len(archive)
-        for u in points:
-            key = key_of(u)
-            if count >= stop_at:
-                break
-            if key in seen or key in todo:
-                continue
-            todo[key] = fam.params_at(u)
-            count += 1
-        if len(todo) > 1 and run_map is not None:
-            done = run_map(list(todo.values()))
-            ready.update(zip(todo, done))
-        return [func(u) for u in points]
-
-    try:
-        differential_evolution(
-            global_objective,
-            [(0.0, 1.0)] * fam.dim,
-            strategy="best1bin",
-            popsize=POPSIZE,
-            maxiter=maxiter,
-            tol=0.0,
-            atol=0.0,
-            mutation=(0.5, 1.0),
-            recombination=0.7,
-            init="latinhypercube",
-            polish=False,
-            updating="deferred",
-            workers=generation if run_map is not None else 1,
-            **{seed_kw: spec.tuner_seed},
-        )
-    finally:
-        if pool is not None:
-            pool.shutdown()
-        ready.clear()
-
-    def local_objective(u):
-        u = np.clip(u, 0.0, 1.0)
-        return objective(u)
-
-    edge = SIMPLEX
-    while len(archive) < spec.budget:  # Nelder–Mead from the best point (restarted, wider, if it converges)
-        best_i = min(range(len(archive)), key=lambda i: archive[i].objective)
-        x0 = np.array([p.unit_of(archive[best_i].params[p.name]) for p in fam.parameters])
-        simplex = np.vstack(
-            [x0] + [np.clip(x0 + edge * np.eye(fam.dim)[i] * (1 if x0[i] < 0.5 else -1), 0, 1) for i in range(fam.dim)]
-        )
-        before, best_before = len(archive), history[-1]
-        edge = min(0.5, 2 * edge)
-        minimize(
-            local_objective,
-            x0,
-            method="Nelder-Mead",
-            options={"maxfev": spec.budget - len(archive), "initial_simplex": simplex, "xatol": 1e-4, "fatol": 1e-6},
-        )
-        if len(archive) == before:
-            break
-        if history[-1] < best_before:
-            edge = SIMPLEX
-    while len(archive) < spec.budget:  # (only if Nelder–Mead could not move at all)
-        objective(np.random.default_rng(spec.tuner_seed + len(archive)).uniform(size=fam.dim))
-    best = min(archive, key=lambda e: e.objective)
+    search = _Search(fam, spec, progress)
+    search.global_stage(workers, executor)
+    search.local_stage()
+    best = min(search.archive, key=lambda e: e.objective)
     if best.error is not None:
         raise SpecError(f"family {fam.name!r}: no candidate of {spec.budget} could be built; last error: {best.error}")
-    controller = fam.make(best.params, ctx)
+    controller = fam.make(best.params, DesignContext(spec.plant, tuple(spec.q_d)))
     return TuneResult(
         fam,
         spec,
         best,
         controller,
         fam.gains(best.params, controller),
-        len(archive),
-        failed,
-        history,
+        len(search.archive),
+        search.failed,
+        search.history,
         time.perf_counter() - start,
     )
+
+
+def _point_key(u) -> tuple:
+    """A point of the unit box as a dictionary key (12 decimals: Nelder–Mead revisits points)."""
+    return tuple(np.round(np.asarray(u, dtype=float), 12))
+
+
+class _Search:
+    """The state of one tuning run: every evaluation in order (the archive), the best objective
+    so far after each, and the evaluations made ahead in parallel. Its two stages, a global
+    differential evolution on (1 − LOCAL_FRACTION) of the budget and Nelder–Mead from the best
+    point on the rest, share :meth:`objective`, which counts each new point once."""
+
+    def __init__(self, fam: Family, spec: Spec, progress):
+        self.fam, self.spec, self.progress = fam, spec, progress
+        self.runs = _RunSet(spec)
+        self.archive: list[Evaluation] = []
+        self.history: list[float] = []
+        self.failed = 0
+        self.seen: dict = {}
+        self.ready: dict = {}  # evaluations done ahead, in parallel, of the serial bookkeeping
+
+    def objective(self, u) -> float:
+        key = _point_key(u)
+        if key in self.seen:  # the same point again (Nelder–Mead at the box's edge): not a new evaluation
+            return self.seen[key]
+        if len(self.archive) >= self.spec.budget:
+            return FAILED * 10  # past the budget: not simulated, never selected
+        params = self.fam.params_at(u)
+        ev = self.ready.pop(key) if key in self.ready else evaluate_point(self.fam, params, self.spec, self.runs)
+        self.failed += ev.error is not None
+        self.archive.append(ev)
+        self.seen[key] = ev.objective
+        self.history.append(min(self.history[-1], ev.objective) if self.history else ev.objective)
+        if self.progress is not None:
+            self.progress(len(self.archive), self.spec.budget, self.history[-1])
+        return ev.objective
+
+    def global_stage(self, workers: int, executor) -> None:
+        """Differential evolution over the unit box, its generations evaluated in parallel
+        (``workers`` processes or the Dask ``executor``) with the same result as serially."""
+        from scipy.optimize import differential_evolution
+
+        fam, spec = self.fam, self.spec
+        pop = POPSIZE * fam.dim
+        global_budget = max(1, int(round((1.0 - LOCAL_FRACTION) * spec.budget)))
+        maxiter = max(0, math.ceil(global_budget / pop) - 1)
+        seed_kw = "rng" if "rng" in inspect.signature(differential_evolution).parameters else "seed"
+        stop_at = min(global_budget, spec.budget)
+
+        def global_objective(u):
+            return self.objective(u) if len(self.archive) < stop_at else FAILED * 10
+
+        run_map, pool = _mapper(fam, spec, workers, executor)
+
+        def generation(func, points):
+            """DE's map over a generation: the points the serial loop would evaluate (new, within
+            the budget), evaluated in parallel first; then func in order, as without parallelism."""
+            points = list(points)
+            todo: dict = {}
+            count = len(self.archive)
+            for u in points:
+                key = _point_key(u)
+                if count >= stop_at:
+                    break
+                if key in self.seen or key in todo:
+                    continue
+                todo[key] = fam.params_at(u)
+                count += 1
+            if len(todo) > 1 and run_map is not None:
+                done = run_map(list(todo.values()))
+                self.ready.update(zip(todo, done))
+            return [func(u) for u in points]
+
+        try:
+            differential_evolution(
+                global_objective,
+                [(0.0, 1.0)] * fam.dim,
+                strategy="best1bin",
+                popsize=POPSIZE,
+                maxiter=maxiter,
+                tol=0.0,
+                atol=0.0,
+                mutation=(0.5, 1.0),
+                recombination=0.7,
+                init="latinhypercube",
+                polish=False,
+                updating="deferred",
+                workers=generation if run_map is not None else 1,
+                **{seed_kw: spec.tuner_seed},
+            )
+        finally:
+            if pool is not None:
+                pool.shutdown()
+            self.ready.clear()
+
+    def local_stage(self) -> None:
+        """Nelder–Mead from the best point on the rest of the budget, restarted with a wider
+        simplex when it converges; random points only if it cannot move at all."""
+        from scipy.optimize import minimize
+
+        fam, spec, archive = self.fam, self.spec, self.archive
+
+        def local_objective(u):
+            return self.objective(np.clip(u, 0.0, 1.0))
+
+        edge = SIMPLEX
+        while len(archive) < spec.budget:
+            best_i = min(range(len(archive)), key=lambda i: archive[i].objective)
+            x0 = np.array([p.unit_of(archive[best_i].params[p.name]) for p in fam.parameters])
+            simplex = np.vstack(
+                [x0]
+                + [np.clip(x0 + edge * np.eye(fam.dim)[i] * (1 if x0[i] < 0.5 else -1), 0, 1) for i in range(fam.dim)]
+            )
+            before, best_before = len(archive), self.history[-1]
+            edge = min(0.5, 2 * edge)
+            minimize(
+                local_objective,
+                x0,
+                method="Nelder-Mead",
+                options={
+                    "maxfev": spec.budget - len(archive),
+                    "initial_simplex": simplex,
+                    "xatol": 1e-4,
+                    "fatol": 1e-6,
+                },
+            )
+            if len(archive) == before:
+                break
+            if self.history[-1] < best_before:
+                edge = SIMPLEX
+        while len(archive) < spec.budget:  # (only if Nelder–Mead could not move at all)
+            self.objective(np.random.default_rng(spec.tuner_seed + len(archive)).uniform(size=fam.dim))
 
 
 def _tune_alone(task) -> TuneResult:
