@@ -36,6 +36,8 @@ ruff format --check python tests bench
 git ls-files 'cpp/*.hpp' 'cpp/*.cpp' 'tests/cpp/*.hpp' 'tests/cpp/*.cpp' 'bench/*.hpp' 'bench/*.cpp' |
   grep -v '^tests/cpp/reference_values.hpp$' | xargs clang-format --dry-run --Werror
 mypy
+# the .pyi stubs of nlhinf._core and nlhinf._urdf are generated from the built modules: committed = generated
+python scripts/stubs.py --check
 
 section "C++ tests (in the extension's build, build/ext; benchmarks and examples are built there too)"
 ctest --test-dir build/ext --output-on-failure -j 2
