@@ -1,4 +1,7 @@
-"""Step-response and energy measures of a closed-loop run (for the study's report)."""
+"""The analysis kernel: the step-response measures every study uses (:func:`step_info`, named
+after python-control's; :func:`response_metrics` and :func:`summarize` are its faces for a
+result), next to the energy ratio (:func:`nlhinf.sim.result.energy_ratio`) and the L2
+experiment set (:func:`nlhinf.analysis.l2gain.disturbance_set`)."""
 
 from __future__ import annotations
 
@@ -226,13 +229,13 @@ def reachable_target(q_d, w0) -> np.ndarray:
 def response_metrics(
     result: SimulationResult, q0, *, band: float = 0.02, rest_fraction: float = 0.1, min_step: float = 1e-3
 ) -> dict:
-    """Step-response measures of one run or a batch, per run and joint, against the reachable
-    target r = q_d − w0 (w0: the sensor bias at the end of each run).
+    """:func:`step_info` of one run or a batch against the reachable target r = q_d − w0 (w0: the
+    sensor bias at the end of each run), with the torque and rest measures of the tuner and compare.
 
     Parameters
     ----------
     result : SimulationResult
-        A single run or a batch (diverged runs give inf/NaN measures and ``diverged`` True).
+        A single run or a batch (a diverged run's measures are inf, ``diverged`` True).
     q0 : array_like, shape (n,) or (runs, n)
         Initial positions [rad]: the commanded step is q_d − q0.
     band : float
