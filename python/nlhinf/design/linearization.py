@@ -177,6 +177,63 @@ def _blocks(n, m_inv, k_d, fr):
     return a, b1
 
 
+def _plant_blocks(problem: Problem, n: int):
+    """M(q_d)⁻¹, the friction's linear blocks at v̄, and (A1, g1) with the leak and without it,
+    checked representable (formulation §3, §5)."""
+    plant, q_d = problem.plant, np.array(problem.q_d)
+    mass = plant.arm.mass(q_d)
+    with np.errstate(all="ignore"):  # extreme coefficients overflow: checked below, named
+        try:
+            m_inv = np.linalg.inv(mass) if np.all(np.isfinite(mass)) else np.full((n, n), np.inf)
+        except np.linalg.LinAlgError:  # positive definite, yet singular in floating point
+            m_inv = np.full((n, n), np.inf)
+        k_d = plant.arm.gravity_jacobian(q_d)
+        at_v_bar = plant.friction.linear_blocks(problem.v_bar_vector)
+        a1, b1 = _blocks(n, m_inv, k_d, at_v_bar)
+        a_lit, b1_lit = _blocks(n, m_inv, k_d, plant.friction.linear_blocks(np.zeros(n)))
+    _representable(
+        problem,
+        {
+            "B2": np.vstack([np.zeros((n, n)), m_inv, np.zeros((n, n))]),
+            "A1": a1,
+            "B1": b1,
+            "A1_literal": a_lit,
+            "B1_literal": b1_lit,
+        },
+        n,
+    )
+    return m_inv, at_v_bar, (a1, b1), (a_lit, b1_lit)
+
+
+def _weighted_outputs(n: int, wt) -> tuple:
+    """(C1, C2, D21) of the weighted problem without the integral: z = (W_u u, W_e e[, W_v v]),
+    ỹ = W_n⁻¹(y − q_d) (formulation §10)."""
+    zero, eye = np.zeros((n, n)), np.eye(n)
+    c1_rows = [np.hstack([zero, zero, zero]), np.hstack([np.diag(wt.e), zero, zero])]
+    if wt.velocity_rows:
+        c1_rows.append(np.hstack([zero, np.diag(wt.v), zero]))
+    c1 = np.vstack(c1_rows)
+    c2 = np.hstack([np.diag(1.0 / wt.noise), zero, zero])  # ỹ = W_n⁻¹(y − q_d)
+    d21 = np.hstack([eye, zero, zero])
+    return c1, c2, d21
+
+
+def _signal_labels(n: int, s: str, wt) -> tuple[list, list, list, list]:
+    """The labels of the states, disturbances, performance outputs and measurements (s: the
+    friction state's name; σ, w3, z_i and the measured σ with the integral)."""
+    j = range(1, n + 1)
+    states = [f"{b}{i}" for b in ("e", "v", s) for i in j]
+    disturbances = [f"w{k}_{i}" for k in (0, 1, 2) for i in j]
+    outputs = [f"z_u{i}" for i in j] + [f"z_e{i}" for i in j] + ([f"z_v{i}" for i in j] if wt.velocity_rows else [])
+    measurements = [f"y{i}" for i in j]
+    if wt.integral:
+        states += [f"sigma{i}" for i in j]
+        disturbances += [f"w3_{i}" for i in j]
+        outputs += [f"z_i{i}" for i in j]
+        measurements += [f"sigma{i}" for i in j]
+    return states, disturbances, outputs, measurements
+
+
 def linearize(problem: Problem) -> LinearModel:
     """Linearize the deviation-coordinate plant at x = 0 for synthesis (formulation §3, §5).
 
@@ -201,29 +258,9 @@ def linearize(problem: Problem) -> LinearModel:
     if not isinstance(problem, Problem):
         raise TypeError(f"problem={problem!r}: must be a Problem")
     n = problem.dof
-    plant, q_d = problem.plant, np.array(problem.q_d)
+    plant = problem.plant
     wt = problem.joint_weights
-    mass = plant.arm.mass(q_d)
-    with np.errstate(all="ignore"):  # extreme coefficients overflow: checked below, named
-        try:
-            m_inv = np.linalg.inv(mass) if np.all(np.isfinite(mass)) else np.full((n, n), np.inf)
-        except np.linalg.LinAlgError:  # positive definite, yet singular in floating point
-            m_inv = np.full((n, n), np.inf)
-        k_d = plant.arm.gravity_jacobian(q_d)
-        at_v_bar = plant.friction.linear_blocks(problem.v_bar_vector)
-        a1, b1 = _blocks(n, m_inv, k_d, at_v_bar)
-        a_lit, b1_lit = _blocks(n, m_inv, k_d, plant.friction.linear_blocks(np.zeros(n)))
-    _representable(
-        problem,
-        {
-            "B2": np.vstack([np.zeros((n, n)), m_inv, np.zeros((n, n))]),
-            "A1": a1,
-            "B1": b1,
-            "A1_literal": a_lit,
-            "B1_literal": b1_lit,
-        },
-        n,
-    )
+    m_inv, at_v_bar, (a1, b1), (a_lit, b1_lit) = _plant_blocks(problem, n)
 
     zero, eye = np.zeros((n, n)), np.eye(n)
     b2 = np.vstack([zero, m_inv, zero])
@@ -231,19 +268,7 @@ def linearize(problem: Problem) -> LinearModel:
     w_in = np.concatenate([wt.noise, wt.torque, wt.friction])
     b1, b1_lit = b1 * w_in[None, :], b1_lit * w_in[None, :]
     b2 = b2 / wt.u[None, :]  # ũ = W_u u
-    c1_rows = [np.hstack([zero, zero, zero]), np.hstack([np.diag(wt.e), zero, zero])]
-    if wt.velocity_rows:
-        c1_rows.append(np.hstack([zero, np.diag(wt.v), zero]))
-    c1 = np.vstack(c1_rows)
-    c2 = np.hstack([np.diag(1.0 / wt.noise), zero, zero])  # ỹ = W_n⁻¹(y − q_d)
-    d21 = np.hstack([eye, zero, zero])
-
-    j = range(1, n + 1)
-    s = plant.friction.state_name
-    states = [f"{b}{i}" for b in ("e", "v", s) for i in j]
-    disturbances = [f"w{k}_{i}" for k in (0, 1, 2) for i in j]
-    outputs = [f"z_u{i}" for i in j] + [f"z_e{i}" for i in j] + ([f"z_v{i}" for i in j] if wt.velocity_rows else [])
-    measurements = [f"y{i}" for i in j]
+    c1, c2, d21 = _weighted_outputs(n, wt)
     if wt.integral:
         # x = (e, v, s, σ), σ̇ = e; w3 measures σ as σ + δ w3; z gains W_i σ.
         a1, a_lit = _augment(a1, n), _augment(a_lit, n)
@@ -252,11 +277,9 @@ def linearize(problem: Problem) -> LinearModel:
         c1 = np.vstack([np.hstack([c1, np.zeros((c1.shape[0], n))]), np.hstack([zero, zero, zero, np.diag(wt.i)])])
         c2 = np.block([[c2, zero], [zero, zero, zero, eye / wt.delta]])
         d21 = np.block([[d21, zero], [zero, zero, zero, eye]])
-        states += [f"sigma{i}" for i in j]
-        disturbances += [f"w3_{i}" for i in j]
-        outputs += [f"z_i{i}" for i in j]
-        measurements += [f"sigma{i}" for i in j]
     d12 = np.vstack([eye, np.zeros((c1.shape[0] - n, n))])
+    states, disturbances, outputs, measurements = _signal_labels(n, plant.friction.state_name, wt)
+    j = range(1, n + 1)
 
     return LinearModel(
         problem=problem,
