@@ -12,15 +12,20 @@ import numpy as np
 import pytest
 from hypothesis import settings
 
+import nlhinf
+
 # The suite's verdict must not depend on the draw: every machine and CI see the same examples
 # (a draw found elsewhere is added as an @example). HYPOTHESIS_PROFILE=explore draws anew.
 settings.register_profile("deterministic", derandomize=True, database=None)
 settings.register_profile("explore", derandomize=False)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "deterministic"))
 
-import nlhinf
-
 Q_D = np.array(nlhinf.PAPER_Q_DESIRED)
+
+#: Seconds after which a subprocess, a pause or a barrier in a test counts as hung. A guard
+#: against hangs only, never a timing claim: generous, because the suite also runs on a loaded
+#: shared machine (a CLI start took over 2 min at a load average of 22).
+HANG_GUARD = 900
 
 #: Parity tolerance C++ ↔ oracle: both implement the same algorithm, so only round-off differs.
 RTOL = 1e-12
