@@ -17,12 +17,12 @@ import math
 import os
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import ClassVar
 
 import numpy as np
 
 from .. import _validate as check
-from ..errors import ParameterError, _short
+from ..errors import ParameterError
+from ..errors import short_repr as _short
 from ._core_model import CoreArm
 
 #: How to get the optional URDF part, for error messages.
@@ -176,7 +176,6 @@ class UrdfArm(CoreArm):
     (7, 'panda_joint1')
     """
 
-    core_key: ClassVar[str] = "Urdf"
     path: str
     joints: tuple | None = None
     gravity_vector: tuple = (0.0, 0.0, -9.81)

@@ -46,48 +46,20 @@ from pathlib import Path
 import numpy as np
 
 from .._files import staged_output
+from ..analysis.l2gain import disturbance_set
 from ..analysis.metrics import response_metrics
 from ..control.hinf import HinfRegulator
-from ..control.registry import KINDS, tunable
 from ..design.problem import Problem
 from ..errors import ParameterError
 from ..models.plant import Plant
 from ..progress import Progress
-from ..sim.result import SimulationResult
 from ..sim.simulate import simulate_batch
 from ..tuning.families import DesignContext, get_family
 from ..tuning.record import DEFAULT_TUNED, load_tuned
 from ..tuning.spec import SpecError, default_spec
 from ..tuning.tune import equilibrium_state, evaluate, tune
-
-#: The contender that is not tuned: the paper's design at γ = 350.
-PAPER = ("paper", "H∞, the paper's design (γ = 350)")
-
-
-def contender_list() -> tuple:
-    """The contenders in report order, (key, label): the paper's design, then every controller kind
-    with a tuning search space (nlhinf.control.registry), the H∞ designs first, each in registry order."""
-    tuned = [KINDS[name] for name in tunable()]
-    ordered = [k for k in tuned if k.hinf] + [k for k in tuned if not k.hinf]
-    return (PAPER,) + tuple((k.name, _space(k).contender or f"{_space(k).label} tuned") for k in ordered)
-
-
-def hinf_keys() -> tuple:
-    """The contenders that are H∞ designs (the report compares them with the others)."""
-    return ("paper",) + tuple(name for name in tunable() if KINDS[name].hinf)
-
-
-def short_name(key: str) -> str:
-    """A contender's name on a figure axis."""
-    if key == "paper":
-        return "H∞ paper\n(γ = 350)"
-    kind = KINDS.get(key)
-    return (kind.search.short or key) if kind is not None and kind.search is not None else key
-
-
-def _space(kind):
-    assert kind.search is not None  # tunable() kinds
-    return kind.search
+from .contenders import OURS as OURS  # re-exported: its home before contenders.py
+from .contenders import PAPER, contender_list, hinf_keys
 
 
 def __getattr__(name: str):
@@ -99,8 +71,6 @@ def __getattr__(name: str):
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-#: Ours: the contender issue #10's targets are stated for.
-OURS = "hinf_weighted"
 #: Issue #10's targets for the tuned weighted H∞ design (see :func:`issue_targets`).
 TARGETS = {
     "settling_time": 1.5,
@@ -352,34 +322,9 @@ def monte_carlo_plants(base: Plant, count: int, seed: int, fraction: float = 0.2
 
 
 def l2_disturbances(dt: float, steps: int, n: int, amplitude: float, seed: int) -> dict:
-    """Finite-energy disturbances of the L2 experiment (rows held over each step): 2 s pulses on
-    w0, w1, w2 and on all of w, sinusoids at 0.5, 2 and 8 rad/s along (1, …, 1)/√(3n) for the
-    first half of the run, and band-limited noise (4th-order Butterworth, 5 Hz) for the first half."""
-    from scipy import signal
-
-    nw = 3 * n
-    t = np.arange(steps) * dt
-    on = t < min(2.0, max(t[-1], dt) / 4) if steps else t
-    half = t < t[-1] / 2 if steps else t
-    out = {}
-    for name, cols in (
-        ("pulse w0", slice(0, n)),
-        ("pulse w1", slice(n, 2 * n)),
-        ("pulse w2", slice(2 * n, nw)),
-        ("pulse all", slice(0, nw)),
-    ):
-        w = np.zeros((steps, nw))
-        w[on, cols] = amplitude
-        out[name] = w
-    d = np.ones(nw) / np.sqrt(nw)
-    for f in (0.5, 2.0, 8.0):
-        out[f"sinusoid {f:g} rad/s"] = amplitude * np.sqrt(nw) * np.outer(np.sin(f * t) * half, d)
-    rng = np.random.default_rng(seed)
-    b, a = signal.butter(4, min(0.9, 2 * 5.0 * dt))
-    noise = signal.lfilter(b, a, rng.standard_normal((steps, nw)), axis=0)
-    noise *= amplitude / (np.std(noise) or 1.0)
-    out[f"band-limited noise (seed {seed})"] = noise * half[:, None]
-    return out
+    """The comparison's L2 set (:func:`nlhinf.analysis.l2gain.disturbance_set`): sinusoids at 0.5,
+    2 and 8 rad/s along (1, …, 1)/√(3n) and noise cut off at 5 Hz, both for the first half of the run."""
+    return disturbance_set(dt, steps, n, amplitude, seed, frequencies=(0.5, 2.0, 8.0), noise_cutoff_hz=5.0)
 
 
 def compare(
@@ -679,18 +624,3 @@ def issue_targets(result: ComparisonResult, key: str = OURS) -> list[dict]:
             )
         upper("Monte Carlo: worst IAE no worse than the tuned PID's", worst, worst_pid, "rad s", note=note, case=False)
     return out
-
-
-def tail_decay_rate(result: SimulationResult, start: float = 5.0) -> float | None:
-    """The measured rate λ [1/s] at which the largest joint error decays from ``start`` to the
-    end of a run, λ = ln(e(start)/e(T))/(T − start), e = max_joint abs(q − q_d + w0) (None if
-    the run is too short or the error is 0 or grows)."""
-    t = result.t
-    if t[-1] <= start + 1.0:
-        return None
-    k = int(np.searchsorted(t, start))
-    err = np.max(np.abs(result.e + result.w[:, : result.e.shape[1]]), axis=1)
-    a, b = float(err[k]), float(err[-1])
-    if not (a > 0 and b > 0 and b < a and math.isfinite(a)):
-        return None
-    return math.log(a / b) / (t[-1] - t[k])
