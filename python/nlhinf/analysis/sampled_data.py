@@ -23,7 +23,7 @@ rounding of τ (≈ G(q_d), 10 N m) contributes eps·10/h ≈ 2e-9 N m/rad again
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg
@@ -45,6 +45,16 @@ class PlantModel:
     A: np.ndarray
     B: np.ndarray
     C: np.ndarray
+    _held: dict = field(default_factory=dict, repr=False)
+
+    def held(self, T: float):
+        """(Φ, Γ) = :func:`zoh` (A, B, T), kept per T (a tuner asks for the same periods for every
+        candidate)."""
+        if T not in self._held:
+            if len(self._held) > 4096:
+                self._held.clear()
+            self._held[T] = zoh(self.A, self.B, T)
+        return self._held[T]
 
 
 @dataclass(frozen=True, eq=False)
@@ -175,7 +185,7 @@ def controller_map(controller, period: float) -> ControllerMap:
 
 def loop_matrix(plant: PlantModel, ctrl: ControllerMap, delay: int = 0) -> np.ndarray:
     """The lifted matrix of (x, ξ[, u_{k−1}, …]) with ``delay`` extra samples of delay."""
-    Phi, Gam = zoh(plant.A, plant.B, ctrl.period)
+    Phi, Gam = plant.held(ctrl.period)
     C = plant.C
     nx, nxi, n = Phi.shape[0], ctrl.A.shape[0], plant.B.shape[1]
     N = nx + nxi + delay * n
@@ -209,11 +219,13 @@ def spectral_radius(plant: PlantModel, ctrl: ControllerMap, delay: int = 0) -> f
     return float(np.max(np.abs(np.linalg.eigvals(M)))) if M.size else 0.0
 
 
-def largest_stable_period(map_at, plant: PlantModel, *, delay: int = 0, t_min: float = 1e-5, t_max: float = 1.0):
+def largest_stable_period(
+    map_at, plant: PlantModel, *, delay: int = 0, t_min: float = 1e-5, t_max: float = 1.0, rtol: float = PERIOD_RTOL
+):
     """The largest T in [t_min, t_max] up to which the loop is stable, from ``map_at(T)`` (the
     controller's map re-built for T, or None where the controller cannot run at T, which counts as
     unstable): geometric growth by 1.25 from t_min to the first unstable T, then bisection to
-    :data:`PERIOD_RTOL`. 0 if unstable at t_min; inf if stable at t_max."""
+    ``rtol`` (default :data:`PERIOD_RTOL`). 0 if unstable at t_min; inf if stable at t_max."""
 
     def stable(T):
         ctrl = map_at(T)
@@ -229,7 +241,7 @@ def largest_stable_period(map_at, plant: PlantModel, *, delay: int = 0, t_min: f
         if hi >= t_max:
             return float("inf")
         lo = hi
-    while hi - lo > PERIOD_RTOL * lo:
+    while hi - lo > rtol * lo:
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if stable(mid) else (lo, mid)
     return lo
@@ -298,6 +310,36 @@ def _rebuilder(controller):
     return lambda T: controller
 
 
+def _map_builder(controller):
+    """T ↦ the controller's one-step map at T, or None where it cannot run at T: an RK4 regulator
+    refuses a step beyond its own stability (rk4_dt_limit)."""
+    at = _rebuilder(controller)
+    limit = getattr(controller, "rk4_dt_limit", math.inf) if getattr(controller, "period", None) is None else math.inf
+    return lambda t: controller_map(at(t), t) if t <= limit else None
+
+
+def stable_period_ratio(controller, plant=None, *, period: float, delay: int = 1, up_to: float) -> float:
+    """The largest stable period of ``controller``'s loop with ``delay`` extra samples, as a
+    multiple of ``period``, searched up to ``up_to`` × period (returned when still stable there)
+    to 1 % (a tuning constraint: cheaper than :func:`analyze`, and no sharper than it needs).
+
+    ``plant``: a Plant (linearized at the controller's q_d), a :class:`PlantModel` (reused: its
+    held matrices are kept per period), or None (the controller's model). The search starts at
+    period/2 (the design runs at ``period``; below it nothing is asked); a design unstable there
+    gets 0.
+    """
+    T = check.positive(period, "period")
+    up_to = check.positive(up_to, "up_to")
+    if isinstance(plant, PlantModel):
+        model = plant
+    else:
+        model = plant_model(controller.model if plant is None else plant, controller.q_d)
+    largest = largest_stable_period(
+        _map_builder(controller), model, delay=delay, t_min=T / 2, t_max=up_to * T, rtol=1e-2
+    )
+    return min(largest / T, up_to)
+
+
 def analyze(
     controller, plant=None, *, period: float | None = None, t_max: float = 0.1, max_delay: int = 20
 ) -> SampledDataReport:
@@ -331,19 +373,16 @@ def analyze(
     max_delay = check.integer(max_delay, "max_delay", minimum=0, maximum=1000)
     model = plant_model(plant, controller.q_d)
     at = _rebuilder(controller)
-
-    limit = getattr(controller, "rk4_dt_limit", math.inf) if getattr(controller, "period", None) is None else math.inf
-
-    def map_at(t):  # an RK4 regulator refuses a step beyond its own stability (rk4_dt_limit)
-        return controller_map(at(t), t) if t <= limit else None
-
+    map_at = _map_builder(controller)
     ctrl = map_at(T)
-    rho0, rho1 = spectral_radius(model, ctrl, 0), spectral_radius(model, ctrl, 1)
+    rho0 = rho1 = math.inf  # a controller that cannot run at T (RK4 beyond its limit)
     margin = -1
-    for d in range(max_delay + 1):
-        if spectral_radius(model, ctrl, d) >= 1.0:
-            break
-        margin = d
+    if ctrl is not None:
+        rho0, rho1 = spectral_radius(model, ctrl, 0), spectral_radius(model, ctrl, 1)
+        for d in range(max_delay + 1):
+            if spectral_radius(model, ctrl, d) >= 1.0:
+                break
+            margin = d
     gamma = getattr(controller, "gamma", None)
     peak = weighted_peak_gain(at(T), T) if getattr(controller, "design", None) is not None else None
     return SampledDataReport(
@@ -373,6 +412,7 @@ __all__ = [
     "loop_matrix",
     "spectral_radius",
     "largest_stable_period",
+    "stable_period_ratio",
     "discrete_peak_gain",
     "weighted_peak_gain",
     "analyze",

@@ -9,7 +9,8 @@
   1 changes τ by < 0.02 N m, γ/γ* from 1.2 to 5 by < 0.015 N m over a 6 s case-2 run); ê(0) =
   y(0) − q_d, the exact integrator with conditional-integration anti-windup, the actuator limit
   as its torque limit (its observer driven by the clipped torque), no friction compensation,
-  ε = 0.8 and v̄ = 0.05 rad/s as in the paper. Tuned over the six weights in the ranges of
+  ε = 1e-4 (:data:`WEIGHTED_FIXED`: γ within 10× of the implemented loop's gain, issue #19) and
+  v̄ = 0.05 rad/s as in the paper; built for its controller period. Tuned over the six weights in the ranges of
   :data:`nlhinf.design.weighted.BOUNDS` (log scales, W_v linear on [0, 10] so that W_v = 0 is in).
 """
 
@@ -18,7 +19,7 @@ from __future__ import annotations
 from typing import Any
 
 from ..errors import ParameterError
-from .hinf import HinfRegulator
+from .hinf import DEFAULT_PERIOD, HinfRegulator
 from .registry import ControllerKind, Parameter, SearchSpace, choice, flag, limit, listed, number, register_kind
 
 # --- hinf: the scenario's design ----------------------------------------------------------------
@@ -67,6 +68,7 @@ register_kind(
         describe=_describe_hinf,
         needs_design=True,
         hinf=True,
+        periodic=True,
         doc="the paper's nonlinear H∞ regulator (33)-(34) designed from the [design] table on the nominal plant",
     )
 )
@@ -141,7 +143,10 @@ WEIGHTED_FIXED: dict[str, Any] = {
     "gamma_factor": 2.0,
     "initial_estimate": "measurement",
     "friction_compensation": False,
-    "eps": 0.8,
+    # ε of (13)-(14): the paper's 0.8 certifies γ ≈ 300× the implemented loop's peak gain on the
+    # same channels (γ ≈ √ε-proportional here); 1e-4 brings it within 4× at the same weights with
+    # the step response unchanged to 0.05 s (docs/tuning_and_compare.md, issue #19)
+    "eps": 1e-4,
     "v_bar": 0.05,
 }
 #: γ-iteration tolerance of the weighted family's candidates (γ = 2 γ*: γ* need not be sharper).
@@ -167,6 +172,7 @@ def _build_weighted(plant, q_d, p):
         eps=f["eps"],
         v_bar=f["v_bar"],
         rtol=WEIGHTED_RTOL,
+        period=p.get("period") or DEFAULT_PERIOD,  # built for its controller period (formulation §11)
     )
 
 
@@ -252,6 +258,7 @@ register_kind(
             "γ = 2γ* fixed), integral action, ê(0) = y(0) − q_d, the actuator limit with anti-windup.",
         ),
         hinf=True,
+        periodic=True,
         state_size=_weighted_state_size,
         doc="nlhinf.weighted_regulator of the weights u, e, v, i, noise, friction (torque, gamma_factor)",
     )

@@ -247,6 +247,9 @@ class ControllerKind:
         H∞ regulator); a file does not give it as a key.
     hinf : bool
         An H∞ design (reports compare the H∞ designs with the others).
+    periodic : bool
+        ``build`` reads ``params["period"]``, the controller period [s] the controller is built for
+        (a scenario's dt·control_every, a tuning spec's; formulation §11); not a file key.
     state_size : callable, optional
         ``state_size(plant, q_d, params)`` without building it (for kinds whose build is a
         synthesis); default: build the controller and count.
@@ -262,6 +265,7 @@ class ControllerKind:
     search: SearchSpace | None = None
     needs_design: bool = False
     hinf: bool = False
+    periodic: bool = False
     state_size: Callable[[Plant, Any, dict], int] | None = None
     doc: str = ""
 

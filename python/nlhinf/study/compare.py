@@ -21,6 +21,13 @@ contender then runs, on the paper's plant with its 40 N m actuator limit:
   spec's ``noise_rms`` (1e-4 rad, an encoder's scale, formulation §10) from equilibrium over
   ``noise_horizon`` (2 s), as the spec's ``noise_torque`` requirement measures it.
 
+- **sampled-data margins** (formulation §11): each contender's loop at q_d as it runs — the
+  nominal plant ZOH-discretized, the controller's one-step map at the comparison's period ``dt``
+  (re-built for each period analysed) — gives its largest stable period without and with one
+  extra sample of delay, its delay margin in samples, and for the H∞ designs the implemented
+  loop's peak gain on the design's weighted channels next to γ
+  (:func:`nlhinf.analysis.sampled_data.analyze`).
+
 - **computational cost**: the controller's state size, the time to design it (build it from its
   parameters on the nominal plant: γ-iteration and two Riccati equations for the H∞ designs) and
   the wall time of one 20 s case-1 closed loop in C++ (best of five, one thread; machine- and
@@ -55,10 +62,10 @@ from ..models.plant import Plant
 from ..progress import Progress
 from ..sim.result import SimulationResult
 from ..sim.simulate import simulate_batch
-from ..tuning.families import DesignContext, get_family
+from ..tuning.families import get_family
 from ..tuning.record import DEFAULT_TUNED, load_tuned
 from ..tuning.spec import SpecError, default_spec
-from ..tuning.tune import equilibrium_state, evaluate, tune
+from ..tuning.tune import design_context, equilibrium_state, evaluate, tune
 
 #: The contender that is not tuned: the paper's design at γ = 350.
 PAPER = ("paper", "H∞, the paper's design (γ = 350)")
@@ -114,7 +121,7 @@ RHO = 1.45  # the common z = [u; ρ e]
 L2_AMPLITUDE = 0.05  # as the paper study's L2 experiment
 MC_CHUNK = 50  # Monte Carlo runs per batch (memory)
 IAE_SPLIT = 1.0  # [s] the Monte Carlo also records the IAE up to this time (transient vs tail)
-STAGES = 7  # progress steps of compare() with writing the files
+STAGES = 8  # progress steps of compare() with writing the files
 #: The files CompareResult.write writes.
 FILES = ("comparison.md", "comparison.json", "cases.png", "cases_first_2s.png", "monte_carlo.png")
 
@@ -143,6 +150,7 @@ class ComparisonResult:
     settings: dict
     provenance: dict
     cost: dict = field(default_factory=dict)  # key -> state size, design and simulation seconds
+    sampled: dict = field(default_factory=dict)  # key -> sampled-data margins (sampled_data_margins)
 
     def targets(self) -> list:
         """Issue #10's targets for the tuned weighted design (:func:`issue_targets`)."""
@@ -183,6 +191,7 @@ class ComparisonResult:
                 "l2_from_equilibrium": self.l2,
                 "sensor_noise_rms_torque": self.noise,
                 "computational_cost": self.cost,
+                "sampled_data_margins": self.sampled,
                 "issue_10_targets": self.targets(),
             }
         )
@@ -267,7 +276,7 @@ def contenders(tuned=None, *, retune: bool = False, budget: int | None = None, p
             "optimizer": record.get("optimizer"),
         }
     _paper_plant_check(spec)
-    ctx = DesignContext(spec.plant, tuple(spec.q_d))
+    ctx = design_context(spec)
     out = []
     start = time.perf_counter()
     paper_design = Problem(spec.plant, spec.q_d).synthesize(350.0)
@@ -543,6 +552,9 @@ def compare(
         assert res.diverged is not None  # a batch result
         noise[c.key] = math.inf if res.diverged[0] else float(np.sqrt(np.mean(res.u[0, :-1] ** 2, axis=0)).max())
 
+    note("sampled-data margins")
+    sampled = sampled_data_margins(people, spec.plant, dt)
+
     note("computational cost")
     cost = {}
     case1 = case_runs[0]
@@ -581,11 +593,38 @@ def compare(
         "rest_speed": rest,
         "spec": spec.to_dict(),
     }
-    result = ComparisonResult(people, cases, trajectories, monte, l2, noise, settings, provenance, cost)
+    result = ComparisonResult(people, cases, trajectories, monte, l2, noise, settings, provenance, cost, sampled)
     if out_dir is not None:
         note("writing files")
         result.write(out_dir)
     return result
+
+
+def sampled_data_margins(people, plant: Plant, period: float) -> dict:
+    """Per contender, :func:`nlhinf.analysis.sampled_data.analyze` of its loop on ``plant`` at
+    ``period``: spectral radii, the largest stable periods without and with one extra sample of
+    delay (searched up to :data:`SAMPLED_T_MAX`; inf beyond), the delay margin in samples (up to
+    :data:`SAMPLED_MAX_DELAY`), and for the H∞ designs the peak gain and γ (None otherwise)."""
+    from ..analysis.sampled_data import analyze
+
+    out = {}
+    for c in people:
+        r = analyze(c.controller, plant, period=period, t_max=SAMPLED_T_MAX, max_delay=SAMPLED_MAX_DELAY)
+        out[c.key] = {
+            "period": r.period,
+            "spectral_radius": r.spectral_radius,
+            "spectral_radius_delayed": r.spectral_radius_delayed,
+            "largest_stable_period": r.largest_stable_period,
+            "largest_stable_period_delayed": r.largest_stable_period_delayed,
+            "delay_margin": r.delay_margin,
+            "peak_gain": r.peak_gain,
+            "gamma": r.gamma,
+        }
+    return out
+
+
+#: The sampled-data search's upper end [s] and largest extra delay [samples] (beyond: reported as ≥).
+SAMPLED_T_MAX, SAMPLED_MAX_DELAY = 0.1, 50
 
 
 # ------------------------------------------------------------------------------ issue #10's targets

@@ -79,6 +79,19 @@ def conclusions(result) -> list[str]:
     measures.append(("Monte Carlo worst IAE", {k: float(np.max(mc[k]["runs"]["iae"])) for k in keys}, True, "rad s"))
     measures.append(("worst L2 ratio from equilibrium", {k: result.l2[k]["worst"] for k in keys}, True, ""))
     measures.append(("rms torque from sensor noise", {k: result.noise[k] for k in keys}, True, "N m"))
+    if result.sampled:
+        from .compare import SAMPLED_T_MAX
+
+        sd = result.sampled  # a loop stable up to the search's end counts as stable there (ranked, not inf)
+        measures.append(
+            (
+                "largest stable period with one extra sample of delay",
+                {k: min(sd[k]["largest_stable_period_delayed"], SAMPLED_T_MAX) for k in keys},
+                False,
+                "ms",
+            )
+        )
+        measures.append(("delay margin", {k: float(sd[k]["delay_margin"]) for k in keys}, False, "samples"))
     if result.cost:  # the run times are too load-dependent to rank (they stay in the table); design time is not
         measures.append(("design time", {k: result.cost[k]["design_seconds"] for k in keys}, True, "s"))
         measures.append(("controller states", {k: result.cost[k]["states"] for k in keys}, True, ""))
@@ -163,8 +176,12 @@ def _ratio(ours, best, lower, unit="") -> str:
 
 
 def _fmt(v, unit) -> str:
+    if unit == "ms" and v is not None and math.isfinite(v):  # a period [s]
+        return f"{1e3 * v:.3g} ms"
     if v is None or not math.isfinite(v):
         return "∞ / not reached"
+    if unit == "samples":
+        return f"{v:.0f} samples"
     if unit == "rad":
         return f"{1e3 * v:.3g} mrad"
     if unit == "":
@@ -279,6 +296,7 @@ def markdown(result) -> str:
         lines.append(
             f"| {e} | " + " | ".join(_num(result.l2[c.key]["experiments"][e]) for c in result.contenders) + " |"
         )
+    lines += sampled_markdown(result)
     if result.cost:
         lines += [
             "",
@@ -307,6 +325,49 @@ def markdown(result) -> str:
         "",
     ]
     return "\n".join(lines)
+
+
+def sampled_markdown(result) -> list[str]:
+    """The sampled-data margins section (formulation §11), from :attr:`ComparisonResult.sampled`."""
+    if not result.sampled:
+        return []
+    from .compare import SAMPLED_MAX_DELAY, SAMPLED_T_MAX
+
+    T = next(iter(result.sampled.values()))["period"]
+
+    def period(v):
+        return f"≥ {1e3 * SAMPLED_T_MAX:g} ms" if v == math.inf else f"{1e3 * v:.3g} ms"
+
+    def delay(d):
+        return "unstable" if d < 0 else (f"≥ {d}" if d >= SAMPLED_MAX_DELAY else str(d))
+
+    lines = [
+        "",
+        f"## Sampled-data margins at the design period T = {1e3 * T:g} ms (formulation §11)",
+        "",
+        "The loop as it runs, linearized at q_d: the nominal plant held by a zero-order hold and exactly "
+        "discretized, the controller as its own one-step map (its integrator included), re-built for each period "
+        "(a regulator built for its period at that period; one without a period stepped at it). Largest stable "
+        "period: the loop is stable from small periods up to it, without and with one extra sample of delay. "
+        "Delay margin: the extra samples of delay the loop at T tolerates. Peak gain (H∞ designs): the "
+        "implemented loop's largest gain from the design's unit disturbances w to its weighted outputs z (the "
+        "channels γ bounds), on the synthesis model; γ is the design's certificate for the continuous loop.",
+        "",
+        "| contender | spectral radius at T (one extra delay) | largest stable period | with one extra sample "
+        "of delay | delay margin [samples] | peak gain on the weighted channels | γ | γ / peak gain |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for c in result.contenders:
+        m = result.sampled[c.key]
+        peak, gamma = m["peak_gain"], m["gamma"]
+        lines.append(
+            f"| {c.label} | {_num(m['spectral_radius'], 4)} ({_num(m['spectral_radius_delayed'], 4)}) | "
+            f"{period(m['largest_stable_period'])} | {period(m['largest_stable_period_delayed'])} | "
+            f"{delay(m['delay_margin'])} | {_num(peak, 4) if peak is not None else '—'} | "
+            f"{_num(gamma, 4) if gamma is not None else '—'} | "
+            f"{_num(gamma / peak, 3) if gamma is not None and peak else '—'} |"
+        )
+    return lines
 
 
 def _target_value(t) -> str:

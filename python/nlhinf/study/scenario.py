@@ -161,11 +161,13 @@ class Scenario:
 
     def resolved_params(self, design=None) -> dict:
         """The controller's params ready to build: for a kind designed from the [design] table
-        (``hinf``), with the design (``design`` if given, else synthesized at the scenario's γ)
-        and the period it runs at."""
+        (``hinf``), with the design (``design`` if given, else synthesized at the scenario's γ);
+        for a kind built for its period (``periodic``), with the period it runs at."""
         params = dict(self.controller_params)
-        if get_kind(self.controller).needs_design:
+        kind = get_kind(self.controller)
+        if kind.needs_design:
             params["design"] = design if design is not None else self.design()
+        if kind.periodic:
             params["period"] = self.dt * self.control_every  # the scenario's controller period (formulation §11)
         return params
 

@@ -27,7 +27,9 @@ by < 0.015 N m over a 6 s case-2 run): W_d = 1 N m (the paper's unit weight) and
 The structure is the weighted design's own: ê(0) = y(0) − q_d (initial estimate at the
 measurement), the exact integrator with conditional-integration anti-windup, the actuator
 limit as the regulator's torque limit (its observer driven by the clipped torque), no friction
-compensation (outside the H∞ argument), ε = 0.8 and v̄ = 0.05 rad/s as in the paper.
+compensation (outside the H∞ argument), ε = 1e-4 (so that γ is within 10× of the implemented
+loop's gain; the paper's 0.8 makes it ≈ 300×) and v̄ = 0.05 rad/s as in the paper, built for the
+spec's controller period.
 
 The built-in families are the controller kinds with a search space in the controller registry
 (:mod:`nlhinf.control.registry`; each kind's search space sits next to its controller), so a
@@ -53,6 +55,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..control.base import Controller
+from ..control.hinf import DEFAULT_PERIOD
 from ..control.hinf_kinds import WEIGHTED_FIXED, WEIGHTED_RTOL
 from ..control.registry import KINDS, ControllerKind, Parameter, joint_inertia
 from ..control.registry import modal_gains as _modal_gains
@@ -75,10 +78,12 @@ __all__ = [
 
 @dataclass(frozen=True)
 class DesignContext:
-    """What a family builds on: the nominal plant (with the actuator limit) and the set point."""
+    """What a family builds on: the nominal plant (with the actuator limit), the set point and the
+    controller period [s] the design runs at (a spec's dt·control_every, formulation §11)."""
 
     plant: Plant
     q_d: tuple
+    period: float = DEFAULT_PERIOD
 
     @property
     def torque_limit(self) -> np.ndarray:
@@ -131,7 +136,10 @@ class _KindBuild:
     def __call__(self, p: dict, ctx: DesignContext) -> Controller:
         kind = KINDS[self.kind]
         assert kind.search is not None
-        return kind.make(ctx.plant, ctx.q_d, kind.search.params(p, ctx.plant, tuple(ctx.q_d)))
+        params = kind.search.params(p, ctx.plant, tuple(ctx.q_d))
+        if kind.periodic:  # a design built for its period (formulation §11)
+            params = {**params, "period": ctx.period}
+        return kind.make(ctx.plant, ctx.q_d, params)
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,10 @@ fills the gaps; ``nlhinf tune --print-spec`` prints it):
                     rest_speed [rad/s] (a run is stable when it stays bounded and its max |v| over
                     the last 10 % of the horizon is at most this); noise_torque [N m] (rms torque
                     from white sensor noise of noise_rms [rad] over noise_horizon [s] from
-                    equilibrium on the nominal plant; 0 = not required)
+                    equilibrium on the nominal plant; 0 = not required); period_margin (0, not
+                    required, or ≥ 1: the sampled-data loop at q_d with one extra sample of delay,
+                    formulation §11, stable for every controller period up to this multiple of
+                    dt·control_every — a lower limit)
     [plant]         scenario = "file.toml" ([robot]/[friction] of a scenario file, relative to
                     the spec file); torque_limit = float or n floats (the actuator limit the
                     controllers are built with and clip to; default: [requirements] peak_torque
@@ -89,6 +92,10 @@ class Requirements:
         [rad] rms of that sensor noise (an encoder's scale is 1e-4…1e-2 rad, formulation §10).
     noise_horizon : float
         [s] length of the noise run.
+    period_margin : float
+        A lower limit: the design's sampled-data loop at q_d (plant ZOH-discretized, the
+        controller's one-step map, one extra sample of delay; formulation §11) is stable for every
+        period up to ``period_margin`` × the control period dt·control_every; 0: not required.
     """
 
     settling_time: float = 1.2
@@ -100,13 +107,18 @@ class Requirements:
     noise_torque: float = 0.0
     noise_rms: float = 1e-4
     noise_horizon: float = 2.0
+    period_margin: float = 0.0
 
-    #: The requirements with an upper limit, in report order ("stable" follows them).
-    LIMITED = ("settling_time", "overshoot", "peak_torque", "final_error", "noise_torque")
+    #: The requirements with a limit, in report order ("stable" follows them).
+    LIMITED = ("settling_time", "overshoot", "peak_torque", "final_error", "noise_torque", "period_margin")
+    #: Those whose limit is a lower one (the rest are upper limits).
+    LOWER = ("period_margin",)
+    #: Those that may be 0 (not required).
+    OPTIONAL = ("noise_torque", "period_margin")
 
     def active(self) -> tuple:
-        """The limited requirements in use (noise_torque only when > 0)."""
-        return tuple(k for k in self.LIMITED if k != "noise_torque" or self.noise_torque > 0)
+        """The limited requirements in use (the optional ones only when > 0)."""
+        return tuple(k for k in self.LIMITED if k not in self.OPTIONAL or getattr(self, k) > 0)
 
 
 @dataclass(frozen=True)
@@ -145,6 +157,11 @@ class Spec:
     families: tuple = field(default_factory=tunable)  # every registered kind with a search space
 
     # --- derived --------------------------------------------------------------------------
+    @property
+    def period(self) -> float:
+        """The controller period [s]: dt·control_every (the designs are built for it)."""
+        return self.dt * self.control_every
+
     @property
     def torque_limit(self) -> np.ndarray:
         """The actuator limit [N m] per joint (the nominal plant's)."""
@@ -201,6 +218,14 @@ class Spec:
             raise SpecError(
                 f"[requirements] noise_torque: expected a finite number >= 0 (0: not required), "
                 f"got {_short(r.noise_torque)}"
+            )
+        if not (
+            _number("requirements", "period_margin", r.period_margin) == 0
+            or (r.period_margin >= 1 and math.isfinite(r.period_margin))
+        ):
+            raise SpecError(
+                f"[requirements] period_margin: expected 0 (not required) or a finite number >= 1 (a multiple of "
+                f"the control period dt·control_every), got {_short(r.period_margin)}"
             )
         _positive("simulation", "horizon", self.horizon)
         _positive("simulation", "dt", self.dt)  # before the rules that derive from it

@@ -17,9 +17,16 @@ The search, the same for every family:
 - **Sensor noise** (when the spec asks for it, ``noise_torque`` > 0): one more run on the nominal
   plant from equilibrium (q = q_d, the controller at rest: :func:`equilibrium_state`) with white
   sensor noise of ``noise_rms`` on y; the value is the rms of u = τ − G(q_d), worst joint.
+- **Period margin** (when the spec asks for it, ``period_margin`` > 0): the largest period up to
+  which the design's sampled-data loop at q_d with one extra sample of delay is stable
+  (:func:`nlhinf.analysis.sampled_data.stable_period_ratio`: the nominal plant ZOH-discretized,
+  the controller's one-step map re-built for each period), as a multiple of the control period,
+  searched from half the period up to the limit (a constraint: being stable further is not
+  rewarded, so a design that meets it has the value of the limit); a lower limit, its margin
+  ``value/limit − 1``.
 - **Performance and constraints.** Settling time, overshoot and final error are *performance*
-  requirements: a larger margin is a better design. Peak torque, sensor noise and stability are
-  *constraints*:
+  requirements: a larger margin is a better design. Peak torque, sensor noise, the period margin
+  and stability are *constraints*:
   they count only when violated (a controller that clips its torque at the actuator limit sits at
   margin 0 by design, and being further below the limit is not rewarded). The *binding*
   requirement is the most violated one, or, when all are met, the performance requirement with
@@ -53,6 +60,7 @@ import numpy as np
 
 from .. import _validate as check
 from ..analysis.metrics import response_metrics
+from ..analysis.sampled_data import PlantModel, plant_model, stable_period_ratio
 from ..design.problem import Problem
 from ..errors import DivergenceError, ParameterError, SynthesisError
 from ..models.plant import Plant
@@ -69,7 +77,9 @@ LOCAL_FRACTION = 0.3
 #: Edge of Nelder–Mead's initial simplex in the unit box.
 SIMPLEX = 0.05
 PERFORMANCE = ("settling_time", "overshoot", "final_error")
-CONSTRAINTS = ("peak_torque", "noise_torque", "stable")
+CONSTRAINTS = ("peak_torque", "noise_torque", "period_margin", "stable")
+#: The period margin is searched up to this multiple of its limit (a constraint: more is not rewarded).
+PERIOD_SEARCH = 1.0
 
 
 def equilibrium_state(controller) -> np.ndarray:
@@ -216,8 +226,9 @@ class TuneResult:
         lines = [head]
         r = self.spec.requirements
         for k in r.active():
+            bound = "at least" if k in r.LOWER else "limit"
             lines.append(
-                f"  {k:<14} {_fmt(b.values[k]):>10} (limit {getattr(r, k):g})  margin {b.margins[k]:+.3f}"
+                f"  {k:<14} {_fmt(b.values[k]):>10} ({bound} {getattr(r, k):g})  margin {b.margins[k]:+.3f}"
                 f"  worst: {b.worst_run.get(k, '-')}"
             )
         lines.append(f"  {'stable':<14} {int(b.values['stable'])}/{b.runs} runs  margin {b.margins['stable']:+.3f}")
@@ -244,6 +255,7 @@ class _RunSet:
         self.disturbances = [shared[c.name] for _, _, c in runs]
         self.spec = spec
         self._noise: np.ndarray | None = None
+        self._linear: PlantModel | None = None
 
     def __len__(self):
         return len(self.plants)
@@ -292,6 +304,14 @@ class _RunSet:
                 else ev.values[key]
             )
             ev.margins[key] = 1.0 - value / limit
+        if "period_margin" in active:
+            if self._linear is None:  # the nominal plant at q_d, once per run set
+                self._linear = plant_model(s.plant, s.q_d)
+            ev.values["period_margin"] = stable_period_ratio(
+                controller, self._linear, period=s.period, delay=1, up_to=PERIOD_SEARCH * r.period_margin
+            )
+            ev.margins["period_margin"] = ev.values["period_margin"] / r.period_margin - 1.0
+            ev.worst_run["period_margin"] = "nominal / sampled-data loop at q_d, one extra sample of delay"
         if "noise_torque" in active:
             ev.values["noise_torque"] = self.noise_torque(controller)
             ev.margins["noise_torque"] = 1.0 - ev.values["noise_torque"] / r.noise_torque
@@ -334,12 +354,17 @@ class _RunSet:
         return float(np.max(np.sqrt(np.mean(res.u[0, :-1] ** 2, axis=0))))
 
 
+def design_context(spec: Spec) -> DesignContext:
+    """What the spec's designs are built on: its nominal plant, q_d and controller period."""
+    return DesignContext(spec.plant, tuple(spec.q_d), spec.period)
+
+
 def evaluate_point(family: Family, params: dict, spec: Spec, runs: _RunSet | None = None) -> Evaluation:
     """One candidate, built and scored; a candidate that cannot be built scores FAILED (a
     module-level function, so that worker processes can run it)."""
     runs = _RunSet(spec) if runs is None else runs
     try:
-        controller = family.make(params, DesignContext(spec.plant, tuple(spec.q_d)))
+        controller = family.make(params, design_context(spec))
         return runs.evaluate(controller, params)
     except (SynthesisError, ParameterError, DivergenceError, np.linalg.LinAlgError) as exc:
         active = spec.requirements.active()
@@ -485,7 +510,7 @@ def tune(
     if progress is not None and not callable(progress):
         raise TypeError(f"progress={progress!r}: must be callable or None")
     workers = check.integer(workers, "workers", minimum=1, maximum=1024)
-    ctx = DesignContext(spec.plant, tuple(spec.q_d))
+    ctx = design_context(spec)
     runs = _RunSet(spec)
     archive: list[Evaluation] = []
     history: list[float] = []
@@ -662,7 +687,7 @@ def tune_families(
                 finished.append(result)
                 if progress is not None:
                     progress(sum(r.evaluations for r in finished), total, f"tuned {result.family.name}")
-    ctx = DesignContext(spec.plant, tuple(spec.q_d))
+    ctx = design_context(spec)
     return [replace(r, controller=r.family.make(r.best.params, ctx)) for r in finished]
 
 
@@ -677,4 +702,4 @@ def build(family, params: dict, spec=None):
     """The controller of ``family`` at ``params`` on the spec's nominal plant (e.g. from a file
     written by ``nlhinf tune``)."""
     spec = _resolve(None, spec)
-    return get_family(family).make(params, DesignContext(spec.plant, tuple(spec.q_d)))
+    return get_family(family).make(params, design_context(spec))
