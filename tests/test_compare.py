@@ -350,3 +350,36 @@ def test_bad_python_arguments_are_named():
         response_metrics(run, (0.0, 0.0), band=1.5)
     with pytest.raises(TypeError, match="result"):
         response_metrics("run", (0.0, 0.0))
+
+
+def test_the_sampled_data_margins_of_every_contender_are_reported(small):
+    # The numbers are nlhinf.analysis.sampled_data.analyze's (checked against closed forms and the
+    # simulated loop in test_sampled_data); here: every contender has them, at the comparison's
+    # period, the H∞ designs with their peak gain next to γ, and the report and conclusions show them.
+    from nlhinf.study.compare_report import conclusions, sampled_markdown
+
+    keys = [k for k, _ in cmp.CONTENDERS]
+    assert list(small.sampled) == keys
+    hinf = set(cmp.HINF_KEYS)
+    for k, m in small.sampled.items():
+        assert m["period"] == small.settings["dt"], k
+        stable = m["spectral_radius"] < 1
+        assert stable == (m["delay_margin"] >= 0), k
+        assert (m["spectral_radius_delayed"] < 1) == (m["delay_margin"] >= 1), k
+        if stable:
+            assert m["largest_stable_period"] >= m["period"], k
+        assert (m["peak_gain"] is not None) == (k in hinf) == (m["gamma"] is not None), k
+    ours = _ours(small)
+    assert small.sampled[cmp.OURS]["gamma"] == pytest.approx(ours.controller.gamma)
+    section = sampled_markdown(small)
+    assert section[1].startswith("## Sampled-data margins at the design period T = 1 ms")
+    rows = [line for line in section if line.startswith("| ") and not line.startswith("| contender")]
+    assert [r.split(" | ")[0][2:] for r in rows] == [c.label for c in small.contenders]
+    assert all(r.count("—") == 3 for r, c in zip(rows, small.contenders) if c.key not in hinf)
+    from nlhinf.study.compare_report import markdown
+
+    assert "\n".join(section) in markdown(small)
+    lines = conclusions(small)
+    assert any("largest stable period with one extra sample of delay" in line for line in lines)
+    assert any("delay margin" in line for line in lines)
+    assert small.summary()["sampled_data_margins"].keys() == small.sampled.keys()

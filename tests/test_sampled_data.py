@@ -82,23 +82,22 @@ def test_the_peak_gain_tends_to_the_continuous_loops_at_small_periods(tuned):
 
 
 def test_the_tuned_designs_margins(tuned):
-    # formulation §11 and issue 19: with RK4 the tuned weighted design's loop is stable up to
-    # ≈ 1.18 ms (1.17 ms with one more sample of delay), with the exact step up to ≈ 4 ms; the
-    # baselines 12.8-15.2 ms; the implemented gain ≈ 592 against γ = 1.79e5.
+    # issue 19's targets for the committed tuned designs (default spec, period_margin = 3): the
+    # weighted design's loop at 1 ms, exact step, stable up to ≥ 3 ms with one extra sample of
+    # delay, γ within 10× of the implemented loop's gain; the same design stepped by RK4 has the thin
+    # margin of formulation §11 (its integrator's, not the design's); every baseline meets 3× too.
     spec, ctrls = tuned
-    exact = sd.analyze(ctrls["hinf_weighted"], spec.plant)
-    rk4 = nlhinf.HinfRegulator(
-        exact_design := ctrls["hinf_weighted"].design, initial_estimate="measurement", integrator="rk4"
-    )
+    ours = ctrls["hinf_weighted"]
+    exact = sd.analyze(ours, spec.plant)
+    rk4 = nlhinf.HinfRegulator(ours.design, initial_estimate="measurement", integrator="rk4")
     slow = sd.analyze(rk4, spec.plant, period=1e-3)
-    assert 1.15e-3 < slow.largest_stable_period < 1.22e-3
-    assert 1.14e-3 < slow.largest_stable_period_delayed < slow.largest_stable_period
-    assert exact.largest_stable_period > 3.5e-3 and exact.largest_stable_period_delayed >= 3e-3
-    assert exact.spectral_radius < 1 and exact.delay_margin >= 1
-    assert exact.gamma == pytest.approx(exact_design.gamma) and exact.peak_gain < 1e-2 * exact.gamma
-    for name in ("pd_gravity", "pid", "friction_observer"):
+    assert exact.period == 1e-3 and exact.spectral_radius < 1 and exact.delay_margin >= 1
+    assert exact.largest_stable_period_delayed >= 3e-3
+    assert slow.largest_stable_period < exact.largest_stable_period
+    assert exact.gamma == pytest.approx(ours.design.gamma) and exact.peak_gain <= exact.gamma <= 10 * exact.peak_gain
+    for name in ("pd_gravity", "pid", "friction_observer", "adrc"):
         r = sd.analyze(ctrls[name], spec.plant)
-        assert 12e-3 < r.largest_stable_period < 16e-3, name
+        assert r.largest_stable_period_delayed >= 3e-3, name
         assert r.peak_gain is None and r.delay_margin >= 1, name
 
 
@@ -127,9 +126,7 @@ def _pd_map(kp, kd, tf, T):
     # PD with the filtered derivative of pd_gravity.hpp on e = y − q_d, unit mass, no gravity:
     # u = −kp e − kd (e − ξ)/tf, ξ+ = e + (ξ − e) a, a = e^{−T/tf} (ξ = y_f − q_d)
     a = math.exp(-T / tf)
-    return sd.ControllerMap(
-        np.array([[a]]), np.array([[1 - a]]), np.array([[kd / tf]]), np.array([[-kp - kd / tf]]), T
-    )
+    return sd.ControllerMap(np.array([[a]]), np.array([[1 - a]]), np.array([[kd / tf]]), np.array([[-kp - kd / tf]]), T)
 
 
 @pytest.mark.parametrize("delay", [0, 1])
@@ -273,7 +270,7 @@ def test_every_registered_family_is_analysed(tuned):
             assert r.gamma == pytest.approx(c.gamma) and 0 < r.peak_gain < math.inf, name
 
 
-def _decay(plant, controller, T, k=8, horizon=3.0):
+def _decay(plant, controller, T, k=8, horizon=6.0):
     # the nonlinear loop from 1e-5 rad off q_d at rest, the plant stepped k times per period (close to
     # a hold), the controller every k steps: |e| at the end over |e| at the start
     q_d = np.asarray(controller.q_d)
@@ -289,11 +286,12 @@ def _decay(plant, controller, T, k=8, horizon=3.0):
     return float(e[-1] / e[0])
 
 
-@pytest.mark.parametrize("name", ["pd_gravity", "pid", "adrc", "hinf_weighted"])
+@pytest.mark.parametrize("name", ["pd_gravity", "pid", "friction_observer", "adrc", "hinf_weighted"])
 def test_the_largest_stable_period_is_where_the_simulated_loop_turns(tuned, name):
     # Another simulator: the C++ closed loop (plant ODE integrated, controller stepped at T). 10 %
-    # below the analysed limit a small error decays; 10 % above it grows (a spectral radius of
-    # 1 ± O(0.1·|λ|T) per period over hundreds of periods: orders of magnitude either way).
+    # below the analysed limit a small error decays; 10 % above it grows: over 6 s (400-1700
+    # periods) measured ≤ 1e-3 against ≥ 1e2 (the least: the PID's and the ADRC's, whose critical
+    # pair leaves the unit circle slowest), so the thresholds 1e-1 and 1e1 are loose.
     spec, ctrls = tuned
     c = ctrls[name]
     limit = sd.analyze(c, spec.plant, period=1e-3, max_delay=1).largest_stable_period

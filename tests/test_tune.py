@@ -119,6 +119,38 @@ def test_an_infeasible_noise_limit_binds():
     assert result.best.values["noise_torque"] > 1e-6
 
 
+def test_an_unreachable_period_margin_binds_and_is_the_analysed_one():
+    # stable up to 2 s with one more sample of delay: no PD on this arm does that (its loops turn at
+    # 5-50 ms). The reported value is the full analysis's largest stable period with one extra
+    # sample of delay (whose loop is checked against closed forms and the simulated loop in
+    # test_sampled_data), to the two bisections' 1 %.
+    from nlhinf.analysis import sampled_data as sd
+
+    spec = replace(small_spec(period_margin=2000.0), budget=15).checked()
+    result = tune(None, spec, "pd_gravity")
+    assert result.binding == "period_margin" and not result.meets_spec
+    value = result.best.values["period_margin"]
+    assert 1.0 < value < 2000.0
+    assert result.best.margins["period_margin"] == pytest.approx(value / 2000.0 - 1.0, rel=1e-12)
+    full = sd.analyze(result.controller, spec.plant, period=spec.period, t_max=1.0, max_delay=1)
+    assert value * spec.period == pytest.approx(full.largest_stable_period_delayed, rel=2e-2)  # both bisected: 1 % each
+    assert "period_margin" in result.summary() and "at least 2000" in result.summary()
+
+
+def test_the_designs_are_built_for_the_specs_period():
+    # a period belongs to a design (formulation §11): the tuner builds the weighted H∞ design for
+    # dt·control_every, and the baselines run at whatever period they are stepped at
+    from nlhinf.tuning import build
+
+    spec = replace(small_spec(), dt=5e-4, control_every=4).checked()
+    assert spec.period == pytest.approx(2e-3)
+    point = {"u": 0.0033, "e": 21.0, "v": 1.0, "i": 10.0, "noise": 1e-2, "friction": 30.0}
+    reg = build("hinf_weighted", point, spec)
+    assert reg.period == pytest.approx(2e-3)
+    with pytest.raises(nlhinf.ParameterError, match="dt"):
+        reg.step((0.0, 0.0), 1e-3)
+
+
 def test_every_family_gets_the_same_budget_and_a_monotone_history():
     spec = replace(small_spec(), budget=12)
     for name in ("pd_gravity", "pid", "friction_observer", "hinf_paper"):
@@ -230,6 +262,10 @@ def test_the_default_spec_round_trips_through_toml(tmp_path):
         ("[requirements]\novershoot = true\n", "[requirements] overshoot"),
         ("[requirements]\nband = 1.5\n", "[requirements] band"),
         ("[requirements]\nnoise_torque = -1.0\n", "[requirements] noise_torque"),
+        ("[requirements]\nperiod_margin = 0.5\n", "[requirements] period_margin"),
+        ("[requirements]\nperiod_margin = -3.0\n", "[requirements] period_margin"),
+        ("[requirements]\nperiod_margin = inf\n", "[requirements] period_margin"),
+        ("[requirements]\nperiod_margin = '3x'\n", "[requirements] period_margin"),
         ("[target]\nq_d = [0.1]\n", "[target] q_d"),
         ("[target]\nq_d = [0.1, nan]\n", "[target] q_d"),
         ("[plants]\ncorners = 1.5\n", "[plants] corners"),
