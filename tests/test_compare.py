@@ -142,10 +142,6 @@ def test_the_committed_tuned_designs_belong_to_the_default_spec():
 
     for name, p in params.items():
         ctrl = build(name, p, spec)
-        if name == "hinf_weighted":  # the record was measured with RK4 (before the exponential default, issue 19)
-            ctrl = nlhinf.HinfRegulator(
-                ctrl.design, initial_estimate="measurement", torque_limit=ctrl.torque_limit, integrator="rk4"
-            )
         ev = evaluate(ctrl, spec, p)
         assert ev.binding == record["families"][name]["binding"], name
         assert ev.meets_spec == record["families"][name]["meets_spec"], name

@@ -78,3 +78,18 @@ def test_a_campaign_uses_its_scenarios_controller():
     np.testing.assert_array_equal(built.ki, [300.0, 300.0])
     with pytest.raises(nlhinf.CampaignError, match="names another controller"):
         nlhinf.Campaign(scenario=s, controller="pd_gravity", controller_params={"kp": 1.0, "kd": 1.0}).plan()
+
+
+def test_a_kind_built_for_its_period_gets_the_scenarios_period():
+    # formulation §11: a period belongs to a design; the scenario's dt·control_every is the one
+    from nlhinf.control.registry import KINDS
+
+    assert {name for name, k in KINDS.items() if k.periodic} == {"hinf", "hinf_weighted"}
+    # slow enough for the weighted design's RK4 check at 2 ms
+    table = {"type": "hinf_weighted", "u": 0.0033, "e": 21.0, "v": 1.0, "i": 10.0, "noise": 0.01, "friction": 30.0}
+    s = scenario_from_dict({"controller": table, "simulation": {"horizon": 0.2, "dt": 5e-4, "control_every": 4}})
+    reg = s.make_controller()
+    assert reg.period == pytest.approx(2e-3)
+    with pytest.raises(nlhinf.ParameterError, match="period"):
+        nlhinf.simulate(s.true_plant(), reg, horizon=0.2, dt=1e-3)
+    assert nlhinf.simulate(s.true_plant(), reg, horizon=0.2, dt=5e-4, control_every=4).control_every == 4

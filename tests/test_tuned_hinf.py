@@ -45,10 +45,11 @@ def test_a_point_builds_the_weighted_regulator_with_the_fixed_options():
     plant = nlhinf.Plant(torque_limit=40.0)
     ctrl = build("hinf_weighted", POINT)
     weights = nlhinf.Weights(**POINT, torque=1.0)
-    star = nlhinf.gamma_iteration(nlhinf.Problem(plant, Q_D, weights=weights), rtol=1e-3).gamma_star
+    problem = nlhinf.Problem(plant, Q_D, eps=WEIGHTED_FIXED["eps"], v_bar=WEIGHTED_FIXED["v_bar"], weights=weights)
+    star = nlhinf.gamma_iteration(problem, rtol=1e-3).gamma_star
     assert ctrl.gamma == pytest.approx(2.0 * star, rel=1e-12)
     ref = nlhinf.HinfRegulator(
-        nlhinf.synthesize(nlhinf.Problem(plant, Q_D, weights=weights), 2.0 * star),
+        nlhinf.synthesize(problem, 2.0 * star),
         initial_estimate="measurement",
         torque_limit=40.0,
     )
@@ -130,13 +131,7 @@ def test_the_committed_weighted_design_meets_the_default_spec_by_plain_measureme
         assert np.max(np.abs(run.q[-1] - target)) <= spec.requirements.final_error, label
         assert np.max(np.abs(run.tau)) <= spec.requirements.peak_torque, label
         if label == entry["worst_run"]["overshoot"]:
-            # the record was measured with the RK4 regulator (before the exponential default, issue 19)
-            rk4 = nlhinf.HinfRegulator(
-                ctrl.design, initial_estimate="measurement", torque_limit=ctrl.torque_limit, integrator="rk4"
-            )
-            run = nlhinf.simulate(plant, rk4, horizon=spec.horizon, q0=spec.q0, disturbance=case.disturbance)
-            recorded = plain_overshoot(run.q, spec.q0, target)
-            assert recorded == pytest.approx(entry["values"]["overshoot"], rel=1e-9)
+            assert over == pytest.approx(entry["values"]["overshoot"], rel=1e-9)
     # the sensor-noise requirement, re-run as the tuner defines it (seeded white noise from equilibrium)
     r = spec.requirements
     steps = int(round(r.noise_horizon / spec.dt))
@@ -155,8 +150,4 @@ def test_the_committed_weighted_design_meets_the_default_spec_by_plain_measureme
         return float(np.max(np.sqrt(np.mean(run.u[:-1] ** 2, axis=0))))
 
     assert noise_rms(ctrl) <= r.noise_torque
-    # the record's value: measured with the RK4 regulator (before the exponential default, issue 19)
-    rk4 = nlhinf.HinfRegulator(
-        ctrl.design, initial_estimate="measurement", torque_limit=ctrl.torque_limit, integrator="rk4"
-    )
-    assert noise_rms(rk4) == pytest.approx(entry["values"]["noise_torque"], rel=1e-9)
+    assert noise_rms(ctrl) == pytest.approx(entry["values"]["noise_torque"], rel=1e-9)
