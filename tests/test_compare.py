@@ -281,6 +281,11 @@ def test_cli_compare_writes_and_reports(tmp_path, tuned_file, capsys):
     table = lines[start : start + 1 + len(cmp.CONTENDERS)]
     assert [line.split("  ")[0].strip() for line in table[1:]] == [label for _, label in cmp.CONTENDERS]
     assert len({len(line) for line in table}) == 1, table
+    # and the sampled-data margins follow, one row per contender, lined up
+    start = next(i for i, line in enumerate(lines) if line.startswith("sampled data"))
+    rows = lines[start + 1 : start + 1 + len(cmp.CONTENDERS)]
+    assert [line.split("  ")[0].strip() for line in rows] == [label for _, label in cmp.CONTENDERS]
+    assert len({len(line) for line in rows}) == 1, rows
     assert (out / "comparison.md").exists() and (out / "comparison.json").exists()
 
 

@@ -69,7 +69,7 @@ def run(args) -> int:
             raise
         except OSError as exc:
             raise ParameterError("--out", args.out, f"cannot write the results ({exc.strerror or exc})") from None
-    from ..study.compare_report import conclusions
+    from ..study.compare_report import conclusions, sampled_text
 
     width = max(len("settling time"), *(len(c.label) for c in result.contenders)) + 1
     print(
@@ -83,6 +83,8 @@ def run(args) -> int:
             f"{c.label:<{width}}{cells}{result.monte_carlo[c.key]['at_rest_fraction']:>11.3f}"
             f"{result.l2[c.key]['worst']:>10.4g}{result.noise[c.key]:>12.3g}"
         )
+    for line in sampled_text(result):
+        print(line)
     for line in conclusions(result):
         print("- " + line)
     if any(c.key == OURS for c in result.contenders):

@@ -370,6 +370,33 @@ def sampled_markdown(result) -> list[str]:
     return lines
 
 
+def sampled_text(result) -> list[str]:
+    """The sampled-data margins as plain terminal lines (one per contender; see :func:`sampled_markdown`)."""
+    if not result.sampled:
+        return []
+    from .compare import SAMPLED_T_MAX
+
+    T = next(iter(result.sampled.values()))["period"]
+    width = max(len("sampled data"), *(len(c.label) for c in result.contenders)) + 1
+
+    def ms(v):
+        return f"≥ {1e3 * SAMPLED_T_MAX:g} ms" if v == math.inf else f"{1e3 * v:.3g} ms"
+
+    lines = [
+        f"{'sampled data':<{width}}{'stable up to':>14}{'+1 delay':>12}{'delay margin':>14}{'peak gain':>11}"
+        f"{'gamma':>11}   (at T = {1e3 * T:g} ms, formulation §11)"
+    ]
+    for c in result.contenders:
+        m = result.sampled[c.key]
+        peak = "-" if m["peak_gain"] is None else f"{m['peak_gain']:.4g}"
+        gamma = "-" if m["gamma"] is None else f"{m['gamma']:.4g}"
+        lines.append(
+            f"{c.label:<{width}}{ms(m['largest_stable_period']):>14}{ms(m['largest_stable_period_delayed']):>12}"
+            f"{m['delay_margin']:>14}{peak:>11}{gamma:>11}"
+        )
+    return lines
+
+
 def _target_value(t) -> str:
     v, unit = t["value"], t["unit"]
     if v is None or not math.isfinite(v):
