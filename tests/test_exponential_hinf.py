@@ -13,6 +13,7 @@ import scipy.linalg
 
 import nlhinf
 from nlhinf.analysis.metrics import response_metrics
+from nlhinf.analysis.sampled_data import analyze
 from nlhinf.control.hinf import DEFAULT_PERIOD, PERIOD_RTOL
 from nlhinf.design.closed_loop import linear_regulator
 from nlhinf.tuning import build
@@ -85,11 +86,15 @@ def _tail_oscillation(run) -> float:
 
 def test_the_tuned_loop_is_stable_at_three_times_its_period(tuned):
     # formulation §11: with RK4 the tuned design's sampled-data loop falls into a limit cycle
-    # beyond 1.18 ms (here 1.2 ms, inside RK4's own limit of 1.47 ms for the regulator); with the
-    # exponential step it settles at 3 ms (at 3.5 ms too, measured).
+    # beyond its analysed limit (1.29 ms for the design tuned with the period margin), here between
+    # it and RK4's own limit for the regulator (1.41 ms: measured 26 N m peak to peak at 1.35 ms);
+    # with the exponential step it settles at 3 ms.
     plant = nlhinf.Plant(torque_limit=40.0)
     rk4 = nlhinf.HinfRegulator(tuned.design, initial_estimate="measurement", integrator="rk4")
-    cycle = nlhinf.simulate(plant, rk4, horizon=4.2, dt=1.2e-3)
+    limit = analyze(rk4, plant, period=1e-3, max_delay=1).largest_stable_period
+    T = 0.5 * (limit + rk4.rk4_dt_limit)
+    assert 1.03 * limit < T < rk4.rk4_dt_limit
+    cycle = nlhinf.simulate(plant, rk4, horizon=round(4.2 / T) * T, dt=T)
     assert _tail_oscillation(cycle) > 5.0
     for T in (1e-3, 3e-3):
         run = nlhinf.simulate(plant, tuned.at_period(T), horizon=6.0, dt=T)
