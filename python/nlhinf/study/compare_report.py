@@ -361,7 +361,7 @@ def sampled_markdown(result) -> list[str]:
         m = result.sampled[c.key]
         peak, gamma = m["peak_gain"], m["gamma"]
         lines.append(
-            f"| {c.label} | {_num(m['spectral_radius'], 4)} ({_num(m['spectral_radius_delayed'], 4)}) | "
+            f"| {c.label} | {m['spectral_radius']:.6f} ({m['spectral_radius_delayed']:.6f}) | "
             f"{period(m['largest_stable_period'])} | {period(m['largest_stable_period_delayed'])} | "
             f"{delay(m['delay_margin'])} | {_num(peak, 4) if peak is not None else '—'} | "
             f"{_num(gamma, 4) if gamma is not None else '—'} | "
