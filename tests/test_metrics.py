@@ -145,14 +145,15 @@ def test_a_decaying_oscillation_or_a_slow_approach_settles():
 
 
 def test_the_rk4_limit_cycle_of_the_tuned_design_is_reported():
-    # formulation §11: the tuned weighted design with RK4 beyond 1.18 ms (here 1.2 ms) falls into
-    # an 8.6 Hz limit cycle; joint 1's stays inside its 2 % band, which alone would call it settled.
-    # The exponential regulator at 1.2 ms converges.
-    from nlhinf.tuning import build
-    from nlhinf.tuning.record import load_tuned
-
-    _, params, _ = load_tuned()
-    exact = build("hinf_weighted", params["hinf_weighted"]).at_period(1.2e-3)
+    # formulation §11: the weighted design tuned before the period margin (its weights, the paper's
+    # ε = 0.8; issue 19) with RK4 beyond 1.18 ms (here 1.2 ms) falls into an 8.6 Hz limit cycle;
+    # joint 1's stays inside its 2 % band, which alone would call it settled. The exponential
+    # regulator at 1.2 ms converges.
+    weights = {"u": 0.005911345752207647, "e": 72.459673682, "v": 5.069489459977733, "i": 8.685584992554258}
+    weights |= {"noise": 0.0019221728202666077, "friction": 999.9999999999989, "torque": 1.0, "gamma_factor": 2.0}
+    exact = nlhinf.weighted_regulator(
+        nlhinf.Plant(torque_limit=40.0), (0.1, 0.3), weights, eps=0.8, v_bar=0.05, rtol=1e-3
+    ).at_period(1.2e-3)
     rk4 = nlhinf.HinfRegulator(exact.design, initial_estimate="measurement", integrator="rk4")
     plant = nlhinf.Plant(torque_limit=40.0)
     run = nlhinf.simulate(plant, rk4, horizon=4.2, dt=1.2e-3)
