@@ -109,6 +109,10 @@ def test_bad_arguments_are_named(tuned):
         sd.analyze(reg, period=-1e-3)
     with pytest.raises(nlhinf.ParameterError, match="max_delay"):
         sd.analyze(reg, max_delay=-1)
+    with pytest.raises(nlhinf.ParameterError, match="period"):
+        sd.stable_period_ratio(reg, period=0.0, up_to=3.0)
+    with pytest.raises(nlhinf.ParameterError, match="up_to"):
+        sd.stable_period_ratio(reg, period=1e-3, up_to=float("nan"))
     with pytest.raises(nlhinf.ParameterError, match="regulator"):
         sd.weighted_peak_gain(
             nlhinf.HinfRegulator.from_matrices(nlhinf.Plant(), (0.1, 0.3), np.eye(6), np.eye(6), 10.0)
