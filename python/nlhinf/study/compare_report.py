@@ -327,19 +327,26 @@ def markdown(result) -> str:
     return "\n".join(lines)
 
 
+def _period_text(v) -> str:
+    """A largest stable period [s] as text (inf: stable up to the search's end)."""
+    from .compare import SAMPLED_T_MAX
+
+    return f"≥ {1e3 * SAMPLED_T_MAX:g} ms" if v == math.inf else f"{1e3 * v:.3g} ms"
+
+
+def _delay_text(d: int) -> str:
+    """A delay margin [samples] as text (−1: unstable without delay; at the search's end: ≥)."""
+    from .compare import SAMPLED_MAX_DELAY
+
+    return "unstable" if d < 0 else (f"≥ {d}" if d >= SAMPLED_MAX_DELAY else str(d))
+
+
 def sampled_markdown(result) -> list[str]:
     """The sampled-data margins section (formulation §11), from :attr:`ComparisonResult.sampled`."""
     if not result.sampled:
         return []
-    from .compare import SAMPLED_MAX_DELAY, SAMPLED_T_MAX
-
     T = next(iter(result.sampled.values()))["period"]
-
-    def period(v):
-        return f"≥ {1e3 * SAMPLED_T_MAX:g} ms" if v == math.inf else f"{1e3 * v:.3g} ms"
-
-    def delay(d):
-        return "unstable" if d < 0 else (f"≥ {d}" if d >= SAMPLED_MAX_DELAY else str(d))
+    period, delay = _period_text, _delay_text
 
     lines = [
         "",
@@ -374,13 +381,9 @@ def sampled_text(result) -> list[str]:
     """The sampled-data margins as plain terminal lines (one per contender; see :func:`sampled_markdown`)."""
     if not result.sampled:
         return []
-    from .compare import SAMPLED_T_MAX
-
     T = next(iter(result.sampled.values()))["period"]
     width = max(len("sampled data"), *(len(c.label) for c in result.contenders)) + 1
-
-    def ms(v):
-        return f"≥ {1e3 * SAMPLED_T_MAX:g} ms" if v == math.inf else f"{1e3 * v:.3g} ms"
+    ms, delay = _period_text, _delay_text
 
     lines = [
         f"{'sampled data':<{width}}{'stable up to':>14}{'+1 delay':>12}{'delay margin':>14}{'peak gain':>11}"
@@ -392,7 +395,7 @@ def sampled_text(result) -> list[str]:
         gamma = "-" if m["gamma"] is None else f"{m['gamma']:.4g}"
         lines.append(
             f"{c.label:<{width}}{ms(m['largest_stable_period']):>14}{ms(m['largest_stable_period_delayed']):>12}"
-            f"{m['delay_margin']:>14}{peak:>11}{gamma:>11}"
+            f"{delay(m['delay_margin']):>14}{peak:>11}{gamma:>11}"
         )
     return lines
 
