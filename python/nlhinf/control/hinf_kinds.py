@@ -143,9 +143,9 @@ WEIGHTED_FIXED: dict[str, Any] = {
     "gamma_factor": 2.0,
     "initial_estimate": "measurement",
     "friction_compensation": False,
-    # ε of (13)-(14): the paper's 0.8 certifies γ ≈ 300× the implemented loop's peak gain on the
-    # same channels (γ ≈ √ε-proportional here); 1e-4 brings it within 4× at the same weights with
-    # the step response unchanged to 0.05 s (docs/tuning_and_compare.md, issue #19)
+    # ε of (13)-(14): with the paper's 0.8, γ was ≈ 300× the implemented loop's peak gain on the
+    # same channels (γ falls like √ε, the gain does not move); 1e-4 gives 3.9× at the same weights
+    # and 7.1× for the design re-tuned with it (docs/tuning_and_compare.md, issue #19)
     "eps": 1e-4,
     "v_bar": 0.05,
 }
