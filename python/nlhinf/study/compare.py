@@ -66,7 +66,7 @@ from ..tuning.record import DEFAULT_TUNED, load_tuned
 from ..tuning.spec import SpecError, default_spec
 from ..tuning.tune import design_context, equilibrium_state, evaluate, tune
 from .contenders import OURS as OURS  # re-exported: its home before contenders.py
-from .contenders import PAPER, contender_list, hinf_keys
+from .contenders import PAPER, SAMPLED_MAX_DELAY, SAMPLED_T_MAX, contender_list, hinf_keys
 
 
 def __getattr__(name: str):
@@ -566,10 +566,6 @@ def sampled_data_margins(people, plant: Plant, period: float) -> dict:
             "gamma": r.gamma,
         }
     return out
-
-
-#: The sampled-data search's upper end [s] and largest extra delay [samples] (beyond: reported as ≥).
-SAMPLED_T_MAX, SAMPLED_MAX_DELAY = 0.1, 50
 
 
 # ------------------------------------------------------------------------------ issue #10's targets

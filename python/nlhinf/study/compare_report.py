@@ -11,7 +11,7 @@ import math
 import numpy as np
 
 from ..analysis.metrics import tail_decay_rate
-from .contenders import OURS, hinf_keys, short_name
+from .contenders import OURS, SAMPLED_MAX_DELAY, SAMPLED_T_MAX, hinf_keys, short_name
 
 _REQ_TEXT = {
     "settling_time": "settling time",
@@ -81,8 +81,6 @@ def conclusions(result) -> list[str]:
     measures.append(("worst L2 ratio from equilibrium", {k: result.l2[k]["worst"] for k in keys}, True, ""))
     measures.append(("rms torque from sensor noise", {k: result.noise[k] for k in keys}, True, "N m"))
     if result.sampled:
-        from .compare import SAMPLED_T_MAX
-
         sd = result.sampled  # a loop stable up to the search's end counts as stable there (ranked, not inf)
         measures.append(
             (
@@ -330,14 +328,12 @@ def markdown(result) -> str:
 
 def _period_text(v) -> str:
     """A largest stable period [s] as text (inf: stable up to the search's end)."""
-    from .compare import SAMPLED_T_MAX
 
     return f"≥ {1e3 * SAMPLED_T_MAX:g} ms" if v == math.inf else f"{1e3 * v:.3g} ms"
 
 
 def _delay_text(d: int) -> str:
     """A delay margin [samples] as text (−1: unstable without delay; at the search's end: ≥)."""
-    from .compare import SAMPLED_MAX_DELAY
 
     return "unstable" if d < 0 else (f"≥ {d}" if d >= SAMPLED_MAX_DELAY else str(d))
 

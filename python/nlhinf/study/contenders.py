@@ -1,6 +1,7 @@
 """Who ``nlhinf compare`` compares, and how its report names them: the paper's design, then every
-controller kind with a tuning search space (nlhinf.control.registry). Shared by the comparison
-(:mod:`nlhinf.study.compare`) and its report (:mod:`nlhinf.study.compare_report`)."""
+controller kind with a tuning search space (nlhinf.control.registry); and the range its
+sampled-data margins are searched over. Shared by the comparison (:mod:`nlhinf.study.compare`)
+and its report (:mod:`nlhinf.study.compare_report`)."""
 
 from __future__ import annotations
 
@@ -10,6 +11,8 @@ from ..control.registry import KINDS, tunable
 PAPER = ("paper", "H∞, the paper's design (γ = 350)")
 #: Ours: the contender issue #10's targets are stated for.
 OURS = "hinf_weighted"
+#: The sampled-data search's upper end [s] and largest extra delay [samples] (beyond: reported as ≥).
+SAMPLED_T_MAX, SAMPLED_MAX_DELAY = 0.1, 50
 
 
 def contender_list() -> tuple:
