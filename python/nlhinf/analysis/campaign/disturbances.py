@@ -16,7 +16,10 @@ noise       white Gaussian noise band-passed to ``band`` [Hz] (an FFT mask over 
 ==========  ===========================================================================
 
 The disturbance of a run is the sum of its classes, sampled at t_k = k·dt and held over each
-step (as :func:`nlhinf.simulate` takes it).
+step (as :func:`nlhinf.simulate` takes it). The tables of a chunk's runs are built together, one
+array operation per class and joint over all the runs (:func:`disturbance_tables`); each run's
+row is the same contiguous row operation, in the same order, as for that run alone, so a run's
+table does not depend on the chunk it is built in.
 """
 
 from __future__ import annotations
@@ -92,7 +95,14 @@ class Disturbance:
         base = f"disturbances.{self.label(index)}"
         return [Knob(f"{base}.amplitude[{j}]", 0.5 * (lo + hi), lo, hi) for j in self.selected(dof)]
 
-    def add_to(self, w: np.ndarray, t: np.ndarray, dof: int, values: dict, prefix: str, rng) -> None:
+    def add_to(self, w: np.ndarray, t, dof: int, value, rngs) -> None:
+        """Add this entry's signal to the tables ``w`` of m runs, in place.
+
+        ``w`` is (m, 3n) for constants (``t`` None) or (m, steps, 3n) on the grid ``t``;
+        ``value(knob)`` is the (m,) column of the runs' values of this entry's knob (``amplitude``,
+        ``at``, ...: the name after ``disturbances.<label>.``, with ``[j]``); ``rngs`` are the
+        runs' generators (the noise draws its realizations from them, in entry and joint order).
+        """
         raise NotImplementedError
 
     def constant(self) -> bool:
@@ -117,10 +127,11 @@ class ConstantDisturbance(Disturbance):
     def constant(self) -> bool:
         return True
 
-    def add_to(self, w, t, dof, values, prefix, rng):
+    def add_to(self, w, t, dof, value, rngs):
         col0 = CHANNELS.index(self.channel) * dof
         for j in self.selected(dof):
-            w[..., col0 + j] += values[f"{prefix}.amplitude[{j}]"]
+            a = value(f"amplitude[{j}]")
+            w[..., col0 + j] += a if w.ndim == 2 else a[:, None]
 
 
 @dataclass(frozen=True)
@@ -143,10 +154,12 @@ class StepDisturbance(Disturbance):
             Knob(f"{base}.at[{j}]", 0.5 * (lo + hi), lo, hi) for j in self.selected(dof)
         ]
 
-    def add_to(self, w, t, dof, values, prefix, rng):
+    def add_to(self, w, t, dof, value, rngs):
         col0 = CHANNELS.index(self.channel) * dof
         for j in self.selected(dof):
-            w[t >= values[f"{prefix}.at[{j}]"], col0 + j] += values[f"{prefix}.amplitude[{j}]"]
+            on = t[None, :] >= value(f"at[{j}]")[:, None]
+            column = w[:, :, col0 + j]
+            np.add(column, value(f"amplitude[{j}]")[:, None], out=column, where=on)  # nothing added before t0
 
     def to_dict(self):
         return {**super().to_dict(), "at": list(_range(self.at, "at"))}
@@ -180,11 +193,11 @@ class SinusoidDisturbance(Disturbance):
         out += [Knob(f"{base}.phase[{j}]", 0.0, 0.0, 2.0 * math.pi, dist="angle") for j in self.selected(dof)]
         return out
 
-    def add_to(self, w, t, dof, values, prefix, rng):
+    def add_to(self, w, t, dof, value, rngs):
         col0 = CHANNELS.index(self.channel) * dof
         for j in self.selected(dof):
-            a, f, phi = (values[f"{prefix}.{k}[{j}]"] for k in ("amplitude", "frequency", "phase"))
-            w[:, col0 + j] += a * np.sin(2.0 * math.pi * f * t + phi)
+            a, f, phi = (value(f"{k}[{j}]")[:, None] for k in ("amplitude", "frequency", "phase"))
+            w[:, :, col0 + j] += a * np.sin(2.0 * math.pi * f * t + phi)
 
     def to_dict(self):
         return {**super().to_dict(), "frequency": list(_range(self.frequency, "frequency"))}
@@ -216,22 +229,26 @@ class NoiseDisturbance(Disturbance):
                 f"{1.0 / horizon:g} Hz, above 0 Hz); widen it"
             )
 
-    def add_to(self, w, t, dof, values, prefix, rng):
+    def add_to(self, w, t, dof, value, rngs):
         col0 = CHANNELS.index(self.channel) * dof
-        steps = w.shape[0]
+        m, steps = w.shape[0], w.shape[1]
         dt = float(t[1] - t[0]) if steps > 1 else 1.0
         lo, hi = _range(self.band, "band")
         freqs = np.fft.rfftfreq(steps, dt)
         keep = (freqs >= lo) & (freqs <= hi) & (freqs > 0)
+        white = np.empty((m, steps))
         for j in self.selected(dof):
-            white = rng.standard_normal(steps)
-            spectrum = np.fft.rfft(white)
-            spectrum[~keep] = 0.0
-            signal = np.fft.irfft(spectrum, n=steps)
-            rms = math.sqrt(float(np.mean(signal * signal)))
-            a = values[f"{prefix}.amplitude[{j}]"]
-            if rms > 0.0 and a != 0.0:
-                w[:, col0 + j] += signal * (a / rms)
+            for i, rng in enumerate(rngs):  # each run's own stream, in entry and joint order
+                rng.standard_normal(out=white[i])
+            spectrum = np.fft.rfft(white, axis=1)
+            spectrum[:, ~keep] = 0.0
+            signal = np.fft.irfft(spectrum, n=steps, axis=1)
+            rms = np.sqrt(np.mean(signal * signal, axis=1))
+            a = value(f"amplitude[{j}]")
+            scaled = (rms > 0.0) & (a != 0.0)
+            gain = np.divide(a, rms, out=np.zeros(m), where=scaled)[:, None]
+            column = w[:, :, col0 + j]
+            np.add(column, signal * gain, out=column, where=scaled[:, None])
 
     def to_dict(self):
         return {**super().to_dict(), "band": list(_range(self.band, "band"))}
@@ -266,18 +283,19 @@ def disturbance_from_toml(table, where: str) -> Disturbance:
     return KINDS[kind](**kwargs)
 
 
-def disturbance_table(entries, labels, dof: int, steps: int, dt: float, values: dict, rng):
-    """The run's w: None (no entry), a (3n,) vector (constants only) or a (steps, 3n) table."""
+def disturbance_tables(entries, labels, dof: int, steps: int, dt: float, columns, rngs):
+    """The w of m runs: None (no entry), an (m, 3n) array (constants only) or (m, steps, 3n).
+
+    ``columns(name)`` is the (m,) column of the runs' values of the knob ``name``; ``rngs`` the
+    runs' generators after their knob draws.
+    """
     if not entries:
         return None
-    nw = 3 * dof
-    if all(e.constant() for e in entries):
-        w = np.zeros(nw)
-        for e, label in zip(entries, labels):
-            e.add_to(w, None, dof, values, f"disturbances.{label}", rng)
-        return w
-    t = np.arange(steps) * dt
-    w = np.zeros((steps, nw))
+    m, nw = len(rngs), 3 * dof
+    tables = not all(e.constant() for e in entries)
+    t = np.arange(steps) * dt if tables else None
+    w = np.zeros((m, steps, nw) if tables else (m, nw))
     for e, label in zip(entries, labels):
-        e.add_to(w, t, dof, values, f"disturbances.{label}", rng)
+        prefix = f"disturbances.{label}."
+        e.add_to(w, t, dof, lambda name, prefix=prefix: columns(prefix + name), rngs)
     return w

@@ -20,8 +20,8 @@ import numpy as np
 from ...control.base import Controller
 from ...errors import ParameterError
 from ...sim.simulate import simulate_batch
-from .disturbances import disturbance_table
-from .metrics import failed, metric_names, nan_metrics, run_metrics
+from .disturbances import disturbance_tables
+from .metrics import chunk_metrics, failed, metric_names
 from .spec import CampaignPlan, plant_with
 from .uncertainty import draw_uniforms, run_seed
 
@@ -43,31 +43,83 @@ def controller_for(plan: CampaignPlan) -> Controller:
 
 
 def run_values(plan: CampaignPlan, seed: int, given=None):
-    """(values by knob name, the run's generator after the draws) for one run.
+    """(values by knob name, the run's generator after the draws) for one run (see :func:`chunk_values`)."""
+    values, rngs = chunk_values(plan, [seed], None if given is None else [given])
+    return dict(zip(plan.knob_names, values[0].tolist())), rngs[0]
+
+
+def chunk_values(plan: CampaignPlan, seeds, given=None) -> tuple[np.ndarray, list]:
+    """The (m, K) knob values of m runs (K knobs, in knob order) and their generators after the draws.
 
     The generator's uniforms are always drawn (so the noise that follows is the same for given
-    values as for drawn ones); ``given`` (K values in knob order) replaces the drawn values.
+    values as for drawn ones); ``given`` (m rows of K values) replaces the drawn values. A knob's
+    value is its inverse CDF at the run's uniform number, in scalar arithmetic (so it does not
+    depend on how runs are grouped).
     """
-    rng, u = draw_uniforms(seed, len(plan.knobs))
-    if given is None:
-        values = {k.name: k.value(float(u[i])) for i, k in enumerate(plan.knobs)}
-    else:
-        values = {k.name: float(given[i]) for i, k in enumerate(plan.knobs)}
-    return values, rng
+    knobs = plan.knobs
+    values = np.empty((len(seeds), len(knobs)))
+    rngs = []
+    for i, seed in enumerate(seeds):
+        rng, u = draw_uniforms(int(seed), len(knobs))
+        rngs.append(rng)
+        if given is None:
+            values[i] = [k.value(x) for k, x in zip(knobs, u.tolist())]
+        else:
+            values[i] = np.asarray(given[i], dtype=float)
+    return values, rngs
 
 
 def run_inputs(plan: CampaignPlan, values: dict, rng):
-    """The run's true plant, initial (q0, v0, s0) and disturbance; ParameterError when the
-    models refuse the sampled plant."""
-    coefficients = {k: v for k, v in values.items() if k.startswith(("arm.", "friction."))}
-    plant = plant_with(plan.nominal, coefficients)
-    q0, v0, s0 = plan.q0.copy(), plan.v0.copy(), plan.s0.copy()
-    for name, value in values.items():
+    """The run's true plant, initial (q0, v0, s0) and disturbance (None, (3n,) or (steps, 3n));
+    ParameterError when the models refuse the sampled plant (see :func:`chunk_inputs`)."""
+    row = np.array([[values[k] for k in plan.knob_names]])
+    plants, refused, (q0, v0, s0), w = chunk_inputs(plan, row, [rng])
+    if refused[0] is not None:
+        raise refused[0]
+    return plants[0], q0[0], v0[0], s0[0], None if w is None else w[0]
+
+
+def chunk_inputs(plan: CampaignPlan, values: np.ndarray, rngs: list):
+    """The inputs of m runs from their (m, K) knob values and generators.
+
+    Returns (plants, refused, (Q0, V0, S0), W): each run's true plant, or None and the models'
+    ParameterError in ``refused`` (else None); the (m, n) initial positions, velocities and friction states; and the
+    disturbances of :func:`~nlhinf.analysis.campaign.disturbances.disturbance_tables` (the
+    refused runs' rows are left zero, and their generators are not drawn from).
+    """
+    m = len(values)
+    names = plan.knob_names
+    column = {name: values[:, k] for k, name in enumerate(names)}
+    coefficient_knobs = [name for name in names if name.startswith(("arm.", "friction."))]
+    plants: list = []
+    refused: list[ParameterError | None] = [None] * m
+    for i in range(m):
+        try:
+            plants.append(plant_with(plan.nominal, {k: float(column[k][i]) for k in coefficient_knobs}))
+        except ParameterError as exc:
+            plants.append(None)
+            refused[i] = exc
+    initial = {key: np.tile(getattr(plan, key + "0"), (m, 1)) for key in ("q", "v", "s")}
+    for name in names:
         if name.startswith("initial."):
-            vec = {"q": q0, "v": v0, "s": s0}[name[8]]
-            vec[int(name[name.index("[") + 1 : -1])] = value
-    w = disturbance_table(plan.disturbances, plan.disturbance_labels, plan.dof, plan.steps, plan.dt, values, rng)
-    return plant, q0, v0, s0, w
+            initial[name[8]][:, int(name[name.index("[") + 1 : -1])] = column[name]
+    ok = [i for i, p in enumerate(plants) if p is not None]
+    w = None
+    if plan.disturbances and ok:
+        w = disturbance_tables(
+            plan.disturbances,
+            plan.disturbance_labels,
+            plan.dof,
+            plan.steps,
+            plan.dt,
+            lambda name: _rows(column[name], ok, m),
+            [rngs[i] for i in ok],
+        )
+        if len(ok) < m:
+            full = np.zeros((m,) + w.shape[1:])
+            full[ok] = w
+            w = full
+    return plants, refused, (initial["q"], initial["v"], initial["s"]), w
 
 
 def monte_carlo_chunk(plan: CampaignPlan, start: int, stop: int, threads: int = 1) -> dict:
@@ -83,96 +135,80 @@ def evaluate(plan: CampaignPlan, runs, seeds, given=None, *, threads: int = 1, k
     ``keep``, the batch's :class:`~nlhinf.SimulationResult` under ``"result"`` (index ``rows``)."""
     m = len(runs)
     n = plan.dof
-    names = plan.knob_names
     columns: dict = {"run": np.asarray(runs, dtype=np.int64), "seed": np.asarray(seeds, dtype=np.int64)}
-    knob_cols = np.full((m, len(names)), math.nan)
-    metrics = [nan_metrics(n) for _ in range(m)]
+    knob_values, rngs = chunk_values(plan, seeds, given)
+    plants, refused, (Q0, V0, S0), W = chunk_inputs(plan, knob_values, rngs)
+    invalid = np.array([p is None for p in plants], dtype=bool)
+    reason = ["" if exc is None else f"sample refused by the model: {exc}" for exc in refused]
+    ok_rows = np.flatnonzero(~invalid).tolist()
+    metrics = {name: np.full(m, math.nan) for name in metric_names(n)}
     diverged = np.zeros(m, dtype=bool)
-    invalid = np.zeros(m, dtype=bool)
     diverged_at = np.full(m, math.nan)
-    reason = [""] * m
-    plants, q0s, v0s, s0s, ws, ok_rows = [], [], [], [], [], []
-    for i in range(m):
-        values, rng = run_values(plan, int(seeds[i]), None if given is None else given[i])
-        knob_cols[i] = [values[k] for k in names]
-        try:
-            plant, q0, v0, s0, w = run_inputs(plan, values, rng)
-        except ParameterError as exc:
-            invalid[i] = True
-            reason[i] = f"sample refused by the model: {exc}"
-            continue
-        plants.append(plant)
-        q0s.append(q0)
-        v0s.append(v0)
-        s0s.append(s0)
-        ws.append(w)
-        ok_rows.append(i)
     bins = min(ENVELOPE_BINS, plan.steps + 1)
     edges = (np.arange(bins, dtype=np.int64) * (plan.steps + 1)) // bins
     env = {key: np.full((n, bins), math.nan) for key in ("e_min", "e_max", "tau_min", "tau_max")}
     result = None
-    if plants:
+    if ok_rows:
         ctrl = controller_for(plan)
-        Q0, V0, S0 = np.array(q0s), np.array(v0s), np.array(s0s)
-        # each run's controller state at its reset from its first measurement, given explicitly: the same
-        # state the batch's own reset gives (and independent of how the binding treats a missing state)
-        twin = ctrl.copy()
-        C0 = np.empty((len(plants), len(ctrl.state_labels)))
-        for j in range(len(plants)):
-            # the first measurement exactly as the simulator forms it: q_d + (q0 - q_d) + w0(0)
-            y0 = plan.q_d + (Q0[j] - plan.q_d)
-            if ws[j] is not None:
-                y0 = y0 + (ws[j][:n] if ws[j].ndim == 1 else ws[j][0, :n])
-            twin.reset(y0)
-            C0[j] = twin.state
+        Q0k, V0k, S0k = (_rows(a, ok_rows, m) for a in (Q0, V0, S0))
+        Wk = None if W is None else _rows(W, ok_rows, m)
         result = simulate_batch(
-            plants,
+            [plants[i] for i in ok_rows],
             ctrl,
             horizon=plan.horizon,
             dt=plan.dt,
             control_every=plan.control_every,
-            q0=Q0,
-            v0=V0,
-            s0=S0,
-            controller_state0=C0,
-            disturbances=_shared(ws),
+            q0=Q0k,
+            v0=V0k,
+            s0=S0k,
+            controller_state0=controller_states0(plan, ctrl, Q0k, Wk),
+            disturbances=batch_disturbances(Wk),
             state_bound=plan.state_bound,
             threads=threads,
         )
         errors = result.errors or [None] * len(ok_rows)
+        done = []  # positions in the batch of the runs that finished
         for j, i in enumerate(ok_rows):
             err = errors[j]
-            if err is not None:
-                diverged[i] = True
-                diverged_at[i] = float(err.time)
-                text = str(err)
-                prefix = f"run {j}: "
-                reason[i] = text[len(prefix) :] if text.startswith(prefix) else text
+            if err is None:
+                done.append(j)
                 continue
-            e_t = np.ascontiguousarray(result.x[j][:, :n].T)
-            tau_t = np.ascontiguousarray(result.tau[j].T)
-            metrics[i] = run_metrics(
+            diverged[i] = True
+            diverged_at[i] = float(err.time)
+            text = str(err)
+            prefix = f"run {j}: "
+            reason[i] = text[len(prefix) :] if text.startswith(prefix) else text
+        if done:
+            rows = [ok_rows[j] for j in done]
+            k = len(ok_rows)
+            # one contiguous row per run and joint: every reduction runs over contiguous memory
+            e_t = np.ascontiguousarray(_rows(result.x, done, k)[:, :, :n].transpose(0, 2, 1))
+            tau_t = np.ascontiguousarray(_rows(result.tau, done, k).transpose(0, 2, 1))
+            values = chunk_metrics(
                 plan.dt,
                 e_t,
-                result.u[j],
+                _rows(result.u, done, k),
                 tau_t,
-                ws[j],
+                None if Wk is None else _rows(Wk, done, k),
                 plan.q_d,
-                Q0[j],
+                Q0[rows],
                 plan.rho,
                 plan.settling_band,
                 plan.settling_tol,
             )
+            for name, column in values.items():
+                metrics[name][rows] = column
             for key, arr in (("e", e_t), ("tau", tau_t)):
-                env[f"{key}_min"] = np.fmin(env[f"{key}_min"], np.minimum.reduceat(arr, edges, axis=1))
-                env[f"{key}_max"] = np.fmax(env[f"{key}_max"], np.maximum.reduceat(arr, edges, axis=1))
-    for k, name in enumerate(names):
-        columns[name] = knob_cols[:, k]
-    for name in metric_names(n):
-        columns[name] = np.array([r[name] for r in metrics], dtype=np.float64)
+                low, high = np.minimum.reduceat(arr, edges, axis=2), np.maximum.reduceat(arr, edges, axis=2)
+                for r in range(len(done)):  # folded run by run, in run order
+                    env[f"{key}_min"] = np.fmin(env[f"{key}_min"], low[r])
+                    env[f"{key}_max"] = np.fmax(env[f"{key}_max"], high[r])
+    for k, name in enumerate(plan.knob_names):
+        columns[name] = knob_values[:, k].copy()
+    columns.update(metrics)
     columns["diverged"] = diverged
     columns["invalid"] = invalid
-    columns["failed"] = np.array([failed(metrics[i], bool(diverged[i]), plan.failure) for i in range(m)], dtype=bool)
+    columns["failed"] = failed(metrics, diverged, plan.failure)
     columns["diverged_at"] = diverged_at
     columns["reason"] = reason
     out: dict[str, Any] = {"columns": columns, "envelope": {"t": edges * plan.dt, **env}}
@@ -182,16 +218,33 @@ def evaluate(plan: CampaignPlan, runs, seeds, given=None, *, threads: int = 1, k
     return out
 
 
-def _shared(ws: list):
-    """None when no run has a disturbance; one array when every run has the same constant one
-    (the batch then keeps one view), else the list."""
-    if all(w is None for w in ws):
+def controller_states0(plan: CampaignPlan, ctrl: Controller, q0: np.ndarray, w) -> np.ndarray:
+    """Each run's controller state at its reset from its first measurement, given explicitly to
+    the batch: the state the batch's own reset gives (and independent of how the binding treats
+    a missing state). ``q0``: (m, n); ``w``: as :func:`chunk_inputs` returns it."""
+    n = plan.dof
+    # the first measurements exactly as the simulator forms them: q_d + (q0 - q_d) + w0(0)
+    y0 = plan.q_d + (q0 - plan.q_d)
+    if w is not None:
+        y0 = y0 + (w[:, :n] if w.ndim == 2 else w[:, 0, :n])
+    twin = ctrl.copy()
+    out = np.empty((len(q0), len(ctrl.state_labels)))
+    for j in range(len(q0)):
+        twin.reset(y0[j])
+        out[j] = twin.state
+    return out
+
+
+def batch_disturbances(w):
+    """The chunk's disturbances as simulate_batch takes them: None; one (3n,) array when every run
+    has the same constant one (the batch then keeps one view); else one entry per run."""
+    if w is None:
         return None
-    first = ws[0]
-    if (
-        first is not None
-        and first.ndim == 1
-        and all(w is not None and w.ndim == 1 and np.array_equal(w, first) for w in ws)
-    ):
-        return first
-    return ws
+    if w.ndim == 2 and np.all(w == w[0]):
+        return w[0]
+    return list(w)
+
+
+def _rows(a: np.ndarray, rows: list, total: int) -> np.ndarray:
+    """a[rows], without a copy when rows are all ``total`` rows in order."""
+    return a if len(rows) == total else a[rows]

@@ -17,8 +17,9 @@ energy_ratio       √(∫|z|² dt / ∫|w|² dt), z = [u; ρ e], rows 0..N−1 
 
 The aggregate of a per-joint metric is its maximum over the joints (the sum for ``iae``). A run
 that diverges has NaN metrics, ``diverged = True``, the time in ``diverged_at`` and the
-simulator's message in ``reason``. Every operation works on one run's own contiguous arrays, so
-a run's numbers do not depend on which chunk it was computed in.
+simulator's message in ``reason``. The metrics of a chunk's runs are computed together, each
+reduction over all the runs at once (:func:`chunk_metrics`); every one runs along one run's own
+contiguous row of samples, so a run's numbers do not depend on which chunk it was computed in.
 """
 
 from __future__ import annotations
@@ -47,71 +48,74 @@ def metric_names(dof: int) -> list[str]:
     return list(METRICS) + [f"{m}[{i}]" for m in PER_JOINT for i in range(dof)]
 
 
-def run_metrics(
+def chunk_metrics(
     dt: float, e_t: np.ndarray, u: np.ndarray, tau_t: np.ndarray, w, q_d, q0, rho: float, band: float, tol: float
-) -> dict:
-    """The metrics of one finished run.
+) -> dict[str, np.ndarray]:
+    """The metrics of m finished runs, one (m,) column per name of :func:`metric_names`.
 
     Parameters
     ----------
-    e_t, tau_t : (n, N+1) arrays
-        The joint errors and torques, one contiguous row per joint (the transposes of the
+    e_t, tau_t : (m, n, N+1) arrays
+        The joint errors and torques, one contiguous row per run and joint (the transposes of the
         simulator's columns: every reduction then runs over contiguous memory).
-    u : (N+1, n) array
+    u : (m, N+1, n) array
         τ − τ_eq as the simulator records it.
-    w : None, (3n,) or (N, 3n)
+    w : None, (m, 3n) or (m, N, 3n)
         The disturbance held over each step.
+    q0 : (m, n) array
+        The runs' initial positions (the step of joint i is q_d,i − q0,i).
     """
-    n, cols = e_t.shape
+    m, n, cols = e_t.shape
     rows = cols - 1
-    step = np.asarray(q_d, dtype=float) - np.asarray(q0, dtype=float)
-    settle, over, iae, final, peak = [], [], [], [], []
-    e2 = 0.0
-    for i in range(n):
-        ei = e_t[i]
-        ai = np.abs(ei)
-        s = float(step[i])
-        tol_i = max(band * abs(s), tol, 1e-12)
-        outside = ai > tol_i
-        if outside[-1]:
-            settle.append(math.inf)
+    step = np.asarray(q_d, dtype=float)[None, :] - np.asarray(q0, dtype=float)
+    a = np.abs(e_t)
+    tol_i = np.maximum(np.maximum(band * np.abs(step), tol), 1e-12)
+    outside = a > tol_i[:, :, None]
+    back = np.argmax(outside[:, :, ::-1], axis=2)  # rows from the end to the last one outside
+    last = rows - back
+    ever = np.take_along_axis(outside, last[:, :, None], axis=2)[:, :, 0]
+    settle = np.where(outside[:, :, -1], math.inf, np.where(ever, (last + 1).astype(float) * dt, 0.0))
+    past = np.where(step > 0, np.max(e_t, axis=2), -np.min(e_t, axis=2))
+    past = np.where(past > 0.0, past, 0.0)  # max(0, past): past only when larger
+    over = np.where(step == 0, 0.0, past / np.where(step == 0, 1.0, np.abs(step)) * 100.0)
+    iae = np.sum(a[:, :, :-1], axis=2) * dt
+    final = a[:, :, -1]
+    high, low = np.max(tau_t, axis=2), -np.min(tau_t, axis=2)
+    peak = np.where(low > high, low, high)
+    per_joint = dict(zip(PER_JOINT, (settle, over, iae, final, peak)))
+    out: dict[str, np.ndarray] = {}
+    for name, values in per_joint.items():
+        if AGGREGATE[name] == "sum":
+            out[name] = np.array([math.fsum(r) for r in values.tolist()])  # the exactly rounded sum
         else:
-            back = int(np.argmax(outside[::-1]))  # rows from the end to the last one outside
-            settle.append(0.0 if not outside[rows - back] else float(rows - back + 1) * dt)
-        if s == 0:
-            over.append(0.0)
-        else:
-            past = float(np.max(ei)) if s > 0 else -float(np.min(ei))
-            over.append(max(0.0, past) / abs(s) * 100.0)
-        iae.append(float(np.sum(ai[:-1])) * dt)
-        final.append(float(ai[-1]))
-        ti = tau_t[i]
-        peak.append(max(float(np.max(ti)), -float(np.min(ti))))
-        e2 += float(np.sum(np.square(ei[:-1])))
-    out: dict = {}
-    for name, values in zip(PER_JOINT, (settle, over, iae, final, peak)):
-        out[name] = math.fsum(values) if AGGREGATE[name] == "sum" else max(values)
-        for i, v in enumerate(values):
-            out[f"{name}[{i}]"] = float(v)
-    # energy ratio on rows 0..N-1
-    zz = float(np.sum(np.square(u[:-1]))) + rho * rho * e2
+            top = values[:, 0]
+            for i in range(1, n):  # the first largest, as max() of the joints' values
+                top = np.where(values[:, i] > top, values[:, i], top)
+            out[name] = top
+    for name, values in per_joint.items():
+        for i in range(n):
+            out[f"{name}[{i}]"] = values[:, i].copy()
+    # energy ratio on rows 0..N-1: each run's sums over its own contiguous block of samples
+    e2 = np.zeros(m)
+    squares = np.sum(np.square(e_t[:, :, :-1]), axis=2)
+    for i in range(n):  # joint by joint, as the energy adds up
+        e2 = e2 + squares[:, i]
+    zz = np.sum(np.square(u[:, :-1, :]).reshape(m, -1), axis=1) + rho * rho * e2
     if w is None:
-        ww = 0.0
-    elif w.ndim == 1:
-        ww = float(np.sum(np.square(w))) * rows
+        ww = np.zeros(m)
+    elif w.ndim == 2:
+        ww = np.sum(np.square(w), axis=1) * rows
     else:
-        ww = float(np.sum(np.square(w)))
-    out["energy_ratio"] = math.sqrt(zz / ww) if ww > 0 else math.nan
+        ww = np.sum(np.square(w).reshape(m, -1), axis=1)
+    positive = ww > 0
+    out["energy_ratio"] = np.where(positive, np.sqrt(np.divide(zz, ww, out=np.ones(m), where=positive)), math.nan)
     return out
 
 
-def nan_metrics(dof: int) -> dict:
-    """The metrics of a run that has none (diverged, or a sample the models refuse)."""
-    return dict.fromkeys(metric_names(dof), math.nan)
-
-
-def failed(metrics: dict, diverged: bool, limits: dict) -> bool:
-    """A run fails when it diverges or a metric exceeds its limit (NaN never exceeds; inf does)."""
-    if diverged:
-        return True
-    return any(metrics[name] > limit for name, limit in limits.items())
+def failed(metrics: dict, diverged: np.ndarray, limits: dict) -> np.ndarray:
+    """Which runs fail: those that diverge or have a metric above its limit (NaN never exceeds;
+    inf does); ``metrics`` holds the runs' (m,) columns."""
+    out = np.array(diverged, dtype=bool)
+    for name, limit in limits.items():
+        out |= np.asarray(metrics[name]) > limit
+    return out
