@@ -157,9 +157,9 @@ class StepDisturbance(Disturbance):
     def add_to(self, w, t, dof, value, rngs):
         col0 = CHANNELS.index(self.channel) * dof
         for j in self.selected(dof):
-            on = t[None, :] >= value(f"at[{j}]")[:, None]
-            column = w[:, :, col0 + j]
-            np.add(column, value(f"amplitude[{j}]")[:, None], out=column, where=on)  # nothing added before t0
+            first = np.searchsorted(t, value(f"at[{j}]"), side="left")  # the first t_k >= t0
+            for i, (k, a) in enumerate(zip(first.tolist(), value(f"amplitude[{j}]").tolist())):
+                w[i, k:, col0 + j] += a
 
     def to_dict(self):
         return {**super().to_dict(), "at": list(_range(self.at, "at"))}
@@ -195,9 +195,15 @@ class SinusoidDisturbance(Disturbance):
 
     def add_to(self, w, t, dof, value, rngs):
         col0 = CHANNELS.index(self.channel) * dof
+        row = np.empty(len(t))  # one run's signal at a time: it stays in cache
         for j in self.selected(dof):
-            a, f, phi = (value(f"{k}[{j}]")[:, None] for k in ("amplitude", "frequency", "phase"))
-            w[:, :, col0 + j] += a * np.sin(2.0 * math.pi * f * t + phi)
+            knobs = zip(*(value(f"{k}[{j}]").tolist() for k in ("amplitude", "frequency", "phase")))
+            for i, (a, f, phi) in enumerate(knobs):
+                np.multiply(2.0 * math.pi * f, t, out=row)
+                row += phi
+                np.sin(row, out=row)
+                row *= a
+                w[i, :, col0 + j] += row
 
     def to_dict(self):
         return {**super().to_dict(), "frequency": list(_range(self.frequency, "frequency"))}
@@ -231,24 +237,23 @@ class NoiseDisturbance(Disturbance):
 
     def add_to(self, w, t, dof, value, rngs):
         col0 = CHANNELS.index(self.channel) * dof
-        m, steps = w.shape[0], w.shape[1]
+        steps = w.shape[1]
         dt = float(t[1] - t[0]) if steps > 1 else 1.0
         lo, hi = _range(self.band, "band")
         freqs = np.fft.rfftfreq(steps, dt)
         keep = (freqs >= lo) & (freqs <= hi) & (freqs > 0)
-        white = np.empty((m, steps))
+        drop = ~keep
+        white = np.empty(steps)
         for j in self.selected(dof):
-            for i, rng in enumerate(rngs):  # each run's own stream, in entry and joint order
-                rng.standard_normal(out=white[i])
-            spectrum = np.fft.rfft(white, axis=1)
-            spectrum[:, ~keep] = 0.0
-            signal = np.fft.irfft(spectrum, n=steps, axis=1)
-            rms = np.sqrt(np.mean(signal * signal, axis=1))
-            a = value(f"amplitude[{j}]")
-            scaled = (rms > 0.0) & (a != 0.0)
-            gain = np.divide(a, rms, out=np.zeros(m), where=scaled)[:, None]
-            column = w[:, :, col0 + j]
-            np.add(column, signal * gain, out=column, where=scaled[:, None])
+            for i, (rng, a) in enumerate(zip(rngs, value(f"amplitude[{j}]").tolist())):
+                rng.standard_normal(out=white)  # each run's own stream, in entry and joint order
+                spectrum = np.fft.rfft(white)
+                spectrum[drop] = 0.0
+                signal = np.fft.irfft(spectrum, n=steps)
+                rms = math.sqrt(float(np.mean(signal * signal)))
+                if rms > 0.0 and a != 0.0:
+                    signal *= a / rms
+                    w[i, :, col0 + j] += signal
 
     def to_dict(self):
         return {**super().to_dict(), "band": list(_range(self.band, "band"))}

@@ -27,6 +27,9 @@ from .uncertainty import draw_uniforms, run_seed
 
 #: Time bins of the chunk envelopes (min and max of e and τ over the runs, per bin).
 ENVELOPE_BINS = 200
+#: Samples per joint-row array of a block of runs whose metrics are computed together (1 MB of
+#: float64: the block's temporaries stay in a core's cache).
+BLOCK_SAMPLES = 1 << 17
 
 _CONTROLLERS: dict[str, Controller] = {}
 _LOCK = threading.Lock()
@@ -178,18 +181,24 @@ def evaluate(plan: CampaignPlan, runs, seeds, given=None, *, threads: int = 1, k
             text = str(err)
             prefix = f"run {j}: "
             reason[i] = text[len(prefix) :] if text.startswith(prefix) else text
-        if done:
-            rows = [ok_rows[j] for j in done]
-            k = len(ok_rows)
+        # the finished runs in blocks of about BLOCK_SAMPLES samples per array: the temporaries of
+        # the metrics then stay in cache (the chunk's arrays are far larger)
+        block = max(1, BLOCK_SAMPLES // (n * (plan.steps + 1)))
+        for b0 in range(0, len(done), block):
+            part = done[b0 : b0 + block]
+            rows = [ok_rows[j] for j in part]
+            pick: list | slice = part
+            if part[-1] - part[0] == len(part) - 1:  # consecutive runs: views, not copies
+                pick = slice(part[0], part[-1] + 1)
             # one contiguous row per run and joint: every reduction runs over contiguous memory
-            e_t = np.ascontiguousarray(_rows(result.x, done, k)[:, :, :n].transpose(0, 2, 1))
-            tau_t = np.ascontiguousarray(_rows(result.tau, done, k).transpose(0, 2, 1))
+            e_t = np.ascontiguousarray(result.x[pick, :, :n].transpose(0, 2, 1))
+            tau_t = np.ascontiguousarray(result.tau[pick].transpose(0, 2, 1))
             values = chunk_metrics(
                 plan.dt,
                 e_t,
-                _rows(result.u, done, k),
+                result.u[pick],
                 tau_t,
-                None if Wk is None else _rows(Wk, done, k),
+                None if Wk is None else Wk[pick],
                 plan.q_d,
                 Q0[rows],
                 plan.rho,
@@ -200,7 +209,7 @@ def evaluate(plan: CampaignPlan, runs, seeds, given=None, *, threads: int = 1, k
                 metrics[name][rows] = column
             for key, arr in (("e", e_t), ("tau", tau_t)):
                 low, high = np.minimum.reduceat(arr, edges, axis=2), np.maximum.reduceat(arr, edges, axis=2)
-                for r in range(len(done)):  # folded run by run, in run order
+                for r in range(len(part)):  # folded run by run, in run order
                     env[f"{key}_min"] = np.fmin(env[f"{key}_min"], low[r])
                     env[f"{key}_max"] = np.fmax(env[f"{key}_max"], high[r])
     for k, name in enumerate(plan.knob_names):
