@@ -25,6 +25,7 @@ The rule for each: exit 2 at once, one line naming the file (its name is never c
 where there is one, nothing written.
 """
 
+import json
 import math
 import os
 import signal
@@ -41,6 +42,9 @@ SCALE = float(os.environ.get("NLHINF_FUZZ_SCALE", "1"))
 FUZZ = settings(
     max_examples=int(40 * SCALE), deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )
+
+#: For the commands that start slowly (identify, a URDF scenario): fewer examples.
+FEW = settings(FUZZ, max_examples=int(15 * SCALE))
 
 READERS = {
     "scenario": (lambda p, out: ["simulate", p, "--out", out], "simulate"),
@@ -133,6 +137,108 @@ def test_files_that_are_not_regular_or_too_large(capsys, kind, node, parts, name
         assert expected in line, line
         assert shown_name(name) in line, line
         assert not (root / "out").exists()
+
+
+#: Readers that are given a path and open the file themselves (Pinocchio the URDF, identify its
+#: log): (argv of the command for a path, the words of the refusal by node kind).
+PATH_READERS = {
+    "urdf in a scenario": (
+        lambda p, root: ["simulate", scenario_naming_urdf(p, root), "--out", root / "out"],
+        "simulate",
+        "[robot] urdf",
+    ),
+    "identify --robot": (
+        lambda p, root: ["identify", log_file(root), "--robot", p, "--out", root / "out"],
+        "identify",
+        "--robot=",
+    ),
+    "identify log": (lambda p, root: ["identify", p, "--out", root / "out"], "identify", "LOG="),
+}
+PATH_NODE_WORDS = {
+    "fifo": ("FIFO",),
+    "link-to-fifo": ("FIFO",),
+    "folder": ("folder", "directory"),
+    "link-to-folder": ("folder", "directory"),
+    "device": ("device",),
+}
+
+
+def scenario_naming_urdf(path: Path, root: Path) -> Path:
+    scenario = root / "scenario.toml"
+    quoted = '"' + str(path).replace("\\", "\\\\").replace('"', '\\"') + '"'  # a TOML basic string
+    scenario.write_text(f"[robot]\nurdf = {quoted}\n[simulation]\nhorizon = 0.01\n", encoding="utf-8")
+    return scenario
+
+
+def log_file(root: Path) -> Path:
+    log = root / "log.csv"
+    log.write_text("t,q_1,q_2,tau_1,tau_2\n" + "".join(f"{k * 1e-3},0,0,0,0\n" for k in range(50)))
+    return log
+
+
+@FEW
+@given(
+    reader=st.sampled_from(sorted(PATH_READERS)),
+    node=st.sampled_from(sorted(PATH_NODE_WORDS)),
+    parts=folders,
+    name=component,
+)
+def test_files_other_libraries_open_are_checked_before(capsys, reader, node, parts, name):
+    """Issue #23 class 1 for the files read by path: a FIFO given as the URDF hung in Pinocchio
+    (and /dev/zero was read without end); the log reader of identify. Refused at once, naming
+    the user's key or option, the kind of node and the file's name (class 2)."""
+    argv, command, key = PATH_READERS[reader]
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        path = make_folder(root / "in", parts) / name
+        if node in ("fifo", "link-to-fifo"):
+            os.mkfifo(root / "fifo")
+        if node == "fifo":
+            os.mkfifo(path)
+        elif node == "folder":
+            path.mkdir()
+        elif node == "device":
+            path.symlink_to("/dev/zero")
+        elif node == "link-to-fifo":
+            path.symlink_to(root / "fifo")
+        else:
+            path.symlink_to(root)
+        line = run_to_refusal(capsys, argv(path, root), command, path)
+        assert key in line and any(w in line for w in PATH_NODE_WORDS[node]), line
+        assert shown_name(name) in line, line
+        assert not (root / "out").exists()
+
+
+def run_to_refusal(capsys, argv, command: str, path) -> str:
+    """main(argv): exit 2 within 20 s with one error line (returned)."""
+
+    def hung(signum, frame):
+        raise TimeoutError(f"hung reading {path}")
+
+    previous = signal.signal(signal.SIGALRM, hung)
+    signal.alarm(20)
+    try:
+        code = main([str(a) for a in argv])
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, previous)
+    _, err = capsys.readouterr()
+    lines = err.splitlines()
+    assert code == 2 and len(lines) == 1 and lines[0].startswith(f"nlhinf {command}: error: "), err
+    assert "Traceback" not in err and len(lines[0]) <= 400
+    return lines[0]
+
+
+@FEW
+@given(reader=st.sampled_from(sorted(PATH_READERS)), parts=folders, name=component)
+def test_a_missing_file_read_by_path_is_named_whole(capsys, reader, parts, name):
+    """Class 2 for the same readers: a long path to a file that is not there keeps its name."""
+    argv, command, key = PATH_READERS[reader]
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        path = make_folder(root / "in", parts) / name
+        line = run_to_refusal(capsys, argv(path, root), command, path)
+        assert key in line and "no such" in line and shown_name(name) in line, line
 
 
 # ----------------------------------------------------------------- class 2
@@ -241,7 +347,6 @@ def test_outputs_replace_nothing_of_the_users_without_force(capsys, command, tak
 # ----------------------------------------------------------------- classes 4 and 5
 
 import copy  # noqa: E402
-import json  # noqa: E402
 
 import pytest  # noqa: E402
 

@@ -120,6 +120,23 @@ def _kind_of(mode: int) -> str:
     return "not a regular file"
 
 
+def regular_file_fault(path, what: str, max_bytes: int) -> str | None:
+    """Why ``path`` cannot be given to a reader that opens it itself (a library reading a
+    ``what``), in the words of :func:`read_bytes`; None when it is a regular file of at most
+    ``max_bytes`` (by ``stat``, following links: a FIFO or device would block or never end)."""
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        return f"no such {what}"
+    except (OSError, ValueError) as exc:
+        return f"the {what} cannot be read ({(getattr(exc, 'strerror', None) or str(exc)).lower()})"
+    if not stat.S_ISREG(st.st_mode):
+        return f"is {_kind_of(st.st_mode)}, not a {what}; only regular files are read"
+    if st.st_size > max_bytes:
+        return f"more than {max_bytes} bytes, more than a {what} may have"
+    return None
+
+
 def read_bytes(path, what: str, error: type[FileError] = FileError, max_bytes: int = MAX_FILE_BYTES) -> bytes:
     """The bytes of the regular file ``path`` (a ``what``: "scenario file", ...), at most
     ``max_bytes``.

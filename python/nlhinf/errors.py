@@ -6,6 +6,8 @@ argument and ``except ArithmeticError`` still catches a failed synthesis or a di
 
 from __future__ import annotations
 
+import os
+
 
 class ParameterError(ValueError):
     """An argument broke a rule: its shape, finiteness, sign or range.
@@ -154,7 +156,12 @@ class Shown(str):
 
 
 def _short(value) -> str:
-    """repr(value), at most 80 characters: a message never echoes a huge value whole."""
+    """repr(value), at most 80 characters: a message never echoes a huge value whole; a path
+    (os.PathLike) is shortened in its middle, so its file name stays whole."""
+    if isinstance(value, os.PathLike):
+        from ._files import shown_path  # _files imports this module
+
+        return shown_path(value)
     try:
         text = repr(value)
     except Exception:  # noqa: BLE001 - a broken __repr__ must not hide the real error

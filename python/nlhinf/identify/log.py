@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._files import _kind_of
 from ..errors import ParameterError, _short
 
 #: Largest log file read [bytes] unless told otherwise (a 7-joint 1 kHz CSV of 20 s is ~ 6 MB).
@@ -112,17 +113,17 @@ def _read_capped(path: Path, max_bytes: int) -> bytes:
     try:
         fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
     except FileNotFoundError:
-        raise LogError("log", str(path), "no such file") from None
+        raise LogError("log", path, "no such file") from None
     except IsADirectoryError:
-        raise LogError("log", str(path), "is a folder, not a log file") from None
+        raise LogError("log", path, "is a folder, not a log file") from None
     except OSError as exc:
-        raise LogError("log", str(path), f"cannot be opened ({exc.strerror or exc})") from None
+        raise LogError("log", path, f"cannot be opened ({exc.strerror or exc})") from None
     try:
         mode = os.fstat(fd).st_mode
         if stat.S_ISDIR(mode):
-            raise LogError("log", str(path), "is a folder, not a log file")
+            raise LogError("log", path, "is a folder, not a log file")
         if not stat.S_ISREG(mode):
-            raise LogError("log", str(path), "is not a regular file (a device, FIFO or socket is not read)")
+            raise LogError("log", path, f"is {_kind_of(mode)}, not a log file; only regular files are read")
         chunks, total = [], 0
         while True:
             chunk = os.read(fd, 1 << 20)
@@ -130,10 +131,10 @@ def _read_capped(path: Path, max_bytes: int) -> bytes:
                 break
             total += len(chunk)
             if total > max_bytes:
-                raise LogError("log", str(path), f"is larger than max_bytes = {max_bytes} bytes")
+                raise LogError("log", path, f"is larger than max_bytes = {max_bytes} bytes")
             chunks.append(chunk)
     except OSError as exc:
-        raise LogError("log", str(path), f"cannot be read ({exc.strerror or exc})") from None
+        raise LogError("log", path, f"cannot be read ({exc.strerror or exc})") from None
     finally:
         os.close(fd)
     return b"".join(chunks)
@@ -152,13 +153,13 @@ def _table_columns(data: bytes, path: Path) -> dict:
             import pyarrow.csv as pcsv
 
             if not data.strip():
-                raise LogError("log", str(path), "is empty (expected a CSV header t,q_<joint>,...,tau_<joint>)")
+                raise LogError("log", path, "is empty (expected a CSV header t,q_<joint>,...,tau_<joint>)")
             table = pcsv.read_csv(io.BytesIO(data))
     except LogError:
         raise
     except (pa.ArrowException, ValueError, OSError) as exc:
         kind = "Parquet" if data[:4] == b"PAR1" else "CSV"
-        raise LogError("log", str(path), f"is not a readable {kind} file ({_short(str(exc))})") from None
+        raise LogError("log", path, f"is not a readable {kind} file ({_short(str(exc))})") from None
     out = {}
     for name in table.column_names:
         column = table.column(name)

@@ -22,6 +22,7 @@ from typing import ClassVar
 import numpy as np
 
 from .. import _validate as check
+from .._files import regular_file_fault
 from ..errors import ParameterError, _short
 from ._core_model import CoreArm
 
@@ -34,6 +35,8 @@ INSTALL_HINT = (
 
 #: Prefix of a path inside the example-robot-data package (``pip install example-robot-data``).
 EXAMPLE_PREFIX = "example-robot-data:"
+#: Largest URDF file read (the robots of example-robot-data are 10-100 kB; meshes are separate files).
+MAX_URDF_BYTES = 50_000_000
 #: Short names of example-robot-data's arms used in the docs and tests.
 EXAMPLE_ROBOTS = {
     "ur5": "ur_description/urdf/ur5_robot.urdf",
@@ -99,9 +102,12 @@ def resolve_urdf_path(path, base_dir=None) -> str:
     if not p.is_absolute():
         p = Path(base_dir or os.getcwd()) / p
     if not p.exists():
-        raise ParameterError("path", path, "no such file")
+        raise ParameterError("path", Path(path), "no such file")
     if p.is_dir():
-        raise ParameterError("path", path, "is a directory, not a URDF file")
+        raise ParameterError("path", Path(path), "is a directory, not a URDF file")
+    fault = regular_file_fault(p, "URDF file", MAX_URDF_BYTES)  # Pinocchio opens it: a FIFO would block
+    if fault is not None:
+        raise ParameterError("path", Path(path), fault)
     return str(p.resolve())
 
 
