@@ -1,5 +1,16 @@
-"""Benchmark of robustness campaigns (issue #12): throughput through Dask against the batch, and memory.
+"""Benchmark of robustness campaigns (issues #12, #23): CPU per run against the batch, throughput, memory.
 
+0. CPU per run (issue #23, class 9), for two kinds of disturbance: the paper's constant
+   w = 0.1 on every channel, and time-varying ones (a step and a sinusoid on w1, band-limited
+   noise on w0, every knob sampled). A campaign's CPU per run is compared with
+   ``simulate_batch``'s on exactly the same runs (plants, initial states, controller states and
+   disturbance tables built by the campaign's own functions before the clock starts). Two
+   ratios, both simulate_batch CPU / campaign CPU: (a) a worker's: ``monte_carlo_chunk``
+   (inputs, batch, metrics, envelope) against ``simulate_batch(threads=1)`` on each chunk, back
+   to back, by ``time.process_time``; (b) the whole campaign through the embedded 2-worker
+   cluster (CPU of this process and every worker, nanny and scheduler: Dask and Parquet
+   included) against ``simulate_batch(threads=2)``. Each is repeated (``--repeat``), alternating
+   batch and campaign, and the median is reported. Target ≥ 90 % in both kinds.
 1. Throughput: a campaign of the paper's H∞ regulator (γ = 350, ε = 0.8, ρ = 1.45, v̄ = 0.05),
    every plant coefficient uniform in ±5 %, w = 0.1 on every channel (the paper's case 2), 20 s
    at dt = 1 ms, through an embedded 2-worker LocalCluster (metrics only, Parquet written on
@@ -17,6 +28,7 @@ Run from the repository root (the in-place build of the Development section)::
 
     PYTHONPATH=python .venv/bin/python bench/bench_campaign.py            # about 5 min on 2 idle cores
     PYTHONPATH=python .venv/bin/python bench/bench_campaign.py --quick    # a smoke run
+    PYTHONPATH=python .venv/bin/python bench/bench_campaign.py --only cpu # part 0 alone, a few minutes
 
 It prints a Markdown section for bench/RESULTS.md. The machine's load is measured and printed:
 other processes' CPU use lowers both figures alike but makes the ratio noisy.
@@ -38,19 +50,43 @@ import numpy as np
 import psutil
 
 import nlhinf
-from nlhinf.analysis.campaign import ConstantDisturbance, Uncertain, run_campaign
-from nlhinf.analysis.campaign.engine import controller_for, run_inputs, run_values
+from nlhinf.analysis.campaign import (
+    ConstantDisturbance,
+    NoiseDisturbance,
+    SinusoidDisturbance,
+    StepDisturbance,
+    Uncertain,
+    run_campaign,
+)
+from nlhinf.analysis.campaign.engine import (
+    batch_disturbances,
+    chunk_inputs,
+    chunk_values,
+    controller_for,
+    controller_states0,
+    monte_carlo_chunk,
+)
 from nlhinf.analysis.campaign.spec import _plan
 from nlhinf.analysis.campaign.uncertainty import run_seed
 
+#: The disturbances of part 0: the paper's constant one, and time-varying ones with every knob sampled.
+DISTURBANCES = {
+    "constant": tuple(ConstantDisturbance(channel=ch, amplitude=(0.1, 0.1)) for ch in ("w0", "w1", "w2")),
+    "steps, sinusoids, noise": (
+        StepDisturbance(channel="w1", amplitude=(-0.5, 0.5), at=(2.0, 10.0)),
+        SinusoidDisturbance(channel="w1", amplitude=(0.0, 0.2), frequency=(0.2, 5.0)),
+        NoiseDisturbance(channel="w0", amplitude=(0.0, 1e-4), band=(1.0, 50.0)),
+    ),
+}
 
-def paper_campaign(runs: int, horizon: float) -> nlhinf.Campaign:
+
+def paper_campaign(runs: int, horizon: float, kind: str = "constant") -> nlhinf.Campaign:
     return nlhinf.Campaign(
-        name=f"paper regulator, ±5 %, w = 0.1, {runs} runs of {horizon:g} s",
+        name=f"paper regulator, ±5 %, {kind} disturbances, {runs} runs of {horizon:g} s",
         runs=runs,
         seed=2026,
         parameters={"*": Uncertain.percent(5)},
-        disturbances=tuple(ConstantDisturbance(channel=ch, amplitude=(0.1, 0.1)) for ch in ("w0", "w1", "w2")),
+        disturbances=DISTURBANCES[kind],
         scenario=nlhinf.Scenario(horizon=horizon),
         failure={"final_error": 0.01},
     )
@@ -121,40 +157,99 @@ class CpuShare:
         t = psutil.cpu_times()
         busy = t.user + t.system + getattr(t, "nice", 0.0) - self.busy0
         # children that ended during the block are missed by _ours(): a lower bound on ours
-        ours = self._ours() - self.ours0
+        self.ours = self._ours() - self.ours0
         self.seconds = time.perf_counter() - self.t0
-        self.others = max(0.0, (busy - ours) / self.seconds)
+        self.others = max(0.0, (busy - self.ours) / self.seconds)
         return False
 
 
 def batch_inputs(plan, chunk_runs: int):
-    """The campaign's runs as simulate_batch arguments, chunk by chunk, built before timing."""
+    """The campaign's runs as simulate_batch arguments, chunk by chunk, built before timing by the
+    campaign's own functions: (plants, keyword arguments) per chunk."""
     ctrl = controller_for(plan)
     chunks = []
     for start in range(0, plan.runs, chunk_runs):
-        plants, q0, c0, ws = [], [], [], []
-        twin = ctrl.copy()
-        for i in range(start, min(plan.runs, start + chunk_runs)):
-            values, rng = run_values(plan, run_seed(plan.seed, i))
-            plant, q, v, s, w = run_inputs(plan, values, rng)
-            plants.append(plant)
-            q0.append(q)
-            twin.reset(plan.q_d + (q - plan.q_d) + w[: plan.dof])  # y(0) as the simulator forms it
-            c0.append(twin.state)
-            ws.append(w)
-        chunks.append((plants, np.array(q0), np.array(c0), ws[0]))  # the same constant w for every run
+        seeds = [run_seed(plan.seed, i) for i in range(start, min(plan.runs, start + chunk_runs))]
+        plants, refused, (q0, v0, s0), w = chunk_inputs(plan, *chunk_values(plan, seeds))
+        assert not any(refused)
+        kwargs = dict(
+            q0=q0,
+            v0=v0,
+            s0=s0,
+            controller_state0=controller_states0(plan, ctrl, q0, w),
+            disturbances=batch_disturbances(w),
+            state_bound=plan.state_bound,
+        )
+        chunks.append((plants, kwargs))
     return ctrl, chunks
+
+
+def batch_chunk(plan, ctrl, chunk, threads: int) -> None:
+    plants, kwargs = chunk
+    r = nlhinf.simulate_batch(plants, ctrl, horizon=plan.horizon, dt=plan.dt, threads=threads, **kwargs)
+    assert not r.diverged.any()
 
 
 def time_batch(plan, ctrl, chunks, threads: int) -> float:
     t0 = time.perf_counter()
-    for plants, q0, c0, w in chunks:
-        r = nlhinf.simulate_batch(
-            plants, ctrl, horizon=plan.horizon, dt=plan.dt, q0=q0, controller_state0=c0, disturbances=w, threads=threads
-        )
-        assert not r.diverged.any()
-        del r
+    for chunk in chunks:
+        batch_chunk(plan, ctrl, chunk, threads)
     return time.perf_counter() - t0
+
+
+def worker_cpu(plan, ctrl, chunks) -> tuple[float, float]:
+    """(batch, campaign) CPU seconds of one pass over the chunks in this process, one thread,
+    chunk by chunk back to back."""
+    batch = campaign = 0.0
+    for k, chunk in enumerate(chunks):
+        t0 = time.process_time()
+        batch_chunk(plan, ctrl, chunk, threads=1)
+        t1 = time.process_time()
+        monte_carlo_chunk(plan, *plan.chunk_range(k), threads=1)
+        t2 = time.process_time()
+        batch += t1 - t0
+        campaign += t2 - t1
+    return batch, campaign
+
+
+def cpu_part(args, client, sampler, work: Path) -> str:
+    """Part 0: the Markdown lines of the CPU-per-run comparison for both kinds."""
+    lines = [
+        "| disturbances | worker: batch / monte_carlo_chunk CPU | campaign through Dask: batch / campaign CPU |",
+        "|---|---|---|",
+    ]
+    for kind in DISTURBANCES:
+        campaign = paper_campaign(args.cpu_runs, 20.0, kind)
+        plan = _plan(campaign, workers=args.workers)
+        ctrl, chunks = batch_inputs(plan, plan.chunk_runs)
+        worker, dask = [], []
+        for rep in range(args.repeat):
+            b, c = worker_cpu(plan, ctrl, chunks)
+            worker.append(b / c)
+            with CpuShare(sampler) as b1:
+                t0 = time.process_time()
+                time_batch(plan, ctrl, chunks, threads=2)
+                batch = time.process_time() - t0  # every thread of this process: the batch's own
+            with CpuShare(sampler) as cc:
+                run_campaign(campaign, work / f"cpu-{rep}", client=client, summarize=False, progress=False)
+            dask.append(batch / cc.ours)
+            shutil.rmtree(work / f"cpu-{rep}", ignore_errors=True)
+            print(
+                f"# {kind}, pass {rep + 1}: worker {100 * worker[-1]:.1f} %, through Dask {100 * dask[-1]:.1f} % "
+                f"(others used {b1.others:.2f} / {cc.others:.2f} cores)",
+                flush=True,
+            )
+        wm, dm = float(np.median(worker)), float(np.median(dask))
+        lines.append(
+            f"| {kind} | **{100 * wm:.1f} %** ({', '.join(f'{100 * r:.1f}' for r in worker)}) "
+            f"| **{100 * dm:.1f} %** ({', '.join(f'{100 * r:.1f}' for r in dask)}) |"
+        )
+    return (
+        f"\nCPU per run (issue #23, target ≥ 90 %): {args.cpu_runs} runs of 20 s per kind, chunks of "
+        f"{plan.chunk_runs}; {args.repeat} passes each, the median in bold (every pass in brackets).\n\n"
+        + "\n".join(lines)
+        + "\n"
+    )
 
 
 def main():
@@ -164,9 +259,12 @@ def main():
     ap.add_argument("--memory-horizon", type=float, default=2.0, help="horizon [s] of the memory campaign")
     ap.add_argument("--quick", action="store_true", help="400 and 4000 runs: a smoke run")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--cpu-runs", type=int, default=64, help="runs per kind of the CPU-per-run part (20 s each)")
+    ap.add_argument("--repeat", type=int, default=3, help="passes of the CPU-per-run part")
+    ap.add_argument("--only", choices=["cpu", "all"], default="all", help="cpu: the CPU-per-run part alone")
     args = ap.parse_args()
     if args.quick:
-        args.runs, args.memory_runs = 400, 4000
+        args.runs, args.memory_runs, args.cpu_runs, args.repeat = 400, 4000, 16, 1
     from dask.distributed import Client, LocalCluster
 
     work = Path(tempfile.mkdtemp(prefix="nlhinf-bench-campaign-"))
@@ -184,6 +282,12 @@ def main():
         client = Client(cluster)
         client.run(lambda: __import__("nlhinf.analysis.campaign.engine"))  # workers import nlhinf before timing
         startup = time.perf_counter() - t0
+        print(cpu_part(args, client, sampler, work), flush=True)
+        if args.only == "cpu":
+            client.close()
+            cluster.close()
+            shutil.rmtree(work, ignore_errors=True)
+            return
 
         campaign = paper_campaign(args.runs, 20.0)
         plan = _plan(campaign, workers=args.workers)

@@ -199,7 +199,7 @@ def test_files_are_regular_and_capped(tmp_path):
         read_log(tmp_path, JOINTS)
     fifo = tmp_path / "fifo"
     os.mkfifo(fifo)
-    with pytest.raises(LogError, match="not a regular file"):
+    with pytest.raises(LogError, match=r"is a FIFO \(named pipe\), not a log file; only regular files are read"):
         read_log(fifo, JOINTS)
     big = tmp_path / "big.csv"
     JointLog(t=np.arange(400) * 1e-3, q=np.zeros((400, 2)), tau=np.zeros((400, 2)), dq=None, joints=JOINTS).to_csv(big)
