@@ -27,9 +27,10 @@ from .uncertainty import draw_uniforms, run_seed
 
 #: Time bins of the chunk envelopes (min and max of e and τ over the runs, per bin).
 ENVELOPE_BINS = 200
-#: Samples per joint-row array of a block of runs whose metrics are computed together (1 MB of
-#: float64: the block's temporaries stay in a core's cache).
-BLOCK_SAMPLES = 1 << 17
+#: Samples per array of a block of runs whose metrics are computed together: 256 kB of float64,
+#: so the block's temporaries stay in a core's cache (measured: at 20 s and 1 ms, blocks of one
+#: run cost half as much as blocks of two or more; short runs are many to a block).
+BLOCK_SAMPLES = 1 << 15
 
 _CONTROLLERS: dict[str, Controller] = {}
 _LOCK = threading.Lock()
