@@ -21,7 +21,7 @@ from ...control.base import Controller
 from ...errors import ParameterError
 from ...sim.simulate import simulate_batch
 from .disturbances import disturbance_tables
-from .metrics import chunk_metrics, failed, metric_names
+from .metrics import chunk_metrics, failed, metric_names, sample_reductions, settling_tolerance
 from .spec import CampaignPlan, plant_with
 from .uncertainty import draw_uniforms, run_seed
 
@@ -182,37 +182,32 @@ def evaluate(plan: CampaignPlan, runs, seeds, given=None, *, threads: int = 1, k
             text = str(err)
             prefix = f"run {j}: "
             reason[i] = text[len(prefix) :] if text.startswith(prefix) else text
-        # the finished runs in blocks of about BLOCK_SAMPLES samples per array: the temporaries of
-        # the metrics then stay in cache (the chunk's arrays are far larger)
+        # the samples of the finished runs reduced in blocks of about BLOCK_SAMPLES per array (their
+        # temporaries then stay in cache: the chunk's arrays are far larger), the metrics once
         block = max(1, BLOCK_SAMPLES // (n * (plan.steps + 1)))
+        finished = [ok_rows[j] for j in done]
+        tolerance = settling_tolerance(plan.q_d, Q0k, plan.settling_band, plan.settling_tol)
+        reduced: list[dict] = []
         for b0 in range(0, len(done), block):
             part = done[b0 : b0 + block]
-            rows = [ok_rows[j] for j in part]
             pick: list | slice = part
             if part[-1] - part[0] == len(part) - 1:  # consecutive runs: views, not copies
                 pick = slice(part[0], part[-1] + 1)
             # one contiguous row per run and joint: every reduction runs over contiguous memory
             e_t = np.ascontiguousarray(result.x[pick, :, :n].transpose(0, 2, 1))
             tau_t = np.ascontiguousarray(result.tau[pick].transpose(0, 2, 1))
-            values = chunk_metrics(
-                plan.dt,
-                e_t,
-                result.u[pick],
-                tau_t,
-                None if Wk is None else Wk[pick],
-                plan.q_d,
-                Q0[rows],
-                plan.rho,
-                plan.settling_band,
-                plan.settling_tol,
+            reduced.append(
+                sample_reductions(e_t, result.u[pick], tau_t, None if Wk is None else Wk[pick], tolerance[part])
             )
-            for name, column in values.items():
-                metrics[name][rows] = column
             for key, arr in (("e", e_t), ("tau", tau_t)):
                 low, high = np.minimum.reduceat(arr, edges, axis=2), np.maximum.reduceat(arr, edges, axis=2)
                 for r in range(len(part)):  # folded run by run, in run order
                     env[f"{key}_min"] = np.fmin(env[f"{key}_min"], low[r])
                     env[f"{key}_max"] = np.fmax(env[f"{key}_max"], high[r])
+        if done:
+            sums = {key: np.concatenate([red[key] for red in reduced]) for key in reduced[0]}
+            for name, column in chunk_metrics(plan.dt, sums, plan.q_d, Q0[finished], plan.rho).items():
+                metrics[name][finished] = column
     for k, name in enumerate(plan.knob_names):
         columns[name] = knob_values[:, k].copy()
     columns.update(metrics)

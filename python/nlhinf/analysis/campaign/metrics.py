@@ -20,6 +20,8 @@ that diverges has NaN metrics, ``diverged = True``, the time in ``diverged_at`` 
 simulator's message in ``reason``. The metrics of a chunk's runs are computed together, each
 reduction over all the runs at once (:func:`chunk_metrics`); every one runs along one run's own
 contiguous row of samples, so a run's numbers do not depend on which chunk it was computed in.
+The reductions over the samples (:func:`sample_reductions`) run on blocks of runs small enough
+to stay in cache; the metrics follow from them once per chunk (:func:`chunk_metrics`).
 """
 
 from __future__ import annotations
@@ -48,10 +50,8 @@ def metric_names(dof: int) -> list[str]:
     return list(METRICS) + [f"{m}[{i}]" for m in PER_JOINT for i in range(dof)]
 
 
-def chunk_metrics(
-    dt: float, e_t: np.ndarray, u: np.ndarray, tau_t: np.ndarray, w, q_d, q0, rho: float, band: float, tol: float
-) -> dict[str, np.ndarray]:
-    """The metrics of m finished runs, one (m,) column per name of :func:`metric_names`.
+def sample_reductions(e_t: np.ndarray, u: np.ndarray, tau_t: np.ndarray, w, tol: np.ndarray) -> dict[str, np.ndarray]:
+    """The reductions over the samples of m finished runs that :func:`chunk_metrics` needs.
 
     Parameters
     ----------
@@ -62,31 +62,59 @@ def chunk_metrics(
         τ − τ_eq as the simulator records it.
     w : None, (m, 3n) or (m, N, 3n)
         The disturbance held over each step.
-    q0 : (m, n) array
-        The runs' initial positions (the step of joint i is q_d,i − q0,i).
+    tol : (m, n) array
+        The settling band of each run and joint.
     """
     m, n, cols = e_t.shape
-    rows = cols - 1
-    step = np.asarray(q_d, dtype=float)[None, :] - np.asarray(q0, dtype=float)
     a = np.abs(e_t)
-    tol_i = np.maximum(np.maximum(band * np.abs(step), tol), 1e-12)
-    outside = a > tol_i[:, :, None]
-    back = np.argmax(outside[:, :, ::-1], axis=2)  # rows from the end to the last one outside
-    last = rows - back
-    ever = np.take_along_axis(outside, last[:, :, None], axis=2)[:, :, 0]
-    settle = np.where(outside[:, :, -1], math.inf, np.where(ever, (last + 1).astype(float) * dt, 0.0))
-    past = np.where(step > 0, np.max(e_t, axis=2), -np.min(e_t, axis=2))
+    outside = a > tol[:, :, None]
+    last = (cols - 1) - np.argmax(outside[:, :, ::-1], axis=2)  # the last row outside (or N: none)
+    out = {
+        "last": last,
+        "ever": np.take_along_axis(outside, last[:, :, None], axis=2)[:, :, 0],
+        "outside_at_end": outside[:, :, -1],
+        "e_max": np.max(e_t, axis=2),
+        "e_min": np.min(e_t, axis=2),
+        "abs_sum": np.sum(a[:, :, :-1], axis=2),
+        "final": a[:, :, -1],
+        "tau_max": np.max(tau_t, axis=2),
+        "tau_min": np.min(tau_t, axis=2),
+        "e_squares": np.sum(np.square(e_t[:, :, :-1]), axis=2),
+        "u_squares": np.sum(np.square(u[:, :-1, :]).reshape(m, -1), axis=1),  # over each run's own block
+    }
+    if w is None:
+        out["w_squares"] = np.zeros(m)
+    elif w.ndim == 2:
+        out["w_squares"] = np.sum(np.square(w), axis=1) * (cols - 1)
+    else:
+        out["w_squares"] = np.sum(np.square(w).reshape(m, -1), axis=1)
+    return out
+
+
+def settling_tolerance(q_d, q0, band: float, tol: float) -> np.ndarray:
+    """tol_i = max(band·|q_d,i − q0,i|, settling_tol) per run (rows of q0) and joint (floor 1e-12)."""
+    step = np.asarray(q_d, dtype=float)[None, :] - np.asarray(q0, dtype=float)
+    return np.maximum(np.maximum(band * np.abs(step), tol), 1e-12)
+
+
+def chunk_metrics(dt: float, r: dict, q_d, q0, rho: float) -> dict[str, np.ndarray]:
+    """The metrics of m finished runs from their :func:`sample_reductions` ``r``, one (m,) column
+    per name of :func:`metric_names`; ``q0``: (m, n), the runs' initial positions (the step of
+    joint i is q_d,i − q0,i)."""
+    step = np.asarray(q_d, dtype=float)[None, :] - np.asarray(q0, dtype=float)
+    m, n = step.shape
+    settle = np.where(r["outside_at_end"], math.inf, np.where(r["ever"], (r["last"] + 1).astype(float) * dt, 0.0))
+    past = np.where(step > 0, r["e_max"], -r["e_min"])
     past = np.where(past > 0.0, past, 0.0)  # max(0, past): past only when larger
     over = np.where(step == 0, 0.0, past / np.where(step == 0, 1.0, np.abs(step)) * 100.0)
-    iae = np.sum(a[:, :, :-1], axis=2) * dt
-    final = a[:, :, -1]
-    high, low = np.max(tau_t, axis=2), -np.min(tau_t, axis=2)
+    iae = r["abs_sum"] * dt
+    high, low = r["tau_max"], -r["tau_min"]
     peak = np.where(low > high, low, high)
-    per_joint = dict(zip(PER_JOINT, (settle, over, iae, final, peak)))
+    per_joint = dict(zip(PER_JOINT, (settle, over, iae, r["final"], peak)))
     out: dict[str, np.ndarray] = {}
     for name, values in per_joint.items():
         if AGGREGATE[name] == "sum":
-            out[name] = np.array([math.fsum(r) for r in values.tolist()])  # the exactly rounded sum
+            out[name] = np.array([math.fsum(row) for row in values.tolist()])  # the exactly rounded sum
         else:
             top = values[:, 0]
             for i in range(1, n):  # the first largest, as max() of the joints' values
@@ -95,18 +123,12 @@ def chunk_metrics(
     for name, values in per_joint.items():
         for i in range(n):
             out[f"{name}[{i}]"] = values[:, i].copy()
-    # energy ratio on rows 0..N-1: each run's sums over its own contiguous block of samples
+    # energy ratio on rows 0..N-1
     e2 = np.zeros(m)
-    squares = np.sum(np.square(e_t[:, :, :-1]), axis=2)
     for i in range(n):  # joint by joint, as the energy adds up
-        e2 = e2 + squares[:, i]
-    zz = np.sum(np.square(u[:, :-1, :]).reshape(m, -1), axis=1) + rho * rho * e2
-    if w is None:
-        ww = np.zeros(m)
-    elif w.ndim == 2:
-        ww = np.sum(np.square(w), axis=1) * rows
-    else:
-        ww = np.sum(np.square(w).reshape(m, -1), axis=1)
+        e2 = e2 + r["e_squares"][:, i]
+    zz = r["u_squares"] + rho * rho * e2
+    ww = r["w_squares"]
     positive = ww > 0
     out["energy_ratio"] = np.where(positive, np.sqrt(np.divide(zz, ww, out=np.ones(m), where=positive)), math.nan)
     return out
