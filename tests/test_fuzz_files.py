@@ -8,7 +8,7 @@ Generators, one per class of the issue:
 - class 2, messages that lose the file's name: generated paths (deep, long, odd characters)
   holding a document with one error (a TOML syntax error, a byte that is not UTF-8) at a
   generated line: the message names the file and that line;
-- class 3, outputs that replace a user's files: an output path (with ``missing/..`` segments)
+- class 3, outputs that replace a user's files (synthesize, simulate, tune): an output path (with ``missing/..`` segments)
   whose target is already taken by a file, a symbolic link to a file outside, a dangling link,
   a folder or a FIFO, with and without ``--force``: only a file or link is replaced, only with
   ``--force``, a link's target never, and ``a/../b`` means ``b``;
@@ -293,9 +293,28 @@ def snapshot(root: Path) -> dict:
     return out
 
 
+#: A spec that one PD family tunes in well under a second (for the outputs of ``tune --out``).
+TINY_SPEC = """
+[requirements]
+settling_time = 0.2
+noise_horizon = 0.2
+[plants]
+corners = 0.0
+random = 0
+[[case]]
+name = "c"
+w = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+[simulation]
+horizon = 0.3
+[tuner]
+budget = 4
+families = ["pd_gravity"]
+"""
+
+
 @FUZZ
 @given(
-    command=st.sampled_from(["synthesize", "simulate"]),
+    command=st.sampled_from(["synthesize", "simulate", "tune"]),
     taken=st.sampled_from([None, "file", "link-outside", "dangling", "folder", "fifo"]),
     force=st.booleans(),
     detours=st.lists(st.sampled_from(["missing", "gone", "x y"]), max_size=2),
@@ -310,8 +329,8 @@ def test_outputs_replace_nothing_of_the_users_without_force(capsys, command, tak
         given_path = final  # with detours: final/missing/../gone/../<name>, meaning final/<name>
         for d in detours:
             given_path = given_path / d / ".."
-        name = "design.json" if command == "synthesize" else "o"
-        target = final / name if command == "synthesize" else final / "o" / "summary.json"
+        name = {"synthesize": "design.json", "simulate": "o", "tune": "tuned.json"}[command]
+        target = final / "o" / "summary.json" if command == "simulate" else final / name
         if command == "simulate":
             (final / "o").mkdir()
         if taken == "file":
@@ -324,9 +343,14 @@ def test_outputs_replace_nothing_of_the_users_without_force(capsys, command, tak
             target.mkdir()
         elif taken == "fifo":
             os.mkfifo(target)
-        before = snapshot(root)
         argv = [command, "--out", str(given_path / name)] + (["--force"] if force else [])
-        argv += ["--no-gamma-star"] if command == "synthesize" else ["--horizon", "0.01"]
+        argv += {
+            "synthesize": ["--no-gamma-star"],
+            "simulate": ["--horizon", "0.01"],
+            "tune": [str(root / "spec.toml")],
+        }[command]
+        (root / "spec.toml").write_text(TINY_SPEC)
+        before = snapshot(root)
         code = main(argv)
         _, err = capsys.readouterr()
         assert (root / "outside" / "precious.txt").read_text() == "the user's\n"  # never written through
