@@ -84,7 +84,7 @@ folders = st.lists(component, max_size=4)
 
 def shown_name(name: str) -> str:
     """What of a file name a message must show: all of it, or its start for a name longer
-    than nlhinf._files.NAME_SHOWN characters (as written in a quoted path)."""
+    than nlhinf.errors.NAME_SHOWN characters (as written in a quoted path)."""
     written = repr(name)[1:-1]
     return written if len(written) <= 100 else written[:40]
 

@@ -41,7 +41,7 @@ import time
 from contextlib import contextmanager
 from pathlib import Path
 
-from .errors import FileError
+from .errors import FileError, shown_path  # re-exported: the readers and writers name paths with it
 
 try:  # Python >= 3.11
     import tomllib
@@ -50,10 +50,6 @@ except ModuleNotFoundError:  # pragma: no cover - Python 3.10
 
 #: Files the package reads (scenarios, specs, campaigns, tuned designs) are at most this large.
 MAX_FILE_BYTES = 1_000_000
-#: Longest path shown whole in a message; a longer one keeps its start and its file name.
-PATH_SHOWN = 80
-#: Longest file name shown whole in a message.
-NAME_SHOWN = 100
 
 #: Prefix of the temporary folders and files (hidden; removed on success and on failure).
 TEMP_PREFIX = ".nlhinf-"
@@ -87,19 +83,6 @@ class Terminated(SystemExit):
 
     def __str__(self) -> str:
         return f"terminated by {signal.Signals(self.signum).name}"
-
-
-def shown_path(path, limit: int = PATH_SHOWN) -> str:
-    """A path for a message: quoted; if longer than ``limit``, shortened in the middle, keeping
-    its start and its file name whole (a name itself over NAME_SHOWN characters keeps its own
-    start and end)."""
-    text = repr(str(path))
-    if len(text) <= limit:
-        return text
-    name = repr(os.path.basename(str(path)))[1:-1]
-    if len(name) > NAME_SHOWN:
-        return text[:24] + "..." + name[:40] + "..." + name[-40:] + text[-1]
-    return text[: max(24, limit - len(name) - 5)] + "..." + text[-len(name) - 2 :]
 
 
 _shown = shown_path

@@ -155,12 +155,29 @@ class Shown(str):
         return str(self)
 
 
+#: Longest path shown whole in a message; a longer one keeps its start and its file name.
+PATH_SHOWN = 80
+#: Longest file name shown whole in a message.
+NAME_SHOWN = 100
+
+
+def shown_path(path, limit: int = PATH_SHOWN) -> str:
+    """A path for a message: quoted; if longer than ``limit``, shortened in the middle, keeping
+    its start and its file name whole (a name itself over NAME_SHOWN characters keeps its own
+    start and end)."""
+    text = repr(str(path))
+    if len(text) <= limit:
+        return text
+    name = repr(os.path.basename(str(path)))[1:-1]
+    if len(name) > NAME_SHOWN:
+        return text[:24] + "..." + name[:40] + "..." + name[-40:] + text[-1]
+    return text[: max(24, limit - len(name) - 5)] + "..." + text[-len(name) - 2 :]
+
+
 def short_repr(value) -> str:
     """repr(value), at most 80 characters: a message never echoes a huge value whole; a path
     (os.PathLike) is shortened in its middle, so its file name stays whole."""
     if isinstance(value, os.PathLike):
-        from ._files import shown_path  # _files imports this module
-
         return shown_path(value)
     try:
         text = repr(value)
