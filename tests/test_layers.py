@@ -47,21 +47,6 @@ LAYERS = (
 #: issue #18): to be removed there. The test fails when one of them no longer occurs, so the
 #: list can only shrink.
 KNOWN = {
-    ("private", "nlhinf.analysis.campaign.spec", "nlhinf.errors._short"),
-    ("private", "nlhinf.analysis.campaign.spec", "nlhinf.analysis.campaign.uncertainty._SPEC_KEYS"),
-    ("private", "nlhinf.analysis.campaign.spec", "nlhinf.analysis.campaign.uncertainty._finite"),
-    ("private", "nlhinf.analysis.campaign.spec", "nlhinf.analysis.campaign.uncertainty._name"),
-    ("private", "nlhinf.analysis.campaign.runner", "nlhinf.analysis.campaign.spec._plan"),
-    ("private", "nlhinf.analysis.campaign.runner", "nlhinf.analysis.campaign.uncertainty._name"),
-    ("private", "nlhinf.analysis.campaign.disturbances", "nlhinf.errors._short"),
-    ("private", "nlhinf.analysis.campaign.disturbances", "nlhinf.analysis.campaign.uncertainty._finite"),
-    ("private", "nlhinf.analysis.campaign.disturbances", "nlhinf.analysis.campaign.uncertainty._name"),
-    ("private", "nlhinf.analysis.campaign.controllers", "nlhinf.errors._short"),
-    ("private", "nlhinf.analysis.campaign.controllers", "nlhinf.analysis.campaign.uncertainty._finite"),
-    ("private", "nlhinf.analysis.campaign.uncertainty", "nlhinf.errors._short"),
-    ("private", "nlhinf.analysis.campaign.worst_case", "nlhinf.analysis.campaign.summary._run_arrays"),
-    ("private", "nlhinf.analysis.campaign.store", "nlhinf.errors._short"),
-    ("private", "nlhinf.analysis.campaign.store", "nlhinf._files._make_dirs"),
     ("upward", "nlhinf.analysis.campaign.runner", "nlhinf"),  # a worker's import of the package
 }
 

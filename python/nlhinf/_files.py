@@ -367,7 +367,7 @@ def _as_output_error(exc: OSError, path, doing: str) -> OutputError:
     return OutputError(exc.errno or errno.EIO, f"{_shown(path)}: cannot {doing} ({reason.lower()})")
 
 
-def _make_dirs(out: Path) -> list[Path]:
+def make_dirs(out: Path) -> list[Path]:
     """Create out and its missing parents; return the folders created, outermost first."""
     try:
         return _make_missing_dirs(out)
@@ -527,7 +527,7 @@ def staged_output(out_dir, *, names=(), replace: bool = False):
     out = _lexical_after_missing(Path(out_dir))
     check_output_dir(out, names, replace)
     with _SignalGuard() as guard:
-        created = _make_dirs(out)
+        created = make_dirs(out)
         try:
             tmp = Path(tempfile.mkdtemp(prefix=TEMP_PREFIX + "staging-", dir=out))
         except OSError as exc:
@@ -579,7 +579,7 @@ def write_text_atomic(path, text: str, replace: bool = False) -> None:
     check_output_file(path)
     _check_target(path, replace)
     with _SignalGuard() as guard:
-        created = _make_dirs(path.parent)
+        created = make_dirs(path.parent)
         tmp = None
         try:
             try:

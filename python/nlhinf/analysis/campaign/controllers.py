@@ -24,9 +24,10 @@ from dataclasses import dataclass
 
 from ...control.base import Controller
 from ...control.registry import KINDS, get_kind, read_params
-from ...errors import ParameterError, SynthesisError, _short
+from ...errors import ParameterError, SynthesisError
+from ...errors import short_repr as _short
 from ...models.plant import Plant
-from .uncertainty import CampaignError, _finite
+from .uncertainty import CampaignError, finite_number
 
 
 @dataclass(frozen=True)
@@ -122,7 +123,7 @@ def _tuned_parse(table: dict, n: int) -> dict:
             raise CampaignError(
                 f"[controller] params: expected a table of {family.name}'s parameters, got {_short(given)}"
             )
-        params = {key: _finite(value, f"[controller] params.{key}") for key, value in given.items()}
+        params = {key: finite_number(value, f"[controller] params.{key}") for key, value in given.items()}
     else:  # the committed design of the default spec (nlhinf tune --out python/nlhinf/tuning/tuned_default.json)
         _, tuned, _ = load_tuned()
         if family.name not in tuned:

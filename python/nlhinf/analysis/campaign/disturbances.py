@@ -30,8 +30,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ...errors import _short
-from .uncertainty import CampaignError, Knob, _finite, _name
+from ...errors import short_repr as _short
+from .uncertainty import CampaignError, Knob, finite_number, shown_key
 
 CHANNELS = ("w0", "w1", "w2")
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
@@ -41,9 +41,9 @@ def _range(value, where: str, minimum: float | None = None) -> tuple[float, floa
     if isinstance(value, (list, tuple)):
         if len(value) != 2:
             raise CampaignError(f"{where}: expected a number or [lo, hi], got {_short(value)}")
-        lo, hi = _finite(value[0], f"{where}[0]"), _finite(value[1], f"{where}[1]")
+        lo, hi = finite_number(value[0], f"{where}[0]"), finite_number(value[1], f"{where}[1]")
     else:
-        lo = hi = _finite(value, where)
+        lo = hi = finite_number(value, where)
     if lo > hi:
         raise CampaignError(f"{where}: must have lo <= hi, got [{lo!r}, {hi!r}]")
     if minimum is not None and lo < minimum:
@@ -275,7 +275,7 @@ def disturbance_from_toml(table, where: str) -> Disturbance:
     for key in table:
         if key not in allowed:
             raise CampaignError(
-                f"{where} {_name(key)}: unknown key for kind = {kind!r}; expected one of {', '.join(allowed)}"
+                f"{where} {shown_key(key)}: unknown key for kind = {kind!r}; expected one of {', '.join(allowed)}"
             )
     for key in ("amplitude",) + _EXTRA_KEYS[kind]:
         if key not in table:

@@ -27,9 +27,9 @@ from ... import _validate as check
 from ..._files import shown_path
 from .engine import evaluate, monte_carlo_chunk
 from .progress import CampaignProgress
-from .spec import Campaign, CampaignPlan, _plan
+from .spec import Campaign, CampaignPlan, plan_campaign
 from .store import LOCK_NAME, CampaignStore, lock_folder
-from .uncertainty import _name
+from .uncertainty import shown_key
 
 
 class CampaignRunError(RuntimeError):
@@ -126,16 +126,16 @@ def dask_client(scheduler: str | None = None, workers: int | None = None, timeou
     try:
         client = Client(scheduler, timeout=f"{timeout:g}s")
     except (OSError, TimeoutError) as exc:
-        raise CampaignRunError(f"--scheduler {_name(scheduler)}: cannot connect ({_brief(exc)})") from None
+        raise CampaignRunError(f"--scheduler {shown_key(scheduler)}: cannot connect ({_brief(exc)})") from None
     except ValueError as exc:
-        raise CampaignRunError(f"--scheduler {_name(scheduler)}: not a scheduler address ({_brief(exc)})") from None
+        raise CampaignRunError(f"--scheduler {shown_key(scheduler)}: not a scheduler address ({_brief(exc)})") from None
     try:
         try:
             client.wait_for_workers(workers or 1, timeout=timeout)
         except TimeoutError:
             have = len(client.scheduler_info().get("workers", {}))
             raise CampaignRunError(
-                f"--scheduler {_name(scheduler)}: {have} worker(s) connected within {timeout:g} s, "
+                f"--scheduler {shown_key(scheduler)}: {have} worker(s) connected within {timeout:g} s, "
                 f"{workers or 1} needed"
             ) from None
         yield client
@@ -179,7 +179,7 @@ def _probe_address(scheduler: str, timeout: float) -> None:
     except (OSError, OverflowError) as exc:
         reason = getattr(exc, "strerror", None) or _brief(exc) or type(exc).__name__
         raise CampaignRunError(
-            f"--scheduler {_name(scheduler)}: cannot connect ({reason}); is a Dask scheduler running there?"
+            f"--scheduler {shown_key(scheduler)}: cannot connect ({reason}); is a Dask scheduler running there?"
         ) from None
 
 
@@ -309,7 +309,7 @@ def run_campaign(
         campaign = replace(campaign, chunk_runs=chunk_runs)
     out = Path(out)
     n_guess = workers or (_cores() if scheduler is None and client is None else None)
-    plan = _plan(campaign, workers=n_guess)
+    plan = plan_campaign(campaign, workers=n_guess)
     if not resume:
         CampaignStore.check_new(out)  # before the lock creates the folder: a refusal writes nothing
     lock, created = lock_folder(out)

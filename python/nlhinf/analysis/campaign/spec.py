@@ -43,13 +43,14 @@ from typing import Any
 import numpy as np
 
 from ..._files import read_toml
-from ...errors import ParameterError, _short
+from ...errors import ParameterError
+from ...errors import short_repr as _short
 from ...models.plant import Plant
 from ...study.scenario import Scenario, ScenarioError, scenario_from_dict
 from .controllers import controller_kind
 from .disturbances import Disturbance, disturbance_from_toml
 from .metrics import metric_names
-from .uncertainty import _SPEC_KEYS, CampaignError, Knob, Uncertain, _finite, _name, uncertain_from_toml
+from .uncertainty import SPEC_KEYS, CampaignError, Knob, Uncertain, finite_number, shown_key, uncertain_from_toml
 
 FORMAT = "nlhinf-campaign/1"
 #: At most this many runs: the summary holds every run's row (tens of numbers) in memory at once,
@@ -153,7 +154,7 @@ class Campaign:
     def plan(self) -> CampaignPlan:
         """Check everything and design the controller: the resolved, picklable plan the
         workers run. Raises :class:`CampaignError` (or the synthesis' errors) naming the key."""
-        return _plan(self)
+        return plan_campaign(self)
 
     def run(self, out, **kwargs):
         """Run the campaign into the folder ``out``; see :func:`nlhinf.analysis.campaign.run_campaign`."""
@@ -256,7 +257,7 @@ def _flatten(table: dict, prefix: str = "") -> dict:
     out: dict = {}
     for key, value in table.items():
         name = f"{prefix}{key}"
-        if isinstance(value, dict) and value and not any(k in _SPEC_KEYS for k in value):
+        if isinstance(value, dict) and value and not any(k in SPEC_KEYS for k in value):
             out.update(_flatten(value, name + "."))
         else:
             out[name] = value
@@ -300,9 +301,8 @@ def campaign_from_dict(data: dict, name: str = "campaign") -> Campaign:
             )
             raise CampaignError(f"[{table}]: not a campaign table; {hint}")
         if table not in _TABLES and table not in _SCENARIO_TABLES:
-            raise CampaignError(
-                f"[{_name(table)}]: unknown table; expected one of {', '.join(list(_TABLES) + list(_SCENARIO_TABLES))}"
-            )
+            known = ", ".join(list(_TABLES) + list(_SCENARIO_TABLES))
+            raise CampaignError(f"[{shown_key(table)}]: unknown table; expected one of {known}")
         if table == "disturbances":
             if not isinstance(content, list):
                 raise CampaignError("[disturbances]: expected an array of tables [[disturbances]]")
@@ -313,7 +313,9 @@ def campaign_from_dict(data: dict, name: str = "campaign") -> Campaign:
         if allowed is not None:
             for key in content:
                 if key not in allowed:
-                    raise CampaignError(f"[{table}] {_name(key)}: unknown key; expected one of {', '.join(allowed)}")
+                    raise CampaignError(
+                        f"[{table}] {shown_key(key)}: unknown key; expected one of {', '.join(allowed)}"
+                    )
     try:
         scenario = scenario_from_dict({t: data[t] for t in _SCENARIO_TABLES if t in data}, name=name)
     except ScenarioError as exc:
@@ -337,7 +339,7 @@ def campaign_from_dict(data: dict, name: str = "campaign") -> Campaign:
     for key in ctrl:
         if key not in kind.keys:
             raise CampaignError(
-                f"[controller] {_name(key)}: unknown key for type = {kind.name!r}; "
+                f"[controller] {shown_key(key)}: unknown key for type = {kind.name!r}; "
                 + (f"expected one of type, {', '.join(kind.keys)}" if kind.keys else "expected type only")
             )
     kwargs["controller"] = kind.name
@@ -352,11 +354,11 @@ def campaign_from_dict(data: dict, name: str = "campaign") -> Campaign:
     met = data.get("metrics", {})
     for key in ("settling_band", "settling_tol", "rho"):
         if key in met:
-            kwargs[key] = _finite(met[key], f"[metrics] {key}")
+            kwargs[key] = finite_number(met[key], f"[metrics] {key}")
     names = metric_names(n)
     fail = data.get("failure", {})
     kwargs["failure"] = {
-        _metric_name(f"[failure] {_name(k)}", k, names): _finite(v, f"[failure] {k}") for k, v in fail.items()
+        _metric_name(f"[failure] {shown_key(k)}", k, names): finite_number(v, f"[failure] {k}") for k, v in fail.items()
     }
     summ = data.get("summary", {})
     if "worst" in summ:
@@ -377,7 +379,7 @@ def campaign_from_dict(data: dict, name: str = "campaign") -> Campaign:
         if "seed" in wc:
             opts["seed"] = _integer("[worst_case] seed", wc["seed"], 0, 2**32 - 1)
         if "tol" in wc:
-            opts["tol"] = _finite(wc["tol"], "[worst_case] tol")
+            opts["tol"] = finite_number(wc["tol"], "[worst_case] tol")
         kwargs["worst_case"] = WorstCaseOptions(**opts)
     campaign = Campaign(**kwargs)
     check(campaign)
@@ -436,27 +438,27 @@ def check(c: Campaign) -> tuple[list[Knob], dict]:
     kind = controller_kind(name, "controller")
     for key in params:
         if key not in kind.keys:
-            raise CampaignError(f"[controller] {_name(key)}: unknown key for type = {kind.name!r}")
+            raise CampaignError(f"[controller] {shown_key(key)}: unknown key for type = {kind.name!r}")
     if not isinstance(c.name, str):
         raise CampaignError(f"[campaign] name: expected a string, got {_short(c.name)}")
     _runs(c.runs)
     _integer("[campaign] seed", c.seed, 0, 2**63 - 1)
     if c.chunk_runs is not None:
         _integer("[campaign] chunk_runs", c.chunk_runs, 1, 100_000)
-    band = _finite(c.settling_band, "[metrics] settling_band")
+    band = finite_number(c.settling_band, "[metrics] settling_band")
     if not 0 < band < 1:
         raise CampaignError(f"[metrics] settling_band: must be in (0, 1), got {band!r}")
-    if _finite(c.settling_tol, "[metrics] settling_tol") < 0:
+    if finite_number(c.settling_tol, "[metrics] settling_tol") < 0:
         raise CampaignError(f"[metrics] settling_tol: must be >= 0, got {c.settling_tol!r}")
-    if c.rho is not None and _finite(c.rho, "[metrics] rho") <= 0:
+    if c.rho is not None and finite_number(c.rho, "[metrics] rho") <= 0:
         raise CampaignError(f"[metrics] rho: must be > 0, got {c.rho!r}")
     n = s.plant.dof
     names = metric_names(n)
     if not isinstance(c.failure, dict):
         raise TypeError(f"failure={c.failure!r}: must be a dict of metric name -> limit")
     for key, limit in c.failure.items():
-        _metric_name(f"[failure] {_name(key)}", key, names)
-        if _finite(limit, f"[failure] {key}") < 0:
+        _metric_name(f"[failure] {shown_key(key)}", key, names)
+        if finite_number(limit, f"[failure] {key}") < 0:
             raise CampaignError(f"[failure] {key}: a limit must be >= 0, got {limit!r}")
     _integer("[summary] worst", c.worst, 0, 100)
     _metric_name("[summary] rank_by", c.rank_by, names)
@@ -467,7 +469,7 @@ def check(c: Campaign) -> tuple[list[Knob], dict]:
     universe = knob_universe(s.plant)
     chosen: dict[str, tuple[int, str]] = {}
     for key, decl in c.parameters.items():
-        where = f"[uncertain] {_name(key)}"
+        where = f"[uncertain] {shown_key(key)}"
         if not isinstance(decl, Uncertain):
             raise TypeError(f"{where}: must be an Uncertain (nlhinf.Uncertain.percent(5), ...), got {_short(decl)}")
         decl.check(where)
@@ -537,7 +539,7 @@ def check(c: Campaign) -> tuple[list[Knob], dict]:
         _integer("[worst_case] seeded_from", wc.seeded_from, 0, 100_000)
         if wc.seed is not None:
             _integer("[worst_case] seed", wc.seed, 0, 2**32 - 1)
-        if not _finite(wc.tol, "[worst_case] tol") >= 0:
+        if not finite_number(wc.tol, "[worst_case] tol") >= 0:
             raise CampaignError(f"[worst_case] tol: must be >= 0, got {wc.tol!r}")
         if not any(not k.fixed for k in knobs):
             raise CampaignError(
@@ -630,7 +632,7 @@ def auto_chunk_runs(
     return min(size, runs)
 
 
-def _plan(c: Campaign, workers: int | None = None) -> CampaignPlan:
+def plan_campaign(c: Campaign, workers: int | None = None) -> CampaignPlan:
     knobs, description = check(c)
     s = c.scenario
     name, params = parsed_controller(c)

@@ -38,7 +38,7 @@ except ImportError:  # pragma: no cover - not POSIX: no lock
 import numpy as np
 
 from ..._files import read_json, shown_path
-from ...errors import _short
+from ...errors import short_repr as _short
 from .spec import FORMAT, CampaignPlan
 from .uncertainty import CampaignError
 
@@ -129,9 +129,9 @@ def lock_folder(out: Path):
     file (keep it open while running; closing it releases the lock) and the folders created.
 
     Raises CampaignLocked if another process holds it."""
-    from ..._files import _make_dirs
+    from ..._files import make_dirs
 
-    created = _make_dirs(out) if not out.is_dir() else []
+    created = make_dirs(out) if not out.is_dir() else []
     path = out / LOCK_NAME
     try:
         fh = open(path, "a+")  # noqa: SIM115 - held open for the campaign's duration

@@ -157,7 +157,7 @@ def build_summary(plan: CampaignPlan, table, envelope, worst_case=None) -> tuple
             }
             worst.append(entry)
             if result is not None and j in rows:
-                trajectories[int(cols["run"][r])] = _run_arrays(result, rows.index(j))
+                trajectories[int(cols["run"][r])] = run_arrays(result, rows.index(j))
     summary = {
         "campaign": plan.name,
         "digest": plan.digest,
@@ -187,7 +187,7 @@ def build_summary(plan: CampaignPlan, table, envelope, worst_case=None) -> tuple
     return _clean(summary), trajectories
 
 
-def _run_arrays(result: SimulationResult, j: int) -> dict:
+def run_arrays(result: SimulationResult, j: int) -> dict:
     return {
         "t": result.t,
         "q": result.x[j][:, : result.dof] + result.q_d,

@@ -24,20 +24,20 @@ import numpy as np
 from scipy import special
 
 from ...errors import CampaignError as CampaignError  # re-exported: its home before errors.py
-from ...errors import _short
+from ...errors import short_repr as _short
 
 _DISTRIBUTIONS = ("uniform", "normal")
-_SPEC_KEYS = ("pct", "range", "dist", "sigma_pct", "sigma")
+SPEC_KEYS = ("pct", "range", "dist", "sigma_pct", "sigma")
 
 
-def _name(key) -> str:
+def shown_key(key) -> str:
     """A table or key as written when it is a short plain name, else quoted and shortened."""
     if isinstance(key, str) and 0 < len(key) <= 60 and key.isprintable() and not any(c in key for c in " \"'"):
         return key
     return _short(key)
 
 
-def _finite(value, where: str) -> float:
+def finite_number(value, where: str) -> float:
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (numbers.Real, np.floating, np.integer)):
         raise CampaignError(f"{where}: expected a number, got {type(value).__name__} {_short(value)}")
     try:
@@ -101,10 +101,10 @@ class Uncertain:
             raise CampaignError(f"{where}: give the box once, as pct or as range = [lo, hi]")
         if (self.lo is None) != (self.hi is None):
             raise CampaignError(f"{where}: range needs both ends [lo, hi]")
-        if self.pct is not None and _finite(self.pct, f"{where} pct") < 0:
+        if self.pct is not None and finite_number(self.pct, f"{where} pct") < 0:
             raise CampaignError(f"{where}: pct must be >= 0, got {self.pct!r}")
         if self.lo is not None:
-            lo, hi = _finite(self.lo, f"{where} range[0]"), _finite(self.hi, f"{where} range[1]")
+            lo, hi = finite_number(self.lo, f"{where} range[0]"), finite_number(self.hi, f"{where} range[1]")
             if lo > hi:
                 raise CampaignError(f"{where}: range must have lo <= hi, got [{lo!r}, {hi!r}]")
         if self.dist == "uniform":
@@ -116,7 +116,7 @@ class Uncertain:
             if (self.sigma is None) == (self.sigma_pct is None):
                 raise CampaignError(f'{where}: dist = "normal" needs one of sigma or sigma_pct')
             key = "sigma" if self.sigma is not None else "sigma_pct"
-            if _finite(getattr(self, key), f"{where} {key}") <= 0:
+            if finite_number(getattr(self, key), f"{where} {key}") <= 0:
                 raise CampaignError(f"{where}: {key} must be > 0, got {getattr(self, key)!r}")
 
     def resolve(self, name: str, nominal: float, where: str) -> Knob:
@@ -178,18 +178,18 @@ def uncertain_from_toml(value, where: str) -> Uncertain:
             f'{where}: expected "±P%" or a table such as {{ pct = 5 }}, got {type(value).__name__} {_short(value)}'
         )
     for key in value:
-        if key not in _SPEC_KEYS:
-            raise CampaignError(f"{where} {_name(key)}: unknown key; expected one of {', '.join(_SPEC_KEYS)}")
+        if key not in SPEC_KEYS:
+            raise CampaignError(f"{where} {shown_key(key)}: unknown key; expected one of {', '.join(SPEC_KEYS)}")
     kwargs: dict = {}
     if "range" in value:
         rng = value["range"]
         if not isinstance(rng, list) or len(rng) != 2:
             raise CampaignError(f"{where} range: expected [lo, hi], got {_short(rng)}")
-        kwargs["lo"] = _finite(rng[0], f"{where} range[0]")
-        kwargs["hi"] = _finite(rng[1], f"{where} range[1]")
+        kwargs["lo"] = finite_number(rng[0], f"{where} range[0]")
+        kwargs["hi"] = finite_number(rng[1], f"{where} range[1]")
     for key in ("pct", "sigma_pct", "sigma"):
         if key in value:
-            kwargs[key] = _finite(value[key], f"{where} {key}")
+            kwargs[key] = finite_number(value[key], f"{where} {key}")
     if "dist" in value:
         kwargs["dist"] = value["dist"]
     u = Uncertain(**kwargs)

@@ -251,9 +251,9 @@ def worst_case_search(
     again, result, rows = resimulate(plan, np.array([-1]), np.array([noise_seed]), best[None, :])
     trajectory = None
     if result is not None and rows:
-        from .summary import _run_arrays
+        from .summary import run_arrays
 
-        trajectory = _run_arrays(result, 0)
+        trajectory = run_arrays(result, 0)
     value = float(bc[metric])
     return WorstCaseResult(
         metric=metric,
