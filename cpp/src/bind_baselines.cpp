@@ -1,12 +1,14 @@
 // The baseline controllers on nlhinf._core's 2-DOF arm (templates in bind_baselines.hpp; the
 // friction observer on each plant type is bound with its plant, bind_family.hpp).
 #include "bind_baselines.hpp"
+#include "bind_tracking.hpp"
 
 namespace nlhinf_py {
 
 void bind_baselines(py::module_& m) {
   bind_pid<TwoLinkArm>(m, "TwoLinkPID");
   bind_adrc<TwoLinkArm>(m, "TwoLinkADRC");
+  bind_tracking<TwoLinkArm>(m, "TwoLinkTracking");
 }
 
 }  // namespace nlhinf_py

@@ -7,6 +7,7 @@
 // about a minute and a half to compile). The friction models are nlhinf._core's classes
 // (pybind11 shares registered types between modules); nlhinf._core is imported first.
 #include "../bind_family.hpp"
+#include "../bind_tracking.hpp"
 #include "nlhinf/arm/pinocchio_urdf.hpp"
 
 namespace nlhinf_py {
@@ -166,4 +167,5 @@ PYBIND11_MODULE(_urdf, m) {
   bind_pd_gravity<Arm>(m, "UrdfPDGravity");
   bind_pid<Arm>(m, "UrdfPID");
   bind_adrc<Arm>(m, "UrdfADRC");
+  bind_tracking<Arm>(m, "UrdfTracking");
 }

@@ -12,6 +12,7 @@ from .hinf import HinfRegulator
 from . import hinf_kinds  # noqa: F401  (registers hinf, hinf_paper, hinf_weighted)
 from .adrc import ADRC
 from .registry import KINDS, ControllerKind, get_kind, register_kind
+from .tracking import Move, Tracking  # not a kind: wraps any of them for a point-to-point move
 
 # isort: on
 
@@ -22,6 +23,8 @@ __all__ = [
     "PID",
     "FrictionObserverPD",
     "ADRC",
+    "Move",
+    "Tracking",
     "KINDS",
     "ControllerKind",
     "get_kind",

@@ -37,6 +37,11 @@ the arm's joint count (2 for the built-in arm):
     [disturbance]  w0, w1, w2                        constant, n floats each
     [variation]    kind ("none", "+5%", "-5%", "random"), seed (int ≥ 0), fraction (float in [0, 1))
     [simulation]   horizon, dt (s, > 0), control_every (int ≥ 1), state_bound (> 0)
+    [move]         a point-to-point move from [initial] q to [target] q_d instead of a step:
+                   duration, velocity_fraction, torque_fraction (nlhinf.study.move_table); the
+                   controller tracks it (nlhinf.Tracking)
+    [true_friction]  URDF arms: the simulated plant's friction when it is not the model's
+                   ([friction], which every design uses), same keys as [friction]
 
 A URDF arm replaces the coefficients by ``[robot] urdf = "arm.urdf"`` (with ``joints``,
 ``locked``, ``gravity``): see :mod:`nlhinf.study.urdf_scenario` for its keys, per-joint friction
@@ -59,6 +64,7 @@ from .._files import MAX_FILE_BYTES as FILE_LIMIT
 from .._files import read_toml
 from ..control.base import Controller
 from ..control.registry import get_kind, read_params, to_toml_lines
+from ..control.tracking import Move, tracking
 from ..design.hinf import checked_gamma
 from ..design.problem import Problem
 from ..design.weights import FIELDS as WEIGHT_FIELDS
@@ -66,11 +72,12 @@ from ..design.weights import Weights
 from ..errors import ParameterError, RegulatorTooFastError, _short
 from ..errors import ScenarioError as ScenarioError  # re-exported: its home before errors.py
 from ..models.arm import TwoLinkArm
-from ..models.friction import friction_models
+from ..models.friction import FrictionModel, friction_models
 from ..models.plant import PAPER_Q_DESIRED, Plant
 from ..models.urdf import UrdfArm
 from ..sim.disturbance import steps_for
-from . import urdf_scenario
+from . import move_table, urdf_scenario
+from .move_table import MoveSpec, resolved
 
 #: A scenario file larger than this is refused while it is read.
 MAX_FILE_BYTES = FILE_LIMIT
@@ -103,6 +110,8 @@ class Scenario:
     dt: float = 1e-3
     control_every: int = 1
     state_bound: float = 1e6
+    move: MoveSpec | None = None  # [move]: track a point-to-point move from q0 (None: a step)
+    true_friction: FrictionModel | None = None  # [true_friction]: the simulated plant's (None: the model's)
 
     def __post_init__(self):
         # every key of the kind present (defaults filled), so equal scenarios compare equal
@@ -154,10 +163,12 @@ class Scenario:
         return design
 
     def true_plant(self) -> Plant:
-        """The simulated plant: the nominal one with the scenario's parameter variation."""
+        """The simulated plant: the nominal one (with [true_friction] if given) with the scenario's
+        parameter variation."""
+        plant = self.plant if self.true_friction is None else replace(self.plant, friction=self.true_friction)
         if self.variation == "none":
-            return self.plant
-        return self.plant.varied(self.variation, seed=self.seed, fraction=self.fraction)
+            return plant
+        return plant.varied(self.variation, seed=self.seed, fraction=self.fraction)
 
     def resolved_params(self, design=None) -> dict:
         """The controller's params ready to build: for a kind designed from the [design] table
@@ -171,8 +182,17 @@ class Scenario:
 
     def make_controller(self, design=None) -> Controller:
         """The scenario's controller on the nominal plant (the H∞ one from ``design`` if given,
-        else synthesized at the scenario's γ)."""
-        return get_kind(self.controller).make(self.plant, self.q_d, self.resolved_params(design))
+        else synthesized at the scenario's γ), tracking the [move] if there is one."""
+        controller = get_kind(self.controller).make(self.plant, self.q_d, self.resolved_params(design))
+        if self.move is None:
+            return controller
+        return tracking(controller, self.resolved_move())
+
+    def resolved_move(self) -> Move:
+        """The [move] on the nominal plant, from q0 to q_d (ScenarioError naming [move] if the
+        model cannot make it)."""
+        assert self.move is not None
+        return resolved(self.move, self.plant, self.q0, self.q_d, ScenarioError)
 
 
 def paper_case(number: int) -> Scenario:
@@ -262,6 +282,8 @@ _TABLES = {
     "disturbance": ("w0", "w1", "w2"),
     "variation": ("kind", "seed", "fraction"),
     "simulation": ("horizon", "dt", "control_every", "state_bound"),
+    "move": move_table.KEYS,
+    "true_friction": ("model",) + tuple(dict.fromkeys(k for keys in _FRICTION_KEYS.values() for k in keys)),
 }
 _KINDS = ("none", "+5%", "-5%", "random")
 
@@ -284,7 +306,11 @@ def scenario_from_dict(data: dict, name: str = "scenario", base_dir=None) -> Sce
         if not isinstance(content, dict):
             raise ScenarioError(f"{table}: expected a table [{table}], got {type(content).__name__}")
         for key in content:
-            if table == "friction" and isinstance(content[key], dict) and "urdf" in data.get("robot", {}):
+            if (
+                table in ("friction", "true_friction")
+                and isinstance(content[key], dict)
+                and "urdf" in data.get("robot", {})
+            ):
                 continue  # [friction.<joint>] of a URDF arm, checked with the arm
             allowed = _TABLES[table]
             if allowed is not None and key not in allowed:
@@ -381,6 +407,13 @@ def scenario_from_dict(data: dict, name: str = "scenario", base_dir=None) -> Sce
             changes[key] = _number("simulation", key, sim[key])
     if "control_every" in sim:
         changes["control_every"] = _integer("simulation", "control_every", sim["control_every"], 1, 2**31 - 1)
+    if "move" in data:
+        changes["move"] = move_table.read_move(data["move"], ScenarioError)
+    if "true_friction" in data:
+        if not urdf:
+            raise ScenarioError("[true_friction]: only for a URDF arm ([robot] urdf = ...)")
+        assert names is not None  # set with urdf
+        changes["true_friction"] = urdf_scenario.friction_of("true_friction", data["true_friction"], names)
     scenario = replace(base, **changes)
     state_size = _check_values(scenario)
     if "xi" in init:
@@ -448,10 +481,14 @@ def _check_values(s: Scenario) -> int:
         s.true_plant()
     except ParameterError as exc:
         raise _rerouted("variation", exc) from None
+    clock = 0
+    if s.move is not None:
+        s.resolved_move()
+        clock = 1  # the tracking wrapper's t_ref
     kind = get_kind(s.controller)
     if not kind.needs_design:
         try:
-            return kind.check(s.plant, s.q_d, s.controller_params)
+            return kind.check(s.plant, s.q_d, s.controller_params) + clock
         except ParameterError as exc:
             raise _rerouted("target" if exc.name == "q_d" else "controller", exc) from None
     try:
@@ -459,7 +496,7 @@ def _check_values(s: Scenario) -> int:
         checked_gamma(s.gamma)
     except ParameterError as exc:
         raise _rerouted("target" if exc.name == "q_d" else "design", exc) from None
-    return (4 if problem.joint_weights.integral else 3) * s.plant.dof
+    return (4 if problem.joint_weights.integral else 3) * s.plant.dof + clock
 
 
 def load_scenario(path) -> Scenario:
@@ -527,4 +564,11 @@ def scenario_to_toml(s: Scenario) -> str:
         f"control_every = {s.control_every}",
         f"state_bound = {s.state_bound!r}",
     ]
+    if s.move is not None:
+        lines += [""] + s.move.to_toml_lines()
+    if s.true_friction is not None:
+        tf = s.true_friction
+        lines += ["", "[true_friction]", f'model = "{tf.scenario_name}"'] + [
+            f"{k} = {vec(getattr(tf, k))}" for k in _FRICTION_KEYS[tf.scenario_name]
+        ]
     return "\n".join(lines) + "\n"

@@ -121,51 +121,7 @@ def urdf_plant(robot: dict, friction: dict, base_dir=None) -> Plant:
         )
         raise _error(f"[robot] {key}", f"{exc.rule}, got {_short(exc.value)}") from None
     names = arm.joint_names
-
-    model = friction.get("model", "dahl")
-    if model not in FRICTION_KEYS:
-        raise _error("[friction] model", f"expected one of {', '.join(map(repr, FRICTION_KEYS))}, got {_short(model)}")
-    keys = FRICTION_KEYS[model]
-    values: dict[str, list] = {k: [None] * len(names) for k in keys}
-    for key, value in friction.items():
-        if key == "model":
-            continue
-        if isinstance(value, dict):  # [friction.<joint>]
-            if key not in names:
-                raise _error(f"[friction.{key[:60]}]", f"no such joint; the arm's joints: {', '.join(names)}")
-            i = names.index(key)
-            for k, v in value.items():
-                if k not in keys:
-                    raise _error(
-                        f"[friction.{key}] {k[:60]}",
-                        f"not a parameter of the {model} model; expected one of {', '.join(keys)}",
-                    )
-                values[k][i] = _number(f"[friction.{key}] {k}", v)
-            continue
-        if key not in keys:
-            raise _error(
-                f"[friction] {key[:60]}",
-                f"not a parameter of the {model} model nor a joint of the arm; "
-                f"expected one of {', '.join(keys)} or a table [friction.<joint>]",
-            )
-        per_joint = joint_values_or_number(f"[friction] {key}", value, names)
-        if isinstance(per_joint, float):
-            per_joint = (per_joint,) * len(names)
-        for i, v in enumerate(per_joint):
-            if values[key][i] is None:  # a [friction.<joint>] table wins over the common value
-                values[key][i] = v
-    for k in keys:
-        for i, v in enumerate(values[k]):
-            if v is None:
-                raise _error(
-                    f"[friction] {k}",
-                    f"missing for joint {names[i]!r}: give {k} = <float> for every joint, a "
-                    f"list of {len(names)}, or [friction.{names[i]}] {k}",
-                )
-    try:
-        fr = friction_models()[model](**{k: tuple(v) for k, v in values.items()})
-    except ParameterError as exc:
-        raise _error(f"[friction] {exc.name}", f"{exc.rule}, got {_short(exc.value)}") from None
+    fr = friction_of("friction", friction, names)
     limit: Any = robot.get("torque_limit")
     if limit == "none":
         limit = float("inf")
@@ -177,6 +133,55 @@ def urdf_plant(robot: dict, friction: dict, base_dir=None) -> Plant:
         return Plant(arm, fr, limit)
     except ParameterError as exc:
         raise _error("[robot] torque_limit", f"{exc.rule}, got {_short(exc.value)}") from None
+
+
+def friction_of(table: str, friction: dict, names: tuple):
+    """The friction model of a ``[friction]``-like table (``table`` names it in errors) for the
+    joints ``names``: ``model``, per-parameter values, ``[<table>.<joint>]`` tables."""
+    model = friction.get("model", "dahl")
+    if model not in FRICTION_KEYS:
+        raise _error(f"[{table}] model", f"expected one of {', '.join(map(repr, FRICTION_KEYS))}, got {_short(model)}")
+    keys = FRICTION_KEYS[model]
+    values: dict[str, list] = {k: [None] * len(names) for k in keys}
+    for key, value in friction.items():
+        if key == "model":
+            continue
+        if isinstance(value, dict):  # [friction.<joint>]
+            if key not in names:
+                raise _error(f"[{table}.{key[:60]}]", f"no such joint; the arm's joints: {', '.join(names)}")
+            i = names.index(key)
+            for k, v in value.items():
+                if k not in keys:
+                    raise _error(
+                        f"[{table}.{key}] {k[:60]}",
+                        f"not a parameter of the {model} model; expected one of {', '.join(keys)}",
+                    )
+                values[k][i] = _number(f"[{table}.{key}] {k}", v)
+            continue
+        if key not in keys:
+            raise _error(
+                f"[{table}] {key[:60]}",
+                f"not a parameter of the {model} model nor a joint of the arm; "
+                f"expected one of {', '.join(keys)} or a table [{table}.<joint>]",
+            )
+        per_joint = joint_values_or_number(f"[{table}] {key}", value, names)
+        if isinstance(per_joint, float):
+            per_joint = (per_joint,) * len(names)
+        for i, v in enumerate(per_joint):
+            if values[key][i] is None:  # a [friction.<joint>] table wins over the common value
+                values[key][i] = v
+    for k in keys:
+        for i, v in enumerate(values[k]):
+            if v is None:
+                raise _error(
+                    f"[{table}] {k}",
+                    f"missing for joint {names[i]!r}: give {k} = <float> for every joint, a "
+                    f"list of {len(names)}, or [{table}.{names[i]}] {k}",
+                )
+    try:
+        return friction_models()[model](**{k: tuple(v) for k, v in values.items()})
+    except ParameterError as exc:
+        raise _error(f"[{table}] {exc.name}", f"{exc.rule}, got {_short(exc.value)}") from None
 
 
 def robot_toml(plant: Plant) -> list[str]:
