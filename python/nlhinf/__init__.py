@@ -46,6 +46,7 @@ from .errors import (
 )
 from .models import PAPER_Q_DESIRED, DahlFriction, LuGreFriction, Plant, TwoLinkArm
 from .models.friction import SigmoidFriction
+from .models.robot_examples import RobotExample, robot_example
 from .models.urdf import UrdfArm, UrdfSupportError
 from .sim import SimulationResult, simulate, simulate_batch
 from .sim.limits import JointLimitError
@@ -70,6 +71,8 @@ __all__ = [
     "DahlFriction",
     "LuGreFriction",
     "SigmoidFriction",
+    "robot_example",
+    "RobotExample",
     "Plant",
     "PAPER_Q_DESIRED",
     "Problem",
