@@ -55,7 +55,8 @@ def test_steady_state_fit_is_a_least_squares_optimum():
     vs = v_max * ((t / t[-1]) * np.sin(2 * np.pi * t))[:, None]
     target = sigmoid(vs, *(np.asarray(PANDA_SIGMOID[k]) for k in ("phi1", "phi2", "phi3")), 0.0) - fit.model.fv * vs
     for scale in (0.98, 1.02):
-        worse = np.sqrt(np.mean((dahl_response(vs, t[1], np.asarray(fit.model.sigma1) * scale, fit.model.fc) - target) ** 2, axis=0))
+        fd = dahl_response(vs, t[1], np.asarray(fit.model.sigma1) * scale, fit.model.fc)
+        worse = np.sqrt(np.mean((fd - target) ** 2, axis=0))
         assert np.all(worse > fit.dynamic_rms)
 
 

@@ -37,11 +37,20 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--mc-horizon", type=float, default=10.0, help="length of the Monte Carlo runs [s]")
     p.add_argument("--l2-horizon", type=float, default=30.0, help="length of the L2 runs [s]")
     p.add_argument("--dt", type=float, default=1e-3, help="plant step [s]")
+    p.add_argument(
+        "--spec",
+        metavar="FILE",
+        help="compare on this spec's arm instead (any URDF arm, e.g. docs/robots/ur5_spec.toml): every family tuned "
+        "to it (or read from --tuned), its move, sensor noise and --mc plants of +-(--mc-fraction); writes "
+        "comparison.md and comparison.json",
+    )
     p.set_defaults(func=run)
     return p
 
 
 def run(args) -> int:
+    if args.spec is not None:
+        return _run_spec(args)
     from ..study.compare import FILES, OURS, STAGES, compare
 
     if args.tuned and args.retune:
@@ -99,4 +108,43 @@ def run(args) -> int:
             )
         )
     print(f"wrote {args.out}/: {', '.join(FILES)}")
+    return 0
+
+
+def _run_spec(args) -> int:
+    """``--spec FILE``: nlhinf.study.spec_compare on that spec's arm."""
+    from ..study.spec_compare import FILES, compare_spec
+    from ..tuning.spec import load_spec
+
+    if args.retune and args.tuned:
+        raise ParameterError("--tuned", args.tuned, "give either --tuned FILE or --retune, not both")
+    if args.mc < 0:
+        raise ParameterError("--mc", args.mc, "must be >= 0")
+    if not 0 <= args.mc_fraction < 1:
+        raise ParameterError("--mc-fraction", args.mc_fraction, "must be in [0, 1)")
+    spec = load_spec(args.spec)
+    check_output_dir(args.out, FILES, replace=args.force)
+    budget = spec.budget if args.budget is None else args.budget
+    with Progress(0 if args.tuned else budget * len(spec.families)) as progress:
+
+        def report(done, _total, text):
+            progress.count = done - 1  # step() counts one more: evaluations done so far, over all families
+            progress.step(text)
+
+        result = compare_spec(
+            spec,
+            args.tuned,
+            budget=args.budget,
+            mc=args.mc,
+            mc_fraction=args.mc_fraction,
+            seed=args.seed,
+            progress=report,
+        )
+        try:
+            result.write(args.out, replace=args.force)
+        except OutputError:
+            raise
+        except OSError as exc:
+            raise ParameterError("--out", args.out, f"cannot write the results ({exc.strerror or exc})") from None
+    print(result.table())
     return 0

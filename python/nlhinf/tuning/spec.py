@@ -17,13 +17,19 @@ fills the gaps; ``nlhinf tune --print-spec`` prints it):
                     from white sensor noise of noise_rms [rad] over noise_horizon [s] from
                     equilibrium on the nominal plant; 0 = not required)
     [plant]         scenario = "file.toml" ([robot]/[friction] of a scenario file, relative to
-                    the spec file); torque_limit = float or n floats (the actuator limit the
+                    the spec file; the designs use its [friction], the true plants its
+                    [true_friction] when it has one), or robot = "panda" | "ur5" (a built-in
+                    arm: nlhinf.robot_example, the designs on its fitted Dahl model, the true
+                    plants with its identified friction; default torque limit: the URDF's
+                    efforts); torque_limit = float or n floats (the actuator limit the
                     controllers are built with and clip to; default: [requirements] peak_torque
                     when given, else the default spec's 40 N m)
     [target]        q_d, q0: n floats [rad]
     [plants]        corners (fraction ≥ 0: nominal, every coefficient ±corners, and arm ±/friction ∓;
                     0: nominal only), random (count ≥ 0 of seeded random plants), fraction (their
                     size, in [0, 1)), seed (int ≥ 0)
+    [move]          a point-to-point move from q0 to q_d instead of the step (keys:
+                    nlhinf.study.move_table); every controller tracks it (nlhinf.Tracking)
     [[case]]        name, w = 3n floats (constant disturbance); at least one case
     [simulation]    horizon, dt [s] (> 0, horizon a multiple of dt), control_every (int ≥ 1)
     [tuner]         budget (closed-loop evaluations per family, int ≥ 1), seed (int ≥ 0),
@@ -49,10 +55,13 @@ import numpy as np
 
 from .._files import read_toml, shown_path
 from ..control.registry import tunable
+from ..control.tracking import Move
 from ..errors import ParameterError, _short
 from ..errors import SpecError as SpecError  # re-exported: its home before errors.py
+from ..models.friction import FrictionModel
 from ..models.plant import PAPER_Q_DESIRED, Plant
 from ..sim.disturbance import steps_for
+from ..study.move_table import read_move, resolved
 from ..study.scenario import ScenarioError, load_scenario
 
 #: A spec file larger than this is refused before it is parsed.
@@ -143,6 +152,9 @@ class Spec:
     budget: int = 600
     tuner_seed: int = 0
     families: tuple = field(default_factory=tunable)  # every registered kind with a search space
+    move: Move | None = None  # [move]: every controller tracks this move (None: the step q0 → q_d)
+    true_friction: FrictionModel | None = None  # the true plants' friction (None: the nominal plant's)
+    robot: str | None = None  # [plant] robot: the built-in arm the plant and true_friction come from
 
     # --- derived --------------------------------------------------------------------------
     @property
@@ -153,6 +165,8 @@ class Spec:
     def true_plants(self) -> list[tuple[str, Plant]]:
         """(name, plant) of every true plant, without a torque limit of their own (see the module docstring)."""
         base = replace(self.plant, torque_limit=None)
+        if self.true_friction is not None:
+            base = replace(base, friction=self.true_friction)
         out = [("nominal", base)]
         c = self.corners
         if c > 0:
@@ -215,6 +229,12 @@ class Spec:
             raise SpecError(f"[requirements] band: expected a fraction in (0, 1), got {_short(r.band)}")
         _vector("target", "q_d", self.q_d, n)
         _vector("target", "q0", self.q0, n)
+        if self.move is not None and (
+            not isinstance(self.move, Move)
+            or not np.array_equal(self.move.q0, np.asarray(self.q0, dtype=float))
+            or not np.array_equal(self.move.q_d, np.asarray(self.q_d, dtype=float))
+        ):
+            raise SpecError(f"[move]: must be a nlhinf.Move from [target] q0 to q_d, got {_short(self.move)}")
         if not (_number("plants", "corners", self.corners) >= 0 and self.corners < 1):
             raise SpecError(f"[plants] corners: expected a fraction in [0, 1), got {_short(self.corners)}")
         _integer("plants", "random", self.random, 0, MAX_RANDOM_PLANTS)
@@ -268,6 +288,7 @@ class Spec:
                 "coefficients": self.plant.coefficients(),
                 "friction_model": type(self.plant.friction).__name__,
                 "torque_limit": self.plant.limits.tolist(),
+                "robot": self.robot,
             },
             "target": {"q_d": list(self.q_d), "q0": list(self.q0)},
             "plants": {
@@ -280,6 +301,7 @@ class Spec:
             "cases": [{"name": c.name, "w": list(c.w)} for c in self.cases],
             "simulation": {"horizon": self.horizon, "dt": self.dt, "control_every": self.control_every},
             "tuner": {"budget": self.budget, "seed": self.tuner_seed, "families": list(self.families)},
+            "move": None if self.move is None else {"duration": self.move.duration},
         }
 
 
@@ -305,7 +327,7 @@ _DEFAULT: Spec | None = None
 
 _KEYS = {
     "requirements": {f.name for f in fields(Requirements)},
-    "plant": {"scenario", "torque_limit"},
+    "plant": {"scenario", "robot", "torque_limit"},
     "target": {"q_d", "q0"},
     "plants": {"corners", "random", "fraction", "seed"},
     "simulation": {"horizon", "dt", "control_every"},
@@ -332,7 +354,7 @@ def load_spec(path, defaults: Spec | None = None) -> Spec:
 def spec_from_dict(data: dict, base=None, where: str = "spec", defaults: Spec | None = None) -> Spec:
     """A checked spec from the parsed TOML tables (paths relative to ``base``; missing keys from
     ``defaults``, by default :func:`default_spec`)."""
-    known = set(_KEYS) | {"name", "case"}
+    known = set(_KEYS) | {"name", "case", "move"}
     for key in data:
         if key not in known:
             raise SpecError(f"{where}: unknown table or key {_short(key)}; known: {sorted(known)}")
@@ -354,15 +376,33 @@ def spec_from_dict(data: dict, base=None, where: str = "spec", defaults: Spec | 
 
     plant_t = data.get("plant", {})
     plant = replace(spec.plant, torque_limit=None)
+    robot_limit: list = []  # [plant] robot's effort limits
+    if "robot" in plant_t and "scenario" in plant_t:
+        raise SpecError("[plant] robot: give [plant] scenario or robot, not both")
     if "scenario" in plant_t:
         ref = plant_t["scenario"]
         if not isinstance(ref, str):
             raise SpecError(f"[plant] scenario: expected a file name (string), got {type(ref).__name__}")
         path = Path(ref) if base is None or Path(ref).is_absolute() else Path(base) / ref
         try:
-            plant = load_scenario(path).plant
+            scenario = load_scenario(path)
         except ScenarioError as exc:
             raise SpecError(f"[plant] scenario: {exc}") from None
+        plant = scenario.plant
+        kw["true_friction"] = scenario.true_friction
+    if "robot" in plant_t:
+        from ..models.robot_examples import ROBOTS, robot_example
+
+        name = plant_t["robot"]
+        if name not in ROBOTS:
+            raise SpecError(f"[plant] robot: expected one of {', '.join(map(repr, ROBOTS))}, got {_short(name)}")
+        example = robot_example(name)
+        plant = replace(example.model, torque_limit=None)
+        robot_limit = example.model.limits.tolist()
+        kw["robot"] = name
+        kw["true_friction"] = example.plant.friction
+    elif "scenario" in plant_t:
+        kw["robot"] = None
     limit: float | tuple
     if "torque_limit" in plant_t:
         limit = plant_t["torque_limit"]
@@ -371,6 +411,8 @@ def spec_from_dict(data: dict, base=None, where: str = "spec", defaults: Spec | 
             if not isinstance(limit, list)
             else tuple(_number("plant", "torque_limit", v) for v in limit)
         )
+    elif "robot" in plant_t:  # a built-in arm: its URDF's effort limits
+        limit = tuple(robot_limit)
     elif "peak_torque" in req:  # no actuator given: the torque the spec allows
         limit = kw["requirements"].peak_torque
     else:
@@ -430,6 +472,13 @@ def spec_from_dict(data: dict, base=None, where: str = "spec", defaults: Spec | 
         if not isinstance(fams, list) or not all(isinstance(f, str) for f in fams):
             raise SpecError("[tuner] families: expected a list of family names (strings)")
         kw["families"] = tuple(fams)
+    if "move" in data:
+        move = read_move(data["move"], SpecError)
+        q0 = kw.get("q0", spec.q0)
+        q_d = kw.get("q_d", spec.q_d)
+        if len(q0) != n or len(q_d) != n:
+            raise SpecError(f"[move]: needs [target] q0 and q_d of {n} joints")
+        kw["move"] = resolved(move, kw["plant"], q0, q_d, SpecError)
     return replace(spec, **kw).checked()
 
 
@@ -440,7 +489,9 @@ def spec_to_toml(spec: Spec) -> str:
     lines = [f"name = {_toml(spec.name)}", "", "[requirements]"]
     lines += [f"{f.name} = {_toml(getattr(r, f.name))}" for f in fields(Requirements)]
     lines += ["", "[plant]"]
-    if spec.plant.arm != Plant().arm or spec.plant.friction != Plant().friction:
+    if spec.robot is not None:
+        lines.append(f"robot = {_toml(spec.robot)}")
+    elif spec.plant.arm != Plant().arm or spec.plant.friction != Plant().friction:
         lines.append('# the nominal plant is not the paper\'s: give it as scenario = "file.toml"')
     lines += [
         f"torque_limit = {_toml(list(spec.plant.limits))}",
@@ -456,6 +507,8 @@ def spec_to_toml(spec: Spec) -> str:
         f"seed = {spec.seed}",
         "",
     ]
+    if spec.move is not None:
+        lines += ["[move]", f"duration = {_toml(spec.move.duration)}", ""]
     for c in spec.cases:
         lines += ["[[case]]", f"name = {_toml(c.name)}", f"w = {_toml(list(c.w))}", ""]
     lines += [

@@ -53,6 +53,7 @@ import numpy as np
 
 from .. import _validate as check
 from ..analysis.metrics import response_metrics
+from ..control.tracking import tracking
 from ..design.problem import Problem
 from ..errors import DivergenceError, ParameterError, SynthesisError
 from ..models.plant import Plant
@@ -250,6 +251,8 @@ class _RunSet:
 
     def evaluate(self, controller, params: dict) -> Evaluation:
         s = self.spec
+        if s.move is not None:  # every family tracks the move, with its model's feed-forward
+            controller = tracking(controller, s.move)
         r = s.requirements
         active = r.active()
         result = simulate_batch(

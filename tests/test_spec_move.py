@@ -1,0 +1,89 @@
+"""Specs with a point-to-point move and a built-in robot: parsing, errors naming the key, the
+round trip through TOML, and the tuner's score of a tracking controller against a direct run."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import nlhinf
+from nlhinf.analysis.metrics import response_metrics
+from nlhinf.control.tracking import Move, Tracking
+from nlhinf.tuning.spec import SpecError, spec_from_dict, spec_to_toml
+from nlhinf.tuning.tune import evaluate
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
+
+def _spec(**move):
+    return spec_from_dict(
+        {"move": move or {"duration": 0.5}, "case": [{"name": "quiet", "w": [0.0] * 6}], "plants": {"corners": 0.0}}
+    )
+
+
+def test_spec_move_is_read_and_written_back():
+    spec = _spec()
+    assert spec.move == Move(spec.q0, spec.q_d, 0.5)
+    again = spec_from_dict(tomllib.loads(spec_to_toml(spec)))
+    assert again.move == spec.move and again.to_dict() == spec.to_dict()
+
+
+def test_spec_auto_move_is_timed_on_the_nominal_model():
+    spec = _spec(duration="auto", velocity_fraction=1.0)
+    assert spec.move == Move.timed(spec.plant, spec.q0, spec.q_d, velocity_fraction=1.0)
+
+
+@pytest.mark.parametrize(
+    "data, match",
+    [
+        ({"move": {"duration": 0}}, r"\[move\] duration"),
+        ({"move": {"length": 1.0}}, r"\[move\] 'length': unknown key"),
+        ({"move": 3}, r"\[move\]: expected a table"),
+        ({"plant": {"robot": "kuka"}}, r"\[plant\] robot: expected one of 'panda', 'ur5'"),
+        ({"plant": {"robot": "ur5", "scenario": "x.toml"}}, r"\[plant\] robot: give \[plant\] scenario or robot"),
+    ],
+)
+def test_spec_errors_name_the_key(data, match):
+    with pytest.raises(SpecError, match=match):
+        spec_from_dict(data)
+
+
+def test_the_tuner_scores_the_tracking_loop_it_would_run():
+    """evaluate() of a PD + gravity on a spec with a move equals response_metrics of a direct
+    simulate of Tracking(pd, move) on the nominal true plant (the same C++ loop: equal exactly)."""
+    spec = _spec()
+    pd = nlhinf.PDGravity(spec.plant, spec.q_d, kp=[300.0, 100.0], kd=[30.0, 10.0])
+    ev = evaluate(pd, spec)
+    true = spec.true_plants()[0][1]
+    run = nlhinf.simulate(true, Tracking(pd, spec.move), horizon=spec.horizon, q0=spec.q0, state_bound=1e4)
+    m = response_metrics(run, spec.q0, band=spec.requirements.band)
+    assert ev.values["settling_time"] == pytest.approx(float(np.max(m["settling_time"])), abs=0.0)
+    assert ev.values["overshoot"] == pytest.approx(float(np.max(m["overshoot_pct"])), abs=0.0)
+    assert math.isfinite(ev.values["noise_torque"])
+
+
+def _cli(capsys, *argv):
+    from nlhinf.cli import main
+
+    code = main([str(a) for a in argv])
+    _, err = capsys.readouterr()
+    assert "Traceback" not in err and len(err.splitlines()) == 1, err
+    return code, err
+
+
+def test_compare_spec_cli_refuses_bad_input_in_one_line(tmp_path, capsys):
+    out = tmp_path / "o"
+    code, err = _cli(capsys, "compare", "--spec", tmp_path / "missing.toml", "--out", out)
+    assert code == 2 and "missing.toml" in err
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[move]\nduration = "soon"\n')
+    code, err = _cli(capsys, "compare", "--spec", bad, "--out", out)
+    assert code == 2 and "[move] duration" in err
+    code, err = _cli(capsys, "compare", "--spec", bad, "--out", out, "--mc", "-1")
+    assert code == 2 and "--mc" in err
+    assert not out.exists()
