@@ -50,14 +50,18 @@ def test_steady_state_fit_is_a_least_squares_optimum():
         r = basis @ [fit.model.fc[j], fit.model.fv[j]] - f
         assert np.all(np.abs(basis.T @ r) <= 1e-9 * np.linalg.norm(basis, axis=0) * np.linalg.norm(f))
         np.testing.assert_allclose(fit.steady_rms[j], np.sqrt(np.mean(r**2)), rtol=1e-12)
-    # a fitted σ1 is the grid's optimum: 2 % either way costs more (the refined grid is 0.001 decades)
+    # σ1 keeps the Dahl decay σ1 v_max / FC within one 1 ms step (DAHL_SPEED_LIMIT = 1)
+    bound = np.asarray(fit.model.fc) / (v_max * 1e-3)
+    assert np.all(np.asarray(fit.model.sigma1) <= bound * (1 + 1e-12))
+    # below its bound a fitted σ1 is the grid's optimum: 2 % either way costs more
     t = np.linspace(0.0, 4.0, 4000, endpoint=False)
     vs = v_max * ((t / t[-1]) * np.sin(2 * np.pi * t))[:, None]
     target = sigmoid(vs, *(np.asarray(PANDA_SIGMOID[k]) for k in ("phi1", "phi2", "phi3")), 0.0) - fit.model.fv * vs
+    inside = np.asarray(fit.model.sigma1) < bound * (1 - 1e-9)
     for scale in (0.98, 1.02):
         fd = dahl_response(vs, t[1], np.asarray(fit.model.sigma1) * scale, fit.model.fc)
         worse = np.sqrt(np.mean((fd - target) ** 2, axis=0))
-        assert np.all(worse > fit.dynamic_rms)
+        assert np.all(worse[inside | (scale < 1)] > fit.dynamic_rms[inside | (scale < 1)])
 
 
 def test_dahl_response_matches_an_ode_solver():

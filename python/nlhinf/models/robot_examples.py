@@ -16,6 +16,7 @@ from functools import cache
 import numpy as np
 from scipy.optimize import lsq_linear
 
+from .. import _validate as check
 from ..errors import ParameterError
 from ..identify.static_friction import sigmoid
 from .friction import DahlFriction, SigmoidFriction
@@ -122,14 +123,23 @@ def dahl_response(v, dt, sigma1, fc, f0=0.0):
     return out
 
 
-def fit_dahl(true: SigmoidFriction, v_max) -> DahlFit:
+#: Largest |λ|·dt of the Dahl state's own decay σ1 |q̇| / FC at the velocity limit: the fitted
+#: model must run at the 1 ms period (RK4's real-axis limit is 2.79; the H∞ regulators and the
+#: friction observer integrate their Dahl model at their period).
+DAHL_SPEED_LIMIT = 1.0
+
+
+def fit_dahl(true: SigmoidFriction, v_max, dt: float = 1e-3) -> DahlFit:
     """Fit a Dahl model (fv, σ1, FC per joint) to a sigmoid friction by least squares.
 
     FC and fv: the steady-state curve FC sign(v) + fv v against the true curve on a uniform grid of
     ±v_max (linear least squares, FC ≥ 1e-3 N m and fv ≥ 0). σ1 (which sets how fast Fd reaches
     ±FC after a reversal; the steady state does not see it): least squares of F_Dahl(t) against
     F_true(v(t)) along a growing sine sweep of velocity up to ±v_max (a grid in log10 σ1 over
-    [1, 1e5] N m/rad at 0.05 decades, refined to 0.001 decades around its best point).
+    [1, σ1_max] N m/rad at 1/100 of the range, refined 100-fold around its best point), with
+    σ1_max = DAHL_SPEED_LIMIT · FC / (v_max · dt): the Dahl state's decay σ1 |q̇| / FC at the
+    velocity limit stays within one step of ``dt`` (a stiffer fit diverges in the designs'
+    observers at their period; unbounded, the sweep asks for σ1 up to ~2300 N m/rad).
 
     Parameters
     ----------
@@ -137,11 +147,14 @@ def fit_dahl(true: SigmoidFriction, v_max) -> DahlFit:
         The true friction.
     v_max : array_like, shape (n,)
         [rad/s] each joint's velocity range (> 0, finite).
+    dt : float
+        [s] the period the model must run at (> 0).
     """
     n = true.dof
     v_max = np.asarray(v_max, dtype=float).reshape(-1)
     if v_max.shape != (n,) or not np.all(np.isfinite(v_max)) or not np.all(v_max > 0):
         raise ParameterError("v_max", v_max, f"must be {n} finite velocities > 0 (one per joint)")
+    dt = check.positive(dt, "dt")
     p1, p2, p3, fv_true = (np.asarray(getattr(true, k), dtype=float) for k in ("phi1", "phi2", "phi3", "fv"))
     fc, fv = np.empty(n), np.empty(n)
     s_rms, s_max, level = np.empty(n), np.empty(n), np.empty(n)
@@ -156,18 +169,19 @@ def fit_dahl(true: SigmoidFriction, v_max) -> DahlFit:
         s_rms[j], s_max[j], level[j] = np.sqrt(np.mean(r**2)), np.max(np.abs(r)), np.max(np.abs(f_true))
 
     t = np.linspace(0.0, SWEEP_PERIODS * SWEEP_PERIOD, SWEEP_SAMPLES, endpoint=False)
-    dt = t[1] - t[0]
+    h = t[1] - t[0]  # the sweep's sample
     vs = v_max * ((t / t[-1]) * np.sin(2.0 * np.pi * t / SWEEP_PERIOD))[:, None]  # (samples, n)
     f_sweep = sigmoid(vs, p1, p2, p3, fv_true) - fv * vs  # what the Dahl state must supply
     # per joint, a coarse then a fine grid in log10 σ1 (deterministic; every joint and candidate at once)
-    grid = np.tile(np.linspace(0.0, 5.0, 101), (n, 1))
+    top = np.log10(np.maximum(DAHL_SPEED_LIMIT * fc / (v_max * dt), 1.0))
+    grid = np.linspace(0.0, 1.0, 101)[None, :] * top[:, None]
     for _ in range(2):
-        cost = np.mean((dahl_response(vs, dt, 10.0**grid, fc[:, None]) - f_sweep[..., None]) ** 2, axis=0)
+        cost = np.mean((dahl_response(vs, h, 10.0**grid, fc[:, None]) - f_sweep[..., None]) ** 2, axis=0)
         k = np.argmin(cost, axis=1)
         centre = grid[np.arange(n), k]
         width = grid[:, 1] - grid[:, 0]
         best = cost[np.arange(n), k]
-        grid = centre[:, None] + np.linspace(-1.0, 1.0, 101) * width[:, None]
+        grid = np.minimum(centre[:, None] + np.linspace(-1.0, 1.0, 101) * width[:, None], top[:, None])
     sigma1, d_rms = 10.0**centre, np.sqrt(best)
     model = DahlFriction(fv=tuple(fv.tolist()), sigma1=tuple(sigma1.tolist()), fc=tuple(fc.tolist()))
     return DahlFit(model, v_max, s_rms, s_max, d_rms, level)
