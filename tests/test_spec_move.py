@@ -87,3 +87,20 @@ def test_compare_spec_cli_refuses_bad_input_in_one_line(tmp_path, capsys):
     code, err = _cli(capsys, "compare", "--spec", bad, "--out", out, "--mc", "-1")
     assert code == 2 and "--mc" in err
     assert not out.exists()
+
+
+def test_robot_spec_reads_back_and_runs_the_true_friction():
+    """docs/robots/ur5_spec.toml: designs on the fitted Dahl model, true plants with the sigmoid,
+    the URDF's efforts as the actuator limits; written and read back unchanged (what a tuned file keeps)."""
+    from pathlib import Path
+
+    from nlhinf.tuning.spec import load_spec
+
+    spec = load_spec(Path(__file__).resolve().parents[1] / "docs" / "robots" / "ur5_spec.toml")
+    ex = nlhinf.robot_example("ur5")
+    assert spec.robot == "ur5" and spec.plant.friction == ex.model.friction
+    assert all(p.friction == ex.plant.friction for _, p in spec.true_plants())
+    np.testing.assert_array_equal(spec.plant.limits, ex.plant.arm.effort_limit)
+    assert spec.move == Move.timed(ex.model, spec.q0, spec.q_d)
+    again = spec_from_dict(tomllib.loads(spec_to_toml(spec)))
+    assert again.to_dict() == spec.to_dict() and again.move == spec.move
