@@ -104,3 +104,34 @@ def test_robot_spec_reads_back_and_runs_the_true_friction():
     assert spec.move == Move.timed(ex.model, spec.q0, spec.q_d)
     again = spec_from_dict(tomllib.loads(spec_to_toml(spec)))
     assert again.to_dict() == spec.to_dict() and again.move == spec.move
+
+
+def test_compare_spec_rows_match_direct_runs(tmp_path):
+    """compare_spec on the 2-DOF arm with a move (one family, budget 2, 3 Monte Carlo plants): the
+    move's measures equal a direct simulate of Tracking on the true plant, the tracking IAE a
+    numpy sum of |q − r(t)|; the files are written once and not replaced without replace=True."""
+    from nlhinf.study.spec_compare import compare_spec
+    from nlhinf.tuning.tune import build
+
+    spec = spec_from_dict(
+        {
+            "move": {"duration": 0.5},
+            "case": [{"name": "quiet", "w": [0.0] * 6}],
+            "plants": {"corners": 0.0},
+            "tuner": {"budget": 2, "families": ["pd_gravity"]},
+            "simulation": {"horizon": 2.0},
+        }
+    )
+    result = compare_spec(spec, mc=3, seed=5)
+    row = result.rows["pd_gravity"]
+    c = build("pd_gravity", result.params["pd_gravity"], spec)
+    run = nlhinf.simulate(spec.true_plants()[0][1], Tracking(c, spec.move), horizon=2.0, q0=spec.q0, state_bound=1e4)
+    m = response_metrics(run, spec.q0, band=spec.requirements.band)
+    assert row["settling_time"] == float(np.max(m["settling_time"]))
+    r = spec.move.at(run.t)[0]
+    assert row["tracking_iae"] == pytest.approx(float(np.max(np.abs(run.q - r)[:-1].sum(axis=0) * 1e-3)), rel=1e-12)
+    assert 0 <= row["mc_stable"] <= 3 and result.mc_runs == 3
+    result.write(tmp_path / "out")
+    assert (tmp_path / "out" / "comparison.md").read_text().count("| PD + gravity |") == 1
+    with pytest.raises(Exception, match="comparison"):
+        result.write(tmp_path / "out")

@@ -8,7 +8,8 @@ family of the spec (tuned with the same spec, optimizer, seed and budget, or rea
 
 - **the move** on the nominal true plant (the spec's true friction when it has one), over the
   spec's horizon: settling time (2 % band of the move, from the move's start), overshoot, final
-  error, IAE ∫|q − q_d| dt (worst joint), peak |τ| (worst joint, as a fraction of that joint's
+  error, IAE ∫|q − q_d| dt and tracking IAE ∫|q − r(t)| dt (worst joint; the move's own share
+  of the first, ∫|r − q_d| dt, is the same for every controller), peak |τ| (worst joint, as a fraction of that joint's
   limit) and peak |q̇| as a fraction of the URDF's velocity limit (worst joint);
 - **the spec's requirements** as the tuner scores them (every true plant and case of the spec);
 - **sensor-noise torque**: rms of u = τ − G(q_d) from white sensor noise of the spec's
@@ -55,7 +56,8 @@ class SpecComparison:
     def table(self) -> str:
         """The markdown table of the rows."""
         head = (
-            "| family | settling [s] | overshoot [%] | final error [mrad] | IAE [mrad s] | peak τ / limit | "
+            "| family | settling [s] | overshoot [%] | final error [mrad] | IAE [mrad s] | tracking IAE [mrad s] | "
+            "peak τ / limit | "
             "peak q̇ / limit | meets spec | noise τ rms [N m] | MC stable | MC worst IAE [mrad s] | "
             "MC worst settling [s] |"
         )
@@ -67,7 +69,8 @@ class SpecComparison:
             lines.append(
                 f"| {r['label']} | {_f(r['settling_time'])} | {_f(r['overshoot'], 2)} | "
                 f"{_f(1e3 * r['final_error'], 3)} | "
-                f"{_f(1e3 * r['iae'], 2)} | {_f(r['peak_torque_ratio'], 2)} | {_f(r['peak_speed_ratio'], 2)} | "
+                f"{_f(1e3 * r['iae'], 3)} | {_f(1e3 * r['tracking_iae'], 3)} | "
+                f"{_f(r['peak_torque_ratio'], 2)} | {_f(r['peak_speed_ratio'], 2)} | "
                 f"{'yes' if r['meets_spec'] else 'no: ' + ', '.join(r['violated'])} | {_f(r['noise_torque'], 3)} | "
                 f"{r['mc_stable']}/{self.mc_runs} | {_f(1e3 * r['mc_worst_iae'], 2)} | "
                 f"{_f(r['mc_worst_settling'])} |"
@@ -113,6 +116,13 @@ def _move_runs(spec: Spec, controller, plants, horizon):
         plants, c, horizon=horizon, dt=spec.dt, control_every=spec.control_every, q0=_q0(spec), state_bound=STATE_BOUND
     )
     return res, response_metrics(res, _q0(spec), band=spec.requirements.band)
+
+
+def _tracking_iae(spec: Spec, res) -> float:
+    """∫|q − r(t)| dt of the first run, worst joint (r = q_d for a step)."""
+    q = res.q[0]
+    r = spec.move.at(res.t)[0] if spec.move is not None else np.asarray(spec.q_d)[None, :]
+    return float(np.max(np.sum(np.abs(q - r)[:-1], axis=0) * spec.dt))
 
 
 def compare_spec(
@@ -169,6 +179,7 @@ def compare_spec(
             overshoot=float(np.max(m["overshoot_pct"][0])),
             final_error=float(np.max(m["final_error"][0])),
             iae=float(np.max(m["iae"][0])),
+            tracking_iae=_tracking_iae(spec, res),
             peak_torque_ratio=float(np.max(np.max(np.abs(res.tau[0]), axis=0) / limit)),
             peak_speed_ratio=float(np.max(np.max(np.abs(res.v[0]), axis=0) / v_lim)),
             meets_spec=ev.meets_spec,
