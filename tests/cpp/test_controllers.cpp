@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "allocation_counter.hpp"
+#include "nlhinf/control/tracking.hpp"
 #include "nlhinf/nlhinf.hpp"
 #include "reference_values.hpp"
 
@@ -346,6 +347,43 @@ TEST(Controllers, StepAllocatesNothing) {
   }
   Eigen::internal::set_is_malloc_allowed(true);
   EXPECT_EQ(count.count(), 0);
+}
+
+// ------------------------------------------------------------------------------ tracking
+
+TEST(Tracking, AfterTheMoveItIsTheInnerRegulatorAndItsStepAllocatesNothing) {
+  using Track = Tracking<TwoLinkArm, PD>;
+  const PD pd(TwoLinkArm(), kTarget, Vec2(200.0, 50.0), Vec2(20.0, 5.0), Vec2::Constant(0.01), Vec2::Constant(40.0));
+  const double T = 0.05;  // 50 steps of 1 ms
+  const Track track(pd, TwoLinkArm(), Vec2::Zero(), T, true, Vec2(1.0, 1.2), Vec2(5.0, 1.0), Vec2::Constant(40.0));
+  auto dt_ = track.createData();
+  track.reset(dt_, Vec2::Zero());
+  const test::CountAllocations count;
+  Eigen::internal::set_is_malloc_allowed(false);
+  for (int k = 0; k < 60; ++k) track.step(dt_, Vec2(0.001 * k, 0.004 * k), 1e-3);  // through the move
+  Eigen::internal::set_is_malloc_allowed(true);
+  EXPECT_EQ(count.count(), 0);
+  // past T: r = q_d, no feed-forward, y_in = y: the inner law exactly, from the same inner state
+  auto dp = pd.createData();
+  pd.set_state(dp, track.state(dt_).head(2));
+  for (int k = 0; k < 20; ++k) {
+    const Vec2 y(0.1 + 0.001 * k, 0.3 - 0.002 * k);
+    const Vec2 want = pd.step(dp, y, 1e-3);
+    const Vec2 got = track.step(dt_, y, 1e-3);
+    // y_in = (y − q_d) + q_d rounds y by at most an ulp (~6e-17): times Kp = 200, ~1e-14 N m
+    EXPECT_NEAR(got[0], want[0], 1e-12);
+    EXPECT_NEAR(got[1], want[1], 1e-12);
+  }
+  EXPECT_NEAR(track.state(dt_)[2], 0.08, 1e-12);  // the clock: 80 steps of 1 ms
+}
+
+TEST(Tracking, RefusesBadArgumentsNamingThem) {
+  const PD pd(TwoLinkArm(), kTarget, Vec2(200.0, 50.0), Vec2(20.0, 5.0), Vec2::Constant(0.01), Vec2::Constant(40.0));
+  using Track = Tracking<TwoLinkArm, PD>;
+  const Vec2 z = Vec2::Zero(), lim = Vec2::Constant(40.0);
+  EXPECT_THROW(Track(pd, TwoLinkArm(), z, 0.0, true, z, z, lim), ArgumentError);
+  EXPECT_THROW(Track(pd, TwoLinkArm(), z, 1.0, true, Vec2(-1.0, 0.0), z, lim), ArgumentError);
+  EXPECT_THROW(Track(pd, TwoLinkArm(), Vec2(NAN, 0.0), 1.0, true, z, z, lim), ArgumentError);
 }
 
 }  // namespace
