@@ -8,6 +8,7 @@
 // (pybind11 shares registered types between modules); nlhinf._core is imported first.
 #include "../bind_baseline_table.hpp"
 #include "../bind_family.hpp"
+#include "../bind_tracking.hpp"
 #include "nlhinf/arm/pinocchio_urdf.hpp"
 
 namespace nlhinf_py {
@@ -168,4 +169,5 @@ PYBIND11_MODULE(_urdf, m) {
   bind_pid<Arm>(m, "UrdfPID");
   bind_adrc<Arm>(m, "UrdfADRC");
   bind_baseline_table<Arm>(m);
+  bind_tracking<Arm>(m, "UrdfTracking");
 }
