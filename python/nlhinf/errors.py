@@ -184,6 +184,3 @@ def short_repr(value) -> str:
     except Exception:  # noqa: BLE001 - a broken __repr__ must not hide the real error
         text = f"<{type(value).__name__}>"
     return text if len(text) <= 80 else text[:77] + "..."
-
-
-_short = short_repr  # the campaign's modules still import this name (issue #18: they are to switch)

@@ -18,7 +18,8 @@ import math
 from dataclasses import dataclass
 
 from ..control.tracking import Move
-from ..errors import ParameterError, _short
+from ..errors import ParameterError
+from ..errors import short_repr as _short
 from ..models.plant import Plant
 
 KEYS = ("duration", "velocity_fraction", "torque_fraction")
