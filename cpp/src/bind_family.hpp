@@ -88,21 +88,22 @@ void bind_plant(py::module_& m, const std::string& name, const std::string& doc)
 struct PlantLoops {
   std::string name;
   py::dict (*one)(py::handle, py::handle, py::handle, py::handle, py::handle, py::handle, py::handle, py::handle,
-                  py::handle);
+                  py::handle, py::handle);
   py::dict (*many)(py::sequence, py::handle, py::handle, py::handle, py::handle, py::handle, py::object, py::handle,
-                   py::handle, py::handle);
+                   py::handle, py::handle, py::handle, py::handle);
 };
 
 template <class P>
 PlantLoops loops_of(const std::string& name) {
   return {name,
           [](py::handle plant, py::handle controller, py::handle x0, py::handle dt, py::handle steps, py::handle every,
-             py::handle w, py::handle bound, py::handle state0) {
-            return simulate_one(plant.cast<const P&>(), controller, x0, dt, steps, every, w, bound, state0);
+             py::handle w, py::handle bound, py::handle state0, py::handle fx) {
+            return simulate_one(plant.cast<const P&>(), controller, x0, dt, steps, every, w, bound, state0, fx);
           },
           [](py::sequence plants, py::handle controller, py::handle x0, py::handle dt, py::handle steps,
-             py::handle every, py::object ws, py::handle bound, py::handle threads, py::handle state0) {
-            return simulate_many<P>(plants, controller, x0, dt, steps, every, ws, bound, threads, state0);
+             py::handle every, py::object ws, py::handle bound, py::handle threads, py::handle state0, py::handle fx,
+             py::handle seeds) {
+            return simulate_many<P>(plants, controller, x0, dt, steps, every, ws, bound, threads, state0, fx, seeds);
           }};
 }
 
@@ -149,30 +150,36 @@ void bind_family(py::module_& m, const std::string& arm_name, const std::string&
   m.def(
       "simulate",
       [loops](py::handle plant, py::handle controller, py::handle x0, py::handle dt, py::handle steps,
-              py::handle control_every, py::handle disturbance, py::handle state_bound, py::handle state0) {
+              py::handle control_every, py::handle disturbance, py::handle state_bound, py::handle state0,
+              py::handle implementation) {
         return loops(plant, "plant")
-            .one(plant, controller, x0, dt, steps, control_every, disturbance, state_bound, state0);
+            .one(plant, controller, x0, dt, steps, control_every, disturbance, state_bound, state0, implementation);
       },
       py::arg("plant"), py::arg("controller"), py::arg("x0"), py::arg("dt"), py::arg("steps"),
       py::arg("control_every") = 1, py::arg("disturbance") = py::none(), py::arg("state_bound") = 1e6,
-      py::arg("controller_state0") = py::none(),
+      py::arg("controller_state0") = py::none(), py::arg("implementation") = py::none(),
       "One sampled-data closed loop from x0 = (e, v, s), the controller reset at its first measurement (or set to "
-      "controller_state0); dict of t, x, c (controller state), u, tau with steps + 1 rows.");
+      "controller_state0), with the implementation effects (None or (delay, counts_per_rev, noise_rms, jitter, "
+      "seed)); dict of t, x, c (controller state), y (measurement), u, tau with steps + 1 rows.");
   m.def(
       "simulate_batch",
       [loops](py::sequence plants, py::handle controller, py::handle x0, py::handle dt, py::handle steps,
               py::handle control_every, py::object disturbances, py::handle state_bound, py::handle threads,
-              py::handle state0) {
+              py::handle state0, py::handle implementation, py::handle seeds) {
         if (py::len(plants) < 1) raise_parameter_error("plants", "[]", "must hold at least one plant");
         py::object first = plant_at(plants, 0);
         return loops(first, "plants[0]")
-            .many(plants, controller, x0, dt, steps, control_every, disturbances, state_bound, threads, state0);
+            .many(plants, controller, x0, dt, steps, control_every, disturbances, state_bound, threads, state0,
+                  implementation, seeds);
       },
       py::arg("plants"), py::arg("controller"), py::arg("x0"), py::arg("dt"), py::arg("steps"),
       py::arg("control_every") = 1, py::arg("disturbances") = py::none(), py::arg("state_bound") = 1e6,
-      py::arg("threads") = 0, py::arg("controller_state0") = py::none(),
+      py::arg("threads") = 0, py::arg("controller_state0") = py::none(), py::arg("implementation") = py::none(),
+      py::arg("seeds") = py::none(),
       "N closed-loop runs (plants[i], x0[i], disturbances[i]) of one controller on `threads` threads (0: all cores), "
-      "GIL released; dict of t (steps+1,), x, c, u, tau (runs, steps+1, .), diverged, rows, errors, threads.");
+      "GIL released, with the implementation effects (as simulate; run i's noise and jitter seed seeds[i], default "
+      "seed + i); dict of t (steps+1,), t_runs (runs, steps+1; under jitter only), x, c, y, u, tau (runs, steps+1, .), "
+      "diverged, rows, errors, threads.");
   m.def(
       "family",
       [family](py::handle friction) -> py::dict {

@@ -5,6 +5,15 @@
 
 namespace nlhinf_py {
 
-void bind_simulation(py::module_& m) { bind_family<TwoLinkArm>(m, "TwoLink", "the core", nlhinf::FrictionModels{}); }
+void bind_simulation(py::module_& m) {
+  bind_family<TwoLinkArm>(m, "TwoLink", "the core", nlhinf::FrictionModels{});
+  m.def(
+      "check_implementation",
+      [](py::handle delay, py::handle counts_per_rev, py::handle noise_rms, py::handle jitter, py::handle seed) {
+        effects_arg(py::make_tuple(delay, counts_per_rev, noise_rms, jitter, seed));
+      },
+      py::arg("delay"), py::arg("counts_per_rev"), py::arg("noise_rms"), py::arg("jitter"), py::arg("seed"),
+      "Checks implementation effects by the core's rules (sim/implementation.hpp): ParameterError naming the field.");
+}
 
 }  // namespace nlhinf_py

@@ -9,8 +9,27 @@ namespace nlhinf_py {
 
 using namespace nlhinf;
 
-inline SimulationOptions options(py::handle dt, py::handle steps, py::handle control_every, py::handle state_bound) {
+// The implementation effects (sim/implementation.hpp): None (none) or the tuple (delay,
+// counts_per_rev, noise_rms, jitter, seed); the rules are ImplementationEffects::validate's.
+inline ImplementationEffects effects_arg(py::handle h) {
+  ImplementationEffects fx;
+  if (h.is_none()) return fx;
+  if (!py::isinstance<py::tuple>(h) || py::len(h) != 5)
+    throw py::type_error("implementation: must be None or a tuple (delay, counts_per_rev, noise_rms, jitter, seed)");
+  py::tuple t = h.cast<py::tuple>();
+  fx.delay = static_cast<int>(int_arg(t[0], "delay", 0, ImplementationEffects::max_delay));
+  fx.counts_per_rev = int_arg(t[1], "counts_per_rev", 0, ImplementationEffects::max_counts);
+  fx.noise_rms = real_arg(t[2], "noise_rms");
+  fx.jitter = real_arg(t[3], "jitter");
+  fx.seed = static_cast<std::uint64_t>(int_arg(t[4], "seed", 0, std::numeric_limits<std::int64_t>::max()));
+  fx.validate();
+  return fx;
+}
+
+inline SimulationOptions options(py::handle dt, py::handle steps, py::handle control_every, py::handle state_bound,
+                                 py::handle implementation) {
   SimulationOptions opt;
+  opt.effects = effects_arg(implementation);
   opt.dt = real_arg(dt, "dt");
   opt.steps = int_arg(steps, "steps", 0, SimulationOptions::max_steps);
   opt.control_every = static_cast<int>(int_arg(control_every, "control_every", 1, std::numeric_limits<int>::max()));
@@ -46,7 +65,7 @@ inline py::object plant_at(py::sequence plants, py::ssize_t i) {
 // trajectories, checked against the machine's memory before anything is allocated.
 inline void check_trajectory_memory(std::int64_t steps, std::int64_t runs, std::int64_t workers, int nx, int nc,
                                     int n) {
-  const double row = 8.0 * (1 + nx + nc + 2 * n);
+  const double row = 8.0 * (2 + nx + nc + 3 * n);  // t (per run under jitter), x, c, y, u, tau
   const double rows = static_cast<double>(steps) + 1.0;
   const double bytes = rows * row * (static_cast<double>(workers) + static_cast<double>(runs));
   check_memory(bytes, "steps", std::to_string(steps),
@@ -56,9 +75,10 @@ inline void check_trajectory_memory(std::int64_t steps, std::int64_t runs, std::
 
 template <class P>
 py::dict simulate_one(const P& plant, py::handle controller, py::handle x0, py::handle dt, py::handle steps,
-                      py::handle control_every, py::handle disturbance, py::handle state_bound, py::handle state0) {
+                      py::handle control_every, py::handle disturbance, py::handle state_bound, py::handle state0,
+                      py::handle implementation) {
   constexpr int nx = P::nx;  // (Dynamic for run-time joints: the sizes below are the plant's)
-  const SimulationOptions opt = options(dt, steps, control_every, state_bound);
+  const SimulationOptions opt = options(dt, steps, control_every, state_bound, implementation);
   const AnyController<P::dof> ctrl = any_controller<P::dof>(controller, "controller");
   const int n = plant.nv();
   const typename P::State x = vec_arg<nx>(x0, "x0", 3 * n);
@@ -70,6 +90,7 @@ py::dict simulate_one(const P& plant, py::handle controller, py::handle x0, py::
                           "must have as many joints as the plant (" + std::to_string(n) + ")");
   typename P::JointVec y0 = ctrl.target() + x.template head<P::dof>(n);
   if (w.data != nullptr) y0 += Eigen::Map<const typename P::JointVec>(w.data, n);
+  Measurement(opt.effects).apply(y0, 0);  // the first measurement, as the loop's first tick sees it
   ctrl.reset(cd, y0);
   if (!state0.is_none()) ctrl.set_state(cd, vec_arg<Dynamic>(state0, "controller_state0", ctrl.state_size()));
   check_trajectory_memory(opt.steps, 1, 1, 3 * n, ctrl.state_size(), n);  // (nx is Dynamic for run-time joints)
@@ -86,6 +107,7 @@ py::dict simulate_one(const P& plant, py::handle controller, py::handle x0, py::
   d["t"] = to_numpy(tr.t);
   d["x"] = to_numpy(tr.x);
   d["c"] = to_numpy(tr.c);
+  d["y"] = to_numpy(tr.y);
   d["u"] = to_numpy(tr.u);
   d["tau"] = to_numpy(tr.tau);
   return d;
@@ -94,8 +116,8 @@ py::dict simulate_one(const P& plant, py::handle controller, py::handle x0, py::
 template <class P>
 py::dict simulate_many(py::sequence plants, py::handle controller, py::handle x0, py::handle dt, py::handle steps,
                        py::handle control_every, py::object disturbances, py::handle state_bound, py::handle threads,
-                       py::handle state0) {
-  const SimulationOptions opt = options(dt, steps, control_every, state_bound);
+                       py::handle state0, py::handle implementation, py::handle seeds) {
+  const SimulationOptions opt = options(dt, steps, control_every, state_bound, implementation);
   const int nthreads = static_cast<int>(int_arg(threads, "threads", 0, 4096));
   const AnyController<P::dof> ctrl = any_controller<P::dof>(controller, "controller");
   const py::ssize_t runs = static_cast<py::ssize_t>(py::len(plants));
@@ -135,12 +157,25 @@ py::dict simulate_many(py::sequence plants, py::handle controller, py::handle x0
   const bool has_c0 = !state0.is_none();
   DoubleArray c0;
   if (has_c0) c0 = checked_array(state0, "controller_state0", runs, nc);
+  // The runs' noise and jitter seeds: seeds[i], or the implementation's seed + i.
+  std::vector<std::uint64_t> run_seeds(static_cast<std::size_t>(runs));
+  if (seeds.is_none()) {
+    for (py::ssize_t i = 0; i < runs; ++i) run_seeds[i] = opt.effects.seed + static_cast<std::uint64_t>(i);
+  } else {
+    if (!py::isinstance<py::sequence>(seeds) || py::len(seeds) != static_cast<std::size_t>(runs))
+      throw py::type_error("seeds: must be None or a sequence of one integer per run (" + std::to_string(runs) + ")");
+    py::sequence seq = seeds.cast<py::sequence>();
+    for (py::ssize_t i = 0; i < runs; ++i)
+      run_seeds[i] = static_cast<std::uint64_t>(
+          int_arg(seq[i], "seeds[" + std::to_string(i) + "]", 0, std::numeric_limits<std::int64_t>::max()));
+  }
   std::vector<BatchRun<P>> batch(static_cast<std::size_t>(runs));
   std::vector<DoubleArray> keep(static_cast<std::size_t>(runs));  // checked arrays, alive until the runs end
   for (py::ssize_t i = 0; i < runs; ++i) {
     const std::string idx = "[" + std::to_string(i) + "]";
     batch[i].plant = &plant_refs[static_cast<std::size_t>(i)].cast<const P&>();
     batch[i].x0 = Eigen::Map<const typename P::State>(x0s.data() + i * nx, nx);
+    batch[i].seed = run_seeds[static_cast<std::size_t>(i)];
     if (has_c0) batch[i].controller_state0 = c0.data() + i * nc;
     if (disturbances.is_none()) continue;
     if (i > 0 && ws[i].is(ws[i - 1])) {  // the same object for several runs: checked once
@@ -151,8 +186,11 @@ py::dict simulate_many(py::sequence plants, py::handle controller, py::handle x0
   }
   const py::ssize_t rows = opt.steps + 1;
   auto slab = [&](py::ssize_t cols) { return py::array_t<double>({runs, rows, cols}); };
-  py::array_t<double> x = slab(nx), c = slab(nc), u = slab(n), tau = slab(n);
-  const BatchOutput out{x.mutable_data(), c.mutable_data(), u.mutable_data(), tau.mutable_data()};
+  py::array_t<double> x = slab(nx), c = slab(nc), u = slab(n), tau = slab(n), y = slab(n);
+  const bool jittered = opt.effects.jittered();
+  py::array_t<double> t_runs = jittered ? py::array_t<double>({runs, rows}) : py::array_t<double>(0);
+  const BatchOutput out{x.mutable_data(),   c.mutable_data(), u.mutable_data(), tau.mutable_data(),
+                        y.mutable_data(),   jittered ? t_runs.mutable_data() : nullptr};
   std::vector<RunStatus> status;
   {
     py::gil_scoped_release release;
@@ -177,8 +215,10 @@ py::dict simulate_many(py::sequence plants, py::handle controller, py::handle x0
   }
   py::dict d;
   d["t"] = t;
+  if (jittered) d["t_runs"] = t_runs;  // (runs, steps + 1): each run's real row times
   d["x"] = x;
   d["c"] = c;
+  d["y"] = y;
   d["u"] = u;
   d["tau"] = tau;
   d["diverged"] = diverged;

@@ -47,7 +47,7 @@ from .errors import (
 from .models import PAPER_Q_DESIRED, DahlFriction, LuGreFriction, Plant, TwoLinkArm
 from .models.friction import SigmoidFriction
 from .models.urdf import UrdfArm, UrdfSupportError
-from .sim import SimulationResult, simulate, simulate_batch
+from .sim import Implementation, SimulationResult, simulate, simulate_batch
 from .sim.limits import JointLimitError
 from .study.scenario import Scenario, ScenarioError, load_scenario, paper_case
 from .tuning import Spec, SpecError, TuneResult, default_spec, load_spec, tune
@@ -85,6 +85,7 @@ __all__ = [
     "weighted_regulator",
     "SimulationResult",
     "simulate",
+    "Implementation",
     "simulate_batch",
     "Scenario",
     "ScenarioError",

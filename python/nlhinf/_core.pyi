@@ -249,7 +249,9 @@ def simulate(
     disturbance: ArrayLike | None = None,
     state_bound: float = 1e6,
     controller_state0: ArrayLike | None = None,
+    implementation: tuple[int, int, float, float, int] | None = None,
 ) -> dict[str, _Array]: ...
+def check_implementation(delay: int, counts_per_rev: int, noise_rms: float, jitter: float, seed: int) -> None: ...
 def simulate_batch(
     plants: Sequence[_Plant],
     controller: _Controller,
@@ -261,4 +263,6 @@ def simulate_batch(
     state_bound: float = 1e6,
     threads: int = 0,
     controller_state0: ArrayLike | None = None,
+    implementation: tuple[int, int, float, float, int] | None = None,
+    seeds: Sequence[int] | None = None,
 ) -> dict[str, Any]: ...

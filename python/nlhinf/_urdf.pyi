@@ -154,6 +154,7 @@ def simulate(
     disturbance: ArrayLike | None = None,
     state_bound: float = 1e6,
     controller_state0: ArrayLike | None = None,
+    implementation: tuple[int, int, float, float, int] | None = None,
 ) -> dict[str, _Array]: ...
 def simulate_batch(
     plants: Sequence[_UrdfPlant],
@@ -166,4 +167,6 @@ def simulate_batch(
     state_bound: float = 1e6,
     threads: int = 0,
     controller_state0: ArrayLike | None = None,
+    implementation: tuple[int, int, float, float, int] | None = None,
+    seeds: Sequence[int] | None = None,
 ) -> dict[str, Any]: ...

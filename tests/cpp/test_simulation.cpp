@@ -484,4 +484,69 @@ TEST(Simulation, TheLoopAndTheBatchAllocateNothingPerStep) {
   EXPECT_EQ(per_1000, per_4000) << "allocations grow with the number of steps";
 }
 
+TEST(Simulation, EveryImplementationEffectOnAllocatesNothingPerStep) {
+  const auto ctrls = three_controllers();
+  const DahlPlant plant = dahl_plant();
+  SimulationOptions opt;
+  opt.steps = 1000;
+  opt.control_every = 2;
+  opt.effects.delay = 3;
+  opt.effects.counts_per_rev = std::int64_t{1} << 18;
+  opt.effects.noise_rms = 1e-4;
+  opt.effects.jitter = 0.2;
+  opt.effects.seed = 7;
+  opt.validate();
+  for (const auto& ctrl : ctrls) {
+    Trajectory<DahlPlant> tr;
+    tr.resize(opt.steps, 2, ctrl.state_size());
+    auto pd = plant.createData();
+    auto cd = ctrl.createData();
+    ctrl.reset(cd, Vec2::Zero());
+    const test::CountAllocations count;
+    Eigen::internal::set_is_malloc_allowed(false);
+    simulate_into(plant, pd, ctrl, cd, Vec<6>::Zero(), opt, {}, tr);
+    Eigen::internal::set_is_malloc_allowed(true);
+    EXPECT_EQ(count.count(), 0);
+  }
+}
+
+TEST(Simulation, ADelayOfDSamplesHoldsTheTorqueComputedDTicksEarlier) {
+  // Run with delay d, then replay the recorded measurements through a fresh copy of the
+  // controller: the applied torque at tick k must be the replayed torque of tick k − d (clipped),
+  // and the equilibrium torque before (an independent second pass, exact: same operations).
+  const auto ctrls = three_controllers();
+  const DahlPlant plant = dahl_plant();
+  for (int d : {1, 3}) {
+    SimulationOptions opt;
+    opt.steps = 600;
+    opt.control_every = 2;
+    opt.effects.delay = d;
+    const auto& ctrl = ctrls[0];
+    Trajectory<DahlPlant> tr;
+    tr.resize(opt.steps, 2, ctrl.state_size());
+    auto pd = plant.createData();
+    auto cd = ctrl.createData();
+    const Vec2 y0 = ctrl.target();
+    ctrl.reset(cd, y0);
+    simulate_into(plant, pd, ctrl, cd, Vec<6>::Zero(), opt, {}, tr);
+    auto replay = ctrl.createData();
+    ctrl.reset(replay, y0);
+    std::vector<Vec2> computed;
+    const std::int64_t ticks = opt.steps / opt.control_every;
+    for (std::int64_t k = 0; k <= ticks; ++k) {
+      Vec2 tau = ctrl.step(replay, tr.y.row(k * opt.control_every).transpose(), opt.control_every * opt.dt);
+      plant.saturate(tau);
+      computed.push_back(tau);
+    }
+    Vec2 idle = ctrl.equilibrium_torque();
+    plant.saturate(idle);
+    for (std::int64_t k = 0; k <= ticks; ++k) {
+      const Vec2 expected = k >= d ? computed[static_cast<std::size_t>(k - d)] : idle;
+      for (int i = 0; i < opt.control_every && k * opt.control_every + i <= opt.steps; ++i)
+        EXPECT_EQ((tr.tau.row(k * opt.control_every + i).transpose() - expected).cwiseAbs().maxCoeff(), 0.0)
+            << "d = " << d << ", tick " << k;
+    }
+  }
+}
+
 }  // namespace

@@ -14,6 +14,7 @@
 #include "nlhinf/plant.hpp"
 #include "nlhinf/sim/batch.hpp"
 #include "nlhinf/sim/divergence.hpp"
+#include "nlhinf/sim/implementation.hpp"
 #include "nlhinf/sim/rk4.hpp"
 #include "nlhinf/sim/simulate.hpp"
 #include "nlhinf/types.hpp"

@@ -35,6 +35,10 @@ class SimulationResult:
     q_d : (n,) set point; dt, control_every: the plant step and the controller period in steps
     joint_names, friction_state, controller_labels : labels (friction_state "F" for Dahl, "z" for LuGre)
     rho : weight of z = [u; ρ e] when the controller is an H∞ design (None otherwise)
+    y : ([runs,] N, n) the measurement the controller received at the last tick (after the
+        implementation effects' noise and quantization, :mod:`nlhinf.sim.implementation`)
+    sample_time : ([runs,] N) the real time of each sample under tick jitter (None without:
+        then it is t); within jitter·T of t
     diverged, rows, errors, plants, threads : batch only — per run: stopped by divergence,
         rows holding samples (later rows NaN), the DivergenceError or None, the true plant
     """
@@ -59,6 +63,8 @@ class SimulationResult:
     plants: list | None = None
     threads: int = 1
     meta: dict = field(default_factory=dict)
+    y: np.ndarray | None = None
+    sample_time: np.ndarray | None = None
 
     # --- shape -----------------------------------------------------------------------------
     @property
@@ -87,6 +93,8 @@ class SimulationResult:
             controller_state=self.controller_state[i],
             u=self.u[i],
             tau=self.tau[i],
+            y=None if self.y is None else self.y[i],
+            sample_time=None if self.sample_time is None else self.sample_time[i],
             w=self.w[i],
             batch=False,
             diverged=None,

@@ -20,6 +20,7 @@ from ..errors import DivergenceError, ParameterError
 from ..models.plant import Plant
 from . import limits
 from .disturbance import disturbance_samples, held_rows, steps_for
+from .implementation import Implementation, implementation_arg
 from .result import SimulationResult
 
 
@@ -110,6 +111,7 @@ def simulate(
     state_bound: float = 1e6,
     joint_limits: str = "raise",
     rediscretize: bool = False,
+    implementation: Implementation | dict | None = None,
 ) -> SimulationResult:
     """Simulate the sampled-data closed loop in C++ (zero-order-held torque).
 
@@ -141,10 +143,15 @@ def simulate(
         A controller built for a period (``controller.period``, e.g. an exponential-integrator
         :class:`~nlhinf.HinfRegulator`) other than dt·control_every is refused (default False), or
         re-built for dt·control_every (True; the controller given is not changed).
+    implementation : Implementation or dict, optional
+        Implementation effects (computation delay, encoder quantization, sensor noise, tick
+        jitter; :mod:`nlhinf.sim.implementation` states their exact semantics). Default: none.
 
     Returns
     -------
     SimulationResult
+        ``y`` holds the measurements the controller received; under jitter ``sample_time`` the
+        real sample times.
 
     Raises
     ------
@@ -158,6 +165,7 @@ def simulate(
     if not isinstance(plant, Plant):
         raise TypeError(f"plant={plant!r}: must be a Plant")
     controller = _controller(controller)
+    fx = implementation_arg(implementation)
     if controller.model.dof != plant.dof:
         raise ParameterError(
             "controller", controller, f"is for {controller.model.dof} joints, the plant has {plant.dof}"
@@ -183,9 +191,13 @@ def simulate(
         w,
         state_bound,
         _state0(controller, controller_state0, state_bound),
+        fx.core_args(),
     )
     result = SimulationResult(
-        t=raw["t"],
+        t=raw["t"] if not fx.jitter else np.arange(steps + 1) * float(dt),
+        y=raw["y"],
+        sample_time=raw["t"] if fx.jitter else None,
+        meta=_meta(fx),
         x=raw["x"],
         controller_state=raw["c"],
         u=raw["u"],
@@ -217,6 +229,8 @@ def simulate_batch(
     state_bound: float = 1e6,
     threads: int | None = None,
     rediscretize: bool = False,
+    implementation: Implementation | dict | None = None,
+    seeds=None,
 ) -> SimulationResult:
     """Simulate N sampled-data closed loops in C++ on several threads (same algorithm as simulate).
 
@@ -241,6 +255,10 @@ def simulate_batch(
         run, each None, (3n,), (steps, 3n) or a callable.
     threads : int, optional
         Worker threads (≥ 1); default: every core this process may use; never more than N.
+    implementation : Implementation or dict, optional
+        As for :func:`nlhinf.simulate`; run i's noise and jitter are drawn with ``seeds[i]``.
+    seeds : sequence of int, optional
+        One noise/jitter seed (≥ 0) per run; default ``implementation.seed + i``.
 
     Returns
     -------
@@ -268,7 +286,14 @@ def simulate_batch(
                 f"({type(plants[0].arm).__name__}, {type(plants[0].friction).__name__})"
             )
     controller = _controller(controller)
+    fx = implementation_arg(implementation)
     runs, n = len(plants), plants[0].dof
+    if seeds is not None:
+        if isinstance(seeds, (str, bytes)) or not hasattr(seeds, "__len__"):
+            raise TypeError(f"seeds={seeds!r}: must be a sequence of one integer per run")
+        if len(seeds) != runs:
+            raise ParameterError("seeds", f"<{len(seeds)} entries>", f"needs one seed per run ({runs})")
+        seeds = [check.integer(s, f"seeds[{i}]", minimum=0, maximum=2**63 - 1) for i, s in enumerate(seeds)]
     steps = steps_for(horizon, dt)
     control_every = check.integer(control_every, "control_every", minimum=1, maximum=2**31 - 1)
     controller = _at_period(controller, dt, control_every, rediscretize)
@@ -294,7 +319,18 @@ def simulate_batch(
     w = _disturbances(disturbances, runs, steps, dt, nw)
 
     raw = _module(plants[0]).simulate_batch(
-        [p._core for p in plants], controller._core, x0, dt, steps, control_every, w, state_bound, threads, c0
+        [p._core for p in plants],
+        controller._core,
+        x0,
+        dt,
+        steps,
+        control_every,
+        w,
+        state_bound,
+        threads,
+        c0,
+        fx.core_args(),
+        seeds,
     )
     errors: list[DivergenceError | None] = []
     for i, err in enumerate(raw["errors"]):
@@ -325,11 +361,19 @@ def simulate_batch(
         errors=errors,
         plants=plants,
         threads=int(raw["threads"]),
+        y=raw["y"],
+        sample_time=raw.get("t_runs"),
+        meta=_meta(fx),
         **_labels(plants[0], controller),
     )
     if limits.has_limits(plants[0]):  # reported per run, not raised: one run must not hide the others
         result.meta["joint_limit_violations"] = limits.batch_violations(result)
     return result
+
+
+def _meta(fx: Implementation) -> dict:
+    """The result's meta entry of the implementation effects (none: no entry, as before)."""
+    return {} if fx.ideal else {"implementation": fx.to_dict()}
 
 
 def _per_run(value, name: str, runs: int, n: int) -> np.ndarray:

@@ -29,24 +29,29 @@
 namespace nlhinf {
 
 // One run of a batch: the true plant (not owned), the initial plant state (e, v, s), the
-// disturbance (not owned) and, optionally, the controller's initial state (not owned; nullptr:
-// the controller's reset() at the run's first measurement).
+// disturbance (not owned), optionally the controller's initial state (not owned; nullptr: the
+// controller's reset() at the run's first measurement), and the seed of the run's sensor noise
+// and tick jitter (it replaces SimulationOptions::effects.seed for this run).
 template <class PlantT>
 struct BatchRun {
   const PlantT* plant = nullptr;
   typename PlantT::State x0;
   DisturbanceSignal disturbance;
   const double* controller_state0 = nullptr;
+  std::uint64_t seed = 0;
 };
 
 // Where the samples go: row-major arrays of shape (runs, steps + 1, cols) with the columns of
-// Trajectory (x: 3n, c: controller states, u: n, tau: n). Not owned; a null pointer skips a
-// signal. The rows of a diverged run after its last finite sample are set to NaN.
+// Trajectory (x: 3n, c: controller states, y: n, u: n, tau: n; t: 1, the row times, which differ
+// per run only under tick jitter). Not owned; a null pointer skips a signal. The rows of a
+// diverged run after its last finite sample are set to NaN.
 struct BatchOutput {
   double* x = nullptr;
   double* c = nullptr;
   double* u = nullptr;
   double* tau = nullptr;
+  double* y = nullptr;
+  double* t = nullptr;
 };
 
 // What happened to one run. On divergence: the DivergenceError's facts and message.
@@ -102,13 +107,16 @@ std::vector<RunStatus> simulate_batch(const std::vector<BatchRun<PlantT>>& runs,
         RunStatus& s = status[i];
         s.rows = rows;
         typename PlantT::Data pd = run.plant->createData();
+        SimulationOptions run_opt = opt;
+        run_opt.effects.seed = run.seed;
         y0 = ctrl.target() + run.x0.template segment<PlantT::dof>(0, n);
         if (run.disturbance.data != nullptr) y0 += Eigen::Map<const typename PlantT::JointVec>(run.disturbance.data, n);
+        Measurement(run_opt.effects).apply(y0, 0);  // the first measurement, as the loop's first tick sees it
         ctrl.reset(cd, y0);
         if (run.controller_state0 != nullptr)
           ctrl.set_state(cd, Eigen::Map<const Eigen::VectorXd>(run.controller_state0, nc));
         try {
-          simulate_into(*run.plant, pd, ctrl, cd, run.x0, opt, run.disturbance, tr);
+          simulate_into(*run.plant, pd, ctrl, cd, run.x0, run_opt, run.disturbance, tr);
         } catch (const DivergenceError& err) {
           s.diverged = true;
           s.rows = std::llround(err.time() / opt.dt);  // samples t_0 .. t_{k-1} were recorded
@@ -122,6 +130,8 @@ std::vector<RunStatus> simulate_batch(const std::vector<BatchRun<PlantT>>& runs,
         store(out.c, i, nc, tr.c.data(), s.rows);
         store(out.u, i, n, tr.u.data(), s.rows);
         store(out.tau, i, n, tr.tau.data(), s.rows);
+        store(out.y, i, n, tr.y.data(), s.rows);
+        store(out.t, i, 1, tr.t.data(), s.rows);
       }
     } catch (...) {
       abort = true;

@@ -1,13 +1,17 @@
 // The sampled-data closed loop of any plant and any controller (control/controller.hpp),
 // written once.
 //
-// At each controller tick t_k: y_k = q(t_k) + w0, the controller returns τ_k from its state at
-// t_k (held until the next tick, zero-order hold) and advances its state over the controller
-// period; the plant applies τ_k clipped to its torque limits and advances by steps of dt with τ
-// and the disturbance row held. Samples are recorded at t_k = k·dt, k = 0..steps: the plant
-// state, the controller state that produced the torque held from t_k, u = τ − τ_eq (τ_eq the
-// controller's equilibrium_torque()) and τ. Row `steps` holds the torque the controller returns
-// at t_N (it is stepped once more, past the horizon).
+// At each controller tick t_k: y_k = q(t_k) + w0 (then the implementation effects' noise and
+// quantization, sim/implementation.hpp), the controller returns τ_k from its state at t_k and
+// advances its state over the controller period; τ_k clipped to the plant's torque limits is
+// held (zero-order hold) from t_k, or d ticks later with a computation delay of d samples; the
+// plant advances by steps of dt (of T_k/control_every under tick jitter) with τ and the
+// disturbance row held. Samples are recorded at row k = 0..steps (time k·dt; its real time in t
+// under jitter): the plant state, the controller state at the last tick before the step (the one
+// that produced the torque held from then when there is no delay), the measurement y the
+// controller last received, u = τ − τ_eq (τ_eq the controller's equilibrium_torque()) and the
+// applied τ. Row `steps` holds the torque applied from t_N (the controller is stepped once more,
+// past the horizon).
 #pragma once
 
 #include <cstdint>
@@ -17,6 +21,7 @@
 
 #include "nlhinf/check.hpp"
 #include "nlhinf/sim/divergence.hpp"
+#include "nlhinf/sim/implementation.hpp"
 
 namespace nlhinf {
 
@@ -25,6 +30,7 @@ struct SimulationOptions {
   std::int64_t steps = 20000;  // plant steps, in [0, max_steps]
   int control_every = 1;       // controller period = control_every · dt, ≥ 1
   double state_bound = 1e6;    // |any state| beyond this stops the run, > 0
+  ImplementationEffects effects;  // delay, quantization, noise, jitter (none by default)
 
   // Enough for a day at 1 kHz; keeps every size computation (rows · columns · 8 bytes) far from overflow.
   static constexpr std::int64_t max_steps = std::int64_t{1} << 31;
@@ -35,6 +41,7 @@ struct SimulationOptions {
     check::count(control_every, 1, std::numeric_limits<int>::max(), "control_every");
     check::positive(state_bound, "state_bound");
     if (!std::isfinite(static_cast<double>(steps) * dt)) check::fail("dt", check::show(dt), "steps·dt must be finite");
+    effects.validate();
   }
 };
 
@@ -52,11 +59,13 @@ struct Trajectory {
   static constexpr int nx = PlantT::nx;
   template <int C>
   using Rows = Eigen::Matrix<double, Eigen::Dynamic, C, C == 1 ? Eigen::ColMajor : Eigen::RowMajor>;
-  Eigen::VectorXd t;
-  Rows<nx> x;       // plant state (e, v, s)
-  Rows<Dynamic> c;  // controller state that produced the torque held from t_k
-  Rows<n> u;        // τ − τ_eq held on [t_k, t_{k+1})
-  Rows<n> tau;      // applied torque (after the plant's limits)
+  Eigen::VectorXd t;  // time of the row [s]: k·dt, or the real time under tick jitter
+  Rows<nx> x;         // plant state (e, v, s)
+  Rows<Dynamic> c;    // controller state at the last tick (before its step)
+  Rows<n> y;          // the measurement the controller received at the last tick
+  Rows<n> u;          // τ − τ_eq held on [t_k, t_{k+1})
+  Rows<n> tau;        // applied torque (after the plant's limits)
+  Rows<n> pending;    // scratch: the delay line of computed torques (max_delay + 1 rows)
 
   void resize(std::int64_t steps, int joints, int controller_states) {
     check::count(steps, 0, SimulationOptions::max_steps, "steps");
@@ -64,7 +73,9 @@ struct Trajectory {
     t.resize(rows);
     x.resize(rows, 3 * joints);
     c.resize(rows, controller_states);
+    y.resize(rows, joints);
     u.resize(rows, joints);
+    pending.resize(ImplementationEffects::max_delay + 1, joints);
     tau.resize(rows, joints);
   }
 };
@@ -103,28 +114,54 @@ void simulate_into(const PlantT& plant, typename PlantT::Data& pd, const Control
 
   const double dt = opt.dt;
   const double tc = opt.control_every * dt;
+  const ImplementationEffects& fx = opt.effects;
+  const Measurement measure(fx);
+  const int delay = fx.delay;
   const JointVec& q_d = ctrl.target();
   const JointVec& tau_eq = ctrl.equilibrium_torque();
   State x = x0;
-  JointVec tau = tau_eq, u = JointVec::Zero(n), y(n);
+  JointVec tau = tau_eq, u = JointVec::Zero(n), y(n), computed(n), idle = tau_eq;
+  plant.saturate(idle);  // what the actuator holds until the first delayed torque arrives
   Disturbance w = Disturbance::Zero(nw);
+  double t_tick = 0.0, h = dt;  // the last tick's (real) time and the plant step until the next
+  std::int64_t row_tick = 0;    // its row
 
+  // The tick of row k (k a multiple of control_every): measure, step the controller, apply the
+  // torque due now (formulation §11: the implemented loop).
   auto control = [&](std::int64_t k) {
+    const std::int64_t tick = k / opt.control_every;
     y = q_d + x.template segment<PlantT::dof>(0, n) + w.template segment<PlantT::dof>(0, n);
+    measure.apply(y, tick);
     out.c.row(k) = ctrl.state(cd).transpose();
     try {
-      tau = ctrl.step(cd, y, tc);
+      computed = ctrl.step(cd, y, tc);
     } catch (const ArgumentError& e) {
       // A controller refuses its period as "dt"; what the caller gave is dt·control_every.
       if (e.name() != "dt" || opt.control_every == 1) throw;
       throw ArgumentError("dt*control_every", e.value(), e.rule());
     }
-    plant.saturate(tau);
+    plant.saturate(computed);
+    if (delay == 0) {
+      tau = computed;
+    } else {
+      out.pending.row(tick % (delay + 1)) = computed.transpose();
+      if (tick >= delay)
+        tau = out.pending.row((tick - delay) % (delay + 1)).transpose();
+      else
+        tau = idle;
+    }
     u = tau - tau_eq;
+    if (fx.jittered()) {
+      const double next = (static_cast<double>(tick + 1) + effects::tick_offset(fx, tick + 1)) * tc;
+      t_tick = (static_cast<double>(tick) + effects::tick_offset(fx, tick)) * tc;
+      h = (next - t_tick) / opt.control_every;
+      row_tick = k;
+    }
   };
   auto record = [&](std::int64_t k) {
-    out.t[k] = static_cast<double>(k) * dt;
+    out.t[k] = fx.jittered() ? t_tick + static_cast<double>(k - row_tick) * h : static_cast<double>(k) * dt;
     out.x.row(k) = x.transpose();
+    out.y.row(k) = y.transpose();
     out.u.row(k) = u.transpose();
     out.tau.row(k) = tau.transpose();
   };
@@ -137,7 +174,7 @@ void simulate_into(const PlantT& plant, typename PlantT::Data& pd, const Control
     std::vector<double> last(static_cast<std::size_t>(nx + nc));
     for (int i = 0; i < nx; ++i) last[i] = out.x(k - 1, i);
     for (int i = 0; i < nc; ++i) last[nx + i] = out.c(k - 1, i);
-    throw DivergenceError(static_cast<double>(k) * dt, label, value, std::move(last));
+    throw DivergenceError(static_cast<double>(k) * dt, label, value, std::move(last));  // (nominal time)
   };
 
   for (std::int64_t k = 0; k < opt.steps; ++k) {
@@ -151,7 +188,7 @@ void simulate_into(const PlantT& plant, typename PlantT::Data& pd, const Control
       out.c.row(k) = out.c.row(k - 1);
     }
     record(k);
-    plant.step(pd, q_d, x, tau, w, dt);
+    plant.step(pd, q_d, x, tau, w, h);
     check(k + 1);
   }
   if (opt.steps % opt.control_every == 0) {
