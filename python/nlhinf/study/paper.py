@@ -156,6 +156,7 @@ def run_case(scenario: Scenario, controller=None) -> CaseResult:
         controller_state0=scenario.xi0,
         disturbance=np.array(scenario.disturbance) if any(scenario.disturbance) else None,
         state_bound=scenario.state_bound,
+        implementation=scenario.implementation,
     )
     return CaseResult(scenario, result, summarize(result, scenario.q0, rho=scenario.rho))
 

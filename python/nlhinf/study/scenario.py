@@ -37,6 +37,9 @@ the arm's joint count (2 for the built-in arm):
     [disturbance]  w0, w1, w2                        constant, n floats each
     [variation]    kind ("none", "+5%", "-5%", "random"), seed (int ≥ 0), fraction (float in [0, 1))
     [simulation]   horizon, dt (s, > 0), control_every (int ≥ 1), state_bound (> 0)
+    [implementation]  delay (controller samples, 0–64), counts_per_rev (0: none, or 2–2^48),
+                   noise_rms [rad], jitter (fraction of the period, [0, 0.5)), seed: the
+                   implementation effects of the loop (nlhinf.sim.implementation; default none)
 
 A URDF arm replaces the coefficients by ``[robot] urdf = "arm.urdf"`` (with ``joints``,
 ``locked``, ``gravity``): see :mod:`nlhinf.study.urdf_scenario` for its keys, per-joint friction
@@ -70,6 +73,8 @@ from ..models.friction import friction_models
 from ..models.plant import PAPER_Q_DESIRED, Plant
 from ..models.urdf import UrdfArm
 from ..sim.disturbance import steps_for
+from ..sim.implementation import KEYS as IMPLEMENTATION_KEYS
+from ..sim.implementation import Implementation
 from . import urdf_scenario
 
 #: A scenario file larger than this is refused while it is read.
@@ -103,6 +108,7 @@ class Scenario:
     dt: float = 1e-3
     control_every: int = 1
     state_bound: float = 1e6
+    implementation: Implementation = field(default_factory=Implementation)  # delay, quantization, noise, jitter
 
     def __post_init__(self):
         # every key of the kind present (defaults filled), so equal scenarios compare equal
@@ -262,6 +268,7 @@ _TABLES = {
     "disturbance": ("w0", "w1", "w2"),
     "variation": ("kind", "seed", "fraction"),
     "simulation": ("horizon", "dt", "control_every", "state_bound"),
+    "implementation": tuple(IMPLEMENTATION_KEYS),
 }
 _KINDS = ("none", "+5%", "-5%", "random")
 
@@ -381,6 +388,8 @@ def scenario_from_dict(data: dict, name: str = "scenario", base_dir=None) -> Sce
             changes[key] = _number("simulation", key, sim[key])
     if "control_every" in sim:
         changes["control_every"] = _integer("simulation", "control_every", sim["control_every"], 1, 2**31 - 1)
+    if "implementation" in data:
+        changes["implementation"] = Implementation.from_table(get("implementation"), "[implementation]", ScenarioError)
     scenario = replace(base, **changes)
     state_size = _check_values(scenario)
     if "xi" in init:
@@ -527,4 +536,6 @@ def scenario_to_toml(s: Scenario) -> str:
         f"control_every = {s.control_every}",
         f"state_bound = {s.state_bound!r}",
     ]
+    if not s.implementation.ideal:
+        lines += [""] + s.implementation.toml_lines()
     return "\n".join(lines) + "\n"

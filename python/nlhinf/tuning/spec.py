@@ -26,6 +26,8 @@ fills the gaps; ``nlhinf tune --print-spec`` prints it):
                     size, in [0, 1)), seed (int ≥ 0)
     [[case]]        name, w = 3n floats (constant disturbance); at least one case
     [simulation]    horizon, dt [s] (> 0, horizon a multiple of dt), control_every (int ≥ 1)
+    [implementation] delay, counts_per_rev, noise_rms, jitter, seed: the implementation effects
+                    of every run (nlhinf.sim.implementation; default none)
     [tuner]         budget (closed-loop evaluations per family, int ≥ 1), seed (int ≥ 0),
                     families (names of tuner families; default: every controller kind with a
                     search space in nlhinf.control.registry, in its order)
@@ -53,6 +55,8 @@ from ..errors import ParameterError, _short
 from ..errors import SpecError as SpecError  # re-exported: its home before errors.py
 from ..models.plant import PAPER_Q_DESIRED, Plant
 from ..sim.disturbance import steps_for
+from ..sim.implementation import KEYS as IMPLEMENTATION_KEYS
+from ..sim.implementation import Implementation
 from ..study.scenario import ScenarioError, load_scenario
 
 #: A spec file larger than this is refused before it is parsed.
@@ -143,6 +147,7 @@ class Spec:
     budget: int = 600
     tuner_seed: int = 0
     families: tuple = field(default_factory=tunable)  # every registered kind with a search space
+    implementation: Implementation = field(default_factory=Implementation)  # of every run (default: none)
 
     # --- derived --------------------------------------------------------------------------
     @property
@@ -260,8 +265,10 @@ class Spec:
         return self
 
     def to_dict(self) -> dict:
-        """A JSON/TOML-ready description (the nominal plant as its coefficients)."""
-        return {
+        """A JSON/TOML-ready description (the nominal plant as its coefficients; the
+        implementation effects only when there are any)."""
+        fx = {} if self.implementation.ideal else {"implementation": self.implementation.to_dict()}
+        return fx | {
             "name": self.name,
             "requirements": asdict(self.requirements),
             "plant": {
@@ -310,6 +317,7 @@ _KEYS = {
     "plants": {"corners", "random", "fraction", "seed"},
     "simulation": {"horizon", "dt", "control_every"},
     "tuner": {"budget", "seed", "families"},
+    "implementation": set(IMPLEMENTATION_KEYS),
 }
 
 
@@ -430,6 +438,8 @@ def spec_from_dict(data: dict, base=None, where: str = "spec", defaults: Spec | 
         if not isinstance(fams, list) or not all(isinstance(f, str) for f in fams):
             raise SpecError("[tuner] families: expected a list of family names (strings)")
         kw["families"] = tuple(fams)
+    if "implementation" in data:
+        kw["implementation"] = Implementation.from_table(data["implementation"], "[implementation]", SpecError)
     return replace(spec, **kw).checked()
 
 
@@ -470,6 +480,8 @@ def spec_to_toml(spec: Spec) -> str:
         f"families = {_toml(list(spec.families))}",
         "",
     ]
+    if not spec.implementation.ideal:
+        lines += spec.implementation.toml_lines() + [""]
     return "\n".join(lines)
 
 

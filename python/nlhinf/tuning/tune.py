@@ -261,6 +261,7 @@ class _RunSet:
             q0=np.asarray(s.q0),
             disturbances=self.disturbances,
             state_bound=STATE_BOUND,
+            implementation=s.implementation,
         )
         m = response_metrics(result, s.q0, band=r.band)
         stable = ~m["diverged"] & np.all(m["tail_speed"] <= r.rest_speed, axis=1)
@@ -327,6 +328,7 @@ class _RunSet:
             disturbances=[self._noise],
             controller_state0=equilibrium_state(controller),
             state_bound=STATE_BOUND,
+            implementation=s.implementation,
         )
         assert res.diverged is not None  # a batch result
         if res.diverged[0]:

@@ -113,6 +113,7 @@ def evaluate(plan: CampaignPlan, runs, seeds, given=None, *, threads: int = 1, k
     result = None
     if plants:
         ctrl = controller_for(plan)
+        fx = plan.implementation
         Q0, V0, S0 = np.array(q0s), np.array(v0s), np.array(s0s)
         # each run's controller state at its reset from its first measurement, given explicitly: the same
         # state the batch's own reset gives (and independent of how the binding treats a missing state)
@@ -134,10 +135,13 @@ def evaluate(plan: CampaignPlan, runs, seeds, given=None, *, threads: int = 1, k
             q0=Q0,
             v0=V0,
             s0=S0,
-            controller_state0=C0,
+            # a noisy or quantized first measurement: the batch's reset, which measures as its loop does
+            controller_state0=C0 if fx.noise_rms == 0 and fx.counts_per_rev == 0 else None,
             disturbances=_shared(ws),
             state_bound=plan.state_bound,
             threads=threads,
+            implementation=fx,
+            seeds=[int(seeds[i]) for i in ok_rows],
         )
         errors = result.errors or [None] * len(ok_rows)
         for j, i in enumerate(ok_rows):

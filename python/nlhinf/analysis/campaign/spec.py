@@ -1,7 +1,8 @@
 """A robustness campaign: what varies, how often, what counts as a failure — in Python or TOML.
 
 A campaign file has the nominal tables of a scenario file (``[robot]``, ``[friction]``,
-``[design]``, ``[target]``, ``[initial]``, ``[simulation]``; see :mod:`nlhinf.study.scenario`)
+``[design]``, ``[target]``, ``[initial]``, ``[simulation]``, ``[implementation]``: the effects
+of every run, each run's noise and jitter drawn with the run's seed; see :mod:`nlhinf.study.scenario`)
 and these, every key optional unless said:
 
     [campaign]      name, runs (int in [1, 1e6], default 1000), seed (int ≥ 0, default 0),
@@ -45,6 +46,7 @@ import numpy as np
 from ..._files import read_toml
 from ...errors import ParameterError, _short
 from ...models.plant import Plant
+from ...sim.implementation import Implementation
 from ...study.scenario import Scenario, ScenarioError, scenario_from_dict
 from .controllers import controller_kind
 from .disturbances import Disturbance, disturbance_from_toml
@@ -55,7 +57,7 @@ FORMAT = "nlhinf-campaign/1"
 #: At most this many runs: the summary holds every run's row (tens of numbers) in memory at once,
 #: about 0.4 GB at this count.
 MAX_RUNS = 10**6
-_SCENARIO_TABLES = ("robot", "friction", "design", "target", "initial", "simulation")
+_SCENARIO_TABLES = ("robot", "friction", "design", "target", "initial", "simulation", "implementation")
 _TABLES = {
     "campaign": ("name", "runs", "seed", "chunk_runs"),
     "controller": None,  # checked by the controller kind
@@ -202,6 +204,7 @@ class CampaignPlan:
     worst_case: WorstCaseOptions | None
     description: dict
     digest: str
+    implementation: Implementation = field(default_factory=Implementation)  # of every run
 
     @property
     def dof(self) -> int:
@@ -576,6 +579,8 @@ def check(c: Campaign) -> tuple[list[Knob], dict]:
         },
         "failure": dict(c.failure),
     }
+    if not s.implementation.ideal:  # (only then: the digests of campaigns without effects stay)
+        describe["implementation"] = s.implementation.to_dict()
     return knobs, describe
 
 
@@ -676,6 +681,7 @@ def _plan(c: Campaign, workers: int | None = None) -> CampaignPlan:
         worst_case=c.worst_case,
         description=description,
         digest=digest_of({**description, "nlhinf": _version()}),
+        implementation=s.implementation,
     )
 
 
