@@ -350,3 +350,33 @@ def test_bad_python_arguments_are_named():
         response_metrics(run, (0.0, 0.0), band=1.5)
     with pytest.raises(TypeError, match="result"):
         response_metrics("run", (0.0, 0.0))
+
+
+def test_the_as_implemented_rows_are_the_loop_as_implemented(small):
+    """The realistic and 20 N m rows (issue #19) by a plain recomputation: the same loop simulated
+    on its own with the documented effects, band settling by a plain loop, overshoot, chatter."""
+    from nlhinf.study.compare_report import markdown
+
+    spec = default_spec()
+    fx = nlhinf.Implementation(delay=1, counts_per_rev=2**18, noise_rms=1e-4, seed=0)  # run 0 of its batch
+    weak = replace(spec.plant, torque_limit=(20.0, 20.0))
+    q_d = np.array([0.1, 0.3])
+    for c in small.contenders:
+        for row, plant, effects in (("realistic", spec.plant, fx), ("20 N m actuator", weak, None)):
+            run = nlhinf.simulate(plant, c.controller, horizon=FAST["horizon"], q0=(0.0, 0.0), implementation=effects)
+            got = small.implemented[row][c.key]
+            settle, over = 0.0, 0.0
+            for j, step in enumerate((0.1, 0.3)):
+                outside = [k for k in range(len(run.t)) if abs(run.q[k, j] - q_d[j]) > 0.02 * step]
+                if outside:
+                    settle = max(settle, math.inf if outside[-1] == len(run.t) - 1 else run.t[outside[-1] + 1])
+                over = max(over, 100.0 * max(0.0, float(np.max(run.q[:, j] - q_d[j]))) / step)
+            assert got["settling_time"] == settle, (row, c.key)
+            assert got["overshoot_pct"] == pytest.approx(over, rel=1e-12, abs=1e-12), (row, c.key)
+            tail = run.tau[len(run.tau) // 2 : -1]
+            chatter = float(np.max(np.std(tail, axis=0)))  # rms about the mean
+            assert got["torque_rms"] == pytest.approx(chatter, rel=1e-9, abs=1e-15), (row, c.key)
+            assert got["peak_tau"] <= (20.0 if plant is weak else 40.0)
+    md = markdown(small)
+    assert "## As implemented" in md and "20 N m actuator, realistic" in md
+    assert small.summary()["as_implemented"].keys() == small.implemented.keys()

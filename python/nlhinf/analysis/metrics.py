@@ -154,7 +154,10 @@ def response_metrics(
     dict of numpy.ndarray, each (runs, n) unless noted (runs = 1 for a single run)
         ``target`` r; ``step`` |q_d − q0| (≥ min_step); ``settling_time`` [s]: the first time after
         which |q − r| ≤ band·step holds to the end and q converges (inf: not settled, or a
-        sustained oscillation); ``oscillation_amplitude`` [rad] and ``oscillation_frequency`` [Hz]
+        sustained oscillation); ``band_settling_time`` [s]: the first time after which
+        |q − r| ≤ band·step holds to the end, whether or not q converges (under sensor noise or
+        quantization q keeps moving by a few counts: its residual motion is then
+        ``oscillation_amplitude``); ``oscillation_amplitude`` [rad] and ``oscillation_frequency`` [Hz]
         of a :func:`sustained_oscillation` at the end (0 where q converges); ``overshoot_pct``: the largest
         excursion past r in the direction of the step, in % of the step; ``final_error`` |q(T) − r|
         [rad]; ``final_offset`` q(T) − q_d (signed) [rad]; ``floor`` |w0| (the final error relative to
@@ -204,6 +207,7 @@ def response_metrics(
             cycle = sustained_oscillation(t, err[r, :, j], band * step[r, j])
             if cycle is not None:
                 amplitude[r, j], frequency[r, j] = cycle
+    band_settle = settle.copy()  # the band alone (a noisy loop never "converges": its residual is amplitude)
     settle = np.where(amplitude > 0.0, np.inf, settle)
     dt = result.dt
     tail = max(1, int(round(rest_fraction * (rows - 1))))
@@ -213,6 +217,7 @@ def response_metrics(
             "target": target,
             "step": step,
             "settling_time": settle,
+            "band_settling_time": band_settle,
             "overshoot_pct": np.maximum(past, 0.0) / step * 100.0,
             "final_error": abs_err[:, -1, :],
             "final_offset": x[:, -1, :n].copy(),
@@ -224,6 +229,6 @@ def response_metrics(
             "oscillation_frequency": frequency,
             "diverged": diverged,
         }
-    for key in ("overshoot_pct", "final_error", "iae", "peak_tau", "tail_speed", "settling_time"):
+    for key in ("overshoot_pct", "final_error", "iae", "peak_tau", "tail_speed", "settling_time", "band_settling_time"):
         out[key] = np.where(diverged[:, None], np.inf, out[key])
     return out

@@ -21,6 +21,12 @@ contender then runs, on the paper's plant with its 40 N m actuator limit:
   spec's ``noise_rms`` (1e-4 rad, an encoder's scale, formulation §10) from equilibrium over
   ``noise_horizon`` (2 s), as the spec's ``noise_torque`` requirement measures it.
 
+- **as implemented** (:func:`implementation_rows`, issue #19): case 1 once more at 1 ms with one
+  sample of computation delay, a 2^18-count encoder and 1e-4 rad rms sensor noise
+  (:data:`REALISTIC`), and on a 20 N m actuator (the true plant's torque limit at
+  :data:`LOW_ACTUATOR`, the same designs), ideal and as implemented: settling, overshoot,
+  torque chatter.
+
 - **computational cost**: the controller's state size, the time to design it (build it from its
   parameters on the nominal plant: γ-iteration and two Riccati equations for the H∞ designs) and
   the wall time of one 20 s case-1 closed loop in C++ (best of five, one thread; machine- and
@@ -114,7 +120,7 @@ RHO = 1.45  # the common z = [u; ρ e]
 L2_AMPLITUDE = 0.05  # as the paper study's L2 experiment
 MC_CHUNK = 50  # Monte Carlo runs per batch (memory)
 IAE_SPLIT = 1.0  # [s] the Monte Carlo also records the IAE up to this time (transient vs tail)
-STAGES = 7  # progress steps of compare() with writing the files
+STAGES = 8  # progress steps of compare() with writing the files
 #: The files CompareResult.write writes.
 FILES = ("comparison.md", "comparison.json", "cases.png", "cases_first_2s.png", "monte_carlo.png")
 
@@ -143,6 +149,7 @@ class ComparisonResult:
     settings: dict
     provenance: dict
     cost: dict = field(default_factory=dict)  # key -> state size, design and simulation seconds
+    implemented: dict = field(default_factory=dict)  # implementation_rows(): row -> {key: metrics}
 
     def targets(self) -> list:
         """Issue #10's targets for the tuned weighted design (:func:`issue_targets`)."""
@@ -183,6 +190,7 @@ class ComparisonResult:
                 "l2_from_equilibrium": self.l2,
                 "sensor_noise_rms_torque": self.noise,
                 "computational_cost": self.cost,
+                "as_implemented": self.implemented,
                 "issue_10_targets": self.targets(),
             }
         )
@@ -543,6 +551,9 @@ def compare(
         assert res.diverged is not None  # a batch result
         noise[c.key] = math.inf if res.diverged[0] else float(np.sqrt(np.mean(res.u[0, :-1] ** 2, axis=0)).max())
 
+    note("as implemented: 1 ms, one sample of delay, 2^18 counts/rev, 1e-4 rad noise; a 20 N m actuator")
+    implemented = implementation_rows(people, spec, horizon=horizon, seed=seed)
+
     note("computational cost")
     cost = {}
     case1 = case_runs[0]
@@ -581,11 +592,113 @@ def compare(
         "rest_speed": rest,
         "spec": spec.to_dict(),
     }
-    result = ComparisonResult(people, cases, trajectories, monte, l2, noise, settings, provenance, cost)
+    settings["implemented"] = implementation_settings(seed)
+    result = ComparisonResult(people, cases, trajectories, monte, l2, noise, settings, provenance, cost, implemented)
     if out_dir is not None:
         note("writing files")
         result.write(out_dir)
     return result
+
+
+# ------------------------------------------------------------------------------ as implemented (issue #19)
+
+#: The realistic implementation of the "as implemented" rows: a 1 ms controller period, one sample
+#: of computation delay, a 2^18-count encoder, 1e-4 rad rms sensor noise (nlhinf.sim.implementation).
+REALISTIC = {"dt": 1e-3, "delay": 1, "counts_per_rev": 2**18, "noise_rms": 1e-4}
+#: [N m] the weak actuator of the 20 N m rows (the same designs, the true plant clips at this).
+LOW_ACTUATOR = 20.0
+#: The rows of implementation_rows(): (name, actuator limit or None for the spec's, realistic?).
+IMPLEMENTED_ROWS = (
+    ("realistic", None, True),
+    ("20 N m actuator", LOW_ACTUATOR, False),
+    ("20 N m actuator, realistic", LOW_ACTUATOR, True),
+)
+
+
+def implementation_settings(seed: int) -> dict:
+    """What the as-implemented rows ran with (comparison.json's settings)."""
+    return {
+        **REALISTIC,
+        "seed": seed,
+        "low_actuator": LOW_ACTUATOR,
+        "rows": [name for name, _, _ in IMPLEMENTED_ROWS],
+        "torque_rms": "rms of τ − mean(τ) over the second half of the run, worst joint",
+        "settling_time": "band settling: the tail stays within the 2 % band (residual: the motion left)",
+    }
+
+
+def _realistic(seed: int):
+    from ..sim.implementation import Implementation
+
+    return Implementation(
+        delay=REALISTIC["delay"],
+        counts_per_rev=REALISTIC["counts_per_rev"],
+        noise_rms=REALISTIC["noise_rms"],
+        seed=seed,
+    )
+
+
+def implementation_rows(people, spec, *, horizon: float, seed: int) -> dict:
+    """Case 1 (nominal plant, no disturbance, q0 → q_d) of every contender as implemented.
+
+    Rows (:data:`IMPLEMENTED_ROWS`): ``realistic`` — the spec's actuator, :data:`REALISTIC`
+    effects; ``20 N m actuator`` — the true plant's limit at :data:`LOW_ACTUATOR`, the same
+    designs (their own clip limits unchanged), the ideal sampled-data loop; and both at once. Each
+    at dt = 1 ms (``REALISTIC["dt"]``), ``horizon`` long; the noise is drawn with ``seed``.
+
+    Returns
+    -------
+    dict
+        row name -> {contender key: {settling_time, overshoot_pct, torque_rms, residual, converged,
+        peak_tau, final_error, diverged}}. ``settling_time`` [s] is the band settling time (the tail
+        stays within the 2 % band; under noise and quantization q never converges, so the
+        convergence test of :func:`~nlhinf.analysis.metrics.response_metrics` would call every run
+        "not settled"); ``residual`` [rad] the amplitude of the motion left at the end (half its
+        peak-to-peak over the last 12.5 %; 0 where q converges) and ``converged`` whether q
+        converges (the strict settling time is finite). ``torque_rms`` [N m] is the rms of
+        τ − mean(τ) over the second half of the run (the torque chatter once settled), worst joint.
+    """
+    from dataclasses import replace
+
+    from ..sim.disturbance import steps_for
+
+    dt = REALISTIC["dt"]
+    steps_for(horizon, dt)
+    q0 = np.asarray(spec.q0, dtype=float)
+    band = spec.requirements.band
+    fx = _realistic(seed)
+    plants = {}
+    for name, limit, _ in IMPLEMENTED_ROWS:
+        plants[name] = spec.plant if limit is None else replace(spec.plant, torque_limit=(limit,) * spec.plant.dof)
+    out: dict = {name: {} for name, _, _ in IMPLEMENTED_ROWS}
+    for c in people:
+        for realistic in (True, False):
+            names = [name for name, _, r in IMPLEMENTED_ROWS if r == realistic]
+            res = simulate_batch(
+                [plants[name] for name in names],
+                c.controller,
+                horizon=horizon,
+                dt=dt,
+                q0=q0,
+                implementation=fx if realistic else None,
+            )
+            m = response_metrics(res, q0, band=band)
+            half = res.tau.shape[1] // 2
+            for i, name in enumerate(names):
+                diverged = bool(m["diverged"][i])
+                tail = res.tau[i, half:-1]
+                chatter = math.inf if diverged else float(np.max(np.sqrt(np.mean((tail - tail.mean(axis=0)) ** 2, 0))))
+                out[name][c.key] = {
+                    "settling_time": float(np.max(m["band_settling_time"][i])),
+                    "overshoot_pct": float(np.max(m["overshoot_pct"][i])),
+                    "torque_rms": chatter,
+                    "residual": float(np.max(m["oscillation_amplitude"][i])),
+                    "converged": bool(np.all(np.isfinite(m["settling_time"][i]))),
+                    "peak_tau": float(np.max(m["peak_tau"][i])),
+                    "final_error": float(np.max(m["final_error"][i])),
+                    "diverged": diverged,
+                }
+    return out
 
 
 # ------------------------------------------------------------------------------ issue #10's targets

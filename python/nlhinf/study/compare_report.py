@@ -279,6 +279,7 @@ def markdown(result) -> str:
         lines.append(
             f"| {e} | " + " | ".join(_num(result.l2[c.key]["experiments"][e]) for c in result.contenders) + " |"
         )
+    lines += implemented_markdown(result)
     if result.cost:
         lines += [
             "",
@@ -307,6 +308,81 @@ def markdown(result) -> str:
         "",
     ]
     return "\n".join(lines)
+
+
+def implemented_markdown(result) -> list[str]:
+    """The "as implemented" section (issue #19): the realistic loop and the 20 N m actuator, and
+    where the tuned weighted design loses there (to whom, by how much)."""
+    rows = getattr(result, "implemented", None)
+    if not rows:
+        return []
+    fx = result.settings.get("implemented", {})
+    lines = [
+        "",
+        "## As implemented: delay, encoder, sensor noise; a 20 N m actuator",
+        "",
+        f"Case 1 (nominal plant, no disturbance) at dt = {fx.get('dt', 1e-3):g} s. **realistic**: "
+        f"{fx.get('delay', 1)} sample of computation delay (the torque computed at a tick is applied from the next), "
+        f"a {fx.get('counts_per_rev', 2**18)}-count/rev encoder (y = round(q·N/2π)·2π/N), "
+        f"{fx.get('noise_rms', 1e-4):g} rad rms white sensor noise (seed {fx.get('seed', 0)}), the spec's actuator. "
+        f"**20 N m actuator**: the true plant clips at {fx.get('low_actuator', 20.0):g} N m, the same designs "
+        "(their own clip limits unchanged), ideal loop; then both. Torque rms: "
+        + fx.get("torque_rms", "")
+        + " (the chatter once settled).",
+        "",
+        "Settling here is the band's: the tail stays within the 2 % band. Under noise and quantization q never "
+        "converges (it keeps moving by a few encoder counts), so the strict settling of the cases above would "
+        "call every realistic run \"not settled\"; the residual column is that motion (half its peak-to-peak "
+        "over the last 12.5 %; 0: q converges).",
+        "",
+        "| contender | " + " | ".join(f"{r}: settling / overshoot / τ rms / residual" for r in rows) + " |",
+        "|---|" + "---|" * len(rows),
+    ]
+    for c in result.contenders:
+        cells = []
+        for r in rows.values():
+            m = r.get(c.key)
+            if m is None:
+                cells.append("—")
+            elif m["diverged"]:
+                cells.append("diverged")
+            else:
+                cells.append(
+                    f"{_s(m['settling_time'])} / {_num(m['overshoot_pct'])} % / {_num(m['torque_rms'])} N m / "
+                    f"{_num(1e6 * m['residual'])} µrad"
+                )
+        lines.append(f"| {c.label} | " + " | ".join(cells) + " |")
+    lines += ["", *[f"- {t}" for t in implemented_losses(result)]]
+    return lines
+
+
+def implemented_losses(result, key: str | None = None) -> list[str]:
+    """Where contender ``key`` (default: ours, the tuned weighted design) loses in the "as
+    implemented" rows: per row and measure, the contenders better than it and by how much."""
+    from .compare import OURS
+
+    key = OURS if key is None else key
+    rows = getattr(result, "implemented", None) or {}
+    out = []
+    for row, by_key in rows.items():
+        ours = by_key.get(key)
+        if ours is None:
+            continue
+        for metric, what, unit in (
+            ("settling_time", "settles faster", "s"),
+            ("overshoot_pct", "overshoots less", "%"),
+            ("torque_rms", "chatters less", "N m rms"),
+        ):
+            better = sorted(
+                (m[metric], k) for k, m in by_key.items() if k != key and not m["diverged"] and m[metric] < ours[metric]
+            )
+            if not better:
+                continue
+            names = ", ".join(f"{_label(result, k)} ({_num(v)} {unit})" for v, k in better)
+            out.append(f"{row}: {names} {what} than ours ({_num(ours[metric])} {unit}).")
+    if not out and rows:
+        out.append("No contender beats ours on settling, overshoot or torque chatter in these rows.")
+    return out
 
 
 def _target_value(t) -> str:
