@@ -332,7 +332,7 @@ def implemented_markdown(result) -> list[str]:
         "",
         "Settling here is the band's: the tail stays within the 2 % band. Under noise and quantization q never "
         "converges (it keeps moving by a few encoder counts), so the strict settling of the cases above would "
-        "call every realistic run \"not settled\"; the residual column is that motion (half its peak-to-peak "
+        'call every realistic run "not settled"; the residual column is that motion (half its peak-to-peak '
         "over the last 12.5 %; 0: q converges).",
         "",
         "| contender | " + " | ".join(f"{r}: settling / overshoot / τ rms / residual" for r in rows) + " |",
