@@ -59,6 +59,7 @@ from ..design.problem import Problem
 from ..errors import ParameterError
 from ..models.plant import Plant
 from ..progress import Progress
+from ..sim.implementation import Implementation
 from ..sim.result import SimulationResult
 from ..sim.simulate import simulate_batch
 from ..tuning.families import DesignContext, get_family
@@ -604,7 +605,9 @@ def compare(
 
 #: The realistic implementation of the "as implemented" rows: a 1 ms controller period, one sample
 #: of computation delay, a 2^18-count encoder, 1e-4 rad rms sensor noise (nlhinf.sim.implementation).
-REALISTIC = {"dt": 1e-3, "delay": 1, "counts_per_rev": 2**18, "noise_rms": 1e-4}
+REALISTIC = Implementation(delay=1, counts_per_rev=2**18, noise_rms=1e-4)
+#: [s] the plant step and controller period of the as-implemented rows.
+REALISTIC_DT = 1e-3
 #: [N m] the weak actuator of the 20 N m rows (the same designs, the true plant clips at this).
 LOW_ACTUATOR = 20.0
 #: The rows of implementation_rows(): (name, actuator limit or None for the spec's, realistic?).
@@ -618,7 +621,8 @@ IMPLEMENTED_ROWS = (
 def implementation_settings(seed: int) -> dict:
     """What the as-implemented rows ran with (comparison.json's settings)."""
     return {
-        **REALISTIC,
+        "dt": REALISTIC_DT,
+        **REALISTIC.to_dict(),
         "seed": seed,
         "low_actuator": LOW_ACTUATOR,
         "rows": [name for name, _, _ in IMPLEMENTED_ROWS],
@@ -627,24 +631,13 @@ def implementation_settings(seed: int) -> dict:
     }
 
 
-def _realistic(seed: int):
-    from ..sim.implementation import Implementation
-
-    return Implementation(
-        delay=REALISTIC["delay"],
-        counts_per_rev=REALISTIC["counts_per_rev"],
-        noise_rms=REALISTIC["noise_rms"],
-        seed=seed,
-    )
-
-
 def implementation_rows(people, spec, *, horizon: float, seed: int) -> dict:
     """Case 1 (nominal plant, no disturbance, q0 → q_d) of every contender as implemented.
 
     Rows (:data:`IMPLEMENTED_ROWS`): ``realistic`` — the spec's actuator, :data:`REALISTIC`
     effects; ``20 N m actuator`` — the true plant's limit at :data:`LOW_ACTUATOR`, the same
     designs (their own clip limits unchanged), the ideal sampled-data loop; and both at once. Each
-    at dt = 1 ms (``REALISTIC["dt"]``), ``horizon`` long; the noise is drawn with ``seed``.
+    at dt = :data:`REALISTIC_DT`, ``horizon`` long; the noise is drawn with ``seed``.
 
     Returns
     -------
@@ -662,11 +655,11 @@ def implementation_rows(people, spec, *, horizon: float, seed: int) -> dict:
 
     from ..sim.disturbance import steps_for
 
-    dt = REALISTIC["dt"]
+    dt = REALISTIC_DT
     steps_for(horizon, dt)
     q0 = np.asarray(spec.q0, dtype=float)
     band = spec.requirements.band
-    fx = _realistic(seed)
+    fx = replace(REALISTIC, seed=seed)
     plants = {}
     for name, limit, _ in IMPLEMENTED_ROWS:
         plants[name] = spec.plant if limit is None else replace(spec.plant, torque_limit=(limit,) * spec.plant.dof)
