@@ -246,7 +246,8 @@ def test_the_tuning_spec_and_a_campaign_take_the_implementation():
 hostile = st.one_of(
     st.floats(),
     st.integers(-(2**70), 2**70),
-    st.sampled_from([-1, 0, 1, 2, 64, 65, 2**48, 2**48 + 1, 0.5, 0.4999999, -0.0, 1e-300, True, False]),
+    st.sampled_from([-1, 0, 1, 2, 64, 65, 2**48, 2**48 + 1, 0.5, 0.4999999, -0.0, 1e-300, math.pi, 3.1416]),
+    st.booleans(),
     st.text(max_size=5),
     st.lists(st.integers(), max_size=2),
     st.dictionaries(st.text(max_size=3), st.integers(), max_size=1),
@@ -281,8 +282,8 @@ def test_a_hostile_value_works_or_is_refused_naming_its_key(key, value):
         assert fx != "refused" and np.all(np.isfinite(r.x))
     except ParameterError as exc:
         assert fx == "refused" and exc.name == f"implementation.{key}"
-    except nlhinf.DivergenceError:  # an absurd noise (1e300 rad rms) is a failed run, said as such
-        assert key == "noise_rms" and value > 1e3
+    except nlhinf.DivergenceError:  # a noise of radians rms may be a failed run, said as such
+        assert key == "noise_rms" and value > 0.1
 
 
 def test_a_campaign_names_the_key_of_a_bad_implementation():

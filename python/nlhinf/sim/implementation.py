@@ -46,7 +46,7 @@ from ..errors import ParameterError, _short
 KEYS = {
     "delay": "computation delay [controller samples], an integer in [0, 64]",
     "counts_per_rev": "encoder counts per revolution: 0 (no quantization) or an integer in [2, 2^48]",
-    "noise_rms": "[rad] rms of white Gaussian sensor noise, >= 0",
+    "noise_rms": "[rad] rms of white Gaussian sensor noise, in [0, pi]",
     "jitter": "half-width of the uniform tick-time jitter, a fraction of the control period in [0, 0.5)",
     "seed": "seed of the noise and the jitter, an integer >= 0",
 }
@@ -64,7 +64,8 @@ class Implementation:
     counts_per_rev : int
         Encoder counts per revolution (e.g. ``2**18``); 0: the measurement is not quantized.
     noise_rms : float
-        [rad] rms of white Gaussian noise added to the measured position (before quantization).
+        [rad] rms of white Gaussian noise added to the measured position (before quantization),
+        at most π (beyond half a revolution rms a measurement carries no position).
     jitter : float
         Half-width of the uniform jitter of each tick's time, as a fraction of the control
         period, in [0, 0.5). The plant integrates the real interval; the controller is told the

@@ -31,11 +31,12 @@ namespace nlhinf {
 struct ImplementationEffects {
   int delay = 0;                   // computation delay [controller samples], in [0, max_delay]
   std::int64_t counts_per_rev = 0; // encoder counts per revolution; 0: no quantization
-  double noise_rms = 0.0;          // [rad] rms of the white Gaussian sensor noise, >= 0
+  double noise_rms = 0.0;          // [rad] rms of the white Gaussian sensor noise, in [0, π]
   double jitter = 0.0;             // tick-time jitter half-width, a fraction of the period, in [0, 1/2)
   std::uint64_t seed = 0;          // of the noise and the jitter
 
   static constexpr int max_delay = 64;
+  static constexpr double kPi = 3.141592653589793;
   static constexpr std::int64_t max_counts = std::int64_t{1} << 48;  // 48-bit encoder; q·N stays exact-ish
 
   void validate() const {
@@ -44,6 +45,9 @@ struct ImplementationEffects {
       check::fail("counts_per_rev", std::to_string(counts_per_rev),
                   "must be 0 (no quantization) or an integer in [2, 2^48]");
     check::nonnegative(noise_rms, "noise_rms");
+    if (!(noise_rms <= kPi))
+      check::fail("noise_rms", check::show(noise_rms),
+                  "must be <= pi rad (beyond half a revolution rms a measurement carries no position)");
     check::nonnegative(jitter, "jitter");
     if (!(jitter < 0.5))
       check::fail("jitter", check::show(jitter),
