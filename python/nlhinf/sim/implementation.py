@@ -10,10 +10,10 @@ value rules of the core.
 
 Semantics, at controller tick k (nominal time k·T, T = dt·control_every):
 
-- **measurement** y_k = Q(q(t_k) + w0 + n_k): the sensor noise n_k ~ N(0, noise_rms²), white,
-  independent per joint and tick, is added to the position first, then the encoder quantizes:
-  Q(y) = round(y·(N/2π))·(2π/N), N = counts_per_rev, round half away from zero (a 2^18-count
-  encoder's step is 2π/2^18 = 2.4e-5 rad). The controller's reset sees the same first
+- **measurement** y_k = Q(q(t_k) + w0 + n_k): the sensor noise n_k ~ N(0, noise_rms²)
+  (noise_rms ≤ π rad), white, independent per joint and tick, is added to the position first,
+  then the encoder quantizes: Q(y) = round(y·(N/2π))·(2π/N), N = counts_per_rev, round half away
+  from zero (a 2^18-count encoder's step is 2π/2^18 = 2.4e-5 rad). The controller's reset sees the same first
   measurement. ``counts_per_rev = 0``: no quantization.
 - **delay** (``delay`` = d samples): the torque computed from y_k, clipped to the plant's limits,
   is applied on [t_{k+d}, t_{k+d+1}); on the first d intervals the actuator holds the
@@ -131,20 +131,6 @@ class Implementation:
 
     def to_dict(self) -> dict:
         return asdict(self)
-
-    def describe(self) -> str:
-        """A short text, e.g. "1 sample of delay, 2^18 counts/rev, 0.0001 rad rms noise"."""
-        parts = []
-        if self.delay:
-            parts.append(f"{self.delay} sample{'s' if self.delay > 1 else ''} of delay")
-        if self.counts_per_rev:
-            bits = math.log2(self.counts_per_rev)
-            parts.append(f"2^{int(bits)} counts/rev" if bits == int(bits) else f"{self.counts_per_rev} counts/rev")
-        if self.noise_rms:
-            parts.append(f"{self.noise_rms:g} rad rms noise")
-        if self.jitter:
-            parts.append(f"±{100 * self.jitter:g} % period jitter")
-        return ", ".join(parts) if parts else "ideal"
 
     def toml_lines(self) -> list[str]:
         """The ``[implementation]`` table (every key) that :meth:`from_table` reads back."""

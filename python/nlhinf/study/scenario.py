@@ -38,7 +38,7 @@ the arm's joint count (2 for the built-in arm):
     [variation]    kind ("none", "+5%", "-5%", "random"), seed (int ≥ 0), fraction (float in [0, 1))
     [simulation]   horizon, dt (s, > 0), control_every (int ≥ 1), state_bound (> 0)
     [implementation]  delay (controller samples, 0–64), counts_per_rev (0: none, or 2–2^48),
-                   noise_rms [rad], jitter (fraction of the period, [0, 0.5)), seed: the
+                   noise_rms [rad] (0–π), jitter (fraction of the period, [0, 0.5)), seed: the
                    implementation effects of the loop (nlhinf.sim.implementation; default none)
 
 A URDF arm replaces the coefficients by ``[robot] urdf = "arm.urdf"`` (with ``joints``,
