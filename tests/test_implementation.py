@@ -297,3 +297,17 @@ def test_a_campaign_names_the_key_of_a_bad_implementation():
         simulate_batch([nlhinf.Plant()], pd(), horizon=0.01, seeds=[1, 2])
     with pytest.raises(ParameterError, match=r"seeds\[0\]"):
         simulate_batch([nlhinf.Plant()], pd(), horizon=0.01, seeds=[-1])
+
+
+def test_the_cli_refuses_a_bad_implementation_table_in_one_line(tmp_path, capsys):
+    from nlhinf.cli import main
+
+    path = tmp_path / "s.toml"
+    path.write_text("[implementation]\ndelay = 1\njitter = 0.5\n")
+    assert main(["simulate", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "[implementation] jitter" in err[0] and "< 0.5" in err[0], err
+    assert not (tmp_path / "out").exists()
+    good = "[implementation]\ndelay = 1\ncounts_per_rev = 262144\nnoise_rms = 1e-4\n\n[simulation]\nhorizon = 0.2\n"
+    path.write_text(good)
+    assert main(["simulate", str(path), "--out", str(tmp_path / "out")]) == 0
