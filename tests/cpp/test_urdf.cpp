@@ -132,8 +132,8 @@ void expect_no_allocation(const Friction& friction, double dt) {
   }
   EXPECT_TRUE(x.allFinite());
   // the whole closed loop through AnyController, as nlhinf.simulate runs it: its working vectors
-  // (state, torques, measurement, disturbance: run-time sized here) are made once at the start,
-  // so the count does not grow with the number of steps
+  // (state; applied, computed and idle torque; control; measurement; disturbance: run-time sized
+  // here) are made once at the start, so the count does not grow with the number of steps
   const AnyController<Dynamic> any(std::make_shared<const HinfRegulator<P>>(reg));
   auto cd = any.createData();
   auto run = [&](std::int64_t steps) {
@@ -150,7 +150,7 @@ void expect_no_allocation(const Friction& friction, double dt) {
   };
   const long short_run = run(100), long_run = run(1000);
   EXPECT_EQ(short_run, long_run) << "the closed loop allocates per step";
-  EXPECT_LE(long_run, 5) << "more than the loop's five working vectors";
+  EXPECT_LE(long_run, 7) << "more than the loop's seven working vectors";
 }
 
 TEST(UrdfArm, StepsAllocateNothingDahl) { expect_no_allocation(dahl(test_arm().nv()), 1e-3); }
