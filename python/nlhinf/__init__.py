@@ -46,7 +46,7 @@ from .models import PAPER_Q_DESIRED, DahlFriction, LuGreFriction, Plant, TwoLink
 from .models.friction import SigmoidFriction
 from .models.robot_examples import RobotExample, robot_example
 from .models.urdf import UrdfArm, UrdfSupportError
-from .sim import SimulationResult, simulate, simulate_batch
+from .sim import Implementation, SimulationResult, simulate, simulate_batch
 from .sim.limits import JointLimitError
 from .study.scenario import Scenario, ScenarioError, load_scenario, paper_case
 from .tuning import Spec, SpecError, TuneResult, default_spec, load_spec, tune
@@ -80,6 +80,7 @@ __all__ = [
     "weighted_design",
     "SimulationResult",
     "simulate",
+    "Implementation",
     "simulate_batch",
     "Scenario",
     "ScenarioError",

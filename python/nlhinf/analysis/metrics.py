@@ -89,6 +89,9 @@ def step_info(
       holds to the end and ε converges (no :func:`sustained_oscillation` at the end); 0 when ε
       is inside the band throughout. **inf**: not settled within the run (outside the band at
       the end, or a sustained oscillation inside it), and for a diverged run.
+    - ``band_settling_time`` [s]: the same by the band alone, a sustained oscillation inside it
+      allowed (a loop with sensor noise or quantization keeps moving inside the band; its
+      residual motion is ``oscillation_amplitude``); inf outside the band at the end or diverged.
     - ``overshoot_pct``: the largest excursion of ε in the direction of s, in % of |s|; 0 for a
       step smaller than ``min_step`` (no step) and for a response short of r.
     - ``iae`` ∫|ε| dt [rad s] by the rectangle rule on rows 0..N−1 (the samples held over each step).
@@ -136,6 +139,7 @@ def step_info(
     abs_err = np.abs(err)
     tol = band * size
     settle = _settling_time(t, abs_err, tol)
+    band_settle = settle.copy()  # the band alone: a noisy loop never converges, its residual is an amplitude
     amplitude, frequency = _oscillations(t, err, tol)
     settle = np.where(amplitude > 0.0, np.inf, settle)
     if dt is None:
@@ -145,13 +149,14 @@ def step_info(
         out = {
             "step": size,
             "settling_time": settle,
+            "band_settling_time": band_settle,
             "overshoot_pct": np.where(moves, np.maximum(past, 0.0) / size * 100.0, 0.0),
             "iae": np.sum(abs_err[:, :-1, :], axis=1) * dt,
             "final_error": abs_err[:, -1, :],
             "oscillation_amplitude": amplitude,
             "oscillation_frequency": frequency,
         }
-    for key in ("settling_time", "overshoot_pct", "iae", "final_error"):
+    for key in ("settling_time", "band_settling_time", "overshoot_pct", "iae", "final_error"):
         out[key] = np.where(bad[:, None], np.inf, out[key])
     out["diverged"] = bad
     return out
@@ -251,7 +256,10 @@ def response_metrics(
     dict of numpy.ndarray, each (runs, n) unless noted (runs = 1 for a single run)
         ``target`` r; ``step`` |q_d − q0| (≥ min_step); ``settling_time`` [s]: the first time after
         which |q − r| ≤ band·step holds to the end and q converges (inf: not settled, or a
-        sustained oscillation); ``oscillation_amplitude`` [rad] and ``oscillation_frequency`` [Hz]
+        sustained oscillation); ``band_settling_time`` [s]: the first time after which
+        |q − r| ≤ band·step holds to the end, whether or not q converges (under sensor noise or
+        quantization q keeps moving by a few counts: its residual motion is then
+        ``oscillation_amplitude``); ``oscillation_amplitude`` [rad] and ``oscillation_frequency`` [Hz]
         of a :func:`sustained_oscillation` at the end (0 where q converges); ``overshoot_pct``: the largest
         excursion past r in the direction of the step, in % of the step; ``final_error`` |q(T) − r|
         [rad]; ``final_offset`` q(T) − q_d (signed) [rad]; ``floor`` |w0| (the final error relative to

@@ -27,6 +27,11 @@ contender then runs, on the paper's plant with its 40 N m actuator limit:
   extra sample of delay, its delay margin in samples, and for the H∞ designs the implemented
   loop's peak gain on the design's weighted channels next to γ
   (:func:`nlhinf.analysis.sampled_data.analyze`).
+- **as implemented** (:func:`implementation_rows`, issue #19): case 1 once more at 1 ms with one
+  sample of computation delay, a 2^18-count encoder and 1e-4 rad rms sensor noise
+  (:data:`REALISTIC`), and on a 20 N m actuator (the true plant's torque limit at
+  :data:`LOW_ACTUATOR`, the same designs), ideal and as implemented: settling, overshoot,
+  torque chatter.
 
 - **computational cost**: the controller's state size, the time to design it (build it from its
   parameters on the nominal plant: γ-iteration and two Riccati equations for the H∞ designs) and
@@ -60,6 +65,7 @@ from ..design.problem import Problem
 from ..errors import ParameterError
 from ..models.plant import Plant
 from ..progress import Progress
+from ..sim.implementation import Implementation
 from ..sim.simulate import simulate_batch
 from ..tuning.families import get_family
 from ..tuning.record import DEFAULT_TUNED, load_tuned
@@ -91,7 +97,7 @@ RHO = 1.45  # the common z = [u; ρ e]
 L2_AMPLITUDE = 0.05  # as the paper study's L2 experiment
 MC_CHUNK = 50  # Monte Carlo runs per batch (memory)
 IAE_SPLIT = 1.0  # [s] the Monte Carlo also records the IAE up to this time (transient vs tail)
-STAGES = 8  # progress steps of compare() with writing the files
+STAGES = 9  # progress steps of compare() with writing the files
 #: The files CompareResult.write writes.
 FILES = ("comparison.md", "comparison.json", "cases.png", "cases_first_2s.png", "monte_carlo.png")
 
@@ -121,6 +127,7 @@ class ComparisonResult:
     provenance: dict
     cost: dict = field(default_factory=dict)  # key -> state size, design and simulation seconds
     sampled: dict = field(default_factory=dict)  # key -> sampled-data margins (sampled_data_margins)
+    implemented: dict = field(default_factory=dict)  # implementation_rows(): row -> {key: metrics}
 
     def targets(self) -> list:
         """Issue #10's targets for the tuned weighted design (:func:`issue_targets`)."""
@@ -162,6 +169,7 @@ class ComparisonResult:
                 "sensor_noise_rms_torque": self.noise,
                 "computational_cost": self.cost,
                 "sampled_data_margins": self.sampled,
+                "as_implemented": self.implemented,
                 "issue_10_targets": self.targets(),
             }
         )
@@ -499,6 +507,8 @@ def compare(
 
     note("sampled-data margins")
     sampled = sampled_data_margins(people, spec.plant, dt)
+    note("as implemented: 1 ms, one sample of delay, 2^18 counts/rev, 1e-4 rad noise; a 20 N m actuator")
+    implemented = implementation_rows(people, spec, horizon=horizon, seed=seed)
 
     note("computational cost")
     cost = {}
@@ -538,7 +548,10 @@ def compare(
         "rest_speed": rest,
         "spec": spec.to_dict(),
     }
-    result = ComparisonResult(people, cases, trajectories, monte, l2, noise, settings, provenance, cost, sampled)
+    settings["implemented"] = implementation_settings(seed)
+    result = ComparisonResult(
+        people, cases, trajectories, monte, l2, noise, settings, provenance, cost, sampled, implemented
+    )
     if out_dir is not None:
         note("writing files")
         result.write(out_dir)
@@ -565,6 +578,99 @@ def sampled_data_margins(people, plant: Plant, period: float) -> dict:
             "peak_gain": r.peak_gain,
             "gamma": r.gamma,
         }
+    return out
+
+
+# ------------------------------------------------------------------------------ as implemented (issue #19)
+
+#: The realistic implementation of the "as implemented" rows: a 1 ms controller period, one sample
+#: of computation delay, a 2^18-count encoder, 1e-4 rad rms sensor noise (nlhinf.sim.implementation).
+REALISTIC = Implementation(delay=1, counts_per_rev=2**18, noise_rms=1e-4)
+#: [s] the plant step and controller period of the as-implemented rows.
+REALISTIC_DT = 1e-3
+#: [N m] the weak actuator of the 20 N m rows (the same designs, the true plant clips at this).
+LOW_ACTUATOR = 20.0
+#: The rows of implementation_rows(): (name, actuator limit or None for the spec's, realistic?).
+IMPLEMENTED_ROWS = (
+    ("realistic", None, True),
+    ("20 N m actuator", LOW_ACTUATOR, False),
+    ("20 N m actuator, realistic", LOW_ACTUATOR, True),
+)
+
+
+def implementation_settings(seed: int) -> dict:
+    """What the as-implemented rows ran with (comparison.json's settings)."""
+    return {
+        "dt": REALISTIC_DT,
+        **REALISTIC.to_dict(),
+        "seed": seed,
+        "low_actuator": LOW_ACTUATOR,
+        "rows": [name for name, _, _ in IMPLEMENTED_ROWS],
+        "torque_rms": "rms of τ − mean(τ) over the second half of the run, worst joint",
+        "settling_time": "band settling: the tail stays within the 2 % band (residual: the motion left)",
+    }
+
+
+def implementation_rows(people, spec, *, horizon: float, seed: int) -> dict:
+    """Case 1 (nominal plant, no disturbance, q0 → q_d) of every contender as implemented.
+
+    Rows (:data:`IMPLEMENTED_ROWS`): ``realistic`` — the spec's actuator, :data:`REALISTIC`
+    effects; ``20 N m actuator`` — the true plant's limit at :data:`LOW_ACTUATOR`, the same
+    designs (their own clip limits unchanged), the ideal sampled-data loop; and both at once. Each
+    at dt = :data:`REALISTIC_DT`, ``horizon`` long; the noise is drawn with ``seed``.
+
+    Returns
+    -------
+    dict
+        row name -> {contender key: {settling_time, overshoot_pct, torque_rms, residual, converged,
+        peak_tau, final_error, diverged}}. ``settling_time`` [s] is the band settling time (the tail
+        stays within the 2 % band; under noise and quantization q never converges, so the
+        convergence test of :func:`~nlhinf.analysis.metrics.response_metrics` would call every run
+        "not settled"); ``residual`` [rad] the amplitude of the motion left at the end (half its
+        peak-to-peak over the last 12.5 %; 0 where q converges) and ``converged`` whether q
+        converges (the strict settling time is finite). ``torque_rms`` [N m] is the rms of
+        τ − mean(τ) over the second half of the run (the torque chatter once settled), worst joint.
+    """
+    from dataclasses import replace
+
+    from ..sim.disturbance import steps_for
+
+    dt = REALISTIC_DT
+    steps_for(horizon, dt)
+    q0 = np.asarray(spec.q0, dtype=float)
+    band = spec.requirements.band
+    fx = replace(REALISTIC, seed=seed)
+    plants = {}
+    for name, limit, _ in IMPLEMENTED_ROWS:
+        plants[name] = spec.plant if limit is None else replace(spec.plant, torque_limit=(limit,) * spec.plant.dof)
+    out: dict = {name: {} for name, _, _ in IMPLEMENTED_ROWS}
+    for c in people:
+        for realistic in (True, False):
+            names = [name for name, _, r in IMPLEMENTED_ROWS if r == realistic]
+            res = simulate_batch(
+                [plants[name] for name in names],
+                c.controller,
+                horizon=horizon,
+                dt=dt,
+                q0=q0,
+                implementation=fx if realistic else None,
+            )
+            m = response_metrics(res, q0, band=band)
+            half = res.tau.shape[1] // 2
+            for i, name in enumerate(names):
+                diverged = bool(m["diverged"][i])
+                tail = res.tau[i, half:-1]
+                chatter = math.inf if diverged else float(np.max(np.sqrt(np.mean((tail - tail.mean(axis=0)) ** 2, 0))))
+                out[name][c.key] = {
+                    "settling_time": float(np.max(m["band_settling_time"][i])),
+                    "overshoot_pct": float(np.max(m["overshoot_pct"][i])),
+                    "torque_rms": chatter,
+                    "residual": float(np.max(m["oscillation_amplitude"][i])),
+                    "converged": bool(np.all(np.isfinite(m["settling_time"][i]))),
+                    "peak_tau": float(np.max(m["peak_tau"][i])),
+                    "final_error": float(np.max(m["final_error"][i])),
+                    "diverged": diverged,
+                }
     return out
 
 

@@ -42,6 +42,9 @@ the arm's joint count (2 for the built-in arm):
                    controller tracks it (nlhinf.Tracking)
     [true_friction]  URDF arms: the simulated plant's friction when it is not the model's
                    ([friction], which every design uses), same keys as [friction]
+    [implementation]  delay (controller samples, 0–64), counts_per_rev (0: none, or 2–2^48),
+                   noise_rms [rad] (0–π), jitter (fraction of the period, [0, 0.5)), seed: the
+                   implementation effects of the loop (nlhinf.sim.implementation; default none)
 
 A URDF arm replaces the coefficients by ``[robot] urdf = "arm.urdf"`` (with ``joints``,
 ``locked``, ``gravity``): see :mod:`nlhinf.study.urdf_scenario` for its keys, per-joint friction
@@ -76,6 +79,8 @@ from ..models.friction import FrictionModel, friction_models
 from ..models.plant import PAPER_Q_DESIRED, Plant
 from ..models.urdf import UrdfArm
 from ..sim.disturbance import steps_for
+from ..sim.implementation import KEYS as IMPLEMENTATION_KEYS
+from ..sim.implementation import Implementation
 from . import move_table, urdf_scenario
 from .move_table import MoveSpec, resolved
 from .tables import number as _number
@@ -114,6 +119,7 @@ class Scenario:
     state_bound: float = 1e6
     move: MoveSpec | None = None  # [move]: track a point-to-point move from q0 (None: a step)
     true_friction: FrictionModel | None = None  # [true_friction]: the simulated plant's (None: the model's)
+    implementation: Implementation = field(default_factory=Implementation)  # delay, quantization, noise, jitter
 
     def __post_init__(self):
         # every key of the kind present (defaults filled), so equal scenarios compare equal
@@ -272,6 +278,7 @@ _TABLES = {
     "simulation": ("horizon", "dt", "control_every", "state_bound"),
     "move": move_table.KEYS,
     "true_friction": ("model",) + tuple(dict.fromkeys(k for keys in _FRICTION_KEYS.values() for k in keys)),
+    "implementation": tuple(IMPLEMENTATION_KEYS),
 }
 _KINDS = ("none", "+5%", "-5%", "random")
 
@@ -402,6 +409,8 @@ def scenario_from_dict(data: dict, name: str = "scenario", base_dir=None) -> Sce
             raise ScenarioError("[true_friction]: only for a URDF arm ([robot] urdf = ...)")
         assert names is not None  # set with urdf
         changes["true_friction"] = urdf_scenario.friction_of("true_friction", data["true_friction"], names)
+    if "implementation" in data:
+        changes["implementation"] = Implementation.from_table(get("implementation"), "[implementation]", ScenarioError)
     scenario = replace(base, **changes)
     state_size = _check_values(scenario)
     if "xi" in init:
@@ -559,4 +568,6 @@ def scenario_to_toml(s: Scenario) -> str:
         lines += ["", "[true_friction]", f'model = "{tf.scenario_name}"'] + [
             f"{k} = {vec(getattr(tf, k))}" for k in _FRICTION_KEYS[tf.scenario_name]
         ]
+    if not s.implementation.ideal:
+        lines += [""] + s.implementation.toml_lines()
     return "\n".join(lines) + "\n"

@@ -35,6 +35,8 @@ fills the gaps; ``nlhinf tune --print-spec`` prints it):
                     nlhinf.study.move_table); every controller tracks it (nlhinf.Tracking)
     [[case]]        name, w = 3n floats (constant disturbance); at least one case
     [simulation]    horizon, dt [s] (> 0, horizon a multiple of dt), control_every (int ≥ 1)
+    [implementation] delay, counts_per_rev, noise_rms, jitter, seed: the implementation effects
+                    of every run (nlhinf.sim.implementation; default none)
     [tuner]         budget (closed-loop evaluations per family, int ≥ 1), seed (int ≥ 0),
                     families (names of tuner families; default: every controller kind with a
                     search space in nlhinf.control.registry, in its order)
@@ -65,6 +67,8 @@ from ..errors import short_repr as _short
 from ..models.friction import FrictionModel
 from ..models.plant import PAPER_Q_DESIRED, Plant
 from ..sim.disturbance import steps_for
+from ..sim.implementation import KEYS as IMPLEMENTATION_KEYS
+from ..sim.implementation import Implementation
 from ..study.move_table import read_move, resolved
 from ..study.scenario import ScenarioError, load_scenario
 
@@ -168,6 +172,7 @@ class Spec:
     move: Move | None = None  # [move]: every controller tracks this move (None: the step q0 → q_d)
     true_friction: FrictionModel | None = None  # the true plants' friction (None: the nominal plant's)
     robot: str | None = None  # [plant] robot: the built-in arm the plant and true_friction come from
+    implementation: Implementation = field(default_factory=Implementation)  # of every run (default: none)
 
     # --- derived --------------------------------------------------------------------------
     @property
@@ -306,8 +311,10 @@ class Spec:
         return self
 
     def to_dict(self) -> dict:
-        """A JSON/TOML-ready description (the nominal plant as its coefficients)."""
-        return {
+        """A JSON/TOML-ready description (the nominal plant as its coefficients; the
+        implementation effects only when there are any)."""
+        fx = {} if self.implementation.ideal else {"implementation": self.implementation.to_dict()}
+        return fx | {
             "name": self.name,
             "requirements": asdict(self.requirements),
             "plant": {
@@ -358,6 +365,7 @@ _KEYS = {
     "plants": {"corners", "random", "fraction", "seed"},
     "simulation": {"horizon", "dt", "control_every"},
     "tuner": {"budget", "seed", "families"},
+    "implementation": set(IMPLEMENTATION_KEYS),
 }
 
 
@@ -429,6 +437,8 @@ def spec_from_dict(data: dict, base=None, where: str = "spec", defaults: Spec | 
         if len(q0) != n or len(q_d) != n:
             raise SpecError(f"[move]: needs [target] q0 and q_d of {n} joints")
         kw["move"] = resolved(move, kw["plant"], q0, q_d, SpecError)
+    if "implementation" in data:
+        kw["implementation"] = Implementation.from_table(data["implementation"], "[implementation]", SpecError)
     return replace(spec, **kw).checked()
 
 
@@ -563,6 +573,8 @@ def spec_to_toml(spec: Spec) -> str:
         f"families = {_toml(list(spec.families))}",
         "",
     ]
+    if not spec.implementation.ideal:
+        lines += spec.implementation.toml_lines() + [""]
     return "\n".join(lines)
 
 

@@ -154,6 +154,7 @@ def evaluate(plan: CampaignPlan, runs, seeds, given=None, *, threads: int = 1, k
     result = None
     if ok_rows:
         ctrl = controller_for(plan)
+        fx = plan.implementation
         Q0k, V0k, S0k = (_rows(a, ok_rows, m) for a in (Q0, V0, S0))
         Wk = None if W is None else _rows(W, ok_rows, m)
         result = simulate_batch(
@@ -165,10 +166,15 @@ def evaluate(plan: CampaignPlan, runs, seeds, given=None, *, threads: int = 1, k
             q0=Q0k,
             v0=V0k,
             s0=S0k,
-            controller_state0=controller_states0(plan, ctrl, Q0k, Wk),
+            # a noisy or quantized first measurement: the batch's reset, which measures as its loop does
+            controller_state0=controller_states0(plan, ctrl, Q0k, Wk)
+            if fx.noise_rms == 0 and fx.counts_per_rev == 0
+            else None,
             disturbances=batch_disturbances(Wk),
             state_bound=plan.state_bound,
             threads=threads,
+            implementation=fx,
+            seeds=[int(seeds[i]) for i in ok_rows],
         )
         errors = result.errors or [None] * len(ok_rows)
         done = []  # positions in the batch of the runs that finished
