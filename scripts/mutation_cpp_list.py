@@ -257,9 +257,9 @@ CPP_MUTANTS: list[tuple[str, str, str, str]] = [
         "stiff step: wrong RK4 weight of k3",
     ),
     (
-        "plant.hpp",
-        "d.exponential[i] = friction_.decay_at(i, d.v0[i]) * dt > kExplicitDecay;",
-        "d.exponential[i] = friction_.decay_at(i, d.v0[i]) > kExplicitDecay;",
+        "friction/lugre.hpp",
+        "return decay_at(i, std::max(std::abs(v0), std::abs(v1))) * h > kExplicitDecay;",
+        "return decay_at(i, std::max(std::abs(v0), std::abs(v1))) > kExplicitDecay;",
         "stiff step: switch on a instead of a·dt",
     ),
     (

@@ -78,6 +78,7 @@ SLOW = {
     "test_parity.py::test_closed_loop_trajectory_parity_20s",
     "test_properties.py::test_random_scalars_to_simulate_are_clean",
     "test_lugre.py::test_stiff_lugre_step_matches_a_stiff_reference",
+    "test_lugre_stiff.py",
     "test_cli_errors.py::test_subprocess_divergence_and_refusal_have_no_traceback",
     "test_fuzz_core.py::test_random_hostile_batches_never_crash_the_core",
     "test_friction_observer.py::test_dahl_estimate_converges_while_the_joints_move",

@@ -51,7 +51,7 @@ void plant_methods(Cls& cls) {
             return to_numpy(s);
           },
           py::arg("q_d"), py::arg("x"), py::arg("tau"), py::arg("w"), py::arg("dt"),
-          "x after one plant step of dt (RK4; split exponential step for stiff friction).")
+          "x after one plant step of dt (RK4; for stiff friction the split exponential step, sub-stepped while bristles stick).")
       .def(
           "stored_energy",
           [](const P& p, py::handle q_d, py::handle x) {

@@ -475,11 +475,55 @@ TEST(Plant, LuGreJointStaysStuckUnderASlowTorqueBelowCoulomb) {
   EXPECT_LT(std::abs(x[3]), 1e-4);
 }
 
+// Critical bristle damping σ1_i = 2√(σ0 M_ii(0)) (M_ii = 9.79, 0.62 kg m²), vs = 1e-3.
+LuGreFriction<2> critical_lugre(double sigma0) {
+  return {Vec2::Constant(sigma0), Vec2(2.0 * std::sqrt(sigma0 * 9.79), 2.0 * std::sqrt(sigma0 * 0.62)),
+          Vec2(1.0, 1.2),         Vec2(5.0, 1.0),
+          Vec2(6.0, 1.5),         Vec2::Constant(1e-3)};
+}
+
+TEST(Plant, StuckStiffBristlesStayAtTheirDeflectionAtOneMillisecond) {
+  // σ0 = 1e6 … 1e8 with critical damping: a stuck joint is a spring of √(σ0/m) up to 1.3e4 rad/s,
+  // beyond RK4 at 1 ms; the sub-stepped step holds both joints (no gravity) under a constant
+  // torque of FC/2 at the quasi-static bristle deflection −(FS/σ0) ln(1 − τ/FS) (by hand, the
+  // slow-push value; the sudden load's overshoot relaxes) within 20 %, at rest.
+  for (const double sigma0 : {1e6, 1e7, 1e8}) {
+    const LuGrePlant plant(TwoLinkArm(8.77, 0.76, 0.62, 0.51, 0.0, 0.0), critical_lugre(sigma0));
+    auto d = plant.createData();
+    LuGrePlant::State x = LuGrePlant::State::Zero();
+    const Vec2 tau(2.5, 0.5), fs(6.0, 1.5);
+    for (int k = 0; k < 500; ++k) plant.step(d, Vec2::Zero(), x, tau, LuGrePlant::Disturbance::Zero(), 1e-3);
+    ASSERT_TRUE(x.allFinite()) << "sigma0 = " << sigma0;
+    for (int i = 0; i < 2; ++i) {
+      const double quasi_static = -(fs[i] / sigma0) * std::log1p(-tau[i] / fs[i]);
+      EXPECT_NEAR(x[i], quasi_static, 0.2 * quasi_static) << "joint " << i << ", sigma0 = " << sigma0;
+      EXPECT_LT(std::abs(x[2 + i]), 1e-6);
+    }
+  }
+}
+
+TEST(Plant, BristlesBeyondTheSubStepCapAreRefusedNamingDt) {
+  const LuGrePlant plant(TwoLinkArm(), critical_lugre(1e14));
+  auto d = plant.createData();
+  LuGrePlant::State x = LuGrePlant::State::Zero();
+  const LuGrePlant::State before = x;
+  try {
+    plant.step(d, Vec2::Zero(), x, Vec2::Zero(), LuGrePlant::Disturbance::Zero(), 1e-3);
+    FAIL() << "accepted";
+  } catch (const ArgumentError& e) {
+    EXPECT_EQ(e.name(), "dt");
+  }
+  EXPECT_EQ(x, before);  // the state untouched
+}
+
 TEST(Plant, StepAllocatesNothing) {
   const DahlPlant dahl(TwoLinkArm(), paper_friction());
   const LuGrePlant lugre(TwoLinkArm(), stiff_lugre());
+  const LuGrePlant stiffest(TwoLinkArm(), critical_lugre(1e8));  // sub-stepped
   auto dd = dahl.createData();
   auto ld = lugre.createData();
+  auto sd = stiffest.createData();
+  LuGrePlant::State zs = LuGrePlant::State::Constant(1e-8);
   DahlPlant::State x = DahlPlant::State::Constant(0.1);
   LuGrePlant::State z = LuGrePlant::State::Constant(1e-5);
   const test::CountAllocations count;
@@ -487,6 +531,7 @@ TEST(Plant, StepAllocatesNothing) {
   for (int k = 0; k < 100; ++k) {
     dahl.step(dd, Vec2(0.1, 0.3), x, Vec2(1.0, 2.0), DahlPlant::Disturbance::Zero(), 1e-3);
     lugre.step(ld, Vec2(0.1, 0.3), z, Vec2(1.0, 2.0), LuGrePlant::Disturbance::Zero(), 1e-3);
+    stiffest.step(sd, Vec2(0.1, 0.3), zs, Vec2(1.0, 2.0), LuGrePlant::Disturbance::Zero(), 1e-3);
   }
   Eigen::internal::set_is_malloc_allowed(true);
   EXPECT_EQ(count.count(), 0);

@@ -15,6 +15,8 @@
 // D = σ1/σ0, B = 1/σ0, w2 being a force rate for both).
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <limits>
 #include <string>
 #include <utility>
@@ -113,62 +115,57 @@ class Plant {
   }
 
   // Advances x by one step dt with tau and w held: classic RK4, or for a stiff friction model
-  // RK4 in which the friction state of each joint that slides fast (decay rate a·dt above
-  // kExplicitDecay at the step's start, where explicit RK4 would be inaccurate and soon unstable)
-  // is taken at every stage, and at the end, from the friction's exact exponential update from
-  // s_k over the stage (from v_k to the stage's v). Such a joint's damping torque D ż (LuGre: σ1 ż)
-  // changes within a fraction of the step at breakaway, so RK4's four samples of it miss its
-  // impulse: the step replaces their quadrature by the exact integral D Δs. Joints that stick or
-  // slide slowly keep plain RK4, which resolves the stiff bristle oscillation (ω = √(σ0/M),
-  // ω·dt ≲ 0.5 at 1 ms) to fourth order.
+  // split_step() in m equal sub-steps, m the fewest that keep the fastest stuck-bristle mode
+  // (friction stuck_rate at M⁻¹(q_k), a bound) within kStuckReach of RK4's stability limit per
+  // sub-step: m = 1 for soft bristles (σ0 = 1e5 on the paper arm), 7 at 1e7 and 21 at 1e8 with
+  // critical damping. A stuck joint is a spring of ω = √(σ0/m) (formulation §11)
+  // that RK4 at the full step would amplify; the fast-sliding joints' state is exact in every
+  // sub-step. Throws ArgumentError naming dt when the bristles would need more than
+  // kMaxSubsteps sub-steps (the run is refused, never returned unstable).
   void step(Data& d, const JointVec& q_d, State& x, const JointVec& tau, const Disturbance& w, double dt) const {
     if constexpr (!FrictionT::stiff) {
       d.rk4.step([&](const State& s, State& ds) { rhs(d, q_d, s, tau, w, ds); }, x, dt);
     } else {
-      const int n = nv();
-      auto& k = d.rk4;
-      d.v0 = x.template segment<dof>(n, n);
-      d.s0 = x.template segment<dof>(2 * n, n);
-      for (int i = 0; i < n; ++i) d.exponential[i] = friction_.decay_at(i, d.v0[i]) * dt > kExplicitDecay;
-      const auto w2 = w.template segment<dof>(2 * n, n);
-      // k.stage = x + c·dt·k_prev (all of it), then the fast joints' friction state replaced
-      auto stage = [&](double c, const State& k_prev, State& out) {
-        k.stage.noalias() = x + (c * dt) * k_prev;
-        for (int i = 0; i < n; ++i)
-          if (d.exponential[i])
-            k.stage[2 * n + i] = friction_.advance_at(i, d.v0[i], k.stage[n + i], w2[i], c * dt, d.s0[i]);
-        rhs(d, q_d, k.stage, tau, w, out);
-      };
-      rhs(d, q_d, x, tau, w, k.k1);
-      stage(0.5, k.k1, k.k2);
-      stage(0.5, k.k2, k.k3);
-      stage(1.0, k.k3, k.k4);
-      x += (dt / 6.0) * (k.k1 + 2.0 * k.k2 + 2.0 * k.k3 + k.k4);
-      bool corrected = false;
-      for (int i = 0; i < n; ++i) {
-        d.F[i] = 0.0;
-        if (!d.exponential[i]) continue;
-        const double z_end = friction_.advance_at(i, d.v0[i], x[n + i], w2[i], dt, d.s0[i]);
-        // RK4 integrated the torque D ż of a fast joint from ż at four stages; its exact integral
-        // is D Δz. Put the difference back into the velocity (the bristle damping impulse).
-        if constexpr (FrictionT::w2_enters_torque) {
-          d.F[i] = friction_.damping()[i] * (x[2 * n + i] - z_end);
-          corrected = corrected || d.F[i] != 0.0;
-        }
-        x[2 * n + i] = z_end;
-      }
-      if (corrected) {
-        d.q.noalias() = q_d + x.template segment<dof>(0, n);
-        invert_mass(d, arm_.mass(d.arm, d.q));
-        if constexpr (closed_form_inverse) {
-          x.template segment<dof>(n, n).noalias() += d.Minv * d.F;
-        } else {
-          d.llt.solveInPlace(d.F);
-          x.template segment<dof>(n, n) += d.F;
-        }
+      rhs(d, q_d, x, tau, w, d.rk4.k1);  // also M⁻¹(q_k) for the sub-step count
+      const int m = bristle_substeps(d, dt);
+      const double h = dt / m;
+      for (int j = 0; j < m; ++j) {
+        if (j > 0) rhs(d, q_d, x, tau, w, d.rk4.k1);
+        split_step(d, q_d, x, tau, w, h);
       }
     }
   }
+
+  // The sub-steps a step of dt takes (1 unless the friction is stiff), at M⁻¹ of the last rhs.
+  // Throws ArgumentError naming dt above kMaxSubsteps; 1 for a non-finite state (the caller's
+  // finiteness check then stops the run).
+  int bristle_substeps(Data& d, double dt) const {
+    if constexpr (!FrictionT::stiff) {
+      return 1;
+    } else {
+      if constexpr (!closed_form_inverse) {
+        d.Minv.setIdentity();
+        d.llt.solveInPlace(d.Minv);
+      }
+      const double rate = friction_.stuck_rate(d.Minv);
+      const double reach = rate * dt / kStuckReach;
+      if (!(reach <= kMaxSubsteps)) {
+        if (std::isnan(reach)) return 1;
+        check::fail("dt", check::show(dt),
+                    "the stuck LuGre bristles (fastest mode " + check::show(rate) + " 1/s at this pose) need more than " +
+                        std::to_string(kMaxSubsteps) + " stable sub-steps: use dt <= " +
+                        check::show(kMaxSubsteps * kStuckReach / rate) + " s or softer bristles (sigma0)");
+      }
+      return std::max(1, static_cast<int>(std::ceil(reach)));
+    }
+  }
+
+  // |λ|·h a sub-step allows the fastest stuck-bristle mode: RK4's stability region contains the
+  // left half-disc of radius 2.61 (2.79 on the real axis, 2.83 on the imaginary one); the margin
+  // covers what the bound leaves out (the decay a·h ≤ 1 of slow joints, ∂(a z)/∂v near breakaway).
+  static constexpr double kStuckReach = 2.0;
+  // At most this many sub-steps per plant step (σ0 ≈ 1e10 at 1 ms on the paper arm).
+  static constexpr int kMaxSubsteps = 256;
 
   // x = M⁻¹ b for the M of the last rhs (or step correction). x must not alias b.
   template <class B, class X>
@@ -184,11 +181,6 @@ class Plant {
   void solve_mass(Data& d, const Eigen::MatrixBase<B>& b, Eigen::MatrixBase<X>&& x) const {
     solve_mass(d, b, x);
   }
-
-  // Above this decay rate · dt a friction state is advanced by the exponential update. RK4's
-  // real stability limit is 2.79; a joint accelerating within the step raises a, hence the
-  // margin. (Measured on a stick–slip run: 1.0 is about as accurate as 2.0; 0.25 is worse.)
-  static constexpr double kExplicitDecay = 1.0;
 
   // The applied torque: tau clipped to ±torque_limit.
   template <class T>
@@ -207,6 +199,58 @@ class Plant {
   }
 
  private:
+  // One step h from x whose ẋ is in d.rk4.k1 (and M⁻¹(q_k) in d): RK4 in which the friction state
+  // of each joint that slides fast over the step (friction slides_fast) is taken at every
+  // stage, and at the end, from the friction's exact exponential update from s_k over the stage
+  // (from v_k to the stage's v). Such a joint's damping torque D ż (LuGre: σ1 ż) changes within a
+  // fraction of the step at breakaway, so RK4's four samples of it miss its impulse: the step
+  // replaces their quadrature by the exact integral D Δs. Joints that stick or slide slowly keep
+  // RK4, which resolves their bristle spring at the sub-step step() chose.
+  void split_step(Data& d, const JointVec& q_d, State& x, const JointVec& tau, const Disturbance& w,
+                  double dt) const {
+    const int n = nv();
+    auto& k = d.rk4;
+    d.v0 = x.template segment<dof>(n, n);
+    d.s0 = x.template segment<dof>(2 * n, n);
+    for (int i = 0; i < n; ++i) d.exponential[i] = friction_.slides_fast(i, d.v0[i], d.v0[i] + dt * k.k1[n + i], dt);
+    const auto w2 = w.template segment<dof>(2 * n, n);
+    // k.stage = x + c·dt·k_prev (all of it), then the fast joints' friction state replaced
+    auto stage = [&](double c, const State& k_prev, State& out) {
+      k.stage.noalias() = x + (c * dt) * k_prev;
+      for (int i = 0; i < n; ++i)
+        if (d.exponential[i])
+          k.stage[2 * n + i] = friction_.advance_at(i, d.v0[i], k.stage[n + i], w2[i], c * dt, d.s0[i]);
+      rhs(d, q_d, k.stage, tau, w, out);
+    };
+    stage(0.5, k.k1, k.k2);
+    stage(0.5, k.k2, k.k3);
+    stage(1.0, k.k3, k.k4);
+    x += (dt / 6.0) * (k.k1 + 2.0 * k.k2 + 2.0 * k.k3 + k.k4);
+    bool corrected = false;
+    for (int i = 0; i < n; ++i) {
+      d.F[i] = 0.0;
+      if (!d.exponential[i]) continue;
+      const double z_end = friction_.advance_at(i, d.v0[i], x[n + i], w2[i], dt, d.s0[i]);
+      // RK4 integrated the torque D ż of a fast joint from ż at four stages; its exact integral
+      // is D Δz. Put the difference back into the velocity (the bristle damping impulse).
+      if constexpr (FrictionT::w2_enters_torque) {
+        d.F[i] = friction_.damping()[i] * (x[2 * n + i] - z_end);
+        corrected = corrected || d.F[i] != 0.0;
+      }
+      x[2 * n + i] = z_end;
+    }
+    if (corrected) {
+      d.q.noalias() = q_d + x.template segment<dof>(0, n);
+      invert_mass(d, arm_.mass(d.arm, d.q));
+      if constexpr (closed_form_inverse) {
+        x.template segment<dof>(n, n).noalias() += d.Minv * d.F;
+      } else {
+        d.llt.solveInPlace(d.F);
+        x.template segment<dof>(n, n) += d.F;
+      }
+    }
+  }
+
   void validate() const {
     if (friction_.nv() != arm_.nv())
       check::fail("friction", std::to_string(friction_.nv()) + " joints",

@@ -39,6 +39,8 @@ class FrictionModel(CoreBacked):
     state_name: ClassVar[str]
     #: False for a stateless model: its n state slots stay 0; designs that need a friction state refuse it.
     has_state: ClassVar[bool] = True
+    #: True for stiff bristles (LuGre): the core sub-steps and updates their state exponentially (C++ ``stiff``).
+    stiff: ClassVar[bool] = False
 
     _registry: ClassVar[dict[str, type[FrictionModel]]] = {}
 
@@ -114,8 +116,9 @@ class LuGreFriction(FrictionModel):
 
     ``ż = q̇ − σ0 |q̇| z / g(q̇) + w2/σ0``, ``g(v) = FC + (FS − FC) exp(−(v/vs)²)``,
     ``F = σ0 z + σ1 ż + σ2 q̇``. The disturbance w2 is a friction force rate [N m/s], as for Dahl.
-    Realistic bristles (σ0 up to 1e5) are stiff: the plant advances z with an exponential update at each
-    step's mid-point velocity (see ``cpp/include/nlhinf/friction/lugre.hpp``), stable and accurate at dt = 1 ms.
+    Realistic bristles (σ0 = 1e5 … 1e8) are stiff: the plant advances z of a sliding joint with an exponential
+    update at each step's mid-point velocity (see ``cpp/include/nlhinf/friction/lugre.hpp``) and sub-steps
+    while joints stick (their bristle spring, √(σ0/m)), stable and accurate at dt = 1 ms.
 
     Parameters
     ----------
@@ -134,6 +137,7 @@ class LuGreFriction(FrictionModel):
     core_type: ClassVar[type] = _core.LuGreFriction
     scenario_name: ClassVar[str] = "lugre"
     state_name: ClassVar[str] = "z"
+    stiff: ClassVar[bool] = True
     sigma0: tuple = (1e5, 1e5)
     sigma1: tuple = (316.0, 316.0)
     sigma2: tuple = (1.0, 1.2)

@@ -63,7 +63,7 @@ from ..design.hinf import checked_gamma
 from ..design.problem import Problem
 from ..design.weights import FIELDS as WEIGHT_FIELDS
 from ..design.weights import Weights
-from ..errors import ParameterError, RegulatorTooFastError, _short
+from ..errors import ParameterError, RegulatorTooFastError, SynthesisError, _short
 from ..errors import ScenarioError as ScenarioError  # re-exported: its home before errors.py
 from ..models.arm import TwoLinkArm
 from ..models.friction import friction_models
@@ -435,7 +435,8 @@ def _builtin_plant(robot: dict, fr: dict):
 
 def _check_values(s: Scenario) -> int:
     """The value rules of the other tables, by building what they describe (nothing is designed
-    or run). Returns the size of the controller state."""
+    or run, but an H∞ design on a stiff friction model: _check_stiff_regulator). Returns the size
+    of the controller state."""
     try:
         steps_for(s.horizon, s.dt)
     except ParameterError as exc:
@@ -445,11 +446,14 @@ def _check_values(s: Scenario) -> int:
     if not 0.0 <= s.fraction < 1.0:
         raise ScenarioError(f"[variation] fraction: must be in [0, 1), got {s.fraction!r}")
     try:
-        s.true_plant()
+        true_plant = s.true_plant()
     except ParameterError as exc:
         raise _rerouted("variation", exc) from None
+    _check_plant_step(s, true_plant)
     kind = get_kind(s.controller)
     if not kind.needs_design:
+        if kind.hinf and s.plant.friction.stiff:
+            _check_stiff_regulator(s)
         try:
             return kind.check(s.plant, s.q_d, s.controller_params)
         except ParameterError as exc:
@@ -459,7 +463,53 @@ def _check_values(s: Scenario) -> int:
         checked_gamma(s.gamma)
     except ParameterError as exc:
         raise _rerouted("target" if exc.name == "q_d" else "design", exc) from None
+    if s.plant.friction.stiff:
+        _check_stiff_regulator(s)
     return (4 if problem.joint_weights.integral else 3) * s.plant.dof
+
+
+def _check_stiff_regulator(s: Scenario) -> None:
+    """An H∞ regulator designed on a stiff friction model (LuGre) carries its bristle spring in its
+    observer (formulation §11). Designed and built here, at load, so that what cannot run is
+    refused naming the user's key: an RK4 regulator whose model's bristles are beyond its RK4
+    limit at the controller period, and a synthesis that fails on the model (the stiff bristle
+    states undetectable or uncontrollable at working precision). Other refusals are left to the
+    checks that name their own keys."""
+    where = f"[friction] model = {s.plant.friction.scenario_name!r}"
+    try:
+        s.make_controller()
+    except ParameterError as exc:
+        if exc.name != "period":
+            return
+        raise ScenarioError(
+            f"[friction] sigma0: {_short(list(getattr(s.plant.friction, 'sigma0', ())))}: the regulator's own LuGre "
+            "model is out of "
+            f"reach at the controller period {s.dt * s.control_every:g} s ([simulation] dt·control_every): {exc.rule}"
+        ) from None
+    except SynthesisError as exc:
+        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise ScenarioError(f"[controller] type = {s.controller!r} on {where}: its H∞ design fails: {first}") from None
+
+
+def _check_plant_step(s: Scenario, plant: Plant) -> None:
+    """The plant's step at the scenario's dt, tried at rest at the start and target poses: the
+    core refuses (naming dt) a stiff friction model whose stuck bristles need more stable sub-steps
+    than it takes (cpp/include/nlhinf/plant.hpp). Refused here, at load, naming [friction] sigma0
+    and [simulation] dt, not after a run has started."""
+    n = plant.dof
+    q_d = np.asarray(s.q_d, dtype=float)
+    for q in (s.q0, s.q_d):
+        x = np.concatenate([np.asarray(q, dtype=float) - q_d, np.zeros(2 * n)])
+        try:
+            plant.step(q_d, x, np.zeros(n), np.zeros(3 * n), s.dt)
+        except ParameterError as exc:
+            if exc.name != "dt" or "bristles" not in exc.rule:
+                continue  # another failure of this probe is the run's to report, with its own context
+            sigma0 = getattr(plant.friction, "sigma0", None)
+            raise ScenarioError(
+                f"[friction] sigma0: {_short(list(sigma0) if sigma0 is not None else None)} at [simulation] dt = "
+                f"{s.dt:g} s is out of the plant step's reach: {exc.rule}"
+            ) from None
 
 
 def load_scenario(path) -> Scenario:

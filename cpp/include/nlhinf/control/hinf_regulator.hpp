@@ -69,8 +69,10 @@
 //   the tuned design: 70× RK4's error in ŝ during the initial saturation). That step takes RK4 stages
 //   on the saturated dynamics instead, which lack the control gain's fast mode.
 // A stiff friction model in the controller's own model (LuGre with realistic σ0) makes the
-// observer stiff too: the exponential step keeps its linear part exact; with RK4 keep the period
-// well below 2.8/Λ or design it on a Dahl model (formulation §5).
+// observer stiff too. At rest its bristle spring is linear and in A_L: exact for the exponential
+// step, inside the limit RK4 refuses beyond (rk4_limit). While a joint slides fast its decay
+// a(v̂)·dt ≫ 1 is not in A_L: both integrators take that joint's ŝ from the friction's exponential
+// update, as the plant's step does (FastFriction).
 #pragma once
 
 #include <algorithm>
@@ -138,6 +140,10 @@ class HinfRegulator {
     JointVec tau, tau_c, tau_a, u, du, a, innovation, w, err, excess,
         scratch;  // tau: step()'s result; the rest scratch
     JointMat K;
+    // a stiff friction model's fast-sliding joints over a step (FastFriction): their flags, v̂_k,
+    // ŝ_k, the rest of ŝ' in w2 units, and scratch
+    Eigen::Matrix<bool, dof, 1> fast;
+    JointVec v0, s0, b, rate, zero;
     typename PlantT::Data plant;
     typename PlantT::Disturbance no_disturbance;
     explicit Data(const HinfRegulator& r)
@@ -162,6 +168,12 @@ class HinfRegulator {
           excess(r.nv()),
           scratch(r.nv()),
           K(r.nv(), r.nv()),
+          fast(r.nv()),
+          v0(r.nv()),
+          s0(r.nv()),
+          b(r.nv()),
+          rate(r.nv()),
+          zero(JointVec::Zero(r.nv())),
           plant(r.nominal_.createData()),
           no_disturbance(PlantT::Disturbance::Zero(r.plant_states())) {}
   };
@@ -287,17 +299,20 @@ class HinfRegulator {
     if (options_.integrator == Integrator::exponential) return exponential_step(d, y);
     if (dt > rk4_dt_limit_) refuse_rk4(dt, "dt");
     if constexpr (PlantT::closed_form_inverse && !PlantT::Friction::w2_enters_torque) {
+      NoFix none;
       if (paper_form_)
         return rk4_step<Eigen::Map<PlantState>>(
-            d, dt, [&](const auto& x, auto& k, auto first) { eval_paper_form<decltype(first)::value>(d, x, y, k); });
+            d, dt, [&](const auto& x, auto& k, auto first) { eval_paper_form<decltype(first)::value>(d, x, y, k); },
+            none);
     }
     const auto general = [&](const auto& x, auto& k, auto) { eval(d, x, y, k); };
+    auto fix = fast_friction(d, dt);
     if constexpr (nx != Dynamic) {
       // Without the integrator ξ has the plant's fixed size: combine the stages as fixed-size
       // vectors (unrolled), not as the bounded run-time-size State.
-      if (!integral_) return rk4_step<Eigen::Map<PlantState>>(d, dt, general);
+      if (!integral_) return rk4_step<Eigen::Map<PlantState>>(d, dt, general, fix);
     }
-    return rk4_step<Eigen::Map<State>>(d, dt, general);
+    return rk4_step<Eigen::Map<State>>(d, dt, general, fix);
   }
 
   // ξ(0) = 0 (the paper's choice, formulation §7), or ê(0) = y0 − q_d with v̂ = ŝ = σ = 0
@@ -334,29 +349,89 @@ class HinfRegulator {
  private:
   // One RK4 step of ξ with y held, on the stages in d seen as V; eval_at(x, k, first) writes ξ̇ at
   // x into k, first (std::true_type) at the stage at ξ_k, whose applied torque step() returns.
-  template <class V, class Eval>
-  const JointVec& rk4_step(Data& d, double dt, const Eval& eval_at) const {
+  // fix: the stiff friction's fast-sliding joints (FastFriction; NoFix for the others).
+  template <class V, class Eval, class Fix>
+  const JointVec& rk4_step(Data& d, double dt, const Eval& eval_at, Fix& fix) const {
     const int m = state_size();
     V xi(d.xi.data(), m), k1(d.k1.data(), m);
     eval_at(xi, k1, std::true_type{});
     d.tau = d.tau_a;
-    return rk4_rest<V>(d, dt, eval_at);
+    fix.begin(xi, k1);
+    return rk4_rest<V>(d, dt, eval_at, fix);
+  }
+
+  // No friction state needs the exponential update (a model that is not stiff, or the paper's form).
+  struct NoFix {
+    template <class V>
+    void begin(const V&, const V&) {}
+    template <class V>
+    void operator()(V&, double) const {}
+  };
+
+  // The observer's copy of a stiff friction model (LuGre) is as stiff as the plant's: while a joint
+  // slides fast (the friction's slides_fast over the step), ŝ' = v̂ − a(v̂) ŝ + … has a·dt ≫ 1
+  // and explicit stages would diverge within milliseconds. As in the plant's step, that joint's ŝ
+  // is taken at every stage and at the end from the friction's exact exponential update from ŝ_k
+  // (from v̂_k to the stage's v̂), with the rest of ŝ' (injection, worst-case term) held at its value
+  // at ξ_k. Joints at rest keep the integrator's stages (the bristle spring at rest is in A_L: exact
+  // for the exponential integrator, inside the RK4 limit for RK4), so the linearization, the
+  // RK4 limit and every step at rest are unchanged.
+  struct FastFriction {
+    const HinfRegulator& r;
+    Data& d;
+    double dt;
+    bool any = false;
+    template <class V>
+    void begin(const V& xi, const V& k1) {
+      const int n = r.nv();
+      const auto& f = r.nominal_.friction();
+      any = false;
+      for (int i = 0; i < n; ++i) {
+        d.fast[i] = f.slides_fast(i, xi[n + i], xi[n + i] + dt * k1[n + i], dt);
+        any = any || d.fast[i];
+      }
+      if (!any) return;
+      d.v0 = xi.template segment<dof>(n, n);
+      d.s0 = xi.template segment<dof>(2 * n, n);
+      f.evaluate(d.v0, d.s0, d.zero, d.rate, d.scratch);  // the model's own ŝ' at w2 = 0
+      for (int i = 0; i < n; ++i) d.b[i] = (k1[2 * n + i] - d.rate[i]) / f.w2_rate()[i];
+    }
+    template <class V>
+    void operator()(V& x, double c) const {
+      if (!any) return;
+      const int n = r.nv();
+      const auto& f = r.nominal_.friction();
+      for (int i = 0; i < n; ++i)
+        if (d.fast[i]) x[2 * n + i] = f.advance_at(i, d.v0[i], x[n + i], d.b[i], c * dt, d.s0[i]);
+    }
+  };
+
+  auto fast_friction(Data& d, double dt) const {
+    if constexpr (PlantT::Friction::stiff) {
+      return FastFriction{*this, d, dt};
+    } else {
+      return NoFix{};
+    }
   }
 
   // RK4's stages 2-4 and its combination, from ξ_k in d.xi and its ξ̇ in d.k1 (the first stage,
   // already evaluated): the rest of rk4_step, also the exponential step's fallback while clipped.
-  template <class V, class Eval>
-  const JointVec& rk4_rest(Data& d, double dt, const Eval& eval_at) const {
+  template <class V, class Eval, class Fix>
+  const JointVec& rk4_rest(Data& d, double dt, const Eval& eval_at, const Fix& fix) const {
     const int m = state_size();
     V xi(d.xi.data(), m), stage(d.stage.data(), m), k1(d.k1.data(), m), k2(d.k2.data(), m), k3(d.k3.data(), m),
         k4(d.k4.data(), m);
     stage.noalias() = xi + (0.5 * dt) * k1;
+    fix(stage, 0.5);
     eval_at(stage, k2, std::false_type{});
     stage.noalias() = xi + (0.5 * dt) * k2;
+    fix(stage, 0.5);
     eval_at(stage, k3, std::false_type{});
     stage.noalias() = xi + dt * k3;
+    fix(stage, 1.0);
     eval_at(stage, k4, std::false_type{});
     xi += (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+    fix(xi, 1.0);
     return d.tau;
   }
 
@@ -410,32 +485,39 @@ class HinfRegulator {
 
   // One exponential (ETD2RK) step of ξ with y held (see the header comment); ξ̇ by the evaluation
   // RK4 uses. The stages live in d.k1, d.k2, d.stage.
-  template <class V, class Eval>
-  const JointVec& etd_step(Data& d, const Eval& eval_at) const {
+  template <class V, class Eval, class Fix>
+  const JointVec& etd_step(Data& d, const Eval& eval_at, Fix& fix) const {
     const int m = state_size();
     V xi(d.xi.data(), m), stage(d.stage.data(), m), k1(d.k1.data(), m), k2(d.k2.data(), m);
     eval_at(xi, k1, std::true_type{});
     d.tau = d.tau_a;
-    if (limited_ && (d.tau_c.array() != d.tau_a.array()).any()) return rk4_rest<V>(d, options_.period, eval_at);
+    fix.begin(xi, k1);
+    if (limited_ && (d.tau_c.array() != d.tau_a.array()).any()) return rk4_rest<V>(d, options_.period, eval_at, fix);
     stage = xi;
     stage.noalias() += etd_a_ * k1;
+    fix(stage, 1.0);
     eval_at(stage, k2, std::false_type{});
     xi.noalias() += etd_1_ * k1;
     xi.noalias() += etd_2_ * k2;
+    fix(xi, 1.0);
     return d.tau;
   }
 
   const JointVec& exponential_step(Data& d, const JointVec& y) const {
     if constexpr (PlantT::closed_form_inverse && !PlantT::Friction::w2_enters_torque) {
-      if (paper_form_)
+      if (paper_form_) {
+        NoFix none;
         return etd_step<Eigen::Map<PlantState>>(
-            d, [&](const auto& x, auto& k, auto first) { eval_paper_form<decltype(first)::value>(d, x, y, k); });
+            d, [&](const auto& x, auto& k, auto first) { eval_paper_form<decltype(first)::value>(d, x, y, k); },
+            none);
+      }
     }
     const auto general = [&](const auto& x, auto& k, auto) { eval(d, x, y, k); };
+    auto fix = fast_friction(d, options_.period);
     if constexpr (nx != Dynamic) {
-      if (!integral_) return etd_step<Eigen::Map<PlantState>>(d, general);
+      if (!integral_) return etd_step<Eigen::Map<PlantState>>(d, general, fix);
     }
-    return etd_step<Eigen::Map<State>>(d, general);
+    return etd_step<Eigen::Map<State>>(d, general, fix);
   }
 
   // A_L by central differences of eval_any() at (0, q_d), step 1e-6 per state (ξ is in rad, rad/s,

@@ -27,6 +27,7 @@
 // in F·v; the quadratic form in (z, ż) is positive semidefinite exactly then).
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <tuple>
@@ -119,6 +120,42 @@ class LuGreFriction {
   // ẑ after h of ẑ' = v − a(v) ẑ + b/σ0 with v, b held: the exponential update with v0 = v1 = v.
   double advance_held(Eigen::Index i, double v, double b, double h, double z) const {
     return advance_at(i, v, v, b, h, z);
+  }
+
+  // The rule for a step of h (plant and observers): joint i's z takes the exponential update
+  // (advance_at) when it slides fast, a·h above kExplicitDecay at the step's start velocity v0 or
+  // at the velocity v1 its first stage predicts for the end (v0 + h v̇0: a joint breaking away
+  // under a large torque reaches a·h ≫ 1 within the step), where explicit RK4 would be inaccurate
+  // and soon unstable (RK4's real stability limit is 2.79, hence the margin; measured on a
+  // stick–slip run: 1.0 is about as accurate as 2.0, 0.25 is worse). Below it the joint sticks or
+  // slides slowly and stays on RK4. (a grows with |v|: g falls from FS to FC.)
+  static constexpr double kExplicitDecay = 1.0;
+  bool slides_fast(Eigen::Index i, double v0, double v1, double h) const {
+    return decay_at(i, std::max(std::abs(v0), std::abs(v1))) * h > kExplicitDecay;
+  }
+
+  // Stuck bristles (a ≈ 0) are a damped spring on each joint, m q̈ = −σ0 z − (σ1 + σ2) q̇ with
+  // ż = q̇ (formulation §11), coupled through the inertia: every mode λ of the stuck joints solves
+  // λ² m_x + λ d_x + k_x = 0, m_x = x*Mx, d_x = x*Dx, k_x = x*Kx on its shape x (D = diag(σ1 + σ2),
+  // K = diag σ0). So |λ| ≤ δ/2 + √(δ²/4 + κ) with δ ≥ max d_x/m_x = λmax(D^½ M⁻¹ D^½) and
+  // κ ≥ λmax(K^½ M⁻¹ K^½), each bounded by its matrix's largest absolute row sum. This bounds
+  // the fastest bristle mode [1/s] for the inverse inertia Minv = M⁻¹(q) (≈ √(σ0/m) = 4·10³ 1/s
+  // at σ0 = 1e7, m = 0.6 kg m²): what an explicit step of stuck joints must resolve (Plant::step
+  // sub-steps by it).
+  template <class W>
+  double stuck_rate(const Eigen::MatrixBase<W>& Minv) const {
+    double delta = 0.0, kappa = 0.0;
+    for (Eigen::Index i = 0; i < Minv.rows(); ++i) {
+      double d_row = 0.0, k_row = 0.0;
+      for (Eigen::Index j = 0; j < Minv.cols(); ++j) {
+        const double w = std::abs(Minv(i, j));
+        d_row += std::sqrt((sigma1_[i] + sigma2_[i]) * (sigma1_[j] + sigma2_[j])) * w;
+        k_row += std::sqrt(sigma0_[i] * sigma0_[j]) * w;
+      }
+      delta = std::max(delta, d_row);
+      kappa = std::max(kappa, k_row);
+    }
+    return 0.5 * delta + std::sqrt(0.25 * delta * delta + kappa);
   }
 
   // Λ = a(v̄) = σ0 v̄ / g(v̄): ż ≈ v − Λ z + w2/σ0, F ≈ (σ1 + σ2) v + (σ0 − σ1Λ) z + (σ1/σ0) w2.
