@@ -77,19 +77,21 @@ def test_plant_rhs_and_one_step_parity(plant):
 def test_lugre_step_is_plain_rk4_only_where_no_joint_slides_fast():
     # The two step rules of the oracle differ for a LuGre joint that slides fast (a(v)·dt > 1:
     # so the parity above pins the split step, not RK4) and coincide for Dahl, for soft bristles
-    # and for stiff bristles that stick.
+    # and for stiff bristles that stick (here: at rest, unloaded bristles, gravity held, so that
+    # not even the end velocity the first stage predicts slides).
     q, v, s, w = SAMPLES[0]
     stiff = LUGRE_PLANTS[0]
     assert np.max(ref.lugre.decay(stiff.friction, v)) * 1e-3 > ref.EXPLICIT_DECAY  # the premise
-    for plant, v_case, same in (
-        (DAHL_PLANTS[0], v, True),
-        (stiff, v, False),
-        (LUGRE_PLANTS[2], v, True),
-        (stiff, np.array([1e-9, -1e-9]), True),
+    held = ref.gravity(stiff.arm, q)
+    for plant, v_case, s_case, tau, w_case, same in (
+        (DAHL_PLANTS[0], v, s, np.zeros(2), w, True),
+        (stiff, v, s, np.zeros(2), w, False),
+        (LUGRE_PLANTS[2], v, s, np.zeros(2), w, True),
+        (stiff, np.array([1e-9, -1e-9]), np.zeros(2), held, np.zeros(6), True),
     ):
-        x = np.concatenate([q - Q_D, v_case, friction_state(plant, s)])
-        a = ref.plant_step(plant, Q_D, x, np.zeros(2), w, 1e-3)
-        b = ref.plant_rk4_step(plant, Q_D, x, np.zeros(2), w, 1e-3)
+        x = np.concatenate([q - Q_D, v_case, friction_state(plant, s_case)])
+        a = ref.plant_step(plant, Q_D, x, tau, w_case, 1e-3)
+        b = ref.plant_rk4_step(plant, Q_D, x, tau, w_case, 1e-3)
         assert np.array_equal(a, b) == same
 
 

@@ -26,6 +26,8 @@ Equation numbers in comments are the paper's.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from . import lugre
@@ -384,15 +386,43 @@ def plant_rk4_step(plant, q_d, x, tau, w, dt) -> np.ndarray:
     return rk4_step(lambda s: plant_rhs(plant, q_d, s, tau, w), x, dt)
 
 
-#: A LuGre joint whose decay rate a(v_k)·dt exceeds this takes the exponential bristle update in
-#: the step; below it its bristle state is integrated by RK4 like the rest.
+#: A LuGre joint whose decay rate a·dt exceeds this (at v_k or at the end velocity its first stage
+#: predicts) takes the exponential bristle update in the step; below it its bristle state is
+#: integrated by RK4 like the rest.
 EXPLICIT_DECAY = 1.0
+#: |λ|·h a sub-step allows the bound of the stuck-bristle modes (RK4's region holds the left
+#: half-disc of radius 2.61).
+STUCK_REACH = 2.0
+
+
+def stuck_rate(plant, q) -> float:
+    """A bound of the fastest stuck-bristle mode [1/s] at q: the modes of λ² M + λ D + K = 0
+    (D = diag(σ1 + σ2), K = diag σ0) obey |λ| ≤ δ/2 + √(δ²/4 + κ) with δ, κ the largest absolute
+    row sums of D^½ M⁻¹ D^½ and K^½ M⁻¹ K^½ (bounds of their largest eigenvalues)."""
+    fr = plant.friction
+    W = np.abs(np.linalg.inv(mass_matrix(plant.arm, q)))
+    d = np.sqrt(np.asarray(fr.sigma1, dtype=float) + np.asarray(fr.sigma2, dtype=float))
+    k = np.sqrt(np.asarray(fr.sigma0, dtype=float))
+    delta = np.max((d[:, None] * W * d[None, :]).sum(axis=1))
+    kappa = np.max((k[:, None] * W * k[None, :]).sum(axis=1))
+    return float(0.5 * delta + math.sqrt(0.25 * delta**2 + kappa))
 
 
 def lugre_split_step(plant, q_d, x, tau, w, dt) -> np.ndarray:
-    """One plant step for LuGre friction, as the core defines it (written out plainly):
+    """One plant step for LuGre friction, as the core defines it (written out plainly): m equal
+    sub-steps of :func:`lugre_substep`, m = ⌈stuck_rate(q_k)·dt / STUCK_REACH⌉ (at least 1)."""
+    n = N_JOINTS
+    x = _vec(x, 3 * n)
+    m = max(1, math.ceil(stuck_rate(plant, np.asarray(q_d, dtype=float) + x[0:n]) * dt / STUCK_REACH))
+    for _ in range(m):
+        x = lugre_substep(plant, q_d, x, tau, w, dt / m)
+    return x
 
-    1. a joint is "fast" when a(v_k)·dt > EXPLICIT_DECAY (a = σ0|v|/g(v), at the step's start);
+
+def lugre_substep(plant, q_d, x, tau, w, dt) -> np.ndarray:
+    """One sub-step:
+
+    1. a joint is "fast" when a·dt > EXPLICIT_DECAY (a = σ0|v|/g(v)) at v_k or at v_k + dt·v̇_k;
     2. classic RK4 on the whole state (e, v, z), except that at every stage after the first the
        fast joints' z is replaced by the exponential update (:func:`oracle.lugre.advance`) from
        z_k over the stage's time c·dt, for a velocity going from v_k to the stage's v;
@@ -405,7 +435,10 @@ def lugre_split_step(plant, q_d, x, tau, w, dt) -> np.ndarray:
     w = np.asarray(w, dtype=float).reshape(3 * n)
     fr = plant.friction
     v0, z0, w2 = x[n : 2 * n], x[2 * n : 3 * n], w[2 * n : 3 * n]
-    fast = lugre.decay(fr, v0) * dt > EXPLICIT_DECAY
+    f = lambda s: plant_rhs(plant, q_d, s, tau, w)  # noqa: E731
+    k1 = f(x)
+    v_end = v0 + dt * k1[n : 2 * n]
+    fast = lugre.decay(fr, np.maximum(np.abs(v0), np.abs(v_end))) * dt > EXPLICIT_DECAY
 
     def at(stage_x, c):
         s = stage_x.copy()
@@ -414,8 +447,6 @@ def lugre_split_step(plant, q_d, x, tau, w, dt) -> np.ndarray:
             s[2 * n : 3 * n] = np.where(fast, z_exp, s[2 * n : 3 * n])
         return s
 
-    f = lambda s: plant_rhs(plant, q_d, s, tau, w)  # noqa: E731
-    k1 = f(x)
     k2 = f(at(x + 0.5 * dt * k1, 0.5))
     k3 = f(at(x + 0.5 * dt * k2, 0.5))
     k4 = f(at(x + dt * k3, 1.0))
