@@ -281,6 +281,28 @@ def test_every_controller_family_runs_the_default_lugre_scenario(kind):
     assert case.summary["max_abs_final_error"] < 0.1
 
 
+def test_the_regulators_own_lugre_copy_stays_bounded_while_it_slides():
+    # The paper's design on the default LuGre plant, its observer stepped by RK4 or by the
+    # exponential (ETD2RK) step: ŝ' = v̂ − a(v̂) ŝ + … reaches a·dt ≈ 60 while v̂ slides, beyond
+    # both integrators' explicit part; the fast-sliding joints' ŝ on the exponential update keeps ξ
+    # bounded (before: xi_e1 = −1.9e11 after 6 ms). The two integrators differ only in how they
+    # step the slow part, so their runs agree: positions within 1e-4 rad over the 20 s (measured
+    # 3.3e-5).
+    from nlhinf.study.paper import run_case
+
+    scenario = scenario_from_dict({"friction": {"model": "lugre"}})
+    design = scenario.design()
+    runs = {}
+    for integrator in ("rk4", "exponential"):
+        controller = nlhinf.HinfRegulator(design, integrator=integrator, period=DT)
+        case = run_case(scenario, controller)
+        xi = case.result.controller_state
+        assert np.all(np.isfinite(xi)) and np.max(np.abs(xi)) < 10.0
+        assert np.max(lugre.decay(scenario.plant.friction, xi[:, 2:4]) * DT) > 10 * RK4_LIMIT
+        runs[integrator] = case.result.x[:, 0:2]
+    assert np.max(np.abs(runs["rk4"] - runs["exponential"])) < 1e-4
+
+
 def test_a_weighted_design_the_lugre_model_defeats_is_refused_at_load():
     # #23 class 7 for the design: the weighted family's synthesis on the default LuGre model fails
     # (above); a scenario file asking for it is refused when read, naming the controller type, the
