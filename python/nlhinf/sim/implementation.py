@@ -40,7 +40,8 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, fields
 
-from ..errors import ParameterError, _short
+from ..errors import ParameterError
+from ..errors import short_repr as _short
 
 #: The keys of an ``[implementation]`` table, with their meaning (the rules are the core's).
 KEYS = {
