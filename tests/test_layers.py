@@ -35,7 +35,7 @@ LAYERS = (
     ("nlhinf.analysis", "nlhinf.interop"),  # the analysis kernel, the L2 check, python-control
     # the scenario files: read by the tuner's specs, the campaigns and the studies, so below them
     # all (they sit in study/, and import nothing above the controllers and the simulator)
-    ("nlhinf.study.scenario", "nlhinf.study.urdf_scenario", "nlhinf.study.tables"),
+    ("nlhinf.study.scenario", "nlhinf.study.urdf_scenario", "nlhinf.study.tables", "nlhinf.study.move_table"),
     ("nlhinf.tuning",),  # design to a spec
     # the studies and the tools that write study files (identify writes scenarios and campaigns)
     ("nlhinf.study", "nlhinf.identify", "nlhinf.analysis.campaign"),

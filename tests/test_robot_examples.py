@@ -11,8 +11,8 @@ from scipy.integrate import solve_ivp
 
 import nlhinf
 from nlhinf.errors import ParameterError
-from nlhinf.identify.static_friction import sigmoid
 from nlhinf.models.robot_examples import PANDA_SIGMOID, dahl_response, fit_dahl, ur5_sigmoid
+from nlhinf.models.static_friction import sigmoid
 
 DOCS = Path(__file__).resolve().parents[1] / "docs" / "robots"
 

@@ -3,11 +3,13 @@
 #pragma once
 
 #include "bind_baselines.hpp"
+#include "bind_tracking.hpp"
 
 namespace nlhinf_py {
 
 // Binds m.baselines(): the arm's friction-independent controller classes by role, so Python asks
-// the module for them instead of building class names ({'PDGravity': ..., 'PID': ..., 'ADRC': ...}).
+// the module for them instead of building class names ({'PDGravity': ..., 'PID': ..., 'ADRC': ...,
+// 'Tracking': ...}; the tracking wrapper takes any controller of the arm).
 template <class Arm>
 void bind_baseline_table(py::module_& m) {
   m.def(
@@ -17,9 +19,11 @@ void bind_baseline_table(py::module_& m) {
         d["PDGravity"] = py::type::of<Live<PdGravity<Arm>>>();
         d["PID"] = py::type::of<Live<Pid<Arm>>>();
         d["ADRC"] = py::type::of<Live<Adrc<Arm>>>();
+        d["Tracking"] = py::type::of<Live<nlhinf::Tracking<Arm, nlhinf::AnyController<Arm::dof>>>>();
         return d;
       },
-      "The classes of this module's friction-independent controllers: {'PDGravity': ..., 'PID': ..., 'ADRC': ...}.");
+      "The classes of this module's friction-independent controllers: {'PDGravity': ..., 'PID': ..., 'ADRC': ..., "
+      "'Tracking': ...}.");
 }
 
 }  // namespace nlhinf_py

@@ -40,6 +40,20 @@ def real_scalar(value, name: str) -> float:
     return value
 
 
+def file_number(value, where: str, error: type[Exception]) -> float:
+    """A number read from a file (int or float, not bool) as a finite float, or ``error`` naming
+    ``where`` (the file's table and key as the user wrote them)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (numbers.Real, np.floating, np.integer)):
+        raise error(f"{where}: expected a number, got {_type_name(value)} {_short(value)}")
+    try:
+        value = float(value)
+    except OverflowError:  # a TOML integer beyond float range
+        raise error(f"{where}: must be finite, got {_short(value)}") from None
+    if not math.isfinite(value):
+        raise error(f"{where}: must be finite, got {value!r}")
+    return value
+
+
 def positive(value, name: str) -> float:
     value = real_scalar(value, name)
     if value <= 0.0:

@@ -119,7 +119,7 @@ def core_class(model: Plant, role: str, *, with_friction: bool = True):
     ``"FrictionObserverPD"``) is asked of the module's ``family(friction)``; a model without a
     friction state has none (the designs that carry a friction state need Dahl or LuGre: fit one
     to such a plant and design on it). The others (``"PDGravity"``, ``"PID"``, ``"ADRC"``) are
-    asked of the module's ``baselines()``.
+    asked of the module's ``baselines()``, as is the move-tracking wrapper (``"Tracking"``).
     """
     if with_friction:
         classes = core_classes(model.arm, model.friction)

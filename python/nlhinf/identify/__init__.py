@@ -2,7 +2,7 @@
 
 One concept a module: :mod:`.log` (reading and checking logs), :mod:`.filtering` (q̇, q̈ by
 zero-phase filtering), :mod:`.rigid_body` (regressors, base parameters), :mod:`.linear_fit`,
-:mod:`.static_friction` and :mod:`.dynamic_friction` (the friction models' torques),
+:mod:`nlhinf.models.static_friction` and :mod:`.dynamic_friction` (the friction models' torques),
 :mod:`.friction_fit`, :mod:`.pipeline` (:func:`identify`), :mod:`.synthetic` (logs with known
 parameters), :mod:`.excitation` (what to run on the robot: an optimized exciting trajectory),
 :mod:`.outputs` (report, plot, URDF, campaign file).

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .static_friction import stribeck
+from ..models.static_friction import stribeck
 
 
 def _phi(x):

@@ -22,8 +22,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import optimize
 
+from ..models.static_friction import lugre_steady_state, sigmoid
 from .dynamic_friction import dahl_torque, lugre_torque
-from .static_friction import lugre_steady_state, sigmoid
 
 Z95 = 1.959963984540054
 #: Finite-difference step in the fitted coordinates (log p for a positive p).

@@ -6,7 +6,7 @@ one given (an optimized one from :func:`~.excitation.exciting_trajectory`). The 
 **inverse dynamics** of the true plant along it: τ = M(q) q̈ + C(q, q̇) q̇ + G(q) + F, with M, C, G
 from nlhinf's C++ core (``arm.mass``, ``arm.bias``) and F from the true friction model driven by
 the true velocity (LuGre and Dahl by the C++ models' own step, ``advance``/``evaluate``; the
-static ones from :mod:`.static_friction`). Then what a real log has:
+static ones from :mod:`nlhinf.models.static_friction`). Then what a real log has:
 
 - sample times ``k h + jitter``, the jitter uniform in ±``jitter`` (time stamps are the true
   sample instants, as a joint-state log's header stamps);
@@ -21,9 +21,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..models.friction import LuGreFriction
+from ..models.static_friction import coulomb_viscous, sigmoid
 from .excitation import REACH, SPEED, FourierTrajectory, Limits, scaled
 from .log import JointLog
-from .static_friction import coulomb_viscous, sigmoid
 
 
 @dataclass(frozen=True)

@@ -18,9 +18,9 @@ from scipy.optimize import lsq_linear
 
 from .. import _validate as check
 from ..errors import ParameterError
-from ..identify.static_friction import sigmoid
 from .friction import DahlFriction, SigmoidFriction
 from .plant import Plant
+from .static_friction import sigmoid
 from .urdf import UrdfArm
 
 #: The Panda's friction per joint 1…7 (Gaz et al. RA-L 2019, Table of the sigmoid model).

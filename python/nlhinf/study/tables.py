@@ -3,9 +3,8 @@ the scenario reader and its URDF part, :mod:`nlhinf.study.urdf_scenario`)."""
 
 from __future__ import annotations
 
-import math
-
-from ..errors import ScenarioError, short_repr
+from .._validate import file_number
+from ..errors import ScenarioError
 
 
 def where(table: str, key: str) -> str:
@@ -15,12 +14,4 @@ def where(table: str, key: str) -> str:
 
 def number(table: str, key: str, value) -> float:
     """A finite real number (int or float, not bool) as float, or a ScenarioError naming ``[table] key``."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ScenarioError(f"{where(table, key)}: expected a number, got {type(value).__name__} {short_repr(value)}")
-    try:
-        value = float(value)
-    except OverflowError:
-        raise ScenarioError(f"{where(table, key)}: must be finite, got {short_repr(value)}") from None
-    if not math.isfinite(value):
-        raise ScenarioError(f"{where(table, key)}: must be finite, got {value!r}")
-    return value
+    return file_number(value, where(table, key), ScenarioError)

@@ -16,13 +16,13 @@ its index (``"friction.fc"``, ``"initial.q"``) for every joint; a more specific 
 from __future__ import annotations
 
 import math
-import numbers
 from dataclasses import dataclass
 from typing import cast
 
 import numpy as np
 from scipy import special
 
+from ..._validate import file_number
 from ...errors import CampaignError as CampaignError  # re-exported: its home before errors.py
 from ...errors import short_repr as _short
 
@@ -38,15 +38,8 @@ def shown_key(key) -> str:
 
 
 def finite_number(value, where: str) -> float:
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (numbers.Real, np.floating, np.integer)):
-        raise CampaignError(f"{where}: expected a number, got {type(value).__name__} {_short(value)}")
-    try:
-        value = float(value)
-    except OverflowError:
-        raise CampaignError(f"{where}: must be finite, got {_short(value)}") from None
-    if not math.isfinite(value):
-        raise CampaignError(f"{where}: must be finite, got {value!r}")
-    return value
+    """A finite number of a campaign file, or a CampaignError naming ``where``."""
+    return file_number(value, where, CampaignError)
 
 
 @dataclass(frozen=True)
