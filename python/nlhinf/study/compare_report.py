@@ -447,8 +447,6 @@ def implemented_markdown(result) -> list[str]:
 def implemented_losses(result, key: str | None = None) -> list[str]:
     """Where contender ``key`` (default: ours, the tuned weighted design) loses in the "as
     implemented" rows: per row and measure, the contenders better than it and by how much."""
-    from .compare import OURS
-
     key = OURS if key is None else key
     rows = getattr(result, "implemented", None) or {}
     out = []
