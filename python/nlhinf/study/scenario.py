@@ -290,9 +290,11 @@ def _rerouted(table: str, exc: ParameterError, key_of=None) -> ScenarioError:
     return ScenarioError(f"{_where(table, key)}: {exc.rule}{got}")
 
 
-def scenario_from_dict(data: dict, name: str = "scenario", base_dir=None) -> Scenario:
+def scenario_from_dict(data: dict, name: str = "scenario", base_dir=None, *, own_controller: bool = True) -> Scenario:
     """A Scenario from the tables of a parsed TOML document (see the module docstring); a
-    relative ``[robot] urdf`` path is relative to ``base_dir`` (default: the working folder)."""
+    relative ``[robot] urdf`` path is relative to ``base_dir`` (default: the working folder).
+    ``own_controller=False``: the caller runs a controller of its own (a campaign's
+    ``[controller]``), so the scenario's (default) controller is not designed at load."""
     if not isinstance(data, dict):
         raise ScenarioError(f"scenario: expected tables, got {type(data).__name__}")
     for table, content in data.items():
@@ -412,7 +414,7 @@ def scenario_from_dict(data: dict, name: str = "scenario", base_dir=None) -> Sce
     if "implementation" in data:
         changes["implementation"] = Implementation.from_table(get("implementation"), "[implementation]", ScenarioError)
     scenario = replace(base, **changes)
-    state_size = _check_values(scenario)
+    state_size = _check_values(scenario, own_controller)
     if "xi" in init:
         scenario = replace(scenario, xi0=_numbers("initial", "xi", init["xi"], state_size))
     return scenario
@@ -463,7 +465,7 @@ def _builtin_plant(robot: dict, fr: dict):
         raise _rerouted("robot", exc) from None
 
 
-def _check_values(s: Scenario) -> int:
+def _check_values(s: Scenario, own_controller: bool = True) -> int:
     """The value rules of the other tables, by building what they describe (nothing is designed
     or run, but an H∞ design on a stiff friction model: _check_stiff_regulator). Returns the size
     of the controller state."""
@@ -486,7 +488,7 @@ def _check_values(s: Scenario) -> int:
     _check_plant_step(s, true_plant)
     kind = get_kind(s.controller)
     if not kind.needs_design:
-        if kind.hinf and s.plant.friction.stiff:
+        if own_controller and kind.hinf and s.plant.friction.stiff:
             _check_stiff_regulator(s)
         try:
             return kind.check(s.plant, s.q_d, s.controller_params) + clock
@@ -497,7 +499,7 @@ def _check_values(s: Scenario) -> int:
         checked_gamma(s.gamma)
     except ParameterError as exc:
         raise _rerouted("target" if exc.name == "q_d" else "design", exc) from None
-    if s.plant.friction.stiff:
+    if own_controller and s.plant.friction.stiff:
         _check_stiff_regulator(s)
     return (4 if problem.joint_weights.integral else 3) * s.plant.dof + clock
 

@@ -320,7 +320,10 @@ def campaign_from_dict(data: dict, name: str = "campaign") -> Campaign:
                         f"[{table}] {shown_key(key)}: unknown key; expected one of {', '.join(allowed)}"
                     )
     try:
-        scenario = scenario_from_dict({t: data[t] for t in _SCENARIO_TABLES if t in data}, name=name)
+        # the campaign's own [controller] runs (parsed below): the scenario's default is not designed
+        scenario = scenario_from_dict(
+            {t: data[t] for t in _SCENARIO_TABLES if t in data}, name=name, own_controller=False
+        )
     except ScenarioError as exc:
         raise CampaignError(str(exc)) from None
     n = scenario.plant.dof
