@@ -51,7 +51,8 @@ void plant_methods(Cls& cls) {
             return to_numpy(s);
           },
           py::arg("q_d"), py::arg("x"), py::arg("tau"), py::arg("w"), py::arg("dt"),
-          "x after one plant step of dt (RK4; for stiff friction the split exponential step, sub-stepped while bristles stick).")
+          "x after one plant step of dt (RK4; for stiff friction the split exponential step, sub-stepped while "
+          "bristles stick).")
       .def(
           "stored_energy",
           [](const P& p, py::handle q_d, py::handle x) {
@@ -95,16 +96,16 @@ struct PlantLoops {
 
 template <class P>
 PlantLoops loops_of(const std::string& name) {
-  return {name,
-          [](py::handle plant, py::handle controller, py::handle x0, py::handle dt, py::handle steps, py::handle every,
-             py::handle w, py::handle bound, py::handle state0, py::handle fx) {
-            return simulate_one(plant.cast<const P&>(), controller, x0, dt, steps, every, w, bound, state0, fx);
-          },
-          [](py::sequence plants, py::handle controller, py::handle x0, py::handle dt, py::handle steps,
-             py::handle every, py::object ws, py::handle bound, py::handle threads, py::handle state0, py::handle fx,
-             py::handle seeds) {
-            return simulate_many<P>(plants, controller, x0, dt, steps, every, ws, bound, threads, state0, fx, seeds);
-          }};
+  return {
+      name,
+      [](py::handle plant, py::handle controller, py::handle x0, py::handle dt, py::handle steps, py::handle every,
+         py::handle w, py::handle bound, py::handle state0, py::handle fx) {
+        return simulate_one(plant.cast<const P&>(), controller, x0, dt, steps, every, w, bound, state0, fx);
+      },
+      [](py::sequence plants, py::handle controller, py::handle x0, py::handle dt, py::handle steps, py::handle every,
+         py::object ws, py::handle bound, py::handle threads, py::handle state0, py::handle fx, py::handle seeds) {
+        return simulate_many<P>(plants, controller, x0, dt, steps, every, ws, bound, threads, state0, fx, seeds);
+      }};
 }
 
 // What bind_family gives its module: the loops by plant type, and the family's classes by

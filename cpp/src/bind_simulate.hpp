@@ -189,8 +189,8 @@ py::dict simulate_many(py::sequence plants, py::handle controller, py::handle x0
   py::array_t<double> x = slab(nx), c = slab(nc), u = slab(n), tau = slab(n), y = slab(n);
   const bool jittered = opt.effects.jittered();
   py::array_t<double> t_runs = jittered ? py::array_t<double>({runs, rows}) : py::array_t<double>(0);
-  const BatchOutput out{x.mutable_data(),   c.mutable_data(), u.mutable_data(), tau.mutable_data(),
-                        y.mutable_data(),   jittered ? t_runs.mutable_data() : nullptr};
+  const BatchOutput out{x.mutable_data(),   c.mutable_data(), u.mutable_data(),
+                        tau.mutable_data(), y.mutable_data(), jittered ? t_runs.mutable_data() : nullptr};
   std::vector<RunStatus> status;
   {
     py::gil_scoped_release release;

@@ -152,9 +152,10 @@ class Plant {
       if (!(reach <= kMaxSubsteps)) {
         if (std::isnan(reach)) return 1;
         check::fail("dt", check::show(dt),
-                    "the stuck LuGre bristles (fastest mode " + check::show(rate) + " 1/s at this pose) need more than " +
-                        std::to_string(kMaxSubsteps) + " stable sub-steps: use dt <= " +
-                        check::show(kMaxSubsteps * kStuckReach / rate) + " s or softer bristles (sigma0)");
+                    "the stuck LuGre bristles (fastest mode " + check::show(rate) +
+                        " 1/s at this pose) need more than " + std::to_string(kMaxSubsteps) +
+                        " stable sub-steps: use dt <= " + check::show(kMaxSubsteps * kStuckReach / rate) +
+                        " s or softer bristles (sigma0)");
       }
       return std::max(1, static_cast<int>(std::ceil(reach)));
     }
@@ -206,8 +207,7 @@ class Plant {
   // fraction of the step at breakaway, so RK4's four samples of it miss its impulse: the step
   // replaces their quadrature by the exact integral D Δs. Joints that stick or slide slowly keep
   // RK4, which resolves their bristle spring at the sub-step step() chose.
-  void split_step(Data& d, const JointVec& q_d, State& x, const JointVec& tau, const Disturbance& w,
-                  double dt) const {
+  void split_step(Data& d, const JointVec& q_d, State& x, const JointVec& tau, const Disturbance& w, double dt) const {
     const int n = nv();
     auto& k = d.rk4;
     d.v0 = x.template segment<dof>(n, n);

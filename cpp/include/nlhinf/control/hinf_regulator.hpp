@@ -508,8 +508,7 @@ class HinfRegulator {
       if (paper_form_) {
         NoFix none;
         return etd_step<Eigen::Map<PlantState>>(
-            d, [&](const auto& x, auto& k, auto first) { eval_paper_form<decltype(first)::value>(d, x, y, k); },
-            none);
+            d, [&](const auto& x, auto& k, auto first) { eval_paper_form<decltype(first)::value>(d, x, y, k); }, none);
       }
     }
     const auto general = [&](const auto& x, auto& k, auto) { eval(d, x, y, k); };

@@ -29,11 +29,11 @@
 namespace nlhinf {
 
 struct ImplementationEffects {
-  int delay = 0;                   // computation delay [controller samples], in [0, max_delay]
-  std::int64_t counts_per_rev = 0; // encoder counts per revolution; 0: no quantization
-  double noise_rms = 0.0;          // [rad] rms of the white Gaussian sensor noise, in [0, π]
-  double jitter = 0.0;             // tick-time jitter half-width, a fraction of the period, in [0, 1/2)
-  std::uint64_t seed = 0;          // of the noise and the jitter
+  int delay = 0;                    // computation delay [controller samples], in [0, max_delay]
+  std::int64_t counts_per_rev = 0;  // encoder counts per revolution; 0: no quantization
+  double noise_rms = 0.0;           // [rad] rms of the white Gaussian sensor noise, in [0, π]
+  double jitter = 0.0;              // tick-time jitter half-width, a fraction of the period, in [0, 1/2)
+  std::uint64_t seed = 0;           // of the noise and the jitter
 
   static constexpr int max_delay = 64;
   static constexpr double kPi = 3.141592653589793;

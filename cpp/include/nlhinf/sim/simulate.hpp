@@ -26,10 +26,10 @@
 namespace nlhinf {
 
 struct SimulationOptions {
-  double dt = 1e-3;            // plant step [s], > 0
-  std::int64_t steps = 20000;  // plant steps, in [0, max_steps]
-  int control_every = 1;       // controller period = control_every · dt, ≥ 1
-  double state_bound = 1e6;    // |any state| beyond this stops the run, > 0
+  double dt = 1e-3;               // plant step [s], > 0
+  std::int64_t steps = 20000;     // plant steps, in [0, max_steps]
+  int control_every = 1;          // controller period = control_every · dt, ≥ 1
+  double state_bound = 1e6;       // |any state| beyond this stops the run, > 0
   ImplementationEffects effects;  // delay, quantization, noise, jitter (none by default)
 
   // Enough for a day at 1 kHz; keeps every size computation (rows · columns · 8 bytes) far from overflow.
