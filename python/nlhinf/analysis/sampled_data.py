@@ -310,6 +310,14 @@ def _rebuilder(controller):
     return lambda T: controller
 
 
+def at_rest(controller):
+    """The controller whose loop is analysed at q_d: past its move (r = q_d) a tracking wrapper
+    adds nothing to its inner controller (control/tracking.hpp), so the loop there is the inner's."""
+    from ..control.tracking import Tracking
+
+    return controller.inner if isinstance(controller, Tracking) else controller
+
+
 def _map_builder(controller):
     """T ↦ the controller's one-step map at T, or None where it cannot run at T: an RK4 regulator
     refuses a step beyond its own stability (rk4_dt_limit)."""
@@ -330,6 +338,7 @@ def stable_period_ratio(controller, plant=None, *, period: float, delay: int = 1
     """
     T = check.positive(period, "period")
     up_to = check.positive(up_to, "up_to")
+    controller = at_rest(controller)
     if isinstance(plant, PlantModel):
         model = plant
     else:
@@ -366,6 +375,7 @@ def analyze(
 
     if not isinstance(controller, Controller):
         raise TypeError(f"controller={controller!r}: must be a controller (HinfRegulator, PDGravity, ...)")
+    controller = at_rest(controller)
     plant = controller.model if plant is None else plant
     T = period if period is not None else (getattr(controller, "period", None) or 1e-3)
     T = check.positive(T, "period")

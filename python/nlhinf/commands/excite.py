@@ -85,12 +85,12 @@ def run(args) -> int:
                 raise type(exc)(OPTIONS[exc.name], exc.value, exc.rule) from None
             raise
         progress.step("writing files")
+        tau, effort = torque_peaks(result, arm)
         replaced = check_output_dir(args.out, FILES, replace=args.force)
         with staged_output(args.out, names=FILES, replace=args.force) as tmp:
             (tmp / "trajectory.csv").write_text(trajectory_csv(result, arm, args.duration, args.rate), encoding="utf-8")
-            (tmp / "excitation.md").write_text(report(result, arm, args), encoding="utf-8")
+            (tmp / "excitation.md").write_text(report(result, arm, args, tau, effort), encoding="utf-8")
     rel = result.relative[~np.isnan(result.relative)]
-    tau, effort = torque_peaks(result, arm)
     if over := [j for j, x, limit in zip(arm.joint_names, tau, effort) if x > limit]:
         print(
             f"warning: the rigid-body torque exceeds the URDF's effort limit on {', '.join(over)}; "
@@ -115,12 +115,12 @@ def trajectory_csv(result, arm, duration: float, rate: float) -> str:
     return "\n".join(lines) + "\n"
 
 
-def report(result, arm, args) -> str:
-    """excitation.md: the settings, the trajectory's peaks and the bound per base parameter."""
+def report(result, arm, args, tau, effort) -> str:
+    """excitation.md: the settings, the trajectory's peaks (``tau``, ``effort``: torque_peaks) and
+    the bound per base parameter."""
     tr = result.trajectory
     q, dq, ddq = tr(np.linspace(0.0, tr.period, 4000, endpoint=False))
     start, end = result.fit_window
-    tau, effort = torque_peaks(result, arm)
     lines = [
         f"# Exciting trajectory for {args.robot}",
         "",

@@ -275,9 +275,10 @@ def exciting_trajectory(
 
     rng = np.random.default_rng(seed)
     starts = [(rng.normal(size=(2, n, L)) / ell).ravel() for _ in range(restarts)]
-    x0 = min(starts, key=criterion)
+    f0, i0 = min((criterion(x), i) for i, x in enumerate(starts))
+    x0 = starts[i0]
     found = optimize.minimize(criterion, x0, method="L-BFGS-B", options={"maxiter": iterations})
-    x = found.x if found.fun <= criterion(x0) else x0
+    x = found.x if found.fun <= f0 else x0
     return ExcitingTrajectory(
         trajectory=trajectory_of(x),
         names=base.names,

@@ -61,7 +61,7 @@ import numpy as np
 from .. import _validate as check
 from ..analysis.metrics import response_metrics
 from ..analysis.sampled_data import PlantModel, plant_model, stable_period_ratio
-from ..control.tracking import Tracking, tracking
+from ..control.tracking import tracking
 from ..design.problem import Problem
 from ..errors import DivergenceError, ParameterError, SynthesisError
 from ..models.plant import Plant
@@ -311,11 +311,8 @@ class _RunSet:
         if "period_margin" in active:
             if self._linear is None:  # the nominal plant at q_d, once per run set
                 self._linear = plant_model(s.plant, s.q_d)
-            # past its move (r = q_d) a tracking wrapper adds nothing to its inner controller
-            # (control/tracking.hpp): the loop at q_d is the inner controller's
-            regulator = controller.inner if isinstance(controller, Tracking) else controller
             ev.values["period_margin"] = stable_period_ratio(
-                regulator, self._linear, period=s.period, delay=1, up_to=PERIOD_SEARCH * r.period_margin
+                controller, self._linear, period=s.period, delay=1, up_to=PERIOD_SEARCH * r.period_margin
             )
             ev.margins["period_margin"] = ev.values["period_margin"] / r.period_margin - 1.0
             ev.worst_run["period_margin"] = "nominal / sampled-data loop at q_d, one extra sample of delay"
