@@ -174,11 +174,8 @@ def circles() -> list[list[str]]:
     return out
 
 
-#: Known circles, as KNOWN: the design facade (Problem.linearize, .gamma_iteration and
-#: .synthesize call, through function-level imports, the modules that take a Problem) and the
-#: campaign's modules.
+#: Known circles, as KNOWN: the campaign's modules.
 KNOWN_CIRCLES = [
-    ["nlhinf.design.diagnosis", "nlhinf.design.hinf", "nlhinf.design.linearization", "nlhinf.design.problem"],
     [
         "nlhinf.analysis.campaign.engine",
         "nlhinf.analysis.campaign.runner",

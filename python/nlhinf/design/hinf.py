@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
@@ -23,8 +23,11 @@ from .. import _validate as check
 from ..errors import GammaRangeError, GammaTooSmallError, ParameterError, SynthesisError
 from .diagnosis import check_stabilizability_detectability
 from .linearization import LinearModel, linearize
-from .problem import Problem
+from .problem_data import ProblemData
 from .riccati import RiccatiSolution, riccati_residual, solve_observer_are, solve_state_feedback_are
+
+if TYPE_CHECKING:  # the facade, which calls this module: named for the types only
+    from .problem import Problem
 
 #: Default search range of γ when none is given: start at GAMMA_START and grow or shrink by
 #: GAMMA_STEP within [GAMMA_MIN, GAMMA_MAX].
@@ -249,8 +252,8 @@ def _rtol(value) -> float:
     return value
 
 
-def _problem(problem) -> Problem:
-    if not isinstance(problem, Problem):
+def _problem(problem: Problem) -> Problem:
+    if not isinstance(problem, ProblemData):
         raise TypeError(f"problem={problem!r}: must be a Problem")
     return problem
 

@@ -30,12 +30,16 @@ the paper's, bit for bit.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..errors import ParameterError, Shown
-from .problem import Problem
+from .problem_data import ProblemData
 from .weights import JointWeights
+
+if TYPE_CHECKING:  # the facade, which calls this module: named for the types only
+    from .problem import Problem
 
 #: Largest magnitude of an entry of the synthesis model: beyond it the Riccati equations and the
 #: PBH test (products and squares of entries) overflow in floating point. Physical plants are far
@@ -255,7 +259,7 @@ def linearize(problem: Problem) -> LinearModel:
         Naming ``plant`` if an entry of the model is not finite or beyond :data:`MODEL_MAX` in
         magnitude (extreme coefficients: the synthesis would overflow).
     """
-    if not isinstance(problem, Problem):
+    if not isinstance(problem, ProblemData):
         raise TypeError(f"problem={problem!r}: must be a Problem")
     n = problem.dof
     plant = problem.plant

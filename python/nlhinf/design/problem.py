@@ -3,29 +3,23 @@
 A :class:`Problem` holds the plant the design is for, the target q_d and the weights of the
 H∞ problem: ρ in the paper's z = [u; ρ (q − q_d)] (28) or, in general, the :class:`Weights` on
 both sides (formulation §10), ε of (13)–(14) and the joint speed v̄ of the describing-function
-leak that makes the problem well posed (formulation §5).
+leak that makes the problem well posed (formulation §5). Its values and their checks are in
+:mod:`nlhinf.design.problem_data`; here the design's calls on them.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
-import numpy as np
+from .hinf import Design, GammaSearch, gamma_iteration, synthesize
+from .linearization import LinearModel, linearize
+from .problem_data import PAPER_RHO, WEIGHT_MAX, ProblemData
 
-from .. import _validate as check
-from ..errors import ParameterError
-from ..models.plant import PAPER_Q_DESIRED, Plant
-from .weights import JointWeights, Weights
-
-#: ρ of the paper's study (1.45): the default error weight.
-PAPER_RHO = 1.45
-
-#: Largest accepted ρ and v̄: beyond it ρ² (in C1ᵀC1) or the leak are not representable sensibly.
-WEIGHT_MAX = 1e100
+__all__ = ["PAPER_RHO", "WEIGHT_MAX", "Problem"]
 
 
-@dataclass(frozen=True, eq=False)
-class Problem:
+@dataclass(frozen=True, eq=False, repr=False)
+class Problem(ProblemData):
     """The H∞ regulation problem at a target (formulation §2–§6).
 
     Parameters
@@ -68,112 +62,14 @@ class Problem:
     89.5
     """
 
-    plant: Plant
-    q_d: tuple
-    rho: float | None = None
-    eps: float = 0.8
-    v_bar: float | tuple = 0.05
-    weights: Weights | None = None
-    joint_weights: JointWeights = field(init=False)  # set by __post_init__ (W_e resolved)
-
-    def __post_init__(self):
-        if not isinstance(self.plant, Plant):
-            raise TypeError(f"plant={self.plant!r}: must be a Plant")
-        if not self.plant.friction.has_state:  # nothing for the regulator to observe or the leak to act on
-            raise ParameterError(
-                "plant.friction",
-                type(self.plant.friction).__name__,
-                "the H∞ design needs a friction model with a state (Dahl, LuGre): design on a Dahl or LuGre "
-                "model fitted to this plant",
-            )
-        n = self.plant.dof
-        object.__setattr__(self, "q_d", tuple(check.vector(self.q_d, "q_d", n).tolist()))
-        weights = Weights() if self.weights is None else self.weights
-        if not isinstance(weights, Weights):
-            raise TypeError(f"weights={weights!r}: must be a Weights (nlhinf.Weights)")
-        rho: float | None
-        if self.rho is not None or weights.e is None:
-            rho = PAPER_RHO if self.rho is None else check.positive(self.rho, "rho")
-            if rho > WEIGHT_MAX:
-                raise ParameterError("rho", rho, f"must be <= {WEIGHT_MAX:g} (ρ² must be representable)")
-            if weights.e is not None:
-                raise ParameterError("rho", rho, "the error weight is given twice: give rho or weights.e, not both")
-        joint = weights.resolve(n, rho if weights.e is None else None)
-        if weights.e is not None:
-            rho = float(joint.e[0]) if np.all(joint.e == joint.e[0]) and joint.e[0] > 0.0 else None
-        object.__setattr__(self, "rho", rho)
-        object.__setattr__(self, "weights", weights)
-        object.__setattr__(self, "joint_weights", joint)
-        object.__setattr__(self, "eps", check.nonnegative(self.eps, "eps"))
-        v_bar: float | tuple
-        if check.ndim(self.v_bar) == 0:
-            v_bar = check.nonnegative(self.v_bar, "v_bar")
-            if v_bar > WEIGHT_MAX:
-                raise ParameterError("v_bar", v_bar, f"must be <= {WEIGHT_MAX:g}")
-        else:
-            per_joint = tuple(check.nonnegative_vector(self.v_bar, "v_bar", n).tolist())
-            if max(per_joint) > WEIGHT_MAX:
-                raise ParameterError("v_bar", per_joint, f"every entry must be <= {WEIGHT_MAX:g}")
-            v_bar = per_joint
-        object.__setattr__(self, "v_bar", v_bar)
-
-    @classmethod
-    def paper(cls) -> Problem:
-        """The paper's study: its plant, q_d = (0.1, 0.3), ρ = 1.45, ε = 0.8, v̄ = 0.05 rad/s."""
-        return cls(Plant(), PAPER_Q_DESIRED)
-
-    @property
-    def dof(self) -> int:
-        return self.plant.dof
-
-    @property
-    def v_bar_vector(self) -> np.ndarray:
-        """v̄ as one entry per joint."""
-        return np.full(self.dof, self.v_bar) if np.ndim(self.v_bar) == 0 else np.array(self.v_bar)
-
-    def linearize(self):
+    def linearize(self) -> LinearModel:
         """The synthesis model (formulation §3, §5); see :func:`nlhinf.linearize`."""
-        from .linearization import linearize
-
         return linearize(self)
 
-    def gamma_iteration(self, gamma_range=None, rtol: float = 1e-4, max_iter: int = 100):
+    def gamma_iteration(self, gamma_range=None, rtol: float = 1e-4, max_iter: int = 100) -> GammaSearch:
         """γ* by bisection; see :func:`nlhinf.gamma_iteration`."""
-        from .hinf import gamma_iteration
-
         return gamma_iteration(self, gamma_range=gamma_range, rtol=rtol, max_iter=max_iter)
 
-    def synthesize(self, gamma: float):
+    def synthesize(self, gamma: float) -> Design:
         """The verified design at γ; see :func:`nlhinf.synthesize`."""
-        from .hinf import synthesize
-
         return synthesize(self, gamma)
-
-    @property
-    def paper_form(self) -> bool:
-        """The paper's problem: z = [u; ρ e], unit disturbance weights, no integrator."""
-        return self.joint_weights.paper_form
-
-    @property
-    def integral(self) -> bool:
-        """Integral action (some W_i > 0): the synthesis state carries σ = ∫(q − q_d) dt."""
-        return self.joint_weights.integral
-
-    def with_weights(self, weights: Weights) -> Problem:
-        """The same plant, target, ε and v̄ with other weights."""
-        return Problem(
-            self.plant,
-            self.q_d,
-            eps=self.eps,
-            v_bar=self.v_bar,
-            weights=weights,
-            rho=None if weights.e is not None else self.rho,
-        )
-
-    def __repr__(self) -> str:
-        rho = "None" if self.rho is None else f"{self.rho:g}"
-        extra = "" if self.paper_form else f", weights={self.joint_weights!r}"
-        return (
-            f"Problem(plant={type(self.plant.arm).__name__}+{type(self.plant.friction).__name__}, q_d={self.q_d}, "
-            f"rho={rho}, eps={self.eps:g}, v_bar={self.v_bar}{extra})"
-        )
