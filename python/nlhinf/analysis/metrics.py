@@ -125,17 +125,8 @@ def step_info(
     also ``step`` max(|s|, min_step).
     """
     t = np.asarray(t, dtype=float)
-    e = np.asarray(e, dtype=float)
-    if e.ndim == 2:
-        e = e[None]
-    runs, rows, n = e.shape
-    signed = np.broadcast_to(np.asarray(step, dtype=float), (runs, n))
-    size = np.maximum(np.abs(signed), min_step)
-    moves = np.abs(signed) >= min_step
-    direction = np.where(signed >= 0, 1.0, -1.0)
-    err = e if sensor_bias is None else e + np.broadcast_to(np.asarray(sensor_bias, dtype=float), (runs, n))[:, None, :]
-    bad = np.zeros(runs, dtype=bool) if diverged is None else np.asarray(diverged, dtype=bool).copy()
-    bad |= ~np.isfinite(err[:, -1, :]).all(axis=1)
+    err, signed, size = _error_to_reference(e, step, sensor_bias, min_step)
+    bad = _diverged_runs(err, diverged)
     abs_err = np.abs(err)
     tol = band * size
     settle = _settling_time(t, abs_err, tol)
@@ -143,14 +134,14 @@ def step_info(
     amplitude, frequency = _oscillations(t, err, tol)
     settle = np.where(amplitude > 0.0, np.inf, settle)
     if dt is None:
-        dt = float(t[1] - t[0]) if rows > 1 else 0.0
+        dt = float(t[1] - t[0]) if err.shape[1] > 1 else 0.0
     with np.errstate(invalid="ignore"):
-        past = np.max(err * direction[:, None, :], axis=1)
+        past = np.max(err * np.where(signed >= 0, 1.0, -1.0)[:, None, :], axis=1)  # ε along the step
         out = {
             "step": size,
             "settling_time": settle,
             "band_settling_time": band_settle,
-            "overshoot_pct": np.where(moves, np.maximum(past, 0.0) / size * 100.0, 0.0),
+            "overshoot_pct": np.where(np.abs(signed) >= min_step, np.maximum(past, 0.0) / size * 100.0, 0.0),
             "iae": np.sum(abs_err[:, :-1, :], axis=1) * dt,
             "final_error": abs_err[:, -1, :],
             "oscillation_amplitude": amplitude,
@@ -160,6 +151,27 @@ def step_info(
         out[key] = np.where(bad[:, None], np.inf, out[key])
     out["diverged"] = bad
     return out
+
+
+def _error_to_reference(e, step, sensor_bias, min_step: float):
+    """step_info's inputs as (runs, N+1, n) arrays: the error ε = e + w0 to the reference, the
+    commanded step s per run and joint, and the band's scale max(|s|, min_step)."""
+    e = np.asarray(e, dtype=float)
+    if e.ndim == 2:
+        e = e[None]
+    runs, _, n = e.shape
+    signed = np.broadcast_to(np.asarray(step, dtype=float), (runs, n))
+    size = np.maximum(np.abs(signed), min_step)
+    if sensor_bias is not None:
+        e = e + np.broadcast_to(np.asarray(sensor_bias, dtype=float), (runs, n))[:, None, :]
+    return e, signed, size
+
+
+def _diverged_runs(err: np.ndarray, diverged) -> np.ndarray:
+    """(runs,) bool: the runs given as diverged, and those with a non-finite error at the end."""
+    bad = np.zeros(err.shape[0], dtype=bool) if diverged is None else np.asarray(diverged, dtype=bool).copy()
+    bad |= ~np.isfinite(err[:, -1, :]).all(axis=1)
+    return bad
 
 
 def settling_time(t, q, q_d, q0, band: float = 0.02):
