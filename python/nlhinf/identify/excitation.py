@@ -238,28 +238,16 @@ def exciting_trajectory(
     ExcitingTrajectory
     """
     _check(duration, rate, tau_noise, harmonics, base_frequency, reach_fraction, speed_fraction, acceleration)
-    for key, value in (("restarts", restarts), ("iterations", iterations)):
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 1 <= value <= 10_000:
-            raise ParameterError(key, value, "must be an integer in [1, 10000]")
-    from .pipeline import HOLDOUT, regressor_model
-
-    holdout = HOLDOUT if holdout is None else holdout
-    if isinstance(holdout, bool) or not isinstance(holdout, (int, float)) or not 0 <= holdout < 1:
-        raise ParameterError("holdout", holdout, "must be a fraction in [0, 1)")
+    _check_search(restarts, iterations)
+    holdout = _checked_holdout(holdout)
+    from .pipeline import regressor_model
 
     model = regressor_model(arm)
     base = base_parameters(model)
     prior = base.of(model.nominal())
-    if np.ndim(acceleration) == 1 and np.size(acceleration) != arm.dof:
-        raise ParameterError("acceleration", acceleration, f"must be one number or one per joint ({arm.dof})")
-    limits = Limits.of(arm, reach_fraction, speed_fraction, acceleration)
-    # identify's fit part: the log without its filter's edge trims, less the held-out end
-    trim = EDGE_TRIM / CUTOFF
-    if duration <= 2 * trim:
-        raise ParameterError("duration", duration, f"must exceed identify's two edge trims of {trim:g} s")
-    fit = (trim, trim + (1.0 - holdout) * (duration - 2 * trim))
+    limits = Limits.of(arm, reach_fraction, speed_fraction, _checked_acceleration(arm, acceleration))
+    fit = _fit_window(duration, holdout)
     n, L = arm.dof, harmonics
-    ell = np.arange(1, L + 1)
 
     def trajectory_of(x):
         x = x.reshape(2, n, L)
@@ -273,12 +261,7 @@ def exciting_trajectory(
             return UNEXCITED
         return float(special.logsumexp(SHARPNESS * np.log(rel)) / SHARPNESS)
 
-    rng = np.random.default_rng(seed)
-    starts = [(rng.normal(size=(2, n, L)) / ell).ravel() for _ in range(restarts)]
-    f0, i0 = min((criterion(x), i) for i, x in enumerate(starts))
-    x0 = starts[i0]
-    found = optimize.minimize(criterion, x0, method="L-BFGS-B", options={"maxiter": iterations})
-    x = found.x if found.fun <= f0 else x0
+    x0, x = _best_coefficients(criterion, n, L, restarts, iterations, seed)
     return ExcitingTrajectory(
         trajectory=trajectory_of(x),
         names=base.names,
@@ -289,6 +272,49 @@ def exciting_trajectory(
         rate=rate,
         tau_noise=tau_noise,
     )
+
+
+def _check_search(restarts, iterations) -> None:
+    for key, value in (("restarts", restarts), ("iterations", iterations)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 1 <= value <= 10_000:
+            raise ParameterError(key, value, "must be an integer in [1, 10000]")
+
+
+def _checked_acceleration(arm, acceleration):
+    if np.ndim(acceleration) == 1 and np.size(acceleration) != arm.dof:
+        raise ParameterError("acceleration", acceleration, f"must be one number or one per joint ({arm.dof})")
+    return acceleration
+
+
+def _checked_holdout(holdout) -> float:
+    """The fraction identify holds out: given, or identify's default."""
+    from .pipeline import HOLDOUT
+
+    holdout = HOLDOUT if holdout is None else holdout
+    if isinstance(holdout, bool) or not isinstance(holdout, (int, float)) or not 0 <= holdout < 1:
+        raise ParameterError("holdout", holdout, "must be a fraction in [0, 1)")
+    return holdout
+
+
+def _fit_window(duration: float, holdout: float) -> tuple[float, float]:
+    """identify's fit part [s]: the log without its filter's edge trims, less the held-out end."""
+    trim = EDGE_TRIM / CUTOFF
+    if duration <= 2 * trim:
+        raise ParameterError("duration", duration, f"must exceed identify's two edge trims of {trim:g} s")
+    return (trim, trim + (1.0 - holdout) * (duration - 2 * trim))
+
+
+def _best_coefficients(criterion, n: int, harmonics: int, restarts: int, iterations: int, seed: int):
+    """(start, optimum) of the series' coefficients: the best of ``restarts`` random starts (the
+    l-th harmonic's drawn with spread 1/l), then L-BFGS from it; the start where the search did
+    not improve on it."""
+    ell = np.arange(1, harmonics + 1)
+    rng = np.random.default_rng(seed)
+    starts = [(rng.normal(size=(2, n, harmonics)) / ell).ravel() for _ in range(restarts)]
+    f0, i0 = min((criterion(x), i) for i, x in enumerate(starts))
+    x0 = starts[i0]
+    found = optimize.minimize(criterion, x0, method="L-BFGS-B", options={"maxiter": iterations})
+    return x0, (found.x if found.fun <= f0 else x0)
 
 
 def _check(duration, rate, tau_noise, harmonics, base_frequency, reach_fraction, speed_fraction, acceleration):
