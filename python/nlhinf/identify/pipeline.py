@@ -16,6 +16,7 @@ on the first part and measure the residual on both:
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -190,6 +191,43 @@ def identify(
     ParameterError
         A bad argument.
     """
+    friction = _checked_options(friction, holdout, max_condition)
+    arm = resolve_robot(robot)
+    model = regressor_model(arm)
+    jl = read_log(log, arm.joint_names, max_bytes=max_bytes, gap_factor=gap_factor)
+    d = derivatives(jl, cutoff)
+    split = int(round((1.0 - holdout) * d.q.shape[0]))
+    fit_part = slice(0, split)
+    base = base_parameters(model) if inertia else None
+    rigid, rigid_known = _rigid_body(model, base, d)
+    tau = d.tau if rigid_known is None else d.tau - rigid_known
+    columns = functools.partial(_linear_columns, rigid, base, d)
+
+    # the Coulomb-viscous model: one linear fit, and the excitation check on its columns
+    # sign(q̇) with a dead band: a joint at rest (q̇ at rounding level) has no Coulomb column
+    A_cv, names_cv = columns({"fc": np.sign(d.dq) * (np.abs(d.dq) > MIN_SPEED), "fv": d.dq})
+    condition = _check_excitation(A_cv, split, jl.source, max_condition, inertia)
+    cv, sigma = _weighted_fit(A_cv[fit_part], tau[fit_part])
+    A_rb, names_rb = columns({})
+    fit_rb = solve(A_rb[fit_part], tau[fit_part], sigma)
+    models = {
+        "rigid": ModelFit("rigid", fit_rb, names_rb, None, A_rb @ fit_rb.x),
+        "coulomb-viscous": ModelFit("coulomb-viscous", cv, names_cv, None, A_cv @ cv.x),
+    }
+    start = _friction_start(A_cv, names_cv, cv, tau, A_rb.shape[2])
+    for name in (f for f in FRICTION_MODELS[1:] if f in friction):
+        models[name] = _dynamic_friction_fit(name, columns, A_rb, tau, d, split, sigma, start)
+    _residuals(models, tau, split, rigid_known)
+    warnings: list = []
+    result = IdentifyResult(arm, model, base, d, split, models, condition, warnings, inertia)
+    warnings.extend(_identifiability_warnings(result))
+    if inertia:
+        _physical_inertias(result, A_rb, tau)
+    return result
+
+
+def _checked_options(friction, holdout, max_condition) -> tuple:
+    """identify's friction models as a tuple, and its holdout and max_condition checked."""
     friction = (friction,) if isinstance(friction, str) else tuple(friction)
     for f in friction:
         if f not in FRICTION_MODELS:
@@ -198,90 +236,102 @@ def identify(
         raise ParameterError("holdout", holdout, "must be a fraction in [0.1, 0.5]")
     if not (isinstance(max_condition, (int, float)) and max_condition > 1):
         raise ParameterError("max_condition", max_condition, "must be a number > 1")
-    arm = resolve_robot(robot)
-    model = regressor_model(arm)
-    jl = read_log(log, arm.joint_names, max_bytes=max_bytes, gap_factor=gap_factor)
-    d = derivatives(jl, cutoff)
-    N, n = d.q.shape
-    split = int(round((1.0 - holdout) * N))
-    fit_part = slice(0, split)
-    base = base_parameters(model) if inertia else None
+    return friction
+
+
+def _rigid_body(model, base: BaseParameters | None, d: Derivatives):
+    """(base regressor columns (N, n, r) or None, torque of the arm's own rigid body (N, n) or
+    None): the first when the base parameters are fitted, the second when they are not."""
     Y = model.regressor(d.q, d.dq, d.ddq)  # once: Pinocchio's regressor costs ~0.1 ms a sample
     rigid = base.columns(Y) if base is not None else None
-    rigid_known = None if inertia else np.einsum("knp,p->kn", Y, model.nominal())
-    del Y
-    tau = d.tau if rigid_known is None else d.tau - rigid_known
-    v = d.dq
-    warnings: list = []
+    known = None if base is not None else np.einsum("knp,p->kn", Y, model.nominal())
+    return rigid, known
 
-    # the Coulomb-viscous model: one linear fit, and the excitation check on its columns
-    # sign(q̇) with a dead band: a joint at rest (q̇ at rounding level) has no Coulomb column
-    sign = np.sign(v) * (np.abs(v) > MIN_SPEED)
-    A_cv, names_cv = _linear_columns(rigid, base, d, {"fc": sign, "fv": v})
-    p = A_cv.shape[2]
+
+def _check_excitation(A: np.ndarray, split: int, source, max_condition: float, inertia: bool) -> float:
+    """The condition number of the scaled Coulomb-viscous regressor on the fit part, or a LogError
+    if the fit part has too few samples for its parameters or the regressor is ill-conditioned."""
+    n, p = A.shape[1], A.shape[2]
     if split * n < MIN_SAMPLES_PER_PARAMETER * p:
         raise LogError(
             "log",
-            jl.source,
+            source,
             f"has {split * n} torque samples in its fit part; {MIN_SAMPLES_PER_PARAMETER} per parameter "
             f"({MIN_SAMPLES_PER_PARAMETER * p} for {p} parameters) are needed",
         )
-    condition = scaled_condition(A_cv[fit_part].reshape(split * n, p))
+    condition = scaled_condition(A[:split].reshape(split * n, p))
     if not condition <= max_condition:
         raise LogError(
             "log",
-            jl.source,
+            source,
             f"is not exciting enough: the condition number of the scaled regressor (rigid body"
             f"{' base parameters' if inertia else ''}, offsets, Coulomb and viscous friction) is {condition:.3g} > "
             f"max_condition = {max_condition:.3g}; move every joint through both directions with varied speed "
             "and acceleration",
         )
-    sigma = np.ones(n)
-    fit = solve(A_cv[fit_part], tau[fit_part], sigma)
-    sigma = np.sqrt(np.mean((tau[fit_part] - A_cv[fit_part] @ fit.x) ** 2, axis=0)) + 1e-12
-    fit = solve(A_cv[fit_part], tau[fit_part], sigma)
-    models = {"coulomb-viscous": ModelFit("coulomb-viscous", fit, names_cv, None, A_cv @ fit.x)}
+    return condition
 
-    A_rb, names_rb = _linear_columns(rigid, base, d, {})
-    fit_rb = solve(A_rb[fit_part], tau[fit_part], sigma)
-    models = {"rigid": ModelFit("rigid", fit_rb, names_rb, None, A_rb @ fit_rb.x), **models}
 
-    fc0 = fit.x[names_cv.index("fc[0]") :][:n]
-    fv0 = fit.x[names_cv.index("fv[0]") :][:n]
+def _weighted_fit(A: np.ndarray, tau: np.ndarray) -> tuple[LinearFit, np.ndarray]:
+    """The least-squares fit weighted by each joint's residual rms (from an unweighted first fit),
+    and those weights σ (N m; the other models' fits use them too)."""
+    sigma = np.ones(tau.shape[1])
+    fit = solve(A, tau, sigma)
+    sigma = np.sqrt(np.mean((tau - A @ fit.x) ** 2, axis=0)) + 1e-12
+    return solve(A, tau, sigma), sigma
+
+
+def _friction_start(A_cv: np.ndarray, names_cv: tuple, cv: LinearFit, tau: np.ndarray, p_rb: int):
+    """Where the dynamic friction fits start: the Coulomb-viscous fit's Coulomb and viscous
+    coefficients per joint and the residual of its rigid body and offsets (the friction torque)."""
+    n = tau.shape[1]
+    fc0 = cv.x[names_cv.index("fc[0]") :][:n]
+    fv0 = cv.x[names_cv.index("fv[0]") :][:n]
+    return fc0, fv0, tau - A_cv[..., :p_rb] @ cv.x[:p_rb]
+
+
+def _dynamic_friction_fit(name: str, columns, A_rb, tau, d: Derivatives, split: int, sigma, start) -> ModelFit:
+    """One friction model fitted from the Coulomb-viscous start: its shape on the residual, then
+    ROUNDS times the linear fit with the rigid body and the shape again (module docstring)."""
+    fc0, fv0, r_cv = start
+    v, fit_part, n, p_rb = d.dq, slice(0, split), tau.shape[1], A_rb.shape[2]
     steps, steps_fit = np.diff(d.t), np.diff(d.t[fit_part])
-    r_cv = tau - A_cv[..., : A_rb.shape[2]] @ fit.x[: A_rb.shape[2]]  # residual of the CV rigid body + offsets
-    for name in (f for f in FRICTION_MODELS[1:] if f in friction):
-        fitter = friction_fit.FITS[name]
-        ff = fitter(v[fit_part], steps_fit, r_cv[fit_part], fc0, fv0)
-        for round_ in range(ROUNDS):
-            # the rigid body, offsets, the friction's amplitude κ and its viscous coefficient in one
-            # linear fit (they are correlated: fitting them apart would bias the rigid body)
-            A, names = _linear_columns(rigid, base, d, {"kappa": ff.nonviscous(v, steps), "viscous": v})
-            lin = solve(A[fit_part], tau[fit_part], sigma)
-            p_rb = A_rb.shape[2]
-            kappa, visc = lin.x[p_rb : p_rb + n], lin.x[p_rb + n : p_rb + 2 * n]
-            ff = ff.rescaled(kappa, visc, friction_fit.Z95 * lin.std[p_rb + n : p_rb + 2 * n])
-            if round_ + 1 < ROUNDS:  # the shape again, on the new residual, from where it is
-                r = tau - A_rb @ lin.x[:p_rb]
-                ff = fitter(v[fit_part], steps_fit, r[fit_part], fc0, fv0, start=ff.values)
-        models[name] = ModelFit(name, lin, names, ff, A @ lin.x)
+    fitter = friction_fit.FITS[name]
+    ff = fitter(v[fit_part], steps_fit, r_cv[fit_part], fc0, fv0)
+    for round_ in range(ROUNDS):
+        # the rigid body, offsets, the friction's amplitude κ and its viscous coefficient in one
+        # linear fit (they are correlated: fitting them apart would bias the rigid body)
+        A, names = columns({"kappa": ff.nonviscous(v, steps), "viscous": v})
+        lin = solve(A[fit_part], tau[fit_part], sigma)
+        kappa, visc = lin.x[p_rb : p_rb + n], lin.x[p_rb + n : p_rb + 2 * n]
+        ff = ff.rescaled(kappa, visc, friction_fit.Z95 * lin.std[p_rb + n : p_rb + 2 * n])
+        if round_ + 1 < ROUNDS:  # the shape again, on the new residual, from where it is
+            r = tau - A_rb @ lin.x[:p_rb]
+            ff = fitter(v[fit_part], steps_fit, r[fit_part], fc0, fv0, start=ff.values)
+    return ModelFit(name, lin, names, ff, A @ lin.x)
 
+
+def _residuals(models: dict, tau: np.ndarray, split: int, rigid_known) -> None:
+    """Each model's residual rms on the fit and held-out parts; its predicted torque with the arm's
+    own rigid body added back when that was not fitted."""
     for m in models.values():
         res = tau - m.predicted
-        m.rms_fit = np.sqrt(np.mean(res[fit_part] ** 2, axis=0))
+        m.rms_fit = np.sqrt(np.mean(res[:split] ** 2, axis=0))
         m.rms_held = np.sqrt(np.mean(res[split:] ** 2, axis=0))
         if rigid_known is not None:
             m.predicted = m.predicted + rigid_known
-    result = IdentifyResult(arm, model, base, d, split, models, condition, warnings, inertia)
-    warnings.extend(_identifiability_warnings(result))
-    if inertia and isinstance(arm, UrdfArm):
+
+
+def _physical_inertias(result: IdentifyResult, A_rb: np.ndarray, tau: np.ndarray) -> None:
+    """With identified inertias: a URDF arm's physically consistent fit (:func:`_consistent`), a
+    warning if the 2-DOF arm's identified parameters are not those of a physical arm."""
+    if isinstance(result.arm, UrdfArm):
         _consistent(result, A_rb, tau)
-    elif inertia:
-        try:
-            model.arm_of(result.base_estimate()[0])
-        except ParameterError as exc:
-            warnings.append(f"the identified 2-DOF arm is not physical: {exc}")
-    return result
+        return
+    try:
+        result.regressor.arm_of(result.base_estimate()[0])
+    except ParameterError as exc:
+        result.warnings.append(f"the identified 2-DOF arm is not physical: {exc}")
 
 
 #: Deviation [standard deviations of β̂] of a physically consistent base parameter that is reported.
