@@ -23,6 +23,40 @@ from .disturbance import disturbance_samples, held_rows, steps_for
 from .implementation import Implementation, implementation_arg
 from .result import SimulationResult
 
+#: The loop's parameters that :func:`simulate` and :func:`simulate_batch` share, described once:
+#: a ``{name}`` line in their docstrings stands for the entry (see :func:`_shared_parameters`).
+LOOP_PARAMETERS = {
+    "sampling": """horizon, dt : float
+    Simulated time and plant step [s], > 0; horizon a whole multiple of dt (≤ 1e7 steps).
+control_every : int
+    Controller period in plant steps, ≥ 1.""",
+    "state_bound": """state_bound : float
+    The run stops with :class:`~nlhinf.DivergenceError` when any state leaves ±state_bound.""",
+    "rediscretize": """rediscretize : bool
+    A controller built for a period (``controller.period``, e.g. an exponential-integrator
+    :class:`~nlhinf.HinfRegulator`) other than dt·control_every is refused (default False), or
+    re-built for dt·control_every (True; the controller given is not changed).""",
+    "implementation": """implementation : Implementation or dict, optional
+    Implementation effects (computation delay, encoder quantization, sensor noise, tick
+    jitter; :mod:`nlhinf.sim.implementation` states their exact semantics). Default: none.""",
+}
+
+
+def _shared_parameters(function):
+    """The function with each docstring line ``{name}`` replaced by LOOP_PARAMETERS[name], indented as the line."""
+    if function.__doc__ is None:  # python -OO
+        return function
+    lines = []
+    for line in function.__doc__.split("\n"):
+        key = line.strip()
+        if key.startswith("{") and key.endswith("}") and key[1:-1] in LOOP_PARAMETERS:
+            indent = line[: len(line) - len(line.lstrip())]
+            lines += [indent + entry for entry in LOOP_PARAMETERS[key[1:-1]].split("\n")]
+        else:
+            lines.append(line)
+    function.__doc__ = "\n".join(lines)
+    return function
+
 
 def _module(plant: Plant):
     """The extension module that runs this plant's closed loop (nlhinf._urdf for a URDF arm)."""
@@ -96,6 +130,7 @@ def _state0(controller, state0, state_bound):
     return s
 
 
+@_shared_parameters
 def simulate(
     plant: Plant,
     controller: Controller,
@@ -122,10 +157,7 @@ def simulate(
     controller : Controller
         Any controller (:class:`~nlhinf.HinfRegulator`, :class:`~nlhinf.PDGravity`, ...). It is not
         changed: the run uses a fresh copy started at the first measurement.
-    horizon, dt : float
-        Simulated time and plant step [s], > 0; horizon a whole multiple of dt (≤ 1e7 steps).
-    control_every : int
-        Controller period in plant steps, ≥ 1.
+    {sampling}
     q0, v0, s0 : array_like, shape (n,), optional
         Initial absolute position [rad], velocity [rad/s] and friction state (Dahl: Fd; LuGre: z);
         default 0.
@@ -134,18 +166,12 @@ def simulate(
     disturbance : None, array_like (3n,), array_like (steps, 3n), or callable
         w = (w0, w1, w2): none, constant, one row per plant step, or a function of t returning
         (3n,), sampled at t_k and held over each step.
-    state_bound : float
-        The run stops with :class:`~nlhinf.DivergenceError` when any state leaves ±state_bound.
+    {state_bound}
     joint_limits : {"raise", "ignore"}
         For an arm with joint limits (:class:`~nlhinf.UrdfArm`): "raise" (default) refuses a start
         outside them and raises :class:`~nlhinf.JointLimitError` when the run leaves them.
-    rediscretize : bool
-        A controller built for a period (``controller.period``, e.g. an exponential-integrator
-        :class:`~nlhinf.HinfRegulator`) other than dt·control_every is refused (default False), or
-        re-built for dt·control_every (True; the controller given is not changed).
-    implementation : Implementation or dict, optional
-        Implementation effects (computation delay, encoder quantization, sensor noise, tick
-        jitter; :mod:`nlhinf.sim.implementation` states their exact semantics). Default: none.
+    {rediscretize}
+    {implementation}
 
     Returns
     -------
@@ -164,36 +190,48 @@ def simulate(
     """
     if not isinstance(plant, Plant):
         raise TypeError(f"plant={plant!r}: must be a Plant")
-    controller = _controller(controller)
-    fx = implementation_arg(implementation)
+    controller, fx = _controller(controller), implementation_arg(implementation)
     if controller.model.dof != plant.dof:
         raise ParameterError(
             "controller", controller, f"is for {controller.model.dof} joints, the plant has {plant.dof}"
         )
+    controller, steps, control_every, state_bound = _loop(
+        controller, horizon, dt, control_every, rediscretize, state_bound
+    )
+    x0, check_limits = _start(plant, controller.q_d, (q0, v0, s0), state_bound, joint_limits)
+    w = disturbance_samples(disturbance, steps, dt, 3 * plant.dof)
+    c0 = _state0(controller, controller_state0, state_bound)
+    result = _run(plant, controller, fx, x0, w, c0, (steps, dt, control_every, state_bound))
+    if check_limits:
+        limits.raise_if_violated(plant.arm, result)
+    return result
+
+
+def _loop(controller: Controller, horizon, dt, control_every, rediscretize, state_bound):
+    """(controller at the control period, steps, control_every, state_bound), checked."""
     steps = steps_for(horizon, dt)
     control_every = check.integer(control_every, "control_every", minimum=1, maximum=2**31 - 1)
     controller = _at_period(controller, dt, control_every, rediscretize)
-    state_bound = check.positive(state_bound, "state_bound")
-    q_d = controller.q_d
+    return controller, steps, control_every, check.positive(state_bound, "state_bound")
+
+
+def _start(plant: Plant, q_d, q0_v0_s0, state_bound: float, joint_limits: str):
+    """(x0 in deviation coordinates, whether the run checks the joint limits), the start within them."""
+    q0, v0, s0 = q0_v0_s0
     x0 = _initial(plant, q_d, q0, v0, s0, state_bound)
     check_limits = limits.check_mode(joint_limits) == "raise" and limits.has_limits(plant)
     if check_limits:
         limits.check_initial(plant, x0[: plant.dof] + q_d, x0[plant.dof : 2 * plant.dof])
+    return x0, check_limits
+
+
+def _run(plant: Plant, controller: Controller, fx: Implementation, x0, w, c0, loop) -> SimulationResult:
+    """One closed loop run in C++ and its result; loop = (steps, dt, control_every, state_bound)."""
+    steps, dt, control_every, state_bound = loop
     nw = 3 * plant.dof
-    w = disturbance_samples(disturbance, steps, dt, nw)
-    raw = _module(plant).simulate(
-        plant._core,
-        controller._core,
-        x0,
-        dt,
-        steps,
-        control_every,
-        w,
-        state_bound,
-        _state0(controller, controller_state0, state_bound),
-        fx.core_args(),
-    )
-    result = SimulationResult(
+    core = (plant._core, controller._core, x0, dt, steps, control_every, w, state_bound, c0, fx.core_args())
+    raw = _module(plant).simulate(*core)
+    return SimulationResult(
         t=raw["t"] if not fx.jitter else np.arange(steps + 1) * float(dt),
         y=raw["y"],
         sample_time=raw["t"] if fx.jitter else None,
@@ -203,17 +241,15 @@ def simulate(
         u=raw["u"],
         tau=raw["tau"],
         w=held_rows(w, steps, nw),
-        q_d=q_d,
+        q_d=controller.q_d,
         dt=float(dt),
         control_every=control_every,
         plants=[plant],
         **_labels(plant, controller),
     )
-    if check_limits:
-        limits.raise_if_violated(plant.arm, result)
-    return result
 
 
+@_shared_parameters
 def simulate_batch(
     plants,
     controller: Controller,
@@ -242,8 +278,7 @@ def simulate_batch(
     controller : Controller
         The controller shared by all runs; each run starts a fresh copy (the controller itself is
         not changed).
-    horizon, dt, control_every, state_bound, rediscretize
-        As for :func:`nlhinf.simulate`.
+    {sampling}
     q0, v0, s0 : None, array_like (n,) or array_like (N, n)
         Initial absolute position [rad], velocity, friction state: default 0, one for all runs,
         or one row per run.
@@ -253,10 +288,12 @@ def simulate_batch(
         w = (w0, w1, w2). None: no disturbance; a (3n,) array, a (steps, 3n) array or a callable
         of t: the same for every run; a list or tuple (or an (N, steps, 3n) array): one entry per
         run, each None, (3n,), (steps, 3n) or a callable.
+    {state_bound}
     threads : int, optional
         Worker threads (≥ 1); default: every core this process may use; never more than N.
-    implementation : Implementation or dict, optional
-        As for :func:`nlhinf.simulate`; run i's noise and jitter are drawn with ``seeds[i]``.
+    {rediscretize}
+    {implementation}
+        Run i's noise and jitter are drawn with ``seeds[i]``.
     seeds : sequence of int, optional
         One noise/jitter seed (≥ 0) per run; default ``implementation.seed + i``.
 
@@ -273,59 +310,58 @@ def simulate_batch(
         A bad argument (the message names it, e.g. ``disturbances[3]``).
     """
     plants = _batch_plants(plants)
-    controller = _controller(controller)
-    fx = implementation_arg(implementation)
-    runs, n = len(plants), plants[0].dof
-    if seeds is not None:
-        if isinstance(seeds, (str, bytes)) or not hasattr(seeds, "__len__"):
-            raise TypeError(f"seeds={seeds!r}: must be a sequence of one integer per run")
-        if len(seeds) != runs:
-            raise ParameterError("seeds", f"<{len(seeds)} entries>", f"needs one seed per run ({runs})")
-        seeds = [check.integer(s, f"seeds[{i}]", minimum=0, maximum=2**63 - 1) for i, s in enumerate(seeds)]
-    steps = steps_for(horizon, dt)
-    control_every = check.integer(control_every, "control_every", minimum=1, maximum=2**31 - 1)
-    controller = _at_period(controller, dt, control_every, rediscretize)
-    state_bound = check.positive(state_bound, "state_bound")
-    threads = _threads(threads, runs)
-
-    q_d = controller.q_d
-    x0, c0 = _batch_initial(q_d, (q0, v0, s0), controller_state0, len(controller.state_labels), runs, state_bound)
-    nw = 3 * n
-    w = _disturbances(disturbances, runs, steps, dt, nw)
-
-    raw = _module(plants[0]).simulate_batch(
-        [p._core for p in plants],
-        controller._core,
-        x0,
-        dt,
-        steps,
-        control_every,
-        w,
-        state_bound,
-        threads,
-        c0,
-        fx.core_args(),
-        seeds,
+    controller, fx = _controller(controller), implementation_arg(implementation)
+    runs = len(plants)
+    seeds = _seeds(seeds, runs)
+    controller, steps, control_every, state_bound = _loop(
+        controller, horizon, dt, control_every, rediscretize, state_bound
     )
-    errors = _run_errors(raw["errors"])
+    threads = _threads(threads, runs)
+    nc = len(controller.state_labels)
+    x0, c0 = _batch_initial(controller.q_d, (q0, v0, s0), controller_state0, nc, runs, state_bound)
+    w = _disturbances(disturbances, runs, steps, dt, 3 * plants[0].dof)
+    cores = [p._core for p in plants]
+    loop = (x0, dt, steps, control_every, w, state_bound, threads, c0, fx.core_args(), seeds)
+    raw = _module(plants[0]).simulate_batch(cores, controller._core, *loop)
+    result = _batch_result(raw, plants, controller, fx, w, (steps, dt, control_every))
+    if limits.has_limits(plants[0]):  # reported per run, not raised: one run must not hide the others
+        result.meta["joint_limit_violations"] = limits.batch_violations(result)
+    return result
+
+
+def _seeds(seeds, runs: int):
+    """The batch's noise/jitter seeds: None (the implementation's) or one integer ≥ 0 per run."""
+    if seeds is None:
+        return None
+    if isinstance(seeds, (str, bytes)) or not hasattr(seeds, "__len__"):
+        raise TypeError(f"seeds={seeds!r}: must be a sequence of one integer per run")
+    if len(seeds) != runs:
+        raise ParameterError("seeds", f"<{len(seeds)} entries>", f"needs one seed per run ({runs})")
+    return [check.integer(s, f"seeds[{i}]", minimum=0, maximum=2**63 - 1) for i, s in enumerate(seeds)]
+
+
+def _batch_result(raw: dict, plants: list, controller: Controller, fx: Implementation, w: list, loop):
+    """The batch's SimulationResult from the module's arrays; loop = (steps, dt, control_every)."""
+    steps, dt, control_every = loop
+    runs, nw = len(plants), 3 * plants[0].dof
     if all(wi is w[0] for wi in w):  # one disturbance for all runs: a view, not runs copies
         w_rows = np.broadcast_to(held_rows(w[0], steps, nw), (runs, steps + 1, nw))
     else:
         w_rows = np.stack([held_rows(wi, steps, nw) for wi in w])
-    result = SimulationResult(
+    return SimulationResult(
         t=raw["t"],
         x=raw["x"],
         controller_state=raw["c"],
         u=raw["u"],
         tau=raw["tau"],
         w=w_rows,
-        q_d=q_d,
+        q_d=controller.q_d,
         dt=float(dt),
         control_every=control_every,
         batch=True,
         diverged=raw["diverged"],
         rows=raw["rows"],
-        errors=errors,
+        errors=_run_errors(raw["errors"]),
         plants=plants,
         threads=int(raw["threads"]),
         y=raw["y"],
@@ -333,9 +369,6 @@ def simulate_batch(
         meta=_meta(fx),
         **_labels(plants[0], controller),
     )
-    if limits.has_limits(plants[0]):  # reported per run, not raised: one run must not hide the others
-        result.meta["joint_limit_violations"] = limits.batch_violations(result)
-    return result
 
 
 def _batch_plants(plants) -> list:
