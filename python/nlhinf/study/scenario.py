@@ -295,6 +295,48 @@ def scenario_from_dict(data: dict, name: str = "scenario", base_dir=None, *, own
     relative ``[robot] urdf`` path is relative to ``base_dir`` (default: the working folder).
     ``own_controller=False``: the caller runs a controller of its own (a campaign's
     ``[controller]``), so the scenario's (default) controller is not designed at load."""
+    _check_tables(data)
+    get = lambda table: data.get(table, {})  # noqa: E731
+    plant, model, joints = _plant(get("robot"), get("friction"), base_dir)
+    n = joints.n
+    base = Scenario(name=name, plant=plant, q0=(0.0,) * n, v0=(0.0,) * n, s0=(0.0,) * n, disturbance=(0.0,) * 3 * n)
+    changes = _design(get("design"), joints)
+    target = get("target")
+    if "q_d" in target:
+        changes["q_d"] = joints.per_joint("target", "q_d", target["q_d"])
+    elif joints.names is not None:
+        raise ScenarioError(f"[target] q_d: required for a URDF arm ({n} joints: {', '.join(joints.names)})")
+    changes["controller"], changes["controller_params"] = _controller(
+        get("controller"), n, joints.one_or_per_joint if joints.names is not None else None
+    )
+    init = get("initial")
+    changes |= _initial(init, joints, plant, model)
+    dist = get("disturbance")
+    changes["disturbance"] = sum(
+        (
+            joints.per_joint("disturbance", k, dist[k], default=0.0) if k in dist else (0.0,) * n
+            for k in ("w0", "w1", "w2")
+        ),
+        (),
+    )
+    changes |= _variation_and_simulation(get("variation"), get("simulation"))
+    if "move" in data:
+        changes["move"] = move_table.read_move(data["move"], ScenarioError)
+    if "true_friction" in data:
+        if joints.names is None:
+            raise ScenarioError("[true_friction]: only for a URDF arm ([robot] urdf = ...)")
+        changes["true_friction"] = urdf_scenario.friction_of("true_friction", data["true_friction"], joints.names)
+    if "implementation" in data:
+        changes["implementation"] = Implementation.from_table(get("implementation"), "[implementation]", ScenarioError)
+    scenario = replace(base, **changes)
+    state_size = _check_values(scenario, own_controller)
+    if "xi" in init:
+        scenario = replace(scenario, xi0=_numbers("initial", "xi", init["xi"], state_size))
+    return scenario
+
+
+def _check_tables(data) -> None:
+    """Only known tables, each a table, with known keys ([friction.<joint>] of a URDF arm: checked with the arm)."""
     if not isinstance(data, dict):
         raise ScenarioError(f"scenario: expected tables, got {type(data).__name__}")
     for table, content in data.items():
@@ -312,41 +354,47 @@ def scenario_from_dict(data: dict, name: str = "scenario", base_dir=None, *, own
             allowed = _TABLES[table]
             if allowed is not None and key not in allowed:
                 raise ScenarioError(f"{_where(table, _short(key))}: unknown key; expected one of {', '.join(allowed)}")
-    get = lambda table: data.get(table, {})  # noqa: E731
 
-    # the plant: the models check their own values
-    robot, fr = get("robot"), get("friction")
-    urdf = "urdf" in robot
-    if urdf:  # an arm from a URDF file: per-joint values may be tables by joint name
+
+@dataclass(frozen=True)
+class _Joints:
+    """How a scenario's per-joint values are read: n numbers, or for a URDF arm (``names`` given)
+    also a table by joint name."""
+
+    n: int
+    names: tuple | None = None
+
+    def per_joint(self, table: str, key: str, value, default=None) -> tuple:
+        if self.names is not None:
+            return urdf_scenario.joint_values(_where(table, key), value, self.names, default=default)
+        return _numbers(table, key, value, self.n)
+
+    def one_or_per_joint(self, table: str, key: str, value):
+        if self.names is not None:
+            return urdf_scenario.joint_values_or_number(_where(table, key), value, self.names)
+        return _number_or_numbers(table, key, value, self.n)
+
+
+def _plant(robot: dict, fr: dict, base_dir) -> tuple[Plant, str, _Joints]:
+    """The plant of [robot] and [friction] (the models check their own values), its friction
+    model's name and how its per-joint values are read."""
+    if "urdf" in robot:  # an arm from a URDF file: per-joint values may be tables by joint name
         plant = urdf_scenario.urdf_plant(robot, fr, base_dir)
-        n, names = plant.dof, plant.joint_names
-        model = fr.get("model", "dahl")
-    else:
-        plant, model = _builtin_plant(robot, fr)
-        n, names = plant.dof, None
+        return plant, fr.get("model", "dahl"), _Joints(plant.dof, plant.joint_names)
+    plant, model = _builtin_plant(robot, fr)
+    return plant, model, _Joints(plant.dof)
 
-    def per_joint(table, key, value, default=None):  # n floats (URDF arm: or a table by joint name)
-        if urdf:
-            assert names is not None  # set with urdf
-            return urdf_scenario.joint_values(_where(table, key), value, names, default=default)
-        return _numbers(table, key, value, n)
 
-    def one_or_per_joint(table, key, value):
-        if urdf:
-            assert names is not None  # set with urdf
-            return urdf_scenario.joint_values_or_number(_where(table, key), value, names)
-        return _number_or_numbers(table, key, value, n)
-
-    base = Scenario(name=name, plant=plant, q0=(0.0,) * n, v0=(0.0,) * n, s0=(0.0,) * n, disturbance=(0.0,) * 3 * n)
+def _design(design: dict, joints: _Joints) -> dict:
+    """The Scenario fields of [design]."""
     changes: dict = {}
-    design = get("design")
     for key in ("rho", "gamma", "gamma_factor", "eps"):
         if key in design:
             changes[key] = _number("design", key, design[key])
     if "v_bar" in design:
         changes["v_bar"] = (
-            one_or_per_joint("design", "v_bar", design["v_bar"])
-            if urdf
+            joints.one_or_per_joint("design", "v_bar", design["v_bar"])
+            if joints.names is not None
             else _number("design", "v_bar", design["v_bar"])
         )
     if "gamma" in design and "gamma_factor" in design:
@@ -358,66 +406,47 @@ def scenario_from_dict(data: dict, name: str = "scenario", base_dir=None, *, own
             f"[design] gamma_factor: must be in [1.001, 1e6] (γ above γ*), got {_short(changes['gamma_factor'])}"
         )
     if "weights" in design:
-        changes["weights"] = _weights(design["weights"], n)
+        changes["weights"] = _weights(design["weights"], joints.n)
         if "rho" in design and changes["weights"].e is not None:
             raise ScenarioError(
                 "[design] weights.e: the error weight is given twice: give [design] rho or weights.e, not both"
             )
         if "gamma" not in design and "gamma_factor" not in design:
             changes["gamma_factor"] = 2.0
-    target = get("target")
-    if "q_d" in target:
-        changes["q_d"] = per_joint("target", "q_d", target["q_d"])
-    elif urdf:
-        assert names is not None  # set with urdf
-        raise ScenarioError(f"[target] q_d: required for a URDF arm ({n} joints: {', '.join(names)})")
+    return changes
 
-    changes["controller"], changes["controller_params"] = _controller(
-        get("controller"), n, one_or_per_joint if urdf else None
-    )
 
-    init = get("initial")
+def _initial(init: dict, joints: _Joints, plant: Plant, model: str) -> dict:
+    """The Scenario fields of [initial] but ξ (read once the controller's state size is known)."""
     if "s" in init and "Fd" in init:
         raise ScenarioError("[initial] Fd: give the friction state once, as s (Fd is its Dahl name)")
+    changes = {}
     for key, attr in (("q", "q0"), ("v", "v0"), ("s", "s0"), ("Fd", "s0")):
         if key in init:
-            changes[attr] = per_joint("initial", key, init[key], default=0.0)
+            changes[attr] = joints.per_joint("initial", key, init[key], default=0.0)
     if "Fd" in init and model != "dahl":
         raise ScenarioError(
             f"[initial] Fd: the Dahl state; this plant's friction ({type(plant.friction).__name__}) has state "
             f"{plant.friction.state_name!r}: use s"
         )
-    dist = get("disturbance")
-    changes["disturbance"] = sum(
-        (per_joint("disturbance", k, dist[k], default=0.0) if k in dist else (0.0,) * n for k in ("w0", "w1", "w2")), ()
-    )
-    var = get("variation")
+    return changes
+
+
+def _variation_and_simulation(var: dict, sim: dict) -> dict:
+    """The Scenario fields of [variation] and [simulation]."""
+    changes: dict = {}
     if "kind" in var:
         changes["variation"] = _choice("variation", "kind", var["kind"], _KINDS)
     if "seed" in var:
         changes["seed"] = _integer("variation", "seed", var["seed"], 0, 2**63 - 1)
     if "fraction" in var:
         changes["fraction"] = _number("variation", "fraction", var["fraction"])
-    sim = get("simulation")
     for key in ("horizon", "dt", "state_bound"):
         if key in sim:
             changes[key] = _number("simulation", key, sim[key])
     if "control_every" in sim:
         changes["control_every"] = _integer("simulation", "control_every", sim["control_every"], 1, 2**31 - 1)
-    if "move" in data:
-        changes["move"] = move_table.read_move(data["move"], ScenarioError)
-    if "true_friction" in data:
-        if not urdf:
-            raise ScenarioError("[true_friction]: only for a URDF arm ([robot] urdf = ...)")
-        assert names is not None  # set with urdf
-        changes["true_friction"] = urdf_scenario.friction_of("true_friction", data["true_friction"], names)
-    if "implementation" in data:
-        changes["implementation"] = Implementation.from_table(get("implementation"), "[implementation]", ScenarioError)
-    scenario = replace(base, **changes)
-    state_size = _check_values(scenario, own_controller)
-    if "xi" in init:
-        scenario = replace(scenario, xi0=_numbers("initial", "xi", init["xi"], state_size))
-    return scenario
+    return changes
 
 
 def _controller(table: dict, n: int, per_joint) -> tuple[str, dict]:

@@ -223,6 +223,23 @@ class Spec:
         n = self.plant.dof if isinstance(self.plant, Plant) else None
         if n is None:
             raise SpecError(f"[plant]: expected a Plant, got {type(self.plant).__name__}")
+        self._check_requirements()
+        self._check_target(n)
+        self._check_plants()
+        self._check_cases(n)
+        try:
+            steps_for(self.horizon, self.dt)
+        except ParameterError as exc:
+            raise SpecError(
+                f"[simulation] horizon = {_short(self.horizon)} with [simulation] dt = {_short(self.dt)}: {exc.rule}"
+            ) from None
+        _integer("simulation", "control_every", self.control_every, 1, 10**6)
+        self._check_tuner()
+        self._check_nominal_and_variations()
+        return self
+
+    def _check_requirements(self) -> None:
+        """[requirements], and [simulation] horizon and dt (the noise horizon's steps derive from dt)."""
         r = self.requirements
         for key in (
             "settling_time",
@@ -258,6 +275,9 @@ class Spec:
             ) from None
         if not 0 < r.band < 1:
             raise SpecError(f"[requirements] band: expected a fraction in (0, 1), got {_short(r.band)}")
+
+    def _check_target(self, n: int) -> None:
+        """[target] q_d and q0, and a [move] between them."""
         _vector("target", "q_d", self.q_d, n)
         _vector("target", "q0", self.q0, n)
         if self.move is not None and (
@@ -266,12 +286,18 @@ class Spec:
             or not np.array_equal(self.move.q_d, np.asarray(self.q_d, dtype=float))
         ):
             raise SpecError(f"[move]: must be a nlhinf.Move from [target] q0 to q_d, got {_short(self.move)}")
+
+    def _check_plants(self) -> None:
+        """[plants]: the corner and random variations' sizes and seed."""
         if not (_number("plants", "corners", self.corners) >= 0 and self.corners < 1):
             raise SpecError(f"[plants] corners: expected a fraction in [0, 1), got {_short(self.corners)}")
         _integer("plants", "random", self.random, 0, MAX_RANDOM_PLANTS)
         if not (_number("plants", "fraction", self.fraction) >= 0 and self.fraction < 1):
             raise SpecError(f"[plants] fraction: expected a fraction in [0, 1), got {_short(self.fraction)}")
         _integer("plants", "seed", self.seed, 0, 2**63 - 1)
+
+    def _check_cases(self, n: int) -> None:
+        """[[case]]: at least one, each a Case whose disturbance w has 3n entries within the state bound."""
         if not self.cases:
             raise SpecError("[[case]]: expected at least one case")
         for i, case in enumerate(self.cases):
@@ -283,13 +309,9 @@ class Spec:
                     f"[[case]] w (case {case.name!r}) = {_short(w)}: every entry must be below {STATE_BOUND:g} in "
                     "magnitude (the tuner's state bound: the sensor bias w0 starts the controllers' state)"
                 )
-        try:
-            steps_for(self.horizon, self.dt)
-        except ParameterError as exc:
-            raise SpecError(
-                f"[simulation] horizon = {_short(self.horizon)} with [simulation] dt = {_short(self.dt)}: {exc.rule}"
-            ) from None
-        _integer("simulation", "control_every", self.control_every, 1, 10**6)
+
+    def _check_tuner(self) -> None:
+        """[tuner]: budget, seed and registered families."""
         _integer("tuner", "budget", self.budget, 1, 10**7)
         _integer("tuner", "seed", self.tuner_seed, 0, 2**32 - 1)
         from .families import FAMILIES
@@ -299,6 +321,9 @@ class Spec:
         for name in self.families:
             if name not in FAMILIES:
                 raise SpecError(f"[tuner] families: unknown family {_short(name)}; known: {sorted(FAMILIES)}")
+
+    def _check_nominal_and_variations(self) -> None:
+        """The nominal plant's finite torque limit, and every plant variation the models accept."""
         try:
             limits = self.plant.limits
             if not np.all(np.isfinite(limits)):
@@ -308,7 +333,6 @@ class Spec:
             self.true_plants()  # the variations the models refuse raise here
         except ParameterError as exc:
             raise SpecError(f"[plants]: a plant variation is refused by the models: {exc}") from None
-        return self
 
     def to_dict(self) -> dict:
         """A JSON/TOML-ready description (the nominal plant as its coefficients; the
