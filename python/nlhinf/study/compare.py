@@ -58,7 +58,6 @@ from pathlib import Path
 import numpy as np
 
 from .._files import staged_output
-from ..analysis.l2gain import disturbance_set
 from ..analysis.metrics import response_metrics
 from ..control.hinf import HinfRegulator
 from ..design.problem import Problem
@@ -70,7 +69,21 @@ from ..sim.simulate import simulate_batch
 from ..tuning.families import get_family
 from ..tuning.record import DEFAULT_TUNED, load_tuned
 from ..tuning.spec import SpecError, default_spec
-from ..tuning.tune import design_context, equilibrium_state, evaluate, tune
+from ..tuning.tune import design_context, evaluate, tune
+from .compare_runs import IAE_SPLIT as IAE_SPLIT  # re-exported: their home before compare_runs.py
+from .compare_runs import L2_AMPLITUDE as L2_AMPLITUDE
+from .compare_runs import MC_CHUNK as MC_CHUNK
+from .compare_runs import RHO as RHO
+from .compare_runs import (
+    case_responses,
+    computational_cost,
+    l2_gains,
+    monte_carlo_summary,
+    noise_steps,
+    noise_torques,
+)
+from .compare_runs import l2_disturbances as l2_disturbances
+from .compare_runs import monte_carlo_plants as monte_carlo_plants
 from .contenders import OURS as OURS  # re-exported: its home before contenders.py
 from .contenders import PAPER, SAMPLED_MAX_DELAY, SAMPLED_T_MAX, contender_list, hinf_keys
 
@@ -93,10 +106,6 @@ TARGETS = {
     "mc_stable_fraction": 1.0,
     "target_horizon": 20.0,
 }
-RHO = 1.45  # the common z = [u; ρ e]
-L2_AMPLITUDE = 0.05  # as the paper study's L2 experiment
-MC_CHUNK = 50  # Monte Carlo runs per batch (memory)
-IAE_SPLIT = 1.0  # [s] the Monte Carlo also records the IAE up to this time (transient vs tail)
 STAGES = 9  # progress steps of compare() with writing the files
 #: The files CompareResult.write writes.
 FILES = ("comparison.md", "comparison.json", "cases.png", "cases_first_2s.png", "monte_carlo.png")
@@ -290,60 +299,6 @@ def _verdict(entry: dict) -> dict:
     }
 
 
-# ------------------------------------------------------------------------------ the experiments
-
-
-def _case_runs(spec):
-    base = spec.plant
-    w = np.full(3 * base.dof, 0.1)
-    return [("case 1", base, None), ("case 2 (+5 %)", base.varied("+5%"), w), ("case 2 (−5 %)", base.varied("-5%"), w)]
-
-
-def _metrics_row(m, i, rest_speed) -> dict:
-    bounded = not m["diverged"][i]
-    at_rest = bounded and bool(np.all(m["tail_speed"][i] <= rest_speed))
-    return {
-        "settling_time": float(np.max(m["settling_time"][i])),
-        "settling_per_joint": m["settling_time"][i].tolist(),
-        "overshoot_pct": float(np.max(m["overshoot_pct"][i])),
-        "iae": float(np.sum(m["iae"][i])),
-        "final_error": float(np.max(m["final_error"][i])),
-        "final_error_per_joint": m["final_error"][i].tolist(),
-        "final_to_q_d": np.abs(m["final_offset"][i]).tolist(),
-        "floor": m["floor"][i].tolist(),
-        "peak_tau": float(np.max(m["peak_tau"][i])),
-        "bounded": bounded,
-        "at_rest": at_rest,
-        "stable": at_rest,
-        "diverged": bool(m["diverged"][i]),
-    }
-
-
-def monte_carlo_plants(base: Plant, count: int, seed: int, fraction: float = 0.2):
-    """``count`` plants ``base.varied("random", s, fraction)`` for s = seed, seed + 1, …, skipping
-    draws the models refuse; returns (plants, seeds used, seeds skipped)."""
-    plants: list[Plant] = []
-    used: list[int] = []
-    skipped: list[int] = []
-    s = seed
-    while len(plants) < count:
-        if s - seed > 20 * count + 100:
-            raise ParameterError("fraction", fraction, "the models refuse almost every random draw of this size")
-        try:
-            plants.append(base.varied("random", seed=s, fraction=fraction))
-            used.append(s)
-        except ParameterError:
-            skipped.append(s)
-        s += 1
-    return plants, used, skipped
-
-
-def l2_disturbances(dt: float, steps: int, n: int, amplitude: float, seed: int) -> dict:
-    """The comparison's L2 set (:func:`nlhinf.analysis.l2gain.disturbance_set`): sinusoids at 0.5,
-    2 and 8 rad/s along (1, …, 1)/√(3n) and noise cut off at 5 Hz, both for the first half of the run."""
-    return disturbance_set(dt, steps, n, amplitude, seed, frequencies=(0.5, 2.0, 8.0), noise_cutoff_hz=5.0)
-
-
 def compare(
     out_dir=None,
     *,
@@ -376,157 +331,25 @@ def compare(
     progress : Progress, optional
         Receives one step per stage.
     """
-    from .. import _validate as check
-
-    mc = check.integer(mc, "mc", minimum=1, maximum=100_000)
-    seed = check.integer(seed, "seed", minimum=0, maximum=2**32 - 1)
-    mc_fraction = check.positive(mc_fraction, "mc_fraction")
-    if mc_fraction >= 1:
-        raise ParameterError("mc_fraction", mc_fraction, "must be < 1")
-    for name, value in (("horizon", horizon), ("mc_horizon", mc_horizon), ("l2_horizon", l2_horizon)):
-        check.positive(value, name)
-        from ..sim.disturbance import steps_for
-
-        steps_for(value, dt)
-    progress = progress or Progress(STAGES, enabled=False)
-
-    def note(what):
-        progress.step(what)
-
+    mc, seed, mc_fraction = _checked_arguments(mc, seed, mc_fraction, (horizon, mc_horizon, l2_horizon), dt)
+    note = (progress or Progress(STAGES, enabled=False)).step
     note("designs (tuned parameters)" if not retune else "tuning (this takes a while)")
     people, spec, provenance = contenders(tuned, retune=retune, budget=budget)
-    rest = spec.requirements.rest_speed
-    band = spec.requirements.band
-    q0 = np.asarray(spec.q0, dtype=float)
-    limited = spec.plant  # the actuator limit is part of every true plant here
-
     note("cases 1 and 2 (±5 %)")
-    case_runs = _case_runs(spec)
-    cases: dict[str, dict] = {name: {} for name, _, _ in case_runs}
-    trajectories: dict[str, dict] = {name: {} for name, _, _ in case_runs}
-    for c in people:
-        res = simulate_batch(
-            [p for _, p, _ in case_runs],
-            c.controller,
-            horizon=horizon,
-            dt=dt,
-            q0=q0,
-            disturbances=[w for _, _, w in case_runs],
-        )
-        assert res.diverged is not None  # a batch result
-        m = response_metrics(res, q0, band=band)
-        for i, (name, _, _) in enumerate(case_runs):
-            cases[name][c.key] = _metrics_row(m, i, rest)
-            trajectories[name][c.key] = res[i] if not res.diverged[i] else None
-
+    cases, trajectories = case_responses(people, spec, horizon=horizon, dt=dt)
     note(f"Monte Carlo: {mc} plants, every coefficient ±{100 * mc_fraction:g} %")
-    plants, used, skipped = monte_carlo_plants(limited, mc, seed, mc_fraction)
-    monte = {}
-    n = limited.dof
-    for c in people:
-        rows = []
-        for start in range(0, mc, MC_CHUNK):
-            res = simulate_batch(plants[start : start + MC_CHUNK], c.controller, horizon=mc_horizon, dt=dt, q0=q0)
-            assert res.diverged is not None  # a batch result
-            m = response_metrics(res, q0, band=band)
-            # the IAE up to IAE_SPLIT by the IAE's own rectangle rule (case-1 step: w0 = 0, so q − r = e)
-            early = min(int(round(IAE_SPLIT / dt)), res.x.shape[1] - 1)
-            head = np.sum(np.abs(res.x[:, :early, :n]), axis=(1, 2)) * dt
-            rows += [
-                _metrics_row(m, i, rest) | {"iae_first_second": math.inf if res.diverged[i] else float(head[i])}
-                for i in range(res.runs)
-            ]
-        arr = {
-            k: np.array([r[k] for r in rows], dtype=float)
-            for k in ("settling_time", "overshoot_pct", "final_error", "iae", "iae_first_second", "peak_tau")
-        }
-        bounded = np.array([r["bounded"] for r in rows])
-        at_rest = np.array([r["at_rest"] for r in rows])
-        settled = np.isfinite(arr["settling_time"])
-        q = lambda a, p: float(np.quantile(a, p, method="higher"))  # noqa: E731  (inf-safe: no interpolation)
-        monte[c.key] = {
-            "runs": {k: v.tolist() for k, v in arr.items()}
-            | {"bounded": bounded.tolist(), "at_rest": at_rest.tolist()},
-            "bounded_fraction": float(np.mean(bounded)),
-            "at_rest_fraction": float(np.mean(at_rest)),
-            "settled_fraction": float(np.mean(settled)),
-            "diverged": int(sum(r["diverged"] for r in rows)),
-            "settling_median": q(arr["settling_time"], 0.5),
-            "settling_p95": q(arr["settling_time"], 0.95),
-            "overshoot_median": q(arr["overshoot_pct"], 0.5),
-            "overshoot_p95": q(arr["overshoot_pct"], 0.95),
-            "final_error_median": q(arr["final_error"], 0.5),
-            "final_error_p95": q(arr["final_error"], 0.95),
-            "peak_tau_max": float(np.max(arr["peak_tau"])),
-        }
-
+    plants, used, skipped = monte_carlo_plants(spec.plant, mc, seed, mc_fraction)
+    monte = {c.key: monte_carlo_summary(c.controller, plants, spec, horizon=mc_horizon, dt=dt) for c in people}
     note("L2 gain from equilibrium")
-    n = limited.dof
-    steps = int(round(l2_horizon / dt))
-    dist = l2_disturbances(dt, steps, n, L2_AMPLITUDE, seed)
-    l2 = {}
-    for c in people:
-        res = simulate_batch(
-            [limited] * len(dist),
-            c.controller,
-            horizon=l2_horizon,
-            dt=dt,
-            q0=np.asarray(spec.q_d),
-            disturbances=list(dist.values()),
-            controller_state0=equilibrium_state(c.controller),
-        )
-        assert res.diverged is not None  # a batch result
-        ratios = {}
-        for i, name in enumerate(dist):
-            if res.diverged[i]:
-                ratios[name] = math.inf
-                continue
-            r = res[i]
-            ratios[name] = float(r.energy_ratio(RHO))
-        worst = max(ratios, key=lambda k: ratios[k])
-        l2[c.key] = {"experiments": ratios, "worst": ratios[worst], "worst_experiment": worst}
-
-    noise_rms = spec.requirements.noise_rms
-    note(f"sensor noise {noise_rms:g} rad rms")
-    noise_steps = int(round(min(spec.requirements.noise_horizon, l2_horizon) / dt))
-    w = np.zeros((noise_steps, 3 * n))
-    w[:, :n] = noise_rms * np.random.default_rng(seed + 1).standard_normal((noise_steps, n))
-    noise = {}
-    for c in people:
-        res = simulate_batch(
-            [limited],
-            c.controller,
-            horizon=noise_steps * dt,
-            dt=dt,
-            q0=np.asarray(spec.q_d),
-            disturbances=[w],
-            controller_state0=equilibrium_state(c.controller),
-        )
-        assert res.diverged is not None  # a batch result
-        noise[c.key] = math.inf if res.diverged[0] else float(np.sqrt(np.mean(res.u[0, :-1] ** 2, axis=0)).max())
-
+    l2 = l2_gains(people, spec, horizon=l2_horizon, dt=dt, seed=seed)
+    note(f"sensor noise {spec.requirements.noise_rms:g} rad rms")
+    noise = noise_torques(people, spec, horizon=l2_horizon, dt=dt, seed=seed)
     note("sampled-data margins")
     sampled = sampled_data_margins(people, spec.plant, dt)
     note("as implemented: 1 ms, one sample of delay, 2^18 counts/rev, 1e-4 rad noise; a 20 N m actuator")
     implemented = implementation_rows(people, spec, horizon=horizon, seed=seed)
-
     note("computational cost")
-    cost = {}
-    case1 = case_runs[0]
-    for c in people:
-        best = math.inf
-        for _ in range(5):
-            t_start = time.perf_counter()
-            simulate_batch([case1[1]], c.controller, horizon=horizon, dt=dt, q0=q0, threads=1)
-            best = min(best, time.perf_counter() - t_start)
-        steps = int(round(horizon / dt))
-        cost[c.key] = {
-            "states": len(c.controller.state_labels),
-            "design_seconds": c.design_seconds,
-            "case_1_run_seconds": best,
-            "microseconds_per_step": 1e6 * best / steps,
-        }
-
+    cost = computational_cost(people, spec.plant, spec.q0, horizon=horizon, dt=dt)
     settings = {
         "horizon": horizon,
         "mc_horizon": mc_horizon,
@@ -537,18 +360,18 @@ def compare(
         "seed": seed,
         "mc_seeds_used": [used[0], used[-1]],
         "mc_seeds_skipped": skipped,
-        "torque_limit": limited.limits.tolist(),
+        "torque_limit": spec.plant.limits.tolist(),
         "rho": RHO,
         "l2_amplitude": L2_AMPLITUDE,
-        "noise_rms": noise_rms,
-        "noise_horizon": noise_steps * dt,
+        "noise_rms": spec.requirements.noise_rms,
+        "noise_horizon": noise_steps(spec, l2_horizon, dt) * dt,
         "q_d": list(spec.q_d),
         "q0": list(spec.q0),
-        "band": band,
-        "rest_speed": rest,
+        "band": spec.requirements.band,
+        "rest_speed": spec.requirements.rest_speed,
         "spec": spec.to_dict(),
+        "implemented": implementation_settings(seed),
     }
-    settings["implemented"] = implementation_settings(seed)
     result = ComparisonResult(
         people, cases, trajectories, monte, l2, noise, settings, provenance, cost, sampled, implemented
     )
@@ -556,6 +379,22 @@ def compare(
         note("writing files")
         result.write(out_dir)
     return result
+
+
+def _checked_arguments(mc, seed, mc_fraction, horizons: tuple, dt) -> tuple:
+    """(mc, seed, mc_fraction) checked, and each run length a whole number of steps dt."""
+    from .. import _validate as check
+    from ..sim.disturbance import steps_for
+
+    mc = check.integer(mc, "mc", minimum=1, maximum=100_000)
+    seed = check.integer(seed, "seed", minimum=0, maximum=2**32 - 1)
+    mc_fraction = check.positive(mc_fraction, "mc_fraction")
+    if mc_fraction >= 1:
+        raise ParameterError("mc_fraction", mc_fraction, "must be < 1")
+    for name, value in zip(("horizon", "mc_horizon", "l2_horizon"), horizons):
+        check.positive(value, name)
+        steps_for(value, dt)
+    return mc, seed, mc_fraction
 
 
 def sampled_data_margins(people, plant: Plant, period: float) -> dict:
