@@ -541,66 +541,75 @@ def issue_targets(result: ComparisonResult, key: str = OURS) -> list[dict]:
         if horizon == t["target_horizon"]
         else (f"measured at {horizon:g} s, not at the target's {t['target_horizon']:g} s")
     )
-    out = []
-
-    def upper(target, value, limit, unit, note="", case=True):
-        value = math.inf if value is None else float(value)
-        met = bool(value <= limit)
-        out.append(
-            {
-                "target": target,
-                "limit": limit,
-                "value": value,
-                "met": met,
-                "by": None if met else (value / limit if limit > 0 else math.inf),
-                "unit": unit,
-                "note": "; ".join(x for x in (note, at if case else "") if x),
-            }
-        )
-
     c1 = result.cases["case 1"][key]
-    upper("case 1: 2 % settling time", c1["settling_time"], t["settling_time"], "s")
-    upper("case 1: overshoot", c1["overshoot_pct"], t["overshoot_pct"], "%")
-    upper("case 1: final error abs(q − q_d)", c1["final_error"], t["final_error_case_1"], "rad")
+    out = [
+        _upper_target("case 1: 2 % settling time", c1["settling_time"], t["settling_time"], "s", at),
+        _upper_target("case 1: overshoot", c1["overshoot_pct"], t["overshoot_pct"], "%", at),
+        _upper_target("case 1: final error abs(q − q_d)", c1["final_error"], t["final_error_case_1"], "rad", at),
+    ]
     for name in ("case 2 (+5 %)", "case 2 (−5 %)"):
-        upper(
-            f"{name}: final abs(q − q_d + w0)", result.cases[name][key]["final_error"], t["final_error_case_2"], "rad"
-        )
+        value = result.cases[name][key]["final_error"]
+        out.append(_upper_target(f"{name}: final abs(q − q_d + w0)", value, t["final_error_case_2"], "rad", at))
+    out.append(_stable_runs_target(result, key))
+    if "pid" in result.monte_carlo:
+        out.append(_iae_against_pid_target(result, key))
+    return out
+
+
+def _upper_target(target: str, value, limit: float, unit: str, note: str) -> dict:
+    """An issue target with an upper limit: met when value ≤ limit (None: not reached, inf)."""
+    value = math.inf if value is None else float(value)
+    met = bool(value <= limit)
+    return {
+        "target": target,
+        "limit": limit,
+        "value": value,
+        "met": met,
+        "by": None if met else (value / limit if limit > 0 else math.inf),
+        "unit": unit,
+        "note": note,
+    }
+
+
+def _stable_runs_target(result: ComparisonResult, key: str) -> dict:
+    """Every Monte Carlo run stable (bounded and at rest); ``by``: the runs that are not."""
     mc = result.monte_carlo[key]
     n = len(mc["runs"]["at_rest"])
     value = mc["at_rest_fraction"]
-    met = bool(value >= t["mc_stable_fraction"])
-    out.append(
-        {
-            "target": f"Monte Carlo ±{100 * result.settings['mc_fraction']:g} %: stable runs",
-            "limit": 1.0,
-            "value": value,
-            "met": met,
-            "by": None if met else n - int(round(value * n)),
-            "unit": "fraction",
-            "note": (
-                f"{n} plants, {result.settings['mc_horizon']:g} s; stable = bounded and max abs(v) over the "
-                f"last 10 % at most {result.settings['rest_speed']:g} rad/s"
-                + ("" if met else f"; {n - int(round(value * n))} runs not stable")
-            ),
-        }
+    met = bool(value >= TARGETS["mc_stable_fraction"])
+    return {
+        "target": f"Monte Carlo ±{100 * result.settings['mc_fraction']:g} %: stable runs",
+        "limit": 1.0,
+        "value": value,
+        "met": met,
+        "by": None if met else n - int(round(value * n)),
+        "unit": "fraction",
+        "note": (
+            f"{n} plants, {result.settings['mc_horizon']:g} s; stable = bounded and max abs(v) over the "
+            f"last 10 % at most {result.settings['rest_speed']:g} rad/s"
+            + ("" if met else f"; {n - int(round(value * n))} runs not stable")
+        ),
+    }
+
+
+def _iae_against_pid_target(result: ComparisonResult, key: str) -> dict:
+    """The Monte Carlo's worst IAE no worse than the tuned PID's on the same plants; the note
+    splits it at IAE_SPLIT (transient against tail) where both recorded it."""
+    mc, pid_mc = result.monte_carlo[key]["runs"], result.monte_carlo["pid"]["runs"]
+    ours = np.array(mc["iae"], dtype=float)
+    pid = np.array(pid_mc["iae"], dtype=float)
+    worst, worst_pid = float(np.max(ours)), float(np.max(pid))
+    note = (
+        f"IAE = Σ_joints ∫abs(q − q_d) dt over {result.settings['mc_horizon']:g} s; the limit is the "
+        f"tuned PID's worst ({worst_pid:.4g} rad s); ours is worse than the PID's on "
+        f"{int(np.sum(ours > pid))} of {len(ours)} plants"
     )
-    if "pid" in result.monte_carlo:
-        ours = np.array(mc["runs"]["iae"], dtype=float)
-        pid = np.array(result.monte_carlo["pid"]["runs"]["iae"], dtype=float)
-        worst, worst_pid = float(np.max(ours)), float(np.max(pid))
-        note = (
-            f"IAE = Σ_joints ∫abs(q − q_d) dt over {result.settings['mc_horizon']:g} s; the limit is the "
-            f"tuned PID's worst ({worst_pid:.4g} rad s); ours is worse than the PID's on "
-            f"{int(np.sum(ours > pid))} of {len(ours)} plants"
+    if "iae_first_second" in mc and "iae_first_second" in pid_mc:
+        a = np.array(mc["iae_first_second"], dtype=float)
+        b = np.array(pid_mc["iae_first_second"], dtype=float)
+        note += (
+            f"; over the first {IAE_SPLIT:g} s ours is lower on {int(np.sum(a < b))} of {len(a)} (worst "
+            f"{np.max(a):.4g} against {np.max(b):.4g} rad s), after it ours adds up to {np.max(ours - a):.4g} "
+            f"rad s and the PID {np.max(pid - b):.4g}"
         )
-        if "iae_first_second" in mc["runs"] and "iae_first_second" in result.monte_carlo["pid"]["runs"]:
-            a = np.array(mc["runs"]["iae_first_second"], dtype=float)
-            b = np.array(result.monte_carlo["pid"]["runs"]["iae_first_second"], dtype=float)
-            note += (
-                f"; over the first {IAE_SPLIT:g} s ours is lower on {int(np.sum(a < b))} of {len(a)} (worst "
-                f"{np.max(a):.4g} against {np.max(b):.4g} rad s), after it ours adds up to {np.max(ours - a):.4g} "
-                f"rad s and the PID {np.max(pid - b):.4g}"
-            )
-        upper("Monte Carlo: worst IAE no worse than the tuned PID's", worst, worst_pid, "rad s", note=note, case=False)
-    return out
+    return _upper_target("Monte Carlo: worst IAE no worse than the tuned PID's", worst, worst_pid, "rad s", note)
