@@ -47,21 +47,42 @@ def _best(values: dict, lower=True):
 def conclusions(result) -> list[str]:
     """Plain sentences from the numbers: who is best on each measure, and where the tuned
     weighted H∞ design (ours) loses, to whom and by how much."""
-    out = []
     keys = [c.key for c in result.contenders]
+    ours = OURS if OURS in keys else None
+    measures = _measures(result, keys)
+    best, wins, losses = _best_on_each(result, measures, keys, ours)
+    out = [_spec_sentence(result), *best, *_cautions(result, measures)]
+    baselines = [k for k in keys if k not in hinf_keys()]
+    if ours is not None and baselines:
+        out.append(_against_baselines(result, measures, baselines, ours))
+    if ours is not None:
+        label = _label(result, ours)
+        out.append(
+            f"Where {label} loses (another contender is better): " + ("; ".join(losses) if losses else "nowhere") + "."
+        )
+        out.append(f"Where {label} is best: " + ("; ".join(wins) if wins else "nowhere") + ".")
+    return out
+
+
+def _spec_sentence(result) -> str:
+    """Who meets the spec, and who misses it on which binding requirement."""
     meets = [c.label for c in result.contenders if c.verdict.get("meets_spec")]
     misses = [
         f"{c.label} (binding: {_REQ_TEXT.get(c.verdict.get('binding'), c.verdict.get('binding'))})"
         for c in result.contenders
         if not c.verdict.get("meets_spec")
     ]
-    out.append(
+    return (
         "Meet the spec: "
         + (", ".join(meets) if meets else "none")
         + ". Miss it: "
         + (", ".join(misses) if misses else "none")
         + "."
     )
+
+
+def _measures(result, keys: list) -> list[tuple[str, dict, bool, str]]:
+    """The ranked measures: (name, contender key -> value, lower is better, unit)."""
     measures = []
     for case, rows in result.cases.items():
         measures.append((f"settling in {case}", {k: rows[k]["settling_time"] for k in keys}, True, "s"))
@@ -94,8 +115,15 @@ def conclusions(result) -> list[str]:
     if result.cost:  # the run times are too load-dependent to rank (they stay in the table); design time is not
         measures.append(("design time", {k: result.cost[k]["design_seconds"] for k in keys}, True, "s"))
         measures.append(("controller states", {k: result.cost[k]["states"] for k in keys}, True, ""))
-    ours = OURS if OURS in keys else None
-    wins, losses = [], []
+    return measures
+
+
+def _best_on_each(result, measures: list, keys: list, ours) -> tuple[list, list, list]:
+    """(one sentence a measure: who is best and the H∞ designs' values; the measures ours is best
+    on; where ours loses, against whom and by how much)."""
+    out: list[str] = []
+    wins: list[str] = []
+    losses: list[str] = []
     for name, values, lower, unit in measures:
         best = _best(values, lower)
         if best is None:
@@ -120,6 +148,12 @@ def conclusions(result) -> list[str]:
                 f"{name}: {_fmt(values[ours], unit)} against {_fmt(values[best], unit)} "
                 f"({_label(result, best)}){_ratio(values[ours], values[best], lower, unit)}"
             )
+    return out, wins, losses
+
+
+def _cautions(result, measures: list) -> list[str]:
+    """Where the best on the L2 ratio or the noise torque is a contender that hardly acts (does not settle case 1)."""
+    out = []
     case1 = result.cases.get("case 1", {})
     for name in ("worst L2 ratio from equilibrium", "rms torque from sensor noise"):
         values = next(v for n, v, _, _ in measures if n == name)
@@ -129,33 +163,29 @@ def conclusions(result) -> list[str]:
                 f"Caution on {name}: {_label(result, best)} is best there because it hardly acts (peak abs(τ) "
                 f"{case1[best]['peak_tau']:.3g} N m in case 1, mostly G(q_d)) — it does not settle case 1 at all."
             )
-    baselines = [k for k in keys if k not in hinf_keys()]
-    if ours is not None and baselines:
-        better, worse = [], []
-        for name, values, lower, unit in measures:
-            v = values.get(ours)
-            finite = [values[k] for k in baselines if values.get(k) is not None and math.isfinite(values[k])]
-            if v is None or not finite:
-                continue
-            best_b = min(finite) if lower else max(finite)
-            if (v < best_b) if lower else (v > best_b):
-                better.append(f"{name} ({_fmt(v, unit)} against {_fmt(best_b, unit)})")
-            elif v != best_b:
-                worse.append(f"{name} ({_fmt(v, unit)} against {_fmt(best_b, unit)})")
-        out.append(
-            f"Against the best tuned baseline on each measure, {_label(result, ours)} is better on: "
-            + ("; ".join(better) if better else "nothing")
-            + "; worse on: "
-            + ("; ".join(worse) if worse else "nothing")
-            + "."
-        )
-    if ours is not None:
-        label = _label(result, ours)
-        out.append(
-            f"Where {label} loses (another contender is better): " + ("; ".join(losses) if losses else "nowhere") + "."
-        )
-        out.append(f"Where {label} is best: " + ("; ".join(wins) if wins else "nowhere") + ".")
     return out
+
+
+def _against_baselines(result, measures: list, baselines: list, ours: str) -> str:
+    """Ours against the best tuned baseline on each measure: where better, where worse."""
+    better, worse = [], []
+    for name, values, lower, unit in measures:
+        v = values.get(ours)
+        finite = [values[k] for k in baselines if values.get(k) is not None and math.isfinite(values[k])]
+        if v is None or not finite:
+            continue
+        best_b = min(finite) if lower else max(finite)
+        if (v < best_b) if lower else (v > best_b):
+            better.append(f"{name} ({_fmt(v, unit)} against {_fmt(best_b, unit)})")
+        elif v != best_b:
+            worse.append(f"{name} ({_fmt(v, unit)} against {_fmt(best_b, unit)})")
+    return (
+        f"Against the best tuned baseline on each measure, {_label(result, ours)} is better on: "
+        + ("; ".join(better) if better else "nothing")
+        + "; worse on: "
+        + ("; ".join(worse) if worse else "nothing")
+        + "."
+    )
 
 
 #: An angle below this is rounding, not an error: a ratio to it says nothing (the states are ~0.1 rad,
