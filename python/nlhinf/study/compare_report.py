@@ -220,6 +220,24 @@ def _fmt(v, unit) -> str:
 
 def markdown(result) -> str:
     """comparison.md."""
+    lines = _intro_markdown(result) + _contenders_markdown(result)
+    lines += ["", *targets_markdown(result)]
+    lines += _cases_markdown(result) + _monte_carlo_markdown(result) + _l2_and_noise_markdown(result)
+    lines += sampled_markdown(result)
+    lines += implemented_markdown(result)
+    lines += _cost_markdown(result)
+    lines += ["", "## Conclusions", ""] + [f"- {t}" for t in conclusions(result)]
+    lines += [
+        "",
+        "Figures: `cases.png` (trajectories overlaid per case), `monte_carlo.png` (distributions per "
+        "controller). Numbers: `comparison.json`.",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def _intro_markdown(result) -> list[str]:
+    """The title, the plant and where the tuned designs come from."""
     s = result.settings
     prov = result.provenance
     lines = ["# nlhinf compare — the H∞ designs against tuned baselines (issue #10)", ""]
@@ -242,15 +260,25 @@ def markdown(result) -> str:
             f"{prov.get('seed')}, same optimizer and spec for every family). Re-tune with `nlhinf tune --out FILE` "
             "and compare with `nlhinf compare --tuned FILE`, or `nlhinf compare --retune`."
         )
-    lines += ["", "## Contenders", "", "| contender | origin | parameters / gains | tuning spec |", "|---|---|---|---|"]
+    return lines
+
+
+def _contenders_markdown(result) -> list[str]:
+    """The contenders' table: origin, parameters and their verdict on the tuning spec."""
+    lines = ["", "## Contenders", "", "| contender | origin | parameters / gains | tuning spec |", "|---|---|---|---|"]
     for c in result.contenders:
         v = c.verdict
         spec_txt = (
             "meets it" if v.get("meets_spec") else "misses it"
         ) + f"; binding: {_REQ_TEXT.get(v.get('binding'), v.get('binding'))}"
         lines.append(f"| {c.label} | {c.origin} | {_gains(c.gains)} | {spec_txt} |")
-    lines += ["", *targets_markdown(result)]
-    lines += [
+    return lines
+
+
+def _cases_markdown(result) -> list[str]:
+    """One table per case."""
+    s = result.settings
+    lines = [
         "",
         f"## Cases ({s['horizon']:g} s; at rest: bounded and max abs(v) over the last 10 % at most "
         f"{s['rest_speed']:g} rad/s)",
@@ -272,8 +300,14 @@ def markdown(result) -> str:
                 f"{'yes' if r['at_rest'] else ('no' if r['bounded'] else 'diverged')} |"
             )
         lines.append("")
+    return lines
+
+
+def _monte_carlo_markdown(result) -> list[str]:
+    """The Monte Carlo's fractions and quantiles."""
+    s = result.settings
     mc = result.monte_carlo
-    lines += [
+    lines = [
         f"## Monte Carlo: {s['mc']} plants, every coefficient ±{100 * s['mc_fraction']:g} %, case-1 step, "
         f"{s['mc_horizon']:g} s",
         "",
@@ -297,7 +331,13 @@ def markdown(result) -> str:
             f"{_num(m['overshoot_p95'])} | {_mrad(m['final_error_median'])} / {_mrad(m['final_error_p95'])} | "
             f"{_num(m['peak_tau_max'])} |"
         )
-    lines += [
+    return lines
+
+
+def _l2_and_noise_markdown(result) -> list[str]:
+    """The worst L2 ratio, the noise torque, and every L2 experiment."""
+    s = result.settings
+    lines = [
         "",
         "## L2 gain from equilibrium and sensor noise",
         "",
@@ -325,36 +365,34 @@ def markdown(result) -> str:
         lines.append(
             f"| {e} | " + " | ".join(_num(result.l2[c.key]["experiments"][e]) for c in result.contenders) + " |"
         )
-    lines += sampled_markdown(result)
-    lines += implemented_markdown(result)
-    if result.cost:
-        lines += [
-            "",
-            "## Computational cost",
-            "",
-            "Design: the wall time to build the controller from its parameters on the nominal plant (the H∞ "
-            "designs solve a γ-iteration and two Riccati equations; the baselines compute gains). Run: the wall "
-            f"time of one {s['horizon']:g} s case-1 closed loop in C++ at dt = {s['dt']:g} s (plant and "
-            "controller, one thread, best of five); it is the same plant for everyone, so the differences are "
-            "the controllers'. Machine- and load-dependent: compare the columns, not the absolute numbers.",
-            "",
-            f"| contender | controller states | design [s] | {s['horizon']:g} s run [ms] | per step [µs] |",
-            "|---|---|---|---|---|",
-        ]
-        for c in result.contenders:
-            k = result.cost[c.key]
-            lines.append(
-                f"| {c.label} | {k['states']} | {_num(k['design_seconds'])} | "
-                f"{_num(1e3 * k['case_1_run_seconds'])} | {_num(k['microseconds_per_step'])} |"
-            )
-    lines += ["", "## Conclusions", ""] + [f"- {t}" for t in conclusions(result)]
-    lines += [
+    return lines
+
+
+def _cost_markdown(result) -> list[str]:
+    """The design and run times (machine- and load-dependent)."""
+    s = result.settings
+    if not result.cost:
+        return []
+    lines = [
         "",
-        "Figures: `cases.png` (trajectories overlaid per case), `monte_carlo.png` (distributions per "
-        "controller). Numbers: `comparison.json`.",
+        "## Computational cost",
         "",
+        "Design: the wall time to build the controller from its parameters on the nominal plant (the H∞ "
+        "designs solve a γ-iteration and two Riccati equations; the baselines compute gains). Run: the wall "
+        f"time of one {s['horizon']:g} s case-1 closed loop in C++ at dt = {s['dt']:g} s (plant and "
+        "controller, one thread, best of five); it is the same plant for everyone, so the differences are "
+        "the controllers'. Machine- and load-dependent: compare the columns, not the absolute numbers.",
+        "",
+        f"| contender | controller states | design [s] | {s['horizon']:g} s run [ms] | per step [µs] |",
+        "|---|---|---|---|---|",
     ]
-    return "\n".join(lines)
+    for c in result.contenders:
+        k = result.cost[c.key]
+        lines.append(
+            f"| {c.label} | {k['states']} | {_num(k['design_seconds'])} | "
+            f"{_num(1e3 * k['case_1_run_seconds'])} | {_num(k['microseconds_per_step'])} |"
+        )
+    return lines
 
 
 def _period_text(v) -> str:
