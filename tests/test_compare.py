@@ -16,6 +16,7 @@ from nlhinf.cli import main
 from nlhinf.study import compare as cmp
 from nlhinf.tuning import default_spec, load_spec, spec_to_toml, tune
 from nlhinf.tuning.record import DEFAULT_TUNED, load_tuned, tuned_record
+from nlhinf.tuning.tune import equilibrium_state
 
 FAST = dict(mc=3, horizon=2.0, mc_horizon=1.0, l2_horizon=1.0)
 
@@ -99,7 +100,7 @@ def test_the_equilibrium_state_is_an_equilibrium(small):
     plant = default_spec().plant
     for c in small.contenders:
         run = nlhinf.simulate(
-            plant, c.controller, horizon=0.5, q0=(0.1, 0.3), controller_state0=cmp.equilibrium_state(c.controller)
+            plant, c.controller, horizon=0.5, q0=(0.1, 0.3), controller_state0=equilibrium_state(c.controller)
         )
         assert np.max(np.abs(run.u)) < 1e-12, c.key
         assert np.max(np.abs(run.e)) < 1e-12, c.key

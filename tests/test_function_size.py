@@ -87,3 +87,30 @@ def test_the_counter_counts_def_to_last_line_with_docstring_methods_and_nested_f
     lengths = function_lengths(source, "m")
     assert lengths == {"m.long": 80, "m.A.method": 81, "m.A.method.inner": 2, "m.guarded": 2}
     assert {n for n, k in lengths.items() if k > MAX_LINES} == {"m.A.method"}
+
+
+def test_the_shared_parameter_descriptions_leave_complete_docstrings():
+    """simulate and simulate_batch describe their shared loop parameters once (LOOP_PARAMETERS):
+    every parameter of their signatures is still described in their docstrings, in order, and no
+    placeholder is left."""
+    import importlib
+    import inspect
+    import re
+
+    import nlhinf
+
+    module = importlib.import_module("nlhinf.sim.simulate")
+
+    for function in (nlhinf.simulate, nlhinf.simulate_batch):
+        doc = inspect.getdoc(function) or ""
+        assert not re.search(r"^\s*\{\w+\}\s*$", doc, flags=re.MULTILINE), function.__name__
+        section = doc.split("Parameters\n----------\n")[1].split("\n\n")[0]
+        described = [
+            name.strip()
+            for line in section.splitlines()
+            if not line.startswith(" ")
+            for name in line.split(":")[0].split(",")
+        ]
+        assert described == list(inspect.signature(function).parameters), function.__name__
+        for entry in module.LOOP_PARAMETERS.values():
+            assert entry in doc, function.__name__
