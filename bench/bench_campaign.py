@@ -50,7 +50,7 @@ import numpy as np
 import psutil
 
 import nlhinf
-from nlhinf.analysis.campaign import (
+from nlhinf.study.campaign import (
     ConstantDisturbance,
     NoiseDisturbance,
     SinusoidDisturbance,
@@ -58,7 +58,7 @@ from nlhinf.analysis.campaign import (
     Uncertain,
     run_campaign,
 )
-from nlhinf.analysis.campaign.engine import (
+from nlhinf.study.campaign.engine import (
     batch_disturbances,
     chunk_inputs,
     chunk_values,
@@ -66,8 +66,8 @@ from nlhinf.analysis.campaign.engine import (
     controller_states0,
     monte_carlo_chunk,
 )
-from nlhinf.analysis.campaign.spec import _plan
-from nlhinf.analysis.campaign.uncertainty import run_seed
+from nlhinf.study.campaign.spec import _plan
+from nlhinf.study.campaign.uncertainty import run_seed
 
 #: The disturbances of part 0: the paper's constant one, and time-varying ones with every knob sampled.
 DISTURBANCES = {
@@ -280,7 +280,7 @@ def main():
             silence_logs=logging.ERROR,
         )
         client = Client(cluster)
-        client.run(lambda: __import__("nlhinf.analysis.campaign.engine"))  # workers import nlhinf before timing
+        client.run(lambda: __import__("nlhinf.study.campaign.engine"))  # workers import nlhinf before timing
         startup = time.perf_counter() - t0
         print(cpu_part(args, client, sampler, work), flush=True)
         if args.only == "cpu":
@@ -301,8 +301,8 @@ def main():
         with CpuShare(sampler) as b2:
             t_b2 = time_batch(plan, ctrl, chunks, threads=2)
         t0 = time.perf_counter()
-        from nlhinf.analysis.campaign.store import CampaignStore
-        from nlhinf.analysis.campaign.summary import write_summary
+        from nlhinf.study.campaign.store import CampaignStore
+        from nlhinf.study.campaign.summary import write_summary
 
         summary = write_summary(result.out, result.plan, CampaignStore(result.out, result.plan))
         t_summary = time.perf_counter() - t0

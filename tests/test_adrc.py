@@ -250,7 +250,7 @@ def test_on_a_urdf_arm_b0_is_its_inertia_and_it_holds_the_arm():
 
 
 def test_a_campaign_file_runs_the_adrc():
-    from nlhinf.analysis.campaign.spec import campaign_from_dict
+    from nlhinf.study.campaign.spec import campaign_from_dict
 
     c = campaign_from_dict(
         {

@@ -21,9 +21,9 @@ import pytest
 
 import nlhinf
 from conftest import CLI_FROM_A_SHELL, HANG_GUARD
-from nlhinf.analysis.campaign import Uncertain, run_campaign
-from nlhinf.analysis.campaign.engine import evaluate, monte_carlo_chunk
-from nlhinf.analysis.campaign.store import CampaignStore
+from nlhinf.study.campaign import Uncertain, run_campaign
+from nlhinf.study.campaign.engine import evaluate, monte_carlo_chunk
+from nlhinf.study.campaign.store import CampaignStore
 
 distributed = pytest.importorskip("dask.distributed")
 
@@ -265,7 +265,7 @@ def test_worst_case_search_through_the_cluster_is_at_least_the_campaign_worst(tm
         chunk_runs=4,
         parameters={"arm.m11": Uncertain.percent(10), "friction.fc": Uncertain.percent(20)},
         scenario=nlhinf.Scenario(horizon=1.0),
-        worst_case=nlhinf.analysis.campaign.WorstCaseOptions(metric="iae", population=6, generations=2, seeded_from=3),
+        worst_case=nlhinf.study.campaign.WorstCaseOptions(metric="iae", population=6, generations=2, seeded_from=3),
     )
     result = run_campaign(campaign, tmp_path / "out", client=client, progress=False)
     wc = result.worst_case
@@ -283,7 +283,7 @@ def test_worst_case_search_through_the_cluster_is_at_least_the_campaign_worst(tm
 
 
 def test_an_unreachable_scheduler_is_a_named_error_and_writes_nothing(tmp_path):
-    from nlhinf.analysis.campaign.runner import CampaignRunError, dask_client
+    from nlhinf.study.campaign.runner import CampaignRunError, dask_client
 
     with pytest.raises(CampaignRunError, match=r"--scheduler tcp://127.0.0.1:9: cannot connect"):
         with dask_client("tcp://127.0.0.1:9", timeout=1.0):
@@ -295,7 +295,7 @@ def test_an_unreachable_scheduler_is_a_named_error_and_writes_nothing(tmp_path):
 
 
 def test_a_controller_registered_only_here_runs_on_the_workers(tmp_path, client):
-    from nlhinf.analysis.campaign import CONTROLLERS, ControllerKind, register_controller
+    from nlhinf.study.campaign import CONTROLLERS, ControllerKind, register_controller
 
     def build(recipe):  # a closure: it travels with the plan (cloudpickle), the workers need no registry entry
         return nlhinf.PDGravity(recipe["plant"], recipe["q_d"], kp=recipe["gain"], kd=recipe["gain"] / 10)
@@ -326,8 +326,8 @@ def test_a_controller_registered_only_here_runs_on_the_workers(tmp_path, client)
 
 
 def test_a_chunk_that_fails_on_a_worker_is_one_named_error_and_keeps_the_folder_resumable(tmp_path, client):
-    from nlhinf.analysis.campaign import CONTROLLERS, ControllerKind, register_controller
-    from nlhinf.analysis.campaign.runner import CampaignRunError
+    from nlhinf.study.campaign import CONTROLLERS, ControllerKind, register_controller
+    from nlhinf.study.campaign.runner import CampaignRunError
 
     here = os.getpid()
 
@@ -425,7 +425,7 @@ def test_resume_names_and_recomputes_a_damaged_chunk(tmp_path, client, reference
 
 
 def test_a_second_run_on_the_same_folder_is_refused_while_the_first_holds_it(tmp_path, client, reference):
-    from nlhinf.analysis.campaign.store import CampaignLocked, lock_folder
+    from nlhinf.study.campaign.store import CampaignLocked, lock_folder
 
     out = _copy_of_reference(tmp_path, reference)
     held, _ = lock_folder(out)  # as a running campaign holds it (flock: per open file)
@@ -446,7 +446,7 @@ def test_a_second_run_on_the_same_folder_is_refused_while_the_first_holds_it(tmp
 
 
 def test_a_closed_scheduler_port_is_refused_by_the_probe_not_the_client_timeout(tmp_path):
-    from nlhinf.analysis.campaign.runner import CampaignRunError
+    from nlhinf.study.campaign.runner import CampaignRunError
 
     campaign = nlhinf.load_campaign(spec(tmp_path, runs=2))
     with pytest.raises(CampaignRunError, match=r"tcp://127.0.0.1:9: cannot connect \(Connection refused\)"):
@@ -456,7 +456,7 @@ def test_a_closed_scheduler_port_is_refused_by_the_probe_not_the_client_timeout(
 
 def test_chunks_are_submitted_in_a_bounded_window(tmp_path, client, reference):
     """Never more than IN_FLIGHT_PER_WORKER x workers chunk tasks at once, whatever the campaign's size."""
-    from nlhinf.analysis.campaign.runner import IN_FLIGHT_PER_WORKER
+    from nlhinf.study.campaign.runner import IN_FLIGHT_PER_WORKER
 
     path = spec(tmp_path, runs=24, chunk=1)
     seen = []
@@ -484,7 +484,7 @@ def test_resume_without_the_worst_case_search_removes_its_old_files(tmp_path, cl
         chunk_runs=4,
         parameters={"arm.m11": Uncertain.percent(10)},
         scenario=nlhinf.Scenario(horizon=0.5),
-        worst_case=nlhinf.analysis.campaign.WorstCaseOptions(metric="iae", population=5, generations=1, seeded_from=2),
+        worst_case=nlhinf.study.campaign.WorstCaseOptions(metric="iae", population=5, generations=1, seeded_from=2),
     )
     out = tmp_path / "out"
     run_campaign(campaign, out, client=client, progress=False)

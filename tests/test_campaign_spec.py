@@ -20,7 +20,7 @@ from scipy import stats
 
 import nlhinf
 from conftest import HANG_GUARD
-from nlhinf.analysis.campaign import (
+from nlhinf.study.campaign import (
     CampaignError,
     ConstantDisturbance,
     NoiseDisturbance,
@@ -31,10 +31,10 @@ from nlhinf.analysis.campaign import (
     load_campaign,
     run_campaign,
 )
-from nlhinf.analysis.campaign.engine import evaluate, monte_carlo_chunk, run_inputs, run_values
-from nlhinf.analysis.campaign.progress import CampaignProgress
-from nlhinf.analysis.campaign.summary import clopper_pearson, metric_stats
-from nlhinf.analysis.campaign.uncertainty import Knob, run_seed
+from nlhinf.study.campaign.engine import evaluate, monte_carlo_chunk, run_inputs, run_values
+from nlhinf.study.campaign.progress import CampaignProgress
+from nlhinf.study.campaign.summary import clopper_pearson, metric_stats
+from nlhinf.study.campaign.uncertainty import Knob, run_seed
 
 # ------------------------------------------------------------------------------------------ boxes
 
@@ -493,7 +493,7 @@ def test_a_tuned_campaign_runs_the_committed_tuned_design(tmp_path):
 
 
 def test_a_registered_controller_type_is_available_to_campaign_files(tmp_path):
-    from nlhinf.analysis.campaign import CONTROLLERS, ControllerKind, register_controller
+    from nlhinf.study.campaign import CONTROLLERS, ControllerKind, register_controller
 
     def parse(table, n):
         return {"gain": float(table.get("gain", 50.0))}
@@ -560,7 +560,7 @@ def test_a_lugre_plant_campaign_names_its_own_coefficients(tmp_path):
 )
 def test_a_damaged_campaign_folder_is_refused_on_resume_by_name(tmp_path, damage, words):
     """Issue #23 class 5/8: the folder is checked before any cluster is contacted (exit 2)."""
-    from nlhinf.analysis.campaign.store import CampaignStore
+    from nlhinf.study.campaign.store import CampaignStore
 
     campaign = nlhinf.Campaign(runs=4, chunk_runs=2, scenario=nlhinf.Scenario(horizon=0.05))
     CampaignStore.create(tmp_path / "out", campaign.plan())
@@ -572,7 +572,7 @@ def test_a_damaged_campaign_folder_is_refused_on_resume_by_name(tmp_path, damage
 def test_a_manifest_whose_chunk_size_is_a_bool_is_refused(tmp_path):
     import json
 
-    from nlhinf.analysis.campaign.store import CampaignStore
+    from nlhinf.study.campaign.store import CampaignStore
 
     campaign = nlhinf.Campaign(runs=4, chunk_runs=2, scenario=nlhinf.Scenario(horizon=0.05))
     CampaignStore.create(tmp_path / "out", campaign.plan())

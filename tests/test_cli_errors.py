@@ -432,7 +432,7 @@ def test_a_byte_that_is_not_utf8_is_named_by_line_and_column(tmp_path, capsys):
 def test_file_errors_are_siblings_under_one_base():
     """Issue #18 item 2: ScenarioError, SpecError and CampaignError share errors.FileError (a
     ValueError) and none catches another; the old import places still give the same classes."""
-    from nlhinf.analysis.campaign.uncertainty import CampaignError
+    from nlhinf.study.campaign.uncertainty import CampaignError
     from nlhinf.errors import FileError
     from nlhinf.study.scenario import ScenarioError
     from nlhinf.tuning.spec import SpecError
@@ -554,7 +554,7 @@ def test_a_run_time_argument_error_names_the_scenario_key(tmp_path, capsys):
 def test_the_python_campaign_takes_the_files_defaults():
     """Campaign(controller="pd_gravity", controller_params={kp, kd}) gets the file's tf = 0.01 (it
     failed with a bare KeyError 'tf'), and plans the same campaign (digest) as the file."""
-    from nlhinf.analysis.campaign.spec import campaign_from_dict
+    from nlhinf.study.campaign.spec import campaign_from_dict
 
     api = nlhinf.Campaign(controller="pd_gravity", controller_params={"kp": 200.0, "kd": 20.0}, runs=4).plan()
     table = {"controller": {"type": "pd_gravity", "kp": 200.0, "kd": 20.0}, "campaign": {"runs": 4}}

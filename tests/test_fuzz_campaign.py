@@ -21,7 +21,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import nlhinf
-from nlhinf.analysis.campaign import (
+from nlhinf.study.campaign import (
     CampaignError,
     ConstantDisturbance,
     NoiseDisturbance,
@@ -30,8 +30,8 @@ from nlhinf.analysis.campaign import (
     Uncertain,
     engine,
 )
-from nlhinf.analysis.campaign.engine import chunk_inputs, chunk_values, evaluate
-from nlhinf.analysis.campaign.uncertainty import run_seed
+from nlhinf.study.campaign.engine import chunk_inputs, chunk_values, evaluate
+from nlhinf.study.campaign.uncertainty import run_seed
 from nlhinf.control.registry import KINDS
 
 SCALE = float(os.environ.get("NLHINF_FUZZ_SCALE", "1"))

@@ -375,7 +375,7 @@ import copy  # noqa: E402
 import pytest  # noqa: E402
 
 import nlhinf  # noqa: E402
-from nlhinf.analysis.campaign.spec import campaign_from_dict  # noqa: E402
+from nlhinf.study.campaign.spec import campaign_from_dict  # noqa: E402
 from nlhinf.errors import FileError  # noqa: E402
 from nlhinf.tuning.families import FAMILIES  # noqa: E402
 from nlhinf.tuning.record import DEFAULT_TUNED, load_tuned  # noqa: E402
@@ -506,8 +506,8 @@ def test_campaign_documents_are_read_or_refused_by_the_key(table, data, value):
 # ----------------------------------------------------------------- class 8
 
 pytest.importorskip("pyarrow")
-from nlhinf.analysis.campaign.engine import monte_carlo_chunk  # noqa: E402
-from nlhinf.analysis.campaign.store import CampaignStore  # noqa: E402
+from nlhinf.study.campaign.engine import monte_carlo_chunk  # noqa: E402
+from nlhinf.study.campaign.store import CampaignStore  # noqa: E402
 
 _CAMPAIGN = nlhinf.Campaign(
     runs=6,

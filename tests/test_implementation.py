@@ -227,7 +227,7 @@ def replace_horizon(s, horizon):
 def test_the_tuning_spec_and_a_campaign_take_the_implementation():
     import tomllib
 
-    from nlhinf.analysis.campaign.spec import campaign_from_dict
+    from nlhinf.study.campaign.spec import campaign_from_dict
     from nlhinf.tuning.spec import default_spec, spec_from_dict, spec_to_toml
 
     spec = spec_from_dict({"implementation": {"delay": 1, "jitter": 0.1}})
@@ -287,7 +287,7 @@ def test_a_hostile_value_works_or_is_refused_naming_its_key(key, value):
 
 
 def test_a_campaign_names_the_key_of_a_bad_implementation():
-    from nlhinf.analysis.campaign.spec import campaign_from_dict
+    from nlhinf.study.campaign.spec import campaign_from_dict
 
     with pytest.raises(CampaignError, match=r"\[implementation\] jitter: must be < 0.5"):
         campaign_from_dict({"implementation": {"jitter": 0.5}})

@@ -38,7 +38,7 @@ LAYERS = (
     ("nlhinf.study.scenario", "nlhinf.study.urdf_scenario", "nlhinf.study.tables", "nlhinf.study.move_table"),
     ("nlhinf.tuning",),  # design to a spec
     # the studies and the tools that write study files (identify writes scenarios and campaigns)
-    ("nlhinf.study", "nlhinf.identify", "nlhinf.analysis.campaign"),
+    ("nlhinf.study", "nlhinf.identify"),
     ("nlhinf.commands",),  # the CLI's commands
     ("nlhinf.cli", "nlhinf"),  # the CLI and the package's face
 )
@@ -47,7 +47,7 @@ LAYERS = (
 #: issue #18): to be removed there. The test fails when one of them no longer occurs, so the
 #: list can only shrink.
 KNOWN = {
-    ("upward", "nlhinf.analysis.campaign.runner", "nlhinf"),  # a worker's import of the package
+    ("upward", "nlhinf.study.campaign.runner", "nlhinf"),  # a worker's import of the package
 }
 
 
@@ -180,12 +180,12 @@ def circles() -> list[list[str]]:
 KNOWN_CIRCLES = [
     ["nlhinf.design.diagnosis", "nlhinf.design.hinf", "nlhinf.design.linearization", "nlhinf.design.problem"],
     [
-        "nlhinf.analysis.campaign.engine",
-        "nlhinf.analysis.campaign.runner",
-        "nlhinf.analysis.campaign.spec",
-        "nlhinf.analysis.campaign.store",
-        "nlhinf.analysis.campaign.summary",
-        "nlhinf.analysis.campaign.worst_case",
+        "nlhinf.study.campaign.engine",
+        "nlhinf.study.campaign.runner",
+        "nlhinf.study.campaign.spec",
+        "nlhinf.study.campaign.store",
+        "nlhinf.study.campaign.summary",
+        "nlhinf.study.campaign.worst_case",
     ],
 ]
 

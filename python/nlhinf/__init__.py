@@ -13,7 +13,8 @@ The pieces, each in its own subpackage:
   and the registry of controller kinds every study reads (:mod:`nlhinf.control.registry`);
 - :mod:`nlhinf.sim`: the C++ closed loop for one run or a batch, :class:`SimulationResult`;
 - :mod:`nlhinf.analysis` and :mod:`nlhinf.study`: metrics, the L2-gain check, scenarios, the
-  paper's reproduction, the comparison with tuned baselines (:mod:`nlhinf.study.compare`);
+  paper's reproduction, the comparison with tuned baselines (:mod:`nlhinf.study.compare`),
+  robustness campaigns (:mod:`nlhinf.study.campaign`);
 - :mod:`nlhinf.tuning`: design to a spec (:func:`tune`), the same search for every controller family.
 """
 
@@ -52,8 +53,8 @@ from .study.scenario import Scenario, ScenarioError, load_scenario, paper_case
 from .tuning import Spec, SpecError, TuneResult, default_spec, load_spec, tune
 
 # isort: split
-# imported last on purpose: nlhinf.analysis.campaign needs nlhinf.study imported first
-from .analysis.campaign import Campaign, CampaignError, Uncertain, load_campaign
+# imported last on purpose: nlhinf.study.campaign needs nlhinf.study imported first
+from .study.campaign import Campaign, CampaignError, Uncertain, load_campaign
 from .identify import identify as identify  # re-exported: nlhinf.identify(...) is the function
 
 __all__ = [

@@ -13,7 +13,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "campaign",
         help="a robustness campaign: Monte Carlo over uncertain parameters on Dask, summary, worst case",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
-        description="Run the campaign of a TOML file (see nlhinf.analysis.campaign.spec): one Parquet file per "
+        description="Run the campaign of a TOML file (see nlhinf.study.campaign.spec): one Parquet file per "
         "finished chunk in DIR/chunks, then summary.md/.json and figures. Without --scheduler an embedded "
         "Dask LocalCluster runs the chunks (one worker process per core); --resume finishes a campaign "
         "that was stopped, computing only the missing chunks.",
@@ -51,8 +51,8 @@ def _terminated(signum, frame):
 
 def run(args) -> int:
     from .._files import Terminated, read_text
-    from ..analysis.campaign.runner import CampaignRunError, run_campaign
-    from ..analysis.campaign.spec import load_campaign
+    from ..study.campaign.runner import CampaignRunError, run_campaign
+    from ..study.campaign.spec import load_campaign
     from ..errors import CampaignError, ParameterError
 
     if not (args.timeout > 0 and math.isfinite(args.timeout)):

@@ -112,7 +112,7 @@ def _executor(args):
     if args.scheduler is None:
         yield None
         return
-    from ..analysis.campaign.runner import dask_client
+    from ..study.campaign.runner import dask_client
 
     with dask_client(args.scheduler, args.workers if args.workers > 1 else None) as client:
         yield client

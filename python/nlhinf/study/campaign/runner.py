@@ -4,7 +4,7 @@
 (new, or ``resume=True`` to finish an interrupted one), connects to a Dask cluster — an
 embedded :class:`dask.distributed.LocalCluster` (one single-threaded worker process per core, or
 ``workers``) or the existing scheduler at ``scheduler`` — and submits one task per missing
-chunk (:func:`nlhinf.analysis.campaign.engine.monte_carlo_chunk`). Dask's scheduler places the
+chunk (:func:`nlhinf.study.campaign.engine.monte_carlo_chunk`). Dask's scheduler places the
 tasks, and re-runs those of a worker that dies; this client writes each chunk's Parquet file
 the moment its result arrives, so a campaign killed at any point keeps every finished chunk
 and ``resume`` recomputes only the rest. Results do not depend on the workers, the chunk size

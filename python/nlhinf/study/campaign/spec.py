@@ -11,7 +11,7 @@ and these, every key optional unless said:
                     designed from [design]; pd_gravity, pid, friction_observer, ...: see
                     nlhinf.control.registry) or "tuned" (family = a tuner family, params = { ... },
                     default: the committed tuned design of that family); more campaign-only
-                    types: nlhinf.analysis.campaign.register_controller
+                    types: nlhinf.study.campaign.register_controller
     [uncertain]     name = "±5%" | { pct = 5 } | { range = [lo, hi] } |
                     { dist = "normal", sigma_pct = 2, pct = 5 }  (sigma absolute also)
                     names: arm.m11 ... friction.fc[1] (Plant.coefficients()), initial.q[0],
@@ -23,7 +23,7 @@ and these, every key optional unless said:
                     name (column prefix)
     [metrics]       settling_band (0.02 of the step), settling_tol (rad, 0), rho (default [design] rho)
     [failure]       metric = limit: a run fails when it diverges or a metric exceeds its limit
-                    (metrics: see nlhinf.analysis.campaign.metrics; e.g. final_error = 0.01)
+                    (metrics: see nlhinf.study.campaign.metrics; e.g. final_error = 0.01)
     [summary]       worst (runs re-simulated with trajectories, default 3), rank_by (default "iae")
     [worst_case]    metric (to maximise, default rank_by), population, generations (10),
                     seeded_from (campaign worst runs in the first population, 5), seed, tol (0.01)
@@ -48,7 +48,7 @@ from ...errors import ParameterError
 from ...errors import short_repr as _short
 from ...models.plant import Plant
 from ...sim.implementation import Implementation
-from ...study.scenario import Scenario, ScenarioError, scenario_from_dict
+from ..scenario import Scenario, ScenarioError, scenario_from_dict
 from .controllers import controller_kind
 from .disturbances import Disturbance, disturbance_from_toml
 from .metrics import metric_names
@@ -159,7 +159,7 @@ class Campaign:
         return plan_campaign(self)
 
     def run(self, out, **kwargs):
-        """Run the campaign into the folder ``out``; see :func:`nlhinf.analysis.campaign.run_campaign`."""
+        """Run the campaign into the folder ``out``; see :func:`nlhinf.study.campaign.run_campaign`."""
         from .runner import run_campaign
 
         return run_campaign(self, out, **kwargs)

@@ -88,7 +88,7 @@ def chunk_inputs(plan: CampaignPlan, values: np.ndarray, rngs: list):
 
     Returns (plants, refused, (Q0, V0, S0), W): each run's true plant, or None and the models'
     ParameterError in ``refused`` (else None); the (m, n) initial positions, velocities and friction states; and the
-    disturbances of :func:`~nlhinf.analysis.campaign.disturbances.disturbance_tables` (the
+    disturbances of :func:`~nlhinf.study.campaign.disturbances.disturbance_tables` (the
     refused runs' rows are left zero, and their generators are not drawn from).
     """
     m = len(values)

@@ -3,7 +3,7 @@
 Each class acts on one channel of w = (w0, w1, w2) (w0: measurement noise on y = q + w0 [rad],
 w1: joint torque [N m], w2: the friction-state disturbance) and on some joints (default: all),
 with its own knobs per joint, sampled like the plant's coefficients (see
-:mod:`nlhinf.analysis.campaign.uncertainty`):
+:mod:`nlhinf.study.campaign.uncertainty`):
 
 ==========  ===========================================================================
 constant    w(t) = A, A uniform in ``amplitude`` = [lo, hi]
