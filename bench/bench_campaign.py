@@ -66,7 +66,7 @@ from nlhinf.study.campaign.engine import (
     controller_states0,
     monte_carlo_chunk,
 )
-from nlhinf.study.campaign.spec import _plan
+from nlhinf.study.campaign.planning import plan_campaign
 from nlhinf.study.campaign.uncertainty import run_seed
 
 #: The disturbances of part 0: the paper's constant one, and time-varying ones with every knob sampled.
@@ -220,7 +220,7 @@ def cpu_part(args, client, sampler, work: Path) -> str:
     ]
     for kind in DISTURBANCES:
         campaign = paper_campaign(args.cpu_runs, 20.0, kind)
-        plan = _plan(campaign, workers=args.workers)
+        plan = plan_campaign(campaign, workers=args.workers)
         ctrl, chunks = batch_inputs(plan, plan.chunk_runs)
         worker, dask = [], []
         for rep in range(args.repeat):
@@ -290,7 +290,7 @@ def main():
             return
 
         campaign = paper_campaign(args.runs, 20.0)
-        plan = _plan(campaign, workers=args.workers)
+        plan = plan_campaign(campaign, workers=args.workers)
         ctrl, chunks = batch_inputs(plan, plan.chunk_runs)
         with CpuShare(sampler) as b1:
             t_b1 = time_batch(plan, ctrl, chunks, threads=2)

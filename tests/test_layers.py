@@ -43,12 +43,9 @@ LAYERS = (
     ("nlhinf.cli", "nlhinf"),  # the CLI and the package's face
 )
 
-#: Known violations, all in the campaign's modules (being reworked and moved under study/,
-#: issue #18): to be removed there. The test fails when one of them no longer occurs, so the
-#: list can only shrink.
-KNOWN = {
-    ("upward", "nlhinf.study.campaign.runner", "nlhinf"),  # a worker's import of the package
-}
+#: Known violations (none left: the campaign's went with its move under study/, issue #18).
+#: The test fails when one of them no longer occurs, so the list can only shrink.
+KNOWN: set[tuple[str, str, str]] = set()
 
 
 def module_name(path: Path) -> str:
@@ -175,18 +172,9 @@ def circles() -> list[list[str]]:
 
 
 #: Known circles, as KNOWN: the design facade (Problem.linearize, .gamma_iteration and
-#: .synthesize call, through function-level imports, the modules that take a Problem) and the
-#: campaign's modules.
+#: .synthesize call, through function-level imports, the modules that take a Problem).
 KNOWN_CIRCLES = [
     ["nlhinf.design.diagnosis", "nlhinf.design.hinf", "nlhinf.design.linearization", "nlhinf.design.problem"],
-    [
-        "nlhinf.study.campaign.engine",
-        "nlhinf.study.campaign.runner",
-        "nlhinf.study.campaign.spec",
-        "nlhinf.study.campaign.store",
-        "nlhinf.study.campaign.summary",
-        "nlhinf.study.campaign.worst_case",
-    ],
 ]
 
 

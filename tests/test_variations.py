@@ -72,7 +72,7 @@ def test_a_urdf_plant_takes_coefficients_by_name_as_a_campaign_sets_them():
     """Plant.with_coefficients (and the campaign's plant_with) sets a URDF arm's inertia scales
     through UrdfArm.with_coefficients (the campaign's own copy of the rule once failed on them)."""
     pytest.importorskip("nlhinf._urdf")
-    from nlhinf.study.campaign.spec import plant_with
+    from nlhinf.study.campaign.engine import plant_with
 
     arm = nlhinf.UrdfArm.from_urdf("example-robot-data:ur5")
     plant = nlhinf.Plant(arm, nlhinf.DahlFriction(fv=[1.0] * 6, sigma1=[10.0] * 6, fc=[2.0] * 6))

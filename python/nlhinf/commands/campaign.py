@@ -51,8 +51,8 @@ def _terminated(signum, frame):
 
 def run(args) -> int:
     from .._files import Terminated, read_text
-    from ..study.campaign.runner import CampaignRunError, run_campaign
-    from ..study.campaign.spec import load_campaign
+    from ..study.campaign.runner import CampaignRunError
+    from ..study.campaign.spec import load_campaign, run_campaign
     from ..errors import CampaignError, ParameterError
 
     if not (args.timeout > 0 and math.isfinite(args.timeout)):

@@ -13,16 +13,18 @@ from __future__ import annotations
 
 import math
 import threading
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from ...control.base import Controller
 from ...errors import ParameterError
+from ...models.plant import Plant
 from ...sim.simulate import simulate_batch
 from .disturbances import disturbance_tables
 from .metrics import chunk_metrics, failed, metric_names, sample_reductions, settling_tolerance
-from .spec import CampaignPlan, plant_with
+from .plan import CampaignPlan
 from .uncertainty import draw_uniforms, run_seed
 
 #: Time bins of the chunk envelopes (min and max of e and τ over the runs, per bin).
@@ -34,6 +36,11 @@ BLOCK_SAMPLES = 1 << 15
 
 _CONTROLLERS: dict[str, Controller] = {}
 _LOCK = threading.Lock()
+
+
+def plant_with(nominal: Plant, values: dict) -> Plant:
+    """The nominal plant with some coefficients (names of :meth:`Plant.coefficients`) set to values."""
+    return nominal.with_coefficients(values) if values else nominal
 
 
 def controller_for(plan: CampaignPlan) -> Controller:
@@ -138,44 +145,84 @@ def evaluate(plan: CampaignPlan, runs, seeds, given=None, *, threads: int = 1, k
     None to draw them) and return ``{"columns": {...}, "envelope": {...}}`` — and, with
     ``keep``, the batch's :class:`~nlhinf.SimulationResult` under ``"result"`` (index ``rows``)."""
     m = len(runs)
-    n = plan.dof
-    columns: dict = {"run": np.asarray(runs, dtype=np.int64), "seed": np.asarray(seeds, dtype=np.int64)}
     knob_values, rngs = chunk_values(plan, seeds, given)
     plants, refused, (Q0, V0, S0), W = chunk_inputs(plan, knob_values, rngs)
-    invalid = np.array([p is None for p in plants], dtype=bool)
-    reason = ["" if exc is None else f"sample refused by the model: {exc}" for exc in refused]
-    ok_rows = np.flatnonzero(~invalid).tolist()
-    metrics = {name: np.full(m, math.nan) for name in metric_names(n)}
-    diverged = np.zeros(m, dtype=bool)
-    diverged_at = np.full(m, math.nan)
-    bins = min(ENVELOPE_BINS, plan.steps + 1)
-    edges = (np.arange(bins, dtype=np.int64) * (plan.steps + 1)) // bins
-    env = {key: np.full((n, bins), math.nan) for key in ("e_min", "e_max", "tau_min", "tau_max")}
+    outcome = _Outcome.empty(plan, m, refused)
+    ok_rows = np.flatnonzero(~outcome.invalid).tolist()
     result = None
     if ok_rows:
-        ctrl = controller_for(plan)
-        fx = plan.implementation
         Q0k, V0k, S0k = (_rows(a, ok_rows, m) for a in (Q0, V0, S0))
         Wk = None if W is None else _rows(W, ok_rows, m)
-        result = simulate_batch(
-            [plants[i] for i in ok_rows],
-            ctrl,
-            horizon=plan.horizon,
-            dt=plan.dt,
-            control_every=plan.control_every,
-            q0=Q0k,
-            v0=V0k,
-            s0=S0k,
-            # a noisy or quantized first measurement: the batch's reset, which measures as its loop does
-            controller_state0=controller_states0(plan, ctrl, Q0k, Wk)
-            if fx.noise_rms == 0 and fx.counts_per_rev == 0
-            else None,
-            disturbances=batch_disturbances(Wk),
-            state_bound=plan.state_bound,
-            threads=threads,
-            implementation=fx,
-            seeds=[int(seeds[i]) for i in ok_rows],
+        result = _simulate(
+            plan, [plants[i] for i in ok_rows], Q0k, V0k, S0k, Wk, [int(seeds[i]) for i in ok_rows], threads
         )
+        done = outcome.record_divergences(result, ok_rows)
+        outcome.reduce_finished(plan, result, done, ok_rows, Q0, Q0k, Wk)
+    columns: dict = {"run": np.asarray(runs, dtype=np.int64), "seed": np.asarray(seeds, dtype=np.int64)}
+    for k, name in enumerate(plan.knob_names):
+        columns[name] = knob_values[:, k].copy()
+    columns.update(outcome.columns(plan))
+    out: dict[str, Any] = {"columns": columns, "envelope": {"t": outcome.edges * plan.dt, **outcome.envelope}}
+    if keep:
+        out["result"] = result
+        out["rows"] = ok_rows
+    return out
+
+
+def _simulate(plan: CampaignPlan, plants: list, q0, v0, s0, w, seeds: list, threads: int):
+    """The batch of the runs whose plants the models accept (their rows of the chunk's inputs)."""
+    ctrl = controller_for(plan)
+    fx = plan.implementation
+    return simulate_batch(
+        plants,
+        ctrl,
+        horizon=plan.horizon,
+        dt=plan.dt,
+        control_every=plan.control_every,
+        q0=q0,
+        v0=v0,
+        s0=s0,
+        # a noisy or quantized first measurement: the batch's reset, which measures as its loop does
+        controller_state0=controller_states0(plan, ctrl, q0, w)
+        if fx.noise_rms == 0 and fx.counts_per_rev == 0
+        else None,
+        disturbances=batch_disturbances(w),
+        state_bound=plan.state_bound,
+        threads=threads,
+        implementation=fx,
+        seeds=seeds,
+    )
+
+
+@dataclass
+class _Outcome:
+    """What a chunk's runs gave, filled as the batch is read: each run's metrics, divergence and
+    reason (a refused sample's or a diverged run's), and the min/max envelope over the runs."""
+
+    invalid: np.ndarray
+    reason: list
+    metrics: dict
+    diverged: np.ndarray
+    diverged_at: np.ndarray
+    edges: np.ndarray
+    envelope: dict
+
+    @classmethod
+    def empty(cls, plan: CampaignPlan, m: int, refused: list) -> _Outcome:
+        n = plan.dof
+        bins = min(ENVELOPE_BINS, plan.steps + 1)
+        return cls(
+            invalid=np.array([exc is not None for exc in refused], dtype=bool),
+            reason=["" if exc is None else f"sample refused by the model: {exc}" for exc in refused],
+            metrics={name: np.full(m, math.nan) for name in metric_names(n)},
+            diverged=np.zeros(m, dtype=bool),
+            diverged_at=np.full(m, math.nan),
+            edges=(np.arange(bins, dtype=np.int64) * (plan.steps + 1)) // bins,
+            envelope={key: np.full((n, bins), math.nan) for key in ("e_min", "e_max", "tau_min", "tau_max")},
+        )
+
+    def record_divergences(self, result, ok_rows: list) -> list:
+        """The batch's diverged runs marked (time, reason); returns the batch positions of the others."""
         errors = result.errors or [None] * len(ok_rows)
         done = []  # positions in the batch of the runs that finished
         for j, i in enumerate(ok_rows):
@@ -183,13 +230,17 @@ def evaluate(plan: CampaignPlan, runs, seeds, given=None, *, threads: int = 1, k
             if err is None:
                 done.append(j)
                 continue
-            diverged[i] = True
-            diverged_at[i] = float(err.time)
+            self.diverged[i] = True
+            self.diverged_at[i] = float(err.time)
             text = str(err)
             prefix = f"run {j}: "
-            reason[i] = text[len(prefix) :] if text.startswith(prefix) else text
-        # the samples of the finished runs reduced in blocks of about BLOCK_SAMPLES per array (their
-        # temporaries then stay in cache: the chunk's arrays are far larger), the metrics once
+            self.reason[i] = text[len(prefix) :] if text.startswith(prefix) else text
+        return done
+
+    def reduce_finished(self, plan: CampaignPlan, result, done: list, ok_rows: list, Q0, Q0k, Wk) -> None:
+        """The finished runs' samples reduced in blocks of about BLOCK_SAMPLES per array (their
+        temporaries then stay in cache: the chunk's arrays are far larger), the metrics once."""
+        n = plan.dof
         block = max(1, BLOCK_SAMPLES // (n * (plan.steps + 1)))
         finished = [ok_rows[j] for j in done]
         tolerance = settling_tolerance(plan.q_d, Q0k, plan.settling_band, plan.settling_tol)
@@ -205,28 +256,30 @@ def evaluate(plan: CampaignPlan, runs, seeds, given=None, *, threads: int = 1, k
             reduced.append(
                 sample_reductions(e_t, result.u[pick], tau_t, None if Wk is None else Wk[pick], tolerance[part])
             )
-            for key, arr in (("e", e_t), ("tau", tau_t)):
-                low, high = np.minimum.reduceat(arr, edges, axis=2), np.maximum.reduceat(arr, edges, axis=2)
-                for r in range(len(part)):  # folded run by run, in run order
-                    env[f"{key}_min"] = np.fmin(env[f"{key}_min"], low[r])
-                    env[f"{key}_max"] = np.fmax(env[f"{key}_max"], high[r])
+            self._fold_envelope(e_t, tau_t, len(part))
         if done:
             sums = {key: np.concatenate([red[key] for red in reduced]) for key in reduced[0]}
             for name, column in chunk_metrics(plan.dt, sums, plan.q_d, Q0[finished], plan.rho).items():
-                metrics[name][finished] = column
-    for k, name in enumerate(plan.knob_names):
-        columns[name] = knob_values[:, k].copy()
-    columns.update(metrics)
-    columns["diverged"] = diverged
-    columns["invalid"] = invalid
-    columns["failed"] = failed(metrics, diverged, plan.failure)
-    columns["diverged_at"] = diverged_at
-    columns["reason"] = reason
-    out: dict[str, Any] = {"columns": columns, "envelope": {"t": edges * plan.dt, **env}}
-    if keep:
-        out["result"] = result
-        out["rows"] = ok_rows
-    return out
+                self.metrics[name][finished] = column
+
+    def _fold_envelope(self, e_t: np.ndarray, tau_t: np.ndarray, runs: int) -> None:
+        env = self.envelope
+        for key, arr in (("e", e_t), ("tau", tau_t)):
+            low, high = np.minimum.reduceat(arr, self.edges, axis=2), np.maximum.reduceat(arr, self.edges, axis=2)
+            for r in range(runs):  # folded run by run, in run order
+                env[f"{key}_min"] = np.fmin(env[f"{key}_min"], low[r])
+                env[f"{key}_max"] = np.fmax(env[f"{key}_max"], high[r])
+
+    def columns(self, plan: CampaignPlan) -> dict:
+        """The chunk's columns after the knob values: metrics, divergence, validity, failure, reason."""
+        return {
+            **self.metrics,
+            "diverged": self.diverged,
+            "invalid": self.invalid,
+            "failed": failed(self.metrics, self.diverged, plan.failure),
+            "diverged_at": self.diverged_at,
+            "reason": self.reason,
+        }
 
 
 def controller_states0(plan: CampaignPlan, ctrl: Controller, q0: np.ndarray, w) -> np.ndarray:

@@ -19,17 +19,20 @@ import os
 import socket
 import uuid
 import warnings
+from collections.abc import Callable
 from contextlib import contextmanager
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 from ... import _validate as check
 from ..._files import shown_path
 from .engine import evaluate, monte_carlo_chunk
+from .plan import CampaignPlan, nlhinf_version
 from .progress import CampaignProgress
-from .spec import Campaign, CampaignPlan, plan_campaign
 from .store import LOCK_NAME, CampaignStore, lock_folder
+from .summary import write_summary
 from .uncertainty import shown_key
+from .worst_case import WorstCaseResult, concat_columns, worst_case_search
 
 
 class CampaignRunError(RuntimeError):
@@ -77,15 +80,8 @@ def _cores() -> int:
 
 
 def _worker_probe():
-    from importlib.metadata import PackageNotFoundError, version
-
-    import nlhinf
-
-    try:
-        v = version("nlhinf")
-    except PackageNotFoundError:
-        v = "0+unknown"
-    return {"version": v, "path": os.path.dirname(nlhinf.__file__)}
+    """Run on every worker (which imports this module, so nlhinf, to run it): its nlhinf."""
+    return {"version": nlhinf_version(), "path": str(Path(__file__).resolve().parents[2])}
 
 
 @contextmanager
@@ -209,8 +205,6 @@ class DaskEvaluator:
         self.plan_ref = plan_future(client, plan, uuid.uuid4().hex[:8])
 
     def __call__(self, runs, seeds, given) -> dict:
-        from .worst_case import concat_columns
-
         step = self.plan.chunk_runs
         futures = [
             self.client.submit(
@@ -242,14 +236,31 @@ def _evaluate_columns(plan, runs, seeds, given):
     return evaluate(plan, runs, seeds, given)["columns"]
 
 
-def run_campaign(
-    campaign: Campaign,
+def checked_cluster_arguments(scheduler, workers, chunk_runs) -> tuple[int | None, int | None]:
+    """(workers, chunk_runs) of :func:`~.spec.run_campaign`, checked (TypeError/ParameterError)."""
+    if scheduler is not None and not isinstance(scheduler, str):
+        raise TypeError(f"scheduler={scheduler!r}: must be an address string like 'tcp://127.0.0.1:8786'")
+    if workers is not None:
+        workers = check.integer(workers, "workers", minimum=1, maximum=4096)
+    if chunk_runs is not None:
+        chunk_runs = check.integer(chunk_runs, "chunk_runs", minimum=1, maximum=100_000)
+    return workers, chunk_runs
+
+
+def expected_workers(scheduler: str | None, workers: int | None, client) -> int | None:
+    """The workers a plan sizes its chunks for: those asked, else the cores of an embedded
+    cluster (None for a cluster that is not ours: its size is not known before it connects)."""
+    return workers or (_cores() if scheduler is None and client is None else None)
+
+
+def run_plan(
+    plan: CampaignPlan,
     out,
     *,
+    chunk_runs_given: bool = False,
     scheduler: str | None = None,
     workers: int | None = None,
     resume: bool = False,
-    chunk_runs: int | None = None,
     worst_case: bool = True,
     progress: CampaignProgress | bool | None = None,
     source_text: str | None = None,
@@ -258,163 +269,105 @@ def run_campaign(
     summarize: bool = True,
     connect_timeout: float = 30.0,
 ) -> CampaignResult:
-    """Run (or, with ``resume``, finish) a campaign into the folder ``out``.
-
-    Parameters
-    ----------
-    campaign : Campaign
-        What to run (:func:`load_campaign` reads one from TOML).
-    out : path
-        Output folder: new or empty, or (``resume=True``) the folder of the same campaign.
-    scheduler : str, optional
-        Address of an existing Dask scheduler (``tcp://host:8786``); default: an embedded
-        LocalCluster with ``workers`` single-threaded worker processes (default: one per core).
-    workers : int, optional
-        Workers of the embedded cluster, or the workers to wait for on the existing one.
-    resume : bool
-        Finish an interrupted campaign: only missing chunks are computed.
-    chunk_runs : int, optional
-        Runs per chunk (overrides the campaign's; a resumed campaign keeps its own).
-    worst_case : bool
-        Run the worst-case search when the campaign has ``worst_case`` options.
-    progress : CampaignProgress, bool or None
-        A progress line (None: on a terminal only; False: none).
-    source_text : str, optional
-        The campaign file's text, kept as ``out/campaign.toml``.
-    client : dask.distributed.Client, optional
-        Use this client (and its cluster) instead of making one.
-    on_chunk : callable, optional
-        ``on_chunk(index, path)`` after each chunk file is written (for tests and dashboards).
-    connect_timeout : float
-        Seconds to wait for an existing scheduler and its workers.
-    summarize : bool
-        Write the summary (summary.md/.json, figures) at the end; ``result.summary`` is None
-        without it.
-
-    Raises
-    ------
-    CampaignError
-        A bad campaign or folder (nothing is written); ParameterError/TypeError for bad arguments.
-    CampaignRunError
-        The cluster failed; the chunks already written stay and ``resume`` finishes them.
-    """
-    if not isinstance(campaign, Campaign):
-        raise TypeError(f"campaign={campaign!r}: must be a Campaign (nlhinf.load_campaign or nlhinf.Campaign)")
-    if scheduler is not None and not isinstance(scheduler, str):
-        raise TypeError(f"scheduler={scheduler!r}: must be an address string like 'tcp://127.0.0.1:8786'")
-    if workers is not None:
-        workers = check.integer(workers, "workers", minimum=1, maximum=4096)
-    if chunk_runs is not None:
-        chunk_runs = check.integer(chunk_runs, "chunk_runs", minimum=1, maximum=100_000)
-        campaign = replace(campaign, chunk_runs=chunk_runs)
+    """Run (or, with ``resume``, finish) a planned campaign into the folder ``out``: the
+    arguments of :func:`~.spec.run_campaign` (checked there); ``chunk_runs_given``: the chunk
+    size was asked for (a resume must then find the same)."""
     out = Path(out)
-    n_guess = workers or (_cores() if scheduler is None and client is None else None)
-    plan = plan_campaign(campaign, workers=n_guess)
     if not resume:
         CampaignStore.check_new(out)  # before the lock creates the folder: a refusal writes nothing
     lock, created = lock_folder(out)
     try:
-        return _run_locked(
-            campaign,
-            plan,
-            out,
-            scheduler,
-            workers,
-            resume,
-            worst_case,
-            progress,
-            source_text,
-            client,
-            on_chunk,
-            summarize,
-            connect_timeout,
-            created,
-        )
+        store, plan = _open_store(out, plan, resume, chunk_runs_given, created)
+        run = _Run(plan, out, store, _progress_line(progress, plan.runs), on_chunk)
+        want_search = worst_case and plan.worst_case is not None
+        try:
+            if run.store is not None and not run.store.missing() and not want_search:
+                pass  # a finished campaign: only the summary is made again
+            elif client is not None:
+                run.compute(client, source_text, want_search)
+            else:
+                with dask_client(scheduler, workers, timeout=connect_timeout) as cl:
+                    run.compute(cl, source_text, want_search)
+            summary = run.summarize() if summarize else None
+        except BaseException:
+            if run.store is None:  # no campaign was started here (the cluster failed first): leave nothing
+                _remove_lock_and_folders(out, created)
+            raise
+        finally:
+            run.progress.close()
+        return CampaignResult(out=out, plan=plan, summary=summary, worst_case=run.search, computed_chunks=run.computed)
     finally:
         lock.close()  # releases the lock
 
 
-def _run_locked(
-    campaign,
-    plan,
-    out,
-    scheduler,
-    workers,
-    resume,
-    worst_case,
-    progress,
-    source_text,
-    client,
-    on_chunk,
-    summarize,
-    connect_timeout,
-    created,
-) -> CampaignResult:
-    """run_campaign once the folder's lock is held."""
+def _open_store(out: Path, plan: CampaignPlan, resume: bool, chunk_runs_given: bool, created: list):
+    """(store, plan) once the folder's lock is held: the interrupted campaign's store and its plan
+    (with its chunk size) for a resume, else (None, plan) for a new campaign (its store is made
+    once the cluster runs). A refusal leaves the folder as it was."""
     try:
-        if resume:
-            store = CampaignStore.open_for_resume(out, plan, chunk_runs_given=campaign.chunk_runs is not None)
-            plan = store.plan
-            for path, reason, aside in store.rejected:
-                warnings.warn(
-                    f"{shown_path(path)}: {reason}; computing it again (the file is kept as {aside.name})",
-                    CampaignWarning,
-                    stacklevel=3,
-                )
-        else:
+        if not resume:
             CampaignStore.check_new(out)  # again, under the lock: another start may have come first
-            store = None
+            return None, plan
+        store = CampaignStore.open_for_resume(out, plan, chunk_runs_given=chunk_runs_given)
+        for path, reason, aside in store.rejected:
+            warnings.warn(
+                f"{shown_path(path)}: {reason}; computing it again (the file is kept as {aside.name})",
+                CampaignWarning,
+                stacklevel=4,
+            )
+        return store, store.plan
     except BaseException:
         if created or not resume:  # no campaign of this process here: leave the folder as it was
             _remove_lock_and_folders(out, created)
         raise
+
+
+def _progress_line(progress: CampaignProgress | bool | None, runs: int) -> CampaignProgress:
+    """The progress line asked for (None: on a terminal only; True: always; False: none)."""
     if progress is None or progress is True:
-        progress = CampaignProgress(plan.runs, enabled=None if progress is None else True)
-    elif progress is False:
-        progress = CampaignProgress(plan.runs, enabled=False)
+        return CampaignProgress(runs, enabled=None if progress is None else True)
+    if progress is False:
+        return CampaignProgress(runs, enabled=False)
+    return progress
 
-    want_search = worst_case and plan.worst_case is not None
-    computed = 0
-    search = None
 
-    def work(cl):
-        nonlocal store, computed, search
-        _check_workers(cl)
-        if store is None:
-            store = CampaignStore.create(out, plan, source_text)
-        missing = store.missing()
-        progress.start(plan.runs - sum(plan.chunk_range(i)[1] - plan.chunk_range(i)[0] for i in missing))
-        computed = _run_chunks(cl, plan, store, missing, progress, on_chunk)
+@dataclass
+class _Run:
+    """A campaign running in its locked folder: its store once made, what it computed."""
+
+    plan: CampaignPlan
+    out: Path
+    store: CampaignStore | None
+    progress: CampaignProgress
+    on_chunk: Callable | None
+    computed: int = 0
+    search: WorstCaseResult | None = None
+
+    def compute(self, client, source_text: str | None, want_search: bool) -> None:
+        """The missing chunks on the cluster (the store made first for a new campaign), then the
+        worst-case search when asked."""
+        plan = self.plan
+        _check_workers(client)
+        if self.store is None:
+            self.store = CampaignStore.create(self.out, plan, source_text)
+        missing = self.store.missing()
+        self.progress.start(plan.runs - sum(plan.chunk_range(i)[1] - plan.chunk_range(i)[0] for i in missing))
+        self.computed = _run_chunks(client, plan, self.store, missing, self.progress, self.on_chunk)
         if want_search:
-            from .worst_case import worst_case_search
+            self.progress.note("worst-case search: first generation")
+            self.search = worst_case_search(
+                plan, self.store.table(), evaluator=DaskEvaluator(client, plan), progress=self.progress
+            )
 
-            progress.note("worst-case search: first generation")
-            search = worst_case_search(plan, store.table(), evaluator=DaskEvaluator(cl, plan), progress=progress)
-
-    try:
-        if store is not None and not store.missing() and not want_search:
-            pass  # a finished campaign: only the summary is made again
-        elif client is not None:
-            work(client)
-        else:
-            with dask_client(scheduler, workers, timeout=connect_timeout) as cl:
-                work(cl)
-        summary = None
-        if summarize:
-            progress.note("campaign: summary")
-            from .summary import write_summary
-
-            before = _summary_files(out)
-            summary = write_summary(out, plan, store, search)
-            for name in sorted(before - set(summary["files"])):  # e.g. worst_case.* after --no-worst-case
-                (out / name).unlink(missing_ok=True)
-    except BaseException:
-        if store is None:  # no campaign was started here (the cluster failed first): leave nothing
-            _remove_lock_and_folders(out, created)
-        raise
-    finally:
-        progress.close()
-    return CampaignResult(out=out, plan=plan, summary=summary, worst_case=search, computed_chunks=computed)
+    def summarize(self) -> dict:
+        """summary.md/.json and the figures; the files of an earlier summary it no longer makes
+        (e.g. worst_case.* after --no-worst-case) removed."""
+        self.progress.note("campaign: summary")
+        before = _summary_files(self.out)
+        summary = write_summary(self.out, self.plan, self.store, self.search)
+        for name in sorted(before - set(summary["files"])):
+            (self.out / name).unlink(missing_ok=True)
+        return summary
 
 
 def _summary_files(out: Path) -> set:

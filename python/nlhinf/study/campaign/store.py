@@ -39,7 +39,7 @@ import numpy as np
 
 from ..._files import read_json, shown_path
 from ...errors import short_repr as _short
-from .spec import FORMAT, CampaignPlan
+from .plan import FORMAT, CampaignPlan
 from .uncertainty import CampaignError
 
 _CHUNK = re.compile(r"^chunk-(\d{8})\.parquet$")

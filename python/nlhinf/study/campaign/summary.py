@@ -24,7 +24,7 @@ import numpy as np
 from ...sim.result import SimulationResult
 from .engine import evaluate
 from .metrics import METRICS, UNITS
-from .spec import CampaignPlan
+from .plan import CampaignPlan
 
 QUANTILES = (0.05, 0.5, 0.95, 0.99)
 
@@ -299,14 +299,49 @@ def summary_markdown(s: dict, figures: list[str]) -> str:
 def write_figures(
     tmp, plan: CampaignPlan, table, envelope, trajectories: dict, summary: dict, worst_case=None
 ) -> list[str]:
+    """The figures into the folder ``tmp``: histograms of the metrics, the envelope of every run
+    with the worst one, the worst run's and the worst case's trajectories; returns their names."""
     import matplotlib
 
     matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
 
-    names = []
     cols = {name: table.column(name).to_numpy(zero_copy_only=False) for name in list(METRICS) + ["diverged", "invalid"]}
     ok = ~cols["diverged"].astype(bool) & ~cols["invalid"].astype(bool)
+    names = [_histograms(tmp / "histograms.png", plan, cols, ok, summary["campaign"])]
+    worst_run = summary["worst_runs"][0]["run"] if summary["worst_runs"] else None
+    traj = trajectories.get(worst_run) if worst_run is not None else None
+    if envelope is not None and np.any(np.isfinite(envelope["e_min"])):
+        title = (
+            f"{summary['campaign']}\nmin–max envelope of the {int(ok.sum())} runs that did not diverge, "
+            "and the worst run"
+        )
+        names.append(_envelope_figure(tmp / "envelope.png", plan, envelope, traj, worst_run, title))
+    if traj is not None:
+        names.append(
+            _trajectory_figure(
+                tmp / "worst_run.png",
+                traj,
+                plan,
+                f"worst run {worst_run} ({plan.rank_by} = {_fmt(summary['worst_runs'][0]['value'])})",
+            )
+        )
+    if worst_case is not None and worst_case.trajectory is not None:
+        names.append(
+            _trajectory_figure(
+                tmp / "worst_case.png",
+                worst_case.trajectory,
+                plan,
+                f"worst case found: {worst_case.metric} = {_fmt(worst_case.value)}",
+            )
+        )
+    return names
+
+
+def _histograms(path, plan: CampaignPlan, cols: dict, ok: np.ndarray, campaign: str) -> str:
+    """One histogram per metric over the runs ``ok`` (∞ and NaN counted in the title), with the
+    failure limit; returns the file's name."""
+    import matplotlib.pyplot as plt
+
     fig, axes = plt.subplots(2, 3, figsize=(12, 6.5))
     for ax, name in zip(axes.flat, METRICS):
         v = cols[name][ok].astype(float)
@@ -333,79 +368,58 @@ def write_figures(
             ax.legend(fontsize=7)
         ax.set_title(f"{name} [{UNITS[name]}]" + (f" ({', '.join(extra)} not shown)" if extra else ""), fontsize=9)
         ax.grid(True, alpha=0.3)
-    fig.suptitle(f"{summary['campaign']}: {int(ok.sum())} runs that did not diverge", fontsize=10)
+    fig.suptitle(f"{campaign}: {int(ok.sum())} runs that did not diverge", fontsize=10)
     fig.tight_layout()
-    fig.savefig(tmp / "histograms.png", dpi=100)
+    fig.savefig(path, dpi=100)
     plt.close(fig)
-    names.append("histograms.png")
+    return path.name
 
-    worst_run = summary["worst_runs"][0]["run"] if summary["worst_runs"] else None
-    traj = trajectories.get(worst_run) if worst_run is not None else None
-    if envelope is not None and np.any(np.isfinite(envelope["e_min"])):
-        n = plan.dof
-        fig, axes = plt.subplots(2, 1, figsize=(11, 6.5), sharex=True)
-        t = np.append(envelope["t"], plan.horizon)  # bin starts, then the end of the last bin
 
-        def edge(v):
-            return np.append(v, v[-1])
+def _envelope_figure(path, plan: CampaignPlan, envelope: dict, traj: dict | None, worst_run, title: str) -> str:
+    """The min–max envelope of q and τ over every run, per joint, and the worst run's trajectory
+    when there is one; returns the file's name."""
+    import matplotlib.pyplot as plt
 
-        for i in range(n):
-            axes[0].fill_between(
-                t,
-                edge(envelope["e_min"][i] + plan.q_d[i]),
-                edge(envelope["e_max"][i] + plan.q_d[i]),
-                step="post",
-                color=f"C{i}",
-                alpha=0.25,
-                label=f"q{i + 1}: min–max of all runs",
-            )
-            axes[0].axhline(plan.q_d[i], color=f"C{i}", ls="--", lw=0.8)
-            axes[1].fill_between(
-                t,
-                edge(envelope["tau_min"][i]),
-                edge(envelope["tau_max"][i]),
-                step="post",
-                color=f"C{i}",
-                alpha=0.25,
-                label=f"τ{i + 1}: min–max of all runs",
-            )
-            if traj is not None:
-                axes[0].plot(traj["t"], traj["q"][:, i], color=f"C{i}", lw=1, label=f"q{i + 1}, worst run {worst_run}")
-                axes[1].plot(traj["t"], traj["tau"][:, i], color=f"C{i}", lw=1, label=f"τ{i + 1}, worst run")
-        axes[0].set_ylabel("q [rad]")
-        axes[1].set_ylabel("τ [N m]")
-        axes[1].set_xlabel("t [s]")
-        for ax in axes:
-            ax.grid(True, alpha=0.3)
-            ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
-        axes[0].set_title(
-            f"{summary['campaign']}\nmin–max envelope of the {int(ok.sum())} runs that did not diverge, "
-            "and the worst run",
-            fontsize=10,
+    fig, axes = plt.subplots(2, 1, figsize=(11, 6.5), sharex=True)
+    t = np.append(envelope["t"], plan.horizon)  # bin starts, then the end of the last bin
+
+    def edge(v):
+        return np.append(v, v[-1])
+
+    for i in range(plan.dof):
+        axes[0].fill_between(
+            t,
+            edge(envelope["e_min"][i] + plan.q_d[i]),
+            edge(envelope["e_max"][i] + plan.q_d[i]),
+            step="post",
+            color=f"C{i}",
+            alpha=0.25,
+            label=f"q{i + 1}: min–max of all runs",
         )
-        fig.tight_layout()
-        fig.savefig(tmp / "envelope.png", dpi=100)
-        plt.close(fig)
-        names.append("envelope.png")
-    if traj is not None:
-        names.append(
-            _trajectory_figure(
-                tmp / "worst_run.png",
-                traj,
-                plan,
-                f"worst run {worst_run} ({plan.rank_by} = {_fmt(summary['worst_runs'][0]['value'])})",
-            )
+        axes[0].axhline(plan.q_d[i], color=f"C{i}", ls="--", lw=0.8)
+        axes[1].fill_between(
+            t,
+            edge(envelope["tau_min"][i]),
+            edge(envelope["tau_max"][i]),
+            step="post",
+            color=f"C{i}",
+            alpha=0.25,
+            label=f"τ{i + 1}: min–max of all runs",
         )
-    if worst_case is not None and worst_case.trajectory is not None:
-        names.append(
-            _trajectory_figure(
-                tmp / "worst_case.png",
-                worst_case.trajectory,
-                plan,
-                f"worst case found: {worst_case.metric} = {_fmt(worst_case.value)}",
-            )
-        )
-    return names
+        if traj is not None:
+            axes[0].plot(traj["t"], traj["q"][:, i], color=f"C{i}", lw=1, label=f"q{i + 1}, worst run {worst_run}")
+            axes[1].plot(traj["t"], traj["tau"][:, i], color=f"C{i}", lw=1, label=f"τ{i + 1}, worst run")
+    axes[0].set_ylabel("q [rad]")
+    axes[1].set_ylabel("τ [N m]")
+    axes[1].set_xlabel("t [s]")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    axes[0].set_title(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path.name
 
 
 def _trajectory_figure(path, traj: dict, plan: CampaignPlan, title: str) -> str:

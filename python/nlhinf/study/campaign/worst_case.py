@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from .engine import evaluate
-from .spec import CampaignPlan, WorstCaseOptions
+from .plan import CampaignPlan, WorstCaseOptions
 from .uncertainty import run_seed
 
 DIVERGED_SCORE = 2e9
@@ -147,91 +147,22 @@ def worst_case_search(
         Default: the plan's (or WorstCaseOptions()).
     """
     from scipy.optimize import differential_evolution
-    from scipy.stats import qmc
-
-    from .summary import resimulate, worst_order
 
     opts = options or plan.worst_case or WorstCaseOptions()
     metric = opts.metric or plan.rank_by
     evaluator = evaluator or LocalEvaluator(plan)
-    knobs = plan.knobs
-    free = [i for i, k in enumerate(knobs) if not k.fixed]
+    free = [i for i, k in enumerate(plan.knobs) if not k.fixed]
     if not free:
         raise ValueError("worst-case search: no knob has a range (nothing to search)")
-    lo = np.array([knobs[i].lo for i in free])
-    hi = np.array([knobs[i].hi for i in free])
-    base = np.array([k.lo for k in knobs], dtype=float)
-    dims = len(free)
-    population = opts.population or max(10, 2 * dims)
+    lo = np.array([plan.knobs[i].lo for i in free])
+    hi = np.array([plan.knobs[i].hi for i in free])
+    population = opts.population or max(10, 2 * len(free))
     search_seed = int(opts.seed if opts.seed is not None else plan.seed % 2**32)
-
-    # seeding runs: the campaign's worst
-    seeded_rows, noise_seed, campaign_worst = [], run_seed(plan.seed, 0), -math.inf
-    if table is not None and table.num_rows:
-        names = ["run", "seed", "diverged", "invalid", "diverged_at", metric] + plan.knob_names
-        cols = {n: table.column(n).to_numpy(zero_copy_only=False) for n in dict.fromkeys(names)}
-        order = worst_order(cols, metric)
-        seeded_rows = list(order[: min(opts.seeded_from, population)])
-        if seeded_rows:
-            noise_seed = int(cols["seed"][seeded_rows[0]])
-        ok = ~cols["diverged"].astype(bool) & ~cols["invalid"].astype(bool)
-        finite_ok = np.asarray(cols[metric], dtype=float)[ok]
-        finite_ok = finite_ok[~np.isnan(finite_ok)]
-        if finite_ok.size:
-            campaign_worst = float(np.max(finite_ok))
-    init = np.empty((population, dims))
-    for r, row in enumerate(seeded_rows):
-        init[r] = [cols[plan.knob_names[i]][row] for i in free]
-    rest = population - len(seeded_rows)
-    if rest:
-        init[len(seeded_rows) :] = qmc.scale(qmc.LatinHypercube(d=dims, seed=search_seed).random(rest), lo, hi)
-    state: dict[str, Any] = {
-        "evals": 0,
-        "best_score": -math.inf,
-        "best": None,
-        "best_cols": None,
-        "diverged": False,
-        "gen": 0,
-    }
-    history: list = []
-
-    def points(x_cols: np.ndarray) -> np.ndarray:  # (dims, S) -> (S, K)
-        full = np.tile(base, (x_cols.shape[1], 1))
-        full[:, free] = x_cols.T
-        return full
-
-    def objective(x_cols):
-        x_cols = np.atleast_2d(np.asarray(x_cols, dtype=float))
-        if x_cols.shape[0] != dims:
-            x_cols = x_cols.T
-        given = points(x_cols)
-        s = given.shape[0]
-        runs = -(np.arange(s, dtype=np.int64) + 1 + state["evals"])  # search runs get negative indices
-        cols = evaluator(runs, np.full(s, noise_seed, dtype=np.int64), given)
-        state["evals"] += s
-        sc = score(cols, metric)
-        j = int(np.argmax(sc))
-        if sc[j] > state["best_score"]:
-            state["best_score"] = float(sc[j])
-            state["best"] = given[j].copy()
-            state["best_cols"] = {k: v[j] for k, v in cols.items()}
-        if np.any(np.asarray(cols["diverged"], dtype=bool)):
-            state["diverged"] = True
-        return -sc
-
-    def callback(intermediate_result):
-        state["gen"] += 1
-        history.append(state["best_score"])
-        if progress is not None:
-            best = "diverged" if state["diverged"] else f"{state['best_score']:.4g}"
-            progress.note(f"worst-case search: generation {state['gen']}, {state['evals']} runs, best {metric} {best}")
-        if state["diverged"]:
-            raise StopIteration
-
-    message = ""
-    converged = False
+    seeding = _Seeding.of(plan, table, metric, min(opts.seeded_from, population))
+    init = seeding.first_population(plan, free, lo, hi, population, search_seed)
+    search = _Search(plan, evaluator, free, metric, seeding.noise_seed, progress)
     res = differential_evolution(
-        objective,
+        search.objective,
         list(zip(lo, hi)),
         init=init,
         maxiter=opts.generations,
@@ -240,35 +171,137 @@ def worst_case_search(
         polish=False,
         vectorized=True,
         updating="deferred",
-        callback=callback,
+        callback=search.callback,
     )
-    converged = bool(res.success) and not state["diverged"]
-    message = str(res.message)
-    if state["diverged"]:
-        message = "stopped at the first diverged run (a divergence is the worst case)"
-    best = state["best"]
-    bc = state["best_cols"]
-    again, result, rows = resimulate(plan, np.array([-1]), np.array([noise_seed]), best[None, :])
-    trajectory = None
-    if result is not None and rows:
-        from .summary import run_arrays
+    return search.result(res, seeding)
 
-        trajectory = run_arrays(result, 0)
-    value = float(bc[metric])
-    return WorstCaseResult(
-        metric=metric,
-        value=value,
-        diverged=bool(bc["diverged"]),
-        reason=str(bc["reason"]),
-        parameters={plan.knob_names[i]: float(best[i]) for i in range(len(knobs))},
-        seed=noise_seed,
-        evaluations=state["evals"],
-        generations=state["gen"],
-        converged=converged,
-        message=message,
-        campaign_worst=campaign_worst,
-        seeded_runs=[int(cols["run"][r]) for r in seeded_rows] if seeded_rows else [],
-        history=history,
-        trajectory=trajectory,
-        metrics={m: float(again[m][0]) for m in plan.metric_names},
-    )
+
+@dataclass
+class _Seeding:
+    """The campaign's worst runs that seed the first population, the noise seed of the search
+    (the worst seeding run's; run 0's without one) and the campaign's largest metric value."""
+
+    rows: list
+    cols: dict
+    noise_seed: int
+    campaign_worst: float
+
+    @classmethod
+    def of(cls, plan: CampaignPlan, table, metric: str, count: int) -> _Seeding:
+        from .summary import worst_order
+
+        seeding = cls([], {}, run_seed(plan.seed, 0), -math.inf)
+        if table is None or not table.num_rows:
+            return seeding
+        names = ["run", "seed", "diverged", "invalid", "diverged_at", metric] + plan.knob_names
+        cols = {n: table.column(n).to_numpy(zero_copy_only=False) for n in dict.fromkeys(names)}
+        seeding.cols = cols
+        seeding.rows = list(worst_order(cols, metric)[:count])
+        if seeding.rows:
+            seeding.noise_seed = int(cols["seed"][seeding.rows[0]])
+        ok = ~cols["diverged"].astype(bool) & ~cols["invalid"].astype(bool)
+        finite_ok = np.asarray(cols[metric], dtype=float)[ok]
+        finite_ok = finite_ok[~np.isnan(finite_ok)]
+        if finite_ok.size:
+            seeding.campaign_worst = float(np.max(finite_ok))
+        return seeding
+
+    def first_population(self, plan: CampaignPlan, free: list, lo, hi, population: int, seed: int) -> np.ndarray:
+        """The seeding runs' free knob values, then a Latin hypercube over the box for the rest."""
+        from scipy.stats import qmc
+
+        init = np.empty((population, len(free)))
+        for r, row in enumerate(self.rows):
+            init[r] = [self.cols[plan.knob_names[i]][row] for i in free]
+        rest = population - len(self.rows)
+        if rest:
+            init[len(self.rows) :] = qmc.scale(qmc.LatinHypercube(d=len(free), seed=seed).random(rest), lo, hi)
+        return init
+
+    def seeded_runs(self) -> list[int]:
+        return [int(self.cols["run"][r]) for r in self.rows]
+
+
+class _Search:
+    """differential_evolution's objective (a generation's points as one batch of runs) and
+    callback (the progress line; a stop at the first divergence), and the best point found."""
+
+    def __init__(self, plan: CampaignPlan, evaluator, free: list, metric: str, noise_seed: int, progress):
+        self.plan = plan
+        self.evaluator = evaluator
+        self.free = free
+        self.metric = metric
+        self.noise_seed = noise_seed
+        self.progress = progress
+        self.base = np.array([k.lo for k in plan.knobs], dtype=float)  # the fixed knobs' values
+        self.evals = 0
+        self.gen = 0
+        self.best_score = -math.inf
+        self.best: np.ndarray | None = None
+        self.best_cols: dict | None = None
+        self.diverged = False
+        self.history: list = []
+
+    def points(self, x_cols: np.ndarray) -> np.ndarray:  # (dims, S) -> (S, K)
+        full = np.tile(self.base, (x_cols.shape[1], 1))
+        full[:, self.free] = x_cols.T
+        return full
+
+    def objective(self, x_cols):
+        x_cols = np.atleast_2d(np.asarray(x_cols, dtype=float))
+        if x_cols.shape[0] != len(self.free):
+            x_cols = x_cols.T
+        given = self.points(x_cols)
+        s = given.shape[0]
+        runs = -(np.arange(s, dtype=np.int64) + 1 + self.evals)  # search runs get negative indices
+        cols = self.evaluator(runs, np.full(s, self.noise_seed, dtype=np.int64), given)
+        self.evals += s
+        sc = score(cols, self.metric)
+        j = int(np.argmax(sc))
+        if sc[j] > self.best_score:
+            self.best_score = float(sc[j])
+            self.best = given[j].copy()
+            self.best_cols = {k: v[j] for k, v in cols.items()}
+        if np.any(np.asarray(cols["diverged"], dtype=bool)):
+            self.diverged = True
+        return -sc
+
+    def callback(self, intermediate_result):
+        self.gen += 1
+        self.history.append(self.best_score)
+        if self.progress is not None:
+            best = "diverged" if self.diverged else f"{self.best_score:.4g}"
+            self.progress.note(
+                f"worst-case search: generation {self.gen}, {self.evals} runs, best {self.metric} {best}"
+            )
+        if self.diverged:
+            raise StopIteration
+
+    def result(self, res, seeding: _Seeding) -> WorstCaseResult:
+        """The best point found, simulated again with its trajectory."""
+        from .summary import resimulate, run_arrays
+
+        plan = self.plan
+        best, bc = self.best, self.best_cols
+        assert best is not None and bc is not None  # the first generation is always evaluated
+        message = (
+            "stopped at the first diverged run (a divergence is the worst case)" if self.diverged else str(res.message)
+        )
+        again, result, rows = resimulate(plan, np.array([-1]), np.array([self.noise_seed]), best[None, :])
+        return WorstCaseResult(
+            metric=self.metric,
+            value=float(bc[self.metric]),
+            diverged=bool(bc["diverged"]),
+            reason=str(bc["reason"]),
+            parameters={plan.knob_names[i]: float(best[i]) for i in range(len(plan.knobs))},
+            seed=self.noise_seed,
+            evaluations=self.evals,
+            generations=self.gen,
+            converged=bool(res.success) and not self.diverged,
+            message=message,
+            campaign_worst=seeding.campaign_worst,
+            seeded_runs=seeding.seeded_runs(),
+            history=self.history,
+            trajectory=run_arrays(result, 0) if result is not None and rows else None,
+            metrics={m: float(again[m][0]) for m in plan.metric_names},
+        )
