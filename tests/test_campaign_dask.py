@@ -230,6 +230,39 @@ def test_resume_refuses_another_campaign_and_a_second_start(tmp_path, client, re
         run_campaign(nlhinf.load_campaign(other), reference.out, client=client, progress=False)
 
 
+def test_a_folder_written_before_18_resumes_and_names_no_module(tmp_path, client, reference):
+    """Before #18 a campaign's description named the arm's last knob (initial.s[1] on the 2-DOF
+    arm) as its controller's type, and its digest was that description's: such a folder (built
+    here as that nlhinf wrote it: manifest, two of five chunks) resumes with its digest, its runs
+    are the reference's, and its summary names the controller. Nothing in it names a module of
+    the package (the campaign's moved from nlhinf.analysis to nlhinf.study in #18)."""
+    import hashlib
+    from dataclasses import replace
+
+    from nlhinf.study.campaign.plan import nlhinf_version
+
+    plan = reference.plan
+    described = {**plan.description, "controller": {**plan.description["controller"], "type": "initial.s[1]"}}
+    text = json.dumps({**described, "nlhinf": nlhinf_version()}, sort_keys=True, separators=(",", ":"), allow_nan=True)
+    before = replace(plan, description=described, digest=hashlib.sha256(text.encode()).hexdigest()[:32])
+    assert before.digest != plan.digest
+    out = tmp_path / "out"
+    store = CampaignStore.create(out, before, spec(tmp_path).read_text())
+    for i in (0, 3):
+        store.write_chunk(i, monte_carlo_chunk(before, *before.chunk_range(i)))
+    resumed = run_campaign(nlhinf.load_campaign(spec(tmp_path)), out, client=client, resume=True, progress=False)
+    assert resumed.computed_chunks == 3 and resumed.plan.digest == before.digest
+    assert_same_table(reference.table(), resumed.table())
+    s = json.loads((out / "summary.json").read_text())
+    assert s["digest"] == before.digest and s["controller"]["type"] == "hinf"
+    for path in [out / "campaign.json", *sorted((out / "chunks").iterdir())]:
+        data = path.read_bytes()
+        assert b"nlhinf.study" not in data and b"nlhinf.analysis" not in data, path.name
+    # another campaign in such a folder is still refused
+    with pytest.raises(nlhinf.CampaignError, match=r"different campaign \(runs differs\)"):
+        run_campaign(nlhinf.load_campaign(spec(tmp_path, runs=25)), out, client=client, resume=True, progress=False)
+
+
 def test_a_finished_campaign_resumes_to_the_same_summary_without_a_cluster(tmp_path, reference):
     import shutil
 

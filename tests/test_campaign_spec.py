@@ -33,7 +33,8 @@ from nlhinf.study.campaign import (
 )
 from nlhinf.study.campaign.engine import evaluate, monte_carlo_chunk, run_inputs, run_values
 from nlhinf.study.campaign.progress import CampaignProgress
-from nlhinf.study.campaign.summary import clopper_pearson, metric_stats
+from nlhinf.study.campaign.store import CampaignStore
+from nlhinf.study.campaign.summary import build_summary, clopper_pearson, metric_stats
 from nlhinf.study.campaign.uncertainty import Knob, run_seed
 
 # ------------------------------------------------------------------------------------------ boxes
@@ -464,6 +465,26 @@ def test_a_pd_gravity_campaign_runs_like_simulate_with_the_same_controller(tmp_p
         # the single-run simulator starts the PD filter at y(0) itself: the same run, bit for bit
         assert out["final_error"][i] == np.max(np.abs(r.x[-1, :2]))
         assert out["peak_tau"][i] == np.max(np.abs(r.tau))
+
+
+@pytest.mark.parametrize(
+    ("tables", "controller"),
+    [
+        ({}, "hinf"),  # no knob at all
+        ({"uncertain": {"*": "±5%", "initial.s": {"range": [-1e-4, 1e-4]}}}, "hinf"),  # the last knob declared
+        ({"controller": {"type": "pd_gravity", "kp": 200.0, "kd": 20.0}, "uncertain": {"arm.*": "±5%"}}, "pd_gravity"),
+    ],
+)
+def test_a_campaigns_description_and_summary_name_its_controller(tables, controller):
+    """(Before #18 they named the arm's last knob, initial.s[1]: a shadowed loop variable.)"""
+    from nlhinf.study.campaign.summary import summary_markdown
+
+    plan = campaign_from_dict({"campaign": {"runs": 2}, "simulation": {"horizon": 0.05}, **tables}).plan()
+    assert plan.description["controller"]["type"] == controller
+    table = CampaignStore(Path("unused"), plan).table()  # no chunk: the summary of no run
+    summary, _ = build_summary(plan, table, None)
+    assert summary["controller"]["type"] == controller
+    assert f"- controller: `{controller}`" in summary_markdown(summary, [])
 
 
 def test_a_tuned_campaign_runs_the_committed_tuned_design(tmp_path):

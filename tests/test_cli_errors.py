@@ -432,8 +432,8 @@ def test_a_byte_that_is_not_utf8_is_named_by_line_and_column(tmp_path, capsys):
 def test_file_errors_are_siblings_under_one_base():
     """Issue #18 item 2: ScenarioError, SpecError and CampaignError share errors.FileError (a
     ValueError) and none catches another; the old import places still give the same classes."""
-    from nlhinf.study.campaign.uncertainty import CampaignError
     from nlhinf.errors import FileError
+    from nlhinf.study.campaign.uncertainty import CampaignError
     from nlhinf.study.scenario import ScenarioError
     from nlhinf.tuning.spec import SpecError
 

@@ -21,6 +21,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import nlhinf
+from nlhinf.control.registry import KINDS
 from nlhinf.study.campaign import (
     CampaignError,
     ConstantDisturbance,
@@ -32,7 +33,6 @@ from nlhinf.study.campaign import (
 )
 from nlhinf.study.campaign.engine import chunk_inputs, chunk_values, evaluate
 from nlhinf.study.campaign.uncertainty import run_seed
-from nlhinf.control.registry import KINDS
 
 SCALE = float(os.environ.get("NLHINF_FUZZ_SCALE", "1"))
 FUZZ = settings(

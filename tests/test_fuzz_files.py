@@ -375,8 +375,8 @@ import copy  # noqa: E402
 import pytest  # noqa: E402
 
 import nlhinf  # noqa: E402
-from nlhinf.study.campaign.spec import campaign_from_dict  # noqa: E402
 from nlhinf.errors import FileError  # noqa: E402
+from nlhinf.study.campaign.spec import campaign_from_dict  # noqa: E402
 from nlhinf.tuning.families import FAMILIES  # noqa: E402
 from nlhinf.tuning.record import DEFAULT_TUNED, load_tuned  # noqa: E402
 from nlhinf.tuning.spec import spec_from_dict  # noqa: E402

@@ -53,9 +53,8 @@ from .study.scenario import Scenario, ScenarioError, load_scenario, paper_case
 from .tuning import Spec, SpecError, TuneResult, default_spec, load_spec, tune
 
 # isort: split
-# imported last on purpose: nlhinf.study.campaign needs nlhinf.study imported first
-from .study.campaign import Campaign, CampaignError, Uncertain, load_campaign
 from .identify import identify as identify  # re-exported: nlhinf.identify(...) is the function
+from .study.campaign import Campaign, CampaignError, Uncertain, load_campaign
 
 __all__ = [
     "TwoLinkArm",

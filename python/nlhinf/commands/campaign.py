@@ -51,9 +51,9 @@ def _terminated(signum, frame):
 
 def run(args) -> int:
     from .._files import Terminated, read_text
+    from ..errors import CampaignError, ParameterError
     from ..study.campaign.runner import CampaignRunError
     from ..study.campaign.spec import load_campaign, run_campaign
-    from ..errors import CampaignError, ParameterError
 
     if not (args.timeout > 0 and math.isfinite(args.timeout)):
         raise ParameterError("--timeout", args.timeout, "must be a finite number of seconds > 0")

@@ -3,11 +3,14 @@ the output folder, the summary, the worst-case search and the runner).
 
 :class:`CampaignPlan` is a campaign resolved for the workers (picklable: Dask sends it to each
 worker once); :class:`WorstCaseOptions` the options of its worst-case search; :data:`FORMAT`
-the version of the folder's manifest; :func:`nlhinf_version` the version every worker must run.
+the version of the folder's manifest; :func:`digest_of` the digest that identifies a campaign in
+its folder; :func:`nlhinf_version` the version every worker must run.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -110,6 +113,12 @@ class CampaignPlan:
     def chunk_range(self, index: int) -> tuple[int, int]:
         start = index * self.chunk_runs
         return start, min(self.runs, start + self.chunk_runs)
+
+
+def digest_of(description: dict) -> str:
+    """32 hex digits of the SHA-256 of the description as canonical JSON."""
+    text = json.dumps(description, sort_keys=True, separators=(",", ":"), allow_nan=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:32]
 
 
 def nlhinf_version() -> str:

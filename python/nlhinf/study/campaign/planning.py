@@ -3,14 +3,12 @@ chunk size, the digest that identifies the campaign in its folder."""
 
 from __future__ import annotations
 
-import hashlib
-import json
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .controllers import controller_kind
-from .plan import CampaignPlan, nlhinf_version
+from .plan import CampaignPlan, digest_of, nlhinf_version
 from .rules import check, parsed_controller
 
 if TYPE_CHECKING:
@@ -70,12 +68,6 @@ def plan_campaign(c: Campaign, workers: int | None = None) -> CampaignPlan:
         digest=digest_of({**description, "nlhinf": nlhinf_version()}),
         implementation=s.implementation,
     )
-
-
-def digest_of(description: dict) -> str:
-    """32 hex digits of the SHA-256 of the description as canonical JSON."""
-    text = json.dumps(description, sort_keys=True, separators=(",", ":"), allow_nan=True)
-    return hashlib.sha256(text.encode()).hexdigest()[:32]
 
 
 def auto_chunk_runs(

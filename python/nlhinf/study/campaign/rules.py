@@ -98,9 +98,6 @@ def check(c: Campaign) -> tuple[list[Knob], dict]:
     knobs += _disturbance_knobs(c)
     if c.worst_case is not None:
         _check_worst_case(c, knobs, names)
-    # the description's controller type as check() wrote it before it was split: the last knob
-    # name (its loop variable shadowed the type's); kept so that this split changes no byte
-    name = knob_universe(c.scenario.plant)[-1]
     return knobs, describe(c, name, knobs)
 
 

@@ -39,7 +39,7 @@ import numpy as np
 
 from ..._files import read_json, shown_path
 from ...errors import short_repr as _short
-from .plan import FORMAT, CampaignPlan
+from .plan import FORMAT, CampaignPlan, digest_of, nlhinf_version
 from .uncertainty import CampaignError
 
 _CHUNK = re.compile(r"^chunk-(\d{8})\.parquet$")
@@ -197,6 +197,23 @@ def _first_difference(a, b, path: str = "") -> str | None:
     return None if a == b else path or "(top)"
 
 
+def _described_before_18(plan: CampaignPlan) -> dict:
+    """The description an nlhinf before issue #18 gave the same campaign: it named the arm's last
+    knob (``initial.s[n-1]``, a shadowed loop variable) as the controller's type. The runs were
+    the same, so such a folder resumes, keeping its digest (which its chunks carry)."""
+    return {**plan.description, "controller": {**plan.description["controller"], "type": f"initial.s[{plan.dof - 1}]"}}
+
+
+def _manifest_description(manifest: dict, plan: CampaignPlan) -> dict:
+    """The plan's description as the folder's nlhinf wrote it (before #18, or since)."""
+    theirs = manifest.get("description")
+    before = _described_before_18(plan)
+    controller = theirs.get("controller") if isinstance(theirs, dict) else None
+    if isinstance(controller, dict) and controller.get("type") == before["controller"]["type"]:
+        return before
+    return plan.description
+
+
 class CampaignStore:
     """A campaign's output folder (see the module docstring)."""
 
@@ -250,8 +267,13 @@ class CampaignStore:
         manifest = read_json(path, "campaign manifest", CampaignError)
         if not isinstance(manifest, dict) or manifest.get("format") != FORMAT:
             raise CampaignError(f"{where}: campaign.json is not an nlhinf campaign manifest ({FORMAT})")
+        described = _manifest_description(manifest, plan)
+        if described is not plan.description and manifest.get("digest") == digest_of(
+            {**described, "nlhinf": nlhinf_version()}
+        ):
+            plan = replace(plan, digest=manifest["digest"])  # a folder from before #18: its chunks carry that digest
         if manifest.get("digest") != plan.digest:
-            diff = _first_difference(manifest.get("description"), plan.description)
+            diff = _first_difference(manifest.get("description"), described)
             diff = None if diff == "(top)" else diff  # no description to compare: say no more than that
             raise CampaignError(
                 f"{where}: was started from a different campaign"
