@@ -18,13 +18,6 @@ MAX_LINES = 80
 #: removed there. The test fails when one of them is no longer too long (or no longer exists), so
 #: the list can only shrink.
 KNOWN = {
-    "nlhinf.analysis.campaign.engine.evaluate",
-    "nlhinf.analysis.campaign.runner.run_campaign",
-    "nlhinf.analysis.campaign.runner._run_locked",
-    "nlhinf.analysis.campaign.spec.campaign_from_dict",
-    "nlhinf.analysis.campaign.spec.check",
-    "nlhinf.analysis.campaign.summary.write_figures",
-    "nlhinf.analysis.campaign.worst_case.worst_case_search",
     "nlhinf.design.riccati._solve_game_are",
 }
 

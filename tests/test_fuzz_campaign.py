@@ -21,7 +21,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import nlhinf
-from nlhinf.analysis.campaign import (
+from nlhinf.control.registry import KINDS
+from nlhinf.study.campaign import (
     CampaignError,
     ConstantDisturbance,
     NoiseDisturbance,
@@ -30,9 +31,8 @@ from nlhinf.analysis.campaign import (
     Uncertain,
     engine,
 )
-from nlhinf.analysis.campaign.engine import chunk_inputs, chunk_values, evaluate
-from nlhinf.analysis.campaign.uncertainty import run_seed
-from nlhinf.control.registry import KINDS
+from nlhinf.study.campaign.engine import chunk_inputs, chunk_values, evaluate
+from nlhinf.study.campaign.uncertainty import run_seed
 
 SCALE = float(os.environ.get("NLHINF_FUZZ_SCALE", "1"))
 FUZZ = settings(

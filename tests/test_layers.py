@@ -38,17 +38,14 @@ LAYERS = (
     ("nlhinf.study.scenario", "nlhinf.study.urdf_scenario", "nlhinf.study.tables", "nlhinf.study.move_table"),
     ("nlhinf.tuning",),  # design to a spec
     # the studies and the tools that write study files (identify writes scenarios and campaigns)
-    ("nlhinf.study", "nlhinf.identify", "nlhinf.analysis.campaign"),
+    ("nlhinf.study", "nlhinf.identify"),
     ("nlhinf.commands",),  # the CLI's commands
     ("nlhinf.cli", "nlhinf"),  # the CLI and the package's face
 )
 
-#: Known violations, all in the campaign's modules (being reworked and moved under study/,
-#: issue #18): to be removed there. The test fails when one of them no longer occurs, so the
-#: list can only shrink.
-KNOWN = {
-    ("upward", "nlhinf.analysis.campaign.runner", "nlhinf"),  # a worker's import of the package
-}
+#: Known violations (none left: the campaign's went with its move under study/, issue #18).
+#: The test fails when one of them no longer occurs, so the list can only shrink.
+KNOWN: set[tuple[str, str, str]] = set()
 
 
 def module_name(path: Path) -> str:
@@ -174,17 +171,8 @@ def circles() -> list[list[str]]:
     return out
 
 
-#: Known circles, as KNOWN: the campaign's modules.
-KNOWN_CIRCLES = [
-    [
-        "nlhinf.analysis.campaign.engine",
-        "nlhinf.analysis.campaign.runner",
-        "nlhinf.analysis.campaign.spec",
-        "nlhinf.analysis.campaign.store",
-        "nlhinf.analysis.campaign.summary",
-        "nlhinf.analysis.campaign.worst_case",
-    ],
-]
+#: Known circles, as KNOWN (none left: the design facade and the campaign were broken up).
+KNOWN_CIRCLES: list[list[str]] = []
 
 
 def test_no_module_imports_from_a_layer_above_or_a_private_name():
