@@ -136,6 +136,10 @@ def test_binary_or_deeply_nested_scenario_is_refused(tmp_path, capsys, content, 
     nothing_written(tmp_path, keep=["s.toml"])
 
 
+PD = '[controller]\ntype = "pd_gravity"\nkp = 100.0\nkd = 20.0\n'
+PID = '[controller]\ntype = "pid"\nkp = 100.0\nki = 10.0\nkd = 20.0\n'
+
+
 @pytest.mark.parametrize(
     "text, words",
     [
@@ -148,6 +152,10 @@ def test_binary_or_deeply_nested_scenario_is_refused(tmp_path, capsys, content, 
         ("[simulation]\ndt = 1979-05-27T07:32:00Z\n", ["[simulation] dt", "number"]),
         ("[design]\ngamma = 1e300\n", ["[design] gamma"]),
         ("[design]\nrho = 1e300\n", ["[design] rho"]),
+        # [design] is checked when the controller is not designed from it too (ρ weights the summary)
+        (f"{PD}[design]\nrho = -1.0\n", ["[design] rho", "> 0"]),
+        (f"{PID}[design]\neps = -0.5\n", ["[design] eps", ">= 0"]),
+        (f'{PD}[friction]\nmodel = "sigmoid"\n[design]\nrho = 0.0\n', ["[design] rho"]),
         ("[friction]\nfv = [1.0, 2.0, 3.0]\n", ["[friction] fv"]),
         ("[friction]\nfc = [1e-300, 1.0]\n", ["plant"]),
         ('[variation]\nkind = "random"\nseed = -1\n', ["[variation] seed"]),

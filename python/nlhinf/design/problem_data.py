@@ -28,6 +28,14 @@ WEIGHT_MAX = 1e100
 SameProblem = TypeVar("SameProblem", bound="ProblemData")
 
 
+def checked_rho(rho) -> float:
+    """ρ of z = [u; ρ e], checked: > 0, and ρ² representable."""
+    rho = check.positive(rho, "rho")
+    if rho > WEIGHT_MAX:
+        raise ParameterError("rho", rho, f"must be <= {WEIGHT_MAX:g} (ρ² must be representable)")
+    return rho
+
+
 @dataclass(frozen=True, eq=False)
 class ProblemData:
     """The values of an H∞ regulation problem, checked; see :class:`~nlhinf.Problem` (the class to use)."""
@@ -57,9 +65,7 @@ class ProblemData:
             raise TypeError(f"weights={weights!r}: must be a Weights (nlhinf.Weights)")
         rho: float | None
         if self.rho is not None or weights.e is None:
-            rho = PAPER_RHO if self.rho is None else check.positive(self.rho, "rho")
-            if rho > WEIGHT_MAX:
-                raise ParameterError("rho", rho, f"must be <= {WEIGHT_MAX:g} (ρ² must be representable)")
+            rho = PAPER_RHO if self.rho is None else checked_rho(self.rho)
             if weights.e is not None:
                 raise ParameterError("rho", rho, "the error weight is given twice: give rho or weights.e, not both")
         joint = weights.resolve(n, rho if weights.e is None else None)

@@ -69,6 +69,7 @@ from ..control.registry import get_kind, read_params, to_toml_lines
 from ..control.tracking import Move, tracking
 from ..design.hinf import checked_gamma
 from ..design.problem import Problem
+from ..design.problem_data import checked_rho
 from ..design.weights import FIELDS as WEIGHT_FIELDS
 from ..design.weights import Weights
 from ..errors import ParameterError, RegulatorTooFastError, SynthesisError
@@ -517,6 +518,7 @@ def _check_values(s: Scenario, own_controller: bool = True) -> int:
     _check_plant_step(s, true_plant)
     kind = get_kind(s.controller)
     if not kind.needs_design:
+        _check_unused_design(s)
         if own_controller and kind.hinf and s.plant.friction.stiff:
             _check_stiff_regulator(s)
         try:
@@ -531,6 +533,20 @@ def _check_values(s: Scenario, own_controller: bool = True) -> int:
     if own_controller and s.plant.friction.stiff:
         _check_stiff_regulator(s)
     return (4 if problem.joint_weights.integral else 3) * s.plant.dof + clock
+
+
+def _check_unused_design(s: Scenario) -> None:
+    """[design] by the design's own rules also when the controller is not designed from it: its ρ
+    weights the run summary's z = [u; ρ e] for every controller, and a wrong value in a file is an
+    error whether or not it is used."""
+    try:
+        if s.plant.friction.has_state:
+            s.problem()
+        else:  # no H∞ problem on a stateless friction model; ρ still weights the summary
+            checked_rho(s.rho)
+        checked_gamma(s.gamma)
+    except ParameterError as exc:
+        raise _rerouted("target" if exc.name == "q_d" else "design", exc) from None
 
 
 def _check_stiff_regulator(s: Scenario) -> None:
