@@ -1,11 +1,13 @@
 """The study's step-response measures (nlhinf.analysis.metrics) on trajectories made by hand."""
 
+import math
+
 import numpy as np
 import pytest
 
 import nlhinf
 from conftest import Q_D
-from nlhinf.analysis.metrics import MIN_STEP, overshoot, response_metrics, settling_time, summarize
+from nlhinf.analysis.metrics import MIN_STEP, overshoot, response_metrics, settling_time, step_info, summarize
 from nlhinf.errors import ParameterError
 
 
@@ -207,6 +209,38 @@ def test_step_info_no_step_and_a_diverged_run():
         assert np.all(out[key][1] == np.inf), key
     # the band of an unmoved joint is band·min_step = 2e-5 rad: joint 0 leaves it and is back at 0.3
     assert out["settling_time"][0, 0] == pytest.approx(0.3)
+
+
+def test_batch_measures_are_a_direct_recomputation_in_the_run_rows_joint_layout():
+    # step_info measures over time on a (runs, n, rows) copy (issue #22): against the plain
+    # numpy expressions on the caller's (runs, rows, n) array. Maxima, comparisons and the last
+    # row are exact whatever the layout; the IAE is a sum of 800 non-negative terms, whose
+    # rounding is at most 800·ε ≈ 2e-13 relative in any order: 1e-12.
+    rng = np.random.default_rng(5)
+    runs, rows, n, dt = 4, 801, 3, 1e-3
+    t = np.arange(rows) * dt
+    e = rng.normal(scale=0.02, size=(runs, rows, n)) * np.linspace(1.0, 0.01, rows)[None, :, None]
+    step = rng.uniform(0.1, 0.5, size=(runs, n))
+    bias = rng.normal(scale=0.01, size=(runs, n))
+    given = e.copy()
+    out = step_info(t, e, step, sensor_bias=bias, band=0.05, dt=dt)
+    assert np.array_equal(e, given)  # the caller's array is not written to
+    err = e + bias[:, None, :]
+    tol = 0.05 * step
+    for k in range(runs):
+        for j in range(n):
+            outside = np.nonzero(np.abs(err[k, :, j]) > tol[k, j])[0]
+            expected = 0.0 if outside.size == 0 else (math.inf if outside[-1] == rows - 1 else t[outside[-1] + 1])
+            if out["oscillation_amplitude"][k, j] == 0.0:
+                assert out["settling_time"][k, j] == expected
+            assert out["band_settling_time"][k, j] == expected
+    assert np.array_equal(out["overshoot_pct"], np.maximum(np.max(err, axis=1), 0.0) / step * 100.0)
+    assert np.array_equal(out["final_error"], np.abs(err[:, -1, :]))
+    np.testing.assert_allclose(out["iae"], np.abs(err[:, :-1, :]).sum(axis=1) * dt, rtol=1e-12, atol=0.0)
+    # one joint: the (runs, 1, rows) copy may be a view of the input; it is still not written to
+    one = e[:, :, :1].copy()
+    step_info(t, one, step[:, :1], sensor_bias=bias[:, :1])
+    assert np.array_equal(one, given[:, :, :1])
 
 
 def test_the_l2_set_is_one_construction_for_both_studies():

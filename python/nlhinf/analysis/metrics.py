@@ -50,26 +50,42 @@ def sustained_oscillation(t, e, tol: float):
     return 0.5 * ptp_last, (len(at) - 1) / (2.0 * (tw[at[-1]] - tw[at[0]]))
 
 
+def over_time(a) -> np.ndarray:
+    """A (runs, rows, n) batch as a C-contiguous (runs, n, rows) array: time the last axis.
+
+    numpy reduces the middle axis of a (runs, rows, 2) array about 20× slower than a contiguous
+    last one (a tuner evaluation spent most of its measuring there). max, min, argmax and
+    comparisons are exact, so the layout changes no value; a sum over time that must equal the
+    (runs, rows, n) layout's sequential one is :func:`sequential_sum`."""
+    return np.ascontiguousarray(np.swapaxes(a, 1, 2))
+
+
+def sequential_sum(a) -> np.ndarray:
+    """Σ over the last axis, added in order: what np.sum over a non-contiguous axis (the rows of a
+    (runs, rows, n) batch) computes, not the pairwise sum np.sum takes along a contiguous one."""
+    return np.cumsum(a, axis=-1)[..., -1] if a.shape[-1] else np.zeros(a.shape[:-1])
+
+
 def _settling_time(t, abs_err, tol):
-    """(runs, n): the time after the last sample outside the band (NaN counts as outside); 0
-    when none is, inf when the last sample is."""
-    rows = abs_err.shape[1]
+    """(runs, n) from abs_err (runs, n, rows): the time after the last sample outside the band
+    (NaN counts as outside); 0 when none is, inf when the last sample is."""
+    rows = abs_err.shape[2]
     with np.errstate(invalid="ignore"):
-        outside = ~(abs_err <= tol[:, None, :])
-    last_out = rows - 1 - np.argmax(outside[:, ::-1, :], axis=1)
-    inside_throughout = ~outside.any(axis=1)
+        outside = ~(abs_err <= tol[:, :, None])
+    last_out = rows - 1 - np.argmax(outside[:, :, ::-1], axis=2)
+    inside_throughout = ~outside.any(axis=2)
     after = t[np.minimum(last_out + 1, rows - 1)]
     return np.where(inside_throughout, 0.0, np.where(last_out >= rows - 1, np.inf, after))
 
 
 def _oscillations(t, err, tol):
     """(amplitude, frequency), each (runs, n), of a :func:`sustained_oscillation` of each joint's
-    error at the end of each run (0 where it converges)."""
-    runs, _, n = err.shape
+    error (err: (runs, n, rows)) at the end of each run (0 where it converges)."""
+    runs, n, _ = err.shape
     amplitude, frequency = np.zeros((runs, n)), np.zeros((runs, n))
     for k in range(runs):
         for j in range(n):
-            cycle = sustained_oscillation(t, err[k, :, j], tol[k, j])
+            cycle = sustained_oscillation(t, err[k, j], tol[k, j])
             if cycle is not None:
                 amplitude[k, j], frequency[k, j] = cycle
     return amplitude, frequency
@@ -133,9 +149,11 @@ def step_info(
     size = np.maximum(np.abs(signed), min_step)
     moves = np.abs(signed) >= min_step
     direction = np.where(signed >= 0, 1.0, -1.0)
-    err = e if sensor_bias is None else e + np.broadcast_to(np.asarray(sensor_bias, dtype=float), (runs, n))[:, None, :]
+    err = over_time(e)  # (runs, n, rows); may be a view of e (n = 1): not written to
+    if sensor_bias is not None:
+        err = err + np.broadcast_to(np.asarray(sensor_bias, dtype=float), (runs, n))[:, :, None]
     bad = np.zeros(runs, dtype=bool) if diverged is None else np.asarray(diverged, dtype=bool).copy()
-    bad |= ~np.isfinite(err[:, -1, :]).all(axis=1)
+    bad |= ~np.isfinite(err[:, :, -1]).all(axis=1)
     abs_err = np.abs(err)
     tol = band * size
     settle = _settling_time(t, abs_err, tol)
@@ -145,14 +163,14 @@ def step_info(
     if dt is None:
         dt = float(t[1] - t[0]) if rows > 1 else 0.0
     with np.errstate(invalid="ignore"):
-        past = np.max(err * direction[:, None, :], axis=1)
+        past = np.max(err * direction[:, :, None], axis=2)
         out = {
             "step": size,
             "settling_time": settle,
             "band_settling_time": band_settle,
             "overshoot_pct": np.where(moves, np.maximum(past, 0.0) / size * 100.0, 0.0),
-            "iae": np.sum(abs_err[:, :-1, :], axis=1) * dt,
-            "final_error": abs_err[:, -1, :],
+            "iae": sequential_sum(abs_err[:, :, :-1]) * dt,
+            "final_error": abs_err[:, :, -1],
             "oscillation_amplitude": amplitude,
             "oscillation_frequency": frequency,
         }
@@ -297,8 +315,8 @@ def response_metrics(
     tail = max(1, int(round(rest_fraction * (rows - 1))))
     out["final_offset"] = x[:, -1, :n].copy()
     out["floor"] = np.abs(w0)
-    out["peak_tau"] = np.max(np.abs(tau), axis=1)
-    out["tail_speed"] = np.max(np.abs(x[:, -tail:, n : 2 * n]), axis=1)
+    out["peak_tau"] = np.max(np.abs(over_time(tau)), axis=2)
+    out["tail_speed"] = np.max(np.abs(over_time(x[:, -tail:, n : 2 * n])), axis=2)
     for key in ("peak_tau", "tail_speed"):
         out[key] = np.where(out["diverged"][:, None], np.inf, out[key])
     return out
