@@ -34,7 +34,7 @@ Every step is a finite dense LAPACK computation on a 2n × 2n matrix: it cannot 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -146,6 +146,13 @@ def riccati_residual(A, R, Q, X) -> np.ndarray:
         F(X) (zero at a solution).
     """
     A, R, Q, X = (_matrix(m, name) for m, name in ((A, "A"), (R, "R"), (Q, "Q"), (X, "X")))
+    return _residual(A, R, Q, X)
+
+
+def _residual(A, R, Q, X) -> np.ndarray:
+    """F(X) of the solver's own float64 matrices: no checks, the same C-ordered operands (so the
+    same rounding) as :func:`riccati_residual`; a non-finite X gives a non-finite F, not an error."""
+    A, R, Q, X = (np.ascontiguousarray(m) for m in (A, R, Q, X))
     return A.T @ X + X @ A + Q + X @ R @ X
 
 
@@ -154,23 +161,25 @@ def _matrix(value, name: str) -> np.ndarray:
     return np.atleast_2d(check.array(value, name))
 
 
-def _rel_residual(A, R, Q, X) -> float:
+def _rel_residual(A, R, Q, X, F=None) -> float:
+    """‖F(X)‖_F / ‖Q‖_F (F: F(X) when the caller has it)."""
     qn = np.linalg.norm(Q)
-    res = np.linalg.norm(riccati_residual(A, R, Q, X))
+    res = np.linalg.norm(_residual(A, R, Q, X) if F is None else F)
     return float(res / qn) if qn > 0.0 else float(res)
 
 
-def _scaled_residual(A, R, Q, X) -> float:
+def _scaled_residual(A, R, Q, X, F=None) -> float:
     """‖F(X)‖_F / (‖Q‖_F + 2‖A‖_F‖X‖_F + ‖R‖_F‖X‖_F²): the residual relative to its terms."""
     xn = np.linalg.norm(X)
     denom = np.linalg.norm(Q) + 2.0 * np.linalg.norm(A) * xn + np.linalg.norm(R) * xn * xn
-    res = np.linalg.norm(riccati_residual(A, R, Q, X))
+    res = np.linalg.norm(_residual(A, R, Q, X) if F is None else F)
     return float(res / denom) if denom > 0.0 else float(res)
 
 
 def _newton(A, R, Q, X, measure):
     """At most NEWTON_STEPS Newton steps on F(X) = 0, each kept only if it halves ``measure``."""
-    res = measure(A, R, Q, X)
+    F = _residual(A, R, Q, X)
+    res = measure(A, R, Q, X, F)
     steps = 0
     for _ in range(NEWTON_STEPS):
         if res < 1e-16:
@@ -179,14 +188,15 @@ def _newton(A, R, Q, X, measure):
         try:  # an overflowing acl or a failed solve ends the refinement (X is verified after it)
             if np.max(np.linalg.eigvals(acl).real) >= 0.0:
                 break
-            delta = sla.solve_continuous_lyapunov(acl.T, -riccati_residual(A, R, Q, X))
+            delta = sla.solve_continuous_lyapunov(acl.T, -F)
         except (np.linalg.LinAlgError, ValueError):
             break
         X_new = X + 0.5 * (delta + delta.T)
-        res_new = measure(A, R, Q, X_new)
+        F_new = _residual(A, R, Q, X_new)
+        res_new = measure(A, R, Q, X_new, F_new)
         if not (np.all(np.isfinite(X_new)) and res_new < 0.5 * res):
             break
-        X, res, steps = X_new, res_new, steps + 1
+        X, F, res, steps = X_new, F_new, res_new, steps + 1
     return X, steps
 
 
@@ -228,21 +238,21 @@ def solve_game_are(
         return _solve_game_are(A, Bw, Bu, Q, gamma, definite, equation, condition, name)
 
 
-def _solve_game_are(A, Bw, Bu, Q, gamma, definite, equation, condition, name) -> RiccatiSolution:
-    A = _matrix(A, "A")
-    n = A.shape[0]
-    A = check.array(A, "A", (n, n))
-    Bw = _matrix(Bw, "Bw")
-    Bu = _matrix(Bu, "Bu")
-    Bw = check.array(Bw, "Bw", (n, Bw.shape[-1]))
-    Bu = check.array(Bu, "Bu", (n, Bu.shape[-1]))
-    Q = check.symmetric_matrix(Q, "Q", n)
-    R = Bw @ Bw.T / gamma**2 - Bu @ Bu.T
-    R = 0.5 * (R + R.T)
-    H = np.block([[A, R], [-Q, -A.T]])
-    nan = math.nan
+@dataclass(frozen=True)
+class _Solve:
+    """What every record of one solve shares: its labels and, once computed, the Hamiltonian's
+    spectrum and its relative distance to the imaginary axis."""
 
-    def failed(reason, X, ham_eigs, gap, **kw):  # a record with ok False; what was not computed is nan/empty
+    equation: str
+    condition: str
+    name: str
+    gamma: float
+    hamiltonian_eigenvalues: np.ndarray = field(default_factory=lambda: np.array([], dtype=complex))
+    axis_gap: float = math.nan
+
+    def failed(self, reason: str, X=None, **kw) -> RiccatiSolution:
+        """A record with ok False; what was not computed is nan, empty or inf (cond U1)."""
+        nan = math.nan
         fields: dict[str, Any] = dict(
             residual=nan,
             scaled_residual=nan,
@@ -256,69 +266,116 @@ def _solve_game_are(A, Bw, Bu, Q, gamma, definite, equation, condition, name) ->
         )
         fields.update(kw)
         return RiccatiSolution(
-            equation,
-            condition,
+            self.equation,
+            self.condition,
             False,
-            f"{condition}: {reason}",
+            f"{self.condition}: {reason}",
             X,
-            hamiltonian_eigenvalues=ham_eigs,
-            axis_gap=gap,
+            hamiltonian_eigenvalues=self.hamiltonian_eigenvalues,
+            axis_gap=self.axis_gap,
             **fields,
         )
 
-    def unrepresentable():  # γ⁻²BwBwᵀ or the scaling overflowed: no LAPACK call on inf
-        return failed(
-            f"the Hamiltonian of {equation} is not representable in floating point "
-            f"at γ = {gamma:.3g} (its entries overflow)",
-            None,
-            np.array([], dtype=complex),
-            nan,
+    def unrepresentable(self) -> RiccatiSolution:
+        """γ⁻²BwBwᵀ or the scaling overflowed: no LAPACK call on inf."""
+        return self.failed(
+            f"the Hamiltonian of {self.equation} is not representable in floating point "
+            f"at γ = {self.gamma:.3g} (its entries overflow)"
         )
 
-    if not np.all(np.isfinite(H)):
-        return unrepresentable()
 
-    # Symplectic diagonal scaling x = T x̃ (powers of 2, so exact): H̃ = diag(T⁻¹, T) H diag(T, T⁻¹)
-    # is the Hamiltonian of Ã = T⁻¹AT, R̃ = T⁻¹RT⁻¹, Q̃ = TQT, and X = T⁻¹ X̃ T⁻¹. T is the
-    # geometric mean of the two halves of LAPACK's (non-symplectic) balancing of H.
+def _solve_game_are(A, Bw, Bu, Q, gamma, definite, equation, condition, name) -> RiccatiSolution:
+    """solve_game_are's stages: the checked data, the scaled Hamiltonian and its spectrum, the
+    stable subspace, the Newton refinement and the verification; the first that fails names why."""
+    A, R, Q = _game_data(A, Bw, Bu, Q, gamma)
+    solve = _Solve(equation, condition, name, gamma)
+    scaled = _scaled_hamiltonian(A, R, Q)
+    if scaled is None:
+        return solve.unrepresentable()
+    t, At, Rt, Qt, Ht = scaled
+    ham_eigs = np.linalg.eigvals(Ht)  # similar to H
+    h_norm = max(np.linalg.norm(Ht, 1), np.finfo(float).tiny)
+    solve = replace(solve, hamiltonian_eigenvalues=ham_eigs, axis_gap=float(np.min(np.abs(ham_eigs.real)) / h_norm))
+    subspace = _stable_subspace(Ht, solve)
+    if isinstance(subspace, RiccatiSolution):
+        return subspace
+    Xt, asym, cond_u1 = subspace
+    # Newton refinement, (Â + R̂X)ᵀ Δ + Δ (Â + R̂X) = −F̂(X), first in the scaled coordinates
+    # (measured by the residual relative to its terms), then in the original ones (measured by
+    # the residual relative to ‖Q‖, the one reported); a step is kept only if it halves the
+    # measure, so refinement never makes X worse.
+    Xt, steps_t = _newton(At, Rt, Qt, Xt, _scaled_residual)
+    X, steps = _newton(A, R, Q, Xt / t[:, None] / t[None, :], _rel_residual)
+    return _verified(A, R, Q, X, t, definite, solve, asymmetry=asym, cond_U1=cond_u1, newton_steps=steps + steps_t)
+
+
+def _game_data(A, Bw, Bu, Q, gamma):
+    """(A, R, Q) checked, R = γ⁻²BwBwᵀ − BuBuᵀ symmetrized (the arguments named when refused)."""
+    A = _matrix(A, "A")
+    n = A.shape[0]
+    A = check.array(A, "A", (n, n))
+    Bw = _matrix(Bw, "Bw")
+    Bu = _matrix(Bu, "Bu")
+    Bw = check.array(Bw, "Bw", (n, Bw.shape[-1]))
+    Bu = check.array(Bu, "Bu", (n, Bu.shape[-1]))
+    Q = check.symmetric_matrix(Q, "Q", n)
+    R = Bw @ Bw.T / gamma**2 - Bu @ Bu.T
+    return A, 0.5 * (R + R.T), Q
+
+
+def _hamiltonian(A, R, Q) -> np.ndarray:
+    """H = [[A, R], [−Q, −Aᵀ]]."""
+    n = A.shape[0]
+    H = np.empty((2 * n, 2 * n))
+    H[:n, :n], H[:n, n:], H[n:, :n], H[n:, n:] = A, R, -Q, -A.T
+    return H
+
+
+def _scaled_hamiltonian(A, R, Q):
+    """(t, Ã, R̃, Q̃, H̃) of the symplectic diagonal scaling, or None when H or H̃ overflows.
+
+    x = T x̃ (powers of 2, so exact): H̃ = diag(T⁻¹, T) H diag(T, T⁻¹) is the Hamiltonian of
+    Ã = T⁻¹AT, R̃ = T⁻¹RT⁻¹, Q̃ = TQT, and X = T⁻¹ X̃ T⁻¹. T is the geometric mean of the two
+    halves of LAPACK's (non-symplectic) balancing of H."""
+    H = _hamiltonian(A, R, Q)
+    if not np.all(np.isfinite(H)):
+        return None
+    n = A.shape[0]
     _, (s, _) = sla.matrix_balance(H, permute=False, separate=True)
     t = np.exp2(np.round(0.5 * (np.log2(s[:n]) - np.log2(s[n:]))))
     At = A * t[None, :] / t[:, None]
     Rt = R / t[:, None] / t[None, :]
     Qt = Q * t[:, None] * t[None, :]
-    Ht = np.block([[At, Rt], [-Qt, -At.T]])
-    if not np.all(np.isfinite(Ht)):
-        return unrepresentable()
-    h_norm = max(np.linalg.norm(Ht, 1), np.finfo(float).tiny)
-    ham_eigs = np.linalg.eigvals(Ht)  # similar to H
-    gap = float(np.min(np.abs(ham_eigs.real)) / h_norm)
+    Ht = _hamiltonian(At, Rt, Qt)
+    return None if not np.all(np.isfinite(Ht)) else (t, At, Rt, Qt, Ht)
 
-    def fail(reason, X=None, **kw):
-        return failed(reason, X, ham_eigs, gap, **kw)
 
+def _stable_subspace(Ht, solve: _Solve):
+    """(X̃ = U2 U1⁻¹ symmetrized, its asymmetry before, cond U1) from the ordered real Schur form
+    of H̃, the stable block first; or the failed record (eigenvalues at the axis, a stable
+    subspace of the wrong size or not a graph)."""
+    n, gap, equation, name = Ht.shape[0] // 2, solve.axis_gap, solve.equation, solve.name
     if gap <= AXIS_TOL:
-        return fail(
+        return solve.failed(
             f"the Hamiltonian of {equation} has eigenvalues on the imaginary axis "
             f"(min |Re λ| / ‖H‖ = {gap:.2e}); no stabilizing {name} exists"
         )
-
-    # Ordered real Schur form of the scaled H̃: the stable block first.
     try:
         _, V, sdim = sla.schur(Ht, output="real", sort="lhp")
     except (np.linalg.LinAlgError, ValueError) as exc:  # reordering failed: eigenvalues at the axis
-        return fail(
+        return solve.failed(
             f"the ordered Schur form of the Hamiltonian of {equation} failed ({exc}; "
             f"min |Re λ| / ‖H‖ = {gap:.2e}): eigenvalues at the imaginary axis to working precision"
         )
     if sdim != n:
-        return fail(
+        return solve.failed(
             f"the Hamiltonian of {equation} has {sdim} stable eigenvalues, not {n} "
             f"(min |Re λ| / ‖H‖ = {gap:.2e}); no stabilizing {name} exists"
         )
     U1, U2 = V[:n, :n], V[n:, :n]
     cond_u1 = float(np.linalg.cond(U1))
     if not math.isfinite(cond_u1) or cond_u1 > GRAPH_COND_MAX:
-        return fail(
+        return solve.failed(
             f"the stable invariant subspace of {equation} is not a graph "
             f"(cond U1 = {cond_u1:.2e}): {name} is unbounded (γ at or below γ*)",
             cond_U1=cond_u1,
@@ -326,57 +383,66 @@ def _solve_game_are(A, Bw, Bu, Q, gamma, definite, equation, condition, name) ->
     Xt = np.linalg.solve(U1.T, U2.T).T
     x_norm = np.linalg.norm(Xt)
     asym = float(np.linalg.norm(Xt - Xt.T) / x_norm) if x_norm > 0 else 0.0
-    Xt = 0.5 * (Xt + Xt.T)
+    return 0.5 * (Xt + Xt.T), asym, cond_u1
 
-    # Newton refinement, (Â + R̂X)ᵀ Δ + Δ (Â + R̂X) = −F̂(X), first in the scaled coordinates
-    # (measured by the residual relative to its terms), then in the original ones (measured by
-    # the residual relative to ‖Q‖, the one reported); a step is kept only if it halves the
-    # measure, so refinement never makes X worse.
-    Xt, steps_t = _newton(At, Rt, Qt, Xt, _scaled_residual)
-    X, steps = _newton(A, R, Q, Xt / t[:, None] / t[None, :], _rel_residual)
-    steps += steps_t
 
+def _verified(A, R, Q, X, t, definite: bool, solve: _Solve, **subspace) -> RiccatiSolution:
+    """The record of the refined X: finite, its residual relative to its terms within
+    RESIDUAL_TOL, its closed loop Hurwitz, X positive (semi)definite; the first that fails names why.
+    ``subspace``: asymmetry, cond_U1 and newton_steps, carried into the record."""
+    equation, condition, name = solve.equation, solve.condition, solve.name
     if not np.all(np.isfinite(X)):
-        return fail(f"{name} is not finite", cond_U1=cond_u1, newton_steps=steps)
+        return solve.failed(f"{name} is not finite", cond_U1=subspace["cond_U1"], newton_steps=subspace["newton_steps"])
     acl = A + R @ X
     cl_eigs = np.linalg.eigvals(acl)
     x_eigs = np.linalg.eigvalsh(X)
-    res = _rel_residual(A, R, Q, X)
-    sres = _scaled_residual(A, R, Q, X)
+    F = _residual(A, R, Q, X)
+    res, sres = _rel_residual(A, R, Q, X, F), _scaled_residual(A, R, Q, X, F)
     info = dict(
         residual=res,
         scaled_residual=sres,
-        asymmetry=asym,
+        asymmetry=subspace["asymmetry"],
         min_eig=float(x_eigs[0]),
         max_eig=float(x_eigs[-1]),
         closed_loop=acl,
         closed_loop_eigenvalues=cl_eigs,
-        cond_U1=cond_u1,
-        newton_steps=steps,
+        cond_U1=subspace["cond_U1"],
+        newton_steps=subspace["newton_steps"],
     )
-    if not np.all(np.isfinite(X)):
-        return fail(f"{name} is not finite", **info)
     if sres > RESIDUAL_TOL:
-        return fail(
+        return solve.failed(
             f"the residual of {equation} is {sres:.2e} relative to the size of its terms "
-            f"(> {RESIDUAL_TOL:g}; {res:.2e} relative to ‖Q‖; cond U1 = {cond_u1:.2e})",
+            f"(> {RESIDUAL_TOL:g}; {res:.2e} relative to ‖Q‖; cond U1 = {subspace['cond_U1']:.2e})",
             X,
             **info,
         )
     max_re = float(np.max(cl_eigs.real))
     if max_re >= -HURWITZ_TOL * max(1.0, float(np.linalg.norm(acl * t[None, :] / t[:, None], 1))):
-        return fail(f"the closed-loop matrix of {condition} is not Hurwitz (max Re λ = {max_re:.3e})", X, **info)
+        return solve.failed(
+            f"the closed-loop matrix of {condition} is not Hurwitz (max Re λ = {max_re:.3e})", X, **info
+        )
     # Definiteness is tested on X̃ = TXT (congruent to X, so the same inertia, but better
     # conditioned when the plant is badly scaled); the reported eigenvalues are those of X.
     xt_eigs = np.linalg.eigvalsh(X * t[:, None] * t[None, :])
     xt_max = max(abs(xt_eigs[0]), abs(xt_eigs[-1]))
     if definite and not xt_eigs[0] > DEFINITE_TOL * xt_max:
-        return fail(f"{name} is not positive definite (λ_min = {x_eigs[0]:.3e}, λ_max = {x_eigs[-1]:.3e})", X, **info)
+        return solve.failed(
+            f"{name} is not positive definite (λ_min = {x_eigs[0]:.3e}, λ_max = {x_eigs[-1]:.3e})", X, **info
+        )
     if not definite and xt_eigs[0] < -SEMIDEFINITE_TOL * xt_max:
-        return fail(
+        return solve.failed(
             f"{name} is not positive semidefinite (λ_min = {x_eigs[0]:.3e}, λ_max = {x_eigs[-1]:.3e})", X, **info
         )
-    return RiccatiSolution(equation, condition, True, None, X, hamiltonian_eigenvalues=ham_eigs, axis_gap=gap, **info)
+    return RiccatiSolution(
+        equation,
+        condition,
+        True,
+        None,
+        X,
+        hamiltonian_eigenvalues=solve.hamiltonian_eigenvalues,
+        axis_gap=solve.axis_gap,
+        **info,
+    )
 
 
 def solve_state_feedback_are(A1, B1, B2, C1, gamma: float, eps: float) -> RiccatiSolution:
