@@ -121,6 +121,16 @@ def test_shared_disturbance_and_controller_state0_and_default_threads(plants, re
         )
 
 
+def test_a_constant_disturbance_per_run_gives_the_single_runs(plants, regulator):
+    # each run its own constant w (or none): the batch holds them as one level per run (issue #22),
+    # and every run, its w rows included, is still the single run
+    levels = [None, np.full(6, 0.1), np.linspace(-0.1, 0.1, 6)]
+    batch = nlhinf.simulate_batch(plants[:3], regulator, horizon=HORIZON, dt=DT, disturbances=levels, threads=2)
+    for i in range(3):
+        _assert_same(nlhinf.simulate(plants[i], regulator, horizon=HORIZON, dt=DT, disturbance=levels[i]), batch[i])
+    assert batch.w.shape == (3, STEPS + 1, 6)
+
+
 def test_without_controller_state0_each_run_starts_at_its_own_measurement(plants):
     # Regression: the batch used to set every run's controller state from an empty array when no
     # controller_state0 was given. PD + gravity makes the start visible: its filter state must be

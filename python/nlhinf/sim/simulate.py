@@ -310,6 +310,9 @@ def simulate_batch(
     errors = _run_errors(raw["errors"])
     if all(wi is w[0] for wi in w):  # one disturbance for all runs: a view, not runs copies
         w_rows = np.broadcast_to(held_rows(w[0], steps, nw), (runs, steps + 1, nw))
+    elif steps and all(wi is None or wi.ndim == 1 for wi in w):  # constant in each run: a view too (#22)
+        levels = np.stack([np.zeros(nw) if wi is None else wi for wi in w])
+        w_rows = np.broadcast_to(levels[:, None, :], (runs, steps + 1, nw))
     else:
         w_rows = np.stack([held_rows(wi, steps, nw) for wi in w])
     result = SimulationResult(
