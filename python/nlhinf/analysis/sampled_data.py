@@ -46,6 +46,7 @@ class PlantModel:
     B: np.ndarray
     C: np.ndarray
     _held: dict = field(default_factory=dict, repr=False)
+    _conserved: list = field(default_factory=list, repr=False)
 
     def held(self, T: float):
         """(Φ, Γ) = :func:`zoh` (A, B, T), kept per T (a tuner asks for the same periods for every
@@ -55,6 +56,12 @@ class PlantModel:
                 self._held.clear()
             self._held[T] = zoh(self.A, self.B, T)
         return self._held[T]
+
+    def conserved(self) -> np.ndarray:
+        """The plant's conserved rows ℓ[A, B] = 0 (:func:`conserved`), computed once."""
+        if not self._conserved:
+            self._conserved.append(_left_null(np.hstack([self.A, self.B]), PLANT_CONSERVED_TOL))
+        return self._conserved[0]
 
 
 @dataclass(frozen=True, eq=False)
@@ -140,7 +147,7 @@ def conserved(plant: PlantModel, ctrl: ControllerMap, delay: int = 0) -> np.ndar
     e.g. a friction observer of gain 0), orthonormal."""
     nx, nxi, n = plant.A.shape[0], ctrl.A.shape[0], plant.B.shape[1]
     N = nx + nxi + delay * n
-    lp = _left_null(np.hstack([plant.A, plant.B]), PLANT_CONSERVED_TOL)
+    lp = plant.conserved()
     lc = _left_null(np.hstack([ctrl.A - np.eye(nxi), ctrl.B]), CONTROLLER_CONSERVED_TOL) if nxi else np.zeros((0, 0))
     rows = np.zeros((lp.shape[0] + lc.shape[0], N))
     rows[: lp.shape[0], :nx] = lp

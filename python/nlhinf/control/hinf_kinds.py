@@ -90,7 +90,7 @@ def _paper_problem(plant, q_d, p):
 def _build_paper(plant, q_d, p):
     problem = _paper_problem(plant, q_d, p)
     search = problem.gamma_iteration(rtol=1e-3)
-    return HinfRegulator(problem.synthesize(search.gamma_star * p["gamma_ratio"]))
+    return HinfRegulator(search.design(search.gamma_star * p["gamma_ratio"]))  # on the search's linearization
 
 
 def _describe_paper(c) -> dict:
