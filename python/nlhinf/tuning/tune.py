@@ -176,6 +176,9 @@ class TuneResult:
         Best objective after each evaluation.
     seconds : float
         Wall time of the search.
+    cpu_seconds : float
+        CPU time of the process that ran the search (its threads included; not the worker
+        processes a ``workers`` > 1 search hands its generations to).
     """
 
     family: Family
@@ -187,6 +190,7 @@ class TuneResult:
     failed: int
     history: list
     seconds: float
+    cpu_seconds: float = math.nan
 
     @property
     def meets_spec(self) -> bool:
@@ -513,7 +517,7 @@ def tune(
     if progress is not None and not callable(progress):
         raise TypeError(f"progress={progress!r}: must be callable or None")
     workers = check.integer(workers, "workers", minimum=1, maximum=1024)
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     search = _Search(fam, spec, progress)
     search.global_stage(workers, executor)
     search.local_stage()
@@ -531,6 +535,7 @@ def tune(
         search.failed,
         search.history,
         time.perf_counter() - start,
+        time.process_time() - cpu_start,
     )
 
 
