@@ -87,7 +87,8 @@ def test_cli_workers_option(tmp_path, capsys):
 
 
 def test_families_side_by_side_give_each_family_alone():
-    spec = replace(small_spec(10), families=("pd_gravity", "pid", "friction_observer"))
+    # hinf_paper is started first (the costliest); the results still come in the order asked for
+    spec = replace(small_spec(10), families=("pd_gravity", "pid", "hinf_paper", "friction_observer"))
     alone = [tune(None, spec, name) for name in spec.families]
     side_by_side = tune_families(spec, workers=2)
     assert [r.family.name for r in side_by_side] == list(spec.families)

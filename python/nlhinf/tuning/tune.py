@@ -61,6 +61,7 @@ import numpy as np
 from .. import _validate as check
 from ..analysis.metrics import response_metrics
 from ..analysis.sampled_data import PlantModel, plant_model, stable_period_ratio
+from ..control.registry import KINDS
 from ..control.tracking import tracking
 from ..design.problem import Problem
 from ..errors import DivergenceError, ParameterError, SynthesisError
@@ -687,9 +688,10 @@ def tune_families(
 
     With ``workers`` > 1 or a Dask ``executor`` the families run side by side, one search per
     worker process or task (each as :func:`tune` runs it alone: the same results, whatever the
-    parallelism); with fewer families than workers, each family's generations are evaluated in
-    parallel instead. ``progress(done, total, text)`` is called per evaluation when the families
-    run one after the other, per family otherwise.
+    parallelism; the H∞ families, about twice as costly, are started first, and the results
+    come back in the order asked for); with fewer families than workers, each family's generations
+    are evaluated in parallel instead. ``progress(done, total, text)`` is called per evaluation
+    when the families run one after the other, per family otherwise.
     """
     spec = _resolve(None, spec)
     names = [get_family(f).name for f in (families or spec.families)]
@@ -707,26 +709,43 @@ def tune_families(
 
             results.append(tune(None, spec, name, budget=budget, seed=seed, progress=report, workers=workers))
         return results
-    tasks = [(spec, name, budget, seed) for name in names]
+    # the costliest searches first, so that no worker is left with one of them at the end
+    order = sorted(range(len(names)), key=lambda i: -_expected_cost(names[i]))
+    tasks = [(spec, names[i], budget, seed) for i in order]
+    finished: list = [None] * len(names)
     if executor is not None:
         if not (hasattr(executor, "submit") and hasattr(executor, "gather")):
             raise TypeError(f"executor={executor!r}: must be a dask.distributed Client")
         futures = [executor.submit(_tune_alone, t, pure=False) for t in tasks]
-        finished = executor.gather(futures)
+        for i, result in zip(order, executor.gather(futures)):
+            finished[i] = result
     else:
         import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor
+        from concurrent.futures import ProcessPoolExecutor, as_completed
 
         with ProcessPoolExecutor(
             min(workers, len(tasks)), mp_context=multiprocessing.get_context("forkserver")
         ) as pool:
-            finished = []
-            for result in pool.map(_tune_alone, tasks):
-                finished.append(result)
+            index = {pool.submit(_tune_alone, t): i for i, t in zip(order, tasks)}
+            for future in as_completed(index):
+                finished[index[future]] = result = future.result()
                 if progress is not None:
-                    progress(sum(r.evaluations for r in finished), total, f"tuned {result.family.name}")
+                    done = sum(r.evaluations for r in finished if r is not None)
+                    progress(done, total, f"tuned {result.family.name}")
     ctx = design_context(spec)
     return [replace(r, controller=r.family.make(r.best.params, ctx)) for r in finished]
+
+
+#: CPU of an evaluation of an H∞ family (a γ-iteration and its Riccati solves at each candidate)
+#: relative to a baseline's: about 2 on the default spec (bench/RESULTS.md, "Design to a spec").
+HINF_COST = 2.0
+
+
+def _expected_cost(name: str) -> float:
+    """A family's expected search cost relative to a baseline's (only the order of the side-by-side
+    searches depends on it, never a result)."""
+    kind = KINDS.get(name)
+    return HINF_COST if kind is not None and kind.hinf else 1.0
 
 
 def evaluate(controller, spec=None, params: dict | None = None) -> Evaluation:
