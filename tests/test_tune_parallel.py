@@ -95,3 +95,21 @@ def test_families_side_by_side_give_each_family_alone():
     for a, b in zip(alone, side_by_side):
         same_search(a, b)
         assert a.gains == b.gains  # the controller rebuilt in this process is the same design
+
+
+def test_families_on_a_dask_cluster_come_back_in_the_order_asked_for():
+    # the H∞ family is submitted first; the results are still in the spec's order, each the search alone
+    distributed = pytest.importorskip("distributed")
+    spec = replace(small_spec(8), families=("pid", "hinf_paper"))
+    alone = [tune(None, spec, name) for name in spec.families]
+    with (
+        distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=logging.CRITICAL
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        on_dask = tune_families(spec, executor=client)
+    assert [r.family.name for r in on_dask] == list(spec.families)
+    for a, b in zip(alone, on_dask):
+        same_search(a, b)
+        assert a.gains == b.gains
