@@ -238,7 +238,7 @@ def solve_game_are(
         return _solve_game_are(A, Bw, Bu, Q, gamma, definite, equation, condition, name)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class _Solve:
     """What every record of one solve shares: its labels and, once computed, the Hamiltonian's
     spectrum and its relative distance to the imaginary axis."""
