@@ -14,12 +14,9 @@ PACKAGE = Path(__file__).resolve().parents[1] / "python" / "nlhinf"
 #: Longest function allowed [lines].
 MAX_LINES = 80
 
-#: Known longer functions, being split in other work (the campaign, the game Riccati solver): to be
-#: removed there. The test fails when one of them is no longer too long (or no longer exists), so
-#: the list can only shrink.
-KNOWN = {
-    "nlhinf.design.riccati._solve_game_are",
-}
+#: Known longer functions (none left). The test fails when one of them is no longer too long (or
+#: no longer exists), so the list can only shrink.
+KNOWN: set[str] = set()
 
 
 def function_lengths(source: str, module: str) -> dict[str, int]:

@@ -87,10 +87,29 @@ def test_cli_workers_option(tmp_path, capsys):
 
 
 def test_families_side_by_side_give_each_family_alone():
-    spec = replace(small_spec(10), families=("pd_gravity", "pid", "friction_observer"))
+    # hinf_paper is started first (the costliest); the results still come in the order asked for
+    spec = replace(small_spec(10), families=("pd_gravity", "pid", "hinf_paper", "friction_observer"))
     alone = [tune(None, spec, name) for name in spec.families]
     side_by_side = tune_families(spec, workers=2)
     assert [r.family.name for r in side_by_side] == list(spec.families)
     for a, b in zip(alone, side_by_side):
         same_search(a, b)
         assert a.gains == b.gains  # the controller rebuilt in this process is the same design
+
+
+def test_families_on_a_dask_cluster_come_back_in_the_order_asked_for():
+    # the H∞ family is submitted first; the results are still in the spec's order, each the search alone
+    distributed = pytest.importorskip("distributed")
+    spec = replace(small_spec(8), families=("pid", "hinf_paper"))
+    alone = [tune(None, spec, name) for name in spec.families]
+    with (
+        distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=logging.CRITICAL
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        on_dask = tune_families(spec, executor=client)
+    assert [r.family.name for r in on_dask] == list(spec.families)
+    for a, b in zip(alone, on_dask):
+        same_search(a, b)
+        assert a.gains == b.gains
