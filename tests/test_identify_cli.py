@@ -41,3 +41,15 @@ def test_bad_logs_are_one_line_errors_with_exit_2(tmp_path, capsys):
     assert main(["identify", str(bad), "--robot", "no-such.urdf", "--out", str(tmp_path / "o")]) == 2
     assert "--robot='no-such.urdf': no such file" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+def test_a_static_fit_alone_writes_no_campaign_file_and_says_why(tmp_path, capsys):
+    """A campaign runs nlhinf plants (Dahl or LuGre friction): with only a static model fitted,
+    identify writes its report without campaign.toml instead of failing at the write."""
+    s = synthetic_log(nlhinf.TwoLinkArm(), nlhinf.LuGreFriction(), duration=6.0, seed=2)
+    s.log.to_csv(tmp_path / "log.csv")
+    out = tmp_path / "out"
+    assert main(["identify", str(tmp_path / "log.csv"), "--friction", "coulomb-viscous", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert sorted(p.name for p in out.iterdir()) == ["parameters.json", "report.md", "torque.png"]
+    assert "no campaign.toml: a campaign runs a dynamic friction model" in text

@@ -46,7 +46,7 @@ def run(args) -> int:
     from ..identify.pipeline import FRICTION_MODELS, identify
     from ..progress import Progress
 
-    check_output_dir(args.out, outputs.REPORT_FILES + ("identified.urdf",), replace=args.force)
+    check_output_dir(args.out, outputs.ALL_FILES, replace=args.force)
     with Progress(2) as progress:
         progress.step("identifying")
         try:
@@ -71,4 +71,6 @@ def run(args) -> int:
         print(f"{name:<16} held-out rms per joint [N m]: " + ", ".join(f"{x:.4g}" for x in m.rms_held))
     print(f"best: {result.best}; {len(result.warnings)} warnings (see report.md)")
     print(f"wrote {args.out}/: {', '.join(names)}" + (f" (replaced {', '.join(replaced)})" if replaced else ""))
+    if "campaign.toml" not in names:
+        print("no campaign.toml: a campaign runs a dynamic friction model (fit lugre or dahl with --friction)")
     return 0

@@ -4,7 +4,8 @@
   parameter table with 95 % intervals, the warnings (parameters the log does not pin down);
 - ``parameters.json``: the same numbers;
 - ``torque.png``: measured vs predicted torque per joint (the best model and the rigid body alone);
-- ``campaign.toml``: a campaign file (docs/campaign.md) of the identified plant whose
+- ``campaign.toml`` (when a dynamic friction model, LuGre or Dahl, was fitted: a campaign runs
+  nlhinf plants): a campaign file (docs/campaign.md) of the identified plant whose
   ``[uncertain]`` table holds the 95 % intervals of what was identified;
 - ``identified.urdf`` (URDF arm with ``--inertia``): see :mod:`.urdf_out`.
 """
@@ -19,14 +20,22 @@ import numpy as np
 from ..models.arm import TwoLinkArm
 from .friction_fit import Z95
 
-REPORT_FILES = ("report.md", "parameters.json", "torque.png", "campaign.toml")
+REPORT_FILES = ("report.md", "parameters.json", "torque.png")
+#: Every file an identification may write (what --out is checked against before the work).
+ALL_FILES = REPORT_FILES + ("campaign.toml", "identified.urdf")
 #: The plant models a campaign can run (nlhinf plants: Dahl or LuGre friction).
 CAMPAIGN_MODELS = ("lugre", "dahl")
 
 
 def output_names(result) -> tuple:
-    extra = ("identified.urdf",) if (result.inertia and not isinstance(result.arm, TwoLinkArm)) else ()
-    return REPORT_FILES + extra
+    """The files written for ``result``: the report's, the campaign file when a model a campaign
+    can run was fitted, the URDF for a URDF arm's inertias."""
+    names = REPORT_FILES
+    if any(k in result.models for k in CAMPAIGN_MODELS):
+        names += ("campaign.toml",)
+    if result.inertia and not isinstance(result.arm, TwoLinkArm):
+        names += ("identified.urdf",)
+    return names
 
 
 def _parameter_rows(result):
@@ -271,8 +280,10 @@ def write(result, folder) -> None:
         json.dumps(summary(result), indent=2, allow_nan=False) + "\n", encoding="utf-8"
     )
     plot(result, folder / "torque.png")
-    (folder / "campaign.toml").write_text(campaign_text(result), encoding="utf-8")
-    if "identified.urdf" in output_names(result):
+    names = output_names(result)
+    if "campaign.toml" in names:
+        (folder / "campaign.toml").write_text(campaign_text(result), encoding="utf-8")
+    if "identified.urdf" in names:
         from .urdf_out import identified_urdf
 
         (folder / "identified.urdf").write_text(identified_urdf(result), encoding="utf-8")
