@@ -289,6 +289,8 @@ def check_output_dir(out_dir, names=(), replace: bool = False) -> list[str]:
     ``out_dir`` as asked (it need not exist); return the names that exist there (which
     ``replace=True`` would replace). Called before long work, so a refusal comes at once; the
     writer checks again when it moves the files in."""
+    if str(out_dir) == "":  # Path("") is ".": writing into the working folder needs "."
+        raise OutputError(errno.ENOENT, "'': an empty path; give the folder to write (. for this one)")
     out = Path(out_dir)
     try:
         if out.is_symlink() and not out.exists():
@@ -316,6 +318,8 @@ def check_output_dir(out_dir, names=(), replace: bool = False) -> list[str]:
 def check_output_file(path) -> None:
     """Raise :class:`OutputError` if the file ``path`` cannot be written by
     :func:`write_text_atomic` (a folder, a dangling symbolic link, a parent that is a file)."""
+    if str(path) == "":  # Path("") is ".": the user gave no file at all
+        raise OutputError(errno.ENOENT, "'': an empty path; give the file to write")
     p = Path(path)
     try:
         if p.is_symlink() and not p.exists():

@@ -53,7 +53,7 @@ def run(args) -> int:
     from ..models.plant import PAPER_Q_DESIRED, Plant
     from ..study.scenario import load_scenario
 
-    if args.out:
+    if args.out is not None:
         check_output_file(args.out)
         check_output_target(args.out, replace=args.force)
     scenario = load_scenario(args.plant) if args.plant else None
@@ -92,7 +92,7 @@ def run(args) -> int:
             )
             + "\n"
         )
-    if args.out:
+    if args.out is not None:
         write_text_atomic(args.out, text, replace=args.force)
     else:
         sys.stdout.write(text)

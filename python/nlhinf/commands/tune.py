@@ -62,7 +62,7 @@ def run(args) -> int:
     if args.print_spec:
         sys.stdout.write(spec_to_toml(spec))
         return 0
-    if args.out:  # refused now, not after the minutes of tuning
+    if args.out is not None:  # refused now, not after the minutes of tuning ("" too)
         check_output_file(args.out)
         check_output_target(args.out, replace=args.force)
     families = [get_family(f).name for f in (args.family or spec.families)]
@@ -87,7 +87,7 @@ def run(args) -> int:
     for r in results:
         print(r.summary())
         print(f"  {r.evaluations} evaluations in {r.seconds:.1f} s; gains: {_gains_text(r.gains)}")
-    if args.out:
+    if args.out is not None:
         command = (
             "nlhinf tune"
             + (f" {args.spec}" if args.spec else "")
