@@ -203,13 +203,13 @@ def test_files_are_regular_and_capped(tmp_path):
         read_log(fifo, JOINTS)
     big = tmp_path / "big.csv"
     JointLog(t=np.arange(400) * 1e-3, q=np.zeros((400, 2)), tau=np.zeros((400, 2)), dq=None, joints=JOINTS).to_csv(big)
-    with pytest.raises(LogError, match="larger than max_bytes = 1000"):
+    with pytest.raises(LogError, match="more than 1000 bytes, more than a log file may have"):
         read_log(big, JOINTS, max_bytes=1000)
     text = tmp_path / "text.csv"
     text.write_text("t,q_1,q_2,tau_1,tau_2\n0,a,0,0,0\n")
     with pytest.raises(LogError, match=r"column q_1='a': must hold numbers only"):
         read_log(text, JOINTS)
-    with pytest.raises(LogError, match="no such file"):
+    with pytest.raises(LogError, match=r"log='.*missing.csv': no such log file"):
         read_log(tmp_path / "missing.csv", JOINTS)
 
 

@@ -33,7 +33,7 @@ def test_bad_logs_are_one_line_errors_with_exit_2(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.startswith("nlhinf identify: error: column t=") and "Traceback" not in err
     assert main(["identify", str(tmp_path / "none.csv"), "--out", str(tmp_path / "o")]) == 2
-    assert "no such file" in capsys.readouterr().err
+    assert "none.csv': no such log file" in capsys.readouterr().err
     assert main(["identify", str(bad), "--friction", "stiction", "--out", str(tmp_path / "o")]) == 2
     assert "invalid choice" in capsys.readouterr().err
     assert main(["identify", str(bad), "--holdout", "0.9", "--out", str(tmp_path / "o")]) == 2

@@ -21,14 +21,13 @@ from __future__ import annotations
 
 import io
 import os
-import stat
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from .._files import kind_of
-from ..errors import ParameterError
+from .._files import read_bytes
+from ..errors import FileError, ParameterError, shown_path
 from ..errors import short_repr as _short
 
 #: Largest log file read [bytes] unless told otherwise (a 7-joint 1 kHz CSV of 20 s is ~ 6 MB).
@@ -108,37 +107,18 @@ class JointLog:
 # ------------------------------------------------------------------------------- reading files
 
 
+class _UnreadableLog(FileError):
+    """read_bytes's refusal, turned into a LogError naming the argument (log=...)."""
+
+
 def _read_capped(path: Path, max_bytes: int) -> bytes:
-    """The bytes of a regular file, at most max_bytes (checked while reading: a file that grows
-    or lies about its size is still refused)."""
+    """The bytes of a regular file, at most max_bytes: the package's one reader (nlhinf._files:
+    non-blocking open, only regular files, the cap counted while reading)."""
     try:
-        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
-    except FileNotFoundError:
-        raise LogError("log", path, "no such file") from None
-    except IsADirectoryError:
-        raise LogError("log", path, "is a folder, not a log file") from None
-    except OSError as exc:
-        raise LogError("log", path, f"cannot be opened ({exc.strerror or exc})") from None
-    try:
-        mode = os.fstat(fd).st_mode
-        if stat.S_ISDIR(mode):
-            raise LogError("log", path, "is a folder, not a log file")
-        if not stat.S_ISREG(mode):
-            raise LogError("log", path, f"is {kind_of(mode)}, not a log file; only regular files are read")
-        chunks, total = [], 0
-        while True:
-            chunk = os.read(fd, 1 << 20)
-            if not chunk:
-                break
-            total += len(chunk)
-            if total > max_bytes:
-                raise LogError("log", path, f"is larger than max_bytes = {max_bytes} bytes")
-            chunks.append(chunk)
-    except OSError as exc:
-        raise LogError("log", path, f"cannot be read ({exc.strerror or exc})") from None
-    finally:
-        os.close(fd)
-    return b"".join(chunks)
+        return read_bytes(path, "log file", _UnreadableLog, max_bytes)
+    except _UnreadableLog as exc:  # "<path>: <rule>": the rule, under the argument's name
+        rule = str(exc).removeprefix(f"{shown_path(path)}: ")
+        raise LogError("log", path, rule) from None
 
 
 def _table_columns(data: bytes, path: Path) -> dict:
