@@ -130,8 +130,35 @@ def _describe(c: FrictionObserverPD) -> dict:
     return {"kp": c.kp, "kd": c.kd, "tf": c.tf, "ko": c.ko}
 
 
+#: Kp ≥ REST_STIFFNESS_FACTOR · the observer's at-rest stiffness on every joint (see :func:`joint_omegas`).
+REST_STIFFNESS_FACTOR = 2.0
+
+
+def joint_omegas(omega: float, inertia, friction) -> np.ndarray:
+    """The friction-observer family's ω per joint: the searched ω, raised where the joint's PD
+    would be softer than the observer's own spring.
+
+    At rest the observer integrates the estimated velocity into its friction state (Dahl: ŝ' =
+    σ1 v̂; LuGre: ẑ' = v̂), so F̂ acts as a spring of stiffness k = (∂F/∂s)(∂ṡ/∂v) (Dahl: σ1; LuGre:
+    σ0) fed forward with the sign that *pushes* away from where the joint stopped, up to ±FC. A
+    plant with that friction model cancels it with its own bristles; a plant whose friction has
+    no such state (the Panda's identified sigmoid) does not: the joint at rest sees Kp − k and then
+    F̂ latched at ±FC, an offset up to FC/Kp. Measured on the Panda (M_77 = 0.0067 kg m², σ1 = 88
+    N m/rad), no point of the shared box had Kp_7 = M_77 ω² ≥ k, offsets were up to 0.08 rad and
+    no run came to rest. Hence ω_i = max(ω, min(√(REST_STIFFNESS_FACTOR k_i / M_ii), ω_max)) with
+    ω_max the box's top (80 rad/s, within the 1 ms loop; a stiff LuGre model's floor stops there).
+    On the paper's arm (σ1 = 1, M_ii ≥ 0.62) the floor is below the box's ω ≥ 2 rad/s: the identity.
+    """
+    blocks = friction.linear_blocks(0.0)
+    stiffness = np.asarray(blocks["torque_s"], dtype=float) * np.asarray(blocks["rate_v"], dtype=float)
+    floor = np.sqrt(REST_STIFFNESS_FACTOR * stiffness / np.asarray(inertia, dtype=float))
+    return np.maximum(float(omega), np.minimum(floor, OMEGA.high))
+
+
 def _at(point, plant, q_d) -> dict:
-    g = modal_gains(joint_inertia(plant, q_d), point["omega"], point["zeta"], point["alpha_ratio"] * point["omega"])
+    m = joint_inertia(plant, q_d)
+    omega = joint_omegas(point["omega"], m, plant.friction)
+    g = modal_gains(m, omega, point["zeta"], point["alpha_ratio"] * omega)
     # the observer's correction integrates e into F̂ = (∂F/∂s) ŝ at rest: ko = Ki / (∂F/∂s)
     dF_ds = np.asarray(plant.friction.linear_blocks(0.0)["torque_s"], dtype=float)
     return {"kp": g["kp"], "kd": g["kd"], "tf": point["tf"], "ko": g["ki"] / dF_ds, "torque_limit": plant.limits}

@@ -18,9 +18,22 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from ..errors import ParameterError
 from .hinf import DEFAULT_PERIOD, HinfRegulator
-from .registry import ControllerKind, Parameter, SearchSpace, choice, flag, limit, listed, number, register_kind
+from .registry import (
+    ControllerKind,
+    Parameter,
+    SearchSpace,
+    choice,
+    flag,
+    gain,
+    limit,
+    listed,
+    number,
+    register_kind,
+)
 
 # --- hinf: the scenario's design ----------------------------------------------------------------
 
@@ -236,7 +249,74 @@ def _describe_weighted_point(point, c) -> dict:
         "torque_limit": c.torque_limit.tolist(),
         "anti_windup": bool(c.anti_windup),
         "delta": float(d.model.weights.delta),
+        "joint_weights": {k: v for k, v in d.model.weights.as_dict().items() if k != "delta"},  # as scaled
     }
+
+
+#: The free-joint inertias [kg m²] (at 1 ms) for which :data:`nlhinf.design.weighted.BOUNDS` were
+#: measured: the paper's arm, 1/(M⁻¹)_ii = 7.24 and 0.46 at q_d = (0.1, 0.3) (7.19–7.87 and
+#: 0.455–0.612 over its reach), rounded outward. A joint in this range takes the weights as they are.
+REFERENCE_INERTIA = (0.4, 8.0)
+#: The controller period [s] at which BOUNDS were measured.
+REFERENCE_PERIOD = DEFAULT_PERIOD
+
+
+def arm_scaled_weights(point, inertia, period: float = REFERENCE_PERIOD) -> dict:
+    """The weighted family's per-joint weights at a point of its box, scaled by the arm.
+
+    A point of the box means the weights on a *reference joint*: one of inertia m_r inside
+    :data:`REFERENCE_INERTIA` at the period :data:`REFERENCE_PERIOD` (where BOUNDS were measured).
+    Joint i, of inertia m_i (the family passes
+    :func:`~nlhinf.control.registry.free_joint_inertia`, 1/(M⁻¹)_ii at q_d: the inertia its
+    torque meets with the other joints free), at the period T gets the weights that give it the
+    reference joint's response slowed by c = T/T_ref: with t = c t_r, e(t) = e_r(t_r), its
+    torques are k_i times the reference joint's, k_i = m_i / (m_r c²), m_r = clip(m_i/c²,
+    REFERENCE_INERTIA). For the joint's linear double integrator m ë = u + W_d w1 (friction
+    state s = k s_r) the cost ∫|z|² dt and the disturbance energy then both scale by c (γ*
+    unchanged) exactly when
+
+        W_u → W_u / k,  W_d → W_d k,  W_f → W_f k / c,  W_v → W_v c,  W_i → W_i / c,  W_e, W_n as they are,
+
+    so the closed loop's modes in units of 1/T (what the period limits) are the reference joint's.
+    Coupling, gravity and the friction model's own constants (σ1, FC, v̄, ε) are not scaled: the
+    invariance is the linear joint's, a scale for the search box, not a claim about the arm.
+    The identity for c = 1 and every m_i in REFERENCE_INERTIA (the paper's arm at 1 ms).
+
+    Parameters
+    ----------
+    point : mapping
+        The family's weights u, e, v, i, noise, friction and the fixed torque (W_d).
+    inertia : array_like (n,)
+        The joints' inertias [kg m²], > 0 (the family passes 1/(M⁻¹)_ii at q_d).
+    period : float
+        The controller period [s], > 0.
+
+    Returns
+    -------
+    dict
+        The same keys; a weight that differs between joints is a tuple of n floats, else the given float.
+    """
+    m = np.asarray(inertia, dtype=float)
+    c = float(period) / REFERENCE_PERIOD
+    k = m / (np.clip(m / c**2, *REFERENCE_INERTIA) * c**2)
+    factors = {"u": 1.0 / k, "torque": k, "friction": k / c, "v": np.full_like(k, c), "i": np.full_like(k, 1.0 / c)}
+    out = dict(point)
+    for name, f in factors.items():
+        if np.all(f == 1.0):
+            continue  # exactly the reference joint: the weight as given (the paper's arm at 1 ms)
+        out[name] = tuple(float(x) for x in float(point[name]) * f)
+    return out
+
+
+def _weighted_at(point, plant, q_d, period: float = DEFAULT_PERIOD) -> dict:
+    """The weighted kind's params at a point of its box: the weights scaled by the arm
+    (:func:`arm_scaled_weights` on the free-joint inertias at q_d and the period), the actuator
+    limit as its own."""
+    from .registry import free_joint_inertia
+
+    point = {**point, "torque": WEIGHTED_FIXED["torque"]}
+    weights = arm_scaled_weights(point, free_joint_inertia(plant, q_d), period)
+    return {**weights, "torque_limit": plant.limits}
 
 
 def _weighted_parameters():
@@ -257,9 +337,10 @@ def _weighted_keys():
     from ..design.weighted import DEFAULT_PARAMETERS
 
     return tuple(
-        number(k, DEFAULT_PARAMETERS[k], f"weight {k} (default {DEFAULT_PARAMETERS[k]:g})") for k in _WEIGHTS
+        gain(k, DEFAULT_PARAMETERS[k], f"weight {k}, one or one per joint (default {DEFAULT_PARAMETERS[k]:g})")
+        for k in _WEIGHTS
     ) + (
-        number("torque", WEIGHTED_FIXED["torque"], "W_d [N m]"),
+        gain("torque", WEIGHTED_FIXED["torque"], "W_d [N m], one or one per joint"),
         number("gamma_factor", WEIGHTED_FIXED["gamma_factor"], "γ/γ* (≥ 1.001)"),
         limit(),
     )
@@ -275,7 +356,7 @@ register_kind(
         search=SearchSpace(
             label="H∞ (weighted, integral action)",
             parameters=_weighted_parameters(),
-            params=lambda point, plant, q_d: {**point, "torque_limit": plant.limits},
+            params=_weighted_at,
             describe=_describe_weighted_point,
             fixed=dict(WEIGHTED_FIXED),
             contender="H∞ tuned (weighted, integral action)",

@@ -169,13 +169,14 @@ class Parameter:
 class SearchSpace:
     """What the tuner searches for a kind: ``parameters`` on a unit box, ``params(point, plant,
     q_d)`` the kind's [controller] params at a point (built on the nominal plant, whose actuator
-    limit the controllers clip to), ``describe(point, controller)`` the JSON-ready gains of the
+    limit the controllers clip to; a ``periodic`` kind's also takes ``period=``, the controller
+    period, default 1 ms), ``describe(point, controller)`` the JSON-ready gains of the
     report (default: the point), ``label`` the family's name in reports, ``fixed`` what is not
     searched, ``contender`` and ``short`` its names in ``nlhinf compare``'s report and figures."""
 
     label: str
     parameters: tuple
-    params: Callable[[dict, Plant, tuple], dict]
+    params: Callable[..., dict]  # (point, plant, q_d[, period=])
     describe: Callable[[dict, Any], dict] | None = None
     doc: str = ""
     fixed: dict = field(default_factory=dict)
@@ -188,9 +189,18 @@ def joint_inertia(plant: Plant, q_d) -> np.ndarray:
     return np.diag(np.asarray(plant.arm.mass(np.asarray(q_d, dtype=float))))
 
 
-def modal_gains(inertia, omega: float, zeta: float, alpha: float = 0.0) -> dict:
+def free_joint_inertia(plant: Plant, q_d) -> np.ndarray:
+    """1/(M(q_d)⁻¹)_ii [kg m²]: the inertia joint i's torque meets when the other joints are free
+    (not locked, as M_ii assumes). Where joints are coupled it is well below M_ii (the Panda at
+    its spec's q_d: 0.079 against M_11 = 1.08, joints 1 and 3 nearly coaxial); the weighted H∞
+    family scales its weights by it (:func:`nlhinf.control.hinf_kinds.arm_scaled_weights`)."""
+    return 1.0 / np.diag(np.linalg.inv(np.asarray(plant.arm.mass(np.asarray(q_d, dtype=float)))))
+
+
+def modal_gains(inertia, omega, zeta: float, alpha=0.0) -> dict:
     """Per-joint gains placing (s + α)(s² + 2ζωs + ω²) on the joint inertias M_ii(q_d):
-    Kp = M (ω² + 2ζωα), Kd = M (α + 2ζω), Ki = M α ω² (nlhinf.tuning.families)."""
+    Kp = M (ω² + 2ζωα), Kd = M (α + 2ζω), Ki = M α ω² (nlhinf.tuning.families); ω and α are a
+    number or one per joint."""
     m = np.asarray(inertia, dtype=float)
     return {
         "kp": m * (omega**2 + 2 * zeta * omega * alpha),

@@ -24,6 +24,8 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
+import numpy as np
+
 from .. import _validate as check
 from ..errors import ParameterError, RegulatorTooFastError, SynthesisError
 from ..models.plant import Plant
@@ -200,13 +202,18 @@ def _naming_outside_bounds(exc: SynthesisError, p: dict) -> SynthesisError:
     """The synthesis error with the parameters outside :data:`BOUNDS` named (value and range):
     the failure is about a derived quantity, the cause most likely one of them."""
     outside = [
-        f"params.{k} = {p[k]:g} (outside [{BOUNDS[k][0]:g}, {BOUNDS[k][1]:g}])"
+        f"params.{k} = {_shown(p[k])} (outside [{BOUNDS[k][0]:g}, {BOUNDS[k][1]:g}])"
         for k in BOUNDS
-        if k in p and not BOUNDS[k][0] <= p[k] <= BOUNDS[k][1]
+        if k in p and not BOUNDS[k][0] <= np.min(p[k]) <= np.max(p[k]) <= BOUNDS[k][1]
     ]
     if outside and exc.args and isinstance(exc.args[0], str):
         exc.args = (exc.args[0] + "; given outside the ranges known to work: " + ", ".join(outside),) + exc.args[1:]
     return exc
+
+
+def _shown(value) -> str:
+    """A weight as given: one number, or one per joint."""
+    return f"{value:g}" if np.ndim(value) == 0 else "(" + ", ".join(f"{v:g}" for v in value) + ")"
 
 
 __all__ = [

@@ -136,9 +136,10 @@ class _KindBuild:
     def __call__(self, p: dict, ctx: DesignContext) -> Controller:
         kind = KINDS[self.kind]
         assert kind.search is not None
-        params = kind.search.params(p, ctx.plant, tuple(ctx.q_d))
-        if kind.periodic:  # a design built for its period (formulation §11)
-            params = {**params, "period": ctx.period}
+        if kind.periodic:  # a design built for its period (formulation §11), its box scaled by it
+            params = {**kind.search.params(p, ctx.plant, tuple(ctx.q_d), period=ctx.period), "period": ctx.period}
+        else:
+            params = kind.search.params(p, ctx.plant, tuple(ctx.q_d))
         return kind.make(ctx.plant, ctx.q_d, params)
 
 

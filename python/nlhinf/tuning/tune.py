@@ -34,6 +34,10 @@ The search, the same for every family:
 - **Objective** (minimized): ``100·(unstable fraction) − min(c(m_perf), c(m_con) where < 0)
   − 0.01·mean c(m_perf)`` with ``c(m) = m`` for m ≥ −1 and ``−1 − ln(−m)`` below (a gentle
   compression of large violations). A candidate whose build fails (e.g. no H∞ solution) scores 1000.
+  A candidate none of whose runs is stable (every margin −inf, a flat objective of ≈ 799) scores
+  ``+ 100·(1 − progress)`` more, progress in [0, 1) by how far its runs got
+  (:func:`unstable_progress`: the time before divergence, or how near to rest), so that a search
+  whose first generation is all unstable still has a direction.
 - **Optimizer.** On the family's unit box (log-scaled parameters): scipy's differential evolution
   (strategy best1bin, population 5 × the number of parameters, mutation (0.5, 1), recombination
   0.7, Latin-hypercube start, no polishing, seeded) for 70 % of the budget, then scipy's
@@ -71,6 +75,9 @@ from .spec import STATE_BOUND, Requirements, Spec, SpecError, default_spec, load
 
 #: Objective of a candidate whose controller cannot be built.
 FAILED = 1000.0
+#: A candidate with no stable run scores UNSTABLE_SPAN·(1 − progress) above the constant it
+#: had (≈ 799, below any stable run's worst): :func:`unstable_progress`; it stays below FAILED.
+UNSTABLE_SPAN = 100.0
 #: Differential evolution's population per searched parameter (scipy's popsize).
 POPSIZE = 5
 #: The last fraction of the budget goes to a Nelder–Mead refinement from the best point so far.
@@ -330,6 +337,8 @@ class _RunSet:
             math.inf,
         )
         ev.objective = float(100.0 * unstable - worst - 0.01 * np.mean(perf))
+        if not stable.any():  # every margin is -inf: grade by how far the runs got, not one constant
+            ev.objective += UNSTABLE_SPAN * (1.0 - unstable_progress(result, m["tail_speed"], r.rest_speed))
         return ev
 
     def noise_torque(self, controller) -> float:
@@ -357,6 +366,18 @@ class _RunSet:
         if res.diverged[0]:
             return math.inf
         return float(np.max(np.sqrt(np.mean(res.u[0, :-1] ** 2, axis=0))))
+
+
+def unstable_progress(result, tail_speed, rest_speed: float) -> float:
+    """How far a candidate none of whose runs is stable got, in [0, 1): per run, a diverged run
+    the fraction of the horizon it stayed within the state bound, halved (in [0, ½)); a run that
+    stayed bounded but is not at rest ½ + ½·rest_speed / (its worst tail speed) (in [½, 1)); the
+    mean over the runs. The optimizer then climbs from diverging to slow to nearly at rest."""
+    rows = np.asarray(result.rows, dtype=float)
+    diverged = np.asarray(result.diverged, dtype=bool)
+    reached = 0.5 * np.minimum(rows / result.t.shape[-1], 1.0 - 1e-12)
+    bounded = 0.5 + 0.5 * rest_speed / np.maximum(np.max(tail_speed, axis=1), rest_speed * (1 + 1e-12))
+    return float(np.mean(np.where(diverged, reached, bounded)))
 
 
 def design_context(spec: Spec) -> DesignContext:
