@@ -131,7 +131,17 @@ def test_compare_spec_rows_match_direct_runs(tmp_path):
     r = spec.move.at(run.t)[0]
     assert row["tracking_iae"] == pytest.approx(float(np.max(np.abs(run.q - r)[:-1].sum(axis=0) * 1e-3)), rel=1e-12)
     assert 0 <= row["mc_stable"] <= 3 and result.mc_runs == 3
+    # the sampled-data margins are the 2-DOF comparison's, for the same controller and period
+    from types import SimpleNamespace
+
+    from nlhinf.study.compare import sampled_data_margins
+
+    ref = sampled_data_margins([SimpleNamespace(key="pd", controller=c)], spec.plant, spec.period)["pd"]
+    for k in ("largest_stable_period", "largest_stable_period_delayed", "delay_margin"):
+        assert row[k] == ref[k], k
+    assert ref["delay_margin"] >= 0  # a stable loop at the spec's period: the columns are not "unstable"
     result.write(tmp_path / "out")
     assert (tmp_path / "out" / "comparison.md").read_text().count("| PD + gravity |") == 1
+    assert (tmp_path / "out" / "move.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     with pytest.raises(Exception, match="comparison"):
         result.write(tmp_path / "out")

@@ -16,7 +16,13 @@ family of the spec (tuned with the same spec, optimizer, seed and budget, or rea
   ``noise_rms``, from equilibrium on the nominal plant (as the tuner measures it);
 - **a Monte Carlo** of ``mc`` true plants with every coefficient (each body's inertia scale, each
   friction parameter) drawn uniformly in ±``mc_fraction`` (``Plant.varied("random", seed)``), the
-  same move: the fraction stable (bounded and at rest at the end) and the worst IAE and settling.
+  same move: the fraction stable (bounded and at rest at the end) and the worst IAE and settling;
+- **sampled-data margins** (formulation §11), as the 2-DOF comparison reports them: each
+  family's loop at q_d on the nominal (design) plant, held and discretized at the spec's period
+  (:func:`nlhinf.analysis.sampled_data.analyze`): the largest stable period without and with
+  one extra sample of delay and the delay margin in samples;
+- **a figure** (``move.png``): per joint the tracking error q − r(t) and the torque of every
+  family along the nominal move.
 """
 
 from __future__ import annotations
@@ -38,8 +44,9 @@ from ..tuning.record import load_tuned
 from ..tuning.spec import STATE_BOUND, Spec
 from ..tuning.tune import build, evaluate, tune_families
 from .compare import monte_carlo_plants
+from .contenders import SAMPLED_MAX_DELAY, SAMPLED_T_MAX
 
-FILES = ("comparison.md", "comparison.json")
+FILES = ("comparison.md", "comparison.json", "move.png")
 
 
 @dataclass
@@ -52,6 +59,7 @@ class SpecComparison:
     mc_fraction: float = 0.2
     seed: int = 0
     params: dict = field(default_factory=dict)
+    moves: dict = field(default_factory=dict)  # family -> its nominal move run (for the figure)
 
     def table(self) -> str:
         """The markdown table of the rows."""
@@ -59,7 +67,7 @@ class SpecComparison:
             "| family | settling [s] | overshoot [%] | final error [mrad] | IAE [mrad s] | tracking IAE [mrad s] | "
             "peak τ / limit | "
             "peak q̇ / limit | meets spec | noise τ rms [N m] | MC stable | MC worst IAE [mrad s] | "
-            "MC worst settling [s] |"
+            "MC worst settling [s] | stable up to [ms] | +1 delay [ms] | delay margin [samples] |"
         )
         lines = [head, "|" + "---|" * (head.count("|") - 1)]
         for r in self.rows.values():
@@ -73,7 +81,7 @@ class SpecComparison:
                 f"{_f(r['peak_torque_ratio'], 2)} | {_f(r['peak_speed_ratio'], 2)} | "
                 f"{'yes' if r['meets_spec'] else 'no: ' + ', '.join(r['violated'])} | {_f(r['noise_torque'], 3)} | "
                 f"{r['mc_stable']}/{self.mc_runs} | {_f(1e3 * r['mc_worst_iae'], 2)} | "
-                f"{_f(r['mc_worst_settling'])} |"
+                f"{_f(r['mc_worst_settling'])} | {_sampled_cells(r)} |"
             )
         return "\n".join(lines)
 
@@ -88,10 +96,18 @@ class SpecComparison:
 
     def write(self, out_dir, replace: bool = False) -> list[Path]:
         """comparison.md and comparison.json into ``out_dir``, all or nothing."""
-        md = f"# {self.spec.name}: every family tuned to the same spec\n\n{self.table()}\n"
+        md = f"# {self.spec.name}: every family tuned to the same spec\n\n{self.table()}\n{SAMPLED_NOTE}\n"
+        import matplotlib
+
+        matplotlib.use("Agg", force=False)
+        import matplotlib.pyplot as plt
+
+        fig = move_figure(self)
         with staged_output(out_dir, names=FILES, replace=replace) as stage:
             (stage / "comparison.md").write_text(md, encoding="utf-8")
+            fig.savefig(stage / "move.png", dpi=110)
             (stage / "comparison.json").write_text(json.dumps(self.to_dict(), indent=2) + "\n", encoding="utf-8")
+        plt.close(fig)
         return [Path(out_dir) / f for f in FILES]
 
 
@@ -185,7 +201,9 @@ def compare_spec(
             meets_spec=ev.meets_spec,
             violated=list(ev.violated),
             noise_torque=float(ev.values.get("noise_torque", math.nan)),
+            **sampled_margins(controller, spec),
         )
+        out.moves[name] = res[0]
         if mc_plants:
             _, mm = _move_runs(spec, controller, mc_plants, spec.horizon)
             stable = ~mm["diverged"] & np.all(mm["tail_speed"] <= spec.requirements.rest_speed, axis=1)
@@ -198,3 +216,67 @@ def compare_spec(
             row.update(mc_stable=0, mc_worst_iae=math.nan, mc_worst_settling=math.nan)
         out.rows[name] = row
     return out
+
+
+#: What the sampled-data columns of the table are (written under it).
+SAMPLED_NOTE = (
+    "\nSampled-data columns (formulation §11): the loop at q_d on the nominal (design) plant, held by a "
+    "zero-order hold and exactly discretized, the controller as its own one-step map re-built for each period: "
+    "the largest period up to which it is stable, the same with one extra sample of delay, and the extra "
+    f"samples of delay it tolerates at the spec's period (searched up to {1e3 * SAMPLED_T_MAX:g} ms and "
+    f"{SAMPLED_MAX_DELAY} samples)."
+)
+
+
+def sampled_margins(controller, spec: Spec) -> dict:
+    """The sampled-data margins of a family's controller (about q_d, untracked) on the spec's
+    nominal plant at its period, as :func:`nlhinf.study.compare.sampled_data_margins` finds them."""
+    from ..analysis.sampled_data import analyze
+
+    r = analyze(controller, spec.plant, period=spec.period, t_max=SAMPLED_T_MAX, max_delay=SAMPLED_MAX_DELAY)
+    return {
+        "largest_stable_period": float(r.largest_stable_period),
+        "largest_stable_period_delayed": float(r.largest_stable_period_delayed),
+        "delay_margin": int(r.delay_margin),
+    }
+
+
+def _sampled_cells(row: dict) -> str:
+    def period(v):
+        return f"≥ {1e3 * SAMPLED_T_MAX:g}" if v == math.inf else f"{1e3 * v:.3g}"
+
+    d = row["delay_margin"]
+    delay = "unstable" if d < 0 else (f"≥ {d}" if d >= SAMPLED_MAX_DELAY else str(d))
+    return f"{period(row['largest_stable_period'])} | {period(row['largest_stable_period_delayed'])} | {delay}"
+
+
+def move_figure(result: SpecComparison):
+    """Per joint (rows) the tracking error q − r(t) and the torque τ (columns) of every family
+    along the nominal move, in the colours and line widths of the 2-DOF comparison's figures."""
+    import matplotlib.pyplot as plt
+
+    spec = result.spec
+    n = spec.plant.dof
+    fig, axes = plt.subplots(n, 2, figsize=(12, 1.7 * n + 1.2), sharex=True, squeeze=False)
+    names = spec.plant.arm.joint_names if hasattr(spec.plant.arm, "joint_names") else [f"q{i + 1}" for i in range(n)]
+    for k, (name, run) in enumerate(result.moves.items()):
+        label = result.rows[name]["label"]
+        r = spec.move.at(run.t)[0] if spec.move is not None else np.asarray(spec.q_d)[None, :]
+        for i in range(n):
+            axes[i, 0].plot(run.t, 1e3 * (run.q[:, i] - r[:, i]), color=f"C{k}", lw=1.0, label=label)
+            axes[i, 1].plot(run.t, run.tau[:, i], color=f"C{k}", lw=0.8, label=label)
+    for i in range(n):
+        axes[i, 0].set_ylabel(f"{names[i]}\nq − r [mrad]", fontsize=8)
+        axes[i, 1].set_ylabel("τ [N m]", fontsize=8)
+        for ax in axes[i]:
+            ax.grid(True, alpha=0.3)
+            if spec.move is not None:
+                ax.axvline(spec.move.duration, color="k", ls="--", lw=0.7)
+    axes[0, 0].set_title("tracking error q − r(t) (dashed: the move's end)", fontsize=10)
+    axes[0, 1].set_title("torque", fontsize=10)
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    axes[0, 0].legend(fontsize=7, loc="best")
+    fig.suptitle(f"{spec.name}: the nominal move, every family", fontsize=11)
+    fig.tight_layout()
+    return fig
