@@ -132,6 +132,12 @@ def _describe(c: FrictionObserverPD) -> dict:
 
 #: Kp ≥ REST_STIFFNESS_FACTOR · the observer's at-rest stiffness on every joint (see :func:`joint_omegas`).
 REST_STIFFNESS_FACTOR = 2.0
+#: The largest ω·T the floor raises a joint to (T = 1 ms: the kind is not built for a period).
+OMEGA_PERIOD_LIMIT = 0.2
+#: The controller period [s] of that limit.
+FLOOR_PERIOD = 1e-3
+#: [rad] a spring whose range FC/k is below this (the specs' 1e-4 rad rms sensor noise) is left alone.
+SPRING_RANGE_MIN = 1e-4
 
 
 def joint_omegas(omega: float, inertia, friction) -> np.ndarray:
@@ -140,19 +146,24 @@ def joint_omegas(omega: float, inertia, friction) -> np.ndarray:
 
     At rest the observer integrates the estimated velocity into its friction state (Dahl: ŝ' =
     σ1 v̂; LuGre: ẑ' = v̂), so F̂ acts as a spring of stiffness k = (∂F/∂s)(∂ṡ/∂v) (Dahl: σ1; LuGre:
-    σ0) fed forward with the sign that *pushes* away from where the joint stopped, up to ±FC. A
-    plant with that friction model cancels it with its own bristles; a plant whose friction has
-    no such state (the Panda's identified sigmoid) does not: the joint at rest sees Kp − k and then
-    F̂ latched at ±FC, an offset up to FC/Kp. Measured on the Panda (M_77 = 0.0067 kg m², σ1 = 88
-    N m/rad), no point of the shared box had Kp_7 = M_77 ω² ≥ k, offsets were up to 0.08 rad and
-    no run came to rest. Hence ω_i = max(ω, min(√(REST_STIFFNESS_FACTOR k_i / M_ii), ω_max)) with
-    ω_max the box's top (80 rad/s, within the 1 ms loop; a stiff LuGre model's floor stops there).
-    On the paper's arm (σ1 = 1, M_ii ≥ 0.62) the floor is below the box's ω ≥ 2 rad/s: the identity.
+    σ0) fed forward with the sign that *pushes* away from where the joint stopped, over a range
+    FC/k, then latched at ±FC. A plant with that friction model cancels it with its own bristles;
+    a plant whose friction has no such state (the Panda's identified sigmoid) does not: the joint
+    at rest sees Kp − k. Measured on the Panda (M_77 = 0.0067 kg m², σ1 = 88 N m/rad), no point
+    of the shared box had Kp_7 = M_77 ω² ≥ k; joint 7 was left up to 0.08 rad off (≈ FC/Kp) or in
+    a limit cycle, and no run came to rest. Hence ω_i = max(ω, √(REST_STIFFNESS_FACTOR k_i / M_ii))
+    where the spring matters and the floor is within the sampled loop's reach: its range FC/k is
+    at least SPRING_RANGE_MIN (a stiff LuGre model, σ0 = 1e5, has FC/σ0 ≈ 5e-5 rad: measured on the
+    paper's LuGre arm, raising joint 1 to its 143 rad/s floor made that loop diverge) and the floor
+    ω·T ≤ OMEGA_PERIOD_LIMIT at 1 ms. On the paper's arm (Dahl σ1 = 1, M_ii ≥ 0.62) the floor is
+    below the box's ω ≥ 2 rad/s: the identity.
     """
     blocks = friction.linear_blocks(0.0)
     stiffness = np.asarray(blocks["torque_s"], dtype=float) * np.asarray(blocks["rate_v"], dtype=float)
     floor = np.sqrt(REST_STIFFNESS_FACTOR * stiffness / np.asarray(inertia, dtype=float))
-    return np.maximum(float(omega), np.minimum(floor, OMEGA.high))
+    matters = np.asarray(friction.fc, dtype=float) >= SPRING_RANGE_MIN * stiffness
+    reachable = floor * FLOOR_PERIOD <= OMEGA_PERIOD_LIMIT
+    return np.where(matters & reachable, np.maximum(float(omega), floor), float(omega))
 
 
 def _at(point, plant, q_d) -> dict:
