@@ -11,7 +11,9 @@
   as its torque limit (its observer driven by the clipped torque), no friction compensation,
   ε = 1e-4 (:data:`WEIGHTED_FIXED`: γ within 10× of the implemented loop's gain, issue #19) and
   v̄ = 0.05 rad/s as in the paper; built for its controller period. Tuned over the six weights in the ranges of
-  :data:`nlhinf.design.weighted.BOUNDS` (log scales, W_v linear on [0, 10] so that W_v = 0 is in).
+  :data:`nlhinf.design.weighted.BOUNDS` (log scales, W_v linear on [0, 10] so that W_v = 0 is in), a point
+  scaled per joint by the arm and the period (:func:`arm_scaled_weights`; the identity on the paper's arm
+  at 1 ms). Its ``[controller]`` weights are one number or one per joint.
 """
 
 from __future__ import annotations

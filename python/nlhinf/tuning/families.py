@@ -21,15 +21,22 @@ searches its weights: ρ of z = [u; ρ e], ε of (13)–(14), the leak speed v̄
 The weighted H∞ family (``hinf_weighted``, :func:`nlhinf.weighted_regulator`) searches the six
 weights that shape the response, in the ranges of :data:`nlhinf.design.weighted.BOUNDS`:
 W_u, W_e, W_i, W_n, W_f on log scales and W_v linearly on [0, 10] (so that W_v = 0, no velocity
-rows in z, is in the family). Two parameters are fixed because they barely change the closed
-loop (measured on the paper's arm: W_d from 0.1 to 1 changes τ by < 0.02 N m, γ/γ* from 1.2 to 5
-by < 0.015 N m over a 6 s case-2 run): W_d = 1 N m (the paper's unit weight) and γ = 2 γ*.
+rows in z, is in the family), scaled per joint by the arm (below). Two parameters are fixed
+because they barely change the closed loop (measured on the paper's arm: W_d from 0.1 to 1
+changes τ by < 0.02 N m, γ/γ* from 1.2 to 5 by < 0.015 N m over a 6 s case-2 run): W_d = 1 N m
+(the paper's unit weight) and γ = 2 γ*.
 The structure is the weighted design's own: ê(0) = y(0) − q_d (initial estimate at the
 measurement), the exact integrator with conditional-integration anti-windup, the actuator
 limit as the regulator's torque limit (its observer driven by the clipped torque), no friction
 compensation (outside the H∞ argument), ε = 1e-4 (so that γ is within 10× of the implemented
 loop's gain; the paper's 0.8 makes it ≈ 300×) and v̄ = 0.05 rad/s as in the paper, built for the
 spec's controller period.
+
+Two boxes are scaled by the arm (issue #20), both the identity on the paper's arm at 1 ms: the
+weighted H∞ family's weights per joint by the free-joint inertia 1/(M⁻¹)_ii at q_d and the
+period (:func:`nlhinf.control.hinf_kinds.arm_scaled_weights`: a point is the weights of a
+reference joint of the paper's arm, at 1 ms), and the friction observer's ω per joint raised
+above its observer's own at-rest spring (:func:`nlhinf.control.friction_observer.joint_omegas`).
 
 The built-in families are the controller kinds with a search space in the controller registry
 (:mod:`nlhinf.control.registry`; each kind's search space sits next to its controller), so a
