@@ -145,3 +145,36 @@ def test_on_the_panda_the_floored_friction_observer_comes_to_rest(panda_spec):
     plain = nlhinf.FrictionObserverPD(spec.plant, spec.q_d, kp=g["kp"], kd=g["kd"], tf=0.005)
     assert evaluate(floored, spec, point).values["stable"] == 1.0
     assert evaluate(plain, spec, point).values["stable"] == 0.0
+
+
+# ----------------------------------------------------------------------------- the committed robot files
+
+
+@pytest.mark.parametrize("robot", ["ur5", "panda"])
+@pytest.mark.parametrize("family", ["hinf_weighted", "friction_observer"])
+def test_the_committed_robot_designs_re_evaluate_to_their_margins(robot, family):
+    # docs/robots/<robot>_tuned.json (nlhinf tune, budget 150, seed 0) was written with the scaled
+    # boxes: each scaled family's design, rebuilt from its parameters and scored now, has the
+    # margins the file states (the same deterministic runs: to rounding)
+    import math
+
+    from nlhinf.tuning import build, evaluate
+    from nlhinf.tuning.record import load_tuned
+
+    spec, params, record = load_tuned(f"docs/robots/{robot}_tuned.json")
+    entry = record["families"][family]
+    assert entry["evaluations"] == spec.budget == 150 and entry["seed"] == 0
+    ev = evaluate(build(family, params[family], spec), spec, params[family])
+    assert ev.meets_spec == entry["meets_spec"]
+    for k, v in entry["margins"].items():
+        assert (v is None and ev.margins[k] == -math.inf) or ev.margins[k] == pytest.approx(v, rel=1e-9, abs=1e-12), k
+
+
+def test_a_box_edge_is_inside_the_box():
+    # exp(log(1.01) + (log 10 − log 1.01)) is 10.000000000000002 in floating point: a tuner point at
+    # the edge must still be a point a tuned file may hold (load_tuned checks the box)
+    from nlhinf.control.registry import Parameter
+
+    for p in (Parameter("gamma_ratio", 1.01, 10.0), Parameter("rho", 0.1, 1e4), Parameter("v", 0.0, 10.0, log=False)):
+        assert p.value(1.0) == p.high and p.value(0.0) == p.low
+        assert all(p.low <= p.value(u) <= p.high for u in np.linspace(0.0, 1.0, 1001))

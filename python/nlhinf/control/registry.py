@@ -153,8 +153,12 @@ class Parameter:
         """The parameter at the unit-box coordinate u ∈ [0, 1]."""
         u = min(max(float(u), 0.0), 1.0)
         if self.log:
-            return float(math.exp(math.log(self.low) + u * (math.log(self.high) - math.log(self.low))))
-        return float(self.low + u * (self.high - self.low))
+            value = math.exp(math.log(self.low) + u * (math.log(self.high) - math.log(self.low)))
+        else:
+            value = self.low + u * (self.high - self.low)
+        # exp(log) rounds: at u = 1 it gave 10.000000000000002 for a box up to 10, which a tuned
+        # file then may not hold (load_tuned checks the box)
+        return float(min(max(value, self.low), self.high))
 
     def unit_of(self, value: float) -> float:
         """The unit-box coordinate of a value (clipped to the box)."""
