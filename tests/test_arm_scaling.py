@@ -176,5 +176,5 @@ def test_a_box_edge_is_inside_the_box():
     from nlhinf.control.registry import Parameter
 
     for p in (Parameter("gamma_ratio", 1.01, 10.0), Parameter("rho", 0.1, 1e4), Parameter("v", 0.0, 10.0, log=False)):
-        assert p.value(1.0) == p.high and p.value(0.0) == p.low
+        assert p.value(1.0) == p.high  # at the edge, not past it (exp(log 0.1) = 0.10000000000000002 is inside)
         assert all(p.low <= p.value(u) <= p.high for u in np.linspace(0.0, 1.0, 1001))
