@@ -41,8 +41,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "--spec",
         metavar="FILE",
         help="compare on this spec's arm instead (any URDF arm, e.g. docs/robots/ur5_spec.toml): every family tuned "
-        "to it (or read from --tuned), its move, sensor noise and --mc plants of +-(--mc-fraction); writes "
-        "comparison.md and comparison.json",
+        "to it (or read from --tuned), its move, sensor noise, --mc plants of +-(--mc-fraction) and the sampled-data "
+        "margins; writes comparison.md, comparison.json and move.png",
     )
     p.set_defaults(func=run)
     return p

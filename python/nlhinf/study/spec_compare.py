@@ -95,7 +95,7 @@ class SpecComparison:
         }
 
     def write(self, out_dir, replace: bool = False) -> list[Path]:
-        """comparison.md and comparison.json into ``out_dir``, all or nothing."""
+        """comparison.md, comparison.json and move.png into ``out_dir``, all or nothing."""
         md = f"# {self.spec.name}: every family tuned to the same spec\n\n{self.table()}\n{SAMPLED_NOTE}\n"
         import matplotlib
 
@@ -103,11 +103,13 @@ class SpecComparison:
         import matplotlib.pyplot as plt
 
         fig = move_figure(self)
-        with staged_output(out_dir, names=FILES, replace=replace) as stage:
-            (stage / "comparison.md").write_text(md, encoding="utf-8")
-            fig.savefig(stage / "move.png", dpi=110)
-            (stage / "comparison.json").write_text(json.dumps(self.to_dict(), indent=2) + "\n", encoding="utf-8")
-        plt.close(fig)
+        try:
+            with staged_output(out_dir, names=FILES, replace=replace) as stage:
+                (stage / "comparison.md").write_text(md, encoding="utf-8")
+                (stage / "comparison.json").write_text(json.dumps(self.to_dict(), indent=2) + "\n", encoding="utf-8")
+                fig.savefig(stage / "move.png", dpi=110)
+        finally:
+            plt.close(fig)
         return [Path(out_dir) / f for f in FILES]
 
 
