@@ -157,6 +157,19 @@ def joint_omegas(omega: float, inertia, friction) -> np.ndarray:
     paper's LuGre arm, raising joint 1 to its 143 rad/s floor made that loop diverge) and the floor
     ω·T ≤ OMEGA_PERIOD_LIMIT at 1 ms. On the paper's arm (Dahl σ1 = 1, M_ii ≥ 0.62) the floor is
     below the box's ω ≥ 2 rad/s: the identity.
+
+    Parameters
+    ----------
+    omega : float
+        The searched ω [rad/s].
+    inertia : array_like (n,)
+        diag M(q_d) of the nominal arm [kg m²].
+    friction : DahlFriction or LuGreFriction
+        The nominal plant's friction model (the observer's).
+
+    Returns
+    -------
+    numpy.ndarray (n,)
     """
     blocks = friction.linear_blocks(0.0)
     stiffness = np.asarray(blocks["torque_s"], dtype=float) * np.asarray(blocks["rate_v"], dtype=float)

@@ -372,7 +372,21 @@ def unstable_progress(result, tail_speed, rest_speed: float) -> float:
     """How far a candidate none of whose runs is stable got, in [0, 1): per run, a diverged run
     the fraction of the horizon it stayed within the state bound, halved (in [0, ½)); a run that
     stayed bounded but is not at rest ½ + ½·rest_speed / (its worst tail speed) (in [½, 1)); the
-    mean over the runs. The optimizer then climbs from diverging to slow to nearly at rest."""
+    mean over the runs. The optimizer then climbs from diverging to slow to nearly at rest.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The candidate's batch (its ``rows``, ``diverged`` and ``t``).
+    tail_speed : ndarray (runs, n)
+        Max |v| per joint over the end of each run (:func:`~nlhinf.analysis.metrics.response_metrics`).
+    rest_speed : float
+        The spec's speed at rest [rad/s], > 0.
+
+    Returns
+    -------
+    float
+    """
     rows = np.asarray(result.rows, dtype=float)
     diverged = np.asarray(result.diverged, dtype=bool)
     reached = 0.5 * np.minimum(rows / result.t.shape[-1], 1.0 - 1e-12)
