@@ -11,6 +11,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 import scipy.linalg as sla
@@ -22,6 +24,7 @@ from nlhinf.control.registry import KINDS, OMEGA, joint_inertia, modal_gains, re
 from nlhinf.tuning import get_family
 
 Q_D = (0.1, 0.3)
+ROBOTS = Path(__file__).resolve().parents[1] / "docs" / "robots"  # whatever the working folder
 POINT = {"u": 0.005, "e": 40.0, "v": 2.0, "i": 10.0, "noise": 2e-3, "friction": 100.0, "torque": 1.0}
 
 
@@ -85,7 +88,7 @@ def test_per_joint_weights_are_accepted_as_controller_keys():
 def ur5_spec():
     from nlhinf.tuning.spec import load_spec
 
-    return load_spec("docs/robots/ur5_spec.toml").checked()
+    return load_spec(ROBOTS / "ur5_spec.toml").checked()
 
 
 def test_on_the_ur5_the_box_centre_is_no_longer_too_fast_for_1_ms(ur5_spec, monkeypatch):
@@ -121,7 +124,7 @@ def test_the_friction_observer_floor_is_the_identity_on_the_paper_arm():
 def panda_spec():
     from nlhinf.tuning.spec import load_spec
 
-    return load_spec("docs/robots/panda_spec.toml").checked()
+    return load_spec(ROBOTS / "panda_spec.toml").checked()
 
 
 def test_on_the_panda_the_floored_friction_observer_comes_to_rest(panda_spec):
@@ -161,7 +164,7 @@ def test_the_committed_robot_designs_re_evaluate_to_their_margins(robot, family)
     from nlhinf.tuning import build, evaluate
     from nlhinf.tuning.record import load_tuned
 
-    spec, params, record = load_tuned(f"docs/robots/{robot}_tuned.json")
+    spec, params, record = load_tuned(ROBOTS / f"{robot}_tuned.json")
     entry = record["families"][family]
     assert entry["evaluations"] == spec.budget == 150 and entry["seed"] == 0
     ev = evaluate(build(family, params[family], spec), spec, params[family])
