@@ -13,11 +13,14 @@ import os
 import signal
 import subprocess
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 import nlhinf
 from conftest import CLI_FROM_A_SHELL, HANG_GUARD
@@ -455,6 +458,65 @@ def test_resume_names_and_recomputes_a_damaged_chunk(tmp_path, client, reference
     assert_same_table(reference.table(), again.table())  # bit for bit the uninterrupted campaign
     ref = json.loads((reference.out / "summary.json").read_text())
     assert json.loads((out / "summary.json").read_text())["failure"] == ref["failure"]
+
+
+@st.composite
+def chunk_damage(draw):
+    """(chunk index, damage): 1-4 bytes flipped anywhere (magic, pages, footer, its length), the
+    file cut at any length, bytes appended, a range zeroed, or another chunk's bytes."""
+    index = draw(st.integers(0, 4))
+    kind = draw(st.sampled_from(["flip", "cut", "append", "zero", "other"]))
+    if kind == "flip":
+        where = draw(st.lists(st.floats(0.0, 1.0, exclude_max=True), min_size=1, max_size=4))
+        return index, ("flip", where)
+    if kind == "cut":
+        return index, ("cut", draw(st.floats(0.0, 1.0, exclude_max=True)))
+    if kind == "append":
+        return index, ("append", draw(st.binary(min_size=1, max_size=64)))
+    if kind == "zero":
+        return index, ("zero", draw(st.floats(0.0, 1.0, exclude_max=True)), draw(st.integers(1, 256)))
+    return index, ("other", draw(st.integers(1, 4)))
+
+
+def _damaged(data: bytes, damage, chunks: Path, index: int) -> bytes:
+    out = bytearray(data)
+    if damage[0] == "flip":
+        for at in damage[1]:
+            out[int(at * len(out))] ^= 0xFF
+    elif damage[0] == "cut":
+        del out[int(damage[1] * len(out)) :]
+    elif damage[0] == "append":
+        out += damage[1]
+    elif damage[0] == "zero":
+        start = int(damage[1] * len(out))
+        out[start : start + damage[2]] = bytes(len(out[start : start + damage[2]]))
+    else:
+        out = bytearray((chunks / f"chunk-{(index + damage[1]) % 5:08d}.parquet").read_bytes())
+    return bytes(out)
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(chunk_damage())
+def test_generated_chunk_damage_is_never_used(tmp_path_factory, client, reference, case):
+    """Issue #23 class 8, generated: whatever is done to a chunk's bytes, --resume either finds it
+    usable (its data intact) or names it and computes it again; the campaign's table is the
+    uninterrupted one, bit for bit."""
+    index, damage = case
+    out = _copy_of_reference(tmp_path_factory.mktemp("damage"), reference)
+    chunk = out / "chunks" / f"chunk-{index:08d}.parquet"
+    original = chunk.read_bytes()
+    chunk.write_bytes(_damaged(original, damage, out / "chunks", index))
+    changed = chunk.read_bytes() != original
+    with warnings.catch_warnings(record=True) as warned:
+        warnings.simplefilter("always")
+        again = run_campaign(
+            nlhinf.load_campaign(out / "campaign.toml"), out, client=client, resume=True, progress=False
+        )
+    named = [str(w.message) for w in warned if chunk.name in str(w.message) and "computing it again" in str(w.message)]
+    # recomputed and named, or kept: then only because its data are intact (a byte of metadata no
+    # check covers may differ), which the bit-for-bit table below proves
+    assert again.computed_chunks == len(named) <= (1 if changed else 0), named
+    assert_same_table(reference.table(), again.table())
 
 
 def test_a_second_run_on_the_same_folder_is_refused_while_the_first_holds_it(tmp_path, client, reference):
