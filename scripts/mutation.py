@@ -428,7 +428,7 @@ def ctest(log: Path) -> tuple[int, list[str]]:
 def pytest_suite(log: Path) -> tuple[int, list[str]]:
     env = dict(os.environ, PYTHONPATH=str(ROOT / "python"))
     rc, out = run(
-        [venv_python(), "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "--hypothesis-seed=0", *PY_SUITE],
+        [venv_python(), "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *PY_SUITE],
         cwd=ROOT,
         timeout=PYTEST_TIMEOUT,
         env=env,
@@ -844,7 +844,7 @@ def recheck_survivors(env: dict, names: list[str] | None = None) -> None:
         e = dict(env, MUTANT_UNDER_TEST=name, PYTHONPATH=str(STAGE / "mutants" / "src"))
         t0 = time.time()
         rc, out = run(
-            [py, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "--hypothesis-seed=0", *files],
+            [py, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *files],
             cwd=STAGE / "mutants",
             env=e,
             timeout=900,
@@ -878,7 +878,7 @@ def retest_with(env: dict, files: list[str]) -> None:
     # The tests must pass on the staged (unmutated) package, which may be older than tests/.
     base = dict(env, MUTANT_UNDER_TEST="", PYTHONPATH=str(STAGE / "mutants" / "src"))
     rc, out = run(
-        [venv_python(), "-m", "pytest", "-q", "-p", "no:cacheprovider", "--hypothesis-seed=0", *rel],
+        [venv_python(), "-m", "pytest", "-q", "-p", "no:cacheprovider", *rel],
         cwd=STAGE / "mutants",
         env=base,
         timeout=900,
@@ -889,7 +889,7 @@ def retest_with(env: dict, files: list[str]) -> None:
         e = dict(env, MUTANT_UNDER_TEST=name, PYTHONPATH=str(STAGE / "mutants" / "src"))
         t0 = time.time()
         rc, out = run(
-            [venv_python(), "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "--hypothesis-seed=0", *rel],
+            [venv_python(), "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *rel],
             cwd=STAGE / "mutants",
             env=e,
             timeout=900,
