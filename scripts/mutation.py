@@ -696,6 +696,11 @@ def stage_tree(fresh: bool) -> None:
     with open(STAGE / "tests" / "conftest.py", "a") as f:
         f.write(CONFTEST_NO_DATABASE)
     shutil.copy2(ROOT / "pyproject.toml", STAGE / "pyproject.toml")
+    # The robot examples' files some tests read (tests/test_spec_move.py: docs/robots/ur5_spec.toml);
+    # `also_copy` in [tool.mutmut] puts them into mutmut's mutants/ tree.
+    if (STAGE / "docs").exists():
+        shutil.rmtree(STAGE / "docs")
+    shutil.copytree(ROOT / "docs" / "robots", STAGE / "docs" / "robots")
 
 
 STATS_ONLY = "__mutation_py_stats_only__"
