@@ -43,10 +43,11 @@ class MoveSpec:
 
     def to_toml_lines(self) -> list[str]:
         """The ``[move]`` lines :func:`read_move` reads back as this spec."""
-        d = '"auto"' if self.duration is None else repr(self.duration)
+        if self.duration is not None:  # the fractions only time an "auto" move: read_move refuses them here
+            return ["[move]", f"duration = {self.duration!r}"]
         return [
             "[move]",
-            f"duration = {d}",
+            'duration = "auto"',
             f"velocity_fraction = {self.velocity_fraction!r}",
             f"torque_fraction = {self.torque_fraction!r}",
         ]

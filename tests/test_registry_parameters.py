@@ -1,0 +1,25 @@
+"""A searched parameter's box must be finite with low < high (and low > 0 on a log scale)."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from nlhinf.control.registry import Parameter
+from nlhinf.errors import ParameterError
+
+
+@pytest.mark.parametrize(
+    "low, high", [(2.0, 1.0), (1.0, 1.0), (-math.inf, 1.0), (1.0, math.inf), (math.nan, 1.0), (1.0, math.nan)]
+)
+def test_a_box_that_is_not_finite_with_low_below_high_is_refused(low, high):
+    with pytest.raises(ParameterError, match=r"kp\.low/high=.*must be finite with low < high"):
+        Parameter("kp", low, high, log=False)
+
+
+def test_a_log_scale_needs_a_positive_low_and_a_good_box_is_accepted():
+    with pytest.raises(ParameterError, match=r"kp\.low=0\.0: must be > 0 on a log scale"):
+        Parameter("kp", 0.0, 1.0)
+    p = Parameter("kp", 1.0, 100.0)
+    assert (p.value(0.0), p.value(0.5), p.value(1.0)) == pytest.approx((1.0, 10.0, 100.0), rel=1e-12)
