@@ -3,6 +3,7 @@ states e1 … v1 … F1 …, inputs u1 … then d0_1 … d1_1 … d2_1 …, outp
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 import nlhinf
@@ -16,3 +17,25 @@ def test_plant_signal_names():
     assert sys.state_labels == ["e1", "e2", "v1", "v2", "F1", "F2"]
     assert sys.input_labels == ["u1", "u2", "d0_1", "d0_2", "d1_1", "d1_2", "d2_1", "d2_2"]
     assert sys.output_labels == ["y1", "y2"]
+
+
+@pytest.fixture(scope="module")
+def design():
+    return nlhinf.Problem.paper().synthesize(350.0)
+
+
+def test_the_synthesized_closed_loops_states_are_the_plants_then_xi(design):
+    sys = pc.closed_loop(design, implemented=False)
+    plant_states = ["e1", "e2", "v1", "v2", "F1", "F2"]
+    assert sys.state_labels == plant_states + ["xi_" + s for s in plant_states]
+
+
+@pytest.mark.parametrize("implemented", [True, False])
+def test_the_literal_closed_loop_keeps_the_conserved_friction_modes_at_zero(design, implemented):
+    """literal=True: the leak-free plant and drift keep n = 2 eigenvalues at 0 (not stable); the
+    synthesis model's leak ε moves them into the left half-plane."""
+    lit = np.linalg.eigvals(pc.closed_loop(design, implemented=implemented, literal=True).A)
+    leak = np.linalg.eigvals(pc.closed_loop(design, implemented=implemented, literal=False).A)
+    scale = np.max(np.abs(lit))
+    assert np.sum(np.abs(lit) < 1e-8 * scale) >= 2
+    assert np.max(leak.real) < 0

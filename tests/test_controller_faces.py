@@ -1,0 +1,84 @@
+"""The Python faces of the controllers (nlhinf.control): what they print, their state sizes,
+their refusals and the tracking move's pieces, each against its definition."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import nlhinf
+from nlhinf.control.registry import get_kind, read_params
+from nlhinf.control.tracking import Move, Tracking
+from nlhinf.errors import ParameterError
+
+QD = (0.1, 0.3)
+
+
+@pytest.fixture(scope="module")
+def design():
+    return nlhinf.Problem.paper().synthesize(350.0)
+
+
+def test_the_regulators_repr_names_exactly_the_options_away_from_their_defaults(design):
+    assert repr(nlhinf.HinfRegulator(design)) == "HinfRegulator(gamma=350, q_d=[0.1, 0.3])"
+    r = nlhinf.HinfRegulator(design, initial_estimate="measurement", friction_compensation=True)
+    assert repr(r) == (
+        "HinfRegulator(gamma=350, q_d=[0.1, 0.3], initial_estimate='measurement', friction_compensation)"
+    )
+
+
+@pytest.mark.parametrize("i, per_joint", [(0.0, 3), (10.0, 4)])
+def test_the_weighted_kinds_state_size_without_building_is_the_built_controllers(i, per_joint):
+    """(e, v, s) per joint, plus the integral state when W_i > 0 (formulation §10)."""
+    kind = get_kind("hinf_weighted")
+    plant = nlhinf.Plant(torque_limit=(40.0, 40.0))
+    params = {"i": i}
+    built = kind.make(plant, QD, params)
+    assert kind.check(plant, QD, params) == len(built.state_labels) == per_joint * plant.dof
+
+
+def test_the_weighted_kind_refuses_gamma_factor_at_most_one_by_its_name():
+    with pytest.raises(ParameterError) as info:
+        get_kind("hinf_weighted").check(nlhinf.Plant(torque_limit=(40.0, 40.0)), QD, {"gamma_factor": 1.0})
+    assert info.value.name == "gamma_factor" and info.value.value == 1.0
+
+
+def test_a_number_too_large_for_a_float_is_refused_by_its_key():
+    with pytest.raises(ParameterError) as info:
+        read_params(get_kind("pd_gravity"), {"kp": 10**400, "kd": 1.0}, 2)
+    assert info.value.name == "kp" and "finite" in info.value.rule
+
+
+def test_the_feed_forward_without_friction_is_the_rigid_body_torque_alone():
+    """friction=False: M(r) r̈ + C(r, ṙ) ṙ + G(r), the same for any friction of the model."""
+    move = Move((0.0, 0.0), QD, 1.5)
+    t = np.linspace(0.0, 1.5, 7)
+    a = move.feedforward(nlhinf.Plant(), t, friction=False)
+    heavy = nlhinf.Plant(nlhinf.TwoLinkArm(), nlhinf.DahlFriction(fv=(9.0, 9.0), sigma1=(500.0, 500.0), fc=(7.0, 7.0)))
+    np.testing.assert_array_equal(move.feedforward(heavy, t, friction=False), a)
+    assert not np.array_equal(move.feedforward(heavy, t, friction=True), a)  # the test can tell
+
+
+@pytest.mark.parametrize("name", ["velocity_fraction", "torque_fraction"])
+@pytest.mark.parametrize("value", [0.0, 1.5])
+def test_move_timed_refuses_a_fraction_by_its_name(name, value):
+    with pytest.raises(ParameterError) as info:
+        Move.timed(nlhinf.Plant(torque_limit=(40.0, 40.0)), (0.0, 0.0), QD, **{name: value})
+    assert info.value.name == name and info.value.value == value
+
+
+def test_at_period_keeps_the_tracking_options(design):
+    move = Move((0.0, 0.0), QD, 1.5)
+    reg = nlhinf.HinfRegulator(design, torque_limit=30.0)
+    t = Tracking(reg, move, feedforward=False, friction_feedforward=True, torque_limit=25.0)
+    u = t.at_period(2e-3)
+    assert isinstance(u, Tracking)
+    # the options are behaviour: the re-built loop equals the one built with them at that period
+    same = Tracking(reg.at_period(2e-3), move, feedforward=False, friction_feedforward=True, torque_limit=25.0)
+    plant = nlhinf.Plant(torque_limit=(40.0, 40.0))
+    a = nlhinf.simulate(plant, u, horizon=0.3, dt=2e-3, q0=np.zeros(2))
+    b = nlhinf.simulate(plant, same, horizon=0.3, dt=2e-3, q0=np.zeros(2))
+    np.testing.assert_array_equal(a.tau, b.tau)
+    other = Tracking(reg.at_period(2e-3), move)
+    c = nlhinf.simulate(plant, other, horizon=0.3, dt=2e-3, q0=np.zeros(2))
+    assert not np.array_equal(a.tau, c.tau)
