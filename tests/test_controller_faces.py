@@ -82,3 +82,16 @@ def test_at_period_keeps_the_tracking_options(design):
     other = Tracking(reg.at_period(2e-3), move)
     c = nlhinf.simulate(plant, other, horizon=0.3, dt=2e-3, q0=np.zeros(2))
     assert not np.array_equal(a.tau, c.tau)
+
+
+def test_a_move_refuses_a_target_of_another_length_by_its_name():
+    with pytest.raises(ParameterError) as info:
+        Move((0.0, 0.0), (0.1,), 1.0)
+    assert info.value.name == "q_d"
+
+
+def test_a_move_no_speed_makes_feasible_is_refused_naming_q_d():
+    """Gravity alone beyond the fraction of the limit along the move (4 N m at 0.5 of it)."""
+    with pytest.raises(ParameterError) as info:
+        Move.timed(nlhinf.Plant(torque_limit=(4.0, 4.0)), (0.0, 0.0), QD)
+    assert info.value.name == "q_d" and "cannot hold the move" in info.value.rule

@@ -39,3 +39,9 @@ def test_the_literal_closed_loop_keeps_the_conserved_friction_modes_at_zero(desi
     scale = np.max(np.abs(lit))
     assert np.sum(np.abs(lit) < 1e-8 * scale) >= 2
     assert np.max(leak.real) < 0
+
+
+def test_the_systems_are_named(design):
+    assert pc.plant(design).name == "nlhinf_plant"
+    assert pc.generalized_plant(design).name == "nlhinf_generalized_plant"
+    assert pc.closed_loop(design).name == "nlhinf_closed_loop"
