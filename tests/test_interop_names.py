@@ -45,3 +45,15 @@ def test_the_systems_are_named(design):
     assert pc.plant(design).name == "nlhinf_plant"
     assert pc.generalized_plant(design).name == "nlhinf_generalized_plant"
     assert pc.closed_loop(design).name == "nlhinf_closed_loop"
+
+
+def test_without_python_control_a_call_says_how_to_install_it(monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "control", None)  # `import control` now raises ImportError
+    with pytest.raises(ImportError) as info:
+        pc.plant(nlhinf.Problem.paper())
+    assert str(info.value) == (
+        "nlhinf.interop.python_control needs python-control: pip install control "
+        "(and slycot for control.norm(sys, 'inf') and hinfsyn)"
+    )

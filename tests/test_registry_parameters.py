@@ -23,3 +23,25 @@ def test_a_log_scale_needs_a_positive_low_and_a_good_box_is_accepted():
         Parameter("kp", 0.0, 1.0)
     p = Parameter("kp", 1.0, 100.0)
     assert (p.value(0.0), p.value(0.5), p.value(1.0)) == pytest.approx((1.0, 10.0, 100.0), rel=1e-12)
+
+
+def test_an_unknown_kind_is_refused_naming_type_its_value_and_the_kinds():
+    from nlhinf.control.registry import KINDS, get_kind
+
+    with pytest.raises(ParameterError) as info:
+        get_kind("pdd")
+    assert (info.value.name, info.value.value) == ("type", "pdd")
+    assert info.value.rule == "expected one of " + ", ".join(repr(k) for k in KINDS)
+    assert "'pid'" in info.value.rule and "'hinf'" in info.value.rule
+
+
+def test_a_key_of_no_kind_is_refused_with_the_kinds_keys_and_one_of_another_kind_with_its_kind():
+    from nlhinf.control.registry import get_kind, read_params
+
+    with pytest.raises(ParameterError) as info:
+        read_params(get_kind("pd_gravity"), {"kp": 1.0, "kd": 1.0, "zeta": 2.0}, 2)
+    assert (info.value.name, info.value.value) == ("zeta", 2.0)
+    assert info.value.rule == "unknown key; expected one of type, kp, kd, tf, torque_limit"
+    with pytest.raises(ParameterError) as info:
+        read_params(get_kind("pd_gravity"), {"kp": 1.0, "kd": 1.0, "ki": 2.0}, 2)
+    assert info.value.rule == 'only for type = "pid" (not a key of type = "pd_gravity")'
