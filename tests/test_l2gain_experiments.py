@@ -56,3 +56,27 @@ def test_a_loop_that_drives_the_conserved_dahl_quantity_even_slightly_is_refused
     B[2 * n, 0] = 1e-9  # an input on ṡ1: ℓ B ≠ 0
     with pytest.raises(ValueError, match="conserved Dahl quantity"):
         l2gain.without_conserved_dahl_mode(l2gain.LinearLoop(loop.A, B, loop.C), design, inputs)
+
+
+def loop_of(A, B, C):
+    return l2gain.LinearLoop(np.asarray(A, float), np.asarray(B, float), np.asarray(C, float))
+
+
+def test_an_eigenvalue_at_the_stability_margin_counts_as_unstable():
+    """max Re λ ≥ −1e-9 · max(1, |λ|max) is 'not Hurwitz' (inf), the boundary included."""
+    at = l2gain.hinf_norm(loop_of([[-1e-9, 0.0], [0.0, -0.5]], [[1.0], [1.0]], [[1.0, 1.0]]))
+    assert at.value == np.inf and not at.stable
+    inside = l2gain.hinf_norm(loop_of([[-2e-9, 0.0], [0.0, -0.5]], [[1.0], [1.0]], [[1.0, 1.0]]))
+    assert inside.stable and np.isfinite(inside.value)
+
+
+def test_a_peak_below_the_sweeps_lowest_frequency_is_the_sweeps_value():
+    """G(s) = s/(s² + 2ζω0 s + ω0²) with ω0 = 5e-5 rad/s (below w_min = 1e-4) peaks at ω0 with
+    1/(2ζω0); the sweep's grid point next to 0 is the damped frequency ω0·√(1−ζ²) (from the
+    eigenvalues), where the gain is within 15 % of the peak (ζ = 0.5)."""
+    w0, zeta = 5e-5, 0.5
+    A = [[0.0, 1.0], [-(w0**2), -2 * zeta * w0]]
+    peak = l2gain.hinf_norm(loop_of(A, [[0.0], [1.0]], [[0.0, 1.0]]))
+    exact = 1 / (2 * zeta * w0)
+    assert peak.stable and 0.85 * exact <= peak.value <= exact * (1 + 1e-9)
+    assert peak.frequency == pytest.approx(w0 * np.sqrt(1 - zeta**2), rel=1e-9)
