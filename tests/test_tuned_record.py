@@ -1,0 +1,60 @@
+"""The record `nlhinf tune --out` writes (nlhinf.tuning.record.tuned_record): when and with what
+it was produced, each entry against where it comes from."""
+
+from __future__ import annotations
+
+import platform
+import sys
+from dataclasses import replace
+from datetime import datetime, timedelta, timezone
+
+import numpy
+import pytest
+import scipy
+
+import nlhinf
+from nlhinf.tuning.record import tuned_record
+from nlhinf.tuning.spec import Case, Requirements, Spec
+
+
+@pytest.fixture(scope="module")
+def record():
+    spec = Spec(
+        name="record",
+        plant=nlhinf.Plant(torque_limit=40.0),
+        requirements=Requirements(settling_time=2.0, overshoot=20.0, peak_torque=40.0, final_error=5e-3),
+        corners=0.0,
+        cases=(Case("still", (0.0,) * 6),),
+        horizon=1.0,
+        budget=6,
+        families=("pd_gravity",),
+    ).checked()
+    before = datetime.now(timezone.utc).replace(microsecond=0)
+    result = nlhinf.tune(None, replace(spec, budget=6), "pd_gravity")
+    rec = tuned_record([result], "nlhinf tune --test")
+    after = datetime.now(timezone.utc)
+    return rec, before, after
+
+
+def test_the_date_is_the_utc_time_of_writing_in_iso_8601(record):
+    rec, before, after = record
+    when = datetime.strptime(rec["date_utc"], "%Y-%m-%dT%H:%M:%SZ").replace(tzinfo=timezone.utc)
+    assert before <= when <= after + timedelta(seconds=1)
+
+
+def test_the_versions_are_those_of_this_process(record):
+    rec, _, _ = record
+    assert rec["versions"] == {
+        "nlhinf": nlhinf.__version__,
+        "numpy": numpy.__version__,
+        "scipy": scipy.__version__,
+        "python": sys.version.split()[0],
+        "platform": platform.platform(),
+    }
+    assert rec["produced_by"] == "nlhinf tune --test"
+    assert list(rec["families"]) == ["pd_gravity"]
+
+
+def test_no_results_is_refused():
+    with pytest.raises(nlhinf.SpecError, match="no tuned families to record"):
+        tuned_record([], "x")
