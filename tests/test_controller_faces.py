@@ -95,3 +95,10 @@ def test_a_move_no_speed_makes_feasible_is_refused_naming_q_d():
     with pytest.raises(ParameterError) as info:
         Move.timed(nlhinf.Plant(torque_limit=(4.0, 4.0)), (0.0, 0.0), QD)
     assert info.value.name == "q_d" and "cannot hold the move" in info.value.rule
+
+
+def test_the_hinf_kind_without_a_design_says_where_the_design_comes_from():
+    with pytest.raises(ParameterError) as info:
+        get_kind("hinf").make(nlhinf.Plant(), QD, {})
+    assert info.value.name == "design"
+    assert info.value.rule == 'type = "hinf" is built from the [design] table: give design=Design'

@@ -58,3 +58,10 @@ def test_the_versions_are_those_of_this_process(record):
 def test_no_results_is_refused():
     with pytest.raises(nlhinf.SpecError, match="no tuned families to record"):
         tuned_record([], "x")
+
+
+def test_the_total_time_is_the_families_sum_to_the_hundredth(record):
+    rec, _, _ = record
+    seconds = [entry["seconds"] for entry in rec["families"].values()]
+    assert rec["seconds_total"] == round(sum(seconds), 2)
+    assert isinstance(rec["seconds_total"], float)  # seconds to the hundredth, not whole seconds
