@@ -102,3 +102,15 @@ def test_the_hinf_kind_without_a_design_says_where_the_design_comes_from():
         get_kind("hinf").make(nlhinf.Plant(), QD, {})
     assert info.value.name == "design"
     assert info.value.rule == 'type = "hinf" is built from the [design] table: give design=Design'
+
+
+@pytest.mark.parametrize("period", [2e-3, 5e-4])
+def test_from_matrices_builds_the_regulator_for_the_period_it_is_given(design, period):
+    """From the design's own P, Z and γ with the same options, the regulator is the
+    constructor's: same period, same torques step after step."""
+    kw = dict(integrator="exponential", period=period)
+    a = nlhinf.HinfRegulator(design, **kw)
+    b = nlhinf.HinfRegulator.from_matrices(design.plant, design.q_d, design.P, design.Z, design.gamma, **kw)
+    assert a.period == b.period == period
+    y = np.array([0.02, 0.05])
+    np.testing.assert_array_equal([a.step(y, period) for _ in range(5)], [b.step(y, period) for _ in range(5)])
