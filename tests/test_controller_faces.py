@@ -114,3 +114,34 @@ def test_from_matrices_builds_the_regulator_for_the_period_it_is_given(design, p
     assert a.period == b.period == period
     y = np.array([0.02, 0.05])
     np.testing.assert_array_equal([a.step(y, period) for _ in range(5)], [b.step(y, period) for _ in range(5)])
+
+
+def test_the_hinf_kinds_description_is_what_the_regulator_was_built_with(design):
+    kind = get_kind("hinf")
+    params = {
+        "design": design,
+        "initial_estimate": "measurement",
+        "friction_compensation": True,
+        "anti_windup": False,
+        "torque_limit": 30.0,
+    }
+    c = kind.make(design.plant, QD, params)
+    assert kind.describe(c) == {
+        "gamma": 350.0,
+        "initial_estimate": "measurement",
+        "friction_compensation": True,
+        "anti_windup": False,
+        "torque_limit": [30.0, 30.0],
+    }
+
+
+def test_the_weighted_kinds_description_is_what_it_was_built_with():
+    kind = get_kind("hinf_weighted")
+    plant = nlhinf.Plant(torque_limit=(40.0, 40.0))
+    c = kind.make(plant, QD, {"torque_limit": 35.0, "gamma_factor": 3.0})
+    d = kind.describe(c)
+    assert set(d) == {"gamma", "regulator_speed", "torque_limit", "anti_windup", "delta"}
+    assert d["torque_limit"] == [35.0, 35.0] and d["anti_windup"] is True
+    assert d["gamma"] == c.gamma == c.design.gamma  # the design's γ = gamma_factor·γ*
+    assert d["regulator_speed"] == c.design.regulator_speed > 0
+    assert d["delta"] == nlhinf.Weights().delta
