@@ -45,3 +45,25 @@ def test_a_key_of_no_kind_is_refused_with_the_kinds_keys_and_one_of_another_kind
     with pytest.raises(ParameterError) as info:
         read_params(get_kind("pd_gravity"), {"kp": 1.0, "kd": 1.0, "ki": 2.0}, 2)
     assert info.value.rule == 'only for type = "pid" (not a key of type = "pd_gravity")'
+
+
+def test_a_kind_at_a_point_needs_exactly_its_search_parameters_and_builds_the_kinds_controller():
+    import nlhinf
+    from nlhinf.control.registry import get_kind
+
+    plant, q_d = nlhinf.Plant(torque_limit=(40.0, 40.0)), (0.1, 0.3)
+    pd = get_kind("pd_gravity")
+    names = sorted(p.name for p in pd.search.parameters)
+    point = {name: 0.5 for name in names}
+    c = pd.tuned(point, plant, q_d)
+    assert isinstance(c, nlhinf.PDGravity)
+    # the point's params, built by make: the same controller
+    again = pd.make(plant, q_d, pd.search.params(dict(point), plant, q_d))
+    assert repr(c) == repr(again)
+    with pytest.raises(ParameterError) as info:
+        pd.tuned({names[0]: 0.5}, plant, q_d)
+    assert info.value.name == "params" and info.value.rule == f"family 'pd_gravity' needs exactly {names}"
+    with pytest.raises(ParameterError) as info:
+        get_kind("hinf").tuned({}, plant, q_d)
+    assert (info.value.name, info.value.value) == ("family", "hinf")
+    assert info.value.rule == "this controller kind has no tuning search space"
