@@ -145,3 +145,13 @@ def test_the_weighted_kinds_description_is_what_it_was_built_with():
     assert d["gamma"] == c.gamma == c.design.gamma  # the design's γ = gamma_factor·γ*
     assert d["regulator_speed"] == c.design.regulator_speed > 0
     assert d["delta"] == nlhinf.Weights().delta
+
+
+def test_at_period_of_a_regulator_from_matrices_keeps_its_other_options(design):
+    m = (design.plant, design.q_d, design.P, design.Z, design.gamma)
+    kw = dict(integrator="exponential", torque_limit=30.0, friction_compensation=True)
+    moved = nlhinf.HinfRegulator.from_matrices(*m, period=2e-3, **kw).at_period(1e-3)
+    built = nlhinf.HinfRegulator.from_matrices(*m, period=1e-3, **kw)
+    assert moved.period == 1e-3 and moved.torque_limit.tolist() == [30.0, 30.0] and moved.friction_compensation
+    y = np.array([0.02, 0.05])
+    np.testing.assert_array_equal([moved.step(y, 1e-3) for _ in range(5)], [built.step(y, 1e-3) for _ in range(5)])
