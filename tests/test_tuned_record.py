@@ -65,3 +65,15 @@ def test_the_total_time_is_the_families_sum_to_the_hundredth(record):
     seconds = [entry["seconds"] for entry in rec["families"].values()]
     assert rec["seconds_total"] == round(sum(seconds), 2)
     assert isinstance(rec["seconds_total"], float)  # seconds to the hundredth, not whole seconds
+
+
+@pytest.mark.parametrize("given, shown", [(5, "5"), ("kp", "'kp'"), ({"kp": 1.0}, "['kp']")])
+def test_family_params_that_are_not_the_familys_names_are_refused_showing_what_was_given(given, shown):
+    from nlhinf.tuning.families import get_family
+    from nlhinf.tuning.record import family_params
+
+    family = get_family("pd_gravity")
+    names = sorted(p.name for p in family.parameters)
+    with pytest.raises(nlhinf.SpecError) as info:
+        family_params(family, given, "tuned.pd_gravity")
+    assert str(info.value) == f"tuned.pd_gravity: has {shown}; the family's parameters are {names}"
