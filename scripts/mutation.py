@@ -863,7 +863,7 @@ def recheck_survivors(env: dict, names: list[str] | None = None) -> None:
         print(f"  recheck {k + 1}/{len(todo)} {name}: {verdict} ({time.time() - t0:.0f} s)", flush=True)
 
 
-def retest_with(env: dict, files: list[str]) -> None:
+def retest_with(env: dict, files: list[str], names: list[str] | None = None) -> None:
     """The survivors of mutmut and the recheck against the given test files of the current tests/
     (tests added since mutmut's stats run): a copy of tests/ as mutants/tests_now, the mutant
     selected with MUTANT_UNDER_TEST; the verdict is recorded as `new_tests`."""
@@ -879,6 +879,8 @@ def retest_with(env: dict, files: list[str]) -> None:
         for n, r in results.items()
         if not n.startswith("_") and r["status"] in ("survived", "no tests") and r.get("recheck") != "killed"
     ]
+    if names:  # e.g. one module's survivors against that module's new test file
+        todo = [n for n in todo if n in names or any(n.startswith(prefix) for prefix in names)]
     rel = ["tests_now/" + f.removeprefix("tests/") for f in files]  # files or test ids
     # The tests must pass on the staged (unmutated) package, which may be older than tests/.
     base = dict(env, MUTANT_UNDER_TEST="", PYTHONPATH=str(STAGE / "mutants" / "src"))
@@ -904,7 +906,7 @@ def retest_with(env: dict, files: list[str]) -> None:
         results[name]["new_tests_killed_by"] = re.findall(r"^(?:FAILED|ERROR) (\S+)", out, flags=re.M)[:3]
         save(PY_RESULTS, results)
         print(f"  new tests {k + 1}/{len(todo)} {name}: {verdict} ({time.time() - t0:.0f} s)", flush=True)
-    results["_new_tests"] = dict(files=files, measured=git_state())
+    results.setdefault("_new_tests_runs", []).append(dict(files=files, names=names, measured=git_state()))
     save(PY_RESULTS, results)
 
 
@@ -1020,7 +1022,7 @@ def cmd_recheck(args) -> None:
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     env["NLHINF_FUZZ_SCALE"] = str(args.fuzz_scale)
     if args.new_tests:
-        retest_with(env, args.new_tests)
+        retest_with(env, args.new_tests, args.names or None)
     else:
         recheck_survivors(env, args.names or None)
     print_python_report(load(PY_RESULTS))
@@ -1094,7 +1096,7 @@ def main() -> None:
     )
     p.set_defaults(func=cmd_python)
     rc = sub.add_parser("recheck", help="re-run mutmut's survivors against their module's test files")
-    rc.add_argument("names", nargs="*", help="mutant names (default: every survivor)")
+    rc.add_argument("names", nargs="*", help="mutant names or name prefixes (default: every survivor)")
     rc.add_argument("--fuzz-scale", type=float, default=0.3)
     rc.add_argument("--new-tests", nargs="+", metavar="FILE", help="instead: survivors vs these files of tests/")
     rc.set_defaults(func=cmd_recheck)
