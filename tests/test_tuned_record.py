@@ -77,3 +77,17 @@ def test_family_params_that_are_not_the_familys_names_are_refused_showing_what_w
     with pytest.raises(nlhinf.SpecError) as info:
         family_params(family, given, "tuned.pd_gravity")
     assert str(info.value) == f"tuned.pd_gravity: has {shown}; the family's parameters are {names}"
+
+
+@pytest.mark.parametrize(
+    "key, value, box",
+    [("omega", 100.0, "[2, 80] rad/s (closed-loop natural"), ("zeta", 0.1, "[0.3, 3] (damping ratio)")],
+)
+def test_a_family_parameter_outside_its_box_is_refused_with_the_box_and_its_unit_if_any(key, value, box):
+    from nlhinf.tuning.families import get_family
+    from nlhinf.tuning.record import family_params
+
+    given = {"omega": 20.0, "zeta": 1.0, "tf": 0.01, key: value}
+    with pytest.raises(nlhinf.SpecError) as info:
+        family_params(get_family("pd_gravity"), given, "tuned.pd_gravity")
+    assert str(info.value).startswith(f"tuned.pd_gravity.{key} = {value!r}: must be a number in the family's box {box}")
