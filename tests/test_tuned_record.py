@@ -91,3 +91,16 @@ def test_a_family_parameter_outside_its_box_is_refused_with_the_box_and_its_unit
     with pytest.raises(nlhinf.SpecError) as info:
         family_params(get_family("pd_gravity"), given, "tuned.pd_gravity")
     assert str(info.value).startswith(f"tuned.pd_gravity.{key} = {value!r}: must be a number in the family's box {box}")
+
+
+def test_a_file_that_is_not_a_tuned_record_is_refused_naming_the_file(tmp_path):
+    import json
+
+    from nlhinf.tuning.record import FORMAT, load_tuned
+
+    path = tmp_path / "tuned.json"
+    path.write_text(json.dumps({"format": "something else"}))
+    with pytest.raises(nlhinf.SpecError) as info:
+        load_tuned(path)
+    # the file as shown_path shows a path: quoted, as repr does
+    assert str(info.value) == f'{str(path)!r}: not a tuned-designs file (expected "format": "{FORMAT}")'
