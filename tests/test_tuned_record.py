@@ -104,3 +104,47 @@ def test_a_file_that_is_not_a_tuned_record_is_refused_naming_the_file(tmp_path):
         load_tuned(path)
     # the file as shown_path shows a path: quoted, as repr does
     assert str(info.value) == f'{str(path)!r}: not a tuned-designs file (expected "format": "{FORMAT}")'
+
+
+@pytest.fixture
+def committed():
+    import json
+
+    from nlhinf.tuning.record import DEFAULT_TUNED
+
+    return json.loads(DEFAULT_TUNED.read_text())
+
+
+def write(tmp_path, record):
+    import json
+
+    path = tmp_path / "tuned.json"
+    path.write_text(json.dumps(record))
+    return path
+
+
+def test_the_records_spec_is_rewritten_from_its_spec_toml(tmp_path, committed):
+    from nlhinf.tuning.record import load_tuned
+
+    committed["spec"] = {**committed["spec"], "name": "stale"}
+    spec, _, record = load_tuned(write(tmp_path, committed))
+    assert record["spec"] == spec.to_dict() and record["spec"]["name"] != "stale"
+
+
+def test_a_bad_spec_toml_is_named_as_spec_toml(tmp_path, committed):
+    from nlhinf.tuning.record import load_tuned
+
+    committed["spec_toml"] += "\n[no_such_table]\nx = 1\n"
+    with pytest.raises(nlhinf.SpecError) as info:
+        load_tuned(write(tmp_path, committed))
+    assert "spec_toml: unknown table or key 'no_such_table'" in str(info.value)
+
+
+def test_a_familys_parameter_outside_its_box_is_a_spec_error_naming_the_file_and_key(tmp_path, committed):
+    from nlhinf.tuning.record import load_tuned
+
+    committed["families"]["pd_gravity"]["params"]["omega"] = 1000.0
+    path = write(tmp_path, committed)
+    with pytest.raises(nlhinf.SpecError) as info:
+        load_tuned(path)
+    assert str(info.value).startswith(f"{str(path)!r}: families.pd_gravity.params.omega = 1000.0: must be a number")
