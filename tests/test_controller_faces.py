@@ -155,3 +155,40 @@ def test_at_period_of_a_regulator_from_matrices_keeps_its_other_options(design):
     assert moved.period == 1e-3 and moved.torque_limit.tolist() == [30.0, 30.0] and moved.friction_compensation
     y = np.array([0.02, 0.05])
     np.testing.assert_array_equal([moved.step(y, 1e-3) for _ in range(5)], [built.step(y, 1e-3) for _ in range(5)])
+
+
+def test_the_gain_properties_read_the_core_and_say_so():
+    pd = nlhinf.PDGravity(nlhinf.Plant(), QD, kp=[200.0, 80.0], kd=[20.0, 8.0], tf=0.01)
+    assert np.asarray(pd.kp).tolist() == [200.0, 80.0] and np.asarray(pd.kd).tolist() == [20.0, 8.0]
+    assert type(pd).kp.__doc__ == "The controller's kp (per joint)."
+
+
+def test_every_controller_key_is_documented():
+    """What `[controller]` help shows: each key of each kind says what it is (a unit or a rule)."""
+    from nlhinf.control.registry import KINDS
+
+    for kind in KINDS.values():
+        for key in kind.keys:
+            assert key.doc.strip(), f"{kind.name}.{key.name}"
+    limit = next(k for k in get_kind("pd_gravity").keys if k.name == "torque_limit")
+    assert limit.doc.startswith("[N m]")
+
+
+def test_the_weighted_familys_parameters_carry_the_units_of_formulation_10():
+    """z = (W_u u, W_e e, W_v q̇, W_i ∫e) is dimensionless with u in N m (scaled), e in rad, q̇ in
+    rad/s; W_n scales w0 into y [rad]; W_f is a friction-state weight (no unit)."""
+    from nlhinf.tuning.families import get_family
+
+    units = {p.name: p.unit for p in get_family("hinf_weighted").parameters}
+    assert units == {"u": "", "e": "1/rad", "v": "s/rad", "i": "1/(rad s)", "noise": "rad", "friction": ""}
+    assert [k.name for k in get_kind("hinf_weighted").keys] == [
+        "u",
+        "e",
+        "v",
+        "i",
+        "noise",
+        "friction",
+        "torque",
+        "gamma_factor",
+        "torque_limit",
+    ]

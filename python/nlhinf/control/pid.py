@@ -185,7 +185,12 @@ register_kind(
             gain("kd", doc="[N m s/rad]"),
             gain("tf", 0.01, "[s] derivative filter"),
             limit(),
-            choice("anti_windup", ("back_calculation", "conditional", "none"), "back_calculation"),
+            choice(
+                "anti_windup",
+                ("back_calculation", "conditional", "none"),
+                "back_calculation",
+                "back-calculation with time constant tt, conditional integration, or none",
+            ),
             Key("tt", "limit", 0.1, doc="[s] back-calculation tracking time constant (inf: off)"),
             choice("gravity", ("measured", "target", "none"), "measured", "G(y), G(q_d) or none"),
         ),
