@@ -163,17 +163,6 @@ def test_the_gain_properties_read_the_core_and_say_so():
     assert type(pd).kp.__doc__ == "The controller's kp (per joint)."
 
 
-def test_every_controller_key_is_documented():
-    """What `[controller]` help shows: each key of each kind says what it is (a unit or a rule)."""
-    from nlhinf.control.registry import KINDS
-
-    for kind in KINDS.values():
-        for key in kind.keys:
-            assert key.doc.strip(), f"{kind.name}.{key.name}"
-    limit = next(k for k in get_kind("pd_gravity").keys if k.name == "torque_limit")
-    assert limit.doc.startswith("[N m]")
-
-
 def test_the_weighted_familys_parameters_carry_the_units_of_formulation_10():
     """z = (W_u u, W_e e, W_v q̇, W_i ∫e) is dimensionless with u in N m (scaled), e in rad, q̇ in
     rad/s; W_n scales w0 into y [rad]; W_f is a friction-state weight (no unit)."""

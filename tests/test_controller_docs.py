@@ -1,0 +1,13 @@
+"""Every [controller] key of every kind says what it is (a unit or a rule): what its help shows."""
+
+from __future__ import annotations
+
+from nlhinf.control.registry import KINDS, get_kind
+
+
+def test_every_controller_key_is_documented():
+    for kind in KINDS.values():
+        for key in kind.keys:
+            assert key.doc.strip(), f"{kind.name}.{key.name}"
+    limit = next(k for k in get_kind("pd_gravity").keys if k.name == "torque_limit")
+    assert limit.doc.startswith("[N m]")
