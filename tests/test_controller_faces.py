@@ -70,18 +70,20 @@ def test_move_timed_refuses_a_fraction_by_its_name(name, value):
 def test_at_period_keeps_the_tracking_options(design):
     move = Move((0.0, 0.0), QD, 1.5)
     reg = nlhinf.HinfRegulator(design, torque_limit=30.0)
-    t = Tracking(reg, move, feedforward=False, friction_feedforward=True, torque_limit=25.0)
+    # a tracking limit of 3 N m binds from the first step (the regulator's own is 30)
+    t = Tracking(reg, move, feedforward=False, friction_feedforward=True, torque_limit=3.0)
     u = t.at_period(2e-3)
     assert isinstance(u, Tracking)
     # the options are behaviour: the re-built loop equals the one built with them at that period
-    same = Tracking(reg.at_period(2e-3), move, feedforward=False, friction_feedforward=True, torque_limit=25.0)
+    same = Tracking(reg.at_period(2e-3), move, feedforward=False, friction_feedforward=True, torque_limit=3.0)
     plant = nlhinf.Plant(torque_limit=(40.0, 40.0))
     a = nlhinf.simulate(plant, u, horizon=0.3, dt=2e-3, q0=np.zeros(2))
     b = nlhinf.simulate(plant, same, horizon=0.3, dt=2e-3, q0=np.zeros(2))
     np.testing.assert_array_equal(a.tau, b.tau)
-    other = Tracking(reg.at_period(2e-3), move)
-    c = nlhinf.simulate(plant, other, horizon=0.3, dt=2e-3, q0=np.zeros(2))
-    assert not np.array_equal(a.tau, c.tau)
+    assert np.max(np.abs(a.tau)) <= 3.0
+    for other in (Tracking(reg.at_period(2e-3), move, torque_limit=3.0), Tracking(reg.at_period(2e-3), move)):
+        c = nlhinf.simulate(plant, other, horizon=0.3, dt=2e-3, q0=np.zeros(2))
+        assert not np.array_equal(a.tau, c.tau)  # the flags and the limit each change the run
 
 
 def test_a_move_refuses_a_target_of_another_length_by_its_name():
