@@ -141,7 +141,7 @@ def test_campaign_controller_metrics_summary_and_worst_case_keys(campaign):
         "tol": 0.002,
     }
     assert got_wc == expected_wc
-    default_wc = nlhinf.analysis.campaign.WorstCaseOptions()
+    default_wc = type(wc)()  # WorstCaseOptions' defaults
     for key, value in expected_wc.items():
         assert getattr(default_wc, key) != value, key
     assert c.failure == {"final_error": 0.011, "peak_tau[1]": 57.0}

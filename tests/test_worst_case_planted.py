@@ -32,7 +32,7 @@ TOP = np.array([0.02, -0.03])  # the planted worst point, inside the box
 
 
 def plan():
-    c = nlhinf.analysis.campaign.campaign_from_dict(
+    c = campaign_package().campaign_from_dict(
         {
             "campaign": {"runs": 4, "seed": 5},
             "simulation": {"horizon": 0.2},
