@@ -13,7 +13,6 @@ import importlib
 import numpy as np
 import pytest
 
-import nlhinf
 
 
 def campaign_package():
