@@ -14,7 +14,6 @@ import numpy as np
 import pytest
 
 
-
 def campaign_package():
     """The campaign package, wherever it lives (``nlhinf.study.campaign`` after the move)."""
     for name in ("nlhinf.study.campaign", "nlhinf.analysis.campaign"):
