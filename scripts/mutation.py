@@ -428,7 +428,7 @@ def ctest(log: Path) -> tuple[int, list[str]]:
 def pytest_suite(log: Path) -> tuple[int, list[str]]:
     env = dict(os.environ, PYTHONPATH=str(ROOT / "python"))
     rc, out = run(
-        [venv_python(), "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "--hypothesis-seed=0", *PY_SUITE],
+        [venv_python(), "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *PY_SUITE],
         cwd=ROOT,
         timeout=PYTEST_TIMEOUT,
         env=env,
@@ -696,6 +696,11 @@ def stage_tree(fresh: bool) -> None:
     with open(STAGE / "tests" / "conftest.py", "a") as f:
         f.write(CONFTEST_NO_DATABASE)
     shutil.copy2(ROOT / "pyproject.toml", STAGE / "pyproject.toml")
+    # The robot examples' files some tests read (tests/test_spec_move.py: docs/robots/ur5_spec.toml);
+    # `also_copy` in [tool.mutmut] puts them into mutmut's mutants/ tree.
+    if (STAGE / "docs").exists():
+        shutil.rmtree(STAGE / "docs")
+    shutil.copytree(ROOT / "docs" / "robots", STAGE / "docs" / "robots")
 
 
 STATS_ONLY = "__mutation_py_stats_only__"
@@ -844,7 +849,7 @@ def recheck_survivors(env: dict, names: list[str] | None = None) -> None:
         e = dict(env, MUTANT_UNDER_TEST=name, PYTHONPATH=str(STAGE / "mutants" / "src"))
         t0 = time.time()
         rc, out = run(
-            [py, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "--hypothesis-seed=0", *files],
+            [py, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *files],
             cwd=STAGE / "mutants",
             env=e,
             timeout=900,
@@ -858,7 +863,7 @@ def recheck_survivors(env: dict, names: list[str] | None = None) -> None:
         print(f"  recheck {k + 1}/{len(todo)} {name}: {verdict} ({time.time() - t0:.0f} s)", flush=True)
 
 
-def retest_with(env: dict, files: list[str]) -> None:
+def retest_with(env: dict, files: list[str], names: list[str] | None = None) -> None:
     """The survivors of mutmut and the recheck against the given test files of the current tests/
     (tests added since mutmut's stats run): a copy of tests/ as mutants/tests_now, the mutant
     selected with MUTANT_UNDER_TEST; the verdict is recorded as `new_tests`."""
@@ -874,11 +879,13 @@ def retest_with(env: dict, files: list[str]) -> None:
         for n, r in results.items()
         if not n.startswith("_") and r["status"] in ("survived", "no tests") and r.get("recheck") != "killed"
     ]
+    if names:  # e.g. one module's survivors against that module's new test file
+        todo = [n for n in todo if n in names or any(n.startswith(prefix) for prefix in names)]
     rel = ["tests_now/" + f.removeprefix("tests/") for f in files]  # files or test ids
     # The tests must pass on the staged (unmutated) package, which may be older than tests/.
     base = dict(env, MUTANT_UNDER_TEST="", PYTHONPATH=str(STAGE / "mutants" / "src"))
     rc, out = run(
-        [venv_python(), "-m", "pytest", "-q", "-p", "no:cacheprovider", "--hypothesis-seed=0", *rel],
+        [venv_python(), "-m", "pytest", "-q", "-p", "no:cacheprovider", *rel],
         cwd=STAGE / "mutants",
         env=base,
         timeout=900,
@@ -889,7 +896,7 @@ def retest_with(env: dict, files: list[str]) -> None:
         e = dict(env, MUTANT_UNDER_TEST=name, PYTHONPATH=str(STAGE / "mutants" / "src"))
         t0 = time.time()
         rc, out = run(
-            [venv_python(), "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "--hypothesis-seed=0", *rel],
+            [venv_python(), "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *rel],
             cwd=STAGE / "mutants",
             env=e,
             timeout=900,
@@ -899,7 +906,7 @@ def retest_with(env: dict, files: list[str]) -> None:
         results[name]["new_tests_killed_by"] = re.findall(r"^(?:FAILED|ERROR) (\S+)", out, flags=re.M)[:3]
         save(PY_RESULTS, results)
         print(f"  new tests {k + 1}/{len(todo)} {name}: {verdict} ({time.time() - t0:.0f} s)", flush=True)
-    results["_new_tests"] = dict(files=files, measured=git_state())
+    results.setdefault("_new_tests_runs", []).append(dict(files=files, names=names, measured=git_state()))
     save(PY_RESULTS, results)
 
 
@@ -1015,7 +1022,7 @@ def cmd_recheck(args) -> None:
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     env["NLHINF_FUZZ_SCALE"] = str(args.fuzz_scale)
     if args.new_tests:
-        retest_with(env, args.new_tests)
+        retest_with(env, args.new_tests, args.names or None)
     else:
         recheck_survivors(env, args.names or None)
     print_python_report(load(PY_RESULTS))
@@ -1089,7 +1096,7 @@ def main() -> None:
     )
     p.set_defaults(func=cmd_python)
     rc = sub.add_parser("recheck", help="re-run mutmut's survivors against their module's test files")
-    rc.add_argument("names", nargs="*", help="mutant names (default: every survivor)")
+    rc.add_argument("names", nargs="*", help="mutant names or name prefixes (default: every survivor)")
     rc.add_argument("--fuzz-scale", type=float, default=0.3)
     rc.add_argument("--new-tests", nargs="+", metavar="FILE", help="instead: survivors vs these files of tests/")
     rc.set_defaults(func=cmd_recheck)
