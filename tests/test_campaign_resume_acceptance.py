@@ -25,13 +25,8 @@ pq = pytest.importorskip("pyarrow.parquet")
 
 
 def campaign_module(name: str):
-    """A module of the campaign package, wherever it lives (``nlhinf.study.campaign`` after the move)."""
-    for package in ("nlhinf.study.campaign", "nlhinf.analysis.campaign"):
-        try:
-            return importlib.import_module(f"{package}.{name}")
-        except ImportError:
-            continue
-    raise ImportError(name)
+    """A module of the campaign package (``nlhinf.study.campaign``)."""
+    return importlib.import_module(f"nlhinf.study.campaign.{name}")
 
 
 SPEC = """

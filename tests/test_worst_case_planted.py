@@ -15,13 +15,8 @@ import pytest
 
 
 def campaign_package():
-    """The campaign package, wherever it lives (``nlhinf.study.campaign`` after the move)."""
-    for name in ("nlhinf.study.campaign", "nlhinf.analysis.campaign"):
-        try:
-            return importlib.import_module(name)
-        except ImportError:
-            continue
-    raise ImportError("no campaign package")
+    """The campaign package (``nlhinf.study.campaign``)."""
+    return importlib.import_module("nlhinf.study.campaign")
 
 
 # Two knobs: the initial joint positions, each in [-0.05, 0.05] rad.
