@@ -7,6 +7,7 @@ import platform
 import sys
 from dataclasses import replace
 from datetime import datetime, timedelta, timezone
+from pathlib import Path
 
 import numpy
 import pytest
@@ -93,12 +94,13 @@ def test_a_family_parameter_outside_its_box_is_refused_with_the_box_and_its_unit
     assert str(info.value).startswith(f"tuned.pd_gravity.{key} = {value!r}: must be a number in the family's box {box}")
 
 
-def test_a_file_that_is_not_a_tuned_record_is_refused_naming_the_file(tmp_path):
+def test_a_file_that_is_not_a_tuned_record_is_refused_naming_the_file(tmp_path, monkeypatch):
     import json
 
     from nlhinf.tuning.record import FORMAT, load_tuned
 
-    path = tmp_path / "tuned.json"
+    monkeypatch.chdir(tmp_path)  # a short relative path: a long one is shown shortened in the middle
+    path = Path("tuned.json")
     path.write_text(json.dumps({"format": "something else"}))
     with pytest.raises(nlhinf.SpecError) as info:
         load_tuned(path)
@@ -140,11 +142,12 @@ def test_a_bad_spec_toml_is_named_as_spec_toml(tmp_path, committed):
     assert "spec_toml: unknown table or key 'no_such_table'" in str(info.value)
 
 
-def test_a_familys_parameter_outside_its_box_is_a_spec_error_naming_the_file_and_key(tmp_path, committed):
+def test_a_familys_parameter_outside_its_box_is_a_spec_error_naming_the_file_and_key(tmp_path, committed, monkeypatch):
     from nlhinf.tuning.record import load_tuned
 
     committed["families"]["pd_gravity"]["params"]["omega"] = 1000.0
-    path = write(tmp_path, committed)
+    monkeypatch.chdir(tmp_path)  # a short relative path: a long one is shown shortened in the middle
+    path = write(Path("."), committed)
     with pytest.raises(nlhinf.SpecError) as info:
         load_tuned(path)
     assert str(info.value).startswith(f"{str(path)!r}: families.pd_gravity.params.omega = 1000.0: must be a number")
