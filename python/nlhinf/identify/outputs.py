@@ -27,10 +27,10 @@ ALL_FILES = REPORT_FILES + ("campaign.toml", "identified.urdf")
 CAMPAIGN_MODELS = ("lugre", "dahl")
 
 
-def output_names(result) -> tuple:
+def output_names(result) -> tuple[str, ...]:
     """The files written for ``result``: the report's, the campaign file when a model a campaign
     can run was fitted, the URDF for a URDF arm's inertias."""
-    names = REPORT_FILES
+    names: tuple[str, ...] = REPORT_FILES
     if any(k in result.models for k in CAMPAIGN_MODELS):
         names += ("campaign.toml",)
     if result.inertia and not isinstance(result.arm, TwoLinkArm):
