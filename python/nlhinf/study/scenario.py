@@ -518,35 +518,33 @@ def _check_values(s: Scenario, own_controller: bool = True) -> int:
     _check_plant_step(s, true_plant)
     kind = get_kind(s.controller)
     if not kind.needs_design:
-        _check_unused_design(s)
+        _checked_design(s, used=False)
         if own_controller and kind.hinf and s.plant.friction.stiff:
             _check_stiff_regulator(s)
         try:
             return kind.check(s.plant, s.q_d, s.controller_params) + clock
         except ParameterError as exc:
             raise _rerouted("target" if exc.name == "q_d" else "controller", exc) from None
-    try:
-        problem = s.problem()
-        checked_gamma(s.gamma)
-    except ParameterError as exc:
-        raise _rerouted("target" if exc.name == "q_d" else "design", exc) from None
+    problem = _checked_design(s, used=True)
+    assert problem is not None
     if own_controller and s.plant.friction.stiff:
         _check_stiff_regulator(s)
     return (4 if problem.joint_weights.integral else 3) * s.plant.dof + clock
 
 
-def _check_unused_design(s: Scenario) -> None:
-    """[design] by the design's own rules also when the controller is not designed from it: its ρ
-    weights the run summary's z = [u; ρ e] for every controller, and a wrong value in a file is an
-    error whether or not it is used."""
+def _checked_design(s: Scenario, used: bool) -> Problem | None:
+    """[design] by the design's own rules, errors named as the file's keys: its H∞ problem. Also
+    when the controller is not designed from it (``used`` False: ρ weights the run summary's
+    z = [u; ρ e] for every controller, and a wrong value in a file is an error either way); on a
+    stateless friction model, which has no H∞ problem, ρ and γ alone (None)."""
     try:
-        if s.plant.friction.has_state:
-            s.problem()
-        else:  # no H∞ problem on a stateless friction model; ρ still weights the summary
+        problem = s.problem() if used or s.plant.friction.has_state else None
+        if problem is None:
             checked_rho(s.rho)
         checked_gamma(s.gamma)
     except ParameterError as exc:
         raise _rerouted("target" if exc.name == "q_d" else "design", exc) from None
+    return problem
 
 
 def _check_stiff_regulator(s: Scenario) -> None:
