@@ -34,6 +34,9 @@ import pytest
 
 import nlhinf
 from nlhinf.cli import main
+from nlhinf.commands.excite import FILES as EXCITE_FILES
+from nlhinf.identify.outputs import output_names
+from nlhinf.study.compare import FILES as COMPARE_FILES
 
 #: The campaign runner's module (one place: the campaign may move between layers).
 RUNNER = "nlhinf.study.campaign.runner"
@@ -138,11 +141,11 @@ def written_names(command: str, results) -> tuple:
     """The files a successful command writes into its --out folder (campaign: anything, as its
     folder must have been new or empty)."""
     if command == "compare":
-        return importlib.import_module("nlhinf.study.compare").FILES
+        return COMPARE_FILES
     if command == "identify":
-        return importlib.import_module("nlhinf.identify.outputs").output_names(results["identify"])
+        return output_names(results["identify"])
     if command == "excite":
-        return importlib.import_module("nlhinf.commands.excite").FILES
+        return EXCITE_FILES
     return ()
 
 

@@ -98,6 +98,27 @@ def make_folder(root: Path, parts) -> Path:
 # ----------------------------------------------------------------- class 1
 
 
+def make_node(root: Path, path: Path, node: str) -> Path:
+    """``path`` made as ``node``: a FIFO, a folder, a link to a device, to a FIFO or to a folder
+    (under ``root``), or ("oversized") a regular file a megabyte over the cap."""
+    if node in ("fifo", "link-to-fifo"):
+        os.mkfifo(root / "fifo")
+    if node == "fifo":
+        os.mkfifo(path)
+    elif node == "folder":
+        path.mkdir()
+    elif node == "device":
+        path.symlink_to("/dev/zero")
+    elif node == "link-to-fifo":
+        path.symlink_to(root / "fifo")
+    elif node == "link-to-folder":
+        path.symlink_to(root)
+    else:
+        with open(path, "wb") as fh:  # sparse: a megabyte of NULs over the cap, instantly
+            fh.truncate(1_000_001 + len(path.name))
+    return path
+
+
 @FUZZ
 @given(
     kind=st.sampled_from(sorted(READERS)),
@@ -108,23 +129,7 @@ def make_folder(root: Path, parts) -> Path:
 def test_files_that_are_not_regular_or_too_large(capsys, kind, node, parts, name):
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
-        folder = make_folder(root / "in", parts)
-        path = folder / name
-        if node in ("fifo", "link-to-fifo"):
-            os.mkfifo(root / "fifo")
-        if node == "fifo":
-            os.mkfifo(path)
-        elif node == "folder":
-            path.mkdir()
-        elif node == "device":
-            path.symlink_to("/dev/zero")
-        elif node == "link-to-fifo":
-            path.symlink_to(root / "fifo")
-        elif node == "link-to-folder":
-            path.symlink_to(root)
-        else:
-            with open(path, "wb") as fh:  # sparse: a megabyte of NULs over the cap, instantly
-                fh.truncate(1_000_001 + len(name))
+        path = make_node(root, make_folder(root / "in", parts) / name, node)
         line = refused(capsys, kind, path, root / "out")
         expected = {
             "fifo": "is a FIFO",
@@ -190,19 +195,7 @@ def test_files_other_libraries_open_are_checked_before(capsys, reader, node, par
     argv, command, key = PATH_READERS[reader]
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
-        path = make_folder(root / "in", parts) / name
-        if node in ("fifo", "link-to-fifo"):
-            os.mkfifo(root / "fifo")
-        if node == "fifo":
-            os.mkfifo(path)
-        elif node == "folder":
-            path.mkdir()
-        elif node == "device":
-            path.symlink_to("/dev/zero")
-        elif node == "link-to-fifo":
-            path.symlink_to(root / "fifo")
-        else:
-            path.symlink_to(root)
+        path = make_node(root, make_folder(root / "in", parts) / name, node)
         line = run_to_refusal(capsys, argv(path, root), command, path)
         assert key in line and any(w in line for w in PATH_NODE_WORDS[node]), line
         assert shown_name(name) in line, line
